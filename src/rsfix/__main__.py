@@ -1,0 +1,3 @@
+from rsfix._cli.main import main
+
+raise SystemExit(main())

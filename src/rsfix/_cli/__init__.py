@@ -1,0 +1,1 @@
+"""Command-line interface (calls the library; nothing in the library imports it)."""

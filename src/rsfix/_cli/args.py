@@ -1,0 +1,99 @@
+"""Argument parsing helpers shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+
+from ..errors import RsfixError
+from ..timing import EffectiveArea, SensorTiming
+
+#: Options whose value may start with "-" (negative numbers): "--velocity -12.5,3" must work.
+VECTOR_OPTIONS = ("--velocity",)
+
+
+def fix_negative_values(argv: list[str]) -> list[str]:
+    """Join ``--velocity -12.5,3`` into ``--velocity=-12.5,3`` so argparse does not take it for an option."""
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok in VECTOR_OPTIONS and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def size_pair(text: str) -> tuple[int, int]:
+    """``"4x4"`` -> (4, 4)."""
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"{text!r} is not WxH (for example 4x4 or 320x240)")
+    return int(m.group(1)), int(m.group(2))
+
+
+def vector(text: str) -> tuple[float, float]:
+    """``"-12.5,3"`` -> (-12.5, 3.0)."""
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        vx, vy = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not VX,VY (for example -12.5,3)") from None
+    if not (math.isfinite(vx) and math.isfinite(vy)):
+        raise argparse.ArgumentTypeError(f"{text!r} must be finite numbers")
+    return vx, vy
+
+
+def number(text: str) -> float:
+    """A float that may be NaN or negative: the timing checks give the clear message."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def area(text: str) -> EffectiveArea:
+    """``"MxN+X+Y"`` -> EffectiveArea."""
+    m = re.fullmatch(r"\s*(\d+)[xX](\d+)\+(\d+)\+(\d+)\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"{text!r} is not MxN+X+Y (for example 600x440+20+20)")
+    w, h, x, y = (int(g) for g in m.groups())
+    return EffectiveArea(x, y, w, h)
+
+
+def add_timing_options(p: argparse.ArgumentParser, *, required: bool = True) -> None:
+    g = p.add_argument_group("sensor timing (give one; readout time = rows x row time)")
+    x = g.add_mutually_exclusive_group(required=required)
+    x.add_argument("--readout-ms", type=number, metavar="MS",
+                   help="readout time of the whole frame in milliseconds (first row to after the last)")
+    x.add_argument("--readout-fraction", type=number, metavar="R",
+                   help="readout time / frame period, in (0, 1] (After Effects' 'rolling shutter rate', "
+                        "Deshaker's 'amount'); needs --fps")
+    x.add_argument("--blank-ms", type=number, metavar="B",
+                   help="vertical blank time in ms; row time = (1 - b F) / (H F) (the paper's Eq. 1); needs --fps")
+    x.add_argument("--pixel-clock", type=number, metavar="HZ", help="pixel clock in Hz; row time = W / f")
+    g.add_argument("--fps", type=number, metavar="F", help="frame rate in frames per second")
+    g.add_argument("--area", type=area, metavar="MxN+X+Y",
+                   help="effective (kept) area inside the sensor; enables the velocity limits (default: whole frame)")
+
+
+def timing_from_args(args: argparse.Namespace, rows: int, cols: int, *, with_area: bool = True) -> SensorTiming:
+    """Build the :class:`SensorTiming` the options describe, for a rows x cols frame."""
+    fps = args.fps
+    a = args.area if with_area else None
+    if args.readout_ms is not None:
+        return SensorTiming.from_readout_ms(rows, cols, args.readout_ms, fps=fps, area=a)
+    if args.readout_fraction is not None:
+        if fps is None:
+            raise RsfixError("--readout-fraction needs --fps (the frame period it is a fraction of)")
+        return SensorTiming.from_readout_fraction(rows, cols, args.readout_fraction, fps, area=a)
+    if args.blank_ms is not None:
+        if fps is None:
+            raise RsfixError("--blank-ms needs --fps (row time = (1 - b F) / (H F))")
+        return SensorTiming.from_blank(rows, cols, fps, args.blank_ms / 1e3, area=a)
+    return SensorTiming.from_pixel_clock(rows, cols, args.pixel_clock, fps=fps, area=a)

@@ -1,0 +1,139 @@
+"""``rsfix`` command line: argument parsing and error reporting."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from .. import __version__
+from ..errors import RsfixError
+from . import commands
+from .args import add_timing_options, fix_negative_values, size_pair, vector
+
+DESCRIPTION = """\
+Remove rolling-shutter distortion (skew and stretch from a CMOS sensor's row-by-row
+readout) from photos. Motion is measured with the paper's detector (16 template
+windows, Lucas-Kanade, PMVselect) and removed with an exact affine model.
+
+Conventions: x right, y down, pixels; motion (dx, dy) means content at (x, y) in the
+first frame is at (x + dx, y + dy) in the second; velocity is in pixels per second.
+"""
+
+EPILOG = """\
+examples:
+  rsfix demo                                  simulate, detect and correct the sample photo
+  rsfix motion prev.png curr.png --json       measure global and per-window motion
+  rsfix correct shot.png -o fixed.png --preview prev.png curr.png --fps 30 --readout-fraction 0.9
+  rsfix correct shot.png -o fixed.png --velocity -12.5,3 --readout-ms 30
+  rsfix simulate photo.png -o rs_%02d.png --velocity 300,0 --fps 30 --readout-ms 30
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rsfix", description=DESCRIPTION, epilog=EPILOG,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"rsfix {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    m = sub.add_parser("motion", help="measure motion between two frames",
+                       description="Measure the global motion between two consecutive frames and the vector of "
+                                   "each template window. Prints dx, dy in pixels (content at (x, y) in PREV is at "
+                                   "(x + dx, y + dy) in CURR). Exits 1 when no window gives reliable motion.")
+    m.add_argument("prev", metavar="PREV", help="earlier frame (image file)")
+    m.add_argument("curr", metavar="CURR", help="later frame, same size")
+    add_motion_options(m)
+    m.add_argument("--json", action="store_true", help="print the result as JSON")
+    m.set_defaults(func=commands.cmd_motion)
+
+    c = sub.add_parser("correct", help="correct a rolling-shutter image",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="Correct INPUT for rolling shutter, with motion measured on two preview frames "
+                                   "(--preview, the paper's capture mode: the preview may be smaller than INPUT) "
+                                   "or a known velocity (--velocity). Writes OUTPUT atomically; never over INPUT.")
+    c.add_argument("input", metavar="INPUT", help="image to correct")
+    c.add_argument("-o", "--output", required=True, metavar="OUTPUT", help="corrected image file")
+    src = c.add_mutually_exclusive_group(required=True)
+    src.add_argument("--preview", nargs=2, metavar=("PREV", "CURR"),
+                     help="two consecutive preview frames to measure motion on (needs --fps)")
+    src.add_argument("--velocity", type=vector, metavar="VX,VY",
+                     help="content velocity in pixels per second of INPUT's grid, e.g. -12.5,3")
+    add_timing_options(c)
+    c.add_argument("--preview-readout-ms", type=float, metavar="MS",
+                   help="readout time of the preview frames, if not the same as INPUT's")
+    c.add_argument("--anchor", choices=("middle", "top"), default="middle",
+                   help="which row's instant the result shows: middle (default, halves the largest shift) "
+                        "or top (the paper)")
+    c.add_argument("--interp", choices=("nearest", "linear", "cubic"), default="linear",
+                   help="sampling (default linear; the paper used nearest)")
+    c.add_argument("--border", choices=("constant", "replicate", "reflect"), default="replicate",
+                   help="what fills pixels whose source lies outside INPUT (default replicate)")
+    c.add_argument("--model", choices=("exact", "paper"), default="exact",
+                   help="exact affine model (default) or the paper's first-order Eq. 10 (needs --anchor top)")
+    c.add_argument("--scaler", choices=("exact", "paper"), default="exact",
+                   help="displacement to velocity: exact (default) or the paper's v = D F")
+    add_motion_options(c)
+    c.add_argument("--force", action="store_true", help="overwrite OUTPUT if it exists")
+    c.add_argument("--json", action="store_true", help="print velocity, timing and the affine map as JSON")
+    c.set_defaults(func=commands.cmd_correct)
+
+    s = sub.add_parser("simulate", help="render rolling-shutter frames of a still image with known motion",
+                       description="Render frames 0..N-1 of INPUT moving at a constant velocity with an exact "
+                                   "rolling shutter (row r of frame i read at t = i/F + r tau), sub-pixel "
+                                   "accurate. OUT_PATTERN holds a printf field for the frame number, e.g. "
+                                   "rs_%%02d.png.")
+    s.add_argument("input", metavar="INPUT", help="still image (the scene)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT_PATTERN", help="e.g. frames/rs_%%02d.png")
+    s.add_argument("--velocity", type=vector, required=True, metavar="VX,VY", help="content velocity, px/s")
+    s.add_argument("--fps", type=float, required=True, metavar="F", help="frame rate")
+    s.add_argument("--readout-ms", type=float, required=True, metavar="MS", help="readout time of a frame")
+    s.add_argument("--frames", type=int, default=2, metavar="N", help="number of frames (default 2)")
+    s.add_argument("--size", type=size_pair, metavar="WxH", help="output size, a window centred in INPUT "
+                                                                 "(default: INPUT's size)")
+    s.add_argument("--truth", metavar="GS_PATTERN",
+                   help="also write the global-shutter frame at each frame's middle-row instant")
+    s.add_argument("--force", action="store_true", help="overwrite existing files")
+    s.set_defaults(func=commands.cmd_simulate)
+
+    d = sub.add_parser("demo", help="run the whole pipeline on the built-in sample photo",
+                       description="Simulate rolling shutter on the built-in sample photograph with known motion, "
+                                   "detect the motion, correct, and write before/after images to DIR "
+                                   "(rs_0.png, rs_1.png, corrected.png, truth.png, compare.png; those names are "
+                                   "overwritten). Prints true vs estimated motion and the PSNR gain.")
+    d.add_argument("-o", "--output", default="rsfix-demo", metavar="DIR", help="folder to write to (default rsfix-demo)")
+    d.set_defaults(func=commands.cmd_demo)
+    return p
+
+
+def add_motion_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("motion detection")
+    g.add_argument("--method", choices=("lk", "exhaustive"), default="lk",
+                   help="lk: the paper's detector, sub-pixel (default); exhaustive: full SSD search (baseline)")
+    g.add_argument("--grid", type=size_pair, default=(4, 4), metavar="GxG", help="window grid (default 4x4)")
+    g.add_argument("--template", type=size_pair, metavar="MxN",
+                   help="template window size (default 10x10 at 320x240, scaled with the image)")
+    g.add_argument("--search", type=size_pair, metavar="UxV",
+                   help="search window size (default 80x80 at 320x240, scaled with the image)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = fix_negative_values(list(sys.argv[1:] if argv is None else argv))
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except RsfixError as e:
+        print(f"rsfix {args.command}: error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"rsfix {args.command}: interrupted; no output was written", file=sys.stderr)
+        return 130
+    except Exception as e:  # an rsfix bug, not a user error: one line, traceback on request
+        if os.environ.get("RSFIX_DEBUG"):
+            raise
+        print(f"rsfix {args.command}: internal error: {type(e).__name__}: {e} "
+              "(set RSFIX_DEBUG=1 for a traceback, and please report it)", file=sys.stderr)
+        return 3

@@ -1,0 +1,186 @@
+"""Still-image correction: velocity + timing -> model -> PTransform; capture mode.
+
+Conventions: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError, NoReliableMotion, RsfixError
+from .model import RollingShutterModel, anchor_row as _anchor_row
+from .motion import MotionEstimate, estimate_motion
+from .ptransform import warp_affine
+from .scaler import Velocity, clamp_velocity, displacement_to_velocity
+from .timing import SensorTiming
+
+__all__ = ["Correction", "plan_correction", "apply_correction", "correct_image", "velocity_from_preview"]
+
+MODELS = ("exact", "paper")
+
+
+@dataclass(frozen=True)
+class Correction:
+    """Everything needed to correct one frame, and what ``rsfix correct --json`` prints.
+
+    Attributes
+    ----------
+    velocity : Velocity
+        In pixels per second of the corrected image's grid (after clamping).
+    row_time_s : float
+    anchor_row : float
+    affine : ndarray of shape (2, 3)
+        Corrected pixel (x, y, 1) -> input pixel.
+    model : str
+        ``"exact"`` or ``"paper"``.
+    """
+
+    velocity: Velocity
+    row_time_s: float
+    anchor_row: float
+    affine: np.ndarray
+    model: str = "exact"
+
+    def to_json(self) -> dict:
+        return {
+            "velocity": [self.velocity.vx_px_s, self.velocity.vy_px_s],
+            "clamped": bool(self.velocity.clamped),
+            "tau_s": self.row_time_s,
+            "anchor_row": self.anchor_row,
+            "affine": [[float(v) for v in row] for row in self.affine],
+            "model": self.model,
+        }
+
+
+def _velocity(velocity) -> Velocity:
+    if isinstance(velocity, Velocity):
+        return velocity
+    try:
+        vx, vy = (float(v) for v in velocity)
+    except (TypeError, ValueError):
+        raise RsfixError(f"velocity must be a pair (vx, vy) in px/s, got {velocity!r}") from None
+    if not (np.isfinite(vx) and np.isfinite(vy)):
+        raise RsfixError(f"velocity must be finite, got ({vx}, {vy})")
+    return Velocity(vx, vy)
+
+
+def plan_correction(velocity, timing: SensorTiming, *, anchor: str | float = "middle",
+                    model: str = "exact") -> Correction:
+    """Build the :class:`Correction` for a frame with ``timing``.
+
+    Parameters
+    ----------
+    velocity : Velocity or (vx, vy)
+        Content velocity in px/s of this frame's grid.
+    timing : SensorTiming
+        This frame's timing; with an effective area the velocity is clamped
+        to the limits that keep the corrected area inside the sensor.
+    anchor : {"middle", "top"} or float
+    model : {"exact", "paper"}
+        ``"paper"`` uses the paper's first-order matrix (top anchor only).
+    """
+    if model not in MODELS:
+        raise RsfixError(f"unknown model {model!r}: use 'exact' or 'paper'")
+    v = _velocity(velocity)
+    a = _anchor_row(timing, anchor)
+    if timing.area is not None:
+        v = clamp_velocity(v, timing, a)
+    m = RollingShutterModel(v.vx_px_s, v.vy_px_s, timing.row_time_s, a)
+    if model == "paper":
+        if a != 0.0:
+            raise RsfixError("the paper's matrix is anchored at the top row: use anchor 'top' with model 'paper'")
+        rows = timing.area.height if timing.area is not None else timing.rows
+        affine = m.paper_affine(rows)
+    else:
+        affine = m.affine()
+    return Correction(v, timing.row_time_s, a, affine, model)
+
+
+def apply_correction(image: np.ndarray, correction: Correction, *, interp: str = "linear",
+                     border: str = "replicate") -> np.ndarray:
+    """Warp ``image`` with a planned correction (PTransform)."""
+    return warp_affine(image, correction.affine, interp=interp, border=border)
+
+
+def _check_size(image: np.ndarray, timing: SensorTiming) -> None:
+    h, w = image.shape[:2]
+    if (h, w) != (timing.rows, timing.cols):
+        raise InputError(
+            f"image is {w}x{h} but the timing is for a {timing.cols}x{timing.rows} frame: "
+            "build the timing for this image's size"
+        )
+
+
+def correct_image(image: np.ndarray, *, velocity, timing: SensorTiming, anchor: str | float = "middle",
+                  interp: str = "linear", border: str = "replicate", model: str = "exact") -> np.ndarray:
+    """Remove rolling-shutter distortion from one image with a known velocity.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, C)
+    velocity : Velocity or (vx, vy)
+        Content velocity across the sensor in px/s of this image's grid.
+    timing : SensorTiming
+        Timing with ``rows == H`` and ``cols == W``.
+    anchor : {"middle", "top"} or float
+        Which row's read-out instant the result shows.
+    interp : {"nearest", "linear", "cubic"}
+    border : {"constant", "replicate", "reflect"}
+    model : {"exact", "paper"}
+
+    Returns
+    -------
+    ndarray
+        The corrected image, same shape and dtype.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rsfix import SensorTiming
+    >>> img = np.zeros((48, 64), np.uint8)
+    >>> t = SensorTiming.from_readout_ms(48, 64, 30.0, fps=30)
+    >>> correct_image(img, velocity=(100.0, 0.0), timing=t).shape
+    (48, 64)
+    """
+    image = np.asarray(image)
+    _check_size(image, timing)
+    return apply_correction(image, plan_correction(velocity, timing, anchor=anchor, model=model),
+                            interp=interp, border=border)
+
+
+def velocity_from_preview(prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,
+                          capture_size: tuple[int, int] | None = None, *, exact: bool = True,
+                          **motion_options) -> tuple[Velocity, MotionEstimate]:
+    """Velocity in the capture grid from two preview frames (the paper's preview/capture mode).
+
+    Parameters
+    ----------
+    prev, curr : ndarray
+        Two consecutive preview frames.
+    preview_timing : SensorTiming
+        Timing of the preview frames (``fps`` required).
+    capture_size : (width, height), optional
+        Size of the image to be corrected; the velocity is scaled by the width
+        and height ratios.  Default: the preview size.
+    exact : bool
+        Exact scaler (default) or the paper's ``v = D F``.
+    **motion_options
+        Passed to :func:`rsfix.motion.estimate_motion`.
+
+    Raises
+    ------
+    NoReliableMotion
+        When no window gave a reliable vector.
+    """
+    _check_size(np.asarray(prev), preview_timing)
+    est = estimate_motion(prev, curr, **motion_options)
+    if est.global_px is None:
+        raise NoReliableMotion(f"no reliable motion between the preview frames: {est.reason}")
+    v = displacement_to_velocity(est.global_px, preview_timing, exact=exact)
+    if capture_size is not None:
+        sx = capture_size[0] / preview_timing.cols
+        sy = capture_size[1] / preview_timing.rows
+        v = Velocity(v.vx_px_s * sx, v.vy_px_s * sy)
+    return v, est

@@ -1,0 +1,149 @@
+"""Motion detection pipeline: luma -> template windows -> Lucas-Kanade -> PMVselect.
+
+Convention (``docs/conventions.md``): content at (x, y) in ``prev`` is at
+(x + dx, y + dy) in ``curr``; x to the right, y down, in pixels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import InputError
+from .exhaustive import exhaustive_search
+from .lk import LKOptions, WindowTracks, track_windows
+from .luma import to_luma
+from .pmvselect import pmv_select
+from .windows import layout_windows
+
+__all__ = ["MotionEstimate", "estimate_motion", "luma_255"]
+
+METHODS = ("lk", "exhaustive")
+
+
+@dataclass(frozen=True)
+class MotionEstimate:
+    """Result of :func:`estimate_motion`.
+
+    Attributes
+    ----------
+    global_px : ndarray of shape (2,) or None
+        Global displacement ``(dx, dy)`` in pixels per frame; ``None`` when no
+        window gave a reliable vector (see ``reason``).
+    local_px : ndarray of shape (K, 2)
+        One vector per window.
+    valid : ndarray of shape (K,), bool
+    windows : ndarray of shape (K, 4), int
+        ``(x, y, w, h)`` of each template window in ``prev``.
+    method : str
+    reason : str
+        Why ``global_px`` is ``None`` (empty otherwise).
+    tracks : WindowTracks or None
+        Diagnostics of the LK tracker.
+    """
+
+    global_px: np.ndarray | None
+    local_px: np.ndarray
+    valid: np.ndarray
+    windows: np.ndarray
+    method: str
+    reason: str = ""
+    kept: np.ndarray | None = None
+    tracks: WindowTracks | None = field(default=None, repr=False)
+
+    @property
+    def reliable(self) -> bool:
+        return self.global_px is not None
+
+    def to_json(self) -> dict:
+        """The ``rsfix motion --json`` document."""
+        return {
+            "global": None if self.global_px is None else [float(v) for v in self.global_px],
+            "local": [[float(a), float(b)] for a, b in self.local_px],
+            "valid": [bool(v) for v in self.valid],
+            "windows": [[int(v) for v in w] for w in self.windows],
+            "method": self.method,
+        }
+
+
+def luma_255(image: np.ndarray) -> np.ndarray:
+    """Luma on a 0..255 scale: uint8 as is, other integers by their full range, floats as 0..1."""
+    image = np.asarray(image)
+    y = to_luma(image)
+    if np.issubdtype(image.dtype, np.integer):
+        full = float(np.iinfo(image.dtype).max)
+    else:
+        full = 1.0
+    if full != 255.0:
+        y = y * np.float32(255.0 / full)
+    return y
+
+
+def estimate_motion(prev: np.ndarray, curr: np.ndarray, *, method: str = "lk",
+                    grid: tuple[int, int] = (4, 4), template: tuple[int, int] | None = None,
+                    search: tuple[int, int] | None = None, initial: tuple[float, float] | None = None,
+                    lk_options: LKOptions = LKOptions()) -> MotionEstimate:
+    """Global and local motion between two consecutive frames.
+
+    Parameters
+    ----------
+    prev, curr : ndarray of shape (H, W) or (H, W, C)
+        Two frames of the same size: gray, RGB or RGBA; uint8, uint16 or
+        float in [0, 1].
+    method : {"lk", "exhaustive"}
+        ``"lk"``: the paper's detector (template windows, Lucas-Kanade,
+        PMVselect), sub-pixel.  ``"exhaustive"``: full integer SSD search of a
+        centred template (the accuracy baseline).
+    grid : (int, int)
+        Window grid, columns x rows (default 4 x 4).
+    template, search : (w, h), optional
+        Template (m x n) and search window (U x V) sizes for ``"lk"``, or the
+        template size for ``"exhaustive"``.  Default: the paper's sizes scaled
+        with the image (:func:`rsfix.windows.default_sizes`).
+    initial : (dx, dy), optional
+        Expected displacement (``"lk"`` only): the search is centred there.
+    lk_options : LKOptions
+
+    Returns
+    -------
+    MotionEstimate
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(1)
+    >>> import cv2
+    >>> a = cv2.GaussianBlur(rng.random((240, 320)).astype(np.float32), (0, 0), 2)
+    >>> b = np.roll(a, (2, 3), axis=(0, 1))  # content moves 3 px right, 2 px down
+    >>> estimate_motion(a, b).global_px.round(2).tolist()
+    [3.0, 2.0]
+    """
+    prev = np.asarray(prev)
+    curr = np.asarray(curr)
+    if prev.shape != curr.shape:
+        raise InputError(
+            f"frames have different shapes {prev.shape} and {curr.shape}: both must be the same size and type"
+        )
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}: use one of {', '.join(METHODS)}")
+    p = luma_255(prev)
+    c = luma_255(curr)
+    height, width = p.shape
+    if method == "exhaustive":
+        d, rect = exhaustive_search(p, c, template=template)
+        tmpl = p[rect[1]:rect[1] + rect[3], rect[0]:rect[0] + rect[2]]
+        ok = bool(tmpl.std() > 1e-3)
+        return MotionEstimate(d if ok else None, d.reshape(1, 2), np.array([ok]),
+                              np.array([rect]), method, "" if ok else "the template is flat (no texture)",
+                              kept=np.array([ok]))
+    layout = layout_windows(width, height, grid=grid, template=template, search=search)
+    tracks = track_windows(p, c, layout, initial=initial, options=lk_options)
+    g, kept = pmv_select(tracks.displacements, tracks.valid)
+    reason = ""
+    if g is None:
+        if np.all(tracks.texture < lk_options.min_texture):
+            reason = "every template window is flat (no texture to track)"
+        else:
+            reason = "no template window was tracked consistently"
+    return MotionEstimate(g, tracks.displacements, tracks.valid, layout.templates, method, reason, kept, tracks)

@@ -1,0 +1,71 @@
+"""PTransform: inverse mapping of every output pixel through an affine model.
+
+Each output pixel (x, y) is sampled from the input at ``A @ (x, y, 1)``
+(``A`` from :mod:`rsfix.model`), with nearest (the paper), linear or cubic
+interpolation.  Output keeps the input's dtype, channels and alpha.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["INTERPOLATIONS", "BORDERS", "warp_affine"]
+
+INTERPOLATIONS = {"nearest": cv2.INTER_NEAREST, "linear": cv2.INTER_LINEAR, "cubic": cv2.INTER_CUBIC}
+BORDERS = {"constant": cv2.BORDER_CONSTANT, "replicate": cv2.BORDER_REPLICATE, "reflect": cv2.BORDER_REFLECT_101}
+_CV_DTYPES = (np.uint8, np.uint16, np.int16, np.float32, np.float64)
+
+
+def _choice(table: dict, name: str, what: str) -> int:
+    try:
+        return table[name]
+    except KeyError:
+        raise InputError(f"unknown {what} {name!r}: use one of {', '.join(table)}") from None
+
+
+def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear", border: str = "replicate",
+                border_value: float = 0.0, size: tuple[int, int] | None = None) -> np.ndarray:
+    """Sample ``image`` at ``affine @ (x, y, 1)`` for every output pixel.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, C)
+    affine : ndarray of shape (2, 3)
+        Output pixel -> input pixel.
+    interp : {"nearest", "linear", "cubic"}
+    border : {"constant", "replicate", "reflect"}
+        What to sample outside the input.  With ``"constant"`` the value is
+        ``border_value`` (and alpha, if any, becomes transparent).
+    size : (width, height), optional
+        Output size; default the input's.
+
+    Returns
+    -------
+    ndarray
+        Same dtype and channels as ``image``.
+    """
+    image = np.asarray(image)
+    flags = _choice(INTERPOLATIONS, interp, "interpolation") | cv2.WARP_INVERSE_MAP
+    mode = _choice(BORDERS, border, "border")
+    affine = np.asarray(affine, dtype=np.float64)
+    if affine.shape != (2, 3) or not np.isfinite(affine).all():
+        raise InputError(f"affine must be a finite 2x3 matrix, got shape {affine.shape}")
+    if image.ndim not in (2, 3):
+        raise InputError(f"image of shape {image.shape} is not an (H, W) or (H, W, C) array")
+    h, w = image.shape[:2]
+    size = (w, h) if size is None else size
+    work = image if image.dtype in _CV_DTYPES else image.astype(np.float64)
+    chans = 1 if work.ndim == 2 else work.shape[2]
+    value = (border_value,) * min(chans, 4)
+    if chans <= 4:
+        out = cv2.warpAffine(work, affine, size, flags=flags, borderMode=mode, borderValue=value)
+        if work.ndim == 3 and out.ndim == 2:
+            out = out[:, :, None]
+    else:
+        out = np.stack([cv2.warpAffine(np.ascontiguousarray(work[:, :, c]), affine, size, flags=flags,
+                                       borderMode=mode, borderValue=(border_value,))
+                        for c in range(chans)], axis=2)
+    return out.astype(image.dtype, copy=False)
