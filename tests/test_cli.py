@@ -1,0 +1,132 @@
+"""The CLI as a user meets it: results, and one-line errors with non-zero exits and no output."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rsfix import SensorTiming, simulate_rolling_shutter
+from rsfix._cli.main import main
+from rsfix.scaler import velocity_to_displacement
+from rsfix.imageio import read_image, write_image
+
+
+@pytest.fixture()
+def pair(tmp_path, texture):
+    t = SensorTiming.from_readout_fraction(240, 320, 1.0, 30.0)
+    f0, f1 = simulate_rolling_shutter(texture, (150.0, -60.0), t, frames=2)
+    a, b = tmp_path / "a.png", tmp_path / "b.png"
+    write_image(a, f0)
+    write_image(b, f1)
+    return a, b
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_motion_json(capsys, pair):
+    code, out, err = run(capsys, "motion", *pair, "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert set(doc) == {"global", "local", "valid", "windows", "method"}
+    truth = velocity_to_displacement((150.0, -60.0), SensorTiming.from_readout_fraction(240, 320, 1.0, 30.0))
+    assert np.hypot(*(np.array(doc["global"]) - truth)) < 0.1
+    assert len(doc["local"]) == 16
+
+
+def test_correct_velocity_negative_and_json(capsys, pair, tmp_path):
+    out = tmp_path / "fixed.png"
+    code, stdout, err = run(capsys, "correct", pair[1], "-o", out, "--velocity", "-12.5,3", "--readout-ms", "30",
+                            "--json")
+    assert code == 0, err
+    doc = json.loads(stdout)
+    assert doc["velocity"] == [-12.5, 3.0] and doc["clamped"] is False
+    assert doc["tau_s"] == pytest.approx(0.030 / 240) and doc["anchor_row"] == 119.5
+    assert np.array(doc["affine"]).shape == (2, 3)
+    assert read_image(out).shape == (240, 320, 3)
+
+
+def test_correct_preview(capsys, pair, tmp_path):
+    out = tmp_path / "fixed.png"
+    code, stdout, err = run(capsys, "correct", pair[1], "-o", out, "--preview", *pair, "--fps", "30",
+                            "--readout-fraction", "1.0", "--json")
+    assert code == 0, err
+    v = json.loads(stdout)["velocity"]
+    assert np.allclose(v, [150.0, -60.0], atol=3.0)
+
+
+def _assert_clean_failure(code, out, err, path=None):
+    assert code != 0
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in err and "error" in lines[0]
+    if path is not None:
+        assert not path.exists()
+        assert not list(path.parent.glob(f".{path.stem}.*"))
+
+
+def test_bad_inputs(capsys, pair, tmp_path):
+    out = tmp_path / "out.png"
+    junk = tmp_path / "junk.png"
+    junk.write_text("not an image")
+    small = tmp_path / "small.png"
+    write_image(small, np.zeros((40, 60, 3), np.uint8))
+    other = tmp_path / "other.png"
+    write_image(other, np.zeros((200, 300, 3), np.uint8))
+    flat = tmp_path / "flat.png"
+    write_image(flat, np.full((240, 320, 3), 77, np.uint8))
+    timing = ["--readout-ms", "30"]
+    cases = [
+        ["correct", tmp_path / "missing.png", "-o", out, "--velocity", "1,1", *timing],
+        ["correct", junk, "-o", out, "--velocity", "1,1", *timing],
+        ["correct", pair[1], "-o", out, "--preview", pair[0], other, "--fps", "30", *timing],
+        ["correct", small, "-o", out, "--preview", small, small, "--fps", "30", "--search", "80x80", *timing],
+        ["correct", flat, "-o", out, "--preview", flat, flat, "--fps", "30", *timing],
+        ["correct", pair[1], "-o", out, "--velocity", "1,1", "--readout-ms", "nan"],
+        ["correct", pair[1], "-o", out, "--velocity", "1,1", "--readout-ms", "-3"],
+        ["correct", pair[1], "-o", out, "--velocity", "1,1", "--blank-ms", "40", "--fps", "30"],
+        ["correct", pair[1], "-o", out, "--velocity", "1,1", "--readout-fraction", "0.5"],
+        ["correct", pair[1], "-o", pair[1], "--velocity", "1,1", *timing],
+        ["motion", pair[0], other],
+        ["motion", flat, flat],
+        ["motion", junk, pair[0]],
+    ]
+    before = pair[1].read_bytes()
+    for argv in cases:
+        code, o, e = run(capsys, *argv)
+        _assert_clean_failure(code, o, e, out)
+    assert pair[1].read_bytes() == before
+
+
+def test_existing_output_needs_force(capsys, pair, tmp_path):
+    out = tmp_path / "o.png"
+    out.write_bytes(b"keep me")
+    args = ["correct", pair[1], "-o", out, "--velocity", "1,1", "--readout-ms", "30"]
+    code, o, e = run(capsys, *args)
+    _assert_clean_failure(code, o, e)
+    assert out.read_bytes() == b"keep me"
+    code, o, e = run(capsys, *args, "--force")
+    assert code == 0 and read_image(out).shape == (240, 320, 3)
+
+
+def test_simulate_and_demo(capsys, tmp_path, pair):
+    code, o, e = run(capsys, "simulate", pair[0], "-o", tmp_path / "sim" / "rs_%02d.png", "--velocity", "-100,20",
+                     "--fps", "30", "--readout-ms", "25", "--frames", "3", "--size", "200x150",
+                     "--truth", tmp_path / "sim" / "gs_%02d.png")
+    assert code == 0, e
+    assert read_image(tmp_path / "sim" / "rs_02.png").shape == (150, 200, 3)
+    assert (tmp_path / "sim" / "gs_00.png").exists()
+    code, o, e = run(capsys, "demo", "-o", tmp_path / "demo")
+    assert code == 0, e
+    assert "PSNR" in o and (tmp_path / "demo" / "compare.png").exists()
+    gain = float(o.split("(")[-1].split(" dB")[0])
+    assert gain > 10
+
+
+def test_python_m_and_help():
+    r = subprocess.run([sys.executable, "-m", "rsfix", "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and "correct" in r.stdout and "demo" in r.stdout

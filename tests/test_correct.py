@@ -1,0 +1,96 @@
+"""Correction against exact simulation: PSNR of the corrected frame vs the global-shutter truth."""
+
+import cv2
+import numpy as np
+import pytest
+
+from rsfix import (RollingShutterModel, SensorTiming, correct_image, plan_correction, render_global_shutter,
+                   simulate_rolling_shutter, velocity_from_preview)
+from rsfix.metrics import psnr
+
+F = 30.0
+T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
+V = np.array([300.0, 180.0])  # about 10 px right and 6 px down per frame
+
+
+def _interior(h, w, m=24):
+    mask = np.zeros((h, w), bool)
+    mask[m:-m, m:-m] = True
+    return mask
+
+
+def reference_remap(rs: np.ndarray, v, tau: float, a: float) -> np.ndarray:
+    """Independent one-step reference: solve y' = y + v_y tau (y' - a) per pixel by iteration, remap once."""
+    h, w = rs.shape[:2]
+    x, y = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    yp = y.copy()
+    for _ in range(50):
+        yp = y + v[1] * tau * (yp - a)
+    xp = x + v[0] * tau * (yp - a)
+    return cv2.remap(rs, xp.astype(np.float32), yp.astype(np.float32), cv2.INTER_CUBIC,
+                     borderMode=cv2.BORDER_REPLICATE)
+
+
+@pytest.mark.parametrize("anchor", ["middle", "top"])
+def test_true_velocity_within_1db_of_reference(texture, anchor):
+    rs0, rs1 = simulate_rolling_shutter(texture, V, T, frames=2)
+    plan = plan_correction(V, T, anchor=anchor)
+    fixed = correct_image(rs1, velocity=V, timing=T, anchor=anchor, interp="cubic")
+    truth = render_global_shutter(texture, V, 1 / F + plan.anchor_row * T.row_time_s, (320, 240))
+    ref = reference_remap(rs1, V, T.row_time_s, plan.anchor_row)
+    mask = _interior(240, 320)
+    p_fixed, p_ref, p_raw = (psnr(x, truth, mask=mask) for x in (fixed, ref, rs1))
+    assert abs(p_fixed - p_ref) <= 1.0
+    assert p_fixed >= 35.0 and p_fixed - p_raw >= 15.0
+
+
+def test_affine_matches_point_motion():
+    """The affine model is the exact solution of y' = y + v_y tau (y' - a), x' = x + v_x tau (y' - a)."""
+    m = RollingShutterModel(-450.0, 260.0, T.row_time_s, 77.0)
+    pts = np.array([[0.0, 0.0], [100.0, 200.0], [319.0, 239.0]])
+    out = m.distort_points(pts)
+    tau = T.row_time_s
+    assert np.allclose(out[:, 1], pts[:, 1] + 260.0 * tau * (out[:, 1] - 77.0))
+    assert np.allclose(out[:, 0], pts[:, 0] - 450.0 * tau * (out[:, 1] - 77.0))
+
+
+def test_paper_matrix_first_order():
+    m = RollingShutterModel(30.0, 20.0, T.row_time_s, 0.0)  # small motion: v tau << 1
+    assert np.allclose(m.paper_affine(240), m.affine(), atol=2e-4)
+    big = RollingShutterModel(600.0, 600.0, T.row_time_s, 0.0)
+    assert not np.allclose(big.paper_affine(240), big.affine(), atol=1e-3)
+    with pytest.raises(ValueError, match="top"):
+        plan_correction((1, 1), T, anchor="middle", model="paper")
+
+
+def test_dtype_channels_alpha_kept(texture):
+    rgba = np.dstack([texture[:240, :320], np.full((240, 320), 255, np.uint8)])
+    for img in (rgba, rgba[:, :, 0], rgba.astype(np.uint16) * 257, rgba.astype(np.float32) / 255):
+        out = correct_image(img, velocity=V, timing=T, border="constant")
+        assert out.shape == img.shape and out.dtype == img.dtype
+    out = correct_image(rgba, velocity=(0.0, 0.0), timing=T, interp="nearest")
+    assert np.array_equal(out, rgba)
+
+
+def test_size_mismatch_refused(texture):
+    with pytest.raises(ValueError, match="timing is for"):
+        correct_image(texture, velocity=V, timing=T)
+
+
+def test_capture_mode_2x(texture):
+    """Velocity measured on 320x240 previews, applied to a 640x480 capture with its own timing."""
+    big = cv2.resize(texture, (1040, 800), interpolation=cv2.INTER_CUBIC)
+    small = texture
+    readout_ms = 25.0
+    tp = SensorTiming.from_readout_ms(240, 320, readout_ms, fps=F)
+    tc = SensorTiming.from_readout_ms(480, 640, readout_ms, fps=F)
+    vp = np.array([-240.0, 150.0])
+    p0, p1 = simulate_rolling_shutter(small, vp, tp, frames=2)
+    vc_true = vp * 2
+    capture = simulate_rolling_shutter(big, vc_true, tc, frames=2)[1]
+    v, est = velocity_from_preview(p0, p1, tp, (640, 480))
+    assert np.allclose(v.as_array(), vc_true, rtol=0.02, atol=2.0)
+    fixed = correct_image(capture, velocity=v, timing=tc, interp="cubic")
+    truth = render_global_shutter(big, vc_true, 1 / F + 239.5 * tc.row_time_s, (640, 480))
+    mask = _interior(480, 640, 40)
+    assert psnr(fixed, truth, mask=mask) - psnr(capture, truth, mask=mask) > 10.0

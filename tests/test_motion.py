@@ -1,0 +1,118 @@
+"""Motion detection against exact rolling-shutter simulation (tolerances stated per test)."""
+
+import numpy as np
+import pytest
+
+from rsfix import InputError, SensorTiming, estimate_motion, simulate_rolling_shutter
+from rsfix.exhaustive import exhaustive_search, ssd_table
+from rsfix.lk import pyramid_levels
+from rsfix.motion import luma_255
+from rsfix.pmvselect import pmv_select
+from rsfix.scaler import displacement_to_velocity, velocity_to_displacement
+
+T320 = SensorTiming.from_readout_fraction(240, 320, 1.0, 30.0)
+
+
+def _pair(scene, d):
+    v = displacement_to_velocity(d, T320).as_array()
+    frames = simulate_rolling_shutter(scene, v, T320, frames=2)
+    return frames, velocity_to_displacement(v, T320)
+
+
+@pytest.mark.parametrize("scene_name", ["texture", "photo"])
+def test_lk_global_error_median_below_0p1px_up_to_15px(scene_name, request):
+    """Issue #2 target: median error <= 0.1 px for displacements up to 15 px/frame at 320x240."""
+    scene = request.getfixturevalue(scene_name)
+    rng = np.random.default_rng(7)
+    errors = []
+    for k in range(16):
+        ang, mag = rng.uniform(0, 2 * np.pi), 15.0 * (k + 1) / 16
+        (f0, f1), truth = _pair(scene, (mag * np.cos(ang), mag * np.sin(ang)))
+        est = estimate_motion(f0, f1)
+        assert est.global_px is not None
+        errors.append(np.hypot(*(est.global_px - truth)))
+    assert np.median(errors) <= 0.1
+    assert max(errors) <= 0.3
+
+
+def test_lk_local_vectors_and_json(texture):
+    (f0, f1), truth = _pair(texture, (4.3, -2.1))
+    est = estimate_motion(f0, f1)
+    assert est.local_px.shape == (16, 2) and est.valid.sum() >= 12
+    assert np.all(np.abs(est.local_px[est.valid] - truth) < 0.3)
+    doc = est.to_json()
+    assert doc["method"] == "lk" and len(doc["local"]) == len(doc["valid"]) == len(doc["windows"]) == 16
+
+
+def test_exhaustive_integer_baseline(texture):
+    (f0, f1), truth = _pair(texture, (7.0, -3.0))
+    est = estimate_motion(f0, f1, method="exhaustive")
+    assert est.global_px.tolist() == [7.0, -3.0]
+    assert est.windows.tolist() == [[100, 75, 120, 90]]  # centred 120 x 90 at 320 x 240
+
+
+def test_exhaustive_engines_agree(texture):
+    (f0, f1), _ = _pair(texture, (-5.4, 2.2))
+    p, c = luma_255(f0)[::2, ::2], luma_255(f1)[::2, ::2]  # small, the direct engine is slow
+    d1, _ = exhaustive_search(p, c, engine="opencv")
+    d2, _ = exhaustive_search(p, c, engine="direct")
+    assert d1.tolist() == d2.tolist()
+    t = ssd_table(np.arange(16.0).reshape(4, 4), np.array([[5.0, 6.0], [9.0, 10.0]]))
+    assert t[1, 1] == 0 and t[0, 0] == 4 * 25
+
+
+def test_flat_frames_no_reliable_motion():
+    flat = np.full((240, 320, 3), 128, np.uint8)
+    est = estimate_motion(flat, flat)
+    assert est.global_px is None and not est.valid.any()
+    assert "flat" in est.reason
+    assert estimate_motion(flat, flat, method="exhaustive").global_px is None
+
+
+def test_half_flat_uses_textured_windows(texture):
+    (f0, f1), truth = _pair(texture, (3.0, 1.0))
+    f0, f1 = f0.copy(), f1.copy()
+    f0[:120] = 90
+    f1[:120] = 90
+    est = estimate_motion(f0, f1)
+    assert 0 < est.valid.sum() < 16
+    assert np.hypot(*(est.global_px - truth)) < 0.15
+
+
+def test_frames_of_different_sizes():
+    with pytest.raises(InputError, match="different shapes"):
+        estimate_motion(np.zeros((240, 320)), np.zeros((240, 322)))
+
+
+def test_image_smaller_than_layout():
+    with pytest.raises(InputError, match="smaller than one"):
+        estimate_motion(np.zeros((40, 60)), np.zeros((40, 60)), template=(10, 10), search=(80, 80))
+
+
+def test_uint16_and_float_inputs(texture):
+    (f0, f1), truth = _pair(texture, (2.5, 1.5))
+    for a, b in ((f0.astype(np.uint16) * 257, f1.astype(np.uint16) * 257), (f0 / 255.0, f1 / 255.0)):
+        assert np.hypot(*(estimate_motion(a, b).global_px - truth)) < 0.1
+
+
+def test_pyramid_depth_reaches_search_window():
+    assert pyramid_levels((10, 10), 35) == 2   # 5 * (2**3 - 1) = 35
+    assert pyramid_levels((10, 10), 36) == 3
+    assert pyramid_levels((10, 10), 4) == 0
+
+
+def test_pmvselect_paper_rule():
+    v = np.array([[1.0, 0.0]] * 10 + [[1.0, 3.0], [1.0, -3.0], [0.1, 0.0], [9.0, 0.0], [1.2, 0.1], [0.8, -0.1]])
+    g, kept = pmv_select(v)
+    assert kept.sum() == 12 and not kept[10] and not kept[11] and not kept[12] and not kept[13]
+    assert g.tolist() == [1.0, 0.0]
+
+
+def test_pmvselect_wraparound_and_few():
+    left = np.array([[-5.0, 0.01], [-5.0, -0.01], [-5.1, 0.0], [-4.9, 0.0], [-5.0, 0.02], [-5.0, -0.02]])
+    g, kept = pmv_select(left)
+    assert np.allclose(g, [-5.0, 0.0], atol=0.02) and kept.sum() == 2
+    g, kept = pmv_select(np.array([[1.0, 2.0], [3.0, 4.0]]))
+    assert g.tolist() == [2.0, 3.0]
+    g, kept = pmv_select(np.zeros((4, 2)), np.zeros(4, bool))
+    assert g is None and not kept.any()
