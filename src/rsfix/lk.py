@@ -10,13 +10,15 @@ chosen so that a displacement up to the search window's reach converges
 
 * texture: the smallest eigenvalue of the template's mean structure tensor
   (flat windows cannot be tracked),
-* residual: RMS difference between the template and the tracked patch,
-  relative to the template's contrast,
+* residual: mean absolute difference between the template and the tracked
+  patch, relative to the template's contrast,
 * forward-backward consistency: tracking back from the result must return
   to the start,
 * reach: the tracked template must stay inside its search window.
 
-Luma values are on a 0..255 scale here (see :func:`rsfix.motion.estimate_motion`).
+Luma is uint8 here (see :func:`rsfix.motion.estimate_motion`): OpenCV's
+tracker takes 8-bit images, and its bilinear sampling with 14-bit weights
+keeps sub-pixel precision.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ class LKOptions:
         Minimum smallest eigenvalue of the mean structure tensor, in
         (grey levels per pixel)^2 on the 0..255 scale.
     max_residual : float
-        Maximum RMS residual divided by the template's standard deviation.
+        Maximum mean absolute residual divided by the template's mean absolute deviation.
     max_fb_error_px : float
         Maximum forward-backward error in pixels.
     """
@@ -92,14 +94,22 @@ def pyramid_levels(template: tuple[int, int], reach_px: float) -> int:
     return max(0, int(math.ceil(math.log2(reach_px / half + 1.0))) - 1)
 
 
-def _to_u8(img: np.ndarray) -> np.ndarray:
-    return np.clip(img + 0.5, 0, 255).astype(np.uint8)
+def template_stack(image: np.ndarray, rects: np.ndarray) -> np.ndarray:
+    """The (K, n, m) stack of equal-size rectangles ``(x, y, m, n)`` of ``image``, as float32."""
+    m, n = int(rects[0, 2]), int(rects[0, 3])
+    ys = rects[:, 1, None, None] + np.arange(n)[None, :, None]
+    xs = rects[:, 0, None, None] + np.arange(m)[None, None, :]
+    return image[ys, xs].astype(np.float32)
 
 
-def _structure_min_eig(patch: np.ndarray) -> float:
-    gy, gx = np.gradient(patch.astype(np.float64))
-    a, b, c = (gx * gx).mean(), (gx * gy).mean(), (gy * gy).mean()
-    return float((a + c) / 2 - math.sqrt(((a - c) / 2) ** 2 + b * b))
+def structure_min_eig(stack: np.ndarray) -> np.ndarray:
+    """Smallest eigenvalue of each template's mean structure tensor (central differences)."""
+    gx = (stack[:, 1:-1, 2:] - stack[:, 1:-1, :-2]) * 0.5
+    gy = (stack[:, 2:, 1:-1] - stack[:, :-2, 1:-1]) * 0.5
+    a = (gx * gx).mean(axis=(1, 2))
+    b = (gx * gy).mean(axis=(1, 2))
+    c = (gy * gy).mean(axis=(1, 2))
+    return (a + c) / 2 - np.sqrt(((a - c) / 2) ** 2 + b * b)
 
 
 def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
@@ -109,8 +119,9 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
 
     Parameters
     ----------
-    prev, curr : ndarray of shape (H, W), float32
-        Luma of the two frames on a 0..255 scale.
+    prev, curr : ndarray of shape (H, W), uint8
+        Luma of the two frames (or of the same crop of both; ``layout`` is in
+        the arrays' coordinates).
     layout : WindowLayout
         Template and search windows (:func:`rsfix.windows.layout_windows`).
     initial : (dx, dy), optional
@@ -124,39 +135,30 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     """
     k = layout.count
     t = layout.templates
-    s = layout.searches
     m, n = int(t[0, 2]), int(t[0, 3])
     init = np.zeros(2) if initial is None else np.asarray(initial, dtype=np.float64)
-    # Work on the bounding box of all search windows (plus the shift of the
-    # initial guess): the pyramid then costs only what the windows can see.
-    x0 = max(0, int(min(s[:, 0].min(), s[:, 0].min() + math.floor(init[0]))))
-    y0 = max(0, int(min(s[:, 1].min(), s[:, 1].min() + math.floor(init[1]))))
-    x1 = min(prev.shape[1], int(max((s[:, 0] + s[:, 2]).max(), (s[:, 0] + s[:, 2]).max() + math.ceil(init[0]))))
-    y1 = min(prev.shape[0], int(max((s[:, 1] + s[:, 3]).max(), (s[:, 1] + s[:, 3]).max() + math.ceil(init[1]))))
-    p8 = _to_u8(prev[y0:y1, x0:x1])
-    c8 = _to_u8(curr[y0:y1, x0:x1])
-    start = (layout.centres - (x0, y0)).astype(np.float32).reshape(-1, 1, 2)
+    start = layout.centres.astype(np.float32).reshape(-1, 1, 2)
     reach = layout.reach().astype(np.float64)
     levels = pyramid_levels((m, n), float(reach.max()))
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, options.max_iterations, options.epsilon_px)
     win = (m | 1, n | 1)  # odd, so the window is centred on the template centre
-    guess = (start + init.astype(np.float32).reshape(1, 1, 2)).copy()
+    # (OpenCV's Python binding cannot take prebuilt pyramids, opencv#4777, so
+    # each call builds its own.)
+    pp, cp = prev, curr
+    guess = start + init.astype(np.float32).reshape(1, 1, 2)
     flags = cv2.OPTFLOW_USE_INITIAL_FLOW
-    fwd, st1, _ = cv2.calcOpticalFlowPyrLK(p8, c8, start, guess.copy(), winSize=win, maxLevel=levels,
-                                           criteria=crit, flags=flags)
-    back, st2, _ = cv2.calcOpticalFlowPyrLK(c8, p8, fwd, start.copy(), winSize=win, maxLevel=levels,
+    fwd, st1, err = cv2.calcOpticalFlowPyrLK(pp, cp, start, guess.copy(), winSize=win, maxLevel=levels,
+                                             criteria=crit, flags=flags)
+    back, st2, _ = cv2.calcOpticalFlowPyrLK(cp, pp, fwd, start.copy(), winSize=win, maxLevel=levels,
                                             criteria=crit, flags=flags)
     disp = (fwd - start).reshape(k, 2).astype(np.float64)
-    fb = np.linalg.norm((back - start).reshape(k, 2), axis=1)
-    texture = np.empty(k)
-    residual = np.empty(k)
-    for i in range(k):
-        tx, ty = t[i, 0], t[i, 1]
-        tmpl = prev[ty:ty + n, tx:tx + m]
-        texture[i] = _structure_min_eig(tmpl)
-        cx, cy = layout.centres[i] + disp[i]
-        patch = cv2.getRectSubPix(curr, (m, n), (float(cx), float(cy)))
-        residual[i] = float(np.sqrt(np.mean((patch - tmpl) ** 2)) / (tmpl.std() + 1e-6))
+    fb = np.linalg.norm((back - start).reshape(k, 2), axis=1).astype(np.float64)
+    stack = template_stack(prev, t)
+    texture = structure_min_eig(stack).astype(np.float64)
+    # OpenCV's err is the mean absolute difference between the template and the
+    # tracked patch; relate it to the template's own mean absolute deviation.
+    mad = np.abs(stack - stack.mean(axis=(1, 2), keepdims=True)).mean(axis=(1, 2))
+    residual = err.ravel().astype(np.float64) / (mad + 1e-6)
     rel = disp - init
     inside = ((rel[:, 0] >= -reach[:, 0]) & (rel[:, 0] <= reach[:, 1])
               & (rel[:, 1] >= -reach[:, 2]) & (rel[:, 1] <= reach[:, 3]))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from .errors import InputError
@@ -80,6 +81,17 @@ def luma_255(image: np.ndarray) -> np.ndarray:
     return y
 
 
+def luma_u8(image: np.ndarray) -> np.ndarray:
+    """Luma as uint8 on the 0..255 scale (OpenCV's fixed-point BT.601 for uint8 RGB)."""
+    image = np.asarray(image)
+    if image.dtype == np.uint8:
+        if image.ndim == 3 and image.shape[2] in (3, 4):
+            return cv2.cvtColor(image, cv2.COLOR_RGB2GRAY if image.shape[2] == 3 else cv2.COLOR_RGBA2GRAY)
+        if image.ndim == 2:
+            return image
+    return np.clip(luma_255(image) + 0.5, 0, 255).astype(np.uint8)
+
+
 def estimate_motion(prev: np.ndarray, curr: np.ndarray, *, method: str = "lk",
                     grid: tuple[int, int] = (4, 4), template: tuple[int, int] | None = None,
                     search: tuple[int, int] | None = None, initial: tuple[float, float] | None = None,
@@ -127,10 +139,12 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, *, method: str = "lk",
         )
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}: use one of {', '.join(METHODS)}")
-    p = luma_255(prev)
-    c = luma_255(curr)
-    height, width = p.shape
+    if prev.ndim not in (2, 3):
+        raise InputError(f"frames of shape {prev.shape} are not images")
+    height, width = prev.shape[:2]
     if method == "exhaustive":
+        p = luma_255(prev)
+        c = luma_255(curr)
         d, rect = exhaustive_search(p, c, template=template)
         tmpl = p[rect[1]:rect[1] + rect[3], rect[0]:rect[0] + rect[2]]
         ok = bool(tmpl.std() > 1e-3)
@@ -138,7 +152,17 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, *, method: str = "lk",
                               np.array([rect]), method, "" if ok else "the template is flat (no texture)",
                               kept=np.array([ok]))
     layout = layout_windows(width, height, grid=grid, template=template, search=search)
-    tracks = track_windows(p, c, layout, initial=initial, options=lk_options)
+    # Work on the bounding box of the search windows, widened by the initial
+    # guess: luma and pyramids then cost only what the windows can see.
+    x0, y0, x1, y1 = layout.bounds()
+    if initial is not None:
+        gx, gy = float(initial[0]), float(initial[1])
+        x0, x1 = min(x0, x0 + int(np.floor(gx))), max(x1, x1 + int(np.ceil(gx)))
+        y0, y1 = min(y0, y0 + int(np.floor(gy))), max(y1, y1 + int(np.ceil(gy)))
+        x0, y0, x1, y1 = max(0, x0), max(0, y0), min(width, x1), min(height, y1)
+    p = luma_u8(prev[y0:y1, x0:x1])
+    c = luma_u8(curr[y0:y1, x0:x1])
+    tracks = track_windows(p, c, layout.shifted(-x0, -y0), initial=initial, options=lk_options)
     g, kept = pmv_select(tracks.displacements, tracks.valid)
     reason = ""
     if g is None:

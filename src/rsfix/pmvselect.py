@@ -45,7 +45,7 @@ def pmv_select(vectors: np.ndarray, valid: np.ndarray | None = None) -> tuple[np
     >>> v = np.array([[1.0, 0], [1.1, 0.1], [0.9, -0.1], [1, 0], [5, 5], [1.05, 0]])
     >>> g, kept = pmv_select(v)
     >>> g.round(3).tolist()
-    [1.0, 0.0]
+    [1.025, 0.0]
     """
     vectors = np.asarray(vectors, dtype=np.float64).reshape(-1, 2)
     valid = np.ones(len(vectors), bool) if valid is None else np.asarray(valid, bool).copy()

@@ -9,6 +9,7 @@ the image width.  Rectangles are ``(x, y, w, h)`` in pixels, x right, y down
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -59,6 +60,17 @@ class WindowLayout:
     def count(self) -> int:
         return len(self.templates)
 
+    def shifted(self, dx: int, dy: int) -> "WindowLayout":
+        """The same layout in coordinates shifted by (dx, dy) (for working on a crop)."""
+        d = np.array([dx, dy, 0, 0])
+        return WindowLayout(self.templates + d, self.searches + d, self.centres + d[:2])
+
+    def bounds(self) -> tuple[int, int, int, int]:
+        """``(x0, y0, x1, y1)``: the bounding box of all search windows."""
+        s = self.searches
+        return (int(s[:, 0].min()), int(s[:, 1].min()), int((s[:, 0] + s[:, 2]).max()),
+                int((s[:, 1] + s[:, 3]).max()))
+
     def reach(self) -> np.ndarray:
         """Largest displacement (dx, dy) each template may move and stay in its search window."""
         t, s = self.templates, self.searches
@@ -103,6 +115,13 @@ def layout_windows(width: int, height: int, *, grid: tuple[int, int] = (4, 4),
         If the image is smaller than one search window or the template does
         not fit in the search window.
     """
+    return _layout(int(width), int(height), tuple(grid), None if template is None else tuple(template),
+                   None if search is None else tuple(search))
+
+
+@lru_cache(maxsize=64)
+def _layout(width: int, height: int, grid: tuple[int, int], template: tuple[int, int] | None,
+            search: tuple[int, int] | None) -> WindowLayout:
     gx, gy = grid
     if gx < 1 or gy < 1:
         raise InputError(f"grid {gx}x{gy} must have at least one column and one row")
@@ -136,5 +155,7 @@ def layout_windows(width: int, height: int, *, grid: tuple[int, int] = (4, 4),
             searches.append((x, y, u, v))
             templates.append((tx, ty, m, n))
             centres.append((tx + (m - 1) / 2.0, ty + (n - 1) / 2.0))
-    return WindowLayout(np.array(templates, dtype=int), np.array(searches, dtype=int),
-                        np.array(centres, dtype=np.float64))
+    arrays = [np.array(templates, dtype=int), np.array(searches, dtype=int), np.array(centres, dtype=np.float64)]
+    for a in arrays:
+        a.setflags(write=False)  # cached and shared between calls
+    return WindowLayout(*arrays)
