@@ -12,8 +12,6 @@ chosen so that a displacement up to the search window's reach converges
   (flat windows cannot be tracked),
 * residual: mean absolute difference between the template and the tracked
   patch, relative to the template's contrast,
-* forward-backward consistency: tracking back from the result must return
-  to the start,
 * reach: the tracked template must stay inside its search window.
 
 Luma is uint8 here (see :func:`rsfix.motion.estimate_motion`): OpenCV's
@@ -49,15 +47,12 @@ class LKOptions:
         (grey levels per pixel)^2 on the 0..255 scale.
     max_residual : float
         Maximum mean absolute residual divided by the template's mean absolute deviation.
-    max_fb_error_px : float
-        Maximum forward-backward error in pixels.
     """
 
     max_iterations: int = 40
     epsilon_px: float = 0.003
     min_texture: float = 1.0
     max_residual: float = 0.5
-    max_fb_error_px: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -70,7 +65,7 @@ class WindowTracks:
         ``(dx, dy)`` in pixels: template content at (x, y) in the previous
         frame is at (x + dx, y + dy) in the current one.
     valid : ndarray of shape (K,), bool
-    texture, residual, fb_error_px : ndarray of shape (K,)
+    texture, residual : ndarray of shape (K,)
         The quantities the validity flag was computed from.
     """
 
@@ -78,7 +73,6 @@ class WindowTracks:
     valid: np.ndarray
     texture: np.ndarray
     residual: np.ndarray
-    fb_error_px: np.ndarray
 
 
 def pyramid_levels(template: tuple[int, int], reach_px: float) -> int:
@@ -142,17 +136,11 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     levels = pyramid_levels((m, n), float(reach.max()))
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, options.max_iterations, options.epsilon_px)
     win = (m | 1, n | 1)  # odd, so the window is centred on the template centre
-    # (OpenCV's Python binding cannot take prebuilt pyramids, opencv#4777, so
-    # each call builds its own.)
-    pp, cp = prev, curr
     guess = start + init.astype(np.float32).reshape(1, 1, 2)
     flags = cv2.OPTFLOW_USE_INITIAL_FLOW
-    fwd, st1, err = cv2.calcOpticalFlowPyrLK(pp, cp, start, guess.copy(), winSize=win, maxLevel=levels,
-                                             criteria=crit, flags=flags)
-    back, st2, _ = cv2.calcOpticalFlowPyrLK(cp, pp, fwd, start.copy(), winSize=win, maxLevel=levels,
-                                            criteria=crit, flags=flags)
+    fwd, status, err = cv2.calcOpticalFlowPyrLK(prev, curr, start, guess.copy(), winSize=win, maxLevel=levels,
+                                                criteria=crit, flags=flags)
     disp = (fwd - start).reshape(k, 2).astype(np.float64)
-    fb = np.linalg.norm((back - start).reshape(k, 2), axis=1).astype(np.float64)
     stack = template_stack(prev, t)
     texture = structure_min_eig(stack).astype(np.float64)
     # OpenCV's err is the mean absolute difference between the template and the
@@ -162,7 +150,6 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     rel = disp - init
     inside = ((rel[:, 0] >= -reach[:, 0]) & (rel[:, 0] <= reach[:, 1])
               & (rel[:, 1] >= -reach[:, 2]) & (rel[:, 1] <= reach[:, 3]))
-    valid = ((st1.ravel() == 1) & (st2.ravel() == 1) & np.isfinite(disp).all(axis=1) & inside
-             & (texture >= options.min_texture) & (residual <= options.max_residual)
-             & (fb <= options.max_fb_error_px))
-    return WindowTracks(disp, valid, texture, residual, fb)
+    valid = ((status.ravel() == 1) & np.isfinite(disp).all(axis=1) & inside
+             & (texture >= options.min_texture) & (residual <= options.max_residual))
+    return WindowTracks(disp, valid, texture, residual)

@@ -56,8 +56,10 @@ def pmv_select(vectors: np.ndarray, valid: np.ndarray | None = None) -> tuple[np
         return None, kept
     v = vectors[idx]
     ref = np.median(v, axis=0)
-    ref_angle = np.arctan2(ref[1], ref[0]) if np.hypot(*ref) > 0 else 0.0
-    angle = np.angle(np.exp(1j * (np.arctan2(v[:, 1], v[:, 0]) - ref_angle)))
+    if not ref.any():
+        ref = np.array([1.0, 0.0])
+    # angle of each vector relative to the reference direction, in (-pi, pi]
+    angle = np.arctan2(ref[0] * v[:, 1] - ref[1] * v[:, 0], ref[0] * v[:, 0] + ref[1] * v[:, 1])
     length = np.hypot(v[:, 0], v[:, 1])
     keep = np.ones(len(v), bool)
     if len(v) >= 5:
