@@ -7,8 +7,8 @@ source at ``(x + ox - p_x(t), r + oy - p_y(t))``, where (ox, oy) places the
 output window in the source (centred by default).  Sampling is sub-pixel
 (cubic by default).  ``tau = 0`` gives a global-shutter frame.
 
-A :class:`MotionPath` gives ``p(t)``: constant velocity, or a velocity given
-per frame interval (piecewise constant, so positions are continuous).
+A :class:`MotionPath` gives ``p(t)``, piecewise linear: constant velocity, a
+velocity per frame interval, or any knots (positions stay continuous).
 """
 
 from __future__ import annotations
@@ -27,32 +27,55 @@ __all__ = ["MotionPath", "render_frame", "simulate_rolling_shutter", "render_glo
 
 @dataclass(frozen=True)
 class MotionPath:
-    """Content displacement ``p(t)`` in pixels as a function of time in seconds.
+    """Content displacement ``p(t)`` in pixels, piecewise linear in time (seconds).
 
     Parameters
     ----------
-    velocities_px_s : ndarray of shape (K, 2)
-        Velocity during each frame interval ``[k / fps, (k + 1) / fps)``;
-        the last one holds after the end (and the first before t = 0).
-    fps : float
+    times_s : ndarray of shape (K,)
+        Increasing knot times.
+    positions_px : ndarray of shape (K, 2)
+        Displacement ``(px, py)`` at each knot.  Between knots ``p`` is linear
+        (constant velocity); before the first and after the last knot it
+        continues with the first and last segment's velocity.
     """
 
-    velocities_px_s: np.ndarray
-    fps: float
+    times_s: np.ndarray
+    positions_px: np.ndarray
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.times_s, dtype=np.float64).ravel()
+        p = np.asarray(self.positions_px, dtype=np.float64).reshape(-1, 2)
+        if len(t) < 2 or len(t) != len(p) or np.any(np.diff(t) <= 0) or not np.isfinite(p).all():
+            raise InputError("a motion path needs at least two knots with increasing times and finite positions")
+        object.__setattr__(self, "times_s", t)
+        object.__setattr__(self, "positions_px", p)
 
     @classmethod
-    def constant(cls, velocity_px_s, fps: float = 1.0) -> "MotionPath":
-        return cls(np.asarray(velocity_px_s, dtype=np.float64).reshape(1, 2), float(fps))
+    def constant(cls, velocity_px_s) -> "MotionPath":
+        """``p(t) = v t``."""
+        v = np.asarray(velocity_px_s, dtype=np.float64).reshape(2)
+        return cls(np.array([0.0, 1.0]), np.vstack([np.zeros(2), v]))
 
-    def position(self, t_s: np.ndarray) -> np.ndarray:
+    @classmethod
+    def per_frame(cls, velocities_px_s, fps: float) -> "MotionPath":
+        """Velocity ``velocities_px_s[k]`` during ``[k / fps, (k + 1) / fps)``, ``p(0) = 0``."""
+        v = np.asarray(velocities_px_s, dtype=np.float64).reshape(-1, 2)
+        t = np.arange(len(v) + 1) / float(fps)
+        return cls(t, np.vstack([np.zeros((1, 2)), np.cumsum(v / float(fps), axis=0)]))
+
+    def position(self, t_s) -> np.ndarray:
         """``p(t)`` for an array of times: shape ``t.shape + (2,)``."""
         t = np.asarray(t_s, dtype=np.float64)
-        v = np.asarray(self.velocities_px_s, dtype=np.float64).reshape(-1, 2)
-        dt = 1.0 / self.fps
-        # positions at the interval starts 0, dt, 2 dt, ...
-        starts = np.vstack([np.zeros((1, 2)), np.cumsum(v * dt, axis=0)])
-        k = np.clip(np.floor(t / dt).astype(np.int64), 0, len(v) - 1)
-        return starts[k] + v[k] * (t - k * dt)[..., None]
+        k = np.clip(np.searchsorted(self.times_s, t, side="right") - 1, 0, len(self.times_s) - 2)
+        t0, t1 = self.times_s[k], self.times_s[k + 1]
+        w = ((t - t0) / (t1 - t0))[..., None]
+        return self.positions_px[k] * (1 - w) + self.positions_px[k + 1] * w
+
+    def velocity(self, t_s) -> np.ndarray:
+        """``dp/dt`` (px/s) at times ``t_s`` (the segment's velocity)."""
+        t = np.asarray(t_s, dtype=np.float64)
+        k = np.clip(np.searchsorted(self.times_s, t, side="right") - 1, 0, len(self.times_s) - 2)
+        return (self.positions_px[k + 1] - self.positions_px[k]) / (self.times_s[k + 1] - self.times_s[k])[..., None]
 
 
 def _offset(source_shape, size, offset):
@@ -108,7 +131,7 @@ def simulate_rolling_shutter(source: np.ndarray, velocity_px_s, timing: SensorTi
     """
     if timing.fps is None:
         raise InputError("the simulator needs the frame rate: give fps in the timing")
-    path = MotionPath.constant(velocity_px_s, timing.fps)
+    path = MotionPath.constant(velocity_px_s)
     return [render_frame(source, path, frame_time_s=i / timing.fps, row_time_s=timing.row_time_s,
                          size=(timing.cols, timing.rows), offset=offset, interp=interp)
             for i in range(frames)]

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..correct import apply_correction, plan_correction, velocity_from_preview
+from ..draw import draw_motion, side_by_side
 from ..errors import InputError, NoReliableMotion, RsfixError
 from ..imageio import check_output, read_image, write_image
 from ..motion import estimate_motion
@@ -27,9 +28,13 @@ def _fmt(v) -> str:
 
 
 def cmd_motion(args: argparse.Namespace) -> int:
+    if args.plot:
+        check_output(args.plot, [args.prev, args.curr], force=args.force)
     prev = read_image(args.prev)
     curr = read_image(args.curr)
     est = estimate_motion(prev, curr, **_motion_options(args))
+    if args.plot:
+        write_image(args.plot, draw_motion(prev, est))
     if args.json:
         print(json.dumps(est.to_json()))
     else:
@@ -55,6 +60,8 @@ def _preview_timing(args, timing: SensorTiming, shape) -> SensorTiming:
 def cmd_correct(args: argparse.Namespace) -> int:
     inputs = [args.input] + list(args.preview or [])
     out_path = check_output(args.output, inputs, force=args.force)
+    if args.compare:
+        check_output(args.compare, inputs + [args.output], force=args.force)
     image = read_image(args.input)
     h, w = image.shape[:2]
     timing = timing_from_args(args, h, w)
@@ -74,6 +81,8 @@ def cmd_correct(args: argparse.Namespace) -> int:
     corr = plan_correction(velocity, timing, anchor=args.anchor, model=args.model)
     fixed = apply_correction(image, corr, interp=args.interp, border=args.border)
     write_image(out_path, fixed)
+    if args.compare:
+        write_image(args.compare, side_by_side([image, fixed], ["before", "after"]))
     if args.json:
         doc = corr.to_json()
         if motion is not None:
@@ -111,7 +120,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     for p in outs + truths:
         p.parent.mkdir(parents=True, exist_ok=True)
         check_output(p, [args.input], force=args.force)
-    path = MotionPath.constant(args.velocity, args.fps)
+    path = MotionPath.constant(args.velocity)
     anchor = (h - 1) / 2.0
     for i, p in enumerate(outs):
         t0 = i / args.fps

@@ -9,6 +9,7 @@ import sys
 from .. import __version__
 from ..errors import RsfixError
 from . import commands
+from .reports import add_report_parsers
 from .args import add_timing_options, fix_negative_values, size_pair, vector
 
 DESCRIPTION = """\
@@ -27,6 +28,8 @@ examples:
   rsfix correct shot.png -o fixed.png --preview prev.png curr.png --fps 30 --readout-fraction 0.9
   rsfix correct shot.png -o fixed.png --velocity -12.5,3 --readout-ms 30
   rsfix simulate photo.png -o rs_%02d.png --velocity 300,0 --fps 30 --readout-ms 30
+  rsfix bench paper --plot fig9.png           the paper's Table I / Fig. 9 on exact simulation
+  rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0 --sheet sheet.png
 """
 
 
@@ -44,6 +47,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("curr", metavar="CURR", help="later frame, same size")
     add_motion_options(m)
     m.add_argument("--json", action="store_true", help="print the result as JSON")
+    m.add_argument("--plot", metavar="FILE", help="write PREV with each window and its vector drawn "
+                                                  "(green valid, red rejected, yellow global); OpenCV drawing, no "
+                                                  "extra package needed")
+    m.add_argument("--force", action="store_true", help="overwrite the plot file")
     m.set_defaults(func=commands.cmd_motion)
 
     c = sub.add_parser("correct", help="correct a rolling-shutter image",
@@ -73,7 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--scaler", choices=("exact", "paper"), default="exact",
                    help="displacement to velocity: exact (default) or the paper's v = D F")
     add_motion_options(c)
-    c.add_argument("--force", action="store_true", help="overwrite OUTPUT if it exists")
+    c.add_argument("--compare", metavar="FILE", help="also write INPUT | OUTPUT side by side (a PNG or JPEG)")
+    c.add_argument("--force", action="store_true", help="overwrite OUTPUT (and the --compare file) if they exist")
     c.add_argument("--json", action="store_true", help="print velocity, timing and the affine map as JSON")
     c.set_defaults(func=commands.cmd_correct)
 
@@ -102,6 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "overwritten). Prints true vs estimated motion and the PSNR gain.")
     d.add_argument("-o", "--output", default="rsfix-demo", metavar="DIR", help="folder to write to (default rsfix-demo)")
     d.set_defaults(func=commands.cmd_demo)
+    add_report_parsers(sub)
     return p
 
 

@@ -1,0 +1,149 @@
+"""``rsfix bench paper`` and ``rsfix eval``: numbers against ground truth, and pictures."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from ..draw import line_chart, side_by_side, to_rgb8
+from ..errors import InputError, RsfixError
+from ..evaluate import evaluate_sequence, find_sequences, summarise
+from ..imageio import check_output, write_image
+
+
+def _v(v, nd=2) -> str:
+    return "      -      " if v is None else f"({v[0]:+.{nd}f},{v[1]:+.{nd}f})"
+
+
+def cmd_bench_paper(args: argparse.Namespace) -> int:
+    from ..paper_experiment import run_paper_experiment
+
+    if args.plot:
+        check_output(args.plot, force=args.force)
+    r = run_paper_experiment(engine=args.engine)
+    if args.json:
+        doc = r.to_json()
+        print(json.dumps({"frames": [{k: f[k] for k in ("index", "truth", "proposed", "exhaustive")}
+                                     for f in doc["frames"]],
+                          "proposed_s": r.proposed_s, "exhaustive_s": r.exhaustive_s}))
+    else:
+        print("The paper's experiment (Section V, Table I) on exact simulation: 10 frames of 320x240, the shipped")
+        print("photo under an accelerating motion along the paper's path; global motion from frame 0 to frame k.")
+        print("Proposed: 16 windows 10x10, search 80x80, LK + PMVselect, re-centred on the previous estimate.")
+        print(f"Exhaustive: full SSD search of the centred 120x90 template ({r.exhaustive_engine} engine).\n")
+        print("per-window vectors of the proposed detector (px; * = rejected):")
+        for f in r.frames:
+            cells = [f"{a:+5.1f},{b:+5.1f}{' ' if ok else '*'}" for (a, b), ok in zip(f.local_px, f.valid)]
+            print(f"  frame {f.index}: " + " ".join(cells[:8]))
+            print("           " + " ".join(cells[8:]))
+        print(f"\n  {'frame':>5s}  {'truth':>13s}  {'proposed':>15s}  {'time':>8s}  {'exhaustive':>13s}  {'time':>8s}")
+        for f in r.frames:
+            print(f"  {f.index:5d}  {_v(f.truth_px, 0):>13s}  {_v(f.proposed_px):>15s}  {f.proposed_s * 1e3:6.2f}ms"
+                  f"  {_v(f.exhaustive_px, 0):>13s}  {f.exhaustive_s:6.3f}s")
+        err_t = max(np.hypot(*(np.subtract(f.proposed_px, f.truth_px))) if f.proposed_px else np.inf for f in r.frames)
+        err_e = max(np.hypot(*(np.subtract(f.proposed_px, f.exhaustive_px))) if f.proposed_px else np.inf
+                    for f in r.frames)
+        print(f"\n  total for 9 motions: proposed {r.proposed_s:.4f} s, exhaustive {r.exhaustive_s:.3f} s: "
+              f"exhaustive / proposed = {r.exhaustive_s / r.proposed_s:.0f}x (the paper: 25.8 s / 0.054 s = 478x)")
+        print(f"  largest distance of the proposed vector from truth {err_t:.2f} px, from exhaustive {err_e:.2f} px "
+              "(the paper's claim: within 1 px)")
+    if args.plot:
+        x = [0] + [f.index for f in r.frames]
+        nan2 = (np.nan, np.nan)
+        prop = [(0.0, 0.0)] + [f.proposed_px or nan2 for f in r.frames]
+        exh = [(0.0, 0.0)] + [f.exhaustive_px for f in r.frames]
+        tru = [(0.0, 0.0)] + [f.truth_px for f in r.frames]
+        panels = []
+        for c, name in ((0, "x"), (1, "y")):
+            panels.append(line_chart(x, {"proposed": ([p[c] for p in prop], (220, 40, 40), "o"),
+                                         "exhaustive": ([p[c] for p in exh], (40, 90, 220), "s"),
+                                         "truth": ([p[c] for p in tru], (30, 30, 30), "x")},
+                                     title=f"global motion {name} (px) vs frame", ylabel=f"{name} px"))
+        write_image(args.plot, np.vstack(panels))
+        if not args.json:
+            print(f"  wrote {args.plot}")
+    return 0
+
+
+def _diff(a, b) -> np.ndarray:
+    return np.clip(np.abs(to_rgb8(a).astype(np.int16) - to_rgb8(b).astype(np.int16)) * 3, 0, 255).astype(np.uint8)
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    if args.sheet:
+        check_output(args.sheet, force=args.force)
+    seqs = find_sequences(args.dir)
+    results, failures = [], []
+    for s in seqs:
+        try:
+            results += evaluate_sequence(s, args.readout_fraction, keep_images=bool(args.sheet))
+        except RsfixError as e:
+            failures.append(str(e))
+            print(f"rsfix eval: error: {e}", file=sys.stderr)
+    mean = summarise(results)
+    if args.json:
+        print(json.dumps({"sequences": [r.to_json() for r in results], "mean": mean,
+                          "failed": failures}))
+    else:
+        print(f"{'sequence':12s} {'truth':7s} {'motion px':>16s} {'PSNR raw':>9s} {'corrected':>9s} "
+              f"{'SSIM raw':>9s} {'corrected':>9s}")
+        for r in results:
+            print(f"{r.name:12s} {r.truth:7s} {_v(r.displacement_px):>16s} {r.psnr_raw:9.2f} {r.psnr_corrected:9.2f} "
+                  f"{r.ssim_raw:9.3f} {r.ssim_corrected:9.3f}" + (f"  {r.note}" if r.note else ""))
+        if results:
+            print(f"{'mean':12s} {'':7s} {'':16s} {mean['psnr_raw']:9.2f} {mean['psnr_corrected']:9.2f} "
+                  f"{mean['ssim_raw']:9.3f} {mean['ssim_corrected']:9.3f}")
+    if args.sheet and results:
+        rows = []
+        for r in results:
+            im = r.images
+            rows.append(side_by_side([im["rs"], im["corrected"], im["truth"], _diff(im["corrected"], im["truth"])],
+                                     [f"{r.name} RS {r.psnr_raw:.2f} dB", f"corrected {r.psnr_corrected:.2f} dB",
+                                      f"truth {r.truth}", "|corrected - truth| x3"], height=200))
+        width = max(x.shape[1] for x in rows)
+        rows = [np.pad(x, ((0, 4), (0, width - x.shape[1]), (0, 0)), constant_values=255) for x in rows]
+        write_image(args.sheet, np.vstack(rows))
+        if not args.json:
+            print(f"wrote {args.sheet}")
+    if failures:
+        raise InputError(f"{len(failures)} of {len(seqs)} sequences could not be evaluated (see above)")
+    return 0
+
+
+def add_report_parsers(sub) -> None:
+    b = sub.add_parser("bench", help="reproduce the paper's experiment",
+                       description="Benchmarks with ground truth. 'rsfix bench paper' reproduces the paper's "
+                                   "Section V experiment on exact simulation (Table I and Fig. 9).")
+    bsub = b.add_subparsers(dest="bench", metavar="NAME", required=True)
+    p = bsub.add_parser("paper", help="the paper's Table I and Fig. 9",
+                        description="Ten 320x240 frames of the shipped photo under the paper's accelerating motion "
+                                    "path, rendered with an exact rolling shutter; global motion from frame 0 to each "
+                                    "later frame by the proposed detector and by exhaustive SSD search, with times "
+                                    "and ground truth. Takes about 10 s (the direct exhaustive search dominates).")
+    p.add_argument("--json", action="store_true", help="print frames, truth, results and seconds as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write a PNG like the paper's Fig. 9 (x and y per frame); "
+                                                  "drawn with OpenCV, no extra package needed")
+    p.add_argument("--engine", choices=("direct", "opencv"), default="direct",
+                   help="exhaustive search engine: direct (term by term, the paper's; default) or opencv "
+                        "(cv2.matchTemplate, same result, much faster)")
+    p.add_argument("--force", action="store_true", help="overwrite the plot file")
+    p.set_defaults(func=cmd_bench_paper)
+
+    e = sub.add_parser("eval", help="measure correction quality on real RS pairs with ground truth",
+                       description="Evaluate on folders of real rolling-shutter pairs: each sequence subfolder holds "
+                                   "rs_0.png, rs_1.png and a global-shutter truth gs_1.png or gs_1_m.png (middle "
+                                   "scanline) and/or gs_1_f.png (first scanline). rs_1 is corrected with the motion "
+                                   "between rs_0 and rs_1; PSNR and SSIM of uncorrected and corrected against each "
+                                   "truth are printed per sequence and as a mean. Sequences that cannot be read are "
+                                   "named and skipped; the exit code is then 1. Example: "
+                                   "rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0")
+    e.add_argument("dir", metavar="DIR", help="folder of sequence folders (or one sequence folder)")
+    e.add_argument("--readout-fraction", type=float, required=True, metavar="R",
+                   help="readout time / frame interval of the RS frames (about 1.0 for Fastec-RS and Carla-RS)")
+    e.add_argument("--json", action="store_true", help="print the results as JSON")
+    e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | corrected | truth | difference")
+    e.add_argument("--force", action="store_true", help="overwrite the sheet file")
+    e.set_defaults(func=cmd_eval)

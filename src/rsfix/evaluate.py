@@ -1,0 +1,128 @@
+"""Evaluation on real rolling-shutter pairs with global-shutter ground truth.
+
+A sequence folder holds ``rs_0.png``, ``rs_1.png`` (consecutive RS frames,
+rows read top to bottom) and one or more truths of ``rs_1``'s scene:
+``gs_1.png`` or ``gs_1_m.png`` (at the middle scanline's instant) and
+``gs_1_f.png`` (first scanline).  Each truth is evaluated with the matching
+anchor.  ``rs_1`` is corrected with the motion measured between ``rs_0`` and
+``rs_1``; PSNR and SSIM (:mod:`rsfix.metrics`) of the uncorrected and
+corrected frames against the truth are computed over the whole RGB image
+(alpha dropped).
+
+Only the readout fraction matters: with tau = R / (F H) the frame rate F
+cancels between the scaler and the model, so none is needed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .correct import apply_correction, plan_correction
+from .errors import InputError, RsfixError
+from .imageio import read_image
+from .metrics import psnr, ssim
+from .motion import estimate_motion
+from .scaler import displacement_to_velocity
+from .timing import SensorTiming
+
+__all__ = ["TRUTHS", "PairResult", "find_sequences", "evaluate_sequence", "summarise"]
+
+#: Truth file stem -> anchor.
+TRUTHS = {"gs_1": "middle", "gs_1_m": "middle", "gs_1_f": "top"}
+
+
+@dataclass(frozen=True)
+class PairResult:
+    """One (sequence, truth) evaluation."""
+
+    name: str
+    truth: str
+    anchor: str
+    displacement_px: tuple[float, float] | None
+    psnr_raw: float
+    psnr_corrected: float
+    ssim_raw: float
+    ssim_corrected: float
+    note: str = ""
+    images: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "truth": self.truth, "anchor": self.anchor,
+                "displacement": None if self.displacement_px is None else list(self.displacement_px),
+                "psnr_raw": self.psnr_raw, "psnr_corrected": self.psnr_corrected,
+                "ssim_raw": self.ssim_raw, "ssim_corrected": self.ssim_corrected, "note": self.note}
+
+
+def find_sequences(folder: str | Path) -> list[Path]:
+    """Sequence folders under ``folder`` (or ``folder`` itself if it holds ``rs_0.png``), sorted."""
+    root = Path(folder)
+    if not root.is_dir():
+        raise InputError(f"{root}: not a folder of sequences")
+    if (root / "rs_0.png").exists() or (root / "rs_1.png").exists():
+        return [root]
+    seqs = sorted(p for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
+    if not seqs:
+        raise InputError(f"{root}: holds no sequence folders (each with rs_0.png, rs_1.png and gs_1*.png)")
+    return seqs
+
+
+def _rgb(img: np.ndarray) -> np.ndarray:
+    if img.ndim == 3 and img.shape[2] == 4:
+        return img[:, :, :3]
+    return img
+
+
+def evaluate_sequence(seq: str | Path, readout_fraction: float, *, interp: str = "cubic",
+                      keep_images: bool = False) -> list[PairResult]:
+    """Evaluate one sequence folder against each truth it holds.
+
+    Raises
+    ------
+    InputError
+        Naming the sequence, when a file is missing, unreadable or of the wrong size.
+    """
+    seq = Path(seq)
+    name = seq.name
+    truths = [(stem, anchor) for stem, anchor in TRUTHS.items() if (seq / f"{stem}.png").exists()]
+    missing = [f for f in ("rs_0.png", "rs_1.png") if not (seq / f).exists()]
+    if missing or not truths:
+        what = ", ".join(missing + ([] if truths else ["gs_1.png (or gs_1_m.png / gs_1_f.png)"]))
+        raise InputError(f"sequence {name}: missing {what}")
+    try:
+        rs0 = _rgb(read_image(seq / "rs_0.png"))
+        rs1 = _rgb(read_image(seq / "rs_1.png"))
+        if rs0.shape != rs1.shape:
+            raise InputError(f"rs_0.png is {rs0.shape[1]}x{rs0.shape[0]} but rs_1.png is {rs1.shape[1]}x{rs1.shape[0]}")
+        est = estimate_motion(rs0, rs1)
+        h, w = rs1.shape[:2]
+        timing = SensorTiming.from_readout_fraction(h, w, readout_fraction, 1.0)
+        results = []
+        for stem, anchor in truths:
+            gs = _rgb(read_image(seq / f"{stem}.png"))
+            if gs.shape != rs1.shape:
+                raise InputError(f"{stem}.png is {gs.shape[1]}x{gs.shape[0]} but rs_1.png is {w}x{h}")
+            note = ""
+            if est.global_px is None:
+                fixed = rs1
+                note = f"no reliable motion ({est.reason}); left uncorrected"
+            else:
+                v = displacement_to_velocity(est.global_px, timing)
+                fixed = apply_correction(rs1, plan_correction(v, timing, anchor=anchor), interp=interp)
+            images = {"rs": rs1, "corrected": fixed, "truth": gs} if keep_images else {}
+            results.append(PairResult(name, stem, anchor,
+                                      None if est.global_px is None else tuple(float(x) for x in est.global_px),
+                                      psnr(rs1, gs), psnr(fixed, gs), ssim(rs1, gs), ssim(fixed, gs), note, images))
+        return results
+    except RsfixError as e:
+        raise InputError(f"sequence {name}: {e}") from None
+
+
+def summarise(results: list[PairResult]) -> dict:
+    """Mean of each metric over the results."""
+    keys = ("psnr_raw", "psnr_corrected", "ssim_raw", "ssim_corrected")
+    if not results:
+        return {k: None for k in keys}
+    return {k: float(np.mean([getattr(r, k) for r in results])) for k in keys}
