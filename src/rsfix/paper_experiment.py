@@ -80,7 +80,7 @@ def paper_path(path_px, timing: SensorTiming) -> MotionPath:
 
 def run_paper_experiment(*, path_px=PAPER_PATH_PX, size=(320, 240), fps: float = 30.0,
                          readout_fraction: float = 0.9, engine: str = "direct",
-                         source: np.ndarray | None = None) -> PaperResult:
+                         source: np.ndarray | None = None, repeat: int = 5) -> PaperResult:
     """Render the sequence, measure it with both methods, time them.
 
     Parameters
@@ -94,6 +94,10 @@ def run_paper_experiment(*, path_px=PAPER_PATH_PX, size=(320, 240), fps: float =
         Exhaustive-search engine: "direct" is the paper's term-by-term SSD.
     source : ndarray, optional
         Scene photograph (default: the shipped sample, upscaled to 640 x 640).
+    repeat : int
+        The proposed detector's time per frame is the median of this many
+        runs (it takes about a millisecond, so one run is at the mercy of the
+        machine's noise); the exhaustive search runs once.
     """
     w, h = size
     timing = SensorTiming.from_readout_fraction(h, w, readout_fraction, fps)
@@ -107,9 +111,12 @@ def run_paper_experiment(*, path_px=PAPER_PATH_PX, size=(320, 240), fps: float =
     guess = None
     l0 = luma_255(frames[0])
     for k in range(1, len(frames)):
-        t0 = time.perf_counter()
-        est = estimate_motion(frames[0], frames[k], initial=guess)
-        t_prop = time.perf_counter() - t0
+        times = []
+        for _ in range(max(1, repeat)):
+            t0 = time.perf_counter()
+            est = estimate_motion(frames[0], frames[k], initial=guess)
+            times.append(time.perf_counter() - t0)
+        t_prop = float(np.median(times))
         if est.global_px is not None:
             guess = tuple(est.global_px)
         t0 = time.perf_counter()

@@ -33,7 +33,8 @@ def cmd_bench_paper(args: argparse.Namespace) -> int:
         print("The paper's experiment (Section V, Table I) on exact simulation: 10 frames of 320x240, the shipped")
         print("photo under an accelerating motion along the paper's path; global motion from frame 0 to frame k.")
         print("Proposed: 16 windows 10x10, search 80x80, LK + PMVselect, re-centred on the previous estimate.")
-        print(f"Exhaustive: full SSD search of the centred 120x90 template ({r.exhaustive_engine} engine).\n")
+        print(f"Exhaustive: full SSD search of the centred 120x90 template ({r.exhaustive_engine} engine).")
+        print("Times: proposed, median of 5 runs per frame; exhaustive, one run.\n")
         print("per-window vectors of the proposed detector (px; * = rejected):")
         for f in r.frames:
             cells = [f"{a:+5.1f},{b:+5.1f}{' ' if ok else '*'}" for (a, b), ok in zip(f.local_px, f.valid)]
