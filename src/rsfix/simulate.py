@@ -22,7 +22,7 @@ from .errors import InputError
 from .ptransform import BORDERS, INTERPOLATIONS
 from .timing import SensorTiming
 
-__all__ = ["MotionPath", "render_frame", "simulate_rolling_shutter", "render_global_shutter"]
+__all__ = ["MotionPath", "render_frame", "simulate_rolling_shutter", "render_global_shutter", "render_clip"]
 
 
 @dataclass(frozen=True)
@@ -142,3 +142,23 @@ def render_global_shutter(source: np.ndarray, velocity_px_s, t_s: float, size: t
     """The global-shutter image at time ``t_s`` (ground truth for a correction)."""
     return render_frame(source, MotionPath.constant(velocity_px_s), frame_time_s=t_s, row_time_s=0.0,
                         size=size, offset=offset, interp=interp)
+
+
+def render_clip(source: np.ndarray, path: MotionPath, timing: SensorTiming, frames: int, *,
+                anchor_row: float | None = None, offset: tuple[float, float] | None = None, interp: str = "cubic"):
+    """Yield ``(rolling_shutter, global_shutter)`` for frames 0..frames-1.
+
+    Frame i starts at ``i / timing.fps``; its global-shutter truth shows the
+    scene at the instant row ``anchor_row`` (default: the middle row) is read.
+    """
+    if timing.fps is None:
+        raise InputError("the simulator needs the frame rate: give fps in the timing")
+    a = (timing.rows - 1) / 2.0 if anchor_row is None else float(anchor_row)
+    size = (timing.cols, timing.rows)
+    for i in range(frames):
+        t0 = i / timing.fps
+        rs = render_frame(source, path, frame_time_s=t0, row_time_s=timing.row_time_s, size=size, offset=offset,
+                          interp=interp)
+        gs = render_frame(source, path, frame_time_s=t0 + a * timing.row_time_s, row_time_s=0.0, size=size,
+                          offset=offset, interp=interp)
+        yield rs, gs

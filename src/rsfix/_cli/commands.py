@@ -16,6 +16,7 @@ from ..imageio import check_output, read_image, write_image
 from ..motion import estimate_motion
 from ..simulate import MotionPath, render_frame
 from ..timing import SensorTiming
+from ..videoio import is_sequence, is_video_file
 from .args import timing_from_args
 
 
@@ -58,6 +59,10 @@ def _preview_timing(args, timing: SensorTiming, shape) -> SensorTiming:
 
 
 def cmd_correct(args: argparse.Namespace) -> int:
+    if is_sequence(args.input) or is_video_file(args.input):
+        return cmd_correct_video(args)
+    if not args.preview and args.velocity is None:
+        raise InputError("a still image needs its motion: give --preview PREV CURR --fps F, or --velocity VX,VY")
     inputs = [args.input] + list(args.preview or [])
     out_path = check_output(args.output, inputs, force=args.force)
     if args.compare:
@@ -98,6 +103,49 @@ def cmd_correct(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_correct_video(args: argparse.Namespace) -> int:
+    from ..video import correct_video
+
+    if args.preview:
+        raise InputError("--preview is for still images; a video's motion is measured between its own frames")
+    if args.model != "exact" or args.scaler != "exact":
+        raise InputError("--model and --scaler paper are for still images; video uses the exact model")
+
+    def timing_for(rows: int, cols: int, fps: float) -> SensorTiming:
+        ns = argparse.Namespace(**vars(args))
+        if ns.fps is None:
+            ns.fps = fps
+        return timing_from_args(ns, rows, cols)
+
+    zoom = None if args.zoom is None else ("auto" if args.zoom == "auto" else _zoom_value(args.zoom))
+    rep = correct_video(args.input, args.output, timing_for=timing_for, fps=args.fps, velocity=args.velocity,
+                        anchor=args.anchor, interp=args.interp, border=args.border, zoom=zoom, scan=args.scan,
+                        smooth=not args.no_smooth, motion_options=_motion_options(args), codec=args.codec,
+                        crf=args.crf, preset=args.preset, motion_log=args.motion_log,
+                        progress=not args.quiet and sys.stderr.isatty(), force=args.force)
+    if args.json:
+        print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
+                          "uncorrected_frames": rep.uncorrected, "padded_to_even": rep.padded,
+                          "skipped_streams": list(rep.skipped_streams)}))
+    else:
+        print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
+              + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
+              + (f", {rep.uncorrected} frames without reliable motion left uncorrected" if rep.uncorrected else ""))
+        if rep.padded:
+            print("note: the frame size is odd; the output is padded by one replicated row/column for the encoder")
+        for s in rep.skipped_streams:
+            print(f"note: not copied, the output container does not take it: {s}")
+        print(f"wrote {args.output}")
+    return 0
+
+
+def _zoom_value(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(f"--zoom {text!r} must be 'auto' or a number >= 1") from None
+
+
 def _pattern_paths(pattern: str, n: int) -> list[Path]:
     try:
         names = [pattern % i for i in range(n)]
@@ -109,28 +157,88 @@ def _pattern_paths(pattern: str, n: int) -> list[Path]:
     return [Path(s) for s in names]
 
 
+VIDEO_EXTS = (".mp4", ".mkv", ".mov", ".avi", ".webm", ".m4v")
+
+
+def _read_path(file: str, fps: float, frames: int) -> MotionPath:
+    """Per-frame velocities from a CSV (columns vx,vy; header optional) or JSON ([[vx, vy], ...]) file."""
+    p = Path(file)
+    if not p.exists():
+        raise InputError(f"{p}: no such file")
+    try:
+        if p.suffix.lower() == ".json":
+            v = np.asarray(json.loads(p.read_text()), dtype=np.float64)
+        else:
+            rows = [r for r in p.read_text().splitlines() if r.strip() and not r.lstrip().startswith("#")]
+            if rows and not rows[0].split(",")[0].strip().lstrip("-").replace(".", "", 1).isdigit():
+                rows = rows[1:]
+            v = np.array([[float(x) for x in r.split(",")[:2]] for r in rows])
+    except (ValueError, json.JSONDecodeError) as e:
+        raise InputError(f"{p}: not a list of vx,vy velocities ({e})") from None
+    if v.ndim != 2 or v.shape[1] != 2 or len(v) == 0 or not np.isfinite(v).all():
+        raise InputError(f"{p}: expected one 'vx,vy' pair (px/s) per frame")
+    if len(v) < frames:
+        v = np.vstack([v, np.repeat(v[-1:], frames - len(v), axis=0)])
+    return MotionPath.per_frame(v, fps)
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from ..simulate import render_clip
+    from ..videoio import RgbFrame, SequenceWriter, VideoWriter
+
     if args.frames < 1:
         raise InputError(f"--frames must be at least 1, got {args.frames}")
+    if (args.velocity is None) == (args.path is None):
+        raise InputError("give the motion as --velocity VX,VY (constant) or --path FILE (per frame)")
     source = read_image(args.input)
     w, h = args.size if args.size else (source.shape[1], source.shape[0])
     timing = SensorTiming.from_readout_ms(h, w, args.readout_ms, fps=args.fps)
-    outs = _pattern_paths(args.output, args.frames)
-    truths = _pattern_paths(args.truth, args.frames) if args.truth else []
-    for p in outs + truths:
-        p.parent.mkdir(parents=True, exist_ok=True)
-        check_output(p, [args.input], force=args.force)
-    path = MotionPath.constant(args.velocity)
-    anchor = (h - 1) / 2.0
-    for i, p in enumerate(outs):
-        t0 = i / args.fps
-        write_image(p, render_frame(source, path, frame_time_s=t0, row_time_s=timing.row_time_s, size=(w, h)))
-        if truths:
-            write_image(truths[i], render_frame(source, path, frame_time_s=t0 + anchor * timing.row_time_s,
-                                                row_time_s=0.0, size=(w, h)))
-    print(f"wrote {len(outs)} rolling-shutter frames {outs[0]} .. {outs[-1]}"
-          + (f" and global-shutter truth {truths[0]} .. {truths[-1]}" if truths else ""))
+    path = MotionPath.constant(args.velocity) if args.velocity is not None else \
+        _read_path(args.path, args.fps, args.frames)
+
+    def sink(spec):
+        if spec is None:
+            return None
+        if Path(spec).suffix.lower() in VIDEO_EXTS:
+            check_output(spec, [args.input], force=args.force)
+            return VideoWriter(spec, None, crf=args.crf, fps=args.fps)
+        if "%" in str(spec):
+            return _ImageSink(_pattern_paths(spec, args.frames), args.input, args.force)
+        return SequenceWriter(spec, force=args.force)
+
+    sinks = [sink(args.output), sink(args.truth)]
+    try:
+        for i, frames in enumerate(render_clip(source, path, timing, args.frames)):
+            for s, img in zip(sinks, frames):
+                if s is not None:
+                    s.write(RgbFrame(img, i / args.fps, i))
+        for s in sinks:
+            if s is not None:
+                s.close(ok=True)
+    except BaseException:
+        for s in sinks:
+            if s is not None:
+                s.close(ok=False)
+        raise
+    print(f"wrote {args.frames} rolling-shutter frames to {args.output}"
+          + (f" and their global-shutter truth (middle-row instant) to {args.truth}" if args.truth else ""))
     return 0
+
+
+class _ImageSink:
+    """Frames to the names of a printf pattern (each written atomically)."""
+
+    def __init__(self, paths, source, force):
+        for p in paths:
+            p.parent.mkdir(parents=True, exist_ok=True)
+            check_output(p, [source], force=force)
+        self.paths = paths
+
+    def write(self, frame) -> None:
+        write_image(self.paths[frame.pts], frame.image)
+
+    def close(self, ok: bool = True) -> None:
+        pass
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

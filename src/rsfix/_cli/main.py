@@ -55,16 +55,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("correct", help="correct a rolling-shutter image",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
-                       description="Correct INPUT for rolling shutter, with motion measured on two preview frames "
-                                   "(--preview, the paper's capture mode: the preview may be smaller than INPUT) "
-                                   "or a known velocity (--velocity). Writes OUTPUT atomically; never over INPUT.")
+                       description="Correct INPUT for rolling shutter. For a still image, motion is measured on two "
+                                   "preview frames (--preview, the paper's capture mode: the preview may be smaller "
+                                   "than INPUT) or given (--velocity). For a video file (detected by its content) "
+                                   "or an image sequence, motion is measured between each frame and its neighbours; "
+                                   "audio and other streams are copied, timestamps and rotation kept. OUTPUT is "
+                                   "written atomically, never over INPUT.")
     c.add_argument("input", metavar="INPUT", help="image to correct")
     c.add_argument("-o", "--output", required=True, metavar="OUTPUT", help="corrected image file")
-    src = c.add_mutually_exclusive_group(required=True)
+    src = c.add_mutually_exclusive_group()
     src.add_argument("--preview", nargs=2, metavar=("PREV", "CURR"),
-                     help="two consecutive preview frames to measure motion on (needs --fps)")
+                     help="still image: two consecutive preview frames to measure motion on (needs --fps)")
     src.add_argument("--velocity", type=vector, metavar="VX,VY",
-                     help="content velocity in pixels per second of INPUT's grid, e.g. -12.5,3")
+                     help="content velocity in pixels per second of INPUT's grid, e.g. -12.5,3 (for a video: "
+                          "the same for every frame, motion detection skipped)")
     add_timing_options(c)
     c.add_argument("--preview-readout-ms", type=float, metavar="MS",
                    help="readout time of the preview frames, if not the same as INPUT's")
@@ -80,26 +84,48 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--scaler", choices=("exact", "paper"), default="exact",
                    help="displacement to velocity: exact (default) or the paper's v = D F")
     add_motion_options(c)
+    v = c.add_argument_group("video (INPUT a video file, a folder of images or a pattern like frames/%%05d.png)")
+    v.add_argument("--scan", choices=("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left"),
+                   default="top-to-bottom", help="readout direction of the sensor as the picture is stored "
+                                                 "(default top-to-bottom; portrait or rotated mounts differ)")
+    v.add_argument("--zoom", metavar="auto|Z", help="zoom about the centre to hide the borders the correction leaves "
+                                                   "undefined: 'auto' (the smallest fixed zoom for the whole clip) "
+                                                   "or a factor >= 1 (default: none, see --border)")
+    v.add_argument("--no-smooth", action="store_true",
+                   help="use each frame's two neighbour estimates as they are (default: temporal median over 4 "
+                        "pairs, robust to one bad estimate)")
+    v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity and validity "
+                                                       "(.csv or .json)")
+    v.add_argument("--codec", default="libx264", help="video encoder PyAV offers (default libx264)")
+    v.add_argument("--crf", type=float, default=18, help="quality for libx264/libx265 (default 18; lower is better)")
+    v.add_argument("--preset", default="medium", help="speed preset for libx264/libx265 (default medium)")
+    v.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--compare", metavar="FILE", help="also write INPUT | OUTPUT side by side (a PNG or JPEG)")
     c.add_argument("--force", action="store_true", help="overwrite OUTPUT (and the --compare file) if they exist")
     c.add_argument("--json", action="store_true", help="print velocity, timing and the affine map as JSON")
     c.set_defaults(func=commands.cmd_correct)
 
-    s = sub.add_parser("simulate", help="render rolling-shutter frames of a still image with known motion",
-                       description="Render frames 0..N-1 of INPUT moving at a constant velocity with an exact "
-                                   "rolling shutter (row r of frame i read at t = i/F + r tau), sub-pixel "
-                                   "accurate. OUT_PATTERN holds a printf field for the frame number, e.g. "
-                                   "rs_%%02d.png.")
+    s = sub.add_parser("simulate", help="render rolling-shutter frames or a clip of a still image with known motion",
+                       description="Render frames 0..N-1 of INPUT moving at a constant velocity (--velocity) or "
+                                   "along a per-frame velocity path (--path) with an exact rolling shutter (row r "
+                                   "of frame i read at t = i/F + r tau), sub-pixel accurate. OUT_PATTERN is a "
+                                   "printf pattern such as rs_%%02d.png, a folder, or a video file (.mp4, .mkv, "
+                                   ".mov). --truth writes the global-shutter frames alongside.")
     s.add_argument("input", metavar="INPUT", help="still image (the scene)")
     s.add_argument("-o", "--output", required=True, metavar="OUT_PATTERN", help="e.g. frames/rs_%%02d.png")
-    s.add_argument("--velocity", type=vector, required=True, metavar="VX,VY", help="content velocity, px/s")
+    s.add_argument("--velocity", type=vector, metavar="VX,VY", help="constant content velocity, px/s")
+    s.add_argument("--path", metavar="FILE", help="per-frame velocities: CSV lines 'vx,vy' (px/s) or a JSON list "
+                                                  "[[vx, vy], ...]; velocity k holds from frame k to k+1")
     s.add_argument("--fps", type=float, required=True, metavar="F", help="frame rate")
     s.add_argument("--readout-ms", type=float, required=True, metavar="MS", help="readout time of a frame")
     s.add_argument("--frames", type=int, default=2, metavar="N", help="number of frames (default 2)")
     s.add_argument("--size", type=size_pair, metavar="WxH", help="output size, a window centred in INPUT "
                                                                  "(default: INPUT's size)")
-    s.add_argument("--truth", metavar="GS_PATTERN",
-                   help="also write the global-shutter frame at each frame's middle-row instant")
+    s.add_argument("--truth", metavar="GS_OUT",
+                   help="also write the global-shutter frame at each frame's middle-row instant (pattern, folder "
+                        "or video)")
+    s.add_argument("--crf", type=float, default=18, help="libx264 quality of a video output (default 18; 0 is "
+                                                         "lossless)")
     s.add_argument("--force", action="store_true", help="overwrite existing files")
     s.set_defaults(func=commands.cmd_simulate)
 

@@ -1,0 +1,273 @@
+"""Correcting video files and image sequences end to end, streaming.
+
+Pipeline per frame: decode -> orient to the scan direction -> luma to the
+:class:`~rsfix.temporal.MotionTracker` (velocity from both neighbours) ->
+model (:func:`rsfix.correct.plan_correction`) plus an optional fixed zoom ->
+warp (all planes) -> orient back -> encode.  Frames wait only until their
+neighbours' motion is known (at most ``window`` frames), so memory does not
+grow with the length of the clip.  ``zoom="auto"`` first runs the motion pass
+alone over the whole clip (decoding it twice) to find the smallest fixed zoom
+that hides every undefined border.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .correct import plan_correction
+from .errors import InputError, RsfixError
+from .imageio import atomic_path, check_output
+from .temporal import FrameMotion, MotionTracker
+from .timing import SensorTiming
+from .videoio import SequenceWriter, VideoSource, VideoWriter, is_sequence, open_source
+
+__all__ = ["SCANS", "VideoReport", "correct_video", "zoom_matrix", "auto_zoom"]
+
+#: Readout directions; frames are turned so that rows are read top to bottom.
+SCANS = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left")
+
+
+def _to_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
+    return {"top-to-bottom": lambda a: a,
+            "bottom-to-top": lambda a: np.ascontiguousarray(a[::-1]),
+            "left-to-right": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)),
+            "right-to-left": lambda a: np.ascontiguousarray(np.swapaxes(a[:, ::-1], 0, 1))}[scan]
+
+
+def _from_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
+    return {"top-to-bottom": lambda a: a,
+            "bottom-to-top": lambda a: np.ascontiguousarray(a[::-1]),
+            "left-to-right": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)),
+            "right-to-left": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)[:, ::-1])}[scan]
+
+
+def zoom_matrix(zoom: float, width: int, height: int) -> np.ndarray:
+    """3 x 3 map from an output pixel to the corrected image, zooming by ``zoom`` about the centre."""
+    cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
+    s = 1.0 / zoom
+    return np.array([[s, 0.0, cx * (1 - s)], [0.0, s, cy * (1 - s)], [0.0, 0.0, 1.0]])
+
+
+def _inside(affine: np.ndarray, zoom: float, width: int, height: int) -> bool:
+    m = affine @ zoom_matrix(zoom, width, height)
+    corners = np.array([[0, 0, 1], [width - 1, 0, 1], [0, height - 1, 1], [width - 1, height - 1, 1]], float)
+    p = corners @ m.T
+    eps = 1e-6
+    return bool((p[:, 0] >= -eps).all() and (p[:, 0] <= width - 1 + eps).all()
+                and (p[:, 1] >= -eps).all() and (p[:, 1] <= height - 1 + eps).all())
+
+
+def auto_zoom(affines, width: int, height: int, *, max_zoom: float = 4.0) -> float:
+    """Smallest zoom >= 1 for which every frame's corrected output samples only inside the input."""
+    z = 1.0
+    for a in affines:
+        if _inside(a, z, width, height):
+            continue
+        lo, hi = z, max_zoom
+        if not _inside(a, hi, width, height):
+            return max_zoom
+        for _ in range(40):
+            mid = (lo + hi) / 2
+            lo, hi = (lo, mid) if _inside(a, mid, width, height) else (mid, hi)
+        z = hi
+    return z
+
+
+@dataclass(frozen=True)
+class VideoReport:
+    frames: int
+    seconds: float
+    zoom: float
+    uncorrected: int
+    padded: bool
+    skipped_streams: tuple[str, ...]
+    motions: tuple[FrameMotion, ...] = ()
+
+
+class Progress:
+    """``frames, fps, ETA`` on one stderr line, redrawn at most 4 times a second."""
+
+    def __init__(self, total: int | None, enabled: bool, label: str = "correcting"):
+        self.total, self.enabled, self.label = total, enabled, label
+        self.start = time.perf_counter()
+        self.last = 0.0
+        self.n = 0
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self.last < 0.25 and (self.total is None or self.n < self.total):
+            return
+        self.last = now
+        el = now - self.start
+        fps = self.n / el if el > 0 else 0.0
+        if self.total:
+            eta = (self.total - self.n) / fps if fps > 0 else 0.0
+            bar = "#" * int(24 * self.n / self.total)
+            msg = f"\r{self.label} [{bar:24s}] {self.n}/{self.total} frames  {fps:5.1f} fps  ETA {eta:4.0f} s"
+        else:
+            msg = f"\r{self.label} {self.n} frames  {fps:5.1f} fps"
+        sys.stderr.write(msg)
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled and self.n:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def _write_log(path: Path, motions: list[FrameMotion]) -> None:
+    rows = [m.to_json() for m in motions]
+    with atomic_path(path) as tmp:
+        if path.suffix.lower() == ".json":
+            tmp.write_text(json.dumps({"frames": rows}, indent=1))
+        else:
+            with open(tmp, "w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["frame"])
+                w.writeheader()
+                w.writerows(rows)
+
+
+def correct_video(source: str | Path, output: str | Path, *, timing_for: Callable[[int, int, float], SensorTiming],
+                  fps: float | None = None, velocity: tuple[float, float] | None = None, anchor: str = "middle",
+                  interp: str = "linear", border: str = "replicate", zoom: float | str | None = None,
+                  scan: str = "top-to-bottom", smooth: bool = True, motion_options: dict | None = None,
+                  codec: str = "libx264", crf: float | None = 18, preset: str | None = "medium",
+                  motion_log: str | Path | None = None, progress: bool = False, force: bool = False,
+                  inputs=()) -> VideoReport:
+    """Correct a video file or image sequence; write a video file or image sequence.
+
+    Parameters
+    ----------
+    source, output : path or pattern
+        A video file (detected by content), a folder of images or a printf
+        pattern such as ``frames/%05d.png``.
+    timing_for : callable (rows, cols, fps) -> SensorTiming
+        Builds the timing of a scan-oriented frame (rows are read in order).
+    fps : float, optional
+        Frame rate of an image sequence (a video says its own).
+    velocity : (vx, vy), optional
+        Known constant velocity in px/s of the scan-oriented frame; skips motion detection.
+    anchor, interp, border : str
+        As for :func:`rsfix.correct.correct_image`.
+    zoom : None, float or "auto"
+        Fixed zoom about the centre applied to every frame; "auto" finds the
+        smallest that hides the borders the correction leaves undefined.
+    scan : one of :data:`SCANS`
+    smooth : bool
+        Temporal median of the motion (see :mod:`rsfix.temporal`).
+    codec, crf, preset : encoder settings (crf and preset apply to libx264/libx265).
+    motion_log : path, optional
+        Per-frame displacement, velocity and validity as CSV or JSON (by extension).
+    progress : bool
+        Progress bar on stderr.
+    """
+    if scan not in SCANS:
+        raise InputError(f"unknown scan direction {scan!r}: use one of {', '.join(SCANS)}")
+    out_is_seq = is_sequence(output) or Path(str(output)).suffix.lower() in ("",)
+    if not out_is_seq:
+        check_output(output, [source, *inputs], force=force)
+    if motion_log is not None:
+        check_output(motion_log, [source, output], force=force)
+    to_scan, from_scan = _to_scan(scan), _from_scan(scan)
+    t_start = time.perf_counter()
+
+    with open_source(source, fps=fps) as probe:
+        info = probe.info
+    nominal_fps = info.fps or fps
+    if not nominal_fps:
+        raise InputError(f"{source}: the frame rate is unknown: give --fps")
+    rows, cols = (info.height, info.width) if scan in SCANS[:2] else (info.width, info.height)
+    timing = timing_for(rows, cols, nominal_fps)
+
+    def tracker() -> MotionTracker:
+        return MotionTracker(timing.row_time_s, smooth=smooth, motion_options=motion_options)
+
+    def affine_of(m: FrameMotion) -> np.ndarray:
+        return plan_correction(m.velocity_px_s, timing, anchor=anchor).affine
+
+    motions: list[FrameMotion] = []
+    zoom_value = 1.0
+    precomputed: list[FrameMotion] | None = None
+    if zoom == "auto":
+        precomputed = []
+        tr = tracker()
+        bar = Progress(info.frames, progress, "measuring motion")
+        with open_source(source, fps=fps) as src:
+            for f in src.frames():
+                luma = to_scan(f.luma)
+                if velocity is None:
+                    precomputed += tr.push(f.time_s, luma)
+                else:
+                    precomputed.append(FrameMotion(len(precomputed), f.time_s, None, tuple(velocity), True, 0))
+                bar.update()
+        if velocity is None:
+            precomputed += tr.finish()
+        bar.close()
+        zoom_value = auto_zoom([affine_of(m) for m in precomputed], cols, rows)
+    elif zoom is not None:
+        zoom_value = float(zoom)
+        if not np.isfinite(zoom_value) or zoom_value < 1.0:
+            raise InputError(f"--zoom {zoom} must be 'auto' or a number >= 1")
+    zmat = zoom_matrix(zoom_value, cols, rows)
+
+    src = open_source(source, fps=fps)
+    writer = None
+    bar = Progress(info.frames, progress)
+    try:
+        if out_is_seq:
+            writer = SequenceWriter(output, force=force)
+        else:
+            writer = VideoWriter(output, src if isinstance(src, VideoSource) else None, codec=codec, crf=crf,
+                                 preset=preset, fps=nominal_fps)
+        tr = tracker()
+        pending: deque = deque()
+        uncorrected = 0
+
+        def emit(ms: list[FrameMotion]) -> None:
+            nonlocal uncorrected
+            for m in ms:
+                frame = pending.popleft()
+                a = affine_of(m) @ zmat
+                writer.write(frame.warp(a, interp=interp, border=border).map_planes(from_scan))
+                motions.append(m)
+                uncorrected += not m.valid
+                bar.update()
+
+        for f in src.frames(on_packet=writer.copy_packet):
+            f = f.map_planes(to_scan)
+            pending.append(f)
+            i = len(motions) + len(pending) - 1
+            if precomputed is not None:
+                if i >= len(precomputed):
+                    raise InputError(f"{source}: changed while being read (more frames on the second pass)")
+                emit([precomputed[i]])
+            elif velocity is not None:
+                emit([FrameMotion(i, f.time_s, None, tuple(velocity), True, 0)])
+            else:
+                emit(tr.push(f.time_s, f.luma))
+        if precomputed is None and velocity is None:
+            emit(tr.finish())
+        writer.close(ok=True)
+    except BaseException:
+        if writer is not None:
+            writer.close(ok=False)
+        raise
+    finally:
+        src.close()
+        bar.close()
+    if motion_log is not None:
+        _write_log(Path(motion_log), motions)
+    return VideoReport(len(motions), time.perf_counter() - t_start, zoom_value, uncorrected, writer.padded,
+                       tuple(writer.skipped), tuple(motions))
