@@ -5,12 +5,17 @@ Each pair of consecutive frames (k, k+1) gives one displacement (measured by
 scaler with that pair's own frame interval (so variable frame rate is exact).
 Frame i is between pairs i-1 and i (its previous and next neighbour):
 
-* smoothed (default): the median of the valid velocities of the ``window``
-  pairs nearest to frame i (pairs i-2 .. i+1 for window 4; the window shifts
-  inwards at the first and last frames so it stays full).  A median of four
-  with one bad value is the mean of the two middle good ones, so one bad
-  estimate does not move the result;
-* unsmoothed: the mean of the valid velocities of pairs i-1 and i.
+* robust (default): each adjacent pair is checked against a Theil-Sen line
+  (median of pairwise slopes, then median intercept) through the other valid
+  pairs within three frames of it; a pair further than 1 px/frame + 15 % from
+  that line is dropped as a bad estimate.  The frame gets the mean of the
+  adjacent pairs that remain, or, if both were dropped, the line's value at
+  the frame.  Steady acceleration passes the check (the line follows it), so
+  good estimates are used as measured; one bad estimate is caught;
+* plain (``smooth=False``): the mean of the valid adjacent pairs.
+
+The first and last frames have one adjacent pair; their velocity is
+extrapolated along the line through that pair and the next one inward.
 
 A frame with no valid pair in its window gets zero velocity and
 ``valid=False`` (it is left uncorrected).  Convention: ``docs/conventions.md``.
@@ -24,7 +29,22 @@ import numpy as np
 
 from .motion import estimate_motion
 
-__all__ = ["FrameMotion", "MotionTracker"]
+__all__ = ["FrameMotion", "MotionTracker", "theil_sen_at"]
+
+
+def theil_sen_at(x: np.ndarray, y: np.ndarray, x0: float) -> np.ndarray:
+    """Theil-Sen line through points ``(x, y[:, c])`` for each column c, evaluated at ``x0``.
+
+    With one point it is that point's value.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64).reshape(len(x), -1)
+    if len(x) < 2:
+        return y.mean(axis=0)
+    i, j = np.triu_indices(len(x), 1)
+    slopes = np.median((y[j] - y[i]) / (x[j] - x[i])[:, None], axis=0)
+    intercept = np.median(y - slopes * x[:, None], axis=0)
+    return intercept + slopes * x0
 
 
 @dataclass(frozen=True)
@@ -66,24 +86,25 @@ class MotionTracker:
     row_time_s : float
         tau of the (scan-oriented) frames.
     smooth : bool
-        Median over ``window`` pairs (default) or the mean of the two adjacent pairs.
-    window : int
+        Check each estimate against its neighbours (default) or use them as they are.
     motion_options : dict
         Passed to :func:`rsfix.motion.estimate_motion`.
     """
 
-    def __init__(self, row_time_s: float, *, smooth: bool = True, window: int = 4, motion_options: dict | None = None):
+    def __init__(self, row_time_s: float, *, smooth: bool = True, motion_options: dict | None = None):
         self.tau = float(row_time_s)
         self.smooth = smooth
-        self.window = max(1, int(window)) if smooth else 2
+        self.reach = 3 if smooth else 0  # pairs each side used to check an estimate
         self.motion_options = dict(motion_options or {})
         self.times: list[float] = []
         self.pair_v: list[np.ndarray] = []      # per pair: velocity or NaN
         self.pair_d: list[tuple | None] = []
+        self.pair_dt: list[float] = []
         self._prev = None
         self._next_out = 0
 
     def _pair(self, a: np.ndarray, b: np.ndarray, dt: float) -> None:
+        self.pair_dt.append(dt)
         est = estimate_motion(a, b, **self.motion_options)
         if est.global_px is None or dt <= 0:
             self.pair_v.append(np.array([np.nan, np.nan]))
@@ -110,13 +131,39 @@ class MotionTracker:
         self._prev = None
         return self._ready(final=True)
 
-    def _window(self, i: int, n_pairs: int) -> tuple[int, int]:
-        if not self.smooth:
-            return max(0, i - 1), min(n_pairs, i + 1)
-        w = min(self.window, n_pairs)
-        lo = i - self.window // 2
-        lo = min(max(lo, 0), max(n_pairs - w, 0))
-        return lo, lo + w
+    def _finite(self, j: int, n_pairs: int) -> bool:
+        return 0 <= j < n_pairs and bool(np.isfinite(self.pair_v[j]).all())
+
+    def _line(self, pairs: list[int], at: float) -> np.ndarray:
+        v = np.array([self.pair_v[k] for k in pairs])
+        return theil_sen_at(np.array(pairs) + 0.5, v, at)  # pair j lies between frames j and j + 1
+
+    def _velocity(self, i: int, n_pairs: int) -> tuple[tuple[float, float], bool, int]:
+        adjacent = [j for j in (i - 1, i) if self._finite(j, n_pairs)]
+        keep = []
+        for j in adjacent:
+            others = [k for k in range(j - self.reach, j + self.reach + 1) if k != j and self._finite(k, n_pairs)]
+            if self.smooth and len(others) >= 2:
+                ref = self._line(others, j + 0.5)
+                dt = self.pair_dt[j]
+                if np.hypot(*(self.pair_v[j] - ref)) * dt > 1.0 + 0.15 * np.hypot(*ref) * dt:
+                    continue
+            keep.append(j)
+        if len(keep) == 1 and i in (0, n_pairs):
+            # first or last frame: extrapolate the line through its pair and the next one inward
+            j = keep[0]
+            k = j + 1 if i == 0 else j - 1
+            if self._finite(k, n_pairs):
+                v = self._line([j, k], float(i))
+                return (float(v[0]), float(v[1])), True, 1
+        if keep:
+            v = np.mean([self.pair_v[j] for j in keep], axis=0)
+            return (float(v[0]), float(v[1])), True, len(keep)
+        near = [k for k in range(i - 1 - self.reach, i + self.reach + 1) if self._finite(k, n_pairs)]
+        if self.smooth and near:
+            v = self._line(near, float(i))
+            return (float(v[0]), float(v[1])), True, 0
+        return (0.0, 0.0), False, 0
 
     def _ready(self, final: bool) -> list[FrameMotion]:
         out = []
@@ -124,22 +171,11 @@ class MotionTracker:
         n_pairs = len(self.pair_v)
         while self._next_out < n_frames:
             i = self._next_out
-            if not final:
-                # pairs this frame's window needs, assuming more frames will come
-                lo = max(0, i - self.window // 2) if self.smooth else max(0, i - 1)
-                hi = lo + self.window if self.smooth else i + 1
-                if hi > n_pairs:
-                    break
-            else:
-                lo, hi = self._window(i, n_pairs)
-            vs = np.array(self.pair_v[lo:hi]).reshape(-1, 2)
-            ok = np.isfinite(vs).all(axis=1) if len(vs) else np.zeros(0, bool)
-            if ok.any():
-                v = np.median(vs[ok], axis=0) if self.smooth else vs[ok].mean(axis=0)
-                vel, valid = (float(v[0]), float(v[1])), True
-            else:
-                vel, valid = (0.0, 0.0), False
+            # frame i needs pairs up to i + reach (to check pair i against its neighbours)
+            if not final and i + self.reach + 1 > n_pairs:
+                break
+            vel, valid, used = self._velocity(i, n_pairs)
             d = self.pair_d[i] if i < n_pairs else None
-            out.append(FrameMotion(i, self.times[i], d, vel, valid, int(ok.sum())))
+            out.append(FrameMotion(i, self.times[i], d, vel, valid, used))
             self._next_out += 1
         return out
