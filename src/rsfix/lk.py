@@ -146,7 +146,9 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     # OpenCV's err is the mean absolute difference between the template and the
     # tracked patch; relate it to the template's own mean absolute deviation.
     mad = np.abs(stack - stack.mean(axis=(1, 2), keepdims=True)).mean(axis=(1, 2))
-    residual = err.ravel().astype(np.float64) / (mad + 1e-6)
+    err = np.asarray(err, dtype=np.float64).ravel()
+    err[~np.isfinite(err) | (status.ravel() != 1)] = np.inf  # lost points report no usable error
+    residual = err / (mad + 1e-6)
     rel = disp - init
     inside = ((rel[:, 0] >= -reach[:, 0]) & (rel[:, 0] <= reach[:, 1])
               & (rel[:, 1] >= -reach[:, 2]) & (rel[:, 1] <= reach[:, 3]))

@@ -66,6 +66,7 @@ class YuvFrame:
     v: np.ndarray
     time_s: float
     pts: int | None = None
+    keepalive: object = None
 
     @property
     def luma(self) -> np.ndarray:
@@ -76,7 +77,7 @@ class YuvFrame:
         return self.y.shape[1], self.y.shape[0]
 
     def map_planes(self, fn) -> "YuvFrame":
-        return YuvFrame(fn(self.y), fn(self.u), fn(self.v), self.time_s, self.pts)
+        return YuvFrame(fn(self.y), fn(self.u), fn(self.v), self.time_s, self.pts, self.keepalive)
 
     def warp(self, affine: np.ndarray, *, interp: str, border: str) -> "YuvFrame":
         """Warp luma with ``affine`` and chroma with the same map in chroma coordinates."""
@@ -230,8 +231,9 @@ class VideoSource:
         y, u, v = (plane_array(p) for p in f.planes[:3])
         pts = f.pts
         t = float(pts * tb) if pts is not None and tb is not None else index / fps
-        # copy: the decoder reuses its buffers
-        return YuvFrame(y.copy(), u.copy(), v.copy(), t, pts)
+        # the views share the decoded frame's buffers, which stay ours while the
+        # frame object is referenced (FFmpeg's buffers are reference counted)
+        return YuvFrame(y, u, v, t, pts, keepalive=f)
 
 
 class SequenceSource:
