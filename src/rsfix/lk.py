@@ -146,12 +146,16 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     # OpenCV's err is the mean absolute difference between the template and the
     # tracked patch; relate it to the template's own mean absolute deviation.
     mad = np.abs(stack - stack.mean(axis=(1, 2), keepdims=True)).mean(axis=(1, 2))
-    err = np.asarray(err, dtype=np.float64).ravel()
-    err[~np.isfinite(err) | (status.ravel() != 1)] = np.inf  # lost points report no usable error
+    # Lost points report no usable error (OpenCV may leave it uninitialised,
+    # even a signalling NaN): take it only where the point was tracked.
+    tracked = status.ravel() == 1
+    err_px = np.full(k, np.inf)
+    err_px[tracked] = err.ravel()[tracked]
+    err = err_px
     residual = err / (mad + 1e-6)
     rel = disp - init
     inside = ((rel[:, 0] >= -reach[:, 0]) & (rel[:, 0] <= reach[:, 1])
               & (rel[:, 1] >= -reach[:, 2]) & (rel[:, 1] <= reach[:, 3]))
-    valid = ((status.ravel() == 1) & np.isfinite(disp).all(axis=1) & inside
+    valid = (tracked & np.isfinite(disp).all(axis=1) & inside
              & (texture >= options.min_texture) & (residual <= options.max_residual))
     return WindowTracks(disp, valid, texture, residual)
