@@ -5,9 +5,9 @@ rows read top to bottom) and one or more truths of ``rs_1``'s scene:
 ``gs_1.png`` or ``gs_1_m.png`` (at the middle scanline's instant) and
 ``gs_1_f.png`` (first scanline).  Each truth is evaluated with the matching
 anchor.  ``rs_1`` is corrected with the motion measured between ``rs_0`` and
-``rs_1``; PSNR and SSIM (:mod:`rsfix.metrics`) of the uncorrected and
-corrected frames against the truth are computed over the whole RGB image
-(alpha dropped).
+``rs_1``, with the global model (the paper's) and with the dense model;
+PSNR and SSIM (:mod:`rsfix.metrics`) of the uncorrected and corrected frames
+against the truth are computed over the whole RGB image (alpha dropped).
 
 Only the readout fraction matters: with tau = R / (F H) the frame rate F
 cancels between the scaler and the model, so none is needed.
@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from .correct import apply_correction, plan_correction
+from .dense import correct_dense
+from .model import anchor_row
 from .errors import InputError, RsfixError
 from .imageio import read_image
 from .metrics import psnr, ssim
@@ -46,6 +48,8 @@ class PairResult:
     psnr_corrected: float
     ssim_raw: float
     ssim_corrected: float
+    psnr_dense: float | None = None
+    ssim_dense: float | None = None
     note: str = ""
     images: dict = field(default_factory=dict, repr=False, compare=False)
 
@@ -53,7 +57,8 @@ class PairResult:
         return {"name": self.name, "truth": self.truth, "anchor": self.anchor,
                 "displacement": None if self.displacement_px is None else list(self.displacement_px),
                 "psnr_raw": self.psnr_raw, "psnr_corrected": self.psnr_corrected,
-                "ssim_raw": self.ssim_raw, "ssim_corrected": self.ssim_corrected, "note": self.note}
+                "ssim_raw": self.ssim_raw, "ssim_corrected": self.ssim_corrected,
+                "psnr_dense": self.psnr_dense, "ssim_dense": self.ssim_dense, "note": self.note}
 
 
 def find_sequences(folder: str | Path) -> list[Path]:
@@ -75,9 +80,14 @@ def _rgb(img: np.ndarray) -> np.ndarray:
     return img
 
 
-def evaluate_sequence(seq: str | Path, readout_fraction: float, *, interp: str = "cubic",
-                      keep_images: bool = False) -> list[PairResult]:
+def evaluate_sequence(seq: str | Path, readout_fraction: float, *, interp: str = "linear",
+                      keep_images: bool = False, dense: bool = True, quality: str = "best") -> list[PairResult]:
     """Evaluate one sequence folder against each truth it holds.
+
+    ``psnr_corrected`` / ``ssim_corrected`` are the global model's (the
+    paper's); with ``dense`` the dense model (:mod:`rsfix.dense`, ``quality``)
+    is evaluated too.  Linear interpolation measured 0.3 dB better than cubic
+    on the shared pairs for both models.
 
     Raises
     ------
@@ -111,10 +121,19 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, *, interp: str =
             else:
                 v = displacement_to_velocity(est.global_px, timing)
                 fixed = apply_correction(rs1, plan_correction(v, timing, anchor=anchor), interp=interp)
-            images = {"rs": rs1, "corrected": fixed, "truth": gs} if keep_images else {}
+            p_dense = s_dense = None
+            images = {"rs": rs1, "corrected": fixed, "truth": gs}
+            if dense:
+                g = None if est.global_px is None else (v.vx_px_s, v.vy_px_s)
+                fixed_dense = correct_dense(rs1, [(rs0, -1.0)], timing.row_time_s,
+                                            anchor_row=anchor_row(timing, anchor), quality=quality, interp=interp,
+                                            global_velocity=g)
+                p_dense, s_dense = psnr(fixed_dense, gs), ssim(fixed_dense, gs)
+                images["dense"] = fixed_dense
             results.append(PairResult(name, stem, anchor,
                                       None if est.global_px is None else tuple(float(x) for x in est.global_px),
-                                      psnr(rs1, gs), psnr(fixed, gs), ssim(rs1, gs), ssim(fixed, gs), note, images))
+                                      psnr(rs1, gs), psnr(fixed, gs), ssim(rs1, gs), ssim(fixed, gs), p_dense, s_dense,
+                                      note, images if keep_images else {}))
         return results
     except RsfixError as e:
         raise InputError(f"sequence {name}: {e}") from None
@@ -122,7 +141,9 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, *, interp: str =
 
 def summarise(results: list[PairResult]) -> dict:
     """Mean of each metric over the results."""
-    keys = ("psnr_raw", "psnr_corrected", "ssim_raw", "ssim_corrected")
-    if not results:
-        return {k: None for k in keys}
-    return {k: float(np.mean([getattr(r, k) for r in results])) for k in keys}
+    keys = ("psnr_raw", "psnr_corrected", "ssim_raw", "ssim_corrected", "psnr_dense", "ssim_dense")
+    out = {}
+    for k in keys:
+        vals = [getattr(r, k) for r in results if getattr(r, k) is not None]
+        out[k] = float(np.mean(vals)) if vals else None
+    return out

@@ -80,7 +80,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
     results, failures = [], []
     for s in seqs:
         try:
-            results += evaluate_sequence(s, args.readout_fraction, keep_images=bool(args.sheet))
+            results += evaluate_sequence(s, args.readout_fraction, keep_images=bool(args.sheet),
+                                         dense=args.model != "global", quality=args.quality)
         except RsfixError as e:
             failures.append(str(e))
             print(f"rsfix eval: error: {e}", file=sys.stderr)
@@ -89,21 +90,33 @@ def cmd_eval(args: argparse.Namespace) -> int:
         print(json.dumps({"sequences": [r.to_json() for r in results], "mean": mean,
                           "failed": failures}))
     else:
-        print(f"{'sequence':12s} {'truth':7s} {'motion px':>16s} {'PSNR raw':>9s} {'corrected':>9s} "
-              f"{'SSIM raw':>9s} {'corrected':>9s}")
+        dense = args.model != "global"
+        head = f"{'sequence':10s} {'truth':7s} {'motion px':>16s} {'PSNR raw':>8s} {'global':>7s}"
+        head += f" {'dense':>7s}" if dense else ""
+        head += f" {'SSIM raw':>8s} {'global':>7s}" + (f" {'dense':>7s}" if dense else "")
+        print(head)
+
+        def row(name, truth, motion, m):
+            line = f"{name:10s} {truth:7s} {motion:>16s} {m['psnr_raw']:8.2f} {m['psnr_corrected']:7.2f}"
+            line += f" {m['psnr_dense']:7.2f}" if dense else ""
+            line += f" {m['ssim_raw']:8.3f} {m['ssim_corrected']:7.3f}" + (f" {m['ssim_dense']:7.3f}" if dense else "")
+            return line
+
         for r in results:
-            print(f"{r.name:12s} {r.truth:7s} {_v(r.displacement_px):>16s} {r.psnr_raw:9.2f} {r.psnr_corrected:9.2f} "
-                  f"{r.ssim_raw:9.3f} {r.ssim_corrected:9.3f}" + (f"  {r.note}" if r.note else ""))
+            print(row(r.name, r.truth, _v(r.displacement_px), r.to_json()) + (f"  {r.note}" if r.note else ""))
         if results:
-            print(f"{'mean':12s} {'':7s} {'':16s} {mean['psnr_raw']:9.2f} {mean['psnr_corrected']:9.2f} "
-                  f"{mean['ssim_raw']:9.3f} {mean['ssim_corrected']:9.3f}")
+            print(row("mean", "", "", mean))
     if args.sheet and results:
         rows = []
         for r in results:
             im = r.images
-            rows.append(side_by_side([im["rs"], im["corrected"], im["truth"], _diff(im["corrected"], im["truth"])],
-                                     [f"{r.name} RS {r.psnr_raw:.2f} dB", f"corrected {r.psnr_corrected:.2f} dB",
-                                      f"truth {r.truth}", "|corrected - truth| x3"], height=200))
+            best = im.get("dense", im["corrected"])
+            panels = [im["rs"], im["corrected"]] + ([im["dense"]] if "dense" in im else []) + \
+                [im["truth"], _diff(best, im["truth"])]
+            labels = [f"{r.name} RS {r.psnr_raw:.2f} dB", f"global {r.psnr_corrected:.2f} dB"] + \
+                ([f"dense {r.psnr_dense:.2f} dB"] if "dense" in im else []) + \
+                [f"truth {r.truth}", f"|{'dense' if 'dense' in im else 'global'} - truth| x3"]
+            rows.append(side_by_side(panels, labels, height=200))
         width = max(x.shape[1] for x in rows)
         rows = [np.pad(x, ((0, 4), (0, width - x.shape[1]), (0, 0)), constant_values=255) for x in rows]
         write_image(args.sheet, np.vstack(rows))
@@ -144,7 +157,12 @@ def add_report_parsers(sub) -> None:
     e.add_argument("dir", metavar="DIR", help="folder of sequence folders (or one sequence folder)")
     e.add_argument("--readout-fraction", type=float, required=True, metavar="R",
                    help="readout time / frame interval of the RS frames (about 1.0 for Fastec-RS and Carla-RS)")
+    e.add_argument("--model", choices=("both", "global", "dense"), default="both",
+                   help="global: the paper's one-velocity model; dense: per-pixel velocity from optical flow; "
+                        "both (default): side by side")
+    e.add_argument("--quality", choices=("fast", "balanced", "best"), default="best",
+                   help="dense flow quality (default best; see rsfix correct --help)")
     e.add_argument("--json", action="store_true", help="print the results as JSON")
-    e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | corrected | truth | difference")
+    e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | global | dense | truth | difference")
     e.add_argument("--force", action="store_true", help="overwrite the sheet file")
     e.set_defaults(func=cmd_eval)

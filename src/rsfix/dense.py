@@ -1,0 +1,219 @@
+"""Dense (per-pixel) rolling-shutter correction: the scaler and model of the core, per pixel.
+
+Model (``docs/conventions.md`` for axes, units and time).  A scene point seen
+at pixel p0 (row r0) in one frame and at p1 (row r1) in the frame ``dt``
+later, moving with a locally constant image velocity v, satisfies
+
+    p1 - p0 = v (dt + (r1 - r0) tau).
+
+With the flow u(p1) = p1 - p0 measured at p1, v(p1) = u / (dt + u_y tau)
+(for the next frame, u = p2 - p1 and the same formula holds).  At the anchor
+instant (row a being read) the point was at ``p1 - v(p1) (r1 - a) tau``, so
+the corrected image C satisfies ``C(p1 + s(p1)) = I(p1)`` with the
+displacement field ``s(p) = -v(p) (y - a) tau``.
+
+Realisation: an inverse map.  For every output pixel q the source pixel p1
+solves ``p1 = q - s(p1)``; a few fixed-point iterations from ``p1 = q``
+converge (the iteration contracts by ``|grad s| = tau (y - a) |grad v|``,
+small except across motion boundaries), then the image is sampled once.
+Gathering keeps every output pixel defined (no holes to fill, unlike
+splatting) and interpolates once.  With a constant flow this is exactly the
+core's affine model (each iteration is one step of the geometric series of
+``1 / (1 - v_y tau)``; the tests check it).
+
+Flow: OpenCV's DIS optical flow (Kroeger et al. 2016), fast on a CPU, with
+presets mapped to ``--quality`` (:data:`QUALITY`; Farneback measured 2.7 dB
+worse on the Fastec pairs).  Reliability: with ``best`` each direction is
+checked forward-backward (``|f_ab(p) + f_ba(p + f_ab(p))|``); a pixel whose
+error exceeds the tolerance (occlusions, flow failures) gets the smooth
+velocity of its reliable surroundings instead (normalised Gaussian
+convolution), and where nothing around is reliable, the global velocity.
+With two neighbours (video) the reliable velocities of both are averaged.
+Rows whose content left the frame between the frames have flow that DIS
+extrapolates from the inside; the correction uses it, and output pixels whose
+source lies outside the frame are filled by the border policy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .errors import InputError
+from .motion import luma_u8
+from .ptransform import BORDERS, INTERPOLATIONS
+
+__all__ = ["DenseSettings", "QUALITY", "dense_flow", "velocity_from_flow", "velocity_field",
+           "dense_source_map", "correct_dense"]
+
+
+@dataclass(frozen=True)
+class DenseSettings:
+    """Flow and map settings behind a ``--quality`` name.
+
+    Attributes
+    ----------
+    preset : int
+        ``cv2.DISOPTICAL_FLOW_PRESET_*``.
+    finest_scale : int or None
+        DIS finest pyramid level (0 = full resolution); None keeps the preset's.
+    check_consistency : bool
+        Forward-backward check and fill of unreliable pixels (doubles the flow cost).
+    fb_tolerance_px, fb_tolerance_rel : float
+        A pixel is unreliable when its forward-backward error exceeds
+        ``fb_tolerance_px + fb_tolerance_rel * |flow|``.
+    fill_sigma_px : float
+        Gaussian sigma of the smooth velocity that replaces unreliable pixels.
+    fixed_point_iterations : int
+    """
+
+    preset: int
+    finest_scale: int | None = None
+    check_consistency: bool = False
+    fb_tolerance_px: float = 2.0
+    fb_tolerance_rel: float = 0.2
+    fill_sigma_px: float = 8.0
+    fixed_point_iterations: int = 5
+
+
+QUALITY = {
+    "fast": DenseSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST),
+    "balanced": DenseSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM),
+    # The forward-backward tolerance is lenient on purpose: on the shared real pairs a strict one
+    # (2 px + 20 %) replaced usable flow in fine texture and cost 0.6 dB on Fastec; this one only
+    # catches flow that has failed outright (occlusions, content that left the frame).
+    "best": DenseSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, check_consistency=True,
+                          fb_tolerance_px=16.0, fb_tolerance_rel=1.0),
+}
+
+
+def _settings(quality) -> DenseSettings:
+    if isinstance(quality, DenseSettings):
+        return quality
+    try:
+        return QUALITY[quality]
+    except KeyError:
+        raise InputError(f"unknown quality {quality!r}: use one of {', '.join(QUALITY)}") from None
+
+
+def dense_flow(a: np.ndarray, b: np.ndarray, quality="balanced") -> np.ndarray:
+    """Flow f at every pixel p of ``a``: the content at p is at ``p + f(p)`` in ``b``; (H, W, 2) float32."""
+    s = _settings(quality)
+    dis = cv2.DISOpticalFlow_create(s.preset)
+    if s.finest_scale is not None:
+        dis.setFinestScale(s.finest_scale)
+    return dis.calc(luma_u8(a), luma_u8(b), None)
+
+
+def _grid(h: int, w: int):
+    return np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+
+
+def velocity_from_flow(flow: np.ndarray, dt_s: float, row_time_s: float, *, later: bool) -> np.ndarray:
+    """Per-pixel velocity (px/s) from the flow to a neighbour ``dt_s`` earlier (``later=False``) or later."""
+    u = flow if later else -flow
+    denom = dt_s + u[..., 1:2] * row_time_s
+    return (u / np.maximum(denom, 1e-6 * dt_s)).astype(np.float32)
+
+
+def _fb_error(f_ab: np.ndarray, f_ba: np.ndarray) -> np.ndarray:
+    h, w = f_ab.shape[:2]
+    gx, gy = _grid(h, w)
+    back = cv2.remap(f_ba, gx + f_ab[..., 0], gy + f_ab[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return np.hypot(*(f_ab + back).transpose(2, 0, 1))
+
+
+def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality="balanced",
+                   global_velocity=None) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity (H, W, 2) of ``frame``'s content from its neighbours, and the reliable-pixel mask.
+
+    Parameters
+    ----------
+    frame : ndarray
+        The frame to correct.
+    neighbours : sequence of (image, dt_s)
+        Neighbouring frames; ``dt_s < 0`` for an earlier frame, ``> 0`` for a later one.
+    row_time_s : float
+    quality : str or DenseSettings
+    global_velocity : (vx, vy), optional
+        Used where no pixel nearby is reliable (default: the median of the reliable field).
+    """
+    s = _settings(quality)
+    h, w = frame.shape[:2]
+    acc = np.zeros((h, w, 2), np.float32)
+    weight = np.zeros((h, w), np.float32)
+    for img, dt in neighbours:
+        if img.shape[:2] != (h, w):
+            raise InputError(f"neighbour frame {img.shape[1]}x{img.shape[0]} differs from the frame {w}x{h}")
+        f = dense_flow(frame, img, s)
+        v = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
+        if s.check_consistency:
+            err = _fb_error(f, dense_flow(img, frame, s))
+            ok = (err <= s.fb_tolerance_px + s.fb_tolerance_rel * np.hypot(f[..., 0], f[..., 1])).astype(np.float32)
+        else:
+            ok = np.ones((h, w), np.float32)
+        acc += v * ok[..., None]
+        weight += ok
+    reliable = weight > 0
+    v = acc / np.maximum(weight, 1)[..., None]
+    if not reliable.all():
+        if reliable.any():
+            g = np.median(v[reliable], axis=0) if global_velocity is None else np.asarray(global_velocity, np.float32)
+            sigma = s.fill_sigma_px
+            wr = reliable.astype(np.float32)
+            num = cv2.GaussianBlur(v * wr[..., None], (0, 0), sigma)
+            den = cv2.GaussianBlur(wr, (0, 0), sigma)[..., None]
+            fill = np.where(den > 1e-3, num / np.maximum(den, 1e-3), g)
+        else:
+            fill = np.broadcast_to(np.asarray(global_velocity if global_velocity is not None else (0.0, 0.0),
+                                              np.float32), v.shape)
+        v = np.where(reliable[..., None], v, fill).astype(np.float32)
+    return v, reliable
+
+
+def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float, *,
+                     iterations: int = 5) -> tuple[np.ndarray, np.ndarray]:
+    """``(map_x, map_y)``: for each corrected pixel q, the input pixel p1 solving ``p1 = q - s(p1)``."""
+    h, w = velocity.shape[:2]
+    gx, gy = _grid(h, w)
+    k = ((np.arange(h, dtype=np.float32) - np.float32(anchor_row)) * np.float32(row_time_s))[:, None, None]
+    s = np.ascontiguousarray(-velocity * k)  # displacement from the RS position to the anchor-instant position
+    px, py = gx.copy(), gy.copy()
+    for _ in range(iterations):
+        sx = cv2.remap(s[..., 0], px, py, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        sy = cv2.remap(s[..., 1], px, py, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        px, py = gx - sx, gy - sy
+    return px, py
+
+
+def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_row: float, quality="balanced",
+                  interp: str = "linear", border: str = "replicate", global_velocity=None) -> np.ndarray:
+    """Correct ``image`` with a per-pixel velocity measured against its neighbours.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, C)
+    neighbours : sequence of (image, dt_s)
+        See :func:`velocity_field`; the eval pairs give one earlier frame, video gives both.
+    row_time_s, anchor_row : float
+        tau and the anchor row a.
+    quality : {"fast", "balanced", "best"} or DenseSettings
+    interp, border : str
+        As for :func:`rsfix.ptransform.warp_affine`.
+
+    Returns
+    -------
+    ndarray
+        Same shape and dtype as ``image``.
+    """
+    s = _settings(quality)
+    v, _ = velocity_field(image, neighbours, row_time_s, quality=s, global_velocity=global_velocity)
+    mx, my = dense_source_map(v, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
+    img = np.asarray(image)
+    work = img if img.dtype in (np.uint8, np.uint16, np.float32) else img.astype(np.float32)
+    out = cv2.remap(work, mx, my, INTERPOLATIONS[interp], borderMode=BORDERS[border])
+    if img.ndim == 3 and out.ndim == 2:
+        out = out[:, :, None]
+    return out.astype(img.dtype, copy=False)
