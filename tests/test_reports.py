@@ -81,6 +81,7 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     assert [(r.truth, r.anchor) for r in res] == [("gs_1_m", "middle"), ("gs_1_f", "top")]
     for r in res:
         assert r.psnr_corrected > r.psnr_raw + 8 and r.ssim_corrected > r.ssim_raw
+        assert r.psnr_dense > r.psnr_raw + 8 and r.ssim_dense > r.ssim_raw
     with pytest.raises(ValueError, match="seq_c: missing rs_1.png"):
         evaluate_sequence(tmp_path / "seq_c", 1.0)
     sheet = tmp_path / "sheet.png"
@@ -91,7 +92,10 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     doc = json.loads(out)
     assert [(s["name"], s["truth"]) for s in doc["sequences"]] == [("seq_a", "gs_1"), ("seq_b", "gs_1_m"),
                                                                     ("seq_b", "gs_1_f")]
-    assert set(doc["mean"]) == {"psnr_raw", "psnr_corrected", "ssim_raw", "ssim_corrected"}
+    assert set(doc["mean"]) == {"psnr_raw", "psnr_corrected", "ssim_raw", "ssim_corrected", "psnr_dense",
+                                "ssim_dense"}
+    for seq in doc["sequences"]:
+        assert seq["psnr_dense"] > seq["psnr_raw"] + 8
     img = read_image(sheet)
     assert img.shape[0] >= 3 * 200 and img.std() > 10
 
