@@ -46,7 +46,7 @@ from .motion import luma_u8
 from .ptransform import BORDERS, INTERPOLATIONS
 
 __all__ = ["DenseSettings", "QUALITY", "dense_flow", "velocity_from_flow", "velocity_field",
-           "dense_source_map", "correct_dense"]
+           "dense_source_map", "remap_image", "resample_velocity", "correct_dense"]
 
 
 @dataclass(frozen=True)
@@ -188,6 +188,25 @@ def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float,
     return px, py
 
 
+def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, interp: str = "linear",
+                border: str = "replicate") -> np.ndarray:
+    """Sample ``image`` at ``(map_x, map_y)``; same shape and dtype as ``image``."""
+    img = np.asarray(image)
+    work = img if img.dtype in (np.uint8, np.uint16, np.float32) else img.astype(np.float32)
+    out = cv2.remap(work, map_x, map_y, INTERPOLATIONS[interp], borderMode=BORDERS[border])
+    if img.ndim == 3 and out.ndim == 2:
+        out = out[:, :, None]
+    return out.astype(img.dtype, copy=False)
+
+
+def resample_velocity(velocity: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """A velocity field measured on one grid, expressed on a ``size = (width, height)`` grid (capture mode)."""
+    h, w = velocity.shape[:2]
+    W, H = size
+    out = cv2.resize(velocity, (W, H), interpolation=cv2.INTER_LINEAR)
+    return (out * np.array([W / w, H / h], np.float32)).astype(np.float32)
+
+
 def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_row: float, quality="balanced",
                   interp: str = "linear", border: str = "replicate", global_velocity=None) -> np.ndarray:
     """Correct ``image`` with a per-pixel velocity measured against its neighbours.
@@ -211,9 +230,4 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     s = _settings(quality)
     v, _ = velocity_field(image, neighbours, row_time_s, quality=s, global_velocity=global_velocity)
     mx, my = dense_source_map(v, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
-    img = np.asarray(image)
-    work = img if img.dtype in (np.uint8, np.uint16, np.float32) else img.astype(np.float32)
-    out = cv2.remap(work, mx, my, INTERPOLATIONS[interp], borderMode=BORDERS[border])
-    if img.ndim == 3 and out.ndim == 2:
-        out = out[:, :, None]
-    return out.astype(img.dtype, copy=False)
+    return remap_image(image, mx, my, interp=interp, border=border)

@@ -21,10 +21,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+import cv2
 import numpy as np
 
 from .correct import plan_correction
-from .errors import InputError, RsfixError
+from .dense import dense_source_map, velocity_field
+from .errors import InputError
+from .model import anchor_row
 from .imageio import atomic_path, check_output
 from .temporal import FrameMotion, MotionTracker
 from .timing import SensorTiming
@@ -48,6 +51,12 @@ def _from_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
             "bottom-to-top": lambda a: np.ascontiguousarray(a[::-1]),
             "left-to-right": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)),
             "right-to-left": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)[:, ::-1])}[scan]
+
+
+def _zoom_grid(zoom: float, width: int, height: int):
+    m = zoom_matrix(zoom, width, height)
+    gx, gy = np.meshgrid(np.arange(width, dtype=np.float32), np.arange(height, dtype=np.float32))
+    return (m[0, 0] * gx + m[0, 2]).astype(np.float32), (m[1, 1] * gy + m[1, 2]).astype(np.float32)
 
 
 def zoom_matrix(zoom: float, width: int, height: int) -> np.ndarray:
@@ -139,13 +148,73 @@ def _write_log(path: Path, motions: list[FrameMotion]) -> None:
                 w.writerows(rows)
 
 
+def _run_global(frames, warp, tr: MotionTracker, precomputed, velocity, source) -> None:
+    """One velocity per frame: from the precomputed pass, a given velocity, or the tracker (with lookahead)."""
+    pending: deque = deque()
+    done = 0
+
+    def emit(ms) -> None:
+        nonlocal done
+        for m in ms:
+            warp(pending.popleft(), m)
+            done += 1
+
+    for f in frames:
+        pending.append(f)
+        i = done + len(pending) - 1
+        if precomputed is not None:
+            if i >= len(precomputed):
+                raise InputError(f"{source}: changed while being read (more frames on the second pass)")
+            emit([precomputed[i]])
+        elif velocity is not None:
+            emit([FrameMotion(i, f.time_s, None, tuple(velocity), True, 0)])
+        else:
+            emit(tr.push(f.time_s, f.luma))
+    if precomputed is None and velocity is None:
+        emit(tr.finish())
+
+
+def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom: float, interp: str, border: str,
+               source) -> None:
+    """Per-pixel velocity from both neighbours (one at the ends); three frames in memory."""
+    rows, cols = timing.rows, timing.cols
+    zgrid = _zoom_grid(zoom, cols, rows) if zoom != 1.0 else None
+    index = 0
+
+    def emit(cur, neighbours) -> None:
+        nonlocal index
+        nb = [(n.luma, n.time_s - cur.time_s) for n in neighbours]
+        v, reliable = velocity_field(cur.luma, nb, timing.row_time_s, quality=quality)
+        mx, my = dense_source_map(v, timing.row_time_s, anchor)
+        if zgrid is not None:
+            mx = cv2.remap(mx, *zgrid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+            my = cv2.remap(my, *zgrid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        med = np.median(v.reshape(-1, 2), axis=0)
+        m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5), len(nb))
+        write(cur.warp_map(mx, my, interp=interp, border=border), m)
+        index += 1
+
+    window: deque = deque()
+    for f in frames:
+        window.append(f)
+        if len(window) == 2 and index == 0:
+            emit(window[0], [window[1]])
+        elif len(window) == 3:
+            emit(window[1], [window[0], window[2]])
+            window.popleft()
+    if len(window) == 2:
+        emit(window[1], [window[0]])
+    elif index == 0:
+        raise InputError(f"{source}: a single frame: the dense model needs at least two frames")
+
+
 def correct_video(source: str | Path, output: str | Path, *, timing_for: Callable[[int, int, float], SensorTiming],
                   fps: float | None = None, velocity: tuple[float, float] | None = None, anchor: str = "middle",
                   interp: str = "linear", border: str = "replicate", zoom: float | str | None = None,
                   scan: str = "top-to-bottom", smooth: bool = True, motion_options: dict | None = None,
                   codec: str = "libx264", crf: float | None = 18, preset: str | None = "medium",
                   motion_log: str | Path | None = None, progress: bool = False, force: bool = False,
-                  inputs=()) -> VideoReport:
+                  model: str = "global", quality: str = "balanced", inputs=()) -> VideoReport:
     """Correct a video file or image sequence; write a video file or image sequence.
 
     Parameters
@@ -172,7 +241,17 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
         Per-frame displacement, velocity and validity as CSV or JSON (by extension).
     progress : bool
         Progress bar on stderr.
+    model : {"global", "dense"}
+        One velocity per frame (the paper's model), or a per-pixel velocity
+        from optical flow to both neighbours (:mod:`rsfix.dense`).
+    quality : {"fast", "balanced", "best"}
+        Dense flow quality.
     """
+    if model not in ("global", "dense"):
+        raise InputError(f"unknown model {model!r}: use 'global' or 'dense'")
+    if model == "dense" and (zoom == "auto" or velocity is not None):
+        raise InputError("--model dense measures motion per pixel: --velocity and --zoom auto work with "
+                         "--model global (a fixed --zoom factor works with both)")
     if scan not in SCANS:
         raise InputError(f"unknown scan direction {scan!r}: use one of {', '.join(SCANS)}")
     out_is_seq = is_sequence(output) or Path(str(output)).suffix.lower() in ("",)
@@ -231,34 +310,21 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
         else:
             writer = VideoWriter(output, src if isinstance(src, VideoSource) else None, codec=codec, crf=crf,
                                  preset=preset, fps=nominal_fps)
-        tr = tracker()
-        pending: deque = deque()
-        uncorrected = 0
+        frames = (f.map_planes(to_scan) for f in src.frames(on_packet=writer.copy_packet))
 
-        def emit(ms: list[FrameMotion]) -> None:
-            nonlocal uncorrected
-            for m in ms:
-                frame = pending.popleft()
-                a = affine_of(m) @ zmat
-                writer.write(frame.warp(a, interp=interp, border=border).map_planes(from_scan))
-                motions.append(m)
-                uncorrected += not m.valid
-                bar.update()
+        def write(frame, m: FrameMotion) -> None:
+            writer.write(frame.map_planes(from_scan))
+            motions.append(m)
+            bar.update()
 
-        for f in src.frames(on_packet=writer.copy_packet):
-            f = f.map_planes(to_scan)
-            pending.append(f)
-            i = len(motions) + len(pending) - 1
-            if precomputed is not None:
-                if i >= len(precomputed):
-                    raise InputError(f"{source}: changed while being read (more frames on the second pass)")
-                emit([precomputed[i]])
-            elif velocity is not None:
-                emit([FrameMotion(i, f.time_s, None, tuple(velocity), True, 0)])
-            else:
-                emit(tr.push(f.time_s, f.luma))
-        if precomputed is None and velocity is None:
-            emit(tr.finish())
+        if model == "dense":
+            _run_dense(frames, write, timing, anchor_row(timing, anchor), quality, zoom_value, interp, border,
+                       source)
+        else:
+            def warp(frame, m: FrameMotion) -> None:
+                write(frame.warp(affine_of(m) @ zmat, interp=interp, border=border), m)
+
+            _run_global(frames, warp, tracker(), precomputed, velocity, source)
         writer.close(ok=True)
     except BaseException:
         if writer is not None:
@@ -267,6 +333,7 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
     finally:
         src.close()
         bar.close()
+    uncorrected = sum(not m.valid for m in motions)
     if motion_log is not None:
         _write_log(Path(motion_log), motions)
     return VideoReport(len(motions), time.perf_counter() - t_start, zoom_value, uncorrected, writer.padded,

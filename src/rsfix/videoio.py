@@ -91,6 +91,19 @@ class YuvFrame:
         v = warp_affine(self.v, ac, interp=interp, border=border, border_value=128)
         return YuvFrame(y, u, v, self.time_s, self.pts)
 
+    def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "YuvFrame":
+        """Sample every plane at the luma-grid source map (chroma at its own positions)."""
+        from .dense import remap_image
+
+        y = remap_image(self.y, map_x, map_y, interp=interp, border=border)
+        hc, wc = self.u.shape
+        # chroma pixel (xc, yc) sits at luma (2 xc + 0.5, 2 yc + 0.5): resize samples the map there
+        cx = (cv2.resize(map_x, (wc, hc), interpolation=cv2.INTER_LINEAR) - 0.5) / 2
+        cy = (cv2.resize(map_y, (wc, hc), interpolation=cv2.INTER_LINEAR) - 0.5) / 2
+        u = remap_image(self.u, cx, cy, interp=interp, border=border)
+        v = remap_image(self.v, cx, cy, interp=interp, border=border)
+        return YuvFrame(y, u, v, self.time_s, self.pts, self.keepalive)
+
     def to_rgb(self) -> np.ndarray:
         h, w = self.y.shape
         u = cv2.resize(self.u, (w, h), interpolation=cv2.INTER_LINEAR)
@@ -133,6 +146,12 @@ class RgbFrame:
 
     def warp(self, affine: np.ndarray, *, interp: str, border: str) -> "RgbFrame":
         return RgbFrame(warp_affine(self.image, affine, interp=interp, border=border), self.time_s, self.pts, self.name)
+
+    def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "RgbFrame":
+        from .dense import remap_image
+
+        return RgbFrame(remap_image(self.image, map_x, map_y, interp=interp, border=border), self.time_s, self.pts,
+                        self.name)
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..correct import apply_correction, plan_correction, velocity_from_preview
 from ..draw import draw_motion, side_by_side
+from ..model import anchor_row
 from ..errors import InputError, NoReliableMotion, RsfixError
 from ..imageio import check_output, read_image, write_image
 from ..motion import estimate_motion
@@ -79,11 +80,28 @@ def cmd_correct(args: argparse.Namespace) -> int:
                              f"{args.preview[1]} ({curr.shape[1]}x{curr.shape[0]}) differ in size: "
                              "give two frames of the same stream")
         ptiming = _preview_timing(args, timing, prev.shape)
-        velocity, motion = velocity_from_preview(prev, curr, ptiming, (w, h), exact=args.scaler == "exact",
-                                                 **_motion_options(args))
+        try:
+            velocity, motion = velocity_from_preview(prev, curr, ptiming, (w, h), exact=args.scaler == "exact",
+                                                     **_motion_options(args))
+        except NoReliableMotion:
+            if args.model != "dense":
+                raise
+            velocity = None  # the dense model does not need the global vote
     else:
         velocity = args.velocity
-    corr = plan_correction(velocity, timing, anchor=args.anchor, model=args.model)
+    if args.model == "dense":
+        if not args.preview:
+            raise InputError("--model dense measures a velocity per pixel: give --preview PREV CURR --fps F")
+        fixed = _correct_dense_still(args, image, timing, prev, curr, ptiming, velocity)
+        write_image(out_path, fixed)
+        if args.compare:
+            write_image(args.compare, side_by_side([image, fixed], ["before", "after"]))
+        doc = {"model": "dense", "quality": args.quality, "tau_s": timing.row_time_s,
+               "anchor_row": anchor_row(timing, args.anchor),
+               "global_velocity": None if velocity is None else [velocity.vx_px_s, velocity.vy_px_s]}
+        print(json.dumps(doc) if args.json else f"dense correction ({args.quality}); wrote {out_path}")
+        return 0
+    corr = plan_correction(velocity, timing, anchor=args.anchor, model=args.affine)
     fixed = apply_correction(image, corr, interp=args.interp, border=args.border)
     write_image(out_path, fixed)
     if args.compare:
@@ -103,13 +121,25 @@ def cmd_correct(args: argparse.Namespace) -> int:
     return 0
 
 
+def _correct_dense_still(args, image, timing, prev, curr, ptiming, global_v):
+    """Capture mode with the dense model: the preview's velocity field, resampled to INPUT's grid."""
+    from ..dense import dense_source_map, remap_image, resample_velocity, velocity_field
+
+    v, _ = velocity_field(curr, [(prev, -1.0 / ptiming.fps)], ptiming.row_time_s, quality=args.quality,
+                          global_velocity=None if global_v is None else
+                          (global_v.vx_px_s * ptiming.cols / timing.cols, global_v.vy_px_s * ptiming.rows / timing.rows))
+    v = resample_velocity(v, (timing.cols, timing.rows))
+    mx, my = dense_source_map(v, timing.row_time_s, anchor_row(timing, args.anchor))
+    return remap_image(image, mx, my, interp=args.interp, border=args.border)
+
+
 def cmd_correct_video(args: argparse.Namespace) -> int:
     from ..video import correct_video
 
     if args.preview:
         raise InputError("--preview is for still images; a video's motion is measured between its own frames")
-    if args.model != "exact" or args.scaler != "exact":
-        raise InputError("--model and --scaler paper are for still images; video uses the exact model")
+    if args.affine != "exact" or args.scaler != "exact":
+        raise InputError("--affine and --scaler paper are for still images; video uses the exact model")
 
     def timing_for(rows: int, cols: int, fps: float) -> SensorTiming:
         ns = argparse.Namespace(**vars(args))
@@ -122,7 +152,8 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
                         anchor=args.anchor, interp=args.interp, border=args.border, zoom=zoom, scan=args.scan,
                         smooth=not args.no_smooth, motion_options=_motion_options(args), codec=args.codec,
                         crf=args.crf, preset=args.preset, motion_log=args.motion_log,
-                        progress=not args.quiet and sys.stderr.isatty(), force=args.force)
+                        progress=not args.quiet and sys.stderr.isatty(), force=args.force, model=args.model,
+                        quality=args.quality)
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "padded_to_even": rep.padded,

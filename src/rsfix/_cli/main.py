@@ -79,8 +79,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sampling (default linear; the paper used nearest)")
     c.add_argument("--border", choices=("constant", "replicate", "reflect"), default="replicate",
                    help="what fills pixels whose source lies outside INPUT (default replicate)")
-    c.add_argument("--model", choices=("exact", "paper"), default="exact",
-                   help="exact affine model (default) or the paper's first-order Eq. 10 (needs --anchor top)")
+    c.add_argument("--model", choices=("global", "dense"), default="global",
+                   help="global: one velocity for the frame, the paper's model (default); dense: a velocity per "
+                        "pixel from optical flow, the choice for real footage with rotation, parallax or moving "
+                        "objects (needs measured motion: --preview, or a video)")
+    c.add_argument("--quality", choices=("fast", "balanced", "best"), default="balanced",
+                   help="dense flow quality: fast (DIS fast preset), balanced (DIS medium, default), best (DIS "
+                        "medium at full resolution with a forward-backward check; about 6x slower)")
+    c.add_argument("--affine", choices=("exact", "paper"), default="exact",
+                   help="global model's matrix: exact (default) or the paper's first-order Eq. 10 (needs --anchor top)")
     c.add_argument("--scaler", choices=("exact", "paper"), default="exact",
                    help="displacement to velocity: exact (default) or the paper's v = D F")
     add_motion_options(c)
