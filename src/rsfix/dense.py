@@ -178,13 +178,15 @@ def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float,
     """``(map_x, map_y)``: for each corrected pixel q, the input pixel p1 solving ``p1 = q - s(p1)``."""
     h, w = velocity.shape[:2]
     gx, gy = _grid(h, w)
-    k = ((np.arange(h, dtype=np.float32) - np.float32(anchor_row)) * np.float32(row_time_s))[:, None, None]
-    s = np.ascontiguousarray(-velocity * k)  # displacement from the RS position to the anchor-instant position
+    vel = np.ascontiguousarray(velocity, dtype=np.float32)
+    tau, a = np.float32(row_time_s), np.float32(anchor_row)
     px, py = gx.copy(), gy.copy()
     for _ in range(iterations):
-        sx = cv2.remap(s[..., 0], px, py, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        sy = cv2.remap(s[..., 1], px, py, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        px, py = gx - sx, gy - sy
+        # s(p) = -v(p) (p_y - a) tau: the velocity is sampled at p (the border replicated), the row factor is
+        # exact, so beyond the frame's edge rows the map continues the model instead of freezing
+        v = cv2.remap(vel, px, py, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        k = (py - a) * tau
+        px, py = gx + v[..., 0] * k, gy + v[..., 1] * k
     return px, py
 
 

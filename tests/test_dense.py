@@ -1,0 +1,111 @@
+"""Dense model against exact simulation."""
+
+import numpy as np
+import pytest
+
+from rsfix import MotionPath, SensorTiming, correct_image, render_frame, render_global_shutter, simulate_rolling_shutter
+from rsfix.dense import QUALITY, correct_dense, dense_source_map, resample_velocity, velocity_from_flow
+from rsfix.metrics import psnr
+from rsfix.model import RollingShutterModel
+
+F = 30.0
+T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
+A = 119.5
+
+
+def interior(top=24, bottom=-24, left=24, right=-24):
+    m = np.zeros((240, 320), bool)
+    m[top:bottom, left:right] = True
+    return m
+
+
+def test_constant_field_is_the_affine_model():
+    v = np.array([-420.0, 260.0])
+    field = np.broadcast_to(v.astype(np.float32), (240, 320, 2)).copy()
+    mx, my = dense_source_map(field, T.row_time_s, A, iterations=12)
+    aff = RollingShutterModel(v[0], v[1], T.row_time_s, A).affine()
+    gx, gy = np.meshgrid(np.arange(320.0), np.arange(240.0))
+    ex = aff[0, 0] * gx + aff[0, 1] * gy + aff[0, 2]
+    ey = aff[1, 0] * gx + aff[1, 1] * gy + aff[1, 2]
+    assert np.abs(mx - ex).max() < 1e-3 and np.abs(my - ey).max() < 1e-3
+
+
+def test_velocity_from_flow_inverts_the_timing():
+    # content moving at v: between frames dt apart, a point at row r1 moved v (dt + (r1 - r0) tau)
+    v = np.array([300.0, 120.0])
+    d = v / F / (1 - v[1] * T.row_time_s)  # exact displacement to the next frame
+    flow = np.broadcast_to(d.astype(np.float32), (4, 4, 2))
+    assert np.allclose(velocity_from_flow(flow, 1 / F, T.row_time_s, later=True)[0, 0], v, rtol=1e-5)
+    assert np.allclose(velocity_from_flow(-flow, 1 / F, T.row_time_s, later=False)[0, 0], v, rtol=1e-5)
+
+
+@pytest.mark.parametrize("quality", list(QUALITY))
+def test_dense_agrees_with_affine_on_constant_motion(texture, quality):
+    v = (240.0, 90.0)
+    rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
+    truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
+    glob = correct_image(rs1, velocity=v, timing=T)
+    dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality=quality)
+    m = interior()
+    p_glob, p_dense = psnr(glob, truth, mask=m), psnr(dense, truth, mask=m)
+    assert abs(p_glob - p_dense) <= 0.5, (p_glob, p_dense)
+
+
+def _two_regions(scene, v_top, v_bottom):
+    """Top half moves with v_top, bottom half with v_bottom (horizontal motion: the regions never mix)."""
+    size = (320, 240)
+    out = []
+    for i in (0, 1):
+        top = render_frame(scene, MotionPath.constant(v_top), frame_time_s=i / F, row_time_s=T.row_time_s, size=size)
+        bot = render_frame(scene, MotionPath.constant(v_bottom), frame_time_s=i / F, row_time_s=T.row_time_s,
+                           size=size)
+        out.append(np.where(np.arange(240)[:, None, None] < 120, top, bot))
+    t = 1 / F + A * T.row_time_s
+    gs_top = render_global_shutter(scene, v_top, t, size)
+    gs_bot = render_global_shutter(scene, v_bottom, t, size)
+    return out, np.where(np.arange(240)[:, None, None] < 120, gs_top, gs_bot)
+
+
+def test_two_regions_moving_differently(texture):
+    """The paper's Fig. 13 case: one global velocity cannot correct both regions; the dense model does."""
+    from rsfix import estimate_motion
+    from rsfix.scaler import displacement_to_velocity
+
+    (rs0, rs1), truth = _two_regions(texture, (330.0, 0.0), (-270.0, 0.0))
+    est = estimate_motion(rs0, rs1)
+    glob = correct_image(rs1, velocity=displacement_to_velocity(est.global_px, T), timing=T) \
+        if est.global_px is not None else rs1
+    dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality="balanced")
+    regions = {"top": interior(24, 100), "bottom": interior(140, -24)}
+    gains_dense = {k: psnr(dense, truth, mask=m) - psnr(rs1, truth, mask=m) for k, m in regions.items()}
+    gains_glob = {k: psnr(glob, truth, mask=m) - psnr(rs1, truth, mask=m) for k, m in regions.items()}
+    assert min(gains_dense.values()) > 8.0, gains_dense
+    assert min(gains_glob.values()) < 3.0, gains_glob
+
+
+def test_resample_velocity_scales_to_the_capture_grid():
+    v = np.zeros((120, 160, 2), np.float32)
+    v[..., 0], v[..., 1] = 10.0, -4.0
+    r = resample_velocity(v, (320, 240))
+    assert r.shape == (240, 320, 2) and np.allclose(r[..., 0], 20.0) and np.allclose(r[..., 1], -8.0)
+
+
+def test_dense_video(tmp_path, texture):
+    from rsfix.imageio import read_image, write_image
+    from rsfix.simulate import render_clip
+    from rsfix.video import correct_video
+
+    t = SensorTiming.from_readout_ms(240, 320, 30.0, fps=F)
+    pairs = list(render_clip(texture, MotionPath.constant((200.0, 60.0)), t, 5))
+    src = tmp_path / "in"
+    src.mkdir()
+    for i, (rs, _) in enumerate(pairs):
+        write_image(src / f"{i:03d}.png", rs)
+    out = tmp_path / "out"
+    rep = correct_video(src, out, timing_for=lambda r, c, f: SensorTiming.from_readout_ms(r, c, 30.0, fps=f),
+                        fps=F, model="dense", quality="fast")
+    assert rep.frames == 5 and rep.uncorrected == 0
+    m = interior()
+    for i in (0, 2, 4):  # the ends (one neighbour) and the middle (two)
+        fixed = read_image(out / f"{i:06d}.png")
+        assert psnr(fixed, pairs[i][1], mask=m) > psnr(pairs[i][0], pairs[i][1], mask=m) + 10
