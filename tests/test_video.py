@@ -240,3 +240,20 @@ def test_tracker_robust_to_one_bad_pair(texture):
             assert good[[0, 1, 2, 3, 4, 6, 7, 8, 9]].all()  # only the replaced frame itself may be off
         else:
             assert not good.all()  # without smoothing the bad pairs show
+
+
+def test_dense_on_a_video_file(tmp_path, texture):
+    """Decoded planes carry line padding (here 232 wide): the dense path must handle them."""
+    t = SensorTiming.from_readout_ms(176, 232, READOUT_MS, fps=FPS)
+    pairs = list(render_clip(texture, MotionPath.constant((150.0, 40.0)), t, 6))
+    src, out = tmp_path / "in.mp4", tmp_path / "out.mp4"
+    make_clip(src, [p[0] for p in pairs])
+    assert main(["correct", str(src), "-o", str(out), "--readout-ms", "30", "--model", "dense", "--quality", "fast",
+                 "--quiet", "--crf", "0", "--preset", "ultrafast", "--template", "8x8", "--search", "40x40"]) == 0
+    dec = decode_y(out)
+    assert len(dec) == 6
+    m = np.zeros((176, 232), bool)
+    m[24:-24, 24:-24] = True
+    for i in (0, 3, 5):
+        truth, raw = _luma(pairs[i][1]), decode_y(src)[i][0]
+        assert psnr(dec[i][0], truth, mask=m) > psnr(raw, truth, mask=m) + 6

@@ -104,7 +104,8 @@ def dense_flow(a: np.ndarray, b: np.ndarray, quality="balanced") -> np.ndarray:
     dis = cv2.DISOpticalFlow_create(s.preset)
     if s.finest_scale is not None:
         dis.setFinestScale(s.finest_scale)
-    return dis.calc(luma_u8(a), luma_u8(b), None)
+    # DIS needs continuous buffers; decoded video planes carry line padding
+    return dis.calc(np.ascontiguousarray(luma_u8(a)), np.ascontiguousarray(luma_u8(b)), None)
 
 
 def _grid(h: int, w: int):

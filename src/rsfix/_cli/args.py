@@ -73,11 +73,14 @@ def add_timing_options(p: argparse.ArgumentParser, *, required: bool = True) -> 
                    help="readout time of the whole frame in milliseconds (first row to after the last)")
     x.add_argument("--readout-fraction", type=number, metavar="R",
                    help="readout time / frame period, in (0, 1] (After Effects' 'rolling shutter rate', "
-                        "Deshaker's 'amount'); needs --fps")
+                        "Deshaker's 'amount'); needs --fps for stills and image sequences (a video file "
+                        "says its own)")
     x.add_argument("--blank-ms", type=number, metavar="B",
-                   help="vertical blank time in ms; row time = (1 - b F) / (H F) (the paper's Eq. 1); needs --fps")
+                   help="vertical blank time in ms; row time = (1 - b F) / (H F) (the paper's Eq. 1); needs --fps "
+                        "(except for a video file)")
     x.add_argument("--pixel-clock", type=number, metavar="HZ", help="pixel clock in Hz; row time = W / f")
-    g.add_argument("--fps", type=number, metavar="F", help="frame rate in frames per second")
+    g.add_argument("--fps", type=number, metavar="F", help="frame rate in frames per second (a video file's own "
+                                                          "rate is used when omitted)")
     g.add_argument("--area", type=area, metavar="MxN+X+Y",
                    help="effective (kept) area inside the sensor; enables the velocity limits (default: whole frame)")
 

@@ -14,8 +14,9 @@ from .args import add_timing_options, fix_negative_values, size_pair, vector
 
 DESCRIPTION = """\
 Remove rolling-shutter distortion (skew and stretch from a CMOS sensor's row-by-row
-readout) from photos. Motion is measured with the paper's detector (16 template
-windows, Lucas-Kanade, PMVselect) and removed with an exact affine model.
+readout) from photos and video. Motion is measured with the paper's detector (16
+template windows, Lucas-Kanade, PMVselect) and removed with an exact affine model
+(--model global), or per pixel from optical flow (--model dense, for real footage).
 
 Conventions: x right, y down, pixels; motion (dx, dy) means content at (x, y) in the
 first frame is at (x + dx, y + dy) in the second; velocity is in pixels per second.
@@ -27,6 +28,7 @@ examples:
   rsfix motion prev.png curr.png --json       measure global and per-window motion
   rsfix correct shot.png -o fixed.png --preview prev.png curr.png --fps 30 --readout-fraction 0.9
   rsfix correct shot.png -o fixed.png --velocity -12.5,3 --readout-ms 30
+  rsfix correct clip.mp4 -o fixed.mp4 --readout-fraction 0.9 --model dense --zoom 1.05
   rsfix simulate photo.png -o rs_%02d.png --velocity 300,0 --fps 30 --readout-ms 30
   rsfix bench paper --plot fig9.png           the paper's Table I / Fig. 9 on exact simulation
   rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0 --sheet sheet.png
@@ -53,7 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--force", action="store_true", help="overwrite the plot file")
     m.set_defaults(func=commands.cmd_motion)
 
-    c = sub.add_parser("correct", help="correct a rolling-shutter image",
+    c = sub.add_parser("correct", help="correct a rolling-shutter image or video",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Correct INPUT for rolling shutter. For a still image, motion is measured on two "
                                    "preview frames (--preview, the paper's capture mode: the preview may be smaller "
@@ -61,8 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "or an image sequence, motion is measured between each frame and its neighbours; "
                                    "audio and other streams are copied, timestamps and rotation kept. OUTPUT is "
                                    "written atomically, never over INPUT.")
-    c.add_argument("input", metavar="INPUT", help="image to correct")
-    c.add_argument("-o", "--output", required=True, metavar="OUTPUT", help="corrected image file")
+    c.add_argument("input", metavar="INPUT", help="image, video file, folder of images or pattern (frames/%%05d.png)")
+    c.add_argument("-o", "--output", required=True, metavar="OUTPUT",
+                   help="corrected image, video file (.mp4, .mkv, .mov), folder or pattern")
     src = c.add_mutually_exclusive_group()
     src.add_argument("--preview", nargs=2, metavar=("PREV", "CURR"),
                      help="still image: two consecutive preview frames to measure motion on (needs --fps)")
