@@ -109,3 +109,22 @@ def test_dense_video(tmp_path, texture):
     for i in (0, 2, 4):  # the ends (one neighbour) and the middle (two)
         fixed = read_image(out / f"{i:06d}.png")
         assert psnr(fixed, pairs[i][1], mask=m) > psnr(pairs[i][0], pairs[i][1], mask=m) + 10
+
+
+def test_content_that_left_the_frame_comes_from_the_neighbour(photo):
+    """Fast leftward motion: the bottom-left of the anchor-instant view was out of rs_1's frame, but rs_0 saw it."""
+    from rsfix.dense import dense_source_map, fill_plan, remap_image, velocity_field
+
+    v = (-900.0, 0.0)  # 30 px/frame to the left
+    rs0, rs1 = simulate_rolling_shutter(photo, v, T, frames=2)
+    truth = render_global_shutter(photo, v, 1 / F + A * T.row_time_s, (320, 240))
+    field, _ = velocity_field(rs1, [(rs0, -1 / F)], T.row_time_s, quality="balanced")
+    mx, my = dense_source_map(field, T.row_time_s, A)
+    plan = fill_plan(field, mx, my, [-1 / F], T.row_time_s, A)
+    assert len(plan) == 1
+    _, use, _, _ = plan[0]
+    assert use[200:, :5].all() and not use[:100].any()  # bottom-left only, as the model says
+    filled = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality="balanced")
+    unfilled = remap_image(rs1, mx, my)
+    assert psnr(filled, truth, mask=use) > 30.0
+    assert psnr(filled, truth, mask=use) > psnr(unfilled, truth, mask=use) + 10

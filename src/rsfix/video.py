@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from .correct import plan_correction
-from .dense import dense_source_map, velocity_field
+from .dense import dense_source_map, fill_plan, velocity_field
 from .errors import InputError
 from .model import anchor_row
 from .imageio import atomic_path, check_output
@@ -191,7 +191,11 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
             my = cv2.remap(my, *zgrid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         med = np.median(v.reshape(-1, 2), axis=0)
         m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5), len(nb))
-        write(cur.warp_map(mx, my, interp=interp, border=border), m)
+        out = cur.warp_map(mx, my, interp=interp, border=border)
+        if zgrid is None:  # fill what this frame did not see from the neighbour that did
+            for k, use, xn, yn in fill_plan(v, mx, my, [d for _, d in nb], timing.row_time_s, anchor):
+                out = out.where(use, neighbours[k].warp_map(xn, yn, interp=interp, border=border))
+        write(out, m)
         index += 1
 
     window: deque = deque()

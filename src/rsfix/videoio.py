@@ -104,6 +104,13 @@ class YuvFrame:
         v = remap_image(self.v, cx, cy, interp=interp, border=border)
         return YuvFrame(y, u, v, self.time_s, self.pts, self.keepalive)
 
+    def where(self, mask: np.ndarray, other: "YuvFrame") -> "YuvFrame":
+        """Planes of ``other`` where ``mask`` (luma grid) is set, of this frame elsewhere."""
+        hc, wc = self.u.shape
+        mc = cv2.resize(mask.astype(np.uint8), (wc, hc), interpolation=cv2.INTER_NEAREST).astype(bool)
+        return YuvFrame(np.where(mask, other.y, self.y), np.where(mc, other.u, self.u), np.where(mc, other.v, self.v),
+                        self.time_s, self.pts, self.keepalive)
+
     def to_rgb(self) -> np.ndarray:
         h, w = self.y.shape
         u = cv2.resize(self.u, (w, h), interpolation=cv2.INTER_LINEAR)
@@ -152,6 +159,11 @@ class RgbFrame:
 
         return RgbFrame(remap_image(self.image, map_x, map_y, interp=interp, border=border), self.time_s, self.pts,
                         self.name)
+
+    def where(self, mask: np.ndarray, other: "RgbFrame") -> "RgbFrame":
+        """Pixels of ``other`` where ``mask`` is set, of this frame elsewhere."""
+        m = mask if self.image.ndim == 2 else mask[..., None]
+        return RgbFrame(np.where(m, other.image, self.image), self.time_s, self.pts, self.name)
 
 
 @dataclass(frozen=True)
