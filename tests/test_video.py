@@ -257,3 +257,37 @@ def test_dense_on_a_video_file(tmp_path, texture):
     for i in (0, 3, 5):
         truth, raw = _luma(pairs[i][1]), decode_y(src)[i][0]
         assert psnr(dec[i][0], truth, mask=m) > psnr(raw, truth, mask=m) + 6
+
+
+def test_interrupt_leaves_no_output(tmp_path, texture, monkeypatch):
+    """Ctrl-C in the middle of a clip: no output file, no temporary file left behind."""
+    import rsfix.videoio as vio
+
+    rs, _, _ = clip_frames(texture, MotionPath.constant((100.0, 0.0)), 8)
+    src, out = tmp_path / "in.mp4", tmp_path / "out.mp4"
+    make_clip(src, rs)
+    real = vio.VideoWriter.write
+    calls = {"n": 0}
+
+    def interrupted(self, frame):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        real(self, frame)
+
+    monkeypatch.setattr(vio.VideoWriter, "write", interrupted)
+    assert main(["correct", str(src), "-o", str(out), "--readout-ms", "30", "--quiet"]) == 130
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["in.mp4"]
+
+
+def test_other_encoder(tmp_path, texture):
+    rs, _, _ = clip_frames(texture, MotionPath.constant((100.0, 0.0)), 5)
+    src, out = tmp_path / "in.mp4", tmp_path / "out.mkv"
+    make_clip(src, rs)
+    assert main(["correct", str(src), "-o", str(out), "--readout-ms", "30", "--quiet", "--codec", "mpeg4"]) == 0
+    c = av.open(str(out))
+    assert c.streams.video[0].codec_context.name == "mpeg4" and len(list(c.decode(video=0))) == 5
+    c.close()
+    assert main(["correct", str(src), "-o", str(tmp_path / "x.mp4"), "--readout-ms", "30", "--quiet", "--codec",
+                 "no-such-codec"]) == 1
+    assert not (tmp_path / "x.mp4").exists()

@@ -398,6 +398,21 @@ class VideoWriter:
             if self.preset:
                 opts.setdefault("preset", self.preset)
         stream.options = opts
+        self.in_time_base = stream.codec_context.time_base
+        try:
+            stream.codec_context.open()
+        except (av.FFmpegError, ValueError) as e:
+            tb = stream.codec_context.time_base
+            if tb.denominator <= 65535:
+                raise InputError(f"encoder {self.codec!r} refused the settings for this video ({e})") from None
+            # e.g. MPEG-4 part 2 takes time bases up to 1/65535: keep the timestamps in the finest one it takes
+            fine = Fraction(1, (65535 // rate.numerator) * rate.numerator) if rate.numerator <= 65535 else \
+                Fraction(1, 65535)
+            stream.codec_context.time_base = fine
+            try:
+                stream.codec_context.open()
+            except (av.FFmpegError, ValueError) as e2:
+                raise InputError(f"encoder {self.codec!r} refused the settings for this video ({e2})") from None
         if src is not None:
             rotation = src.rotation
             if rotation:
@@ -449,8 +464,9 @@ class VideoWriter:
             if dst.shape[0] > ph:
                 dst[ph:, :] = dst[ph - 1:ph, :]
         if frame.pts is not None:
-            out.pts = frame.pts
-            out.time_base = self.stream.codec_context.time_base
+            tb = self.stream.codec_context.time_base
+            out.pts = frame.pts if tb == self.in_time_base else int(round(frame.pts * self.in_time_base / tb))
+            out.time_base = tb
         else:
             out.pts = self.frames_written
         for p in self.stream.encode(out):
