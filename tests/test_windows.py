@@ -22,7 +22,7 @@ def test_windows_inside_frame_and_centred(size):
     assert (t[:, 0] >= s[:, 0]).all() and (t[:, 0] + t[:, 2] <= s[:, 0] + s[:, 2]).all()
     assert (t[:, 1] >= s[:, 1]).all() and (t[:, 1] + t[:, 3] <= s[:, 1] + s[:, 3]).all()
     assert np.allclose(lay.centres.mean(axis=0), ((w - 1) / 2, (h - 1) / 2), atol=1.0)
-    assert (lay.reach() >= 0).all()
+    assert (lay.reach >= 0).all()
 
 
 def test_scales_with_size():

@@ -16,7 +16,8 @@ from .ptransform import warp_affine
 from .scaler import Velocity, clamp_velocity, displacement_to_velocity
 from .timing import SensorTiming
 
-__all__ = ["Correction", "plan_correction", "apply_correction", "correct_image", "velocity_from_preview"]
+__all__ = ["Correction", "as_velocity", "plan_correction", "apply_correction", "correct_image",
+           "velocity_from_preview"]
 
 MODELS = ("exact", "paper")
 
@@ -54,7 +55,8 @@ class Correction:
         }
 
 
-def _velocity(velocity) -> Velocity:
+def as_velocity(velocity) -> Velocity:
+    """A :class:`Velocity` from a Velocity or a finite ``(vx, vy)`` pair in px/s."""
     if isinstance(velocity, Velocity):
         return velocity
     try:
@@ -83,7 +85,7 @@ def plan_correction(velocity, timing: SensorTiming, *, anchor: str | float = "mi
     """
     if model not in MODELS:
         raise RsfixError(f"unknown model {model!r}: use 'exact' or 'paper'")
-    v = _velocity(velocity)
+    v = as_velocity(velocity)
     a = _anchor_row(timing, anchor)
     if timing.area is not None:
         v = clamp_velocity(v, timing, a)

@@ -48,13 +48,16 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from .correct import as_velocity
 from .errors import InputError
+from .model import anchor_row as _anchor_row
 from .motion import luma_u8
 from .ptransform import BORDERS, INTERPOLATIONS
+from .timing import SensorTiming
 
 __all__ = ["DenseSettings", "QUALITY", "dense_flow", "velocity_from_flow", "velocity_field",
            "dense_source_map", "neighbour_source_map", "fill_plan", "remap_image", "resample_velocity",
-           "correct_dense"]
+           "correct_dense", "correct_dense_from_preview"]
 
 
 @dataclass(frozen=True)
@@ -284,3 +287,32 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     for k, use, xn, yn in fill_plan(v, mx, my, [dt for _, dt in neighbours], row_time_s, anchor_row):
         out[use] = remap_image(neighbours[k][0], xn, yn, interp=interp, border=border)[use]
     return out
+
+
+def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,
+                               timing: SensorTiming, *, anchor="middle", quality="balanced", interp: str = "linear",
+                               border: str = "replicate", global_velocity=None) -> np.ndarray:
+    """Capture mode with the dense model: the preview's velocity field, resampled to ``image``'s grid.
+
+    Parameters
+    ----------
+    image : ndarray
+        The capture to correct, with ``timing``.
+    prev, curr : ndarray
+        Two consecutive preview frames with ``preview_timing`` (``fps`` required).
+    global_velocity : Velocity or (vx, vy), optional
+        In the capture grid; used where no flow is reliable.
+    """
+    if preview_timing.fps is None:
+        raise InputError("the preview frame rate is needed: give fps in the preview timing")
+    sx, sy = preview_timing.cols / timing.cols, preview_timing.rows / timing.rows
+    g = None
+    if global_velocity is not None:
+        gv = as_velocity(global_velocity)
+        g = (gv.vx_px_s * sx, gv.vy_px_s * sy)
+    v, _ = velocity_field(curr, [(prev, -1.0 / preview_timing.fps)], preview_timing.row_time_s, quality=quality,
+                          global_velocity=g)
+    v = resample_velocity(v, (timing.cols, timing.rows))
+    mx, my = dense_source_map(v, timing.row_time_s, _anchor_row(timing, anchor),
+                              iterations=_settings(quality).fixed_point_iterations)
+    return remap_image(image, mx, my, interp=interp, border=border)

@@ -132,7 +132,7 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     m, n = int(t[0, 2]), int(t[0, 3])
     init = np.zeros(2) if initial is None else np.asarray(initial, dtype=np.float64)
     start = layout.centres.astype(np.float32).reshape(-1, 1, 2)
-    reach = layout.reach().astype(np.float64)
+    reach = layout.reach.astype(np.float64)
     levels = pyramid_levels((m, n), float(reach.max()))
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, options.max_iterations, options.epsilon_px)
     win = (m | 1, n | 1)  # odd, so the window is centred on the template centre

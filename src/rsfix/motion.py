@@ -154,7 +154,7 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, *, method: str = "lk",
     layout = layout_windows(width, height, grid=grid, template=template, search=search)
     # Work on the bounding box of the search windows, widened by the initial
     # guess: luma and pyramids then cost only what the windows can see.
-    x0, y0, x1, y1 = layout.bounds()
+    x0, y0, x1, y1 = layout.bounds
     if initial is not None:
         gx, gy = float(initial[0]), float(initial[1])
         x0, x1 = min(x0, x0 + int(np.floor(gx))), max(x1, x1 + int(np.ceil(gx)))

@@ -9,7 +9,7 @@ the image width.  Rectangles are ``(x, y, w, h)`` in pixels, x right, y down
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -61,18 +61,23 @@ class WindowLayout:
         return len(self.templates)
 
     def shifted(self, dx: int, dy: int) -> "WindowLayout":
-        """The same layout in coordinates shifted by (dx, dy) (for working on a crop)."""
-        d = np.array([dx, dy, 0, 0])
-        return WindowLayout(self.templates + d, self.searches + d, self.centres + d[:2])
+        """The same layout in coordinates shifted by (dx, dy) (for working on a crop); cached."""
+        cache = self.__dict__.setdefault("_shifted", {})
+        if (dx, dy) not in cache:
+            d = np.array([dx, dy, 0, 0])
+            cache[(dx, dy)] = WindowLayout(self.templates + d, self.searches + d, self.centres + d[:2])
+        return cache[(dx, dy)]
 
+    @cached_property
     def bounds(self) -> tuple[int, int, int, int]:
         """``(x0, y0, x1, y1)``: the bounding box of all search windows."""
         s = self.searches
         return (int(s[:, 0].min()), int(s[:, 1].min()), int((s[:, 0] + s[:, 2]).max()),
                 int((s[:, 1] + s[:, 3]).max()))
 
+    @cached_property
     def reach(self) -> np.ndarray:
-        """Largest displacement (dx, dy) each template may move and stay in its search window."""
+        """Largest displacement each template may move and stay in its search window: (left, right, up, down)."""
         t, s = self.templates, self.searches
         left = t[:, 0] - s[:, 0]
         right = (s[:, 0] + s[:, 2]) - (t[:, 0] + t[:, 2])

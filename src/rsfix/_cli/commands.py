@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 
 from ..correct import apply_correction, plan_correction, velocity_from_preview
+from ..dense import correct_dense_from_preview
 from ..draw import draw_motion, side_by_side
-from ..model import anchor_row
 from ..errors import InputError, NoReliableMotion, RsfixError
 from ..imageio import check_output, read_image, write_image
+from ..model import anchor_row
 from ..motion import estimate_motion
 from ..simulate import MotionPath, render_frame
 from ..timing import SensorTiming
@@ -62,8 +63,10 @@ def _preview_timing(args, timing: SensorTiming, shape) -> SensorTiming:
 def cmd_correct(args: argparse.Namespace) -> int:
     if is_sequence(args.input) or is_video_file(args.input):
         return cmd_correct_video(args)
-    if not args.preview and args.velocity is None:
-        raise InputError("a still image needs its motion: give --preview PREV CURR --fps F, or --velocity VX,VY")
+    if not args.preview and (args.velocity is None or args.model == "dense"):
+        raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
+                         + ("" if args.model == "dense" else ", or --velocity VX,VY")
+                         + (" (--model dense measures a velocity per pixel)" if args.model == "dense" else ""))
     inputs = [args.input] + list(args.preview or [])
     out_path = check_output(args.output, inputs, force=args.force)
     if args.compare:
@@ -72,6 +75,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
     h, w = image.shape[:2]
     timing = timing_from_args(args, h, w)
     motion = None
+    velocity = args.velocity
     if args.preview:
         prev = read_image(args.preview[0])
         curr = read_image(args.preview[1])
@@ -87,50 +91,30 @@ def cmd_correct(args: argparse.Namespace) -> int:
             if args.model != "dense":
                 raise
             velocity = None  # the dense model does not need the global vote
-    else:
-        velocity = args.velocity
     if args.model == "dense":
-        if not args.preview:
-            raise InputError("--model dense measures a velocity per pixel: give --preview PREV CURR --fps F")
-        fixed = _correct_dense_still(args, image, timing, prev, curr, ptiming, velocity)
-        write_image(out_path, fixed)
-        if args.compare:
-            write_image(args.compare, side_by_side([image, fixed], ["before", "after"]))
+        fixed = correct_dense_from_preview(image, prev, curr, ptiming, timing, anchor=args.anchor,
+                                           quality=args.quality, interp=args.interp, border=args.border,
+                                           global_velocity=velocity)
         doc = {"model": "dense", "quality": args.quality, "tau_s": timing.row_time_s,
                "anchor_row": anchor_row(timing, args.anchor),
                "global_velocity": None if velocity is None else [velocity.vx_px_s, velocity.vy_px_s]}
-        print(json.dumps(doc) if args.json else f"dense correction ({args.quality}); wrote {out_path}")
-        return 0
-    corr = plan_correction(velocity, timing, anchor=args.anchor, model=args.affine)
-    fixed = apply_correction(image, corr, interp=args.interp, border=args.border)
+        lines = [f"dense correction ({args.quality} flow on the preview frames)"]
+    else:
+        corr = plan_correction(velocity, timing, anchor=args.anchor, model=args.affine)
+        fixed = apply_correction(image, corr, interp=args.interp, border=args.border)
+        doc = corr.to_json()
+        v = corr.velocity
+        lines = [f"velocity: {_fmt((v.vx_px_s, v.vy_px_s))} px/s"
+                 + (" (clamped to the sensor limits)" if v.clamped else ""),
+                 f"row time: {corr.row_time_s * 1e6:.3f} us, anchor row {corr.anchor_row:g}"]
+    if motion is not None:
+        doc["motion"] = motion.to_json()
+        lines.insert(0, f"preview motion: {_fmt(motion.global_px)} px/frame")
     write_image(out_path, fixed)
     if args.compare:
         write_image(args.compare, side_by_side([image, fixed], ["before", "after"]))
-    if args.json:
-        doc = corr.to_json()
-        if motion is not None:
-            doc["motion"] = motion.to_json()
-        print(json.dumps(doc))
-    else:
-        v = corr.velocity
-        if motion is not None:
-            print(f"preview motion: {_fmt(motion.global_px)} px/frame")
-        print(f"velocity: {_fmt((v.vx_px_s, v.vy_px_s))} px/s{' (clamped to the sensor limits)' if v.clamped else ''}")
-        print(f"row time: {corr.row_time_s * 1e6:.3f} us, anchor row {corr.anchor_row:g}")
-        print(f"wrote {out_path}")
+    print(json.dumps(doc) if args.json else "\n".join(lines + [f"wrote {out_path}"]))
     return 0
-
-
-def _correct_dense_still(args, image, timing, prev, curr, ptiming, global_v):
-    """Capture mode with the dense model: the preview's velocity field, resampled to INPUT's grid."""
-    from ..dense import dense_source_map, remap_image, resample_velocity, velocity_field
-
-    v, _ = velocity_field(curr, [(prev, -1.0 / ptiming.fps)], ptiming.row_time_s, quality=args.quality,
-                          global_velocity=None if global_v is None else
-                          (global_v.vx_px_s * ptiming.cols / timing.cols, global_v.vy_px_s * ptiming.rows / timing.rows))
-    v = resample_velocity(v, (timing.cols, timing.rows))
-    mx, my = dense_source_map(v, timing.row_time_s, anchor_row(timing, args.anchor))
-    return remap_image(image, mx, my, interp=args.interp, border=args.border)
 
 
 def cmd_correct_video(args: argparse.Namespace) -> int:
