@@ -239,7 +239,7 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
         smallest that hides the borders the correction leaves undefined.
     scan : one of :data:`SCANS`
     smooth : bool
-        Temporal median of the motion (see :mod:`rsfix.temporal`).
+        Check each frame's motion against its neighbours' (see :mod:`rsfix.temporal`).
     codec, crf, preset : encoder settings (crf and preset apply to libx264/libx265).
     motion_log : path, optional
         Per-frame displacement, velocity and validity as CSV or JSON (by extension).
@@ -258,7 +258,7 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
                          "--model global (a fixed --zoom factor works with both)")
     if scan not in SCANS:
         raise InputError(f"unknown scan direction {scan!r}: use one of {', '.join(SCANS)}")
-    out_is_seq = is_sequence(output) or Path(str(output)).suffix.lower() in ("",)
+    out_is_seq = is_sequence(output) or Path(str(output)).suffix == ""  # a folder of images
     if not out_is_seq:
         check_output(output, [source, *inputs], force=force)
     if motion_log is not None:

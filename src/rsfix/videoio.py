@@ -433,12 +433,19 @@ class VideoWriter:
             self._mux_copy(p)
         self.buffered = []
 
+    def _mux(self, packet) -> None:
+        try:
+            self.container.mux(packet)
+        except self.av.FFmpegError as e:
+            raise InputError(f"{self.path}: the output container refused a packet ({e}); try another container "
+                             "such as .mkv") from None
+
     def _mux_copy(self, packet) -> None:
         out = self.copied.get(packet.stream.index)
         if out is None:
             return
         packet.stream = out
-        self.container.mux(packet)
+        self._mux(packet)
 
     def copy_packet(self, packet) -> None:
         """Copy a non-video packet of the source unchanged."""
@@ -470,14 +477,14 @@ class VideoWriter:
         else:
             out.pts = self.frames_written
         for p in self.stream.encode(out):
-            self.container.mux(p)
+            self._mux(p)
         self.frames_written += 1
 
     def close(self, ok: bool = True) -> None:
         try:
             if ok and self.container is not None:
                 for p in self.stream.encode():
-                    self.container.mux(p)
+                    self._mux(p)
             if self.container is not None:
                 self.container.close()
         finally:
@@ -501,9 +508,11 @@ class SequenceWriter:
             raise InputError(f"folder {self.final_dir.parent} does not exist: create it first")
         self.existing = self.final_dir.exists()
         if self.existing and not force:
-            first = self.final_dir / (self.pattern % 0)
-            if first.exists() or any(self.final_dir.iterdir()) and self.pattern == "%06d.png":
-                raise InputError(f"{self.final_dir} already holds files: choose another output or pass --force")
+            # a pattern may share its folder with other files; a bare folder must be empty
+            clash = (self.final_dir / (self.pattern % 0)).exists() if re.search(r"%0?\d*d", s) \
+                else any(self.final_dir.iterdir())
+            if clash:
+                raise InputError(f"{self.final_dir} already holds frames: choose another output or pass --force")
         self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.final_dir.name}.", suffix=".part",
                                          dir=str(self.final_dir.parent)))
         self.count = 0
