@@ -291,3 +291,29 @@ def test_other_encoder(tmp_path, texture):
     assert main(["correct", str(src), "-o", str(tmp_path / "x.mp4"), "--readout-ms", "30", "--quiet", "--codec",
                  "no-such-codec"]) == 1
     assert not (tmp_path / "x.mp4").exists()
+
+
+def test_simulate_clip_cli(tmp_path, capsys):
+    from rsfix.demo import sample_image
+
+    src = tmp_path / "photo.png"
+    write_image(src, sample_image())
+    path = tmp_path / "path.csv"
+    path.write_text("vx,vy\n" + "\n".join(f"{100 + 20 * k},{-10 * k}" for k in range(6)) + "\n")
+    rs, gs = tmp_path / "rs.mp4", tmp_path / "gs.mp4"
+    assert main(["simulate", str(src), "-o", str(rs), "--truth", str(gs), "--path", str(path), "--fps", "25",
+                 "--readout-ms", "30", "--frames", "8", "--size", "200x150", "--crf", "0"]) == 0
+    a, b = decode_y(rs), decode_y(gs)
+    assert len(a) == len(b) == 8 and a[0][0].shape == (150, 200)
+    assert np.allclose([x[1] for x in a], np.arange(8) / 25, atol=1e-6)
+    # motion measured on the clip matches the path: frame 3 -> 4 moves about (160, -30) px/s / 25 fps
+    from rsfix import estimate_motion
+
+    d = estimate_motion(a[3][0], a[4][0], template=(8, 8), search=(40, 40)).global_px
+    assert np.allclose(d, [160 / 25, -30 / 25], atol=0.5)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("1,2\nthree,4\n")
+    capsys.readouterr()
+    assert main(["simulate", str(src), "-o", str(tmp_path / "x.mp4"), "--path", str(bad), "--fps", "25",
+                 "--readout-ms", "30"]) == 1
+    assert "vx,vy" in capsys.readouterr().err and not (tmp_path / "x.mp4").exists()
