@@ -22,7 +22,7 @@ core's affine model (each iteration is one step of the geometric series of
 ``1 / (1 - v_y tau)``; the tests check it).
 
 Flow: OpenCV's DIS optical flow (Kroeger et al. 2016), fast on a CPU, with
-presets mapped to ``--quality`` (:data:`QUALITY`; Farneback measured 2.7 dB
+presets mapped to ``--quality`` (:data:`QUALITY`; Farneback measured 2.5 dB
 worse on the Fastec pairs).  Reliability: with ``best`` each direction is
 checked forward-backward (``|f_ab(p) + f_ba(p + f_ab(p))|``); a pixel whose
 error exceeds the tolerance (occlusions, flow failures) gets the smooth
