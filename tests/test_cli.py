@@ -130,3 +130,35 @@ def test_simulate_and_demo(capsys, tmp_path, pair):
 def test_python_m_and_help():
     r = subprocess.run([sys.executable, "-m", "rsfix", "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and "correct" in r.stdout and "demo" in r.stdout
+
+
+def test_still_scan_and_zoom(capsys, tmp_path, texture):
+    from rsfix import render_global_shutter
+    from rsfix.metrics import psnr
+
+    # a sensor read left to right: simulate in its own orientation (rows = columns), store turned
+    t = SensorTiming.from_readout_ms(320, 240, 30.0, fps=30.0)
+    v = (200.0, 120.0)
+    rs = simulate_rolling_shutter(texture, v, t, frames=2)[1]
+    gs = render_global_shutter(texture, v, 1 / 30 + 159.5 * t.row_time_s, (240, 320))
+    stored, truth = np.ascontiguousarray(rs.swapaxes(0, 1)), np.ascontiguousarray(gs.swapaxes(0, 1))
+    src, out = tmp_path / "in.png", tmp_path / "out.png"
+    write_image(src, stored)
+    code, o, e = run(capsys, "correct", src, "-o", out, "--velocity", "200,120", "--readout-ms", "30",
+                     "--scan", "left-to-right", "--interp", "cubic")
+    assert code == 0, e
+    fixed = read_image(out)
+    m = np.zeros(fixed.shape[:2], bool)
+    m[24:-24, 24:-24] = True
+    assert fixed.shape == stored.shape and psnr(fixed, truth, mask=m) > psnr(stored, truth, mask=m) + 10
+    # zoom auto hides the undefined borders (constant border would show black)
+    z = tmp_path / "zoomed.png"
+    code, o, e = run(capsys, "correct", src, "-o", z, "--velocity", "600,200", "--readout-ms", "30",
+                     "--border", "constant", "--zoom", "auto", "--json")
+    assert code == 0, e
+    doc = json.loads(o)
+    assert doc["zoom"] > 1.0
+    assert not np.any(np.all(read_image(z) == 0, axis=-1))
+    code, o, e = run(capsys, "correct", src, "-o", tmp_path / "bad.png", "--velocity", "1,1", "--readout-ms", "30",
+                     "--zoom", "0.5")
+    _assert_clean_failure(code, o, e, tmp_path / "bad.png")

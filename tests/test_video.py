@@ -13,7 +13,8 @@ from rsfix.imageio import read_image, write_image
 from rsfix.metrics import psnr
 from rsfix.simulate import render_clip
 from rsfix.temporal import MotionTracker
-from rsfix.video import auto_zoom, correct_video
+from rsfix.framing import auto_zoom
+from rsfix.video import correct_video
 from rsfix.videoio import is_video_file
 
 FPS = 30

@@ -291,7 +291,7 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
 
 def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,
                                timing: SensorTiming, *, anchor="middle", quality="balanced", interp: str = "linear",
-                               border: str = "replicate", global_velocity=None) -> np.ndarray:
+                               border: str = "replicate", global_velocity=None, zoom: float = 1.0) -> np.ndarray:
     """Capture mode with the dense model: the preview's velocity field, resampled to ``image``'s grid.
 
     Parameters
@@ -302,6 +302,8 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
         Two consecutive preview frames with ``preview_timing`` (``fps`` required).
     global_velocity : Velocity or (vx, vy), optional
         In the capture grid; used where no flow is reliable.
+    zoom : float
+        Zoom about the centre (>= 1) applied to the result (:mod:`rsfix.framing`).
     """
     if preview_timing.fps is None:
         raise InputError("the preview frame rate is needed: give fps in the preview timing")
@@ -315,4 +317,10 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
     v = resample_velocity(v, (timing.cols, timing.rows))
     mx, my = dense_source_map(v, timing.row_time_s, _anchor_row(timing, anchor),
                               iterations=_settings(quality).fixed_point_iterations)
+    if zoom != 1.0:
+        from .framing import zoom_grid
+
+        zx, zy = zoom_grid(zoom, timing.cols, timing.rows)
+        mx = cv2.remap(mx, zx, zy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        my = cv2.remap(my, zx, zy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     return remap_image(image, mx, my, interp=interp, border=border)

@@ -27,69 +27,17 @@ import numpy as np
 from .correct import plan_correction
 from .dense import dense_source_map, fill_plan, velocity_field
 from .errors import InputError
+from .framing import SCANS, auto_zoom, zoom_matrix
+from .framing import from_scan as _from_scan
+from .framing import to_scan as _to_scan
+from .framing import zoom_grid as _zoom_grid
 from .model import anchor_row
 from .imageio import atomic_path, check_output
 from .temporal import FrameMotion, MotionTracker
 from .timing import SensorTiming
 from .videoio import SequenceWriter, VideoSource, VideoWriter, is_sequence, open_source
 
-__all__ = ["SCANS", "VideoReport", "correct_video", "zoom_matrix", "auto_zoom"]
-
-#: Readout directions; frames are turned so that rows are read top to bottom.
-SCANS = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left")
-
-
-def _to_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
-    return {"top-to-bottom": lambda a: a,
-            "bottom-to-top": lambda a: np.ascontiguousarray(a[::-1]),
-            "left-to-right": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)),
-            "right-to-left": lambda a: np.ascontiguousarray(np.swapaxes(a[:, ::-1], 0, 1))}[scan]
-
-
-def _from_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
-    return {"top-to-bottom": lambda a: a,
-            "bottom-to-top": lambda a: np.ascontiguousarray(a[::-1]),
-            "left-to-right": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)),
-            "right-to-left": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)[:, ::-1])}[scan]
-
-
-def _zoom_grid(zoom: float, width: int, height: int):
-    m = zoom_matrix(zoom, width, height)
-    gx, gy = np.meshgrid(np.arange(width, dtype=np.float32), np.arange(height, dtype=np.float32))
-    return (m[0, 0] * gx + m[0, 2]).astype(np.float32), (m[1, 1] * gy + m[1, 2]).astype(np.float32)
-
-
-def zoom_matrix(zoom: float, width: int, height: int) -> np.ndarray:
-    """3 x 3 map from an output pixel to the corrected image, zooming by ``zoom`` about the centre."""
-    cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
-    s = 1.0 / zoom
-    return np.array([[s, 0.0, cx * (1 - s)], [0.0, s, cy * (1 - s)], [0.0, 0.0, 1.0]])
-
-
-def _inside(affine: np.ndarray, zoom: float, width: int, height: int) -> bool:
-    m = affine @ zoom_matrix(zoom, width, height)
-    corners = np.array([[0, 0, 1], [width - 1, 0, 1], [0, height - 1, 1], [width - 1, height - 1, 1]], float)
-    p = corners @ m.T
-    eps = 1e-6
-    return bool((p[:, 0] >= -eps).all() and (p[:, 0] <= width - 1 + eps).all()
-                and (p[:, 1] >= -eps).all() and (p[:, 1] <= height - 1 + eps).all())
-
-
-def auto_zoom(affines, width: int, height: int, *, max_zoom: float = 4.0) -> float:
-    """Smallest zoom >= 1 for which every frame's corrected output samples only inside the input."""
-    z = 1.0
-    for a in affines:
-        if _inside(a, z, width, height):
-            continue
-        lo, hi = z, max_zoom
-        if not _inside(a, hi, width, height):
-            return max_zoom
-        for _ in range(40):
-            mid = (lo + hi) / 2
-            lo, hi = (lo, mid) if _inside(a, mid, width, height) else (mid, hi)
-        z = hi
-    return z
-
+__all__ = ["VideoReport", "correct_video"]
 
 @dataclass(frozen=True)
 class VideoReport:

@@ -9,13 +9,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..correct import apply_correction, plan_correction, velocity_from_preview
+from ..correct import plan_correction, velocity_from_preview
 from ..dense import correct_dense_from_preview
 from ..draw import draw_motion, side_by_side
 from ..errors import InputError, NoReliableMotion, RsfixError
+from ..framing import auto_zoom, from_scan, to_scan, zoom_matrix
 from ..imageio import check_output, read_image, write_image
 from ..model import anchor_row
 from ..motion import estimate_motion
+from ..ptransform import warp_affine
 from ..simulate import MotionPath, render_frame
 from ..timing import SensorTiming
 from ..videoio import is_sequence, is_video_file
@@ -71,14 +73,17 @@ def cmd_correct(args: argparse.Namespace) -> int:
     out_path = check_output(args.output, inputs, force=args.force)
     if args.compare:
         check_output(args.compare, inputs + [args.output], force=args.force)
-    image = read_image(args.input)
+    turn, turn_back = to_scan(args.scan), from_scan(args.scan)
+    original = read_image(args.input)
+    image = turn(original)
     h, w = image.shape[:2]
     timing = timing_from_args(args, h, w)
+    zoom = _still_zoom(args)
     motion = None
     velocity = args.velocity
     if args.preview:
-        prev = read_image(args.preview[0])
-        curr = read_image(args.preview[1])
+        prev = turn(read_image(args.preview[0]))
+        curr = turn(read_image(args.preview[1]))
         if prev.shape != curr.shape:
             raise InputError(f"preview frames {args.preview[0]} ({prev.shape[1]}x{prev.shape[0]}) and "
                              f"{args.preview[1]} ({curr.shape[1]}x{curr.shape[0]}) differ in size: "
@@ -92,17 +97,24 @@ def cmd_correct(args: argparse.Namespace) -> int:
                 raise
             velocity = None  # the dense model does not need the global vote
     if args.model == "dense":
+        if zoom == "auto":
+            raise InputError("--zoom auto works with --model global; give a fixed --zoom factor with dense")
         fixed = correct_dense_from_preview(image, prev, curr, ptiming, timing, anchor=args.anchor,
                                            quality=args.quality, interp=args.interp, border=args.border,
-                                           global_velocity=velocity)
-        doc = {"model": "dense", "quality": args.quality, "tau_s": timing.row_time_s,
+                                           global_velocity=velocity, zoom=zoom)
+        doc = {"model": "dense", "quality": args.quality, "zoom": zoom, "tau_s": timing.row_time_s,
                "anchor_row": anchor_row(timing, args.anchor),
                "global_velocity": None if velocity is None else [velocity.vx_px_s, velocity.vy_px_s]}
         lines = [f"dense correction ({args.quality} flow on the preview frames)"]
     else:
         corr = plan_correction(velocity, timing, anchor=args.anchor, model=args.affine)
-        fixed = apply_correction(image, corr, interp=args.interp, border=args.border)
+        if zoom == "auto":
+            zoom = auto_zoom([corr.affine], w, h)
+        affine = corr.affine @ zoom_matrix(zoom, w, h)
+        fixed = warp_affine(image, affine, interp=args.interp, border=args.border)
         doc = corr.to_json()
+        doc["affine"] = [[float(x) for x in row] for row in affine]
+        doc["zoom"] = zoom
         v = corr.velocity
         lines = [f"velocity: {_fmt((v.vx_px_s, v.vy_px_s))} px/s"
                  + (" (clamped to the sensor limits)" if v.clamped else ""),
@@ -110,9 +122,12 @@ def cmd_correct(args: argparse.Namespace) -> int:
     if motion is not None:
         doc["motion"] = motion.to_json()
         lines.insert(0, f"preview motion: {_fmt(motion.global_px)} px/frame")
+    if zoom != 1.0:
+        lines.append(f"zoom {zoom:.4f}")
+    fixed = turn_back(fixed)
     write_image(out_path, fixed)
     if args.compare:
-        write_image(args.compare, side_by_side([image, fixed], ["before", "after"]))
+        write_image(args.compare, side_by_side([original, fixed], ["before", "after"]))
     print(json.dumps(doc) if args.json else "\n".join(lines + [f"wrote {out_path}"]))
     return 0
 
@@ -154,11 +169,20 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     return 0
 
 
+def _still_zoom(args):
+    if args.zoom is None:
+        return 1.0
+    return "auto" if args.zoom == "auto" else _zoom_value(args.zoom)
+
+
 def _zoom_value(text: str) -> float:
     try:
-        return float(text)
+        z = float(text)
     except ValueError:
-        raise InputError(f"--zoom {text!r} must be 'auto' or a number >= 1") from None
+        z = float("nan")
+    if not np.isfinite(z) or z < 1.0:
+        raise InputError(f"--zoom {text!r} must be 'auto' or a number >= 1")
+    return z
 
 
 def _pattern_paths(pattern: str, n: int) -> list[Path]:

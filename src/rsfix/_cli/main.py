@@ -70,8 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument("--preview", nargs=2, metavar=("PREV", "CURR"),
                      help="still image: two consecutive preview frames to measure motion on (needs --fps)")
     src.add_argument("--velocity", type=vector, metavar="VX,VY",
-                     help="content velocity in pixels per second of INPUT's grid, e.g. -12.5,3 (for a video: "
-                          "the same for every frame, motion detection skipped)")
+                     help="content velocity in pixels per second of INPUT's grid (turned as --scan says), e.g. "
+                          "-12.5,3 (for a video: the same for every frame, motion detection skipped)")
     add_timing_options(c)
     c.add_argument("--preview-readout-ms", type=float, metavar="MS",
                    help="readout time of the preview frames, if not the same as INPUT's")
@@ -94,16 +94,18 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--scaler", choices=("exact", "paper"), default="exact",
                    help="displacement to velocity: exact (default) or the paper's v = D F")
     add_motion_options(c)
-    v = c.add_argument_group("video (INPUT a video file, a folder of images or a pattern like frames/%%05d.png)")
-    v.add_argument("--scan", choices=("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left"),
+    f = c.add_argument_group("framing (stills and video)")
+    f.add_argument("--scan", choices=("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left"),
                    default="top-to-bottom", help="readout direction of the sensor as the picture is stored "
                                                  "(default top-to-bottom; portrait or rotated mounts differ)")
-    v.add_argument("--zoom", metavar="auto|Z", help="zoom about the centre to hide the borders the correction leaves "
-                                                   "undefined: 'auto' (the smallest fixed zoom for the whole clip) "
-                                                   "or a factor >= 1 (default: none, see --border)")
+    f.add_argument("--zoom", metavar="auto|Z", help="zoom about the centre to hide the borders the correction leaves "
+                                                   "undefined: 'auto' (the smallest fixed zoom for the whole clip; "
+                                                   "global model) or a factor >= 1 (default: none, see --border)")
+    v = c.add_argument_group("video (INPUT a video file, a folder of images or a pattern like frames/%05d.png)")
     v.add_argument("--no-smooth", action="store_true",
-                   help="use each frame's two neighbour estimates as they are (default: temporal median over 4 "
-                        "pairs, robust to one bad estimate)")
+                   help="use each frame's two neighbour estimates as they are (default: each estimate is checked "
+                        "against a robust line through its neighbours' and dropped if it disagrees, so one bad "
+                        "estimate does no harm)")
     v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity and validity "
                                                        "(.csv or .json)")
     v.add_argument("--codec", default="libx264", help="video encoder PyAV offers (default libx264)")
