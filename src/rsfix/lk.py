@@ -1,10 +1,13 @@
 """Lucas-Kanade template tracking: one sub-pixel displacement per window (Eq. 11-12).
 
 Built on OpenCV's pyramidal, iterative, translation-only Lucas-Kanade
-(``cv2.calcOpticalFlowPyrLK``): for 16 windows it costs about 0.3 ms at
-320 x 240 and 2 ms at 1080p on one core, with errors of a few hundredths of a
-pixel on textured content, which a vectorised numpy version could not beat
-(it would pay per-call overhead for every iteration).  The pyramid depth is
+(``cv2.calcOpticalFlowPyrLK``): with everything around it, motion estimation
+costs 0.4-0.8 ms per pair at 320 x 240 and about 4-5 ms at 1080p here, with a
+median error of 0.03 px on exact simulation (``benchmarks/bench_core.py``).
+We did not write a vectorised numpy LK to compare: OpenCV's meets the
+accuracy target with a wide margin, and the per-iteration Python work of a
+numpy version over 16 windows and several pyramid levels could only add
+time.  The pyramid depth is
 chosen so that a displacement up to the search window's reach converges
 (coarse-to-fine), and each window gets a validity flag from
 
