@@ -416,7 +416,7 @@ class VideoWriter:
         if src is not None:
             rotation = src.rotation
             if rotation:
-                stream.set_display_rotation(rotation)
+                stream.set_display_rotation(rotation)  # PyAV >= 18.1 writes the display matrix
             md = {k: v for k, v in src.container.metadata.items() if k.lower() not in ("encoder",)}
             self.container.metadata.update(md)
             stream.metadata.update({k: v for k, v in in_stream.metadata.items() if k.lower() in ("language", "title",
