@@ -65,6 +65,8 @@ def _preview_timing(args, timing: SensorTiming, shape) -> SensorTiming:
 def cmd_correct(args: argparse.Namespace) -> int:
     if is_sequence(args.input) or is_video_file(args.input):
         return cmd_correct_video(args)
+    if not Path(args.input).exists():
+        raise InputError(f"{args.input}: no such file")
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
                          + ("" if args.model == "dense" else ", or --velocity VX,VY")

@@ -94,7 +94,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
         head = f"{'sequence':10s} {'truth':7s} {'motion px':>16s} {'PSNR raw':>8s} {'global':>7s}"
         head += f" {'dense':>7s}" if dense else ""
         head += f" {'SSIM raw':>8s} {'global':>7s}" + (f" {'dense':>7s}" if dense else "")
-        print(head)
+        if results:
+            print(head)
 
         def row(name, truth, motion, m):
             line = f"{name:10s} {truth:7s} {motion:>16s} {m['psnr_raw']:8.2f} {m['psnr_corrected']:7.2f}"
