@@ -113,7 +113,8 @@ def test_dense_video(tmp_path, texture):
 
 def test_content_that_left_the_frame_comes_from_the_neighbour(photo):
     """Fast leftward motion: the bottom-left of the anchor-instant view was out of rs_1's frame, but rs_0 saw it."""
-    from rsfix.dense import dense_source_map, fill_plan, remap_image, velocity_field
+    from rsfix.dense import dense_source_map, fill_plan, velocity_field
+    from rsfix.ptransform import remap_image
 
     v = (-900.0, 0.0)  # 30 px/frame to the left
     rs0, rs1 = simulate_rolling_shutter(photo, v, T, frames=2)

@@ -52,11 +52,11 @@ from .correct import as_velocity
 from .errors import InputError
 from .model import anchor_row as _anchor_row
 from .motion import luma_u8
-from .ptransform import BORDERS, INTERPOLATIONS
+from .ptransform import remap_image
 from .timing import SensorTiming
 
 __all__ = ["DenseSettings", "QUALITY", "dense_flow", "velocity_from_flow", "velocity_field",
-           "dense_source_map", "neighbour_source_map", "fill_plan", "remap_image", "resample_velocity",
+           "dense_source_map", "neighbour_source_map", "fill_plan", "resample_velocity",
            "correct_dense", "correct_dense_from_preview"]
 
 
@@ -200,17 +200,6 @@ def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float,
         k = (py - a) * tau
         px, py = gx + v[..., 0] * k, gy + v[..., 1] * k
     return px, py
-
-
-def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, interp: str = "linear",
-                border: str = "replicate") -> np.ndarray:
-    """Sample ``image`` at ``(map_x, map_y)``; same shape and dtype as ``image``."""
-    img = np.asarray(image)
-    work = img if img.dtype in (np.uint8, np.uint16, np.float32) else img.astype(np.float32)
-    out = cv2.remap(work, map_x, map_y, INTERPOLATIONS[interp], borderMode=BORDERS[border])
-    if img.ndim == 3 and out.ndim == 2:
-        out = out[:, :, None]
-    return out.astype(img.dtype, copy=False)
 
 
 def resample_velocity(velocity: np.ndarray, size: tuple[int, int]) -> np.ndarray:

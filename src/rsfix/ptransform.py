@@ -12,11 +12,12 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["INTERPOLATIONS", "BORDERS", "warp_affine"]
+__all__ = ["INTERPOLATIONS", "BORDERS", "warp_affine", "remap_image"]
 
 INTERPOLATIONS = {"nearest": cv2.INTER_NEAREST, "linear": cv2.INTER_LINEAR, "cubic": cv2.INTER_CUBIC}
 BORDERS = {"constant": cv2.BORDER_CONSTANT, "replicate": cv2.BORDER_REPLICATE, "reflect": cv2.BORDER_REFLECT_101}
 _CV_DTYPES = (np.uint8, np.uint16, np.int16, np.float32, np.float64)
+_REMAP_DTYPES = (np.uint8, np.uint16, np.float32)
 
 
 def _choice(table: dict, name: str, what: str) -> int:
@@ -69,3 +70,19 @@ def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear"
                                        borderMode=mode, borderValue=(border_value,))
                         for c in range(chans)], axis=2)
     return out.astype(image.dtype, copy=False)
+
+
+def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, interp: str = "linear",
+                border: str = "replicate") -> np.ndarray:
+    """Sample ``image`` at ``(map_x[y, x], map_y[y, x])`` for every output pixel (a per-pixel inverse map).
+
+    Same shape and dtype as ``image``; ``interp`` and ``border`` as for :func:`warp_affine`.
+    """
+    img = np.asarray(image)
+    flags = _choice(INTERPOLATIONS, interp, "interpolation")
+    mode = _choice(BORDERS, border, "border")
+    work = img if img.dtype in _REMAP_DTYPES else img.astype(np.float32)
+    out = cv2.remap(work, map_x, map_y, flags, borderMode=mode)
+    if img.ndim == 3 and out.ndim == 2:
+        out = out[:, :, None]
+    return out.astype(img.dtype, copy=False)

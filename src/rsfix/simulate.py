@@ -15,11 +15,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from .errors import InputError
-from .ptransform import BORDERS, INTERPOLATIONS
+from .ptransform import remap_image
 from .timing import SensorTiming
 
 __all__ = ["MotionPath", "render_frame", "simulate_rolling_shutter", "render_global_shutter", "render_clip"]
@@ -117,9 +116,7 @@ def render_frame(source: np.ndarray, path: MotionPath, *, frame_time_s: float, r
     xs = np.arange(w, dtype=np.float64)
     map_x = (xs[None, :] + ox - p[:, 0:1]).astype(np.float32)
     map_y = np.broadcast_to((np.arange(h) + oy - p[:, 1])[:, None], (h, w)).astype(np.float32)
-    work = source if source.dtype in (np.uint8, np.uint16, np.float32) else source.astype(np.float32)
-    out = cv2.remap(work, map_x, map_y, INTERPOLATIONS[interp], borderMode=BORDERS[border])
-    return out.astype(source.dtype, copy=False)
+    return remap_image(source, map_x, map_y, interp=interp, border=border)
 
 
 def simulate_rolling_shutter(source: np.ndarray, velocity_px_s, timing: SensorTiming, *, frames: int = 2,

@@ -31,7 +31,7 @@ import numpy as np
 
 from .errors import InputError, RsfixError
 from .imageio import atomic_path, read_image, write_image
-from .ptransform import warp_affine
+from .ptransform import remap_image, warp_affine
 
 __all__ = ["YuvFrame", "RgbFrame", "VideoInfo", "is_video_file", "is_sequence", "open_source", "VideoWriter",
            "SequenceWriter", "plane_array"]
@@ -44,11 +44,9 @@ _IMAGE_DEMUXERS = {"image2", "png_pipe", "jpeg_pipe", "tiff_pipe", "bmp_pipe", "
 
 def _av():
     try:
-        import av  # noqa: F401
+        import av
     except ImportError:  # pragma: no cover - av is a dependency
         raise RsfixError("video needs PyAV: pip install av") from None
-    import av
-
     return av
 
 
@@ -93,8 +91,6 @@ class YuvFrame:
 
     def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "YuvFrame":
         """Sample every plane at the luma-grid source map (chroma at its own positions)."""
-        from .dense import remap_image
-
         y = remap_image(self.y, map_x, map_y, interp=interp, border=border)
         hc, wc = self.u.shape
         # chroma pixel (xc, yc) sits at luma (2 xc + 0.5, 2 yc + 0.5): resize samples the map there
@@ -155,8 +151,6 @@ class RgbFrame:
         return RgbFrame(warp_affine(self.image, affine, interp=interp, border=border), self.time_s, self.pts, self.name)
 
     def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "RgbFrame":
-        from .dense import remap_image
-
         return RgbFrame(remap_image(self.image, map_x, map_y, interp=interp, border=border), self.time_s, self.pts,
                         self.name)
 
