@@ -214,46 +214,49 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
     to_scan, from_scan = _to_scan(scan), _from_scan(scan)
     t_start = time.perf_counter()
 
-    with open_source(source, fps=fps) as probe:
-        info = probe.info
-    nominal_fps = info.fps or fps
-    if not nominal_fps:
-        raise InputError(f"{source}: the frame rate is unknown: give --fps")
-    rows, cols = (info.height, info.width) if scan in SCANS[:2] else (info.width, info.height)
-    timing = timing_for(rows, cols, nominal_fps)
-
-    def tracker() -> MotionTracker:
-        return MotionTracker(timing.row_time_s, smooth=smooth, motion_options=motion_options)
-
-    def affine_of(m: FrameMotion) -> np.ndarray:
-        return plan_correction(m.velocity_px_s, timing, anchor=anchor).affine
-
-    motions: list[FrameMotion] = []
-    zoom_value = 1.0
-    precomputed: list[FrameMotion] | None = None
-    if zoom == "auto":
-        precomputed = []
-        tr = tracker()
-        bar = Progress(info.frames, progress, "measuring motion")
-        with open_source(source, fps=fps) as src:
-            for f in src.frames():
-                luma = to_scan(f.luma)
-                if velocity is None:
-                    precomputed += tr.push(f.time_s, luma)
-                else:
-                    precomputed.append(FrameMotion(len(precomputed), f.time_s, None, tuple(velocity), True, 0))
-                bar.update()
-        if velocity is None:
-            precomputed += tr.finish()
-        bar.close()
-        zoom_value = auto_zoom([affine_of(m) for m in precomputed], cols, rows)
-    elif zoom is not None:
-        zoom_value = float(zoom)
-        if not np.isfinite(zoom_value) or zoom_value < 1.0:
-            raise InputError(f"--zoom {zoom} must be 'auto' or a number >= 1")
-    zmat = zoom_matrix(zoom_value, cols, rows)
-
     src = open_source(source, fps=fps)
+    try:
+        info = src.info
+        nominal_fps = info.fps or fps
+        if not nominal_fps:
+            raise InputError(f"{source}: the frame rate is unknown: give --fps")
+        rows, cols = (info.height, info.width) if scan in SCANS[:2] else (info.width, info.height)
+        timing = timing_for(rows, cols, nominal_fps)
+
+        def tracker() -> MotionTracker:
+            return MotionTracker(timing.row_time_s, smooth=smooth, motion_options=motion_options)
+
+        def affine_of(m: FrameMotion) -> np.ndarray:
+            return plan_correction(m.velocity_px_s, timing, anchor=anchor).affine
+
+        motions: list[FrameMotion] = []
+        zoom_value = 1.0
+        precomputed: list[FrameMotion] | None = None
+        if zoom == "auto":
+            precomputed = []
+            tr = tracker()
+            bar = Progress(info.frames, progress, "measuring motion")
+            with open_source(source, fps=fps) as first_pass:  # motion only: a second decode of the clip
+                for f in first_pass.frames():
+                    luma = to_scan(f.luma)
+                    if velocity is None:
+                        precomputed += tr.push(f.time_s, luma)
+                    else:
+                        precomputed.append(FrameMotion(len(precomputed), f.time_s, None, tuple(velocity), True, 0))
+                    bar.update()
+            if velocity is None:
+                precomputed += tr.finish()
+            bar.close()
+            zoom_value = auto_zoom([affine_of(m) for m in precomputed], cols, rows)
+        elif zoom is not None:
+            zoom_value = float(zoom)
+            if not np.isfinite(zoom_value) or zoom_value < 1.0:
+                raise InputError(f"--zoom {zoom} must be 'auto' or a number >= 1")
+        zmat = zoom_matrix(zoom_value, cols, rows)
+    except BaseException:
+        src.close()
+        raise
+
     writer = None
     bar = Progress(info.frames, progress)
     try:
