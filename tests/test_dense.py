@@ -113,7 +113,7 @@ def test_dense_video(tmp_path, texture):
 
 def test_content_that_left_the_frame_comes_from_the_neighbour(photo):
     """Fast leftward motion: the bottom-left of the anchor-instant view was out of rs_1's frame, but rs_0 saw it."""
-    from rsfix.dense import dense_source_map, fill_plan, velocity_field
+    from rsfix.dense import dense_source_map, neighbour_maps, outside, velocity_field
     from rsfix.ptransform import remap_image
 
     v = (-900.0, 0.0)  # 30 px/frame to the left
@@ -121,9 +121,8 @@ def test_content_that_left_the_frame_comes_from_the_neighbour(photo):
     truth = render_global_shutter(photo, v, 1 / F + A * T.row_time_s, (320, 240))
     field, _ = velocity_field(rs1, [(rs0, -1 / F)], T.row_time_s, quality="balanced")
     mx, my = dense_source_map(field, T.row_time_s, A)
-    plan = fill_plan(field, mx, my, [-1 / F], T.row_time_s, A)
-    assert len(plan) == 1
-    _, use, _, _ = plan[0]
+    (nx, ny), = neighbour_maps(field, mx, my, [-1 / F], T.row_time_s, A)
+    use = outside(mx, my) & ~outside(nx, ny)
     assert use[200:, :5].all() and not use[:100].any()  # bottom-left only, as the model says
     filled = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality="balanced")
     unfilled = remap_image(rs1, mx, my)

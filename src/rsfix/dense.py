@@ -50,26 +50,26 @@ import numpy as np
 
 from .correct import as_velocity
 from .errors import InputError
+from .flow import FlowSettings, dense_flow, forward_backward_error
 from .model import anchor_row as _anchor_row
 from .motion import luma_u8
-from .ptransform import remap_image
+from .ptransform import mix_images, remap_image
 from .timing import SensorTiming
 
 __all__ = ["DenseSettings", "QUALITY", "dense_flow", "velocity_from_flow", "velocity_field",
-           "dense_source_map", "neighbour_source_map", "fill_plan", "resample_velocity",
+           "dense_source_map", "neighbour_source_map", "neighbour_maps", "view_fractions", "combine_views",
+           "resample_velocity",
            "correct_dense", "correct_dense_from_preview"]
 
 
 @dataclass(frozen=True)
 class DenseSettings:
-    """Flow and map settings behind a ``--quality`` name.
+    """Flow, reliability and synthesis settings behind a ``--quality`` name.
 
     Attributes
     ----------
-    preset : int
-        ``cv2.DISOPTICAL_FLOW_PRESET_*``.
-    finest_scale : int or None
-        DIS finest pyramid level (0 = full resolution); None keeps the preset's.
+    flow : FlowSettings
+        How each flow is measured (:mod:`rsfix.flow`).
     check_consistency : bool
         Forward-backward check and fill of unreliable pixels (doubles the flow cost).
     fb_tolerance_px, fb_tolerance_rel : float
@@ -78,25 +78,30 @@ class DenseSettings:
     fill_sigma_px : float
         Gaussian sigma of the smooth velocity that replaces unreliable pixels.
     fixed_point_iterations : int
+    agreement_levels : float or None
+        Combine each corrected pixel with the neighbours' views of the same scene point, each weighted
+        ``exp(-(d / agreement_levels)**2)`` against the frame's own view (weight 1), d the luma difference
+        in 8-bit levels; None uses a neighbour only where the frame itself did not see the point.
     """
 
-    preset: int
-    finest_scale: int | None = None
+    flow: FlowSettings = FlowSettings()
     check_consistency: bool = False
     fb_tolerance_px: float = 2.0
     fb_tolerance_rel: float = 0.2
     fill_sigma_px: float = 8.0
     fixed_point_iterations: int = 5
+    agreement_levels: float | None = None
 
 
 QUALITY = {
-    "fast": DenseSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST),
-    "balanced": DenseSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM),
+    "fast": DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST)),
+    "balanced": DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM)),
     # The forward-backward tolerance is lenient on purpose: on the shared real pairs a strict one
     # (2 px + 20 %) replaced usable flow in fine texture and cost 0.6 dB on Fastec; this one only
     # catches flow that has failed outright (occlusions, content that left the frame).
-    "best": DenseSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, check_consistency=True,
-                          fb_tolerance_px=16.0, fb_tolerance_rel=1.0),
+    "best": DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True),
+                          check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0,
+                          agreement_levels=20.0),
 }
 
 
@@ -109,16 +114,6 @@ def _settings(quality) -> DenseSettings:
         raise InputError(f"unknown quality {quality!r}: use one of {', '.join(QUALITY)}") from None
 
 
-def dense_flow(a: np.ndarray, b: np.ndarray, quality="balanced") -> np.ndarray:
-    """Flow f at every pixel p of ``a``: the content at p is at ``p + f(p)`` in ``b``; (H, W, 2) float32."""
-    s = _settings(quality)
-    dis = cv2.DISOpticalFlow_create(s.preset)
-    if s.finest_scale is not None:
-        dis.setFinestScale(s.finest_scale)
-    # DIS needs continuous buffers; decoded video planes carry line padding
-    return dis.calc(np.ascontiguousarray(luma_u8(a)), np.ascontiguousarray(luma_u8(b)), None)
-
-
 def _grid(h: int, w: int):
     return np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
 
@@ -128,13 +123,6 @@ def velocity_from_flow(flow: np.ndarray, dt_s: float, row_time_s: float, *, late
     u = flow if later else -flow
     denom = dt_s + u[..., 1:2] * row_time_s
     return (u / np.maximum(denom, 1e-6 * dt_s)).astype(np.float32)
-
-
-def _fb_error(f_ab: np.ndarray, f_ba: np.ndarray) -> np.ndarray:
-    h, w = f_ab.shape[:2]
-    gx, gy = _grid(h, w)
-    back = cv2.remap(f_ba, gx + f_ab[..., 0], gy + f_ab[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return np.hypot(*(f_ab + back).transpose(2, 0, 1))
 
 
 def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality="balanced",
@@ -159,10 +147,10 @@ def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality=
     for img, dt in neighbours:
         if img.shape[:2] != (h, w):
             raise InputError(f"neighbour frame {img.shape[1]}x{img.shape[0]} differs from the frame {w}x{h}")
-        f = dense_flow(frame, img, s)
+        f = dense_flow(frame, img, s.flow)
         v = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
         if s.check_consistency:
-            err = _fb_error(f, dense_flow(img, frame, s))
+            err = forward_backward_error(f, dense_flow(img, frame, s.flow))
             ok = (err <= s.fb_tolerance_px + s.fb_tolerance_rel * np.hypot(f[..., 0], f[..., 1])).astype(np.float32)
         else:
             ok = np.ones((h, w), np.float32)
@@ -231,22 +219,95 @@ def outside(map_x: np.ndarray, map_y: np.ndarray) -> np.ndarray:
     return (map_x < -0.5) | (map_x > w - 0.5) | (map_y < -0.5) | (map_y > h - 0.5)
 
 
-def fill_plan(velocity: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, dts, row_time_s: float,
-              anchor_row: float):
-    """For pixels the frame did not see, which neighbour did: a list of ``(index, mask, map_x, map_y)``."""
-    missing = outside(map_x, map_y)
-    plan = []
-    if not missing.any():
-        return plan
+def neighbour_maps(velocity: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, dts, row_time_s: float,
+                   anchor_row: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """For each neighbour ``dt`` in ``dts``, where each corrected pixel's scene point appears in it.
+
+    ``velocity`` is the field on the input grid and ``(map_x, map_y)`` the
+    corrected image's source map (:func:`dense_source_map`); the velocity of
+    each corrected pixel's point is the field at its source.
+    """
     h, w = map_x.shape
     v = cv2.remap(velocity, np.clip(map_x, 0, w - 1), np.clip(map_y, 0, h - 1), cv2.INTER_LINEAR)
-    for k, dt in enumerate(dts):
-        xn, yn = neighbour_source_map(v, dt, row_time_s, anchor_row)
-        use = missing & ~outside(xn, yn)
-        if use.any():
-            plan.append((k, use, xn, yn))
-            missing &= ~use
-    return plan
+    return [neighbour_source_map(v, dt, row_time_s, anchor_row) for dt in dts]
+
+
+def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float | None) -> list[np.ndarray]:
+    """How much of each neighbour's view goes into each corrected pixel.
+
+    The frame's own view has weight 1 where its source is inside the frame
+    (0 outside: that content had left the frame).  Neighbour k's view has
+    weight 0 where its source is outside, 1 where the frame's own view is
+    missing, and elsewhere ``exp(-(d / agreement_levels)**2)`` with d the
+    luma difference of the two views in 8-bit levels (0 with
+    ``agreement_levels=None``: neighbours only fill what the frame missed).
+    The result is the weighted mean of the views; where no view saw the
+    point, the own view (border policy).
+
+    Parameters
+    ----------
+    own_luma : ndarray (H, W)
+        Luma of the frame's own corrected view.
+    own_map : (map_x, map_y)
+    views : sequence of (luma, (map_x, map_y))
+        Each neighbour's view of the corrected pixels and its map.
+    agreement_levels : float or None
+
+    Returns
+    -------
+    list of ndarray (H, W) float32
+        Fraction k: mix neighbour k's view into the running result with it
+        (:func:`rsfix.ptransform.mix_images`), in order.
+    """
+    own_in = ~outside(*own_map)
+    total = own_in.astype(np.float32)
+    fractions = []
+    for luma, nmap in views:
+        wk = (~outside(*nmap)).astype(np.float32)
+        if agreement_levels is None:
+            wk[own_in] = 0.0
+        else:
+            d = (luma.astype(np.float32) - own_luma.astype(np.float32)) / np.float32(agreement_levels)
+            wk *= np.where(own_in, np.exp(-d * d), np.float32(1.0))
+        total += wk
+        fractions.append(np.divide(wk, total, out=np.zeros_like(wk), where=total > 0))
+    return fractions
+
+
+class _Image:
+    """An array with the frame interface :func:`view_fractions`' callers use (``luma``, ``mix``)."""
+
+    def __init__(self, image: np.ndarray):
+        self.image = image
+
+    @property
+    def luma(self) -> np.ndarray:
+        return luma_u8(self.image)
+
+    def mix(self, fraction: np.ndarray, other: "_Image") -> "_Image":
+        return _Image(mix_images(self.image, other.image, fraction))
+
+
+def combine_views(own, own_map, neighbours, maps, agreement_levels: float | None, sample):
+    """The corrected frame from its own view and its neighbours' (:func:`view_fractions`).
+
+    ``own`` is the sampled own view; ``neighbours`` the neighbour frames and
+    ``maps`` their maps; ``sample(frame, map_x, map_y)`` samples a frame.
+    Frames need ``luma`` and ``mix(fraction, other)``.  A neighbour that
+    contributes nothing is not sampled (when ``agreement_levels`` is None).
+    """
+    views = []
+    own_in = ~outside(*own_map)
+    for frame, nmap in zip(neighbours, maps):
+        if agreement_levels is None and (own_in | outside(*nmap)).all():
+            continue
+        views.append((sample(frame, *nmap), nmap))
+    out = own
+    for (view, _), frac in zip(views, view_fractions(own.luma, own_map, [(v.luma, m) for v, m in views],
+                                                     agreement_levels)):
+        if frac.any():
+            out = out.mix(frac, view)
+    return out
 
 
 def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_row: float, quality="balanced",
@@ -272,10 +333,14 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     s = _settings(quality)
     v, _ = velocity_field(image, neighbours, row_time_s, quality=s, global_velocity=global_velocity)
     mx, my = dense_source_map(v, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
-    out = remap_image(image, mx, my, interp=interp, border=border)
-    for k, use, xn, yn in fill_plan(v, mx, my, [dt for _, dt in neighbours], row_time_s, anchor_row):
-        out[use] = remap_image(neighbours[k][0], xn, yn, interp=interp, border=border)[use]
-    return out
+    maps = neighbour_maps(v, mx, my, [dt for _, dt in neighbours], row_time_s, anchor_row)
+
+    def sample(frame, x, y):
+        return _Image(remap_image(frame.image, x, y, interp=interp, border=border))
+
+    own = sample(_Image(image), mx, my)
+    return combine_views(own, (mx, my), [_Image(n) for n, _ in neighbours], maps, s.agreement_levels,
+                         sample).image
 
 
 def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,

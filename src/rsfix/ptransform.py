@@ -12,7 +12,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["INTERPOLATIONS", "BORDERS", "warp_affine", "remap_image"]
+__all__ = ["INTERPOLATIONS", "BORDERS", "warp_affine", "remap_image", "mix_images"]
 
 INTERPOLATIONS = {"nearest": cv2.INTER_NEAREST, "linear": cv2.INTER_LINEAR, "cubic": cv2.INTER_CUBIC}
 BORDERS = {"constant": cv2.BORDER_CONSTANT, "replicate": cv2.BORDER_REPLICATE, "reflect": cv2.BORDER_REFLECT_101}
@@ -86,3 +86,16 @@ def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, inte
     if img.ndim == 3 and out.ndim == 2:
         out = out[:, :, None]
     return out.astype(img.dtype, copy=False)
+
+
+def mix_images(a: np.ndarray, b: np.ndarray, fraction: np.ndarray) -> np.ndarray:
+    """``a + fraction (b - a)`` per pixel, in ``a``'s dtype (integers rounded and clipped).
+
+    ``fraction`` is (H, W) in [0, 1]; where it is 0 the result is exactly ``a``.
+    """
+    frac = fraction if a.ndim == 2 else fraction[..., None]
+    out = a.astype(np.float32) + frac * (b.astype(np.float32) - a.astype(np.float32))
+    if np.issubdtype(a.dtype, np.integer):
+        info = np.iinfo(a.dtype)
+        out = np.clip(np.rint(out), info.min, info.max)
+    return out.astype(a.dtype)

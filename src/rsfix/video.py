@@ -25,7 +25,8 @@ import cv2
 import numpy as np
 
 from .correct import plan_correction
-from .dense import dense_source_map, fill_plan, velocity_field
+from .dense import _settings as _dense_settings
+from .dense import combine_views, dense_source_map, neighbour_maps, velocity_field
 from .errors import InputError
 from .framing import SCANS, auto_zoom, zoom_matrix
 from .framing import from_scan as _from_scan
@@ -129,20 +130,25 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
     zgrid = _zoom_grid(zoom, cols, rows) if zoom != 1.0 else None
     index = 0
 
+    settings = _dense_settings(quality)
+
     def emit(cur, neighbours) -> None:
         nonlocal index
         nb = [(n.luma, n.time_s - cur.time_s) for n in neighbours]
-        v, reliable = velocity_field(cur.luma, nb, timing.row_time_s, quality=quality)
-        mx, my = dense_source_map(v, timing.row_time_s, anchor)
-        if zgrid is not None:
-            mx = cv2.remap(mx, *zgrid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-            my = cv2.remap(my, *zgrid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        v, reliable = velocity_field(cur.luma, nb, timing.row_time_s, quality=settings)
+        mx, my = dense_source_map(v, timing.row_time_s, anchor, iterations=settings.fixed_point_iterations)
+        maps = neighbour_maps(v, mx, my, [d for _, d in nb], timing.row_time_s, anchor)
+        if zgrid is not None:  # every map is sampled at the zoomed grid
+            maps = [tuple(cv2.remap(m, *zgrid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for m in nm)
+                    for nm in [(mx, my)] + maps]
+            (mx, my), maps = maps[0], maps[1:]
         med = np.median(v.reshape(-1, 2), axis=0)
         m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5), len(nb))
-        out = cur.warp_map(mx, my, interp=interp, border=border)
-        if zgrid is None:  # fill what this frame did not see from the neighbour that did
-            for k, use, xn, yn in fill_plan(v, mx, my, [d for _, d in nb], timing.row_time_s, anchor):
-                out = out.where(use, neighbours[k].warp_map(xn, yn, interp=interp, border=border))
+
+        def sample(frame, x, y):
+            return frame.warp_map(x, y, interp=interp, border=border)
+
+        out = combine_views(sample(cur, mx, my), (mx, my), neighbours, maps, settings.agreement_levels, sample)
         write(out, m)
         index += 1
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from .errors import InputError, RsfixError
 from .imageio import atomic_path, read_image, write_image
-from .ptransform import remap_image, warp_affine
+from .ptransform import mix_images, remap_image, warp_affine
 
 __all__ = ["YuvFrame", "RgbFrame", "VideoInfo", "is_video_file", "is_sequence", "open_source", "VideoWriter",
            "SequenceWriter", "plane_array"]
@@ -100,12 +100,12 @@ class YuvFrame:
         v = remap_image(self.v, cx, cy, interp=interp, border=border)
         return YuvFrame(y, u, v, self.time_s, self.pts, self.keepalive)
 
-    def where(self, mask: np.ndarray, other: "YuvFrame") -> "YuvFrame":
-        """Planes of ``other`` where ``mask`` (luma grid) is set, of this frame elsewhere."""
+    def mix(self, fraction: np.ndarray, other: "YuvFrame") -> "YuvFrame":
+        """``self + fraction (other - self)`` per plane; ``fraction`` on the luma grid (averaged for chroma)."""
         hc, wc = self.u.shape
-        mc = cv2.resize(mask.astype(np.uint8), (wc, hc), interpolation=cv2.INTER_NEAREST).astype(bool)
-        return YuvFrame(np.where(mask, other.y, self.y), np.where(mc, other.u, self.u), np.where(mc, other.v, self.v),
-                        self.time_s, self.pts, self.keepalive)
+        fc = cv2.resize(fraction.astype(np.float32), (wc, hc), interpolation=cv2.INTER_AREA)
+        return YuvFrame(mix_images(self.y, other.y, fraction), mix_images(self.u, other.u, fc),
+                        mix_images(self.v, other.v, fc), self.time_s, self.pts, self.keepalive)
 
     def to_rgb(self) -> np.ndarray:
         h, w = self.y.shape
@@ -154,10 +154,9 @@ class RgbFrame:
         return RgbFrame(remap_image(self.image, map_x, map_y, interp=interp, border=border), self.time_s, self.pts,
                         self.name)
 
-    def where(self, mask: np.ndarray, other: "RgbFrame") -> "RgbFrame":
-        """Pixels of ``other`` where ``mask`` is set, of this frame elsewhere."""
-        m = mask if self.image.ndim == 2 else mask[..., None]
-        return RgbFrame(np.where(m, other.image, self.image), self.time_s, self.pts, self.name)
+    def mix(self, fraction: np.ndarray, other: "RgbFrame") -> "RgbFrame":
+        """``self + fraction (other - self)`` per pixel."""
+        return RgbFrame(mix_images(self.image, other.image, fraction), self.time_s, self.pts, self.name)
 
 
 @dataclass(frozen=True)
