@@ -109,6 +109,19 @@ def test_dense_video(tmp_path, texture):
     for i in (0, 2, 4):  # the ends (one neighbour) and the middle (two)
         fixed = read_image(out / f"{i:06d}.png")
         assert psnr(fixed, pairs[i][1], mask=m) > psnr(pairs[i][0], pairs[i][1], mask=m) + 10
+    # zoom: every view's map goes through the zoom grid, so the result is the unzoomed one, zoomed
+    from rsfix.framing import zoom_grid
+    from rsfix.ptransform import remap_image
+
+    zoomed = tmp_path / "zoomed"
+    correct_video(src, zoomed, timing_for=lambda r, c, f: SensorTiming.from_readout_ms(r, c, 30.0, fps=f),
+                  fps=F, model="dense", quality="balanced", zoom=1.1)
+    plain = tmp_path / "plain"
+    correct_video(src, plain, timing_for=lambda r, c, f: SensorTiming.from_readout_ms(r, c, 30.0, fps=f),
+                  fps=F, model="dense", quality="balanced")
+    for i in (0, 2, 4):
+        expect = remap_image(read_image(plain / f"{i:06d}.png"), *zoom_grid(1.1, 320, 240))
+        assert psnr(read_image(zoomed / f"{i:06d}.png"), expect, mask=m) > 40
 
 
 def test_content_that_left_the_frame_comes_from_the_neighbour(photo):
@@ -128,3 +141,57 @@ def test_content_that_left_the_frame_comes_from_the_neighbour(photo):
     unfilled = remap_image(rs1, mx, my)
     assert psnr(filled, truth, mask=use) > 30.0
     assert psnr(filled, truth, mask=use) > psnr(unfilled, truth, mask=use) + 10
+
+
+def test_view_fractions_weigh_views_by_agreement():
+    from rsfix.dense import view_fractions
+
+    h, w = 4, 6
+    inside = (np.zeros((h, w), np.float32), np.zeros((h, w), np.float32))  # every source at pixel (0, 0)
+    off = (np.full((h, w), -5.0, np.float32), np.zeros((h, w), np.float32))
+    own = np.full((h, w), 100, np.uint8)
+    same, differs = own.copy(), own + np.uint8(20)
+    (f,) = view_fractions(own, inside, [(same, inside)], 20.0)
+    assert np.allclose(f, 0.5)  # two equal views: their mean
+    (f,) = view_fractions(own, inside, [(differs, inside)], 20.0)
+    assert np.allclose(f, np.exp(-1) / (1 + np.exp(-1)))
+    (f,) = view_fractions(own, inside, [(differs, inside)], None)
+    assert not f.any()  # no blending: the frame's own view stays
+    (f,) = view_fractions(own, off, [(differs, inside)], None)
+    assert np.all(f == 1)  # the frame did not see the point: the neighbour's view
+    f1, f2 = view_fractions(own, inside, [(same, off), (same, inside)], 20.0)
+    assert not f1.any() and np.allclose(f2, 0.5)  # a neighbour that did not see it adds nothing
+
+
+def test_mix_images_keeps_dtype_and_ends():
+    from rsfix.ptransform import mix_images
+
+    a = np.array([[0, 1000], [65535, 7]], np.uint16)
+    b = np.array([[10, 0], [0, 8]], np.uint16)
+    assert np.array_equal(mix_images(a, b, np.zeros((2, 2), np.float32)), a)
+    assert np.array_equal(mix_images(a, b, np.ones((2, 2), np.float32)), b)
+    half = mix_images(a, b, np.full((2, 2), 0.5, np.float32))
+    assert half.dtype == np.uint16 and half.tolist() == [[5, 500], [32768, 8]]
+    rgb = np.zeros((2, 2, 3), np.float32)
+    assert mix_images(rgb, rgb + 1, np.full((2, 2), 0.25, np.float32)).dtype == np.float32
+
+
+@pytest.mark.parametrize("noise", [0.0, 4.0])
+def test_blending_neighbour_views(texture, noise):
+    """Exact frames: the neighbour's view agrees, blending costs nothing.  Sensor noise (sigma 4 levels,
+    independent per frame): averaging two views of each point gains (measured 1.9 dB; asserted >= 1)."""
+    import dataclasses
+
+    v = (240.0, 90.0)
+    rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
+    truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
+    rng = np.random.default_rng(1)
+    rs0, rs1 = (np.clip(f + rng.normal(0, noise, f.shape), 0, 255).astype(np.uint8) for f in (rs0, rs1))
+    s = QUALITY["balanced"]
+    assert s.agreement_levels is not None
+    m = interior()
+    blended = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality=s)
+    alone = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A,
+                          quality=dataclasses.replace(s, agreement_levels=None))
+    gain = psnr(blended, truth, mask=m) - psnr(alone, truth, mask=m)
+    assert gain >= (1.0 if noise else -0.1), gain

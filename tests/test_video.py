@@ -243,13 +243,15 @@ def test_tracker_robust_to_one_bad_pair(texture):
             assert not good.all()  # without smoothing the bad pairs show
 
 
-def test_dense_on_a_video_file(tmp_path, texture):
-    """Decoded planes carry line padding (here 232 wide): the dense path must handle them."""
+@pytest.mark.parametrize("quality", ["fast", "balanced"])
+def test_dense_on_a_video_file(tmp_path, texture, quality):
+    """Decoded planes carry line padding (here 232 wide): the dense path must handle them (balanced also
+    blends the neighbours' YUV views)."""
     t = SensorTiming.from_readout_ms(176, 232, READOUT_MS, fps=FPS)
     pairs = list(render_clip(texture, MotionPath.constant((150.0, 40.0)), t, 6))
     src, out = tmp_path / "in.mp4", tmp_path / "out.mp4"
     make_clip(src, [p[0] for p in pairs])
-    assert main(["correct", str(src), "-o", str(out), "--readout-ms", "30", "--model", "dense", "--quality", "fast",
+    assert main(["correct", str(src), "-o", str(out), "--readout-ms", "30", "--model", "dense", "--quality", quality,
                  "--quiet", "--crf", "0", "--preset", "ultrafast", "--template", "8x8", "--search", "40x40"]) == 0
     dec = decode_y(out)
     assert len(dec) == 6

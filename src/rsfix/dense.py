@@ -56,7 +56,7 @@ from .motion import luma_u8
 from .ptransform import mix_images, remap_image
 from .timing import SensorTiming
 
-__all__ = ["DenseSettings", "QUALITY", "dense_flow", "velocity_from_flow", "velocity_field",
+__all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
            "dense_source_map", "neighbour_source_map", "neighbour_maps", "view_fractions", "combine_views",
            "resample_velocity",
            "correct_dense", "correct_dense_from_preview"]
@@ -95,7 +95,7 @@ class DenseSettings:
 
 QUALITY = {
     "fast": DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST)),
-    "balanced": DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM)),
+    "balanced": DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True), agreement_levels=20.0),
     # The forward-backward tolerance is lenient on purpose: on the shared real pairs a strict one
     # (2 px + 20 %) replaced usable flow in fine texture and cost 0.6 dB on Fastec; this one only
     # catches flow that has failed outright (occlusions, content that left the frame).
@@ -105,7 +105,8 @@ QUALITY = {
 }
 
 
-def _settings(quality) -> DenseSettings:
+def dense_settings(quality) -> DenseSettings:
+    """The :class:`DenseSettings` for a ``--quality`` name (a DenseSettings passes through)."""
     if isinstance(quality, DenseSettings):
         return quality
     try:
@@ -140,7 +141,7 @@ def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality=
     global_velocity : (vx, vy), optional
         Used where no pixel nearby is reliable (default: the median of the reliable field).
     """
-    s = _settings(quality)
+    s = dense_settings(quality)
     h, w = frame.shape[:2]
     acc = np.zeros((h, w, 2), np.float32)
     weight = np.zeros((h, w), np.float32)
@@ -330,7 +331,7 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     ndarray
         Same shape and dtype as ``image``.
     """
-    s = _settings(quality)
+    s = dense_settings(quality)
     v, _ = velocity_field(image, neighbours, row_time_s, quality=s, global_velocity=global_velocity)
     mx, my = dense_source_map(v, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
     maps = neighbour_maps(v, mx, my, [dt for _, dt in neighbours], row_time_s, anchor_row)
@@ -370,7 +371,7 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
                           global_velocity=g)
     v = resample_velocity(v, (timing.cols, timing.rows))
     mx, my = dense_source_map(v, timing.row_time_s, _anchor_row(timing, anchor),
-                              iterations=_settings(quality).fixed_point_iterations)
+                              iterations=dense_settings(quality).fixed_point_iterations)
     if zoom != 1.0:
         from .framing import zoom_grid
 

@@ -25,8 +25,7 @@ import cv2
 import numpy as np
 
 from .correct import plan_correction
-from .dense import _settings as _dense_settings
-from .dense import combine_views, dense_source_map, neighbour_maps, velocity_field
+from .dense import combine_views, dense_settings, dense_source_map, neighbour_maps, velocity_field
 from .errors import InputError
 from .framing import SCANS, auto_zoom, zoom_matrix
 from .framing import from_scan as _from_scan
@@ -130,7 +129,7 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
     zgrid = _zoom_grid(zoom, cols, rows) if zoom != 1.0 else None
     index = 0
 
-    settings = _dense_settings(quality)
+    settings = dense_settings(quality)
 
     def emit(cur, neighbours) -> None:
         nonlocal index

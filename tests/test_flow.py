@@ -1,0 +1,66 @@
+"""Flow stage (rsfix.flow) against known warps."""
+
+import cv2
+import numpy as np
+
+from rsfix.flow import FlowSettings, dense_flow, fit_homography, forward_backward_error
+from rsfix.motion import luma_u8
+
+H, W = 480, 640
+
+
+def _rotation(deg: float, shift=(0.0, 0.0)) -> np.ndarray:
+    m = cv2.getRotationMatrix2D((W / 2, H / 2), deg, 1.0)
+    m[:, 2] += shift
+    return np.vstack([m, [0, 0, 1]])
+
+
+def _pair(photo, hom):
+    """(a, b, true flow at a's pixels): b shows a's content moved by the homography ``hom``."""
+    a = photo[:H, :W]
+    b = cv2.warpPerspective(a, hom, (W, H), flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
+    gx, gy = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
+    p = cv2.perspectiveTransform(np.stack([gx, gy], -1).reshape(-1, 1, 2), hom).reshape(H, W, 2)
+    return a, b, (p - np.stack([gx, gy], -1)).astype(np.float32)
+
+
+def _interior_error(f, truth, margin=48):
+    e = np.hypot(*(f - truth)[margin:-margin, margin:-margin].transpose(2, 0, 1))
+    return float(np.median(e))
+
+
+def test_fit_homography_recovers_a_known_warp(photo):
+    hom = _rotation(3.0, (12.0, -7.0))
+    hom[2, :2] = (1e-5, -2e-5)  # a little perspective
+    a, b, _ = _pair(photo, hom)
+    est = fit_homography(luma_u8(a), luma_u8(b))
+    corners = np.array([[[0, 0]], [[W - 1, 0]], [[0, H - 1]], [[W - 1, H - 1]]], np.float64)
+    err = np.hypot(*(cv2.perspectiveTransform(corners, est) - cv2.perspectiveTransform(corners, hom)).reshape(-1, 2).T)
+    assert err.max() < 0.5, err
+
+
+def test_fit_homography_gives_none_without_texture():
+    flat = np.full((H, W), 128, np.uint8)
+    assert fit_homography(flat, flat) is None
+
+
+def test_prealignment_rescues_a_large_rotation(photo):
+    """8 degrees about the centre moves the corners by about 55 px (measured median error: DIS 0.28 px, fused 0.04)."""
+    a, b, truth = _pair(photo, _rotation(8.0))
+    plain = _interior_error(dense_flow(a, b, FlowSettings()), truth)
+    fused = _interior_error(dense_flow(a, b, FlowSettings(prealign=True)), truth)
+    assert fused < 0.1 and fused < plain / 3, (plain, fused)
+
+
+def test_prealignment_falls_back_to_plain_dis_without_corners():
+    a = np.full((H, W), 90, np.uint8)
+    a[:, W // 2:] = 160  # one straight edge: no corners to fit a homography to
+    b = np.roll(a, 3, axis=1)
+    assert np.array_equal(dense_flow(a, b, FlowSettings(prealign=True)), dense_flow(a, b, FlowSettings()))
+
+
+def test_forward_backward_error_is_zero_for_a_consistent_pair():
+    f = np.broadcast_to(np.float32([4.0, -2.5]), (60, 80, 2)).copy()
+    err = forward_backward_error(f, -f)
+    assert np.abs(err).max() < 1e-5
+    assert np.allclose(forward_backward_error(f, np.zeros_like(f)), np.hypot(4.0, 2.5))
