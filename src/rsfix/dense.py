@@ -21,24 +21,37 @@ splatting) and interpolates once.  With a constant flow this is exactly the
 core's affine model (each iteration is one step of the geometric series of
 ``1 / (1 - v_y tau)``; the tests check it).
 
-Flow: OpenCV's DIS optical flow (Kroeger et al. 2016), fast on a CPU, with
-presets mapped to ``--quality`` (:data:`QUALITY`; Farneback measured 2.5 dB
-worse on the Fastec pairs).  Reliability: with ``best`` each direction is
-checked forward-backward (``|f_ab(p) + f_ba(p + f_ab(p))|``); a pixel whose
-error exceeds the tolerance (occlusions, flow failures) gets the smooth
-velocity of its reliable surroundings instead (normalised Gaussian
-convolution), and where nothing around is reliable, the global velocity.
-With two neighbours (video) the reliable velocities of both are averaged.
-Content that left the frame: an output pixel whose source in the frame lies
-outside it (the scene there was out of view when those rows were read) is
-taken from a neighbouring frame when that frame saw it: the point at the
-anchor instant q appears in a neighbour ``dt`` away at
+Flow (:mod:`rsfix.flow`): OpenCV's DIS optical flow (Kroeger et al. 2016),
+fast on a CPU; ``balanced`` and ``best`` fuse it with DIS after a homography
+pre-alignment (:data:`QUALITY`; Farneback measured 2.5 dB worse on the Fastec
+pairs).  Reliability: with ``best`` each direction is checked
+forward-backward (``|f_ab(p) + f_ba(p + f_ab(p))|``); a pixel whose error
+exceeds the tolerance (occlusions, flow failures) gets the smooth velocity of
+its reliable surroundings instead (normalised Gaussian convolution), and
+where nothing around is reliable, the global velocity.  With two neighbours
+(video) the reliable velocities of both are averaged.
+
+Views of the neighbours: the scene point of the corrected pixel q (at the
+anchor instant) appears in a neighbour ``dt`` away at
 ``y_n = (q_y + v_y (dt - a tau)) / (1 - v_y tau)``,
 ``x_n = q_x + v_x (dt + (y_n - a) tau)`` (the same model, solved for the
-neighbour's rows).  Only pixels no neighbour saw are filled by the border
-policy.  Measured on the shared Carla pairs this adds 0.5 dB.  Flow near the
-frame edges, for content that entered between the frames, is DIS's
-extrapolation from the inside.
+neighbour's rows).  Two uses (:func:`view_fractions`):
+
+- content that left the frame: where the frame's own source lies outside it
+  (the scene there was out of view when those rows were read), the
+  neighbour that saw it supplies the pixel; only pixels no neighbour saw
+  are filled by the border policy.  Measured on the shared Carla pairs this
+  adds 0.5 dB;
+- blending (``agreement_levels``, in ``balanced`` and ``best``): elsewhere each
+  neighbour's view is averaged in, weighted by how well it agrees with the
+  frame's own view.  Two observations of one point halve the noise and the
+  interpolation error where the flow is right, and the weight drops where
+  they disagree (occlusion, a flow failure).  Measured on the shared pairs:
+  +0.15 dB on Carla, +0.04 dB on Fastec; on noisy simulated frames +1.9 dB
+  (tests).
+
+Flow near the frame edges, for content that entered between the frames, is
+DIS's extrapolation from the inside.
 """
 
 from __future__ import annotations

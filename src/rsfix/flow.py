@@ -14,8 +14,8 @@ candidate is better everywhere (the homography helps the rotating and far
 parts, it can mislead DIS on near objects), so each pixel takes the candidate
 whose warped second image matches the first best: the absolute luma
 difference summed over a ``fusion_window_px`` box (a local "fusion move"
-between two proposals).  On the shared Carla pairs this raised the dense
-model from 30.77 to 31.44 dB; on Fastec from 28.18 to 28.27 dB.
+between two proposals).  On the shared pairs, the ``best`` dense setting
+without / with it: Carla 30.90 / 31.58 dB, Fastec 28.19 / 28.38 dB.
 """
 
 from __future__ import annotations
