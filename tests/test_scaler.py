@@ -52,3 +52,19 @@ def test_clamp_keeps_corrected_area_inside_sensor(anchor):
         assert (src >= -1e-6).all() and (src[:, 0] <= 319 + 1e-6).all() and (src[:, 1] <= 239 + 1e-6).all()
         small = abs(v.vx_px_s) < 1000 and abs(v.vy_px_s) < 1000
         assert c.clamped == (not small)
+
+
+def test_exact_velocity_is_one_formula_for_all_callers():
+    """The global scaler, a pair's own interval and the per-pixel flow use the same relation (and NaN guard)."""
+    from rsfix.dense import velocity_from_flow
+    from rsfix.scaler import exact_velocity
+
+    t = SensorTiming.from_readout_fraction(480, 640, 1.0, 30.0)
+    d = (12.0, -7.5)
+    v = displacement_to_velocity(d, t)
+    assert np.allclose(exact_velocity(d, 1 / 30, t.row_time_s), (v.vx_px_s, v.vy_px_s))
+    flow = np.broadcast_to(np.float32(d), (3, 3, 2))
+    assert np.allclose(velocity_from_flow(flow, 1 / 30, t.row_time_s, later=True), (v.vx_px_s, v.vy_px_s), rtol=1e-5)
+    impossible = np.float32([[0.0, -500.0], [1.0, 2.0]])  # dy = -H: the content would outrun the readout
+    out = exact_velocity(impossible, 1 / 30, t.row_time_s)
+    assert np.isnan(out[0]).all() and np.isfinite(out[1]).all() and out.dtype == np.float32

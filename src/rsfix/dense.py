@@ -67,6 +67,7 @@ from .flow import FlowSettings, dense_flow, forward_backward_error
 from .model import anchor_row as _anchor_row
 from .motion import luma_u8
 from .ptransform import mix_images, remap_image
+from .scaler import exact_velocity
 from .timing import SensorTiming
 
 __all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
@@ -133,10 +134,11 @@ def _grid(h: int, w: int):
 
 
 def velocity_from_flow(flow: np.ndarray, dt_s: float, row_time_s: float, *, later: bool) -> np.ndarray:
-    """Per-pixel velocity (px/s) from the flow to a neighbour ``dt_s`` earlier (``later=False``) or later."""
-    u = flow if later else -flow
-    denom = dt_s + u[..., 1:2] * row_time_s
-    return (u / np.maximum(denom, 1e-6 * dt_s)).astype(np.float32)
+    """Per-pixel velocity (px/s) from the flow to a neighbour ``dt_s`` earlier (``later=False``) or later.
+
+    NaN where no constant velocity explains the flow (:func:`rsfix.scaler.exact_velocity`).
+    """
+    return exact_velocity(flow if later else -flow, dt_s, row_time_s).astype(np.float32)
 
 
 def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality="balanced",
@@ -168,7 +170,8 @@ def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality=
             ok = (err <= s.fb_tolerance_px + s.fb_tolerance_rel * np.hypot(f[..., 0], f[..., 1])).astype(np.float32)
         else:
             ok = np.ones((h, w), np.float32)
-        acc += v * ok[..., None]
+        ok *= np.isfinite(v).all(axis=2)  # a flow no velocity explains is not evidence
+        acc += np.where(ok[..., None] > 0, v, 0)
         weight += ok
     reliable = weight > 0
     v = acc / np.maximum(weight, 1)[..., None]

@@ -22,7 +22,7 @@ import numpy as np
 from .errors import RsfixError, TimingError
 from .timing import SensorTiming
 
-__all__ = ["Velocity", "displacement_to_velocity", "velocity_to_displacement", "velocity_limits", "clamp_velocity"]
+__all__ = ["Velocity", "exact_velocity", "displacement_to_velocity", "velocity_to_displacement", "velocity_limits", "clamp_velocity"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,40 @@ def _fps(timing: SensorTiming) -> float:
     return timing.fps
 
 
+def exact_velocity(displacement_px, dt_s: float, row_time_s: float) -> np.ndarray:
+    """``v = u / (dt + u_y tau)`` for displacements ``u`` of any shape (..., 2); NaN where impossible.
+
+    The one implementation of the exact scaler: :func:`displacement_to_velocity`
+    (one global displacement), :class:`rsfix.temporal.MotionTracker` (each
+    pair's own interval) and :func:`rsfix.dense.velocity_from_flow` (per
+    pixel) call it.  ``u`` is the displacement of the content from a frame to
+    the one ``dt_s > 0`` later.  Where ``dt + u_y tau <= 0`` no motion at a
+    constant velocity explains ``u`` (the content would outrun the readout):
+    NaN, and each caller decides (raise, drop the pair, or distrust the pixel).
+
+    Parameters
+    ----------
+    displacement_px : array_like of shape (..., 2)
+    dt_s, row_time_s : float
+
+    Returns
+    -------
+    ndarray of shape (..., 2)
+        Floating dtype of the input (float64 for integers and lists).
+
+    Examples
+    --------
+    >>> exact_velocity([12.0, 6.0], 1 / 30, 1 / (30 * 480)).round(3).tolist()
+    [355.556, 177.778]
+    """
+    u = np.asarray(displacement_px)
+    if not np.issubdtype(u.dtype, np.floating):
+        u = u.astype(np.float64)
+    denom = dt_s + u[..., 1:2] * u.dtype.type(row_time_s)
+    ok = denom > 0
+    return np.where(ok, u / np.where(ok, denom, 1), np.nan).astype(u.dtype)
+
+
 def displacement_to_velocity(displacement_px, timing: SensorTiming, *, exact: bool = True) -> Velocity:
     """Velocity (px/s) from the displacement (px/frame) between two consecutive frames.
 
@@ -58,13 +92,13 @@ def displacement_to_velocity(displacement_px, timing: SensorTiming, *, exact: bo
     f = _fps(timing)
     if not exact:
         return Velocity(dx * f, dy * f)
-    denom = 1.0 + dy * f * timing.row_time_s
-    if denom <= 0:
+    vx, vy = exact_velocity((dx, dy), 1.0 / f, timing.row_time_s)
+    if not np.isfinite(vx):
         raise RsfixError(
             f"displacement dy = {dy:g} px/frame is impossible for this timing (content would move "
             "faster than the readout): check the readout time"
         )
-    return Velocity(dx * f / denom, dy * f / denom)
+    return Velocity(float(vx), float(vy))
 
 
 def velocity_to_displacement(velocity_px_s, timing: SensorTiming) -> np.ndarray:

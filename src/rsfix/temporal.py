@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .motion import estimate_motion
+from .scaler import exact_velocity
 
 __all__ = ["FrameMotion", "MotionTracker", "theil_sen_at"]
 
@@ -111,11 +112,7 @@ class MotionTracker:
             self.pair_d.append(None)
             return
         dx, dy = (float(v) for v in est.global_px)
-        denom = 1.0 + dy * self.tau / dt
-        if denom <= 0:
-            self.pair_v.append(np.array([np.nan, np.nan]))
-        else:
-            self.pair_v.append(np.array([dx, dy]) / dt / denom)
+        self.pair_v.append(exact_velocity((dx, dy), dt, self.tau))  # NaN when impossible: the pair is dropped
         self.pair_d.append((dx, dy))
 
     def push(self, time_s: float, luma: np.ndarray) -> list[FrameMotion]:
