@@ -3,7 +3,7 @@
 import cv2
 import numpy as np
 
-from rsfix.flow import FlowSettings, dense_flow, fit_homography, forward_backward_error
+from rsfix.flow import FlowSettings, dense_flow, fit_homography, forward_backward_error, plausible_homography
 from rsfix.motion import luma_u8
 
 H, W = 480, 640
@@ -64,3 +64,12 @@ def test_forward_backward_error_is_zero_for_a_consistent_pair():
     err = forward_backward_error(f, -f)
     assert np.abs(err).max() < 1e-5
     assert np.allclose(forward_backward_error(f, np.zeros_like(f)), np.hypot(4.0, 2.5))
+
+
+def test_implausible_homographies_are_refused():
+    assert plausible_homography(_rotation(8.0, (20.0, -10.0)), (H, W))
+    assert not plausible_homography(_rotation(0.0, (500.0, 0.0)), (H, W))  # a corner moved most of the frame
+    flip = np.eye(3)
+    flip[2] = (0.0, 0.01, -1.0)  # the horizon crosses the frame: part of it maps behind the camera
+    assert not plausible_homography(flip, (H, W))
+    assert not plausible_homography(np.full((3, 3), np.nan), (H, W))

@@ -27,7 +27,7 @@ import numpy as np
 
 from .motion import luma_u8
 
-__all__ = ["FlowSettings", "dense_flow", "fit_homography", "forward_backward_error"]
+__all__ = ["FlowSettings", "dense_flow", "fit_homography", "plausible_homography", "forward_backward_error"]
 
 
 @dataclass(frozen=True)
@@ -78,9 +78,24 @@ def fit_homography(a: np.ndarray, b: np.ndarray, *, max_corners: int = 2000,
     if ok.sum() < 12:
         return None
     hom, inliers = cv2.findHomography(pts[ok], nxt[ok], cv2.RANSAC, ransac_px)
-    if hom is None or inliers is None or inliers.sum() < 12:
+    if hom is None or inliers is None or inliers.sum() < 12 or not plausible_homography(hom, a.shape):
         return None
     return hom
+
+
+def plausible_homography(hom: np.ndarray, shape: tuple[int, ...]) -> bool:
+    """Whether ``hom`` keeps the frame in front of the camera and moves no corner more than half the frame.
+
+    Between consecutive frames anything else is a degenerate fit (few, clustered
+    or mismatched corners), and a pre-alignment with it would mislead DIS.
+    """
+    h, w = shape[:2]
+    corners = np.array([[0, 0, 1], [w - 1, 0, 1], [0, h - 1, 1], [w - 1, h - 1, 1]], np.float64)
+    p = corners @ np.asarray(hom, np.float64).T
+    if not np.isfinite(p).all() or (p[:, 2] <= 1e-6).any():
+        return False
+    moved = np.hypot(*(p[:, :2] / p[:, 2:] - corners[:, :2]).T)
+    return bool(moved.max() <= 0.5 * np.hypot(w, h))
 
 
 def _prealigned(a: np.ndarray, b: np.ndarray, s: FlowSettings) -> np.ndarray | None:
