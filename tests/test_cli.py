@@ -162,3 +162,23 @@ def test_still_scan_and_zoom(capsys, tmp_path, texture):
     code, o, e = run(capsys, "correct", src, "-o", tmp_path / "bad.png", "--velocity", "1,1", "--readout-ms", "30",
                      "--zoom", "0.5")
     _assert_clean_failure(code, o, e, tmp_path / "bad.png")
+
+
+def test_outputs_get_the_usual_file_mode(pair, tmp_path):
+    """Atomic writes go through a private temporary file; the result must not stay private (0600)."""
+    import os
+    import stat
+
+    from rsfix.videoio import SequenceWriter
+
+    old = os.umask(0o022)
+    try:
+        out = tmp_path / "fixed.png"
+        assert main(["correct", str(pair[1]), "-o", str(out), "--velocity", "10,0", "--readout-ms", "30"]) == 0
+        assert stat.S_IMODE(out.stat().st_mode) == 0o644
+        frames = tmp_path / "frames"
+        w = SequenceWriter(frames, force=False)
+        w.close()
+        assert stat.S_IMODE(frames.stat().st_mode) == 0o755
+    finally:
+        os.umask(old)

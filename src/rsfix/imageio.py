@@ -56,6 +56,13 @@ def check_output(output: str | os.PathLike, inputs=(), *, force: bool = False) -
     return out
 
 
+def default_mode(base: int = 0o666) -> int:
+    """``base`` less the process umask: the mode ``open()`` would give a new file (0o777 for folders)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return base & ~mask
+
+
 class atomic_path:
     """Context manager giving a temporary path beside ``target``; renamed onto it on success.
 
@@ -75,6 +82,8 @@ class atomic_path:
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         if exc_type is None:
+            # mkstemp creates the file private (0600); the output gets the usual mode for new files
+            os.chmod(self.tmp, default_mode(0o666))
             os.replace(self.tmp, self.target)
         else:
             try:

@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 
 from .errors import InputError, RsfixError
-from .imageio import atomic_path, read_image, write_image
+from .imageio import atomic_path, default_mode, read_image, write_image
 from .ptransform import mix_images, remap_image, warp_affine
 
 __all__ = ["YuvFrame", "RgbFrame", "VideoInfo", "is_video_file", "is_sequence", "open_source", "VideoWriter",
@@ -525,6 +525,7 @@ class SequenceWriter:
             shutil.rmtree(self.tmp, ignore_errors=True)
             return
         if not self.existing:
+            os.chmod(self.tmp, default_mode(0o777))  # mkdtemp makes it private (0700)
             os.replace(self.tmp, self.final_dir)
             return
         for f in sorted(self.tmp.iterdir()):
