@@ -71,7 +71,7 @@ from .scaler import exact_velocity
 from .timing import SensorTiming
 
 __all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
-           "dense_source_map", "neighbour_source_map", "neighbour_maps", "view_fractions", "combine_views",
+           "dense_source_map", "neighbour_source_map", "neighbour_maps", "outside", "view_fractions", "combine_views",
            "resample_velocity",
            "correct_dense", "correct_dense_from_preview"]
 
