@@ -66,7 +66,7 @@ from .errors import InputError
 from .flow import FlowSettings, dense_flow, forward_backward_error
 from .model import anchor_row as _anchor_row
 from .motion import luma_u8
-from .ptransform import mix_images, remap_image
+from .ptransform import mix_images, pixel_grid, remap_image
 from .scaler import exact_velocity
 from .timing import SensorTiming
 
@@ -127,10 +127,6 @@ def dense_settings(quality) -> DenseSettings:
         return QUALITY[quality]
     except KeyError:
         raise InputError(f"unknown quality {quality!r}: use one of {', '.join(QUALITY)}") from None
-
-
-def _grid(h: int, w: int):
-    return np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
 
 
 def velocity_from_flow(flow: np.ndarray, dt_s: float, row_time_s: float, *, later: bool) -> np.ndarray:
@@ -194,7 +190,7 @@ def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float,
                      iterations: int = 5) -> tuple[np.ndarray, np.ndarray]:
     """``(map_x, map_y)``: for each corrected pixel q, the input pixel p1 solving ``p1 = q - s(p1)``."""
     h, w = velocity.shape[:2]
-    gx, gy = _grid(h, w)
+    gx, gy = pixel_grid(h, w)
     vel = np.ascontiguousarray(velocity, dtype=np.float32)
     tau, a = np.float32(row_time_s), np.float32(anchor_row)
     px, py = gx.copy(), gy.copy()
@@ -222,7 +218,7 @@ def neighbour_source_map(velocity: np.ndarray, dt_s: float, row_time_s: float, a
     Returns ``(map_x, map_y)`` float32.
     """
     h, w = velocity.shape[:2]
-    gx, gy = _grid(h, w)
+    gx, gy = pixel_grid(h, w)
     vx, vy = velocity[..., 0], velocity[..., 1]
     tau, a = float(row_time_s), float(anchor_row)
     yn = (gy + vy * (dt_s - a * tau)) / (1.0 - vy * tau)

@@ -26,6 +26,7 @@ import cv2
 import numpy as np
 
 from .motion import luma_u8
+from .ptransform import pixel_grid
 
 __all__ = ["FlowSettings", "dense_flow", "fit_homography", "plausible_homography", "forward_backward_error"]
 
@@ -50,10 +51,6 @@ class FlowSettings:
     finest_scale: int | None = None
     prealign: bool = False
     fusion_window_px: int = 31
-
-
-def _grid(h: int, w: int):
-    return np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
 
 
 def _dis(a: np.ndarray, b: np.ndarray, s: FlowSettings) -> np.ndarray:
@@ -106,7 +103,7 @@ def _prealigned(a: np.ndarray, b: np.ndarray, s: FlowSettings) -> np.ndarray | N
     warped = cv2.warpPerspective(b, hom, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                  borderMode=cv2.BORDER_REPLICATE)
     r = _dis(a, warped, s)
-    gx, gy = _grid(h, w)
+    gx, gy = pixel_grid(h, w)
     q = np.stack([gx + r[..., 0], gy + r[..., 1]], -1).reshape(-1, 1, 2).astype(np.float64)
     m = cv2.perspectiveTransform(q, hom).reshape(h, w, 2)
     return (m - np.stack([gx, gy], -1)).astype(np.float32)
@@ -114,7 +111,7 @@ def _prealigned(a: np.ndarray, b: np.ndarray, s: FlowSettings) -> np.ndarray | N
 
 def _matching_error(a: np.ndarray, b: np.ndarray, f: np.ndarray, window: int) -> np.ndarray:
     h, w = a.shape
-    gx, gy = _grid(h, w)
+    gx, gy = pixel_grid(h, w)
     wb = cv2.remap(b, gx + f[..., 0], gy + f[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     e = cv2.absdiff(wb, a).astype(np.float32)
     return cv2.boxFilter(e, -1, (window, window))
@@ -143,6 +140,6 @@ def dense_flow(a: np.ndarray, b: np.ndarray, settings: FlowSettings = FlowSettin
 def forward_backward_error(f_ab: np.ndarray, f_ba: np.ndarray) -> np.ndarray:
     """``|f_ab(p) + f_ba(p + f_ab(p))|`` at every pixel p of the first image (px)."""
     h, w = f_ab.shape[:2]
-    gx, gy = _grid(h, w)
+    gx, gy = pixel_grid(h, w)
     back = cv2.remap(f_ba, gx + f_ab[..., 0], gy + f_ab[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     return np.hypot(*(f_ab + back).transpose(2, 0, 1))

@@ -13,6 +13,8 @@ from typing import Callable
 
 import numpy as np
 
+from .ptransform import pixel_grid
+
 __all__ = ["SCANS", "to_scan", "from_scan", "zoom_matrix", "zoom_grid", "auto_zoom"]
 
 #: Readout directions; frames are turned so that rows are read top to bottom.
@@ -38,7 +40,7 @@ def from_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
 def zoom_grid(zoom: float, width: int, height: int):
     """``(x, y)`` float32 grids: where each output pixel lies in the corrected image (for remapping maps)."""
     m = zoom_matrix(zoom, width, height)
-    gx, gy = np.meshgrid(np.arange(width, dtype=np.float32), np.arange(height, dtype=np.float32))
+    gx, gy = pixel_grid(height, width)
     return (m[0, 0] * gx + m[0, 2]).astype(np.float32), (m[1, 1] * gy + m[1, 2]).astype(np.float32)
 
 

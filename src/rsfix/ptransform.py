@@ -12,12 +12,17 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["INTERPOLATIONS", "BORDERS", "warp_affine", "remap_image", "mix_images"]
+__all__ = ["INTERPOLATIONS", "BORDERS", "pixel_grid", "warp_affine", "remap_image", "mix_images"]
 
 INTERPOLATIONS = {"nearest": cv2.INTER_NEAREST, "linear": cv2.INTER_LINEAR, "cubic": cv2.INTER_CUBIC}
 BORDERS = {"constant": cv2.BORDER_CONSTANT, "replicate": cv2.BORDER_REPLICATE, "reflect": cv2.BORDER_REFLECT_101}
 _CV_DTYPES = (np.uint8, np.uint16, np.int16, np.float32, np.float64)
 _REMAP_DTYPES = (np.uint8, np.uint16, np.float32)
+
+
+def pixel_grid(height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, y)`` float32 arrays of shape (height, width): every pixel's own coordinates (an identity map)."""
+    return np.meshgrid(np.arange(width, dtype=np.float32), np.arange(height, dtype=np.float32))
 
 
 def _choice(table: dict, name: str, what: str) -> int:

@@ -22,7 +22,8 @@ import numpy as np
 from .errors import RsfixError, TimingError
 from .timing import SensorTiming
 
-__all__ = ["Velocity", "exact_velocity", "displacement_to_velocity", "velocity_to_displacement", "velocity_limits", "clamp_velocity"]
+__all__ = ["Velocity", "exact_velocity", "displacement_to_velocity", "velocity_to_displacement", "velocity_limits",
+           "clamp_velocity"]
 
 
 @dataclass(frozen=True)
