@@ -21,6 +21,7 @@ from rsfix import SensorTiming, simulate_rolling_shutter
 from rsfix.demo import sample_image
 from rsfix.dense import QUALITY, correct_dense
 from rsfix.evaluate import evaluate_sequence, find_sequences, summarise
+from rsfix.motion import luma_u8
 
 
 def main() -> None:
@@ -31,17 +32,25 @@ def main() -> None:
     src = cv2.resize(sample_image(), (900, 900), interpolation=cv2.INTER_CUBIC)
     t = SensorTiming.from_readout_fraction(480, 640, 1.0, 30.0)
     rs0, rs1 = simulate_rolling_shutter(src, (450.0, 120.0), t, frames=2)
-    print("dense correction of one 640x480 pair (median of %d runs)" % a.repeat)
-    times = {}
-    for q in QUALITY:
+    def timed(fn) -> float:
         ts = []
         for _ in range(a.repeat):
             t0 = time.perf_counter()
-            correct_dense(rs1, [(rs0, -1 / 30.0)], t.row_time_s, anchor_row=239.5, quality=q)
+            fn()
             ts.append(time.perf_counter() - t0)
-        times[q] = float(np.median(ts))
-        print(f"  {q:9s} {times[q] * 1e3:7.1f} ms  {1 / times[q]:6.1f} fps" + ("   (target >= 10 fps)" if q == "fast"
-                                                                                   else ""))
+        return float(np.median(ts))
+
+    # baseline measured in the same run: one bare DIS flow (fast preset) on the pair's luma, since this
+    # machine's speed drifts by up to 1.5x between runs
+    l0, l1 = luma_u8(rs0), luma_u8(rs1)
+    base = timed(lambda: cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_FAST).calc(l1, l0, None))
+    print("dense correction of one 640x480 pair (median of %d runs)" % a.repeat)
+    print(f"  {'baseline':9s} {base * 1e3:7.1f} ms  one DIS fast flow alone")
+    times = {}
+    for q in QUALITY:
+        times[q] = timed(lambda: correct_dense(rs1, [(rs0, -1 / 30.0)], t.row_time_s, anchor_row=239.5, quality=q))
+        print(f"  {q:9s} {times[q] * 1e3:7.1f} ms  {1 / times[q]:6.1f} fps  {times[q] / base:5.1f}x baseline"
+              + ("   (target >= 10 fps)" if q == "fast" else ""))
     if a.data:
         for ds in sorted(p for p in Path(a.data).iterdir() if p.is_dir()):
             print(f"\n{ds.name}: mean over {len(find_sequences(ds))} pairs, readout fraction 1.0")

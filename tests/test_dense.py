@@ -172,6 +172,13 @@ def test_mix_images_keeps_dtype_and_ends():
     assert np.array_equal(mix_images(a, b, np.ones((2, 2), np.float32)), b)
     half = mix_images(a, b, np.full((2, 2), 0.5, np.float32))
     assert half.dtype == np.uint16 and half.tolist() == [[5, 500], [32768, 8]]
+    img = np.arange(8 * 8 * 3, dtype=np.uint8).reshape(8, 8, 3)
+    frac = np.zeros((8, 8), np.float32)
+    frac[2, 5] = 0.25  # one pixel: the sparse path must give what the formula gives
+    sparse = mix_images(img, 255 - img, frac)
+    expect = img.copy()
+    expect[2, 5] = np.rint(img[2, 5] + 0.25 * (255.0 - 2 * img[2, 5].astype(np.float32)))
+    assert np.array_equal(sparse, expect)
     rgb = np.zeros((2, 2, 3), np.float32)
     assert mix_images(rgb, rgb + 1, np.full((2, 2), 0.25, np.float32)).dtype == np.float32
 

@@ -47,7 +47,7 @@ neighbour's rows).  Two uses (:func:`view_fractions`):
   frame's own view.  Two observations of one point halve the noise and the
   interpolation error where the flow is right, and the weight drops where
   they disagree (occlusion, a flow failure).  Measured on the shared pairs:
-  +0.15 dB on Carla, +0.04 dB on Fastec; on noisy simulated frames +1.9 dB
+  +0.15 dB on Carla, +0.03 dB on Fastec; on noisy simulated frames +1.9 dB
   (tests).
 
 Flow near the frame edges, for content that entered between the frames, is
@@ -166,8 +166,12 @@ def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality=
             ok = (err <= s.fb_tolerance_px + s.fb_tolerance_rel * np.hypot(f[..., 0], f[..., 1])).astype(np.float32)
         else:
             ok = np.ones((h, w), np.float32)
-        ok *= np.isfinite(v).all(axis=2)  # a flow no velocity explains is not evidence
-        acc += np.where(ok[..., None] > 0, v, 0)
+        finite = np.isfinite(v).all(axis=2)  # a flow no velocity explains is not evidence
+        if finite.all() and not s.check_consistency:
+            acc += v
+        else:
+            ok *= finite
+            acc += np.where(ok[..., None] > 0, v, 0)
         weight += ok
     reliable = weight > 0
     v = acc / np.maximum(weight, 1)[..., None]

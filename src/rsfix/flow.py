@@ -15,7 +15,7 @@ parts, it can mislead DIS on near objects), so each pixel takes the candidate
 whose warped second image matches the first best: the absolute luma
 difference summed over a ``fusion_window_px`` box (a local "fusion move"
 between two proposals).  On the shared pairs, the ``best`` dense setting
-without / with it: Carla 30.90 / 31.58 dB, Fastec 28.19 / 28.38 dB.
+without / with it: Carla 30.90 / 31.58 dB, Fastec 28.19 / 28.37 dB.
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def _dis(a: np.ndarray, b: np.ndarray, s: FlowSettings) -> np.ndarray:
     return dis.calc(np.ascontiguousarray(a), np.ascontiguousarray(b), None)
 
 
-def fit_homography(a: np.ndarray, b: np.ndarray, *, max_corners: int = 2000,
+def fit_homography(a: np.ndarray, b: np.ndarray, *, max_corners: int = 1000,
                    ransac_px: float = 2.0) -> np.ndarray | None:
     """Homography (3x3) taking pixels of luma ``a`` to ``b``, or None when too few corners track.
 

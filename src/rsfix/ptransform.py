@@ -96,10 +96,19 @@ def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, inte
 def mix_images(a: np.ndarray, b: np.ndarray, fraction: np.ndarray) -> np.ndarray:
     """``a + fraction (b - a)`` per pixel, in ``a``'s dtype (integers rounded and clipped).
 
-    ``fraction`` is (H, W) in [0, 1]; where it is 0 the result is exactly ``a``.
+    ``fraction`` has ``a``'s leading (pixel) shape, values in [0, 1]; where it is 0 the result is exactly ``a``.
     """
-    frac = fraction if a.ndim == 2 else fraction[..., None]
-    out = a.astype(np.float32) + frac * (b.astype(np.float32) - a.astype(np.float32))
+    use = fraction > 0
+    n = int(np.count_nonzero(use))
+    if n == 0:
+        return a.copy()
+    if n < use.size // 4:  # a few pixels (content that left the frame): mix only those
+        out = a.copy()
+        out[use] = mix_images(a[use], b[use], fraction[use])
+        return out
+    frac = fraction if a.ndim == fraction.ndim else fraction[..., None]
+    af = a.astype(np.float32)
+    out = af + frac * (b.astype(np.float32) - af)
     if np.issubdtype(a.dtype, np.integer):
         info = np.iinfo(a.dtype)
         out = np.clip(np.rint(out), info.min, info.max)

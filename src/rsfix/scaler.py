@@ -75,6 +75,8 @@ def exact_velocity(displacement_px, dt_s: float, row_time_s: float) -> np.ndarra
         u = u.astype(np.float64)
     denom = dt_s + u[..., 1:2] * u.dtype.type(row_time_s)
     ok = denom > 0
+    if ok.all():
+        return (u / denom).astype(u.dtype, copy=False)
     return np.where(ok, u / np.where(ok, denom, 1), np.nan).astype(u.dtype)
 
 

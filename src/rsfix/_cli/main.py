@@ -88,9 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "objects (needs measured motion: --preview, or a video)")
     c.add_argument("--quality", choices=("fast", "balanced", "best"), default="balanced",
                    help="dense flow quality (measured at 640x480 on this project's 2-core test machine, mean PSNR "
-                        "on the Fastec / Carla pairs): fast: DIS fast preset, about 23 fps, 27.6 / 30.2 dB; "
+                        "on the Fastec / Carla pairs): fast: DIS fast preset, about 22 fps, 27.6 / 30.2 dB; "
                         "balanced (default): DIS medium fused with DIS after a homography pre-alignment, in video the "
-                        "neighbours' views blended in, about 9 fps, 28.4 / 31.5 dB; best: the same at full "
+                        "neighbours' views blended in, about 8 fps, 28.3 / 31.5 dB; best: the same at full "
                         "resolution with a forward-backward check, about 2 fps, 28.4 / 31.6 dB")
     c.add_argument("--affine", choices=("exact", "paper"), default="exact",
                    help="global model's matrix: exact (default) or the paper's first-order Eq. 10 (needs --anchor top)")
