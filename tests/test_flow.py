@@ -73,3 +73,18 @@ def test_implausible_homographies_are_refused():
     flip[2] = (0.0, 0.01, -1.0)  # the horizon crosses the frame: part of it maps behind the camera
     assert not plausible_homography(flip, (H, W))
     assert not plausible_homography(np.full((3, 3), np.nan), (H, W))
+
+
+def test_both_directions_share_one_homography(photo):
+    """The reverse flow pre-aligned with the inverse of the forward homography is as accurate as its own fit."""
+    from rsfix.flow import dense_flow_both
+
+    hom = _rotation(6.0, (9.0, 4.0))
+    a, b, truth = _pair(photo, hom)
+    _, _, truth_back = _pair(photo, np.linalg.inv(hom))  # b -> a is the inverse warp, at b's pixels
+    s = FlowSettings(prealign=True)
+    f_ab, f_ba = dense_flow_both(a, b, s)
+    assert _interior_error(f_ab, truth) < 0.1
+    assert _interior_error(f_ba, truth_back) < 0.1
+    m = slice(48, -48)
+    assert np.median(forward_backward_error(f_ab, f_ba)[m, m]) < 0.1

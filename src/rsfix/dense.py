@@ -63,7 +63,7 @@ import numpy as np
 
 from .correct import as_velocity
 from .errors import InputError
-from .flow import FlowSettings, dense_flow, forward_backward_error
+from .flow import FlowSettings, dense_flow, dense_flow_both, forward_backward_error
 from .model import anchor_row as _anchor_row
 from .motion import luma_u8
 from .ptransform import mix_images, pixel_grid, remap_image
@@ -159,10 +159,13 @@ def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality=
     for img, dt in neighbours:
         if img.shape[:2] != (h, w):
             raise InputError(f"neighbour frame {img.shape[1]}x{img.shape[0]} differs from the frame {w}x{h}")
-        f = dense_flow(frame, img, s.flow)
+        if s.check_consistency:
+            f, f_back = dense_flow_both(frame, img, s.flow)
+        else:
+            f = dense_flow(frame, img, s.flow)
         v = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
         if s.check_consistency:
-            err = forward_backward_error(f, dense_flow(img, frame, s.flow))
+            err = forward_backward_error(f, f_back)
             ok = (err <= s.fb_tolerance_px + s.fb_tolerance_rel * np.hypot(f[..., 0], f[..., 1])).astype(np.float32)
         else:
             ok = np.ones((h, w), np.float32)

@@ -28,7 +28,7 @@ import numpy as np
 from .motion import luma_u8
 from .ptransform import pixel_grid
 
-__all__ = ["FlowSettings", "dense_flow", "fit_homography", "plausible_homography", "forward_backward_error"]
+__all__ = ["FlowSettings", "dense_flow", "dense_flow_both", "fit_homography", "plausible_homography", "forward_backward_error"]
 
 
 @dataclass(frozen=True)
@@ -95,8 +95,7 @@ def plausible_homography(hom: np.ndarray, shape: tuple[int, ...]) -> bool:
     return bool(moved.max() <= 0.5 * np.hypot(w, h))
 
 
-def _prealigned(a: np.ndarray, b: np.ndarray, s: FlowSettings) -> np.ndarray | None:
-    hom = fit_homography(a, b)
+def _prealigned(a: np.ndarray, b: np.ndarray, s: FlowSettings, hom: np.ndarray | None) -> np.ndarray | None:
     if hom is None:
         return None
     h, w = a.shape
@@ -117,6 +116,20 @@ def _matching_error(a: np.ndarray, b: np.ndarray, f: np.ndarray, window: int) ->
     return cv2.boxFilter(e, -1, (window, window))
 
 
+def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | None) -> np.ndarray:
+    f = _dis(la, lb, s)
+    g = _prealigned(la, lb, s, hom) if s.prealign else None
+    if g is not None:
+        k = s.fusion_window_px
+        use = _matching_error(la, lb, g, k) < _matching_error(la, lb, f, k)
+        f = np.where(use[..., None], g, f)
+    return f
+
+
+def _lumas(a: np.ndarray, b: np.ndarray):
+    return np.ascontiguousarray(luma_u8(a)), np.ascontiguousarray(luma_u8(b))
+
+
 def dense_flow(a: np.ndarray, b: np.ndarray, settings: FlowSettings = FlowSettings()) -> np.ndarray:
     """Flow from image ``a`` to image ``b`` (see the module convention); (H, W, 2) float32.
 
@@ -126,15 +139,17 @@ def dense_flow(a: np.ndarray, b: np.ndarray, settings: FlowSettings = FlowSettin
         Images of the same size (any channels or dtype; luma is used).
     settings : FlowSettings
     """
-    la, lb = np.ascontiguousarray(luma_u8(a)), np.ascontiguousarray(luma_u8(b))
-    f = _dis(la, lb, settings)
-    if settings.prealign:
-        g = _prealigned(la, lb, settings)
-        if g is not None:
-            k = settings.fusion_window_px
-            use = _matching_error(la, lb, g, k) < _matching_error(la, lb, f, k)
-            f = np.where(use[..., None], g, f)
-    return f
+    la, lb = _lumas(a, b)
+    return _flow(la, lb, settings, fit_homography(la, lb) if settings.prealign else None)
+
+
+def dense_flow_both(a: np.ndarray, b: np.ndarray,
+                    settings: FlowSettings = FlowSettings()) -> tuple[np.ndarray, np.ndarray]:
+    """The flows ``a -> b`` and ``b -> a`` (for a forward-backward check), sharing one homography fit."""
+    la, lb = _lumas(a, b)
+    hom = fit_homography(la, lb) if settings.prealign else None
+    back = None if hom is None else np.linalg.inv(hom)
+    return _flow(la, lb, settings, hom), _flow(lb, la, settings, back)
 
 
 def forward_backward_error(f_ab: np.ndarray, f_ba: np.ndarray) -> np.ndarray:
