@@ -243,10 +243,10 @@ def test_tracker_robust_to_one_bad_pair(texture):
             assert not good.all()  # without smoothing the bad pairs show
 
 
-@pytest.mark.parametrize("quality", ["fast", "balanced"])
+@pytest.mark.parametrize("quality", ["fast", "balanced", "best"])
 def test_dense_on_a_video_file(tmp_path, texture, quality):
     """Decoded planes carry line padding (here 232 wide): the dense path must handle them (balanced also
-    blends the neighbours' YUV views)."""
+    blends the neighbours' YUV views; best checks each pair's flows forward-backward)."""
     t = SensorTiming.from_readout_ms(176, 232, READOUT_MS, fps=FPS)
     pairs = list(render_clip(texture, MotionPath.constant((150.0, 40.0)), t, 6))
     src, out = tmp_path / "in.mp4", tmp_path / "out.mp4"

@@ -70,7 +70,7 @@ from .ptransform import mix_images, pixel_grid, remap_image
 from .scaler import exact_velocity
 from .timing import SensorTiming
 
-__all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
+__all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field", "velocity_from_flows",
            "dense_source_map", "neighbour_source_map", "neighbour_maps", "outside", "view_fractions", "combine_views",
            "resample_velocity",
            "correct_dense", "correct_dense_from_preview"]
@@ -154,23 +154,44 @@ def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality=
     """
     s = dense_settings(quality)
     h, w = frame.shape[:2]
-    acc = np.zeros((h, w, 2), np.float32)
-    weight = np.zeros((h, w), np.float32)
+    flows = []
     for img, dt in neighbours:
         if img.shape[:2] != (h, w):
             raise InputError(f"neighbour frame {img.shape[1]}x{img.shape[0]} differs from the frame {w}x{h}")
         if s.check_consistency:
-            f, f_back = dense_flow_both(frame, img, s.flow)
+            flows.append((*dense_flow_both(frame, img, s.flow), dt))
         else:
-            f = dense_flow(frame, img, s.flow)
+            flows.append((dense_flow(frame, img, s.flow), None, dt))
+    return velocity_from_flows(flows, row_time_s, quality=s, global_velocity=global_velocity)
+
+
+def velocity_from_flows(flows, row_time_s: float, *, quality="balanced",
+                        global_velocity=None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`velocity_field` from flows already measured (video measures each pair's once, for both frames).
+
+    Parameters
+    ----------
+    flows : sequence of (flow, back, dt_s)
+        For each neighbour ``dt_s`` away: the flow from the frame to it, and the flow back (None without
+        the forward-backward check).
+    row_time_s : float
+    quality, global_velocity
+        As for :func:`velocity_field`.
+    """
+    s = dense_settings(quality)
+    h, w = flows[0][0].shape[:2]
+    acc = np.zeros((h, w, 2), np.float32)
+    weight = np.zeros((h, w), np.float32)
+    for f, f_back, dt in flows:
         v = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
-        if s.check_consistency:
+        checked = s.check_consistency and f_back is not None
+        if checked:
             err = forward_backward_error(f, f_back)
             ok = (err <= s.fb_tolerance_px + s.fb_tolerance_rel * np.hypot(f[..., 0], f[..., 1])).astype(np.float32)
         else:
             ok = np.ones((h, w), np.float32)
         finite = np.isfinite(v).all(axis=2)  # a flow no velocity explains is not evidence
-        if finite.all() and not s.check_consistency:
+        if finite.all() and not checked:
             acc += v
         else:
             ok *= finite

@@ -25,7 +25,8 @@ import cv2
 import numpy as np
 
 from .correct import plan_correction
-from .dense import combine_views, dense_settings, dense_source_map, neighbour_maps, velocity_field
+from .dense import combine_views, dense_settings, dense_source_map, neighbour_maps, velocity_from_flows
+from .flow import dense_flow_both
 from .errors import InputError
 from .framing import SCANS, auto_zoom, zoom_matrix
 from .framing import from_scan as _from_scan
@@ -131,18 +132,19 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
 
     settings = dense_settings(quality)
 
-    def emit(cur, neighbours) -> None:
+    def emit(cur, neighbours, flows) -> None:
         nonlocal index
-        nb = [(n.luma, n.time_s - cur.time_s) for n in neighbours]
-        v, reliable = velocity_field(cur.luma, nb, timing.row_time_s, quality=settings)
+        v, reliable = velocity_from_flows(flows, timing.row_time_s, quality=settings)
+        dts = [n.time_s - cur.time_s for n in neighbours]
         mx, my = dense_source_map(v, timing.row_time_s, anchor, iterations=settings.fixed_point_iterations)
-        maps = neighbour_maps(v, mx, my, [d for _, d in nb], timing.row_time_s, anchor)
+        maps = neighbour_maps(v, mx, my, dts, timing.row_time_s, anchor)
         if zgrid is not None:  # every map is sampled at the zoomed grid
             maps = [tuple(cv2.remap(m, *zgrid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for m in nm)
                     for nm in [(mx, my)] + maps]
             (mx, my), maps = maps[0], maps[1:]
         med = np.median(v.reshape(-1, 2), axis=0)
-        m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5), len(nb))
+        m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
+                        len(neighbours))
 
         def sample(frame, x, y):
             return frame.warp_map(x, y, interp=interp, border=border)
@@ -151,16 +153,28 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
         write(out, m)
         index += 1
 
+    def towards(cur, n, fwd_bwd, cur_first: bool):
+        """(flow cur -> n, flow back, dt) from the pair's flows."""
+        fwd, bwd = fwd_bwd
+        f, back = (fwd, bwd) if cur_first else (bwd, fwd)
+        return f, back if settings.check_consistency else None, n.time_s - cur.time_s
+
     window: deque = deque()
+    # pairs[i]: the flows window[i] -> window[i + 1] and back, measured once for both frames (one homography)
+    pairs: deque = deque()
     for f in frames:
         window.append(f)
+        if len(window) >= 2:
+            pairs.append(dense_flow_both(window[-2].luma, window[-1].luma, settings.flow))
         if len(window) == 2 and index == 0:
-            emit(window[0], [window[1]])
+            emit(window[0], [window[1]], [towards(window[0], window[1], pairs[0], True)])
         elif len(window) == 3:
-            emit(window[1], [window[0], window[2]])
+            emit(window[1], [window[0], window[2]], [towards(window[1], window[0], pairs[0], False),
+                                                    towards(window[1], window[2], pairs[1], True)])
             window.popleft()
+            pairs.popleft()
     if len(window) == 2:
-        emit(window[1], [window[0]])
+        emit(window[1], [window[0]], [towards(window[1], window[0], pairs[0], False)])
     elif index == 0:
         raise InputError(f"{source}: a single frame: the dense model needs at least two frames")
 
