@@ -70,10 +70,9 @@ from .ptransform import mix_images, pixel_grid, remap_image
 from .scaler import exact_velocity
 from .timing import SensorTiming
 
-__all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field", "velocity_from_flows",
-           "dense_source_map", "neighbour_source_map", "neighbour_maps", "outside", "view_fractions", "combine_views",
-           "resample_velocity",
-           "correct_dense", "correct_dense_from_preview"]
+__all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
+           "velocity_from_flows", "dense_source_map", "neighbour_source_map", "neighbour_maps", "outside",
+           "view_fractions", "combine_views", "resample_velocity", "correct_dense", "correct_dense_from_preview"]
 
 
 @dataclass(frozen=True)

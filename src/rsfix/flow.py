@@ -28,7 +28,8 @@ import numpy as np
 from .motion import luma_u8
 from .ptransform import pixel_grid
 
-__all__ = ["FlowSettings", "dense_flow", "dense_flow_both", "fit_homography", "plausible_homography", "forward_backward_error"]
+__all__ = ["FlowSettings", "dense_flow", "dense_flow_both", "fit_homography", "plausible_homography",
+           "forward_backward_error"]
 
 
 @dataclass(frozen=True)

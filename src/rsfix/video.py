@@ -154,10 +154,9 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
         index += 1
 
     def towards(cur, n, fwd_bwd, cur_first: bool):
-        """(flow cur -> n, flow back, dt) from the pair's flows."""
+        """(flow cur -> n, flow back, dt) from the pair's flows (the back flow is used only by the check)."""
         fwd, bwd = fwd_bwd
-        f, back = (fwd, bwd) if cur_first else (bwd, fwd)
-        return f, back if settings.check_consistency else None, n.time_s - cur.time_s
+        return (fwd, bwd, n.time_s - cur.time_s) if cur_first else (bwd, fwd, n.time_s - cur.time_s)
 
     window: deque = deque()
     # pairs[i]: the flows window[i] -> window[i + 1] and back, measured once for both frames (one homography)
