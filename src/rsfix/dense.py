@@ -69,10 +69,12 @@ from .motion import luma_u8
 from .ptransform import mix_images, pixel_grid, remap_image
 from .scaler import exact_velocity
 from .timing import SensorTiming
+from .trajectory import TRAJECTORIES, fit_rigid_motion, rigid_velocity
 
 __all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
-           "velocity_from_flows", "dense_source_map", "neighbour_source_map", "neighbour_maps", "outside",
-           "view_fractions", "combine_views", "resample_velocity", "correct_dense", "correct_dense_from_preview"]
+           "measure_flows", "velocity_from_flows", "check_trajectory", "rigid_change", "dense_source_map",
+           "neighbour_source_map", "neighbour_velocities", "neighbour_maps", "outside", "view_fractions", "combine_views",
+           "resample_velocity", "correct_dense", "correct_dense_from_preview"]
 
 
 @dataclass(frozen=True)
@@ -152,6 +154,13 @@ def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality=
         Used where no pixel nearby is reliable (default: the median of the reliable field).
     """
     s = dense_settings(quality)
+    return velocity_from_flows(measure_flows(frame, neighbours, s), row_time_s, quality=s,
+                               global_velocity=global_velocity)
+
+
+def measure_flows(frame: np.ndarray, neighbours, quality="balanced") -> list:
+    """The ``(flow, back, dt_s)`` of each ``(image, dt_s)`` neighbour (:func:`velocity_from_flows`)."""
+    s = dense_settings(quality)
     h, w = frame.shape[:2]
     flows = []
     for img, dt in neighbours:
@@ -161,7 +170,39 @@ def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality=
             flows.append((*dense_flow_both(frame, img, s.flow), dt))
         else:
             flows.append((dense_flow(frame, img, s.flow), None, dt))
-    return velocity_from_flows(flows, row_time_s, quality=s, global_velocity=global_velocity)
+    return flows
+
+
+def check_trajectory(trajectory: str) -> str:
+    """``trajectory`` if it is one of :data:`rsfix.trajectory.TRAJECTORIES`, else an :class:`InputError`."""
+    if trajectory not in TRAJECTORIES:
+        raise InputError(f"unknown trajectory {trajectory!r}: use one of {', '.join(TRAJECTORIES)}")
+    return trajectory
+
+
+def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: float, anchor_row: float,
+                 luma: np.ndarray) -> np.ndarray:
+    """The rigid-scene trajectories' effective velocity (:mod:`rsfix.trajectory`) for the own view's map.
+
+    ``velocity`` and ``reliable`` are :func:`velocity_from_flows`' result for ``flows``.  For
+    each neighbour the rigid motion is fitted to its constant velocity and the change is taken
+    where that is reliable; the changes are averaged over the neighbours and added to
+    ``velocity`` (no change where nothing was reliable: the filled velocity is already a guess).
+    """
+    h, w = velocity.shape[:2]
+    change = np.zeros(velocity.shape, np.float32)
+    count = np.zeros((h, w), np.float32)
+    for f, _, dt in flows:
+        v = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
+        ok = reliable & np.isfinite(v).all(axis=2)
+        # the fit also leaves out pixels whose content is outside the neighbour (no match there)
+        gx, gy = pixel_grid(h, w)
+        seen = ok & ~outside(gx + f[..., 0], gy + f[..., 1])
+        motion = fit_rigid_motion(np.where(seen[..., None], v, np.nan), luma, dt)
+        d = rigid_velocity(f, dt, row_time_s, anchor_row, motion) - v
+        change += np.where(ok[..., None], d, 0)
+        count += ok
+    return (velocity + change / np.maximum(count, 1)[..., None]).astype(np.float32)
 
 
 def velocity_from_flows(flows, row_time_s: float, *, quality="balanced",
@@ -259,17 +300,48 @@ def outside(map_x: np.ndarray, map_y: np.ndarray) -> np.ndarray:
     return (map_x < -0.5) | (map_x > w - 0.5) | (map_y < -0.5) | (map_y > h - 0.5)
 
 
-def neighbour_maps(velocity: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, dts, row_time_s: float,
-                   anchor_row: float) -> list[tuple[np.ndarray, np.ndarray]]:
+def neighbour_velocities(flows, velocity: np.ndarray, row_time_s: float) -> list[np.ndarray]:
+    """Each neighbour's own constant velocity (its flow's), ``velocity`` where that is not finite.
+
+    With two neighbours the frame's velocity is their mean; when the motion changes between
+    the pairs, only each neighbour's own velocity puts its view of a point where its flow saw it.
+    """
+    out = []
+    for f, _, dt in flows:
+        vk = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
+        out.append(np.where(np.isfinite(vk), vk, velocity).astype(np.float32))
+    return out
+
+
+def neighbour_maps(velocity, map_x: np.ndarray, map_y: np.ndarray, dts, row_time_s: float,
+                   anchor_row: float | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
     """For each neighbour ``dt`` in ``dts``, where each corrected pixel's scene point appears in it.
 
-    ``velocity`` is the field on the input grid and ``(map_x, map_y)`` the
-    corrected image's source map (:func:`dense_source_map`); the velocity of
-    each corrected pixel's point is the field at its source.
+    ``velocity`` is a constant-velocity field on the input grid, or one per
+    neighbour (:func:`neighbour_velocities`), and ``(map_x, map_y)`` the corrected
+    image's source map (:func:`dense_source_map`).  The point is at the source p1
+    (row y1) in the frame, and at the time of its row in the neighbour it has
+    moved on with the velocity at p1:
+    ``y_n = (y1 + v_y (dt - y1 tau)) / (1 - v_y tau)``,
+    ``x_n = x1 + v_x (dt + (y_n - y1) tau)``, which is the flow the velocity came
+    from, continued beyond the frame's edges (where the source is outside the
+    frame, the velocity of the nearest edge pixel).  This holds whatever
+    trajectory the own map used (:func:`rigid_change`).  ``anchor_row`` is not
+    needed (kept for callers); :func:`neighbour_source_map` is the same relation
+    from the corrected pixel at the anchor instant.
     """
     h, w = map_x.shape
-    v = cv2.remap(velocity, np.clip(map_x, 0, w - 1), np.clip(map_y, 0, h - 1), cv2.INTER_LINEAR)
-    return [neighbour_source_map(v, dt, row_time_s, anchor_row) for dt in dts]
+    fields = velocity if isinstance(velocity, (list, tuple)) else [velocity] * len(dts)
+    tau = float(row_time_s)
+    sx, sy = np.clip(map_x, 0, w - 1), np.clip(map_y, 0, h - 1)
+    out = []
+    for field, dt in zip(fields, dts):
+        v = cv2.remap(field, sx, sy, cv2.INTER_LINEAR)
+        vx, vy = v[..., 0], v[..., 1]
+        yn = (map_y + vy * (dt - map_y * tau)) / (1.0 - vy * tau)
+        xn = map_x + vx * (dt + (yn - map_y) * tau)
+        out.append((xn.astype(np.float32), yn.astype(np.float32)))
+    return out
 
 
 def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float | None) -> list[np.ndarray]:
@@ -351,7 +423,8 @@ def combine_views(own, own_map, neighbours, maps, agreement_levels: float | None
 
 
 def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_row: float, quality="balanced",
-                  interp: str = "linear", border: str = "replicate", global_velocity=None) -> np.ndarray:
+                  interp: str = "linear", border: str = "replicate", global_velocity=None,
+                  trajectory: str = "constant") -> np.ndarray:
     """Correct ``image`` with a per-pixel velocity measured against its neighbours.
 
     Parameters
@@ -364,6 +437,9 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     quality : {"fast", "balanced", "best"} or DenseSettings
     interp, border : str
         As for :func:`rsfix.ptransform.warp_affine`.
+    trajectory : {"constant", "rigid"}
+        How a pixel moves between its row's instant and the anchor's: with its constant velocity, or
+        along a rigid-scene trajectory (:mod:`rsfix.trajectory`, :func:`rigid_change`).
 
     Returns
     -------
@@ -371,9 +447,13 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
         Same shape and dtype as ``image``.
     """
     s = dense_settings(quality)
-    v, _ = velocity_field(image, neighbours, row_time_s, quality=s, global_velocity=global_velocity)
-    mx, my = dense_source_map(v, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
-    maps = neighbour_maps(v, mx, my, [dt for _, dt in neighbours], row_time_s, anchor_row)
+    check_trajectory(trajectory)
+    flows = measure_flows(image, neighbours, s)
+    v, reliable = velocity_from_flows(flows, row_time_s, quality=s, global_velocity=global_velocity)
+    v_own = rigid_change(flows, v, reliable, row_time_s, anchor_row, luma_u8(image)) if trajectory == "rigid" else v
+    mx, my = dense_source_map(v_own, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
+    maps = neighbour_maps(neighbour_velocities(flows, v, row_time_s), mx, my, [dt for _, dt in neighbours],
+                          row_time_s)
 
     def sample(frame, x, y):
         return _Image(remap_image(frame.image, x, y, interp=interp, border=border))

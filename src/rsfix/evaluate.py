@@ -81,12 +81,13 @@ def _rgb(img: np.ndarray) -> np.ndarray:
 
 
 def evaluate_sequence(seq: str | Path, readout_fraction: float, *, interp: str = "linear",
-                      keep_images: bool = False, dense: bool = True, quality: str = "best") -> list[PairResult]:
+                      keep_images: bool = False, dense: bool = True, quality: str = "best",
+                      trajectory: str = "constant") -> list[PairResult]:
     """Evaluate one sequence folder against each truth it holds.
 
     ``psnr_corrected`` / ``ssim_corrected`` are the global model's (the
-    paper's); with ``dense`` the dense model (:mod:`rsfix.dense`, ``quality``)
-    is evaluated too.  Linear interpolation measured 0.3 dB better than cubic
+    paper's); with ``dense`` the dense model (:mod:`rsfix.dense`, ``quality``,
+    ``trajectory``) is evaluated too.  Linear interpolation measured 0.3 dB better than cubic
     on the shared pairs for both models.
 
     Raises
@@ -127,7 +128,7 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, *, interp: str =
                 g = None if est.global_px is None else (v.vx_px_s, v.vy_px_s)
                 fixed_dense = correct_dense(rs1, [(rs0, -1.0)], timing.row_time_s,
                                             anchor_row=anchor_row(timing, anchor), quality=quality, interp=interp,
-                                            global_velocity=g)
+                                            trajectory=trajectory, global_velocity=g)
                 p_dense, s_dense = psnr(fixed_dense, gs), ssim(fixed_dense, gs)
                 images["dense"] = fixed_dense
             results.append(PairResult(name, stem, anchor,

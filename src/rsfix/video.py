@@ -25,7 +25,8 @@ import cv2
 import numpy as np
 
 from .correct import plan_correction
-from .dense import combine_views, dense_settings, dense_source_map, neighbour_maps, velocity_from_flows
+from .dense import (check_trajectory, combine_views, dense_settings, dense_source_map, neighbour_maps,
+                    neighbour_velocities, rigid_change, velocity_from_flows)
 from .flow import dense_flow_both
 from .errors import InputError
 from .framing import SCANS, auto_zoom, zoom_matrix
@@ -124,7 +125,7 @@ def _run_global(frames, warp, tr: MotionTracker, precomputed, velocity, source) 
 
 
 def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom: float, interp: str, border: str,
-               source) -> None:
+               source, trajectory: str = "constant") -> None:
     """Per-pixel velocity from both neighbours (one at the ends); three frames in memory."""
     rows, cols = timing.rows, timing.cols
     zgrid = _zoom_grid(zoom, cols, rows) if zoom != 1.0 else None
@@ -136,8 +137,10 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
         nonlocal index
         v, reliable = velocity_from_flows(flows, timing.row_time_s, quality=settings)
         dts = [n.time_s - cur.time_s for n in neighbours]
-        mx, my = dense_source_map(v, timing.row_time_s, anchor, iterations=settings.fixed_point_iterations)
-        maps = neighbour_maps(v, mx, my, dts, timing.row_time_s, anchor)
+        rigid = trajectory == "rigid"
+        v_own = rigid_change(flows, v, reliable, timing.row_time_s, anchor, cur.luma) if rigid else v
+        mx, my = dense_source_map(v_own, timing.row_time_s, anchor, iterations=settings.fixed_point_iterations)
+        maps = neighbour_maps(neighbour_velocities(flows, v, timing.row_time_s), mx, my, dts, timing.row_time_s)
         if zgrid is not None:  # every map is sampled at the zoomed grid
             maps = [tuple(cv2.remap(m, *zgrid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for m in nm)
                     for nm in [(mx, my)] + maps]
@@ -184,7 +187,8 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
                   scan: str = "top-to-bottom", smooth: bool = True, motion_options: dict | None = None,
                   codec: str = "libx264", crf: float | None = 18, preset: str | None = "medium",
                   motion_log: str | Path | None = None, progress: bool = False, force: bool = False,
-                  model: str = "global", quality: str = "balanced", inputs=()) -> VideoReport:
+                  model: str = "global", quality: str = "balanced", trajectory: str = "constant",
+                  inputs=()) -> VideoReport:
     """Correct a video file or image sequence; write a video file or image sequence.
 
     Parameters
@@ -216,12 +220,17 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
         from optical flow to both neighbours (:mod:`rsfix.dense`).
     quality : {"fast", "balanced", "best"}
         Dense flow quality.
+    trajectory : {"constant", "rigid"}
+        Dense model: how a pixel moves between its row's instant and the anchor's
+        (:func:`rsfix.dense.correct_dense`).
     """
     if model not in ("global", "dense"):
         raise InputError(f"unknown model {model!r}: use 'global' or 'dense'")
     if model == "dense" and (zoom == "auto" or velocity is not None):
         raise InputError("--model dense measures motion per pixel: --velocity and --zoom auto work with "
                          "--model global (a fixed --zoom factor works with both)")
+    if check_trajectory(trajectory) != "constant" and model != "dense":
+        raise InputError("--trajectory rigid is part of the dense model: add --model dense")
     if scan not in SCANS:
         raise InputError(f"unknown scan direction {scan!r}: use one of {', '.join(SCANS)}")
     out_is_seq = is_sequence(output) or Path(str(output)).suffix == ""  # a folder of images
@@ -292,7 +301,7 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
 
         if model == "dense":
             _run_dense(frames, write, timing, anchor_row(timing, anchor), quality, zoom_value, interp, border,
-                       source)
+                       source, trajectory)
         else:
             def warp(frame, m: FrameMotion) -> None:
                 write(frame.warp(affine_of(m) @ zmat, interp=interp, border=border), m)

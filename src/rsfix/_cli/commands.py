@@ -67,6 +67,9 @@ def cmd_correct(args: argparse.Namespace) -> int:
         return cmd_correct_video(args)
     if not Path(args.input).exists():
         raise InputError(f"{args.input}: no such file")
+    if args.trajectory != "constant":
+        raise InputError("--trajectory rigid needs the frame the flow is measured on (a video, or rsfix eval); a "
+                         "still corrected from --preview frames uses the constant trajectory")
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
                          + ("" if args.model == "dense" else ", or --velocity VX,VY")
@@ -154,7 +157,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
                         smooth=not args.no_smooth, motion_options=_motion_options(args), codec=args.codec,
                         crf=args.crf, preset=args.preset, motion_log=args.motion_log,
                         progress=not args.quiet and sys.stderr.isatty(), force=args.force, model=args.model,
-                        quality=args.quality)
+                        quality=args.quality, trajectory=args.trajectory)
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "padded_to_even": rep.padded,

@@ -8,6 +8,7 @@ import sys
 
 from .. import __version__
 from ..errors import RsfixError
+from ..trajectory import TRAJECTORIES
 from . import commands
 from .reports import add_report_parsers
 from .args import add_timing_options, fix_negative_values, size_pair, vector
@@ -92,6 +93,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "balanced (default): DIS medium fused with DIS after a homography pre-alignment, in video the "
                         "neighbours' views blended in, about 8 fps, 28.3 / 31.5 dB; best: the same at full "
                         "resolution with a forward-backward check, about 2 fps, 28.4 / 31.6 dB")
+    c.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
+                   help="dense model, video: how each pixel moves between its row's instant and the anchor's: "
+                        "constant (default): with its measured velocity; rigid: along the path of a static scene "
+                        "seen by a camera moving at constant 3D velocity, so points speed up away from the focus of "
+                        "expansion (footage from a vehicle or a walker; +0.6 dB on the Fastec pairs, -0.1 dB on "
+                        "Carla's rendered ones with best; changes the velocity by at most 10%%)")
     c.add_argument("--affine", choices=("exact", "paper"), default="exact",
                    help="global model's matrix: exact (default) or the paper's first-order Eq. 10 (needs --anchor top)")
     c.add_argument("--scaler", choices=("exact", "paper"), default="exact",

@@ -12,6 +12,7 @@ from ..draw import line_chart, side_by_side, to_rgb8
 from ..errors import InputError, RsfixError
 from ..evaluate import evaluate_sequence, find_sequences, summarise
 from ..imageio import check_output, write_image
+from ..trajectory import TRAJECTORIES
 
 
 def _v(v, nd=2) -> str:
@@ -81,7 +82,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
     for s in seqs:
         try:
             results += evaluate_sequence(s, args.readout_fraction, keep_images=bool(args.sheet),
-                                         dense=args.model != "global", quality=args.quality)
+                                         dense=args.model != "global", quality=args.quality,
+                                         trajectory=args.trajectory)
         except RsfixError as e:
             failures.append(str(e))
             print(f"rsfix eval: error: {e}", file=sys.stderr)
@@ -163,6 +165,8 @@ def add_report_parsers(sub) -> None:
                         "both (default): side by side")
     e.add_argument("--quality", choices=("fast", "balanced", "best"), default="best",
                    help="dense flow quality (default best; see rsfix correct --help)")
+    e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
+                   help="dense model: constant (default) or rigid (see rsfix correct --help)")
     e.add_argument("--json", action="store_true", help="print the results as JSON")
     e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | global | dense | truth | difference")
     e.add_argument("--force", action="store_true", help="overwrite the sheet file")

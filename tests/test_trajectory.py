@@ -1,0 +1,161 @@
+"""Rigid-scene trajectories against an exactly simulated approach to a textured plane."""
+
+import cv2
+import numpy as np
+import pytest
+
+from rsfix import SensorTiming, simulate_rolling_shutter, render_global_shutter
+from rsfix.dense import check_trajectory, correct_dense, rigid_change, velocity_from_flow
+from rsfix.errors import InputError
+from rsfix.metrics import psnr
+from rsfix.ptransform import pixel_grid
+from rsfix.trajectory import RigidMotion, fit_rigid_motion, rigid_velocity
+
+F = 30.0
+T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
+TAU = T.row_time_s
+A = 119.5
+FOE = (-60.0, 100.0)   # left of the frame: content streams to the right and grows
+CONTACT_S = 0.4        # time to contact at t = 0 (the plane is fronto-parallel)
+
+
+def plane_position(p, t, t_ref):
+    """Where a point seen at ``p`` at time ``t_ref`` is at time ``t`` (the exact hyperbolic trajectory)."""
+    e = np.asarray(FOE)
+    return e + (p - e) * (1 - t_ref / CONTACT_S) / (1 - t / CONTACT_S)
+
+
+def render_approach(texture, frame_time_s, rows_read: bool):
+    """Frame starting at ``frame_time_s``: each row at its own instant (RS) or all at once (GS)."""
+    gx, gy = pixel_grid(240, 320)
+    t = frame_time_s + (gy * TAU if rows_read else 0.0)
+    e = np.asarray(FOE, np.float32)
+    k = np.float32(1) - (np.asarray(t, np.float32) / np.float32(CONTACT_S))
+    # plane coordinates of what the pixel sees; the texture is centred on the frame
+    px = e[0] + (gx - e[0]) * k + 100.0
+    py = e[1] + (gy - e[1]) * k + 80.0
+    return cv2.remap(texture, px, py, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
+
+
+def exact_flow_to_previous(h=240, w=320):
+    """Flow from frame 1 to frame 0 of the approach, solved exactly for the row the point is read at."""
+    gx, gy = pixel_grid(h, w)
+    p1 = np.dstack([gx, gy]).astype(np.float64)
+    t1 = 1 / F + gy * TAU
+    y0 = gy.astype(np.float64)
+    for _ in range(30):
+        p0 = plane_position(p1, (y0 * TAU)[..., None], t1[..., None])
+        y0 = p0[..., 1]
+    return (p0 - p1).astype(np.float32)
+
+
+def test_effective_velocity_is_the_exact_trajectory():
+    flow = exact_flow_to_previous()
+    motion = RigidMotion(FOE, (0.0, 0.0, 0.0), 0.0, 0)
+    # the pair's frame 1 starts at 0 in the dense model's time (rows at y tau, the neighbour at -1/F)
+    v = rigid_velocity(flow, -1 / F, TAU, A, motion, max_change=None)
+    gx, gy = pixel_grid(240, 320)
+    p1 = np.dstack([gx, gy]).astype(np.float64)
+    truth = plane_position(p1, 1 / F + A * TAU, (1 / F + gy * TAU)[..., None]) - p1
+    model = -v * ((gy - A) * TAU)[..., None]
+    assert np.abs(model - truth).max() < 1e-3
+    # the constant velocity misses the acceleration by up to a pixel here
+    const = velocity_from_flow(flow, 1 / F, TAU, later=False)
+    assert np.abs(-const * ((gy - A) * TAU)[..., None] - truth).max() > 0.5
+
+
+def test_no_motion_along_the_axis_is_the_constant_velocity():
+    flow = np.broadcast_to(np.float32([-6.0, 2.0]), (240, 320, 2)).copy()
+    const = velocity_from_flow(flow, 1 / F, TAU, later=False)
+    for foe in (None, (1e7, 100.0)):
+        v = rigid_velocity(flow, -1 / F, TAU, A, RigidMotion(foe, (0.0, 0.0, 0.0), 0.0, 0), max_change=None)
+        assert np.allclose(v, const, rtol=1e-4)
+
+
+def test_change_is_limited():
+    flow = exact_flow_to_previous()
+    motion = RigidMotion(FOE, (0.0, 0.0, 0.0), 0.0, 0)
+    const = velocity_from_flow(flow, 1 / F, TAU, later=False)
+    v = rigid_velocity(flow, -1 / F, TAU, A, motion, max_change=0.02)
+    change = np.hypot(*(v - const).transpose(2, 0, 1)) / np.hypot(*const.transpose(2, 0, 1))
+    assert change.max() <= 0.02 + 1e-5 and change.max() > 0.015
+
+
+def test_fit_finds_the_focus_of_expansion(texture):
+    frame = render_approach(texture, 1 / F, True)
+    luma = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
+    v = velocity_from_flow(exact_flow_to_previous(), 1 / F, TAU, later=False)
+    m = fit_rigid_motion(v, luma, -1 / F)
+    assert m.foe is not None and np.hypot(m.foe[0] - FOE[0], m.foe[1] - FOE[1]) < 10, m
+    assert np.abs(m.rotation[:2]).max() < 5.0 and abs(m.rotation[2]) < 0.05, m  # px/s, rad/s
+    # a pan: over one plane it looks like a moved FOE (lambda (p - e) + w, lambda constant), so the prior
+    # picks no rotation; with two depths only the true FOE and pan explain the field
+    gx, gy = pixel_grid(240, 320)
+    lam = np.where(gy < 120, 2.5, 6.0)[..., None]  # 1/s: a far and a near plane
+    pan = np.float32([-150.0, 60.0])
+    field = (lam * np.dstack([gx - FOE[0], gy - FOE[1]]) + pan).astype(np.float32)
+    m2 = fit_rigid_motion(field, luma, -1 / F)
+    assert m2.foe is not None and np.hypot(m2.foe[0] - FOE[0], m2.foe[1] - FOE[1]) < 10, m2
+    # the FOE grid's last step is w/54 = 6 px; lambda times the FOE error trades into the pan
+    assert np.allclose(m2.rotation[:2], pan, atol=25.0) and abs(m2.rotation[2]) < 0.01, m2
+    # straight trajectories: lateral motion fits a direction at infinity (no motion along the axis)
+    lateral = np.broadcast_to(np.float32([200.0, -40.0]), v.shape)
+    assert fit_rigid_motion(lateral + 0, luma, -1 / F).foe is None
+
+
+def test_rigid_corrects_an_approach_better(texture):
+    rs0, rs1 = (render_approach(texture, i / F, True) for i in (0, 1))
+    truth = render_approach(texture, 1 / F + A * TAU, False)
+    m = np.zeros((240, 320), bool)
+    m[16:-16, 16:-16] = True
+    out = {tr: psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, anchor_row=A, quality="balanced", trajectory=tr),
+                    truth, mask=m) for tr in ("constant", "rigid")}
+    assert out["rigid"] > out["constant"] + 1.0, out
+
+
+def test_rigid_keeps_constant_motion(texture):
+    v = (240.0, 90.0)
+    rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
+    truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
+    m = np.zeros((240, 320), bool)
+    m[24:-24, 24:-24] = True
+    out = {tr: psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, anchor_row=A, quality="balanced", trajectory=tr),
+                    truth, mask=m) for tr in ("constant", "rigid")}
+    assert abs(out["rigid"] - out["constant"]) < 0.1, out
+
+
+def test_trajectory_is_checked(texture):
+    with pytest.raises(InputError, match="unknown trajectory 'curvy'"):
+        check_trajectory("curvy")
+    img = texture[:64, :64]
+    with pytest.raises(InputError, match="unknown trajectory"):
+        correct_dense(img, [(img, -1 / F)], TAU, anchor_row=31.5, trajectory="curvy")
+
+
+def test_rigid_video_and_cli_errors(tmp_path, texture, capsys):
+    from rsfix._cli.main import main
+    from test_video import decode_y, make_clip
+
+    frames = [render_approach(texture, i / F, True) for i in range(5)]
+    src = tmp_path / "in.mp4"
+    make_clip(src, frames, fps=int(F))
+    m = np.zeros((240, 320), bool)
+    m[16:-16, 16:-16] = True
+    score = {}
+    for tr in ("constant", "rigid"):
+        out = tmp_path / f"{tr}.mp4"
+        assert main(["correct", str(src), "-o", str(out), "--readout-fraction", "1.0", "--model", "dense",
+                     "--trajectory", tr, "--quiet", "--crf", "0", "--preset", "ultrafast"]) == 0
+        dec = decode_y(out)
+        truths = [cv2.cvtColor(render_approach(texture, i / F + A * TAU, False), cv2.COLOR_RGB2GRAY) for i in (1, 2, 3)]
+        score[tr] = np.mean([psnr(dec[i][0], t, mask=m) for i, t in zip((1, 2, 3), truths)])
+    assert score["rigid"] > score["constant"] + 1.0, score
+    capsys.readouterr()
+    assert main(["correct", str(src), "-o", str(tmp_path / "g.mp4"), "--readout-fraction", "1.0",
+                 "--trajectory", "rigid", "--quiet"]) == 1
+    assert "add --model dense" in capsys.readouterr().err
+    still = tmp_path / "f.png"
+    cv2.imwrite(str(still), frames[1])
+    assert main(["correct", str(still), "-o", str(tmp_path / "o.png"), "--preview", str(still), str(still),
+                 "--fps", "30", "--readout-fraction", "1.0", "--model", "dense", "--trajectory", "rigid"]) == 1
+    assert "--trajectory rigid needs the frame" in capsys.readouterr().err
