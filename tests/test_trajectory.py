@@ -159,3 +159,21 @@ def test_rigid_video_and_cli_errors(tmp_path, texture, capsys):
     assert main(["correct", str(still), "-o", str(tmp_path / "o.png"), "--preview", str(still), str(still),
                  "--fps", "30", "--readout-fraction", "1.0", "--model", "dense", "--trajectory", "rigid"]) == 1
     assert "--trajectory rigid needs the frame" in capsys.readouterr().err
+
+
+def test_views_of_two_neighbours_under_changing_motion(texture):
+    """The points speed up between the pairs: each neighbour's view must be placed with its own flow's
+    velocity, not the mean of both (placed with the mean, blending the views cost 10 dB here)."""
+    from dataclasses import replace
+
+    from rsfix.dense import QUALITY
+
+    fr = [render_approach(texture, i / F, True) for i in range(3)]
+    truth = render_approach(texture, 1 / F + A * TAU, False)
+    m = np.zeros((240, 320), bool)
+    m[16:-16, 16:-16] = True
+    both = [(fr[0], -1 / F), (fr[2], 1 / F)]
+    blended = psnr(correct_dense(fr[1], both, TAU, anchor_row=A, quality="balanced"), truth, mask=m)
+    alone = psnr(correct_dense(fr[1], both, TAU, anchor_row=A,
+                               quality=replace(QUALITY["balanced"], agreement_levels=None)), truth, mask=m)
+    assert blended > alone - 0.5, (blended, alone)
