@@ -3,7 +3,7 @@
 Run:  python benchmarks/bench_dense.py [--data ../shared/data/rs-pairs] [--repeat 5]
 
 Times one dense correction of a 640x480 pair (flow, velocity field, source
-map, remap) per setting; with --data, also the mean PSNR / SSIM of each
+map, remap) per setting (and two with ``--trajectory rigid``); with --data, also the mean PSNR / SSIM of each
 setting (and of the global model and the uncorrected frame) on every dataset
 folder inside (readout fraction 1.0, middle-scanline truth).
 """
@@ -45,28 +45,34 @@ def main() -> None:
     l0, l1 = luma_u8(rs0), luma_u8(rs1)
     base = timed(lambda: cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_FAST).calc(l1, l0, None))
     print("dense correction of one 640x480 pair (median of %d runs)" % a.repeat)
-    print(f"  {'baseline':9s} {base * 1e3:7.1f} ms  one DIS fast flow alone")
+    print(f"  {'baseline':11s} {base * 1e3:7.1f} ms  one DIS fast flow alone")
     times = {}
-    for q in QUALITY:
-        times[q] = timed(lambda: correct_dense(rs1, [(rs0, -1 / 30.0)], t.row_time_s, anchor_row=239.5, quality=q))
-        print(f"  {q:9s} {times[q] * 1e3:7.1f} ms  {1 / times[q]:6.1f} fps  {times[q] / base:5.1f}x baseline"
-              + ("   (target >= 10 fps)" if q == "fast" else ""))
+    # each quality setting with the constant trajectory, and two with the rigid one (--trajectory rigid)
+    variants = [(q, "constant") for q in QUALITY] + [("fast", "rigid"), ("best", "rigid")]
+    for q, tr in variants:
+        name = q if tr == "constant" else f"{q} rigid"
+        times[q, tr] = timed(lambda: correct_dense(rs1, [(rs0, -1 / 30.0)], t.row_time_s, anchor_row=239.5,
+                                                   quality=q, trajectory=tr))
+        dt = times[q, tr]
+        print(f"  {name:11s} {dt * 1e3:7.1f} ms  {1 / dt:6.1f} fps  {dt / base:5.1f}x baseline"
+              + ("   (target >= 10 fps)" if name == "fast" else ""))
     if a.data:
         for ds in sorted(p for p in Path(a.data).iterdir() if p.is_dir()):
             print(f"\n{ds.name}: mean over {len(find_sequences(ds))} pairs, readout fraction 1.0")
-            print(f"  {'setting':15s} {'PSNR':>7s} {'SSIM':>7s} {'worst pair gain':>16s} {'time':>9s}")
+            print(f"  {'setting':20s} {'PSNR':>7s} {'SSIM':>7s} {'worst pair gain':>16s} {'time':>9s}")
             base = None
-            for q in QUALITY:
-                res = [r for s in find_sequences(ds) for r in evaluate_sequence(s, 1.0, quality=q)]
+            for q, tr in variants:
+                res = [r for s in find_sequences(ds) for r in evaluate_sequence(s, 1.0, quality=q, trajectory=tr)]
                 m = summarise(res)
                 if base is None:
                     base = m
-                    print(f"  {'uncorrected':15s} {m['psnr_raw']:7.2f} {m['ssim_raw']:7.3f}")
+                    print(f"  {'uncorrected':20s} {m['psnr_raw']:7.2f} {m['ssim_raw']:7.3f}")
                     worst = min(r.psnr_corrected - r.psnr_raw for r in res)
-                    print(f"  {'global':15s} {m['psnr_corrected']:7.2f} {m['ssim_corrected']:7.3f} {worst:+14.2f}dB")
+                    print(f"  {'global':20s} {m['psnr_corrected']:7.2f} {m['ssim_corrected']:7.3f} {worst:+14.2f}dB")
                 worst = min(r.psnr_dense - r.psnr_raw for r in res)
-                print(f"  {'dense ' + q:15s} {m['psnr_dense']:7.2f} {m['ssim_dense']:7.3f} {worst:+14.2f}dB "
-                      f"{times[q] * 1e3:7.1f}ms")
+                name = "dense " + q + ("" if tr == "constant" else " rigid")
+                print(f"  {name:20s} {m['psnr_dense']:7.2f} {m['ssim_dense']:7.3f} {worst:+14.2f}dB "
+                      f"{times[q, tr] * 1e3:7.1f}ms")
 
 
 if __name__ == "__main__":

@@ -31,11 +31,15 @@ its reliable surroundings instead (normalised Gaussian convolution), and
 where nothing around is reliable, the global velocity.  With two neighbours
 (video) the reliable velocities of both are averaged.
 
-Views of the neighbours: the scene point of the corrected pixel q (at the
-anchor instant) appears in a neighbour ``dt`` away at
-``y_n = (q_y + v_y (dt - a tau)) / (1 - v_y tau)``,
-``x_n = q_x + v_x (dt + (y_n - a) tau)`` (the same model, solved for the
-neighbour's rows).  Two uses (:func:`view_fractions`):
+Views of the neighbours: the scene point of the corrected pixel q is seen
+by the frame at its source p1 (row y1), and by a neighbour ``dt`` away where
+that neighbour's own flow (its constant velocity v_k, continued beyond the
+frame's edges) takes p1:
+``y_n = (y1 + v_y (dt - y1 tau)) / (1 - v_y tau)``,
+``x_n = x1 + v_x (dt + (y_n - y1) tau)`` (:func:`neighbour_maps`; with the
+mean of two neighbours' velocities instead, a motion that changes between
+the pairs misplaced the views by the difference, and blending them cost 10 dB
+on a simulated clip).  Two uses (:func:`view_fractions`):
 
 - content that left the frame: where the frame's own source lies outside it
   (the scene there was out of view when those rows were read), the
@@ -52,6 +56,12 @@ neighbour's rows).  Two uses (:func:`view_fractions`):
 
 Flow near the frame edges, for content that entered between the frames, is
 DIS's extrapolation from the inside.
+
+Trajectories: by default a pixel moves with its constant velocity between its
+row's instant and the anchor's; ``trajectory="rigid"`` moves it along the path
+a static scene takes for a camera moving at constant 3D velocity
+(:mod:`rsfix.trajectory`, :func:`rigid_change`).  Only the own view's map
+changes; the neighbours' views stay where their flows put them.
 """
 
 from __future__ import annotations

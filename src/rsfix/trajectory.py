@@ -29,11 +29,13 @@ dense model's maps use in place of the constant one (:func:`rigid_velocity`).  W
 motion along the axis (``1/T = 0``) it is the constant velocity exactly.
 
 Safety: the effective velocity differs from the constant one by at most ``max_change`` (10 %)
-of its length.  The fit cannot tell a wrong FOE from a right one (two frames do not show the
-acceleration itself, only the flow's radial structure), so a wrong fit costs at most that.
-Measured on the shared real pairs (``rsfix eval``, ``best``): Fastec 28.37 -> 28.91 dB
-(five of six pairs gain, up to +2.2 dB), Carla 31.58 -> 31.33 dB (rendered; one pair, a
-downward-looking camera, loses 1.4 dB).  Hence an option, not the default.
+of its length, so a wrong fit costs little.  Two frames show the flow's radial structure, not
+the acceleration itself, and a scene at one depth cannot tell a moved FOE from a pan (both are
+``lambda (p - e) + w`` with one ``lambda``): a small ridge prior on the rotation picks the
+explanation with the least rotation.  Measured on the shared real pairs (``rsfix eval``,
+``best``, constant -> rigid): Fastec 28.37 -> 29.00 dB (vehicle footage; four pairs gain, up to
++2.6 dB, two lose 0.04 dB or less), Carla 31.56 -> 31.51 dB (rendered; four pairs gain, one, a
+downward-looking camera, loses 1.0 dB).  Hence an option, not the default.
 """
 
 from __future__ import annotations
