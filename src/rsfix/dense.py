@@ -194,21 +194,24 @@ def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: 
                  luma: np.ndarray) -> np.ndarray:
     """The rigid-scene trajectories' effective velocity (:mod:`rsfix.trajectory`) for the own view's map.
 
-    ``velocity`` and ``reliable`` are :func:`velocity_from_flows`' result for ``flows``.  For
-    each neighbour the rigid motion is fitted to its constant velocity and the change is taken
-    where that is reliable; the changes are averaged over the neighbours and added to
-    ``velocity`` (no change where nothing was reliable: the filled velocity is already a guess).
+    ``velocity`` and ``reliable`` are :func:`velocity_from_flows`' result for ``flows``.  The
+    rigid motion is fitted once to ``velocity`` (:func:`rsfix.trajectory.fit_rigid_motion`);
+    for each neighbour the change from its constant velocity is taken where that is reliable;
+    the changes are averaged over the neighbours and added to ``velocity`` (no change where
+    nothing was reliable: the filled velocity is already a guess).
     """
     h, w = velocity.shape[:2]
+    gx, gy = pixel_grid(h, w)
+    # one fit per frame, on its velocity where reliable and seen by every neighbour (no match elsewhere)
+    seen = reliable.copy()
+    for f, _, _ in flows:
+        seen &= ~outside(gx + f[..., 0], gy + f[..., 1])
+    motion = fit_rigid_motion(np.where(seen[..., None], velocity, np.nan), luma, flows[0][2])
     change = np.zeros(velocity.shape, np.float32)
     count = np.zeros((h, w), np.float32)
     for f, _, dt in flows:
         v = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
         ok = reliable & np.isfinite(v).all(axis=2)
-        # the fit also leaves out pixels whose content is outside the neighbour (no match there)
-        gx, gy = pixel_grid(h, w)
-        seen = ok & ~outside(gx + f[..., 0], gy + f[..., 1])
-        motion = fit_rigid_motion(np.where(seen[..., None], v, np.nan), luma, dt)
         d = rigid_velocity(f, dt, row_time_s, anchor_row, motion) - v
         change += np.where(ok[..., None], d, 0)
         count += ok
