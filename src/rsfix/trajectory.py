@@ -34,8 +34,8 @@ the acceleration itself, and a scene at one depth cannot tell a moved FOE from a
 ``lambda (p - e) + w`` with one ``lambda``): a small ridge prior on the rotation picks the
 explanation with the least rotation.  Measured on the shared real pairs (``rsfix eval``,
 ``best``, constant -> rigid): Fastec 28.37 -> 29.00 dB (vehicle footage; four pairs gain, up to
-+2.6 dB, two lose 0.04 dB or less), Carla 31.56 -> 31.51 dB (rendered; four pairs gain, one, a
-downward-looking camera, loses 1.0 dB).  Hence an option, not the default.
++2.5 dB, two lose 0.04 dB or less), Carla 31.56 -> 31.49 dB (rendered; four pairs gain, one, a
+downward-looking camera, loses 1.1 dB).  Hence an option, not the default.
 """
 
 from __future__ import annotations
@@ -128,7 +128,7 @@ def _fit_rotations(p, u, centre, candidates, robust_px: float, focal_px: float |
 FOCAL_WIDTHS = (None,)
 
 
-def fit_rigid_motion(velocity: np.ndarray, luma: np.ndarray, dt_s: float, *, step: int = 8,
+def fit_rigid_motion(velocity: np.ndarray, luma: np.ndarray, dt_s: float, *, samples: int = 1200,
                      robust_px: float = 3.0, rotation_prior: float = 1e-3,
                      focal_widths=FOCAL_WIDTHS) -> RigidMotion:
     """The FOE and rotation that best explain a constant-velocity field (module docstring).
@@ -142,8 +142,9 @@ def fit_rigid_motion(velocity: np.ndarray, luma: np.ndarray, dt_s: float, *, ste
         its median).
     dt_s : float
         The neighbour interval; residuals are measured in pixels over it.
-    step : int
-        Sample every ``step``-th pixel in each direction.
+    samples : int
+        Size of the regular grid of pixels the fit looks at (half of them, the textured ones, are
+        used); on a 640 x 480 frame 1200 took 23 ms and found the same FOE as 4800 (140 ms).
     robust_px : float
         Residuals are capped at this when comparing candidates.
     rotation_prior : float
@@ -160,6 +161,7 @@ def fit_rigid_motion(velocity: np.ndarray, luma: np.ndarray, dt_s: float, *, ste
     RigidMotion
     """
     h, w = velocity.shape[:2]
+    step = max(1, int(round(np.sqrt(h * w / samples))))
     texture = cv2.cornerMinEigenVal(np.ascontiguousarray(luma), 5)[::step, ::step].ravel()
     gx, gy = pixel_grid(h, w)
     p = np.dstack([gx, gy])[::step, ::step].reshape(-1, 2).astype(np.float64)

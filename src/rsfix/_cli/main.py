@@ -97,8 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="dense model, video: how each pixel moves between its row's instant and the anchor's: "
                         "constant (default): with its measured velocity; rigid: along the path of a static scene "
                         "seen by a camera moving at constant 3D velocity, so points speed up away from the focus of "
-                        "expansion (footage from a vehicle or a walker; best: +0.63 dB on the Fastec pairs, -0.05 dB on "
-                        "Carla's rendered ones; changes the velocity by at most 10%%; costs about 0.13 s per frame)")
+                        "expansion (footage from a vehicle or a walker; best: +0.63 dB on the Fastec pairs, -0.07 dB on "
+                        "Carla's rendered ones; changes the velocity by at most 10%%; costs about 25 ms per frame)")
     c.add_argument("--affine", choices=("exact", "paper"), default="exact",
                    help="global model's matrix: exact (default) or the paper's first-order Eq. 10 (needs --anchor top)")
     c.add_argument("--scaler", choices=("exact", "paper"), default="exact",
