@@ -177,3 +177,14 @@ def test_views_of_two_neighbours_under_changing_motion(texture):
     alone = psnr(correct_dense(fr[1], both, TAU, anchor_row=A,
                                quality=replace(QUALITY["balanced"], agreement_levels=None)), truth, mask=m)
     assert blended > alone - 0.5, (blended, alone)
+
+
+def test_rigid_leaves_two_regions_of_straight_motion(texture):
+    """The paper's Fig. 13 scene (two regions sliding apart): straight trajectories, nothing to change."""
+    from test_dense import _two_regions, interior
+
+    (rs0, rs1), truth = _two_regions(texture, (330.0, 0.0), (-270.0, 0.0))
+    for region in (interior(24, 100), interior(140, -24)):
+        out = [psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, anchor_row=A, quality="balanced", trajectory=tr),
+                    truth, mask=region) for tr in ("constant", "rigid")]
+        assert abs(out[1] - out[0]) < 0.1, out
