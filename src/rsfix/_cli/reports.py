@@ -89,7 +89,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
             print(f"rsfix eval: error: {e}", file=sys.stderr)
     mean = summarise(results)
     if args.json:
-        print(json.dumps({"sequences": [r.to_json() for r in results], "mean": mean,
+        settings = {"readout_fraction": args.readout_fraction, "model": args.model, "quality": args.quality,
+                    "trajectory": args.trajectory}
+        print(json.dumps({"settings": settings, "sequences": [r.to_json() for r in results], "mean": mean,
                           "failed": failures}))
     else:
         dense = args.model != "global"
