@@ -202,3 +202,30 @@ def test_blending_neighbour_views(texture, noise):
                           quality=dataclasses.replace(s, agreement_levels=None))
     gain = psnr(blended, truth, mask=m) - psnr(alone, truth, mask=m)
     assert gain >= (1.0 if noise else -0.1), gain
+
+
+def test_capture_mode_paths(texture):
+    """A frame corrected with the one before it is the pair path (views included); a larger capture is
+    corrected with the preview's velocity field, resampled (and zoom applies to both)."""
+    import cv2
+
+    from rsfix.dense import correct_dense_from_preview
+    from rsfix.framing import zoom_grid
+    from rsfix.ptransform import remap_image
+
+    v = (240.0, 90.0)
+    rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
+    same = correct_dense_from_preview(rs1, rs0, rs1, T, T, quality="balanced")
+    assert np.array_equal(same, correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality="balanced"))
+    zoomed = correct_dense_from_preview(rs1, rs0, rs1, T, T, quality="balanced", zoom=1.1)
+    m = interior()
+    assert psnr(zoomed, remap_image(same, *zoom_grid(1.1, 320, 240)), mask=m) > 40
+    # capture twice the preview's size: its own timing, the preview's velocity scaled up
+    big = cv2.resize(rs1, (640, 480), interpolation=cv2.INTER_CUBIC)
+    tc = SensorTiming.from_readout_fraction(480, 640, 1.0, F)
+    fixed = correct_dense_from_preview(big, rs0, rs1, T, tc, quality="balanced")
+    truth = cv2.resize(render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240)), (640, 480),
+                       interpolation=cv2.INTER_CUBIC)
+    mb = np.zeros((480, 640), bool)
+    mb[48:-48, 48:-48] = True
+    assert psnr(fixed, truth, mask=mb) > psnr(big, truth, mask=mb) + 8

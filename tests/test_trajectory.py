@@ -154,11 +154,24 @@ def test_rigid_video_and_cli_errors(tmp_path, texture, capsys):
     assert main(["correct", str(src), "-o", str(tmp_path / "g.mp4"), "--readout-fraction", "1.0",
                  "--trajectory", "rigid", "--quiet"]) == 1
     assert "add --model dense" in capsys.readouterr().err
-    still = tmp_path / "f.png"
-    cv2.imwrite(str(still), frames[1])
-    assert main(["correct", str(still), "-o", str(tmp_path / "o.png"), "--preview", str(still), str(still),
-                 "--fps", "30", "--readout-fraction", "1.0", "--model", "dense", "--trajectory", "rigid"]) == 1
-    assert "--trajectory rigid needs the frame" in capsys.readouterr().err
+    # a still corrected with the frame before it: the same pair path (views, trajectories) as correct_dense
+    from rsfix.imageio import read_image, write_image
+
+    f0, f1, f2 = (tmp_path / f"f{i}.png" for i in range(3))
+    for f, img in zip((f0, f1, f2), frames):
+        write_image(f, img)
+    out = tmp_path / "o.png"
+    assert main(["correct", str(f1), "-o", str(out), "--preview", str(f0), str(f1), "--fps", "30",
+                 "--readout-fraction", "1.0", "--model", "dense", "--trajectory", "rigid"]) == 0
+    expect = correct_dense(frames[1], [(frames[0], -1 / F)], TAU, anchor_row=A, quality="balanced",
+                           trajectory="rigid")
+    assert np.array_equal(read_image(out), expect)
+    capsys.readouterr()
+    # another image than the second preview frame: capture mode, which has no trajectories
+    assert main(["correct", str(f2), "-o", str(tmp_path / "o2.png"), "--preview", str(f0), str(f1), "--fps", "30",
+                 "--readout-fraction", "1.0", "--model", "dense", "--trajectory", "rigid"]) == 1
+    assert "--trajectory rigid needs the frame the flow is measured on" in capsys.readouterr().err
+    assert not (tmp_path / "o2.png").exists()
 
 
 def test_views_of_two_neighbours_under_changing_motion(texture):

@@ -73,6 +73,7 @@ import numpy as np
 
 from .correct import as_velocity
 from .errors import InputError
+from .framing import zoom_grid, zoom_maps
 from .flow import FlowSettings, dense_flow, dense_flow_both, forward_backward_error
 from .model import anchor_row as _anchor_row
 from .motion import luma_u8
@@ -437,7 +438,7 @@ def combine_views(own, own_map, neighbours, maps, agreement_levels: float | None
 
 def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_row: float, quality="balanced",
                   interp: str = "linear", border: str = "replicate", global_velocity=None,
-                  trajectory: str = "constant") -> np.ndarray:
+                  trajectory: str = "constant", zoom: float = 1.0) -> np.ndarray:
     """Correct ``image`` with a per-pixel velocity measured against its neighbours.
 
     Parameters
@@ -453,6 +454,8 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     trajectory : {"constant", "rigid"}
         How a pixel moves between its row's instant and the anchor's: with its constant velocity, or
         along a rigid-scene trajectory (:mod:`rsfix.trajectory`, :func:`rigid_change`).
+    zoom : float
+        Zoom about the centre (>= 1) applied to the result (:mod:`rsfix.framing`).
 
     Returns
     -------
@@ -467,6 +470,9 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     mx, my = dense_source_map(v_own, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
     maps = neighbour_maps(neighbour_velocities(flows, v, row_time_s), mx, my, [dt for _, dt in neighbours],
                           row_time_s)
+    if zoom != 1.0:
+        h, w = image.shape[:2]
+        (mx, my), *maps = zoom_maps([(mx, my)] + maps, zoom_grid(zoom, w, h))
 
     def sample(frame, x, y):
         return _Image(remap_image(frame.image, x, y, interp=interp, border=border))
@@ -478,8 +484,13 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
 
 def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,
                                timing: SensorTiming, *, anchor="middle", quality="balanced", interp: str = "linear",
-                               border: str = "replicate", global_velocity=None, zoom: float = 1.0) -> np.ndarray:
+                               border: str = "replicate", global_velocity=None, zoom: float = 1.0,
+                               trajectory: str = "constant") -> np.ndarray:
     """Capture mode with the dense model: the preview's velocity field, resampled to ``image``'s grid.
+
+    When ``image`` is ``curr`` itself (same pixels and timing: a frame corrected with the one
+    before it), this is :func:`correct_dense` with ``prev`` as the neighbour, so its view fills
+    what the frame's own rows did not see and is blended in, and ``trajectory`` may be ``rigid``.
 
     Parameters
     ----------
@@ -491,23 +502,34 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
         In the capture grid; used where no flow is reliable.
     zoom : float
         Zoom about the centre (>= 1) applied to the result (:mod:`rsfix.framing`).
+    trajectory : {"constant", "rigid"}
+        ``rigid`` only when ``image`` is ``curr`` (the trajectories are fitted to the flow of the
+        frame being corrected).
     """
     if preview_timing.fps is None:
         raise InputError("the preview frame rate is needed: give fps in the preview timing")
-    sx, sy = preview_timing.cols / timing.cols, preview_timing.rows / timing.rows
+    check_trajectory(trajectory)
     g = None
     if global_velocity is not None:
         gv = as_velocity(global_velocity)
-        g = (gv.vx_px_s * sx, gv.vy_px_s * sy)
+        g = (gv.vx_px_s, gv.vy_px_s)
+    a = _anchor_row(timing, anchor)
+    same = (image.shape == curr.shape and np.isclose(preview_timing.row_time_s, timing.row_time_s)
+            and np.array_equal(image, curr))
+    if same:
+        return correct_dense(image, [(prev, -1.0 / preview_timing.fps)], timing.row_time_s, anchor_row=a,
+                             quality=quality, interp=interp, border=border, global_velocity=g, trajectory=trajectory,
+                             zoom=zoom)
+    if trajectory != "constant":
+        raise InputError("--trajectory rigid needs the frame the flow is measured on: give the frame being "
+                         "corrected as the second preview frame (--preview PREV INPUT), or use a video")
+    sx, sy = preview_timing.cols / timing.cols, preview_timing.rows / timing.rows
+    if g is not None:
+        g = (g[0] * sx, g[1] * sy)
     v, _ = velocity_field(curr, [(prev, -1.0 / preview_timing.fps)], preview_timing.row_time_s, quality=quality,
                           global_velocity=g)
     v = resample_velocity(v, (timing.cols, timing.rows))
-    mx, my = dense_source_map(v, timing.row_time_s, _anchor_row(timing, anchor),
-                              iterations=dense_settings(quality).fixed_point_iterations)
+    mx, my = dense_source_map(v, timing.row_time_s, a, iterations=dense_settings(quality).fixed_point_iterations)
     if zoom != 1.0:
-        from .framing import zoom_grid
-
-        zx, zy = zoom_grid(zoom, timing.cols, timing.rows)
-        mx = cv2.remap(mx, zx, zy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        my = cv2.remap(my, zx, zy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        (mx, my), = zoom_maps([(mx, my)], zoom_grid(zoom, timing.cols, timing.rows))
     return remap_image(image, mx, my, interp=interp, border=border)

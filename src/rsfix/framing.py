@@ -11,11 +11,12 @@ from __future__ import annotations
 
 from typing import Callable
 
+import cv2
 import numpy as np
 
 from .ptransform import pixel_grid
 
-__all__ = ["SCANS", "to_scan", "from_scan", "zoom_matrix", "zoom_grid", "auto_zoom"]
+__all__ = ["SCANS", "to_scan", "from_scan", "zoom_matrix", "zoom_grid", "zoom_maps", "auto_zoom"]
 
 #: Readout directions; frames are turned so that rows are read top to bottom.
 SCANS = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left")
@@ -42,6 +43,14 @@ def zoom_grid(zoom: float, width: int, height: int):
     m = zoom_matrix(zoom, width, height)
     gx, gy = pixel_grid(height, width)
     return (m[0, 0] * gx + m[0, 2]).astype(np.float32), (m[1, 1] * gy + m[1, 2]).astype(np.float32)
+
+
+def zoom_maps(maps, grid):
+    """Source maps ``[(map_x, map_y), ...]`` sampled at a :func:`zoom_grid` (None: unchanged)."""
+    if grid is None:
+        return list(maps)
+    return [tuple(cv2.remap(m, *grid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for m in pair)
+            for pair in maps]
 
 
 def zoom_matrix(zoom: float, width: int, height: int) -> np.ndarray:

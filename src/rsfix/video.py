@@ -32,7 +32,7 @@ from .errors import InputError
 from .framing import SCANS, auto_zoom, zoom_matrix
 from .framing import from_scan as _from_scan
 from .framing import to_scan as _to_scan
-from .framing import zoom_grid as _zoom_grid
+from .framing import zoom_grid as _zoom_grid, zoom_maps
 from .model import anchor_row
 from .imageio import atomic_path, check_output
 from .temporal import FrameMotion, MotionTracker
@@ -141,10 +141,7 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
         v_own = rigid_change(flows, v, reliable, timing.row_time_s, anchor, cur.luma) if rigid else v
         mx, my = dense_source_map(v_own, timing.row_time_s, anchor, iterations=settings.fixed_point_iterations)
         maps = neighbour_maps(neighbour_velocities(flows, v, timing.row_time_s), mx, my, dts, timing.row_time_s)
-        if zgrid is not None:  # every map is sampled at the zoomed grid
-            maps = [tuple(cv2.remap(m, *zgrid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for m in nm)
-                    for nm in [(mx, my)] + maps]
-            (mx, my), maps = maps[0], maps[1:]
+        (mx, my), *maps = zoom_maps([(mx, my)] + maps, zgrid)  # every map sampled at the zoomed grid
         med = np.median(v.reshape(-1, 2), axis=0)
         m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
                         len(neighbours))

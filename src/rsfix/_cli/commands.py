@@ -67,9 +67,8 @@ def cmd_correct(args: argparse.Namespace) -> int:
         return cmd_correct_video(args)
     if not Path(args.input).exists():
         raise InputError(f"{args.input}: no such file")
-    if args.trajectory != "constant":
-        raise InputError("--trajectory rigid needs the frame the flow is measured on (a video, or rsfix eval); a "
-                         "still corrected from --preview frames uses the constant trajectory")
+    if args.trajectory != "constant" and args.model != "dense":
+        raise InputError("--trajectory rigid is part of the dense model: add --model dense")
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
                          + ("" if args.model == "dense" else ", or --velocity VX,VY")
@@ -106,8 +105,9 @@ def cmd_correct(args: argparse.Namespace) -> int:
             raise InputError("--zoom auto works with --model global; give a fixed --zoom factor with dense")
         fixed = correct_dense_from_preview(image, prev, curr, ptiming, timing, anchor=args.anchor,
                                            quality=args.quality, interp=args.interp, border=args.border,
-                                           global_velocity=velocity, zoom=zoom)
-        doc = {"model": "dense", "quality": args.quality, "zoom": zoom, "tau_s": timing.row_time_s,
+                                           global_velocity=velocity, zoom=zoom, trajectory=args.trajectory)
+        doc = {"model": "dense", "quality": args.quality, "trajectory": args.trajectory, "zoom": zoom,
+               "tau_s": timing.row_time_s,
                "anchor_row": anchor_row(timing, args.anchor),
                "global_velocity": None if velocity is None else [velocity.vx_px_s, velocity.vy_px_s]}
         lines = [f"dense correction ({args.quality} flow on the preview frames)"]
