@@ -36,6 +36,27 @@ examples:
 """
 
 
+CORRECT_DESCRIPTION = """\
+Correct INPUT for rolling shutter. For a still image, motion is measured on two preview frames
+(--preview, the paper's capture mode: the preview may be smaller than INPUT) or given
+(--velocity). For a video file (detected by its content) or an image sequence, motion is
+measured between each frame and its neighbours; audio and other streams are copied, timestamps
+and rotation kept. OUTPUT is written atomically, never over INPUT.
+"""
+
+CORRECT_EPILOG = """\
+examples:
+  still, motion from two preview frames (capture mode), the paper's global model:
+    rsfix correct shot.png -o fixed.png --preview prev.png curr.png --fps 30 --readout-ms 28
+  a frame of a burst corrected with the frame before it, per-pixel motion:
+    rsfix correct f2.png -o fixed.png --preview f1.png f2.png --fps 30 --readout-ms 28 --model dense
+  hand-held video, per-pixel motion, a small fixed zoom to hide the borders:
+    rsfix correct clip.mp4 -o fixed.mp4 --readout-fraction 0.9 --model dense --zoom 1.05
+  footage from a moving car (points speed up as they stream away from where it is heading):
+    rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rsfix", description=DESCRIPTION, epilog=EPILOG,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -58,12 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("correct", help="correct a rolling-shutter image or video",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
-                       description="Correct INPUT for rolling shutter. For a still image, motion is measured on two "
-                                   "preview frames (--preview, the paper's capture mode: the preview may be smaller "
-                                   "than INPUT) or given (--velocity). For a video file (detected by its content) "
-                                   "or an image sequence, motion is measured between each frame and its neighbours; "
-                                   "audio and other streams are copied, timestamps and rotation kept. OUTPUT is "
-                                   "written atomically, never over INPUT.")
+                       description=CORRECT_DESCRIPTION, epilog=CORRECT_EPILOG)
     c.add_argument("input", metavar="INPUT", help="image, video file, folder of images or pattern (frames/%%05d.png)")
     c.add_argument("-o", "--output", required=True, metavar="OUTPUT",
                    help="corrected image, video file (.mp4, .mkv, .mov), folder or pattern")
