@@ -9,6 +9,7 @@ from rsfix.dense import check_trajectory, correct_dense, rigid_change, velocity_
 from rsfix.errors import InputError
 from rsfix.metrics import psnr
 from rsfix.ptransform import pixel_grid
+from conftest import textured
 from rsfix.trajectory import RigidMotion, fit_rigid_motion, rigid_velocity
 
 F = 30.0
@@ -201,3 +202,44 @@ def test_rigid_leaves_two_regions_of_straight_motion(texture):
         out = [psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, anchor_row=A, quality="balanced", trajectory=tr),
                     truth, mask=region) for tr in ("constant", "rigid")]
         assert abs(out[1] - out[0]) < 0.1, out
+
+
+def test_wide_lens_rotation_needs_the_focal_length():
+    """A pan seen through a 90 degree lens grows off-centre; with the focal length the fit separates it from
+    the expansion, with the narrow-angle model it misplaces the FOE."""
+    from rsfix.trajectory import focal_from_fov, rotation_flow
+
+    focal = focal_from_fov(320, 90.0)
+    assert focal == pytest.approx(160.0)
+    gx, gy = pixel_grid(240, 320)
+    lam = np.where(gy < 120, 2.5, 6.0)[..., None]
+    pan = (-240.0, 90.0, 0.0)
+    rot = np.dstack(rotation_flow(gx - 159.5, gy - 119.5, pan, focal))
+    field = (lam * np.dstack([gx - FOE[0], gy - FOE[1]]) + rot).astype(np.float32)
+    luma = cv2.cvtColor(textured((240, 320), seed=3), cv2.COLOR_RGB2GRAY)
+    wide = fit_rigid_motion(field, luma, -1 / F, focal_px=focal)
+    assert wide.foe is not None and np.hypot(wide.foe[0] - FOE[0], wide.foe[1] - FOE[1]) < 10, wide
+    assert np.allclose(wide.rotation[:2], pan[:2], atol=25.0), wide
+    narrow = fit_rigid_motion(field, luma, -1 / F)
+    assert narrow.foe is None or np.hypot(narrow.foe[0] - FOE[0], narrow.foe[1] - FOE[1]) > 30, narrow
+    with pytest.raises(InputError, match="field of view"):
+        focal_from_fov(320, 180.0)
+
+
+def test_fov_options_are_checked(tmp_path, texture, capsys):
+    from rsfix._cli.main import main
+    from rsfix.imageio import write_image
+
+    f0, f1 = tmp_path / "a.png", tmp_path / "b.png"
+    write_image(f0, render_approach(texture, 0.0, True))
+    write_image(f1, render_approach(texture, 1 / F, True))
+    base = ["correct", str(f1), "-o", str(tmp_path / "o.png"), "--preview", str(f0), str(f1), "--fps", "30",
+            "--readout-fraction", "1.0", "--model", "dense"]
+    assert main(base + ["--fov", "70"]) == 1
+    assert "--fov is used by --trajectory rigid only" in capsys.readouterr().err
+    assert main(base + ["--trajectory", "rigid", "--fov", "200"]) == 1
+    assert "between 1 and 179 degrees" in capsys.readouterr().err
+    assert not (tmp_path / "o.png").exists()
+    assert main(base + ["--trajectory", "rigid", "--fov", "70"]) == 0
+    assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--fov", "70"]) == 1
+    assert "--fov is used by --trajectory rigid only" in capsys.readouterr().err

@@ -192,14 +192,15 @@ def check_trajectory(trajectory: str) -> str:
 
 
 def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: float, anchor_row: float,
-                 luma: np.ndarray) -> np.ndarray:
+                 luma: np.ndarray, focal_px: float | None = None) -> np.ndarray:
     """The rigid-scene trajectories' effective velocity (:mod:`rsfix.trajectory`) for the own view's map.
 
     ``velocity`` and ``reliable`` are :func:`velocity_from_flows`' result for ``flows``.  The
     rigid motion is fitted once to ``velocity`` (:func:`rsfix.trajectory.fit_rigid_motion`);
     for each neighbour the change from its constant velocity is taken where that is reliable;
     the changes are averaged over the neighbours and added to ``velocity`` (no change where
-    nothing was reliable: the filled velocity is already a guess).
+    nothing was reliable: the filled velocity is already a guess).  ``focal_px``: the lens's
+    focal length in pixels, if known (:func:`rsfix.trajectory.fit_rigid_motion`).
     """
     h, w = velocity.shape[:2]
     gx, gy = pixel_grid(h, w)
@@ -207,7 +208,7 @@ def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: 
     seen = reliable.copy()
     for f, _, _ in flows:
         seen &= ~outside(gx + f[..., 0], gy + f[..., 1])
-    motion = fit_rigid_motion(np.where(seen[..., None], velocity, np.nan), luma, flows[0][2])
+    motion = fit_rigid_motion(np.where(seen[..., None], velocity, np.nan), luma, flows[0][2], focal_px=focal_px)
     change = np.zeros(velocity.shape, np.float32)
     count = np.zeros((h, w), np.float32)
     for f, _, dt in flows:
@@ -438,7 +439,7 @@ def combine_views(own, own_map, neighbours, maps, agreement_levels: float | None
 
 def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_row: float, quality="balanced",
                   interp: str = "linear", border: str = "replicate", global_velocity=None,
-                  trajectory: str = "constant", zoom: float = 1.0) -> np.ndarray:
+                  trajectory: str = "constant", zoom: float = 1.0, focal_px: float | None = None) -> np.ndarray:
     """Correct ``image`` with a per-pixel velocity measured against its neighbours.
 
     Parameters
@@ -456,6 +457,9 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
         along a rigid-scene trajectory (:mod:`rsfix.trajectory`, :func:`rigid_change`).
     zoom : float
         Zoom about the centre (>= 1) applied to the result (:mod:`rsfix.framing`).
+    focal_px : float, optional
+        With ``trajectory="rigid"``: the lens's focal length in pixels, if known
+        (:func:`rsfix.trajectory.focal_from_fov`).
 
     Returns
     -------
@@ -466,7 +470,8 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     check_trajectory(trajectory)
     flows = measure_flows(image, neighbours, s)
     v, reliable = velocity_from_flows(flows, row_time_s, quality=s, global_velocity=global_velocity)
-    v_own = rigid_change(flows, v, reliable, row_time_s, anchor_row, luma_u8(image)) if trajectory == "rigid" else v
+    v_own = (rigid_change(flows, v, reliable, row_time_s, anchor_row, luma_u8(image), focal_px)
+             if trajectory == "rigid" else v)
     mx, my = dense_source_map(v_own, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
     maps = neighbour_maps(neighbour_velocities(flows, v, row_time_s), mx, my, [dt for _, dt in neighbours],
                           row_time_s)
@@ -485,7 +490,7 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
 def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,
                                timing: SensorTiming, *, anchor="middle", quality="balanced", interp: str = "linear",
                                border: str = "replicate", global_velocity=None, zoom: float = 1.0,
-                               trajectory: str = "constant") -> np.ndarray:
+                               trajectory: str = "constant", focal_px: float | None = None) -> np.ndarray:
     """Capture mode with the dense model: the preview's velocity field, resampled to ``image``'s grid.
 
     When ``image`` is ``curr`` itself (same pixels and timing: a frame corrected with the one
@@ -505,6 +510,8 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
     trajectory : {"constant", "rigid"}
         ``rigid`` only when ``image`` is ``curr`` (the trajectories are fitted to the flow of the
         frame being corrected).
+    focal_px : float, optional
+        See :func:`correct_dense`.
     """
     if preview_timing.fps is None:
         raise InputError("the preview frame rate is needed: give fps in the preview timing")
@@ -519,7 +526,7 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
     if same:
         return correct_dense(image, [(prev, -1.0 / preview_timing.fps)], timing.row_time_s, anchor_row=a,
                              quality=quality, interp=interp, border=border, global_velocity=g, trajectory=trajectory,
-                             zoom=zoom)
+                             zoom=zoom, focal_px=focal_px)
     if trajectory != "constant":
         raise InputError("--trajectory rigid needs the frame the flow is measured on: give the frame being "
                          "corrected as the second preview frame (--preview PREV INPUT), or use a video")

@@ -22,6 +22,7 @@ import numpy as np
 
 from .correct import apply_correction, plan_correction
 from .dense import correct_dense
+from .trajectory import focal_from_fov
 from .model import anchor_row
 from .errors import InputError, RsfixError
 from .imageio import read_image
@@ -82,12 +83,13 @@ def _rgb(img: np.ndarray) -> np.ndarray:
 
 def evaluate_sequence(seq: str | Path, readout_fraction: float, *, interp: str = "linear",
                       keep_images: bool = False, dense: bool = True, quality: str = "best",
-                      trajectory: str = "constant") -> list[PairResult]:
+                      trajectory: str = "constant", hfov_deg: float | None = None) -> list[PairResult]:
     """Evaluate one sequence folder against each truth it holds.
 
     ``psnr_corrected`` / ``ssim_corrected`` are the global model's (the
     paper's); with ``dense`` the dense model (:mod:`rsfix.dense`, ``quality``,
-    ``trajectory``) is evaluated too.  Linear interpolation measured 0.3 dB better than cubic
+    ``trajectory``; ``hfov_deg``, the lens's horizontal field of view, for the rigid
+    trajectories) is evaluated too.  Linear interpolation measured 0.3 dB better than cubic
     on the shared pairs for both models.
 
     Raises
@@ -128,7 +130,8 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, *, interp: str =
                 g = None if est.global_px is None else (v.vx_px_s, v.vy_px_s)
                 fixed_dense = correct_dense(rs1, [(rs0, -1.0)], timing.row_time_s,
                                             anchor_row=anchor_row(timing, anchor), quality=quality, interp=interp,
-                                            trajectory=trajectory, global_velocity=g)
+                                            trajectory=trajectory, global_velocity=g,
+                                            focal_px=None if hfov_deg is None else focal_from_fov(w, hfov_deg))
                 p_dense, s_dense = psnr(fixed_dense, gs), ssim(fixed_dense, gs)
                 images["dense"] = fixed_dense
             results.append(PairResult(name, stem, anchor,

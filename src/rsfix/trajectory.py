@@ -12,7 +12,8 @@ units, time) are in ``docs/conventions.md``.
 
 Model (``trajectory="rigid"``): the image velocity is a rotation flow plus a radial flow,
 ``v(p) = w(p) + lambda(p) (p - e)``, with ``w(p) = (w_x + w_r (y - c_y), w_y - w_r (x - c_x))``
-(pan/tilt as a uniform flow, roll about the centre ``c``; no focal length needed) and
+(pan/tilt as a uniform flow, roll about the centre ``c``; with the lens's focal length, if known,
+the pan and tilt flows grow off-centre as a pinhole's do, :func:`rotation_flow`) and
 ``lambda(p)`` free per pixel (depth).  :func:`fit_rigid_motion` finds ``e`` and ``w`` from the
 constant-velocity field: for each candidate ``e`` the rotation is the robust least-squares fit
 of the component of ``v`` normal to ``p - e`` (that component must be rotation), and the
@@ -35,7 +36,9 @@ the acceleration itself, and a scene at one depth cannot tell a moved FOE from a
 explanation with the least rotation.  Measured on the shared real pairs (``rsfix eval``,
 ``best``, constant -> rigid): Fastec 28.37 -> 29.00 dB (vehicle footage; four pairs gain, up to
 +2.5 dB, two lose 0.04 dB or less), Carla 31.56 -> 31.49 dB (rendered; four pairs gain, one, a
-downward-looking camera, loses 1.1 dB).  Hence an option, not the default.
+downward-looking camera, loses 1.1 dB), and 31.63 dB given its renderer's 90 degree lens
+(``focal_px``; that pair then loses 0.04 dB: through a wide lens a pan grows off-centre, which
+the narrow-angle model had read as expansion).  Hence an option, not the default.
 """
 
 from __future__ import annotations
@@ -45,10 +48,11 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from .errors import InputError
 from .ptransform import pixel_grid
 from .scaler import exact_velocity
 
-__all__ = ["RigidMotion", "TRAJECTORIES", "FOCAL_WIDTHS", "rotation_flow", "fit_rigid_motion", "rigid_velocity"]
+__all__ = ["RigidMotion", "TRAJECTORIES", "focal_from_fov", "rotation_flow", "fit_rigid_motion", "rigid_velocity"]
 
 TRAJECTORIES = ("constant", "rigid")
 
@@ -122,15 +126,23 @@ def _fit_rotations(p, u, centre, candidates, robust_px: float, focal_px: float |
     return rot, cost
 
 
-# Candidate focal lengths in image widths; None is the narrow-angle limit (uniform pan and tilt flow).
-# Only None by default: choosing among 0.5-2.0 widths by the residual picked wrong ones (on a simulated
-# approach with no rotation it traded the FOE for a rotation) and cost the shared Carla pairs 0.25 dB.
-FOCAL_WIDTHS = (None,)
+def focal_from_fov(width_px: float, hfov_deg: float) -> float:
+    """Focal length in pixels of a pinhole lens with horizontal field of view ``hfov_deg`` over ``width_px``.
+
+    >>> round(focal_from_fov(640, 90.0), 6)
+    320.0
+    >>> round(focal_from_fov(1920, 120.0), 1)  # a wide action camera
+    554.3
+    """
+    if not 1.0 <= hfov_deg <= 179.0:
+        raise InputError(f"field of view {hfov_deg:g} degrees: give the lens's horizontal field of view, "
+                         "between 1 and 179 degrees")
+    return float(float(width_px) / 2.0 / np.tan(np.radians(hfov_deg) / 2.0))
 
 
 def fit_rigid_motion(velocity: np.ndarray, luma: np.ndarray, dt_s: float, *, samples: int = 1200,
                      robust_px: float = 3.0, rotation_prior: float = 1e-3,
-                     focal_widths=FOCAL_WIDTHS) -> RigidMotion:
+                     focal_px: float | None = None) -> RigidMotion:
     """The FOE and rotation that best explain a constant-velocity field (module docstring).
 
     Parameters
@@ -151,10 +163,12 @@ def fit_rigid_motion(velocity: np.ndarray, luma: np.ndarray, dt_s: float, *, sam
         Weight of a ridge penalty on the rotation (per px^2 of its flow over the interval, the roll
         at the frame's corner).  A scene at one depth cannot tell a moved FOE from a pan (both
         are ``lambda (p - e) + w``); the prior picks the explanation with the least rotation.
-    focal_widths : sequence of float or None
-        Candidate focal lengths, in image widths (0.5 is a 90 degree horizontal field of view);
-        None is the narrow-angle limit (the default, :data:`FOCAL_WIDTHS`).  The one whose best fit
-        has the smallest residual wins.
+    focal_px : float, optional
+        The lens's focal length in pixels (:func:`focal_from_fov`), for the rotation flow's growth
+        off-centre; None is the narrow-angle limit (uniform pan and tilt).  Measured on the shared
+        Carla pairs (rendered, CARLA's default 90 degree lens): 31.49 dB without, 31.63 dB with
+        ``focal_from_fov(640, 90)``.  Chosen among 0.5-2 image widths by the fit's residual instead,
+        it came out wrong (Carla 31.24 dB; on a simulated approach it traded the FOE for a rotation).
 
     Returns
     -------
@@ -174,24 +188,20 @@ def fit_rigid_motion(velocity: np.ndarray, luma: np.ndarray, dt_s: float, *, sam
     angles = np.linspace(0, np.pi, 16, endpoint=False)
     cands = [(x, y, 1.0) for x in np.linspace(-3 * w, 4 * w, 12) for y in np.linspace(-3 * h, 4 * h, 12)]
     cands += [(np.cos(t), np.sin(t), 0.0) for t in angles]
-    fits = []
-    for fw in focal_widths:
-        fpx = None if fw is None else fw * w
-        rot, cost = _fit_rotations(p, u, centre, cands, robust_px, fpx, rotation_prior)
-        i = int(np.argmin(cost))
-        fits.append((cost[i], cands[i], rot[i], fpx))
-    best_cost, best, best_rot, fpx = min(fits, key=lambda f: f[0])
+    rot, cost = _fit_rotations(p, u, centre, cands, robust_px, focal_px, rotation_prior)
+    i = int(np.argmin(cost))
+    best, best_rot, best_cost = cands[i], rot[i], cost[i]
     if best[2]:
         for span in (w / 2, w / 6, w / 18, w / 54):  # refine around the best finite FOE
             offs = np.linspace(-span, span, 7)
             local = [(best[0] + dx, best[1] + dy, 1.0) for dx in offs for dy in offs]
-            rot, cost = _fit_rotations(p, u, centre, local, robust_px, fpx, rotation_prior)
+            rot, cost = _fit_rotations(p, u, centre, local, robust_px, focal_px, rotation_prior)
             j = int(np.argmin(cost))
             if cost[j] < best_cost:
                 best, best_rot, best_cost = local[j], rot[j], cost[j]
     rotation = tuple(float(x) / abs(dt_s) for x in best_rot)
     foe = (float(best[0]), float(best[1])) if best[2] else None
-    return RigidMotion(foe, rotation, float(np.sqrt(best_cost)), int(len(p)), fpx)
+    return RigidMotion(foe, rotation, float(np.sqrt(best_cost)), int(len(p)), focal_px)
 
 
 def rigid_velocity(flow: np.ndarray, dt_s: float, row_time_s: float, anchor_row: float, motion: RigidMotion, *,

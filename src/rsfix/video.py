@@ -33,6 +33,7 @@ from .framing import SCANS, auto_zoom, zoom_matrix
 from .framing import from_scan as _from_scan
 from .framing import to_scan as _to_scan
 from .framing import zoom_grid as _zoom_grid, zoom_maps
+from .trajectory import focal_from_fov
 from .model import anchor_row
 from .imageio import atomic_path, check_output
 from .temporal import FrameMotion, MotionTracker
@@ -125,7 +126,7 @@ def _run_global(frames, warp, tr: MotionTracker, precomputed, velocity, source) 
 
 
 def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom: float, interp: str, border: str,
-               source, trajectory: str = "constant") -> None:
+               source, trajectory: str = "constant", focal_px: float | None = None) -> None:
     """Per-pixel velocity from both neighbours (one at the ends); three frames in memory."""
     rows, cols = timing.rows, timing.cols
     zgrid = _zoom_grid(zoom, cols, rows) if zoom != 1.0 else None
@@ -138,7 +139,7 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
         v, reliable = velocity_from_flows(flows, timing.row_time_s, quality=settings)
         dts = [n.time_s - cur.time_s for n in neighbours]
         rigid = trajectory == "rigid"
-        v_own = rigid_change(flows, v, reliable, timing.row_time_s, anchor, cur.luma) if rigid else v
+        v_own = rigid_change(flows, v, reliable, timing.row_time_s, anchor, cur.luma, focal_px) if rigid else v
         mx, my = dense_source_map(v_own, timing.row_time_s, anchor, iterations=settings.fixed_point_iterations)
         maps = neighbour_maps(neighbour_velocities(flows, v, timing.row_time_s), mx, my, dts, timing.row_time_s)
         (mx, my), *maps = zoom_maps([(mx, my)] + maps, zgrid)  # every map sampled at the zoomed grid
@@ -185,7 +186,7 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
                   codec: str = "libx264", crf: float | None = 18, preset: str | None = "medium",
                   motion_log: str | Path | None = None, progress: bool = False, force: bool = False,
                   model: str = "global", quality: str = "balanced", trajectory: str = "constant",
-                  inputs=()) -> VideoReport:
+                  hfov_deg: float | None = None, inputs=()) -> VideoReport:
     """Correct a video file or image sequence; write a video file or image sequence.
 
     Parameters
@@ -220,6 +221,9 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
     trajectory : {"constant", "rigid"}
         Dense model: how a pixel moves between its row's instant and the anchor's
         (:func:`rsfix.dense.correct_dense`).
+    hfov_deg : float, optional
+        Horizontal field of view of the lens, over the stored frame's width, for the rigid
+        trajectories (:func:`rsfix.trajectory.focal_from_fov`; default: the narrow-angle model).
     """
     if model not in ("global", "dense"):
         raise InputError(f"unknown model {model!r}: use 'global' or 'dense'")
@@ -228,6 +232,10 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
                          "--model global (a fixed --zoom factor works with both)")
     if check_trajectory(trajectory) != "constant" and model != "dense":
         raise InputError("--trajectory rigid is part of the dense model: add --model dense")
+    if hfov_deg is not None and trajectory != "rigid":
+        raise InputError("--fov is used by --trajectory rigid only: add --model dense --trajectory rigid")
+    if hfov_deg is not None:
+        focal_from_fov(1.0, hfov_deg)  # refuse an impossible field of view before any work
     if scan not in SCANS:
         raise InputError(f"unknown scan direction {scan!r}: use one of {', '.join(SCANS)}")
     out_is_seq = is_sequence(output) or Path(str(output)).suffix == ""  # a folder of images
@@ -297,8 +305,9 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
             bar.update()
 
         if model == "dense":
+            focal = None if hfov_deg is None else focal_from_fov(info.width, hfov_deg)
             _run_dense(frames, write, timing, anchor_row(timing, anchor), quality, zoom_value, interp, border,
-                       source, trajectory)
+                       source, trajectory, focal)
         else:
             def warp(frame, m: FrameMotion) -> None:
                 write(frame.warp(affine_of(m) @ zmat, interp=interp, border=border), m)

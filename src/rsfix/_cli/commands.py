@@ -20,6 +20,7 @@ from ..motion import estimate_motion
 from ..ptransform import warp_affine
 from ..simulate import MotionPath, render_frame
 from ..timing import SensorTiming
+from ..trajectory import focal_from_fov
 from ..videoio import is_sequence, is_video_file
 from .args import timing_from_args
 
@@ -69,6 +70,10 @@ def cmd_correct(args: argparse.Namespace) -> int:
         raise InputError(f"{args.input}: no such file")
     if args.trajectory != "constant" and args.model != "dense":
         raise InputError("--trajectory rigid is part of the dense model: add --model dense")
+    if args.fov is not None and args.trajectory != "rigid":
+        raise InputError("--fov is used by --trajectory rigid only: add --model dense --trajectory rigid")
+    if args.fov is not None:
+        focal_from_fov(1.0, args.fov)  # refuse an impossible field of view before any work
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
                          + ("" if args.model == "dense" else ", or --velocity VX,VY")
@@ -103,10 +108,14 @@ def cmd_correct(args: argparse.Namespace) -> int:
     if args.model == "dense":
         if zoom == "auto":
             raise InputError("--zoom auto works with --model global; give a fixed --zoom factor with dense")
+        # the focal length in pixels is the same for the stored and the turned image (square pixels)
+        focal = None if args.fov is None else focal_from_fov(original.shape[1], args.fov)
         fixed = correct_dense_from_preview(image, prev, curr, ptiming, timing, anchor=args.anchor,
                                            quality=args.quality, interp=args.interp, border=args.border,
-                                           global_velocity=velocity, zoom=zoom, trajectory=args.trajectory)
-        doc = {"model": "dense", "quality": args.quality, "trajectory": args.trajectory, "zoom": zoom,
+                                           global_velocity=velocity, zoom=zoom, trajectory=args.trajectory,
+                                           focal_px=focal)
+        doc = {"model": "dense", "quality": args.quality, "trajectory": args.trajectory, "fov_deg": args.fov,
+               "zoom": zoom,
                "tau_s": timing.row_time_s,
                "anchor_row": anchor_row(timing, args.anchor),
                "global_velocity": None if velocity is None else [velocity.vx_px_s, velocity.vy_px_s]}
@@ -157,7 +166,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
                         smooth=not args.no_smooth, motion_options=_motion_options(args), codec=args.codec,
                         crf=args.crf, preset=args.preset, motion_log=args.motion_log,
                         progress=not args.quiet and sys.stderr.isatty(), force=args.force, model=args.model,
-                        quality=args.quality, trajectory=args.trajectory)
+                        quality=args.quality, trajectory=args.trajectory, hfov_deg=args.fov)
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "padded_to_even": rep.padded,

@@ -53,7 +53,7 @@ examples:
   hand-held video, per-pixel motion, a small fixed zoom to hide the borders:
     rsfix correct clip.mp4 -o fixed.mp4 --readout-fraction 0.9 --model dense --zoom 1.05
   footage from a moving car (points speed up as they stream away from where it is heading):
-    rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid
+    rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid --fov 120
 """
 
 
@@ -114,7 +114,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "constant (default): with its measured velocity; rigid: along the path of a static scene "
                         "seen by a camera moving at constant 3D velocity, so points speed up away from the focus of "
                         "expansion (footage from a vehicle or a walker; best: +0.63 dB on the Fastec pairs, -0.07 dB on "
-                        "Carla's rendered ones; changes the velocity by at most 10%%; costs about 25 ms per frame)")
+                        "Carla's rendered ones, +0.07 dB with --fov 90; changes the velocity by at most 10%%; costs "
+                        "about 25 ms per frame)")
+    c.add_argument("--fov", type=float, metavar="DEG",
+                   help="horizontal field of view of the lens in degrees (over INPUT's stored width), for "
+                        "--trajectory rigid: camera rotation then moves off-centre pixels as a pinhole's (a phone's "
+                        "main camera is about 65-75, a dashcam or action camera 110-140; lens distortion is not "
+                        "modelled). Default: unknown, a narrow-angle model")
     c.add_argument("--affine", choices=("exact", "paper"), default="exact",
                    help="global model's matrix: exact (default) or the paper's first-order Eq. 10 (needs --anchor top)")
     c.add_argument("--scaler", choices=("exact", "paper"), default="exact",

@@ -75,6 +75,8 @@ def _diff(a, b) -> np.ndarray:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
+    if args.fov is not None and (args.trajectory != "rigid" or args.model == "global"):
+        raise InputError("--fov is used by --trajectory rigid only (with the dense model)")
     if args.sheet:
         check_output(args.sheet, force=args.force)
     seqs = find_sequences(args.dir)
@@ -83,14 +85,14 @@ def cmd_eval(args: argparse.Namespace) -> int:
         try:
             results += evaluate_sequence(s, args.readout_fraction, keep_images=bool(args.sheet),
                                          dense=args.model != "global", quality=args.quality,
-                                         trajectory=args.trajectory)
+                                         trajectory=args.trajectory, hfov_deg=args.fov)
         except RsfixError as e:
             failures.append(str(e))
             print(f"rsfix eval: error: {e}", file=sys.stderr)
     mean = summarise(results)
     if args.json:
         settings = {"readout_fraction": args.readout_fraction, "model": args.model, "quality": args.quality,
-                    "trajectory": args.trajectory}
+                    "trajectory": args.trajectory, "fov_deg": args.fov}
         print(json.dumps({"settings": settings, "sequences": [r.to_json() for r in results], "mean": mean,
                           "failed": failures}))
     else:
@@ -169,6 +171,8 @@ def add_report_parsers(sub) -> None:
                    help="dense flow quality (default best; see rsfix correct --help)")
     e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
                    help="dense model: constant (default) or rigid (see rsfix correct --help)")
+    e.add_argument("--fov", type=float, metavar="DEG",
+                   help="horizontal field of view of the lens, for --trajectory rigid (see rsfix correct --help)")
     e.add_argument("--json", action="store_true", help="print the results as JSON")
     e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | global | dense | truth | difference")
     e.add_argument("--force", action="store_true", help="overwrite the sheet file")
