@@ -84,8 +84,8 @@ from .trajectory import TRAJECTORIES, fit_rigid_motion, rigid_velocity
 
 __all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
            "measure_flows", "velocity_from_flows", "check_trajectory", "rigid_change", "dense_source_map",
-           "neighbour_source_map", "neighbour_velocities", "neighbour_maps", "outside", "view_fractions", "combine_views",
-           "resample_velocity", "correct_dense", "correct_dense_from_preview"]
+           "neighbour_source_map", "neighbour_velocities", "neighbour_maps", "outside", "view_fractions",
+           "combine_views", "resample_velocity", "correct_dense", "correct_dense_from_preview"]
 
 
 @dataclass(frozen=True)

@@ -110,12 +110,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "neighbours' views blended in, about 8 fps, 28.3 / 31.5 dB; best: the same at full "
                         "resolution with a forward-backward check, about 2 fps, 28.4 / 31.6 dB")
     c.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
-                   help="dense model (video, or a still given as its own second --preview frame): how each pixel moves between its row's instant and the anchor's: "
-                        "constant (default): with its measured velocity; rigid: along the path of a static scene "
-                        "seen by a camera moving at constant 3D velocity, so points speed up away from the focus of "
-                        "expansion (footage from a vehicle or a walker; best: +0.63 dB on the Fastec pairs, -0.07 dB on "
-                        "Carla's rendered ones, +0.07 dB with --fov 90; changes the velocity by at most 10%%; costs "
-                        "about 25 ms per frame)")
+                   help="dense model (video, or a still given as its own second --preview frame): how each "
+                        "pixel moves between its row's instant and the anchor's: constant (default): with its "
+                        "measured velocity; rigid: along the path of a static scene seen by a camera moving at "
+                        "constant 3D velocity, so points speed up away from the focus of expansion (footage from a "
+                        "vehicle or a walker; best: +0.63 dB on the Fastec pairs, -0.07 dB on Carla's rendered "
+                        "ones, +0.07 dB with --fov 90; changes the velocity by at most 10%%; costs about 25 ms per "
+                        "frame)")
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width), for "
                         "--trajectory rigid: camera rotation then moves off-centre pixels as a pinhole's (a phone's "
