@@ -30,6 +30,7 @@ examples:
   rsfix correct shot.png -o fixed.png --preview prev.png curr.png --fps 30 --readout-fraction 0.9
   rsfix correct shot.png -o fixed.png --velocity -12.5,3 --readout-ms 30
   rsfix correct clip.mp4 -o fixed.mp4 --readout-fraction 0.9 --model dense --zoom 1.05
+  rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid --fov 120
   rsfix simulate photo.png -o rs_%02d.png --velocity 300,0 --fps 30 --readout-ms 30
   rsfix bench paper --plot fig9.png           the paper's Table I / Fig. 9 on exact simulation
   rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0 --sheet sheet.png
