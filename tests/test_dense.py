@@ -134,7 +134,7 @@ def test_content_that_left_the_frame_comes_from_the_neighbour(photo):
     truth = render_global_shutter(photo, v, 1 / F + A * T.row_time_s, (320, 240))
     field, _ = velocity_field(rs1, [(rs0, -1 / F)], T.row_time_s, quality="balanced")
     mx, my = dense_source_map(field, T.row_time_s, A)
-    (nx, ny), = neighbour_maps(field, mx, my, [-1 / F], T.row_time_s, A)
+    (nx, ny), = neighbour_maps(field, mx, my, [-1 / F], T.row_time_s)
     use = outside(mx, my) & ~outside(nx, ny)
     assert use[200:, :5].all() and not use[:100].any()  # bottom-left only, as the model says
     filled = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality="balanced")

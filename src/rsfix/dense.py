@@ -84,8 +84,8 @@ from .trajectory import TRAJECTORIES, fit_rigid_motion, rigid_velocity
 
 __all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
            "measure_flows", "velocity_from_flows", "check_trajectory", "rigid_change", "dense_source_map",
-           "neighbour_source_map", "neighbour_velocities", "neighbour_maps", "outside", "view_fractions",
-           "combine_views", "resample_velocity", "correct_dense", "correct_dense_from_preview"]
+           "neighbour_velocities", "neighbour_maps", "outside", "view_fractions", "combine_views",
+           "resample_velocity", "correct_dense", "correct_dense_from_preview"]
 
 
 @dataclass(frozen=True)
@@ -294,21 +294,6 @@ def resample_velocity(velocity: np.ndarray, size: tuple[int, int]) -> np.ndarray
     return (out * np.array([W / w, H / h], np.float32)).astype(np.float32)
 
 
-def neighbour_source_map(velocity: np.ndarray, dt_s: float, row_time_s: float, anchor_row: float):
-    """Where each corrected pixel's scene point appears in a neighbour ``dt_s`` away (negative: earlier).
-
-    ``velocity`` is the velocity of each corrected pixel's point (H, W, 2).
-    Returns ``(map_x, map_y)`` float32.
-    """
-    h, w = velocity.shape[:2]
-    gx, gy = pixel_grid(h, w)
-    vx, vy = velocity[..., 0], velocity[..., 1]
-    tau, a = float(row_time_s), float(anchor_row)
-    yn = (gy + vy * (dt_s - a * tau)) / (1.0 - vy * tau)
-    xn = gx + vx * (dt_s + (yn - a) * tau)
-    return xn.astype(np.float32), yn.astype(np.float32)
-
-
 def outside(map_x: np.ndarray, map_y: np.ndarray) -> np.ndarray:
     """Pixels whose source lies outside the frame the map samples."""
     h, w = map_x.shape
@@ -328,8 +313,8 @@ def neighbour_velocities(flows, velocity: np.ndarray, row_time_s: float) -> list
     return out
 
 
-def neighbour_maps(velocity, map_x: np.ndarray, map_y: np.ndarray, dts, row_time_s: float,
-                   anchor_row: float | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+def neighbour_maps(velocity, map_x: np.ndarray, map_y: np.ndarray, dts,
+                   row_time_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
     """For each neighbour ``dt`` in ``dts``, where each corrected pixel's scene point appears in it.
 
     ``velocity`` is a constant-velocity field on the input grid, or one per
@@ -341,9 +326,7 @@ def neighbour_maps(velocity, map_x: np.ndarray, map_y: np.ndarray, dts, row_time
     ``x_n = x1 + v_x (dt + (y_n - y1) tau)``, which is the flow the velocity came
     from, continued beyond the frame's edges (where the source is outside the
     frame, the velocity of the nearest edge pixel).  This holds whatever
-    trajectory the own map used (:func:`rigid_change`).  ``anchor_row`` is not
-    needed (kept for callers); :func:`neighbour_source_map` is the same relation
-    from the corrected pixel at the anchor instant.
+    trajectory the own map used (:func:`rigid_change`).
     """
     h, w = map_x.shape
     fields = velocity if isinstance(velocity, (list, tuple)) else [velocity] * len(dts)
