@@ -80,7 +80,7 @@ from .motion import luma_u8
 from .ptransform import mix_images, pixel_grid, remap_image
 from .scaler import exact_velocity
 from .timing import SensorTiming
-from .trajectory import TRAJECTORIES, fit_rigid_motion, rigid_velocity
+from .trajectory import TRAJECTORIES, fit_rigid_motion, focal_from_fov, rigid_velocity
 
 __all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
            "measure_flows", "velocity_from_flows", "check_trajectory", "rigid_change", "dense_source_map",
@@ -184,10 +184,20 @@ def measure_flows(frame: np.ndarray, neighbours, quality="balanced") -> list:
     return flows
 
 
-def check_trajectory(trajectory: str) -> str:
-    """``trajectory`` if it is one of :data:`rsfix.trajectory.TRAJECTORIES`, else an :class:`InputError`."""
+def check_trajectory(trajectory: str, *, model: str = "dense", hfov_deg: float | None = None) -> str:
+    """``trajectory`` if it is one of :data:`rsfix.trajectory.TRAJECTORIES` and fits the other options.
+
+    Raises :class:`InputError` for an unknown name, ``rigid`` with the global ``model``, a field of
+    view without ``rigid``, or an impossible field of view.
+    """
     if trajectory not in TRAJECTORIES:
         raise InputError(f"unknown trajectory {trajectory!r}: use one of {', '.join(TRAJECTORIES)}")
+    if trajectory != "constant" and model == "global":
+        raise InputError("--trajectory rigid is part of the dense model: add --model dense")
+    if hfov_deg is not None:
+        if trajectory != "rigid":
+            raise InputError("--fov is used by --trajectory rigid only: add --model dense --trajectory rigid")
+        focal_from_fov(1.0, hfov_deg)  # refuses an impossible field of view
     return trajectory
 
 

@@ -230,12 +230,7 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
     if model == "dense" and (zoom == "auto" or velocity is not None):
         raise InputError("--model dense measures motion per pixel: --velocity and --zoom auto work with "
                          "--model global (a fixed --zoom factor works with both)")
-    if check_trajectory(trajectory) != "constant" and model != "dense":
-        raise InputError("--trajectory rigid is part of the dense model: add --model dense")
-    if hfov_deg is not None and trajectory != "rigid":
-        raise InputError("--fov is used by --trajectory rigid only: add --model dense --trajectory rigid")
-    if hfov_deg is not None:
-        focal_from_fov(1.0, hfov_deg)  # refuse an impossible field of view before any work
+    check_trajectory(trajectory, model=model, hfov_deg=hfov_deg)
     if scan not in SCANS:
         raise InputError(f"unknown scan direction {scan!r}: use one of {', '.join(SCANS)}")
     out_is_seq = is_sequence(output) or Path(str(output)).suffix == ""  # a folder of images

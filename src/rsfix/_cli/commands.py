@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..correct import plan_correction, velocity_from_preview
-from ..dense import correct_dense_from_preview
+from ..dense import check_trajectory, correct_dense_from_preview
 from ..draw import draw_motion, side_by_side
 from ..errors import InputError, NoReliableMotion, RsfixError
 from ..framing import auto_zoom, from_scan, to_scan, zoom_matrix
@@ -68,12 +68,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
         return cmd_correct_video(args)
     if not Path(args.input).exists():
         raise InputError(f"{args.input}: no such file")
-    if args.trajectory != "constant" and args.model != "dense":
-        raise InputError("--trajectory rigid is part of the dense model: add --model dense")
-    if args.fov is not None and args.trajectory != "rigid":
-        raise InputError("--fov is used by --trajectory rigid only: add --model dense --trajectory rigid")
-    if args.fov is not None:
-        focal_from_fov(1.0, args.fov)  # refuse an impossible field of view before any work
+    check_trajectory(args.trajectory, model=args.model, hfov_deg=args.fov)
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
                          + ("" if args.model == "dense" else ", or --velocity VX,VY")
@@ -115,9 +110,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
                                            global_velocity=velocity, zoom=zoom, trajectory=args.trajectory,
                                            focal_px=focal)
         doc = {"model": "dense", "quality": args.quality, "trajectory": args.trajectory, "fov_deg": args.fov,
-               "zoom": zoom,
-               "tau_s": timing.row_time_s,
-               "anchor_row": anchor_row(timing, args.anchor),
+               "zoom": zoom, "tau_s": timing.row_time_s, "anchor_row": anchor_row(timing, args.anchor),
                "global_velocity": None if velocity is None else [velocity.vx_px_s, velocity.vy_px_s]}
         lines = [f"dense correction ({args.quality} flow on the preview frames)"]
     else:

@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 
+from ..dense import check_trajectory
 from ..draw import line_chart, side_by_side, to_rgb8
 from ..errors import InputError, RsfixError
 from ..evaluate import evaluate_sequence, find_sequences, summarise
@@ -75,8 +76,7 @@ def _diff(a, b) -> np.ndarray:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    if args.fov is not None and (args.trajectory != "rigid" or args.model == "global"):
-        raise InputError("--fov is used by --trajectory rigid only (with the dense model)")
+    check_trajectory(args.trajectory, model=args.model, hfov_deg=args.fov)
     if args.sheet:
         check_output(args.sheet, force=args.force)
     seqs = find_sequences(args.dir)
