@@ -224,7 +224,7 @@ def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: 
     for f, _, dt in flows:
         v = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
         ok = reliable & np.isfinite(v).all(axis=2)
-        d = rigid_velocity(f, dt, row_time_s, anchor_row, motion) - v
+        d = rigid_velocity(f, dt, row_time_s, anchor_row, motion, constant=v) - v
         change += np.where(ok[..., None], d, 0)
         count += ok
     return (velocity + change / np.maximum(count, 1)[..., None]).astype(np.float32)

@@ -205,7 +205,7 @@ def fit_rigid_motion(velocity: np.ndarray, luma: np.ndarray, dt_s: float, *, sam
 
 
 def rigid_velocity(flow: np.ndarray, dt_s: float, row_time_s: float, anchor_row: float, motion: RigidMotion, *,
-                   max_change: float = 0.1) -> np.ndarray:
+                   max_change: float = 0.1, constant: np.ndarray | None = None) -> np.ndarray:
     """Effective velocity (px/s) of each pixel along its rigid-scene trajectory (module docstring).
 
     Parameters
@@ -216,6 +216,9 @@ def rigid_velocity(flow: np.ndarray, dt_s: float, row_time_s: float, anchor_row:
     motion : RigidMotion
     max_change : float
         Largest change from the constant velocity, as a fraction of its length (None: no limit).
+    constant : ndarray of shape (H, W, 2), optional
+        The flow's constant velocity, if the caller has it already
+        (:func:`rsfix.scaler.exact_velocity`); computed otherwise.
 
     Returns
     -------
@@ -223,7 +226,7 @@ def rigid_velocity(flow: np.ndarray, dt_s: float, row_time_s: float, anchor_row:
         Used like the constant velocity: a pixel's displacement to the anchor instant is
         ``-v (y - a) tau``.  NaN where no constant velocity explains the flow either.
     """
-    v = exact_velocity(flow if dt_s > 0 else -flow, abs(dt_s), row_time_s)
+    v = exact_velocity(flow if dt_s > 0 else -flow, abs(dt_s), row_time_s) if constant is None else constant
     if motion.foe is None:
         return v.astype(np.float32)
     h, w = flow.shape[:2]
