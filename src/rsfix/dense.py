@@ -83,9 +83,9 @@ from .timing import SensorTiming
 from .trajectory import TRAJECTORIES, fit_rigid_motion, focal_from_fov, rigid_velocity
 
 __all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
-           "measure_flows", "velocity_from_flows", "check_trajectory", "rigid_change", "dense_source_map",
-           "neighbour_velocities", "neighbour_maps", "outside", "view_fractions", "combine_views",
-           "resample_velocity", "correct_dense", "correct_dense_from_preview"]
+           "measure_flows", "flow_velocities", "velocity_from_flows", "check_trajectory", "rigid_change",
+           "dense_source_map", "neighbour_velocities", "neighbour_maps", "DenseMaps", "dense_maps", "outside",
+           "view_fractions", "combine_views", "resample_velocity", "correct_dense", "correct_dense_from_preview"]
 
 
 @dataclass(frozen=True)
@@ -149,6 +149,11 @@ def velocity_from_flow(flow: np.ndarray, dt_s: float, row_time_s: float, *, late
     return exact_velocity(flow if later else -flow, dt_s, row_time_s).astype(np.float32)
 
 
+def flow_velocities(flows, row_time_s: float) -> list[np.ndarray]:
+    """Each ``(flow, back, dt_s)``'s constant velocity (:func:`velocity_from_flow`), in order."""
+    return [velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0) for f, _, dt in flows]
+
+
 def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality="balanced",
                    global_velocity=None) -> tuple[np.ndarray, np.ndarray]:
     """Velocity (H, W, 2) of ``frame``'s content from its neighbours, and the reliable-pixel mask.
@@ -202,7 +207,7 @@ def check_trajectory(trajectory: str, *, model: str = "dense", hfov_deg: float |
 
 
 def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: float, anchor_row: float,
-                 luma: np.ndarray, focal_px: float | None = None) -> np.ndarray:
+                 luma: np.ndarray, focal_px: float | None = None, *, constants=None) -> np.ndarray:
     """The rigid-scene trajectories' effective velocity (:mod:`rsfix.trajectory`) for the own view's map.
 
     ``velocity`` and ``reliable`` are :func:`velocity_from_flows`' result for ``flows``.  The
@@ -210,8 +215,11 @@ def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: 
     for each neighbour the change from its constant velocity is taken where that is reliable;
     the changes are averaged over the neighbours and added to ``velocity`` (no change where
     nothing was reliable: the filled velocity is already a guess).  ``focal_px``: the lens's
-    focal length in pixels, if known (:func:`rsfix.trajectory.fit_rigid_motion`).
+    focal length in pixels, if known (:func:`rsfix.trajectory.fit_rigid_motion`).  ``constants``:
+    :func:`flow_velocities` of ``flows``, if the caller has them.
     """
+    if constants is None:
+        constants = flow_velocities(flows, row_time_s)
     h, w = velocity.shape[:2]
     gx, gy = pixel_grid(h, w)
     # one fit per frame, on its velocity where reliable and seen by every neighbour (no match elsewhere)
@@ -221,8 +229,7 @@ def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: 
     motion = fit_rigid_motion(np.where(seen[..., None], velocity, np.nan), luma, flows[0][2], focal_px=focal_px)
     change = np.zeros(velocity.shape, np.float32)
     count = np.zeros((h, w), np.float32)
-    for f, _, dt in flows:
-        v = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
+    for (f, _, dt), v in zip(flows, constants):
         ok = reliable & np.isfinite(v).all(axis=2)
         d = rigid_velocity(f, dt, row_time_s, anchor_row, motion, constant=v) - v
         change += np.where(ok[..., None], d, 0)
@@ -230,8 +237,8 @@ def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: 
     return (velocity + change / np.maximum(count, 1)[..., None]).astype(np.float32)
 
 
-def velocity_from_flows(flows, row_time_s: float, *, quality="balanced",
-                        global_velocity=None) -> tuple[np.ndarray, np.ndarray]:
+def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_velocity=None,
+                        constants=None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`velocity_field` from flows already measured (video measures each pair's once, for both frames).
 
     Parameters
@@ -242,13 +249,16 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced",
     row_time_s : float
     quality, global_velocity
         As for :func:`velocity_field`.
+    constants : list of ndarray, optional
+        :func:`flow_velocities` of ``flows``, if the caller has them.
     """
     s = dense_settings(quality)
+    if constants is None:
+        constants = flow_velocities(flows, row_time_s)
     h, w = flows[0][0].shape[:2]
     acc = np.zeros((h, w, 2), np.float32)
     weight = np.zeros((h, w), np.float32)
-    for f, f_back, dt in flows:
-        v = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
+    for (f, f_back, dt), v in zip(flows, constants):
         checked = s.check_consistency and f_back is not None
         if checked:
             err = forward_backward_error(f, f_back)
@@ -310,17 +320,13 @@ def outside(map_x: np.ndarray, map_y: np.ndarray) -> np.ndarray:
     return (map_x < -0.5) | (map_x > w - 0.5) | (map_y < -0.5) | (map_y > h - 0.5)
 
 
-def neighbour_velocities(flows, velocity: np.ndarray, row_time_s: float) -> list[np.ndarray]:
-    """Each neighbour's own constant velocity (its flow's), ``velocity`` where that is not finite.
+def neighbour_velocities(constants, velocity: np.ndarray) -> list[np.ndarray]:
+    """Each neighbour's own constant velocity (:func:`flow_velocities`), ``velocity`` where that is not finite.
 
     With two neighbours the frame's velocity is their mean; when the motion changes between
     the pairs, only each neighbour's own velocity puts its view of a point where its flow saw it.
     """
-    out = []
-    for f, _, dt in flows:
-        vk = velocity_from_flow(f, abs(dt), row_time_s, later=dt > 0)
-        out.append(np.where(np.isfinite(vk), vk, velocity).astype(np.float32))
-    return out
+    return [np.where(np.isfinite(vk), vk, velocity).astype(np.float32) for vk in constants]
 
 
 def neighbour_maps(velocity, map_x: np.ndarray, map_y: np.ndarray, dts,
@@ -350,6 +356,54 @@ def neighbour_maps(velocity, map_x: np.ndarray, map_y: np.ndarray, dts,
         xn = map_x + vx * (dt + (yn - map_y) * tau)
         out.append((xn.astype(np.float32), yn.astype(np.float32)))
     return out
+
+
+@dataclass(frozen=True)
+class DenseMaps:
+    """One frame's dense correction before any sampling (:func:`dense_maps`).
+
+    Attributes
+    ----------
+    velocity : ndarray of shape (H, W, 2)
+        The constant-velocity field (px/s; :func:`velocity_from_flows`).
+    reliable : ndarray of shape (H, W), bool
+        Pixels whose velocity was measured rather than filled.
+    own : (map_x, map_y)
+        The corrected image's source map in the frame (:func:`dense_source_map`).
+    neighbours : tuple of (map_x, map_y)
+        For each neighbour, in the flows' order, where the corrected pixels' scene points appear in it
+        (:func:`neighbour_maps`).
+    """
+
+    velocity: np.ndarray
+    reliable: np.ndarray
+    own: tuple[np.ndarray, np.ndarray]
+    neighbours: tuple[tuple[np.ndarray, np.ndarray], ...]
+
+
+def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced", trajectory: str = "constant",
+               luma: np.ndarray | None = None, focal_px: float | None = None, global_velocity=None) -> DenseMaps:
+    """From a frame's measured flows (:func:`measure_flows`) to the maps that correct it.
+
+    The velocity field, the own view's source map (through :func:`rigid_change` with
+    ``trajectory="rigid"``, which needs the frame's 8-bit ``luma``) and each neighbour's map, placed
+    with that neighbour's own velocity.  Stills (:func:`correct_dense`) and video
+    (:func:`rsfix.video.correct_video`) both go through here.
+    """
+    s = dense_settings(quality)
+    check_trajectory(trajectory)
+    constants = flow_velocities(flows, row_time_s)
+    v, reliable = velocity_from_flows(flows, row_time_s, quality=s, global_velocity=global_velocity,
+                                      constants=constants)
+    if trajectory == "rigid":
+        if luma is None:
+            raise ValueError("trajectory='rigid' needs the frame's luma")
+        v_own = rigid_change(flows, v, reliable, row_time_s, anchor_row, luma, focal_px, constants=constants)
+    else:
+        v_own = v
+    mx, my = dense_source_map(v_own, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
+    maps = neighbour_maps(neighbour_velocities(constants, v), mx, my, [dt for _, _, dt in flows], row_time_s)
+    return DenseMaps(v, reliable, (mx, my), tuple(maps))
 
 
 def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float | None) -> list[np.ndarray]:
@@ -462,12 +516,10 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     s = dense_settings(quality)
     check_trajectory(trajectory)
     flows = measure_flows(image, neighbours, s)
-    v, reliable = velocity_from_flows(flows, row_time_s, quality=s, global_velocity=global_velocity)
-    v_own = (rigid_change(flows, v, reliable, row_time_s, anchor_row, luma_u8(image), focal_px)
-             if trajectory == "rigid" else v)
-    mx, my = dense_source_map(v_own, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
-    maps = neighbour_maps(neighbour_velocities(flows, v, row_time_s), mx, my, [dt for _, dt in neighbours],
-                          row_time_s)
+    dm = dense_maps(flows, row_time_s, anchor_row, quality=s, trajectory=trajectory,
+                    luma=luma_u8(image) if trajectory == "rigid" else None, focal_px=focal_px,
+                    global_velocity=global_velocity)
+    (mx, my), maps = dm.own, list(dm.neighbours)
     if zoom != 1.0:
         h, w = image.shape[:2]
         (mx, my), *maps = zoom_maps([(mx, my)] + maps, zoom_grid(zoom, w, h))

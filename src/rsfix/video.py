@@ -21,12 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-import cv2
 import numpy as np
 
 from .correct import plan_correction
-from .dense import (check_trajectory, combine_views, dense_settings, dense_source_map, neighbour_maps,
-                    neighbour_velocities, rigid_change, velocity_from_flows)
+from .dense import check_trajectory, combine_views, dense_maps, dense_settings
 from .flow import dense_flow_both
 from .errors import InputError
 from .framing import SCANS, auto_zoom, zoom_matrix
@@ -136,13 +134,10 @@ def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom
 
     def emit(cur, neighbours, flows) -> None:
         nonlocal index
-        v, reliable = velocity_from_flows(flows, timing.row_time_s, quality=settings)
-        dts = [n.time_s - cur.time_s for n in neighbours]
-        rigid = trajectory == "rigid"
-        v_own = rigid_change(flows, v, reliable, timing.row_time_s, anchor, cur.luma, focal_px) if rigid else v
-        mx, my = dense_source_map(v_own, timing.row_time_s, anchor, iterations=settings.fixed_point_iterations)
-        maps = neighbour_maps(neighbour_velocities(flows, v, timing.row_time_s), mx, my, dts, timing.row_time_s)
-        (mx, my), *maps = zoom_maps([(mx, my)] + maps, zgrid)  # every map sampled at the zoomed grid
+        dm = dense_maps(flows, timing.row_time_s, anchor, quality=settings, trajectory=trajectory,
+                        luma=cur.luma if trajectory == "rigid" else None, focal_px=focal_px)
+        v, reliable = dm.velocity, dm.reliable
+        (mx, my), *maps = zoom_maps([dm.own, *dm.neighbours], zgrid)  # every map sampled at the zoomed grid
         med = np.median(v.reshape(-1, 2), axis=0)
         m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
                         len(neighbours))
