@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from rsfix import SensorTiming, simulate_rolling_shutter, render_global_shutter
-from rsfix.dense import check_trajectory, correct_dense, rigid_change, velocity_from_flow
+from rsfix.dense import check_trajectory, correct_dense, velocity_from_flow
 from rsfix.errors import InputError
 from rsfix.metrics import psnr
 from rsfix.ptransform import pixel_grid

@@ -60,7 +60,9 @@ DIS's extrapolation from the inside.
 Trajectories: by default a pixel moves with its constant velocity between its
 row's instant and the anchor's; ``trajectory="rigid"`` moves it along the path
 a static scene takes for a camera moving at constant 3D velocity
-(:mod:`rsfix.trajectory`, :func:`rigid_change`).  Only the own view's map
+(:mod:`rsfix.trajectory`, :func:`rigid_change`); ``trajectory="accelerating"``
+(a neighbour before and one after: video) with a velocity that changes linearly
+in time, measured from the two flows (:func:`accelerating_velocity`).  Only the own view's map
 changes; the neighbours' views stay where their flows put them.
 """
 
@@ -84,7 +86,7 @@ from .trajectory import TRAJECTORIES, fit_rigid_motion, focal_from_fov, rigid_ve
 
 __all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
            "measure_flows", "flow_velocities", "velocity_from_flows", "check_trajectory", "rigid_change",
-           "dense_source_map", "neighbour_velocities", "neighbour_maps", "DenseMaps", "dense_maps", "outside",
+           "accelerating_velocity", "dense_source_map", "neighbour_velocities", "neighbour_maps", "DenseMaps", "dense_maps", "outside",
            "view_fractions", "combine_views", "resample_velocity", "correct_dense", "correct_dense_from_preview"]
 
 
@@ -189,16 +191,21 @@ def measure_flows(frame: np.ndarray, neighbours, quality="balanced") -> list:
     return flows
 
 
-def check_trajectory(trajectory: str, *, model: str = "dense", hfov_deg: float | None = None) -> str:
+def check_trajectory(trajectory: str, *, model: str = "dense", hfov_deg: float | None = None,
+                     both_sides: bool = True) -> str:
     """``trajectory`` if it is one of :data:`rsfix.trajectory.TRAJECTORIES` and fits the other options.
 
-    Raises :class:`InputError` for an unknown name, ``rigid`` with the global ``model``, a field of
-    view without ``rigid``, or an impossible field of view.
+    Raises :class:`InputError` for an unknown name, a trajectory other than ``constant`` with the
+    global ``model``, ``accelerating`` without a neighbour on ``both_sides`` of the frame (a still,
+    an eval pair), a field of view without ``rigid``, or an impossible field of view.
     """
     if trajectory not in TRAJECTORIES:
         raise InputError(f"unknown trajectory {trajectory!r}: use one of {', '.join(TRAJECTORIES)}")
     if trajectory != "constant" and model == "global":
-        raise InputError("--trajectory rigid is part of the dense model: add --model dense")
+        raise InputError(f"--trajectory {trajectory} is part of the dense model: add --model dense")
+    if trajectory == "accelerating" and not both_sides:
+        raise InputError("--trajectory accelerating measures how the motion changes from the frame before to "
+                         "the frame after: it works on video; for a still or a pair use constant or rigid")
     if hfov_deg is not None:
         if trajectory != "rigid":
             raise InputError("--fov is used by --trajectory rigid only: add --model dense --trajectory rigid")
@@ -252,10 +259,15 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
     constants : list of ndarray, optional
         :func:`flow_velocities` of ``flows``, if the caller has them.
     """
-    s = dense_settings(quality)
-    if constants is None:
-        constants = flow_velocities(flows, row_time_s)
+    v, reliable, _ = _velocity_from_flows(flows, row_time_s, dense_settings(quality), global_velocity,
+                                          flow_velocities(flows, row_time_s) if constants is None else constants)
+    return v, reliable
+
+
+def _velocity_from_flows(flows, row_time_s: float, s: DenseSettings, global_velocity, constants):
+    """:func:`velocity_from_flows`, and each flow's usable-pixel mask (checked and finite)."""
     h, w = flows[0][0].shape[:2]
+    usable = []
     acc = np.zeros((h, w, 2), np.float32)
     weight = np.zeros((h, w), np.float32)
     for (f, f_back, dt), v in zip(flows, constants):
@@ -272,6 +284,7 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
             ok *= finite
             acc += np.where(ok[..., None] > 0, v, 0)
         weight += ok
+        usable.append(ok > 0)
     reliable = weight > 0
     v = acc / np.maximum(weight, 1)[..., None]
     if not reliable.all():
@@ -286,7 +299,55 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
             fill = np.broadcast_to(np.asarray(global_velocity if global_velocity is not None else (0.0, 0.0),
                                               np.float32), v.shape)
         v = np.where(reliable[..., None], v, fill).astype(np.float32)
-    return v, reliable
+    return v, reliable, usable
+
+
+def accelerating_velocity(flows, velocity: np.ndarray, row_time_s: float, anchor_row: float, *,
+                          constants=None, usable=None) -> np.ndarray:
+    """The effective velocity for the own view's map when each pixel's velocity changes linearly in time.
+
+    A flow's constant velocity (:func:`velocity_from_flow`) is the pixel's mean velocity over the
+    interval between its two sightings: for the flow to the frame ``dt_b`` earlier,
+    ``L_b = |dt_b| + d_y tau`` long (``d`` the displacement from the earlier sighting) and ending at
+    the pixel's row instant ``t1``; for the one ``dt_f`` later, ``L_f`` long and starting at ``t1``.
+    With a velocity linear in time these are its values at ``t1 - L_b / 2`` and ``t1 + L_f / 2``,
+    and the mean over the interval the correction spans, from ``t1`` to the anchor's instant
+    ``ta``, is its value at ``(t1 + ta) / 2``:
+    ``v = v_b + (v_f - v_b) ((ta - t1) / 2 + L_b / 2) / ((L_b + L_f) / 2)``.
+    Exact for a uniformly accelerating motion; with constant motion it is the constant velocity.
+    Where the nearest earlier and the nearest later flow are not both usable (``usable``: a mask
+    per flow, default all; and finite), and for a frame without neighbours on both sides,
+    ``velocity`` is kept.
+
+    Parameters
+    ----------
+    flows : sequence of (flow, back, dt_s)
+    velocity : ndarray of shape (H, W, 2)
+        The frame's constant-velocity field (:func:`velocity_from_flows`).
+    row_time_s, anchor_row : float
+    constants, usable : list of ndarray, optional
+        :func:`flow_velocities` of ``flows`` and a usable-pixel mask per flow.
+    """
+    constants = flow_velocities(flows, row_time_s) if constants is None else constants
+    earlier = [k for k, (_, _, dt) in enumerate(flows) if dt < 0]
+    later = [k for k, (_, _, dt) in enumerate(flows) if dt > 0]
+    if not earlier or not later:
+        return velocity
+    b = max(earlier, key=lambda k: flows[k][2])
+    f = min(later, key=lambda k: flows[k][2])
+    (fb, _, dtb), (ff, _, dtf) = flows[b], flows[f]
+    vb, vf = constants[b], constants[f]
+    h, w = velocity.shape[:2]
+    tau = float(row_time_s)
+    y = pixel_grid(h, w)[1]
+    lb = abs(dtb) - fb[..., 1] * tau  # the displacement from the earlier sighting is -fb
+    lf = abs(dtf) + ff[..., 1] * tau
+    frac = ((anchor_row - y) * tau / 2 + lb / 2) / np.maximum((lb + lf) / 2, 1e-12)
+    out = vb + (vf - vb) * frac[..., None]
+    ok = np.isfinite(out).all(axis=2)
+    if usable is not None:
+        ok &= usable[b] & usable[f]
+    return np.where(ok[..., None], out, velocity).astype(np.float32)
 
 
 def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float, *,
@@ -393,12 +454,13 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     s = dense_settings(quality)
     check_trajectory(trajectory)
     constants = flow_velocities(flows, row_time_s)
-    v, reliable = velocity_from_flows(flows, row_time_s, quality=s, global_velocity=global_velocity,
-                                      constants=constants)
+    v, reliable, usable = _velocity_from_flows(flows, row_time_s, s, global_velocity, constants)
     if trajectory == "rigid":
         if luma is None:
             raise ValueError("trajectory='rigid' needs the frame's luma")
         v_own = rigid_change(flows, v, reliable, row_time_s, anchor_row, luma, focal_px, constants=constants)
+    elif trajectory == "accelerating":
+        v_own = accelerating_velocity(flows, v, row_time_s, anchor_row, constants=constants, usable=usable)
     else:
         v_own = v
     mx, my = dense_source_map(v_own, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
@@ -499,9 +561,11 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
     quality : {"fast", "balanced", "best"} or DenseSettings
     interp, border : str
         As for :func:`rsfix.ptransform.warp_affine`.
-    trajectory : {"constant", "rigid"}
-        How a pixel moves between its row's instant and the anchor's: with its constant velocity, or
-        along a rigid-scene trajectory (:mod:`rsfix.trajectory`, :func:`rigid_change`).
+    trajectory : {"constant", "rigid", "accelerating"}
+        How a pixel moves between its row's instant and the anchor's: with its constant velocity,
+        along a rigid-scene trajectory (:mod:`rsfix.trajectory`, :func:`rigid_change`), or with a
+        velocity changing linearly in time (:func:`accelerating_velocity`; needs a neighbour
+        before and one after).
     zoom : float
         Zoom about the centre (>= 1) applied to the result (:mod:`rsfix.framing`).
     focal_px : float, optional
@@ -514,7 +578,7 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, *, anchor_ro
         Same shape and dtype as ``image``.
     """
     s = dense_settings(quality)
-    check_trajectory(trajectory)
+    check_trajectory(trajectory, both_sides=min(dt for _, dt in neighbours) < 0 < max(dt for _, dt in neighbours))
     flows = measure_flows(image, neighbours, s)
     dm = dense_maps(flows, row_time_s, anchor_row, quality=s, trajectory=trajectory,
                     luma=luma_u8(image) if trajectory == "rigid" else None, focal_px=focal_px,
@@ -553,14 +617,14 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
     zoom : float
         Zoom about the centre (>= 1) applied to the result (:mod:`rsfix.framing`).
     trajectory : {"constant", "rigid"}
-        ``rigid`` only when ``image`` is ``curr`` (the trajectories are fitted to the flow of the
+        (``accelerating`` needs a frame after ``curr``: use video.)  ``rigid`` only when ``image`` is ``curr`` (the trajectories are fitted to the flow of the
         frame being corrected).
     focal_px : float, optional
         See :func:`correct_dense`.
     """
     if preview_timing.fps is None:
         raise InputError("the preview frame rate is needed: give fps in the preview timing")
-    check_trajectory(trajectory)
+    check_trajectory(trajectory, both_sides=False)
     g = None
     if global_velocity is not None:
         gv = as_velocity(global_velocity)

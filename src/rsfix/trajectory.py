@@ -54,7 +54,10 @@ from .scaler import exact_velocity
 
 __all__ = ["RigidMotion", "TRAJECTORIES", "focal_from_fov", "rotation_flow", "fit_rigid_motion", "rigid_velocity"]
 
-TRAJECTORIES = ("constant", "rigid")
+#: ``--trajectory`` names: constant image velocity (the default), a rigid scene
+#: (:func:`rigid_velocity`), or a velocity changing linearly in time, measured from a frame before and
+#: one after (:func:`rsfix.dense.accelerating_velocity`; video).
+TRAJECTORIES = ("constant", "rigid", "accelerating")
 
 
 @dataclass(frozen=True)

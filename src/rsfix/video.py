@@ -213,9 +213,11 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
         from optical flow to both neighbours (:mod:`rsfix.dense`).
     quality : {"fast", "balanced", "best"}
         Dense flow quality.
-    trajectory : {"constant", "rigid"}
+    trajectory : {"constant", "rigid", "accelerating"}
         Dense model: how a pixel moves between its row's instant and the anchor's
-        (:func:`rsfix.dense.correct_dense`).
+        (:func:`rsfix.dense.correct_dense`).  ``accelerating`` uses the change of each pixel's
+        velocity from the pair before the frame to the pair after it (the first and last frames,
+        with one neighbour, keep their constant velocity).
     hfov_deg : float, optional
         Horizontal field of view of the lens, over the stored frame's width, for the rigid
         trajectories (:func:`rsfix.trajectory.focal_from_fov`; default: the narrow-angle model).

@@ -18,7 +18,7 @@ from ..imageio import check_output, read_image, write_image
 from ..model import anchor_row
 from ..motion import estimate_motion
 from ..ptransform import warp_affine
-from ..simulate import MotionPath, render_frame
+from ..simulate import MotionPath
 from ..timing import SensorTiming
 from ..trajectory import focal_from_fov
 from ..videoio import is_sequence, is_video_file
@@ -68,7 +68,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
         return cmd_correct_video(args)
     if not Path(args.input).exists():
         raise InputError(f"{args.input}: no such file")
-    check_trajectory(args.trajectory, model=args.model, hfov_deg=args.fov)
+    check_trajectory(args.trajectory, model=args.model, hfov_deg=args.fov, both_sides=False)
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
                          + ("" if args.model == "dense" else ", or --velocity VX,VY")

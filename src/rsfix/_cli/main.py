@@ -55,6 +55,8 @@ examples:
     rsfix correct clip.mp4 -o fixed.mp4 --readout-fraction 0.9 --model dense --zoom 1.05
   footage from a moving car (points speed up as they stream away from where it is heading):
     rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid --fov 120
+  a vibrating camera (jello: the motion changes from frame to frame):
+    rsfix correct shaky.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory accelerating
 """
 
 
@@ -117,7 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "constant 3D velocity, so points speed up away from the focus of expansion (footage from a "
                         "vehicle or a walker; best: +0.63 dB on the Fastec pairs, -0.07 dB on Carla's rendered "
                         "ones, +0.07 dB with --fov 90; changes the velocity by at most 10%%; costs about 25 ms per "
-                        "frame)")
+                        "frame); accelerating (video): each pixel's velocity changes linearly in time, measured "
+                        "from its flow to the frame before and to the frame after, for shaking or vibrating "
+                        "cameras (jello; on a simulated 5 Hz vibration +2.4 dB; constant motion unchanged)")
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width), for "
                         "--trajectory rigid: camera rotation then moves off-centre pixels as a pinhole's (a phone's "

@@ -76,7 +76,7 @@ def _diff(a, b) -> np.ndarray:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    check_trajectory(args.trajectory, model=args.model, hfov_deg=args.fov)
+    check_trajectory(args.trajectory, model=args.model, hfov_deg=args.fov, both_sides=False)
     if args.sheet:
         check_output(args.sheet, force=args.force)
     seqs = find_sequences(args.dir)
@@ -170,7 +170,7 @@ def add_report_parsers(sub) -> None:
     e.add_argument("--quality", choices=("fast", "balanced", "best"), default="best",
                    help="dense flow quality (default best; see rsfix correct --help)")
     e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
-                   help="dense model: constant (default) or rigid (see rsfix correct --help)")
+                   help="dense model: constant (default) or rigid (accelerating needs a video; see rsfix correct --help)")
     e.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens, for --trajectory rigid (see rsfix correct --help)")
     e.add_argument("--json", action="store_true", help="print the results as JSON")

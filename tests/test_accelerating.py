@@ -1,0 +1,119 @@
+"""The accelerating trajectory: a velocity changing linearly in time, from a frame before and one after."""
+
+import numpy as np
+import pytest
+
+from rsfix import MotionPath, SensorTiming
+from rsfix._cli.main import main
+from rsfix.dense import accelerating_velocity, check_trajectory, correct_dense, flow_velocities
+from rsfix.errors import InputError
+from rsfix.imageio import write_image
+from rsfix.metrics import psnr
+from rsfix.ptransform import pixel_grid
+from rsfix.simulate import render_clip
+from test_video import decode_y, make_clip, _luma
+
+F = 30.0
+H, W = 240, 320
+T = SensorTiming.from_readout_fraction(H, W, 1.0, F)
+TAU = T.row_time_s
+A = (H - 1) / 2
+V0 = np.array([240.0, -90.0])     # px/s at t = 0 (the frame's first row)
+ACC = np.array([-1500.0, 2400.0])  # px/s^2: the velocity changes by (-50, +80) px/s per frame
+
+
+def position(t):
+    """Content displacement of a uniformly accelerating translation, p(t) = v0 t + acc t^2 / 2."""
+    t = np.asarray(t, np.float64)[..., None]
+    return V0 * t + 0.5 * ACC * t * t
+
+
+def exact_flow(dt):
+    """Flow from the frame starting at t = 0 to the one starting at ``dt``, solved for the row each point is read at."""
+    gx, gy = pixel_grid(H, W)
+    t1 = gy * TAU
+    y = gy.astype(np.float64)
+    for _ in range(40):
+        d = position(dt + y * TAU) - position(t1)
+        y = gy + d[..., 1]
+    return d.astype(np.float32)
+
+
+def test_exact_for_uniform_acceleration():
+    flows = [(exact_flow(-1 / F), None, -1 / F), (exact_flow(1 / F), None, 1 / F)]
+    gy = pixel_grid(H, W)[1]
+    t1, ta = gy * TAU, A * TAU
+    away = np.abs(gy - A) > 2
+    truth = (position(ta) - position(t1))[away] / (ta - t1)[away][..., None]
+    mean = np.mean(flow_velocities(flows, TAU), axis=0)
+    got = accelerating_velocity(flows, mean, TAU, A)
+    assert np.abs(got[away] - truth).max() < 0.01  # px/s, against |v| ~ 250 (measured 2e-4)
+    # the mean of the two neighbours' velocities is off by up to (50, 80) px/s / 4 at the top and bottom rows
+    assert np.abs(mean[away] - truth).max() > 10
+
+
+def test_constant_motion_is_unchanged():
+    flows = [(np.full((H, W, 2), f, np.float32), None, dt)
+             for f, dt in (((-8.0, 3.0), -1 / F), ((8.0, -3.0), 1 / F))]
+    cons = flow_velocities(flows, TAU)
+    np.testing.assert_allclose(cons[0], cons[1], rtol=1e-5)
+    np.testing.assert_allclose(accelerating_velocity(flows, cons[0], TAU, A), cons[0], rtol=1e-5)
+    # one side only: nothing to measure the change from
+    assert accelerating_velocity(flows[:1], cons[0], TAU, A) is cons[0]
+
+
+def vibration(freq_hz, amp_px_s, pan_px_s=200.0, frames=5):
+    """A pan with a vertical vibration ``amp sin(2 pi f t)`` (jello), as finely sampled knots."""
+    t = np.linspace(-0.1, frames / F + 0.1, 400)
+    pos = np.stack([pan_px_s * t, amp_px_s / (2 * np.pi * freq_hz) * (1 - np.cos(2 * np.pi * freq_hz * t))], -1)
+    return MotionPath(t, pos)
+
+
+def test_vibration_is_corrected_better(photo):
+    """At 5 Hz the vertical velocity changes by up to 180 px/s per frame; measured (balanced): 34.7 -> 37.1 dB."""
+    frames = list(render_clip(photo, vibration(5.0, 300.0), T, 5))
+    m = np.zeros((H, W), bool)
+    m[16:-16, 16:-16] = True
+    gains = []
+    for i in (1, 2, 3):
+        nb = [(frames[i - 1][0], -1 / F), (frames[i + 1][0], 1 / F)]
+        const, acc = (psnr(correct_dense(frames[i][0], nb, TAU, anchor_row=A, trajectory=tr), frames[i][1], mask=m)
+                      for tr in ("constant", "accelerating"))
+        gains.append(acc - const)
+    assert np.mean(gains) > 1.0, gains
+
+
+def test_options_and_video(tmp_path, photo, capsys):
+    with pytest.raises(InputError, match="works on video"):
+        check_trajectory("accelerating", both_sides=False)
+    frames = list(render_clip(photo, vibration(5.0, 300.0), T, 2))
+    with pytest.raises(InputError, match="works on video"):
+        correct_dense(frames[1][0], [(frames[0][0], -1 / F)], TAU, anchor_row=A, trajectory="accelerating")
+    f0, f1 = tmp_path / "a.png", tmp_path / "b.png"
+    write_image(f0, frames[0][0])
+    write_image(f1, frames[1][0])
+    assert main(["correct", str(f1), "-o", str(tmp_path / "o.png"), "--preview", str(f0), str(f1), "--fps", "30",
+                 "--readout-fraction", "1.0", "--model", "dense", "--trajectory", "accelerating"]) == 1
+    assert "works on video" in capsys.readouterr().err
+    assert not (tmp_path / "o.png").exists()
+    assert main(["correct", str(f1), "-o", str(tmp_path / "o.png"), "--preview", str(f0), str(f1), "--fps", "30",
+                 "--readout-fraction", "1.0", "--trajectory", "accelerating"]) == 1
+    assert "add --model dense" in capsys.readouterr().err
+
+    # a video: every frame but the first and last has both neighbours
+    clip = list(render_clip(photo, vibration(5.0, 300.0), T, 6))
+    src = tmp_path / "in.mp4"
+    make_clip(src, [p[0] for p in clip])
+    m = np.zeros((H, W), bool)
+    m[16:-16, 16:-16] = True
+    scores = {}
+    for tr in ("constant", "accelerating"):
+        out = tmp_path / f"{tr}.mp4"
+        assert main(["correct", str(src), "-o", str(out), "--readout-fraction", "1.0", "--model", "dense",
+                     "--trajectory", tr, "--quiet", "--crf", "0", "--preset", "ultrafast"]) == 0
+        dec = decode_y(out)
+        assert len(dec) == 6
+        scores[tr] = [psnr(dec[i][0], _luma(clip[i][1]), mask=m) for i in range(6)]
+    c, a = np.array(scores["constant"]), np.array(scores["accelerating"])
+    assert abs(a[0] - c[0]) < 0.01 and abs(a[5] - c[5]) < 0.01  # one neighbour: unchanged
+    assert (a[1:5] - c[1:5]).mean() > 1.0, (c, a)
