@@ -159,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Render frames 0..N-1 of INPUT moving at a constant velocity (--velocity) or "
                                    "along a per-frame velocity path (--path) with an exact rolling shutter (row r "
                                    "of frame i read at t = i/F + r tau), sub-pixel accurate. OUT_PATTERN is a "
-                                   "printf pattern such as rs_%%02d.png, a folder, or a video file (.mp4, .mkv, "
+                                   "printf pattern such as rs_%02d.png, a folder, or a video file (.mp4, .mkv, "
                                    ".mov). --truth writes the global-shutter frames alongside.")
     s.add_argument("input", metavar="INPUT", help="still image (the scene)")
     s.add_argument("-o", "--output", required=True, metavar="OUT_PATTERN", help="e.g. frames/rs_%%02d.png")
