@@ -98,7 +98,7 @@ def test_options_and_video(tmp_path, photo, capsys):
     assert not (tmp_path / "o.png").exists()
     assert main(["correct", str(f1), "-o", str(tmp_path / "o.png"), "--preview", str(f0), str(f1), "--fps", "30",
                  "--readout-fraction", "1.0", "--trajectory", "accelerating"]) == 1
-    assert "add --model dense" in capsys.readouterr().err
+    assert "works on video" in capsys.readouterr().err
 
     # a video: every frame but the first and last has both neighbours
     clip = list(render_clip(photo, vibration(5.0, 300.0), T, 6))
@@ -117,3 +117,61 @@ def test_options_and_video(tmp_path, photo, capsys):
     c, a = np.array(scores["constant"]), np.array(scores["accelerating"])
     assert abs(a[0] - c[0]) < 0.01 and abs(a[5] - c[5]) < 0.01  # one neighbour: unchanged
     assert (a[1:5] - c[1:5]).mean() > 1.0, (c, a)
+
+
+def accelerating_path(frames):
+    t = np.linspace(-0.1, frames / F + 0.1, 600)
+    return MotionPath(t, position(t))
+
+
+def test_global_map_without_acceleration_is_the_affine_model():
+    from rsfix.model import RollingShutterModel, accelerating_source_map
+
+    for v, a in (((240.0, -90.0), A), ((-500.0, 300.0), 0.0)):
+        mx, my = accelerating_source_map(v, (0.0, 0.0), T, a, velocity_row=A)
+        m = RollingShutterModel(*v, TAU, a).affine()
+        gx, gy = pixel_grid(H, W)
+        np.testing.assert_allclose(mx, m[0, 0] * gx + m[0, 1] * gy + m[0, 2], atol=1e-3)
+        np.testing.assert_allclose(my, m[1, 0] * gx + m[1, 1] * gy + m[1, 2], atol=1e-3)
+
+
+def test_tracker_measures_the_acceleration(photo):
+    """Uniform acceleration: the tracker's acceleration and the velocity at the instant it reports.
+
+    The instant assumes the windows' centre row; PMVselect's median of the windows it keeps comes
+    from rows about 20 lower here (the acceleration makes the lower windows' vectors longer, and the
+    vote drops extremes unevenly), i.e. 3 ms later: 4-10 px/s at this acceleration."""
+    from rsfix.temporal import MotionTracker
+
+    clip = list(render_clip(photo, accelerating_path(8), T, 8))
+    tr = MotionTracker(TAU)
+    ms = []
+    for i, (f, _) in enumerate(clip):
+        ms += tr.push(i / F, _luma(f))
+    ms += tr.finish()
+    for m in ms[1:-1]:
+        np.testing.assert_allclose(m.acceleration_px_s2, ACC, rtol=0.05, atol=40)
+        t = m.time_s + m.velocity_offset_s
+        np.testing.assert_allclose(m.velocity_px_s, V0 + ACC * t, atol=12.0)
+    assert ms[0].acceleration_px_s2 == (0.0, 0.0) and ms[-1].acceleration_px_s2 == (0.0, 0.0)
+
+
+def test_global_video_follows_a_vibration(tmp_path, photo):
+    """The paper's global model in video with --trajectory accelerating: a per-row map from the
+    velocity changing between the pairs before and after each frame (5 Hz vibration, measured
+    34.4 -> 36.6 dB over 18 frames)."""
+    t = SensorTiming.from_readout_fraction(H, W, 0.9, F)
+    clip = list(render_clip(photo, vibration(5.0, 300.0, frames=10), t, 10))
+    src = tmp_path / "in.mp4"
+    make_clip(src, [p[0] for p in clip])
+    m = np.zeros((H, W), bool)
+    m[16:-16, 16:-16] = True
+    scores = {}
+    for tr in ("constant", "accelerating"):
+        out = tmp_path / f"{tr}.mp4"
+        assert main(["correct", str(src), "-o", str(out), "--readout-fraction", "0.9", "--trajectory", tr,
+                     "--quiet", "--crf", "0", "--preset", "ultrafast"]) == 0
+        scores[tr] = np.array([psnr(f, _luma(clip[i][1]), mask=m) for i, (f, _, _) in enumerate(decode_y(out))])
+    gain = scores["accelerating"][1:-1] - scores["constant"][1:-1]
+    assert gain.mean() > 1.0, gain
+    assert abs(scores["accelerating"][0] - scores["constant"][0]) < 0.01  # the ends: no acceleration

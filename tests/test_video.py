@@ -222,12 +222,14 @@ def test_zoom_auto_hides_borders(tmp_path, texture):
     assert z > 1.0
 
 
-def test_tracker_robust_to_one_bad_pair(texture):
-    """Replace one frame by an unrelated image: the median keeps every frame's velocity."""
+@pytest.mark.parametrize("bad", ["unrelated", "shifted"])
+def test_tracker_robust_to_one_bad_pair(texture, bad):
+    """Replace one frame by an unrelated image (no reliable motion) or shift it by 12 px (a valid but
+    wrong estimate for both its pairs): the check keeps every other frame's velocity."""
     rs, _, t = clip_frames(texture, MotionPath.constant((200.0, 50.0)), 10)
     from conftest import textured
 
-    rs[5] = textured((240, 320), seed=99)
+    rs[5] = textured((240, 320), seed=99) if bad == "unrelated" else np.roll(rs[5], 12, axis=1)
     for smooth in (True, False):
         tr = MotionTracker(t.row_time_s, smooth=smooth)
         ms = []
@@ -320,3 +322,22 @@ def test_simulate_clip_cli(tmp_path, capsys):
     assert main(["simulate", str(src), "-o", str(tmp_path / "x.mp4"), "--path", str(bad), "--fps", "25",
                  "--readout-ms", "30"]) == 1
     assert "vx,vy" in capsys.readouterr().err and not (tmp_path / "x.mp4").exists()
+
+
+def test_tracker_keeps_a_vibrating_camera(photo):
+    """A pan with a 5 Hz vertical vibration at 30 fps: the velocity swings by up to 260 px/s from
+    pair to pair, and every estimate is right.  The check must not take them for outliers (with a
+    fixed tolerance it dropped them all and the clip was corrected to 25.3 dB instead of 34.4 dB)."""
+    from test_accelerating import vibration
+
+    t = SensorTiming.from_readout_fraction(H, W, 0.9, FPS)
+    clip = list(render_clip(photo, vibration(5.0, 300.0, frames=14), t, 14))
+    tr = MotionTracker(t.row_time_s)
+    ms = []
+    for i, (f, _) in enumerate(clip):
+        ms += tr.push(i / FPS, _luma(f))
+    ms += tr.finish()
+    assert all(m.pairs_used == 2 for m in ms[1:-1]), [m.pairs_used for m in ms]
+    pairs = np.array(tr.pair_v)
+    v = np.array([m.velocity_px_s for m in ms])
+    np.testing.assert_allclose(v[1:-1], (pairs[:-1] + pairs[1:]) / 2, atol=1e-6)

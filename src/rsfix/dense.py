@@ -195,14 +195,15 @@ def check_trajectory(trajectory: str, *, model: str = "dense", hfov_deg: float |
                      both_sides: bool = True) -> str:
     """``trajectory`` if it is one of :data:`rsfix.trajectory.TRAJECTORIES` and fits the other options.
 
-    Raises :class:`InputError` for an unknown name, a trajectory other than ``constant`` with the
-    global ``model``, ``accelerating`` without a neighbour on ``both_sides`` of the frame (a still,
-    an eval pair), a field of view without ``rigid``, or an impossible field of view.
+    Raises :class:`InputError` for an unknown name, ``rigid`` with the global ``model``,
+    ``accelerating`` without a neighbour on ``both_sides`` of the frame (a still, an eval pair; in
+    video it works with both models), a field of view without ``rigid``, or an impossible field of
+    view.
     """
     if trajectory not in TRAJECTORIES:
         raise InputError(f"unknown trajectory {trajectory!r}: use one of {', '.join(TRAJECTORIES)}")
-    if trajectory != "constant" and model == "global":
-        raise InputError(f"--trajectory {trajectory} is part of the dense model: add --model dense")
+    if trajectory == "rigid" and model == "global":
+        raise InputError("--trajectory rigid is part of the dense model: add --model dense")
     if trajectory == "accelerating" and not both_sides:
         raise InputError("--trajectory accelerating measures how the motion changes from the frame before to "
                          "the frame after: it works on video; for a still or a pair use constant or rigid")

@@ -45,7 +45,7 @@ import numpy as np
 from .errors import RsfixError
 from .timing import SensorTiming
 
-__all__ = ["ANCHORS", "anchor_row", "RollingShutterModel"]
+__all__ = ["ANCHORS", "anchor_row", "RollingShutterModel", "accelerating_source_map"]
 
 ANCHORS = ("middle", "top")
 
@@ -119,3 +119,39 @@ class RollingShutterModel:
         xy = np.asarray(xy, dtype=np.float64)
         m = self.affine()
         return xy @ m[:, :2].T + m[:, 2]
+
+
+def accelerating_source_map(velocity_px_s, acceleration_px_s2, timing: SensorTiming, anchor_row: float, *,
+                            velocity_row: float, iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """Source map of the global model when the velocity changes linearly in time (video).
+
+    The content moves with ``v(t) = v + acc (t - t_v)``, ``t_v`` the instant row ``velocity_row`` is
+    read (where the velocity was measured).  Between the anchor's instant and row r's, it moves by
+    ``D(r) = v T + acc ((T + T_v)^2 - T_v^2) / 2`` with ``T = (r - a) tau`` and
+    ``T_v = (a - velocity_row) tau``.  The corrected pixel (x, y) is read at the row y' solving
+    ``y' = y + D_y(y')`` (fixed-point iteration; it contracts by ``|v_y(t)| tau < 1``) and at
+    ``x' = x + D_x(y')``: one source row and one horizontal shift per output row.  With
+    ``acc = 0`` this is :meth:`RollingShutterModel.affine` exactly.
+
+    Returns
+    -------
+    (map_x, map_y) : ndarray of shape (H, W), float32
+        For :func:`rsfix.ptransform.remap_image`.
+    """
+    h, w = timing.rows, timing.cols
+    tau = float(timing.row_time_s)
+    (vx, vy), (ax, ay) = (tuple(float(c) for c in velocity_px_s), tuple(float(c) for c in acceleration_px_s2))
+    a = float(anchor_row)
+    tv = (a - float(velocity_row)) * tau
+
+    def moved(v, acc, y):
+        t = (y - a) * tau
+        return v * t + 0.5 * acc * ((t + tv) ** 2 - tv ** 2)
+
+    q = np.arange(h, dtype=np.float64)
+    y = q.copy()
+    for _ in range(iterations):
+        y = q + moved(vy, ay, y)
+    map_y = np.broadcast_to(y[:, None], (h, w))
+    map_x = np.arange(w, dtype=np.float64)[None, :] + moved(vx, ax, y)[:, None]
+    return map_x.astype(np.float32), np.ascontiguousarray(map_y, dtype=np.float32)

@@ -32,7 +32,7 @@ from .framing import from_scan as _from_scan
 from .framing import to_scan as _to_scan
 from .framing import zoom_grid as _zoom_grid, zoom_maps
 from .trajectory import focal_from_fov
-from .model import anchor_row
+from .model import accelerating_source_map, anchor_row
 from .imageio import atomic_path, check_output
 from .temporal import FrameMotion, MotionTracker
 from .timing import SensorTiming
@@ -301,8 +301,17 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
             _run_dense(frames, write, timing, anchor_row(timing, anchor), quality, zoom_value, interp, border,
                        source, trajectory, focal)
         else:
+            a_row = anchor_row(timing, anchor)
+            zgrid = _zoom_grid(zoom_value, cols, rows) if zoom_value != 1.0 else None
+
             def warp(frame, m: FrameMotion) -> None:
-                write(frame.warp(affine_of(m) @ zmat, interp=interp, border=border), m)
+                if trajectory == "accelerating" and m.acceleration_px_s2 != (0.0, 0.0):
+                    maps = accelerating_source_map(m.velocity_px_s, m.acceleration_px_s2, timing, a_row,
+                                                   velocity_row=m.velocity_offset_s / timing.row_time_s)
+                    (mx, my), = zoom_maps([maps], zgrid)
+                    write(frame.warp_map(mx, my, interp=interp, border=border), m)
+                else:
+                    write(frame.warp(affine_of(m) @ zmat, interp=interp, border=border), m)
 
             _run_global(frames, warp, tracker(), precomputed, velocity, source)
         writer.close(ok=True)

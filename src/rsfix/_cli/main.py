@@ -113,15 +113,17 @@ def build_parser() -> argparse.ArgumentParser:
                         "neighbours' views blended in, about 8 fps, 28.3 / 31.5 dB; best: the same at full "
                         "resolution with a forward-backward check, about 2 fps, 28.4 / 31.6 dB")
     c.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
-                   help="dense model (video, or a still given as its own second --preview frame): how each "
-                        "pixel moves between its row's instant and the anchor's: constant (default): with its "
-                        "measured velocity; rigid: along the path of a static scene seen by a camera moving at "
+                   help="how each pixel moves between its row's instant and the anchor's: constant (default): "
+                        "with its measured velocity; rigid (dense model: video, or a still given as its own second "
+                        "--preview frame): along the path of a static scene seen by a camera moving at "
                         "constant 3D velocity, so points speed up away from the focus of expansion (footage from a "
                         "vehicle or a walker; best: +0.63 dB on the Fastec pairs, -0.07 dB on Carla's rendered "
                         "ones, +0.07 dB with --fov 90; changes the velocity by at most 10%%; costs about 25 ms per "
-                        "frame); accelerating (video): each pixel's velocity changes linearly in time, measured "
-                        "from its flow to the frame before and to the frame after, for shaking or vibrating "
-                        "cameras (jello; on a simulated 5 Hz vibration +2.4 dB; constant motion unchanged)")
+                        "frame); accelerating (video, either model): the velocity changes linearly in time, "
+                        "measured from the frame before and the frame after (per pixel from the flows with "
+                        "--model dense, from the pairs' motion with global), for shaking or vibrating cameras "
+                        "(jello; a simulated 5 Hz vibration: global +2.2 dB, dense +1.7 dB; constant motion "
+                        "unchanged)")
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width), for "
                         "--trajectory rigid: camera rotation then moves off-centre pixels as a pinhole's (a phone's "
@@ -142,10 +144,11 @@ def build_parser() -> argparse.ArgumentParser:
     v = c.add_argument_group("video (INPUT a video file, a folder of images or a pattern like frames/%05d.png)")
     v.add_argument("--no-smooth", action="store_true",
                    help="use each frame's two neighbour estimates as they are (default: each estimate is checked "
-                        "against a robust line through its neighbours' and dropped if it disagrees, so one bad "
-                        "estimate does no harm)")
-    v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity and validity "
-                                                       "(.csv or .json)")
+                        "against a robust line through its neighbours' and dropped if it disagrees by more than "
+                        "they vary among themselves, so one bad estimate does no harm and a vibrating camera's "
+                        "estimates are kept)")
+    v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity, acceleration "
+                                                       "and validity (.csv or .json)")
     v.add_argument("--codec", default="libx264", help="video encoder PyAV offers (default libx264)")
     v.add_argument("--crf", type=float, default=18, help="quality for libx264/libx265 (default 18; lower is better)")
     v.add_argument("--preset", default="medium", help="speed preset for libx264/libx265 (default medium)")
