@@ -1,5 +1,8 @@
 """Rolling-shutter distortion model: velocity and row timing -> affine map.
 
+(For video whose motion changes from frame to frame, :func:`accelerating_source_map` is the
+same model with a velocity changing linearly in time; it is no longer affine.)
+
 Convention (``docs/conventions.md``): row r of a frame is read at
 ``t = r * tau`` after the frame starts; the corrected image shows the scene
 at the *anchor* instant, when row ``a`` is read.  Content moves at a
