@@ -86,8 +86,9 @@ from .trajectory import TRAJECTORIES, fit_rigid_motion, focal_from_fov, rigid_ve
 
 __all__ = ["DenseSettings", "QUALITY", "dense_settings", "dense_flow", "velocity_from_flow", "velocity_field",
            "measure_flows", "flow_velocities", "velocity_from_flows", "check_trajectory", "rigid_change",
-           "accelerating_velocity", "dense_source_map", "neighbour_velocities", "neighbour_maps", "DenseMaps", "dense_maps", "outside",
-           "view_fractions", "combine_views", "resample_velocity", "correct_dense", "correct_dense_from_preview"]
+           "accelerating_velocity", "dense_source_map", "neighbour_velocities", "neighbour_maps", "DenseMaps",
+           "dense_maps", "outside", "view_fractions", "combine_views", "resample_velocity", "correct_dense",
+           "correct_dense_from_preview"]
 
 
 @dataclass(frozen=True)
@@ -618,8 +619,8 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
     zoom : float
         Zoom about the centre (>= 1) applied to the result (:mod:`rsfix.framing`).
     trajectory : {"constant", "rigid"}
-        (``accelerating`` needs a frame after ``curr``: use video.)  ``rigid`` only when ``image`` is ``curr`` (the trajectories are fitted to the flow of the
-        frame being corrected).
+        ``rigid`` only when ``image`` is ``curr`` (the trajectories are fitted to the flow of the
+        frame being corrected); ``accelerating`` needs a frame after ``curr`` too: use video.
     focal_px : float, optional
         See :func:`correct_dense`.
     """
