@@ -8,12 +8,13 @@ Frame i is between pairs i-1 and i (its previous and next neighbour):
 * robust (default): each adjacent pair is checked against a Theil-Sen line
   (median of pairwise slopes, then median intercept) through the other valid
   pairs within three frames of it; a pair further from that line than
-  1 px/frame + 15 %, and than :data:`SPREAD_FACTOR` times the median distance
-  of those other pairs from it, is dropped as a bad estimate.  The frame gets
-  the mean of the adjacent pairs that remain, or, if both were dropped, the
-  line's value at the frame.  Steady acceleration passes the check (the line
-  follows it), and so does a vibrating camera (its estimates all stray from
-  any line, so the tolerance grows with them: with a fixed tolerance, a
+  1 px/frame + 15 %, and than :data:`SPREAD_FACTOR` times the median change
+  from one of those other pairs to the next, is dropped as a bad estimate.
+  The frame gets the mean of the adjacent pairs that remain, or, if both were
+  dropped, the line's value at the frame.  Steady acceleration passes the
+  check (the line follows it), and so does a vibrating camera (its estimates
+  change a lot from pair to pair, so the tolerance grows with them: with a
+  fixed tolerance, a
   simulated 5 Hz vibration at 30 fps was corrected to 25.3 dB instead of
   34.4 dB, because every estimate was dropped); one bad estimate among steady
   ones is caught;
