@@ -11,7 +11,7 @@ from rsfix.imageio import write_image
 from rsfix.metrics import psnr
 from rsfix.ptransform import pixel_grid
 from rsfix.simulate import render_clip
-from test_video import decode_y, make_clip, _luma
+from test_video import _luma, trajectory_scores
 
 F = 30.0
 H, W = 240, 320
@@ -102,19 +102,9 @@ def test_options_and_video(tmp_path, photo, capsys):
 
     # a video: every frame but the first and last has both neighbours
     clip = list(render_clip(photo, vibration(5.0, 300.0), T, 6))
-    src = tmp_path / "in.mp4"
-    make_clip(src, [p[0] for p in clip])
-    m = np.zeros((H, W), bool)
-    m[16:-16, 16:-16] = True
-    scores = {}
-    for tr in ("constant", "accelerating"):
-        out = tmp_path / f"{tr}.mp4"
-        assert main(["correct", str(src), "-o", str(out), "--readout-fraction", "1.0", "--model", "dense",
-                     "--trajectory", tr, "--quiet", "--crf", "0", "--preset", "ultrafast"]) == 0
-        dec = decode_y(out)
-        assert len(dec) == 6
-        scores[tr] = [psnr(dec[i][0], _luma(clip[i][1]), mask=m) for i in range(6)]
-    c, a = np.array(scores["constant"]), np.array(scores["accelerating"])
+    scores = trajectory_scores(tmp_path, [p[0] for p in clip], [p[1] for p in clip],
+                               ["--readout-fraction", "1.0", "--model", "dense"], ("constant", "accelerating"))
+    c, a = scores["constant"], scores["accelerating"]
     assert abs(a[0] - c[0]) < 0.01 and abs(a[5] - c[5]) < 0.01  # one neighbour: unchanged
     assert (a[1:5] - c[1:5]).mean() > 1.0, (c, a)
 
@@ -162,16 +152,8 @@ def test_global_video_follows_a_vibration(tmp_path, photo):
     34.4 -> 36.6 dB over 18 frames)."""
     t = SensorTiming.from_readout_fraction(H, W, 0.9, F)
     clip = list(render_clip(photo, vibration(5.0, 300.0, frames=10), t, 10))
-    src = tmp_path / "in.mp4"
-    make_clip(src, [p[0] for p in clip])
-    m = np.zeros((H, W), bool)
-    m[16:-16, 16:-16] = True
-    scores = {}
-    for tr in ("constant", "accelerating"):
-        out = tmp_path / f"{tr}.mp4"
-        assert main(["correct", str(src), "-o", str(out), "--readout-fraction", "0.9", "--trajectory", tr,
-                     "--quiet", "--crf", "0", "--preset", "ultrafast"]) == 0
-        scores[tr] = np.array([psnr(f, _luma(clip[i][1]), mask=m) for i, (f, _, _) in enumerate(decode_y(out))])
+    scores = trajectory_scores(tmp_path, [p[0] for p in clip], [p[1] for p in clip], ["--readout-fraction", "0.9"],
+                               ("constant", "accelerating"))
     gain = scores["accelerating"][1:-1] - scores["constant"][1:-1]
     assert gain.mean() > 1.0, gain
     assert abs(scores["accelerating"][0] - scores["constant"][0]) < 0.01  # the ends: no acceleration

@@ -135,22 +135,15 @@ def test_trajectory_is_checked(texture):
 
 def test_rigid_video_and_cli_errors(tmp_path, texture, capsys):
     from rsfix._cli.main import main
-    from test_video import decode_y, make_clip
+    from test_video import trajectory_scores
 
     frames = [render_approach(texture, i / F, True) for i in range(5)]
-    src = tmp_path / "in.mp4"
-    make_clip(src, frames, fps=int(F))
-    m = np.zeros((240, 320), bool)
-    m[16:-16, 16:-16] = True
-    score = {}
-    for tr in ("constant", "rigid"):
-        out = tmp_path / f"{tr}.mp4"
-        assert main(["correct", str(src), "-o", str(out), "--readout-fraction", "1.0", "--model", "dense",
-                     "--trajectory", tr, "--quiet", "--crf", "0", "--preset", "ultrafast"]) == 0
-        dec = decode_y(out)
-        truths = [cv2.cvtColor(render_approach(texture, i / F + A * TAU, False), cv2.COLOR_RGB2GRAY) for i in (1, 2, 3)]
-        score[tr] = np.mean([psnr(dec[i][0], t, mask=m) for i, t in zip((1, 2, 3), truths)])
+    truths = [render_approach(texture, i / F + A * TAU, False) for i in range(5)]
+    scores = trajectory_scores(tmp_path, frames, truths, ["--readout-fraction", "1.0", "--model", "dense"],
+                               ("constant", "rigid"), fps=int(F))
+    score = {tr: s[1:4].mean() for tr, s in scores.items()}  # the frames with two neighbours
     assert score["rigid"] > score["constant"] + 1.0, score
+    src = tmp_path / "in.mp4"
     capsys.readouterr()
     assert main(["correct", str(src), "-o", str(tmp_path / "g.mp4"), "--readout-fraction", "1.0",
                  "--trajectory", "rigid", "--quiet"]) == 1

@@ -77,6 +77,26 @@ def _luma(img):
     return cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
 
 
+def trajectory_scores(tmp_path, frames, truths, options, trajectories, *, fps=FPS) -> dict:
+    """Encode ``frames`` (RGB), correct the clip with each of ``trajectories`` through the command line
+    (plus ``options``), and score each frame's luma against ``truths`` (RGB, one per frame), a 16 px
+    margin left out: ``{trajectory: array of PSNR}``."""
+    src = tmp_path / "in.mp4"
+    make_clip(src, frames, fps=fps)
+    h, w = frames[0].shape[:2]
+    m = np.zeros((h, w), bool)
+    m[16:-16, 16:-16] = True
+    scores = {}
+    for tr in trajectories:
+        out = tmp_path / f"{tr}.mp4"
+        assert main(["correct", str(src), "-o", str(out), *options, "--trajectory", tr,
+                     "--quiet", "--crf", "0", "--preset", "ultrafast"]) == 0
+        dec = decode_y(out)
+        assert len(dec) == len(frames)
+        scores[tr] = np.array([psnr(f, _luma(t), mask=m) for (f, _, _), t in zip(dec, truths)])
+    return scores
+
+
 def timing_for(rows, cols, fps):
     return SensorTiming.from_readout_ms(rows, cols, READOUT_MS, fps=fps)
 
