@@ -449,7 +449,8 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     """From a frame's measured flows (:func:`measure_flows`) to the maps that correct it.
 
     The velocity field, the own view's source map (through :func:`rigid_change` with
-    ``trajectory="rigid"``, which needs the frame's 8-bit ``luma``) and each neighbour's map, placed
+    ``trajectory="rigid"``, which needs the frame's 8-bit ``luma``, or :func:`accelerating_velocity`
+    with ``"accelerating"``) and each neighbour's map, placed
     with that neighbour's own velocity.  Stills (:func:`correct_dense`) and video
     (:func:`rsfix.video.correct_video`) both go through here.
     """

@@ -123,11 +123,12 @@ def _run_global(frames, warp, tr: MotionTracker, precomputed, velocity, source) 
         emit(tr.finish())
 
 
-def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zoom: float, interp: str, border: str,
+def _run_dense(frames, write, timing: SensorTiming, anchor: float, quality, zgrid, interp: str, border: str,
                source, trajectory: str = "constant", focal_px: float | None = None) -> None:
-    """Per-pixel velocity from both neighbours (one at the ends); three frames in memory."""
-    rows, cols = timing.rows, timing.cols
-    zgrid = _zoom_grid(zoom, cols, rows) if zoom != 1.0 else None
+    """Per-pixel velocity from both neighbours (one at the ends); three frames in memory.
+
+    ``zgrid``: the zoom's sampling grid (:func:`rsfix.framing.zoom_grid`), or None without zoom.
+    """
     index = 0
 
     settings = dense_settings(quality)
@@ -296,15 +297,14 @@ def correct_video(source: str | Path, output: str | Path, *, timing_for: Callabl
             motions.append(m)
             bar.update()
 
+        a_row = anchor_row(timing, anchor)
+        zgrid = _zoom_grid(zoom_value, cols, rows) if zoom_value != 1.0 else None  # for maps (the affine has zmat)
         if model == "dense":
             focal = None if hfov_deg is None else focal_from_fov(info.width, hfov_deg)
-            _run_dense(frames, write, timing, anchor_row(timing, anchor), quality, zoom_value, interp, border,
-                       source, trajectory, focal)
+            _run_dense(frames, write, timing, a_row, quality, zgrid, interp, border, source, trajectory, focal)
         else:
-            a_row = anchor_row(timing, anchor)
-            zgrid = _zoom_grid(zoom_value, cols, rows) if zoom_value != 1.0 else None
-
             def warp(frame, m: FrameMotion) -> None:
+                # without acceleration the per-row map is the affine model exactly, and the affine warp is faster
                 if trajectory == "accelerating" and m.acceleration_px_s2 != (0.0, 0.0):
                     maps = accelerating_source_map(m.velocity_px_s, m.acceleration_px_s2, timing, a_row,
                                                    velocity_row=m.velocity_offset_s / timing.row_time_s)
