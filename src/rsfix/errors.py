@@ -23,4 +23,8 @@ class TimingError(RsfixError):
 
 
 class NoReliableMotion(RsfixError):
-    """No template window gave a reliable motion vector (flat or inconsistent frames)."""
+    """No template window gave a reliable motion vector (flat or inconsistent frames); ``reason`` says why."""
+
+    def __init__(self, message: str, reason: str = ""):
+        super().__init__(message)
+        self.reason = reason

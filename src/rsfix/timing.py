@@ -10,11 +10,11 @@ the paper's Eq. (1), ``tau = (1 - b*F) / (H*F)``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .errors import TimingError
 
-__all__ = ["EffectiveArea", "SensorTiming"]
+__all__ = ["EffectiveArea", "SensorTiming", "TimingSpec"]
 
 
 def _positive(name: str, value: float) -> float:
@@ -165,5 +165,45 @@ class SensorTiming:
         return cls(rows, cols, w / f, fps, area)
 
     def rescaled(self, rows: int, cols: int) -> "SensorTiming":
-        """The same readout time spread over another number of rows (a preview or capture mode)."""
+        """The same readout time spread over another number of rows (a preview or capture mode), no area."""
+        if (rows, cols) == (self.rows, self.cols):
+            return replace(self, area=None)
         return SensorTiming(rows, cols, self.readout_s / rows, self.fps, None)
+
+
+@dataclass(frozen=True)
+class TimingSpec:
+    """The timing as a user states it, before the frame's size (and, for video, its rate) is known.
+
+    Give exactly one of ``readout_ms``, ``readout_fraction`` (of the frame period), ``blank_ms`` (the
+    paper's Eq. 1) or ``pixel_clock_hz``.  ``fps`` is the frame rate if the user gives it (a video file
+    says its own; see :meth:`resolve`); ``area`` the effective area (velocity limits).
+    """
+
+    readout_ms: float | None = None
+    readout_fraction: float | None = None
+    blank_ms: float | None = None
+    pixel_clock_hz: float | None = None
+    fps: float | None = None
+    area: EffectiveArea | None = None
+
+    def __post_init__(self) -> None:
+        given = [v is not None for v in (self.readout_ms, self.readout_fraction, self.blank_ms, self.pixel_clock_hz)]
+        if sum(given) != 1:
+            raise TimingError("give exactly one of readout_ms, readout_fraction, blank_ms and pixel_clock_hz")
+
+    def resolve(self, rows: int, cols: int, fps: float | None = None) -> SensorTiming:
+        """The :class:`SensorTiming` of a rows x cols frame; ``fps`` is used when the spec has none."""
+        f = self.fps if self.fps is not None else fps
+        a = self.area
+        if self.readout_ms is not None:
+            return SensorTiming.from_readout_ms(rows, cols, self.readout_ms, fps=f, area=a)
+        if self.readout_fraction is not None:
+            if f is None:
+                raise TimingError("readout_fraction needs the frame rate (fps): it is a fraction of the frame period")
+            return SensorTiming.from_readout_fraction(rows, cols, self.readout_fraction, f, area=a)
+        if self.blank_ms is not None:
+            if f is None:
+                raise TimingError("blank_ms needs the frame rate (fps): row time = (1 - b F) / (H F)")
+            return SensorTiming.from_blank(rows, cols, f, self.blank_ms / 1e3, area=a)
+        return SensorTiming.from_pixel_clock(rows, cols, self.pixel_clock_hz, fps=f, area=a)

@@ -6,8 +6,8 @@ import argparse
 import math
 import re
 
-from ..errors import RsfixError
-from ..timing import EffectiveArea, SensorTiming
+from ..options import CorrectionSettings, MotionOptions, WarpOptions
+from ..timing import EffectiveArea, TimingSpec
 
 #: Options whose value may start with "-" (negative numbers): "--velocity -12.5,3" must work.
 VECTOR_OPTIONS = ("--velocity",)
@@ -85,18 +85,20 @@ def add_timing_options(p: argparse.ArgumentParser, *, required: bool = True) -> 
                    help="effective (kept) area inside the sensor; enables the velocity limits (default: whole frame)")
 
 
-def timing_from_args(args: argparse.Namespace, rows: int, cols: int, *, with_area: bool = True) -> SensorTiming:
-    """Build the :class:`SensorTiming` the options describe, for a rows x cols frame."""
-    fps = args.fps
-    a = args.area if with_area else None
-    if args.readout_ms is not None:
-        return SensorTiming.from_readout_ms(rows, cols, args.readout_ms, fps=fps, area=a)
-    if args.readout_fraction is not None:
-        if fps is None:
-            raise RsfixError("--readout-fraction needs --fps (the frame period it is a fraction of)")
-        return SensorTiming.from_readout_fraction(rows, cols, args.readout_fraction, fps, area=a)
-    if args.blank_ms is not None:
-        if fps is None:
-            raise RsfixError("--blank-ms needs --fps (row time = (1 - b F) / (H F))")
-        return SensorTiming.from_blank(rows, cols, fps, args.blank_ms / 1e3, area=a)
-    return SensorTiming.from_pixel_clock(rows, cols, args.pixel_clock, fps=fps, area=a)
+def timing_spec(args: argparse.Namespace) -> TimingSpec:
+    """The :class:`TimingSpec` the timing options describe."""
+    return TimingSpec(readout_ms=args.readout_ms, readout_fraction=args.readout_fraction, blank_ms=args.blank_ms,
+                      pixel_clock_hz=args.pixel_clock, fps=args.fps, area=args.area)
+
+
+def motion_options(args: argparse.Namespace) -> MotionOptions:
+    """The :class:`MotionOptions` of the motion detection options."""
+    return MotionOptions(method=args.method, grid=args.grid, template=args.template, search=args.search)
+
+
+def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
+    """The :class:`CorrectionSettings` of ``rsfix correct``'s options."""
+    return CorrectionSettings(model=args.model, anchor=args.anchor, warp=WarpOptions(args.interp, args.border),
+                              zoom=1.0 if args.zoom is None else args.zoom, scan=args.scan, affine=args.affine,
+                              scaler=args.scaler, quality=args.quality, trajectory=args.trajectory,
+                              hfov_deg=args.fov, motion=motion_options(args), smooth=not args.no_smooth)

@@ -9,24 +9,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..correct import plan_correction, velocity_from_preview
-from ..dense import check_trajectory, correct_dense_from_preview
-from ..draw import draw_motion, side_by_side
-from ..errors import InputError, NoReliableMotion, RsfixError
-from ..framing import auto_zoom, from_scan, to_scan, zoom_matrix
-from ..imageio import check_output, read_image, write_image
-from ..model import anchor_row
-from ..motion import estimate_motion
-from ..ptransform import warp_affine
-from ..simulate import MotionPath
+from ..errors import InputError, NoReliableMotion
+from ..image.io import check_output, read_image, write_image
+from ..motion.detector import estimate_motion
+from ..sim.draw import draw_motion, side_by_side
+from ..sim.simulate import MotionPath
+from ..still import Preview, StillResult, correct_still
 from ..timing import SensorTiming
-from ..trajectory import focal_from_fov
-from ..videoio import is_sequence, is_video_file
-from .args import timing_from_args
-
-
-def _motion_options(args: argparse.Namespace) -> dict:
-    return {"method": args.method, "grid": args.grid, "template": args.template, "search": args.search}
+from ..video.io import is_sequence, is_video_file
+from .args import correction_settings, motion_options, timing_spec
+from .motion_log import write_motion_log
+from .progress import ProgressBar
 
 
 def _fmt(v) -> str:
@@ -38,7 +31,7 @@ def cmd_motion(args: argparse.Namespace) -> int:
         check_output(args.plot, [args.prev, args.curr], force=args.force)
     prev = read_image(args.prev)
     curr = read_image(args.curr)
-    est = estimate_motion(prev, curr, **_motion_options(args))
+    est = estimate_motion(prev, curr, motion_options(args))
     if args.plot:
         write_image(args.plot, draw_motion(prev, est))
     if args.json:
@@ -54,13 +47,29 @@ def cmd_motion(args: argparse.Namespace) -> int:
     return 0
 
 
-def _preview_timing(args, timing: SensorTiming, shape) -> SensorTiming:
-    ph, pw = shape[:2]
-    if args.fps is None:
-        raise RsfixError("--preview needs --fps (the preview frame rate) to turn displacement into velocity")
-    if args.preview_readout_ms is not None:
-        return SensorTiming.from_readout_ms(ph, pw, args.preview_readout_ms, fps=args.fps)
-    return timing.rescaled(ph, pw)
+def _still_lines(r: StillResult) -> list[str]:
+    """What ``rsfix correct`` prints about a still."""
+    if r.correction is None:
+        lines = [f"dense correction ({r.settings.quality} flow on the preview frames)"]
+    else:
+        v, c = r.correction.velocity, r.correction
+        lines = [f"velocity: {_fmt((v.vx_px_s, v.vy_px_s))} px/s" + (" (clamped to the sensor limits)" if v.clamped
+                                                                    else ""),
+                 f"row time: {c.row_time_s * 1e6:.3f} us, anchor row {c.anchor_row:g}"]
+    if r.motion is not None:
+        lines.insert(0, f"preview motion: {_fmt(r.motion.global_px)} px/frame")
+    if r.zoom != 1.0:
+        lines.append(f"zoom {r.zoom:.4f}")
+    return lines
+
+
+def _preview(args: argparse.Namespace, original: np.ndarray) -> Preview | None:
+    if not args.preview:
+        return None
+    prev, curr = (read_image(p) for p in args.preview)
+    # INPUT given as the second preview frame (--preview PREV INPUT): the pair itself is corrected
+    is_input = args.preview_readout_ms is None and np.array_equal(original, curr)
+    return Preview(prev, curr, args.preview_readout_ms, is_input)
 
 
 def cmd_correct(args: argparse.Namespace) -> int:
@@ -68,7 +77,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
         return cmd_correct_video(args)
     if not Path(args.input).exists():
         raise InputError(f"{args.input}: no such file")
-    check_trajectory(args.trajectory, model=args.model, hfov_deg=args.fov, both_sides=False)
+    settings = correction_settings(args)
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
                          + ("" if args.model == "dense" else ", or --velocity VX,VY")
@@ -77,119 +86,47 @@ def cmd_correct(args: argparse.Namespace) -> int:
     out_path = check_output(args.output, inputs, force=args.force)
     if args.compare:
         check_output(args.compare, inputs + [args.output], force=args.force)
-    turn, turn_back = to_scan(args.scan), from_scan(args.scan)
     original = read_image(args.input)
-    image = turn(original)
-    h, w = image.shape[:2]
-    timing = timing_from_args(args, h, w)
-    zoom = _still_zoom(args)
-    motion = None
-    velocity = args.velocity
-    if args.preview:
-        prev = turn(read_image(args.preview[0]))
-        curr = turn(read_image(args.preview[1]))
-        if prev.shape != curr.shape:
-            raise InputError(f"preview frames {args.preview[0]} ({prev.shape[1]}x{prev.shape[0]}) and "
-                             f"{args.preview[1]} ({curr.shape[1]}x{curr.shape[0]}) differ in size: "
-                             "give two frames of the same stream")
-        ptiming = _preview_timing(args, timing, prev.shape)
-        try:
-            velocity, motion = velocity_from_preview(prev, curr, ptiming, (w, h), exact=args.scaler == "exact",
-                                                     **_motion_options(args))
-        except NoReliableMotion:
-            if args.model != "dense":
-                raise
-            velocity = None  # the dense model does not need the global vote
-    if args.model == "dense":
-        if zoom == "auto":
-            raise InputError("--zoom auto works with --model global; give a fixed --zoom factor with dense")
-        # the focal length in pixels is the same for the stored and the turned image (square pixels)
-        focal = None if args.fov is None else focal_from_fov(original.shape[1], args.fov)
-        fixed = correct_dense_from_preview(image, prev, curr, ptiming, timing, anchor=args.anchor,
-                                           quality=args.quality, interp=args.interp, border=args.border,
-                                           global_velocity=velocity, zoom=zoom, trajectory=args.trajectory,
-                                           focal_px=focal)
-        doc = {"model": "dense", "quality": args.quality, "trajectory": args.trajectory, "fov_deg": args.fov,
-               "zoom": zoom, "tau_s": timing.row_time_s, "anchor_row": anchor_row(timing, args.anchor),
-               "global_velocity": None if velocity is None else [velocity.vx_px_s, velocity.vy_px_s]}
-        lines = [f"dense correction ({args.quality} flow on the preview frames)"]
-    else:
-        corr = plan_correction(velocity, timing, anchor=args.anchor, model=args.affine)
-        if zoom == "auto":
-            zoom = auto_zoom([corr.affine], w, h)
-        affine = corr.affine @ zoom_matrix(zoom, w, h)
-        fixed = warp_affine(image, affine, interp=args.interp, border=args.border)
-        doc = corr.to_json()
-        doc["affine"] = [[float(x) for x in row] for row in affine]
-        doc["zoom"] = zoom
-        v = corr.velocity
-        lines = [f"velocity: {_fmt((v.vx_px_s, v.vy_px_s))} px/s"
-                 + (" (clamped to the sensor limits)" if v.clamped else ""),
-                 f"row time: {corr.row_time_s * 1e6:.3f} us, anchor row {corr.anchor_row:g}"]
-    if motion is not None:
-        doc["motion"] = motion.to_json()
-        lines.insert(0, f"preview motion: {_fmt(motion.global_px)} px/frame")
-    if zoom != 1.0:
-        lines.append(f"zoom {zoom:.4f}")
-    fixed = turn_back(fixed)
-    write_image(out_path, fixed)
+    r = correct_still(original, timing_spec(args), settings, velocity=args.velocity, preview=_preview(args, original))
+    write_image(out_path, r.image)
     if args.compare:
-        write_image(args.compare, side_by_side([original, fixed], ["before", "after"]))
-    print(json.dumps(doc) if args.json else "\n".join(lines + [f"wrote {out_path}"]))
+        write_image(args.compare, side_by_side([original, r.image], ["before", "after"]))
+    print(json.dumps(r.to_json()) if args.json else "\n".join(_still_lines(r) + [f"wrote {out_path}"]))
     return 0
 
 
 def cmd_correct_video(args: argparse.Namespace) -> int:
-    from ..video import correct_video
+    from ..video.pipeline import correct_video
+    from ..options import EncodeOptions
 
     if args.preview:
         raise InputError("--preview is for still images; a video's motion is measured between its own frames")
-    if args.affine != "exact" or args.scaler != "exact":
-        raise InputError("--affine and --scaler paper are for still images; video uses the exact model")
-
-    def timing_for(rows: int, cols: int, fps: float) -> SensorTiming:
-        ns = argparse.Namespace(**vars(args))
-        if ns.fps is None:
-            ns.fps = fps
-        return timing_from_args(ns, rows, cols)
-
-    zoom = None if args.zoom is None else ("auto" if args.zoom == "auto" else _zoom_value(args.zoom))
-    rep = correct_video(args.input, args.output, timing_for=timing_for, fps=args.fps, velocity=args.velocity,
-                        anchor=args.anchor, interp=args.interp, border=args.border, zoom=zoom, scan=args.scan,
-                        smooth=not args.no_smooth, motion_options=_motion_options(args), codec=args.codec,
-                        crf=args.crf, preset=args.preset, motion_log=args.motion_log,
-                        progress=not args.quiet and sys.stderr.isatty(), force=args.force, model=args.model,
-                        quality=args.quality, trajectory=args.trajectory, hfov_deg=args.fov)
+    settings = correction_settings(args)
+    if args.motion_log is not None:
+        check_output(args.motion_log, [args.input, args.output], force=args.force)
+    bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
+    try:
+        rep = correct_video(args.input, args.output, timing_spec(args), settings,
+                            encode=EncodeOptions(args.codec, args.crf, args.preset), velocity=args.velocity,
+                            force=args.force, progress=bar)
+    finally:
+        bar.close()
+    if args.motion_log is not None:
+        write_motion_log(Path(args.motion_log), rep.motions)
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "padded_to_even": rep.padded,
                           "skipped_streams": list(rep.skipped_streams)}))
-    else:
-        print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
-              + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
-              + (f", {rep.uncorrected} frames without reliable motion left uncorrected" if rep.uncorrected else ""))
-        if rep.padded:
-            print("note: the frame size is odd; the output is padded by one replicated row/column for the encoder")
-        for s in rep.skipped_streams:
-            print(f"note: not copied, the output container does not take it: {s}")
-        print(f"wrote {args.output}")
+        return 0
+    print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
+          + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
+          + (f", {rep.uncorrected} frames without reliable motion left uncorrected" if rep.uncorrected else ""))
+    if rep.padded:
+        print("note: the frame size is odd; the output is padded by one replicated row/column for the encoder")
+    for s in rep.skipped_streams:
+        print(f"note: not copied, the output container does not take it: {s}")
+    print(f"wrote {args.output}")
     return 0
-
-
-def _still_zoom(args):
-    if args.zoom is None:
-        return 1.0
-    return "auto" if args.zoom == "auto" else _zoom_value(args.zoom)
-
-
-def _zoom_value(text: str) -> float:
-    try:
-        z = float(text)
-    except ValueError:
-        z = float("nan")
-    if not np.isfinite(z) or z < 1.0:
-        raise InputError(f"--zoom {text!r} must be 'auto' or a number >= 1")
-    return z
 
 
 def _pattern_paths(pattern: str, n: int) -> list[Path]:
@@ -229,8 +166,9 @@ def _read_path(file: str, fps: float, frames: int) -> MotionPath:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from ..simulate import render_clip
-    from ..videoio import RgbFrame, SequenceWriter, VideoWriter
+    from ..sim.simulate import render_clip
+    from ..video.frames import RgbFrame
+    from ..video.io import SequenceWriter, VideoWriter
 
     if args.frames < 1:
         raise InputError(f"--frames must be at least 1, got {args.frames}")
@@ -288,7 +226,7 @@ class _ImageSink:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from ..demo import run_demo
+    from ..sim.demo import run_demo
 
     r = run_demo(args.output)
     print("rsfix demo: sample photo (NASA astronaut, public domain) moving with known velocity,")

@@ -8,10 +8,11 @@ import sys
 
 from .. import __version__
 from ..errors import RsfixError
-from ..trajectory import TRAJECTORIES
+from ..options import (AFFINES, ANCHORS, BORDERS, INTERPOLATIONS, METHODS, MODELS, QUALITIES, SCALERS, SCANS,
+                       TRAJECTORIES)
 from . import commands
-from .reports import add_report_parsers
 from .args import add_timing_options, fix_negative_values, size_pair, vector
+from .reports import add_report_parsers
 
 DESCRIPTION = """\
 Remove rolling-shutter distortion (skew and stretch from a CMOS sensor's row-by-row
@@ -95,48 +96,41 @@ def build_parser() -> argparse.ArgumentParser:
     add_timing_options(c)
     c.add_argument("--preview-readout-ms", type=float, metavar="MS",
                    help="readout time of the preview frames, if not the same as INPUT's")
-    c.add_argument("--anchor", choices=("middle", "top"), default="middle",
+    c.add_argument("--anchor", choices=ANCHORS, default="middle",
                    help="which row's instant the result shows: middle (default, halves the largest shift) "
                         "or top (the paper)")
-    c.add_argument("--interp", choices=("nearest", "linear", "cubic"), default="linear",
+    c.add_argument("--interp", choices=INTERPOLATIONS, default="linear",
                    help="sampling (default linear; the paper used nearest)")
-    c.add_argument("--border", choices=("constant", "replicate", "reflect"), default="replicate",
+    c.add_argument("--border", choices=BORDERS, default="replicate",
                    help="what fills pixels whose source lies outside INPUT (default replicate)")
-    c.add_argument("--model", choices=("global", "dense"), default="global",
+    c.add_argument("--model", choices=MODELS, default="global",
                    help="global: one velocity for the frame, the paper's model (default); dense: a velocity per "
                         "pixel from optical flow, the choice for real footage with rotation, parallax or moving "
                         "objects (needs measured motion: --preview, or a video)")
-    c.add_argument("--quality", choices=("fast", "balanced", "best"), default="balanced",
-                   help="dense flow quality (measured at 640x480 on this project's 2-core test machine, mean PSNR "
-                        "on the Fastec / Carla pairs): fast: DIS fast preset, about 22 fps, 27.6 / 30.2 dB; "
-                        "balanced (default): DIS medium fused with DIS after a homography pre-alignment, in video the "
-                        "neighbours' views blended in, about 8 fps, 28.3 / 31.5 dB; best: the same at full "
-                        "resolution with a forward-backward check, about 2 fps, 28.4 / 31.6 dB")
+    c.add_argument("--quality", choices=QUALITIES, default="balanced",
+                   help="dense flow quality: fast (DIS fast preset, real time at 640x480), balanced (default: DIS "
+                        "fused with a homography pre-alignment, neighbours' views blended in), best (the same at "
+                        "full resolution with a forward-backward check; slowest, most accurate). Speeds and "
+                        "PSNR: the README's table")
     c.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
                    help="how each pixel moves between its row's instant and the anchor's: constant (default): "
-                        "with its measured velocity; rigid (dense model: video, or a still given as its own second "
-                        "--preview frame): along the path of a static scene seen by a camera moving at "
-                        "constant 3D velocity, so points speed up away from the focus of expansion (footage from a "
-                        "vehicle or a walker; best: +0.63 dB on the Fastec pairs, -0.07 dB on Carla's rendered "
-                        "ones, +0.07 dB with --fov 90; changes the velocity by at most 10%%; costs about 25 ms per "
-                        "frame); accelerating (video, either model): the velocity changes linearly in time, "
-                        "measured from the frame before and the frame after (per pixel from the flows with "
-                        "--model dense, from the pairs' motion with global), for shaking or vibrating cameras "
-                        "(jello; a simulated 5 Hz vibration: global +2.2 dB, dense +1.7 dB; constant motion "
-                        "unchanged)")
+                        "with its measured velocity; rigid (dense model; video, or a still given as its own second "
+                        "--preview frame): along the path of a static scene seen by a camera moving at constant 3D "
+                        "velocity, for footage from a vehicle or a walker; accelerating (video, either model): "
+                        "the velocity changes linearly in time, measured from the frame before and after, for "
+                        "shaking or vibrating cameras (jello)")
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width), for "
                         "--trajectory rigid: camera rotation then moves off-centre pixels as a pinhole's (a phone's "
                         "main camera is about 65-75, a dashcam or action camera 110-140; lens distortion is not "
                         "modelled). Default: unknown, a narrow-angle model")
-    c.add_argument("--affine", choices=("exact", "paper"), default="exact",
+    c.add_argument("--affine", choices=AFFINES, default="exact",
                    help="global model's matrix: exact (default) or the paper's first-order Eq. 10 (needs --anchor top)")
-    c.add_argument("--scaler", choices=("exact", "paper"), default="exact",
+    c.add_argument("--scaler", choices=SCALERS, default="exact",
                    help="displacement to velocity: exact (default) or the paper's v = D F")
     add_motion_options(c)
     f = c.add_argument_group("framing (stills and video)")
-    f.add_argument("--scan", choices=("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left"),
-                   default="top-to-bottom", help="readout direction of the sensor as the picture is stored "
+    f.add_argument("--scan", choices=SCANS, default="top-to-bottom", help="readout direction of the sensor as the picture is stored "
                                                  "(default top-to-bottom; portrait or rotated mounts differ)")
     f.add_argument("--zoom", metavar="auto|Z", help="zoom about the centre to hide the borders the correction leaves "
                                                    "undefined: 'auto' (the smallest fixed zoom for the whole clip; "
@@ -195,7 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def add_motion_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("motion detection")
-    g.add_argument("--method", choices=("lk", "exhaustive"), default="lk",
+    g.add_argument("--method", choices=METHODS, default="lk",
                    help="lk: the paper's detector, sub-pixel (default); exhaustive: full SSD search (baseline)")
     g.add_argument("--grid", type=size_pair, default=(4, 4), metavar="GxG", help="window grid (default 4x4)")
     g.add_argument("--template", type=size_pair, metavar="MxN",

@@ -8,12 +8,12 @@ import sys
 
 import numpy as np
 
-from ..dense import check_trajectory
-from ..draw import line_chart, side_by_side, to_rgb8
 from ..errors import InputError, RsfixError
-from ..evaluate import evaluate_sequence, find_sequences, summarise
-from ..imageio import check_output, write_image
-from ..trajectory import TRAJECTORIES
+from ..image.dtype import to_rgb8
+from ..image.io import check_output, write_image
+from ..options import ENGINES, MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings
+from ..sim.draw import line_chart, side_by_side
+from ..sim.evaluate import evaluate_sequence, find_sequences, summarise
 
 
 def _v(v, nd=2) -> str:
@@ -21,7 +21,7 @@ def _v(v, nd=2) -> str:
 
 
 def cmd_bench_paper(args: argparse.Namespace) -> int:
-    from ..paper_experiment import run_paper_experiment
+    from ..sim.paper_experiment import run_paper_experiment
 
     if args.plot:
         check_output(args.plot, force=args.force)
@@ -76,16 +76,19 @@ def _diff(a, b) -> np.ndarray:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    check_trajectory(args.trajectory, model=args.model, hfov_deg=args.fov, both_sides=False)
+    settings = CorrectionSettings(model="global" if args.model == "global" else "dense", quality=args.quality,
+                                  trajectory=args.trajectory, hfov_deg=args.fov)
+    if args.trajectory == "accelerating":
+        raise InputError("--trajectory accelerating measures how the motion changes from the frame before to the "
+                         "frame after: it works on video; for a pair use constant or rigid")
     if args.sheet:
         check_output(args.sheet, force=args.force)
     seqs = find_sequences(args.dir)
     results, failures = [], []
     for s in seqs:
         try:
-            results += evaluate_sequence(s, args.readout_fraction, keep_images=bool(args.sheet),
-                                         dense=args.model != "global", quality=args.quality,
-                                         trajectory=args.trajectory, hfov_deg=args.fov)
+            results += evaluate_sequence(s, args.readout_fraction, settings, dense=args.model != "global",
+                                         keep_images=bool(args.sheet))
         except RsfixError as e:
             failures.append(str(e))
             print(f"rsfix eval: error: {e}", file=sys.stderr)
@@ -147,7 +150,7 @@ def add_report_parsers(sub) -> None:
     p.add_argument("--json", action="store_true", help="print frames, truth, results and seconds as JSON")
     p.add_argument("--plot", metavar="FILE", help="write a PNG like the paper's Fig. 9 (x and y per frame); "
                                                   "drawn with OpenCV, no extra package needed")
-    p.add_argument("--engine", choices=("direct", "opencv"), default="direct",
+    p.add_argument("--engine", choices=ENGINES[::-1], default="direct",
                    help="exhaustive search engine: direct (term by term, the paper's; default) or opencv "
                         "(cv2.matchTemplate, same result, much faster)")
     p.add_argument("--force", action="store_true", help="overwrite the plot file")
@@ -164,10 +167,10 @@ def add_report_parsers(sub) -> None:
     e.add_argument("dir", metavar="DIR", help="folder of sequence folders (or one sequence folder)")
     e.add_argument("--readout-fraction", type=float, required=True, metavar="R",
                    help="readout time / frame interval of the RS frames (about 1.0 for Fastec-RS and Carla-RS)")
-    e.add_argument("--model", choices=("both", "global", "dense"), default="both",
+    e.add_argument("--model", choices=("both",) + MODELS, default="both",
                    help="global: the paper's one-velocity model; dense: per-pixel velocity from optical flow; "
                         "both (default): side by side")
-    e.add_argument("--quality", choices=("fast", "balanced", "best"), default="best",
+    e.add_argument("--quality", choices=QUALITIES, default="best",
                    help="dense flow quality (default best; see rsfix correct --help)")
     e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
                    help="dense model: constant (default) or rigid (accelerating needs a video; "

@@ -1,0 +1,121 @@
+"""The dense model on one frame: flows to its neighbours -> velocity field -> maps -> views.
+
+The scaler and model of the global path, per pixel (:mod:`rsfix.dense.velocity`,
+:mod:`rsfix.dense.maps`); stills and eval pairs give one earlier neighbour, video both
+(:mod:`rsfix.video.pipeline`).  Conventions: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ..image.luma import luma_u8
+from ..image.sampling import remap_image
+from ..options import CorrectionSettings
+from ..rs.framing import zoom_grid, zoom_maps
+from ..rs.model import anchor_row as _anchor_row
+from ..timing import SensorTiming
+from .maps import dense_maps, dense_source_map
+from .settings import dense_settings
+from .trajectories import check_both_sides
+from .velocity import measure_flows, resample_velocity, velocity_field
+from .views import ImageView, combine_views
+
+__all__ = ["DENSE", "correct_dense", "correct_dense_from_preview"]
+
+#: The default settings of the dense model.
+DENSE = CorrectionSettings(model="dense")
+
+
+def _fixed_zoom(settings: CorrectionSettings) -> float:
+    if settings.zoom == "auto":
+        raise InputError("zoom 'auto' works with the global model; give the dense model a fixed zoom factor")
+    return float(settings.zoom)
+
+
+def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: float,
+                  settings: CorrectionSettings = DENSE, *, global_velocity=None,
+                  focal_px: float | None = None) -> np.ndarray:
+    """Correct ``image`` with a per-pixel velocity measured against its neighbours.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, C)
+    neighbours : sequence of (image, dt_s)
+        Neighbouring frames, ``dt_s < 0`` for an earlier one, ``> 0`` for a later one.
+    row_time_s, anchor_row : float
+        tau and the anchor row a.
+    settings : CorrectionSettings
+        ``quality``, ``trajectory`` (``accelerating`` needs a neighbour before and one after),
+        ``warp`` and a fixed ``zoom`` are used.
+    global_velocity : (vx, vy), optional
+        Used where no pixel nearby has a reliable flow.
+    focal_px : float, optional
+        With ``trajectory="rigid"``: the lens's focal length in pixels, if known
+        (:func:`rsfix.dense.rigid.focal_from_fov`).
+
+    Returns
+    -------
+    ndarray
+        Same shape and dtype as ``image``.
+    """
+    s = dense_settings(settings.quality)
+    dts = [dt for _, dt in neighbours]
+    check_both_sides(settings.trajectory, min(dts) < 0 < max(dts))
+    zoom = _fixed_zoom(settings)
+    flows = measure_flows(image, neighbours, s)
+    dm = dense_maps(flows, row_time_s, anchor_row, quality=s, trajectory=settings.trajectory,
+                    luma=luma_u8(image) if settings.trajectory == "rigid" else None, focal_px=focal_px,
+                    global_velocity=global_velocity)
+    (mx, my), maps = dm.own, list(dm.neighbours)
+    if zoom != 1.0:
+        h, w = image.shape[:2]
+        (mx, my), *maps = zoom_maps([(mx, my)] + maps, zoom_grid(zoom, w, h))
+    warp = settings.warp
+
+    def sample(frame, x, y):
+        return ImageView(remap_image(frame.image, x, y, interp=warp.interp, border=warp.border))
+
+    own = sample(ImageView(image), mx, my)
+    return combine_views(own, (mx, my), [ImageView(n) for n, _ in neighbours], maps, s.agreement_levels,
+                         sample).image
+
+
+def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,
+                               timing: SensorTiming, settings: CorrectionSettings = DENSE, *,
+                               global_velocity=None) -> np.ndarray:
+    """Capture mode with the dense model: the preview's velocity field, resampled to ``image``'s grid.
+
+    For a frame corrected with the one before it (``image`` is ``curr``), use :func:`correct_dense`
+    with ``prev`` as the neighbour: its view then fills what the frame's own rows did not see, and
+    ``trajectory`` may be ``rigid``.
+
+    Parameters
+    ----------
+    image : ndarray
+        The capture to correct, with ``timing``.
+    prev, curr : ndarray
+        Two consecutive preview frames with ``preview_timing`` (``fps`` required).
+    settings : CorrectionSettings
+        ``trajectory`` must be ``constant`` (the others need the frame the flow is measured on).
+    global_velocity : (vx, vy), optional
+        In the capture grid; used where no flow is reliable.
+    """
+    if preview_timing.fps is None:
+        raise InputError("the preview frame rate is needed: give fps in the preview timing")
+    if settings.trajectory != "constant":
+        raise InputError(f"trajectory {settings.trajectory!r} needs the frame the flow is measured on: correct "
+                         "the second preview frame itself (the frame after PREV), or use a video")
+    zoom = _fixed_zoom(settings)
+    sx, sy = preview_timing.cols / timing.cols, preview_timing.rows / timing.rows
+    g = None if global_velocity is None else (global_velocity[0] * sx, global_velocity[1] * sy)
+    vf = velocity_field(curr, [(prev, -1.0 / preview_timing.fps)], preview_timing.row_time_s,
+                        quality=settings.quality, global_velocity=g)
+    v = resample_velocity(vf.velocity, (timing.cols, timing.rows))
+    a = _anchor_row(timing, settings.anchor)
+    mx, my = dense_source_map(v, timing.row_time_s, a,
+                              iterations=dense_settings(settings.quality).fixed_point_iterations)
+    if zoom != 1.0:
+        (mx, my), = zoom_maps([(mx, my)], zoom_grid(zoom, timing.cols, timing.rows))
+    return remap_image(image, mx, my, interp=settings.warp.interp, border=settings.warp.border)

@@ -1,0 +1,134 @@
+"""Dense optical flow for the dense model: DIS, optionally fused with DIS after a homography pre-alignment.
+
+Convention (``docs/conventions.md``): a flow ``f`` of shape (H, W, 2),
+float32, ``(dx, dy)`` in pixels, measured at every pixel p of the first image:
+the content at p is at ``p + f(p)`` in the second.
+
+DIS (Kroeger et al. 2016, ``cv2.DISOpticalFlow``) is fast on a CPU but, being
+coarse to fine, loses accuracy on large displacements and rotations.  With
+``prealign``, a second candidate is computed: a homography fitted (RANSAC) to
+tracked corners warps the second image onto the first, DIS measures only the
+remainder ``r``, and the flow is ``f(p) = Hom(p + r(p)) - p``.  Each pixel takes
+the candidate whose warped second image matches the first best: the absolute
+luma difference summed over a ``fusion_window_px`` box (a local "fusion move"
+between two proposals).  Measurements: ``docs/design-notes.md``.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..image.luma import luma_u8
+from ..image.sampling import pixel_grid
+from .settings import FlowSettings
+
+__all__ = ["dense_flow", "dense_flow_both", "fit_homography", "plausible_homography",
+           "forward_backward_error"]
+
+
+def _dis(a: np.ndarray, b: np.ndarray, s: FlowSettings) -> np.ndarray:
+    dis = cv2.DISOpticalFlow_create(s.preset)
+    if s.finest_scale is not None:
+        dis.setFinestScale(s.finest_scale)
+    # DIS needs continuous buffers; decoded video planes carry line padding
+    return dis.calc(np.ascontiguousarray(a), np.ascontiguousarray(b), None)
+
+
+def fit_homography(a: np.ndarray, b: np.ndarray, *, max_corners: int = 1000,
+                   ransac_px: float = 2.0) -> np.ndarray | None:
+    """Homography (3x3) taking pixels of luma ``a`` to ``b``, or None when too few corners track.
+
+    Shi-Tomasi corners of ``a``, pyramidal Lucas-Kanade into ``b``, RANSAC.
+    """
+    pts = cv2.goodFeaturesToTrack(a, max_corners, 0.01, 8)
+    if pts is None or len(pts) < 12:
+        return None
+    nxt, st, _ = cv2.calcOpticalFlowPyrLK(a, b, pts, None, winSize=(21, 21), maxLevel=5)
+    ok = st.ravel() == 1
+    if ok.sum() < 12:
+        return None
+    hom, inliers = cv2.findHomography(pts[ok], nxt[ok], cv2.RANSAC, ransac_px)
+    if hom is None or inliers is None or inliers.sum() < 12 or not plausible_homography(hom, a.shape):
+        return None
+    return hom
+
+
+def plausible_homography(hom: np.ndarray, shape: tuple[int, ...]) -> bool:
+    """Whether ``hom`` keeps the frame in front of the camera and moves no corner more than half the frame.
+
+    Between consecutive frames anything else is a degenerate fit (few, clustered
+    or mismatched corners), and a pre-alignment with it would mislead DIS.
+    """
+    h, w = shape[:2]
+    corners = np.array([[0, 0, 1], [w - 1, 0, 1], [0, h - 1, 1], [w - 1, h - 1, 1]], np.float64)
+    p = corners @ np.asarray(hom, np.float64).T
+    if not np.isfinite(p).all() or (p[:, 2] <= 1e-6).any():
+        return False
+    moved = np.hypot(*(p[:, :2] / p[:, 2:] - corners[:, :2]).T)
+    return bool(moved.max() <= 0.5 * np.hypot(w, h))
+
+
+def _prealigned(a: np.ndarray, b: np.ndarray, s: FlowSettings, hom: np.ndarray | None) -> np.ndarray | None:
+    if hom is None:
+        return None
+    h, w = a.shape
+    warped = cv2.warpPerspective(b, hom, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                                 borderMode=cv2.BORDER_REPLICATE)
+    r = _dis(a, warped, s)
+    gx, gy = pixel_grid(h, w)
+    q = np.stack([gx + r[..., 0], gy + r[..., 1]], -1).reshape(-1, 1, 2).astype(np.float64)
+    m = cv2.perspectiveTransform(q, hom).reshape(h, w, 2)
+    return (m - np.stack([gx, gy], -1)).astype(np.float32)
+
+
+def _matching_error(a: np.ndarray, b: np.ndarray, f: np.ndarray, window: int) -> np.ndarray:
+    h, w = a.shape
+    gx, gy = pixel_grid(h, w)
+    wb = cv2.remap(b, gx + f[..., 0], gy + f[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    e = cv2.absdiff(wb, a).astype(np.float32)
+    return cv2.boxFilter(e, -1, (window, window))
+
+
+def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | None) -> np.ndarray:
+    f = _dis(la, lb, s)
+    g = _prealigned(la, lb, s, hom) if s.prealign else None
+    if g is not None:
+        k = s.fusion_window_px
+        use = _matching_error(la, lb, g, k) < _matching_error(la, lb, f, k)
+        f = np.where(use[..., None], g, f)
+    return f
+
+
+def _lumas(a: np.ndarray, b: np.ndarray):
+    return np.ascontiguousarray(luma_u8(a)), np.ascontiguousarray(luma_u8(b))
+
+
+def dense_flow(a: np.ndarray, b: np.ndarray, settings: FlowSettings = FlowSettings()) -> np.ndarray:
+    """Flow from image ``a`` to image ``b`` (see the module convention); (H, W, 2) float32.
+
+    Parameters
+    ----------
+    a, b : ndarray
+        Images of the same size (any channels or dtype; luma is used).
+    settings : FlowSettings
+    """
+    la, lb = _lumas(a, b)
+    return _flow(la, lb, settings, fit_homography(la, lb) if settings.prealign else None)
+
+
+def dense_flow_both(a: np.ndarray, b: np.ndarray,
+                    settings: FlowSettings = FlowSettings()) -> tuple[np.ndarray, np.ndarray]:
+    """The flows ``a -> b`` and ``b -> a`` (for a forward-backward check), sharing one homography fit."""
+    la, lb = _lumas(a, b)
+    hom = fit_homography(la, lb) if settings.prealign else None
+    back = None if hom is None else np.linalg.inv(hom)
+    return _flow(la, lb, settings, hom), _flow(lb, la, settings, back)
+
+
+def forward_backward_error(f_ab: np.ndarray, f_ba: np.ndarray) -> np.ndarray:
+    """``|f_ab(p) + f_ba(p + f_ab(p))|`` at every pixel p of the first image (px)."""
+    h, w = f_ab.shape[:2]
+    gx, gy = pixel_grid(h, w)
+    back = cv2.remap(f_ba, gx + f_ab[..., 0], gy + f_ab[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return np.hypot(*(f_ab + back).transpose(2, 0, 1))

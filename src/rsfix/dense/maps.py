@@ -1,0 +1,128 @@
+"""The dense model's maps: where each corrected pixel is sampled in the frame and in its neighbours.
+
+At the anchor instant (row a being read) a point seen at p1 (row r1) was at
+``p1 - v(p1) (r1 - a) tau``, so the corrected image C satisfies ``C(p1 + s(p1)) = I(p1)``
+with ``s(p) = -v(p) (y - a) tau``.  Realised as an inverse map: for every output pixel q the
+source p1 solves ``p1 = q - s(p1)``; a few fixed-point iterations from ``p1 = q`` converge
+(they contract by ``tau (y - a) |grad v|``), then the image is sampled once.  With a constant
+flow this is the global model's affine map exactly (the tests check it).
+
+A neighbour ``dt`` away sees the same scene point where its own flow (its constant velocity,
+continued beyond the frame's edges) takes p1 (:func:`neighbour_maps`); placing both neighbours
+with their mean velocity instead misplaces the views when the motion changes between the pairs.
+Conventions: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..image.sampling import pixel_grid
+from ..options import TRAJECTORIES, check_choice
+from .settings import dense_settings
+from .trajectories import accelerating_velocity, rigid_change
+from .velocity import VelocityField, velocity_from_flows
+
+__all__ = ["dense_source_map", "neighbour_velocities", "neighbour_maps", "DenseMaps", "dense_maps"]
+
+
+def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float, *,
+                     iterations: int = 5) -> tuple[np.ndarray, np.ndarray]:
+    """``(map_x, map_y)``: for each corrected pixel q, the input pixel p1 solving ``p1 = q - s(p1)``."""
+    h, w = velocity.shape[:2]
+    gx, gy = pixel_grid(h, w)
+    vel = np.ascontiguousarray(velocity, dtype=np.float32)
+    tau, a = np.float32(row_time_s), np.float32(anchor_row)
+    px, py = gx.copy(), gy.copy()
+    for _ in range(iterations):
+        # s(p) = -v(p) (p_y - a) tau: the velocity is sampled at p (the border replicated), the row factor is
+        # exact, so beyond the frame's edge rows the map continues the model instead of freezing
+        v = cv2.remap(vel, px, py, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        k = (py - a) * tau
+        px, py = gx + v[..., 0] * k, gy + v[..., 1] * k
+    return px, py
+
+
+def neighbour_velocities(constants, velocity: np.ndarray) -> list[np.ndarray]:
+    """Each neighbour's own constant velocity, ``velocity`` where that is not finite."""
+    return [np.where(np.isfinite(vk), vk, velocity).astype(np.float32) for vk in constants]
+
+
+def neighbour_maps(velocity, map_x: np.ndarray, map_y: np.ndarray, dts,
+                   row_time_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """For each neighbour ``dt`` in ``dts``, where each corrected pixel's scene point appears in it.
+
+    ``velocity`` is a constant-velocity field on the input grid, or one per neighbour
+    (:func:`neighbour_velocities`), and ``(map_x, map_y)`` the corrected image's source map
+    (:func:`dense_source_map`).  The point is at the source p1 (row y1) in the frame, and at the
+    time of its row in the neighbour it has moved on with the velocity at p1:
+    ``y_n = (y1 + v_y (dt - y1 tau)) / (1 - v_y tau)``, ``x_n = x1 + v_x (dt + (y_n - y1) tau)``,
+    which is the flow the velocity came from, continued beyond the frame's edges.  This holds
+    whatever trajectory the own map used.
+    """
+    h, w = map_x.shape
+    fields = velocity if isinstance(velocity, (list, tuple)) else [velocity] * len(dts)
+    tau = float(row_time_s)
+    sx, sy = np.clip(map_x, 0, w - 1), np.clip(map_y, 0, h - 1)
+    out = []
+    for field, dt in zip(fields, dts):
+        v = cv2.remap(field, sx, sy, cv2.INTER_LINEAR)
+        vx, vy = v[..., 0], v[..., 1]
+        yn = (map_y + vy * (dt - map_y * tau)) / (1.0 - vy * tau)
+        xn = map_x + vx * (dt + (yn - map_y) * tau)
+        out.append((xn.astype(np.float32), yn.astype(np.float32)))
+    return out
+
+
+@dataclass(frozen=True)
+class DenseMaps:
+    """One frame's dense correction before any sampling (:func:`dense_maps`).
+
+    Attributes
+    ----------
+    field : VelocityField
+        The constant-velocity field and its reliable pixels.
+    own : (map_x, map_y)
+        The corrected image's source map in the frame (:func:`dense_source_map`).
+    neighbours : tuple of (map_x, map_y)
+        For each neighbour, in the flows' order, where the corrected pixels' scene points appear in it.
+    """
+
+    field: VelocityField
+    own: tuple[np.ndarray, np.ndarray]
+    neighbours: tuple[tuple[np.ndarray, np.ndarray], ...]
+
+
+def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float, trajectory: str,
+                  luma, focal_px) -> np.ndarray:
+    if trajectory == "rigid":
+        if luma is None:
+            raise ValueError("trajectory='rigid' needs the frame's luma")
+        return rigid_change(flows, vf.velocity, vf.reliable, row_time_s, anchor_row, luma, focal_px,
+                            constants=vf.constants)
+    if trajectory == "accelerating":
+        return accelerating_velocity(flows, vf.velocity, row_time_s, anchor_row, constants=vf.constants,
+                                     usable=vf.usable)
+    return vf.velocity
+
+
+def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced", trajectory: str = "constant",
+               luma: np.ndarray | None = None, focal_px: float | None = None, global_velocity=None) -> DenseMaps:
+    """From a frame's measured :class:`~rsfix.dense.velocity.NeighbourFlow` s to the maps that correct it.
+
+    The velocity field, the own view's source map (its effective velocity from
+    :mod:`rsfix.dense.trajectories`; ``rigid`` needs the frame's 8-bit ``luma``) and each
+    neighbour's map, placed with that neighbour's own velocity.  Stills and video both go
+    through here.
+    """
+    s = dense_settings(quality)
+    check_choice(trajectory, TRAJECTORIES, "trajectory")
+    vf = velocity_from_flows(flows, row_time_s, quality=s, global_velocity=global_velocity)
+    v_own = _own_velocity(flows, vf, row_time_s, anchor_row, trajectory, luma, focal_px)
+    mx, my = dense_source_map(v_own, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
+    maps = neighbour_maps(neighbour_velocities(vf.constants, vf.velocity), mx, my, [n.dt_s for n in flows],
+                          row_time_s)
+    return DenseMaps(vf, (mx, my), tuple(maps))

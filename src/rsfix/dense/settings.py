@@ -1,0 +1,84 @@
+"""Settings of the dense model: how flow is measured and checked, behind the ``quality`` names."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+
+from ..errors import InputError
+from ..options import QUALITIES
+
+__all__ = ["FlowSettings", "DenseSettings", "QUALITY", "dense_settings"]
+
+
+@dataclass(frozen=True)
+class FlowSettings:
+    """How a flow is measured (:mod:`rsfix.dense.flow`).
+
+    Attributes
+    ----------
+    preset : int
+        ``cv2.DISOPTICAL_FLOW_PRESET_*``.
+    finest_scale : int or None
+        DIS finest pyramid level (0 = full resolution); None keeps the preset's.
+    prealign : bool
+        Also measure DIS after a homography pre-alignment and fuse the two per pixel.
+    fusion_window_px : int
+        Side of the box over which the two candidates' matching errors are compared.
+    """
+
+    preset: int = cv2.DISOPTICAL_FLOW_PRESET_MEDIUM
+    finest_scale: int | None = None
+    prealign: bool = False
+    fusion_window_px: int = 31
+
+
+@dataclass(frozen=True)
+class DenseSettings:
+    """Flow, reliability and synthesis settings behind a ``quality`` name.
+
+    Attributes
+    ----------
+    flow : FlowSettings
+    check_consistency : bool
+        Forward-backward check and fill of unreliable pixels (doubles the flow cost).
+    fb_tolerance_px, fb_tolerance_rel : float
+        A pixel is unreliable when its forward-backward error exceeds
+        ``fb_tolerance_px + fb_tolerance_rel * |flow|``.
+    fill_sigma_px : float
+        Gaussian sigma of the smooth velocity that replaces unreliable pixels.
+    fixed_point_iterations : int
+    agreement_levels : float or None
+        Combine each corrected pixel with the neighbours' views of the same scene point, each weighted
+        ``exp(-(d / agreement_levels)**2)`` against the frame's own view (weight 1), d the luma difference
+        in 8-bit levels; None uses a neighbour only where the frame itself did not see the point.
+    """
+
+    flow: FlowSettings = field(default_factory=FlowSettings)
+    check_consistency: bool = False
+    fb_tolerance_px: float = 2.0
+    fb_tolerance_rel: float = 0.2
+    fill_sigma_px: float = 8.0
+    fixed_point_iterations: int = 5
+    agreement_levels: float | None = None
+
+
+#: The presets behind :data:`rsfix.options.QUALITIES` (measurements: ``docs/design-notes.md``).  ``best``'s
+#: forward-backward tolerance is lenient on purpose: it only catches flow that failed outright.
+QUALITY = dict(zip(QUALITIES, (
+    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST)),
+    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True), agreement_levels=20.0),
+    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True),
+                  check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0, agreement_levels=20.0),
+)))
+
+
+def dense_settings(quality) -> DenseSettings:
+    """The :class:`DenseSettings` for a quality name (a DenseSettings passes through)."""
+    if isinstance(quality, DenseSettings):
+        return quality
+    try:
+        return QUALITY[quality]
+    except KeyError:
+        raise InputError(f"unknown quality {quality!r}: use one of {', '.join(QUALITY)}") from None

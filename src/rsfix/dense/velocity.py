@@ -1,0 +1,169 @@
+"""The dense scaler: per-pixel velocity from the flows to a frame's neighbours.
+
+A scene point seen at pixel p0 (row r0) in one frame and at p1 (row r1) in the
+frame ``dt`` later, moving with a locally constant image velocity v, satisfies
+``p1 - p0 = v (dt + (r1 - r0) tau)``; with the flow u(p1) = p1 - p0 measured at
+p1, ``v(p1) = u / (dt + u_y tau)`` (:func:`rsfix.rs.scaler.exact_velocity`).
+With the forward-backward check (``best``), a pixel whose error exceeds the
+tolerance gets the smooth velocity of its reliable surroundings (normalised
+Gaussian convolution), and where nothing around is reliable, the global
+velocity.  With two neighbours the reliable velocities are averaged.
+Conventions: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..errors import InputError
+from ..rs.scaler import exact_velocity
+from .flow import dense_flow, dense_flow_both, forward_backward_error
+from .settings import DenseSettings, dense_settings
+
+__all__ = ["NeighbourFlow", "VelocityField", "velocity_from_flow", "flow_velocities", "measure_flows",
+           "velocity_from_flows", "velocity_field", "resample_velocity"]
+
+
+@dataclass(frozen=True)
+class NeighbourFlow:
+    """The flow from a frame to a neighbour ``dt_s`` away (negative: earlier), and the flow back.
+
+    ``back`` is None without the forward-backward check.  Video measures each pair's flows once,
+    for both frames (:meth:`reversed`).
+    """
+
+    flow: np.ndarray
+    back: np.ndarray | None
+    dt_s: float
+
+    def reversed(self, dt_s: float) -> "NeighbourFlow":
+        """The same pair seen from the neighbour: its flow is this one's ``back``."""
+        return NeighbourFlow(self.back, self.flow, dt_s)
+
+
+@dataclass(frozen=True)
+class VelocityField:
+    """A frame's constant-velocity field (:func:`velocity_from_flows`).
+
+    Attributes
+    ----------
+    velocity : ndarray of shape (H, W, 2), float32
+        px/s; filled where no flow was reliable.
+    reliable : ndarray of shape (H, W), bool
+        Pixels whose velocity was measured rather than filled.
+    usable : tuple of ndarray (H, W), bool
+        Per flow: the pixels that passed its check and have a finite velocity.
+    constants : tuple of ndarray (H, W, 2)
+        Per flow: its own constant velocity (:func:`velocity_from_flow`).
+    """
+
+    velocity: np.ndarray
+    reliable: np.ndarray
+    usable: tuple[np.ndarray, ...]
+    constants: tuple[np.ndarray, ...]
+
+
+def velocity_from_flow(flow: np.ndarray, dt_s: float, row_time_s: float, *, later: bool) -> np.ndarray:
+    """Per-pixel velocity (px/s) from the flow to a neighbour ``dt_s`` earlier (``later=False``) or later.
+
+    NaN where no constant velocity explains the flow (:func:`rsfix.rs.scaler.exact_velocity`).
+    """
+    return exact_velocity(flow if later else -flow, dt_s, row_time_s).astype(np.float32)
+
+
+def flow_velocities(flows, row_time_s: float) -> list[np.ndarray]:
+    """Each :class:`NeighbourFlow`'s constant velocity (:func:`velocity_from_flow`), in order."""
+    return [velocity_from_flow(n.flow, abs(n.dt_s), row_time_s, later=n.dt_s > 0) for n in flows]
+
+
+def measure_flows(frame: np.ndarray, neighbours, quality="balanced") -> list[NeighbourFlow]:
+    """The :class:`NeighbourFlow` of each ``(image, dt_s)`` neighbour of ``frame``."""
+    s = dense_settings(quality)
+    h, w = frame.shape[:2]
+    flows = []
+    for img, dt in neighbours:
+        if img.shape[:2] != (h, w):
+            raise InputError(f"neighbour frame {img.shape[1]}x{img.shape[0]} differs from the frame {w}x{h}")
+        if s.check_consistency:
+            flows.append(NeighbourFlow(*dense_flow_both(frame, img, s.flow), dt))
+        else:
+            flows.append(NeighbourFlow(dense_flow(frame, img, s.flow), None, dt))
+    return flows
+
+
+def _usable(n: NeighbourFlow, v: np.ndarray, s: DenseSettings) -> tuple[np.ndarray, bool]:
+    """A flow's usable-pixel weight (checked and finite) and whether it was checked."""
+    h, w = n.flow.shape[:2]
+    checked = s.check_consistency and n.back is not None
+    if checked:
+        err = forward_backward_error(n.flow, n.back)
+        ok = (err <= s.fb_tolerance_px + s.fb_tolerance_rel * np.hypot(n.flow[..., 0], n.flow[..., 1]))
+        ok = ok.astype(np.float32)
+    else:
+        ok = np.ones((h, w), np.float32)
+    return ok, checked
+
+
+def _fill(v: np.ndarray, reliable: np.ndarray, sigma: float, global_velocity) -> np.ndarray:
+    """``v`` with its unreliable pixels replaced by the smooth velocity of their reliable surroundings."""
+    if reliable.any():
+        g = np.median(v[reliable], axis=0) if global_velocity is None else np.asarray(global_velocity, np.float32)
+        wr = reliable.astype(np.float32)
+        num = cv2.GaussianBlur(v * wr[..., None], (0, 0), sigma)
+        den = cv2.GaussianBlur(wr, (0, 0), sigma)[..., None]
+        fill = np.where(den > 1e-3, num / np.maximum(den, 1e-3), g)
+    else:
+        fill = np.broadcast_to(np.asarray(global_velocity if global_velocity is not None else (0.0, 0.0),
+                                          np.float32), v.shape)
+    return np.where(reliable[..., None], v, fill).astype(np.float32)
+
+
+def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_velocity=None) -> VelocityField:
+    """The frame's :class:`VelocityField` from its measured :class:`NeighbourFlow` s.
+
+    ``global_velocity`` (vx, vy) is used where no pixel nearby is reliable (default: the median of
+    the reliable field).
+    """
+    s = dense_settings(quality)
+    constants = flow_velocities(flows, row_time_s)
+    h, w = flows[0].flow.shape[:2]
+    usable = []
+    acc = np.zeros((h, w, 2), np.float32)
+    weight = np.zeros((h, w), np.float32)
+    for n, v in zip(flows, constants):
+        ok, checked = _usable(n, v, s)
+        finite = np.isfinite(v).all(axis=2)  # a flow no velocity explains is not evidence
+        if finite.all() and not checked:
+            acc += v
+        else:
+            ok *= finite
+            acc += np.where(ok[..., None] > 0, v, 0)
+        weight += ok
+        usable.append(ok > 0)
+    reliable = weight > 0
+    v = acc / np.maximum(weight, 1)[..., None]
+    if not reliable.all():
+        v = _fill(v, reliable, s.fill_sigma_px, global_velocity)
+    return VelocityField(v, reliable, tuple(usable), tuple(constants))
+
+
+def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality="balanced",
+                   global_velocity=None) -> VelocityField:
+    """:func:`velocity_from_flows` of the flows from ``frame`` to its ``(image, dt_s)`` neighbours.
+
+    ``dt_s < 0`` for an earlier frame, ``> 0`` for a later one.
+    """
+    s = dense_settings(quality)
+    return velocity_from_flows(measure_flows(frame, neighbours, s), row_time_s, quality=s,
+                               global_velocity=global_velocity)
+
+
+def resample_velocity(velocity: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """A velocity field measured on one grid, expressed on a ``size = (width, height)`` grid (capture mode)."""
+    h, w = velocity.shape[:2]
+    W, H = size
+    out = cv2.resize(velocity, (W, H), interpolation=cv2.INTER_LINEAR)
+    return (out * np.array([W / w, H / h], np.float32)).astype(np.float32)

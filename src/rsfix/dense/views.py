@@ -1,0 +1,94 @@
+"""Blending a corrected frame with its neighbours' views of the same scene points.
+
+Two uses (:func:`view_fractions`): where the frame's own source lies outside it (the scene
+there was out of view when those rows were read), the neighbour that saw it supplies the
+pixel; and, with ``agreement_levels`` (``balanced`` and ``best``), elsewhere each neighbour's
+view is averaged in, weighted by how well it agrees with the frame's own view (two
+observations of one point halve the noise where the flow is right; the weight drops where
+they disagree).  Measurements: ``docs/design-notes.md``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..image.luma import luma_u8
+from ..image.sampling import mix_images, outside
+
+__all__ = ["view_fractions", "ImageView", "combine_views"]
+
+
+def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float | None) -> list[np.ndarray]:
+    """How much of each neighbour's view goes into each corrected pixel.
+
+    The frame's own view has weight 1 where its source is inside the frame (0 outside: that
+    content had left the frame).  Neighbour k's view has weight 0 where its source is outside,
+    1 where the frame's own view is missing, and elsewhere ``exp(-(d / agreement_levels)**2)``
+    with d the luma difference of the two views in 8-bit levels (0 with
+    ``agreement_levels=None``: neighbours only fill what the frame missed).  The result is the
+    weighted mean of the views; where no view saw the point, the own view (border policy).
+
+    Parameters
+    ----------
+    own_luma : ndarray (H, W)
+        Luma of the frame's own corrected view.
+    own_map : (map_x, map_y)
+    views : sequence of (luma, (map_x, map_y))
+        Each neighbour's view of the corrected pixels and its map.
+    agreement_levels : float or None
+
+    Returns
+    -------
+    list of ndarray (H, W) float32
+        Fraction k: mix neighbour k's view into the running result with it
+        (:func:`rsfix.image.sampling.mix_images`), in order.
+    """
+    own_in = ~outside(*own_map)
+    total = own_in.astype(np.float32)
+    fractions = []
+    for luma, nmap in views:
+        wk = (~outside(*nmap)).astype(np.float32)
+        if agreement_levels is None:
+            wk[own_in] = 0.0
+        else:
+            d = (luma.astype(np.float32) - own_luma.astype(np.float32)) / np.float32(agreement_levels)
+            wk *= np.where(own_in, np.exp(-d * d), np.float32(1.0))
+        total += wk
+        fractions.append(np.divide(wk, total, out=np.zeros_like(wk), where=total > 0))
+    return fractions
+
+
+class ImageView:
+    """An image array with the frame interface :func:`combine_views` uses (``luma``, ``mix``)."""
+
+    def __init__(self, image: np.ndarray):
+        self.image = image
+
+    @property
+    def luma(self) -> np.ndarray:
+        return luma_u8(self.image)
+
+    def mix(self, fraction: np.ndarray, other: "ImageView") -> "ImageView":
+        return ImageView(mix_images(self.image, other.image, fraction))
+
+
+def combine_views(own, own_map, neighbours, maps, agreement_levels: float | None, sample):
+    """The corrected frame from its own view and its neighbours' (:func:`view_fractions`).
+
+    ``own`` is the sampled own view; ``neighbours`` the neighbour frames and ``maps`` their maps;
+    ``sample(frame, map_x, map_y)`` samples a frame.  Frames need ``luma`` and
+    ``mix(fraction, other)`` (:class:`rsfix.video.frames.Frame`, :class:`ImageView`).  A neighbour
+    that contributes nothing is not sampled (when ``agreement_levels`` is None).
+    """
+    views = []
+    own_in = ~outside(*own_map)
+    for frame, nmap in zip(neighbours, maps):
+        if agreement_levels is None and (own_in | outside(*nmap)).all():
+            continue
+        views.append((sample(frame, *nmap), nmap))
+    out = own
+    for (view, _), frac in zip(views, view_fractions(own.luma, own_map, [(v.luma, m) for v, m in views],
+                                                     agreement_levels)):
+        if frac.any():
+            out = out.mix(frac, view)
+    return out

@@ -1,0 +1,121 @@
+"""Sampling: an image read at a per-pixel or affine inverse map, and per-pixel mixing.
+
+The paper's PTransform samples every output pixel (x, y) of the corrected image from the input
+at ``A @ (x, y, 1)`` (``A`` from :mod:`rsfix.rs.model`); :func:`remap_image` does the same for a
+per-pixel map.  ``interp`` is one of :data:`rsfix.options.INTERPOLATIONS` (nearest is the
+paper's), ``border`` one of :data:`rsfix.options.BORDERS`.  Output keeps the input's dtype,
+channels and alpha.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..errors import InputError
+from ..options import BORDERS, INTERPOLATIONS, check_choice
+
+__all__ = ["pixel_grid", "outside", "warp_affine", "remap_image", "mix_images"]
+
+_CV_INTERP = dict(zip(INTERPOLATIONS, (cv2.INTER_NEAREST, cv2.INTER_LINEAR, cv2.INTER_CUBIC)))
+_CV_BORDER = dict(zip(BORDERS, (cv2.BORDER_CONSTANT, cv2.BORDER_REPLICATE, cv2.BORDER_REFLECT_101)))
+_CV_DTYPES = (np.uint8, np.uint16, np.int16, np.float32, np.float64)
+_REMAP_DTYPES = (np.uint8, np.uint16, np.float32)
+
+
+def pixel_grid(height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, y)`` float32 arrays of shape (height, width): every pixel's own coordinates (an identity map)."""
+    return np.meshgrid(np.arange(width, dtype=np.float32), np.arange(height, dtype=np.float32))
+
+
+def outside(map_x: np.ndarray, map_y: np.ndarray) -> np.ndarray:
+    """Pixels of a map whose source lies outside the (same-size) frame it samples."""
+    h, w = map_x.shape
+    return (map_x < -0.5) | (map_x > w - 0.5) | (map_y < -0.5) | (map_y > h - 0.5)
+
+
+def _cv_flags(interp: str, border: str) -> tuple[int, int]:
+    return (_CV_INTERP[check_choice(interp, INTERPOLATIONS, "interpolation")],
+            _CV_BORDER[check_choice(border, BORDERS, "border")])
+
+
+def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear", border: str = "replicate",
+                border_value: float = 0.0, size: tuple[int, int] | None = None) -> np.ndarray:
+    """Sample ``image`` at ``affine @ (x, y, 1)`` for every output pixel.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, C)
+    affine : ndarray of shape (2, 3)
+        Output pixel -> input pixel.
+    interp : {"nearest", "linear", "cubic"}
+    border : {"constant", "replicate", "reflect"}
+        What to sample outside the input.  With ``"constant"`` the value is
+        ``border_value`` (and alpha, if any, becomes transparent).
+    size : (width, height), optional
+        Output size; default the input's.
+
+    Returns
+    -------
+    ndarray
+        Same dtype and channels as ``image``.
+    """
+    image = np.asarray(image)
+    flags, mode = _cv_flags(interp, border)
+    flags |= cv2.WARP_INVERSE_MAP
+    affine = np.asarray(affine, dtype=np.float64)
+    if affine.shape != (2, 3) or not np.isfinite(affine).all():
+        raise InputError(f"affine must be a finite 2x3 matrix, got shape {affine.shape}")
+    if image.ndim not in (2, 3):
+        raise InputError(f"image of shape {image.shape} is not an (H, W) or (H, W, C) array")
+    h, w = image.shape[:2]
+    size = (w, h) if size is None else size
+    work = image if image.dtype in _CV_DTYPES else image.astype(np.float64)
+    chans = 1 if work.ndim == 2 else work.shape[2]
+    value = (border_value,) * min(chans, 4)
+    if chans <= 4:
+        out = cv2.warpAffine(work, affine, size, flags=flags, borderMode=mode, borderValue=value)
+        if work.ndim == 3 and out.ndim == 2:
+            out = out[:, :, None]
+    else:
+        out = np.stack([cv2.warpAffine(np.ascontiguousarray(work[:, :, c]), affine, size, flags=flags,
+                                       borderMode=mode, borderValue=(border_value,))
+                        for c in range(chans)], axis=2)
+    return out.astype(image.dtype, copy=False)
+
+
+def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, interp: str = "linear",
+                border: str = "replicate") -> np.ndarray:
+    """Sample ``image`` at ``(map_x[y, x], map_y[y, x])`` for every output pixel (a per-pixel inverse map).
+
+    Same shape and dtype as ``image``; ``interp`` and ``border`` as for :func:`warp_affine`.
+    """
+    img = np.asarray(image)
+    flags, mode = _cv_flags(interp, border)
+    work = img if img.dtype in _REMAP_DTYPES else img.astype(np.float32)
+    out = cv2.remap(work, map_x, map_y, flags, borderMode=mode)
+    if img.ndim == 3 and out.ndim == 2:
+        out = out[:, :, None]
+    return out.astype(img.dtype, copy=False)
+
+
+def mix_images(a: np.ndarray, b: np.ndarray, fraction: np.ndarray) -> np.ndarray:
+    """``a + fraction (b - a)`` per pixel, in ``a``'s dtype (integers rounded and clipped).
+
+    ``fraction`` has ``a``'s leading (pixel) shape, values in [0, 1]; where it is 0 the result is exactly ``a``.
+    """
+    use = fraction > 0
+    n = int(np.count_nonzero(use))
+    if n == 0:
+        return a.copy()
+    if n < use.size // 4:  # a few pixels (content that left the frame): mix only those
+        out = a.copy()
+        out[use] = mix_images(a[use], b[use], fraction[use])
+        return out
+    frac = fraction if a.ndim == fraction.ndim else fraction[..., None]
+    af = a.astype(np.float32)
+    out = af + frac * (b.astype(np.float32) - af)
+    if np.issubdtype(a.dtype, np.integer):
+        info = np.iinfo(a.dtype)
+        out = np.clip(np.rint(out), info.min, info.max)
+    return out.astype(a.dtype)

@@ -1,0 +1,135 @@
+"""Lucas-Kanade template tracking: one sub-pixel displacement per window (Eq. 11-12).
+
+Built on OpenCV's pyramidal, iterative, translation-only Lucas-Kanade
+(``cv2.calcOpticalFlowPyrLK``; speed and accuracy in ``docs/design-notes.md``).
+The pyramid depth is chosen so that a displacement up to the search window's
+reach converges (coarse-to-fine), and each window gets a validity flag from
+
+* texture: the smallest eigenvalue of the template's mean structure tensor
+  (flat windows cannot be tracked),
+* residual: mean absolute difference between the template and the tracked
+  patch, relative to the template's contrast,
+* reach: the tracked template must stay inside its search window.
+
+Luma is uint8 here (OpenCV's tracker takes 8-bit images; its bilinear sampling
+with 14-bit weights keeps sub-pixel precision).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..options import LKOptions
+from .windows import WindowLayout
+
+__all__ = ["WindowTracks", "track_windows", "pyramid_levels"]
+
+
+@dataclass(frozen=True)
+class WindowTracks:
+    """Per-window result of :func:`track_windows`.
+
+    Attributes
+    ----------
+    displacements : ndarray of shape (K, 2)
+        ``(dx, dy)`` in pixels: template content at (x, y) in the previous
+        frame is at (x + dx, y + dy) in the current one.
+    valid : ndarray of shape (K,), bool
+    texture, residual : ndarray of shape (K,)
+        The quantities the validity flag was computed from.
+    """
+
+    displacements: np.ndarray
+    valid: np.ndarray
+    texture: np.ndarray
+    residual: np.ndarray
+
+
+def pyramid_levels(template: tuple[int, int], reach_px: float) -> int:
+    """Pyramid depth so that coarse-to-fine LK converges up to ``reach_px``.
+
+    One level converges for displacements up to about half the template;
+    level ``L`` multiplies that by ``2**L``, so levels ``0..L`` together reach
+    ``half * (2**(L+1) - 1)``.
+    """
+    half = max(1.0, min(template) / 2.0)
+    if reach_px <= half:
+        return 0
+    return max(0, int(math.ceil(math.log2(reach_px / half + 1.0))) - 1)
+
+
+def template_stack(image: np.ndarray, rects: np.ndarray) -> np.ndarray:
+    """The (K, n, m) stack of equal-size rectangles ``(x, y, m, n)`` of ``image``, as float32."""
+    m, n = int(rects[0, 2]), int(rects[0, 3])
+    ys = rects[:, 1, None, None] + np.arange(n)[None, :, None]
+    xs = rects[:, 0, None, None] + np.arange(m)[None, None, :]
+    return image[ys, xs].astype(np.float32)
+
+
+def structure_min_eig(stack: np.ndarray) -> np.ndarray:
+    """Smallest eigenvalue of each template's mean structure tensor (central differences)."""
+    gx = (stack[:, 1:-1, 2:] - stack[:, 1:-1, :-2]) * 0.5
+    gy = (stack[:, 2:, 1:-1] - stack[:, :-2, 1:-1]) * 0.5
+    a = (gx * gx).mean(axis=(1, 2))
+    b = (gx * gy).mean(axis=(1, 2))
+    c = (gy * gy).mean(axis=(1, 2))
+    return (a + c) / 2 - np.sqrt(((a - c) / 2) ** 2 + b * b)
+
+
+def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
+                  initial: tuple[float, float] | None = None,
+                  options: LKOptions = LKOptions()) -> WindowTracks:
+    """Track every template of ``layout`` from ``prev`` to ``curr``.
+
+    Parameters
+    ----------
+    prev, curr : ndarray of shape (H, W), uint8
+        Luma of the two frames (or of the same crop of both; ``layout`` is in
+        the arrays' coordinates).
+    layout : WindowLayout
+        Template and search windows (:func:`rsfix.motion.windows.layout_windows`).
+    initial : (dx, dy), optional
+        Expected displacement; the search starts there (re-centring on a
+        previous estimate), and the reach test is relative to it.
+    options : LKOptions
+
+    Returns
+    -------
+    WindowTracks
+    """
+    k = layout.count
+    t = layout.templates
+    m, n = int(t[0, 2]), int(t[0, 3])
+    init = np.zeros(2) if initial is None else np.asarray(initial, dtype=np.float64)
+    start = layout.centres.astype(np.float32).reshape(-1, 1, 2)
+    reach = layout.reach.astype(np.float64)
+    levels = pyramid_levels((m, n), float(reach.max()))
+    crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, options.max_iterations, options.epsilon_px)
+    win = (m | 1, n | 1)  # odd, so the window is centred on the template centre
+    guess = start + init.astype(np.float32).reshape(1, 1, 2)
+    flags = cv2.OPTFLOW_USE_INITIAL_FLOW
+    fwd, status, err = cv2.calcOpticalFlowPyrLK(prev, curr, start, guess.copy(), winSize=win, maxLevel=levels,
+                                                criteria=crit, flags=flags)
+    disp = (fwd - start).reshape(k, 2).astype(np.float64)
+    stack = template_stack(prev, t)
+    texture = structure_min_eig(stack).astype(np.float64)
+    # OpenCV's err is the mean absolute difference between the template and the
+    # tracked patch; relate it to the template's own mean absolute deviation.
+    mad = np.abs(stack - stack.mean(axis=(1, 2), keepdims=True)).mean(axis=(1, 2))
+    # Lost points report no usable error (OpenCV may leave it uninitialised,
+    # even a signalling NaN): take it only where the point was tracked.
+    tracked = status.ravel() == 1
+    err_px = np.full(k, np.inf)
+    err_px[tracked] = err.ravel()[tracked]
+    err = err_px
+    residual = err / (mad + 1e-6)
+    rel = disp - init
+    inside = ((rel[:, 0] >= -reach[:, 0]) & (rel[:, 0] <= reach[:, 1])
+              & (rel[:, 1] >= -reach[:, 2]) & (rel[:, 1] <= reach[:, 3]))
+    valid = (tracked & np.isfinite(disp).all(axis=1) & inside
+             & (texture >= options.min_texture) & (residual <= options.max_residual))
+    return WindowTracks(disp, valid, texture, residual)

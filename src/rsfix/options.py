@@ -1,0 +1,212 @@
+"""Option vocabularies and settings objects: each stated once, validated once.
+
+The CLI's ``choices`` come from the tuples below; the library takes the frozen
+settings objects, which refuse a bad value when they are built (the messages name
+the parameter).  Conventions: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Literal
+
+from .errors import InputError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .dense.settings import DenseSettings
+
+__all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
+           "TRAJECTORIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
+           "CorrectionSettings", "EncodeOptions"]
+
+Interpolation = Literal["nearest", "linear", "cubic"]
+Border = Literal["constant", "replicate", "reflect"]
+
+#: Sampling of the warp (the paper used nearest).
+INTERPOLATIONS = ("nearest", "linear", "cubic")
+#: What fills pixels whose source lies outside the input.
+BORDERS = ("constant", "replicate", "reflect")
+#: Readout directions as the picture is stored; frames are turned so that rows are read top to bottom.
+SCANS = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left")
+#: Which row's instant the corrected image shows (or a row number).
+ANCHORS = ("middle", "top")
+#: One velocity per frame (the paper's) or one per pixel from optical flow.
+MODELS = ("global", "dense")
+#: The global model's matrix: exact, or the paper's first-order Eq. 10.
+AFFINES = ("exact", "paper")
+#: Displacement to velocity: exact, or the paper's ``v = D F``.
+SCALERS = ("exact", "paper")
+#: Dense flow quality presets (:data:`rsfix.dense.settings.QUALITY`).
+QUALITIES = ("fast", "balanced", "best")
+#: How a pixel moves between its row's instant and the anchor's (:mod:`rsfix.dense.trajectories`).
+TRAJECTORIES = ("constant", "rigid", "accelerating")
+#: Motion detectors: the paper's (LK) or the exhaustive SSD baseline.
+METHODS = ("lk", "exhaustive")
+#: Engines of the exhaustive search.
+ENGINES = ("opencv", "direct")
+
+
+def check_choice(value, choices: tuple, name: str) -> str:
+    """``value`` if it is one of ``choices``, else an :class:`InputError` naming ``name``."""
+    if value not in choices:
+        raise InputError(f"unknown {name} {value!r}: use one of {', '.join(choices)}")
+    return value
+
+
+def _pair_or_none(value, name: str):
+    if value is None:
+        return None
+    try:
+        a, b = (int(v) for v in value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a pair of whole numbers, got {value!r}") from None
+    return a, b
+
+
+@dataclass(frozen=True)
+class WarpOptions:
+    """How the corrected image is sampled: ``interp`` in :data:`INTERPOLATIONS`, ``border`` in :data:`BORDERS`."""
+
+    interp: Interpolation = "linear"
+    border: Border = "replicate"
+
+    def __post_init__(self) -> None:
+        check_choice(self.interp, INTERPOLATIONS, "interpolation")
+        check_choice(self.border, BORDERS, "border")
+
+
+@dataclass(frozen=True)
+class LKOptions:
+    """Tuning of the Lucas-Kanade tracker and of its validity test (:mod:`rsfix.motion.lk`).
+
+    Parameters
+    ----------
+    max_iterations : int
+        LK iterations per pyramid level.
+    epsilon_px : float
+        Stop iterating when the update is smaller than this.
+    min_texture : float
+        Minimum smallest eigenvalue of the mean structure tensor, in (grey levels per pixel)^2 (0..255 scale).
+    max_residual : float
+        Maximum mean absolute residual divided by the template's mean absolute deviation.
+    """
+
+    max_iterations: int = 40
+    epsilon_px: float = 0.003
+    min_texture: float = 1.0
+    max_residual: float = 0.5
+
+
+@dataclass(frozen=True)
+class MotionOptions:
+    """How motion between two frames is measured (:func:`rsfix.motion.detector.estimate_motion`).
+
+    Parameters
+    ----------
+    method : one of :data:`METHODS`
+    grid : (columns, rows)
+        Window grid (the paper: 4 x 4).
+    template, search : (w, h), optional
+        Template (m x n) and search window (U x V); default the paper's sizes scaled with the image.
+        For ``"exhaustive"`` ``template`` is the centred template's size.
+    lk : LKOptions
+    """
+
+    method: Literal["lk", "exhaustive"] = "lk"
+    grid: tuple[int, int] = (4, 4)
+    template: tuple[int, int] | None = None
+    search: tuple[int, int] | None = None
+    lk: LKOptions = field(default_factory=LKOptions)
+
+    def __post_init__(self) -> None:
+        check_choice(self.method, METHODS, "method")
+        object.__setattr__(self, "grid", _pair_or_none(self.grid, "grid"))
+        object.__setattr__(self, "template", _pair_or_none(self.template, "template"))
+        object.__setattr__(self, "search", _pair_or_none(self.search, "search"))
+
+
+@dataclass(frozen=True)
+class CorrectionSettings:
+    """Everything that says how to correct, for stills and video alike.
+
+    Parameters
+    ----------
+    model : one of :data:`MODELS`
+    anchor : one of :data:`ANCHORS`, or a row number
+    warp : WarpOptions
+    zoom : float or "auto"
+        Fixed zoom about the centre (>= 1) to hide undefined borders; ``"auto"`` (global model) finds the
+        smallest that does.
+    scan : one of :data:`SCANS`
+    affine, scaler : one of :data:`AFFINES`, :data:`SCALERS`
+        The paper's first-order matrix and ``v = D F`` (stills only).
+    quality : one of :data:`QUALITIES`, or a :class:`rsfix.dense.settings.DenseSettings`
+    trajectory : one of :data:`TRAJECTORIES`
+        ``rigid`` is part of the dense model.
+    hfov_deg : float, optional
+        The lens's horizontal field of view (over the stored width), for ``trajectory="rigid"``.
+    motion : MotionOptions
+    smooth : bool
+        Video: check each frame's motion against its neighbours' (:mod:`rsfix.video.temporal`).
+    """
+
+    model: Literal["global", "dense"] = "global"
+    anchor: str | float = "middle"
+    warp: WarpOptions = field(default_factory=WarpOptions)
+    zoom: float | str = 1.0
+    scan: str = "top-to-bottom"
+    affine: Literal["exact", "paper"] = "exact"
+    scaler: Literal["exact", "paper"] = "exact"
+    quality: str | DenseSettings = "balanced"
+    trajectory: str = "constant"
+    hfov_deg: float | None = None
+    motion: MotionOptions = field(default_factory=MotionOptions)
+    smooth: bool = True
+
+    def __post_init__(self) -> None:
+        check_choice(self.model, MODELS, "model")
+        if isinstance(self.anchor, str):
+            check_choice(self.anchor, ANCHORS, "anchor")
+        check_choice(self.scan, SCANS, "scan direction")
+        check_choice(self.affine, AFFINES, "affine")
+        check_choice(self.scaler, SCALERS, "scaler")
+        if isinstance(self.quality, str):
+            check_choice(self.quality, QUALITIES, "quality")
+        check_choice(self.trajectory, TRAJECTORIES, "trajectory")
+        if self.zoom != "auto":
+            try:
+                z = float(self.zoom)
+            except (TypeError, ValueError):
+                z = float("nan")
+            if not math.isfinite(z) or z < 1.0:
+                raise InputError(f"zoom {self.zoom!r} must be 'auto' or a number >= 1")
+            object.__setattr__(self, "zoom", z)
+        if self.trajectory == "rigid" and self.model == "global":
+            raise InputError("trajectory 'rigid' is part of the dense model: set model to 'dense'")
+        if self.hfov_deg is not None:
+            if self.trajectory != "rigid":
+                raise InputError("the field of view (fov) is used by trajectory 'rigid' only: set model 'dense' "
+                                 "and trajectory 'rigid'")
+            check_fov(self.hfov_deg)
+
+    @property
+    def exact_scaler(self) -> bool:
+        return self.scaler == "exact"
+
+
+def check_fov(hfov_deg: float) -> float:
+    """``hfov_deg`` if it is a horizontal field of view a lens can have (1 to 179 degrees)."""
+    if not 1.0 <= float(hfov_deg) <= 179.0:
+        raise InputError(f"field of view {hfov_deg:g} degrees: give the lens's horizontal field of view, "
+                         "between 1 and 179 degrees")
+    return float(hfov_deg)
+
+
+@dataclass(frozen=True)
+class EncodeOptions:
+    """Video encoder settings; ``crf`` and ``preset`` apply to libx264 and libx265."""
+
+    codec: str = "libx264"
+    crf: float | None = 18
+    preset: str | None = "medium"

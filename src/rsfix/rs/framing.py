@@ -1,0 +1,85 @@
+"""Framing of the output: the sensor's scan direction and a zoom that hides undefined borders.
+
+Frames are turned so that their readout lines are rows read top to bottom
+(``docs/conventions.md``), corrected, and turned back.  A zoom ``z`` about the
+centre maps an output pixel q to ``c + (q - c) / z`` of the corrected image;
+:func:`auto_zoom` finds the smallest that keeps every output pixel sampled from
+inside the input, for every frame's affine map.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import cv2
+import numpy as np
+
+from ..image.sampling import pixel_grid
+from ..options import SCANS, check_choice
+
+__all__ = ["to_scan", "from_scan", "zoom_matrix", "zoom_grid", "zoom_maps", "auto_zoom"]
+
+
+def to_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
+    """The function that turns a stored frame so that its readout lines are rows read top to bottom."""
+    check_choice(scan, SCANS, "scan direction")
+    return {"top-to-bottom": lambda a: a,
+            "bottom-to-top": lambda a: np.ascontiguousarray(a[::-1]),
+            "left-to-right": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)),
+            "right-to-left": lambda a: np.ascontiguousarray(np.swapaxes(a[:, ::-1], 0, 1))}[scan]
+
+
+def from_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
+    """The inverse of :func:`to_scan`."""
+    check_choice(scan, SCANS, "scan direction")
+    return {"top-to-bottom": lambda a: a,
+            "bottom-to-top": lambda a: np.ascontiguousarray(a[::-1]),
+            "left-to-right": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)),
+            "right-to-left": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)[:, ::-1])}[scan]
+
+
+def zoom_grid(zoom: float, width: int, height: int):
+    """``(x, y)`` float32 grids: where each output pixel lies in the corrected image (for remapping maps)."""
+    m = zoom_matrix(zoom, width, height)
+    gx, gy = pixel_grid(height, width)
+    return (m[0, 0] * gx + m[0, 2]).astype(np.float32), (m[1, 1] * gy + m[1, 2]).astype(np.float32)
+
+
+def zoom_maps(maps, grid):
+    """Source maps ``[(map_x, map_y), ...]`` sampled at a :func:`zoom_grid` (None: unchanged)."""
+    if grid is None:
+        return list(maps)
+    return [tuple(cv2.remap(m, *grid, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for m in pair)
+            for pair in maps]
+
+
+def zoom_matrix(zoom: float, width: int, height: int) -> np.ndarray:
+    """3 x 3 map from an output pixel to the corrected image, zooming by ``zoom`` about the centre."""
+    cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
+    s = 1.0 / zoom
+    return np.array([[s, 0.0, cx * (1 - s)], [0.0, s, cy * (1 - s)], [0.0, 0.0, 1.0]])
+
+
+def _inside(affine: np.ndarray, zoom: float, width: int, height: int) -> bool:
+    m = affine @ zoom_matrix(zoom, width, height)
+    corners = np.array([[0, 0, 1], [width - 1, 0, 1], [0, height - 1, 1], [width - 1, height - 1, 1]], float)
+    p = corners @ m.T
+    eps = 1e-6
+    return bool((p[:, 0] >= -eps).all() and (p[:, 0] <= width - 1 + eps).all()
+                and (p[:, 1] >= -eps).all() and (p[:, 1] <= height - 1 + eps).all())
+
+
+def auto_zoom(affines, width: int, height: int, *, max_zoom: float = 4.0) -> float:
+    """Smallest zoom >= 1 for which every frame's corrected output samples only inside the input."""
+    z = 1.0
+    for a in affines:
+        if _inside(a, z, width, height):
+            continue
+        lo, hi = z, max_zoom
+        if not _inside(a, hi, width, height):
+            return max_zoom
+        for _ in range(40):
+            mid = (lo + hi) / 2
+            lo, hi = (lo, mid) if _inside(a, mid, width, height) else (mid, hi)
+        z = hi
+    return z

@@ -1,0 +1,156 @@
+"""Rolling-shutter distortion model: velocity and row timing -> affine map.
+
+Convention (``docs/conventions.md``): row r of a frame is read at
+``t = r * tau`` after the frame starts; the corrected image shows the scene
+at the *anchor* instant, when row ``a`` is read.  Content moves at a
+constant image velocity ``v = (v_x, v_y)`` in pixels per second.
+
+A point at global-shutter position (x, y) at the anchor instant is read at
+the row y' where it is when that row is read:
+``y' = y + v_y * tau * (y' - a)``, so
+
+    y' - a = (y - a) / (1 - v_y tau),     x' = x + v_x tau (y' - a).
+
+Both are affine in (x, y): with ``s = 1 / (1 - v_y tau)`` and
+``k = v_x tau s``
+
+    [x']   [1  k  -k a     ] [x]
+    [y'] = [0  s  a (1 - s)] [y]
+                             [1]
+
+which maps a pixel of the corrected image to the distorted (input) pixel it
+is sampled from (PTransform's inverse map).
+
+Relation to the paper's Eq. (10).  The paper anchors at the top row (a = 0)
+and writes the map with ``a22 = (N + d_y,max) / N`` and a shear term, where
+over the N rows of the effective area the content moves
+``d_x,max = v_x N tau`` and ``d_y,max = v_y N tau``.  Its Eq. (10) prints the
+shear as ``cot(theta)``, but its own Fig. 3 draws the distorted area as a
+parallelogram N + d_y,max tall whose side leans by d_x,max, i.e.
+``tan(theta) = d_x,max / (N + d_y,max)``; we use that (``cot`` would be the
+reciprocal, a shear of hundreds for small motion).  Both entries are first
+order in ``v tau``: the exact ``s = 1 / (1 - v_y tau)`` is
+``1 + v_y tau + (v_y tau)^2 + ...`` while the paper's is ``1 + v_y tau``, and
+the exact shear is ``v_x tau / (1 - v_y tau)`` where the paper's is
+``v_x tau / (1 + v_y tau)``.  :meth:`RollingShutterModel.paper_affine` gives
+the paper's matrix for reproducing it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import RsfixError
+from ..options import ANCHORS
+from ..timing import SensorTiming
+
+__all__ = ["anchor_row", "RollingShutterModel", "accelerating_source_map"]
+
+
+def anchor_row(timing: SensorTiming, anchor: str | float = "middle") -> float:
+    """Row whose read-out instant the corrected image shows.
+
+    ``"middle"``: row ``(H - 1) / 2`` (default; halves the largest
+    displacement); ``"top"``: row 0 (the paper's choice); a number: that row.
+    """
+    if isinstance(anchor, str):
+        if anchor == "middle":
+            return (timing.rows - 1) / 2.0
+        if anchor == "top":
+            return 0.0
+        raise RsfixError(f"unknown anchor {anchor!r}: use one of {', '.join(ANCHORS)} or a row number")
+    return float(anchor)
+
+
+@dataclass(frozen=True)
+class RollingShutterModel:
+    """Affine rolling-shutter model of one frame.
+
+    Parameters
+    ----------
+    vx_px_s, vy_px_s : float
+        Image velocity of the content, pixels per second.
+    row_time_s : float
+        tau, seconds per row.
+    anchor_row : float
+        Row a whose read-out instant is shown.
+    """
+
+    vx_px_s: float
+    vy_px_s: float
+    row_time_s: float
+    anchor_row: float
+
+    def __post_init__(self) -> None:
+        if self.vy_px_s * self.row_time_s >= 1.0:
+            raise RsfixError(
+                f"v_y = {self.vy_px_s:g} px/s moves content at least one row per row time "
+                f"({self.row_time_s:g} s): no rolling-shutter image can show it"
+            )
+
+    @property
+    def scale_y(self) -> float:
+        """``s = 1 / (1 - v_y tau)``."""
+        return 1.0 / (1.0 - self.vy_px_s * self.row_time_s)
+
+    @property
+    def shear(self) -> float:
+        """``k = v_x tau s``: horizontal shift per corrected row."""
+        return self.vx_px_s * self.row_time_s * self.scale_y
+
+    def affine(self) -> np.ndarray:
+        """The exact 2 x 3 map from corrected pixel (x, y, 1) to input pixel (x', y')."""
+        s, k, a = self.scale_y, self.shear, self.anchor_row
+        return np.array([[1.0, k, -k * a], [0.0, s, a * (1.0 - s)]])
+
+    def paper_affine(self, rows: int) -> np.ndarray:
+        """The paper's first-order matrix (Eq. 10, top anchor) for an N-row area."""
+        n = float(rows)
+        dx_max = self.vx_px_s * n * self.row_time_s
+        dy_max = self.vy_px_s * n * self.row_time_s
+        tan_theta = dx_max / (n + dy_max)
+        return np.array([[1.0, tan_theta, 0.0], [0.0, (n + dy_max) / n, 0.0]])
+
+    def distort_points(self, xy: np.ndarray) -> np.ndarray:
+        """Where points at global-shutter positions ``xy`` (N, 2) appear in the distorted frame."""
+        xy = np.asarray(xy, dtype=np.float64)
+        m = self.affine()
+        return xy @ m[:, :2].T + m[:, 2]
+
+
+def accelerating_source_map(velocity_px_s, acceleration_px_s2, timing: SensorTiming, anchor_row: float, *,
+                            velocity_row: float, iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """Source map of the global model when the velocity changes linearly in time (video).
+
+    The content moves with ``v(t) = v + acc (t - t_v)``, ``t_v`` the instant row ``velocity_row`` is
+    read (where the velocity was measured).  Between the anchor's instant and row r's, it moves by
+    ``D(r) = v T + acc ((T + T_v)^2 - T_v^2) / 2`` with ``T = (r - a) tau`` and
+    ``T_v = (a - velocity_row) tau``.  The corrected pixel (x, y) is read at the row y' solving
+    ``y' = y + D_y(y')`` (fixed-point iteration; it contracts by ``|v_y(t)| tau < 1``) and at
+    ``x' = x + D_x(y')``: one source row and one horizontal shift per output row.  With
+    ``acc = 0`` this is :meth:`RollingShutterModel.affine` exactly.
+
+    Returns
+    -------
+    (map_x, map_y) : ndarray of shape (H, W), float32
+        For :func:`rsfix.image.sampling.remap_image`.
+    """
+    h, w = timing.rows, timing.cols
+    tau = float(timing.row_time_s)
+    (vx, vy), (ax, ay) = (tuple(float(c) for c in velocity_px_s), tuple(float(c) for c in acceleration_px_s2))
+    a = float(anchor_row)
+    tv = (a - float(velocity_row)) * tau
+
+    def moved(v, acc, y):
+        t = (y - a) * tau
+        return v * t + 0.5 * acc * ((t + tv) ** 2 - tv ** 2)
+
+    q = np.arange(h, dtype=np.float64)
+    y = q.copy()
+    for _ in range(iterations):
+        y = q + moved(vy, ay, y)
+    map_y = np.broadcast_to(y[:, None], (h, w))
+    map_x = np.arange(w, dtype=np.float64)[None, :] + moved(vx, ax, y)[:, None]
+    return map_x.astype(np.float32), np.ascontiguousarray(map_y, dtype=np.float32)

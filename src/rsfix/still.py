@@ -1,0 +1,175 @@
+"""Correcting one still image: scan -> motion (given, or from preview frames) -> plan -> zoom -> warp.
+
+Both models go through :func:`correct_still`: the global one (:mod:`rsfix.rs`, the paper's) and
+the dense one (:mod:`rsfix.dense`).  Conventions: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dense.correct import correct_dense, correct_dense_from_preview
+from .dense.rigid import focal_from_fov
+from .dense.trajectories import check_both_sides
+from .errors import InputError, NoReliableMotion
+from .motion.detector import MotionEstimate
+from .options import CorrectionSettings
+from .rs.correct import Correction, apply_correction, plan_correction, velocity_from_preview
+from .rs.framing import auto_zoom, from_scan, to_scan, zoom_matrix
+from .rs.model import anchor_row
+from .rs.scaler import Velocity
+from .timing import SensorTiming, TimingSpec
+
+__all__ = ["Preview", "StillResult", "correct_still"]
+
+
+@dataclass(frozen=True)
+class Preview:
+    """Two consecutive preview frames to measure motion on (the paper's capture mode).
+
+    Attributes
+    ----------
+    prev, curr : ndarray
+        Stored as the still is (same scan direction); they may be smaller than the still.
+    readout_ms : float, optional
+        Their readout time, if not the still's (default: the still's, spread over their rows).
+    is_input : bool
+        The still *is* ``curr`` (a frame corrected with the one before it).  The dense model then
+        corrects the pair: ``prev``'s view fills what the frame's rows did not see, and
+        ``trajectory="rigid"`` works.
+    """
+
+    prev: np.ndarray
+    curr: np.ndarray
+    readout_ms: float | None = None
+    is_input: bool = False
+
+
+@dataclass(frozen=True)
+class StillResult:
+    """What :func:`correct_still` did.
+
+    Attributes
+    ----------
+    image : ndarray
+        The corrected still, stored as the input was.
+    timing : SensorTiming
+        The (scan-oriented) still's timing.
+    settings : CorrectionSettings
+    zoom : float
+        The zoom applied (``"auto"`` resolved).
+    velocity : Velocity or None
+        Global velocity in the still's grid (None: the dense model found no global vote).
+    motion : MotionEstimate or None
+        The preview frames' motion, when measured.
+    correction : Correction or None
+        The global model's plan (None with the dense model).
+    """
+
+    image: np.ndarray
+    timing: SensorTiming
+    settings: CorrectionSettings
+    zoom: float
+    velocity: Velocity | None
+    motion: MotionEstimate | None = None
+    correction: Correction | None = None
+
+    def to_json(self) -> dict:
+        """The ``rsfix correct --json`` document of a still."""
+        s = self.settings
+        if self.correction is not None:
+            doc = self.correction.to_json()
+            doc["affine"] = [[float(x) for x in row] for row in self.framed_affine()]
+        else:
+            v = self.velocity
+            doc = {"model": "dense", "quality": s.quality, "trajectory": s.trajectory, "fov_deg": s.hfov_deg,
+                   "tau_s": self.timing.row_time_s, "anchor_row": anchor_row(self.timing, s.anchor),
+                   "global_velocity": None if v is None else [v.vx_px_s, v.vy_px_s]}
+        doc["zoom"] = self.zoom
+        if self.motion is not None:
+            doc["motion"] = self.motion.to_json()
+        return doc
+
+    def framed_affine(self) -> np.ndarray:
+        """The global model's affine with the zoom: output pixel -> input pixel (scan-oriented)."""
+        return self.correction.affine @ zoom_matrix(self.zoom, self.timing.cols, self.timing.rows)
+
+
+def _preview_velocity(preview: Preview, timing: SensorTiming, settings: CorrectionSettings, turn):
+    """(velocity in the still's grid or None, motion, preview timing, turned prev, turned curr)."""
+    prev, curr = turn(np.asarray(preview.prev)), turn(np.asarray(preview.curr))
+    if prev.shape != curr.shape:
+        raise InputError(f"preview frames differ in size ({prev.shape[1]}x{prev.shape[0]} and "
+                         f"{curr.shape[1]}x{curr.shape[0]}): give two frames of the same stream")
+    if timing.fps is None:
+        raise InputError("preview frames need the frame rate (fps) to turn displacement into velocity")
+    ph, pw = prev.shape[:2]
+    pt = timing.rescaled(ph, pw) if preview.readout_ms is None else \
+        SensorTiming.from_readout_ms(ph, pw, preview.readout_ms, fps=timing.fps)
+    try:
+        v, motion = velocity_from_preview(prev, curr, pt, (timing.cols, timing.rows),
+                                          exact=settings.exact_scaler, motion=settings.motion)
+    except NoReliableMotion:
+        if settings.model != "dense":
+            raise
+        v, motion = None, None  # the dense model does not need the global vote
+    return v, motion, pt, prev, curr
+
+
+def _dense(image, timing: SensorTiming, settings: CorrectionSettings, preview: Preview, velocity, parts,
+           stored_width: int) -> np.ndarray:
+    pt, prev, curr = parts
+    g = None if velocity is None else (velocity.vx_px_s, velocity.vy_px_s)
+    if preview.is_input:
+        # the focal length in pixels is the same for the stored and the turned image (square pixels)
+        focal = None if settings.hfov_deg is None else focal_from_fov(stored_width, settings.hfov_deg)
+        return correct_dense(image, [(prev, -1.0 / pt.fps)], timing.row_time_s, anchor_row(timing, settings.anchor),
+                             settings, global_velocity=g, focal_px=focal)
+    return correct_dense_from_preview(image, prev, curr, pt, timing, settings, global_velocity=g)
+
+
+def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSettings = CorrectionSettings(), *,
+                  velocity=None, preview: Preview | None = None) -> StillResult:
+    """Remove rolling-shutter distortion from a still, with a known ``velocity`` or from ``preview`` frames.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, C)
+        The still as stored (``settings.scan`` says how its rows were read).
+    timing : TimingSpec
+        Resolved against the scan-oriented still's size.
+    settings : CorrectionSettings
+    velocity : Velocity or (vx, vy), optional
+        Content velocity in px/s of the scan-oriented still's grid (global model only).
+    preview : Preview, optional
+        Frames to measure the motion on (the dense model needs them).
+
+    Raises
+    ------
+    NoReliableMotion
+        The global model and no reliable motion between the preview frames.
+    """
+    if (velocity is None) == (preview is None):
+        raise InputError("a still needs its motion: give preview frames or a velocity (not both)")
+    if settings.model == "dense" and preview is None:
+        raise InputError("the dense model measures a velocity per pixel: give preview frames, not a velocity")
+    check_both_sides(settings.trajectory, False)
+    if settings.model == "dense" and settings.zoom == "auto":
+        raise InputError("zoom 'auto' works with the global model; give the dense model a fixed zoom factor")
+    turn, turn_back = to_scan(settings.scan), from_scan(settings.scan)
+    original = np.asarray(image)
+    img = turn(original)
+    h, w = img.shape[:2]
+    t = timing.resolve(h, w)
+    motion = None
+    if preview is not None:
+        velocity, motion, *parts = _preview_velocity(preview, t, settings, turn)
+    if settings.model == "dense":
+        fixed = _dense(img, t, settings, preview, velocity, parts, original.shape[1])
+        return StillResult(turn_back(fixed), t, settings, float(settings.zoom), velocity, motion)
+    corr = plan_correction(velocity, t, anchor=settings.anchor, affine=settings.affine)
+    zoom = auto_zoom([corr.affine], w, h) if settings.zoom == "auto" else float(settings.zoom)
+    fixed = apply_correction(img, corr, settings.warp, zoom=zoom)
+    return StillResult(turn_back(fixed), t, settings, zoom, corr.velocity, motion, corr)

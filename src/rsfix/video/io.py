@@ -1,0 +1,405 @@
+"""Video and image-sequence input/output (frames: :mod:`rsfix.video.frames`).
+
+Writers are atomic: they write to a
+temporary file or folder beside the target and rename it when complete, so an
+error or Ctrl-C leaves no partial output.
+
+Video specifics (PyAV / FFmpeg): the output keeps the input's time base and
+every frame's timestamp (variable frame rate too), the rotation (display
+matrix), container and stream metadata; audio, subtitle and data streams are
+copied packet by packet without re-encoding when the output container takes
+them.  Odd frame sizes are padded by one replicated row or column, since
+4:2:0 encoders need even sizes.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import tempfile
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import Iterator
+
+import cv2
+
+from ..errors import InputError, RsfixError
+from ..image.io import atomic_path, default_mode, read_image, write_image
+from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_yuv420
+
+__all__ = ["VideoInfo", "is_video_file", "is_sequence", "open_source", "VideoSource", "SequenceSource",
+           "VideoWriter", "SequenceWriter"]
+
+IMAGE_EXTS = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr", ".pgm", ".ppm"}
+#: Formats PyAV reports for still images: not video even when PyAV can open them.
+_IMAGE_DEMUXERS = {"image2", "png_pipe", "jpeg_pipe", "tiff_pipe", "bmp_pipe", "webp_pipe", "ppm_pipe",
+                   "pgm_pipe", "exr_pipe", "j2k_pipe", "qoi_pipe"}
+
+
+def _av():
+    try:
+        import av
+    except ImportError:  # pragma: no cover - av is a dependency
+        raise RsfixError("video needs PyAV: pip install av") from None
+    return av
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What the source says about itself."""
+
+    width: int
+    height: int
+    fps: float | None
+    frames: int | None
+    time_base: Fraction | None = None
+
+
+def is_sequence(spec: str | os.PathLike) -> bool:
+    """A folder of images or a printf pattern such as ``frames/%05d.png``."""
+    s = str(spec)
+    return Path(s).is_dir() or bool(re.search(r"%0?\d*d", s))
+
+
+def is_video_file(path: str | os.PathLike) -> bool:
+    """True when ``path`` is a video file, judged by its content (not its extension)."""
+    p = Path(path)
+    if not p.is_file():
+        return False
+    if cv2.haveImageReader(str(p)):
+        return False
+    av = _av()
+    try:
+        with av.open(str(p)) as c:
+            return bool(c.streams.video) and c.format.name not in _IMAGE_DEMUXERS
+    except av.FFmpegError:
+        return False
+
+
+# -- sources ---------------------------------------------------------------------------
+
+class VideoSource:
+    """Decode the video stream of a file; remember the other streams for copying."""
+
+    def __init__(self, path: str | os.PathLike):
+        av = _av()
+        self.path = Path(path)
+        try:
+            self.container = av.open(str(self.path))
+        except av.FFmpegError as e:
+            raise InputError(f"{self.path}: cannot open as video ({e})") from None
+        if not self.container.streams.video:
+            self.container.close()
+            raise InputError(f"{self.path}: has no video stream")
+        self.stream = self.container.streams.video[0]
+        self.stream.thread_type = "AUTO"
+        cc = self.stream.codec_context
+        fps = self.stream.average_rate or self.stream.guessed_rate
+        frames = self.stream.frames or None
+        if not frames and self.stream.duration and fps:
+            frames = int(round(float(self.stream.duration * self.stream.time_base) * float(fps)))
+        self.info = VideoInfo(cc.width, cc.height, float(fps) if fps else None, frames, self.stream.time_base)
+        self.rotation = 0.0  # degrees counter-clockwise, known once the first frame is decoded
+
+    def close(self) -> None:
+        self.container.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def frames(self, on_packet=None) -> Iterator[YuvFrame]:
+        """Decoded frames as YUV 4:2:0 planes; other streams' packets go to ``on_packet``."""
+        av = _av()
+        tb = self.stream.time_base
+        fps = self.info.fps or 30.0
+        index = 0
+        try:
+            for packet in self.container.demux():
+                if packet.stream.index != self.stream.index:
+                    if on_packet is not None and packet.dts is not None:
+                        on_packet(packet)
+                    continue
+                for f in packet.decode():
+                    yield self._convert(f, tb, fps, index)
+                    index += 1
+        except av.FFmpegError as e:
+            raise InputError(f"{self.path}: the video is corrupt or truncated after {index} frames ({e})") from None
+        if index == 0:
+            raise InputError(f"{self.path}: no video frame could be decoded (corrupt or truncated file)")
+
+    def _convert(self, f, tb, fps, index) -> YuvFrame:
+        if index == 0:
+            self.rotation = float(getattr(f, "rotation", 0) or 0)
+        if f.format.name not in ("yuv420p", "yuvj420p"):
+            f = f.reformat(format="yuv420p")
+        y, u, v = (plane_array(p) for p in f.planes[:3])
+        pts = f.pts
+        t = float(pts * tb) if pts is not None and tb is not None else index / fps
+        # the views share the decoded frame's buffers, which stay ours while the
+        # frame object is referenced (FFmpeg's buffers are reference counted)
+        return YuvFrame(y, u, v, t, pts, keepalive=f)
+
+
+class SequenceSource:
+    """Frames from a folder of images (sorted by name) or a printf pattern."""
+
+    def __init__(self, spec: str | os.PathLike, fps: float | None):
+        s = str(spec)
+        if Path(s).is_dir():
+            files = sorted(p for p in Path(s).iterdir() if p.suffix.lower() in IMAGE_EXTS)
+        else:
+            files = []
+            start = 0
+            while start < 5 and not files:  # allow sequences starting at 0..4
+                i = start
+                while Path(s % i).exists():
+                    files.append(Path(s % i))
+                    i += 1
+                start += 1
+        if not files:
+            raise InputError(f"{s}: no image files found (a folder of images or a pattern like frames/%05d.png)")
+        if fps is None:
+            raise InputError(f"{s}: an image sequence does not say its frame rate: give --fps")
+        self.files = files
+        first = read_image(files[0])
+        self.info = VideoInfo(first.shape[1], first.shape[0], float(fps), len(files), None)
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        pass
+
+    def frames(self, on_packet=None) -> Iterator[RgbFrame]:
+        shape = None
+        for i, f in enumerate(self.files):
+            img = read_image(f)
+            if shape is None:
+                shape = img.shape
+            elif img.shape != shape:
+                raise InputError(f"{f}: size {img.shape[1]}x{img.shape[0]} differs from the first frame's "
+                                 f"{shape[1]}x{shape[0]}")
+            yield RgbFrame(img, i / self.info.fps, i, f.name)
+
+
+def open_source(spec: str | os.PathLike, *, fps: float | None = None):
+    """A :class:`VideoSource` or :class:`SequenceSource` for ``spec``."""
+    if is_sequence(spec):
+        return SequenceSource(spec, fps)
+    p = Path(spec)
+    if not p.exists():
+        raise InputError(f"{p}: no such file")
+    return VideoSource(p)
+
+
+# -- writers ---------------------------------------------------------------------------
+
+def _even(n: int) -> int:
+    return n + (n & 1)
+
+
+class VideoWriter:
+    """Encode YUV frames into a video file, copying the source's other streams.
+
+    The output is opened lazily, at the first frame, so the rotation the
+    decoder reports with that frame can be written into the header.
+    """
+
+    def __init__(self, path: str | os.PathLike, source: VideoSource | None, *, codec: str = "libx264",
+                 crf: float | None = 18, preset: str | None = "medium", fps: float | None = None,
+                 options: dict | None = None):
+        self.av = _av()
+        self.path = Path(path)
+        self.source = source
+        self.codec, self.crf, self.preset = codec, crf, preset
+        self.fps = fps
+        self.options = dict(options or {})
+        self.atomic = atomic_path(self.path)
+        self.tmp = self.atomic.__enter__()
+        self.container = None
+        self.stream = None
+        self.copied: dict = {}
+        self.skipped: list[str] = []
+        self.buffered: list = []
+        self.padded = False
+        self.frames_written = 0
+
+    def _open(self, frame: YuvFrame) -> None:
+        av = self.av
+        try:
+            self.container = av.open(str(self.tmp), "w")
+        except (av.FFmpegError, ValueError) as e:
+            raise InputError(f"{self.path}: cannot write this kind of file ({e}); use .mp4, .mkv or .mov") from None
+        src = self.source
+        in_stream = src.stream if src is not None else None
+        rate = (in_stream.average_rate if in_stream is not None and in_stream.average_rate else None) or \
+            Fraction(self.fps or 30).limit_denominator(1001)
+        try:
+            stream = self.container.add_stream(self.codec, rate=rate)
+        except (av.FFmpegError, ValueError, KeyError) as e:
+            raise InputError(f"encoder {self.codec!r} is not available ({e}); rsfix lists the encoders PyAV offers "
+                             "with: python -c \"import av; print(sorted(av.codecs_available))\"") from None
+        w, h = frame.size
+        stream.width, stream.height = _even(w), _even(h)
+        self.padded = (stream.width, stream.height) != (w, h)
+        stream.pix_fmt = "yuv420p"
+        if in_stream is not None and in_stream.time_base:
+            stream.codec_context.time_base = in_stream.time_base
+        else:
+            stream.codec_context.time_base = Fraction(1, 1) / rate
+        opts = dict(self.options)
+        if self.codec in ("libx264", "libx265"):
+            if self.crf is not None:
+                opts.setdefault("crf", f"{self.crf:g}")
+            if self.preset:
+                opts.setdefault("preset", self.preset)
+        stream.options = opts
+        self.in_time_base = stream.codec_context.time_base
+        try:
+            stream.codec_context.open()
+        except (av.FFmpegError, ValueError) as e:
+            tb = stream.codec_context.time_base
+            if tb.denominator <= 65535:
+                raise InputError(f"encoder {self.codec!r} refused the settings for this video ({e})") from None
+            # e.g. MPEG-4 part 2 takes time bases up to 1/65535: keep the timestamps in the finest one it takes
+            fine = Fraction(1, (65535 // rate.numerator) * rate.numerator) if rate.numerator <= 65535 else \
+                Fraction(1, 65535)
+            stream.codec_context.time_base = fine
+            try:
+                stream.codec_context.open()
+            except (av.FFmpegError, ValueError) as e2:
+                raise InputError(f"encoder {self.codec!r} refused the settings for this video ({e2})") from None
+        if src is not None:
+            rotation = src.rotation
+            if rotation:
+                stream.set_display_rotation(rotation)  # PyAV >= 18.1 writes the display matrix
+            md = {k: v for k, v in src.container.metadata.items() if k.lower() not in ("encoder",)}
+            self.container.metadata.update(md)
+            stream.metadata.update({k: v for k, v in in_stream.metadata.items() if k.lower() in ("language", "title",
+                                                                                               "handler_name")})
+            for s in src.container.streams:
+                if s.index == in_stream.index:
+                    continue
+                try:
+                    self.copied[s.index] = self.container.add_stream_from_template(s)
+                except (av.FFmpegError, ValueError) as e:
+                    self.skipped.append(f"stream #{s.index} ({s.type}, {s.codec_context.name}): {e}")
+        self.stream = stream
+        for p in self.buffered:
+            self._mux_copy(p)
+        self.buffered = []
+
+    def _mux(self, packet) -> None:
+        try:
+            self.container.mux(packet)
+        except self.av.FFmpegError as e:
+            raise InputError(f"{self.path}: the output container refused a packet ({e}); try another container "
+                             "such as .mkv") from None
+
+    def _mux_copy(self, packet) -> None:
+        out = self.copied.get(packet.stream.index)
+        if out is None:
+            return
+        packet.stream = out
+        self._mux(packet)
+
+    def copy_packet(self, packet) -> None:
+        """Copy a non-video packet of the source unchanged."""
+        if self.container is None:
+            self.buffered.append(packet)
+        else:
+            self._mux_copy(packet)
+
+    def write(self, frame) -> None:
+        av = self.av
+        if isinstance(frame, RgbFrame):
+            frame = rgb_to_yuv420(frame)
+        if self.container is None:
+            self._open(frame)
+        w, h = self.stream.width, self.stream.height
+        out = av.VideoFrame(w, h, "yuv420p")
+        for plane, data in zip(out.planes, (frame.y, frame.u, frame.v)):
+            dst = plane_array(plane)
+            ph, pw = data.shape
+            dst[:ph, :pw] = data
+            if dst.shape[1] > pw:
+                dst[:ph, pw:] = data[:, -1:]
+            if dst.shape[0] > ph:
+                dst[ph:, :] = dst[ph - 1:ph, :]
+        if frame.pts is not None:
+            tb = self.stream.codec_context.time_base
+            out.pts = frame.pts if tb == self.in_time_base else int(round(frame.pts * self.in_time_base / tb))
+            out.time_base = tb
+        else:
+            out.pts = self.frames_written
+        for p in self.stream.encode(out):
+            self._mux(p)
+        self.frames_written += 1
+
+    def close(self, ok: bool = True) -> None:
+        try:
+            if ok and self.container is not None:
+                for p in self.stream.encode():
+                    self._mux(p)
+            if self.container is not None:
+                self.container.close()
+        finally:
+            if ok and self.container is None:
+                ok = False
+            self.atomic.__exit__(None if ok else RuntimeError, None, None)
+
+
+class SequenceWriter:
+    """Write frames as images into a new folder or printf pattern, renamed into place at the end."""
+
+    def __init__(self, spec: str | os.PathLike, *, force: bool = False):
+        s = str(spec)
+        if re.search(r"%0?\d*d", s):
+            self.final_dir = Path(s).parent
+            self.pattern = Path(s).name
+        else:
+            self.final_dir = Path(s)
+            self.pattern = "%06d.png"
+        if not self.final_dir.parent.exists():
+            raise InputError(f"folder {self.final_dir.parent} does not exist: create it first")
+        self.existing = self.final_dir.exists()
+        if self.existing and not force:
+            # a pattern may share its folder with other files; a bare folder must be empty
+            clash = (self.final_dir / (self.pattern % 0)).exists() if re.search(r"%0?\d*d", s) \
+                else any(self.final_dir.iterdir())
+            if clash:
+                raise InputError(f"{self.final_dir} already holds frames: choose another output or pass --force")
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.final_dir.name}.", suffix=".part",
+                                         dir=str(self.final_dir.parent)))
+        self.count = 0
+        self.padded = False
+        self.skipped: list[str] = []
+
+    def copy_packet(self, packet) -> None:  # pragma: no cover - sequences have no other streams
+        pass
+
+    def write(self, frame) -> None:
+        img = frame.image if isinstance(frame, RgbFrame) else frame.to_rgb()
+        write_image(self.tmp / (self.pattern % self.count), img)
+        self.count += 1
+
+    def close(self, ok: bool = True) -> None:
+        if not ok:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            return
+        if not self.existing:
+            os.chmod(self.tmp, default_mode(0o777))  # mkdtemp makes it private (0700)
+            os.replace(self.tmp, self.final_dir)
+            return
+        for f in sorted(self.tmp.iterdir()):
+            os.replace(f, self.final_dir / f.name)
+        self.tmp.rmdir()
+

@@ -1,0 +1,294 @@
+"""Correcting video files and image sequences end to end, streaming.
+
+Per frame: decode -> turn to the scan direction -> motion (the global model: each pair's
+displacement through :class:`~rsfix.video.temporal.MotionTracker`; the dense model: the flows to
+both neighbours) -> model plus an optional fixed zoom -> warp (all planes) -> turn back ->
+encode.  Frames wait only until their neighbours' motion is known (a few frames), so memory
+does not grow with the clip.  ``zoom="auto"`` first runs the motion pass alone over the whole
+clip (decoding it twice) to find the smallest fixed zoom that hides every undefined border.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..dense.flow import dense_flow_both
+from ..dense.maps import dense_maps
+from ..dense.rigid import focal_from_fov
+from ..dense.settings import DenseSettings, dense_settings
+from ..dense.velocity import NeighbourFlow
+from ..dense.views import combine_views
+from ..errors import InputError
+from ..image.io import check_output
+from ..options import CorrectionSettings, EncodeOptions, SCANS, WarpOptions
+from ..rs.correct import plan_correction
+from ..rs.framing import auto_zoom, from_scan, to_scan, zoom_grid, zoom_maps, zoom_matrix
+from ..rs.model import accelerating_source_map, anchor_row
+from ..timing import SensorTiming, TimingSpec
+from .io import SequenceWriter, VideoSource, VideoWriter, is_sequence, open_source
+from .temporal import FrameMotion, MotionTracker
+
+__all__ = ["VideoReport", "Progress", "correct_video"]
+
+#: ``progress(stage, frames_done, frames_total_or_None)``; stages ``"measuring motion"`` (the first pass
+#: of ``zoom="auto"``) and ``"correcting"``.
+Progress = Callable[[str, int, "int | None"], None]
+
+
+def _no_progress(stage: str, done: int, total: int | None) -> None:
+    pass
+
+
+@dataclass(frozen=True)
+class VideoReport:
+    """What :func:`correct_video` did: frames, seconds, zoom, frames left uncorrected, whether the output
+    was padded to an even size, streams not copied, and every frame's motion (``motions``)."""
+
+    frames: int
+    seconds: float
+    zoom: float
+    uncorrected: int
+    padded: bool
+    skipped_streams: tuple[str, ...]
+    motions: tuple[FrameMotion, ...] = ()
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """What is known before the frames are corrected."""
+
+    timing: SensorTiming      # of the scan-oriented frames
+    fps: float                # nominal
+    zoom: float
+    anchor_row: float
+    precomputed: list | None  # every frame's motion, from the first pass of zoom="auto"
+    total: int | None
+
+
+def _check(settings: CorrectionSettings, velocity) -> None:
+    if settings.affine != "exact" or settings.scaler != "exact":
+        raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
+    if settings.model == "dense" and (settings.zoom == "auto" or velocity is not None):
+        raise InputError("the dense model measures motion per pixel: a given velocity and zoom 'auto' work with "
+                         "the global model (a fixed zoom factor works with both)")
+
+
+def _known(velocity, i: int, time_s: float) -> FrameMotion:
+    return FrameMotion(i, time_s, None, tuple(velocity), True, 0)
+
+
+def _measure_all(source, timing: TimingSpec, settings: CorrectionSettings, velocity, t: SensorTiming,
+                 progress: Progress, total: int | None) -> list[FrameMotion]:
+    """Every frame's motion, from a first decode of the clip (for zoom "auto")."""
+    turn = to_scan(settings.scan)
+    out: list[FrameMotion] = []
+    tr = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
+    with open_source(source, fps=timing.fps) as first_pass:
+        for n, f in enumerate(first_pass.frames(), 1):
+            out += tr.push(f.time_s, turn(f.luma)) if velocity is None else [_known(velocity, len(out), f.time_s)]
+            progress("measuring motion", n, total)
+    return out + (tr.finish() if velocity is None else [])
+
+
+def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocity, progress: Progress) -> _Plan:
+    info = src.info
+    fps = info.fps or timing.fps
+    if not fps:
+        raise InputError(f"{source}: the frame rate is unknown: give fps")
+    rows, cols = (info.height, info.width) if settings.scan in SCANS[:2] else (info.width, info.height)
+    t = timing.resolve(rows, cols, fps)
+    a = anchor_row(t, settings.anchor)
+    if settings.zoom != "auto":
+        return _Plan(t, fps, float(settings.zoom), a, None, info.frames)
+    pre = _measure_all(source, timing, settings, velocity, t, progress, info.frames)
+    zoom = auto_zoom([plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine for m in pre], cols, rows)
+    return _Plan(t, fps, zoom, a, pre, info.frames)
+
+
+def _run_global(frames, warp, tracker: MotionTracker, precomputed, velocity, source) -> None:
+    """One velocity per frame: from the precomputed pass, a given velocity, or the tracker (with lookahead)."""
+    pending: deque = deque()
+    done = 0
+
+    def emit(ms) -> None:
+        nonlocal done
+        for m in ms:
+            warp(pending.popleft(), m)
+            done += 1
+
+    for f in frames:
+        pending.append(f)
+        i = done + len(pending) - 1
+        if precomputed is not None:
+            if i >= len(precomputed):
+                raise InputError(f"{source}: changed while being read (more frames on the second pass)")
+            emit([precomputed[i]])
+        elif velocity is not None:
+            emit([_known(velocity, i, f.time_s)])
+        else:
+            emit(tracker.push(f.time_s, f.luma))
+    if precomputed is None and velocity is None:
+        emit(tracker.finish())
+
+
+def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
+    """The function that corrects one frame with its :class:`FrameMotion` (global model) and writes it."""
+    t, w = plan.timing, settings.warp
+    zmat = zoom_matrix(plan.zoom, t.cols, t.rows)
+    zgrid = zoom_grid(plan.zoom, t.cols, t.rows) if plan.zoom != 1.0 else None  # for maps (the affine has zmat)
+    accelerating = settings.trajectory == "accelerating"
+
+    def warp(frame, m: FrameMotion) -> None:
+        # without acceleration the per-row map is the affine model exactly, and the affine warp is faster
+        if accelerating and m.acceleration_px_s2 != (0.0, 0.0):
+            maps = accelerating_source_map(m.velocity_px_s, m.acceleration_px_s2, t, plan.anchor_row,
+                                           velocity_row=m.velocity_offset_s / t.row_time_s)
+            (mx, my), = zoom_maps([maps], zgrid)
+            write(frame.warp_map(mx, my, interp=w.interp, border=w.border), m)
+        else:
+            affine = plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
+            write(frame.warp(affine @ zmat, interp=w.interp, border=w.border), m)
+
+    return warp
+
+
+@dataclass(frozen=True)
+class _DenseJob:
+    """The dense model's per-frame settings in video."""
+
+    timing: SensorTiming
+    anchor_row: float
+    settings: DenseSettings
+    trajectory: str
+    zgrid: tuple | None
+    warp: WarpOptions
+    focal_px: float | None
+
+
+def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write) -> None:
+    """Correct one frame from its neighbours' flows and write it."""
+    dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
+                    luma=cur.luma if job.trajectory == "rigid" else None, focal_px=job.focal_px)
+    (mx, my), *maps = zoom_maps([dm.own, *dm.neighbours], job.zgrid)  # every map sampled at the zoomed grid
+    v, reliable = dm.field.velocity, dm.field.reliable
+    med = np.median(v.reshape(-1, 2), axis=0)
+    m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
+                    len(neighbours))
+
+    def sample(frame, x, y):
+        return frame.warp_map(x, y, interp=job.warp.interp, border=job.warp.border)
+
+    write(combine_views(sample(cur, mx, my), (mx, my), neighbours, maps, job.settings.agreement_levels, sample), m)
+
+
+def _run_dense(frames, write, job: _DenseJob, source) -> None:
+    """Per-pixel velocity from both neighbours (one at the ends); three frames in memory."""
+    index = 0
+    window: deque = deque()
+    # pairs[i]: the flows window[i] -> window[i + 1] and back, measured once for both frames (one homography)
+    pairs: deque = deque()
+    for f in frames:
+        window.append(f)
+        if len(window) >= 2:
+            fwd, bwd = dense_flow_both(window[-2].luma, window[-1].luma, job.settings.flow)
+            pairs.append(NeighbourFlow(fwd, bwd, window[-1].time_s - window[-2].time_s))
+        if len(window) == 2 and index == 0:
+            _dense_frame(job, window[0], [window[1]], [pairs[0]], index, write)
+            index += 1
+        elif len(window) == 3:
+            back = pairs[0].reversed(window[0].time_s - window[1].time_s)
+            _dense_frame(job, window[1], [window[0], window[2]], [back, pairs[1]], index, write)
+            index += 1
+            window.popleft()
+            pairs.popleft()
+    if len(window) == 2:
+        _dense_frame(job, window[1], [window[0]], [pairs[0].reversed(window[0].time_s - window[1].time_s)],
+                     index, write)
+    elif index == 0:
+        raise InputError(f"{source}: a single frame: the dense model needs at least two frames")
+
+
+def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: float, force: bool):
+    if out_is_seq:
+        return SequenceWriter(output, force=force)
+    return VideoWriter(output, src if isinstance(src, VideoSource) else None, codec=encode.codec, crf=encode.crf,
+                       preset=encode.preset, fps=fps)
+
+
+def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velocity, source,
+                    progress: Progress) -> list[FrameMotion]:
+    """Decode, correct and write every frame; their motions."""
+    motions: list[FrameMotion] = []
+    to, back = to_scan(settings.scan), from_scan(settings.scan)
+    frames = (f.map_planes(to) for f in src.frames(on_packet=writer.copy_packet))
+
+    def write(frame, m: FrameMotion) -> None:
+        writer.write(frame.map_planes(back))
+        motions.append(m)
+        progress("correcting", len(motions), plan.total)
+
+    t = plan.timing
+    if settings.model == "dense":
+        width = t.cols if settings.scan in SCANS[:2] else t.rows  # the stored frame's
+        focal = None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
+        zgrid = zoom_grid(plan.zoom, t.cols, t.rows) if plan.zoom != 1.0 else None
+        job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, zgrid,
+                        settings.warp, focal)
+        _run_dense(frames, write, job, source)
+    else:
+        tracker = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
+        _run_global(frames, _global_warp(plan, settings, write), tracker, plan.precomputed, velocity, source)
+    return motions
+
+
+def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
+                  settings: CorrectionSettings = CorrectionSettings(), *, encode: EncodeOptions = EncodeOptions(),
+                  velocity: tuple[float, float] | None = None, force: bool = False,
+                  progress: Progress | None = None) -> VideoReport:
+    """Correct a video file or image sequence; write a video file or image sequence.
+
+    Parameters
+    ----------
+    source, output : path or pattern
+        A video file (detected by content), a folder of images or a printf pattern such as
+        ``frames/%05d.png``.
+    timing : TimingSpec
+        Resolved against the scan-oriented frame and the video's own frame rate (``timing.fps``
+        overrides it; an image sequence needs it).
+    settings : CorrectionSettings
+        ``trajectory="accelerating"`` works with both models here.
+    encode : EncodeOptions
+    velocity : (vx, vy), optional
+        Known constant velocity in px/s of the scan-oriented frame; skips motion detection.
+    force : bool
+        Replace an existing output.
+    progress : callable, optional
+        :data:`Progress`.
+    """
+    _check(settings, velocity)
+    progress = progress or _no_progress
+    out_is_seq = is_sequence(output) or Path(str(output)).suffix == ""  # a folder of images
+    if not out_is_seq:
+        check_output(output, [source], force=force)
+    t_start = time.perf_counter()
+    src = open_source(source, fps=timing.fps)
+    writer = None
+    try:
+        plan = _plan(src, source, timing, settings, velocity, progress)
+        writer = _open_writer(src, output, out_is_seq, encode, plan.fps, force)
+        motions = _correct_frames(src, writer, plan, settings, velocity, source, progress)
+        writer.close(ok=True)
+    except BaseException:
+        if writer is not None:
+            writer.close(ok=False)
+        raise
+    finally:
+        src.close()
+    return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
+                       writer.padded, tuple(writer.skipped), tuple(motions))

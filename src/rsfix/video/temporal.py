@@ -1,0 +1,217 @@
+"""Motion over time: per-frame velocity from the frame's neighbours in a video.
+
+Each pair of consecutive frames (k, k+1) gives one displacement (measured by
+:func:`rsfix.motion.detector.estimate_motion`), turned into a velocity by the exact
+scaler with that pair's own frame interval (so variable frame rate is exact).
+Frame i is between pairs i-1 and i (its previous and next neighbour):
+
+* robust (default): each adjacent pair is checked against a Theil-Sen line
+  (median of pairwise slopes, then median intercept) through the other valid
+  pairs within three frames of it; a pair further from that line than
+  1 px/frame + 15 %, and than :data:`SPREAD_FACTOR` times the median change
+  from one of those other pairs to the next, is dropped as a bad estimate.
+  The frame gets the mean of the adjacent pairs that remain, or, if both were
+  dropped, the line's value at the frame.  Steady acceleration passes the
+  check (the line follows it), and so does a vibrating camera (its estimates
+  change a lot from pair to pair, so the tolerance grows with them; see
+  ``docs/design-notes.md``); one bad estimate among steady ones is caught;
+* plain (``smooth=False``): the mean of the valid adjacent pairs.
+
+The first and last frames have one adjacent pair; their velocity is
+extrapolated along the line through that pair and the next one inward.
+
+A frame with no valid pair in its window gets zero velocity and
+``valid=False`` (it is left uncorrected).  Convention: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..motion.detector import estimate_motion
+from ..options import MotionOptions
+from ..rs.scaler import exact_velocity
+
+__all__ = ["FrameMotion", "MotionTracker", "theil_sen_at", "SPREAD_FACTOR"]
+
+#: A pair is an outlier only if it strays from the line by more than this many times the median
+#: change from one pair to the next among the other pairs in its window (and by more than
+#: 1 px/frame + 15 %).
+SPREAD_FACTOR = 3.0
+
+
+def theil_sen_at(x: np.ndarray, y: np.ndarray, x0: float) -> np.ndarray:
+    """Theil-Sen line through points ``(x, y[:, c])`` for each column c, evaluated at ``x0``.
+
+    With one point it is that point's value.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64).reshape(len(x), -1)
+    if len(x) < 2:
+        return y.mean(axis=0)
+    i, j = np.triu_indices(len(x), 1)
+    slopes = np.median((y[j] - y[i]) / (x[j] - x[i])[:, None], axis=0)
+    intercept = np.median(y - slopes * x[:, None], axis=0)
+    return intercept + slopes * x0
+
+
+@dataclass(frozen=True)
+class FrameMotion:
+    """Motion assigned to one frame.
+
+    Attributes
+    ----------
+    index : int
+    time_s : float
+    displacement_px : (dx, dy) or None
+        Measured displacement from this frame to the next (None: unreliable or last frame).
+    velocity_px_s : (vx, vy)
+        Velocity used to correct the frame.
+    valid : bool
+    pairs_used : int
+        Valid pair velocities that went into ``velocity_px_s``.
+    acceleration_px_s2 : (ax, ay)
+        How fast the velocity changes at the frame (px/s per second): from the pair before it to the
+        pair after it, when both were used; (0, 0) otherwise.
+    velocity_offset_s : float
+        The instant, after ``time_s``, at which ``velocity_px_s`` holds (with an acceleration, the
+        velocity at time t is ``velocity_px_s + acceleration_px_s2 (t - time_s - velocity_offset_s)``).
+    """
+
+    index: int
+    time_s: float
+    displacement_px: tuple[float, float] | None
+    velocity_px_s: tuple[float, float]
+    valid: bool
+    pairs_used: int
+    acceleration_px_s2: tuple[float, float] = (0.0, 0.0)
+    velocity_offset_s: float = 0.0
+
+    def to_json(self) -> dict:
+        d = self.displacement_px
+        return {"frame": self.index, "time_s": self.time_s, "dx_px": None if d is None else d[0],
+                "dy_px": None if d is None else d[1], "vx_px_s": self.velocity_px_s[0],
+                "vy_px_s": self.velocity_px_s[1], "ax_px_s2": self.acceleration_px_s2[0],
+                "ay_px_s2": self.acceleration_px_s2[1], "valid": self.valid, "pairs_used": self.pairs_used}
+
+
+class MotionTracker:
+    """Feed frames in order; get each frame's :class:`FrameMotion` once its neighbours are known.
+
+    Parameters
+    ----------
+    row_time_s : float
+        tau of the (scan-oriented) frames.
+    smooth : bool
+        Check each estimate against its neighbours (default) or use them as they are.
+    motion : MotionOptions
+        How each pair's motion is measured (:func:`rsfix.motion.detector.estimate_motion`).
+    """
+
+    def __init__(self, row_time_s: float, *, smooth: bool = True, motion: MotionOptions = MotionOptions()):
+        self.tau = float(row_time_s)
+        self.smooth = smooth
+        self.reach = 3 if smooth else 0  # pairs each side used to check an estimate
+        self.motion = motion
+        self.times: list[float] = []
+        self.pair_v: list[np.ndarray] = []      # per pair: velocity or NaN
+        self.pair_d: list[tuple | None] = []
+        self.pair_dt: list[float] = []
+        self._prev = None
+        self._next_out = 0
+        self._centre_row = 0.0  # the motion windows' centre row (the frame's middle)
+
+    def _pair(self, a: np.ndarray, b: np.ndarray, dt: float) -> None:
+        self.pair_dt.append(dt)
+        est = estimate_motion(a, b, self.motion)
+        if est.global_px is None or dt <= 0:
+            self.pair_v.append(np.array([np.nan, np.nan]))
+            self.pair_d.append(None)
+            return
+        dx, dy = (float(v) for v in est.global_px)
+        self.pair_v.append(exact_velocity((dx, dy), dt, self.tau))  # NaN when impossible: the pair is dropped
+        self.pair_d.append((dx, dy))
+
+    def push(self, time_s: float, luma: np.ndarray) -> list[FrameMotion]:
+        """Add the next frame; return the frames whose motion became final."""
+        self._centre_row = (luma.shape[0] - 1) / 2.0
+        if self._prev is not None:
+            self._pair(self._prev, luma, time_s - self.times[-1])
+        self.times.append(float(time_s))
+        self._prev = luma
+        return self._ready(final=False)
+
+    def finish(self) -> list[FrameMotion]:
+        """The remaining frames, at the end of the stream."""
+        self._prev = None
+        return self._ready(final=True)
+
+    def _finite(self, j: int, n_pairs: int) -> bool:
+        return 0 <= j < n_pairs and bool(np.isfinite(self.pair_v[j]).all())
+
+    def _line(self, pairs: list[int], at: float) -> np.ndarray:
+        v = np.array([self.pair_v[k] for k in pairs])
+        return theil_sen_at(np.array(pairs) + 0.5, v, at)  # pair j lies between frames j and j + 1
+
+    def _centre_time(self, j: int) -> float:
+        """The instant pair j's velocity holds: the middle of the interval between its two sightings of
+        the windows' centre row (the exact scaler's interval)."""
+        dy = self.pair_d[j][1]
+        return self.times[j] + self._centre_row * self.tau + 0.5 * (self.pair_dt[j] + dy * self.tau)
+
+    def _acceleration(self, i: int, used: list[int]) -> tuple[tuple[float, float], float]:
+        """(acceleration, velocity offset) of frame i from the pairs before and after it, if both were used."""
+        if used != [i - 1, i]:
+            return (0.0, 0.0), self._centre_row * self.tau
+        cb, cf = self._centre_time(i - 1), self._centre_time(i)
+        acc = (self.pair_v[i] - self.pair_v[i - 1]) / (cf - cb)
+        return (float(acc[0]), float(acc[1])), 0.5 * (cb + cf) - self.times[i]
+
+    def _velocity(self, i: int, n_pairs: int) -> tuple[tuple[float, float], bool, int, list[int]]:
+        adjacent = [j for j in (i - 1, i) if self._finite(j, n_pairs)]
+        keep = []
+        for j in adjacent:
+            others = [k for k in range(j - self.reach, j + self.reach + 1) if k != j and self._finite(k, n_pairs)]
+            if self.smooth and len(others) >= 2:
+                ref = self._line(others, j + 0.5)
+                dt = self.pair_dt[j]
+                # how much the others change from pair to pair: a vibrating camera's estimates all do,
+                # and are not outliers
+                steps = [np.hypot(*(self.pair_v[k1] - self.pair_v[k0])) * dt for k0, k1 in zip(others, others[1:])]
+                tolerance = max(1.0 + 0.15 * np.hypot(*ref) * dt, SPREAD_FACTOR * float(np.median(steps)))
+                if np.hypot(*(self.pair_v[j] - ref)) * dt > tolerance:
+                    continue
+            keep.append(j)
+        if len(keep) == 1 and i in (0, n_pairs):
+            # first or last frame: extrapolate the line through its pair and the next one inward
+            j = keep[0]
+            k = j + 1 if i == 0 else j - 1
+            if self._finite(k, n_pairs):
+                v = self._line([j, k], float(i))
+                return (float(v[0]), float(v[1])), True, 1, []
+        if keep:
+            v = np.mean([self.pair_v[j] for j in keep], axis=0)
+            return (float(v[0]), float(v[1])), True, len(keep), keep
+        near = [k for k in range(i - 1 - self.reach, i + self.reach + 1) if self._finite(k, n_pairs)]
+        if self.smooth and near:
+            v = self._line(near, float(i))
+            return (float(v[0]), float(v[1])), True, 0, []
+        return (0.0, 0.0), False, 0, []
+
+    def _ready(self, final: bool) -> list[FrameMotion]:
+        out = []
+        n_frames = len(self.times)
+        n_pairs = len(self.pair_v)
+        while self._next_out < n_frames:
+            i = self._next_out
+            # frame i needs pairs up to i + reach (to check pair i against its neighbours)
+            if not final and i + self.reach + 1 > n_pairs:
+                break
+            vel, valid, used, pairs = self._velocity(i, n_pairs)
+            acc, offset = self._acceleration(i, pairs)
+            d = self.pair_d[i] if i < n_pairs else None
+            out.append(FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset))
+            self._next_out += 1
+        return out
