@@ -21,10 +21,10 @@ import time
 import cv2
 import numpy as np
 
-from rsfix import SensorTiming, correct_image, estimate_motion, simulate_rolling_shutter
-from rsfix.demo import sample_image
-from rsfix.luma import to_luma
-from rsfix.scaler import displacement_to_velocity, velocity_to_displacement
+from rsfix import MotionOptions, SensorTiming, correct_image, estimate_motion, simulate_rolling_shutter
+from rsfix.sim.demo import sample_image
+from rsfix.image.luma import to_luma
+from rsfix.rs.scaler import displacement_to_velocity, velocity_to_displacement
 
 
 def timed(fn, repeat):
@@ -61,11 +61,11 @@ def bench_motion(width, height, n, repeat, direct):
     methods = {
         "rsfix lk": lambda a, b: estimate_motion(a, b).global_px,
         "phaseCorrelate full frame": phase_correlate,
-        "exhaustive (matchTemplate)": lambda a, b: estimate_motion(a, b, method="exhaustive").global_px,
+        "exhaustive (matchTemplate)": lambda a, b: estimate_motion(a, b, MotionOptions("exhaustive")).global_px,
     }
     if direct:
-        from rsfix.exhaustive import exhaustive_search
-        from rsfix.motion import luma_255
+        from rsfix.motion.exhaustive import exhaustive_search
+        from rsfix.image.luma import luma_255
 
         methods["exhaustive (direct, paper)"] = lambda a, b: exhaustive_search(luma_255(a), luma_255(b),
                                                                                engine="direct")[0]

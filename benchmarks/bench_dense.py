@@ -17,11 +17,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from rsfix import SensorTiming, simulate_rolling_shutter
-from rsfix.demo import sample_image
+from rsfix import CorrectionSettings, SensorTiming, simulate_rolling_shutter
+from rsfix.sim.demo import sample_image
 from rsfix.dense import QUALITY, correct_dense
-from rsfix.evaluate import evaluate_sequence, find_sequences, summarise
-from rsfix.motion import luma_u8
+from rsfix.sim.evaluate import evaluate_sequence, find_sequences, summarise
+from rsfix.image.luma import luma_u8
 
 
 def main() -> None:
@@ -51,8 +51,8 @@ def main() -> None:
     variants = [(q, "constant") for q in QUALITY] + [("fast", "rigid"), ("best", "rigid")]
     for q, tr in variants:
         name = q if tr == "constant" else f"{q} rigid"
-        times[q, tr] = timed(lambda: correct_dense(rs1, [(rs0, -1 / 30.0)], t.row_time_s, anchor_row=239.5,
-                                                   quality=q, trajectory=tr))
+        times[q, tr] = timed(lambda: correct_dense(rs1, [(rs0, -1 / 30.0)], t.row_time_s, 239.5,
+                                                   CorrectionSettings("dense", quality=q, trajectory=tr)))
         dt = times[q, tr]
         print(f"  {name:11s} {dt * 1e3:7.1f} ms  {1 / dt:6.1f} fps  {dt / base:5.1f}x baseline"
               + ("   (target >= 10 fps)" if name == "fast" else ""))
@@ -62,7 +62,7 @@ def main() -> None:
             print(f"  {'setting':20s} {'PSNR':>7s} {'SSIM':>7s} {'worst pair gain':>16s} {'time':>9s}")
             base = None
             for q, tr in variants:
-                res = [r for s in find_sequences(ds) for r in evaluate_sequence(s, 1.0, quality=q, trajectory=tr)]
+                res = [r for s in find_sequences(ds) for r in evaluate_sequence(s, 1.0, CorrectionSettings("dense", quality=q, trajectory=tr))]
                 m = summarise(res)
                 if base is None:
                     base = m

@@ -27,8 +27,8 @@ import cv2
 import numpy as np
 
 from rsfix import MotionPath, SensorTiming
-from rsfix.demo import sample_image
-from rsfix.simulate import render_frame
+from rsfix.sim.demo import sample_image
+from rsfix.sim.simulate import render_frame
 
 CRF, PRESET = 18, "medium"
 
@@ -80,11 +80,12 @@ def transcode(src: Path, dst: Path) -> float:
 
 
 def rsfix_correct(src: Path, dst: Path) -> float:
-    from rsfix.video import correct_video
+    from rsfix import EncodeOptions, TimingSpec
+    from rsfix.video.pipeline import correct_video
 
     t0 = time.perf_counter()
-    correct_video(src, dst, timing_for=lambda r, c, f: SensorTiming.from_readout_fraction(r, c, 0.9, f),
-                  crf=CRF, preset=PRESET, force=True)
+    correct_video(src, dst, TimingSpec(readout_fraction=0.9), encode=EncodeOptions(crf=CRF, preset=PRESET),
+                  force=True)
     return time.perf_counter() - t0
 
 

@@ -30,12 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from rsfix.dense import check_trajectory, dense_settings, dense_source_map, measure_flows, rigid_change, \
-    velocity_from_flows
-from rsfix.evaluate import find_sequences
-from rsfix.imageio import read_image
-from rsfix.motion import luma_u8
-from rsfix.ptransform import remap_image
+from rsfix.dense import dense_settings, dense_source_map, measure_flows, rigid_change, velocity_from_flows
+from rsfix.sim.evaluate import find_sequences
+from rsfix.image.io import read_image
+from rsfix.image.luma import luma_u8
+from rsfix.image.sampling import remap_image
 
 OFFSETS = np.arange(-6.0, 6.01, 0.5)
 
@@ -51,7 +50,6 @@ def main() -> None:
     ap.add_argument("--quality", default="best")
     ap.add_argument("--trajectory", default="rigid", choices=("constant", "rigid"))
     a = ap.parse_args()
-    check_trajectory(a.trajectory)
     s = dense_settings(a.quality)
     print(f"{'sequence':10s} {'own view':>8s}  {'whole: dv':>9s} {'gain':>6s}  {'top: dv':>7s} {'gain':>6s}"
           f"  {'bottom: dv':>10s} {'gain':>6s}")
@@ -61,7 +59,8 @@ def main() -> None:
         h = r1.shape[0]
         tau, anchor, dt = 1.0 / h, (h - 1) / 2, 1.0  # readout fraction 1, frame interval 1 s: px/s = px/frame
         flows = measure_flows(r1, [(r0, -dt)], s)
-        v, reliable = velocity_from_flows(flows, tau, quality=s)
+        vf = velocity_from_flows(flows, tau, quality=s)
+        v, reliable = vf.velocity, vf.reliable
         if a.trajectory == "rigid":
             v = rigid_change(flows, v, reliable, tau, anchor, luma_u8(r1))
 

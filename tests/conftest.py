@@ -1,21 +1,19 @@
-"""Shared fixtures: seeded textured scenes and exact rolling-shutter renders."""
+"""Shared fixtures: seeded textured scenes and the shipped photo (helpers: ``helpers.py``)."""
 
 from __future__ import annotations
+
+import sys
+from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
-from rsfix.demo import sample_image
+sys.path.insert(0, str(Path(__file__).parent))  # ``helpers`` for every test folder
 
+from helpers import textured  # noqa: E402
 
-def textured(shape=(400, 520), seed=0, sigma=1.5, channels=3) -> np.ndarray:
-    """Band-limited random texture (uint8), so sub-pixel sampling is well defined."""
-    rng = np.random.default_rng(seed)
-    img = rng.random(shape + ((channels,) if channels > 1 else ())).astype(np.float32)
-    img = cv2.GaussianBlur(img, (0, 0), sigma)
-    img = (img - img.min()) / (img.max() - img.min())
-    return (img * 255 + 0.5).astype(np.uint8)
+from rsfix.sim.demo import sample_image  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -5,12 +5,15 @@ import pytest
 
 from rsfix import MotionPath, SensorTiming
 from rsfix._cli.main import main
-from rsfix.dense import accelerating_velocity, check_trajectory, correct_dense, flow_velocities
+from rsfix import CorrectionSettings
+from rsfix.dense import NeighbourFlow, accelerating_velocity, correct_dense
+from rsfix.dense.trajectories import check_both_sides
+from rsfix.dense.velocity import flow_velocities
 from rsfix.errors import InputError
-from rsfix.imageio import write_image
-from rsfix.metrics import psnr
-from rsfix.ptransform import pixel_grid
-from rsfix.simulate import render_clip
+from rsfix.image.io import write_image
+from rsfix.sim.metrics import psnr
+from rsfix.image.sampling import pixel_grid
+from rsfix.sim.simulate import render_clip
 from test_video import _luma, trajectory_scores
 
 F = 30.0
@@ -40,7 +43,7 @@ def exact_flow(dt):
 
 
 def test_exact_for_uniform_acceleration():
-    flows = [(exact_flow(-1 / F), None, -1 / F), (exact_flow(1 / F), None, 1 / F)]
+    flows = [NeighbourFlow(exact_flow(-1 / F), None, -1 / F), NeighbourFlow(exact_flow(1 / F), None, 1 / F)]
     gy = pixel_grid(H, W)[1]
     t1, ta = gy * TAU, A * TAU
     away = np.abs(gy - A) > 2
@@ -53,7 +56,7 @@ def test_exact_for_uniform_acceleration():
 
 
 def test_constant_motion_is_unchanged():
-    flows = [(np.full((H, W, 2), f, np.float32), None, dt)
+    flows = [NeighbourFlow(np.full((H, W, 2), f, np.float32), None, dt)
              for f, dt in (((-8.0, 3.0), -1 / F), ((8.0, -3.0), 1 / F))]
     cons = flow_velocities(flows, TAU)
     np.testing.assert_allclose(cons[0], cons[1], rtol=1e-5)
@@ -77,7 +80,7 @@ def test_vibration_is_corrected_better(photo):
     gains = []
     for i in (1, 2, 3):
         nb = [(frames[i - 1][0], -1 / F), (frames[i + 1][0], 1 / F)]
-        const, acc = (psnr(correct_dense(frames[i][0], nb, TAU, anchor_row=A, trajectory=tr), frames[i][1], mask=m)
+        const, acc = (psnr(correct_dense(frames[i][0], nb, TAU, A, CorrectionSettings(model="dense", trajectory=tr)), frames[i][1], mask=m)
                       for tr in ("constant", "accelerating"))
         gains.append(acc - const)
     assert np.mean(gains) > 1.0, gains
@@ -85,10 +88,10 @@ def test_vibration_is_corrected_better(photo):
 
 def test_options_and_video(tmp_path, photo, capsys):
     with pytest.raises(InputError, match="works on video"):
-        check_trajectory("accelerating", both_sides=False)
+        check_both_sides("accelerating", False)
     frames = list(render_clip(photo, vibration(5.0, 300.0), T, 2))
     with pytest.raises(InputError, match="works on video"):
-        correct_dense(frames[1][0], [(frames[0][0], -1 / F)], TAU, anchor_row=A, trajectory="accelerating")
+        correct_dense(frames[1][0], [(frames[0][0], -1 / F)], TAU, A, CorrectionSettings(model="dense", trajectory="accelerating"))
     f0, f1 = tmp_path / "a.png", tmp_path / "b.png"
     write_image(f0, frames[0][0])
     write_image(f1, frames[1][0])
@@ -115,7 +118,7 @@ def accelerating_path(frames):
 
 
 def test_global_map_without_acceleration_is_the_affine_model():
-    from rsfix.model import RollingShutterModel, accelerating_source_map
+    from rsfix.rs.model import RollingShutterModel, accelerating_source_map
 
     for v, a in (((240.0, -90.0), A), ((-500.0, 300.0), 0.0)):
         mx, my = accelerating_source_map(v, (0.0, 0.0), T, a, velocity_row=A)
@@ -131,7 +134,7 @@ def test_tracker_measures_the_acceleration(photo):
     The instant assumes the windows' centre row; PMVselect's median of the windows it keeps comes
     from rows about 20 lower here (the acceleration makes the lower windows' vectors longer, and the
     vote drops extremes unevenly), i.e. 3 ms later: 4-10 px/s at this acceleration."""
-    from rsfix.temporal import MotionTracker
+    from rsfix.video.temporal import MotionTracker
 
     clip = list(render_clip(photo, accelerating_path(8), T, 8))
     tr = MotionTracker(TAU)

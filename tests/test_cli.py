@@ -9,8 +9,8 @@ import pytest
 
 from rsfix import SensorTiming, simulate_rolling_shutter
 from rsfix._cli.main import main
-from rsfix.scaler import velocity_to_displacement
-from rsfix.imageio import read_image, write_image
+from rsfix.rs.scaler import velocity_to_displacement
+from rsfix.image.io import read_image, write_image
 
 
 @pytest.fixture()
@@ -134,7 +134,7 @@ def test_python_m_and_help():
 
 def test_still_scan_and_zoom(capsys, tmp_path, texture):
     from rsfix import render_global_shutter
-    from rsfix.metrics import psnr
+    from rsfix.sim.metrics import psnr
 
     # a sensor read left to right: simulate in its own orientation (rows = columns), store turned
     t = SensorTiming.from_readout_ms(320, 240, 30.0, fps=30.0)
@@ -169,7 +169,7 @@ def test_outputs_get_the_usual_file_mode(pair, tmp_path):
     import os
     import stat
 
-    from rsfix.videoio import SequenceWriter
+    from rsfix.video.io import SequenceWriter
 
     old = os.umask(0o022)
     try:

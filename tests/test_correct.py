@@ -4,9 +4,9 @@ import cv2
 import numpy as np
 import pytest
 
-from rsfix import (RollingShutterModel, SensorTiming, correct_image, plan_correction, render_global_shutter,
+from rsfix import (RollingShutterModel, SensorTiming, WarpOptions, correct_image, plan_correction, render_global_shutter,
                    simulate_rolling_shutter, velocity_from_preview)
-from rsfix.metrics import psnr
+from rsfix.sim.metrics import psnr
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
@@ -35,7 +35,7 @@ def reference_remap(rs: np.ndarray, v, tau: float, a: float) -> np.ndarray:
 def test_true_velocity_within_1db_of_reference(texture, anchor):
     rs0, rs1 = simulate_rolling_shutter(texture, V, T, frames=2)
     plan = plan_correction(V, T, anchor=anchor)
-    fixed = correct_image(rs1, velocity=V, timing=T, anchor=anchor, interp="cubic")
+    fixed = correct_image(rs1, velocity=V, timing=T, anchor=anchor, warp=WarpOptions("cubic"))
     truth = render_global_shutter(texture, V, 1 / F + plan.anchor_row * T.row_time_s, (320, 240))
     ref = reference_remap(rs1, V, T.row_time_s, plan.anchor_row)
     mask = _interior(240, 320)
@@ -60,15 +60,15 @@ def test_paper_matrix_first_order():
     big = RollingShutterModel(600.0, 600.0, T.row_time_s, 0.0)
     assert not np.allclose(big.paper_affine(240), big.affine(), atol=1e-3)
     with pytest.raises(ValueError, match="top"):
-        plan_correction((1, 1), T, anchor="middle", model="paper")
+        plan_correction((1, 1), T, anchor="middle", affine="paper")
 
 
 def test_dtype_channels_alpha_kept(texture):
     rgba = np.dstack([texture[:240, :320], np.full((240, 320), 255, np.uint8)])
     for img in (rgba, rgba[:, :, 0], rgba.astype(np.uint16) * 257, rgba.astype(np.float32) / 255):
-        out = correct_image(img, velocity=V, timing=T, border="constant")
+        out = correct_image(img, velocity=V, timing=T, warp=WarpOptions(border="constant"))
         assert out.shape == img.shape and out.dtype == img.dtype
-    out = correct_image(rgba, velocity=(0.0, 0.0), timing=T, interp="nearest")
+    out = correct_image(rgba, velocity=(0.0, 0.0), timing=T, warp=WarpOptions("nearest"))
     assert np.array_equal(out, rgba)
 
 
@@ -90,7 +90,7 @@ def test_capture_mode_2x(texture):
     capture = simulate_rolling_shutter(big, vc_true, tc, frames=2)[1]
     v, est = velocity_from_preview(p0, p1, tp, (640, 480))
     assert np.allclose(v.as_array(), vc_true, rtol=0.02, atol=2.0)
-    fixed = correct_image(capture, velocity=v, timing=tc, interp="cubic")
+    fixed = correct_image(capture, velocity=v, timing=tc, warp=WarpOptions("cubic"))
     truth = render_global_shutter(big, vc_true, 1 / F + 239.5 * tc.row_time_s, (640, 480))
     mask = _interior(480, 640, 40)
     assert psnr(fixed, truth, mask=mask) - psnr(capture, truth, mask=mask) > 10.0

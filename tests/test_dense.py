@@ -3,10 +3,14 @@
 import numpy as np
 import pytest
 
-from rsfix import MotionPath, SensorTiming, correct_image, render_frame, render_global_shutter, simulate_rolling_shutter
-from rsfix.dense import QUALITY, correct_dense, dense_source_map, resample_velocity, velocity_from_flow
-from rsfix.metrics import psnr
-from rsfix.model import RollingShutterModel
+from helpers import dense as settings
+
+from rsfix import (MotionPath, SensorTiming, TimingSpec, correct_image, render_frame, render_global_shutter,
+                   simulate_rolling_shutter)
+from rsfix.dense import QUALITY, correct_dense, dense_source_map
+from rsfix.dense.velocity import resample_velocity, velocity_from_flow
+from rsfix.sim.metrics import psnr
+from rsfix.rs.model import RollingShutterModel
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
@@ -45,7 +49,7 @@ def test_dense_agrees_with_affine_on_constant_motion(texture, quality):
     rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
     truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
     glob = correct_image(rs1, velocity=v, timing=T)
-    dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality=quality)
+    dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings(quality))
     m = interior()
     p_glob, p_dense = psnr(glob, truth, mask=m), psnr(dense, truth, mask=m)
     assert abs(p_glob - p_dense) <= 0.5, (p_glob, p_dense)
@@ -69,13 +73,13 @@ def _two_regions(scene, v_top, v_bottom):
 def test_two_regions_moving_differently(texture):
     """The paper's Fig. 13 case: one global velocity cannot correct both regions; the dense model does."""
     from rsfix import estimate_motion
-    from rsfix.scaler import displacement_to_velocity
+    from rsfix.rs.scaler import displacement_to_velocity
 
     (rs0, rs1), truth = _two_regions(texture, (330.0, 0.0), (-270.0, 0.0))
     est = estimate_motion(rs0, rs1)
     glob = correct_image(rs1, velocity=displacement_to_velocity(est.global_px, T), timing=T) \
         if est.global_px is not None else rs1
-    dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality="balanced")
+    dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings())
     regions = {"top": interior(24, 100), "bottom": interior(140, -24)}
     gains_dense = {k: psnr(dense, truth, mask=m) - psnr(rs1, truth, mask=m) for k, m in regions.items()}
     gains_glob = {k: psnr(glob, truth, mask=m) - psnr(rs1, truth, mask=m) for k, m in regions.items()}
@@ -91,9 +95,9 @@ def test_resample_velocity_scales_to_the_capture_grid():
 
 
 def test_dense_video(tmp_path, texture):
-    from rsfix.imageio import read_image, write_image
-    from rsfix.simulate import render_clip
-    from rsfix.video import correct_video
+    from rsfix.image.io import read_image, write_image
+    from rsfix.sim.simulate import render_clip
+    from rsfix.video.pipeline import correct_video
 
     t = SensorTiming.from_readout_ms(240, 320, 30.0, fps=F)
     pairs = list(render_clip(texture, MotionPath.constant((200.0, 60.0)), t, 5))
@@ -102,23 +106,20 @@ def test_dense_video(tmp_path, texture):
     for i, (rs, _) in enumerate(pairs):
         write_image(src / f"{i:03d}.png", rs)
     out = tmp_path / "out"
-    rep = correct_video(src, out, timing_for=lambda r, c, f: SensorTiming.from_readout_ms(r, c, 30.0, fps=f),
-                        fps=F, model="dense", quality="fast")
+    rep = correct_video(src, out, TimingSpec(readout_ms=30.0, fps=F), settings("fast"))
     assert rep.frames == 5 and rep.uncorrected == 0
     m = interior()
     for i in (0, 2, 4):  # the ends (one neighbour) and the middle (two)
         fixed = read_image(out / f"{i:06d}.png")
         assert psnr(fixed, pairs[i][1], mask=m) > psnr(pairs[i][0], pairs[i][1], mask=m) + 10
     # zoom: every view's map goes through the zoom grid, so the result is the unzoomed one, zoomed
-    from rsfix.framing import zoom_grid
-    from rsfix.ptransform import remap_image
+    from rsfix.rs.framing import zoom_grid
+    from rsfix.image.sampling import remap_image
 
     zoomed = tmp_path / "zoomed"
-    correct_video(src, zoomed, timing_for=lambda r, c, f: SensorTiming.from_readout_ms(r, c, 30.0, fps=f),
-                  fps=F, model="dense", quality="balanced", zoom=1.1)
+    correct_video(src, zoomed, TimingSpec(readout_ms=30.0, fps=F), settings(zoom=1.1))
     plain = tmp_path / "plain"
-    correct_video(src, plain, timing_for=lambda r, c, f: SensorTiming.from_readout_ms(r, c, 30.0, fps=f),
-                  fps=F, model="dense", quality="balanced")
+    correct_video(src, plain, TimingSpec(readout_ms=30.0, fps=F), settings())
     for i in (0, 2, 4):
         expect = remap_image(read_image(plain / f"{i:06d}.png"), *zoom_grid(1.1, 320, 240))
         assert psnr(read_image(zoomed / f"{i:06d}.png"), expect, mask=m) > 40
@@ -126,18 +127,19 @@ def test_dense_video(tmp_path, texture):
 
 def test_content_that_left_the_frame_comes_from_the_neighbour(photo):
     """Fast leftward motion: the bottom-left of the anchor-instant view was out of rs_1's frame, but rs_0 saw it."""
-    from rsfix.dense import dense_source_map, neighbour_maps, outside, velocity_field
-    from rsfix.ptransform import remap_image
+    from rsfix.dense import dense_source_map, neighbour_maps, velocity_field
+    from rsfix.image.sampling import outside
+    from rsfix.image.sampling import remap_image
 
     v = (-900.0, 0.0)  # 30 px/frame to the left
     rs0, rs1 = simulate_rolling_shutter(photo, v, T, frames=2)
     truth = render_global_shutter(photo, v, 1 / F + A * T.row_time_s, (320, 240))
-    field, _ = velocity_field(rs1, [(rs0, -1 / F)], T.row_time_s, quality="balanced")
+    field = velocity_field(rs1, [(rs0, -1 / F)], T.row_time_s, quality="balanced").velocity
     mx, my = dense_source_map(field, T.row_time_s, A)
     (nx, ny), = neighbour_maps(field, mx, my, [-1 / F], T.row_time_s)
     use = outside(mx, my) & ~outside(nx, ny)
     assert use[200:, :5].all() and not use[:100].any()  # bottom-left only, as the model says
-    filled = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality="balanced")
+    filled = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings())
     unfilled = remap_image(rs1, mx, my)
     assert psnr(filled, truth, mask=use) > 30.0
     assert psnr(filled, truth, mask=use) > psnr(unfilled, truth, mask=use) + 10
@@ -164,7 +166,7 @@ def test_view_fractions_weigh_views_by_agreement():
 
 
 def test_mix_images_keeps_dtype_and_ends():
-    from rsfix.ptransform import mix_images
+    from rsfix.image.sampling import mix_images
 
     a = np.array([[0, 1000], [65535, 7]], np.uint16)
     b = np.array([[10, 0], [0, 8]], np.uint16)
@@ -197,9 +199,8 @@ def test_blending_neighbour_views(texture, noise):
     s = QUALITY["balanced"]
     assert s.agreement_levels is not None
     m = interior()
-    blended = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality=s)
-    alone = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A,
-                          quality=dataclasses.replace(s, agreement_levels=None))
+    blended = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings(s))
+    alone = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings(dataclasses.replace(s, agreement_levels=None)))
     gain = psnr(blended, truth, mask=m) - psnr(alone, truth, mask=m)
     assert gain >= (1.0 if noise else -0.1), gain
 
@@ -209,21 +210,24 @@ def test_capture_mode_paths(texture):
     corrected with the preview's velocity field, resampled (and zoom applies to both)."""
     import cv2
 
+    from rsfix import Preview, TimingSpec, correct_still
     from rsfix.dense import correct_dense_from_preview
-    from rsfix.framing import zoom_grid
-    from rsfix.ptransform import remap_image
+    from rsfix.image.sampling import remap_image
+    from rsfix.rs.framing import zoom_grid
 
     v = (240.0, 90.0)
     rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
-    same = correct_dense_from_preview(rs1, rs0, rs1, T, T, quality="balanced")
-    assert np.array_equal(same, correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, anchor_row=A, quality="balanced"))
-    zoomed = correct_dense_from_preview(rs1, rs0, rs1, T, T, quality="balanced", zoom=1.1)
+    spec = TimingSpec(readout_fraction=1.0, fps=F)
+    same = correct_still(rs1, spec, settings(), preview=Preview(rs0, rs1, is_input=True)).image
+    assert np.array_equal(same, correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings()))
+    zoomed = correct_still(rs1, spec, settings(zoom=1.1), preview=Preview(rs0, rs1, is_input=True)).image
     m = interior()
     assert psnr(zoomed, remap_image(same, *zoom_grid(1.1, 320, 240)), mask=m) > 40
     # capture twice the preview's size: its own timing, the preview's velocity scaled up
     big = cv2.resize(rs1, (640, 480), interpolation=cv2.INTER_CUBIC)
     tc = SensorTiming.from_readout_fraction(480, 640, 1.0, F)
-    fixed = correct_dense_from_preview(big, rs0, rs1, T, tc, quality="balanced")
+    fixed = correct_dense_from_preview(big, rs0, rs1, T, tc, settings())
+    assert np.array_equal(fixed, correct_still(big, spec, settings(), preview=Preview(rs0, rs1)).image)
     truth = cv2.resize(render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240)), (640, 480),
                        interpolation=cv2.INTER_CUBIC)
     mb = np.zeros((480, 640), bool)

@@ -1,10 +1,10 @@
-"""Flow stage (rsfix.flow) against known warps."""
+"""Flow stage (rsfix.dense.flow) against known warps."""
 
 import cv2
 import numpy as np
 
-from rsfix.flow import FlowSettings, dense_flow, fit_homography, forward_backward_error, plausible_homography
-from rsfix.motion import luma_u8
+from rsfix.dense.flow import FlowSettings, dense_flow, fit_homography, forward_backward_error, plausible_homography
+from rsfix.image.luma import luma_u8
 
 H, W = 480, 640
 
@@ -77,7 +77,7 @@ def test_implausible_homographies_are_refused():
 
 def test_both_directions_share_one_homography(photo):
     """The reverse flow pre-aligned with the inverse of the forward homography is as accurate as its own fit."""
-    from rsfix.flow import dense_flow_both
+    from rsfix.dense.flow import dense_flow_both
 
     hom = _rotation(6.0, (9.0, 4.0))
     a, b, truth = _pair(photo, hom)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from rsfix.errors import InputError
-from rsfix.luma import BT601, to_luma
+from rsfix.image.luma import BT601, to_luma
 
 
 def test_bt601_weights_all_dtypes():

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from rsfix import InputError, SensorTiming, estimate_motion, simulate_rolling_shutter
-from rsfix.exhaustive import exhaustive_search, ssd_table
-from rsfix.lk import pyramid_levels
-from rsfix.motion import luma_255
-from rsfix.pmvselect import pmv_select
-from rsfix.scaler import displacement_to_velocity, velocity_to_displacement
+from rsfix import MotionOptions, InputError, SensorTiming, estimate_motion, simulate_rolling_shutter
+from rsfix.motion.exhaustive import exhaustive_search, ssd_table
+from rsfix.motion.lk import pyramid_levels
+from rsfix.image.luma import luma_255
+from rsfix.motion.pmvselect import pmv_select
+from rsfix.rs.scaler import displacement_to_velocity, velocity_to_displacement
 
 T320 = SensorTiming.from_readout_fraction(240, 320, 1.0, 30.0)
 
@@ -46,7 +46,7 @@ def test_lk_local_vectors_and_json(texture):
 
 def test_exhaustive_integer_baseline(texture):
     (f0, f1), truth = _pair(texture, (7.0, -3.0))
-    est = estimate_motion(f0, f1, method="exhaustive")
+    est = estimate_motion(f0, f1, MotionOptions("exhaustive"))
     assert est.global_px.tolist() == [7.0, -3.0]
     assert est.windows.tolist() == [[100, 75, 120, 90]]  # centred 120 x 90 at 320 x 240
 
@@ -66,7 +66,7 @@ def test_flat_frames_no_reliable_motion():
     est = estimate_motion(flat, flat)
     assert est.global_px is None and not est.valid.any()
     assert "flat" in est.reason
-    assert estimate_motion(flat, flat, method="exhaustive").global_px is None
+    assert estimate_motion(flat, flat, MotionOptions("exhaustive")).global_px is None
 
 
 def test_half_flat_uses_textured_windows(texture):
@@ -86,7 +86,7 @@ def test_frames_of_different_sizes():
 
 def test_image_smaller_than_layout():
     with pytest.raises(InputError, match="smaller than one"):
-        estimate_motion(np.zeros((40, 60)), np.zeros((40, 60)), template=(10, 10), search=(80, 80))
+        estimate_motion(np.zeros((40, 60)), np.zeros((40, 60)), MotionOptions(template=(10, 10), search=(80, 80)))
 
 
 def test_uint16_and_float_inputs(texture):

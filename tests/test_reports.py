@@ -7,10 +7,10 @@ import pytest
 
 from rsfix import SensorTiming, render_global_shutter, simulate_rolling_shutter
 from rsfix._cli.main import main
-from rsfix.evaluate import evaluate_sequence, find_sequences
-from rsfix.imageio import read_image, write_image
-from rsfix.metrics import psnr, ssim
-from rsfix.paper_experiment import paper_path, run_paper_experiment
+from rsfix.sim.evaluate import evaluate_sequence, find_sequences
+from rsfix.image.io import read_image, write_image
+from rsfix.sim.metrics import psnr, ssim
+from rsfix.sim.paper_experiment import paper_path, run_paper_experiment
 
 
 def test_ssim_known_values():

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from rsfix import EffectiveArea, RollingShutterModel, SensorTiming, estimate_motion, simulate_rolling_shutter
-from rsfix.scaler import Velocity, clamp_velocity, displacement_to_velocity, velocity_limits, velocity_to_displacement
+from rsfix.rs.scaler import Velocity, clamp_velocity, displacement_to_velocity, velocity_limits, velocity_to_displacement
 
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, 30.0)
 
@@ -56,8 +56,8 @@ def test_clamp_keeps_corrected_area_inside_sensor(anchor):
 
 def test_exact_velocity_is_one_formula_for_all_callers():
     """The global scaler, a pair's own interval and the per-pixel flow use the same relation (and NaN guard)."""
-    from rsfix.dense import velocity_from_flow
-    from rsfix.scaler import exact_velocity
+    from rsfix.dense.velocity import velocity_from_flow
+    from rsfix.rs.scaler import exact_velocity
 
     t = SensorTiming.from_readout_fraction(480, 640, 1.0, 30.0)
     d = (12.0, -7.5)

@@ -4,13 +4,14 @@ import cv2
 import numpy as np
 import pytest
 
-from rsfix import SensorTiming, simulate_rolling_shutter, render_global_shutter
-from rsfix.dense import check_trajectory, correct_dense, velocity_from_flow
+from helpers import dense, textured
+from rsfix import CorrectionSettings, SensorTiming, render_global_shutter, simulate_rolling_shutter
+from rsfix.dense import correct_dense
+from rsfix.dense.velocity import velocity_from_flow
 from rsfix.errors import InputError
-from rsfix.metrics import psnr
-from rsfix.ptransform import pixel_grid
-from conftest import textured
-from rsfix.trajectory import RigidMotion, fit_rigid_motion, rigid_velocity
+from rsfix.sim.metrics import psnr
+from rsfix.image.sampling import pixel_grid
+from rsfix.dense.rigid import RigidMotion, fit_rigid_motion, rigid_velocity
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
@@ -109,7 +110,7 @@ def test_rigid_corrects_an_approach_better(texture):
     truth = render_approach(texture, 1 / F + A * TAU, False)
     m = np.zeros((240, 320), bool)
     m[16:-16, 16:-16] = True
-    out = {tr: psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, anchor_row=A, quality="balanced", trajectory=tr),
+    out = {tr: psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, A, dense("balanced", tr)),
                     truth, mask=m) for tr in ("constant", "rigid")}
     assert out["rigid"] > out["constant"] + 1.0, out
 
@@ -120,17 +121,20 @@ def test_rigid_keeps_constant_motion(texture):
     truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
     m = np.zeros((240, 320), bool)
     m[24:-24, 24:-24] = True
-    out = {tr: psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, anchor_row=A, quality="balanced", trajectory=tr),
+    out = {tr: psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, A, dense("balanced", tr)),
                     truth, mask=m) for tr in ("constant", "rigid")}
     assert abs(out["rigid"] - out["constant"]) < 0.1, out
 
 
 def test_trajectory_is_checked(texture):
     with pytest.raises(InputError, match="unknown trajectory 'curvy'"):
-        check_trajectory("curvy")
+        CorrectionSettings(trajectory="curvy")
+    with pytest.raises(InputError, match="part of the dense model"):
+        CorrectionSettings(trajectory="rigid")
     img = texture[:64, :64]
     with pytest.raises(InputError, match="unknown trajectory"):
-        correct_dense(img, [(img, -1 / F)], TAU, anchor_row=31.5, trajectory="curvy")
+        from rsfix.dense import measure_flows, dense_maps
+        dense_maps(measure_flows(img, [(img, -1 / F)]), TAU, 31.5, trajectory="curvy")
 
 
 def test_rigid_video_and_cli_errors(tmp_path, texture, capsys):
@@ -147,9 +151,9 @@ def test_rigid_video_and_cli_errors(tmp_path, texture, capsys):
     capsys.readouterr()
     assert main(["correct", str(src), "-o", str(tmp_path / "g.mp4"), "--readout-fraction", "1.0",
                  "--trajectory", "rigid", "--quiet"]) == 1
-    assert "add --model dense" in capsys.readouterr().err
+    assert "set model to 'dense'" in capsys.readouterr().err
     # a still corrected with the frame before it: the same pair path (views, trajectories) as correct_dense
-    from rsfix.imageio import read_image, write_image
+    from rsfix.image.io import read_image, write_image
 
     f0, f1, f2 = (tmp_path / f"f{i}.png" for i in range(3))
     for f, img in zip((f0, f1, f2), frames):
@@ -157,14 +161,13 @@ def test_rigid_video_and_cli_errors(tmp_path, texture, capsys):
     out = tmp_path / "o.png"
     assert main(["correct", str(f1), "-o", str(out), "--preview", str(f0), str(f1), "--fps", "30",
                  "--readout-fraction", "1.0", "--model", "dense", "--trajectory", "rigid"]) == 0
-    expect = correct_dense(frames[1], [(frames[0], -1 / F)], TAU, anchor_row=A, quality="balanced",
-                           trajectory="rigid")
+    expect = correct_dense(frames[1], [(frames[0], -1 / F)], TAU, A, dense("balanced", "rigid"))
     assert np.array_equal(read_image(out), expect)
     capsys.readouterr()
     # another image than the second preview frame: capture mode, which has no trajectories
     assert main(["correct", str(f2), "-o", str(tmp_path / "o2.png"), "--preview", str(f0), str(f1), "--fps", "30",
                  "--readout-fraction", "1.0", "--model", "dense", "--trajectory", "rigid"]) == 1
-    assert "--trajectory rigid needs the frame the flow is measured on" in capsys.readouterr().err
+    assert "trajectory 'rigid' needs the frame the flow is measured on" in capsys.readouterr().err
     assert not (tmp_path / "o2.png").exists()
 
 
@@ -180,9 +183,9 @@ def test_views_of_two_neighbours_under_changing_motion(texture):
     m = np.zeros((240, 320), bool)
     m[16:-16, 16:-16] = True
     both = [(fr[0], -1 / F), (fr[2], 1 / F)]
-    blended = psnr(correct_dense(fr[1], both, TAU, anchor_row=A, quality="balanced"), truth, mask=m)
-    alone = psnr(correct_dense(fr[1], both, TAU, anchor_row=A,
-                               quality=replace(QUALITY["balanced"], agreement_levels=None)), truth, mask=m)
+    blended = psnr(correct_dense(fr[1], both, TAU, A, dense()), truth, mask=m)
+    alone = psnr(correct_dense(fr[1], both, TAU, A, dense(replace(QUALITY["balanced"], agreement_levels=None))),
+                 truth, mask=m)
     assert blended > alone - 0.5, (blended, alone)
 
 
@@ -192,7 +195,7 @@ def test_rigid_leaves_two_regions_of_straight_motion(texture):
 
     (rs0, rs1), truth = _two_regions(texture, (330.0, 0.0), (-270.0, 0.0))
     for region in (interior(24, 100), interior(140, -24)):
-        out = [psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, anchor_row=A, quality="balanced", trajectory=tr),
+        out = [psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, A, dense("balanced", tr)),
                     truth, mask=region) for tr in ("constant", "rigid")]
         assert abs(out[1] - out[0]) < 0.1, out
 
@@ -200,7 +203,7 @@ def test_rigid_leaves_two_regions_of_straight_motion(texture):
 def test_wide_lens_rotation_needs_the_focal_length():
     """A pan seen through a 90 degree lens grows off-centre; with the focal length the fit separates it from
     the expansion, with the narrow-angle model it misplaces the FOE."""
-    from rsfix.trajectory import focal_from_fov, rotation_flow
+    from rsfix.dense.rigid import focal_from_fov, rotation_flow
 
     focal = focal_from_fov(320, 90.0)
     assert focal == pytest.approx(160.0)
@@ -221,7 +224,7 @@ def test_wide_lens_rotation_needs_the_focal_length():
 
 def test_fov_options_are_checked(tmp_path, texture, capsys):
     from rsfix._cli.main import main
-    from rsfix.imageio import write_image
+    from rsfix.image.io import write_image
 
     f0, f1 = tmp_path / "a.png", tmp_path / "b.png"
     write_image(f0, render_approach(texture, 0.0, True))
@@ -229,10 +232,10 @@ def test_fov_options_are_checked(tmp_path, texture, capsys):
     base = ["correct", str(f1), "-o", str(tmp_path / "o.png"), "--preview", str(f0), str(f1), "--fps", "30",
             "--readout-fraction", "1.0", "--model", "dense"]
     assert main(base + ["--fov", "70"]) == 1
-    assert "--fov is used by --trajectory rigid only" in capsys.readouterr().err
+    assert "is used by trajectory 'rigid' only" in capsys.readouterr().err
     assert main(base + ["--trajectory", "rigid", "--fov", "200"]) == 1
     assert "between 1 and 179 degrees" in capsys.readouterr().err
     assert not (tmp_path / "o.png").exists()
     assert main(base + ["--trajectory", "rigid", "--fov", "70"]) == 0
     assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--fov", "70"]) == 1
-    assert "--fov is used by --trajectory rigid only" in capsys.readouterr().err
+    assert "is used by trajectory 'rigid' only" in capsys.readouterr().err

@@ -7,15 +7,16 @@ import av
 import numpy as np
 import pytest
 
-from rsfix import MotionPath, SensorTiming, correct_image
+from rsfix import (CorrectionSettings, EncodeOptions, MotionOptions, MotionPath, SensorTiming, TimingSpec,
+                   WarpOptions, correct_image)
 from rsfix._cli.main import main
-from rsfix.imageio import read_image, write_image
-from rsfix.metrics import psnr
-from rsfix.simulate import render_clip
-from rsfix.temporal import MotionTracker
-from rsfix.framing import auto_zoom
-from rsfix.video import correct_video
-from rsfix.videoio import is_video_file
+from rsfix.image.io import read_image, write_image
+from rsfix.sim.metrics import psnr
+from rsfix.sim.simulate import render_clip
+from rsfix.video.temporal import MotionTracker
+from rsfix.rs.framing import auto_zoom
+from rsfix.video.pipeline import correct_video
+from rsfix.video.io import is_video_file
 
 FPS = 30
 READOUT_MS = 30.0
@@ -97,8 +98,8 @@ def trajectory_scores(tmp_path, frames, truths, options, trajectories, *, fps=FP
     return scores
 
 
-def timing_for(rows, cols, fps):
-    return SensorTiming.from_readout_ms(rows, cols, READOUT_MS, fps=fps)
+SPEC = TimingSpec(readout_ms=READOUT_MS)            # a video file says its frame rate
+SPEC_FPS = TimingSpec(readout_ms=READOUT_MS, fps=FPS)  # an image sequence does not
 
 
 @pytest.mark.parametrize("kind", ["constant", "changing"])
@@ -115,7 +116,7 @@ def test_video_matches_exact_per_frame_correction(tmp_path, texture, kind):
     src = tmp_path / "in.mp4"
     make_clip(src, rs)
     out = tmp_path / "out.mp4"
-    rep = correct_video(src, out, timing_for=timing_for, interp="cubic", crf=0, preset="ultrafast")
+    rep = correct_video(src, out, SPEC, CorrectionSettings(warp=WarpOptions("cubic")), encode=EncodeOptions(crf=0, preset="ultrafast"))
     assert rep.frames == n and rep.uncorrected == 0
     decoded_in, decoded_out = decode_y(src), decode_y(out)
     assert len(decoded_out) == n
@@ -123,7 +124,7 @@ def test_video_matches_exact_per_frame_correction(tmp_path, texture, kind):
     mask[30:-30, 30:-30] = True
     gaps = []
     for i in range(n):
-        exact = correct_image(decoded_in[i][0], velocity=true_v[i], timing=t, interp="cubic")
+        exact = correct_image(decoded_in[i][0], velocity=true_v[i], timing=t, warp=WarpOptions("cubic"))
         truth = _luma(gs[i])
         p_ours = psnr(decoded_out[i][0], truth, mask=mask)
         p_exact = psnr(exact, truth, mask=mask)
@@ -212,7 +213,7 @@ def test_scan_directions(tmp_path, texture, scan):
     for i, f in enumerate(rs):
         write_image(src / f"{i:03d}.png", f)
     out = tmp_path / "out"
-    rep = correct_video(src, out, timing_for=timing_for, fps=FPS, scan=scan, interp="cubic")
+    rep = correct_video(src, out, SPEC_FPS, CorrectionSettings(scan=scan, warp=WarpOptions("cubic")))
     assert rep.frames == 8
     mask = np.zeros(rs[0].shape[:2], bool)
     mask[30:-30, 30:-30] = True
@@ -228,13 +229,13 @@ def test_zoom_auto_hides_borders(tmp_path, texture):
     for i, f in enumerate(rs):
         write_image(src / f"{i:03d}.png", f)
     out = tmp_path / "out"
-    rep = correct_video(src, out, timing_for=timing_for, fps=FPS, border="constant", zoom="auto")
+    rep = correct_video(src, out, SPEC_FPS, CorrectionSettings(warp=WarpOptions(border="constant"), zoom="auto"))
     assert 1.0 < rep.zoom < 1.3
     for i in range(6):
         img = read_image(out / f"{i:06d}.png")
         assert not np.any(np.all(img[[0, -1]] == 0, axis=-1)) and not np.any(np.all(img[:, [0, -1]] == 0, axis=-1))
     plain = tmp_path / "plain"
-    correct_video(src, plain, timing_for=timing_for, fps=FPS, border="constant")
+    correct_video(src, plain, SPEC_FPS, CorrectionSettings(warp=WarpOptions(border="constant")))
     img = read_image(plain / "000003.png")
     assert np.any(np.all(img == 0, axis=-1))  # without zoom the constant border shows
     a = np.array([[1.0, 0.1, -12.0], [0.0, 1.05, -6.0]])
@@ -247,7 +248,7 @@ def test_tracker_robust_to_one_bad_pair(texture, bad):
     """Replace one frame by an unrelated image (no reliable motion) or shift it by 12 px (a valid but
     wrong estimate for both its pairs): the check keeps every other frame's velocity."""
     rs, _, t = clip_frames(texture, MotionPath.constant((200.0, 50.0)), 10)
-    from conftest import textured
+    from helpers import textured
 
     rs[5] = textured((240, 320), seed=99) if bad == "unrelated" else np.roll(rs[5], 12, axis=1)
     for smooth in (True, False):
@@ -286,7 +287,7 @@ def test_dense_on_a_video_file(tmp_path, texture, quality):
 
 def test_interrupt_leaves_no_output(tmp_path, texture, monkeypatch):
     """Ctrl-C in the middle of a clip: no output file, no temporary file left behind."""
-    import rsfix.videoio as vio
+    import rsfix.video.io as vio
 
     rs, _, _ = clip_frames(texture, MotionPath.constant((100.0, 0.0)), 8)
     src, out = tmp_path / "in.mp4", tmp_path / "out.mp4"
@@ -319,7 +320,7 @@ def test_other_encoder(tmp_path, texture):
 
 
 def test_simulate_clip_cli(tmp_path, capsys):
-    from rsfix.demo import sample_image
+    from rsfix.sim.demo import sample_image
 
     src = tmp_path / "photo.png"
     write_image(src, sample_image())
@@ -334,7 +335,7 @@ def test_simulate_clip_cli(tmp_path, capsys):
     # motion measured on the clip matches the path: frame 3 -> 4 moves about (160, -30) px/s / 25 fps
     from rsfix import estimate_motion
 
-    d = estimate_motion(a[3][0], a[4][0], template=(8, 8), search=(40, 40)).global_px
+    d = estimate_motion(a[3][0], a[4][0], MotionOptions(template=(8, 8), search=(40, 40))).global_px
     assert np.allclose(d, [160 / 25, -30 / 25], atol=0.5)
     bad = tmp_path / "bad.csv"
     bad.write_text("1,2\nthree,4\n")

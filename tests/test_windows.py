@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from rsfix.errors import InputError
-from rsfix.windows import default_sizes, layout_windows
+from rsfix.motion.windows import default_sizes, layout_windows
 
 
 def test_paper_defaults_at_320x240():
