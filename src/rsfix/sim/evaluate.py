@@ -7,7 +7,7 @@ rows read top to bottom) and one or more truths of ``rs_1``'s scene:
 anchor.  ``rs_1`` is corrected with the motion measured between ``rs_0`` and
 ``rs_1``, with the global model (the paper's) and with the dense model
 (:func:`rsfix.still.correct_still`, ``rs_1`` as its own second preview frame);
-PSNR and SSIM (:mod:`rsfix.metrics`) of the uncorrected and corrected frames
+PSNR and SSIM (:mod:`rsfix.sim.metrics`) of the uncorrected and corrected frames
 against the truth are computed over the whole RGB image (alpha dropped).
 
 Only the readout fraction matters: with tau = R / (F H) the frame rate F
@@ -116,15 +116,17 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: Correc
             if gs.shape != rs1.shape:
                 raise InputError(f"{stem}.png is {gs.shape[1]}x{gs.shape[0]} but rs_1.png is "
                                  f"{rs1.shape[1]}x{rs1.shape[0]}")
-            results.append(_evaluate_truth(seq.name, stem, rs0, rs1, gs, spec, replace(settings, anchor=anchor),
-                                           dense, keep_images))
+            r = _evaluate_truth(seq.name, stem, (rs0, rs1, gs), spec, replace(settings, anchor=anchor), dense)
+            results.append(r if keep_images else replace(r, images={}))
         return results
     except RsfixError as e:
         raise InputError(f"sequence {seq.name}: {e}") from None
 
 
-def _evaluate_truth(name: str, stem: str, rs0, rs1, gs, spec: TimingSpec, settings: CorrectionSettings,
-                    dense: bool, keep_images: bool) -> PairResult:
+def _evaluate_truth(name: str, stem: str, frames, spec: TimingSpec, settings: CorrectionSettings,
+                    dense: bool) -> PairResult:
+    """``rs_1`` of ``frames = (rs_0, rs_1, truth)`` corrected and scored against the truth."""
+    rs0, rs1, gs = frames
     pair = Preview(rs0, rs1, is_input=True)
     glob = replace(settings, model="global", trajectory="constant", hfov_deg=None)
     note, motion = "", None
@@ -142,7 +144,7 @@ def _evaluate_truth(name: str, stem: str, rs0, rs1, gs, spec: TimingSpec, settin
         images["dense"] = fixed_dense
     d = None if motion is None else tuple(float(x) for x in motion.global_px)
     return PairResult(name, stem, settings.anchor, d, psnr(rs1, gs), psnr(fixed, gs), ssim(rs1, gs), ssim(fixed, gs),
-                      p_dense, s_dense, note, images if keep_images else {})
+                      p_dense, s_dense, note, images)
 
 
 def summarise(results: list[PairResult]) -> dict:

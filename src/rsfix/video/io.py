@@ -263,6 +263,16 @@ class VideoWriter:
                 opts.setdefault("preset", self.preset)
         stream.options = opts
         self.in_time_base = stream.codec_context.time_base
+        self._open_encoder(stream, rate)
+        if src is not None:
+            self._copy_from_source(stream)
+        self.stream = stream
+        for p in self.buffered:
+            self._mux_copy(p)
+        self.buffered = []
+
+    def _open_encoder(self, stream, rate: Fraction) -> None:
+        av = self.av
         try:
             stream.codec_context.open()
         except (av.FFmpegError, ValueError) as e:
@@ -277,25 +287,23 @@ class VideoWriter:
                 stream.codec_context.open()
             except (av.FFmpegError, ValueError) as e2:
                 raise InputError(f"encoder {self.codec!r} refused the settings for this video ({e2})") from None
-        if src is not None:
-            rotation = src.rotation
-            if rotation:
-                stream.set_display_rotation(rotation)  # PyAV >= 18.1 writes the display matrix
-            md = {k: v for k, v in src.container.metadata.items() if k.lower() not in ("encoder",)}
-            self.container.metadata.update(md)
-            stream.metadata.update({k: v for k, v in in_stream.metadata.items() if k.lower() in ("language", "title",
-                                                                                               "handler_name")})
-            for s in src.container.streams:
-                if s.index == in_stream.index:
-                    continue
-                try:
-                    self.copied[s.index] = self.container.add_stream_from_template(s)
-                except (av.FFmpegError, ValueError) as e:
-                    self.skipped.append(f"stream #{s.index} ({s.type}, {s.codec_context.name}): {e}")
-        self.stream = stream
-        for p in self.buffered:
-            self._mux_copy(p)
-        self.buffered = []
+
+    def _copy_from_source(self, stream) -> None:
+        """The source's rotation and metadata, and its other streams (added for copying)."""
+        src, in_stream = self.source, self.source.stream
+        if src.rotation:
+            stream.set_display_rotation(src.rotation)  # PyAV >= 18.1 writes the display matrix
+        md = {k: v for k, v in src.container.metadata.items() if k.lower() not in ("encoder",)}
+        self.container.metadata.update(md)
+        stream.metadata.update({k: v for k, v in in_stream.metadata.items() if k.lower() in ("language", "title",
+                                                                                           "handler_name")})
+        for s in src.container.streams:
+            if s.index == in_stream.index:
+                continue
+            try:
+                self.copied[s.index] = self.container.add_stream_from_template(s)
+            except (self.av.FFmpegError, ValueError) as e:
+                self.skipped.append(f"stream #{s.index} ({s.type}, {s.codec_context.name}): {e}")
 
     def _mux(self, packet) -> None:
         try:
