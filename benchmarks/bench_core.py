@@ -96,7 +96,7 @@ def bench_correct(repeat):
     mx += 0.3 * my / h * 30
     my *= 1.01
     t_remap, _ = timed(lambda: cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), repeat)
-    t_corr, _ = timed(lambda: correct_image(img, velocity=(600.0, 200.0), timing=t, interp="linear"), repeat)
+    t_corr, _ = timed(lambda: correct_image(img, velocity=(600.0, 200.0), timing=t), repeat)
     print("\ncorrecting a 1080p RGB uint8 frame (linear)")
     print(f"  one cv2.remap:         {t_remap * 1e3:8.3f} ms")
     print(f"  rsfix correct_image:   {t_corr * 1e3:8.3f} ms   ratio {t_corr / t_remap:.2f} (target <= 1.5)")
