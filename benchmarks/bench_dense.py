@@ -62,7 +62,8 @@ def main() -> None:
             print(f"  {'setting':20s} {'PSNR':>7s} {'SSIM':>7s} {'worst pair gain':>16s} {'time':>9s}")
             base = None
             for q, tr in variants:
-                res = [r for s in find_sequences(ds) for r in evaluate_sequence(s, 1.0, CorrectionSettings("dense", quality=q, trajectory=tr))]
+                settings = CorrectionSettings("dense", quality=q, trajectory=tr)
+                res = [r for s in find_sequences(ds) for r in evaluate_sequence(s, 1.0, settings)]
                 m = summarise(res)
                 if base is None:
                     base = m

@@ -231,7 +231,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     r = run_demo(args.output)
     print("rsfix demo: sample photo (NASA astronaut, public domain) moving with known velocity,")
     print("rendered with an exact rolling shutter (30 fps, readout 0.9 of the frame), then corrected.")
-    print(f"  true velocity      {_fmt(r.true_velocity_px_s)} px/s   displacement {_fmt(r.true_displacement_px)} px/frame")
+    print(f"  true velocity      {_fmt(r.true_velocity_px_s)} px/s   displacement "
+          f"{_fmt(r.true_displacement_px)} px/frame")
     print(f"  estimated velocity {_fmt(r.estimated_velocity_px_s)} px/s   displacement "
           f"{_fmt(r.estimated_displacement_px)} px/frame")
     print(f"  PSNR against the global-shutter truth: {r.psnr_raw_db:.2f} dB uncorrected -> "

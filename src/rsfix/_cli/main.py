@@ -130,8 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="displacement to velocity: exact (default) or the paper's v = D F")
     add_motion_options(c)
     f = c.add_argument_group("framing (stills and video)")
-    f.add_argument("--scan", choices=SCANS, default="top-to-bottom", help="readout direction of the sensor as the picture is stored "
-                                                 "(default top-to-bottom; portrait or rotated mounts differ)")
+    f.add_argument("--scan", choices=SCANS, default="top-to-bottom",
+                   help="readout direction of the sensor as the picture is stored (default top-to-bottom; portrait "
+                        "or rotated mounts differ)")
     f.add_argument("--zoom", metavar="auto|Z", help="zoom about the centre to hide the borders the correction leaves "
                                                    "undefined: 'auto' (the smallest fixed zoom for the whole clip; "
                                                    "global model) or a factor >= 1 (default: none, see --border)")
@@ -181,7 +182,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "detect the motion, correct, and write before/after images to DIR "
                                    "(rs_0.png, rs_1.png, corrected.png, truth.png, compare.png; those names are "
                                    "overwritten). Prints true vs estimated motion and the PSNR gain.")
-    d.add_argument("-o", "--output", default="rsfix-demo", metavar="DIR", help="folder to write to (default rsfix-demo)")
+    d.add_argument("-o", "--output", default="rsfix-demo", metavar="DIR",
+                   help="folder to write to (default rsfix-demo)")
     d.set_defaults(func=commands.cmd_demo)
     add_report_parsers(sub)
     return p

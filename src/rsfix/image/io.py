@@ -50,7 +50,7 @@ def check_output(output: str | os.PathLike, inputs=(), *, force: bool = False) -
     if out.is_dir():
         raise InputError(f"output {out} is a folder: give a file name")
     if out.exists() and not force:
-        raise InputError(f"output {out} already exists: choose another name or pass --force")
+        raise InputError(f"output {out} already exists: choose another name or allow replacing it (force)")
     if not out.parent.exists():
         raise InputError(f"output folder {out.parent} does not exist: create it first")
     return out

@@ -142,7 +142,7 @@ def _layout(width: int, height: int, grid: tuple[int, int], template: tuple[int,
     if u > width or v > height:
         raise InputError(
             f"image {width}x{height} is smaller than one {u}x{v} search window: "
-            "use a larger image or a smaller --search"
+            "use a larger image or a smaller search window"
         )
     sx = min(float(u), (width - u) / (gx - 1)) if gx > 1 else 0.0
     sy = min(float(v), (height - v) / (gy - 1)) if gy > 1 else 0.0

@@ -51,7 +51,8 @@ def run_demo(out_dir: str | Path, *, velocity_px_s=(540.0, 150.0), fps: float = 
     spec = TimingSpec(readout_fraction=readout_fraction, fps=fps)
     timing = spec.resolve(h, w)
     rs0, rs1 = simulate_rolling_shutter(src, velocity_px_s, timing, frames=2)
-    r = correct_still(rs1, spec, CorrectionSettings(warp=WarpOptions("cubic")), preview=Preview(rs0, rs1, is_input=True))
+    r = correct_still(rs1, spec, CorrectionSettings(warp=WarpOptions("cubic")),
+                      preview=Preview(rs0, rs1, is_input=True))
     fixed, v, est = r.image, r.velocity, r.motion
     t_anchor = 1.0 / fps + r.correction.anchor_row * timing.row_time_s
     truth = render_global_shutter(src, velocity_px_s, t_anchor, (w, h))

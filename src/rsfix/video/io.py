@@ -164,7 +164,7 @@ class SequenceSource:
         if not files:
             raise InputError(f"{s}: no image files found (a folder of images or a pattern like frames/%05d.png)")
         if fps is None:
-            raise InputError(f"{s}: an image sequence does not say its frame rate: give --fps")
+            raise InputError(f"{s}: an image sequence does not say its frame rate: give fps")
         self.files = files
         first = read_image(files[0])
         self.info = VideoInfo(first.shape[1], first.shape[0], float(fps), len(files), None)
@@ -384,7 +384,7 @@ class SequenceWriter:
             clash = (self.final_dir / (self.pattern % 0)).exists() if re.search(r"%0?\d*d", s) \
                 else any(self.final_dir.iterdir())
             if clash:
-                raise InputError(f"{self.final_dir} already holds frames: choose another output or pass --force")
+                raise InputError(f"{self.final_dir} already holds frames: choose another output or allow replacing it (force)")
         self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.final_dir.name}.", suffix=".part",
                                          dir=str(self.final_dir.parent)))
         self.count = 0
