@@ -1,4 +1,10 @@
-"""Shared fixtures: seeded textured scenes and the shipped photo (helpers: ``helpers.py``)."""
+"""Shared fixtures: seeded textured scenes and the shipped photo.
+
+The tests mirror the package (``tests/motion/`` tests ``rsfix.motion``, ...); every folder is a package
+(``__init__.py``), so files may share a name.  Shared helpers live in one module, ``helpers.py``, which
+this file puts on ``sys.path`` for every folder: ``from helpers import ...``; test files never import
+each other.
+"""
 
 from __future__ import annotations
 

@@ -54,14 +54,17 @@ def check_choice(value, choices: tuple, name: str) -> str:
     return value
 
 
-def _pair_or_none(value, name: str):
-    if value is None:
+def _pair(value, name: str, *, optional: bool = True):
+    """``value`` as a pair of positive whole numbers (None passes when ``optional``)."""
+    if value is None and optional:
         return None
     try:
-        a, b = (int(v) for v in value)
+        a, b = value
+        if int(a) != a or int(b) != b or a < 1 or b < 1:
+            raise ValueError
     except (TypeError, ValueError):
-        raise InputError(f"{name} must be a pair of whole numbers, got {value!r}") from None
-    return a, b
+        raise InputError(f"{name} must be a pair of positive whole numbers, got {value!r}") from None
+    return int(a), int(b)
 
 
 @dataclass(frozen=True)
@@ -121,9 +124,9 @@ class MotionOptions:
 
     def __post_init__(self) -> None:
         check_choice(self.method, METHODS, "method")
-        object.__setattr__(self, "grid", _pair_or_none(self.grid, "grid"))
-        object.__setattr__(self, "template", _pair_or_none(self.template, "template"))
-        object.__setattr__(self, "search", _pair_or_none(self.search, "search"))
+        object.__setattr__(self, "grid", _pair(self.grid, "grid", optional=False))
+        object.__setattr__(self, "template", _pair(self.template, "template"))
+        object.__setattr__(self, "search", _pair(self.search, "search"))
 
 
 @dataclass(frozen=True)
@@ -168,6 +171,8 @@ class CorrectionSettings:
         check_choice(self.model, MODELS, "model")
         if isinstance(self.anchor, str):
             check_choice(self.anchor, ANCHORS, "anchor")
+        elif not isinstance(self.anchor, (int, float)) or not math.isfinite(self.anchor):
+            raise InputError(f"anchor {self.anchor!r}: use one of {', '.join(ANCHORS)} or a finite row number")
         check_choice(self.scan, SCANS, "scan direction")
         check_choice(self.affine, AFFINES, "affine")
         check_choice(self.scaler, SCALERS, "scaler")

@@ -1,17 +1,18 @@
-"""Rigid-scene trajectories against an exactly simulated approach to a textured plane."""
+"""Rigid-scene trajectories (rsfix.dense.rigid) against an exactly simulated approach to a textured plane."""
 
 import cv2
 import numpy as np
 import pytest
 
-from helpers import dense, textured
-from rsfix import CorrectionSettings, SensorTiming, render_global_shutter, simulate_rolling_shutter
+from helpers import dense, interior, textured, trajectory_scores, two_regions
+
+from rsfix import SensorTiming, render_global_shutter, simulate_rolling_shutter
 from rsfix.dense import correct_dense
+from rsfix.dense.rigid import RigidMotion, fit_rigid_motion, rigid_velocity
 from rsfix.dense.velocity import velocity_from_flow
 from rsfix.errors import InputError
-from rsfix.sim.metrics import psnr
 from rsfix.image.sampling import pixel_grid
-from rsfix.dense.rigid import RigidMotion, fit_rigid_motion, rigid_velocity
+from rsfix.sim.metrics import psnr
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
@@ -126,20 +127,8 @@ def test_rigid_keeps_constant_motion(texture):
     assert abs(out["rigid"] - out["constant"]) < 0.1, out
 
 
-def test_trajectory_is_checked(texture):
-    with pytest.raises(InputError, match="unknown trajectory 'curvy'"):
-        CorrectionSettings(trajectory="curvy")
-    with pytest.raises(InputError, match="part of the dense model"):
-        CorrectionSettings(trajectory="rigid")
-    img = texture[:64, :64]
-    with pytest.raises(InputError, match="unknown trajectory"):
-        from rsfix.dense import measure_flows, dense_maps
-        dense_maps(measure_flows(img, [(img, -1 / F)]), TAU, 31.5, trajectory="curvy")
-
-
 def test_rigid_video_and_cli_errors(tmp_path, texture, capsys):
     from rsfix._cli.main import main
-    from test_video import trajectory_scores
 
     frames = [render_approach(texture, i / F, True) for i in range(5)]
     truths = [render_approach(texture, i / F + A * TAU, False) for i in range(5)]
@@ -191,9 +180,7 @@ def test_views_of_two_neighbours_under_changing_motion(texture):
 
 def test_rigid_leaves_two_regions_of_straight_motion(texture):
     """The paper's Fig. 13 scene (two regions sliding apart): straight trajectories, nothing to change."""
-    from test_dense import _two_regions, interior
-
-    (rs0, rs1), truth = _two_regions(texture, (330.0, 0.0), (-270.0, 0.0))
+    (rs0, rs1), truth = two_regions(texture, (330.0, 0.0), (-270.0, 0.0), T)
     for region in (interior(24, 100), interior(140, -24)):
         out = [psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, A, dense("balanced", tr)),
                     truth, mask=region) for tr in ("constant", "rigid")]

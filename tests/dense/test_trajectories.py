@@ -1,34 +1,28 @@
-"""The accelerating trajectory: a velocity changing linearly in time, from a frame before and one after."""
+"""The accelerating trajectory (rsfix.dense.trajectories): a velocity changing linearly in time, from a frame
+before and one after; and the check of the trajectory option."""
 
 import numpy as np
 import pytest
 
-from rsfix import MotionPath, SensorTiming
+from helpers import accelerating_position as position
+from helpers import trajectory_scores, vibration
+
+from rsfix import CorrectionSettings, SensorTiming
 from rsfix._cli.main import main
-from rsfix import CorrectionSettings
 from rsfix.dense import NeighbourFlow, accelerating_velocity, correct_dense
 from rsfix.dense.trajectories import check_both_sides
 from rsfix.dense.velocity import flow_velocities
 from rsfix.errors import InputError
 from rsfix.image.io import write_image
-from rsfix.sim.metrics import psnr
 from rsfix.image.sampling import pixel_grid
+from rsfix.sim.metrics import psnr
 from rsfix.sim.simulate import render_clip
-from test_video import _luma, trajectory_scores
 
 F = 30.0
 H, W = 240, 320
 T = SensorTiming.from_readout_fraction(H, W, 1.0, F)
 TAU = T.row_time_s
 A = (H - 1) / 2
-V0 = np.array([240.0, -90.0])     # px/s at t = 0 (the frame's first row)
-ACC = np.array([-1500.0, 2400.0])  # px/s^2: the velocity changes by (-50, +80) px/s per frame
-
-
-def position(t):
-    """Content displacement of a uniformly accelerating translation, p(t) = v0 t + acc t^2 / 2."""
-    t = np.asarray(t, np.float64)[..., None]
-    return V0 * t + 0.5 * ACC * t * t
 
 
 def exact_flow(dt):
@@ -63,13 +57,6 @@ def test_constant_motion_is_unchanged():
     np.testing.assert_allclose(accelerating_velocity(flows, cons[0], TAU, A), cons[0], rtol=1e-5)
     # one side only: nothing to measure the change from
     assert accelerating_velocity(flows[:1], cons[0], TAU, A) is cons[0]
-
-
-def vibration(freq_hz, amp_px_s, pan_px_s=200.0, frames=5):
-    """A pan with a vertical vibration ``amp sin(2 pi f t)`` (jello), as finely sampled knots."""
-    t = np.linspace(-0.1, frames / F + 0.1, 400)
-    pos = np.stack([pan_px_s * t, amp_px_s / (2 * np.pi * freq_hz) * (1 - np.cos(2 * np.pi * freq_hz * t))], -1)
-    return MotionPath(t, pos)
 
 
 def test_vibration_is_corrected_better(photo):
@@ -112,51 +99,12 @@ def test_options_and_video(tmp_path, photo, capsys):
     assert (a[1:5] - c[1:5]).mean() > 1.0, (c, a)
 
 
-def accelerating_path(frames):
-    t = np.linspace(-0.1, frames / F + 0.1, 600)
-    return MotionPath(t, position(t))
-
-
-def test_global_map_without_acceleration_is_the_affine_model():
-    from rsfix.rs.model import RollingShutterModel, accelerating_source_map
-
-    for v, a in (((240.0, -90.0), A), ((-500.0, 300.0), 0.0)):
-        mx, my = accelerating_source_map(v, (0.0, 0.0), T, a, velocity_row=A)
-        m = RollingShutterModel(*v, TAU, a).affine()
-        gx, gy = pixel_grid(H, W)
-        np.testing.assert_allclose(mx, m[0, 0] * gx + m[0, 1] * gy + m[0, 2], atol=1e-3)
-        np.testing.assert_allclose(my, m[1, 0] * gx + m[1, 1] * gy + m[1, 2], atol=1e-3)
-
-
-def test_tracker_measures_the_acceleration(photo):
-    """Uniform acceleration: the tracker's acceleration and the velocity at the instant it reports.
-
-    The instant assumes the windows' centre row; PMVselect's median of the windows it keeps comes
-    from rows about 20 lower here (the acceleration makes the lower windows' vectors longer, and the
-    vote drops extremes unevenly), i.e. 3 ms later: 4-10 px/s at this acceleration."""
-    from rsfix.video.temporal import MotionTracker
-
-    clip = list(render_clip(photo, accelerating_path(8), T, 8))
-    tr = MotionTracker(TAU)
-    ms = []
-    for i, (f, _) in enumerate(clip):
-        ms += tr.push(i / F, _luma(f))
-    ms += tr.finish()
-    for m in ms[1:-1]:
-        np.testing.assert_allclose(m.acceleration_px_s2, ACC, rtol=0.05, atol=40)
-        t = m.time_s + m.velocity_offset_s
-        np.testing.assert_allclose(m.velocity_px_s, V0 + ACC * t, atol=12.0)
-    assert ms[0].acceleration_px_s2 == (0.0, 0.0) and ms[-1].acceleration_px_s2 == (0.0, 0.0)
-
-
-def test_global_video_follows_a_vibration(tmp_path, photo):
-    """The paper's global model in video with --trajectory accelerating: a per-row map from the
-    velocity changing between the pairs before and after each frame (5 Hz vibration, measured
-    34.4 -> 36.6 dB over 18 frames)."""
-    t = SensorTiming.from_readout_fraction(H, W, 0.9, F)
-    clip = list(render_clip(photo, vibration(5.0, 300.0, frames=10), t, 10))
-    scores = trajectory_scores(tmp_path, [p[0] for p in clip], [p[1] for p in clip], ["--readout-fraction", "0.9"],
-                               ("constant", "accelerating"))
-    gain = scores["accelerating"][1:-1] - scores["constant"][1:-1]
-    assert gain.mean() > 1.0, gain
-    assert abs(scores["accelerating"][0] - scores["constant"][0]) < 0.01  # the ends: no acceleration
+def test_trajectory_is_checked(texture):
+    with pytest.raises(InputError, match="unknown trajectory 'curvy'"):
+        CorrectionSettings(trajectory="curvy")
+    with pytest.raises(InputError, match="part of the dense model"):
+        CorrectionSettings(trajectory="rigid")
+    img = texture[:64, :64]
+    with pytest.raises(InputError, match="unknown trajectory"):
+        from rsfix.dense import measure_flows, dense_maps
+        dense_maps(measure_flows(img, [(img, -1 / F)]), TAU, 31.5, trajectory="curvy")

@@ -1,4 +1,5 @@
-"""Motion detection against exact rolling-shutter simulation (tolerances stated per test)."""
+"""Motion detection (rsfix.motion.detector, .lk, .exhaustive) against exact rolling-shutter simulation
+(tolerances stated per test)."""
 
 import numpy as np
 import pytest
@@ -7,7 +8,6 @@ from rsfix import MotionOptions, InputError, SensorTiming, estimate_motion, simu
 from rsfix.motion.exhaustive import exhaustive_search, ssd_table
 from rsfix.motion.lk import pyramid_levels
 from rsfix.image.luma import luma_255
-from rsfix.motion.pmvselect import pmv_select
 from rsfix.rs.scaler import displacement_to_velocity, velocity_to_displacement
 
 T320 = SensorTiming.from_readout_fraction(240, 320, 1.0, 30.0)
@@ -99,20 +99,3 @@ def test_pyramid_depth_reaches_search_window():
     assert pyramid_levels((10, 10), 35) == 2   # 5 * (2**3 - 1) = 35
     assert pyramid_levels((10, 10), 36) == 3
     assert pyramid_levels((10, 10), 4) == 0
-
-
-def test_pmvselect_paper_rule():
-    v = np.array([[1.0, 0.0]] * 10 + [[1.0, 3.0], [1.0, -3.0], [0.1, 0.0], [9.0, 0.0], [1.2, 0.1], [0.8, -0.1]])
-    g, kept = pmv_select(v)
-    assert kept.sum() == 12 and not kept[10] and not kept[11] and not kept[12] and not kept[13]
-    assert g.tolist() == [1.0, 0.0]
-
-
-def test_pmvselect_wraparound_and_few():
-    left = np.array([[-5.0, 0.01], [-5.0, -0.01], [-5.1, 0.0], [-4.9, 0.0], [-5.0, 0.02], [-5.0, -0.02]])
-    g, kept = pmv_select(left)
-    assert np.allclose(g, [-5.0, 0.0], atol=0.02) and kept.sum() == 2
-    g, kept = pmv_select(np.array([[1.0, 2.0], [3.0, 4.0]]))
-    assert g.tolist() == [2.0, 3.0]
-    g, kept = pmv_select(np.zeros((4, 2)), np.zeros(4, bool))
-    assert g is None and not kept.any()

@@ -1,10 +1,10 @@
-"""Correction against exact simulation: PSNR of the corrected frame vs the global-shutter truth."""
+"""Correction (rsfix.rs.correct) against exact simulation: PSNR of the corrected frame vs the global-shutter truth."""
 
 import cv2
 import numpy as np
 import pytest
 
-from rsfix import (RollingShutterModel, SensorTiming, WarpOptions, correct_image, plan_correction, render_global_shutter,
+from rsfix import (SensorTiming, WarpOptions, correct_image, plan_correction, render_global_shutter,
                    simulate_rolling_shutter, velocity_from_preview)
 from rsfix.sim.metrics import psnr
 
@@ -42,25 +42,6 @@ def test_true_velocity_within_1db_of_reference(texture, anchor):
     p_fixed, p_ref, p_raw = (psnr(x, truth, mask=mask) for x in (fixed, ref, rs1))
     assert abs(p_fixed - p_ref) <= 1.0
     assert p_fixed >= 35.0 and p_fixed - p_raw >= 15.0
-
-
-def test_affine_matches_point_motion():
-    """The affine model is the exact solution of y' = y + v_y tau (y' - a), x' = x + v_x tau (y' - a)."""
-    m = RollingShutterModel(-450.0, 260.0, T.row_time_s, 77.0)
-    pts = np.array([[0.0, 0.0], [100.0, 200.0], [319.0, 239.0]])
-    out = m.distort_points(pts)
-    tau = T.row_time_s
-    assert np.allclose(out[:, 1], pts[:, 1] + 260.0 * tau * (out[:, 1] - 77.0))
-    assert np.allclose(out[:, 0], pts[:, 0] - 450.0 * tau * (out[:, 1] - 77.0))
-
-
-def test_paper_matrix_first_order():
-    m = RollingShutterModel(30.0, 20.0, T.row_time_s, 0.0)  # small motion: v tau << 1
-    assert np.allclose(m.paper_affine(240), m.affine(), atol=2e-4)
-    big = RollingShutterModel(600.0, 600.0, T.row_time_s, 0.0)
-    assert not np.allclose(big.paper_affine(240), big.affine(), atol=1e-3)
-    with pytest.raises(ValueError, match="top"):
-        plan_correction((1, 1), T, anchor="middle", affine="paper")
 
 
 def test_dtype_channels_alpha_kept(texture):

@@ -28,7 +28,7 @@ def test_simulation_follows_exact_not_paper_scaler(texture):
 
 
 def test_needs_fps():
-    with pytest.raises(ValueError, match="--fps"):
+    with pytest.raises(ValueError, match="give fps"):  # the library names the parameter, not the CLI flag
         displacement_to_velocity((1, 1), SensorTiming.from_readout_ms(240, 320, 20.0))
 
 

@@ -1,0 +1,145 @@
+"""Sampling (rsfix.image.sampling): affine and per-pixel inverse maps, and per-pixel mixing.
+
+An inverse map sends each output pixel to the input position it is read from: the identity is exact
+for every interpolation (integer positions), and an integer translation is ``np.roll`` wherever the
+source lies inside the input.
+"""
+
+import numpy as np
+import pytest
+
+from helpers import textured
+
+from rsfix.errors import InputError
+from rsfix.image.sampling import outside, pixel_grid, remap_image, warp_affine
+
+INTERPS = ("nearest", "linear", "cubic")
+IDENTITY = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+IMG = textured((60, 80), seed=4)  # uint8 RGB
+DX, DY = 7, -4                    # output (x, y) reads input (x + 7, y - 4)
+SHIFT = np.array([[1.0, 0.0, DX], [0.0, 1.0, DY]])
+INSIDE = (slice(-DY, None), slice(None, 80 - DX))  # output pixels whose source is inside the input
+
+
+def _variants():
+    """Gray, RGB, one channel kept as 3-D, RGBA, and six channels, in several dtypes."""
+    rgba = np.dstack([IMG, np.full(IMG.shape[:2], 255, np.uint8)])
+    base = (IMG[..., 0], IMG, IMG[..., :1], rgba, np.dstack([IMG, IMG[..., ::-1]]))
+    for dtype in (np.uint8, np.uint16, np.float32, np.float64, np.int32):
+        for b in base:
+            img = b.astype(dtype)
+            yield img * 257 if dtype == np.uint16 else img / 255 if dtype in (np.float32, np.float64) else img
+
+
+@pytest.mark.parametrize("interp", INTERPS)
+def test_warp_affine_identity_is_exact_and_keeps_dtype_and_channels(interp):
+    for img in _variants():
+        out = warp_affine(img, IDENTITY, interp=interp)
+        assert out.dtype == img.dtype and out.shape == img.shape, (img.dtype, img.shape, out.shape)
+        assert np.array_equal(out, img), (img.dtype, img.shape)
+
+
+@pytest.mark.parametrize("interp", INTERPS)
+def test_warp_affine_integer_translation_is_a_roll(interp):
+    rolled = np.roll(IMG, (-DY, -DX), axis=(0, 1))
+    assert np.array_equal(warp_affine(IMG, SHIFT, interp=interp)[INSIDE], rolled[INSIDE])
+    six = (np.dstack([IMG, IMG[..., ::-1]]).astype(np.uint16) * 257)  # more channels than OpenCV warps at once
+    out = warp_affine(six, SHIFT, interp=interp)
+    assert out.dtype == np.uint16 and out.shape == six.shape
+    assert np.array_equal(out[INSIDE], np.roll(six, (-DY, -DX), axis=(0, 1))[INSIDE])
+
+
+def test_warp_affine_constant_border_and_size():
+    out = warp_affine(IMG, SHIFT, border="constant", border_value=7)
+    assert (out[:-DY] == 7).all() and (out[:, 80 - DX:] == 7).all()  # sources above and right of the input
+    assert np.array_equal(out[INSIDE], np.roll(IMG, (-DY, -DX), axis=(0, 1))[INSIDE])
+    six = np.dstack([IMG, IMG]).astype(np.uint16)
+    out = warp_affine(six, SHIFT, border="constant", border_value=1000)
+    assert (out[:-DY] == 1000).all() and (out[:, 80 - DX:] == 1000).all()
+    rgba = np.dstack([IMG, np.full(IMG.shape[:2], 255, np.uint8)])
+    out = warp_affine(rgba, SHIFT, border="constant")
+    assert (out[:-DY] == 0).all() and (out[INSIDE][..., 3] == 255).all()  # outside: transparent
+    # replicate: the nearest edge pixel
+    out = warp_affine(IMG, SHIFT, border="replicate", interp="nearest")
+    assert np.array_equal(out[:-DY, 0], np.repeat(IMG[:1, DX], -DY, axis=0))
+    out = warp_affine(IMG, SHIFT, size=(40, 30))
+    assert out.shape == (30, 40, 3) and np.array_equal(out[-DY:], IMG[:30 + DY, DX:DX + 40])
+
+
+def test_bad_names_and_shapes_are_refused():
+    for kw in ({"interp": "bicubic"}, {"border": "wrap"}):
+        with pytest.raises(InputError, match="unknown"):
+            warp_affine(IMG, IDENTITY, **kw)
+        with pytest.raises(InputError, match="unknown"):
+            remap_image(IMG, *pixel_grid(60, 80), **kw)
+    for bad in (np.eye(3), np.array([[1.0, 0.0, np.nan], [0.0, 1.0, 0.0]])):
+        with pytest.raises(InputError, match="finite 2x3"):
+            warp_affine(IMG, bad)
+    with pytest.raises(InputError, match="is not an"):
+        warp_affine(np.zeros((2, 3, 4, 5)), IDENTITY)
+
+
+def test_pixel_grid_is_the_identity_map():
+    gx, gy = pixel_grid(3, 4)
+    assert gx.dtype == gy.dtype == np.float32 and gx.shape == gy.shape == (3, 4)
+    assert gx.tolist() == [[0.0, 1.0, 2.0, 3.0]] * 3 and gy.tolist() == [[0.0] * 4, [1.0] * 4, [2.0] * 4]
+
+
+@pytest.mark.parametrize("interp", INTERPS)
+def test_remap_identity_is_exact(interp):
+    """Exact for uint8, uint16, float32 and small integers; float64 is sampled in float32 (relative 6e-8)."""
+    for img in _variants():
+        if img.ndim == 3 and img.shape[2] > 4 and interp == "cubic":
+            continue  # OpenCV's cubic remap takes at most 4 channels (reported, not tested here)
+        out = remap_image(img, *pixel_grid(*img.shape[:2]), interp=interp)
+        assert out.dtype == img.dtype and out.shape == img.shape, (img.dtype, img.shape, out.shape)
+        if img.dtype == np.float64:
+            np.testing.assert_allclose(out, img, rtol=6e-8, atol=0)
+        else:
+            assert np.array_equal(out, img), (img.dtype, img.shape)
+
+
+def test_remap_translation_matches_warp_affine():
+    gx, gy = pixel_grid(60, 80)
+    for interp in INTERPS:
+        assert np.array_equal(remap_image(IMG, gx + DX, gy + DY, interp=interp),
+                              warp_affine(IMG, SHIFT, interp=interp))
+    # half a pixel to the right, linear: the mean of two neighbours (uint8: rounded, within 0.5 levels)
+    half = remap_image(IMG, gx + 0.5, gy, interp="linear")
+    mean = (IMG[:, :-1].astype(np.float64) + IMG[:, 1:]) / 2
+    assert np.abs(half[:, :-1] - mean).max() <= 0.5
+    f = IMG.astype(np.float32) / 255
+    half = remap_image(f, gx + 0.5, gy, interp="linear")
+    assert np.abs(half[:, :-1] - (f[:, :-1] + f[:, 1:]) / 2).max() < 1e-6
+
+
+def test_outside_is_beyond_the_pixel_edges():
+    gx, gy = pixel_grid(3, 4)
+    assert not outside(gx, gy).any()
+    assert not outside(gx - 0.5, gy + 0.5).any()  # on the outer edge of the border pixels: still inside
+    left = outside(gx - 0.51, gy)
+    assert left[:, 0].all() and not left[:, 1:].any()
+    below = outside(gx, gy + 0.51)
+    assert below[-1].all() and not below[:-1].any()
+    right, up = outside(gx + 0.51, gy), outside(gx, gy - 0.51)
+    assert right[:, -1].all() and not right[:, :-1].any() and up[0].all() and not up[1:].any()
+
+
+def test_mix_images_keeps_dtype_and_ends():
+    from rsfix.image.sampling import mix_images
+
+    a = np.array([[0, 1000], [65535, 7]], np.uint16)
+    b = np.array([[10, 0], [0, 8]], np.uint16)
+    assert np.array_equal(mix_images(a, b, np.zeros((2, 2), np.float32)), a)
+    assert np.array_equal(mix_images(a, b, np.ones((2, 2), np.float32)), b)
+    half = mix_images(a, b, np.full((2, 2), 0.5, np.float32))
+    assert half.dtype == np.uint16 and half.tolist() == [[5, 500], [32768, 8]]
+    img = np.arange(8 * 8 * 3, dtype=np.uint8).reshape(8, 8, 3)
+    frac = np.zeros((8, 8), np.float32)
+    frac[2, 5] = 0.25  # one pixel: the sparse path must give what the formula gives
+    sparse = mix_images(img, 255 - img, frac)
+    expect = img.copy()
+    expect[2, 5] = np.rint(img[2, 5] + 0.25 * (255.0 - 2 * img[2, 5].astype(np.float32)))
+    assert np.array_equal(sparse, expect)
+    rgb = np.zeros((2, 2, 3), np.float32)
+    assert mix_images(rgb, rgb + 1, np.full((2, 2), 0.25, np.float32)).dtype == np.float32
