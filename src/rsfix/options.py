@@ -41,8 +41,9 @@ SCALERS = ("exact", "paper")
 QUALITIES = ("fast", "balanced", "best")
 #: How a pixel moves between its row's instant and the anchor's (:mod:`rsfix.dense.trajectories`).
 TRAJECTORIES = ("constant", "rigid", "accelerating")
-#: Motion detectors: the paper's (LK) or the exhaustive SSD baseline.
-METHODS = ("lk", "exhaustive")
+#: Motion detectors: windows and LK from a coarse stage, valid by agreement (default); the paper's as
+#: published; the exhaustive SSD baseline (:mod:`rsfix.motion.detector`).
+METHODS = ("lk", "paper", "exhaustive")
 #: Engines of the exhaustive search.
 ENGINES = ("opencv", "direct")
 
@@ -116,7 +117,7 @@ class MotionOptions:
     lk : LKOptions
     """
 
-    method: Literal["lk", "exhaustive"] = "lk"
+    method: Literal["lk", "paper", "exhaustive"] = "lk"
     grid: tuple[int, int] = (4, 4)
     template: tuple[int, int] | None = None
     search: tuple[int, int] | None = None

@@ -192,7 +192,10 @@ def build_parser() -> argparse.ArgumentParser:
 def add_motion_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("motion detection")
     g.add_argument("--method", choices=METHODS, default="lk",
-                   help="lk: the paper's detector, sub-pixel (default); exhaustive: full SSD search (baseline)")
+                   help="lk (default): a coarse stage on a small copy finds motion up to half the frame, the 16 "
+                        "windows refine it, and their vectors count when they agree (moving objects split off "
+                        "as groups; no agreement: no reliable motion); paper: the paper's detector as published; "
+                        "exhaustive: full SSD search (the paper's baseline)")
     g.add_argument("--grid", type=size_pair, default=(4, 4), metavar="GxG", help="window grid (default 4x4)")
     g.add_argument("--template", type=size_pair, metavar="MxN",
                    help="template window size (default 10x10 at 320x240, scaled with the image)")

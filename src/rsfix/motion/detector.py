@@ -1,4 +1,12 @@
-"""Motion detection pipeline: luma -> template windows -> Lucas-Kanade -> PMVselect.
+"""Motion detection: luma -> (coarse stage) -> template windows -> Lucas-Kanade -> agreement -> PMVselect.
+
+``method="lk"`` (default): the coarse stage (:mod:`rsfix.motion.coarse`) finds the dominant
+translation on a small copy, the 16 windows refine it from there to sub-pixel, their vectors are
+grouped by agreement (:mod:`rsfix.motion.consensus`) and PMVselect votes within the chosen group
+(among its windows that also pass the paper's residual test, when at least three do).
+``method="paper"``: the paper's detector as published (windows searched around zero or a given
+``initial``, each valid by its own texture and residual, PMVselect over the valid ones).
+``method="exhaustive"``: the paper's SSD baseline.
 
 Convention (``docs/conventions.md``): content at (x, y) in ``prev`` is at
 (x + dx, y + dy) in ``curr``; x to the right, y down, in pixels.
@@ -13,10 +21,12 @@ import numpy as np
 from ..errors import InputError
 from ..image.luma import luma_255, luma_u8
 from ..options import MotionOptions
+from .coarse import coarse_displacement
+from .consensus import choose_group, group_windows
 from .exhaustive import exhaustive_search
 from .lk import track_windows
 from .pmvselect import pmv_select
-from .windows import layout_windows
+from .windows import WindowLayout, layout_windows
 
 __all__ = ["MotionEstimate", "estimate_motion"]
 
@@ -33,11 +43,18 @@ class MotionEstimate:
     local_px : ndarray of shape (K, 2)
         One vector per window.
     valid : ndarray of shape (K,), bool
+        The windows that voted for ``global_px``.
     windows : ndarray of shape (K, 4), int
         ``(x, y, w, h)`` of each template window in ``prev``.
     method : str
     reason : str
         Why ``global_px`` is ``None`` (empty otherwise).
+    group : ndarray of shape (K,), int
+        ``method="lk"``: each window's agreement group (0 the largest, -1 none); the valid
+        windows are one group.  Otherwise 0 for valid windows and -1 for the rest.
+    coarse_px : (dx, dy) or None
+        The coarse stage's displacement (``method="lk"`` without ``initial``; used as the windows'
+        start only when the frames matched, :data:`rsfix.motion.coarse.MIN_RESPONSE`).
     """
 
     global_px: np.ndarray | None
@@ -46,6 +63,8 @@ class MotionEstimate:
     windows: np.ndarray
     method: str
     reason: str = ""
+    group: np.ndarray | None = None
+    coarse_px: tuple[float, float] | None = None
 
     def to_json(self) -> dict:
         """The ``rsfix motion --json`` document."""
@@ -54,12 +73,13 @@ class MotionEstimate:
             "local": [[float(a), float(b)] for a, b in self.local_px],
             "valid": [bool(v) for v in self.valid],
             "windows": [[int(v) for v in w] for w in self.windows],
+            "group": [int(g) for g in (np.where(self.valid, 0, -1) if self.group is None else self.group)],
             "method": self.method,
         }
 
 
 def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions = MotionOptions(), *,
-                    initial: tuple[float, float] | None = None) -> MotionEstimate:
+                    initial: tuple[float, float] | None = None, prefer=None) -> MotionEstimate:
     """Global and local motion between two consecutive frames.
 
     Parameters
@@ -68,11 +88,13 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
         Two frames of the same size: gray, RGB or RGBA; uint8, uint16 or
         float in [0, 1].
     options : MotionOptions
-        ``method="lk"``: the paper's detector (template windows, Lucas-Kanade,
-        PMVselect), sub-pixel; ``"exhaustive"``: full integer SSD search of a
-        centred template (the accuracy baseline); window grid and sizes.
+        The method (module docstring), window grid and sizes.
     initial : (dx, dy), optional
-        Expected displacement (``"lk"`` only): the search is centred there.
+        Expected displacement: the windows' search is centred there (``"lk"`` then skips
+        its coarse stage).
+    prefer : (dx, dy), optional
+        ``"lk"``: the previous pair's motion, in video; the group of windows nearest it is
+        chosen when it is substantial (:func:`rsfix.motion.consensus.choose_group`).
 
     Returns
     -------
@@ -94,21 +116,42 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
         raise InputError(
             f"frames have different shapes {prev.shape} and {curr.shape}: both must be the same size and type"
         )
-    method, template = options.method, options.template
     if prev.ndim not in (2, 3):
         raise InputError(f"frames of shape {prev.shape} are not images")
+    if options.method == "exhaustive":
+        return _exhaustive(prev, curr, options)
     height, width = prev.shape[:2]
-    if method == "exhaustive":
-        p = luma_255(prev)
-        c = luma_255(curr)
-        d, rect = exhaustive_search(p, c, template=template)
-        tmpl = p[rect[1]:rect[1] + rect[3], rect[0]:rect[0] + rect[2]]
-        ok = bool(tmpl.std() > 1e-3)
-        return MotionEstimate(d if ok else None, d.reshape(1, 2), np.array([ok]),
-                              np.array([rect]), method, "" if ok else "the template is flat (no texture)")
-    layout = layout_windows(width, height, grid=options.grid, template=template, search=options.search)
-    # Work on the bounding box of the search windows, widened by the initial
-    # guess: luma and pyramids then cost only what the windows can see.
+    layout = layout_windows(width, height, grid=options.grid, template=options.template, search=options.search)
+    coarse = None
+    if options.method == "lk" and initial is None:
+        prev, curr = luma_u8(prev), luma_u8(curr)  # once, for the coarse stage and the windows
+        coarse = coarse_displacement(prev, curr)
+        initial = coarse.displacement_px if coarse.matched else None
+    # windows of another motion than the coarse stage's may not converge from its guess: also from zero
+    second = (0.0, 0.0) if coarse is not None and initial is not None else None
+    tracks = _track(prev, curr, layout, initial, options, second)
+    if options.method == "paper":
+        g, _ = pmv_select(tracks.displacements, tracks.valid)
+        reason = "" if g is not None else _no_motion_reason(tracks, options)
+        return MotionEstimate(g, tracks.displacements, tracks.valid, layout.templates, "paper", reason,
+                              np.where(tracks.valid, 0, -1))
+    return _by_agreement(tracks, layout, (width, height), initial, prefer, options, coarse)
+
+
+def _exhaustive(prev: np.ndarray, curr: np.ndarray, options: MotionOptions) -> MotionEstimate:
+    p = luma_255(prev)
+    c = luma_255(curr)
+    d, rect = exhaustive_search(p, c, template=options.template)
+    tmpl = p[rect[1]:rect[1] + rect[3], rect[0]:rect[0] + rect[2]]
+    ok = bool(tmpl.std() > 1e-3)
+    return MotionEstimate(d if ok else None, d.reshape(1, 2), np.array([ok]),
+                          np.array([rect]), "exhaustive", "" if ok else "the template is flat (no texture)")
+
+
+def _track(prev, curr, layout: WindowLayout, initial, options: MotionOptions, also_from=None):
+    """LK on the bounding box of the search windows, widened by the initial guess (luma and pyramids
+    then cost only what the windows can see)."""
+    height, width = prev.shape[:2]
     x0, y0, x1, y1 = layout.bounds
     if initial is not None:
         gx, gy = float(initial[0]), float(initial[1])
@@ -117,12 +160,37 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
         x0, y0, x1, y1 = max(0, x0), max(0, y0), min(width, x1), min(height, y1)
     p = luma_u8(prev[y0:y1, x0:x1])
     c = luma_u8(curr[y0:y1, x0:x1])
-    tracks = track_windows(p, c, layout.shifted(-x0, -y0), initial=initial, options=options.lk)
-    g, _ = pmv_select(tracks.displacements, tracks.valid)
-    reason = ""
-    if g is None:
-        if np.all(tracks.texture < options.lk.min_texture):
-            reason = "every template window is flat (no texture to track)"
-        else:
-            reason = "no template window was tracked consistently"
-    return MotionEstimate(g, tracks.displacements, tracks.valid, layout.templates, method, reason)
+    return track_windows(p, c, layout.shifted(-x0, -y0), initial=initial, options=options.lk, also_from=also_from)
+
+
+def _no_motion_reason(tracks, options: MotionOptions) -> str:
+    if np.all(tracks.texture < options.lk.min_texture):
+        return "every template window is flat (no texture to track)"
+    return "no template window was tracked consistently"
+
+
+def _by_agreement(tracks, layout: WindowLayout, size, initial, prefer, options: MotionOptions,
+                  coarse) -> MotionEstimate:
+    """The chosen group's PMVselect vote, or no motion with the reason."""
+    width, height = size
+    # a window counts when it is usable and its template, moved by its vector, is still in the frame
+    t = layout.templates.astype(np.float64)
+    d = np.nan_to_num(tracks.displacements, nan=np.inf)
+    inside = ((t[:, 0] + d[:, 0] >= 0) & (t[:, 1] + d[:, 1] >= 0) & (t[:, 0] + t[:, 2] + d[:, 0] <= width)
+              & (t[:, 1] + t[:, 3] + d[:, 1] <= height))
+    candidates = tracks.usable & inside
+    labels = group_windows(tracks.displacements, layout.centres, candidates, width)
+    chosen, reason = choose_group(labels, tracks.displacements, int(candidates.sum()), prefer, width)
+    if chosen is None and not candidates.any():
+        reason = _no_motion_reason(tracks, options)
+    valid = labels == chosen if chosen is not None else np.zeros(len(labels), bool)
+    # the vote: the group's windows that also match well (the paper's residual test), if there are enough
+    good = valid & (tracks.residual <= options.lk.max_residual)
+    if chosen is not None and good.sum() < 3 and coarse is not None and not coarse.matched:
+        # neither the whole frames nor the windows' own content match: agreement alone is not evidence
+        chosen, reason = None, (f"the frames do not match (coarse response {coarse.response:.2f}) and the windows' "
+                                "content differs")
+        valid = np.zeros(len(labels), bool)
+    g = pmv_select(tracks.displacements, good if good.sum() >= 3 else valid)[0] if chosen is not None else None
+    return MotionEstimate(g, tracks.displacements, valid, layout.templates, "lk", reason, labels,
+                          None if coarse is None else coarse.displacement_px)

@@ -39,14 +39,18 @@ class WindowTracks:
         ``(dx, dy)`` in pixels: template content at (x, y) in the previous
         frame is at (x + dx, y + dy) in the current one.
     valid : ndarray of shape (K,), bool
+        The paper's validity: usable and a small residual.
     texture, residual : ndarray of shape (K,)
         The quantities the validity flag was computed from.
+    usable : ndarray of shape (K,), bool
+        Tracked, textured and inside the search window, whatever the residual.
     """
 
     displacements: np.ndarray
     valid: np.ndarray
     texture: np.ndarray
     residual: np.ndarray
+    usable: np.ndarray
 
 
 def pyramid_levels(template: tuple[int, int], reach_px: float) -> int:
@@ -81,8 +85,8 @@ def structure_min_eig(stack: np.ndarray) -> np.ndarray:
 
 
 def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
-                  initial: tuple[float, float] | None = None,
-                  options: LKOptions = LKOptions()) -> WindowTracks:
+                  initial: tuple[float, float] | None = None, options: LKOptions = LKOptions(),
+                  also_from: tuple[float, float] | None = None) -> WindowTracks:
     """Track every template of ``layout`` from ``prev`` to ``curr``.
 
     Parameters
@@ -96,6 +100,9 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
         Expected displacement; the search starts there (re-centring on a
         previous estimate), and the reach test is relative to it.
     options : LKOptions
+    also_from : (dx, dy), optional
+        A second start: each window is also tracked from there (in the same call, so at
+        almost no cost) and keeps the usable result with the smaller residual.
 
     Returns
     -------
@@ -104,32 +111,39 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     k = layout.count
     t = layout.templates
     m, n = int(t[0, 2]), int(t[0, 3])
-    init = np.zeros(2) if initial is None else np.asarray(initial, dtype=np.float64)
-    start = layout.centres.astype(np.float32).reshape(-1, 1, 2)
-    reach = layout.reach.astype(np.float64)
-    levels = pyramid_levels((m, n), float(reach.max()))
+    starts = [np.zeros(2) if initial is None else np.asarray(initial, dtype=np.float64)]
+    if also_from is not None:
+        starts.append(np.asarray(also_from, dtype=np.float64))
+    init = np.repeat(np.array(starts), k, axis=0)                               # (S K, 2)
+    start = np.tile(layout.centres.astype(np.float32), (len(starts), 1)).reshape(-1, 1, 2)
+    reach = np.tile(layout.reach.astype(np.float64), (len(starts), 1))
+    levels = pyramid_levels((m, n), float(layout.reach.max()))
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, options.max_iterations, options.epsilon_px)
     win = (m | 1, n | 1)  # odd, so the window is centred on the template centre
-    guess = start + init.astype(np.float32).reshape(1, 1, 2)
+    guess = start + init.astype(np.float32).reshape(-1, 1, 2)
     flags = cv2.OPTFLOW_USE_INITIAL_FLOW
     fwd, status, err = cv2.calcOpticalFlowPyrLK(prev, curr, start, guess.copy(), winSize=win, maxLevel=levels,
                                                 criteria=crit, flags=flags)
-    disp = (fwd - start).reshape(k, 2).astype(np.float64)
+    disp = (fwd - start).reshape(-1, 2).astype(np.float64)
     stack = template_stack(prev, t)
-    texture = structure_min_eig(stack).astype(np.float64)
+    texture = np.tile(structure_min_eig(stack).astype(np.float64), len(starts))
     # OpenCV's err is the mean absolute difference between the template and the
     # tracked patch; relate it to the template's own mean absolute deviation.
-    mad = np.abs(stack - stack.mean(axis=(1, 2), keepdims=True)).mean(axis=(1, 2))
+    mad = np.tile(np.abs(stack - stack.mean(axis=(1, 2), keepdims=True)).mean(axis=(1, 2)), len(starts))
     # Lost points report no usable error (OpenCV may leave it uninitialised,
     # even a signalling NaN): take it only where the point was tracked.
     tracked = status.ravel() == 1
-    err_px = np.full(k, np.inf)
+    err_px = np.full(len(tracked), np.inf)
     err_px[tracked] = err.ravel()[tracked]
-    err = err_px
-    residual = err / (mad + 1e-6)
+    residual = err_px / (mad + 1e-6)
     rel = disp - init
     inside = ((rel[:, 0] >= -reach[:, 0]) & (rel[:, 0] <= reach[:, 1])
               & (rel[:, 1] >= -reach[:, 2]) & (rel[:, 1] <= reach[:, 3]))
-    valid = (tracked & np.isfinite(disp).all(axis=1) & inside
-             & (texture >= options.min_texture) & (residual <= options.max_residual))
-    return WindowTracks(disp, valid, texture, residual)
+    usable = tracked & np.isfinite(disp).all(axis=1) & inside & (texture >= options.min_texture)
+    pick = np.arange(k)
+    if len(starts) > 1:  # per window: a usable result first, then the smaller residual
+        score = np.where(usable, residual, np.inf).reshape(len(starts), k)
+        best = np.argmin(score, axis=0)
+        pick = best * k + np.arange(k)
+    return WindowTracks(disp[pick], usable[pick] & (residual[pick] <= options.max_residual), texture[pick],
+                        residual[pick], usable[pick])

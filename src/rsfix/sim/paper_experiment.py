@@ -31,6 +31,7 @@ import numpy as np
 from ..image.luma import luma_255
 from ..motion.detector import estimate_motion
 from ..motion.exhaustive import exhaustive_search
+from ..options import MotionOptions
 from ..timing import SensorTiming
 from .demo import sample_image
 from .simulate import MotionPath, render_frame
@@ -107,7 +108,8 @@ def run_paper_experiment(*, path_px=PAPER_PATH_PX, size=(320, 240), fps: float =
     path = paper_path(path_px, timing)
     frames = [render_frame(source, path, frame_time_s=k / fps, row_time_s=timing.row_time_s, size=size)
               for k in range(len(path_px) + 1)]
-    estimate_motion(frames[0], frames[1])  # warm-up (imports, OpenCV's first-call set-up), not timed
+    paper = MotionOptions("paper")
+    estimate_motion(frames[0], frames[1], paper)  # warm-up (imports, OpenCV's first-call set-up), not timed
     out = []
     guess = None
     l0 = luma_255(frames[0])
@@ -115,7 +117,7 @@ def run_paper_experiment(*, path_px=PAPER_PATH_PX, size=(320, 240), fps: float =
         times = []
         for _ in range(max(1, repeat)):
             t0 = time.perf_counter()
-            est = estimate_motion(frames[0], frames[k], initial=guess)
+            est = estimate_motion(frames[0], frames[k], paper, initial=guess)
             times.append(time.perf_counter() - t0)
         t_prop = float(np.median(times))
         if est.global_px is not None:
