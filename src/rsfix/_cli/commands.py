@@ -38,8 +38,10 @@ def cmd_motion(args: argparse.Namespace) -> int:
         print(json.dumps(est.to_json()))
     else:
         print(f"method: {est.method}")
-        for i, (v, ok, w) in enumerate(zip(est.local_px, est.valid, est.windows)):
-            print(f"  window {i:2d} at ({w[0]:4d}, {w[1]:4d}) {w[2]}x{w[3]}: {_fmt(v)} {'valid' if ok else 'rejected'}")
+        groups = est.to_json()["group"]
+        for i, (v, ok, w, g) in enumerate(zip(est.local_px, est.valid, est.windows, groups)):
+            what = "valid" if ok else ("rejected" if g < 0 else f"group {g} (another motion)")
+            print(f"  window {i:2d} at ({w[0]:4d}, {w[1]:4d}) {w[2]}x{w[3]}: {_fmt(v)} {what}")
         if est.global_px is not None:
             print(f"global motion (dx, dy): {_fmt(est.global_px)} px/frame")
     if est.global_px is None:
@@ -115,12 +117,13 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
         write_motion_log(Path(args.motion_log), rep.motions)
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
-                          "uncorrected_frames": rep.uncorrected, "padded_to_even": rep.padded,
+                          "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
                           "skipped_streams": list(rep.skipped_streams)}))
         return 0
     print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
           + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
-          + (f", {rep.uncorrected} frames without reliable motion left uncorrected" if rep.uncorrected else ""))
+          + (f", {rep.uncorrected} frames without reliable motion left uncorrected" if rep.uncorrected else "")
+          + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
     if rep.padded:
         print("note: the frame size is odd; the output is padded by one replicated row/column for the encoder")
     for s in rep.skipped_streams:

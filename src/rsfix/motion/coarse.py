@@ -1,8 +1,7 @@
 """The coarse stage: the dominant translation on a small copy of the frames, to start the windows from.
 
-Phase correlation (``cv2.phaseCorrelate``, Hanning-windowed) of the two lumas reduced by a whole
-factor to at most :data:`COARSE_WIDTH_PX` wide (a whole factor is several times faster to reduce)
-reaches displacements up to half the frame, costs about a
+Phase correlation (``cv2.phaseCorrelate``, Hanning-windowed) of the two lumas halved (a Gaussian
+pyramid, the fastest way to reduce a frame) until at most :data:`COARSE_WIDTH_PX` wide reaches displacements up to half the frame, costs about a
 millisecond, and is accurate to a few tenths of a small pixel: the 16 windows then refine it
 to sub-pixel (:mod:`rsfix.motion.detector`).  Its ``response`` (the normalised peak, 0..1) is
 low when the frames do not match by a translation.
@@ -41,16 +40,18 @@ class CoarseMotion:
 
 
 def small_luma(image: np.ndarray, width: int = COARSE_WIDTH_PX) -> tuple[np.ndarray, float]:
-    """The luma reduced by area averaging by a whole factor to at most ``width`` wide (float32), and the scale."""
+    """The luma halved (Gaussian pyramid) until at most ``width`` wide (float32), and the scale."""
     y = luma_u8(image)
-    k = max(1, min(-(-y.shape[1] // width), y.shape[0] // 8))
-    if k > 1:
-        y = cv2.resize(y, (y.shape[1] // k, y.shape[0] // k), interpolation=cv2.INTER_AREA)
-    return y.astype(np.float32), 1.0 / k
+    scale = 1.0
+    while y.shape[1] > width and y.shape[0] >= 16:
+        y = cv2.pyrDown(y)
+        scale /= 2.0
+    return y.astype(np.float32), y.shape[1] / image.shape[1] if scale < 1.0 else 1.0
 
 
 @lru_cache(maxsize=8)
 def _hanning(width: int, height: int) -> np.ndarray:
+    """The Hanning window of a small copy (cached: video asks for the same size every frame)."""
     return cv2.createHanningWindow((width, height), cv2.CV_32F)
 
 

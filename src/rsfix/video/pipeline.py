@@ -3,7 +3,8 @@
 Per frame: decode -> turn to the scan direction -> motion (the global model: each pair's
 displacement through :class:`~rsfix.video.temporal.MotionTracker`; the dense model: the flows to
 both neighbours) -> model plus an optional fixed zoom -> warp (all planes) -> turn back ->
-encode.  Frames wait only until their neighbours' motion is known (a few frames), so memory
+encode.  Shot boundaries (:mod:`rsfix.video.cuts`) split the clip: no motion, flow or view is
+used across a cut.  Frames wait only until their neighbours' motion is known (a few frames), so memory
 does not grow with the clip.  ``zoom="auto"`` first runs the motion pass alone over the whole
 clip (decoding it twice) to find the smallest fixed zoom that hides every undefined border.
 """
@@ -32,6 +33,7 @@ from ..rs.framing import auto_zoom, from_scan, to_scan, zoom_grid, zoom_maps, zo
 from ..rs.model import accelerating_source_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
 from .io import SequenceWriter, VideoSource, VideoWriter, is_sequence, open_source
+from .cuts import ShotDetector
 from .temporal import FrameMotion, MotionTracker
 
 __all__ = ["VideoReport", "Progress", "correct_video"]
@@ -57,6 +59,11 @@ class VideoReport:
     padded: bool
     skipped_streams: tuple[str, ...]
     motions: tuple[FrameMotion, ...] = ()
+
+    @property
+    def cuts(self) -> tuple[int, ...]:
+        """The frames that start a new shot."""
+        return tuple(m.index for m in self.motions if m.shot_start)
 
 
 @dataclass(frozen=True)
@@ -171,15 +178,18 @@ class _DenseJob:
     focal_px: float | None
 
 
-def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write) -> None:
-    """Correct one frame from its neighbours' flows and write it."""
+def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot_start: bool) -> None:
+    """Correct one frame from its neighbours' flows and write it (a frame alone in its shot: as it is)."""
+    if not flows:
+        write(cur, FrameMotion(index, cur.time_s, None, (0.0, 0.0), False, 0, shot_start=shot_start))
+        return
     dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
                     luma=cur.luma if job.trajectory == "rigid" else None, focal_px=job.focal_px)
     (mx, my), *maps = zoom_maps([dm.own, *dm.neighbours], job.zgrid)  # every map sampled at the zoomed grid
     v, reliable = dm.field.velocity, dm.field.reliable
     med = np.median(v.reshape(-1, 2), axis=0)
     m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
-                    len(neighbours))
+                    len(neighbours), shot_start=shot_start)
 
     def sample(frame, x, y):
         return frame.warp_map(x, y, interp=job.warp.interp, border=job.warp.border)
@@ -188,28 +198,46 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write) -> N
 
 
 def _run_dense(frames, write, job: _DenseJob, source) -> None:
-    """Per-pixel velocity from both neighbours (one at the ends); three frames in memory."""
+    """Per-pixel velocity from both neighbours (one at the ends of the clip and of each shot); three frames
+    in memory."""
     index = 0
+    shots = ShotDetector()
     window: deque = deque()
-    # pairs[i]: the flows window[i] -> window[i + 1] and back, measured once for both frames (one homography)
+    # pairs[i]: the flows window[i] -> window[i + 1] and back, measured once for both frames (one homography);
+    # None across a cut
     pairs: deque = deque()
+    starts: deque = deque()  # per frame in the window: whether it starts a shot
+
+    def emit(k: int) -> None:
+        nonlocal index
+        cur, neighbours, flows = window[k], [], []
+        if k > 0 and pairs[k - 1] is not None:
+            neighbours.append(window[k - 1])
+            flows.append(pairs[k - 1].reversed(window[k - 1].time_s - cur.time_s))
+        if k + 1 < len(window) and pairs[k] is not None:
+            neighbours.append(window[k + 1])
+            flows.append(pairs[k])
+        _dense_frame(job, cur, neighbours, flows, index, write, bool(starts[k]))
+        index += 1
+
     for f in frames:
+        starts.append(shots.push(f.luma) and len(window) > 0)
         window.append(f)
         if len(window) >= 2:
-            fwd, bwd = dense_flow_both(window[-2].luma, window[-1].luma, job.settings.flow)
-            pairs.append(NeighbourFlow(fwd, bwd, window[-1].time_s - window[-2].time_s))
+            if starts[-1]:
+                pairs.append(None)
+            else:
+                fwd, bwd = dense_flow_both(window[-2].luma, window[-1].luma, job.settings.flow)
+                pairs.append(NeighbourFlow(fwd, bwd, window[-1].time_s - window[-2].time_s))
         if len(window) == 2 and index == 0:
-            _dense_frame(job, window[0], [window[1]], [pairs[0]], index, write)
-            index += 1
+            emit(0)
         elif len(window) == 3:
-            back = pairs[0].reversed(window[0].time_s - window[1].time_s)
-            _dense_frame(job, window[1], [window[0], window[2]], [back, pairs[1]], index, write)
-            index += 1
+            emit(1)
             window.popleft()
             pairs.popleft()
+            starts.popleft()
     if len(window) == 2:
-        _dense_frame(job, window[1], [window[0]], [pairs[0].reversed(window[0].time_s - window[1].time_s)],
-                     index, write)
+        emit(1)
     elif index == 0:
         raise InputError(f"{source}: a single frame: the dense model needs at least two frames")
 

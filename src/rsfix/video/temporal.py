@@ -17,8 +17,12 @@ Frame i is between pairs i-1 and i (its previous and next neighbour):
   ``docs/design-notes.md``); one bad estimate among steady ones is caught;
 * plain (``smooth=False``): the mean of the valid adjacent pairs.
 
-The first and last frames have one adjacent pair; their velocity is
-extrapolated along the line through that pair and the next one inward.
+The first and last frames of the clip, and of each shot, have one adjacent pair; their velocity
+is extrapolated along the line through that pair and the next one inward, when that is known.  A pair
+across a cut (:mod:`rsfix.video.cuts`) is never measured or used: each shot is corrected from
+its own frames, and the robust check looks only at pairs of the same shot.  Each pair's motion
+prefers the group of windows that agrees with the previous pair of the shot (a moving object
+does not take over; :func:`rsfix.motion.consensus.choose_group`).
 
 A frame with no valid pair in its window gets zero velocity and
 ``valid=False`` (it is left uncorrected).  Convention: ``docs/conventions.md``.
@@ -33,6 +37,7 @@ import numpy as np
 from ..motion.detector import estimate_motion
 from ..options import MotionOptions
 from ..rs.scaler import exact_velocity
+from .cuts import ShotDetector
 
 __all__ = ["FrameMotion", "MotionTracker", "theil_sen_at", "SPREAD_FACTOR"]
 
@@ -78,6 +83,8 @@ class FrameMotion:
     velocity_offset_s : float
         The instant, after ``time_s``, at which ``velocity_px_s`` holds (with an acceleration, the
         velocity at time t is ``velocity_px_s + acceleration_px_s2 (t - time_s - velocity_offset_s)``).
+    shot_start : bool
+        A cut lies between the previous frame and this one.
     """
 
     index: int
@@ -88,13 +95,15 @@ class FrameMotion:
     pairs_used: int
     acceleration_px_s2: tuple[float, float] = (0.0, 0.0)
     velocity_offset_s: float = 0.0
+    shot_start: bool = False
 
     def to_json(self) -> dict:
         d = self.displacement_px
         return {"frame": self.index, "time_s": self.time_s, "dx_px": None if d is None else d[0],
                 "dy_px": None if d is None else d[1], "vx_px_s": self.velocity_px_s[0],
                 "vy_px_s": self.velocity_px_s[1], "ax_px_s2": self.acceleration_px_s2[0],
-                "ay_px_s2": self.acceleration_px_s2[1], "valid": self.valid, "pairs_used": self.pairs_used}
+                "ay_px_s2": self.acceleration_px_s2[1], "valid": self.valid, "pairs_used": self.pairs_used,
+                "shot_start": self.shot_start}
 
 
 class MotionTracker:
@@ -119,14 +128,17 @@ class MotionTracker:
         self.pair_v: list[np.ndarray] = []      # per pair: velocity or NaN
         self.pair_d: list[tuple | None] = []
         self.pair_dt: list[float] = []
+        self.shot: list[int] = []               # per frame: its shot's number
+        self.shots = ShotDetector()
         self._prev = None
         self._next_out = 0
         self._centre_row = 0.0  # the motion windows' centre row (the frame's middle)
 
-    def _pair(self, a: np.ndarray, b: np.ndarray, dt: float) -> None:
+    def _pair(self, a: np.ndarray, b: np.ndarray, dt: float, cut: bool) -> None:
         self.pair_dt.append(dt)
-        est = estimate_motion(a, b, self.motion)
-        if est.global_px is None or dt <= 0:
+        prefer = self.pair_d[-1] if self.pair_d and not cut else None
+        est = None if cut else estimate_motion(a, b, self.motion, prefer=prefer)
+        if est is None or est.global_px is None or dt <= 0:
             self.pair_v.append(np.array([np.nan, np.nan]))
             self.pair_d.append(None)
             return
@@ -137,8 +149,10 @@ class MotionTracker:
     def push(self, time_s: float, luma: np.ndarray) -> list[FrameMotion]:
         """Add the next frame; return the frames whose motion became final."""
         self._centre_row = (luma.shape[0] - 1) / 2.0
+        cut = self.shots.push(luma)
+        self.shot.append(self.shot[-1] + cut if self.shot else 0)
         if self._prev is not None:
-            self._pair(self._prev, luma, time_s - self.times[-1])
+            self._pair(self._prev, luma, time_s - self.times[-1], cut)
         self.times.append(float(time_s))
         self._prev = luma
         return self._ready(final=False)
@@ -148,8 +162,10 @@ class MotionTracker:
         self._prev = None
         return self._ready(final=True)
 
-    def _finite(self, j: int, n_pairs: int) -> bool:
-        return 0 <= j < n_pairs and bool(np.isfinite(self.pair_v[j]).all())
+    def _finite(self, j: int, n_pairs: int, shot: int | None = None) -> bool:
+        """Pair j exists, was measured, and (with ``shot``) lies in that shot."""
+        return (0 <= j < n_pairs and bool(np.isfinite(self.pair_v[j]).all())
+                and (shot is None or self.shot[j] == shot))
 
     def _line(self, pairs: list[int], at: float) -> np.ndarray:
         v = np.array([self.pair_v[k] for k in pairs])
@@ -170,10 +186,12 @@ class MotionTracker:
         return (float(acc[0]), float(acc[1])), 0.5 * (cb + cf) - self.times[i]
 
     def _velocity(self, i: int, n_pairs: int) -> tuple[tuple[float, float], bool, int, list[int]]:
-        adjacent = [j for j in (i - 1, i) if self._finite(j, n_pairs)]
+        shot = self.shot[i]
+        adjacent = [j for j in (i - 1, i) if self._finite(j, n_pairs, shot)]
         keep = []
         for j in adjacent:
-            others = [k for k in range(j - self.reach, j + self.reach + 1) if k != j and self._finite(k, n_pairs)]
+            others = [k for k in range(j - self.reach, j + self.reach + 1)
+                      if k != j and self._finite(k, n_pairs, shot)]
             if self.smooth and len(others) >= 2:
                 ref = self._line(others, j + 0.5)
                 dt = self.pair_dt[j]
@@ -184,17 +202,19 @@ class MotionTracker:
                 if np.hypot(*(self.pair_v[j] - ref)) * dt > tolerance:
                     continue
             keep.append(j)
-        if len(keep) == 1 and i in (0, n_pairs):
-            # first or last frame: extrapolate the line through its pair and the next one inward
+        first = i == 0 or self.shot[i - 1] != shot
+        last = i == n_pairs or (i + 1 < len(self.shot) and self.shot[i + 1] != shot)
+        if len(keep) == 1 and (first or last):
+            # first or last frame of the clip or shot: extrapolate the line through its pair and the next inward
             j = keep[0]
-            k = j + 1 if i == 0 else j - 1
-            if self._finite(k, n_pairs):
+            k = j + 1 if j == i else j - 1
+            if self._finite(k, n_pairs, shot):
                 v = self._line([j, k], float(i))
                 return (float(v[0]), float(v[1])), True, 1, []
         if keep:
             v = np.mean([self.pair_v[j] for j in keep], axis=0)
             return (float(v[0]), float(v[1])), True, len(keep), keep
-        near = [k for k in range(i - 1 - self.reach, i + self.reach + 1) if self._finite(k, n_pairs)]
+        near = [k for k in range(i - 1 - self.reach, i + self.reach + 1) if self._finite(k, n_pairs, shot)]
         if self.smooth and near:
             v = self._line(near, float(i))
             return (float(v[0]), float(v[1])), True, 0, []
@@ -212,6 +232,7 @@ class MotionTracker:
             vel, valid, used, pairs = self._velocity(i, n_pairs)
             acc, offset = self._acceleration(i, pairs)
             d = self.pair_d[i] if i < n_pairs else None
-            out.append(FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset))
+            out.append(FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset,
+                                   i > 0 and self.shot[i] != self.shot[i - 1]))
             self._next_out += 1
         return out

@@ -1,0 +1,73 @@
+"""Shot boundaries: where the match between consecutive frames collapses after motion compensation.
+
+For each pair, on the small lumas of the coarse stage (:func:`rsfix.motion.coarse.small_luma`):
+the phase-correlation response of the dominant translation, plus the normalised correlation of
+the two frames' band-passed detail (difference of Gaussians) once that translation is
+compensated.  Within a shot both are high (one frame is the other, moved); across a cut both
+collapse.  A fast zoom through fine texture collapses them too (a translation cannot compensate
+it), so a cut must also change the content: the luma histograms (32 bins) must differ by
+:data:`CUT_HISTOGRAM` (half the L1 distance; a zoom keeps the histogram).  Measured on the shared
+real pairs (hand-held, vehicle and rendered footage; rolling shutter, parallax, blur): within a
+shot the score was at least 0.53 and the histogram distance at most 0.12; between frames of
+different sequences (182 pairs) the score was at most 0.27 and the distance at least 0.19, hence
+the thresholds.  Two shots with the same histogram are not told apart.  (The approach of
+PySceneDetect's content detector, with the motion taken out first.)
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..motion.coarse import _hanning, small_luma
+
+__all__ = ["CUT_SCORE", "CUT_HISTOGRAM", "match_score", "histogram_distance", "ShotDetector"]
+
+#: A pair whose :func:`match_score` is below this, and
+CUT_SCORE = 0.4
+#: whose :func:`histogram_distance` is above this, is a cut.
+CUT_HISTOGRAM = 0.15
+
+
+def _detail(small: np.ndarray) -> np.ndarray:
+    return cv2.GaussianBlur(small, (0, 0), 0.8) - cv2.GaussianBlur(small, (0, 0), 2.5)
+
+
+def match_score(prev_small: np.ndarray, curr_small: np.ndarray) -> float:
+    """Phase-correlation response plus the motion-compensated correlation of detail (about -1..2)."""
+    h, w = prev_small.shape
+    (dx, dy), response = cv2.phaseCorrelate(prev_small, curr_small, _hanning(w, h))
+    if not np.isfinite([dx, dy, response]).all():
+        return -1.0
+    m = np.float32([[1, 0, dx], [0, 1, dy]])
+    seen = cv2.warpAffine(np.ones((h, w), np.uint8), m, (w, h), flags=cv2.INTER_NEAREST, borderValue=0)
+    seen = cv2.erode(seen, np.ones((5, 5), np.uint8)) > 0
+    if seen.sum() < 50:
+        return float(response) - 1.0
+    a = cv2.warpAffine(_detail(prev_small), m, (w, h), flags=cv2.INTER_LINEAR)[seen]
+    b = _detail(curr_small)[seen]
+    a, b = a - a.mean(), b - b.mean()
+    zncc = float((a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum() + 1e-9))
+    return float(response) + zncc
+
+
+def histogram_distance(prev_small: np.ndarray, curr_small: np.ndarray) -> float:
+    """Half the L1 distance of the two 32-bin luma histograms (0: the same, 1: disjoint)."""
+    a = np.histogram(prev_small, 32, (0, 256))[0] / prev_small.size
+    b = np.histogram(curr_small, 32, (0, 256))[0] / curr_small.size
+    return float(0.5 * np.abs(a - b).sum())
+
+
+class ShotDetector:
+    """Feed frames' lumas in order; :meth:`push` says whether a new shot starts at each."""
+
+    def __init__(self) -> None:
+        self._prev: np.ndarray | None = None
+
+    def push(self, luma: np.ndarray) -> bool:
+        """True when a cut lies between the previous frame and this one (never for the first frame)."""
+        small, _ = small_luma(luma)
+        prev, self._prev = self._prev, small
+        if prev is None or prev.shape != small.shape:
+            return False
+        return histogram_distance(prev, small) > CUT_HISTOGRAM and match_score(prev, small) < CUT_SCORE
