@@ -384,7 +384,8 @@ class SequenceWriter:
             clash = (self.final_dir / (self.pattern % 0)).exists() if re.search(r"%0?\d*d", s) \
                 else any(self.final_dir.iterdir())
             if clash:
-                raise InputError(f"{self.final_dir} already holds frames: choose another output or allow replacing it (force)")
+                raise InputError(f"{self.final_dir} already holds frames: choose another output or allow "
+                                 "replacing it (force)")
         self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.final_dir.name}.", suffix=".part",
                                          dir=str(self.final_dir.parent)))
         self.count = 0
