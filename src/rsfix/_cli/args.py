@@ -66,9 +66,9 @@ def area(text: str) -> EffectiveArea:
     return EffectiveArea(x, y, w, h)
 
 
-def add_timing_options(p: argparse.ArgumentParser, *, required: bool = True) -> None:
+def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
     g = p.add_argument_group("sensor timing (give one; readout time = rows x row time)")
-    x = g.add_mutually_exclusive_group(required=required)
+    x = g.add_mutually_exclusive_group(required=not camera)
     x.add_argument("--readout-ms", type=number, metavar="MS",
                    help="readout time of the whole frame in milliseconds (first row to after the last)")
     x.add_argument("--readout-fraction", type=number, metavar="R",
@@ -79,6 +79,11 @@ def add_timing_options(p: argparse.ArgumentParser, *, required: bool = True) -> 
                    help="vertical blank time in ms; row time = (1 - b F) / (H F) (the paper's Eq. 1); needs --fps "
                         "(except for a video file)")
     x.add_argument("--pixel-clock", type=number, metavar="HZ", help="pixel clock in Hz; row time = W / f")
+    if camera:
+        x.add_argument("--camera", metavar="NAME",
+                       help="take the readout time, scan direction and field of view from the camera table for "
+                            "the mode that fits INPUT (e.g. \"gopro hero 9 black\"; see rsfix cameras). Without any "
+                            "timing option, a video whose metadata names its camera uses the table too")
     g.add_argument("--fps", type=number, metavar="F", help="frame rate in frames per second (a video file's own "
                                                           "rate is used when omitted)")
     g.add_argument("--area", type=area, metavar="MxN+X+Y",
@@ -99,6 +104,7 @@ def motion_options(args: argparse.Namespace) -> MotionOptions:
 def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
     """The :class:`CorrectionSettings` of ``rsfix correct``'s options."""
     return CorrectionSettings(model=args.model, anchor=args.anchor, warp=WarpOptions(args.interp, args.border),
-                              zoom=1.0 if args.zoom is None else args.zoom, scan=args.scan, affine=args.affine,
-                              scaler=args.scaler, quality=args.quality, trajectory=args.trajectory,
-                              hfov_deg=args.fov, motion=motion_options(args), smooth=not args.no_smooth)
+                              zoom=1.0 if args.zoom is None else args.zoom, scan=args.scan or "top-to-bottom",
+                              affine=args.affine, scaler=args.scaler, quality=args.quality,
+                              trajectory=args.trajectory, hfov_deg=args.fov, motion=motion_options(args),
+                              smooth=not args.no_smooth)

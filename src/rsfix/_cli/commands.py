@@ -16,8 +16,9 @@ from ..sim.draw import draw_motion, side_by_side
 from ..sim.simulate import MotionPath
 from ..still import Preview, StillResult, correct_still
 from ..timing import SensorTiming
-from ..video.io import is_sequence, is_video_file
-from .args import correction_settings, motion_options, timing_spec
+from ..video.io import is_sequence, is_video_file, open_source
+from .args import correction_settings, motion_options
+from .camera import ResolvedTiming, readout_doc, resolve_timing
 from .motion_log import write_motion_log
 from .progress import ProgressBar
 
@@ -89,12 +90,26 @@ def cmd_correct(args: argparse.Namespace) -> int:
     if args.compare:
         check_output(args.compare, inputs + [args.output], force=args.force)
     original = read_image(args.input)
-    r = correct_still(original, timing_spec(args), settings, velocity=args.velocity, preview=_preview(args, original))
+    timing = resolve_timing(args, original.shape[1], original.shape[0], args.fps)
+    r = correct_still(original, timing.spec, _with_camera(settings, args, timing), velocity=args.velocity,
+                      preview=_preview(args, original))
     write_image(out_path, r.image)
     if args.compare:
         write_image(args.compare, side_by_side([original, r.image], ["before", "after"]))
-    print(json.dumps(r.to_json()) if args.json else "\n".join(_still_lines(r) + [f"wrote {out_path}"]))
+    print(json.dumps({**r.to_json(), **readout_doc(r.timing, timing)}) if args.json
+          else "\n".join(_still_lines(r) + [f"wrote {out_path}"]))
     return 0
+
+
+def _with_camera(settings, args: argparse.Namespace, timing: ResolvedTiming):
+    """The settings with the camera table's scan direction and field of view where the options give none."""
+    from dataclasses import replace
+
+    if args.scan is None and timing.scan is not None:
+        settings = replace(settings, scan=timing.scan)
+    if args.fov is None and timing.hfov_deg is not None and settings.trajectory == "rigid":
+        settings = replace(settings, hfov_deg=timing.hfov_deg)
+    return settings
 
 
 def cmd_correct_video(args: argparse.Namespace) -> int:
@@ -106,9 +121,13 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     settings = correction_settings(args)
     if args.motion_log is not None:
         check_output(args.motion_log, [args.input, args.output], force=args.force)
+    with open_source(args.input, fps=args.fps) as probe:
+        info = probe.info
+    timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera)
+    settings = _with_camera(settings, args, timing)
     bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
     try:
-        rep = correct_video(args.input, args.output, timing_spec(args), settings,
+        rep = correct_video(args.input, args.output, timing.spec, settings,
                             encode=EncodeOptions(args.codec, args.crf, args.preset), velocity=args.velocity,
                             force=args.force, progress=bar)
     finally:
@@ -118,7 +137,8 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
-                          "skipped_streams": list(rep.skipped_streams)}))
+                          "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
+                          "readout_source": timing.source}))
         return 0
     print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
           + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")

@@ -12,6 +12,7 @@ from ..options import (AFFINES, ANCHORS, BORDERS, INTERPOLATIONS, METHODS, MODEL
                        TRAJECTORIES)
 from . import commands
 from .args import add_timing_options, fix_negative_values, size_pair, vector
+from .cameras import add_cameras_parser
 from .reports import add_report_parsers
 
 DESCRIPTION = """\
@@ -35,6 +36,8 @@ examples:
   rsfix simulate photo.png -o rs_%02d.png --velocity 300,0 --fps 30 --readout-ms 30
   rsfix bench paper --plot fig9.png           the paper's Table I / Fig. 9 on exact simulation
   rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0 --sheet sheet.png
+  rsfix cameras gopro hero 9                  readout times and fields of view of a camera's modes
+  rsfix correct clip.mp4 -o fixed.mp4 --camera "sony a7s iii"
 """
 
 
@@ -93,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument("--velocity", type=vector, metavar="VX,VY",
                      help="content velocity in pixels per second of INPUT's grid (turned as --scan says), e.g. "
                           "-12.5,3 (for a video: the same for every frame, motion detection skipped)")
-    add_timing_options(c)
+    add_timing_options(c, camera=True)
     c.add_argument("--preview-readout-ms", type=float, metavar="MS",
                    help="readout time of the preview frames, if not the same as INPUT's")
     c.add_argument("--anchor", choices=ANCHORS, default="middle",
@@ -130,9 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="displacement to velocity: exact (default) or the paper's v = D F")
     add_motion_options(c)
     f = c.add_argument_group("framing (stills and video)")
-    f.add_argument("--scan", choices=SCANS, default="top-to-bottom",
-                   help="readout direction of the sensor as the picture is stored (default top-to-bottom; portrait "
-                        "or rotated mounts differ)")
+    f.add_argument("--scan", choices=SCANS,
+                   help="readout direction of the sensor as the picture is stored (default top-to-bottom, or the "
+                        "camera table's with --camera; portrait or rotated mounts differ)")
     f.add_argument("--zoom", metavar="auto|Z", help="zoom about the centre to hide the borders the correction leaves "
                                                    "undefined: 'auto' (the smallest fixed zoom for the whole clip; "
                                                    "global model) or a factor >= 1 (default: none, see --border)")
@@ -186,6 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="folder to write to (default rsfix-demo)")
     d.set_defaults(func=commands.cmd_demo)
     add_report_parsers(sub)
+    add_cameras_parser(sub)
     return p
 
 
@@ -215,6 +219,9 @@ def main(argv: list[str] | None = None) -> int:
     except RsfixError as e:
         print(f"rsfix {args.command}: error: {e}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # the reader went away (rsfix cameras | head): nothing more to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print(f"rsfix {args.command}: interrupted; no output was written", file=sys.stderr)
         return 130

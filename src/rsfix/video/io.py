@@ -29,7 +29,7 @@ from ..errors import InputError, RsfixError
 from ..image.io import atomic_path, default_mode, read_image, write_image
 from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_yuv420
 
-__all__ = ["VideoInfo", "is_video_file", "is_sequence", "open_source", "VideoSource", "SequenceSource",
+__all__ = ["VideoInfo", "camera_name", "is_video_file", "is_sequence", "open_source", "VideoSource", "SequenceSource",
            "VideoWriter", "SequenceWriter"]
 
 IMAGE_EXTS = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr", ".pgm", ".ppm"}
@@ -48,13 +48,29 @@ def _av():
 
 @dataclass(frozen=True)
 class VideoInfo:
-    """What the source says about itself."""
+    """What the source says about itself; ``camera``: the make and model its metadata names, if any."""
 
     width: int
     height: int
     fps: float | None
     frames: int | None
     time_base: Fraction | None = None
+    camera: str = ""
+
+
+#: Metadata keys that name the camera's make and model (QuickTime/MP4, Android, EXIF-like).
+_MAKE_KEYS = ("com.apple.quicktime.make", "make", "com.android.manufacturer", "manufacturer")
+_MODEL_KEYS = ("com.apple.quicktime.model", "model", "com.android.model")
+
+
+def camera_name(metadata: dict) -> str:
+    """``"make model"`` from container or stream metadata (empty when it names no camera)."""
+    md = {k.lower(): str(v).strip() for k, v in metadata.items()}
+    make = next((md[k] for k in _MAKE_KEYS if md.get(k)), "")
+    model = next((md[k] for k in _MODEL_KEYS if md.get(k)), "")
+    if make and model.lower().startswith(make.lower()):
+        make = ""
+    return " ".join(x for x in (make, model) if x)
 
 
 def is_sequence(spec: str | os.PathLike) -> bool:
@@ -100,7 +116,8 @@ class VideoSource:
         frames = self.stream.frames or None
         if not frames and self.stream.duration and fps:
             frames = int(round(float(self.stream.duration * self.stream.time_base) * float(fps)))
-        self.info = VideoInfo(cc.width, cc.height, float(fps) if fps else None, frames, self.stream.time_base)
+        camera = camera_name({**self.stream.metadata, **self.container.metadata})
+        self.info = VideoInfo(cc.width, cc.height, float(fps) if fps else None, frames, self.stream.time_base, camera)
         self.rotation = 0.0  # degrees counter-clockwise, known once the first frame is decoded
 
     def close(self) -> None:

@@ -50,7 +50,8 @@ def _no_progress(stage: str, done: int, total: int | None) -> None:
 @dataclass(frozen=True)
 class VideoReport:
     """What :func:`correct_video` did: frames, seconds, zoom, frames left uncorrected, whether the output
-    was padded to an even size, streams not copied, and every frame's motion (``motions``)."""
+    was padded to an even size, streams not copied, every frame's motion (``motions``) and the readout
+    time used."""
 
     frames: int
     seconds: float
@@ -59,6 +60,7 @@ class VideoReport:
     padded: bool
     skipped_streams: tuple[str, ...]
     motions: tuple[FrameMotion, ...] = ()
+    readout_ms: float | None = None
 
     @property
     def cuts(self) -> tuple[int, ...]:
@@ -319,4 +321,4 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     finally:
         src.close()
     return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
-                       writer.padded, tuple(writer.skipped), tuple(motions))
+                       writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3)

@@ -1,0 +1,63 @@
+"""``--camera`` and the camera named in a file's metadata: the timing, scan and field of view to use."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+
+from ..cameras import choose_mode
+from ..errors import InputError, RsfixError
+from ..timing import TimingSpec
+from .args import timing_spec
+
+TIMING_FLAGS = ("readout_ms", "readout_fraction", "blank_ms", "pixel_clock")
+
+
+@dataclass(frozen=True)
+class ResolvedTiming:
+    """The timing to use and where it came from (``source``: "given" or "camera table: ...")."""
+
+    spec: TimingSpec
+    source: str
+    scan: str | None = None
+    hfov_deg: float | None = None
+
+
+def _given(args: argparse.Namespace) -> bool:
+    return any(getattr(args, k) is not None for k in TIMING_FLAGS)
+
+
+def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float | None,
+                   metadata_camera: str = "") -> ResolvedTiming:
+    """The timing the options give, else the camera table's for ``--camera`` or the file's metadata."""
+    if _given(args):
+        return ResolvedTiming(timing_spec(args), "given")
+    query, how = args.camera, "--camera"
+    if not query and metadata_camera:
+        query, how = metadata_camera, "the file's metadata"
+    if not query:
+        raise InputError("the sensor's readout time is needed: give --readout-ms, --readout-fraction, --blank-ms or "
+                         "--pixel-clock, or --camera NAME to take it from the camera table (rsfix cameras NAME)")
+    try:
+        mode = choose_mode(query, width, height, fps)
+    except RsfixError as e:
+        if how == "--camera":
+            raise
+        raise InputError(f"the file's metadata names the camera {query!r}, but {e}; give the readout time "
+                         "(--readout-ms ...) or --camera NAME") from None
+    if mode.readout_ms is None:
+        raise InputError(f"the camera table has no usable readout time for {mode.name}"
+                         + (f" ({mode.note})" if mode.note else "") + ": give --readout-ms or --readout-fraction")
+    spread = f", spread {mode.readout_spread_ms:.2f} ms over {len(mode.profiles)} profiles" \
+        if mode.readout_spread_ms else ""
+    print(f"rsfix: camera table ({how}): {mode.name}: readout {mode.readout_ms:g} ms{spread}, {mode.scan}"
+          + (f", field of view {mode.hfov_deg:.1f} deg" if mode.hfov_deg else "")
+          + (f" ({mode.note})" if mode.note else ""), file=sys.stderr)
+    spec = TimingSpec(readout_ms=mode.readout_ms, fps=args.fps, area=args.area)
+    return ResolvedTiming(spec, f"camera table: {mode.name}", mode.scan, mode.hfov_deg)
+
+
+def readout_doc(timing, resolved: ResolvedTiming) -> dict:
+    """The readout used and its source, for ``--json``."""
+    return {"readout_ms": timing.readout_s * 1e3, "readout_source": resolved.source}

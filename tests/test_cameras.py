@@ -1,0 +1,117 @@
+"""The camera table (issue #11 part 1): matching, mode choice, readout and field of view, the CLI."""
+
+import json
+
+import av
+import numpy as np
+import pytest
+
+from rsfix.cameras import choose_mode, find, profiles
+from rsfix.errors import InputError
+from rsfix._cli.main import main
+
+
+def test_table_is_shipped_and_sane():
+    ps = profiles()
+    assert len(ps) > 9000
+    ro = [p for p in ps if p.readout_ms is not None]
+    assert len(ro) > 900
+    assert all(abs(p.readout_ms) <= 1000 / p.fps + 1e-9 for p in ro)  # longer than the frame period: dropped
+    assert all(1 <= p.hfov_deg <= 179 for p in ps if p.hfov_deg is not None)
+
+
+def test_matching_ignores_case_spaces_and_punctuation():
+    a, b, c = find("gopro hero 9"), find("GoPro HERO9"), find("hero9")
+    assert a and a == b and set(a) <= set(c)
+    assert all(p.brand == "GoPro" and p.model.upper().startswith("HERO9") for p in a)
+    assert find("sony a7s iii") and all(p.model.lower() == "a7siii" for p in find("sony a7s iii"))
+
+
+def test_wide_lens_field_of_view_is_from_the_lens_model():
+    """GoPro wide modes: the fisheye model's field of view (the data README: about 116 degrees where the
+    pinhole formula from fx gives about 94); measured median 110 over 115 profiles."""
+    wide = [p.hfov_deg for p in find("gopro hero") if p.lens == "Wide" and p.hfov_deg]
+    assert len(wide) > 50 and 105 < np.median(wide) < 125
+
+
+def test_fisheye_angle_inverts_the_lens_model():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "build_cameras.py"
+    spec = importlib.util.spec_from_file_location("build_cameras", path)
+    build = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(build)
+    k = (-0.05, 0.01, -0.002, 0.0003)
+    theta = 0.9
+    r = theta * (1 + k[0] * theta ** 2 + k[1] * theta ** 4 + k[2] * theta ** 6 + k[3] * theta ** 8)
+    assert build.fisheye_angle(r, k) == pytest.approx(theta, abs=1e-9)
+    row = {"width": "1000", "fx_px": "500", "cx_px": "500", "k1": "", "k2": "", "k3": "", "k4": "", "digital_lens": ""}
+    assert float(build.hfov_deg(row)) == pytest.approx(np.degrees(2.0), abs=0.1)  # equidistant: theta = r / f
+
+
+def test_mode_choice_median_and_spread():
+    m = choose_mode("sony a7s iii", 3840, 2160, 23.976)
+    assert m.exact and m.readout_ms == pytest.approx(8.7, abs=0.2) and m.scan == "top-to-bottom"
+    assert m.readout_spread_ms >= 0 and all(p.width == 3840 for p in m.profiles)
+    near = choose_mode("sony a7s iii", 3000, 1700, 24.0)
+    assert not near.exact and "nearest" in near.note
+    r5 = choose_mode("canon r5", 3840, 2160, 25)
+    readouts = [abs(p.readout_ms) for p in r5.profiles]
+    assert r5.readout_ms == pytest.approx(np.median(readouts)) and r5.readout_spread_ms == pytest.approx(np.ptp(readouts))
+
+
+def test_bottom_to_top_and_errors():
+    osmo = choose_mode("dji osmo action 1", 4000, 3000, 29.97)
+    assert osmo.scan == "bottom-to-top" and osmo.readout_ms > 0
+    with pytest.raises(InputError, match="closest"):
+        choose_mode("nokia 3310", 640, 480, 30)
+    with pytest.raises(InputError, match="matches .* cameras"):
+        choose_mode("iphone", 1920, 1080, 30)
+
+
+def test_cameras_command(capsys):
+    assert main(["cameras", "gopro", "hero", "9", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["cameras"] and set(doc["cameras"][0]) == {"brand", "model", "lens", "setting", "width", "height",
+                                                         "fps", "readout_ms", "readout_direction", "hfov_deg",
+                                                         "global_shutter"}
+    assert main(["cameras", "nokia", "3310"]) == 1
+    assert "closest" in capsys.readouterr().err
+
+
+def _clip(path, frames, make=None, model=None):
+    with av.open(str(path), "w") as c:
+        if make:
+            c.metadata["make"], c.metadata["model"] = make, model
+        s = c.add_stream("libx264", rate=30)
+        s.width, s.height, s.pix_fmt = frames[0].shape[1], frames[0].shape[0], "yuv420p"
+        for f in frames:
+            for p in s.encode(av.VideoFrame.from_ndarray(f, format="rgb24")):
+                c.mux(p)
+        for p in s.encode():
+            c.mux(p)
+
+
+def test_correct_takes_the_readout_from_the_table(tmp_path, capsys, photo):
+    from rsfix import MotionPath, SensorTiming
+    from rsfix.sim.simulate import render_clip
+
+    t = SensorTiming.from_readout_ms(240, 320, 8.7, fps=30.0)
+    frames = [rs for rs, _ in render_clip(photo, MotionPath.constant((300.0, 40.0)), t, 4)]
+    plain, tagged = tmp_path / "plain.mov", tmp_path / "tagged.mov"
+    _clip(plain, frames)
+    _clip(tagged, frames, "Sony", "a7sIII")
+    assert main(["correct", str(plain), "-o", str(tmp_path / "o.mp4"), "--quiet"]) == 1
+    assert "--camera NAME" in capsys.readouterr().err
+    assert main(["correct", str(plain), "-o", str(tmp_path / "o.mp4"), "--camera", "sony a7s iii", "--json"]) == 0
+    out = capsys.readouterr()
+    doc = json.loads(out.out)
+    assert doc["readout_ms"] == pytest.approx(8.7, abs=0.2) and doc["readout_source"].startswith("camera table: Sony")
+    assert "nearest" in out.err
+    assert main(["correct", str(tagged), "-o", str(tmp_path / "m.mp4"), "--json"]) == 0  # the metadata names it
+    out = capsys.readouterr()
+    assert json.loads(out.out)["readout_source"].startswith("camera table") and "metadata" in out.err
+    assert main(["correct", str(tagged), "-o", str(tmp_path / "g.mp4"), "--readout-ms", "20", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["readout_ms"] == pytest.approx(20.0) and doc["readout_source"] == "given"
