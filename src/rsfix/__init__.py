@@ -11,7 +11,9 @@ sign of motion, time origin): ``docs/conventions.md``; layout: ``docs/architectu
 from __future__ import annotations
 
 from .errors import InputError, NoReliableMotion, RsfixError, TimingError
+from . import cameras
 from .motion.detector import MotionEstimate, estimate_motion
+from .path.readout import ReadoutEstimate, estimate_readout
 from .options import CorrectionSettings, EncodeOptions, MotionOptions, WarpOptions
 from .rs.correct import Correction, apply_correction, correct_image, plan_correction, velocity_from_preview
 from .rs.model import RollingShutterModel, anchor_row
@@ -30,5 +32,5 @@ __all__ = [
     "RollingShutterModel", "anchor_row", "Velocity", "displacement_to_velocity", "velocity_to_displacement",
     "MotionPath", "render_frame", "render_global_shutter", "simulate_rolling_shutter",
     "Preview", "StillResult", "correct_still", "EffectiveArea", "SensorTiming", "TimingSpec",
-    "VideoReport", "correct_video", "__version__",
+    "VideoReport", "correct_video", "cameras", "ReadoutEstimate", "estimate_readout", "__version__",
 ]

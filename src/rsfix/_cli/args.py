@@ -80,7 +80,10 @@ def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> N
                         "(except for a video file)")
     x.add_argument("--pixel-clock", type=number, metavar="HZ", help="pixel clock in Hz; row time = W / f")
     if camera:
-        x.add_argument("--camera", metavar="NAME",
+        x.add_argument("--readout", choices=("auto",),
+                       help="auto: measure the readout from the video's shake (rsfix readout); when the footage does "
+                            "not show it (steady motion), take it from --camera or the file's metadata")
+        g.add_argument("--camera", metavar="NAME",
                        help="take the readout time, scan direction and field of view from the camera table for "
                             "the mode that fits INPUT (e.g. \"gopro hero 9 black\"; see rsfix cameras). Without any "
                             "timing option, a video whose metadata names its camera uses the table too")

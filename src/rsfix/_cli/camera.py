@@ -1,4 +1,5 @@
-"""``--camera`` and the camera named in a file's metadata: the timing, scan and field of view to use."""
+"""Where the timing comes from: the options, ``--readout auto`` (measured from the footage), ``--camera`` or
+the camera named in a file's metadata (the camera table)."""
 
 from __future__ import annotations
 
@@ -28,17 +29,40 @@ def _given(args: argparse.Namespace) -> bool:
     return any(getattr(args, k) is not None for k in TIMING_FLAGS)
 
 
+def _measured(args: argparse.Namespace, video) -> ResolvedTiming | None:
+    """``--readout auto``: the readout measured from ``video``, or None (said on stderr) when not observable."""
+    from ..video.readout import measure_readout
+
+    if video is None:
+        raise InputError("--readout auto measures the readout from a video's motion: for a still give the readout "
+                         "time (--readout-ms ...) or --camera NAME")
+    est, rate = measure_readout(video, scan=args.scan or "top-to-bottom", fps=args.fps)
+    if not est.observable:
+        print(f"rsfix: the readout cannot be measured from this footage: {est.reason}", file=sys.stderr)
+        return None
+    print(f"rsfix: readout measured from {est.frames_used} frames: {est.readout_fraction:.2f} of the frame period "
+          f"(+- {est.uncertainty_fraction:.2f}), {est.readout_fraction / rate * 1e3:.2f} ms", file=sys.stderr)
+    return ResolvedTiming(TimingSpec(readout_fraction=est.readout_fraction, fps=args.fps, area=args.area), "measured")
+
+
 def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float | None,
-                   metadata_camera: str = "") -> ResolvedTiming:
-    """The timing the options give, else the camera table's for ``--camera`` or the file's metadata."""
+                   metadata_camera: str = "", video=None) -> ResolvedTiming:
+    """The timing the options give; else measured (``--readout auto`` on ``video``); else the camera table's
+    for ``--camera`` or the file's metadata."""
     if _given(args):
         return ResolvedTiming(timing_spec(args), "given")
+    if getattr(args, "readout", None) == "auto":
+        measured = _measured(args, video)
+        if measured is not None:
+            return measured
     query, how = args.camera, "--camera"
     if not query and metadata_camera:
         query, how = metadata_camera, "the file's metadata"
     if not query:
         raise InputError("the sensor's readout time is needed: give --readout-ms, --readout-fraction, --blank-ms or "
-                         "--pixel-clock, or --camera NAME to take it from the camera table (rsfix cameras NAME)")
+                         "--pixel-clock, or --camera NAME to take it from the camera table (rsfix cameras NAME)"
+                         + ("" if getattr(args, "readout", None) == "auto" else
+                            ", or --readout auto to measure it from a shaky video"))
     try:
         mode = choose_mode(query, width, height, fps)
     except RsfixError as e:

@@ -123,7 +123,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
         check_output(args.motion_log, [args.input, args.output], force=args.force)
     with open_source(args.input, fps=args.fps) as probe:
         info = probe.info
-    timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera)
+    timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera, video=args.input)
     settings = _with_camera(settings, args, timing)
     bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
     try:
@@ -246,6 +246,25 @@ class _ImageSink:
 
     def close(self, ok: bool = True) -> None:
         pass
+
+
+def cmd_readout(args: argparse.Namespace) -> int:
+    from ..video.readout import measure_readout
+
+    if not (is_sequence(args.input) or is_video_file(args.input)):
+        raise InputError(f"{args.input}: not a video file or image sequence (the readout is measured from motion "
+                         "over time)")
+    est, rate = measure_readout(args.input, scan=args.scan, fps=args.fps, max_frames=args.frames)
+    if args.json:
+        print(json.dumps(est.to_json(rate, args.scan)))
+        return 0 if est.observable else 1
+    if est.observable:
+        print(f"readout: {est.readout_fraction:.2f} of the frame period (+- {est.uncertainty_fraction:.2f}), "
+              f"{est.readout_fraction / rate * 1e3:.2f} ms at {rate:g} fps, from {est.frames_used} frames")
+        print(f"use it with: rsfix correct {args.input} -o OUTPUT --readout-fraction {est.readout_fraction:.2f}")
+        return 0
+    print(f"readout not observable from {est.frames_used} frames: {est.reason}")
+    return 1
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

@@ -190,6 +190,21 @@ def build_parser() -> argparse.ArgumentParser:
     d.set_defaults(func=commands.cmd_demo)
     add_report_parsers(sub)
     add_cameras_parser(sub)
+    r = sub.add_parser("readout", help="measure the sensor's readout time from a shaky video",
+                       description="Measure the readout time from the footage: between two frames each band of rows "
+                                   "moved by the camera's motion over one frame period starting at that band's read "
+                                   "instant; when the motion changes within frames (hand-held shake, vibration), "
+                                   "only the right readout lets one smooth motion explain every band of every pair. "
+                                   "With steady motion the readout cannot be seen: it says so (exit code 1). Reads "
+                                   "at most --frames frames.")
+    r.add_argument("input", metavar="INPUT", help="video file, folder of images or pattern (frames/%%05d.png)")
+    r.add_argument("--scan", choices=SCANS, default="top-to-bottom", help="readout direction (default top-to-bottom)")
+    r.add_argument("--fps", type=float, metavar="F", help="frame rate of an image sequence")
+    r.add_argument("--frames", type=int, default=300, metavar="N", help="frames to read at the most (default 300)")
+    r.add_argument("--json", action="store_true",
+                   help='print {"observable", "readout_fraction", "readout_ms", "uncertainty_fraction", "scan", '
+                        '"frames_used", "reason"}')
+    r.set_defaults(func=commands.cmd_readout)
     return p
 
 

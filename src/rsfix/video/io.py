@@ -202,8 +202,10 @@ class SequenceSource:
             if shape is None:
                 shape = img.shape
             elif img.shape != shape:
-                raise InputError(f"{f}: size {img.shape[1]}x{img.shape[0]} differs from the first frame's "
-                                 f"{shape[1]}x{shape[0]}")
+                def what(sh):
+                    return f"{sh[1]}x{sh[0]}" + (f" with {sh[2]} channels" if len(sh) == 3 else " gray")
+                raise InputError(f"{f}: {what(img.shape)} differs from the first frame's {what(shape)} (a folder "
+                                 "of other images? give a pattern such as frames/rs_%d.png)")
             yield RgbFrame(img, i / self.info.fps, i, f.name)
 
 

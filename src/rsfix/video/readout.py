@@ -1,0 +1,27 @@
+"""The readout time measured from a video file or image sequence (:mod:`rsfix.path.readout`)."""
+
+from __future__ import annotations
+
+from itertools import islice
+
+from ..path.readout import ReadoutEstimate, band_data, readout_from_bands
+from ..rs.framing import to_scan
+from .io import open_source
+
+__all__ = ["MAX_FRAMES", "measure_readout"]
+
+#: Frames read at the most.
+MAX_FRAMES = 300
+
+
+def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = None,
+                    max_frames: int = MAX_FRAMES) -> tuple[ReadoutEstimate, float]:
+    """The readout of ``source`` from its first ``max_frames`` frames, and the frame rate it refers to."""
+    turn = to_scan(scan)
+    with open_source(source, fps=fps) as src:
+        rate = src.info.fps or fps
+        frames = ((f.time_s, turn(f.luma)) for f in islice(src.frames(), max_frames))
+        data, n, h = band_data(frames)
+    if not rate:
+        return ReadoutEstimate(False, None, None, n, "the frame rate is unknown: give fps"), 0.0
+    return readout_from_bands(data, n, h, rate), rate

@@ -1,0 +1,80 @@
+"""The readout measured from footage (issue #11 part 2), against exact rolling-shutter simulation."""
+
+import json
+
+import numpy as np
+import pytest
+
+from rsfix import MotionPath, SensorTiming
+from rsfix.path.bands import measure_bands
+from rsfix.path.readout import estimate_readout
+from rsfix.rs.scaler import velocity_to_displacement
+from rsfix.sim.simulate import render_clip
+
+F = 30.0
+
+
+def shake(freqs, amps, n, seed=0, pan=(120.0, 40.0)) -> MotionPath:
+    rng = np.random.default_rng(seed)
+    t = np.linspace(-0.2, n / F + 0.3, 40 * n)
+    pos = np.outer(t, pan)
+    for f, a in zip(freqs, amps):
+        ph = rng.uniform(0, 2 * np.pi, 2)
+        pos += a * np.sin(2 * np.pi * f * t[:, None] + ph)
+    return MotionPath(t, pos)
+
+
+@pytest.fixture(scope="module")
+def big_photo(photo):
+    import cv2
+
+    return cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
+
+
+def clip(scene, path, fraction, n):
+    t = SensorTiming.from_readout_fraction(240, 320, fraction, F)
+    return [rs for rs, _ in render_clip(scene, path, t, n)]
+
+
+def test_bands_of_a_steady_pan_all_move_alike(big_photo):
+    t = SensorTiming.from_readout_fraction(240, 320, 0.8, F)
+    v = (240.0, 60.0)
+    a, b = clip(big_photo, MotionPath.constant(v), 0.8, 2)
+    bm = measure_bands(a, b)
+    assert bm.valid.sum() >= 6
+    np.testing.assert_allclose(bm.displacements[bm.valid], [velocity_to_displacement(v, t)] * bm.valid.sum(),
+                               atol=0.1)
+
+
+@pytest.mark.parametrize("fraction", [0.3, 0.7, 1.0])
+def test_shake_shows_the_readout(big_photo, fraction):
+    """Hand-held shake (2-6 Hz, 2-4 px): within 0.03 of the frame period (measured: exact to 0.01)."""
+    est = estimate_readout(clip(big_photo, shake((2.0, 3.5, 6.0), (4.0, 3.0, 2.0), 24), fraction, 24), F)
+    assert est.observable and abs(est.readout_fraction - fraction) <= 0.03, est
+    assert 0 < est.uncertainty_fraction <= 0.1
+
+
+def test_steady_motion_is_not_observable(big_photo):
+    est = estimate_readout(clip(big_photo, MotionPath.constant((200.0, 50.0)), 0.6, 24), F)
+    assert not est.observable and est.readout_fraction is None and "steady" in est.reason
+    assert not estimate_readout(clip(big_photo, MotionPath.constant((200.0, 50.0)), 0.6, 3), F).observable
+
+
+def test_readout_command_and_auto(tmp_path, big_photo, capsys):
+    from helpers import make_clip
+    from rsfix._cli.main import main
+
+    shaky, steady = tmp_path / "shaky.mp4", tmp_path / "steady.mp4"
+    make_clip(shaky, clip(big_photo, shake((2.0, 3.5, 6.0), (4.0, 3.0, 2.0), 24), 0.6, 24), fps=30, crf=18)
+    make_clip(steady, clip(big_photo, MotionPath.constant((200.0, 50.0)), 0.6, 12), fps=30, crf=18)
+    assert main(["readout", str(shaky), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["observable"] and abs(doc["readout_fraction"] - 0.6) <= 0.03 and doc["frames_used"] == 24
+    assert doc["readout_ms"] == pytest.approx(doc["readout_fraction"] / 30 * 1e3)
+    assert main(["readout", str(steady), "--json"]) == 1
+    assert json.loads(capsys.readouterr().out)["observable"] is False
+    assert main(["correct", str(shaky), "-o", str(tmp_path / "o.mp4"), "--readout", "auto", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["readout_source"] == "measured"
+    assert main(["correct", str(steady), "-o", str(tmp_path / "p.mp4"), "--readout", "auto"]) == 1
+    err = capsys.readouterr().err
+    assert "cannot be measured" in err and "--camera" in err
