@@ -16,7 +16,7 @@ from ..sim.draw import draw_motion, side_by_side
 from ..sim.simulate import MotionPath
 from ..still import Preview, StillResult, correct_still
 from ..timing import SensorTiming
-from ..video.io import is_sequence, is_video_file, open_source
+from ..video.io import IMAGE_EXTS, is_sequence, is_still_image, is_video_file, open_source, why_not_video
 from .args import correction_settings, motion_options
 from .camera import ResolvedTiming, readout_doc, resolve_timing
 from .motion_log import write_motion_log
@@ -34,7 +34,7 @@ def cmd_motion(args: argparse.Namespace) -> int:
     curr = read_image(args.curr)
     est = estimate_motion(prev, curr, motion_options(args))
     if args.plot:
-        write_image(args.plot, draw_motion(prev, est))
+        write_image(args.plot, draw_motion(prev, est), replace=args.force)
     if args.json:
         print(json.dumps(est.to_json()))
     else:
@@ -66,6 +66,13 @@ def _still_lines(r: StillResult) -> list[str]:
     return lines
 
 
+def _check_still(path: Path) -> None:
+    """Refuse a file that is neither a still OpenCV reads nor a video, saying why."""
+    if is_still_image(path) or path.read_bytes()[:4] == b"GIF8":
+        return
+    raise InputError(f"{path}: not a readable image or video: {why_not_video(path)}")
+
+
 def _preview(args: argparse.Namespace, original: np.ndarray) -> Preview | None:
     if not args.preview:
         return None
@@ -80,6 +87,9 @@ def cmd_correct(args: argparse.Namespace) -> int:
         return cmd_correct_video(args)
     if not Path(args.input).exists():
         raise InputError(f"{args.input}: no such file")
+    if Path(args.input).is_dir():
+        raise InputError(f"{args.input}: a folder without images (a sequence needs image files)")
+    _check_still(Path(args.input))
     settings = correction_settings(args)
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
@@ -88,14 +98,16 @@ def cmd_correct(args: argparse.Namespace) -> int:
     inputs = [args.input] + list(args.preview or [])
     out_path = check_output(args.output, inputs, force=args.force)
     if args.compare:
-        check_output(args.compare, inputs + [args.output], force=args.force)
+        check_output(args.compare, inputs, force=args.force, outputs=[args.output])
+    if args.motion_log:
+        raise InputError("--motion-log is for video (per-frame motion); for a still, --json prints its motion")
     original = read_image(args.input)
     timing = resolve_timing(args, original.shape[1], original.shape[0], args.fps)
     r = correct_still(original, timing.spec, _with_camera(settings, args, timing), velocity=args.velocity,
                       preview=_preview(args, original))
-    write_image(out_path, r.image)
+    write_image(out_path, r.image, replace=args.force)
     if args.compare:
-        write_image(args.compare, side_by_side([original, r.image], ["before", "after"]))
+        write_image(args.compare, side_by_side([original, r.image], ["before", "after"]), replace=args.force)
     print(json.dumps({**r.to_json(), **readout_doc(r.timing, timing)}) if args.json
           else "\n".join(_still_lines(r) + [f"wrote {out_path}"]))
     return 0
@@ -120,7 +132,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
         raise InputError("--preview is for still images; a video's motion is measured between its own frames")
     settings = correction_settings(args)
     if args.motion_log is not None:
-        check_output(args.motion_log, [args.input, args.output], force=args.force)
+        check_output(args.motion_log, [args.input], force=args.force, outputs=[args.output])
     with open_source(args.input, fps=args.fps) as probe:
         info = probe.info
     timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera, video=args.input)
@@ -133,7 +145,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     if args.motion_log is not None:
-        write_motion_log(Path(args.motion_log), rep.motions)
+        write_motion_log(Path(args.motion_log), rep.motions, replace=args.force)
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
@@ -203,9 +215,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     path = MotionPath.constant(args.velocity) if args.velocity is not None else \
         _read_path(args.path, args.fps, args.frames)
 
+    if args.truth is not None and Path(args.truth).resolve() == Path(args.output).resolve():
+        raise InputError("--truth and -o name the same output: give the global-shutter frames another name")
+
     def sink(spec):
         if spec is None:
             return None
+        if Path(spec).suffix.lower() in IMAGE_EXTS and "%" not in str(spec):
+            raise InputError(f"{spec}: one image name for several frames: give a pattern with the frame number "
+                             "(e.g. rs_%02d.png), a folder or a video file (.mp4, .mkv, .mov)")
         if Path(spec).suffix.lower() in VIDEO_EXTS:
             check_output(spec, [args.input], force=args.force)
             return VideoWriter(spec, None, crf=args.crf, fps=args.fps)
@@ -239,10 +257,10 @@ class _ImageSink:
         for p in paths:
             p.parent.mkdir(parents=True, exist_ok=True)
             check_output(p, [source], force=force)
-        self.paths = paths
+        self.paths, self.force = paths, force
 
     def write(self, frame) -> None:
-        write_image(self.paths[frame.pts], frame.image)
+        write_image(self.paths[frame.pts], frame.image, replace=self.force)
 
     def close(self, ok: bool = True) -> None:
         pass

@@ -9,10 +9,10 @@ from pathlib import Path
 from ..image.io import atomic_path
 
 
-def write_motion_log(path: Path, motions) -> None:
+def write_motion_log(path: Path, motions, *, replace: bool = False) -> None:
     """Write :meth:`rsfix.video.temporal.FrameMotion.to_json` of each frame to ``path``."""
     rows = [m.to_json() for m in motions]
-    with atomic_path(path) as tmp:
+    with atomic_path(path, replace=replace) as tmp:
         if path.suffix.lower() == ".json":
             tmp.write_text(json.dumps({"frames": rows}, indent=1))
         else:

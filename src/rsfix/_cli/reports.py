@@ -65,7 +65,7 @@ def cmd_bench_paper(args: argparse.Namespace) -> int:
                                          "exhaustive": ([p[c] for p in exh], (40, 90, 220), "s"),
                                          "truth": ([p[c] for p in tru], (30, 30, 30), "x")},
                                      title=f"global motion {name} (px) vs frame", ylabel=f"{name} px"))
-        write_image(args.plot, np.vstack(panels))
+        write_image(args.plot, np.vstack(panels), replace=args.force)
         if not args.json:
             print(f"  wrote {args.plot}")
     return 0
@@ -129,7 +129,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
             rows.append(side_by_side(panels, labels, height=200))
         width = max(x.shape[1] for x in rows)
         rows = [np.pad(x, ((0, 4), (0, width - x.shape[1]), (0, 0)), constant_values=255) for x in rows]
-        write_image(args.sheet, np.vstack(rows))
+        write_image(args.sheet, np.vstack(rows), replace=args.force)
         if not args.json:
             print(f"wrote {args.sheet}")
     if failures:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..image.check import check_image
 from ..image.luma import luma_255, luma_u8
 from ..options import MotionOptions
 from .coarse import coarse_displacement
@@ -110,14 +111,11 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
     >>> estimate_motion(a, b).global_px.round(2).tolist()
     [3.0, 2.0]
     """
-    prev = np.asarray(prev)
-    curr = np.asarray(curr)
+    prev, curr = check_image(prev, "prev"), check_image(curr, "curr")
     if prev.shape != curr.shape:
         raise InputError(
             f"frames have different shapes {prev.shape} and {curr.shape}: both must be the same size and type"
         )
-    if prev.ndim not in (2, 3):
-        raise InputError(f"frames of shape {prev.shape} are not images")
     if options.method == "exhaustive":
         return _exhaustive(prev, curr, options)
     height, width = prev.shape[:2]

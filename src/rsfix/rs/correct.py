@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError, NoReliableMotion, RsfixError
+from ..image.check import check_image
 from ..image.sampling import warp_affine
 from ..motion.detector import MotionEstimate, estimate_motion
 from ..options import AFFINES, MotionOptions, WarpOptions, check_choice
@@ -18,7 +19,7 @@ from .framing import zoom_matrix
 from .model import RollingShutterModel, anchor_row as _anchor_row
 from .scaler import Velocity, clamp_velocity, displacement_to_velocity
 
-__all__ = ["Correction", "as_velocity", "plan_correction", "apply_correction", "correct_image",
+__all__ = ["Correction", "as_velocity", "check_plausible", "plan_correction", "apply_correction", "correct_image",
            "velocity_from_preview", "check_size"]
 
 
@@ -69,6 +70,23 @@ def as_velocity(velocity) -> Velocity:
     return Velocity(vx, vy)
 
 
+#: The largest shift, in frame widths (x) or heights (y), the content may make during the readout.
+MAX_SHIFT_FRAMES = 1.0
+#: The largest vertical motion, in rows per row read (the corrected frame is then stretched 2x).
+MAX_ROWS_PER_ROW = 0.5
+
+
+def check_plausible(velocity: Velocity, timing: SensorTiming) -> None:
+    """Refuse a velocity and timing whose correction would move rows by more than the frame."""
+    dx = abs(velocity.vx_px_s) * timing.readout_s
+    dy = abs(velocity.vy_px_s) * timing.row_time_s
+    if dx > MAX_SHIFT_FRAMES * timing.cols or dy > MAX_ROWS_PER_ROW:
+        raise InputError(
+            f"velocity ({velocity.vx_px_s:.4g}, {velocity.vy_px_s:.4g}) px/s with a readout of "
+            f"{timing.readout_s * 1e3:.4g} ms moves the content by ({dx:.4g} px, {dy * timing.rows:.4g} px) while the "
+            f"{timing.cols}x{timing.rows} frame is read: more than the frame; check the velocity and the readout time")
+
+
 def plan_correction(velocity, timing: SensorTiming, *, anchor: str | float = "middle",
                     affine: str = "exact") -> Correction:
     """Build the :class:`Correction` for a frame with ``timing``.
@@ -85,7 +103,11 @@ def plan_correction(velocity, timing: SensorTiming, *, anchor: str | float = "mi
         ``"paper"`` uses the paper's first-order matrix (top anchor only).
     """
     check_choice(affine, AFFINES, "affine")
+    if not isinstance(timing, SensorTiming):
+        raise InputError(f"timing must be a SensorTiming (e.g. SensorTiming.from_readout_ms(rows, cols, ms)), "
+                         f"got {type(timing).__name__}")
     v = as_velocity(velocity)
+    check_plausible(v, timing)
     a = _anchor_row(timing, anchor)
     if timing.area is not None:
         v = clamp_velocity(v, timing, a)
@@ -150,7 +172,9 @@ def correct_image(image: np.ndarray, *, velocity, timing: SensorTiming, anchor: 
     >>> correct_image(img, velocity=(100.0, 0.0), timing=t).shape
     (48, 64)
     """
-    image = np.asarray(image)
+    image = check_image(image)
+    if not isinstance(timing, SensorTiming):
+        raise InputError(f"timing must be a SensorTiming, got {type(timing).__name__}")
     check_size(image, timing)
     return apply_correction(image, plan_correction(velocity, timing, anchor=anchor, affine=affine), warp)
 

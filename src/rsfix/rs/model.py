@@ -61,7 +61,13 @@ def anchor_row(timing: SensorTiming, anchor: str | float = "middle") -> float:
         if anchor == "top":
             return 0.0
         raise RsfixError(f"unknown anchor {anchor!r}: use one of {', '.join(ANCHORS)} or a row number")
-    return float(anchor)
+    try:
+        a = float(anchor)
+    except (TypeError, ValueError):
+        a = float("nan")
+    if not 0.0 <= a <= timing.rows - 1:
+        raise RsfixError(f"anchor {anchor!r}: use one of {', '.join(ANCHORS)} or a row number in 0..{timing.rows - 1}")
+    return a
 
 
 @dataclass(frozen=True)

@@ -21,15 +21,15 @@ import tempfile
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
+from itertools import islice
 from typing import Iterator
 
-import cv2
 
 from ..errors import InputError, RsfixError
 from ..image.io import atomic_path, default_mode, read_image, write_image
 from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_yuv420
 
-__all__ = ["VideoInfo", "camera_name", "is_video_file", "is_sequence", "open_source", "VideoSource", "SequenceSource",
+__all__ = ["VideoInfo", "camera_name", "is_still_image", "is_video_file", "why_not_video", "is_sequence", "open_source", "VideoSource", "SequenceSource",
            "VideoWriter", "SequenceWriter"]
 
 IMAGE_EXTS = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr", ".pgm", ".ppm"}
@@ -79,19 +79,52 @@ def is_sequence(spec: str | os.PathLike) -> bool:
     return Path(s).is_dir() or bool(re.search(r"%0?\d*d", s))
 
 
-def is_video_file(path: str | os.PathLike) -> bool:
-    """True when ``path`` is a video file, judged by its content (not its extension)."""
-    p = Path(path)
-    if not p.is_file():
+#: The first bytes of the still-image formats OpenCV reads.
+_IMAGE_MAGIC = (b"\x89PNG", b"\xff\xd8\xff", b"BM", b"II*\x00", b"MM\x00*", b"P5", b"P6", b"P2", b"P3",
+                b"\x76\x2f\x31\x01")
+
+
+def is_still_image(path: str | os.PathLike) -> bool:
+    """True when the file starts like a still image (PNG, JPEG, BMP, TIFF, PNM, EXR, WebP; not a GIF)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(16)
+    except OSError:
         return False
-    if cv2.haveImageReader(str(p)):
+    return head.startswith(_IMAGE_MAGIC) or (head[:4] == b"RIFF" and head[8:12] == b"WEBP")
+
+
+def is_video_file(path: str | os.PathLike) -> bool:
+    """True when ``path`` is a video file, judged by its content (not its extension); an animated GIF is one."""
+    p = Path(path)
+    if not p.is_file() or is_still_image(p):
         return False
     av = _av()
     try:
-        with av.open(str(p)) as c:
-            return bool(c.streams.video) and c.format.name not in _IMAGE_DEMUXERS
-    except av.FFmpegError:
+        with open(p, "rb") as f, av.open(f) as c:  # a file object: any file name works, UTF-8 or not
+            if not c.streams.video or c.format.name in _IMAGE_DEMUXERS:
+                return False
+            if c.format.name == "gif":  # a single-frame GIF is a still
+                return sum(1 for _ in islice(c.decode(video=0), 2)) > 1
+            return True
+    except (av.FFmpegError, OSError, ValueError, UnicodeError):
         return False
+
+
+def why_not_video(path: str | os.PathLike) -> str:
+    """Why ``path`` is not a video rsfix can read (for messages)."""
+    p = Path(path)
+    if p.stat().st_size == 0:
+        return "the file is empty"
+    av = _av()
+    try:
+        with open(p, "rb") as f, av.open(f) as c:
+            if not c.streams.video:
+                return "it holds audio only" if c.streams.audio else "it holds no video stream"
+            n = sum(1 for _ in islice(c.decode(video=0), 2))
+            return "no frame could be decoded (truncated or corrupt)" if n == 0 else "it is a single image"
+    except (av.FFmpegError, OSError, ValueError, UnicodeError) as e:
+        return f"neither an image nor a video FFmpeg can open ({e})"
 
 
 # -- sources ---------------------------------------------------------------------------
@@ -102,13 +135,17 @@ class VideoSource:
     def __init__(self, path: str | os.PathLike):
         av = _av()
         self.path = Path(path)
+        self._file = open(self.path, "rb")  # a file object: any file name works, UTF-8 or not
         try:
-            self.container = av.open(str(self.path))
-        except av.FFmpegError as e:
-            raise InputError(f"{self.path}: cannot open as video ({e})") from None
+            self.container = av.open(self._file)
+        except (av.FFmpegError, ValueError) as e:
+            self._file.close()
+            raise InputError(f"{self.path}: not a readable video ({e})") from None
         if not self.container.streams.video:
             self.container.close()
-            raise InputError(f"{self.path}: has no video stream")
+            self._file.close()
+            what = "audio only" if self.container.streams.audio else "no video stream"
+            raise InputError(f"{self.path}: {what}: a video to correct needs a video stream")
         self.stream = self.container.streams.video[0]
         self.stream.thread_type = "AUTO"
         cc = self.stream.codec_context
@@ -122,6 +159,7 @@ class VideoSource:
 
     def close(self) -> None:
         self.container.close()
+        self._file.close()
 
     def __enter__(self):
         return self
@@ -234,14 +272,14 @@ class VideoWriter:
 
     def __init__(self, path: str | os.PathLike, source: VideoSource | None, *, codec: str = "libx264",
                  crf: float | None = 18, preset: str | None = "medium", fps: float | None = None,
-                 options: dict | None = None):
+                 options: dict | None = None, replace: bool = False):
         self.av = _av()
         self.path = Path(path)
         self.source = source
         self.codec, self.crf, self.preset = codec, crf, preset
         self.fps = fps
         self.options = dict(options or {})
-        self.atomic = atomic_path(self.path)
+        self.atomic = atomic_path(self.path, replace=replace)
         self.tmp = self.atomic.__enter__()
         self.container = None
         self.stream = None

@@ -248,7 +248,7 @@ def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: floa
     if out_is_seq:
         return SequenceWriter(output, force=force)
     return VideoWriter(output, src if isinstance(src, VideoSource) else None, codec=encode.codec, crf=encode.crf,
-                       preset=encode.preset, fps=fps)
+                       preset=encode.preset, fps=fps, replace=force)
 
 
 def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velocity, source,
