@@ -20,7 +20,8 @@ Two models are reported: ``rotation`` (the gyro alone, fixed intrinsics) and ``r
 (plus one constant displacement per band: the car's forward motion adds a roughly steady flow that
 no rotation explains).  R and delta trade off (a later delta mimics a longer readout for the mean
 band), so the curve over R is given both at the best delta and with delta re-fitted for each R
-(the profile, the honest one); the spread of R comes from resampling blocks of frame pairs.
+(the profile, the honest one); the spread of R comes from resampling blocks of frame pairs.  A free
+scale per camera axis is fitted at the best as a check of the intrinsics only (not used in the fit).
 """
 
 from __future__ import annotations
@@ -113,11 +114,11 @@ class Setup:
 
     def residuals(self, maps: np.ndarray, deltas: np.ndarray, r: float, bias: bool) -> np.ndarray:
         """Measured minus predicted, (M, D, N, 2); with ``bias`` each band's mean residual is removed."""
-        jm = np.einsum("nij,mjk->mnik", self.jac, maps)
-        res = self.meas - np.einsum("mnik,dnk->mdni", jm, self.increments(deltas, r))
+        cam = np.einsum("mjk,dnk->mdnj", maps, self.increments(deltas, r))
+        res = self.meas - np.einsum("nij,mdnj->mdni", self.jac, cam)
         if bias:
-            mean = np.einsum("...nc,nb->...bc", res, self.onehot) / self.onehot.sum(0)[:, None]
-            res = res - np.einsum("nb,...bc->...nc", self.onehot, mean)
+            mean = np.swapaxes(res, -1, -2) @ (self.onehot / self.onehot.sum(0))  # (M, D, 2, bands)
+            res = res - np.swapaxes(mean @ self.onehot.T, -1, -2)
         return res
 
 
@@ -157,6 +158,9 @@ def fine_grid(setup: Setup, m: np.ndarray, d0: float, bias: bool):
 def bootstrap(setup: Setup, rs: np.ndarray, res: np.ndarray, bias: bool, n: int = 200, block: int = 8):
     """5 %..95 % of the profile's best R when blocks of ``block`` consecutive frame pairs are resampled."""
     pair = np.round((setup.t1 - setup.t1.min()) * setup.fps).astype(int) // block
+    # only offsets within 10 ms of each R's best on all the data (the profile's minimum moves little)
+    near = np.argmin(rms(res, setup, bias), axis=1)[:, None] + np.arange(-20, 21)
+    res = np.take_along_axis(res, np.clip(near, 0, res.shape[1] - 1)[:, :, None, None], axis=1)
     rng, best = np.random.default_rng(0), []
     for _ in range(n):
         counts = np.bincount(rng.integers(0, pair.max() + 1, pair.max() + 1), minlength=pair.max() + 1)
@@ -184,13 +188,13 @@ def report(setup: Setup, maps: np.ndarray, bias: bool) -> None:
     if not bias:
         s = axis_scales(setup, maps[mi], d_best, r_best)
         print(f"  free per-axis scale at the best (check only): x {s[0]:.2f}, y {s[1]:.2f}, z {s[2]:.2f}")
-    print(f"  {'R':>5s} {'ms':>5s} {'fixed offset':>12s} {'profile':>8s} {'its offset ms':>13s}")
+    print(f"  {'R':>6s} {'ms':>5s} {'fixed offset':>12s} {'profile':>8s} {'its offset ms':>13s}")
     show = [i for i, r in enumerate(rs) if round(r * 100) % 10 == 0 or r == rs[0]
             or any(abs(r - g * setup.fps) < 1e-9 for g in GUESSES_S) or i == ri]
     for i in show:
         tag = "  <- best" if i == ri else "".join(f"  <- {g * 1e3:.1f} ms guess" for g in GUESSES_S
                                                   if abs(rs[i] - g * setup.fps) < 1e-9)
-        print(f"  {rs[i]:5.2f} {rs[i] / setup.fps * 1e3:5.1f} {fixed[i]:12.3f} {prof[i]:8.3f} "
+        print(f"  {rs[i]:6.4f} {rs[i] / setup.fps * 1e3:5.1f} {fixed[i]:12.3f} {prof[i]:8.3f} "
               f"{ds[np.argmin(e[i])] * 1e3:+13.1f}{tag}")
     near_f, near_p = rs[fixed <= 1.1 * best], rs[prof <= 1.1 * prof.min()]
     lo, hi = bootstrap(setup, rs, res, bias)
@@ -200,13 +204,21 @@ def report(setup: Setup, maps: np.ndarray, bias: bool) -> None:
           f"R {lo:.2f}..{hi:.2f}; profile contrast (1 - best / median) {contrast:.3f}")
     for g in GUESSES_S:
         i = int(np.argmin(np.abs(rs - g * setup.fps)))
-        print(f"  guess {g * 1e3:.1f} ms (R {rs[i]:.3f}): profile {prof[i]:.3f} px "
+        print(f"  guess {g * 1e3:.1f} ms (R {rs[i]:.4f}): profile {prof[i]:.3f} px "
               f"({(prof[i] / prof.min() - 1) * 100:+.1f} % over the best), fixed offset {fixed[i]:.3f} px")
-    sharp = near_p.max() - near_p.min() <= 0.3 and hi - lo <= 0.3
-    edge = " (at the end of the searched range: the residual may fall further beyond it)" if ri == len(rs) - 1 else ""
-    print("  verdict: R is " + (f"determined, about {r_best:.2f}{edge}" if sharp else
-                                "NOT well determined by the gyro: the residual changes little over R "
-                                f"(profile within 10 % over {near_p.min():.2f}..{near_p.max():.2f}){edge}"))
+    if ri == len(rs) - 1:  # at the end of the range: does the residual fall further (no sensor reads slower)?
+        beyond = [(r, float(rms(setup.residuals(maps[mi][None], ds, r, bias)[0], setup, bias).min())) for r in (1.1, 1.25)]
+        print("  beyond the range (unphysical, diagnostic): " + ", ".join(f"R {r:.2f}: {v:.3f} px" for r, v in beyond))
+    wide, rise = near_p.max() - near_p.min() > 0.3, (prof[0] / prof.min() - 1) * 100
+    if not wide and hi - lo <= 0.3:
+        print(f"  verdict: R is determined by the gyro, about {r_best:.2f} ({r_best / setup.fps * 1e3:.1f} ms)")
+    elif hi - lo <= 0.3:
+        print(f"  verdict: R is only WEAKLY determined: resampling keeps the best at R {lo:.2f}..{hi:.2f}, but the "
+              f"residual changes by only {rise:.0f} % from there to R {rs[0]:.2f}, and within 10 % over "
+              f"{near_p.min():.2f}..{near_p.max():.2f} (resampling covers noise, not model errors: parallax, gyro filtering)")
+    else:
+        print(f"  verdict: R is NOT determined by the gyro: the residual changes by only {rise:.0f} % over "
+              f"R {rs[0]:.2f}..{rs[-1]:.2f} and resampling moves the best over {lo:.2f}..{hi:.2f}")
 
 
 def main() -> None:

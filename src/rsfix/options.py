@@ -48,6 +48,12 @@ METHODS = ("lk", "paper", "exhaustive")
 ENGINES = ("opencv", "direct")
 
 
+#: The largest zoom (a zoom of 4 keeps a sixteenth of the frame).
+MAX_ZOOM = 4.0
+#: The largest window grid per side.
+MAX_GRID = 12
+
+
 def check_choice(value, choices: tuple, name: str) -> str:
     """``value`` if it is one of ``choices``, else an :class:`InputError` naming ``name``."""
     if value not in choices:
@@ -126,6 +132,8 @@ class MotionOptions:
     def __post_init__(self) -> None:
         check_choice(self.method, METHODS, "method")
         object.__setattr__(self, "grid", _pair(self.grid, "grid", optional=False))
+        if max(self.grid) > MAX_GRID:
+            raise InputError(f"grid {self.grid[0]}x{self.grid[1]}: at most {MAX_GRID}x{MAX_GRID} windows (the paper: 4x4)")
         object.__setattr__(self, "template", _pair(self.template, "template"))
         object.__setattr__(self, "search", _pair(self.search, "search"))
 
@@ -185,8 +193,8 @@ class CorrectionSettings:
                 z = float(self.zoom)
             except (TypeError, ValueError):
                 z = float("nan")
-            if not math.isfinite(z) or z < 1.0:
-                raise InputError(f"zoom {self.zoom!r} must be 'auto' or a number >= 1")
+            if not math.isfinite(z) or not 1.0 <= z <= MAX_ZOOM:
+                raise InputError(f"zoom {self.zoom!r} must be 'auto' or a number from 1 to {MAX_ZOOM:g}")
             object.__setattr__(self, "zoom", z)
         if self.trajectory == "rigid" and self.model == "global":
             raise InputError("trajectory 'rigid' is part of the dense model: set model to 'dense'")

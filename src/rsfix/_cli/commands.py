@@ -12,6 +12,8 @@ import numpy as np
 from ..errors import InputError, NoReliableMotion
 from ..image.io import check_output, read_image, write_image
 from ..motion.detector import estimate_motion
+from ..rs.correct import check_plausible
+from ..rs.scaler import Velocity
 from ..sim.draw import draw_motion, side_by_side
 from ..sim.simulate import MotionPath
 from ..still import Preview, StillResult, correct_still
@@ -64,6 +66,11 @@ def _still_lines(r: StillResult) -> list[str]:
     if r.zoom != 1.0:
         lines.append(f"zoom {r.zoom:.4f}")
     return lines
+
+
+def _truncated(name, rep) -> str:
+    return (f"rsfix correct: warning: {name} says it holds {rep.expected_frames} frames but only {rep.frames} could "
+            "be decoded (the file is truncated or corrupt); the output holds those")
 
 
 def _check_still(path: Path) -> None:
@@ -150,12 +157,17 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
                           "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
-                          "readout_source": timing.source}))
+                          "readout_source": timing.source, "expected_frames": rep.expected_frames,
+                          "truncated": rep.truncated}))
+        if rep.truncated:
+            print(_truncated(args.input, rep), file=sys.stderr)
         return 0
     print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
           + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
           + (f", {rep.uncorrected} frames without reliable motion left uncorrected" if rep.uncorrected else "")
           + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
+    if rep.truncated:
+        print(_truncated(args.input, rep), file=sys.stderr)
     if rep.padded:
         print("note: the frame size is odd; the output is padded by one replicated row/column for the encoder")
     for s in rep.skipped_streams:
@@ -214,6 +226,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     timing = SensorTiming.from_readout_ms(h, w, args.readout_ms, fps=args.fps)
     path = MotionPath.constant(args.velocity) if args.velocity is not None else \
         _read_path(args.path, args.fps, args.frames)
+    for v in np.diff(path.positions_px, axis=0) / np.diff(path.times_s)[:, None]:
+        check_plausible(Velocity(float(v[0]), float(v[1])), timing)
 
     if args.truth is not None and Path(args.truth).resolve() == Path(args.output).resolve():
         raise InputError("--truth and -o name the same output: give the global-shutter frames another name")
@@ -288,7 +302,7 @@ def cmd_readout(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from ..sim.demo import run_demo
 
-    r = run_demo(args.output)
+    r = run_demo(args.output, force=args.force)
     print("rsfix demo: sample photo (NASA astronaut, public domain) moving with known velocity,")
     print("rendered with an exact rolling shutter (30 fps, readout 0.9 of the frame), then corrected.")
     print(f"  true velocity      {_fmt(r.true_velocity_px_s)} px/s   displacement "

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import threading
 
 from .. import __version__
 from ..errors import RsfixError
@@ -183,10 +184,11 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="run the whole pipeline on the built-in sample photo",
                        description="Simulate rolling shutter on the built-in sample photograph with known motion, "
                                    "detect the motion, correct, and write before/after images to DIR "
-                                   "(rs_0.png, rs_1.png, corrected.png, truth.png, compare.png; those names are "
-                                   "overwritten). Prints true vs estimated motion and the PSNR gain.")
+                                   "(rs_0.png, rs_1.png, corrected.png, truth.png, compare.png; replaced only with "
+                                   "--force). Prints true vs estimated motion and the PSNR gain.")
     d.add_argument("-o", "--output", default="rsfix-demo", metavar="DIR",
                    help="folder to write to (default rsfix-demo)")
+    d.add_argument("--force", action="store_true", help="replace the pictures of an earlier run")
     d.set_defaults(func=commands.cmd_demo)
     add_report_parsers(sub)
     add_cameras_parser(sub)
@@ -222,7 +224,24 @@ def add_motion_options(p: argparse.ArgumentParser) -> None:
                    help="search window size (default 80x80 at 320x240, scaled with the image)")
 
 
+def threading_main() -> bool:
+    """Signal handlers can be installed only from the main thread."""
+    return threading.current_thread() is threading.main_thread()
+
+
+class Terminated(BaseException):
+    """SIGTERM (``kill``, ``timeout``): unwinds like Ctrl-C, so partial outputs are removed."""
+
+
+def _terminate(signum, frame):
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
+    if threading_main():
+        signal.signal(signal.SIGTERM, _terminate)
     argv = fix_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -237,6 +256,9 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # the reader went away (rsfix cameras | head): nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except Terminated:
+        print(f"rsfix {args.command}: terminated; no output was written", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print(f"rsfix {args.command}: interrupted; no output was written", file=sys.stderr)
         return 130

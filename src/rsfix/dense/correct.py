@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..image.check import check_image, check_same
 from ..image.luma import luma_u8
 from ..image.sampling import remap_image
 from ..options import CorrectionSettings
@@ -26,6 +27,25 @@ __all__ = ["DENSE", "correct_dense", "correct_dense_from_preview"]
 
 #: The default settings of the dense model.
 DENSE = CorrectionSettings(model="dense")
+
+
+#: The smallest frame side the dense model's flow works on.
+MIN_SIZE_PX = 32
+
+
+def check_neighbours(image: np.ndarray, neighbours) -> list[float]:
+    """The neighbours' ``dt_s`` if they are ``(image, dt_s)`` pairs of ``image``'s size and type, dt finite, not 0."""
+    try:
+        pairs = [(np.asarray(n), float(dt)) for n, dt in neighbours]
+    except (TypeError, ValueError):
+        raise InputError("neighbours must be (image, dt_s) pairs, dt_s < 0 for an earlier frame") from None
+    if not pairs:
+        raise InputError("the dense model needs at least one neighbouring frame: give (image, dt_s) pairs")
+    for n, dt in pairs:
+        check_same(image, n, ("image", "a neighbour"))
+        if not np.isfinite(dt) or dt == 0:
+            raise InputError(f"a neighbour's dt_s is {dt}: give its time from the frame in seconds, not 0")
+    return [dt for _, dt in pairs]
 
 
 def _fixed_zoom(settings: CorrectionSettings) -> float:
@@ -60,8 +80,9 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     ndarray
         Same shape and dtype as ``image``.
     """
+    image = check_image(image, min_size=MIN_SIZE_PX)
+    dts = check_neighbours(image, neighbours)
     s = dense_settings(settings.quality)
-    dts = [dt for _, dt in neighbours]
     check_both_sides(settings.trajectory, min(dts) < 0 < max(dts))
     zoom = _fixed_zoom(settings)
     flows = measure_flows(image, neighbours, s)
@@ -104,6 +125,8 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
     """
     if preview_timing.fps is None:
         raise InputError("the preview frame rate is needed: give fps in the preview timing")
+    prev, curr = check_image(prev, "prev", min_size=MIN_SIZE_PX), check_image(curr, "curr", min_size=MIN_SIZE_PX)
+    check_same(prev, curr, ("prev", "curr"))
     if settings.trajectory != "constant":
         raise InputError(f"trajectory {settings.trajectory!r} needs the frame the flow is measured on: correct "
                          "the second preview frame itself (the frame after PREV), or use a video")

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..image.io import read_image, write_image
 from ..options import CorrectionSettings, WarpOptions
 from ..rs.scaler import velocity_to_displacement
@@ -16,7 +17,10 @@ from ..timing import TimingSpec
 from .metrics import psnr
 from .simulate import render_global_shutter, simulate_rolling_shutter
 
-__all__ = ["sample_image", "DemoResult", "run_demo"]
+__all__ = ["sample_image", "DemoResult", "run_demo", "NAMES"]
+
+#: The files the demo writes.
+NAMES = ("rs_0.png", "rs_1.png", "corrected.png", "truth.png", "compare.png")
 
 
 def sample_image() -> np.ndarray:
@@ -37,14 +41,20 @@ class DemoResult:
 
 
 def run_demo(out_dir: str | Path, *, velocity_px_s=(540.0, 150.0), fps: float = 30.0,
-             readout_fraction: float = 0.9, size=(400, 300)) -> DemoResult:
+             readout_fraction: float = 0.9, size=(400, 300), force: bool = False) -> DemoResult:
     """Simulate two rolling-shutter frames of the sample photo, detect motion, correct frame 1.
 
     Writes ``rs_0.png``, ``rs_1.png``, ``corrected.png``, ``truth.png`` and
     ``compare.png`` (RS | corrected | truth) to ``out_dir`` (created if
-    missing; these five names are overwritten, nothing else is touched).
+    missing; existing files of these names are replaced only with ``force``).
     """
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out} is a file: give a folder for the demo's pictures")
+    clash = [n for n in NAMES if (out / n).exists()]
+    if clash and not force:
+        raise InputError(f"{out} already holds {', '.join(clash)} from an earlier run: choose another folder (-o DIR) "
+                         "or pass --force")
     out.mkdir(parents=True, exist_ok=True)
     src = sample_image()
     w, h = size
@@ -62,9 +72,8 @@ def run_demo(out_dir: str | Path, *, velocity_px_s=(540.0, 150.0), fps: float = 
     mask[m:-m, m:-m] = True
     d_true = velocity_to_displacement(velocity_px_s, timing)
     files = []
-    for name, img in (("rs_0.png", rs0), ("rs_1.png", rs1), ("corrected.png", fixed), ("truth.png", truth),
-                      ("compare.png", np.hstack([rs1, fixed, truth]))):
-        write_image(out / name, img)
+    for name, img in zip(NAMES, (rs0, rs1, fixed, truth, np.hstack([rs1, fixed, truth]))):
+        write_image(out / name, img, replace=force)
         files.append(out / name)
     return DemoResult(tuple(float(x) for x in velocity_px_s), (v.vx_px_s, v.vy_px_s),
                       tuple(float(x) for x in d_true), tuple(float(x) for x in est.global_px),

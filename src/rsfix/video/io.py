@@ -259,6 +259,20 @@ def open_source(spec: str | os.PathLike, *, fps: float | None = None):
 
 # -- writers ---------------------------------------------------------------------------
 
+def check_encoder(codec: str) -> None:
+    """Refuse a codec name that is not a video encoder PyAV offers."""
+    av = _av()
+    try:
+        kind = av.codec.Codec(codec, "w").type
+    except Exception:  # PyAV raises its UnknownCodecError (a ValueError in some versions) for unknown names
+        kind = None
+    if kind != "video":
+        video = sorted(c for c in av.codecs_available if c in ("libx264", "libx265", "mpeg4", "libvpx-vp9", "prores_ks",
+                                                                "ffv1", "libaom-av1", "libsvtav1", "dnxhd"))
+        raise InputError(f"{codec!r} is {'not an encoder' if kind is None else 'an ' + kind + ' encoder'}: give a "
+                         f"video encoder, e.g. {', '.join(video)}")
+
+
 def _even(n: int) -> int:
     return n + (n & 1)
 
@@ -275,6 +289,7 @@ class VideoWriter:
                  options: dict | None = None, replace: bool = False):
         self.av = _av()
         self.path = Path(path)
+        check_encoder(codec)
         self.source = source
         self.codec, self.crf, self.preset = codec, crf, preset
         self.fps = fps
@@ -352,13 +367,15 @@ class VideoWriter:
             stream.set_display_rotation(src.rotation)  # PyAV >= 18.1 writes the display matrix
         md = {k: v for k, v in src.container.metadata.items() if k.lower() not in ("encoder",)}
         self.container.metadata.update(md)
-        stream.metadata.update({k: v for k, v in in_stream.metadata.items() if k.lower() in ("language", "title",
-                                                                                           "handler_name")})
+        stream.metadata.update({k: v for k, v in in_stream.metadata.items()
+                                if k.lower() in ("language", "title", "handler_name", "creation_time")})
         for s in src.container.streams:
             if s.index == in_stream.index:
                 continue
             try:
-                self.copied[s.index] = self.container.add_stream_from_template(s)
+                out = self.container.add_stream_from_template(s)
+                out.metadata.update({k: v for k, v in s.metadata.items() if k.lower() != "encoder"})
+                self.copied[s.index] = out
             except (self.av.FFmpegError, ValueError) as e:
                 self.skipped.append(f"stream #{s.index} ({s.type}, {s.codec_context.name}): {e}")
 

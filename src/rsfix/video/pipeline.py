@@ -19,6 +19,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..dense.correct import MIN_SIZE_PX
 from ..dense.flow import dense_flow_both
 from ..dense.maps import dense_maps
 from ..dense.rigid import focal_from_fov
@@ -61,6 +62,12 @@ class VideoReport:
     skipped_streams: tuple[str, ...]
     motions: tuple[FrameMotion, ...] = ()
     readout_ms: float | None = None
+    expected_frames: int | None = None
+
+    @property
+    def truncated(self) -> bool:
+        """Fewer frames decoded than the file says it holds (a truncated or corrupt file)."""
+        return self.expected_frames is not None and self.frames < self.expected_frames - 1
 
     @property
     def cuts(self) -> tuple[int, ...]:
@@ -265,6 +272,9 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
 
     t = plan.timing
     if settings.model == "dense":
+        if min(t.rows, t.cols) < MIN_SIZE_PX:
+            raise InputError(f"{source}: {t.cols}x{t.rows} frames: the dense model needs at least "
+                             f"{MIN_SIZE_PX}x{MIN_SIZE_PX} (use the global model)")
         width = t.cols if settings.scan in SCANS[:2] else t.rows  # the stored frame's
         focal = None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
         zgrid = zoom_grid(plan.zoom, t.cols, t.rows) if plan.zoom != 1.0 else None
@@ -321,4 +331,5 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     finally:
         src.close()
     return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
-                       writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3)
+                       writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3,
+                       plan.total)

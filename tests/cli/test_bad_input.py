@@ -1,0 +1,204 @@
+"""Every bad input and fault a new user hits (issue #14): a corpus generated here, run through the commands.
+
+The contract (README): no crash, no traceback, one line on stderr, exit code 1 (2 for usage), no
+partial output, the input unchanged.
+"""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from helpers import make_clip, textured
+from rsfix._cli.main import main
+from rsfix.image.io import read_image, write_image
+
+
+@pytest.fixture(scope="module")
+def corpus(tmp_path_factory):
+    d = tmp_path_factory.mktemp("corpus")
+    tex = textured((300, 400), seed=2)
+    frames = [np.ascontiguousarray(tex[i * 2:i * 2 + 240, i * 3:i * 3 + 320]) for i in range(12)]
+    make_clip(d / "good.mp4", frames, fps=30, crf=18)
+    data = (d / "good.mp4").read_bytes()
+    files = {"good.mp4": None, "empty.mp4": b"", "text.mp4": b"this is not a video\n" * 20,
+             "trunc_10.mp4": data[:len(data) // 10], "trunc_50.mp4": data[:len(data) // 2],
+             "flipped.mp4": data[:2000] + bytes(b ^ 0xFF for b in data[2000:4000]) + data[4000:],
+             "image_as.mp4": None, "video_as.png": data}
+    for name, content in files.items():
+        if content is not None:
+            (d / name).write_bytes(content)
+    write_image(d / "a.png", frames[0])
+    write_image(d / "b.png", frames[1])
+    (d / "image_as.mp4").write_bytes((d / "a.png").read_bytes())
+    write_image(d / "tiny.png", frames[0][:1, :1])
+    write_image(d / "strip.png", frames[0][:2, :])
+    write_image(d / "deep.png", frames[0].astype(np.uint16) * 257)
+    write_image(d / "gray.png", frames[0][..., 0])
+    return d
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def clean(code, err, *, ok=(1,)):
+    """The error contract: the exit code, one line, no traceback."""
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("rsfix: ")]
+    assert code in ok, (code, err)
+    assert "Traceback" not in err and "internal error" not in err, err
+    assert len(lines) <= 1, err
+
+
+def no_partial(folder: Path):
+    assert not [p for p in folder.rglob("*") if ".part" in p.name], list(folder.rglob("*.part*"))
+
+
+BAD_VIDEOS = ["empty.mp4", "text.mp4", "trunc_10.mp4", "image_as.mp4"]
+
+
+@pytest.mark.parametrize("name", BAD_VIDEOS)
+def test_unreadable_video_is_named(corpus, capsys, name, tmp_path):
+    before = (corpus / name).read_bytes()
+    code, out, err = run(capsys, "correct", corpus / name, "-o", tmp_path / "o.mp4", "--readout-ms", "20")
+    if name == "image_as.mp4":  # an image named .mp4 is a still: it needs its motion
+        clean(code, err)
+        assert "needs its motion" in err
+    else:
+        clean(code, err)
+        assert "not a readable image or video" in err or "no video frame" in err, err
+    assert (corpus / name).read_bytes() == before and not (tmp_path / "o.mp4").exists()
+    no_partial(tmp_path)
+
+
+def test_truncated_video_is_reported(corpus, capsys, tmp_path):
+    code, out, err = run(capsys, "correct", corpus / "trunc_50.mp4", "-o", tmp_path / "o.mp4", "--readout-ms", "20",
+                         "--quiet")
+    clean(code, err, ok=(0, 1))
+    assert code == 1 or "truncated" in err, err
+    no_partial(tmp_path)
+
+
+def test_flipped_bytes_do_not_crash(corpus, capsys, tmp_path):
+    code, out, err = run(capsys, "correct", corpus / "flipped.mp4", "-o", tmp_path / "o.mp4", "--readout-ms", "20",
+                         "--quiet")
+    clean(code, err, ok=(0, 1))
+    no_partial(tmp_path)
+
+
+@pytest.mark.parametrize("name", ["tiny.png", "strip.png"])
+def test_tiny_images(corpus, capsys, name, tmp_path):
+    for argv in (["motion", corpus / name, corpus / name],
+                 ["correct", corpus / name, "-o", tmp_path / "o.png", "--velocity", "10,0", "--readout-ms", "20"],
+                 ["correct", corpus / name, "-o", tmp_path / "o.png", "--preview", corpus / name, corpus / name,
+                  "--fps", "30", "--readout-ms", "20", "--model", "dense"]):
+        code, out, err = run(capsys, *argv)
+        clean(code, err, ok=(0, 1))
+    no_partial(tmp_path)
+
+
+def test_sixteen_bit_to_jpeg_is_scaled(corpus, capsys, tmp_path):
+    code, out, err = run(capsys, "correct", corpus / "deep.png", "-o", tmp_path / "o.jpg", "--velocity", "0,0",
+                         "--readout-ms", "20")
+    clean(code, err, ok=(0,))
+    got = read_image(tmp_path / "o.jpg").astype(np.float64)
+    want = read_image(corpus / "a.png").astype(np.float64)
+    # saturated (the bug) would be near 255 everywhere; JPEG of this fine texture differs by ~5 levels per pixel
+    assert abs(got.mean() - want.mean()) < 2 and np.abs(got - want).mean() < 10, (got.mean(), want.mean())
+
+
+@pytest.mark.parametrize("argv", [
+    ["--readout-ms", "1e308", "--velocity", "100,0"], ["--readout-ms", "20", "--velocity", "1e6,0"],
+    ["--readout-ms", "20", "--velocity", "-1e308,0"], ["--pixel-clock", "1e-300", "--velocity", "10,0"],
+    ["--readout-fraction", "0.9", "--fps", "1e-300", "--velocity", "10,0"], ["--readout-ms", "20", "--velocity", "1,1",
+                                                                            "--zoom", "1e9"],
+    ["--readout-ms", "20", "--velocity", "1,1", "--grid", "500x500"]])
+def test_extreme_values_are_refused(corpus, capsys, tmp_path, argv):
+    code, out, err = run(capsys, "correct", corpus / "a.png", "-o", tmp_path / "o.png", *argv)
+    clean(code, err)
+    assert not (tmp_path / "o.png").exists()
+
+
+def test_simulate_mistakes(corpus, capsys, tmp_path):
+    base = ["simulate", corpus / "a.png", "--velocity", "100,0", "--fps", "30", "--readout-ms", "20", "--frames", "2"]
+    clean(*run(capsys, *base, "-o", tmp_path / "a.mp4", "--truth", tmp_path / "a.mp4")[::2])
+    clean(*run(capsys, *base, "-o", tmp_path / "name.png")[::2])
+    assert not (tmp_path / "name.png").exists()
+    clean(*run(capsys, "simulate", corpus / "a.png", "--velocity", "1e9,0", "--fps", "30", "--readout-ms", "20",
+               "-o", tmp_path / "x_%02d.png")[::2])
+
+
+def test_outputs_named_against_each_other(corpus, capsys, tmp_path):
+    out = tmp_path / "o.png"
+    code, _, err = run(capsys, "correct", corpus / "a.png", "-o", out, "--velocity", "1,1", "--readout-ms", "20",
+                       "--compare", out)
+    clean(code, err)
+    assert "another output" in err
+    code, _, err = run(capsys, "correct", corpus / "a.png", "-o", out, "--velocity", "1,1", "--readout-ms", "20",
+                       "--motion-log", tmp_path / "log.csv")
+    clean(code, err)
+    assert "video" in err
+
+
+def test_codec_that_is_not_a_video_encoder(corpus, capsys, tmp_path):
+    code, _, err = run(capsys, "correct", corpus / "good.mp4", "-o", tmp_path / "o.mp4", "--readout-ms", "20",
+                       "--codec", "aac", "--quiet")
+    clean(code, err)
+    assert "audio encoder" in err
+    no_partial(tmp_path)
+
+
+def test_demo_does_not_overwrite(capsys, tmp_path):
+    assert main(["demo", "-o", str(tmp_path)]) == 0
+    before = (tmp_path / "compare.png").stat().st_mtime_ns
+    code, _, err = run(capsys, "demo", "-o", tmp_path)
+    clean(code, err)
+    assert "--force" in err and (tmp_path / "compare.png").stat().st_mtime_ns == before
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX file names")
+def test_non_utf8_file_name(corpus, tmp_path):
+    name = os.fsencode(str(tmp_path)) + b"/caf\xe9.png"
+    with open(name, "wb") as f:
+        f.write((corpus / "a.png").read_bytes())
+    out = os.fsencode(str(tmp_path)) + b"/out\xe9.png"
+    r = subprocess.run([sys.executable, "-m", "rsfix", "correct", name, "-o", out, "--velocity", "10,0",
+                        "--readout-ms", "20"], capture_output=True)
+    assert r.returncode == 0, r.stderr
+    assert os.path.exists(out)
+
+
+def test_output_that_appears_meanwhile_is_kept(tmp_path):
+    from rsfix.errors import InputError
+    from rsfix.image.io import atomic_path
+
+    target = tmp_path / "o.txt"
+    with pytest.raises(InputError, match="appeared"):
+        with atomic_path(target) as tmp:
+            tmp.write_text("mine")
+            target.write_text("theirs")  # another process got there first
+    assert target.read_text() == "theirs" and not [p for p in tmp_path.iterdir() if ".part" in p.name]
+
+
+def test_sigterm_leaves_no_partial_output(corpus, tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "o.mp4"
+    p = subprocess.Popen([sys.executable, "-m", "rsfix", "correct", str(corpus / "good.mp4"), "-o", str(out),
+                          "--readout-ms", "20", "--model", "dense", "--quality", "best", "--quiet"],
+                         stderr=subprocess.PIPE)
+    deadline = time.time() + 20
+    while time.time() < deadline and not [q for q in tmp_path.iterdir() if ".part" in q.name]:
+        time.sleep(0.02)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=30)
+    assert p.returncode in (143, 0), err
+    if p.returncode == 143:
+        assert b"terminated" in err and not out.exists()
+    no_partial(tmp_path)
