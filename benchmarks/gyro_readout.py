@@ -12,7 +12,8 @@ mapped to camera axes (x right, y down, z forward) by one of the 48 signed axis 
 the predicted displacement through the pinhole small-rotation flow (full form, not only the
 centre-of-band approximation): with ``xn = (x - cx) / fx``, ``yn = (y - cy) / fy``,
 ``u = fx (w_x xn yn - w_y (1 + xn^2) + w_z yn)``, ``v = fy (w_x (1 + yn^2) - w_y xn yn - w_z xn)``,
-averaged over the band's sampled columns (about 4.5 %..95.5 % of the width); skew is ignored.
+for the camera's rate w (the static scene moves by -w x P), averaged over the band's sampled columns
+(about 4.5 %..95.5 % of the width); skew is ignored.
 The mapping, ``delta`` (-0.2..0.2 s, every 5 ms, then every 0.5 ms) and R (0.05..1.0, every 0.05,
 then every 0.01) minimise the RMS difference between predicted and measured displacements.
 
@@ -129,7 +130,8 @@ def rms(res: np.ndarray, setup: Setup, bias: bool, weights=None) -> np.ndarray:
     ss = np.einsum("...nc,n->...", res ** 2, weights)
     if bias:
         oh = setup.onehot * weights[:, None]
-        ss = ss - np.einsum("...bc->...", np.einsum("...nc,nb->...bc", res, oh) ** 2 / np.maximum(oh.sum(0), 1e-9)[:, None])
+        sums = np.einsum("...nc,nb->...bc", res, oh)
+        ss = ss - np.einsum("...bc->...", sums ** 2 / np.maximum(oh.sum(0), 1e-9)[:, None])
     return np.sqrt(np.maximum(ss, 0) / (2 * weights.sum()))
 
 
@@ -207,7 +209,8 @@ def report(setup: Setup, maps: np.ndarray, bias: bool) -> None:
         print(f"  guess {g * 1e3:.1f} ms (R {rs[i]:.4f}): profile {prof[i]:.3f} px "
               f"({(prof[i] / prof.min() - 1) * 100:+.1f} % over the best), fixed offset {fixed[i]:.3f} px")
     if ri == len(rs) - 1:  # at the end of the range: does the residual fall further (no sensor reads slower)?
-        beyond = [(r, float(rms(setup.residuals(maps[mi][None], ds, r, bias)[0], setup, bias).min())) for r in (1.1, 1.25)]
+        beyond = [(r, float(rms(setup.residuals(maps[mi][None], ds, r, bias)[0], setup, bias).min()))
+                  for r in (1.1, 1.25)]
         print("  beyond the range (unphysical, diagnostic): " + ", ".join(f"R {r:.2f}: {v:.3f} px" for r, v in beyond))
     wide, rise = near_p.max() - near_p.min() > 0.3, (prof[0] / prof.min() - 1) * 100
     if not wide and hi - lo <= 0.3:
@@ -215,7 +218,8 @@ def report(setup: Setup, maps: np.ndarray, bias: bool) -> None:
     elif hi - lo <= 0.3:
         print(f"  verdict: R is only WEAKLY determined: resampling keeps the best at R {lo:.2f}..{hi:.2f}, but the "
               f"residual changes by only {rise:.0f} % from there to R {rs[0]:.2f}, and within 10 % over "
-              f"{near_p.min():.2f}..{near_p.max():.2f} (resampling covers noise, not model errors: parallax, gyro filtering)")
+              f"{near_p.min():.2f}..{near_p.max():.2f} (resampling covers noise, not model errors: parallax, "
+              "gyro filtering)")
     else:
         print(f"  verdict: R is NOT determined by the gyro: the residual changes by only {rise:.0f} % over "
               f"R {rs[0]:.2f}..{rs[-1]:.2f} and resampling moves the best over {lo:.2f}..{hi:.2f}")

@@ -221,6 +221,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise InputError(f"--frames must be at least 1, got {args.frames}")
     if (args.velocity is None) == (args.path is None):
         raise InputError("give the motion as --velocity VX,VY (constant) or --path FILE (per frame)")
+    if is_video_file(args.input):
+        raise InputError(f"{args.input} is a video: simulate moves a still image (the scene) past a rolling "
+                         "shutter; give one of its frames as a PNG or JPEG")
     source = read_image(args.input)
     w, h = args.size if args.size else (source.shape[1], source.shape[0])
     timing = SensorTiming.from_readout_ms(h, w, args.readout_ms, fps=args.fps)
