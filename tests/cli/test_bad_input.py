@@ -202,3 +202,36 @@ def test_sigterm_leaves_no_partial_output(corpus, tmp_path):
     if p.returncode == 143:
         assert b"terminated" in err and not out.exists()
     no_partial(tmp_path)
+
+
+def test_ten_bit_video_stays_ten_bit(tmp_path, capsys):
+    import av
+
+    tex = textured((300, 420), seed=6, sigma=3.0).astype(np.uint16) * 257
+    src = tmp_path / "ten.mp4"
+    with av.open(str(src), "w") as c:
+        s = c.add_stream("libx264", rate=30)
+        s.width, s.height, s.pix_fmt, s.options = 320, 240, "yuv420p10le", {"crf": "4"}
+        for i in range(5):
+            f = av.VideoFrame.from_ndarray(np.ascontiguousarray(tex[i * 2:i * 2 + 240, i * 3:i * 3 + 320]),
+                                           format="rgb48le").reformat(format="yuv420p10le")
+            for p in s.encode(f):
+                c.mux(p)
+        for p in s.encode():
+            c.mux(p)
+    out = tmp_path / "o.mp4"
+    code, o, err = run(capsys, "correct", src, "-o", out, "--velocity", "0,0", "--readout-ms", "20", "--quiet")
+    clean(code, err, ok=(0,))
+    assert "10-bit input, written as 10-bit" in o
+
+    def y_planes(path):
+        from rsfix.video.frames import plane_array
+
+        with av.open(str(path)) as c:
+            assert c.streams.video[0].codec_context.pix_fmt == "yuv420p10le"
+            return [plane_array(f.planes[0], np.uint16).astype(np.int64) for f in c.decode(video=0)]
+
+    a, b = y_planes(src), y_planes(out)
+    assert len(a) == len(b) == 5 and max(x.max() for x in b) > 255  # 10-bit values, not 8
+    # no motion: the input again, up to the re-encoding (of 1023 levels)
+    assert np.mean([np.abs(x - y).mean() for x, y in zip(a, b)]) < 4

@@ -158,7 +158,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
                           "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
                           "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
                           "readout_source": timing.source, "expected_frames": rep.expected_frames,
-                          "truncated": rep.truncated}))
+                          "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt}))
         if rep.truncated:
             print(_truncated(args.input, rep), file=sys.stderr)
         return 0
@@ -168,6 +168,9 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
           + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
     if rep.truncated:
         print(_truncated(args.input, rep), file=sys.stderr)
+    if rep.bit_depth > 8:
+        print(f"note: {rep.bit_depth}-bit input, written as " + ("10-bit (yuv420p10le)" if rep.pix_fmt.endswith("10le")
+              else f"8-bit: the encoder {args.codec} takes no 10-bit (try libx264 or libx265)"))
     if rep.padded:
         print("note: the frame size is odd; the output is padded by one replicated row/column for the encoder")
     for s in rep.skipped_streams:

@@ -38,14 +38,16 @@ class Frame(Protocol):
     def mix(self, fraction: np.ndarray, other) -> "Frame": ...
 
 
-def plane_array(plane) -> np.ndarray:
-    """A (height, width) uint8 view of a PyAV plane (line padding stripped)."""
-    return np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)[:, :plane.width]
+def plane_array(plane, dtype=np.uint8) -> np.ndarray:
+    """A (height, width) view of a PyAV plane (line padding stripped); uint16 for high bit depths."""
+    itemsize = np.dtype(dtype).itemsize
+    return np.frombuffer(plane, dtype).reshape(plane.height, plane.line_size // itemsize)[:, :plane.width]
 
 
 @dataclass
 class YuvFrame:
-    """8-bit planar YUV 4:2:0 frame: full-size Y, half-size U and V (rounded up)."""
+    """Planar YUV 4:2:0 frame: full-size Y, half-size U and V (rounded up); uint8, or uint16 holding
+    ``bit_depth`` bits (10-bit video)."""
 
     y: np.ndarray
     u: np.ndarray
@@ -53,29 +55,47 @@ class YuvFrame:
     time_s: float
     pts: int | None = None
     keepalive: object = None
+    bit_depth: int = 8
 
     @property
     def luma(self) -> np.ndarray:
-        return self.y
+        """The Y plane on the 8-bit scale (motion is measured on it)."""
+        if self.bit_depth == 8:
+            return self.y
+        cached = self.__dict__.get("_luma8")
+        if cached is None:
+            cached = (self.y >> (self.bit_depth - 8)).astype(np.uint8)
+            self.__dict__["_luma8"] = cached
+        return cached
+
+    def _new(self, y, u, v) -> "YuvFrame":
+        return YuvFrame(y, u, v, self.time_s, self.pts, self.keepalive, self.bit_depth)
+
+    @property
+    def _black(self) -> tuple[float, float]:
+        """Y and U/V of black (limited range) at this bit depth."""
+        k = 1 << (self.bit_depth - 8)
+        return 16.0 * k, 128.0 * k
 
     @property
     def size(self) -> tuple[int, int]:
         return self.y.shape[1], self.y.shape[0]
 
     def map_planes(self, fn) -> "YuvFrame":
-        return YuvFrame(fn(self.y), fn(self.u), fn(self.v), self.time_s, self.pts, self.keepalive)
+        return self._new(fn(self.y), fn(self.u), fn(self.v))
 
     def warp(self, affine: np.ndarray, *, interp: str, border: str) -> "YuvFrame":
         """Warp luma with ``affine`` and chroma with the same map in chroma coordinates."""
-        y = warp_affine(self.y, affine, interp=interp, border=border, border_value=16)
+        black_y, black_c = self._black
+        y = warp_affine(self.y, affine, interp=interp, border=border, border_value=black_y)
         # chroma pixel (xc, yc) sits at luma (2 xc + 0.5, 2 yc + 0.5): A_c = S^-1 A S
         s = np.array([[2.0, 0.0, 0.5], [0.0, 2.0, 0.5], [0.0, 0.0, 1.0]])
         s_inv = np.linalg.inv(s)
         a3 = np.vstack([affine, [0.0, 0.0, 1.0]])
         ac = (s_inv @ a3 @ s)[:2]
-        u = warp_affine(self.u, ac, interp=interp, border=border, border_value=128)
-        v = warp_affine(self.v, ac, interp=interp, border=border, border_value=128)
-        return YuvFrame(y, u, v, self.time_s, self.pts)
+        u = warp_affine(self.u, ac, interp=interp, border=border, border_value=black_c)
+        v = warp_affine(self.v, ac, interp=interp, border=border, border_value=black_c)
+        return YuvFrame(y, u, v, self.time_s, self.pts, None, self.bit_depth)
 
     def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "YuvFrame":
         """Sample every plane at the luma-grid source map (chroma at its own positions)."""
@@ -86,16 +106,21 @@ class YuvFrame:
         cy = (cv2.resize(map_y, (wc, hc), interpolation=cv2.INTER_LINEAR) - 0.5) / 2
         u = remap_image(self.u, cx, cy, interp=interp, border=border)
         v = remap_image(self.v, cx, cy, interp=interp, border=border)
-        return YuvFrame(y, u, v, self.time_s, self.pts, self.keepalive)
+        return self._new(y, u, v)
 
     def mix(self, fraction: np.ndarray, other: "YuvFrame") -> "YuvFrame":
         """``self + fraction (other - self)`` per plane; ``fraction`` on the luma grid (averaged for chroma)."""
         hc, wc = self.u.shape
         fc = cv2.resize(fraction.astype(np.float32), (wc, hc), interpolation=cv2.INTER_AREA)
-        return YuvFrame(mix_images(self.y, other.y, fraction), mix_images(self.u, other.u, fc),
-                        mix_images(self.v, other.v, fc), self.time_s, self.pts, self.keepalive)
+        return self._new(mix_images(self.y, other.y, fraction), mix_images(self.u, other.u, fc),
+                         mix_images(self.v, other.v, fc))
 
     def to_rgb(self) -> np.ndarray:
+        """8-bit RGB (BT.601), for pictures and tests."""
+        if self.bit_depth != 8:
+            down = self.bit_depth - 8
+            return YuvFrame(self.luma, (self.u >> down).astype(np.uint8), (self.v >> down).astype(np.uint8),
+                            self.time_s).to_rgb()
         h, w = self.y.shape
         u = cv2.resize(self.u, (w, h), interpolation=cv2.INTER_LINEAR)
         v = cv2.resize(self.v, (w, h), interpolation=cv2.INTER_LINEAR)

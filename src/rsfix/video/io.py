@@ -22,6 +22,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from itertools import islice
+
+import numpy as np
 from typing import Iterator
 
 
@@ -111,6 +113,15 @@ def is_video_file(path: str | os.PathLike) -> bool:
         return False
 
 
+def _bits(codec_context) -> int:
+    """Bits per sample of a decoder's pixel format (8 when it cannot tell)."""
+    try:
+        fmt = codec_context.format
+        return max(int(c.bits) for c in fmt.components) if fmt is not None else 8
+    except (AttributeError, ValueError, TypeError):
+        return 8
+
+
 def why_not_video(path: str | os.PathLike) -> str:
     """Why ``path`` is not a video rsfix can read (for messages)."""
     p = Path(path)
@@ -156,6 +167,8 @@ class VideoSource:
         camera = camera_name({**self.stream.metadata, **self.container.metadata})
         self.info = VideoInfo(cc.width, cc.height, float(fps) if fps else None, frames, self.stream.time_base, camera)
         self.rotation = 0.0  # degrees counter-clockwise, known once the first frame is decoded
+        #: Bits per sample of the decoded video: 8, or 10 for anything deeper (kept through the correction)
+        self.bit_depth = 10 if _bits(cc) > 8 else 8
 
     def close(self) -> None:
         self.container.close()
@@ -190,14 +203,15 @@ class VideoSource:
     def _convert(self, f, tb, fps, index) -> YuvFrame:
         if index == 0:
             self.rotation = float(getattr(f, "rotation", 0) or 0)
-        if f.format.name not in ("yuv420p", "yuvj420p"):
-            f = f.reformat(format="yuv420p")
-        y, u, v = (plane_array(p) for p in f.planes[:3])
+        deep = self.bit_depth > 8
+        if f.format.name not in (("yuv420p10le",) if deep else ("yuv420p", "yuvj420p")):
+            f = f.reformat(format="yuv420p10le" if deep else "yuv420p")
+        y, u, v = (plane_array(p, np.uint16 if deep else np.uint8) for p in f.planes[:3])
         pts = f.pts
         t = float(pts * tb) if pts is not None and tb is not None else index / fps
         # the views share the decoded frame's buffers, which stay ours while the
         # frame object is referenced (FFmpeg's buffers are reference counted)
-        return YuvFrame(y, u, v, t, pts, keepalive=f)
+        return YuvFrame(y, u, v, t, pts, keepalive=f, bit_depth=10 if deep else 8)
 
 
 class SequenceSource:
@@ -259,6 +273,17 @@ def open_source(spec: str | os.PathLike, *, fps: float | None = None):
 
 # -- writers ---------------------------------------------------------------------------
 
+def _pix_fmt(codec: str, bit_depth: int) -> str:
+    """yuv420p10le for deep frames when the encoder takes it, else yuv420p."""
+    if bit_depth <= 8:
+        return "yuv420p"
+    try:
+        formats = {f.name for f in (_av().codec.Codec(codec, "w").video_formats or ())}
+    except Exception:  # unknown to PyAV's tables: try 8 bits
+        formats = set()
+    return "yuv420p10le" if "yuv420p10le" in formats else "yuv420p"
+
+
 def check_encoder(codec: str) -> None:
     """Refuse a codec name that is not a video encoder PyAV offers."""
     av = _av()
@@ -303,6 +328,7 @@ class VideoWriter:
         self.buffered: list = []
         self.padded = False
         self.frames_written = 0
+        self.pix_fmt = "yuv420p"
 
     def _open(self, frame: YuvFrame) -> None:
         av = self.av
@@ -322,7 +348,7 @@ class VideoWriter:
         w, h = frame.size
         stream.width, stream.height = _even(w), _even(h)
         self.padded = (stream.width, stream.height) != (w, h)
-        stream.pix_fmt = "yuv420p"
+        stream.pix_fmt = self.pix_fmt = _pix_fmt(self.codec, getattr(frame, "bit_depth", 8))
         if in_stream is not None and in_stream.time_base:
             stream.codec_context.time_base = in_stream.time_base
         else:
@@ -407,9 +433,13 @@ class VideoWriter:
         if self.container is None:
             self._open(frame)
         w, h = self.stream.width, self.stream.height
-        out = av.VideoFrame(w, h, "yuv420p")
-        for plane, data in zip(out.planes, (frame.y, frame.u, frame.v)):
-            dst = plane_array(plane)
+        out = av.VideoFrame(w, h, self.pix_fmt)
+        deep = self.pix_fmt != "yuv420p"
+        planes = (frame.y, frame.u, frame.v)
+        if not deep and frame.y.dtype == np.uint16:  # an encoder without 10-bit: down to 8 bits
+            planes = tuple((p >> (frame.bit_depth - 8)).astype(np.uint8) for p in planes)
+        for plane, data in zip(out.planes, planes):
+            dst = plane_array(plane, np.uint16 if deep else np.uint8)
             ph, pw = data.shape
             dst[:ph, :pw] = data
             if dst.shape[1] > pw:

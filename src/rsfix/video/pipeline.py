@@ -63,6 +63,8 @@ class VideoReport:
     motions: tuple[FrameMotion, ...] = ()
     readout_ms: float | None = None
     expected_frames: int | None = None
+    bit_depth: int = 8
+    pix_fmt: str = ""
 
     @property
     def truncated(self) -> bool:
@@ -335,4 +337,4 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
         src.close()
     return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
                        writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3,
-                       plan.total)
+                       plan.total, getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""))
