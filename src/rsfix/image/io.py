@@ -95,6 +95,14 @@ class atomic_path:
         return self.tmp
 
     def _finish(self) -> None:
+        try:
+            self._move()
+        except InputError:
+            raise
+        except OSError as e:
+            raise InputError(f"cannot write {self.target}: {e.strerror or e}") from None
+
+    def _move(self) -> None:
         # mkstemp creates the file private (0600); the output gets the usual mode for new files
         os.chmod(self.tmp, default_mode(0o666))
         if self.replace:
