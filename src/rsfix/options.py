@@ -39,8 +39,9 @@ AFFINES = ("exact", "paper")
 SCALERS = ("exact", "paper")
 #: Dense flow quality presets (:data:`rsfix.dense.settings.QUALITY`).
 QUALITIES = ("fast", "balanced", "best")
-#: How a pixel moves between its row's instant and the anchor's (:mod:`rsfix.dense.trajectories`).
-TRAJECTORIES = ("constant", "rigid", "accelerating")
+#: How a pixel moves between its row's instant and the anchor's (:mod:`rsfix.dense.trajectories`; ``path``:
+#: along the camera's path fitted finer than the frame, :mod:`rsfix.video.jello`).
+TRAJECTORIES = ("constant", "rigid", "accelerating", "path")
 #: Motion detectors: windows and LK from a coarse stage, valid by agreement (default); the paper's as
 #: published; the exhaustive SSD baseline (:mod:`rsfix.motion.detector`).
 METHODS = ("lk", "paper", "exhaustive")
@@ -198,6 +199,8 @@ class CorrectionSettings:
             object.__setattr__(self, "zoom", z)
         if self.trajectory == "rigid" and self.model == "global":
             raise InputError("trajectory 'rigid' is part of the dense model: set model to 'dense'")
+        if self.trajectory == "path" and self.model == "dense":
+            raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet)")
         if self.hfov_deg is not None:
             if self.trajectory != "rigid":
                 raise InputError("the field of view (fov) is used by trajectory 'rigid' only: set model 'dense' "

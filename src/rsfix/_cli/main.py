@@ -60,8 +60,8 @@ examples:
     rsfix correct clip.mp4 -o fixed.mp4 --readout-fraction 0.9 --model dense --zoom 1.05
   footage from a moving car (points speed up as they stream away from where it is heading):
     rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid --fov 120
-  a vibrating camera (jello: the motion changes from frame to frame):
-    rsfix correct shaky.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory accelerating
+  a vibrating camera (jello: the motion changes within each frame):
+    rsfix correct shaky.mp4 -o fixed.mp4 --readout-ms 28 --trajectory path
 """
 
 
@@ -121,8 +121,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "with its measured velocity; rigid (dense model; video, or a still given as its own second "
                         "--preview frame): along the path of a static scene seen by a camera moving at constant 3D "
                         "velocity, for footage from a vehicle or a walker; accelerating (video, either model): "
-                        "the velocity changes linearly in time, measured from the frame before and after, for "
-                        "shaking or vibrating cameras (jello)")
+                        "the velocity changes linearly in time, measured from the frame before and after; path "
+                        "(video, global model): every row along the camera's path fitted finer than the frame "
+                        "from bands of rows over several frames, the choice for shaking or vibrating cameras "
+                        "(jello; simulated 2-10 Hz: 91-100 %% of the exact correction's gain)")
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width), for "
                         "--trajectory rigid: camera rotation then moves off-centre pixels as a pinhole's (a phone's "

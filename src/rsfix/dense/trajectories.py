@@ -20,7 +20,9 @@ __all__ = ["check_both_sides", "rigid_change", "accelerating_velocity"]
 
 
 def check_both_sides(trajectory: str, both_sides: bool) -> None:
-    """Refuse ``accelerating`` unless the frame has a neighbour before and one after it."""
+    """Refuse ``accelerating`` and ``path`` unless the frame has a neighbour before and one after it."""
+    if trajectory == "path" and not both_sides:
+        raise InputError("trajectory 'path' fits the camera's path over many frames: it works on video")
     if trajectory == "accelerating" and not both_sides:
         raise InputError("trajectory 'accelerating' measures how the motion changes from the frame before to "
                          "the frame after: it works on video; for a still or a pair use constant or rigid")

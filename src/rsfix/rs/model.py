@@ -46,7 +46,7 @@ from ..errors import RsfixError
 from ..options import ANCHORS
 from ..timing import SensorTiming
 
-__all__ = ["anchor_row", "RollingShutterModel", "accelerating_source_map"]
+__all__ = ["anchor_row", "RollingShutterModel", "accelerating_source_map", "row_source_map"]
 
 
 def anchor_row(timing: SensorTiming, anchor: str | float = "middle") -> float:
@@ -143,20 +143,30 @@ def accelerating_source_map(velocity_px_s, acceleration_px_s2, timing: SensorTim
     (map_x, map_y) : ndarray of shape (H, W), float32
         For :func:`rsfix.image.sampling.remap_image`.
     """
-    h, w = timing.rows, timing.cols
     tau = float(timing.row_time_s)
     (vx, vy), (ax, ay) = (tuple(float(c) for c in velocity_px_s), tuple(float(c) for c in acceleration_px_s2))
     a = float(anchor_row)
     tv = (a - float(velocity_row)) * tau
 
-    def moved(v, acc, y):
+    def moved(y):
         t = (y - a) * tau
-        return v * t + 0.5 * acc * ((t + tv) ** 2 - tv ** 2)
+        return tuple(v * t + 0.5 * acc * ((t + tv) ** 2 - tv ** 2) for v, acc in ((vx, ax), (vy, ay)))
 
-    q = np.arange(h, dtype=np.float64)
+    return row_source_map(moved, timing.rows, timing.cols, iterations=iterations)
+
+
+def row_source_map(moved, rows: int, cols: int, *, iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """Source map of a motion that shifts whole rows: ``moved(y) -> (D_x, D_y)`` (arrays over rows y) is how
+    far the content moved between the anchor's instant and the instant row y is read.
+
+    The corrected pixel (x, y) is read at the row y' solving ``y' = y + D_y(y')`` (fixed-point
+    iteration; it contracts while the content moves less than a row per row read) and at
+    ``x' = x + D_x(y')``: one source row and one horizontal shift per output row.
+    """
+    q = np.arange(rows, dtype=np.float64)
     y = q.copy()
     for _ in range(iterations):
-        y = q + moved(vy, ay, y)
-    map_y = np.broadcast_to(y[:, None], (h, w))
-    map_x = np.arange(w, dtype=np.float64)[None, :] + moved(vx, ax, y)[:, None]
+        y = q + moved(y)[1]
+    map_y = np.broadcast_to(y[:, None], (rows, cols))
+    map_x = np.arange(cols, dtype=np.float64)[None, :] + moved(y)[0][:, None]
     return map_x.astype(np.float32), np.ascontiguousarray(map_y, dtype=np.float32)

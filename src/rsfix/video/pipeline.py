@@ -35,6 +35,7 @@ from ..rs.model import accelerating_source_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
 from .io import IMAGE_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, open_source
 from .cuts import ShotDetector
+from .jello import run_path
 from .temporal import FrameMotion, MotionTracker
 
 __all__ = ["VideoReport", "Progress", "correct_video"]
@@ -92,6 +93,9 @@ class _Plan:
 def _check(settings: CorrectionSettings, velocity) -> None:
     if settings.affine != "exact" or settings.scaler != "exact":
         raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
+    if settings.trajectory == "path" and (settings.zoom == "auto" or velocity is not None):
+        raise InputError("trajectory 'path' measures the motion within frames: a given velocity and zoom 'auto' "
+                         "work with the other trajectories (a fixed zoom factor works)")
     if settings.model == "dense" and (settings.zoom == "auto" or velocity is not None):
         raise InputError("the dense model measures motion per pixel: a given velocity and zoom 'auto' work with "
                          "the global model (a fixed zoom factor works with both)")
@@ -283,6 +287,9 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
         job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, zgrid,
                         settings.warp, focal)
         _run_dense(frames, write, job, source)
+    elif settings.trajectory == "path":
+        zgrid = zoom_grid(plan.zoom, t.cols, t.rows) if plan.zoom != 1.0 else None
+        run_path(frames, write, timing=t, anchor_row=plan.anchor_row, zgrid=zgrid, warp=settings.warp)
     else:
         tracker = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
         _run_global(frames, _global_warp(plan, settings, write), tracker, plan.precomputed, velocity, source)

@@ -1,0 +1,103 @@
+"""Jello benchmark (issue #19): shaky clips corrected per frame and along the fitted path, against the exact
+correction that knows the true path.
+
+Run:  python benchmarks/bench_jello.py [--frames 24]
+
+Clips of the shipped photo (320x240, 30 fps) under hand-held shake (2-6 Hz) and vibration (5, 8,
+10 Hz) with a slow pan, readout fractions 0.3-1.0, exact rolling shutter, written as PNG
+sequences; corrected with the global model (`constant`, `accelerating`) and `--trajectory path`.
+Prints the mean PSNR (border of 16 px left out) against the global-shutter truth and each
+method's share of the exact correction's gain (target: >= 85 % for `path`), and the time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
+from rsfix.image.io import read_image, write_image
+from rsfix.image.sampling import remap_image
+from rsfix.rs.model import row_source_map
+from rsfix.sim.demo import sample_image
+from rsfix.sim.metrics import psnr
+from rsfix.sim.simulate import render_clip
+
+F = 30.0
+
+
+def shake(freqs, amps, n, seed, pan=(120.0, 40.0)) -> MotionPath:
+    rng = np.random.default_rng(seed)
+    t = np.linspace(-0.2, n / F + 0.3, 40 * n)
+    pos = np.outer(t, pan)
+    for f, a in zip(freqs, amps):
+        pos += a * np.sin(2 * np.pi * f * t[:, None] + rng.uniform(0, 2 * np.pi, 2))
+    return MotionPath(t, pos)
+
+
+def exact(frame, k, path: MotionPath, t: SensorTiming) -> np.ndarray:
+    """Frame k corrected with the true path (the best any method can do)."""
+    a = (t.rows - 1) / 2
+    t0 = k / F
+    pa = path.position(np.array([t0 + a * t.row_time_s]))[0]
+
+    def moved(y):
+        q = path.position(t0 + np.asarray(y) * t.row_time_s)
+        return q[:, 0] - pa[0], q[:, 1] - pa[1]
+
+    return remap_image(frame, *row_source_map(moved, t.rows, t.cols), interp="linear")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--frames", type=int, default=24)
+    a = ap.parse_args()
+    photo = cv2.resize(sample_image(), (900, 900), interpolation=cv2.INTER_CUBIC)
+    motions = {"hand 2-6 Hz": ((2.0, 3.5, 6.0), (4.0, 3.0, 2.0)), "vib 5 Hz": ((5.0,), (4.0,)),
+               "vib 8 Hz": ((8.0,), (3.0,)), "vib 10 Hz": ((10.0,), (2.0,)), "steady": ((), ())}
+    methods = {"constant": {}, "accelerating": {"trajectory": "accelerating"}, "path": {"trajectory": "path"}}
+    m = np.zeros((240, 320), bool)
+    m[16:-16, 16:-16] = True
+    print(f"{'clip':22s} {'raw':>6s} {'exact':>6s} " + " ".join(f"{k:>18s}" for k in methods))
+    shares = {k: [] for k in methods}
+    seconds = {k: 0.0 for k in methods}
+    for seed, (name, (freqs, amps)) in enumerate(motions.items()):
+        for r in (0.3, 0.6, 1.0):
+            t = SensorTiming.from_readout_fraction(240, 320, r, F)
+            path = shake(freqs, amps, a.frames, seed)
+            pairs = list(render_clip(photo, path, t, a.frames))
+            raw = np.mean([psnr(rs, gs, mask=m) for rs, gs in pairs])
+            ex = np.mean([psnr(exact(rs, k, path, t), gs, mask=m) for k, (rs, gs) in enumerate(pairs)])
+            cells = []
+            with tempfile.TemporaryDirectory() as d:
+                src = Path(d) / "in"
+                src.mkdir()
+                for k, (rs, _) in enumerate(pairs):
+                    write_image(src / f"{k:04d}.png", rs)
+                for mname, opts in methods.items():
+                    out = Path(d) / mname
+                    t0 = time.perf_counter()
+                    correct_video(src, out, TimingSpec(readout_fraction=r, fps=F), CorrectionSettings(**opts))
+                    seconds[mname] += time.perf_counter() - t0
+                    got = np.mean([psnr(read_image(out / f"{k:06d}.png"), gs, mask=m)
+                                   for k, (_, gs) in enumerate(pairs)])
+                    share = (got - raw) / (ex - raw) if ex > raw + 0.5 else float("nan")
+                    if name != "steady":
+                        shares[mname].append(share)
+                    cells.append(f"{got:6.2f} ({share * 100:4.0f} %)" if np.isfinite(share) else f"{got:6.2f}")
+            print(f"{name + f' R={r}':22s} {raw:6.2f} {ex:6.2f} " + " ".join(f"{c:>18s}" for c in cells))
+    print()
+    for k, v in shares.items():
+        v = np.array(v)
+        print(f"{k:13s} share of the exact gain on shaky clips: mean {np.nanmean(v) * 100:.0f} %, "
+              f"min {np.nanmin(v) * 100:.0f} %, >= 85 % on {np.mean(v >= 0.85) * 100:.0f} % of clips; "
+              f"time {seconds[k]:.1f} s")
+
+
+if __name__ == "__main__":
+    main()

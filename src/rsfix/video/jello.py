@@ -1,0 +1,90 @@
+"""Jello: every row corrected with the camera's path between its read instant and the anchor's (video).
+
+The path is the one :mod:`rsfix.path` fits to the displacements of bands of rows (the same core
+that measures the readout): for frame k, the bands of the pairs within :data:`REACH` frames of it
+give the path around it, with the known row time; output row y then comes from the source row y'
+whose read instant saw the content ``p(t_k + y' tau) - p(t_a)`` away (:func:`rsfix.rs.model.row_source_map`).
+Frames whose surroundings give too few bands (no texture, a cut on both sides) are left as they
+are.  Conventions: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from ..path.bands import measure_bands
+from ..path.fit import fit_path
+from ..rs.framing import zoom_maps
+from ..rs.model import row_source_map
+from .temporal import FrameMotion
+
+__all__ = ["REACH", "MIN_PAIRS", "run_path"]
+
+#: Pairs on each side of a frame whose bands fit its path.
+REACH = 5
+#: Pairs with bands a frame's window needs.
+MIN_PAIRS = 3
+
+
+def _bands(prev, curr) -> np.ndarray | None:
+    """``(row, start, end, dx, dy)`` of a pair's valid bands (None: no match)."""
+    bm = measure_bands(prev.luma, curr.luma)
+    if bm is None or bm.valid.sum() < 4:
+        return None
+    k = bm.valid
+    return np.column_stack([bm.rows[k], np.full(k.sum(), prev.time_s), np.full(k.sum(), curr.time_s),
+                            bm.displacements[k]])
+
+
+def _frame_motion(index: int, frame, pairs: dict, tau: float, fps: float, anchor: float):
+    """The path around frame ``index`` from its window's bands: (D(y) function, FrameMotion) or None."""
+    window = [pairs[j] for j in range(index - REACH, index + REACH) if pairs.get(j) is not None]
+    if len(window) < MIN_PAIRS:
+        return None
+    d = np.vstack(window)
+    rows, t1, t2, inc = d[:, 0], d[:, 1], d[:, 2], d[:, 3:5]
+    fit = fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps)
+    ta = frame.time_s + anchor * tau
+
+    def p(t):
+        return np.stack([np.interp(t, fit.times_s, fit.positions_px[:, c]) for c in (0, 1)])
+
+    pa = p(np.array([ta]))[:, 0]
+
+    def moved(y):
+        q = p(frame.time_s + np.asarray(y) * tau)
+        return q[0] - pa[0], q[1] - pa[1]
+
+    v = (p(np.array([ta + 0.5 / fps])) - p(np.array([ta - 0.5 / fps])))[:, 0] * fps
+    return moved, FrameMotion(index, frame.time_s, None, (float(v[0]), float(v[1])), True, len(window))
+
+
+def run_path(frames, write, *, timing, anchor_row: float, zgrid, warp) -> None:
+    """Correct each frame of ``frames`` (scan-oriented, in order) with its path and ``write(frame, motion)``."""
+    tau, fps = timing.row_time_s, timing.fps
+    pairs: dict[int, np.ndarray | None] = {}
+    waiting: deque = deque()  # (index, frame)
+    prev = None
+
+    def emit(index, frame) -> None:
+        got = _frame_motion(index, frame, pairs, tau, fps, anchor_row)
+        if got is None:
+            write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0))
+        else:
+            maps = row_source_map(got[0], timing.rows, timing.cols)
+            (mx, my), = zoom_maps([maps], zgrid)
+            write(frame.warp_map(mx, my, interp=warp.interp, border=warp.border), got[1])
+        for j in [j for j in pairs if j < index - REACH]:
+            del pairs[j]
+
+    for i, f in enumerate(frames):
+        if prev is not None:
+            pairs[i - 1] = _bands(prev, f)
+        prev = f
+        waiting.append((i, f))
+        while waiting and waiting[0][0] + REACH <= i:
+            emit(*waiting.popleft())
+    while waiting:
+        emit(*waiting.popleft())

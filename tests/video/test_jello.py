@@ -1,0 +1,83 @@
+"""Jello (issue #19): rows corrected along the camera's path fitted finer than the frame, against exact truth."""
+
+import numpy as np
+import pytest
+
+from rsfix import CorrectionSettings, InputError, MotionPath, SensorTiming, TimingSpec, correct_video
+from rsfix.image.io import read_image, write_image
+from rsfix.image.sampling import remap_image
+from rsfix.rs.model import row_source_map
+from rsfix.sim.metrics import psnr
+from rsfix.sim.simulate import render_clip
+
+F = 30.0
+N = 16
+
+
+def vibration(freq, amp, seed=1, pan=(120.0, 40.0)) -> MotionPath:
+    rng = np.random.default_rng(seed)
+    t = np.linspace(-0.2, N / F + 0.3, 40 * N)
+    pos = np.outer(t, pan)
+    if amp:
+        pos += amp * np.sin(2 * np.pi * freq * t[:, None] + rng.uniform(0, 2 * np.pi, 2))
+    return MotionPath(t, pos)
+
+
+def exact(frame, k, path, t):
+    a = (t.rows - 1) / 2
+    pa = path.position(np.array([k / F + a * t.row_time_s]))[0]
+
+    def moved(y):
+        q = path.position(k / F + np.asarray(y) * t.row_time_s)
+        return q[:, 0] - pa[0], q[:, 1] - pa[1]
+
+    return remap_image(frame, *row_source_map(moved, t.rows, t.cols))
+
+
+@pytest.fixture(scope="module")
+def big_photo(photo):
+    import cv2
+
+    return cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
+
+
+def scores(tmp_path, scene, path, fraction):
+    t = SensorTiming.from_readout_fraction(240, 320, fraction, F)
+    pairs = list(render_clip(scene, path, t, N))
+    src = tmp_path / "in"
+    src.mkdir(exist_ok=True)
+    for k, (rs, _) in enumerate(pairs):
+        write_image(src / f"{k:03d}.png", rs, replace=True)
+    m = np.zeros((240, 320), bool)
+    m[16:-16, 16:-16] = True
+    out = {"raw": np.mean([psnr(rs, gs, mask=m) for rs, gs in pairs]),
+           "exact": np.mean([psnr(exact(rs, k, path, t), gs, mask=m) for k, (rs, gs) in enumerate(pairs)])}
+    for name, traj in (("constant", "constant"), ("path", "path")):
+        dst = tmp_path / name
+        rep = correct_video(src, dst, TimingSpec(readout_fraction=fraction, fps=F),
+                            CorrectionSettings(trajectory=traj), force=True)
+        assert rep.frames == N
+        out[name] = np.mean([psnr(read_image(dst / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
+    return out
+
+
+def test_vibration_reaches_the_exact_correction(tmp_path, big_photo):
+    """10 Hz vibration at readout 0.6: the per-frame model gets about 20 % of the exact gain, the path
+    at least 85 % (benchmarks/bench_jello.py measured 91-100 % over 12 clips)."""
+    s = scores(tmp_path, big_photo, vibration(10.0, 2.0), 0.6)
+    share = (s["path"] - s["raw"]) / (s["exact"] - s["raw"])
+    assert share >= 0.85 and s["path"] > s["constant"] + 3, s
+
+
+def test_steady_motion_is_not_worse(tmp_path, big_photo):
+    s = scores(tmp_path, big_photo, vibration(0.0, 0.0), 0.8)
+    assert s["path"] >= s["constant"] - 0.1, s
+
+
+def test_path_needs_video_and_the_global_model():
+    with pytest.raises(InputError, match="global model"):
+        CorrectionSettings(model="dense", trajectory="path")
+    from rsfix.dense.trajectories import check_both_sides
+
+    with pytest.raises(InputError, match="video"):
+        check_both_sides("path", False)
