@@ -18,7 +18,8 @@ from ..sim.draw import draw_motion, side_by_side
 from ..sim.simulate import MotionPath
 from ..still import Preview, StillResult, correct_still
 from ..timing import SensorTiming
-from ..video.io import IMAGE_EXTS, is_sequence, is_still_image, is_video_file, open_source, why_not_video
+from ..video.io import (IMAGE_EXTS, is_sequence, is_still_image, is_video_file, is_video_name, open_source,
+                        why_not_video)
 from .args import correction_settings, motion_options
 from .camera import ResolvedTiming, readout_doc, resolve_timing
 from .motion_log import write_motion_log
@@ -190,7 +191,6 @@ def _pattern_paths(pattern: str, n: int) -> list[Path]:
     return [Path(s) for s in names]
 
 
-VIDEO_EXTS = (".mp4", ".mkv", ".mov", ".avi", ".webm", ".m4v")
 
 
 def _read_path(file: str, fps: float, frames: int) -> MotionPath:
@@ -244,7 +244,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if Path(spec).suffix.lower() in IMAGE_EXTS and "%" not in str(spec):
             raise InputError(f"{spec}: one image name for several frames: give a pattern with the frame number "
                              "(e.g. rs_%02d.png), a folder or a video file (.mp4, .mkv, .mov)")
-        if Path(spec).suffix.lower() in VIDEO_EXTS:
+        if is_video_name(spec):
             check_output(spec, [args.input], force=args.force)
             return VideoWriter(spec, None, crf=args.crf, fps=args.fps)
         if "%" in str(spec):

@@ -35,6 +35,9 @@ __all__ = ["VideoInfo", "camera_name", "is_still_image", "is_video_file", "why_n
            "VideoWriter", "SequenceWriter"]
 
 IMAGE_EXTS = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr", ".pgm", ".ppm"}
+#: Names that mean a video file as an output (anything else without a frame-number field is a folder).
+VIDEO_EXTS = {".mp4", ".mkv", ".mov", ".avi", ".webm", ".m4v", ".ts", ".mts", ".m2ts", ".mxf", ".flv", ".wmv",
+              ".3gp", ".mpg", ".mpeg", ".ogv", ".y4m", ".gif", ".nut"}
 #: Formats PyAV reports for still images: not video even when PyAV can open them.
 _IMAGE_DEMUXERS = {"image2", "png_pipe", "jpeg_pipe", "tiff_pipe", "bmp_pipe", "webp_pipe", "ppm_pipe",
                    "pgm_pipe", "exr_pipe", "j2k_pipe", "qoi_pipe"}
@@ -73,6 +76,11 @@ def camera_name(metadata: dict) -> str:
     if make and model.lower().startswith(make.lower()):
         make = ""
     return " ".join(x for x in (make, model) if x)
+
+
+def is_video_name(spec: str | os.PathLike) -> bool:
+    """An output name that means a video file (by its extension)."""
+    return Path(str(spec)).suffix.lower() in VIDEO_EXTS
 
 
 def is_sequence(spec: str | os.PathLike) -> bool:

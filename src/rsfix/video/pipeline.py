@@ -33,7 +33,7 @@ from ..rs.correct import plan_correction
 from ..rs.framing import auto_zoom, from_scan, to_scan, zoom_grid, zoom_maps, zoom_matrix
 from ..rs.model import accelerating_source_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
-from .io import IMAGE_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, open_source
+from .io import IMAGE_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name, open_source
 from .cuts import ShotDetector
 from .jello import run_path
 from .temporal import FrameMotion, MotionTracker
@@ -322,10 +322,10 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     """
     _check(settings, velocity)
     progress = progress or _no_progress
-    out_is_seq = is_sequence(output) or Path(str(output)).suffix == ""  # a folder of images
-    if not out_is_seq and Path(str(output)).suffix.lower() in IMAGE_EXTS:
+    if not is_sequence(output) and Path(str(output)).suffix.lower() in IMAGE_EXTS:
         raise InputError(f"{output}: one image for a whole video: give a video file (.mp4, .mkv, .mov), a folder "
                          "or a pattern such as out_%05d.png")
+    out_is_seq = is_sequence(output) or not is_video_name(output)  # a pattern or a folder of images
     if not out_is_seq:
         check_output(output, [source], force=force)
     t_start = time.perf_counter()
