@@ -11,7 +11,7 @@ import numpy as np
 from ..image.luma import luma_u8
 from ..motion.coarse import coarse_displacement
 
-__all__ = ["BandMotion", "measure_bands", "BANDS"]
+__all__ = ["BandMotion", "measure_bands", "reduce_for_bands", "BANDS"]
 
 #: Bands of rows per frame.
 BANDS = 8
@@ -28,16 +28,23 @@ class BandMotion:
     valid: np.ndarray
 
 
-def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points: int = 12) -> BandMotion | None:
+def reduce_for_bands(image: np.ndarray) -> tuple[np.ndarray, float]:
+    """The luma halved until at most :data:`WORK_WIDTH_PX` wide, and the factor it was reduced by."""
+    y, scale = luma_u8(image), 1.0
+    while y.shape[1] > WORK_WIDTH_PX:
+        y, scale = cv2.pyrDown(y), scale * 2.0
+    return y, scale
+
+
+def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points: int = 12, *,
+                  reduced=None) -> BandMotion | None:
     """Each band's median LK displacement over ``points`` points across its centre row (None: no match).
 
     Rows and displacements are in the frames' pixels; frames wider than :data:`WORK_WIDTH_PX` are
-    measured on a half-size copy (or smaller) for speed.
+    measured on a half-size copy (or smaller) for speed.  ``reduced``: both frames'
+    :func:`reduce_for_bands`, if the caller has them (video reduces each frame once for two pairs).
     """
-    a, b = luma_u8(prev), luma_u8(curr)
-    scale = 1.0
-    while a.shape[1] > WORK_WIDTH_PX:
-        a, b, scale = cv2.pyrDown(a), cv2.pyrDown(b), scale * 2.0
+    (a, scale), (b, _) = reduced if reduced is not None else (reduce_for_bands(prev), reduce_for_bands(curr))
     h, w = a.shape
     coarse = coarse_displacement(a, b)
     if not coarse.matched:

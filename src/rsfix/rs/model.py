@@ -167,6 +167,7 @@ def row_source_map(moved, rows: int, cols: int, *, iterations: int = 40) -> tupl
     y = q.copy()
     for _ in range(iterations):
         y = q + moved(y)[1]
-    map_y = np.broadcast_to(y[:, None], (rows, cols))
-    map_x = np.arange(cols, dtype=np.float64)[None, :] + moved(y)[0][:, None]
-    return map_x.astype(np.float32), np.ascontiguousarray(map_y, dtype=np.float32)
+    map_y = np.empty((rows, cols), np.float32)
+    map_y[:] = y.astype(np.float32)[:, None]
+    map_x = np.arange(cols, dtype=np.float32)[None, :] + np.asarray(moved(y)[0], np.float32)[:, None]
+    return map_x, map_y

@@ -14,7 +14,7 @@ from collections import deque
 
 import numpy as np
 
-from ..path.bands import measure_bands
+from ..path.bands import measure_bands, reduce_for_bands
 from ..path.fit import fit_path
 from ..rs.framing import zoom_maps
 from ..rs.model import row_source_map
@@ -28,9 +28,9 @@ REACH = 5
 MIN_PAIRS = 3
 
 
-def _bands(prev, curr) -> np.ndarray | None:
+def _bands(prev, curr, reduced) -> np.ndarray | None:
     """``(row, start, end, dx, dy)`` of a pair's valid bands (None: no match)."""
-    bm = measure_bands(prev.luma, curr.luma)
+    bm = measure_bands(prev.luma, curr.luma, reduced=reduced)
     if bm is None or bm.valid.sum() < 4:
         return None
     k = bm.valid
@@ -80,9 +80,10 @@ def run_path(frames, write, *, timing, anchor_row: float, zgrid, warp) -> None:
             del pairs[j]
 
     for i, f in enumerate(frames):
+        small = reduce_for_bands(f.luma)
         if prev is not None:
-            pairs[i - 1] = _bands(prev, f)
-        prev = f
+            pairs[i - 1] = _bands(prev[0], f, (prev[1], small))
+        prev = (f, small)
         waiting.append((i, f))
         while waiting and waiting[0][0] + REACH <= i:
             emit(*waiting.popleft())
