@@ -242,11 +242,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if spec is None:
             return None
         if Path(spec).suffix.lower() in IMAGE_EXTS and "%" not in str(spec):
-            raise InputError(f"{spec}: one image name for several frames: give a pattern with the frame number "
-                             "(e.g. rs_%02d.png), a folder or a video file (.mp4, .mkv, .mov)")
+            if args.frames == 1:
+                return _ImageSink([Path(spec)], args.input, args.force)
+            raise InputError(f"{spec}: one image name for {args.frames} frames: give a pattern with the frame "
+                             "number (e.g. rs_%02d.png), a folder or a video file (.mp4, .mkv, .mov)")
         if is_video_name(spec):
             check_output(spec, [args.input], force=args.force)
-            return VideoWriter(spec, None, crf=args.crf, fps=args.fps)
+            return VideoWriter(spec, None, crf=args.crf, fps=args.fps, replace=args.force)
         if "%" in str(spec):
             return _ImageSink(_pattern_paths(spec, args.frames), args.input, args.force)
         return SequenceWriter(spec, force=args.force)
