@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 
 from rsfix import CorrectionSettings, MotionPath, SensorTiming, WarpOptions, render_frame, render_global_shutter
+from rsfix.sim.simulate import render_clip
 
 # -- scenes and settings ----------------------------------------------------------------
 
@@ -176,3 +177,15 @@ def trajectory_scores(tmp_path, frames, truths, options, trajectories, *, fps=FP
         assert len(dec) == len(frames)
         scores[tr] = np.array([psnr(f, luma(t), mask=m) for (f, _, _), t in zip(dec, truths)])
     return scores
+
+
+def shots(photo):
+    """Three shots of different scenes and motions: (rolling-shutter frames, global-shutter truths)."""
+    darker = (photo.astype(np.float32) * 0.55).astype(np.uint8)
+    tex = textured((700, 900), seed=11, sigma=3.0)
+    out = []
+    for scene, v, n in ((photo, (300.0, 60.0), 5), (tex, (-250.0, 120.0), 4), (darker[::-1], (40.0, -210.0), 5)):
+        timing = SensorTiming.from_readout_ms(240, 320, 30.0, fps=30.0)
+        pairs = list(render_clip(scene, MotionPath.constant(v), timing, n))
+        out.append(([p[0] for p in pairs], [p[1] for p in pairs]))
+    return out

@@ -123,7 +123,19 @@ def find(query: str = "") -> list[CameraProfile]:
     "hero9" all find the GoPro HERO9 modes.
     """
     words = [c for c in (_compact(w) for w in query.split()) if c]
-    return [p for p in profiles() if _in_order(words, _compact(p.name))]
+    hits = [p for p in profiles() if _in_order(words, _compact(p.name))]
+    # cameras whose own name holds the words first: "iphone 13" is not an iPhone 11 with a 13 mm lens
+    if words and any(_compact(p.brand) == words[0] for p in hits):  # "sony": Sony's, not a phone's Sony sensor
+        hits = [p for p in hits if _compact(p.brand) == words[0]]
+    named = [p for p in hits if _in_order(words, _compact(f"{p.brand} {p.model}"))]
+    if named:
+        return named
+    # else the words that name the camera, then the rest in its lens or setting
+    for k in range(len(words) - 1, 0, -1):
+        part = [p for p in hits if _in_order(words[:k], _compact(f"{p.brand} {p.model}"))]
+        if part:
+            return part
+    return hits
 
 
 def describe(query: str) -> str:

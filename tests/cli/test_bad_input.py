@@ -235,3 +235,47 @@ def test_ten_bit_video_stays_ten_bit(tmp_path, capsys):
     assert len(a) == len(b) == 5 and max(x.max() for x in b) > 255  # 10-bit values, not 8
     # no motion: the input again, up to the re-encoding (of 1023 levels)
     assert np.mean([np.abs(x - y).mean() for x, y in zip(a, b)]) < 4
+
+
+def test_paths_through_a_file_are_errors_not_bugs(capsys, tmp_path):
+    f = tmp_path / "notes.txt"
+    f.write_text("x")
+    code, _, err = run(capsys, "demo", "-o", f / "sub")
+    clean(code, err)
+
+
+def test_force_replaces_a_whole_frame_folder(corpus, capsys, tmp_path):
+    out = tmp_path / "frames"
+    out.mkdir()
+    for i in range(20):  # an earlier, longer run
+        write_image(out / f"{i:06d}.png", np.zeros((8, 8, 3), np.uint8))
+    (out / "notes.txt").write_text("mine")
+    code, _, err = run(capsys, "correct", corpus / "good.mp4", "-o", out, "--readout-ms", "20", "--force", "--quiet")
+    clean(code, err, ok=(0,))
+    frames = sorted(p.name for p in out.glob("*.png"))
+    assert frames == [f"{i:06d}.png" for i in range(12)] and (out / "notes.txt").read_text() == "mine"
+
+
+def test_pattern_starting_anywhere(corpus, capsys, tmp_path):
+    for i in range(99, 105):
+        (tmp_path / f"frame_{i:04d}.png").write_bytes((corpus / ("a.png" if i % 2 else "b.png")).read_bytes())
+    (tmp_path / "frame_0107.png").write_bytes((corpus / "a.png").read_bytes())  # after a gap: not part of it
+    code, out, err = run(capsys, "correct", tmp_path / "frame_%04d.png", "-o", tmp_path / "o", "--fps", "30",
+                         "--readout-ms", "20", "--quiet", "--json")
+    clean(code, err, ok=(0,))
+    assert '"frames": 6' in out
+
+
+def test_path_trajectory_respects_cuts(photo, capsys, tmp_path):
+    from helpers import shots
+
+    parts = shots(photo)
+    src = tmp_path / "joined"
+    src.mkdir()
+    for i, f in enumerate(f for rs, _ in parts for f in rs):
+        write_image(src / f"{i:03d}.png", f)
+    code, out, err = run(capsys, "correct", src, "-o", tmp_path / "o", "--fps", "30", "--readout-ms", "30",
+                         "--trajectory", "path", "--json", "--quiet")
+    clean(code, err, ok=(0,))
+    import json
+    assert json.loads(out)["cuts"] == [5, 9]

@@ -5,7 +5,7 @@ Ground truth: shots of different scenes rendered with an exact rolling shutter, 
 import numpy as np
 import pytest
 
-from helpers import textured
+from helpers import shots
 from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
 from rsfix.sim.metrics import psnr
@@ -15,17 +15,6 @@ from rsfix.image.luma import luma_u8
 
 FPS = 30.0
 T = SensorTiming.from_readout_ms(240, 320, 30.0, fps=FPS)
-
-
-def shots(photo):
-    """Three shots of different scenes and motions: (rolling-shutter frames, global-shutter truths)."""
-    darker = (photo.astype(np.float32) * 0.55).astype(np.uint8)
-    tex = textured((700, 900), seed=11, sigma=3.0)
-    out = []
-    for scene, v, n in ((photo, (300.0, 60.0), 5), (tex, (-250.0, 120.0), 4), (darker[::-1], (40.0, -210.0), 5)):
-        pairs = list(render_clip(scene, MotionPath.constant(v), T, n))
-        out.append(([p[0] for p in pairs], [p[1] for p in pairs]))
-    return out
 
 
 def test_cuts_are_found_and_nothing_else(photo):

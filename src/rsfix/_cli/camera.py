@@ -50,6 +50,8 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
     """The timing the options give; else measured (``--readout auto`` on ``video``); else the camera table's
     for ``--camera`` or the file's metadata."""
     if _given(args):
+        if getattr(args, "camera", None):
+            raise InputError("--camera and a timing option both give the readout: give one")
         return ResolvedTiming(timing_spec(args), "given")
     if getattr(args, "readout", None) == "auto":
         measured = _measured(args, video)

@@ -24,9 +24,13 @@ def cmd_cameras(args: argparse.Namespace) -> int:
     if not hits:
         raise InputError(describe(query))
     if args.readout_only:
+        n = len(hits)
         hits = [p for p in hits if p.readout_ms is not None]
+        if not hits:
+            raise InputError(f"none of the {n} modes matching {query!r} has a measured readout time in the table")
     if args.json:
-        print(json.dumps({"cameras": [p.to_json() for p in hits]}))
+        print(json.dumps({"cameras": [p.to_json() for p in (hits if args.limit == 0 else hits[:args.limit])],
+                          "matches": len(hits)}))
         return 0
     if not query:
         brands = Counter(p.brand for p in profiles())

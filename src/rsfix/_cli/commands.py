@@ -279,18 +279,25 @@ class _ImageSink:
         for p in paths:
             p.parent.mkdir(parents=True, exist_ok=True)
             check_output(p, [source], force=force)
-        self.paths, self.force = paths, force
+        self.paths, self.force, self.written = paths, force, []
 
     def write(self, frame) -> None:
         write_image(self.paths[frame.pts], frame.image, replace=self.force)
+        self.written.append(self.paths[frame.pts])
 
     def close(self, ok: bool = True) -> None:
-        pass
+        if not ok:  # interrupted or failed: no partial set of frames is left
+            for p in self.written:
+                p.unlink(missing_ok=True)
 
 
 def cmd_readout(args: argparse.Namespace) -> int:
     from ..video.readout import measure_readout
 
+    if args.frames < 4:
+        raise InputError(f"--frames {args.frames}: the readout needs at least 4 frames")
+    if not is_sequence(args.input) and not Path(args.input).exists():
+        raise InputError(f"{args.input}: no such file")
     if not (is_sequence(args.input) or is_video_file(args.input)):
         raise InputError(f"{args.input}: not a video file or image sequence (the readout is measured from motion "
                          "over time)")

@@ -258,6 +258,10 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # the reader went away (rsfix cameras | head): nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as e:  # the file system refused (a path through a file, a full disk, ...): not an rsfix bug
+        where = f": {e.filename}" if e.filename else ""
+        print(f"rsfix {args.command}: error: {e.strerror or e}{where}", file=sys.stderr)
+        return 1
     except Terminated:
         print(f"rsfix {args.command}: terminated; no output was written", file=sys.stderr)
         return 143

@@ -79,8 +79,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
     settings = CorrectionSettings(model="global" if args.model == "global" else "dense", quality=args.quality,
                                   trajectory=args.trajectory, hfov_deg=args.fov)
     if args.trajectory in ("accelerating", "path"):
-        raise InputError("--trajectory accelerating measures how the motion changes from the frame before to the "
-                         "frame after: it works on video; for a pair use constant or rigid")
+        raise InputError(f"--trajectory {args.trajectory} needs the frames around each one: it works on video; for "
+                         "a pair use constant or rigid")
     if args.sheet:
         check_output(args.sheet, force=args.force)
     seqs = find_sequences(args.dir)

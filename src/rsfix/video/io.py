@@ -222,6 +222,29 @@ class VideoSource:
         return YuvFrame(y, u, v, t, pts, keepalive=f, bit_depth=10 if deep else 8)
 
 
+def _pattern_regex(name: str) -> re.Pattern:
+    """A printf pattern's file name (``frame_%04d.png``) as a regular expression with the number as a group."""
+    m = re.search(r"%0?(\d*)d", name)
+    width = m.group(1)
+    number = r"(\d+)" if not width else rf"(\d{{{width},}})"
+    return re.compile(re.escape(name[:m.start()]) + number + re.escape(name[m.end():]) + "$")
+
+
+def _pattern_files(spec: str) -> list[Path]:
+    """The files of a printf pattern, in the order of their numbers, from the first one found on (no gaps)."""
+    folder, name = Path(spec).parent, Path(spec).name
+    if not folder.is_dir():
+        return []
+    rx = _pattern_regex(name)
+    numbered = sorted((int(m.group(1)), p) for p in folder.iterdir() if (m := rx.match(p.name)))
+    out = []
+    for k, (n, p) in enumerate(numbered):
+        if k and n != numbered[k - 1][0] + 1:
+            break  # a gap ends the sequence
+        out.append(p)
+    return out
+
+
 class SequenceSource:
     """Frames from a folder of images (sorted by name) or a printf pattern."""
 
@@ -230,14 +253,7 @@ class SequenceSource:
         if Path(s).is_dir():
             files = sorted(p for p in Path(s).iterdir() if p.suffix.lower() in IMAGE_EXTS)
         else:
-            files = []
-            start = 0
-            while start < 5 and not files:  # allow sequences starting at 0..4
-                i = start
-                while Path(s % i).exists():
-                    files.append(Path(s % i))
-                    i += 1
-                start += 1
+            files = _pattern_files(s)
         if not files:
             raise InputError(f"{s}: no image files found (a folder of images or a pattern like frames/%05d.png)")
         if fps is None:
@@ -520,6 +536,11 @@ class SequenceWriter:
             os.chmod(self.tmp, default_mode(0o777))  # mkdtemp makes it private (0700)
             os.replace(self.tmp, self.final_dir)
             return
+        new = {f.name for f in self.tmp.iterdir()}
+        rx = _pattern_regex(self.pattern)
+        for old in self.final_dir.iterdir():  # frames of an earlier run that this one does not replace
+            if rx.match(old.name) and old.name not in new:
+                old.unlink()
         for f in sorted(self.tmp.iterdir()):
             os.replace(f, self.final_dir / f.name)
         self.tmp.rmdir()

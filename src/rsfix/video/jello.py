@@ -18,6 +18,7 @@ from ..path.bands import measure_bands, reduce_for_bands
 from ..path.fit import fit_path
 from ..rs.framing import zoom_maps
 from ..rs.model import row_source_map
+from .cuts import ShotDetector
 from .temporal import FrameMotion
 
 __all__ = ["REACH", "MIN_PAIRS", "run_path"]
@@ -38,9 +39,10 @@ def _bands(prev, curr, reduced) -> np.ndarray | None:
                             bm.displacements[k]])
 
 
-def _frame_motion(index: int, frame, pairs: dict, tau: float, fps: float, anchor: float):
-    """The path around frame ``index`` from its window's bands: (D(y) function, FrameMotion) or None."""
-    window = [pairs[j] for j in range(index - REACH, index + REACH) if pairs.get(j) is not None]
+def _frame_motion(index: int, frame, pairs: dict, shots: dict, tau: float, fps: float, anchor: float):
+    """The path around frame ``index`` from its window's bands (its own shot's only): (D(y), FrameMotion) or None."""
+    window = [pairs[j] for j in range(index - REACH, index + REACH)
+              if pairs.get(j) is not None and shots.get(j) == shots[index]]
     if len(window) < MIN_PAIRS:
         return None
     d = np.vstack(window)
@@ -58,31 +60,37 @@ def _frame_motion(index: int, frame, pairs: dict, tau: float, fps: float, anchor
         return q[0] - pa[0], q[1] - pa[1]
 
     v = (p(np.array([ta + 0.5 / fps])) - p(np.array([ta - 0.5 / fps])))[:, 0] * fps
-    return moved, FrameMotion(index, frame.time_s, None, (float(v[0]), float(v[1])), True, len(window))
+    return moved, FrameMotion(index, frame.time_s, None, (float(v[0]), float(v[1])), True, len(window),
+                              shot_start=index > 0 and shots.get(index - 1) != shots[index])
 
 
 def run_path(frames, write, *, timing, anchor_row: float, zgrid, warp) -> None:
     """Correct each frame of ``frames`` (scan-oriented, in order) with its path and ``write(frame, motion)``."""
     tau, fps = timing.row_time_s, timing.fps
-    pairs: dict[int, np.ndarray | None] = {}
+    pairs: dict[int, np.ndarray | None] = {}   # pair j: frames j and j + 1 (None across a cut)
+    shots: dict[int, int] = {}                 # frame (and the pair it starts) -> its shot's number
+    detector = ShotDetector()
     waiting: deque = deque()  # (index, frame)
     prev = None
 
     def emit(index, frame) -> None:
-        got = _frame_motion(index, frame, pairs, tau, fps, anchor_row)
+        got = _frame_motion(index, frame, pairs, shots, tau, fps, anchor_row)
         if got is None:
-            write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0))
+            start = index > 0 and shots.get(index - 1) != shots[index]
+            write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0, shot_start=start))
         else:
             maps = row_source_map(got[0], timing.rows, timing.cols)
             (mx, my), = zoom_maps([maps], zgrid)
             write(frame.warp_map(mx, my, interp=warp.interp, border=warp.border), got[1])
         for j in [j for j in pairs if j < index - REACH]:
-            del pairs[j]
+            del pairs[j], shots[j]
 
     for i, f in enumerate(frames):
         small = reduce_for_bands(f.luma)
+        cut = detector.push(f.luma)
+        shots[i] = shots.get(i - 1, 0) + cut
         if prev is not None:
-            pairs[i - 1] = _bands(prev[0], f, (prev[1], small))
+            pairs[i - 1] = None if cut else _bands(prev[0], f, (prev[1], small))
         prev = (f, small)
         waiting.append((i, f))
         while waiting and waiting[0][0] + REACH <= i:
