@@ -134,7 +134,8 @@ class MotionOptions:
         check_choice(self.method, METHODS, "method")
         object.__setattr__(self, "grid", _pair(self.grid, "grid", optional=False))
         if max(self.grid) > MAX_GRID:
-            raise InputError(f"grid {self.grid[0]}x{self.grid[1]}: at most {MAX_GRID}x{MAX_GRID} windows (the paper: 4x4)")
+            raise InputError(f"grid {self.grid[0]}x{self.grid[1]}: at most {MAX_GRID}x{MAX_GRID} windows "
+                             "(the paper: 4x4)")
         object.__setattr__(self, "template", _pair(self.template, "template"))
         object.__setattr__(self, "search", _pair(self.search, "search"))
 

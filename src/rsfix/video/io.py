@@ -31,8 +31,9 @@ from ..errors import InputError, RsfixError
 from ..image.io import atomic_path, default_mode, read_image, write_image
 from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_yuv420
 
-__all__ = ["VideoInfo", "camera_name", "is_still_image", "is_video_file", "why_not_video", "is_sequence", "open_source", "VideoSource", "SequenceSource",
-           "VideoWriter", "SequenceWriter"]
+__all__ = ["VideoInfo", "camera_name", "is_still_image", "is_video_file", "is_video_name", "why_not_video",
+           "is_sequence", "open_source", "VideoSource", "SequenceSource", "VideoWriter", "SequenceWriter",
+           "check_encoder", "IMAGE_EXTS", "VIDEO_EXTS"]
 
 IMAGE_EXTS = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr", ".pgm", ".ppm"}
 #: Names that mean a video file as an output (anything else without a frame-number field is a folder).
