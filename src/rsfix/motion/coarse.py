@@ -3,8 +3,8 @@
 Phase correlation (``cv2.phaseCorrelate``, Hanning-windowed) of the two lumas halved (a Gaussian
 pyramid, the fastest way to reduce a frame) until at most :data:`COARSE_WIDTH_PX` wide reaches
 displacements up to half the frame, costs about a millisecond, and is accurate to a few tenths
-of a small pixel: the 16 windows then refine it to sub-pixel (:mod:`rsfix.motion.detector`).  Its ``response`` (the normalised peak, 0..1) is
-low when the frames do not match by a translation.
+of a small pixel: the 16 windows then refine it to sub-pixel (:mod:`rsfix.motion.detector`).
+Its ``response`` (the normalised peak, 0..1) is low when the frames do not match by a translation.
 """
 
 from __future__ import annotations
