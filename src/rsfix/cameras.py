@@ -152,7 +152,10 @@ def describe(query: str) -> str:
 
 
 def _distance(p: CameraProfile, width: int, height: int, fps: float | None) -> float:
+    """How far a profile's mode is from the clip's: size, shape (weighted more: a 4:3 clip is not a 16:9
+    mode) and frame rate, as log ratios."""
     size = abs(np.log(max(p.width, 1) / width)) + abs(np.log(max(p.height, 1) / height))
+    size += 2.0 * abs(np.log((max(p.width, 1) / max(p.height, 1)) / (width / height)))
     rate = 0.0 if fps is None or p.fps <= 0 else abs(np.log(p.fps / fps))
     return size + rate
 

@@ -140,7 +140,7 @@ def test_rigid_video_and_cli_errors(tmp_path, texture, capsys):
     capsys.readouterr()
     assert main(["correct", str(src), "-o", str(tmp_path / "g.mp4"), "--readout-fraction", "1.0",
                  "--trajectory", "rigid", "--quiet"]) == 1
-    assert "set model to 'dense'" in capsys.readouterr().err
+    assert "add --model dense" in capsys.readouterr().err
     # a still corrected with the frame before it: the same pair path (views, trajectories) as correct_dense
     from rsfix.image.io import read_image, write_image
 

@@ -308,7 +308,8 @@ def cmd_readout(args: argparse.Namespace) -> int:
     if est.observable:
         print(f"readout: {est.readout_fraction:.2f} of the frame period (+- {est.uncertainty_fraction:.2f}), "
               f"{est.readout_fraction / rate * 1e3:.2f} ms at {rate:g} fps, from {est.frames_used} frames")
-        print(f"use it with: rsfix correct {args.input} -o OUTPUT --readout-fraction {est.readout_fraction:.2f}")
+        fps = f" --fps {args.fps:g}" if args.fps else ""
+        print(f"use it with: rsfix correct {args.input} -o OUTPUT --readout-fraction {est.readout_fraction:.2f}{fps}")
         return 0
     print(f"readout not observable from {est.frames_used} frames: {est.reason}")
     return 1

@@ -8,7 +8,7 @@ import sys
 import threading
 
 from .. import __version__
-from ..errors import RsfixError
+from ..errors import NoReliableMotion, RsfixError
 from ..options import (AFFINES, ANCHORS, BORDERS, INTERPOLATIONS, METHODS, MODELS, QUALITIES, SCALERS, SCANS,
                        TRAJECTORIES)
 from . import commands
@@ -231,6 +231,20 @@ def threading_main() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+#: Library parameter names as the command line spells them, in the library's messages.
+FLAGS = (("allow replacing it (force)", "pass --force"), ("give fps", "give --fps"),
+         ("set model to 'dense'", "add --model dense"))
+
+
+def as_flags(message: str, error: RsfixError) -> str:
+    """A library message in the command line's words, with a hint where one helps."""
+    for name, flag in FLAGS:
+        message = message.replace(name, flag)
+    if isinstance(error, NoReliableMotion) and "preview" in message:
+        message += " (the dense model does not need it: --model dense; or give --velocity VX,VY)"
+    return message
+
+
 class Terminated(BaseException):
     """SIGTERM (``kill``, ``timeout``): unwinds like Ctrl-C, so partial outputs are removed."""
 
@@ -253,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except RsfixError as e:
-        print(f"rsfix {args.command}: error: {e}", file=sys.stderr)
+        print(f"rsfix {args.command}: error: {as_flags(str(e), e)}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # the reader went away (rsfix cameras | head): nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

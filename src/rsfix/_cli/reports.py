@@ -76,6 +76,9 @@ def _diff(a, b) -> np.ndarray:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
+    if not 0 < args.readout_fraction <= 1:
+        raise InputError(f"--readout-fraction {args.readout_fraction:g}: give the readout time over the frame period, "
+                         "in (0, 1]")
     settings = CorrectionSettings(model="global" if args.model == "global" else "dense", quality=args.quality,
                                   trajectory=args.trajectory, hfov_deg=args.fov)
     if args.trajectory in ("accelerating", "path"):

@@ -379,6 +379,8 @@ class VideoWriter:
         else:
             stream.codec_context.time_base = Fraction(1, 1) / rate
         opts = dict(self.options)
+        if self.codec == "libx265":
+            opts.setdefault("x265-params", "log-level=error")
         if self.codec in ("libx264", "libx265"):
             if self.crf is not None:
                 opts.setdefault("crf", f"{self.crf:g}")

@@ -94,8 +94,9 @@ def _check(settings: CorrectionSettings, velocity) -> None:
     if settings.affine != "exact" or settings.scaler != "exact":
         raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
     if settings.trajectory == "path" and (settings.zoom == "auto" or velocity is not None):
-        raise InputError("trajectory 'path' measures the motion within frames: a given velocity and zoom 'auto' "
-                         "work with the other trajectories (a fixed zoom factor works)")
+        raise InputError("trajectory 'path' measures the motion within frames: "
+                         + ("zoom 'auto'" if settings.zoom == "auto" else "a given velocity")
+                         + " works with the other trajectories (a fixed zoom factor works with it)")
     if settings.model == "dense" and (settings.zoom == "auto" or velocity is not None):
         raise InputError("the dense model measures motion per pixel: a given velocity and zoom 'auto' work with "
                          "the global model (a fixed zoom factor works with both)")
