@@ -22,35 +22,20 @@ import numpy as np
 
 from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
-from rsfix.image.sampling import remap_image
-from rsfix.rs.model import row_source_map
 from rsfix.sim.demo import sample_image
 from rsfix.sim.metrics import psnr
-from rsfix.sim.simulate import render_clip
+from rsfix.sim.simulate import exact_correction, render_clip
 
 F = 30.0
 
 
 def shake(freqs, amps, n, seed, pan=(120.0, 40.0)) -> MotionPath:
-    rng = np.random.default_rng(seed)
-    t = np.linspace(-0.2, n / F + 0.3, 40 * n)
-    pos = np.outer(t, pan)
-    for f, a in zip(freqs, amps):
-        pos += a * np.sin(2 * np.pi * f * t[:, None] + rng.uniform(0, 2 * np.pi, 2))
-    return MotionPath(t, pos)
+    return MotionPath.shake(freqs, amps, n, F, pan_px_s=pan, seed=seed)
 
 
 def exact(frame, k, path: MotionPath, t: SensorTiming) -> np.ndarray:
     """Frame k corrected with the true path (the best any method can do)."""
-    a = (t.rows - 1) / 2
-    t0 = k / F
-    pa = path.position(np.array([t0 + a * t.row_time_s]))[0]
-
-    def moved(y):
-        q = path.position(t0 + np.asarray(y) * t.row_time_s)
-        return q[:, 0] - pa[0], q[:, 1] - pa[1]
-
-    return remap_image(frame, *row_source_map(moved, t.rows, t.cols), interp="linear")
+    return exact_correction(frame, path, k / F, t)
 
 
 def main() -> None:

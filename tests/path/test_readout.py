@@ -15,13 +15,7 @@ F = 30.0
 
 
 def shake(freqs, amps, n, seed=0, pan=(120.0, 40.0)) -> MotionPath:
-    rng = np.random.default_rng(seed)
-    t = np.linspace(-0.2, n / F + 0.3, 40 * n)
-    pos = np.outer(t, pan)
-    for f, a in zip(freqs, amps):
-        ph = rng.uniform(0, 2 * np.pi, 2)
-        pos += a * np.sin(2 * np.pi * f * t[:, None] + ph)
-    return MotionPath(t, pos)
+    return MotionPath.shake(freqs, amps, n, F, pan_px_s=pan, seed=seed)
 
 
 @pytest.fixture(scope="module")

@@ -5,33 +5,19 @@ import pytest
 
 from rsfix import CorrectionSettings, InputError, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
-from rsfix.image.sampling import remap_image
-from rsfix.rs.model import row_source_map
 from rsfix.sim.metrics import psnr
-from rsfix.sim.simulate import render_clip
+from rsfix.sim.simulate import exact_correction, render_clip
 
 F = 30.0
 N = 16
 
 
 def vibration(freq, amp, seed=1, pan=(120.0, 40.0)) -> MotionPath:
-    rng = np.random.default_rng(seed)
-    t = np.linspace(-0.2, N / F + 0.3, 40 * N)
-    pos = np.outer(t, pan)
-    if amp:
-        pos += amp * np.sin(2 * np.pi * freq * t[:, None] + rng.uniform(0, 2 * np.pi, 2))
-    return MotionPath(t, pos)
+    return MotionPath.shake((freq,), (amp,), N, F, pan_px_s=pan, seed=seed)
 
 
 def exact(frame, k, path, t):
-    a = (t.rows - 1) / 2
-    pa = path.position(np.array([k / F + a * t.row_time_s]))[0]
-
-    def moved(y):
-        q = path.position(k / F + np.asarray(y) * t.row_time_s)
-        return q[:, 0] - pa[0], q[:, 1] - pa[1]
-
-    return remap_image(frame, *row_source_map(moved, t.rows, t.cols))
+    return exact_correction(frame, path, k / F, t)
 
 
 @pytest.fixture(scope="module")

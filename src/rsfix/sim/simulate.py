@@ -21,7 +21,8 @@ from ..errors import InputError
 from ..image.sampling import remap_image
 from ..timing import SensorTiming
 
-__all__ = ["MotionPath", "render_frame", "simulate_rolling_shutter", "render_global_shutter", "render_clip"]
+__all__ = ["MotionPath", "render_frame", "simulate_rolling_shutter", "render_global_shutter", "render_clip",
+           "exact_correction"]
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,21 @@ class MotionPath:
         """``p(t) = v t``."""
         v = np.asarray(velocity_px_s, dtype=np.float64).reshape(2)
         return cls(np.array([0.0, 1.0]), np.vstack([np.zeros(2), v]))
+
+    @classmethod
+    def shake(cls, freqs_hz, amps_px, frames: int, fps: float, *, pan_px_s=(0.0, 0.0),
+              seed: int = 0) -> "MotionPath":
+        """A pan plus shake: a sine of each frequency and amplitude (px) on both axes, random phases.
+
+        Sampled every 1 / (40 fps) s from 0.2 s before frame 0 to 0.3 s after frame ``frames``: hand-held
+        shake is a few tones of 1-6 Hz, vibration one of 5-15 Hz (jello).
+        """
+        rng = np.random.default_rng(seed)
+        t = np.linspace(-0.2, frames / fps + 0.3, 40 * frames)
+        pos = np.outer(t, np.asarray(pan_px_s, np.float64))
+        for f, a in zip(freqs_hz, amps_px):
+            pos += a * np.sin(2 * np.pi * f * t[:, None] + rng.uniform(0, 2 * np.pi, 2))
+        return cls(t, pos)
 
     @classmethod
     def per_frame(cls, velocities_px_s, fps: float) -> "MotionPath":
@@ -139,6 +155,22 @@ def render_global_shutter(source: np.ndarray, velocity_px_s, t_s: float, size: t
     """The global-shutter image at time ``t_s`` (ground truth for a correction)."""
     return render_frame(source, MotionPath.constant(velocity_px_s), frame_time_s=t_s, row_time_s=0.0,
                         size=size, offset=offset, interp=interp)
+
+
+def exact_correction(frame: np.ndarray, path: MotionPath, frame_time_s: float, timing: SensorTiming, *,
+                     anchor_row: float | None = None) -> np.ndarray:
+    """``frame`` corrected with the true ``path``: every row moved by the path between its read instant and
+    the anchor's (the best any correction can do; benchmarks compare against it)."""
+    from ..rs.model import row_source_map
+
+    a = (timing.rows - 1) / 2.0 if anchor_row is None else float(anchor_row)
+    pa = path.position(np.array([frame_time_s + a * timing.row_time_s]))[0]
+
+    def moved(y):
+        q = path.position(frame_time_s + np.asarray(y) * timing.row_time_s)
+        return q[:, 0] - pa[0], q[:, 1] - pa[1]
+
+    return remap_image(frame, *row_source_map(moved, timing.rows, timing.cols))
 
 
 def render_clip(source: np.ndarray, path: MotionPath, timing: SensorTiming, frames: int, *,
