@@ -44,6 +44,9 @@ def scores(tmp_path, scene, path, fraction):
                             CorrectionSettings(trajectory=traj), force=True)
         assert rep.frames == N
         out[name] = np.mean([psnr(read_image(dst / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
+        if traj == "path":
+            out["spread"] = np.median([f.band_spread_px for f in rep.motions if f.band_spread_px is not None])
+            out["residual"] = np.median([f.path_residual_px for f in rep.motions if f.path_residual_px is not None])
     return out
 
 
@@ -53,11 +56,14 @@ def test_vibration_reaches_the_exact_correction(tmp_path, big_photo):
     s = scores(tmp_path, big_photo, vibration(10.0, 2.0), 0.6)
     share = (s["path"] - s["raw"]) / (s["exact"] - s["raw"])
     assert share >= 0.85 and s["path"] > s["constant"] + 3, s
+    # the measured criterion: the path explains the bands far better than one motion per pair
+    assert s["spread"] > 0.5 and s["residual"] < 0.3 * s["spread"], s
 
 
 def test_steady_motion_is_not_worse(tmp_path, big_photo):
     s = scores(tmp_path, big_photo, vibration(0.0, 0.0), 0.8)
     assert s["path"] >= s["constant"] - 0.1, s
+    assert s["spread"] < 0.2, s  # steady: nothing for a path to explain
 
 
 def test_path_needs_video_and_the_global_model():

@@ -48,6 +48,9 @@ def _frame_motion(index: int, frame, pairs: dict, shots: dict, tau: float, fps: 
     d = np.vstack(window)
     rows, t1, t2, inc = d[:, 0], d[:, 1], d[:, 2], d[:, 3:5]
     fit = fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps)
+    # one motion per pair explains the bands this well (the per-frame models' best)
+    spread = float(np.sqrt(np.mean(np.concatenate([((w[:, 3:5] - np.median(w[:, 3:5], axis=0)) ** 2).sum(axis=1)
+                                                   for w in window]))))
     ta = frame.time_s + anchor * tau
 
     def p(t):
@@ -61,7 +64,8 @@ def _frame_motion(index: int, frame, pairs: dict, shots: dict, tau: float, fps: 
 
     v = (p(np.array([ta + 0.5 / fps])) - p(np.array([ta - 0.5 / fps])))[:, 0] * fps
     return moved, FrameMotion(index, frame.time_s, None, (float(v[0]), float(v[1])), True, len(window),
-                              shot_start=index > 0 and shots.get(index - 1) != shots[index])
+                              shot_start=index > 0 and shots.get(index - 1) != shots[index],
+                              band_spread_px=spread, path_residual_px=fit.residual_px * np.sqrt(2))
 
 
 def run_path(frames, write, *, timing, anchor_row: float, zgrid, warp) -> None:

@@ -85,6 +85,9 @@ class FrameMotion:
         velocity at time t is ``velocity_px_s + acceleration_px_s2 (t - time_s - velocity_offset_s)``).
     shot_start : bool
         A cut lies between the previous frame and this one.
+    band_spread_px, path_residual_px : float or None
+        ``trajectory="path"``: the RMS disagreement of the bands of the frame's window with one motion
+        per pair, and the RMS residual of the fitted path (px): how much the path explains.
     """
 
     index: int
@@ -96,6 +99,8 @@ class FrameMotion:
     acceleration_px_s2: tuple[float, float] = (0.0, 0.0)
     velocity_offset_s: float = 0.0
     shot_start: bool = False
+    band_spread_px: float | None = None
+    path_residual_px: float | None = None
 
     def to_json(self) -> dict:
         d = self.displacement_px
@@ -103,7 +108,8 @@ class FrameMotion:
                 "dy_px": None if d is None else d[1], "vx_px_s": self.velocity_px_s[0],
                 "vy_px_s": self.velocity_px_s[1], "ax_px_s2": self.acceleration_px_s2[0],
                 "ay_px_s2": self.acceleration_px_s2[1], "valid": self.valid, "pairs_used": self.pairs_used,
-                "shot_start": self.shot_start}
+                "shot_start": self.shot_start, "band_spread_px": self.band_spread_px,
+                "path_residual_px": self.path_residual_px}
 
 
 class MotionTracker:
