@@ -75,7 +75,7 @@ def _diff(a, b) -> np.ndarray:
     return np.clip(np.abs(to_rgb8(a).astype(np.int16) - to_rgb8(b).astype(np.int16)) * 3, 0, 255).astype(np.uint8)
 
 
-def cmd_eval(args: argparse.Namespace) -> int:
+def _eval_settings(args: argparse.Namespace) -> CorrectionSettings:
     if not 0 < args.readout_fraction <= 1:
         raise InputError(f"--readout-fraction {args.readout_fraction:g}: give the readout time over the frame period, "
                          "in (0, 1]")
@@ -84,6 +84,46 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.trajectory in ("accelerating", "path"):
         raise InputError(f"--trajectory {args.trajectory} needs the frames around each one: it works on video; for "
                          "a pair use constant or rigid")
+    return settings
+
+
+def _print_table(results, mean, dense: bool) -> None:
+    if not results:
+        return
+    head = f"{'sequence':10s} {'truth':7s} {'motion px':>16s} {'PSNR raw':>8s} {'global':>7s}"
+    head += f" {'dense':>7s}" if dense else ""
+    print(head + f" {'SSIM raw':>8s} {'global':>7s}" + (f" {'dense':>7s}" if dense else ""))
+
+    def row(name, truth, motion, m):
+        line = f"{name:10s} {truth:7s} {motion:>16s} {m['psnr_raw']:8.2f} {m['psnr_corrected']:7.2f}"
+        line += f" {m['psnr_dense']:7.2f}" if dense else ""
+        line += f" {m['ssim_raw']:8.3f} {m['ssim_corrected']:7.3f}"
+        return line + (f" {m['ssim_dense']:7.3f}" if dense else "")
+
+    for r in results:
+        print(row(r.name, r.truth, _v(r.displacement_px), r.to_json()) + (f"  {r.note}" if r.note else ""))
+    print(row("mean", "", "", mean))
+
+
+def _write_sheet(path, results, force: bool) -> None:
+    """RS | global | dense | truth | difference, a row per result."""
+    rows = []
+    for r in results:
+        im = r.images
+        best = im.get("dense", im["corrected"])
+        panels = [im["rs"], im["corrected"]] + ([im["dense"]] if "dense" in im else []) + \
+            [im["truth"], _diff(best, im["truth"])]
+        labels = [f"{r.name} RS {r.psnr_raw:.2f} dB", f"global {r.psnr_corrected:.2f} dB"] + \
+            ([f"dense {r.psnr_dense:.2f} dB"] if "dense" in im else []) + \
+            [f"truth {r.truth}", f"|{'dense' if 'dense' in im else 'global'} - truth| x3"]
+        rows.append(side_by_side(panels, labels, height=200))
+    width = max(x.shape[1] for x in rows)
+    rows = [np.pad(x, ((0, 4), (0, width - x.shape[1]), (0, 0)), constant_values=255) for x in rows]
+    write_image(path, np.vstack(rows), replace=force)
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    settings = _eval_settings(args)
     if args.sheet:
         check_output(args.sheet, force=args.force)
     seqs = find_sequences(args.dir)
@@ -97,42 +137,14 @@ def cmd_eval(args: argparse.Namespace) -> int:
             print(f"rsfix eval: error: {e}", file=sys.stderr)
     mean = summarise(results)
     if args.json:
-        settings = {"readout_fraction": args.readout_fraction, "model": args.model, "quality": args.quality,
-                    "trajectory": args.trajectory, "fov_deg": args.fov}
-        print(json.dumps({"settings": settings, "sequences": [r.to_json() for r in results], "mean": mean,
+        doc = {"readout_fraction": args.readout_fraction, "model": args.model, "quality": args.quality,
+               "trajectory": args.trajectory, "fov_deg": args.fov}
+        print(json.dumps({"settings": doc, "sequences": [r.to_json() for r in results], "mean": mean,
                           "failed": failures}))
     else:
-        dense = args.model != "global"
-        head = f"{'sequence':10s} {'truth':7s} {'motion px':>16s} {'PSNR raw':>8s} {'global':>7s}"
-        head += f" {'dense':>7s}" if dense else ""
-        head += f" {'SSIM raw':>8s} {'global':>7s}" + (f" {'dense':>7s}" if dense else "")
-        if results:
-            print(head)
-
-        def row(name, truth, motion, m):
-            line = f"{name:10s} {truth:7s} {motion:>16s} {m['psnr_raw']:8.2f} {m['psnr_corrected']:7.2f}"
-            line += f" {m['psnr_dense']:7.2f}" if dense else ""
-            line += f" {m['ssim_raw']:8.3f} {m['ssim_corrected']:7.3f}" + (f" {m['ssim_dense']:7.3f}" if dense else "")
-            return line
-
-        for r in results:
-            print(row(r.name, r.truth, _v(r.displacement_px), r.to_json()) + (f"  {r.note}" if r.note else ""))
-        if results:
-            print(row("mean", "", "", mean))
+        _print_table(results, mean, args.model != "global")
     if args.sheet and results:
-        rows = []
-        for r in results:
-            im = r.images
-            best = im.get("dense", im["corrected"])
-            panels = [im["rs"], im["corrected"]] + ([im["dense"]] if "dense" in im else []) + \
-                [im["truth"], _diff(best, im["truth"])]
-            labels = [f"{r.name} RS {r.psnr_raw:.2f} dB", f"global {r.psnr_corrected:.2f} dB"] + \
-                ([f"dense {r.psnr_dense:.2f} dB"] if "dense" in im else []) + \
-                [f"truth {r.truth}", f"|{'dense' if 'dense' in im else 'global'} - truth| x3"]
-            rows.append(side_by_side(panels, labels, height=200))
-        width = max(x.shape[1] for x in rows)
-        rows = [np.pad(x, ((0, 4), (0, width - x.shape[1]), (0, 0)), constant_values=255) for x in rows]
-        write_image(args.sheet, np.vstack(rows), replace=args.force)
+        _write_sheet(args.sheet, results, args.force)
         if not args.json:
             print(f"wrote {args.sheet}")
     if failures:
