@@ -61,6 +61,13 @@ def test_mode_choice_median_and_spread():
     assert r5.readout_ms == pytest.approx(np.median(readouts)) and r5.readout_spread_ms == pytest.approx(np.ptp(readouts))
 
 
+def test_model_codes_in_files_match_the_table():
+    from rsfix.cameras import _alias
+
+    assert _alias("Sony ILCE-7SM3") == "Sony a7siii" and _alias("ILCE-7M3") == "a7iii" and _alias("ILCE-6400") == "a6400"
+    assert choose_mode("Sony ILCE-7SM3", 3840, 2160, 23.976).readout_ms == pytest.approx(8.7, abs=0.2)
+
+
 def test_bottom_to_top_and_errors():
     osmo = choose_mode("dji osmo action 1", 4000, 3000, 29.97)
     assert osmo.scan == "bottom-to-top" and osmo.readout_ms > 0
@@ -101,7 +108,7 @@ def test_correct_takes_the_readout_from_the_table(tmp_path, capsys, photo):
     frames = [rs for rs, _ in render_clip(photo, MotionPath.constant((300.0, 40.0)), t, 4)]
     plain, tagged = tmp_path / "plain.mov", tmp_path / "tagged.mov"
     _clip(plain, frames)
-    _clip(tagged, frames, "Sony", "a7sIII")
+    _clip(tagged, frames, "Sony", "ILCE-7SM3")  # the model code the camera writes, not the marketing name
     assert main(["correct", str(plain), "-o", str(tmp_path / "o.mp4"), "--quiet"]) == 1
     assert "--camera NAME" in capsys.readouterr().err
     assert main(["correct", str(plain), "-o", str(tmp_path / "o.mp4"), "--camera", "sony a7s iii", "--json"]) == 0

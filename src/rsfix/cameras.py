@@ -116,13 +116,25 @@ def _in_order(words: list[str], text: str) -> bool:
     return True
 
 
+_ROMAN = {"2": "ii", "3": "iii", "4": "iv", "5": "v", "6": "vi"}
+
+
+def _alias(query: str) -> str:
+    """Model codes that cameras write into their files, as the table names them (Sony ILCE-7SM3 -> a7S III)."""
+    def sony(m):
+        letters = m.group(2).lower()
+        return f"a{m.group(1)}{letters}{_ROMAN.get(m.group(3) or '', '')}"
+
+    return re.sub(r"\bILCE-?(\d+)([A-Z]*?)(?:M(\d))?\b", sony, query, flags=re.IGNORECASE)
+
+
 def find(query: str = "") -> list[CameraProfile]:
     """Profiles whose brand, model, lens and setting hold the words of ``query`` in order.
 
     Case, spaces and punctuation inside names do not matter: "gopro hero 9", "GoPro HERO9" and
     "hero9" all find the GoPro HERO9 modes.
     """
-    words = [c for c in (_compact(w) for w in query.split()) if c]
+    words = [c for c in (_compact(w) for w in _alias(query).split()) if c]
     hits = [p for p in profiles() if _in_order(words, _compact(p.name))]
     # cameras whose own name holds the words first: "iphone 13" is not an iPhone 11 with a 13 mm lens
     if words and any(_compact(p.brand) == words[0] for p in hits):  # "sony": Sony's, not a phone's Sony sensor
@@ -175,6 +187,7 @@ def choose_mode(query: str, width: int, height: int, fps: float | None) -> Camer
     hits = find(query)
     if not hits:
         raise InputError(describe(query))
+    query = _alias(query)
     key = {p: _compact(p.brand + p.model) for p in hits}  # "A7sIII" and "a7SIII" are one camera
     cameras = sorted({k for k in key.values()})
     q = _compact(query)
