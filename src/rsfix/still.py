@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dense.correct import correct_dense, correct_dense_from_preview
+from .dense.correct import correct_dense, correct_dense_from_preview, fixed_zoom
 from .dense.rigid import focal_from_fov
 from .dense.trajectories import check_both_sides
 from .errors import InputError, NoReliableMotion
@@ -156,8 +156,8 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     if settings.model == "dense" and preview is None:
         raise InputError("the dense model measures a velocity per pixel: give preview frames, not a velocity")
     check_both_sides(settings.trajectory, False)
-    if settings.model == "dense" and settings.zoom == "auto":
-        raise InputError("zoom 'auto' works with the global model; give the dense model a fixed zoom factor")
+    if settings.model == "dense":
+        fixed_zoom(settings)  # refuses "auto" before any work
     turn, turn_back = to_scan(settings.scan), from_scan(settings.scan)
     original = np.asarray(image)
     img = turn(original)

@@ -76,7 +76,9 @@ def _truncated(name, rep) -> str:
 
 def _check_still(path: Path) -> None:
     """Refuse a file that is neither a still OpenCV reads nor a video, saying why."""
-    if is_still_image(path) or path.read_bytes()[:4] == b"GIF8":
+    with open(path, "rb") as f:
+        gif = f.read(4) == b"GIF8"
+    if gif or is_still_image(path):
         return
     raise InputError(f"{path}: not a readable image or video: {why_not_video(path)}")
 

@@ -48,7 +48,8 @@ def check_neighbours(image: np.ndarray, neighbours) -> list[float]:
     return [dt for _, dt in pairs]
 
 
-def _fixed_zoom(settings: CorrectionSettings) -> float:
+def fixed_zoom(settings: CorrectionSettings) -> float:
+    """The dense model's zoom: a fixed factor (``"auto"`` is the global model's)."""
     if settings.zoom == "auto":
         raise InputError("zoom 'auto' works with the global model; give the dense model a fixed zoom factor")
     return float(settings.zoom)
@@ -84,7 +85,7 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     dts = check_neighbours(image, neighbours)
     s = dense_settings(settings.quality)
     check_both_sides(settings.trajectory, min(dts) < 0 < max(dts))
-    zoom = _fixed_zoom(settings)
+    zoom = fixed_zoom(settings)
     flows = measure_flows(image, neighbours, s)
     dm = dense_maps(flows, row_time_s, anchor_row, quality=s, trajectory=settings.trajectory,
                     luma=luma_u8(image) if settings.trajectory == "rigid" else None, focal_px=focal_px,
@@ -130,7 +131,7 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
     if settings.trajectory != "constant":
         raise InputError(f"trajectory {settings.trajectory!r} needs the frame the flow is measured on: correct "
                          "the second preview frame itself (the frame after PREV), or use a video")
-    zoom = _fixed_zoom(settings)
+    zoom = fixed_zoom(settings)
     sx, sy = preview_timing.cols / timing.cols, preview_timing.rows / timing.rows
     g = None if global_velocity is None else (global_velocity[0] * sx, global_velocity[1] * sy)
     vf = velocity_field(curr, [(prev, -1.0 / preview_timing.fps)], preview_timing.row_time_s,

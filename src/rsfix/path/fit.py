@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["KNOTS_PER_FRAME", "SMOOTHNESS", "PathFit", "fit_path"]
+__all__ = ["KNOTS_PER_FRAME", "SMOOTHNESS", "PathFit", "fit_path", "fit_bands"]
 
 #: Knots of the path per frame period.
 KNOTS_PER_FRAME = 4
@@ -61,3 +61,12 @@ def fit_path(starts_s: np.ndarray, ends_s: np.ndarray, increments_px: np.ndarray
     p = np.linalg.solve(normal, a.T @ increments_px)
     res = a @ p - increments_px
     return PathFit(t0 + step * np.arange(n), p, float(np.sqrt(np.mean(res ** 2))))
+
+
+def fit_bands(bands: np.ndarray, row_time_s: float, fps: float) -> PathFit:
+    """:func:`fit_path` through band rows ``(row, start_s, end_s, dx, dy)`` (:func:`rsfix.path.readout.band_data`):
+    the band at row r moved by d from its frame's start to the next's, so its increment spans
+    ``start + r tau`` to ``end + (r + d_y) tau``."""
+    rows, t1, t2, inc = bands[:, 0], bands[:, 1], bands[:, 2], bands[:, 3:5]
+    tau = float(row_time_s)
+    return fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bands import measure_bands
-from .fit import fit_path
+from .fit import fit_bands
 
 __all__ = ["ReadoutEstimate", "estimate_readout", "band_data", "readout_from_bands", "FRACTIONS"]
 
@@ -75,7 +75,7 @@ def readout_from_bands(data: np.ndarray, n: int, h: int, fps: float, *, min_cont
         return ReadoutEstimate(False, None, None, n, "too few frames: at least 4 are needed")
     if len(data) < 4 * 8:
         return ReadoutEstimate(False, None, None, n, "too few frames with motion that could be measured")
-    rows, t1, t2, inc = data[:, 0], data[:, 1], data[:, 2], data[:, 3:5]
+    t1 = data[:, 1]
     # the path is fitted in stretches of CHUNK_FRAMES frames (the cost grows with the cube of a stretch)
     chunk = np.floor((t1 - t1.min()) * fps / CHUNK_FRAMES).astype(int)
     parts = [np.flatnonzero(chunk == c) for c in np.unique(chunk)]
@@ -83,8 +83,7 @@ def readout_from_bands(data: np.ndarray, n: int, h: int, fps: float, *, min_cont
 
     def residual(r: float) -> float:
         tau = r / (fps * h)
-        sq = [fit_path(t1[i] + rows[i] * tau, t2[i] + (rows[i] + inc[i, 1]) * tau, inc[i], fps).residual_px ** 2
-              * len(i) for i in parts]
+        sq = [fit_bands(data[i], tau, fps).residual_px ** 2 * len(i) for i in parts]
         return float(np.sqrt(np.sum(sq) / sum(len(i) for i in parts)))
 
     # every 0.05, then every 0.01 around the best (the residual is smooth in the fraction)

@@ -173,10 +173,9 @@ def correct_image(image: np.ndarray, *, velocity, timing: SensorTiming, anchor: 
     (48, 64)
     """
     image = check_image(image)
-    if not isinstance(timing, SensorTiming):
-        raise InputError(f"timing must be a SensorTiming, got {type(timing).__name__}")
+    plan = plan_correction(velocity, timing, anchor=anchor, affine=affine)  # checks the timing too
     check_size(image, timing)
-    return apply_correction(image, plan_correction(velocity, timing, anchor=anchor, affine=affine), warp)
+    return apply_correction(image, plan, warp)
 
 
 def velocity_from_preview(prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,

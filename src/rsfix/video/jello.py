@@ -15,7 +15,7 @@ from collections import deque
 import numpy as np
 
 from ..path.bands import measure_bands, reduce_for_bands
-from ..path.fit import fit_path
+from ..path.fit import fit_bands
 from ..rs.framing import zoom_maps
 from ..rs.model import row_source_map
 from .cuts import ShotDetector
@@ -45,9 +45,7 @@ def _frame_motion(index: int, frame, pairs: dict, shots: dict, tau: float, fps: 
               if pairs.get(j) is not None and shots.get(j) == shots[index]]
     if len(window) < MIN_PAIRS:
         return None
-    d = np.vstack(window)
-    rows, t1, t2, inc = d[:, 0], d[:, 1], d[:, 2], d[:, 3:5]
-    fit = fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps)
+    fit = fit_bands(np.vstack(window), tau, fps)
     # one motion per pair explains the bands this well (the per-frame models' best)
     spread = float(np.sqrt(np.mean(np.concatenate([((w[:, 3:5] - np.median(w[:, 3:5], axis=0)) ** 2).sum(axis=1)
                                                    for w in window]))))
