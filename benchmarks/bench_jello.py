@@ -5,9 +5,10 @@ Run:  python benchmarks/bench_jello.py [--frames 24]
 
 Clips of the shipped photo (320x240, 30 fps) under hand-held shake (2-6 Hz) and vibration (5, 8,
 10 Hz) with a slow pan, readout fractions 0.3-1.0, exact rolling shutter, written as PNG
-sequences; corrected with the global model (`constant`, `accelerating`) and `--trajectory path`.
+sequences; corrected with the global model (`constant`, `accelerating`), `--trajectory path` and the
+default `auto` (the path where it explains the motion better, per frame).
 Prints the mean PSNR (border of 16 px left out) against the global-shutter truth and each
-method's share of the exact correction's gain (target: >= 85 % for `path`), and the time.
+method's share of the exact correction's gain (target: >= 85 % for the default), and the time.
 """
 
 from __future__ import annotations
@@ -45,7 +46,8 @@ def main() -> None:
     photo = cv2.resize(sample_image(), (900, 900), interpolation=cv2.INTER_CUBIC)
     motions = {"hand 2-6 Hz": ((2.0, 3.5, 6.0), (4.0, 3.0, 2.0)), "vib 5 Hz": ((5.0,), (4.0,)),
                "vib 8 Hz": ((8.0,), (3.0,)), "vib 10 Hz": ((10.0,), (2.0,)), "steady": ((), ())}
-    methods = {"constant": {}, "accelerating": {"trajectory": "accelerating"}, "path": {"trajectory": "path"}}
+    methods = {"constant": {"trajectory": "constant"}, "accelerating": {"trajectory": "accelerating"},
+               "path": {"trajectory": "path"}, "auto (default)": {}}
     m = np.zeros((240, 320), bool)
     m[16:-16, 16:-16] = True
     print(f"{'clip':22s} {'raw':>6s} {'exact':>6s} " + " ".join(f"{k:>18s}" for k in methods))

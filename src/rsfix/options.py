@@ -40,8 +40,10 @@ SCALERS = ("exact", "paper")
 #: Dense flow quality presets (:data:`rsfix.dense.settings.QUALITY`).
 QUALITIES = ("fast", "balanced", "best")
 #: How a pixel moves between its row's instant and the anchor's (:mod:`rsfix.dense.trajectories`; ``path``:
-#: along the camera's path fitted finer than the frame, :mod:`rsfix.video.jello`).
-TRAJECTORIES = ("constant", "rigid", "accelerating", "path")
+#: along the camera's path fitted finer than the frame, :mod:`rsfix.video.jello`; ``auto``: in video with the
+#: global model, ``path`` for the frames whose motion it explains better, else ``constant``; elsewhere
+#: ``constant``).
+TRAJECTORIES = ("auto", "constant", "rigid", "accelerating", "path")
 #: Motion detectors: windows and LK from a coarse stage, valid by agreement (default); the paper's as
 #: published; the exhaustive SSD baseline (:mod:`rsfix.motion.detector`).
 METHODS = ("lk", "paper", "exhaustive")
@@ -157,7 +159,8 @@ class CorrectionSettings:
         The paper's first-order matrix and ``v = D F`` (stills only).
     quality : one of :data:`QUALITIES`, or a :class:`rsfix.dense.settings.DenseSettings`
     trajectory : one of :data:`TRAJECTORIES`
-        ``rigid`` is part of the dense model.
+        ``rigid`` is part of the dense model; ``auto`` (default) chooses per frame in video
+        (:func:`rsfix.video.jello.path_explains`), ``constant`` elsewhere.
     hfov_deg : float, optional
         The lens's horizontal field of view (over the stored width), for ``trajectory="rigid"``.
     motion : MotionOptions
@@ -173,7 +176,7 @@ class CorrectionSettings:
     affine: Literal["exact", "paper"] = "exact"
     scaler: Literal["exact", "paper"] = "exact"
     quality: str | DenseSettings = "balanced"
-    trajectory: str = "constant"
+    trajectory: str = "auto"
     hfov_deg: float | None = None
     motion: MotionOptions = field(default_factory=MotionOptions)
     smooth: bool = True

@@ -38,15 +38,17 @@ def scores(tmp_path, scene, path, fraction):
     m[16:-16, 16:-16] = True
     out = {"raw": np.mean([psnr(rs, gs, mask=m) for rs, gs in pairs]),
            "exact": np.mean([psnr(exact(rs, k, path, t), gs, mask=m) for k, (rs, gs) in enumerate(pairs)])}
-    for name, traj in (("constant", "constant"), ("path", "path")):
-        dst = tmp_path / name
+    for traj in ("constant", "path", "auto"):
+        dst = tmp_path / traj
         rep = correct_video(src, dst, TimingSpec(readout_fraction=fraction, fps=F),
                             CorrectionSettings(trajectory=traj), force=True)
         assert rep.frames == N
-        out[name] = np.mean([psnr(read_image(dst / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
+        out[traj] = np.mean([psnr(read_image(dst / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
         if traj == "path":
             out["spread"] = np.median([f.band_spread_px for f in rep.motions if f.band_spread_px is not None])
             out["residual"] = np.median([f.path_residual_px for f in rep.motions if f.path_residual_px is not None])
+            assert all(f.band_shift_px is not None and len(f.band_shift_px) == 8 for f in rep.motions if f.valid)
+        out[traj + " models"] = rep.models
     return out
 
 
@@ -56,6 +58,9 @@ def test_vibration_reaches_the_exact_correction(tmp_path, big_photo):
     s = scores(tmp_path, big_photo, vibration(10.0, 2.0), 0.6)
     share = (s["path"] - s["raw"]) / (s["exact"] - s["raw"])
     assert share >= 0.85 and s["path"] > s["constant"] + 3, s
+    # the default chooses the path for (nearly) every frame here, and gets its gain
+    assert s["auto models"].get("path", 0) >= N - 2, s
+    assert (s["auto"] - s["raw"]) / (s["exact"] - s["raw"]) >= 0.85, s
     # the measured criterion: the path explains the bands far better than one motion per pair
     assert s["spread"] > 0.5 and s["residual"] < 0.3 * s["spread"], s
 
@@ -64,6 +69,9 @@ def test_steady_motion_is_not_worse(tmp_path, big_photo):
     s = scores(tmp_path, big_photo, vibration(0.0, 0.0), 0.8)
     assert s["path"] >= s["constant"] - 0.1, s
     assert s["spread"] < 0.2, s  # steady: nothing for a path to explain
+    # the default keeps the per-frame model: the same result as constant
+    assert s["auto models"] == {"constant": N}, s
+    assert abs(s["auto"] - s["constant"]) < 1e-9, s
 
 
 def test_path_needs_video_and_the_global_model():
@@ -73,3 +81,24 @@ def test_path_needs_video_and_the_global_model():
 
     with pytest.raises(InputError, match="video"):
         check_both_sides("path", False)
+
+
+def test_a_moving_object_does_not_turn_into_jello(tmp_path, big_photo):
+    """The top third moves at 400 px/s, the rest at 100 px/s, both steady: the bands disagree, but no path
+    explains them, so the default keeps the per-frame model on every frame."""
+    from rsfix.sim.simulate import render_frame
+
+    t = SensorTiming.from_readout_fraction(240, 320, 0.8, F)
+    src = tmp_path / "in"
+    src.mkdir()
+    for k in range(N):
+        regions = [render_frame(big_photo, MotionPath.constant(v), frame_time_s=k / F, row_time_s=t.row_time_s,
+                                size=(320, 240)) for v in ((400.0, 0.0), (100.0, 0.0))]
+        write_image(src / f"{k:03d}.png", np.where(np.arange(240)[:, None, None] < 80, *regions))
+    spec = TimingSpec(readout_fraction=0.8, fps=F)
+    auto = correct_video(src, tmp_path / "auto", spec, CorrectionSettings(), force=True)
+    assert auto.models == {"constant": N}, [(m.band_spread_px, m.path_residual_px) for m in auto.motions]
+    const = correct_video(src, tmp_path / "const", spec, CorrectionSettings(trajectory="constant"), force=True)
+    for k in range(N):
+        assert np.array_equal(read_image(tmp_path / "auto" / f"{k:06d}.png"),
+                              read_image(tmp_path / "const" / f"{k:06d}.png"))

@@ -161,13 +161,16 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
                           "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
                           "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
                           "readout_source": timing.source, "expected_frames": rep.expected_frames,
-                          "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt}))
+                          "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt,
+                          "frames_by_model": rep.models}))
         if rep.truncated:
             print(_truncated(args.input, rep), file=sys.stderr)
         return 0
     print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
           + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
           + (f", {rep.uncorrected} frames without reliable motion left uncorrected" if rep.uncorrected else "")
+          + (f", {rep.models['path']} frames along the sub-frame path (jello)"
+             if rep.models.get("path") and settings.trajectory == "auto" else "")
           + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
     if rep.truncated:
         print(_truncated(args.input, rep), file=sys.stderr)

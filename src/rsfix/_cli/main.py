@@ -116,15 +116,17 @@ def build_parser() -> argparse.ArgumentParser:
                         "fused with a homography pre-alignment, neighbours' views blended in), best (the same at "
                         "full resolution with a forward-backward check; slowest, most accurate). Speeds and "
                         "PSNR: the README's table")
-    c.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
-                   help="how each pixel moves between its row's instant and the anchor's: constant (default): "
-                        "with its measured velocity; rigid (dense model; video, or a still given as its own second "
-                        "--preview frame): along the path of a static scene seen by a camera moving at constant 3D "
-                        "velocity, for footage from a vehicle or a walker; accelerating (video, either model): "
-                        "the velocity changes linearly in time, measured from the frame before and after; path "
-                        "(video, global model): every row along the camera's path fitted finer than the frame "
-                        "from bands of rows over several frames, the choice for shaking or vibrating cameras "
-                        "(jello; simulated 2-10 Hz: 91-100 %% of the exact correction's gain)")
+    c.add_argument("--trajectory", choices=TRAJECTORIES, default="auto",
+                   help="how each pixel moves between its row's instant and the anchor's: auto (default): in video "
+                        "with the global model, path for the frames whose motion changes within the frame (shake, "
+                        "vibration) and constant for the others, chosen per frame and written to --motion-log; "
+                        "elsewhere constant; constant: with its measured velocity; rigid (dense model; video, or a "
+                        "still given as its own second --preview frame): along the path of a static scene seen by a "
+                        "camera moving at constant 3D velocity, for footage from a vehicle or a walker; accelerating "
+                        "(video, either model): the velocity changes linearly in time, measured from the frame "
+                        "before and after; path (video, global model): every row along the camera's path fitted "
+                        "finer than the frame from bands of rows over several frames (jello; simulated 2-10 Hz: "
+                        "91-100 %% of the exact correction's gain)")
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width), for "
                         "--trajectory rigid: camera rotation then moves off-centre pixels as a pinhole's (a phone's "

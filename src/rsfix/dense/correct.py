@@ -120,7 +120,7 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
     prev, curr : ndarray
         Two consecutive preview frames with ``preview_timing`` (``fps`` required).
     settings : CorrectionSettings
-        ``trajectory`` must be ``constant`` (the others need the frame the flow is measured on).
+        ``trajectory`` must be ``auto`` or ``constant`` (the others need the frame the flow is measured on).
     global_velocity : (vx, vy), optional
         In the capture grid; used where no flow is reliable.
     """
@@ -128,7 +128,7 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
         raise InputError("the preview frame rate is needed: give fps in the preview timing")
     prev, curr = check_image(prev, "prev", min_size=MIN_SIZE_PX), check_image(curr, "curr", min_size=MIN_SIZE_PX)
     check_same(prev, curr, ("prev", "curr"))
-    if settings.trajectory != "constant":
+    if settings.trajectory not in ("auto", "constant"):
         raise InputError(f"trajectory {settings.trajectory!r} needs the frame the flow is measured on: correct "
                          "the second preview frame itself (the frame after PREV), or use a video")
     zoom = fixed_zoom(settings)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
@@ -71,6 +71,14 @@ class VideoReport:
     def truncated(self) -> bool:
         """Fewer frames decoded than the file says it holds (a truncated or corrupt file)."""
         return self.expected_frames is not None and self.frames < self.expected_frames - 1
+
+    @property
+    def models(self) -> dict[str, int]:
+        """How many frames each model corrected (``FrameMotion.model``: ``path``, ``constant``, ...)."""
+        out: dict[str, int] = {}
+        for m in self.motions:
+            out[m.model or "unknown"] = out.get(m.model or "unknown", 0) + 1
+        return out
 
     @property
     def cuts(self) -> tuple[int, ...]:
@@ -173,10 +181,11 @@ def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
             maps = accelerating_source_map(m.velocity_px_s, m.acceleration_px_s2, t, plan.anchor_row,
                                            velocity_row=m.velocity_offset_s / t.row_time_s)
             (mx, my), = zoom_maps([maps], zgrid)
-            write(frame.warp_map(mx, my, interp=w.interp, border=w.border), m)
+            write(frame.warp_map(mx, my, interp=w.interp, border=w.border), replace(m, model="accelerating"))
         else:
             affine = plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
-            write(frame.warp(affine @ zmat, interp=w.interp, border=w.border), m)
+            write(frame.warp(affine @ zmat, interp=w.interp, border=w.border),
+                  replace(m, model="constant" if m.valid else "none"))
 
     return warp
 
@@ -197,7 +206,7 @@ class _DenseJob:
 def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot_start: bool) -> None:
     """Correct one frame from its neighbours' flows and write it (a frame alone in its shot: as it is)."""
     if not flows:
-        write(cur, FrameMotion(index, cur.time_s, None, (0.0, 0.0), False, 0, shot_start=shot_start))
+        write(cur, FrameMotion(index, cur.time_s, None, (0.0, 0.0), False, 0, shot_start=shot_start, model="none"))
         return
     dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
                     luma=cur.luma if job.trajectory == "rigid" else None, focal_px=job.focal_px)
@@ -205,7 +214,7 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
     v, reliable = dm.field.velocity, dm.field.reliable
     med = np.median(v.reshape(-1, 2), axis=0)
     m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
-                    len(neighbours), shot_start=shot_start)
+                    len(neighbours), shot_start=shot_start, model="dense")
 
     def sample(frame, x, y):
         return frame.warp_map(x, y, interp=job.warp.interp, border=job.warp.border)
@@ -265,6 +274,13 @@ def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: floa
                        preset=encode.preset, fps=fps, replace=force)
 
 
+def _uses_path(settings: CorrectionSettings, plan: _Plan, velocity) -> bool:
+    """The global model fits the sub-frame path: ``path``, or ``auto`` with the motion measured from the frames
+    (a given velocity or zoom ``"auto"``'s first pass fix one velocity per frame)."""
+    return settings.trajectory == "path" or (settings.trajectory == "auto" and velocity is None
+                                              and plan.precomputed is None and plan.timing.fps is not None)
+
+
 def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velocity, source,
                     progress: Progress) -> list[FrameMotion]:
     """Decode, correct and write every frame; their motions."""
@@ -288,9 +304,12 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
         job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, zgrid,
                         settings.warp, focal)
         _run_dense(frames, write, job, source)
-    elif settings.trajectory == "path":
+    elif _uses_path(settings, plan, velocity):
         zgrid = zoom_grid(plan.zoom, t.cols, t.rows) if plan.zoom != 1.0 else None
-        run_path(frames, write, timing=t, anchor_row=plan.anchor_row, zgrid=zgrid, warp=settings.warp)
+        fallback = None if settings.trajectory == "path" else (
+            MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion), _global_warp(plan, settings, write))
+        run_path(frames, write, timing=t, anchor_row=plan.anchor_row, zgrid=zgrid, warp=settings.warp,
+                 fallback=fallback)
     else:
         tracker = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
         _run_global(frames, _global_warp(plan, settings, write), tracker, plan.precomputed, velocity, source)

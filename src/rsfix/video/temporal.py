@@ -86,8 +86,15 @@ class FrameMotion:
     shot_start : bool
         A cut lies between the previous frame and this one.
     band_spread_px, path_residual_px : float or None
-        ``trajectory="path"``: the RMS disagreement of the bands of the frame's window with one motion
-        per pair, and the RMS residual of the fitted path (px): how much the path explains.
+        Where the sub-frame path was fitted (``trajectory`` ``path`` or ``auto``): the RMS disagreement
+        of the bands of the frame's window with one motion per pair, and the RMS residual of the fitted
+        path (px): how much the path explains.
+    band_shift_px : tuple of (dx, dy) or None
+        Where the path was fitted: how far it moved the content between the anchor's instant and the
+        read instant of each band's centre row (:data:`rsfix.path.bands.BANDS` bands, top first), px.
+    model : str
+        What corrected the frame: ``constant``, ``accelerating``, ``path``, ``dense``, or ``none``
+        (left as it is); empty where not known.
     """
 
     index: int
@@ -101,6 +108,8 @@ class FrameMotion:
     shot_start: bool = False
     band_spread_px: float | None = None
     path_residual_px: float | None = None
+    band_shift_px: tuple[tuple[float, float], ...] | None = None
+    model: str = ""
 
     def to_json(self) -> dict:
         d = self.displacement_px
@@ -109,7 +118,8 @@ class FrameMotion:
                 "vy_px_s": self.velocity_px_s[1], "ax_px_s2": self.acceleration_px_s2[0],
                 "ay_px_s2": self.acceleration_px_s2[1], "valid": self.valid, "pairs_used": self.pairs_used,
                 "shot_start": self.shot_start, "band_spread_px": self.band_spread_px,
-                "path_residual_px": self.path_residual_px}
+                "path_residual_px": self.path_residual_px, "model": self.model,
+                "band_shift_px": None if self.band_shift_px is None else [list(b) for b in self.band_shift_px]}
 
 
 class MotionTracker:
@@ -152,10 +162,11 @@ class MotionTracker:
         self.pair_v.append(exact_velocity((dx, dy), dt, self.tau))  # NaN when impossible: the pair is dropped
         self.pair_d.append((dx, dy))
 
-    def push(self, time_s: float, luma: np.ndarray) -> list[FrameMotion]:
-        """Add the next frame; return the frames whose motion became final."""
+    def push(self, time_s: float, luma: np.ndarray, *, cut: bool | None = None) -> list[FrameMotion]:
+        """Add the next frame; return the frames whose motion became final.  ``cut``: whether a cut precedes
+        the frame, if the caller's :class:`~rsfix.video.cuts.ShotDetector` knows (else the tracker's own)."""
         self._centre_row = (luma.shape[0] - 1) / 2.0
-        cut = self.shots.push(luma)
+        cut = self.shots.push(luma) if cut is None else bool(cut)
         self.shot.append(self.shot[-1] + cut if self.shot else 0)
         if self._prev is not None:
             self._pair(self._prev, luma, time_s - self.times[-1], cut)
