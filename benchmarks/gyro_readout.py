@@ -36,6 +36,7 @@ import numpy as np
 
 from rsfix.image.io import read_image
 from rsfix.path.bands import measure_bands
+from rsfix.path.fit import fit_bands
 from rsfix.path.readout import FRACTIONS, readout_from_bands
 
 #: The clip authors' intrinsics for 800x600 (px).
@@ -176,8 +177,8 @@ def axis_scales(setup: Setup, m: np.ndarray, d: float, r: float) -> np.ndarray:
     return np.linalg.lstsq(cols.reshape(-1, 3), setup.meas.reshape(-1), rcond=None)[0]
 
 
-def report(setup: Setup, maps: np.ndarray, bias: bool) -> None:
-    """Search one model and print its best, curves, sharpness and verdict."""
+def report(setup: Setup, maps: np.ndarray, bias: bool) -> tuple[np.ndarray, float, float]:
+    """Search one model and print its best, curves, sharpness and verdict; its (mapping, offset, R)."""
     (c_res, mi, d0), runner = coarse_search(setup, maps, bias)
     rs, ds, res = fine_grid(setup, maps[mi], d0, bias)
     e = rms(res, setup, bias)
@@ -223,6 +224,26 @@ def report(setup: Setup, maps: np.ndarray, bias: bool) -> None:
     else:
         print(f"  verdict: R is NOT determined by the gyro: the residual changes by only {rise:.0f} % over "
               f"R {rs[0]:.2f}..{rs[-1]:.2f} and resampling moves the best over {lo:.2f}..{hi:.2f}")
+    return maps[mi], float(d_best), float(r_best)
+
+
+def path_against_gyro(setup: Setup, gyro: np.ndarray, m: np.ndarray, delta: float, r: float) -> None:
+    """The path rsfix fits from the footage's bands alone (:func:`rsfix.path.fit.fit_bands`, the one the
+    jello correction uses) against the gyro's: image velocity at the frame's centre over time."""
+    tau = r / (setup.fps * setup.h)
+    bands = np.column_stack([setup.rows, setup.t1, setup.t2, setup.meas])
+    fit = fit_bands(bands, tau, setup.fps)
+    t = 0.5 * (fit.times_s[1:] + fit.times_s[:-1])
+    inside = (t > setup.t1.min() + 0.1) & (t < setup.t2.max() - 0.1)
+    v_path = (np.diff(fit.positions_px, axis=0) / np.diff(fit.times_s)[:, None])[inside]
+    rate = np.stack([np.interp(t[inside] + delta, gyro[:, 3], gyro[:, c]) for c in range(3)], axis=1)
+    v_gyro = np.einsum("ij,jk,nk->ni", flow_jacobian(np.array([setup.h / 2]), 2 * CX)[0], m, rate)
+    corr = [np.corrcoef(v_path[:, c], v_gyro[:, c])[0, 1] for c in (0, 1)]
+    rms_g = np.sqrt(np.mean(v_gyro ** 2, axis=0))
+    err = np.sqrt(np.mean((v_path - v_gyro) ** 2, axis=0))
+    print(f"\nthe footage's path (fit_bands at R {r:.2f}) against the gyro (rotation model's mapping and offset): "
+          f"velocity at the centre over {inside.sum()} knots: correlation x {corr[0]:.2f}, y {corr[1]:.2f}; "
+          f"RMS difference x {err[0]:.0f}, y {err[1]:.0f} px/s (gyro's RMS x {rms_g[0]:.0f}, y {rms_g[1]:.0f})")
 
 
 def main() -> None:
@@ -236,9 +257,11 @@ def main() -> None:
     print(f"{n} frames {w}x{h}, nominal {fps:.3f} fps; top {a.bands_top} of 8 bands: {len(data)} valid band "
           f"displacements; {len(gyro)} gyro samples; measured in {time.perf_counter() - t0:.1f} s")
     setup, maps = Setup(data, gyro, h, w, fps), axis_maps()
+    best = {}
     for name in MODELS:
         print(f"\nmodel {name}:")
-        report(setup, maps, name.endswith("bias"))
+        best[name] = report(setup, maps, name.endswith("bias"))
+    path_against_gyro(setup, gyro, *best["rotation"])
     e = readout_from_bands(data[:, :5], n, h, fps)
     r = np.array(e.residuals_px)
     print(f"\nfootage only (rsfix.path.readout.readout_from_bands, same bands): observable {e.observable}, "

@@ -62,9 +62,10 @@ def path_explains(path: FrameMotion, tracked: FrameMotion | None, pair_range=Non
     return bool(np.all(d >= np.asarray(lo) - tol) and np.all(d <= np.asarray(hi) + tol))
 
 
-def _bands(prev, curr, reduced) -> np.ndarray | None:
-    """``(row, start, end, dx, dy)`` of a pair's valid bands (None: no match)."""
-    bm = measure_bands(prev.luma, curr.luma, reduced=reduced)
+def _bands(prev, curr, reduced, guess=None) -> np.ndarray | None:
+    """``(row, start, end, dx, dy)`` of a pair's valid bands (None: no match); ``guess``: the pair's
+    displacement, if known."""
+    bm = measure_bands(prev.luma, curr.luma, reduced=reduced, guess_px=guess)
     if bm is None or bm.valid.sum() < 4:
         return None
     k = bm.valid
@@ -112,8 +113,10 @@ class _Fallback:
     def __init__(self, tracker: MotionTracker, warp: Callable) -> None:
         self.tracker, self.warp, self.motions = tracker, warp, {}
 
-    def push(self, time_s: float, luma, cut: bool) -> None:
+    def push(self, time_s: float, luma, cut: bool) -> tuple[float, float] | None:
+        """Feed the frame; the displacement the tracker measured from the previous frame (None: not known)."""
         self.motions.update((m.index, m) for m in self.tracker.push(time_s, luma, cut=cut))
+        return self.tracker.pair_d[-1] if self.tracker.pair_d else None
 
     def finish(self) -> None:
         self.motions.update((m.index, m) for m in self.tracker.finish())
@@ -155,10 +158,9 @@ def run_path(frames, write, *, timing, anchor_row: float, zgrid, warp,
         small = reduce_for_bands(f.luma)
         cut = detector.push(f.luma)
         shots[i] = shots.get(i - 1, 0) + cut
-        if other is not None:
-            other.push(f.time_s, f.luma, cut)
+        guess = None if other is None else other.push(f.time_s, f.luma, cut)
         if prev is not None:
-            pairs[i - 1] = None if cut else _bands(prev[0], f, (prev[1], small))
+            pairs[i - 1] = None if cut else _bands(prev[0], f, (prev[1], small), guess)
         prev = (f, small)
         waiting.append((i, f))
         while waiting and waiting[0][0] + REACH <= i:
