@@ -78,7 +78,8 @@ def _frame_motion(index: int, frame, pairs: dict, shots: dict, tau: float, fps: 
     displacement over one frame at the central rows, FrameMotion), or None."""
     window = [pairs[j] for j in range(index - REACH, index + REACH)
               if pairs.get(j) is not None and shots.get(j) == shots[index]]
-    if len(window) < MIN_PAIRS:
+    own = [j for j in (index - 1, index) if pairs.get(j) is not None and shots.get(j) == shots[index]]
+    if len(window) < MIN_PAIRS or not own:  # a path only where the frame's own rows were seen moving
         return None
     fit = fit_bands(np.vstack(window), tau, fps)
     # one motion per pair explains the bands this well (the per-frame models' best)
