@@ -79,12 +79,13 @@ def transcode(src: Path, dst: Path) -> float:
     return time.perf_counter() - t0
 
 
-def rsfix_correct(src: Path, dst: Path, trajectory: str = "auto") -> float:
+def rsfix_correct(src: Path, dst: Path, trajectory: str = "auto", stabilize: float | None = None) -> float:
     from rsfix import CorrectionSettings, EncodeOptions, TimingSpec
     from rsfix.video.pipeline import correct_video
 
     t0 = time.perf_counter()
-    correct_video(src, dst, TimingSpec(readout_fraction=0.9), CorrectionSettings(trajectory=trajectory),
+    correct_video(src, dst, TimingSpec(readout_fraction=0.9), CorrectionSettings(trajectory=trajectory, stabilize=stabilize,
+                                                                         zoom="auto" if stabilize else 1.0),
                   encode=EncodeOptions(crf=CRF, preset=PRESET), force=True)
     return time.perf_counter() - t0
 
@@ -117,14 +118,18 @@ def main() -> None:
     t_base = min(transcode(p1080, d / "base.mp4") for _ in range(2))
     t_rs = min(rsfix_correct(p1080, d / "fixed.mp4") for _ in range(2))
     t_const = min(rsfix_correct(p1080, d / "fixed_c.mp4", "constant") for _ in range(2))
+    t_stab = min(rsfix_correct(p1080, d / "fixed_s.mp4", stabilize=0.5) for _ in range(2))
     res["1080p_transcode_s"], res["1080p_rsfix_s"], res["1080p_constant_s"] = t_base, t_rs, t_const
+    res["1080p_stabilize_s"] = t_stab
     n = clips["1080p"][3]
     print(f"\n1080p H.264, {n} frames, libx264 crf {CRF} preset {PRESET} (best of 2 runs each)")
     print(f"  plain PyAV decode + encode:          {t_base:7.2f} s  ({n / t_base:5.1f} fps)")
     print(f"  rsfix correct (default, auto):       {t_rs:7.2f} s  ({n / t_rs:5.1f} fps)")
     print(f"  rsfix --trajectory constant:         {t_const:7.2f} s  ({n / t_const:5.1f} fps)")
     print(f"  ratio default / transcode:           {t_rs / t_base:7.3f}   (target <= 1.25)")
+    print(f"  rsfix --stabilize (zoom auto):       {t_stab:7.2f} s  ({n / t_stab:5.1f} fps)")
     print(f"  ratio default / constant:            {t_rs / t_const:7.3f}   (jello target <= 1.5)")
+    print(f"  ratio --stabilize / default:         {t_stab / t_rs:7.3f}   (stabilisation target <= 1.2)")
     p480 = clips["480p"][0]
     t480 = min(rsfix_correct(p480, d / "fixed480.mp4") for _ in range(2))
     print(f"\n640x480, 300 frames, end to end: {300 / t480:.1f} fps (target >= 30)")

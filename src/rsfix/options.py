@@ -18,7 +18,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
            "TRAJECTORIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
-           "CorrectionSettings", "EncodeOptions"]
+           "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength"]
 
 Interpolation = Literal["nearest", "linear", "cubic"]
 Border = Literal["constant", "replicate", "reflect"]
@@ -142,6 +142,22 @@ class MotionOptions:
         object.__setattr__(self, "search", _pair(self.search, "search"))
 
 
+#: ``--stabilize`` without a value: the Gaussian's standard deviation in seconds.
+DEFAULT_STRENGTH_S = 0.5
+
+
+def check_strength(strength_s: float) -> float:
+    """``strength_s`` as a float, or InputError naming the range."""
+    try:
+        s = float(strength_s)
+    except (TypeError, ValueError):
+        s = float("nan")
+    if not math.isfinite(s) or not 0.0 < s <= 10.0:
+        raise InputError(f"stabilize strength {strength_s!r}: give the smoothing in seconds, more than 0 and at "
+                         f"most 10 (default {DEFAULT_STRENGTH_S:g}: larger holds the view steadier and crops more)")
+    return s
+
+
 @dataclass(frozen=True)
 class CorrectionSettings:
     """Everything that says how to correct, for stills and video alike.
@@ -166,6 +182,9 @@ class CorrectionSettings:
     motion : MotionOptions
     smooth : bool
         Video: check each frame's motion against its neighbours' (:mod:`rsfix.video.temporal`).
+    stabilize : float, optional
+        Video: also stabilise, smoothing the camera's path by a Gaussian of this many seconds
+        (:mod:`rsfix.path.smooth`), in the same warp.
     """
 
     model: Literal["global", "dense"] = "global"
@@ -180,6 +199,7 @@ class CorrectionSettings:
     hfov_deg: float | None = None
     motion: MotionOptions = field(default_factory=MotionOptions)
     smooth: bool = True
+    stabilize: float | None = None
 
     def __post_init__(self) -> None:
         check_choice(self.model, MODELS, "model")
@@ -205,6 +225,8 @@ class CorrectionSettings:
             raise InputError("trajectory 'rigid' is part of the dense model: set model to 'dense'")
         if self.trajectory == "path" and self.model == "dense":
             raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet)")
+        if self.stabilize is not None:
+            object.__setattr__(self, "stabilize", check_strength(self.stabilize))
         if self.hfov_deg is not None:
             if self.trajectory != "rigid":
                 raise InputError("the field of view (fov) is used by trajectory 'rigid' only: set model 'dense' "

@@ -106,8 +106,9 @@ def motion_options(args: argparse.Namespace) -> MotionOptions:
 
 def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
     """The :class:`CorrectionSettings` of ``rsfix correct``'s options."""
+    zoom = args.zoom if args.zoom is not None else "auto" if args.stabilize is not None else 1.0
     return CorrectionSettings(model=args.model, anchor=args.anchor, warp=WarpOptions(args.interp, args.border),
-                              zoom=1.0 if args.zoom is None else args.zoom, scan=args.scan or "top-to-bottom",
+                              zoom=zoom, scan=args.scan or "top-to-bottom",
                               affine=args.affine, scaler=args.scaler, quality=args.quality,
                               trajectory=args.trajectory, hfov_deg=args.fov, motion=motion_options(args),
-                              smooth=not args.no_smooth)
+                              smooth=not args.no_smooth, stabilize=args.stabilize)

@@ -100,6 +100,9 @@ def cmd_correct(args: argparse.Namespace) -> int:
     if Path(args.input).is_dir():
         raise InputError(f"{args.input}: a folder without images (a sequence needs image files)")
     _check_still(Path(args.input))
+    if args.stabilize is not None:
+        raise InputError("--stabilize smooths the camera's path over a video's frames: give a video or an image "
+                         "sequence")
     settings = correction_settings(args)
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"

@@ -9,8 +9,8 @@ import threading
 
 from .. import __version__
 from ..errors import NoReliableMotion, RsfixError
-from ..options import (AFFINES, ANCHORS, BORDERS, INTERPOLATIONS, METHODS, MODELS, QUALITIES, SCALERS, SCANS,
-                       TRAJECTORIES)
+from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS, MODELS, QUALITIES,
+                       SCALERS, SCANS, TRAJECTORIES)
 from . import commands
 from .args import add_timing_options, fix_negative_values, size_pair, vector
 from .cameras import add_cameras_parser
@@ -142,16 +142,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="readout direction of the sensor as the picture is stored (default top-to-bottom, or the "
                         "camera table's with --camera; portrait or rotated mounts differ)")
     f.add_argument("--zoom", metavar="auto|Z", help="zoom about the centre to hide the borders the correction leaves "
-                                                   "undefined: 'auto' (the smallest fixed zoom for the whole clip; "
-                                                   "global model) or a factor >= 1 (default: none, see --border)")
+                                                   "undefined: 'auto' (video: the smallest fixed zoom for the whole "
+                                                   "clip, sized from the global model's motion) or a factor >= 1 "
+                                                   "(default: none, see --border; with --stabilize: auto)")
     v = c.add_argument_group("video (INPUT a video file, a folder of images or a pattern like frames/%05d.png)")
     v.add_argument("--no-smooth", action="store_true",
                    help="use each frame's two neighbour estimates as they are (default: each estimate is checked "
                         "against a robust line through its neighbours' and dropped if it disagrees by more than "
                         "they vary among themselves, so one bad estimate does no harm and a vibrating camera's "
                         "estimates are kept)")
-    v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity, acceleration "
-                                                       "and validity (.csv or .json)")
+    v.add_argument("--stabilize", nargs="?", type=float, const=DEFAULT_STRENGTH_S, metavar="SECONDS",
+                   help="also stabilise, in the same warp: the camera's path is smoothed by a Gaussian of SECONDS "
+                        f"(its standard deviation; default {DEFAULT_STRENGTH_S:g}: larger holds the view steadier and "
+                        "crops more) and each frame is moved onto it; the zoom is then 'auto' unless --zoom is given; "
+                        "cuts restart the smoothing (translation only: camera roll is not removed)")
+    v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity, acceleration, "
+                                                       "validity, the model used and, with --stabilize, the measured "
+                                                       "and smoothed path (.csv or .json)")
     v.add_argument("--codec", default="libx264", help="video encoder PyAV offers (default libx264)")
     v.add_argument("--crf", type=float, default=18, help="quality for libx264/libx265 (default 18; lower is better)")
     v.add_argument("--preset", default="medium", help="speed preset for libx264/libx265 (default medium)")

@@ -17,7 +17,7 @@ import numpy as np
 from ..image.sampling import pixel_grid
 from ..options import SCANS, check_choice
 
-__all__ = ["to_scan", "from_scan", "zoom_matrix", "zoom_grid", "zoom_maps", "auto_zoom"]
+__all__ = ["to_scan", "from_scan", "zoom_matrix", "zoom_grid", "zoom_maps", "auto_zoom", "shift_matrix", "Framing"]
 
 
 def to_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
@@ -43,6 +43,40 @@ def zoom_grid(zoom: float, width: int, height: int):
     m = zoom_matrix(zoom, width, height)
     gx, gy = pixel_grid(height, width)
     return (m[0, 0] * gx + m[0, 2]).astype(np.float32), (m[1, 1] * gy + m[1, 2]).astype(np.float32)
+
+
+def shift_matrix(shift_px) -> np.ndarray:
+    """3 x 3 map from an output pixel x to the corrected image's ``x + shift`` (stabilisation)."""
+    return np.array([[1.0, 0.0, float(shift_px[0])], [0.0, 1.0, float(shift_px[1])], [0.0, 0.0, 1.0]])
+
+
+class Framing:
+    """Where each output pixel of frame k lies in its corrected image: a fixed zoom about the centre, then
+    the frame's stabilising shift (``shifts_px`` (K, 2), or None)."""
+
+    def __init__(self, zoom: float, width: int, height: int, shifts_px=None) -> None:
+        self.zoom, self.width, self.height = float(zoom), int(width), int(height)
+        self.shifts = None if shifts_px is None else np.asarray(shifts_px, np.float64)
+        self._zoomed = zoom_grid(zoom, width, height) if zoom != 1.0 else None
+
+    def shift(self, index: int) -> np.ndarray:
+        if self.shifts is None or index >= len(self.shifts):
+            return np.zeros(2)
+        return self.shifts[index]
+
+    def matrix(self, index: int) -> np.ndarray:
+        """For an affine warp: output pixel -> corrected image."""
+        return shift_matrix(self.shift(index)) @ zoom_matrix(self.zoom, self.width, self.height)
+
+    def grid(self, index: int):
+        """For remapping per-pixel maps (:func:`zoom_maps`); None where nothing moves."""
+        c = self.shift(index)
+        if not c.any():
+            return self._zoomed
+        if self._zoomed is None:
+            gx, gy = pixel_grid(self.height, self.width)
+            return (gx + np.float32(c[0])).astype(np.float32), (gy + np.float32(c[1])).astype(np.float32)
+        return self._zoomed[0] + np.float32(c[0]), self._zoomed[1] + np.float32(c[1])
 
 
 def zoom_maps(maps, grid):

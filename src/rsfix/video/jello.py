@@ -16,7 +16,7 @@ model, as ``trajectory="constant"`` would.  Conventions: ``docs/conventions.md``
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -28,7 +28,8 @@ from ..rs.model import row_source_map
 from .cuts import ShotDetector
 from .temporal import FrameMotion, MotionTracker
 
-__all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_explains", "run_path"]
+__all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
+           "PathTracker", "run_path", "measure_path"]
 
 #: Pairs on each side of a frame whose bands fit its path.
 REACH = 5
@@ -42,40 +43,57 @@ JELLO_SPREAD_PX = 0.25
 JELLO_RATIO = 3.0
 
 
-def path_explains(path: FrameMotion, tracked: FrameMotion | None, pair_range=None) -> bool:
+def path_agrees(tracked: FrameMotion, pair_range) -> bool:
+    """The tracker's consensus displacement over the frame lies within what the path gives over the rows the
+    windows cover (``pair_range``: lowest and highest (dx, dy)), with 1 px + 10 % to spare."""
+    if tracked.displacement_px is None:
+        return True
+    d = np.asarray(tracked.displacement_px)
+    tol = 1.0 + 0.1 * np.hypot(*d)
+    return bool(np.all(d >= np.asarray(pair_range[0]) - tol) and np.all(d <= np.asarray(pair_range[1]) + tol))
+
+
+def path_explains(path: FrameMotion, tracked: FrameMotion | None, pair_range) -> bool:
     """Whether ``auto`` corrects a frame along its path (``path``, from the bands) rather than with the
     tracker's constant motion (``tracked``): the bands disagree with one motion per pair, the path
-    explains them, and the tracker's consensus displacement over the frame lies within what the path
-    gives over the rows the windows cover (``pair_range``: lowest and highest (dx, dy), else the path's
-    own displacement; this keeps a moving object that took over the bands out)."""
+    explains them, and :func:`path_agrees` (which keeps a moving object that took over the bands out)."""
     if path.band_spread_px is None or path.path_residual_px is None:
         return False
     if tracked is None or not tracked.valid:
         return True  # the path is the only motion there is
     if path.band_spread_px < max(JELLO_SPREAD_PX, JELLO_RATIO * path.path_residual_px):
         return False
-    if tracked.displacement_px is None or path.displacement_px is None:
-        return True
-    lo, hi = (path.displacement_px, path.displacement_px) if pair_range is None else pair_range
-    d = np.asarray(tracked.displacement_px)
-    tol = 1.0 + 0.1 * np.hypot(*d)
-    return bool(np.all(d >= np.asarray(lo) - tol) and np.all(d <= np.asarray(hi) + tol))
+    return path_agrees(tracked, pair_range)
 
 
-def _bands(prev, curr, reduced, guess=None) -> np.ndarray | None:
+@dataclass(frozen=True)
+class PathFrame:
+    """The path around one frame: ``moved(y)`` (the content's shift between the anchor's instant and row y's),
+    the range of its displacement over one frame at the central rows (``low``, ``high``), the frame's
+    :class:`FrameMotion` along it, and ``step_px``: the path's displacement from this frame's anchor
+    instant to the next frame's (stabilisation)."""
+
+    moved: Callable
+    low: np.ndarray
+    high: np.ndarray
+    motion: FrameMotion
+    step_px: tuple[float, float]
+
+
+def _bands(prev_luma, t_prev: float, t_curr: float, reduced, guess=None) -> np.ndarray | None:
     """``(row, start, end, dx, dy)`` of a pair's valid bands (None: no match); ``guess``: the pair's
     displacement, if known."""
-    bm = measure_bands(prev.luma, curr.luma, reduced=reduced, guess_px=guess)
+    bm = measure_bands(prev_luma, None, reduced=reduced, guess_px=guess)
     if bm is None or bm.valid.sum() < 4:
         return None
     k = bm.valid
-    return np.column_stack([bm.rows[k], np.full(k.sum(), prev.time_s), np.full(k.sum(), curr.time_s),
-                            bm.displacements[k]])
+    return np.column_stack([bm.rows[k], np.full(k.sum(), t_prev), np.full(k.sum(), t_curr), bm.displacements[k]])
 
 
-def _frame_motion(index: int, frame, pairs: dict, shots: dict, tau: float, fps: float, anchor: float, rows: int):
-    """The path around frame ``index`` from its window's bands (its own shot's only): (D(y), the range of its
-    displacement over one frame at the central rows, FrameMotion), or None."""
+def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, timing, anchor: float):
+    """The path around frame ``index`` (read from ``t0``; the next frame from ``t_next``) from its window's
+    bands (its own shot's only): a :class:`PathFrame`, or None."""
+    tau, fps, rows = timing.row_time_s, timing.fps, timing.rows
     window = [pairs[j] for j in range(index - REACH, index + REACH)
               if pairs.get(j) is not None and shots.get(j) == shots[index]]
     own = [j for j in (index - 1, index) if pairs.get(j) is not None and shots.get(j) == shots[index]]
@@ -89,7 +107,7 @@ def _frame_motion(index: int, frame, pairs: dict, shots: dict, tau: float, fps: 
     def p(t):
         return np.stack([np.interp(t, fit.times_s, fit.positions_px[:, c]) for c in (0, 1)])
 
-    t0, ta = frame.time_s, frame.time_s + anchor * tau
+    ta = t0 + anchor * tau
     pa = p(np.array([ta]))[:, 0]
 
     def moved(y):
@@ -100,73 +118,123 @@ def _frame_motion(index: int, frame, pairs: dict, shots: dict, tau: float, fps: 
     # over one frame, at the rows the tracker's windows cover (the centre row first)
     read = t0 + np.array([0.5, *np.linspace(0.2, 0.8, 7)]) * (rows - 1) * tau
     over = p(read + 1.0 / fps) - p(read)
-    d = over[:, 0]
+    step = p(np.array([t_next + anchor * tau]))[:, 0] - pa
     bands = np.column_stack(moved((np.arange(BANDS) + 0.5) * rows / BANDS - 0.5))
-    return moved, (over.min(axis=1), over.max(axis=1)), FrameMotion(index, t0, (float(d[0]), float(d[1])), (float(v[0]), float(v[1])), True, len(window),
-                              shot_start=index > 0 and shots.get(index - 1) != shots[index],
-                              band_spread_px=spread, path_residual_px=float(fit.residual_px * np.sqrt(2)),
-                              band_shift_px=tuple((float(a), float(b)) for a, b in bands), model="path")
+    m = FrameMotion(index, t0, (float(over[0, 0]), float(over[1, 0])), (float(v[0]), float(v[1])), True, len(window),
+                    shot_start=index > 0 and shots.get(index - 1) != shots[index], band_spread_px=spread,
+                    path_residual_px=float(fit.residual_px * np.sqrt(2)),
+                    band_shift_px=tuple((float(a), float(b)) for a, b in bands), model="path")
+    return PathFrame(moved, over.min(axis=1), over.max(axis=1), m, (float(step[0]), float(step[1])))
 
 
-class _Fallback:
-    """``auto``: the per-frame tracker fed the same frames, and the constant model's warp."""
+class PathTracker:
+    """Feed frames (scan-oriented luma) in order; get each frame's :class:`PathFrame` once the pairs within
+    :data:`REACH` after it are measured.  With ``tracker`` (a :class:`MotionTracker` or
+    :class:`~rsfix.video.temporal.Replay`) fed alongside: its motions (``tracked``) and its displacement
+    as the bands' starting guess.  Shots are found once, here, for both."""
 
-    def __init__(self, tracker: MotionTracker, warp: Callable) -> None:
-        self.tracker, self.warp, self.motions = tracker, warp, {}
+    def __init__(self, timing, anchor_row: float, tracker=None) -> None:
+        self.timing, self.anchor, self.tracker = timing, float(anchor_row), tracker
+        self.pairs: dict[int, np.ndarray | None] = {}  # pair j: frames j and j + 1 (None across a cut)
+        self.shots: dict[int, int] = {}                # frame (and the pair it starts) -> its shot's number
+        self.times: dict[int, float] = {}
+        self.tracked: dict[int, FrameMotion] = {}
+        self.detector = ShotDetector()
+        self.count = 0
+        self._prev = None
 
-    def push(self, time_s: float, luma, cut: bool) -> tuple[float, float] | None:
-        """Feed the frame; the displacement the tracker measured from the previous frame (None: not known)."""
-        self.motions.update((m.index, m) for m in self.tracker.push(time_s, luma, cut=cut))
-        return self.tracker.pair_d[-1] if self.tracker.pair_d else None
+    def push(self, time_s: float, luma) -> None:
+        i, small = self.count, reduce_for_bands(luma)
+        cut = self.detector.push(luma)
+        self.shots[i] = self.shots.get(i - 1, 0) + cut
+        guess = None
+        if self.tracker is not None:
+            self.tracked.update((m.index, m) for m in self.tracker.push(time_s, luma, cut=cut))
+            guess = self.tracker.pair_d[-1] if self.tracker.pair_d else None
+        if self._prev is not None:
+            self.pairs[i - 1] = None if cut else _bands(self._prev[0], self.times[i - 1], time_s,
+                                                        (self._prev[1], small), guess)
+        self.times[i] = float(time_s)
+        self._prev = (luma, small)
+        self.count += 1
 
     def finish(self) -> None:
-        self.motions.update((m.index, m) for m in self.tracker.finish())
+        if self.tracker is not None:
+            self.tracked.update((m.index, m) for m in self.tracker.finish())
+
+    def ready(self, index: int) -> bool:
+        """Frame ``index``'s window is complete (before :meth:`finish`)."""
+        return index + REACH < self.count
+
+    def frame(self, index: int) -> PathFrame | None:
+        """Frame ``index``'s path; forgets the pairs no later frame needs."""
+        t0 = self.times[index]
+        t_next = self.times.get(index + 1, t0 + 1.0 / self.timing.fps)
+        got = _frame_path(index, t0, t_next, self.pairs, self.shots, self.timing, self.anchor)
+        for j in [j for j in self.pairs if j < index - REACH]:
+            del self.pairs[j], self.shots[j], self.times[j]
+        return got
+
+    def shot_start(self, index: int) -> bool:
+        return index > 0 and self.shots.get(index - 1) != self.shots[index]
 
 
-def run_path(frames, write, *, timing, anchor_row: float, zgrid, warp,
+def run_path(frames, write, *, timing, anchor_row: float, framing, warp,
              fallback: tuple[MotionTracker, Callable] | None = None) -> None:
-    """Correct each frame of ``frames`` (scan-oriented, in order) with its path and ``write(frame, motion)``.
+    """Correct each frame of ``frames`` (scan-oriented, in order) with its path and ``write(frame, motion)``;
+    ``framing``: a :class:`rsfix.rs.framing.Framing` (zoom, stabilising shifts).
 
     ``fallback``: ``(tracker, warp_frame)`` for ``trajectory="auto"``: a frame the path does not explain
     better (:func:`path_explains`) goes to ``warp_frame(frame, motion)`` with the tracker's motion
     (which then carries the path's criterion and bands for the log).
     """
-    tau, fps = timing.row_time_s, timing.fps
-    pairs: dict[int, np.ndarray | None] = {}   # pair j: frames j and j + 1 (None across a cut)
-    shots: dict[int, int] = {}                 # frame (and the pair it starts) -> its shot's number
-    detector = ShotDetector()
-    other = None if fallback is None else _Fallback(*fallback)
+    pt = PathTracker(timing, anchor_row, None if fallback is None else fallback[0])
     waiting: deque = deque()  # (index, frame)
-    prev = None
 
     def emit(index, frame) -> None:
-        got = _frame_motion(index, frame, pairs, shots, tau, fps, anchor_row, timing.rows)
-        tracked = None if other is None else other.motions.pop(index)
-        if tracked is not None and (got is None or not path_explains(got[2], tracked, got[1])):
-            other.warp(frame, tracked if got is None else replace(
-                tracked, band_spread_px=got[2].band_spread_px, path_residual_px=got[2].path_residual_px,
-                band_shift_px=got[2].band_shift_px))
+        got = pt.frame(index)
+        tracked = None if fallback is None else pt.tracked.pop(index)
+        if tracked is not None and (got is None or not path_explains(got.motion, tracked, (got.low, got.high))):
+            fallback[1](frame, tracked if got is None else replace(
+                tracked, band_spread_px=got.motion.band_spread_px, path_residual_px=got.motion.path_residual_px,
+                band_shift_px=got.motion.band_shift_px))
         elif got is None:
-            start = index > 0 and shots.get(index - 1) != shots[index]
-            write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0, shot_start=start, model="none"))
+            write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0,
+                                     shot_start=pt.shot_start(index), model="none"))
         else:
-            (mx, my), = zoom_maps([row_source_map(got[0], timing.rows, timing.cols)], zgrid)
-            write(frame.warp_map(mx, my, interp=warp.interp, border=warp.border), got[2])
-        for j in [j for j in pairs if j < index - REACH]:
-            del pairs[j], shots[j]
+            (mx, my), = zoom_maps([row_source_map(got.moved, timing.rows, timing.cols)], framing.grid(index))
+            write(frame.warp_map(mx, my, interp=warp.interp, border=warp.border), got.motion)
 
     for i, f in enumerate(frames):
-        small = reduce_for_bands(f.luma)
-        cut = detector.push(f.luma)
-        shots[i] = shots.get(i - 1, 0) + cut
-        guess = None if other is None else other.push(f.time_s, f.luma, cut)
-        if prev is not None:
-            pairs[i - 1] = None if cut else _bands(prev[0], f, (prev[1], small), guess)
-        prev = (f, small)
+        pt.push(f.time_s, f.luma)
         waiting.append((i, f))
-        while waiting and waiting[0][0] + REACH <= i:
+        while waiting and pt.ready(waiting[0][0]):
             emit(*waiting.popleft())
-    if other is not None:
-        other.finish()
+    pt.finish()
     while waiting:
         emit(*waiting.popleft())
+
+
+def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameMotion], list]:
+    """A first pass over ``lumas`` (``(time_s, luma)`` in order): the tracker's motion of every frame, and each
+    frame's displacement to the next at the anchor instants (the path's where it exists and
+    :func:`path_agrees` with the tracker, else the tracker's; None where neither is known): the camera
+    path stabilisation smooths."""
+    pt = PathTracker(timing, anchor_row, tracker)
+    steps: list = []
+    motions: list[FrameMotion] = []
+
+    def take(index: int) -> None:
+        got, m = pt.frame(index), pt.tracked.pop(index)
+        motions.append(m)
+        use_path = got is not None and (not m.valid or path_agrees(m, (got.low, got.high)))
+        steps.append(got.step_px if use_path else m.displacement_px)
+
+    for time_s, luma in lumas:
+        pt.push(time_s, luma)
+        while len(steps) < pt.count and pt.ready(len(steps)):
+            take(len(steps))
+    pt.finish()
+    while len(steps) < pt.count:
+        take(len(steps))
+    return motions, steps

@@ -30,13 +30,14 @@ from ..errors import InputError
 from ..image.io import check_output
 from ..options import CorrectionSettings, EncodeOptions, SCANS, WarpOptions
 from ..rs.correct import plan_correction
-from ..rs.framing import auto_zoom, from_scan, to_scan, zoom_grid, zoom_maps, zoom_matrix
+from ..path.smooth import StabilisedPath, stabilise
+from ..rs.framing import Framing, auto_zoom, from_scan, shift_matrix, to_scan, zoom_maps
 from ..rs.model import accelerating_source_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
 from .io import IMAGE_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name, open_source
 from .cuts import ShotDetector
-from .jello import run_path
-from .temporal import FrameMotion, MotionTracker
+from .jello import measure_path, run_path
+from .temporal import FrameMotion, MotionTracker, Replay
 
 __all__ = ["VideoReport", "Progress", "correct_video"]
 
@@ -94,37 +95,41 @@ class _Plan:
     fps: float                # nominal
     zoom: float
     anchor_row: float
-    precomputed: list | None  # every frame's motion, from the first pass of zoom="auto"
+    precomputed: list | None  # every frame's motion, from the first pass (zoom "auto", stabilisation)
     total: int | None
+    framing: Framing          # each frame's zoom and stabilising shift
+    stabilised: StabilisedPath | None
 
 
 def _check(settings: CorrectionSettings, velocity) -> None:
     if settings.affine != "exact" or settings.scaler != "exact":
         raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
-    if settings.trajectory == "path" and (settings.zoom == "auto" or velocity is not None):
-        raise InputError("trajectory 'path' measures the motion within frames: "
-                         + ("zoom 'auto'" if settings.zoom == "auto" else "a given velocity")
-                         + " works with the other trajectories (a fixed zoom factor works with it)")
-    if settings.model == "dense" and (settings.zoom == "auto" or velocity is not None):
-        raise InputError("the dense model measures motion per pixel: a given velocity and zoom 'auto' work with "
-                         "the global model (a fixed zoom factor works with both)")
+    if settings.trajectory == "path" and velocity is not None:
+        raise InputError("trajectory 'path' measures the motion within frames: a given velocity works with the other "
+                         "trajectories")
+    if settings.model == "dense" and velocity is not None:
+        raise InputError("the dense model measures motion per pixel: a given velocity works with the global model")
 
 
 def _known(velocity, i: int, time_s: float) -> FrameMotion:
     return FrameMotion(i, time_s, None, tuple(velocity), True, 0)
 
 
-def _measure_all(source, timing: TimingSpec, settings: CorrectionSettings, velocity, t: SensorTiming,
-                 progress: Progress, total: int | None) -> list[FrameMotion]:
-    """Every frame's motion, from a first decode of the clip (for zoom "auto")."""
+def _measure_all(source, timing: TimingSpec, settings: CorrectionSettings, velocity, t: SensorTiming, anchor: float,
+                 progress: Progress, total: int | None) -> tuple[list[FrameMotion], list | None]:
+    """Every frame's motion, from a first decode of the clip (zoom "auto", stabilisation), and each frame's
+    displacement to the next at the anchor instants along the sub-frame path (None: a given velocity)."""
     turn = to_scan(settings.scan)
-    out: list[FrameMotion] = []
-    tr = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
     with open_source(source, fps=timing.fps) as first_pass:
-        for n, f in enumerate(first_pass.frames(), 1):
-            out += tr.push(f.time_s, turn(f.luma)) if velocity is None else [_known(velocity, len(out), f.time_s)]
-            progress("measuring motion", n, total)
-    return out + (tr.finish() if velocity is None else [])
+        def lumas():
+            for n, f in enumerate(first_pass.frames(), 1):
+                yield f.time_s, turn(f.luma)
+                progress("measuring motion", n, total)
+
+        if velocity is not None:
+            return [_known(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None
+        return measure_path(lumas(), t, anchor, MotionTracker(t.row_time_s, smooth=settings.smooth,
+                                                              motion=settings.motion))
 
 
 def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocity, progress: Progress) -> _Plan:
@@ -135,11 +140,16 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     rows, cols = (info.height, info.width) if settings.scan in SCANS[:2] else (info.width, info.height)
     t = timing.resolve(rows, cols, fps)
     a = anchor_row(t, settings.anchor)
-    if settings.zoom != "auto":
-        return _Plan(t, fps, float(settings.zoom), a, None, info.frames)
-    pre = _measure_all(source, timing, settings, velocity, t, progress, info.frames)
-    zoom = auto_zoom([plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine for m in pre], cols, rows)
-    return _Plan(t, fps, zoom, a, pre, info.frames)
+    if settings.zoom != "auto" and settings.stabilize is None:
+        zoom = float(settings.zoom)
+        return _Plan(t, fps, zoom, a, None, info.frames, Framing(zoom, cols, rows), None)
+    pre, steps = _measure_all(source, timing, settings, velocity, t, a, progress, info.frames)
+    stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps)
+    shifts = np.zeros((len(pre), 2)) if stab is None else stab.shift_px
+    zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(
+        [plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine @ shift_matrix(c) for m, c in zip(pre, shifts)],
+        cols, rows)
+    return _Plan(t, fps, zoom, a, pre, info.frames, Framing(zoom, cols, rows, None if stab is None else shifts), stab)
 
 
 def _run_global(frames, warp, tracker: MotionTracker, precomputed, velocity, source) -> None:
@@ -170,9 +180,7 @@ def _run_global(frames, warp, tracker: MotionTracker, precomputed, velocity, sou
 
 def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
     """The function that corrects one frame with its :class:`FrameMotion` (global model) and writes it."""
-    t, w = plan.timing, settings.warp
-    zmat = zoom_matrix(plan.zoom, t.cols, t.rows)
-    zgrid = zoom_grid(plan.zoom, t.cols, t.rows) if plan.zoom != 1.0 else None  # for maps (the affine has zmat)
+    t, w, framing = plan.timing, settings.warp, plan.framing
     accelerating = settings.trajectory == "accelerating"
 
     def warp(frame, m: FrameMotion) -> None:
@@ -180,11 +188,11 @@ def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
         if accelerating and m.acceleration_px_s2 != (0.0, 0.0):
             maps = accelerating_source_map(m.velocity_px_s, m.acceleration_px_s2, t, plan.anchor_row,
                                            velocity_row=m.velocity_offset_s / t.row_time_s)
-            (mx, my), = zoom_maps([maps], zgrid)
+            (mx, my), = zoom_maps([maps], framing.grid(m.index))
             write(frame.warp_map(mx, my, interp=w.interp, border=w.border), replace(m, model="accelerating"))
         else:
             affine = plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
-            write(frame.warp(affine @ zmat, interp=w.interp, border=w.border),
+            write(frame.warp(affine @ framing.matrix(m.index), interp=w.interp, border=w.border),
                   replace(m, model="constant" if m.valid else "none"))
 
     return warp
@@ -198,7 +206,7 @@ class _DenseJob:
     anchor_row: float
     settings: DenseSettings
     trajectory: str
-    zgrid: tuple | None
+    framing: Framing
     warp: WarpOptions
     focal_px: float | None
 
@@ -210,7 +218,8 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
         return
     dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
                     luma=cur.luma if job.trajectory == "rigid" else None, focal_px=job.focal_px)
-    (mx, my), *maps = zoom_maps([dm.own, *dm.neighbours], job.zgrid)  # every map sampled at the zoomed grid
+    # every map sampled at the output's grid (zoom, stabilising shift)
+    (mx, my), *maps = zoom_maps([dm.own, *dm.neighbours], job.framing.grid(index))
     v, reliable = dm.field.velocity, dm.field.reliable
     med = np.median(v.reshape(-1, 2), axis=0)
     m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
@@ -275,10 +284,9 @@ def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: floa
 
 
 def _uses_path(settings: CorrectionSettings, plan: _Plan, velocity) -> bool:
-    """The global model fits the sub-frame path: ``path``, or ``auto`` with the motion measured from the frames
-    (a given velocity or zoom ``"auto"``'s first pass fix one velocity per frame)."""
+    """The global model fits the sub-frame path: ``path``, or ``auto`` with the motion measured from the frames."""
     return settings.trajectory == "path" or (settings.trajectory == "auto" and velocity is None
-                                              and plan.precomputed is None and plan.timing.fps is not None)
+                                              and plan.timing.fps is not None)
 
 
 def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velocity, source,
@@ -290,6 +298,9 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
 
     def write(frame, m: FrameMotion) -> None:
         writer.write(frame.map_planes(back))
+        if plan.stabilised is not None and m.index < len(plan.stabilised.camera_px):
+            m = replace(m, camera_px=tuple(map(float, plan.stabilised.camera_px[m.index])),
+                        smoothed_px=tuple(map(float, plan.stabilised.smoothed_px[m.index])))
         motions.append(m)
         progress("correcting", len(motions), plan.total)
 
@@ -300,15 +311,15 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
                              f"{MIN_SIZE_PX}x{MIN_SIZE_PX} (use the global model)")
         width = t.cols if settings.scan in SCANS[:2] else t.rows  # the stored frame's
         focal = None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
-        zgrid = zoom_grid(plan.zoom, t.cols, t.rows) if plan.zoom != 1.0 else None
-        job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, zgrid,
+        job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, plan.framing,
                         settings.warp, focal)
         _run_dense(frames, write, job, source)
     elif _uses_path(settings, plan, velocity):
-        zgrid = zoom_grid(plan.zoom, t.cols, t.rows) if plan.zoom != 1.0 else None
         fallback = None if settings.trajectory == "path" else (
-            MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion), _global_warp(plan, settings, write))
-        run_path(frames, write, timing=t, anchor_row=plan.anchor_row, zgrid=zgrid, warp=settings.warp,
+            Replay(plan.precomputed) if plan.precomputed is not None
+            else MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion),
+            _global_warp(plan, settings, write))
+        run_path(frames, write, timing=t, anchor_row=plan.anchor_row, framing=plan.framing, warp=settings.warp,
                  fallback=fallback)
     else:
         tracker = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)

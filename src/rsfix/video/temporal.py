@@ -34,12 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..motion.detector import estimate_motion
 from ..options import MotionOptions
 from ..rs.scaler import exact_velocity
 from .cuts import ShotDetector
 
-__all__ = ["FrameMotion", "MotionTracker", "theil_sen_at", "SPREAD_FACTOR"]
+__all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "SPREAD_FACTOR"]
 
 #: A pair is an outlier only if it strays from the line by more than this many times the median
 #: change from one pair to the next among the other pairs in its window (and by more than
@@ -71,7 +72,8 @@ class FrameMotion:
     index : int
     time_s : float
     displacement_px : (dx, dy) or None
-        Measured displacement from this frame to the next (None: unreliable or last frame).
+        Measured displacement from this frame to the next (None: not measured, dropped as an outlier,
+        or the last frame).
     velocity_px_s : (vx, vy)
         Velocity used to correct the frame.
     valid : bool
@@ -95,6 +97,9 @@ class FrameMotion:
     model : str
         What corrected the frame: ``constant``, ``accelerating``, ``path``, ``dense``, or ``none``
         (left as it is); empty where not known.
+    camera_px, smoothed_px : (x, y) or None
+        With stabilisation: the content's measured and smoothed position at the frame's anchor
+        instant (:mod:`rsfix.path.smooth`); the frame was shifted by their difference.
     """
 
     index: int
@@ -110,6 +115,8 @@ class FrameMotion:
     path_residual_px: float | None = None
     band_shift_px: tuple[tuple[float, float], ...] | None = None
     model: str = ""
+    camera_px: tuple[float, float] | None = None
+    smoothed_px: tuple[float, float] | None = None
 
     def to_json(self) -> dict:
         d = self.displacement_px
@@ -119,7 +126,11 @@ class FrameMotion:
                 "ay_px_s2": self.acceleration_px_s2[1], "valid": self.valid, "pairs_used": self.pairs_used,
                 "shot_start": self.shot_start, "band_spread_px": self.band_spread_px,
                 "path_residual_px": self.path_residual_px, "model": self.model,
-                "band_shift_px": None if self.band_shift_px is None else [list(b) for b in self.band_shift_px]}
+                "band_shift_px": None if self.band_shift_px is None else [list(b) for b in self.band_shift_px],
+                "camera_x_px": None if self.camera_px is None else self.camera_px[0],
+                "camera_y_px": None if self.camera_px is None else self.camera_px[1],
+                "smoothed_x_px": None if self.smoothed_px is None else self.smoothed_px[0],
+                "smoothed_y_px": None if self.smoothed_px is None else self.smoothed_px[1]}
 
 
 class MotionTracker:
@@ -202,23 +213,21 @@ class MotionTracker:
         acc = (self.pair_v[i] - self.pair_v[i - 1]) / (cf - cb)
         return (float(acc[0]), float(acc[1])), 0.5 * (cb + cf) - self.times[i]
 
+    def _outlier(self, j: int, n_pairs: int, shot: int) -> bool:
+        """Pair j strays from the line through the other pairs of its shot within ``reach`` (robust mode)."""
+        others = [k for k in range(j - self.reach, j + self.reach + 1) if k != j and self._finite(k, n_pairs, shot)]
+        if not self.smooth or len(others) < 2:
+            return False
+        ref = self._line(others, j + 0.5)
+        dt = self.pair_dt[j]
+        # how much the others change from pair to pair: a vibrating camera's estimates all do, and are not outliers
+        steps = [np.hypot(*(self.pair_v[k1] - self.pair_v[k0])) * dt for k0, k1 in zip(others, others[1:])]
+        tolerance = max(1.0 + 0.15 * np.hypot(*ref) * dt, SPREAD_FACTOR * float(np.median(steps)))
+        return bool(np.hypot(*(self.pair_v[j] - ref)) * dt > tolerance)
+
     def _velocity(self, i: int, n_pairs: int) -> tuple[tuple[float, float], bool, int, list[int]]:
         shot = self.shot[i]
-        adjacent = [j for j in (i - 1, i) if self._finite(j, n_pairs, shot)]
-        keep = []
-        for j in adjacent:
-            others = [k for k in range(j - self.reach, j + self.reach + 1)
-                      if k != j and self._finite(k, n_pairs, shot)]
-            if self.smooth and len(others) >= 2:
-                ref = self._line(others, j + 0.5)
-                dt = self.pair_dt[j]
-                # how much the others change from pair to pair: a vibrating camera's estimates all do,
-                # and are not outliers
-                steps = [np.hypot(*(self.pair_v[k1] - self.pair_v[k0])) * dt for k0, k1 in zip(others, others[1:])]
-                tolerance = max(1.0 + 0.15 * np.hypot(*ref) * dt, SPREAD_FACTOR * float(np.median(steps)))
-                if np.hypot(*(self.pair_v[j] - ref)) * dt > tolerance:
-                    continue
-            keep.append(j)
+        keep = [j for j in (i - 1, i) if self._finite(j, n_pairs, shot) and not self._outlier(j, n_pairs, shot)]
         first = i == 0 or self.shot[i - 1] != shot
         last = i == n_pairs or (i + 1 < len(self.shot) and self.shot[i + 1] != shot)
         if len(keep) == 1 and (first or last):
@@ -248,8 +257,30 @@ class MotionTracker:
                 break
             vel, valid, used, pairs = self._velocity(i, n_pairs)
             acc, offset = self._acceleration(i, pairs)
-            d = self.pair_d[i] if i < n_pairs else None
+            # a pair dropped as an outlier is not reported as the frame's displacement
+            d = self.pair_d[i] if i < n_pairs and not self._outlier(i, n_pairs, self.shot[i]) else None
             out.append(FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset,
                                    i > 0 and self.shot[i] != self.shot[i - 1]))
             self._next_out += 1
         return out
+
+
+class Replay:
+    """A :class:`MotionTracker`'s interface over motions measured before (a first pass over the clip): each
+    frame pushed returns its own motion at once."""
+
+    def __init__(self, motions) -> None:
+        self.motions = list(motions)
+        self.pair_d: list[tuple | None] = []
+        self._n = 0
+
+    def push(self, time_s: float, luma: np.ndarray, *, cut: bool | None = None) -> list[FrameMotion]:
+        if self._n >= len(self.motions):
+            raise InputError("the clip changed while being read (more frames on the second pass)")
+        if self._n > 0:
+            self.pair_d.append(self.motions[self._n - 1].displacement_px)
+        self._n += 1
+        return [self.motions[self._n - 1]]
+
+    def finish(self) -> list[FrameMotion]:
+        return []
