@@ -3,6 +3,7 @@
 import cv2
 import numpy as np
 import pytest
+from helpers import shots
 
 from rsfix import CorrectionSettings, InputError, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
@@ -118,3 +119,18 @@ def test_stabilize_needs_a_sensible_strength(tmp_path):
     for bad in (0.0, -1.0, float("nan"), 11.0, "strong"):
         with pytest.raises(InputError, match="stabilize"):
             CorrectionSettings(stabilize=bad)
+
+
+def test_cuts_restart_the_smoothing(photo, tmp_path):
+    """Three shots, each a steady pan of its own: smoothed within each shot, a steady pan is left as it is
+    (no shift); smoothed across the cuts, the changes of motion would shift the frames near them."""
+    src = tmp_path / "in"
+    src.mkdir()
+    frames = [f for rs, _ in shots(photo) for f in rs]
+    for k, f in enumerate(frames):
+        write_image(src / f"{k:03d}.png", f)
+    rep = correct_video(src, tmp_path / "out", TimingSpec(readout_ms=30.0, fps=F),
+                        CorrectionSettings(stabilize=0.5), force=True)
+    assert rep.cuts == (5, 9)
+    shift = np.array([np.subtract(m.camera_px, m.smoothed_px) for m in rep.motions])
+    assert np.abs(shift).max() < 0.5, np.round(shift, 2)

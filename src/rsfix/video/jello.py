@@ -26,6 +26,7 @@ from ..path.fit import fit_bands
 from ..rs.framing import zoom_maps
 from ..rs.model import row_source_map
 from .cuts import ShotDetector
+from ..errors import InputError
 from .temporal import FrameMotion, MotionTracker
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
@@ -131,10 +132,12 @@ class PathTracker:
     """Feed frames (scan-oriented luma) in order; get each frame's :class:`PathFrame` once the pairs within
     :data:`REACH` after it are measured.  With ``tracker`` (a :class:`MotionTracker` or
     :class:`~rsfix.video.temporal.Replay`) fed alongside: its motions (``tracked``) and its displacement
-    as the bands' starting guess.  Shots are found once, here, for both."""
+    as the bands' starting guess.  Shots are found once, here, for both.  ``known``: every pair's bands
+    from a first pass (:attr:`measured`), which are then not measured again."""
 
-    def __init__(self, timing, anchor_row: float, tracker=None) -> None:
-        self.timing, self.anchor, self.tracker = timing, float(anchor_row), tracker
+    def __init__(self, timing, anchor_row: float, tracker=None, known: list | None = None) -> None:
+        self.timing, self.anchor, self.tracker, self.known = timing, float(anchor_row), tracker, known
+        self.measured: list = []  # every pair's bands, in order
         self.pairs: dict[int, np.ndarray | None] = {}  # pair j: frames j and j + 1 (None across a cut)
         self.shots: dict[int, int] = {}                # frame (and the pair it starts) -> its shot's number
         self.times: dict[int, float] = {}
@@ -144,16 +147,22 @@ class PathTracker:
         self._prev = None
 
     def push(self, time_s: float, luma) -> None:
-        i, small = self.count, reduce_for_bands(luma)
+        i = self.count
+        small = reduce_for_bands(luma) if self.known is None else None
         cut = self.detector.push(luma)
         self.shots[i] = self.shots.get(i - 1, 0) + cut
         guess = None
         if self.tracker is not None:
             self.tracked.update((m.index, m) for m in self.tracker.push(time_s, luma, cut=cut))
             guess = self.tracker.pair_d[-1] if self.tracker.pair_d else None
-        if self._prev is not None:
+        if self._prev is not None and self.known is not None:
+            if i - 1 >= len(self.known):
+                raise InputError("the clip changed while being read (more frames on the second pass)")
+            self.pairs[i - 1] = None if cut else self.known[i - 1]
+        elif self._prev is not None:
             self.pairs[i - 1] = None if cut else _bands(self._prev[0], self.times[i - 1], time_s,
                                                         (self._prev[1], small), guess)
+            self.measured.append(self.pairs[i - 1])
         self.times[i] = float(time_s)
         self._prev = (luma, small)
         self.count += 1
@@ -180,15 +189,16 @@ class PathTracker:
 
 
 def run_path(frames, write, *, timing, anchor_row: float, framing, warp,
-             fallback: tuple[MotionTracker, Callable] | None = None) -> None:
+             fallback: tuple[MotionTracker, Callable] | None = None, known: list | None = None) -> None:
     """Correct each frame of ``frames`` (scan-oriented, in order) with its path and ``write(frame, motion)``;
     ``framing``: a :class:`rsfix.rs.framing.Framing` (zoom, stabilising shifts).
 
     ``fallback``: ``(tracker, warp_frame)`` for ``trajectory="auto"``: a frame the path does not explain
     better (:func:`path_explains`) goes to ``warp_frame(frame, motion)`` with the tracker's motion
-    (which then carries the path's criterion and bands for the log).
+    (which then carries the path's criterion and bands for the log).  ``known``: the bands of a first
+    pass (:func:`measure_path`).
     """
-    pt = PathTracker(timing, anchor_row, None if fallback is None else fallback[0])
+    pt = PathTracker(timing, anchor_row, None if fallback is None else fallback[0], known)
     waiting: deque = deque()  # (index, frame)
 
     def emit(index, frame) -> None:
@@ -215,11 +225,11 @@ def run_path(frames, write, *, timing, anchor_row: float, framing, warp,
         emit(*waiting.popleft())
 
 
-def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameMotion], list]:
-    """A first pass over ``lumas`` (``(time_s, luma)`` in order): the tracker's motion of every frame, and each
+def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameMotion], list, list]:
+    """A first pass over ``lumas`` (``(time_s, luma)`` in order): the tracker's motion of every frame, each
     frame's displacement to the next at the anchor instants (the path's where it exists and
-    :func:`path_agrees` with the tracker, else the tracker's; None where neither is known): the camera
-    path stabilisation smooths."""
+    :func:`path_agrees` with the tracker, else the tracker's; None where neither is known: the camera
+    path stabilisation smooths), and every pair's bands (for :func:`run_path`'s ``known``)."""
     pt = PathTracker(timing, anchor_row, tracker)
     steps: list = []
     motions: list[FrameMotion] = []
@@ -237,4 +247,4 @@ def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameM
     pt.finish()
     while len(steps) < pt.count:
         take(len(steps))
-    return motions, steps
+    return motions, steps, pt.measured

@@ -99,6 +99,7 @@ class _Plan:
     total: int | None
     framing: Framing          # each frame's zoom and stabilising shift
     stabilised: StabilisedPath | None
+    bands: list | None        # every pair's bands, from the first pass
 
 
 def _check(settings: CorrectionSettings, velocity) -> None:
@@ -116,9 +117,10 @@ def _known(velocity, i: int, time_s: float) -> FrameMotion:
 
 
 def _measure_all(source, timing: TimingSpec, settings: CorrectionSettings, velocity, t: SensorTiming, anchor: float,
-                 progress: Progress, total: int | None) -> tuple[list[FrameMotion], list | None]:
-    """Every frame's motion, from a first decode of the clip (zoom "auto", stabilisation), and each frame's
-    displacement to the next at the anchor instants along the sub-frame path (None: a given velocity)."""
+                 progress: Progress, total: int | None) -> tuple[list[FrameMotion], list | None, list | None]:
+    """Every frame's motion, from a first decode of the clip (zoom "auto", stabilisation), each frame's
+    displacement to the next at the anchor instants along the sub-frame path, and every pair's bands
+    (None, None: a given velocity)."""
     turn = to_scan(settings.scan)
     with open_source(source, fps=timing.fps) as first_pass:
         def lumas():
@@ -127,7 +129,7 @@ def _measure_all(source, timing: TimingSpec, settings: CorrectionSettings, veloc
                 progress("measuring motion", n, total)
 
         if velocity is not None:
-            return [_known(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None
+            return [_known(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None, None
         return measure_path(lumas(), t, anchor, MotionTracker(t.row_time_s, smooth=settings.smooth,
                                                               motion=settings.motion))
 
@@ -142,14 +144,15 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     a = anchor_row(t, settings.anchor)
     if settings.zoom != "auto" and settings.stabilize is None:
         zoom = float(settings.zoom)
-        return _Plan(t, fps, zoom, a, None, info.frames, Framing(zoom, cols, rows), None)
-    pre, steps = _measure_all(source, timing, settings, velocity, t, a, progress, info.frames)
+        return _Plan(t, fps, zoom, a, None, info.frames, Framing(zoom, cols, rows), None, None)
+    pre, steps, bands = _measure_all(source, timing, settings, velocity, t, a, progress, info.frames)
     stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps)
     shifts = np.zeros((len(pre), 2)) if stab is None else stab.shift_px
     zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(
         [plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine @ shift_matrix(c) for m, c in zip(pre, shifts)],
         cols, rows)
-    return _Plan(t, fps, zoom, a, pre, info.frames, Framing(zoom, cols, rows, None if stab is None else shifts), stab)
+    return _Plan(t, fps, zoom, a, pre, info.frames, Framing(zoom, cols, rows, None if stab is None else shifts), stab,
+                 bands)
 
 
 def _run_global(frames, warp, tracker: MotionTracker, precomputed, velocity, source) -> None:
@@ -320,7 +323,7 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
             else MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion),
             _global_warp(plan, settings, write))
         run_path(frames, write, timing=t, anchor_row=plan.anchor_row, framing=plan.framing, warp=settings.warp,
-                 fallback=fallback)
+                 fallback=fallback, known=plan.bands)
     else:
         tracker = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
         _run_global(frames, _global_warp(plan, settings, write), tracker, plan.precomputed, velocity, source)
