@@ -165,11 +165,12 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
                           "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
                           "readout_source": timing.source, "expected_frames": rep.expected_frames,
                           "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt,
-                          "frames_by_model": rep.models}))
+                          "frames_by_model": rep.models, "stabilize_s": settings.stabilize}))
         if rep.truncated:
             print(_truncated(args.input, rep), file=sys.stderr)
         return 0
     print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
+          + (f", stabilised ({settings.stabilize:g} s)" if settings.stabilize is not None else "")
           + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
           + (f", {rep.uncorrected} frames without reliable motion left uncorrected" if rep.uncorrected else "")
           + (f", {rep.models['path']} frames along the sub-frame path (jello)"
