@@ -84,8 +84,8 @@ def rsfix_correct(src: Path, dst: Path, trajectory: str = "auto", stabilize: flo
     from rsfix.video.pipeline import correct_video
 
     t0 = time.perf_counter()
-    correct_video(src, dst, TimingSpec(readout_fraction=0.9), CorrectionSettings(trajectory=trajectory, stabilize=stabilize,
-                                                                         zoom="auto" if stabilize else 1.0),
+    settings = CorrectionSettings(trajectory=trajectory, stabilize=stabilize, zoom="auto" if stabilize else 1.0)
+    correct_video(src, dst, TimingSpec(readout_fraction=0.9), settings,
                   encode=EncodeOptions(crf=CRF, preset=PRESET), force=True)
     return time.perf_counter() - t0
 

@@ -148,9 +148,9 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     pre, steps, bands = _measure_all(source, timing, settings, velocity, t, a, progress, info.frames)
     stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps)
     shifts = np.zeros((len(pre), 2)) if stab is None else stab.shift_px
-    zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(
-        [plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine @ shift_matrix(c) for m, c in zip(pre, shifts)],
-        cols, rows)
+    affines = [plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine @ shift_matrix(c)
+               for m, c in zip(pre, shifts)]
+    zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(affines, cols, rows)
     return _Plan(t, fps, zoom, a, pre, info.frames, Framing(zoom, cols, rows, None if stab is None else shifts), stab,
                  bands)
 
