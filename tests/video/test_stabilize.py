@@ -134,3 +134,26 @@ def test_cuts_restart_the_smoothing(photo, tmp_path):
     assert rep.cuts == (5, 9)
     shift = np.array([np.subtract(m.camera_px, m.smoothed_px) for m in rep.motions])
     assert np.abs(shift).max() < 0.5, np.round(shift, 2)
+
+
+def test_the_command_line(clip, tmp_path, capsys):
+    import csv
+    import json
+
+    from rsfix._cli.main import main
+
+    out, log = tmp_path / "out" / "%03d.png", tmp_path / "log.csv"
+    out.parent.mkdir()
+    assert main(["correct", str(clip["src"]), "-o", str(out), "--fps", "30", "--readout-fraction", str(FRACTION),
+                 "--stabilize", "--quiet", "--json", "--motion-log", str(log)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["stabilize_s"] == 0.5 and 1.0 < doc["zoom"] < 1.11  # zoom auto unless --zoom is given
+    rows = list(csv.DictReader(log.read_text().splitlines()))
+    assert len(rows) == N and all(r["camera_x_px"] and r["smoothed_x_px"] for r in rows)
+    # a file name caught by the optional value, and a still
+    with pytest.raises(SystemExit):
+        main(["correct", "--stabilize", str(clip["src"]), "-o", str(tmp_path / "x.mp4")])
+    assert "put INPUT before --stabilize" in capsys.readouterr().err
+    assert main(["correct", str(clip["src"] / "000.png"), "-o", str(tmp_path / "s.png"), "--velocity", "10,0",
+                 "--readout-ms", "20", "--stabilize"]) == 1
+    assert "give a video or an image sequence" in capsys.readouterr().err

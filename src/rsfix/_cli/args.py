@@ -57,6 +57,15 @@ def number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
 
 
+def seconds(text: str) -> float:
+    """``--stabilize``'s optional value; a file name caught by it gets a hint."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds: give it as --stabilize 0.5, or put "
+                                         "INPUT before --stabilize (or write --stabilize=0.5)") from None
+
+
 def area(text: str) -> EffectiveArea:
     """``"MxN+X+Y"`` -> EffectiveArea."""
     m = re.fullmatch(r"\s*(\d+)[xX](\d+)\+(\d+)\+(\d+)\s*", text)

@@ -12,7 +12,7 @@ from ..errors import NoReliableMotion, RsfixError
 from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS, MODELS, QUALITIES,
                        SCALERS, SCANS, TRAJECTORIES)
 from . import commands
-from .args import add_timing_options, fix_negative_values, size_pair, vector
+from .args import add_timing_options, fix_negative_values, seconds, size_pair, vector
 from .cameras import add_cameras_parser
 from .reports import add_report_parsers
 
@@ -151,7 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "against a robust line through its neighbours' and dropped if it disagrees by more than "
                         "they vary among themselves, so one bad estimate does no harm and a vibrating camera's "
                         "estimates are kept)")
-    v.add_argument("--stabilize", nargs="?", type=float, const=DEFAULT_STRENGTH_S, metavar="SECONDS",
+    v.add_argument("--stabilize", nargs="?", type=seconds, const=DEFAULT_STRENGTH_S, metavar="SECONDS",
                    help="also stabilise, in the same warp: the camera's path is smoothed by a Gaussian of SECONDS "
                         f"(its standard deviation; default {DEFAULT_STRENGTH_S:g}: larger holds the view steadier and "
                         "crops more) and each frame is moved onto it; the zoom is then 'auto' unless --zoom is given; "
