@@ -1,14 +1,19 @@
-"""Video benchmark (issue #4): correction cost against a plain transcode, real-time 640x480, memory.
+"""Video benchmark (issues #4, #17, #19, #21): correction cost against a plain transcode, real time, memory.
 
-Run:  python benchmarks/bench_video.py [--frames 150] [--keep DIR]
+Run:  python benchmarks/bench_video.py [--frames 150] [--keep DIR] [--quick]
 
-1. A 1080p H.264 clip (simulated rolling shutter of the shipped photo, moving
-   along a changing path) is corrected with the global model, and the same
-   clip is decoded and re-encoded by plain PyAV with the same encoder settings
-   (libx264, crf 18, preset medium): wall-time ratio (target <= 1.25).
-2. A 640x480 clip corrected end to end: frames per second (target >= 30).
-3. Peak memory (max RSS of a fresh process) correcting 1080p clips of two
-   lengths (target < 1 GB, not growing with length).
+Clips (simulated rolling shutter, readout 0.9, moving along a changing path), H.264:
+  * 1080p of the shipped photo, and of the same photo made flat (cartoon-like: fast to encode,
+    so any overhead shows), and 10-bit (High 10, yuv420p10le in and out);
+  * 4K (a third of the frames) of the photo and of the cartoon;
+  * 640x480 for real time.
+Each is corrected with the default (global model, trajectory auto), and the same clip is decoded
+and re-encoded by plain PyAV with the same encoder settings (libx264, crf 18, preset medium; the
+same pixel format): the wall-time ratio (#17 target <= 1.15; `--trajectory accelerating` <= 1.35).
+Also: `--trajectory constant` (#19: the default within 1.5x of it), `--stabilize` (#21: within
+1.2x of the default), 640x480 frames per second (target >= 30), peak memory at 1080p for two
+lengths and at 4K (targets < 1 GB at 1080p and < 1.5 GB at 4K, flat in the length).  Best of 2 runs
+each; ratios are what to compare (the machine is noisy).  ``--quick``: 1080p photo only.
 """
 
 from __future__ import annotations
@@ -33,8 +38,16 @@ from rsfix.sim.simulate import render_frame
 CRF, PRESET = 18, "medium"
 
 
-def make_clip(path: Path, w: int, h: int, n: int, fps: int = 30) -> None:
+def cartoon(img: np.ndarray) -> np.ndarray:
+    """Flat regions with sharp edges: the photo smoothed and posterised to 6 levels per channel."""
+    flat = cv2.bilateralFilter(cv2.medianBlur(img, 7), 9, 60, 9)
+    return (np.round(flat / 51.0) * 51).astype(np.uint8)
+
+
+def make_clip(path: Path, w: int, h: int, n: int, fps: int = 30, *, content: str = "photo", bits: int = 8) -> None:
     src = cv2.resize(sample_image(), (int(w * 1.4), int(w * 1.4)), interpolation=cv2.INTER_CUBIC)
+    if content == "cartoon":
+        src = cartoon(src)
     k = np.arange(n + 1)
     v = np.stack([w * (0.4 + 0.3 * np.sin(k / 20)), h * 0.2 * np.cos(k / 15)], axis=1)
     # bounce back and forth so the content stays in view
@@ -43,14 +56,14 @@ def make_clip(path: Path, w: int, h: int, n: int, fps: int = 30) -> None:
     t = SensorTiming.from_readout_fraction(h, w, 0.9, fps)
     out = av.open(str(path), "w")
     s = out.add_stream("libx264", rate=fps)
-    s.width, s.height, s.pix_fmt = w, h, "yuv420p"
+    s.width, s.height, s.pix_fmt = w, h, "yuv420p10le" if bits > 8 else "yuv420p"
     s.options = {"crf": "16", "preset": "veryfast"}
     for i in range(n):
         img = render_frame(src, path_, frame_time_s=i / fps, row_time_s=t.row_time_s, size=(w, h), interp="linear")
         f = av.VideoFrame.from_ndarray(img, format="rgb24")
         f.pts = i
         f.time_base = Fraction(1, fps)
-        for p in s.encode(f):
+        for p in s.encode(f.reformat(format=s.pix_fmt) if bits > 8 else f):
             out.mux(p)
     for p in s.encode():
         out.mux(p)
@@ -65,7 +78,8 @@ def transcode(src: Path, dst: Path) -> float:
     vin.thread_type = "AUTO"
     out = av.open(str(dst), "w")
     s = out.add_stream("libx264", rate=vin.average_rate)
-    s.width, s.height, s.pix_fmt = vin.width, vin.height, "yuv420p"
+    s.width, s.height = vin.width, vin.height
+    s.pix_fmt = "yuv420p10le" if vin.codec_context.pix_fmt.endswith("10le") else "yuv420p"
     s.codec_context.time_base = vin.time_base
     s.options = {"crf": str(CRF), "preset": PRESET}
     for f in inp.decode(vin):
@@ -99,45 +113,64 @@ def peak_rss_mb(src: Path, dst: Path) -> float:
     return float(r.stdout.strip().splitlines()[-1])
 
 
+def _clips(d: Path, n: int, quick: bool) -> dict:
+    clips = {"1080p photo": (d / f"clip1080_{n}.mp4", 1920, 1080, n, "photo", 8),
+             "1080p_2x": (d / f"clip1080_{2 * n}.mp4", 1920, 1080, 2 * n, "photo", 8),
+             "480p": (d / "clip480_300.mp4", 640, 480, 300, "photo", 8)}
+    if not quick:
+        clips.update({"1080p cartoon": (d / f"cartoon1080_{n}.mp4", 1920, 1080, n, "cartoon", 8),
+                      "1080p 10-bit": (d / f"clip1080_10bit_{n}.mp4", 1920, 1080, n, "photo", 10),
+                      "4K photo": (d / f"clip2160_{n // 3}.mp4", 3840, 2160, n // 3, "photo", 8),
+                      "4K cartoon": (d / f"cartoon2160_{n // 3}.mp4", 3840, 2160, n // 3, "cartoon", 8)})
+    for name, (p, w, h, k, content, bits) in clips.items():
+        if not p.exists():
+            print(f"making {name} clip ({k} frames)...", flush=True)
+            make_clip(p, w, h, k, content=content, bits=bits)
+    return clips
+
+
+def _ratios(name: str, clip: Path, d: Path, res: dict) -> None:
+    """The default and accelerating against a transcode of ``clip`` (best of 2 each)."""
+    base = min(transcode(clip, d / "base.mp4") for _ in range(2))
+    default = min(rsfix_correct(clip, d / "fixed.mp4") for _ in range(2))
+    acc = min(rsfix_correct(clip, d / "fixed_a.mp4", "accelerating") for _ in range(2))
+    print(f"  {name:14s} transcode {base:6.2f} s, default {default:6.2f} s ({default / base:.3f}x; target <= 1.15), "
+          f"accelerating {acc:6.2f} s ({acc / base:.3f}x; target <= 1.35)", flush=True)
+    res[name] = {"transcode_s": base, "default_s": default, "accelerating_s": acc}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--frames", type=int, default=150)
     ap.add_argument("--keep", metavar="DIR", help="keep the clips in DIR (reused on the next run)")
+    ap.add_argument("--quick", action="store_true", help="the 1080p photo clip only")
     a = ap.parse_args()
     d = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="rsfix-bench-"))
     d.mkdir(parents=True, exist_ok=True)
-    clips = {"1080p": (d / f"clip1080_{a.frames}.mp4", 1920, 1080, a.frames),
-             "1080p_2x": (d / f"clip1080_{2 * a.frames}.mp4", 1920, 1080, 2 * a.frames),
-             "480p": (d / "clip480_300.mp4", 640, 480, 300)}
-    for name, (p, w, h, n) in clips.items():
-        if not p.exists():
-            print(f"making {name} clip ({n} frames)...", flush=True)
-            make_clip(p, w, h, n)
-    res = {}
-    p1080 = clips["1080p"][0]
-    t_base = min(transcode(p1080, d / "base.mp4") for _ in range(2))
-    t_rs = min(rsfix_correct(p1080, d / "fixed.mp4") for _ in range(2))
+    clips = _clips(d, a.frames, a.quick)
+    res: dict = {}
+    print(f"\nrsfix against a plain PyAV decode + encode (libx264 crf {CRF} preset {PRESET}), best of 2 runs each:")
+    for name in [k for k in clips if k not in ("1080p_2x", "480p")]:
+        _ratios(name, clips[name][0], d, res)
+    p1080 = clips["1080p photo"][0]
+    t_rs = res["1080p photo"]["default_s"]
     t_const = min(rsfix_correct(p1080, d / "fixed_c.mp4", "constant") for _ in range(2))
     t_stab = min(rsfix_correct(p1080, d / "fixed_s.mp4", stabilize=0.5) for _ in range(2))
-    res["1080p_transcode_s"], res["1080p_rsfix_s"], res["1080p_constant_s"] = t_base, t_rs, t_const
-    res["1080p_stabilize_s"] = t_stab
-    n = clips["1080p"][3]
-    print(f"\n1080p H.264, {n} frames, libx264 crf {CRF} preset {PRESET} (best of 2 runs each)")
-    print(f"  plain PyAV decode + encode:          {t_base:7.2f} s  ({n / t_base:5.1f} fps)")
-    print(f"  rsfix correct (default, auto):       {t_rs:7.2f} s  ({n / t_rs:5.1f} fps)")
-    print(f"  rsfix --trajectory constant:         {t_const:7.2f} s  ({n / t_const:5.1f} fps)")
-    print(f"  ratio default / transcode:           {t_rs / t_base:7.3f}   (target <= 1.25)")
-    print(f"  rsfix --stabilize (zoom auto):       {t_stab:7.2f} s  ({n / t_stab:5.1f} fps)")
-    print(f"  ratio default / constant:            {t_rs / t_const:7.3f}   (jello target <= 1.5)")
-    print(f"  ratio --stabilize / default:         {t_stab / t_rs:7.3f}   (stabilisation target <= 1.2)")
-    p480 = clips["480p"][0]
-    t480 = min(rsfix_correct(p480, d / "fixed480.mp4") for _ in range(2))
+    res.update({"1080p_constant_s": t_const, "1080p_stabilize_s": t_stab})
+    print(f"\n1080p photo: --trajectory constant {t_const:.2f} s (default / constant {t_rs / t_const:.3f}; jello target "
+          f"<= 1.5); --stabilize {t_stab:.2f} s (/ default {t_stab / t_rs:.3f}; target <= 1.2)")
+    t480 = min(rsfix_correct(clips["480p"][0], d / "fixed480.mp4") for _ in range(2))
     print(f"\n640x480, 300 frames, end to end: {300 / t480:.1f} fps (target >= 30)")
-    m1 = peak_rss_mb(p1080, d / "m1.mp4")
-    m2 = peak_rss_mb(clips["1080p_2x"][0], d / "m2.mp4")
-    print(f"\npeak memory correcting 1080p: {m1:.0f} MB for {n} frames, {m2:.0f} MB for {2 * n} frames "
-          "(target < 1024 MB, not growing with length)")
-    res.update({"480p_fps": 300 / t480, "rss_mb": [m1, m2]})
+    m1, m2 = peak_rss_mb(p1080, d / "m1.mp4"), peak_rss_mb(clips["1080p_2x"][0], d / "m2.mp4")
+    n = clips["1080p photo"][3]
+    print(f"\npeak memory: 1080p {m1:.0f} MB for {n} frames, {m2:.0f} MB for {2 * n} frames (target < 1024 MB, "
+          "not growing with length)", end="")
+    res.update({"480p_fps": 300 / t480, "rss_mb_1080p": [m1, m2]})
+    if "4K photo" in clips:
+        m4 = peak_rss_mb(clips["4K photo"][0], d / "m4.mp4")
+        print(f"; 4K {m4:.0f} MB for {clips['4K photo'][3]} frames (target < 1536 MB)", end="")
+        res["rss_mb_4k"] = m4
+    print()
     print(json.dumps(res))
 
 

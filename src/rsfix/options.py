@@ -18,7 +18,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
            "TRAJECTORIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
-           "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength"]
+           "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength", "MOTION_WIDTH_PX"]
 
 Interpolation = Literal["nearest", "linear", "cubic"]
 Border = Literal["constant", "replicate", "reflect"]
@@ -111,6 +111,10 @@ class LKOptions:
     max_residual: float = 0.5
 
 
+#: Frames wider than this have their motion measured on a halved copy (:class:`MotionOptions`).
+MOTION_WIDTH_PX = 1024
+
+
 @dataclass(frozen=True)
 class MotionOptions:
     """How motion between two frames is measured (:func:`rsfix.motion.detector.estimate_motion`).
@@ -124,6 +128,11 @@ class MotionOptions:
         Template (m x n) and search window (U x V); default the paper's sizes scaled with the image.
         For ``"exhaustive"`` ``template`` is the centred template's size.
     lk : LKOptions
+    max_width : int, optional
+        ``"lk"`` with the default window sizes: frames wider than this are measured on a halved
+        copy (Gaussian pyramid) at most this wide, and the result is scaled back (the paper's
+        preview mode; 1080p: 2.2x faster, median error 0.028 px instead of 0.022 px).  None: at full
+        resolution.
     """
 
     method: Literal["lk", "paper", "exhaustive"] = "lk"
@@ -131,6 +140,7 @@ class MotionOptions:
     template: tuple[int, int] | None = None
     search: tuple[int, int] | None = None
     lk: LKOptions = field(default_factory=LKOptions)
+    max_width: int | None = MOTION_WIDTH_PX
 
     def __post_init__(self) -> None:
         check_choice(self.method, METHODS, "method")
@@ -140,6 +150,10 @@ class MotionOptions:
                              "(the paper: 4x4)")
         object.__setattr__(self, "template", _pair(self.template, "template"))
         object.__setattr__(self, "search", _pair(self.search, "search"))
+        if self.max_width is not None and (isinstance(self.max_width, bool) or int(self.max_width) != self.max_width
+                                           or self.max_width < 64):
+            raise InputError(f"motion width {self.max_width!r}: give a whole number of pixels >= 64, or None for "
+                             "full resolution")
 
 
 #: ``--stabilize`` without a value: the Gaussian's standard deviation in seconds.

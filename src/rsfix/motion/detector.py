@@ -14,13 +14,14 @@ Convention (``docs/conventions.md``): content at (x, y) in ``prev`` is at
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..errors import InputError
 from ..image.check import check_image
 from ..image.luma import luma_255, luma_u8
+from ..image.pyramid import Pyramid
 from ..options import MotionOptions
 from .coarse import coarse_displacement
 from .consensus import choose_group, group_windows
@@ -67,6 +68,13 @@ class MotionEstimate:
     group: np.ndarray | None = None
     coarse_px: tuple[float, float] | None = None
 
+    def scaled(self, factor: float) -> "MotionEstimate":
+        """The same estimate in the pixels of a frame ``factor`` times as large (from a reduced copy)."""
+        return replace(self, global_px=None if self.global_px is None else self.global_px * factor,
+                       local_px=self.local_px * factor, windows=np.round(self.windows * factor).astype(int),
+                       coarse_px=None if self.coarse_px is None else (self.coarse_px[0] * factor,
+                                                                      self.coarse_px[1] * factor))
+
     def to_json(self) -> dict:
         """The ``rsfix motion --json`` document."""
         return {
@@ -85,11 +93,12 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
 
     Parameters
     ----------
-    prev, curr : ndarray of shape (H, W) or (H, W, C)
+    prev, curr : ndarray of shape (H, W) or (H, W, C), or :class:`~rsfix.image.pyramid.Pyramid`
         Two frames of the same size: gray, RGB or RGBA; uint8, uint16 or
-        float in [0, 1].
+        float in [0, 1] (pyramids: their reduced copies are reused).
     options : MotionOptions
-        The method (module docstring), window grid and sizes.
+        The method (module docstring), window grid and sizes, and the width above which the
+        frames are measured on a reduced copy (``max_width``).
     initial : (dx, dy), optional
         Expected displacement: the windows' search is centred there (``"lk"`` then skips
         its coarse stage).
@@ -111,6 +120,15 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
     >>> estimate_motion(a, b).global_px.round(2).tolist()
     [3.0, 2.0]
     """
+    small = _reduced(prev, curr, options)
+    if small is not None:
+        (a, b), f = small
+        est = estimate_motion(a, b, replace(options, max_width=None), prefer=_times(prefer, 1 / f),
+                              initial=_times(initial, 1 / f))
+        return est.scaled(f)
+    pyramids = (prev, curr) if isinstance(prev, Pyramid) and isinstance(curr, Pyramid) else None
+    if pyramids is not None:
+        prev, curr = prev.base, curr.base
     prev, curr = check_image(prev, "prev"), check_image(curr, "curr")
     if prev.shape != curr.shape:
         raise InputError(
@@ -123,7 +141,7 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
     coarse = None
     if options.method == "lk" and initial is None:
         prev, curr = luma_u8(prev), luma_u8(curr)  # once, for the coarse stage and the windows
-        coarse = coarse_displacement(prev, curr)
+        coarse = coarse_displacement(*(pyramids or (prev, curr)))
         initial = coarse.displacement_px if coarse.matched else None
     # windows of another motion than the coarse stage's may not converge from its guess: also from zero
     second = (0.0, 0.0) if coarse is not None and initial is not None else None
@@ -134,6 +152,23 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
         return MotionEstimate(g, tracks.displacements, tracks.valid, layout.templates, "paper", reason,
                               np.where(tracks.valid, 0, -1))
     return _by_agreement(tracks, layout, (width, height), initial, prefer, options, coarse)
+
+
+def _times(v, f: float):
+    return None if v is None else (float(v[0]) * f, float(v[1]) * f)
+
+
+def _reduced(prev, curr, options: MotionOptions):
+    """Both frames as pyramids from the level at most ``options.max_width`` wide, and the factor back to
+    full resolution; None when the frames are measured as they are."""
+    w = options.max_width
+    if options.method != "lk" or w is None or options.template is not None or options.search is not None:
+        return None
+    if len(prev.shape) < 2 or len(curr.shape) < 2 or prev.shape[1] <= w or tuple(prev.shape[:2]) != tuple(curr.shape[:2]):
+        return None  # as they are (and check_image says what is wrong with them)
+    a = (prev if isinstance(prev, Pyramid) else Pyramid(check_image(prev, "prev"))).reduced(w)
+    b = (curr if isinstance(curr, Pyramid) else Pyramid(check_image(curr, "curr"))).reduced(w)
+    return (a, b), float(2 ** round(np.log2(prev.shape[1] / a.shape[1])))  # a level's pixel is 2^k of the frame's
 
 
 def _exhaustive(prev: np.ndarray, curr: np.ndarray, options: MotionOptions) -> MotionEstimate:

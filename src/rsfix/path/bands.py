@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 
 from ..image.luma import luma_u8
+from ..image.pyramid import Pyramid
 from ..motion.coarse import coarse_displacement
 
 __all__ = ["BandMotion", "measure_bands", "reduce_for_bands", "BANDS"]
@@ -29,8 +30,12 @@ class BandMotion:
     valid: np.ndarray
 
 
-def reduce_for_bands(image: np.ndarray) -> tuple[np.ndarray, float]:
-    """The luma halved until at most :data:`WORK_WIDTH_PX` wide, and the factor it was reduced by."""
+def reduce_for_bands(image) -> tuple[np.ndarray, float]:
+    """The luma halved until at most :data:`WORK_WIDTH_PX` wide, and the factor it was reduced by; ``image`` may
+    be a :class:`~rsfix.image.pyramid.Pyramid`."""
+    if isinstance(image, Pyramid):
+        k = image.halvings(WORK_WIDTH_PX)
+        return image.level(k), float(2 ** k)
     y, scale = luma_u8(image), 1.0
     while y.shape[1] > WORK_WIDTH_PX:
         y, scale = cv2.pyrDown(y), scale * 2.0

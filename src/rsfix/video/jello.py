@@ -27,6 +27,7 @@ from ..rs.framing import zoom_maps
 from ..rs.model import row_source_map
 from .cuts import ShotDetector
 from ..errors import InputError
+from ..image.pyramid import Pyramid
 from .temporal import FrameMotion, MotionTracker
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
@@ -147,6 +148,7 @@ class PathTracker:
         self._prev = None
 
     def push(self, time_s: float, luma) -> None:
+        luma = luma if isinstance(luma, Pyramid) else Pyramid(luma)  # one set of reduced copies per frame
         i = self.count
         small = reduce_for_bands(luma) if self.known is None else None
         cut = self.detector.push(luma)

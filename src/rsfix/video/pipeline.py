@@ -1,6 +1,7 @@
 """Correcting video files and image sequences end to end, streaming.
 
-Per frame: decode -> turn to the scan direction -> motion (the global model: each pair's
+Per frame (decoding and encoding each in a thread of their own, :mod:`rsfix.video.stages`):
+decode -> turn to the scan direction -> motion (the global model: each pair's
 displacement through :class:`~rsfix.video.temporal.MotionTracker`; the dense model: the flows to
 both neighbours) -> model plus an optional fixed zoom -> warp (all planes) -> turn back ->
 encode.  Shot boundaries (:mod:`rsfix.video.cuts`) split the clip: no motion, flow or view is
@@ -37,6 +38,7 @@ from ..timing import SensorTiming, TimingSpec
 from .io import IMAGE_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name, open_source
 from .cuts import ShotDetector
 from .jello import measure_path, run_path
+from .stages import BackgroundWriter, prefetch
 from .temporal import FrameMotion, MotionTracker, Replay
 
 __all__ = ["VideoReport", "Progress", "correct_video"]
@@ -124,7 +126,7 @@ def _measure_all(source, timing: TimingSpec, settings: CorrectionSettings, veloc
     turn = to_scan(settings.scan)
     with open_source(source, fps=timing.fps) as first_pass:
         def lumas():
-            for n, f in enumerate(first_pass.frames(), 1):
+            for n, f in enumerate(prefetch(first_pass.frames()), 1):
                 yield f.time_s, turn(f.luma)
                 progress("measuring motion", n, total)
 
@@ -297,7 +299,7 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
     """Decode, correct and write every frame; their motions."""
     motions: list[FrameMotion] = []
     to, back = to_scan(settings.scan), from_scan(settings.scan)
-    frames = (f.map_planes(to) for f in src.frames(on_packet=writer.copy_packet))
+    frames = prefetch(f.map_planes(to) for f in src.frames(on_packet=writer.copy_packet))  # decoded in a thread
 
     def write(frame, m: FrameMotion) -> None:
         writer.write(frame.map_planes(back))
@@ -367,7 +369,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     writer = None
     try:
         plan = _plan(src, source, timing, settings, velocity, progress)
-        writer = _open_writer(src, output, out_is_seq, encode, plan.fps, force)
+        writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force))  # encodes in a thread
         motions = _correct_frames(src, writer, plan, settings, velocity, source, progress)
         writer.close(ok=True)
     except BaseException:

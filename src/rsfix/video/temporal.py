@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..image.pyramid import Pyramid
 from ..motion.detector import estimate_motion
 from ..options import MotionOptions
 from ..rs.scaler import exact_velocity
@@ -176,6 +177,7 @@ class MotionTracker:
     def push(self, time_s: float, luma: np.ndarray, *, cut: bool | None = None) -> list[FrameMotion]:
         """Add the next frame; return the frames whose motion became final.  ``cut``: whether a cut precedes
         the frame, if the caller's :class:`~rsfix.video.cuts.ShotDetector` knows (else the tracker's own)."""
+        luma = luma if isinstance(luma, Pyramid) else Pyramid(luma)  # reduced copies made once per frame
         self._centre_row = (luma.shape[0] - 1) / 2.0
         cut = self.shots.push(luma) if cut is None else bool(cut)
         self.shot.append(self.shot[-1] + cut if self.shot else 0)
