@@ -70,6 +70,7 @@ class BackgroundWriter:
         self._q: queue.Queue = queue.Queue(maxsize=depth)
         self._stop = threading.Event()
         self._error: BaseException | None = None
+        self._closed = False
         self._thread = threading.Thread(target=self._run, name="rsfix-encode", daemon=True)
         self._thread.start()
 
@@ -102,7 +103,10 @@ class BackgroundWriter:
         _put(self._q, ("packet", packet), self._stop)
 
     def close(self, ok: bool = True) -> None:
-        """Wait for the queued work, then close the writer (``ok=False``: drop what is queued)."""
+        """Wait for the queued work, then close the writer (``ok=False``: drop what is queued); once."""
+        if self._closed:
+            return
+        self._closed = True
         if not ok:
             self._stop.set()
             while True:  # drop what waits, so the thread sees the end at once
