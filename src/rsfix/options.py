@@ -262,8 +262,10 @@ def check_fov(hfov_deg: float) -> float:
 
 @dataclass(frozen=True)
 class EncodeOptions:
-    """Video encoder settings; ``crf`` and ``preset`` apply to libx264 and libx265."""
+    """Video encoder settings; ``codec`` None: the input's family (H.264, HEVC, ProRes, DNxHR, FFV1, VP9,
+    AV1) where the encoder and the container allow, else libx264; ``crf`` and ``preset`` apply to libx264
+    and libx265."""
 
-    codec: str = "libx264"
+    codec: str | None = None
     crf: float | None = 18
     preset: str | None = "medium"

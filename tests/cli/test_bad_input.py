@@ -222,7 +222,7 @@ def test_ten_bit_video_stays_ten_bit(tmp_path, capsys):
     out = tmp_path / "o.mp4"
     code, o, err = run(capsys, "correct", src, "-o", out, "--velocity", "0,0", "--readout-ms", "20", "--quiet")
     clean(code, err, ok=(0,))
-    assert "10-bit input, written as 10-bit" in o
+    assert "note" not in o  # kept as it came: nothing to say
 
     def y_planes(path):
         from rsfix.video.frames import plane_array

@@ -18,8 +18,8 @@ from ..sim.draw import draw_motion, side_by_side
 from ..sim.simulate import MotionPath
 from ..still import Preview, StillResult, correct_still
 from ..timing import SensorTiming
-from ..video.io import (IMAGE_EXTS, is_sequence, is_still_image, is_video_file, is_video_name, open_source,
-                        why_not_video)
+from ..video.io import (IMAGE_EXTS, format_change, is_sequence, is_still_image, is_video_file, is_video_name,
+                        open_source, why_not_video)
 from .args import correction_settings, motion_options
 from .camera import ResolvedTiming, readout_doc, resolve_timing
 from .motion_log import write_motion_log
@@ -178,9 +178,11 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
           + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
     if rep.truncated:
         print(_truncated(args.input, rep), file=sys.stderr)
-    if rep.bit_depth > 8:
-        print(f"note: {rep.bit_depth}-bit input, written as " + ("10-bit (yuv420p10le)" if rep.pix_fmt.endswith("10le")
-              else f"8-bit: the encoder {args.codec} takes no 10-bit (try libx264 or libx265)"))
+    if rep.codec_note:
+        print(f"note: {rep.codec_note}")
+    change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)
+    if change:
+        print(f"note: {change}")
     if rep.padded:
         print("note: the frame size is odd; the output is padded by one replicated row/column for the encoder")
     for s in rep.skipped_streams:

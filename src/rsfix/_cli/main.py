@@ -159,7 +159,11 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity, acceleration, "
                                                        "validity, the model used and, with --stabilize, the measured "
                                                        "and smoothed path (.csv or .json)")
-    v.add_argument("--codec", default="libx264", help="video encoder PyAV offers (default libx264)")
+    v.add_argument("--codec", help="video encoder PyAV offers (default: the input's codec family where the encoder "
+                                   "and the container allow: libx264 for H.264, libx265 for HEVC, prores_ks for "
+                                   "ProRes (the input's profile), dnxhd, ffv1, libvpx-vp9, libsvtav1; else libx264). "
+                                   "The input's bit depth, chroma layout, alpha, colour primaries, transfer, "
+                                   "matrix and range are kept where the encoder takes them")
     v.add_argument("--crf", type=float, default=18, help="quality for libx264/libx265 (default 18; lower is better)")
     v.add_argument("--preset", default="medium", help="speed preset for libx264/libx265 (default medium)")
     v.add_argument("--quiet", action="store_true", help="no progress bar")

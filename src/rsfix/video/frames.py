@@ -1,7 +1,7 @@
 """Frames as they travel through the video pipeline, behind one small interface (:class:`Frame`).
 
-:class:`YuvFrame`: 8-bit planar YUV 4:2:0 from PyAV (the luma plane feeds motion detection
-directly, no colour conversion); :class:`RgbFrame`: an image-sequence frame.  Both warp all
+:class:`YuvFrame`: planar YUV(A) from PyAV at its own bit depth and chroma layout (the luma plane
+feeds motion detection directly, no colour conversion); :class:`RgbFrame`: an image-sequence frame.  Both warp all
 their planes with one map (chroma at its own positions).
 """
 
@@ -46,8 +46,10 @@ def plane_array(plane, dtype=np.uint8) -> np.ndarray:
 
 @dataclass
 class YuvFrame:
-    """Planar YUV 4:2:0 frame: full-size Y, half-size U and V (rounded up); uint8, or uint16 holding
-    ``bit_depth`` bits (10-bit video)."""
+    """Planar YUV frame as decoded: Y, U and V (and alpha ``a``) at their own sizes (4:2:0, 4:2:2 or
+    4:4:4: the chroma planes' subsampling is read from their shapes); uint8, or uint16 holding
+    ``bit_depth`` bits; ``full_range`` for full-range (JPEG) levels; ``pix_fmt`` the FFmpeg name of
+    the layout it came in (the writer keeps it where the encoder takes it)."""
 
     y: np.ndarray
     u: np.ndarray
@@ -56,6 +58,9 @@ class YuvFrame:
     pts: int | None = None
     keepalive: object = None
     bit_depth: int = 8
+    a: np.ndarray | None = None
+    full_range: bool = False
+    pix_fmt: str = "yuv420p"
 
     @property
     def luma(self) -> np.ndarray:
@@ -68,70 +73,85 @@ class YuvFrame:
             self.__dict__["_luma8"] = cached
         return cached
 
-    def _new(self, y, u, v) -> "YuvFrame":
-        return YuvFrame(y, u, v, self.time_s, self.pts, self.keepalive, self.bit_depth)
+    @property
+    def subsampling(self) -> tuple[int, int]:
+        """Chroma subsampling (horizontal, vertical): (2, 2) for 4:2:0, (2, 1) 4:2:2, (1, 1) 4:4:4."""
+        (h, w), (hc, wc) = self.y.shape, self.u.shape
+        return max(1, round(w / wc)), max(1, round(h / hc))
+
+    def _new(self, y, u, v, a=None, keepalive=None) -> "YuvFrame":
+        return YuvFrame(y, u, v, self.time_s, self.pts, keepalive, self.bit_depth, a, self.full_range, self.pix_fmt)
 
     @property
     def _black(self) -> tuple[float, float]:
-        """Y and U/V of black (limited range) at this bit depth."""
+        """Y and U/V of black at this bit depth and range."""
         k = 1 << (self.bit_depth - 8)
-        return 16.0 * k, 128.0 * k
+        return (0.0 if self.full_range else 16.0 * k), 128.0 * k
 
     @property
     def size(self) -> tuple[int, int]:
         return self.y.shape[1], self.y.shape[0]
 
     def map_planes(self, fn) -> "YuvFrame":
-        return self._new(fn(self.y), fn(self.u), fn(self.v))
+        return self._new(fn(self.y), fn(self.u), fn(self.v), None if self.a is None else fn(self.a), self.keepalive)
+
+    def _chroma_matrix(self) -> np.ndarray:
+        """Chroma pixel (xc, yc) sits at luma (sx xc + (sx - 1) / 2, sy yc + (sy - 1) / 2)."""
+        sx, sy = self.subsampling
+        return np.array([[sx, 0.0, (sx - 1) / 2], [0.0, sy, (sy - 1) / 2], [0.0, 0.0, 1.0]])
 
     def warp(self, affine: np.ndarray, *, interp: str, border: str) -> "YuvFrame":
-        """Warp luma with ``affine`` and chroma with the same map in chroma coordinates."""
+        """Warp luma (and alpha) with ``affine`` and chroma with the same map in chroma coordinates."""
         black_y, black_c = self._black
         y = warp_affine(self.y, affine, interp=interp, border=border, border_value=black_y)
-        # chroma pixel (xc, yc) sits at luma (2 xc + 0.5, 2 yc + 0.5): A_c = S^-1 A S
-        s = np.array([[2.0, 0.0, 0.5], [0.0, 2.0, 0.5], [0.0, 0.0, 1.0]])
-        s_inv = np.linalg.inv(s)
-        a3 = np.vstack([affine, [0.0, 0.0, 1.0]])
-        ac = (s_inv @ a3 @ s)[:2]
+        s = self._chroma_matrix()
+        ac = (np.linalg.inv(s) @ np.vstack([affine, [0.0, 0.0, 1.0]]) @ s)[:2]  # A_c = S^-1 A S
         u = warp_affine(self.u, ac, interp=interp, border=border, border_value=black_c)
         v = warp_affine(self.v, ac, interp=interp, border=border, border_value=black_c)
-        return YuvFrame(y, u, v, self.time_s, self.pts, None, self.bit_depth)
+        a = None if self.a is None else warp_affine(self.a, affine, interp=interp, border=border, border_value=0.0)
+        return self._new(y, u, v, a)
 
     def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "YuvFrame":
         """Sample every plane at the luma-grid source map (chroma at its own positions)."""
         y = remap_image(self.y, map_x, map_y, interp=interp, border=border)
-        hc, wc = self.u.shape
-        # chroma pixel (xc, yc) sits at luma (2 xc + 0.5, 2 yc + 0.5): resize samples the map there
-        cx = (cv2.resize(map_x, (wc, hc), interpolation=cv2.INTER_LINEAR) - 0.5) / 2
-        cy = (cv2.resize(map_y, (wc, hc), interpolation=cv2.INTER_LINEAR) - 0.5) / 2
+        a = None if self.a is None else remap_image(self.a, map_x, map_y, interp=interp, border=border)
+        (sx, sy), (hc, wc) = self.subsampling, self.u.shape
+        if (sx, sy) == (1, 1):
+            cx, cy = map_x, map_y
+        else:  # resize samples the map at the chroma pixels' luma positions
+            cx = (cv2.resize(map_x, (wc, hc), interpolation=cv2.INTER_LINEAR) - (sx - 1) / 2) / sx
+            cy = (cv2.resize(map_y, (wc, hc), interpolation=cv2.INTER_LINEAR) - (sy - 1) / 2) / sy
         u = remap_image(self.u, cx, cy, interp=interp, border=border)
         v = remap_image(self.v, cx, cy, interp=interp, border=border)
-        return self._new(y, u, v)
+        return self._new(y, u, v, a)
 
     def mix(self, fraction: np.ndarray, other: "YuvFrame") -> "YuvFrame":
         """``self + fraction (other - self)`` per plane; ``fraction`` on the luma grid (averaged for chroma)."""
         hc, wc = self.u.shape
-        fc = cv2.resize(fraction.astype(np.float32), (wc, hc), interpolation=cv2.INTER_AREA)
+        fc = fraction if (hc, wc) == fraction.shape else \
+            cv2.resize(fraction.astype(np.float32), (wc, hc), interpolation=cv2.INTER_AREA)
+        a = None if self.a is None or other.a is None else mix_images(self.a, other.a, fraction)
         return self._new(mix_images(self.y, other.y, fraction), mix_images(self.u, other.u, fc),
-                         mix_images(self.v, other.v, fc))
+                         mix_images(self.v, other.v, fc), a)
 
     def to_rgb(self) -> np.ndarray:
         """8-bit RGB (BT.601), for pictures and tests."""
         if self.bit_depth != 8:
             down = self.bit_depth - 8
             return YuvFrame(self.luma, (self.u >> down).astype(np.uint8), (self.v >> down).astype(np.uint8),
-                            self.time_s).to_rgb()
+                            self.time_s, full_range=self.full_range).to_rgb()
         h, w = self.y.shape
         u = cv2.resize(self.u, (w, h), interpolation=cv2.INTER_LINEAR)
         v = cv2.resize(self.v, (w, h), interpolation=cv2.INTER_LINEAR)
-        return _yuv_to_rgb(self.y, u, v)
+        return _yuv_to_rgb(self.y, u, v, self.full_range)
 
 
-def _yuv_to_rgb(y, u, v) -> np.ndarray:
-    """BT.601 limited-range YUV to RGB (for pictures and tests)."""
-    yf = (y.astype(np.float32) - 16) * (255 / 219)
-    uf = (u.astype(np.float32) - 128) * (255 / 224)
-    vf = (v.astype(np.float32) - 128) * (255 / 224)
+def _yuv_to_rgb(y, u, v, full_range: bool = False) -> np.ndarray:
+    """BT.601 YUV (limited or full range) to RGB (for pictures and tests)."""
+    ky, kc = (1.0, 1.0) if full_range else (255 / 219, 255 / 224)
+    yf = (y.astype(np.float32) - (0 if full_range else 16)) * ky
+    uf = (u.astype(np.float32) - 128) * kc
+    vf = (v.astype(np.float32) - 128) * kc
     r = yf + 1.402 * vf
     g = yf - 0.344136 * uf - 0.714136 * vf
     b = yf + 1.772 * uf

@@ -18,11 +18,12 @@ import os
 import re
 import shutil
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 from itertools import islice
 
+import cv2
 import numpy as np
 from typing import Iterator
 
@@ -147,6 +148,56 @@ def why_not_video(path: str | os.PathLike) -> str:
         return f"neither an image nor a video FFmpeg can open ({e})"
 
 
+# -- pixel formats and colour ---------------------------------------------------------
+
+#: Planar YUV layouts kept as decoded (4:2:0, 4:2:2, 4:4:4; with alpha; 8, 10, 12 bits; full-range j).
+NATIVE_FORMATS = frozenset(
+    [f"yuv{c}p" for c in ("420", "422", "444")] + [f"yuvj{c}p" for c in ("420", "422", "444")]
+    + [f"yuva{c}p" for c in ("420", "422", "444")]
+    + [f"{k}{c}p{b}le" for k in ("yuv", "yuva") for c in ("420", "422", "444") for b in ("10", "12")])
+
+
+def format_bits(name: str) -> int:
+    """Bits per sample of a planar YUV format name (``yuv422p10le`` -> 10)."""
+    m = re.search(r"p(\d+)(le|be)$", name)
+    return int(m.group(1)) if m else 8
+
+
+def format_chroma(name: str) -> str:
+    """``420``, ``422`` or ``444`` of a planar YUV format name."""
+    m = re.search(r"(420|422|444)", name)
+    return m.group(1) if m else "420"
+
+
+@dataclass(frozen=True)
+class Colour:
+    """A stream's colour description, FFmpeg's enumerations (0 / 2: unspecified): primaries, transfer,
+    matrix and range (1 limited, 2 full)."""
+
+    primaries: int = 2
+    transfer: int = 2
+    matrix: int = 2
+    range: int = 0
+
+    @classmethod
+    def of(cls, frame) -> "Colour":
+        def get(name, default):
+            try:
+                return int(getattr(frame, name))
+            except (AttributeError, TypeError, ValueError):
+                return default
+        return cls(get("color_primaries", 2), get("color_trc", 2), get("colorspace", 2), get("color_range", 0))
+
+    def apply(self, target) -> None:
+        """Set on a codec context or a frame (what PyAV takes)."""
+        for attr, value in (("color_primaries", self.primaries), ("color_trc", self.transfer),
+                            ("colorspace", self.matrix), ("color_range", self.range)):
+            try:
+                setattr(target, attr, value)
+            except (AttributeError, TypeError, ValueError):
+                pass
+
+
 # -- sources ---------------------------------------------------------------------------
 
 class VideoSource:
@@ -176,8 +227,12 @@ class VideoSource:
         camera = camera_name({**self.stream.metadata, **self.container.metadata})
         self.info = VideoInfo(cc.width, cc.height, float(fps) if fps else None, frames, self.stream.time_base, camera)
         self.rotation = 0.0  # degrees counter-clockwise, known once the first frame is decoded
-        #: Bits per sample of the decoded video: 8, or 10 for anything deeper (kept through the correction)
-        self.bit_depth = 10 if _bits(cc) > 8 else 8
+        self.colour = Colour()  # likewise
+        self.input_pix_fmt = ""  # likewise
+        #: The encoder profile's name (ProRes: HQ, 4444, ...), if the decoder says
+        self.profile = getattr(cc, "profile", None) if cc.name == "prores" else None
+        #: Bits per sample of the decoded video (kept through the correction)
+        self.bit_depth = _bits(cc)
 
     def close(self) -> None:
         self.container.close()
@@ -212,15 +267,20 @@ class VideoSource:
     def _convert(self, f, tb, fps, index) -> YuvFrame:
         if index == 0:
             self.rotation = float(getattr(f, "rotation", 0) or 0)
-        deep = self.bit_depth > 8
-        if f.format.name not in (("yuv420p10le",) if deep else ("yuv420p", "yuvj420p")):
-            f = f.reformat(format="yuv420p10le" if deep else "yuv420p")
-        y, u, v = (plane_array(p, np.uint16 if deep else np.uint8) for p in f.planes[:3])
+            self.colour = Colour.of(f)
+            self.input_pix_fmt = f.format.name
+        name = f.format.name
+        if name not in NATIVE_FORMATS:  # e.g. nv12, p010, RGB: to the nearest planar YUV layout
+            name = "yuv420p10le" if self.bit_depth > 8 else "yuv420p"
+            f = f.reformat(format=name)
+        bits = format_bits(name)
+        planes = [plane_array(p, np.uint16 if bits > 8 else np.uint8) for p in f.planes[:4 if "yuva" in name else 3]]
         pts = f.pts
         t = float(pts * tb) if pts is not None and tb is not None else index / fps
         # the views share the decoded frame's buffers, which stay ours while the
         # frame object is referenced (FFmpeg's buffers are reference counted)
-        return YuvFrame(y, u, v, t, pts, keepalive=f, bit_depth=10 if deep else 8)
+        return YuvFrame(*planes[:3], t, pts, keepalive=f, bit_depth=bits, a=planes[3] if len(planes) > 3 else None,
+                        full_range=name.startswith("yuvj") or self.colour.range == 2, pix_fmt=name)
 
 
 def _pattern_regex(name: str) -> re.Pattern:
@@ -298,15 +358,88 @@ def open_source(spec: str | os.PathLike, *, fps: float | None = None):
 
 # -- writers ---------------------------------------------------------------------------
 
-def _pix_fmt(codec: str, bit_depth: int) -> str:
-    """yuv420p10le for deep frames when the encoder takes it, else yuv420p."""
-    if bit_depth <= 8:
-        return "yuv420p"
+def _encoder_formats(codec: str) -> list[str]:
     try:
-        formats = {f.name for f in (_av().codec.Codec(codec, "w").video_formats or ())}
-    except Exception:  # unknown to PyAV's tables: try 8 bits
-        formats = set()
-    return "yuv420p10le" if "yuv420p10le" in formats else "yuv420p"
+        return [f.name for f in (_av().codec.Codec(codec, "w").video_formats or ())]
+    except Exception:  # unknown to PyAV's tables
+        return []
+
+
+def choose_format(codec: str, pix_fmt: str) -> str:
+    """The encoder's pixel format nearest ``pix_fmt``: itself; its limited-range name (``yuvj`` -> ``yuv``,
+    the range then tagged); without alpha; the same chroma at the nearest bit depth (deeper first);
+    then 4:2:0 at that depth, then ``yuv420p``."""
+    formats = [f for f in _encoder_formats(codec) if f in NATIVE_FORMATS]
+    if not formats:
+        return "yuv420p"
+    plain = pix_fmt.replace("yuvj", "yuv")
+    bits, chroma, alpha = format_bits(plain), format_chroma(plain), plain.startswith("yuva")
+    for name in (pix_fmt, plain, plain.replace("yuva", "yuv")):
+        if name in formats:
+            return name
+    for want_chroma in (chroma, "420"):
+        same = [f for f in formats if format_chroma(f) == want_chroma and not f.startswith("yuvj")
+                and f.startswith("yuva") == alpha]
+        same = same or [f for f in formats if format_chroma(f) == want_chroma and not f.startswith(("yuvj", "yuva"))]
+        if same:
+            return min(same, key=lambda f: (format_bits(f) < bits, abs(format_bits(f) - bits)))
+    return "yuv420p" if "yuv420p" in formats else formats[0]
+
+
+def format_change(input_fmt: str, output_fmt: str, codec: str) -> str:
+    """A note when the output's pixel format is not the input's ('' when it is, or when the difference is
+    only how FFmpeg decodes the codec: ProRes 4444 decodes as 12-bit, its encoder takes 10)."""
+    if not input_fmt or not output_fmt or input_fmt.replace("yuvj", "yuv") == output_fmt.replace("yuvj", "yuv"):
+        return ""
+    if codec == "prores_ks" and input_fmt.replace("12le", "10le") == output_fmt:
+        return ""
+    return (f"the input's pixel format {input_fmt} is written as {output_fmt}: the encoder {codec} takes no "
+            f"{input_fmt} (--codec libx265, prores_ks or ffv1 keep more layouts)")
+
+
+#: Encoder for each decoder family, when the output is to keep the input's codec.
+FAMILY_ENCODERS = {"h264": "libx264", "hevc": "libx265", "prores": "prores_ks", "ffv1": "ffv1", "dnxhd": "dnxhd",
+                   "vp9": "libvpx-vp9", "av1": "libsvtav1"}
+#: Containers that take only some codecs (by extension).
+_MP4_CODECS = ("libx264", "libx265", "libsvtav1", "libaom-av1", "libvpx-vp9", "mpeg4")
+
+
+def default_encoder(source, output: str | os.PathLike) -> tuple[str, str]:
+    """The encoder for ``output`` when none is given: the input's family where PyAV has its encoder and the
+    container takes it, else libx264; and why, when it is not the input's family ('' otherwise)."""
+    name = getattr(getattr(getattr(source, "stream", None), "codec_context", None), "name", None)
+    if name is None:
+        return "libx264", ""
+    enc = FAMILY_ENCODERS.get(name)
+    if enc is None or enc not in _av().codecs_available:
+        return "libx264", f"no encoder for the input's codec {name} here: written as H.264 (libx264)"
+    if Path(output).suffix.lower() in (".mp4", ".m4v") and enc not in _MP4_CODECS:
+        return "libx264", (f"{enc} does not go into {Path(output).suffix}: written as H.264 (libx264); "
+                           "use .mov or .mkv to keep the input's codec")
+    return enc, ""
+
+
+def encoder_options(codec: str, pix_fmt: str, crf, preset, source_profile: str | None) -> dict:
+    """The encoder's own options: quality for x264/x265, the ProRes profile (the input's, or HQ / 4444 by
+    layout), DNxHR's profile by layout, FFV1 version 3."""
+    opts: dict = {}
+    if codec in ("libx264", "libx265"):
+        if crf is not None:
+            opts["crf"] = f"{crf:g}"
+        if preset:
+            opts["preset"] = preset
+        if codec == "libx265":
+            opts["x265-params"] = "log-level=error"
+    elif codec == "prores_ks":
+        names = {"proxy": "0", "lt": "1", "standard": "2", "hq": "3", "4444": "4", "4444xq": "5"}
+        given = names.get((source_profile or "").lower().replace(" ", ""))
+        opts["profile"] = given or ("4" if format_chroma(pix_fmt) == "444" else "3")
+    elif codec == "dnxhd":
+        opts["profile"] = "dnxhr_444" if format_chroma(pix_fmt) == "444" else \
+            "dnxhr_hqx" if format_bits(pix_fmt) > 8 else "dnxhr_hq"
+    elif codec == "ffv1":
+        opts["level"] = "3"
+    return opts
 
 
 def check_encoder(codec: str) -> None:
@@ -327,6 +460,28 @@ def _even(n: int) -> int:
     return n + (n & 1)
 
 
+def _fit_planes(frame: YuvFrame, pix_fmt: str, out_planes) -> list[np.ndarray]:
+    """The frame's planes in the output format's layout: bit depth shifted, chroma resized, alpha dropped
+    or opaque (nothing changes when the format is the frame's own)."""
+    bits_in, bits_out = frame.bit_depth, format_bits(pix_fmt)
+    planes = [frame.y, frame.u, frame.v]
+    if pix_fmt.startswith("yuva"):
+        planes.append(frame.a if frame.a is not None else np.full_like(frame.y, (1 << bits_in) - 1))
+    out = []
+    for k, (data, plane) in enumerate(zip(planes, out_planes)):
+        if k in (1, 2):  # the output's chroma subsampling, if not the frame's
+            sx, sy = round(out_planes[0].width / plane.width), round(out_planes[0].height / plane.height)
+            ph, pw = -(-frame.y.shape[0] // sy), -(-frame.y.shape[1] // sx)
+            if data.shape != (ph, pw):
+                data = cv2.resize(data, (pw, ph), interpolation=cv2.INTER_AREA if pw <= data.shape[1] else
+                                  cv2.INTER_LINEAR)
+        if bits_out != bits_in:
+            wide = data.astype(np.uint32)
+            data = (wide << (bits_out - bits_in)) if bits_out > bits_in else (wide >> (bits_in - bits_out))
+        out.append(data.astype(np.uint16 if bits_out > 8 else np.uint8, copy=False))
+    return out
+
+
 class VideoWriter:
     """Encode YUV frames into a video file, copying the source's other streams.
 
@@ -334,12 +489,16 @@ class VideoWriter:
     decoder reports with that frame can be written into the header.
     """
 
-    def __init__(self, path: str | os.PathLike, source: VideoSource | None, *, codec: str = "libx264",
+    def __init__(self, path: str | os.PathLike, source: VideoSource | None, *, codec: str | None = None,
                  crf: float | None = 18, preset: str | None = "medium", fps: float | None = None,
                  options: dict | None = None, replace: bool = False):
         self.av = _av()
         self.path = Path(path)
-        check_encoder(codec)
+        self.note = ""  # why the output's codec is not the input's, when it is chosen here
+        if codec is None:
+            codec, self.note = default_encoder(source, path)
+        else:
+            check_encoder(codec)
         self.source = source
         self.codec, self.crf, self.preset = codec, crf, preset
         self.fps = fps
@@ -354,6 +513,7 @@ class VideoWriter:
         self.padded = False
         self.frames_written = 0
         self.pix_fmt = "yuv420p"
+        self.colour = Colour()
 
     def _open(self, frame: YuvFrame) -> None:
         av = self.av
@@ -370,22 +530,23 @@ class VideoWriter:
         except (av.FFmpegError, ValueError, KeyError) as e:
             raise InputError(f"encoder {self.codec!r} is not available ({e}); rsfix lists the encoders PyAV offers "
                              "with: python -c \"import av; print(sorted(av.codecs_available))\"") from None
+        self.pix_fmt = choose_format(self.codec, getattr(frame, "pix_fmt", "yuv420p"))
         w, h = frame.size
-        stream.width, stream.height = _even(w), _even(h)
+        chroma = format_chroma(self.pix_fmt)
+        stream.width = _even(w) if chroma in ("420", "422") else w
+        stream.height = _even(h) if chroma == "420" else h
         self.padded = (stream.width, stream.height) != (w, h)
-        stream.pix_fmt = self.pix_fmt = _pix_fmt(self.codec, getattr(frame, "bit_depth", 8))
+        stream.pix_fmt = self.pix_fmt
         if in_stream is not None and in_stream.time_base:
             stream.codec_context.time_base = in_stream.time_base
         else:
             stream.codec_context.time_base = Fraction(1, 1) / rate
-        opts = dict(self.options)
-        if self.codec == "libx265":
-            opts.setdefault("x265-params", "log-level=error")
-        if self.codec in ("libx264", "libx265"):
-            if self.crf is not None:
-                opts.setdefault("crf", f"{self.crf:g}")
-            if self.preset:
-                opts.setdefault("preset", self.preset)
+        self.colour = getattr(src, "colour", None) or Colour()
+        if getattr(frame, "full_range", False) and not self.pix_fmt.startswith("yuvj"):
+            self.colour = replace(self.colour, range=2)  # yuvj* written as yuv* tagged full range
+        self.colour.apply(stream.codec_context)
+        opts = encoder_options(self.codec, self.pix_fmt, self.crf, self.preset, getattr(src, "profile", None))
+        opts.update(self.options)
         stream.options = opts
         self.in_time_base = stream.codec_context.time_base
         self._open_encoder(stream, rate)
@@ -461,18 +622,16 @@ class VideoWriter:
             self._open(frame)
         w, h = self.stream.width, self.stream.height
         out = av.VideoFrame(w, h, self.pix_fmt)
-        deep = self.pix_fmt != "yuv420p"
-        planes = (frame.y, frame.u, frame.v)
-        if not deep and frame.y.dtype == np.uint16:  # an encoder without 10-bit: down to 8 bits
-            planes = tuple((p >> (frame.bit_depth - 8)).astype(np.uint8) for p in planes)
-        for plane, data in zip(out.planes, planes):
-            dst = plane_array(plane, np.uint16 if deep else np.uint8)
+        bits = format_bits(self.pix_fmt)
+        for plane, data in zip(out.planes, _fit_planes(frame, self.pix_fmt, out.planes)):
+            dst = plane_array(plane, np.uint16 if bits > 8 else np.uint8)
             ph, pw = data.shape
             dst[:ph, :pw] = data
             if dst.shape[1] > pw:
                 dst[:ph, pw:] = data[:, -1:]
             if dst.shape[0] > ph:
                 dst[ph:, :] = dst[ph - 1:ph, :]
+        self.colour.apply(out)
         if frame.pts is not None:
             tb = self.stream.codec_context.time_base
             out.pts = frame.pts if tb == self.in_time_base else int(round(frame.pts * self.in_time_base / tb))

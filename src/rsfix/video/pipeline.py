@@ -69,6 +69,9 @@ class VideoReport:
     expected_frames: int | None = None
     bit_depth: int = 8
     pix_fmt: str = ""
+    codec: str = ""
+    codec_note: str = ""
+    input_pix_fmt: str = ""
 
     @property
     def truncated(self) -> bool:
@@ -380,4 +383,5 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
         src.close()
     return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
                        writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3,
-                       plan.total, getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""))
+                       plan.total, getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""),
+                       getattr(writer, "codec", ""), getattr(writer, "note", ""), getattr(src, "input_pix_fmt", ""))

@@ -1,0 +1,124 @@
+"""Faithful video (issue #22): a correction changes geometry and nothing else.
+
+A matrix of clips is generated here (PyAV's encoders): each is corrected with ``--velocity 0,0`` (no
+motion: the output must be the input again) and the output is probed: the same pixel format (bit
+depth, chroma layout, alpha), colour primaries, transfer, matrix and range, and the planes at >= 50 dB
+PSNR at native depth (lossless codecs: bit-exact).  x264 and x265 are run at ``--crf 8`` so that
+what is measured is the pipeline, not the re-encoding (at the default crf 18 the 8-bit clip comes
+back at 47 dB: the encoder's loss).
+"""
+
+import cv2
+import numpy as np
+import pytest
+
+from helpers import textured
+
+from rsfix._cli.main import main
+from rsfix.image.io import read_image, write_image
+from rsfix.video.frames import plane_array
+from rsfix.video.io import format_bits
+
+av = pytest.importorskip("av")
+
+W, H, N = 192, 144, 4
+# name: (encoder, pix_fmt, extension, colour (primaries, transfer, matrix, range), options)
+MATRIX = {
+    "8-bit limited H.264": ("libx264", "yuv420p", ".mp4", (1, 1, 1, 1), {"crf": "10"}),
+    "8-bit full range H.264": ("libx264", "yuvj420p", ".mp4", (1, 1, 1, 2), {"crf": "10"}),
+    "10-bit HLG HEVC": ("libx265", "yuv420p10le", ".mp4", (9, 18, 9, 1), {"crf": "10"}),
+    "10-bit PQ HEVC": ("libx265", "yuv420p10le", ".mkv", (9, 16, 9, 1), {"crf": "10"}),
+    "4:2:2 10-bit H.264": ("libx264", "yuv422p10le", ".mkv", (1, 1, 1, 1), {"crf": "10"}),
+    "ProRes 422 HQ": ("prores_ks", "yuv422p10le", ".mov", (1, 1, 1, 1), {"profile": "3"}),
+    "ProRes 4444 with alpha": ("prores_ks", "yuva444p10le", ".mov", (1, 1, 1, 1), {"profile": "4"}),
+    "FFV1 10-bit (lossless)": ("ffv1", "yuv420p10le", ".mkv", (1, 1, 1, 1), {}),
+}
+
+
+def _content(k: int, fmt: str) -> av.VideoFrame:
+    """A smooth, moving texture (and a gradient alpha) as a frame of ``fmt``."""
+    tex = textured((H + 40, W + 40), seed=5, sigma=5.0)
+    rgb = np.ascontiguousarray(tex[k * 2:k * 2 + H, k * 3:k * 3 + W]).astype(np.uint16) * 257
+    if fmt.startswith("yuva"):
+        alpha = np.tile(np.linspace(0, 65535, W, dtype=np.float64), (H, 1)).astype(np.uint16)[..., None]
+        return av.VideoFrame.from_ndarray(np.dstack([rgb, alpha]), format="rgba64le").reformat(format=fmt)
+    return av.VideoFrame.from_ndarray(rgb, format="rgb48le").reformat(format=fmt)
+
+
+def make(path, codec, fmt, colour, options):
+    with av.open(str(path), "w") as c:
+        s = c.add_stream(codec, rate=30)
+        s.width, s.height, s.pix_fmt = W, H, fmt
+        cc = s.codec_context
+        cc.color_primaries, cc.color_trc, cc.colorspace, cc.color_range = colour
+        s.options = dict(options, **({"x265-params": "log-level=error"} if codec == "libx265" else {}))
+        for k in range(N):
+            f = _content(k, fmt)
+            f.color_primaries, f.color_trc, f.colorspace, f.color_range = colour
+            f.pts = k
+            for p in s.encode(f):
+                c.mux(p)
+        for p in s.encode():
+            c.mux(p)
+
+
+def probe(path):
+    """pix_fmt, (primaries, transfer, matrix, range) and the planes of every frame."""
+    with av.open(str(path)) as c:
+        frames = list(c.decode(video=0))
+    f = frames[0]
+    bits = format_bits(f.format.name)
+    dtype = np.uint16 if bits > 8 else np.uint8
+    planes = [[plane_array(p, dtype).astype(np.float64) for p in g.planes] for g in frames]
+    return f.format.name, (int(f.color_primaries), int(f.color_trc), int(f.colorspace), int(f.color_range)), planes, bits
+
+
+@pytest.mark.parametrize("name", list(MATRIX))
+def test_the_output_is_the_input_in_its_own_format(name, tmp_path, capsys):
+    codec, fmt, ext, colour, options = MATRIX[name]
+    if codec not in av.codecs_available:
+        pytest.skip(f"{codec} not in this PyAV build")
+    src, out = tmp_path / f"in{ext}", tmp_path / f"out{ext}"
+    make(src, codec, fmt, colour, options)
+    crf = ["--crf", "8"] if codec in ("libx264", "libx265") else []
+    assert main(["correct", str(src), "-o", str(out), "--velocity", "0,0", "--readout-ms", "20", "--quiet", *crf]) == 0
+    printed = capsys.readouterr().out
+    fmt_in, colour_in, a, bits = probe(src)
+    fmt_out, colour_out, b, _ = probe(out)
+    assert "note" not in printed, printed
+    assert fmt_out == fmt_in, (fmt_out, fmt_in)  # ProRes 4444 decodes as 12-bit both times (encoded as 10)
+    assert colour_out == colour_in, (colour_out, colour_in)
+    assert len(a) == len(b) == N
+    peak = (1 << bits) - 1
+    for fa, fb in zip(a, b):
+        assert len(fa) == len(fb)  # alpha kept where it was
+        for pa, pb in zip(fa, fb):
+            if codec == "ffv1":
+                assert np.array_equal(pa, pb)
+            else:
+                mse = np.mean((pa - pb) ** 2)
+                assert 10 * np.log10(peak ** 2 / max(mse, 1e-12)) >= 50.0, (name, mse)
+
+
+def test_a_16_bit_png_sequence_stays_16_bit(tmp_path, capsys):
+    src = tmp_path / "in"
+    src.mkdir()
+    tex = textured((H + 40, W + 40), seed=9, sigma=2.0).astype(np.uint16) * 257 + 3  # not a multiple of 257
+    for k in range(N):
+        write_image(src / f"{k:03d}.png", np.ascontiguousarray(tex[k * 2:k * 2 + H, k * 3:k * 3 + W]))
+    out = tmp_path / "out"
+    assert main(["correct", str(src), "-o", str(out), "--velocity", "0,0", "--readout-ms", "20", "--fps", "30",
+                 "--quiet"]) == 0
+    for k in range(N):
+        a, b = read_image(src / f"{k:03d}.png"), read_image(out / f"{k:06d}.png")
+        assert b.dtype == np.uint16 and np.array_equal(a, b)
+
+
+def test_an_encoder_without_the_inputs_layout_says_so(tmp_path, capsys):
+    src, out = tmp_path / "in.mov", tmp_path / "out.mp4"
+    make(src, "prores_ks", "yuv422p10le", (1, 1, 1, 1), {"profile": "3"})
+    assert main(["correct", str(src), "-o", str(out), "--velocity", "0,0", "--readout-ms", "20", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "prores_ks does not go into .mp4" in printed  # the codec falls back to H.264, and says so
+    fmt_out, colour_out, _, _ = probe(out)
+    assert fmt_out == "yuv422p10le" and colour_out == (1, 1, 1, 1)  # libx264 keeps 4:2:2 10-bit
