@@ -51,7 +51,7 @@ def make(path, codec, fmt, colour, options):
         s.width, s.height, s.pix_fmt = W, H, fmt
         cc = s.codec_context
         cc.color_primaries, cc.color_trc, cc.colorspace, cc.color_range = colour
-        s.options = dict(options, **({"x265-params": "log-level=error"} if codec == "libx265" else {}))
+        s.options = dict({"x265-params": "log-level=error"} if codec == "libx265" else {}, **options)
         for k in range(N):
             f = _content(k, fmt)
             f.color_primaries, f.color_trc, f.colorspace, f.color_range = colour
@@ -122,3 +122,37 @@ def test_an_encoder_without_the_inputs_layout_says_so(tmp_path, capsys):
     assert "prores_ks does not go into .mp4" in printed  # the codec falls back to H.264, and says so
     fmt_out, colour_out, _, _ = probe(out)
     assert fmt_out == "yuv422p10le" and colour_out == (1, 1, 1, 1)  # libx264 keeps 4:2:2 10-bit
+
+
+def test_hdr10_metadata_is_carried(tmp_path, capsys):
+    """PQ HEVC with a mastering display and content light level: both come out as they went in."""
+    from rsfix.video.io import HdrMetadata
+
+    if "libx265" not in av.codecs_available:
+        pytest.skip("libx265 not in this PyAV build")
+    md = "G(13250,34500)B(7500,3000)R(34000,16000)WP(15635,16450)L(10000000,1)"
+    src, out = tmp_path / "hdr.mkv", tmp_path / "out.mkv"
+    make(src, "libx265", "yuv420p10le", (9, 16, 9, 1),
+         {"crf": "10", "x265-params": f"log-level=error:hdr10=1:master-display={md}:max-cll=1000,400"})
+    assert main(["correct", str(src), "-o", str(out), "--velocity", "0,0", "--readout-ms", "20", "--quiet"]) == 0
+    assert "note" not in capsys.readouterr().out
+    with av.open(str(out)) as c:
+        f = next(c.decode(video=0))
+    assert HdrMetadata.of(f) == HdrMetadata(md, (1000, 400))
+    assert (int(f.color_primaries), int(f.color_trc), int(f.colorspace)) == (9, 16, 9)
+
+
+def test_an_exr_sequence_stays_float(tmp_path):
+    src = tmp_path / "in"
+    src.mkdir()
+    tex = textured((H + 40, W + 40), seed=4, sigma=2.0).astype(np.float32) / 255.0
+    for k in range(N):
+        write_image(src / f"{k:03d}.exr", np.ascontiguousarray(tex[k * 2:k * 2 + H, k * 3:k * 3 + W]))
+    assert read_image(src / "000.exr").dtype == np.float32
+    out = tmp_path / "out" / "%03d.exr"
+    out.parent.mkdir()
+    assert main(["correct", str(src), "-o", str(out), "--velocity", "0,0", "--readout-ms", "20", "--fps", "30",
+                 "--quiet"]) == 0
+    for k in range(N):
+        a, b = read_image(src / f"{k:03d}.exr"), read_image(tmp_path / "out" / f"{k:03d}.exr")
+        assert b.dtype == np.float32 and np.abs(a - b).max() < 1e-6

@@ -32,6 +32,8 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
         raise InputError(f"{p}: is a folder, not an image file")
     data = np.frombuffer(p.read_bytes(), dtype=np.uint8)  # any file name works, UTF-8 or not
     img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
+    if img is None and p.suffix.lower() == ".exr":
+        return _read_exr(p)
     if img is None:
         raise InputError(f"{p}: not a readable image (PNG, JPEG, TIFF, BMP, ... expected)")
     if img.ndim == 3 and img.shape[2] == 3:
@@ -133,6 +135,48 @@ class atomic_path:
         return False
 
 
+def _read_exr(p: Path) -> np.ndarray:
+    """An OpenEXR image through FFmpeg (OpenCV's wheels leave EXR out): float32 RGB(A) or gray."""
+    import av
+
+    try:
+        with open(p, "rb") as f, av.open(f) as c:
+            frame = next(c.decode(video=0))
+    except (av.FFmpegError, StopIteration, ValueError) as e:
+        raise InputError(f"{p}: not a readable OpenEXR image ({e})") from None
+    if frame.format.name not in ("gbrpf32le", "gbrapf32le", "grayf32le"):
+        frame = frame.reformat(format="gbrpf32le")
+    planes = [np.frombuffer(q, np.float32).reshape(frame.height, -1)[:, :frame.width] for q in frame.planes]
+    if len(planes) == 1:
+        return planes[0].copy()
+    rgb = [planes[2], planes[0], planes[1]] + planes[3:]  # FFmpeg's planes are G, B, R (, A)
+    return np.ascontiguousarray(np.dstack(rgb))
+
+
+def _write_exr(p: Path, img: np.ndarray, replace: bool) -> None:
+    """Write float32 OpenEXR through FFmpeg (integer images are scaled to 0..1)."""
+    import av
+
+    from .dtype import data_range
+
+    x = img.astype(np.float32) if img.dtype.kind == "f" else (img.astype(np.float32) / data_range(img.dtype))
+    h, w = x.shape[:2]
+    chans = 1 if x.ndim == 2 else x.shape[2]
+    fmt = {1: "grayf32le", 3: "gbrpf32le", 4: "gbrapf32le"}.get(chans)
+    if fmt is None:
+        raise InputError(f"{p}: cannot write a {chans}-channel image as OpenEXR")
+    cc = av.codec.CodecContext.create("exr", "w")
+    cc.width, cc.height, cc.pix_fmt = w, h, fmt
+    cc.open()
+    frame = av.VideoFrame(w, h, fmt)
+    order = [x] if chans == 1 else [x[..., 1], x[..., 2], x[..., 0]] + ([x[..., 3]] if chans == 4 else [])
+    for plane, data in zip(frame.planes, order):
+        np.frombuffer(plane, np.float32).reshape(h, -1)[:, :w] = data
+    packets = cc.encode(frame) + cc.encode(None)
+    with atomic_path(p, replace=replace) as tmp:
+        tmp.write_bytes(b"".join(bytes(k) for k in packets))
+
+
 def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = False) -> None:
     """Write an RGB(A) or gray image atomically (temporary file, then moved into place).
 
@@ -141,6 +185,9 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = F
     """
     p = Path(path)
     ext = p.suffix.lower()
+    if ext == ".exr" and not cv2.haveImageWriter("x.exr"):
+        _write_exr(p, np.asarray(image), replace)
+        return
     if not ext or not cv2.haveImageWriter("x" + ext):
         raise InputError(f"{p}: cannot write images with extension {ext or '(none)'!r}: use .png, .jpg, .tif, ...")
     img = np.asarray(image)

@@ -198,6 +198,44 @@ class Colour:
                 pass
 
 
+@dataclass(frozen=True)
+class HdrMetadata:
+    """HDR10 static metadata of a stream: mastering display (x265's ``master-display`` string: G, B, R, white
+    point in 0.00002 units, luminance max/min in 0.0001 cd/m2) and content light level (MaxCLL, MaxFALL)."""
+
+    master_display: str | None = None
+    max_cll: tuple[int, int] | None = None
+
+    @classmethod
+    def of(cls, frame) -> "HdrMetadata | None":
+        """From a decoded frame's side data (FFmpeg's AVMasteringDisplayMetadata and AVContentLightMetadata)."""
+        md = cll = None
+        try:
+            for kind, data in frame.side_data.items():
+                raw = bytes(data)
+                if "MASTERING_DISPLAY" in str(kind) and len(raw) >= 88:
+                    v = np.frombuffer(raw[:88], "<i4").astype(np.float64)
+                    r = v[0:16:2] / np.maximum(v[1:16:2], 1)  # R, G, B (x, y), white point (x, y)
+                    lum = v[16:20:2] / np.maximum(v[17:20:2], 1)  # min, max
+                    xy = [int(round(c * 50000)) for c in r]
+                    md = (f"G({xy[2]},{xy[3]})B({xy[4]},{xy[5]})R({xy[0]},{xy[1]})WP({xy[6]},{xy[7]})"
+                          f"L({int(round(lum[1] * 10000))},{int(round(lum[0] * 10000))})")
+                elif "CONTENT_LIGHT" in str(kind) and len(raw) >= 8:
+                    a, b = np.frombuffer(raw[:8], "<u4")
+                    cll = (int(a), int(b))
+        except (AttributeError, TypeError, ValueError):
+            return None
+        return cls(md, cll) if md or cll else None
+
+    def x265_params(self) -> str:
+        parts = ["hdr10=1"]
+        if self.master_display:
+            parts.append(f"master-display={self.master_display}")
+        if self.max_cll:
+            parts.append(f"max-cll={self.max_cll[0]},{self.max_cll[1]}")
+        return ":".join(parts)
+
+
 # -- sources ---------------------------------------------------------------------------
 
 class VideoSource:
@@ -229,6 +267,7 @@ class VideoSource:
         self.rotation = 0.0  # degrees counter-clockwise, known once the first frame is decoded
         self.colour = Colour()  # likewise
         self.input_pix_fmt = ""  # likewise
+        self.hdr: HdrMetadata | None = None  # likewise
         #: The encoder profile's name (ProRes: HQ, 4444, ...), if the decoder says
         self.profile = getattr(cc, "profile", None) if cc.name == "prores" else None
         #: Bits per sample of the decoded video (kept through the correction)
@@ -268,6 +307,7 @@ class VideoSource:
         if index == 0:
             self.rotation = float(getattr(f, "rotation", 0) or 0)
             self.colour = Colour.of(f)
+            self.hdr = HdrMetadata.of(f)
             self.input_pix_fmt = f.format.name
         name = f.format.name
         if name not in NATIVE_FORMATS:  # e.g. nv12, p010, RGB: to the nearest planar YUV layout
@@ -546,6 +586,12 @@ class VideoWriter:
             self.colour = replace(self.colour, range=2)  # yuvj* written as yuv* tagged full range
         self.colour.apply(stream.codec_context)
         opts = encoder_options(self.codec, self.pix_fmt, self.crf, self.preset, getattr(src, "profile", None))
+        hdr = getattr(src, "hdr", None)
+        if hdr is not None and self.codec == "libx265":
+            opts["x265-params"] = opts.get("x265-params", "log-level=error") + ":" + hdr.x265_params()
+        elif hdr is not None:
+            self.note = "; ".join(filter(None, [self.note, f"the HDR mastering display and light level metadata are "
+                                                           f"not written by {self.codec} (libx265 writes them)"]))
         opts.update(self.options)
         stream.options = opts
         self.in_time_base = stream.codec_context.time_base
