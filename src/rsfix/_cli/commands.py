@@ -112,18 +112,37 @@ def cmd_correct(args: argparse.Namespace) -> int:
     out_path = check_output(args.output, inputs, force=args.force)
     if args.compare:
         check_output(args.compare, inputs, force=args.force, outputs=[args.output])
+    _check_report(args, inputs, [args.output, args.compare])
     if args.motion_log:
         raise InputError("--motion-log is for video (per-frame motion); for a still, --json prints its motion")
     original = read_image(args.input)
     timing = resolve_timing(args, original.shape[1], original.shape[0], args.fps)
+    preview = _preview(args, original)
     r = correct_still(original, timing.spec, _with_camera(settings, args, timing), velocity=args.velocity,
-                      preview=_preview(args, original))
+                      preview=preview)
     write_image(out_path, r.image, replace=args.force)
     if args.compare:
         write_image(args.compare, side_by_side([original, r.image], ["before", "after"]), replace=args.force)
+    if args.report:
+        from ..report.build import still_report
+
+        still_report(args.report, source=args.input, output=args.output, original=original, result=r,
+                     preview=None if preview is None else preview.prev, replace=args.force)
     print(json.dumps({**r.to_json(), **readout_doc(r.timing, timing)}) if args.json
           else "\n".join(_still_lines(r) + [f"wrote {out_path}"]))
     return 0
+
+
+def _check_report(args: argparse.Namespace, inputs, outputs) -> None:
+    """Refuse ``--report`` before any work: a path that clashes, or no matplotlib."""
+    if not getattr(args, "report", None):
+        return
+    if Path(args.report).suffix.lower() not in (".html", ".htm"):
+        raise InputError(f"--report {args.report}: the report is an HTML page: give a file name ending in .html")
+    check_output(args.report, inputs, force=args.force, outputs=[o for o in outputs if o])
+    from ..report.build import require_matplotlib
+
+    require_matplotlib()
 
 
 def _with_camera(settings, args: argparse.Namespace, timing: ResolvedTiming):
@@ -146,6 +165,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     settings = correction_settings(args)
     if args.motion_log is not None:
         check_output(args.motion_log, [args.input], force=args.force, outputs=[args.output])
+    _check_report(args, [args.input], [args.output, args.motion_log])
     with open_source(args.input, fps=args.fps) as probe:
         info = probe.info
     timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera, video=args.input)
@@ -159,6 +179,11 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
         bar.close()
     if args.motion_log is not None:
         write_motion_log(Path(args.motion_log), rep.motions, replace=args.force)
+    if args.report:
+        from ..report.build import video_report
+
+        video_report(args.report, source=args.input, output=args.output, rep=rep, settings=settings,
+                     readout_source=timing.source, replace=args.force)
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,

@@ -168,6 +168,12 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--preset", default="medium", help="speed preset for libx264/libx265 (default medium)")
     v.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--compare", metavar="FILE", help="also write INPUT | OUTPUT side by side (a PNG or JPEG)")
+    c.add_argument("--report", metavar="FILE.html",
+                   help="also write a self-contained HTML report (opens offline): the settings and readout used, "
+                        "video: a chart and table of every frame's velocity and acceleration with cuts and frames "
+                        "left uncorrected, the stabilised path; the frames with the largest correction before and "
+                        "after (a slider); stills: the windows' motion vectors. Needs matplotlib: "
+                        "pip install 'rsfix[report]'")
     c.add_argument("--force", action="store_true", help="overwrite OUTPUT (and the --compare file) if they exist")
     c.add_argument("--json", action="store_true", help="print velocity, timing and the affine map as JSON")
     c.set_defaults(func=commands.cmd_correct)

@@ -126,12 +126,16 @@ def cmd_eval(args: argparse.Namespace) -> int:
     settings = _eval_settings(args)
     if args.sheet:
         check_output(args.sheet, force=args.force)
+    if args.report:
+        from .commands import _check_report
+
+        _check_report(args, [], [args.sheet])
     seqs = find_sequences(args.dir)
     results, failures = [], []
     for s in seqs:
         try:
             results += evaluate_sequence(s, args.readout_fraction, settings, dense=args.model != "global",
-                                         keep_images=bool(args.sheet))
+                                         keep_images=bool(args.sheet or args.report))
         except RsfixError as e:
             failures.append(str(e))
             print(f"rsfix eval: error: {e}", file=sys.stderr)
@@ -147,6 +151,14 @@ def cmd_eval(args: argparse.Namespace) -> int:
         _write_sheet(args.sheet, results, args.force)
         if not args.json:
             print(f"wrote {args.sheet}")
+    if args.report and results:
+        from ..report.build import eval_report
+
+        eval_report(args.report, results, mean, {"folder": args.dir, "readout fraction": args.readout_fraction,
+                                                 "model": args.model, "quality": args.quality,
+                                                 "trajectory": args.trajectory}, replace=args.force)
+        if not args.json:
+            print(f"wrote {args.report}")
     if failures:
         raise InputError(f"{len(failures)} of {len(seqs)} sequences could not be evaluated (see above)")
     return 0
@@ -194,5 +206,8 @@ def add_report_parsers(sub) -> None:
                    help="horizontal field of view of the lens, for --trajectory rigid (see rsfix correct --help)")
     e.add_argument("--json", action="store_true", help="print the results as JSON")
     e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | global | dense | truth | difference")
-    e.add_argument("--force", action="store_true", help="overwrite the sheet file")
+    e.add_argument("--report", metavar="FILE.html", help="write a self-contained HTML report: the table and each "
+                                                       "sequence's RS | corrected | truth (needs matplotlib: "
+                                                       "pip install 'rsfix[report]')")
+    e.add_argument("--force", action="store_true", help="overwrite the sheet and report files")
     e.set_defaults(func=cmd_eval)

@@ -1,0 +1,103 @@
+"""The reports of ``rsfix correct`` (video and stills) and ``rsfix eval``."""
+
+from __future__ import annotations
+
+from itertools import islice
+
+import numpy as np
+
+from ..sim.draw import draw_motion, side_by_side
+from .charts import motion_chart, path_chart, require_matplotlib
+from .page import Page
+
+__all__ = ["video_report", "still_report", "eval_report", "require_matplotlib"]
+
+#: Frames shown before and after in a video's report.
+SHOWN = 3
+
+
+def _frames_at(spec, indices: set[int], fps: float | None) -> dict:
+    """RGB pictures of the frames ``indices`` of a video or sequence, as stored."""
+    from ..video.io import open_source
+
+    out = {}
+    with open_source(spec, fps=fps or 30.0) as src:
+        for k, f in enumerate(islice(src.frames(), max(indices) + 1 if indices else 0)):
+            if k in indices:
+                out[k] = f.to_rgb() if hasattr(f, "to_rgb") else f.image
+    return out
+
+
+def _largest(motions, n: int) -> list[int]:
+    """The frames with the largest correction (speed), in order of time."""
+    valid = [m for m in motions if m.valid]
+    return sorted(m.index for m in sorted(valid, key=lambda m: -np.hypot(*m.velocity_px_s))[:n])
+
+
+def video_report(path, *, source, output, rep, settings, readout_source: str, replace: bool = False) -> None:
+    """A video's report: summary, the motion chart (and the stabilised path), the per-frame table, and the
+    frames with the largest correction before and after."""
+    page = Page(f"rsfix: {source}")
+    models = ", ".join(f"{k} {v}" for k, v in sorted(rep.models.items()))
+    page.summary({"input": source, "output": output, "frames": rep.frames, "time taken": f"{rep.seconds:.1f} s",
+                  "model": settings.model, "trajectory": f"{settings.trajectory} (frames: {models})",
+                  "readout": f"{rep.readout_ms:.2f} ms ({readout_source})" if rep.readout_ms else "-",
+                  "zoom": f"{rep.zoom:.3f}", "stabilised": f"{settings.stabilize:g} s" if settings.stabilize else "no",
+                  "uncorrected frames": rep.uncorrected, "cuts (new shots at)": ", ".join(map(str, rep.cuts)) or "none",
+                  "encoded": f"{rep.codec or 'image sequence'} {rep.pix_fmt}".strip()})
+    page.heading("Motion")
+    page.image(motion_chart(rep.motions), "velocity and acceleration per frame")
+    if settings.stabilize and rep.motions and rep.motions[0].camera_px is not None:
+        page.image(path_chart(rep.motions), "measured and smoothed camera path")
+    page.heading("Before and after (the frames with the largest correction)")
+    shown = _largest(rep.motions, SHOWN)
+    before, after = _frames_at(source, set(shown), None), _frames_at(output, set(shown), None)
+    for k in shown:
+        if k in before and k in after and before[k].shape == after[k].shape:
+            m = rep.motions[k]
+            page.compare(before[k], after[k], f"frame {k} at {m.time_s:.2f} s, velocity "
+                                              f"({m.velocity_px_s[0]:.0f}, {m.velocity_px_s[1]:.0f}) px/s")
+    page.heading("Every frame")
+    page.table(["frame", "time s", "vx px/s", "vy px/s", "ax px/s²", "ay px/s²", "model", "valid", "new shot"],
+               [[m.index, m.time_s, m.velocity_px_s[0], m.velocity_px_s[1], m.acceleration_px_s2[0],
+                 m.acceleration_px_s2[1], m.model, m.valid, m.shot_start] for m in rep.motions], scroll=True)
+    page.write(path, replace=replace)
+
+
+def still_report(path, *, source, output, original, result, preview=None, replace: bool = False) -> None:
+    """A still's report: summary, the windows' vectors on the preview frame, before and after."""
+    page = Page(f"rsfix: {source}")
+    doc = result.to_json()
+    page.summary({"input": source, "output": output, "model": result.settings.model,
+                  "velocity (px/s)": doc.get("velocity_px_s", "-"), "readout": f"{result.timing.readout_s * 1e3:.2f} ms",
+                  "zoom": f"{result.zoom:.3f}"})
+    if result.motion is not None and preview is not None:
+        page.heading("Motion vectors of the windows (green: used, red: rejected; yellow: the global motion)")
+        page.image(draw_motion(preview, result.motion), "motion vectors")
+    page.heading("Before and after")
+    page.compare(original, result.image, "the still")
+    page.write(path, replace=replace)
+
+
+def eval_report(path, results, mean: dict, settings_doc: dict, *, replace: bool = False) -> None:
+    """``rsfix eval``'s report: the per-sequence table and each sequence's RS | corrected | truth."""
+    page = Page("rsfix eval")
+    page.summary(settings_doc)
+    dense = any(r.psnr_dense is not None for r in results)
+    head = ["sequence", "truth", "PSNR RS", "PSNR global"] + (["PSNR dense"] if dense else []) + \
+        ["SSIM RS", "SSIM global"] + (["SSIM dense"] if dense else [])
+    rows = [[r.name, r.truth, r.psnr_raw, r.psnr_corrected] + ([r.psnr_dense] if dense else []) +
+            [r.ssim_raw, r.ssim_corrected] + ([r.ssim_dense] if dense else []) for r in results]
+    rows.append(["mean", ""] + [mean.get(k) for k in ("psnr_raw", "psnr_corrected")] +
+                ([mean.get("psnr_dense")] if dense else []) + [mean.get(k) for k in ("ssim_raw", "ssim_corrected")] +
+                ([mean.get("ssim_dense")] if dense else []))
+    page.heading("Results")
+    page.table(head, rows)
+    for r in results:
+        im = getattr(r, "images", None) or {}
+        if "rs" in im:
+            panels = [im["rs"], im["corrected"]] + ([im["dense"]] if "dense" in im else []) + [im["truth"]]
+            labels = ["RS", "global"] + (["dense"] if "dense" in im else []) + ["truth"]
+            page.heading(f"{r.name} ({r.truth})")
+            page.image(side_by_side(panels, labels, height=240), f"{r.name}: RS, corrected, truth")
+    page.write(path, replace=replace)

@@ -1,0 +1,77 @@
+"""The report's charts, drawn by matplotlib (the optional extra ``rsfix[report]``) as PNG bytes."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["require_matplotlib", "motion_chart", "path_chart"]
+
+
+def require_matplotlib():
+    """``matplotlib.pyplot`` on the Agg backend, or InputError saying how to install it."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg", force=True)
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise InputError("--report draws its charts with matplotlib, which is not installed: "
+                         "pip install 'rsfix[report]' (or pip install matplotlib)") from None
+    return plt
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    require_matplotlib().close(fig)
+    return buf.getvalue()
+
+
+def motion_chart(motions) -> bytes:
+    """Each frame's velocity (x, y; px/s) and acceleration over time, with the frames left uncorrected,
+    the frames whose own estimate was dropped (their velocity comes from their neighbours) and the cuts."""
+    plt = require_matplotlib()
+    t = np.array([m.time_s for m in motions])
+    v = np.array([m.velocity_px_s for m in motions])
+    a = np.array([m.acceleration_px_s2 for m in motions])
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6), sharex=True, constrained_layout=True)
+    top.plot(t, v[:, 0], label="vx", color="tab:blue")
+    top.plot(t, v[:, 1], label="vy", color="tab:orange")
+    bad = np.array([not m.valid for m in motions])
+    dropped = np.array([m.valid and m.displacement_px is None and k < len(motions) - 1 for k, m in enumerate(motions)])
+    if bad.any():
+        top.plot(t[bad], np.zeros(bad.sum()), "x", color="tab:red", ms=8, label="left uncorrected")
+    if dropped.any():
+        top.plot(t[dropped], v[dropped, 0], "o", mfc="none", color="tab:purple", label="estimate dropped")
+    for ax in (top, bottom):
+        for m in motions:
+            if m.shot_start:
+                ax.axvline(m.time_s, color="0.4", ls="--", lw=1)
+    top.set_ylabel("velocity (px/s)")
+    top.legend(loc="upper right", fontsize=8)
+    bottom.plot(t, a[:, 0], label="ax", color="tab:blue")
+    bottom.plot(t, a[:, 1], label="ay", color="tab:orange")
+    bottom.set_ylabel("acceleration (px/s²)")
+    bottom.set_xlabel("time (s); dashed: cuts")
+    bottom.legend(loc="upper right", fontsize=8)
+    return _png(fig)
+
+
+def path_chart(motions) -> bytes:
+    """The measured and the smoothed camera path (stabilisation), x and y in px."""
+    plt = require_matplotlib()
+    t = np.array([m.time_s for m in motions])
+    cam = np.array([m.camera_px for m in motions])
+    smooth = np.array([m.smoothed_px for m in motions])
+    fig, ax = plt.subplots(figsize=(10, 3.5), constrained_layout=True)
+    for c, name, colour in ((0, "x", "tab:blue"), (1, "y", "tab:orange")):
+        ax.plot(t, cam[:, c], color=colour, lw=1, alpha=0.6, label=f"measured {name}")
+        ax.plot(t, smooth[:, c], color=colour, lw=2, label=f"smoothed {name}")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("camera path (px)")
+    ax.legend(loc="best", fontsize=8, ncol=2)
+    return _png(fig)
