@@ -11,7 +11,7 @@ from .. import __version__
 from ..errors import NoReliableMotion, RsfixError
 from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS, MODELS, QUALITIES,
                        SCALERS, SCANS, TRAJECTORIES)
-from . import commands
+from . import batch, commands
 from .args import add_timing_options, fix_negative_values, seconds, size_pair, vector
 from .cameras import add_cameras_parser
 from .reports import add_report_parsers
@@ -65,32 +65,8 @@ examples:
 """
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rsfix", description=DESCRIPTION, epilog=EPILOG,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--version", action="version", version=f"rsfix {__version__}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
-
-    m = sub.add_parser("motion", help="measure motion between two frames",
-                       description="Measure the global motion between two consecutive frames and the vector of "
-                                   "each template window. Prints dx, dy in pixels (content at (x, y) in PREV is at "
-                                   "(x + dx, y + dy) in CURR). Exits 1 when no window gives reliable motion.")
-    m.add_argument("prev", metavar="PREV", help="earlier frame (image file)")
-    m.add_argument("curr", metavar="CURR", help="later frame, same size")
-    add_motion_options(m)
-    m.add_argument("--json", action="store_true", help="print the result as JSON")
-    m.add_argument("--plot", metavar="FILE", help="write PREV with each window and its vector drawn "
-                                                  "(green valid, red rejected, yellow global); OpenCV drawing, no "
-                                                  "extra package needed")
-    m.add_argument("--force", action="store_true", help="overwrite the plot file")
-    m.set_defaults(func=commands.cmd_motion)
-
-    c = sub.add_parser("correct", help="correct a rolling-shutter image or video",
-                       formatter_class=argparse.RawDescriptionHelpFormatter,
-                       description=CORRECT_DESCRIPTION, epilog=CORRECT_EPILOG)
-    c.add_argument("input", metavar="INPUT", help="image, video file, folder of images or pattern (frames/%%05d.png)")
-    c.add_argument("-o", "--output", required=True, metavar="OUTPUT",
-                   help="corrected image, video file (.mp4, .mkv, .mov), folder or pattern")
+def add_correct_options(c: argparse.ArgumentParser) -> None:
+    """The options of ``rsfix correct`` (all but INPUT and OUTPUT); ``rsfix batch`` takes them too."""
     src = c.add_mutually_exclusive_group()
     src.add_argument("--preview", nargs=2, metavar=("PREV", "CURR"),
                      help="still image: two consecutive preview frames to measure motion on (needs --fps)")
@@ -176,7 +152,61 @@ def build_parser() -> argparse.ArgumentParser:
                         "pip install 'rsfix[report]'")
     c.add_argument("--force", action="store_true", help="overwrite OUTPUT (and the --compare file) if they exist")
     c.add_argument("--json", action="store_true", help="print velocity, timing and the affine map as JSON")
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rsfix", description=DESCRIPTION, epilog=EPILOG,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"rsfix {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    m = sub.add_parser("motion", help="measure motion between two frames",
+                       description="Measure the global motion between two consecutive frames and the vector of "
+                                   "each template window. Prints dx, dy in pixels (content at (x, y) in PREV is at "
+                                   "(x + dx, y + dy) in CURR). Exits 1 when no window gives reliable motion.")
+    m.add_argument("prev", metavar="PREV", help="earlier frame (image file)")
+    m.add_argument("curr", metavar="CURR", help="later frame, same size")
+    add_motion_options(m)
+    m.add_argument("--json", action="store_true", help="print the result as JSON")
+    m.add_argument("--plot", metavar="FILE", help="write PREV with each window and its vector drawn "
+                                                  "(green valid, red rejected, yellow global); OpenCV drawing, no "
+                                                  "extra package needed")
+    m.add_argument("--force", action="store_true", help="overwrite the plot file")
+    m.set_defaults(func=commands.cmd_motion)
+
+    c = sub.add_parser("correct", help="correct a rolling-shutter image or video",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description=CORRECT_DESCRIPTION, epilog=CORRECT_EPILOG)
+    c.add_argument("input", metavar="INPUT", help="image, video file, folder of images or pattern (frames/%%05d.png)")
+    c.add_argument("-o", "--output", required=True, metavar="OUTPUT",
+                   help="corrected image, video file (.mp4, .mkv, .mov), folder or pattern")
+    add_correct_options(c)
     c.set_defaults(func=commands.cmd_correct)
+
+    b = sub.add_parser("batch", help="correct many files at once on a Dask cluster",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="Correct many videos, stills and folders of frames, one task per file, on Dask's "
+                                   "distributed scheduler: a local cluster of --workers processes by default, or "
+                                   "--scheduler tcp://host:port. Outputs mirror the inputs' paths under OUTDIR; "
+                                   "outputs already there are skipped (a rerun resumes), one failing file does not "
+                                   "stop the others, and OUTDIR/rsfix-batch.json lists every file's result. Exit 0 "
+                                   "only if every file was corrected. Needs pip install 'rsfix[batch]'.",
+                       epilog="examples:\n  rsfix batch 'clips/*.mp4' -o fixed --readout-ms 28\n"
+                              "  rsfix batch shoot/ -o fixed --camera 'GoPro HERO9' --workers 2 --json\n"
+                              "  rsfix batch a.mov b.mov -o fixed --scheduler tcp://10.0.0.5:8786")
+    b.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="video, image, folder of frames, or a folder to search; globs such as 'clips/*.mp4' "
+                        "(quoted) are expanded")
+    b.add_argument("-o", "--outdir", required=True, metavar="OUTDIR", help="folder for the outputs (created)")
+    where = b.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    add_correct_options(b)
+    for action in b._actions:
+        if action.dest == "json":
+            action.help = "print the summary (every file's result) as JSON"
+        elif action.dest == "force":
+            action.help = "correct again files whose output exists (default: skip them)"
+    b.set_defaults(func=batch.cmd_batch)
 
     s = sub.add_parser("simulate", help="render rolling-shutter frames or a clip of a still image with known motion",
                        description="Render frames 0..N-1 of INPUT moving at a constant velocity (--velocity) or "

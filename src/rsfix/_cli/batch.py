@@ -1,0 +1,210 @@
+"""``rsfix batch``: many files corrected as one task each on Dask's distributed scheduler.
+
+The client expands the inputs (globs, folders of frames), mirrors their relative paths under OUTDIR,
+skips outputs that already exist (every output is written atomically, so an existing one is
+complete), and submits one task per file to a local cluster (``--workers`` processes with one thread
+each, OpenCV single-threaded) or to ``--scheduler ADDRESS``.  Each task runs ``rsfix correct`` on its
+file with the batch's options and returns its result; a failure is that file's result, not the
+batch's end.  The summary goes to ``OUTDIR/rsfix-batch.json`` and, with ``--json``, to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import io
+import json
+import os
+import shutil
+import sys
+import time
+from contextlib import redirect_stdout
+from pathlib import Path
+
+from ..errors import InputError, RsfixError
+from ..image.io import atomic_path
+from ..video.io import IMAGE_EXTS, is_video_file, is_video_name
+
+__all__ = ["SUMMARY", "plan_jobs", "run_one", "cmd_batch"]
+
+#: The summary's file name in OUTDIR.
+SUMMARY = "rsfix-batch.json"
+_OWN = ("inputs", "outdir", "workers", "scheduler", "func", "command")
+
+
+def _expand(inputs: list[str]) -> list[Path]:
+    """Files and folders named or matched by a glob, in order, each once."""
+    out: list[Path] = []
+    for spec in inputs:
+        matches = sorted(glob.glob(spec, recursive=True)) if glob.has_magic(spec) else [spec]
+        if not matches:
+            raise InputError(f"{spec}: matches no file")
+        for m in matches:
+            p = Path(m)
+            if not p.exists():
+                raise InputError(f"{p}: no such file or folder")
+            if p not in out:
+                out.append(p)
+    return out
+
+
+def _is_frames(folder: Path) -> bool:
+    return any(f.suffix.lower() in IMAGE_EXTS for f in folder.iterdir() if f.is_file())
+
+
+def plan_jobs(inputs: list[str], outdir: Path) -> list[tuple[Path, Path]]:
+    """``(input, output)`` per task: videos, stills and folders of frames; a folder holding no frames is
+    searched for those; outputs mirror the inputs' paths relative to their common folder."""
+    jobs: list[Path] = []
+    for p in _expand(inputs):
+        if p.is_dir() and not _is_frames(p):
+            # by extension too: a broken video is then reported as failed, not left out unseen
+            jobs += sorted(f for f in p.rglob("*") if f.is_file() and not f.name.startswith(".") and (
+                f.suffix.lower() in IMAGE_EXTS or is_video_name(f) or is_video_file(f)) and f.name != SUMMARY)
+        else:
+            jobs.append(p)
+    if not jobs:
+        raise InputError("no videos, images or folders of frames among the inputs")
+    parents = [str(j.resolve().parent) for j in jobs]
+    root = Path(os.path.commonpath(parents))
+    pairs = [(j, outdir / j.resolve().relative_to(root)) for j in jobs]
+    outs = [o for _, o in pairs]
+    for j, o in pairs:
+        if o.resolve() == j.resolve():
+            raise InputError(f"{j}: the output would replace the input: choose another OUTDIR")
+    if len(set(outs)) != len(outs):
+        raise InputError("two inputs would write the same output: give inputs with different names")
+    return pairs
+
+
+def run_one(options: dict, source: str, output: str) -> dict:
+    """One file through ``rsfix correct`` with the batch's ``options`` (a worker's task): its result."""
+    import cv2
+
+    from . import commands
+    from .main import as_flags
+
+    cv2.setNumThreads(1)  # one core per worker: the workers are the parallelism
+    args = argparse.Namespace(**options)
+    args.input, args.output, args.json, args.quiet, args.report = source, output, True, True, None
+    Path(output).parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    buf = io.StringIO()
+    result = {"input": source, "output": output}
+    try:
+        with redirect_stdout(buf):
+            commands.cmd_correct(args)
+        doc = json.loads(buf.getvalue().strip().splitlines()[-1])
+        result.update(status="ok", frames=doc.get("frames", 1), readout_ms=doc.get("readout_ms"),
+                      readout_source=doc.get("readout_source"))
+    except RsfixError as e:
+        result.update(status="failed", reason=as_flags(str(e), e))
+    except OSError as e:
+        result.update(status="failed", reason=f"{e.strerror or e}" + (f": {e.filename}" if e.filename else ""))
+    except Exception as e:  # an rsfix bug: the file fails, the batch goes on
+        result.update(status="failed", reason=f"internal error: {type(e).__name__}: {e}")
+    result["seconds"] = round(time.perf_counter() - t0, 3)
+    return result
+
+
+def _client(args: argparse.Namespace):
+    try:
+        import logging
+
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise InputError("rsfix batch runs on Dask's distributed scheduler, which is not installed: "
+                         "pip install 'rsfix[batch]' (or pip install 'dask[distributed]')") from None
+    if args.scheduler:
+        try:
+            return Client(args.scheduler, timeout="10s"), None
+        except (OSError, TimeoutError) as e:
+            raise InputError(f"--scheduler {args.scheduler}: no Dask scheduler answers there ({e})") from None
+    n = args.workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def _previous(outdir: Path) -> dict:
+    """The results of the last run into ``outdir`` that succeeded, by input (frames, readout, seconds)."""
+    try:
+        doc = json.loads((outdir / SUMMARY).read_text())
+        return {r["input"]: {k: v for k, v in r.items() if k not in ("status", "reason")}
+                for r in doc.get("results", []) if r.get("status") == "ok"}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return {}
+
+
+def _remove_partial(outdir: Path) -> None:
+    """What interrupted workers left: the atomic writers' temporary files and folders (``.NAME.*.part*``)."""
+    for p in outdir.rglob(".*.part*"):
+        shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
+
+
+def _progress(done: int, total: int, failed: int, frames: int, quiet: bool) -> None:
+    if not quiet and sys.stderr.isatty():
+        print(f"\rfiles {done}/{total} done ({failed} failed), {frames} frames", end="", file=sys.stderr, flush=True)
+
+
+def _run(args, todo, options) -> list[dict]:
+    """Submit the tasks and gather their results as they finish."""
+    from dask.distributed import as_completed
+
+    client, cluster = _client(args)
+    results: list[dict] = []
+    try:
+        futures = [client.submit(run_one, options, str(s), str(o), key=f"rsfix-{i}-{s.name}", pure=False)
+                   for i, (s, o) in enumerate(todo)]
+        for fut in as_completed(futures):
+            results.append(fut.result())
+            _progress(len(results), len(todo), sum(r["status"] == "failed" for r in results),
+                      sum(r.get("frames") or 0 for r in results), args.quiet)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return results
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    for flag, value in (("--compare", args.compare), ("--report", args.report), ("--motion-log", args.motion_log)):
+        if value:
+            raise InputError(f"{flag} names one file: it is for rsfix correct; a batch's results are in "
+                             f"OUTDIR/{SUMMARY}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: give at least 1")
+    outdir = Path(args.outdir)
+    if outdir.exists() and not outdir.is_dir():
+        raise InputError(f"{outdir}: not a folder: -o takes the folder the outputs go to")
+    pairs = plan_jobs(args.inputs, outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    options = {k: v for k, v in vars(args).items() if k not in _OWN}
+    todo = [(s, o) for s, o in pairs if args.force or not o.exists()]
+    before = _previous(outdir)
+    skipped = [{**before.get(str(s), {}), "input": str(s), "output": str(o), "status": "skipped",
+                "reason": "already done"} for s, o in pairs if (s, o) not in todo]
+    t0 = time.perf_counter()
+    try:
+        results = _run(args, todo, options) if todo else []
+    except BaseException:  # Ctrl-C, SIGTERM: the workers are stopped; what they were writing goes
+        _remove_partial(outdir)
+        raise
+    order = {str(s): i for i, (s, _) in enumerate(pairs)}
+    results = sorted(results + skipped, key=lambda r: order[r["input"]])
+    failed = [r for r in results if r["status"] == "failed"]
+    summary = {"outdir": str(outdir), "files": len(results), "ok": sum(r["status"] == "ok" for r in results),
+               "failed": len(failed), "skipped": len(skipped), "seconds": round(time.perf_counter() - t0, 3),
+               "results": results}
+    with atomic_path(outdir / SUMMARY, replace=True) as tmp:
+        tmp.write_text(json.dumps(summary, indent=1))
+    if not args.quiet and sys.stderr.isatty():
+        print(file=sys.stderr)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for r in failed:
+            print(f"failed: {r['input']}: {r['reason']}")
+        print(f"{summary['ok']} corrected, {len(failed)} failed, {len(skipped)} already done "
+              f"in {summary['seconds']:.1f} s; summary: {outdir / SUMMARY}")
+    return 1 if failed else 0

@@ -1,0 +1,85 @@
+"""``rsfix batch`` (issue #15) on a local Dask cluster of 2 workers: small clips, one of them broken."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from helpers import clip_frames, make_clip, textured
+
+from rsfix._cli.main import main
+from rsfix.sim.simulate import MotionPath
+from rsfix.video.io import VideoSource
+
+pytest.importorskip("distributed")
+
+
+@pytest.fixture()
+def inputs(tmp_path):
+    d = tmp_path / "shoot"
+    (d / "day2").mkdir(parents=True)
+    frames, _, _ = clip_frames(textured(), MotionPath.constant((200.0, 30.0)), 6)
+    for name in ("a.mp4", "day2/b.mp4"):
+        make_clip(d / name, frames)
+    (d / "broken.mp4").write_bytes((d / "a.mp4").read_bytes()[:3000])
+    return d
+
+
+def summary(out):
+    return json.loads((out / "rsfix-batch.json").read_text())
+
+
+def test_batch_corrects_each_file_reports_failures_and_resumes(inputs, tmp_path, capsys):
+    out = tmp_path / "fixed"
+    assert main(["batch", str(inputs), "-o", str(out), "--readout-ms", "20", "--workers", "2", "--quiet"]) == 1
+    doc = summary(out)
+    by = {r["input"].split("shoot/")[1]: r for r in doc["results"]}
+    assert doc["ok"] == 2 and doc["failed"] == 1 and by["broken.mp4"]["status"] == "failed"
+    assert "corrupt" in by["broken.mp4"]["reason"] or "readable" in by["broken.mp4"]["reason"]
+    assert by["a.mp4"]["frames"] == 6 and by["a.mp4"]["readout_ms"] == 20.0
+    with VideoSource(out / "day2" / "b.mp4") as v:  # the inputs' relative paths
+        assert v.info.frames == 6
+    assert not (out / "broken.mp4").exists() and not list(out.rglob(".*part*"))
+    assert "failed: " in capsys.readouterr().out
+    # a rerun skips what is done (and keeps its results); --json prints the summary
+    assert main(["batch", str(inputs / "*.mp4"), str(inputs / "day2"), "-o", str(out), "--readout-ms", "20",
+                 "--workers", "2", "--json"]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["skipped"] == 2 and doc["failed"] == 1
+    assert {r["status"] for r in doc["results"] if "broken" not in r["input"]} == {"skipped"}
+    assert all(r.get("frames") == 6 for r in doc["results"] if r["status"] == "skipped")
+
+
+def test_batch_refuses_per_file_options_and_bad_inputs(inputs, tmp_path, capsys):
+    out = tmp_path / "fixed"
+    assert main(["batch", str(inputs), "-o", str(out), "--readout-ms", "20", "--report", "r.html"]) == 1
+    assert "--report names one file" in capsys.readouterr().err
+    assert main(["batch", str(tmp_path / "nothing*.mp4"), "-o", str(out), "--readout-ms", "20"]) == 1
+    assert "matches no file" in capsys.readouterr().err
+    assert main(["batch", str(inputs / "a.mp4"), "-o", str(inputs), "--readout-ms", "20"]) == 1
+    assert "would replace the input" in capsys.readouterr().err
+
+
+def test_interrupting_a_batch_leaves_no_partial_output(tmp_path):
+    d = tmp_path / "many"
+    d.mkdir()
+    import cv2
+
+    scene = cv2.resize(textured(), (1000, 800))
+    frames = [cv2.resize(f, (640, 480)) for f in clip_frames(scene, MotionPath.constant((200.0, 30.0)), 30)[0]]
+    make_clip(d / "c0.mp4", frames)
+    for k in range(1, 6):
+        (d / f"c{k}.mp4").write_bytes((d / "c0.mp4").read_bytes())
+    out = tmp_path / "fixed"
+    p = subprocess.Popen([sys.executable, "-m", "rsfix", "batch", str(d), "-o", str(out), "--readout-ms", "20",
+                          "--workers", "2", "--model", "dense"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out.exists() and list(out.rglob(".*part*"))):
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert not list(out.rglob(".*part*")), list(out.rglob("*"))
