@@ -105,10 +105,12 @@ def rsfix_correct(src: Path, dst: Path, trajectory: str = "auto", stabilize: flo
 
 
 def peak_rss_mb(src: Path, dst: Path) -> float:
-    code = ("import resource, sys; from pathlib import Path; sys.path.insert(0, %r); import bench_video as b; "
+    """Peak memory of a fresh process correcting ``src``: its VmHWM (ru_maxrss would carry the high-water
+    mark of the benchmark process it was forked from across exec)."""
+    code = ("import re, sys; from pathlib import Path; sys.path.insert(0, %r); import bench_video as b; "
             "b.rsfix_correct(Path(%r), Path(%r)); "
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)" % (str(Path(__file__).parent),
-                                                                                 str(src), str(dst)))
+            "print(int(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1)) / 1024)"
+            % (str(Path(__file__).parent), str(src), str(dst)))
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(r.stdout.strip().splitlines()[-1])
 

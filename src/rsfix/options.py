@@ -269,3 +269,15 @@ class EncodeOptions:
     codec: str | None = None
     crf: float | None = 18
     preset: str | None = "medium"
+
+    def __post_init__(self) -> None:
+        if self.crf is not None and (not isinstance(self.crf, (int, float)) or not math.isfinite(self.crf)
+                                     or not 0 <= self.crf <= 51):
+            raise InputError(f"crf {self.crf!r}: x264 and x265 take 0 (lossless) to 51 (worst); 18 is visually "
+                             "lossless, 23 their default")
+        if self.preset is not None:
+            check_choice(self.preset, PRESETS, "preset")
+
+
+#: x264's and x265's speed presets, fastest first.
+PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow", "placebo")

@@ -279,3 +279,50 @@ def test_path_trajectory_respects_cuts(photo, capsys, tmp_path):
     clean(code, err, ok=(0,))
     import json
     assert json.loads(out)["cuts"] == [5, 9]
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["-o", "{t}/out.mp"], "is not a video file extension"),
+    (["-o", "{t}/o.mp4", "--crf", "99"], "crf 99"),
+    (["-o", "{t}/o.mp4", "--preset", "nonsense"], "use one of ultrafast"),
+    (["-o", "{t}/o.mp4", "--compare", "{t}/c.png"], "--report FILE.html"),
+    (["-o", "{t}/o.mp4", "--fps", "0"], "positive number of frames per second"),
+])
+def test_what_a_new_user_tripped_on(corpus, capsys, tmp_path, extra, message):
+    """From a first-use trial: each is refused before any work, in one line, naming the fix."""
+    args = [a.format(t=tmp_path) for a in extra]
+    try:
+        code, _, err = run(capsys, "correct", corpus / "good.mp4", "--readout-ms", "20", *args)
+    except SystemExit as e:  # a usage error (argparse)
+        code, err = e.code, capsys.readouterr().err
+    clean(code, err, ok=(1, 2))
+    assert message in err, err
+    assert not list(tmp_path.iterdir())
+
+
+def test_usage_errors_are_one_line(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["correct", "x.mp4", "-o", "y.mp4", "--velocity", "5"])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and len(err.strip().splitlines()) == 1 and "see rsfix correct --help" in err, err
+
+
+def test_path_trajectory_falls_back_per_frame(tmp_path):
+    """A shot of two frames has one pair, too few for a path: its frames get the per-frame model, not none."""
+    from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
+    from rsfix.sim.simulate import render_clip
+
+    t = SensorTiming.from_readout_ms(240, 320, 20.0, fps=30.0)
+    src = tmp_path / "in"
+    src.mkdir()
+    k = 0
+    for seed, n, v, gain in ((2, 6, (200.0, 30.0), 1.0), (7, 2, (-150.0, 60.0), 0.5), (11, 6, (90.0, -40.0), 1.0)):
+        scene = (textured((500, 640), seed=seed, sigma=2.5) * gain).astype(np.uint8)  # shots differ in brightness
+        for rs, _ in render_clip(scene, MotionPath.constant(v), t, n):
+            write_image(src / f"{k:03d}.png", rs)
+            k += 1
+    rep = correct_video(src, tmp_path / "out", TimingSpec(readout_ms=20.0, fps=30.0),
+                        CorrectionSettings(trajectory="path"))
+    models = [m.model for m in rep.motions]
+    assert rep.cuts == (6, 8), rep.cuts
+    assert models[6:8] == ["constant", "constant"] and models.count("path") == 12, models

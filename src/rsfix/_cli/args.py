@@ -57,6 +57,14 @@ def number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
 
 
+def frame_rate(text: str) -> float:
+    """``--fps``: a positive finite number of frames per second."""
+    f = number(text)
+    if not (f > 0 and f < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: the frame rate must be a positive number of frames per second")
+    return f
+
+
 def seconds(text: str) -> float:
     """``--stabilize``'s optional value; a file name caught by it gets a hint."""
     try:
@@ -94,9 +102,9 @@ def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> N
                             "not show it (steady motion), take it from --camera or the file's metadata")
         g.add_argument("--camera", metavar="NAME",
                        help="take the readout time, scan direction and field of view from the camera table for "
-                            "the mode that fits INPUT (e.g. \"gopro hero 9 black\"; see rsfix cameras). Without any "
+                            "the mode that fits INPUT (e.g. \"gopro hero5 black\"; see rsfix cameras). Without any "
                             "timing option, a video whose metadata names its camera uses the table too")
-    g.add_argument("--fps", type=number, metavar="F", help="frame rate in frames per second (a video file's own "
+    g.add_argument("--fps", type=frame_rate, metavar="F", help="frame rate in frames per second (a video file's own "
                                                           "rate is used when omitted)")
     g.add_argument("--area", type=area, metavar="MxN+X+Y",
                    help="effective (kept) area inside the sensor; enables the velocity limits (default: whole frame)")

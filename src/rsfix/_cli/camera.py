@@ -75,6 +75,11 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
     if mode.readout_ms is None:
         raise InputError(f"the camera table has no usable readout time for {mode.name}"
                          + (f" ({mode.note})" if mode.note else "") + ": give --readout-ms or --readout-fraction")
+    if mode.readout_spread_ms > 0.25 * mode.readout_ms:  # e.g. a phone's wide and ultra-wide cameras
+        options = sorted({f"{p.lens or 'no lens named'}: {abs(p.readout_ms):g} ms" for p in mode.profiles
+                          if p.readout_ms is not None})
+        raise InputError(f"the camera table's profiles for {mode.name} disagree on the readout ({'; '.join(options)}): "
+                         "give --readout-ms with the one of the lens that shot it")
     spread = f", spread {mode.readout_spread_ms:.2f} ms over {len(mode.profiles)} profiles" \
         if mode.readout_spread_ms else ""
     print(f"rsfix: camera table ({how}): {mode.name}: readout {mode.readout_ms:g} ms{spread}, {mode.scan}"

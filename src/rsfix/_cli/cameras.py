@@ -36,7 +36,7 @@ def cmd_cameras(args: argparse.Namespace) -> int:
         brands = Counter(p.brand for p in profiles())
         with_readout = Counter(p.brand for p in profiles() if p.readout_ms is not None)
         print(f"{len(profiles())} profiles of {len(brands)} brands ({sum(with_readout.values())} with a readout time); "
-              "give a name to list its modes, e.g. rsfix cameras gopro hero 9")
+              "give a name to list its modes, e.g. rsfix cameras gopro hero5")
         for b, n in sorted(brands.items(), key=lambda kv: -kv[1]):
             print(f"  {b:24s} {n:5d} profiles, {with_readout[b]:4d} with a readout time")
         return 0

@@ -162,6 +162,10 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
 
     if args.preview:
         raise InputError("--preview is for still images; a video's motion is measured between its own frames")
+    if args.compare:
+        raise InputError("--compare writes one picture of a still: for a video, --report FILE.html shows the frames "
+                         "with the largest correction before and after")
+    encode = EncodeOptions(args.codec, args.crf, args.preset)  # checked before any work
     settings = correction_settings(args)
     if args.motion_log is not None:
         check_output(args.motion_log, [args.input], force=args.force, outputs=[args.output])
@@ -173,7 +177,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
     try:
         rep = correct_video(args.input, args.output, timing.spec, settings,
-                            encode=EncodeOptions(args.codec, args.crf, args.preset), velocity=args.velocity,
+                            encode=encode, velocity=args.velocity,
                             force=args.force, progress=bar)
     finally:
         bar.close()

@@ -12,7 +12,7 @@ from ..errors import NoReliableMotion, RsfixError
 from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS, MODELS, QUALITIES,
                        SCALERS, SCANS, TRAJECTORIES)
 from . import batch, commands
-from .args import add_timing_options, fix_negative_values, seconds, size_pair, vector
+from .args import add_timing_options, fix_negative_values, frame_rate, seconds, size_pair, vector
 from .cameras import add_cameras_parser
 from .reports import add_report_parsers
 
@@ -37,7 +37,7 @@ examples:
   rsfix simulate photo.png -o rs_%02d.png --velocity 300,0 --fps 30 --readout-ms 30
   rsfix bench paper --plot fig9.png           the paper's Table I / Fig. 9 on exact simulation
   rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0 --sheet sheet.png
-  rsfix cameras gopro hero 9                  readout times and fields of view of a camera's modes
+  rsfix cameras gopro hero5                   readout times and fields of view of a camera's modes
   rsfix correct clip.mp4 -o fixed.mp4 --camera "sony a7s iii"
 """
 
@@ -65,6 +65,13 @@ examples:
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors in one line, with where to read more (not the whole usage block)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def add_correct_options(c: argparse.ArgumentParser) -> None:
     """The options of ``rsfix correct`` (all but INPUT and OUTPUT); ``rsfix batch`` takes them too."""
     src = c.add_mutually_exclusive_group()
@@ -88,10 +95,10 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "pixel from optical flow, the choice for real footage with rotation, parallax or moving "
                         "objects (needs measured motion: --preview, or a video)")
     c.add_argument("--quality", choices=QUALITIES, default="balanced",
-                   help="dense flow quality: fast (DIS fast preset, real time at 640x480), balanced (default: DIS "
-                        "fused with a homography pre-alignment, neighbours' views blended in), best (the same at "
-                        "full resolution with a forward-backward check; slowest, most accurate). Speeds and "
-                        "PSNR: the README's table")
+                   help="dense flow quality: fast (DIS fast preset: 19 pairs per second at 640x480, video about "
+                        "8 fps end to end), balanced (default: DIS fused with a homography pre-alignment, "
+                        "neighbours' views blended in), best (the same at full resolution with a forward-backward "
+                        "check; slowest, most accurate). Speeds and PSNR: the README's table")
     c.add_argument("--trajectory", choices=TRAJECTORIES, default="auto",
                    help="how each pixel moves between its row's instant and the anchor's: auto (default): in video "
                         "with the global model, path for the frames whose motion changes within the frame (shake, "
@@ -154,8 +161,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     c.add_argument("--json", action="store_true", help="print velocity, timing and the affine map as JSON")
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rsfix", description=DESCRIPTION, epilog=EPILOG,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = _Parser(prog="rsfix", description=DESCRIPTION, epilog=EPILOG,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"rsfix {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
@@ -191,7 +198,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "stop the others, and OUTDIR/rsfix-batch.json lists every file's result. Exit 0 "
                                    "only if every file was corrected. Needs pip install 'rsfix[batch]'.",
                        epilog="examples:\n  rsfix batch 'clips/*.mp4' -o fixed --readout-ms 28\n"
-                              "  rsfix batch shoot/ -o fixed --camera 'GoPro HERO9' --workers 2 --json\n"
+                              "  rsfix batch shoot/ -o fixed --camera 'GoPro HERO5 Black' --workers 2 --json\n"
                               "  rsfix batch a.mov b.mov -o fixed --scheduler tcp://10.0.0.5:8786")
     b.add_argument("inputs", nargs="+", metavar="INPUT",
                    help="video, image, folder of frames, or a folder to search; globs such as 'clips/*.mp4' "
@@ -219,7 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--velocity", type=vector, metavar="VX,VY", help="constant content velocity, px/s")
     s.add_argument("--path", metavar="FILE", help="per-frame velocities: CSV lines 'vx,vy' (px/s) or a JSON list "
                                                   "[[vx, vy], ...]; velocity k holds from frame k to k+1")
-    s.add_argument("--fps", type=float, required=True, metavar="F", help="frame rate")
+    s.add_argument("--fps", type=frame_rate, required=True, metavar="F", help="frame rate")
     s.add_argument("--readout-ms", type=float, required=True, metavar="MS", help="readout time of a frame")
     s.add_argument("--frames", type=int, default=2, metavar="N", help="number of frames (default 2)")
     s.add_argument("--size", type=size_pair, metavar="WxH", help="output size, a window centred in INPUT "
@@ -252,7 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "at most --frames frames.")
     r.add_argument("input", metavar="INPUT", help="video file, folder of images or pattern (frames/%%05d.png)")
     r.add_argument("--scan", choices=SCANS, default="top-to-bottom", help="readout direction (default top-to-bottom)")
-    r.add_argument("--fps", type=float, metavar="F", help="frame rate of an image sequence")
+    r.add_argument("--fps", type=frame_rate, metavar="F", help="frame rate of an image sequence")
     r.add_argument("--frames", type=int, default=300, metavar="N", help="frames to read at the most (default 300)")
     r.add_argument("--json", action="store_true",
                    help='print {"observable", "readout_fraction", "readout_ms", "uncertainty_fraction", "scan", '

@@ -164,7 +164,8 @@ def _reduced(prev, curr, options: MotionOptions):
     w = options.max_width
     if options.method != "lk" or w is None or options.template is not None or options.search is not None:
         return None
-    if len(prev.shape) < 2 or len(curr.shape) < 2 or prev.shape[1] <= w or tuple(prev.shape[:2]) != tuple(curr.shape[:2]):
+    if len(prev.shape) < 2 or len(curr.shape) < 2 or prev.shape[1] <= w \
+            or tuple(prev.shape[:2]) != tuple(curr.shape[:2]):
         return None  # as they are (and check_image says what is wrong with them)
     a = (prev if isinstance(prev, Pyramid) else Pyramid(check_image(prev, "prev"))).reduced(w)
     b = (curr if isinstance(curr, Pyramid) else Pyramid(check_image(curr, "curr"))).reduced(w)

@@ -69,7 +69,8 @@ def still_report(path, *, source, output, original, result, preview=None, replac
     page = Page(f"rsfix: {source}")
     doc = result.to_json()
     page.summary({"input": source, "output": output, "model": result.settings.model,
-                  "velocity (px/s)": doc.get("velocity_px_s", "-"), "readout": f"{result.timing.readout_s * 1e3:.2f} ms",
+                  "velocity (px/s)": doc.get("velocity_px_s", "-"),
+                  "readout": f"{result.timing.readout_s * 1e3:.2f} ms",
                   "zoom": f"{result.zoom:.3f}"})
     if result.motion is not None and preview is not None:
         page.heading("Motion vectors of the windows (green: used, red: rejected; yellow: the global motion)")

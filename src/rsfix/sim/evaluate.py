@@ -62,6 +62,8 @@ class PairResult:
 def find_sequences(folder: str | Path) -> list[Path]:
     """Sequence folders under ``folder`` (or ``folder`` itself if it holds ``rs_0.png``), sorted."""
     root = Path(folder)
+    if not root.exists():
+        raise InputError(f"{root}: no such folder")
     if not root.is_dir():
         raise InputError(f"{root}: not a folder of sequences")
     if (root / "rs_0.png").exists() or (root / "rs_1.png").exists():

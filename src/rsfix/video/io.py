@@ -262,6 +262,8 @@ class VideoSource:
         frames = self.stream.frames or None
         if not frames and self.stream.duration and fps:
             frames = int(round(float(self.stream.duration * self.stream.time_base) * float(fps)))
+        elif not frames and self.container.duration and fps:  # Matroska: the duration is the container's
+            frames = int(round(self.container.duration / 1e6 * float(fps)))
         camera = camera_name({**self.stream.metadata, **self.container.metadata})
         self.info = VideoInfo(cc.width, cc.height, float(fps) if fps else None, frames, self.stream.time_base, camera)
         self.rotation = 0.0  # degrees counter-clockwise, known once the first frame is decoded

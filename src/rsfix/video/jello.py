@@ -191,14 +191,16 @@ class PathTracker:
 
 
 def run_path(frames, write, *, timing, anchor_row: float, framing, warp,
-             fallback: tuple[MotionTracker, Callable] | None = None, known: list | None = None) -> None:
+             fallback: tuple[MotionTracker, Callable] | None = None, known: list | None = None,
+             always_path: bool = False) -> None:
     """Correct each frame of ``frames`` (scan-oriented, in order) with its path and ``write(frame, motion)``;
     ``framing``: a :class:`rsfix.rs.framing.Framing` (zoom, stabilising shifts).
 
     ``fallback``: ``(tracker, warp_frame)`` for ``trajectory="auto"``: a frame the path does not explain
     better (:func:`path_explains`) goes to ``warp_frame(frame, motion)`` with the tracker's motion
-    (which then carries the path's criterion and bands for the log).  ``known``: the bands of a first
-    pass (:func:`measure_path`).
+    (which then carries the path's criterion and bands for the log); with ``always_path``
+    (``trajectory="path"``) only the frames without a path do.  ``known``: the bands of a first pass
+    (:func:`measure_path`).
     """
     pt = PathTracker(timing, anchor_row, None if fallback is None else fallback[0], known)
     waiting: deque = deque()  # (index, frame)
@@ -206,7 +208,8 @@ def run_path(frames, write, *, timing, anchor_row: float, framing, warp,
     def emit(index, frame) -> None:
         got = pt.frame(index)
         tracked = None if fallback is None else pt.tracked.pop(index)
-        if tracked is not None and (got is None or not path_explains(got.motion, tracked, (got.low, got.high))):
+        if tracked is not None and (got is None or not (always_path or path_explains(got.motion, tracked,
+                                                                                      (got.low, got.high)))):
             fallback[1](frame, tracked if got is None else replace(
                 tracked, band_spread_px=got.motion.band_spread_px, path_residual_px=got.motion.path_residual_px,
                 band_shift_px=got.motion.band_shift_px))

@@ -35,7 +35,8 @@ from ..path.smooth import StabilisedPath, stabilise
 from ..rs.framing import Framing, auto_zoom, from_scan, shift_matrix, to_scan, zoom_maps
 from ..rs.model import accelerating_source_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
-from .io import IMAGE_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name, open_source
+from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name,
+                 open_source)
 from .cuts import ShotDetector
 from .jello import measure_path, run_path
 from .stages import BackgroundWriter, prefetch
@@ -323,12 +324,12 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
                         settings.warp, focal)
         _run_dense(frames, write, job, source)
     elif _uses_path(settings, plan, velocity):
-        fallback = None if settings.trajectory == "path" else (
-            Replay(plan.precomputed) if plan.precomputed is not None
-            else MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion),
-            _global_warp(plan, settings, write))
+        # the tracker alongside: auto's per-frame choice, and path's frames that have no path of their own
+        tracker = Replay(plan.precomputed) if plan.precomputed is not None else \
+            MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
         run_path(frames, write, timing=t, anchor_row=plan.anchor_row, framing=plan.framing, warp=settings.warp,
-                 fallback=fallback, known=plan.bands)
+                 fallback=(tracker, _global_warp(plan, settings, write)), known=plan.bands,
+                 always_path=settings.trajectory == "path")
     else:
         tracker = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
         _run_global(frames, _global_warp(plan, settings, write), tracker, plan.precomputed, velocity, source)
@@ -364,6 +365,11 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     if not is_sequence(output) and Path(str(output)).suffix.lower() in IMAGE_EXTS:
         raise InputError(f"{output}: one image for a whole video: give a video file (.mp4, .mkv, .mov), a folder "
                          "or a pattern such as out_%05d.png")
+    out_path = Path(str(output))
+    if not is_sequence(output) and out_path.suffix and not is_video_name(output) and not out_path.is_dir():
+        raise InputError(f"{output}: {out_path.suffix!r} is not a video file extension "
+                         f"({', '.join(sorted(VIDEO_EXTS))}); "
+                         "for frames give a folder name without an extension or a pattern such as out_%05d.png")
     out_is_seq = is_sequence(output) or not is_video_name(output)  # a pattern or a folder of images
     if not out_is_seq:
         check_output(output, [source], force=force)
