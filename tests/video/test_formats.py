@@ -32,6 +32,8 @@ MATRIX = {
     "ProRes 422 HQ": ("prores_ks", "yuv422p10le", ".mov", (1, 1, 1, 1), {"profile": "3"}),
     "ProRes 4444 with alpha": ("prores_ks", "yuva444p10le", ".mov", (1, 1, 1, 1), {"profile": "4"}),
     "FFV1 10-bit (lossless)": ("ffv1", "yuv420p10le", ".mkv", (1, 1, 1, 1), {}),
+    "FFV1 10-bit RGB (lossless)": ("ffv1", "gbrp10le", ".mkv", (1, 13, 0, 2), {}),
+    "FFV1 10-bit RGBA (lossless)": ("ffv1", "gbrap10le", ".mkv", (1, 13, 0, 2), {}),
 }
 
 
@@ -39,7 +41,7 @@ def _content(k: int, fmt: str) -> av.VideoFrame:
     """A smooth, moving texture (and a gradient alpha) as a frame of ``fmt``."""
     tex = textured((H + 40, W + 40), seed=5, sigma=5.0)
     rgb = np.ascontiguousarray(tex[k * 2:k * 2 + H, k * 3:k * 3 + W]).astype(np.uint16) * 257
-    if fmt.startswith("yuva"):
+    if fmt.startswith(("yuva", "gbrap")):
         alpha = np.tile(np.linspace(0, 65535, W, dtype=np.float64), (H, 1)).astype(np.uint16)[..., None]
         return av.VideoFrame.from_ndarray(np.dstack([rgb, alpha]), format="rgba64le").reformat(format=fmt)
     return av.VideoFrame.from_ndarray(rgb, format="rgb48le").reformat(format=fmt)
@@ -156,3 +158,19 @@ def test_an_exr_sequence_stays_float(tmp_path):
     for k in range(N):
         a, b = read_image(src / f"{k:03d}.exr"), read_image(tmp_path / "out" / f"{k:03d}.exr")
         assert b.dtype == np.float32 and np.abs(a - b).max() < 1e-6
+
+
+def test_rgb_to_an_encoder_without_rgb_is_converted_and_said(tmp_path, capsys):
+    """Planar RGB into H.264 (no RGB in libx264): 4:4:4 YUV at the same depth, tagged BT.709, the picture
+    the same to within the conversion's rounding."""
+    src, out = tmp_path / "rgb.mkv", tmp_path / "out.mkv"
+    make(src, "ffv1", "gbrp10le", (1, 13, 0, 2), {})
+    assert main(["correct", str(src), "-o", str(out), "--velocity", "0,0", "--readout-ms", "20", "--quiet",
+                 "--codec", "libx264", "--crf", "4"]) == 0
+    assert "gbrp10le is written as yuv444p10le" in capsys.readouterr().out
+    fmt_out, colour_out, _, _ = probe(out)
+    assert fmt_out == "yuv444p10le" and colour_out[2] == 1  # BT.709 matrix
+    with av.open(str(src)) as a, av.open(str(out)) as b:
+        for fa, fb in zip(a.decode(video=0), b.decode(video=0)):
+            x, y = (f.to_ndarray(format="rgb24").astype(np.float64) for f in (fa, fb))
+            assert 10 * np.log10(255 ** 2 / np.mean((x - y) ** 2)) >= 40.0

@@ -63,13 +63,23 @@ class YuvFrame:
     pix_fmt: str = "yuv420p"
 
     @property
+    def rgb(self) -> bool:
+        """Planar RGB (``gbrp``...): the planes ``y``, ``u``, ``v`` hold G, B and R."""
+        return self.pix_fmt.startswith("gbr")
+
+    @property
     def luma(self) -> np.ndarray:
-        """The Y plane on the 8-bit scale (motion is measured on it)."""
-        if self.bit_depth == 8:
+        """The Y plane on the 8-bit scale (motion is measured on it; planar RGB: its BT.601 luma)."""
+        if self.bit_depth == 8 and not self.rgb:
             return self.y
         cached = self.__dict__.get("_luma8")
         if cached is None:
-            cached = (self.y >> (self.bit_depth - 8)).astype(np.uint8)
+            if self.rgb:
+                k = 1.0 / (1 << (self.bit_depth - 8))
+                g, b, r = (p.astype(np.float32) * k for p in (self.y, self.u, self.v))
+                cached = np.clip(0.299 * r + 0.587 * g + 0.114 * b + 0.5, 0, 255).astype(np.uint8)
+            else:
+                cached = (self.y >> (self.bit_depth - 8)).astype(np.uint8)
             self.__dict__["_luma8"] = cached
         return cached
 
@@ -86,6 +96,8 @@ class YuvFrame:
     def _black(self) -> tuple[float, float]:
         """Y and U/V of black at this bit depth and range."""
         k = 1 << (self.bit_depth - 8)
+        if self.rgb:
+            return 0.0, 0.0
         return (0.0 if self.full_range else 16.0 * k), 128.0 * k
 
     @property
@@ -136,6 +148,9 @@ class YuvFrame:
 
     def to_rgb(self) -> np.ndarray:
         """8-bit RGB (BT.601), for pictures and tests."""
+        if self.rgb:
+            down = self.bit_depth - 8
+            return np.dstack([(p >> down).astype(np.uint8) for p in (self.v, self.y, self.u)])
         if self.bit_depth != 8:
             down = self.bit_depth - 8
             return YuvFrame(self.luma, (self.u >> down).astype(np.uint8), (self.v >> down).astype(np.uint8),

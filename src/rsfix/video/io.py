@@ -23,7 +23,6 @@ from fractions import Fraction
 from pathlib import Path
 from itertools import islice
 
-import cv2
 import numpy as np
 from typing import Iterator
 
@@ -154,7 +153,12 @@ def why_not_video(path: str | os.PathLike) -> str:
 NATIVE_FORMATS = frozenset(
     [f"yuv{c}p" for c in ("420", "422", "444")] + [f"yuvj{c}p" for c in ("420", "422", "444")]
     + [f"yuva{c}p" for c in ("420", "422", "444")]
-    + [f"{k}{c}p{b}le" for k in ("yuv", "yuva") for c in ("420", "422", "444") for b in ("10", "12")])
+    + [f"{k}{c}p{b}le" for k in ("yuv", "yuva") for c in ("420", "422", "444") for b in ("10", "12")]
+    + ["gbrp", "gbrap"] + [f"{k}{b}le" for k in ("gbrp", "gbrap") for b in ("10", "12", "16")])
+#: Packed RGB layouts, rearranged losslessly into planar RGB (``gbrp``/``gbrap`` at their depth) to be warped.
+_PACKED_RGB = {"rgb24": "gbrp", "bgr24": "gbrp", "rgb0": "gbrp", "bgr0": "gbrp", "0rgb": "gbrp", "0bgr": "gbrp",
+               "rgba": "gbrap", "bgra": "gbrap", "argb": "gbrap", "abgr": "gbrap", "rgb48le": "gbrp16le",
+               "rgba64le": "gbrap16le"}
 
 
 def format_bits(name: str) -> int:
@@ -164,7 +168,9 @@ def format_bits(name: str) -> int:
 
 
 def format_chroma(name: str) -> str:
-    """``420``, ``422`` or ``444`` of a planar YUV format name."""
+    """``420``, ``422`` or ``444`` of a planar YUV format name (planar RGB: ``444``)."""
+    if name.startswith("gbr"):
+        return "444"
     m = re.search(r"(420|422|444)", name)
     return m.group(1) if m else "420"
 
@@ -312,11 +318,12 @@ class VideoSource:
             self.hdr = HdrMetadata.of(f)
             self.input_pix_fmt = f.format.name
         name = f.format.name
-        if name not in NATIVE_FORMATS:  # e.g. nv12, p010, RGB: to the nearest planar YUV layout
-            name = "yuv420p10le" if self.bit_depth > 8 else "yuv420p"
+        if name not in NATIVE_FORMATS:  # packed RGB: planar RGB; others (nv12, p010, ...): planar YUV 4:2:0
+            name = _PACKED_RGB.get(name) or ("yuv420p10le" if self.bit_depth > 8 else "yuv420p")
             f = f.reformat(format=name)
         bits = format_bits(name)
-        planes = [plane_array(p, np.uint16 if bits > 8 else np.uint8) for p in f.planes[:4 if "yuva" in name else 3]]
+        alpha = name.startswith(("yuva", "gbrap"))
+        planes = [plane_array(p, np.uint16 if bits > 8 else np.uint8) for p in f.planes[:4 if alpha else 3]]
         pts = f.pts
         t = float(pts * tb) if pts is not None and tb is not None else index / fps
         # the views share the decoded frame's buffers, which stay ours while the
@@ -415,10 +422,16 @@ def choose_format(codec: str, pix_fmt: str) -> str:
     if not formats:
         return "yuv420p"
     plain = pix_fmt.replace("yuvj", "yuv")
-    bits, chroma, alpha = format_bits(plain), format_chroma(plain), plain.startswith("yuva")
+    bits, chroma, alpha = format_bits(plain), format_chroma(plain), plain.startswith(("yuva", "gbrap"))
     for name in (pix_fmt, plain, plain.replace("yuva", "yuv")):
         if name in formats:
             return name
+    if plain.startswith("gbr"):  # planar RGB: the encoder's at the nearest depth, else YUV 4:4:4 (converted)
+        rgb = [f for f in formats if f.startswith("gbr") and f.startswith("gbrap") == alpha] or \
+            [f for f in formats if f.startswith("gbr")]
+        if rgb:
+            return min(rgb, key=lambda f: (format_bits(f) < bits, abs(format_bits(f) - bits)))
+    formats = [f for f in formats if not f.startswith("gbr")]
     for want_chroma in (chroma, "420"):
         same = [f for f in formats if format_chroma(f) == want_chroma and not f.startswith("yuvj")
                 and f.startswith("yuva") == alpha]
@@ -502,28 +515,6 @@ def _even(n: int) -> int:
     return n + (n & 1)
 
 
-def _fit_planes(frame: YuvFrame, pix_fmt: str, out_planes) -> list[np.ndarray]:
-    """The frame's planes in the output format's layout: bit depth shifted, chroma resized, alpha dropped
-    or opaque (nothing changes when the format is the frame's own)."""
-    bits_in, bits_out = frame.bit_depth, format_bits(pix_fmt)
-    planes = [frame.y, frame.u, frame.v]
-    if pix_fmt.startswith("yuva"):
-        planes.append(frame.a if frame.a is not None else np.full_like(frame.y, (1 << bits_in) - 1))
-    out = []
-    for k, (data, plane) in enumerate(zip(planes, out_planes)):
-        if k in (1, 2):  # the output's chroma subsampling, if not the frame's
-            sx, sy = round(out_planes[0].width / plane.width), round(out_planes[0].height / plane.height)
-            ph, pw = -(-frame.y.shape[0] // sy), -(-frame.y.shape[1] // sx)
-            if data.shape != (ph, pw):
-                data = cv2.resize(data, (pw, ph), interpolation=cv2.INTER_AREA if pw <= data.shape[1] else
-                                  cv2.INTER_LINEAR)
-        if bits_out != bits_in:
-            wide = data.astype(np.uint32)
-            data = (wide << (bits_out - bits_in)) if bits_out > bits_in else (wide >> (bits_in - bits_out))
-        out.append(data.astype(np.uint16 if bits_out > 8 else np.uint8, copy=False))
-    return out
-
-
 class VideoWriter:
     """Encode YUV frames into a video file, copying the source's other streams.
 
@@ -586,6 +577,8 @@ class VideoWriter:
         self.colour = getattr(src, "colour", None) or Colour()
         if getattr(frame, "full_range", False) and not self.pix_fmt.startswith("yuvj"):
             self.colour = replace(self.colour, range=2)  # yuvj* written as yuv* tagged full range
+        if getattr(frame, "rgb", False) and not self.pix_fmt.startswith("gbr"):  # converted: BT.709, limited range
+            self.colour = replace(self.colour, matrix=1, range=1)
         self.colour.apply(stream.codec_context)
         opts = encoder_options(self.codec, self.pix_fmt, self.crf, self.preset, getattr(src, "profile", None))
         hdr = getattr(src, "hdr", None)
@@ -669,9 +662,12 @@ class VideoWriter:
         if self.container is None:
             self._open(frame)
         w, h = self.stream.width, self.stream.height
-        out = av.VideoFrame(w, h, self.pix_fmt)
-        bits = format_bits(self.pix_fmt)
-        for plane, data in zip(out.planes, _fit_planes(frame, self.pix_fmt, out.planes)):
+        own = frame.pix_fmt if frame.pix_fmt in NATIVE_FORMATS else "yuv420p"
+        same = own.replace("yuvj", "yuv") == self.pix_fmt.replace("yuvj", "yuv")  # j: the range is tagged
+        out = av.VideoFrame(w, h, self.pix_fmt if same else own)
+        bits = format_bits(own)
+        planes = [frame.y, frame.u, frame.v] + ([frame.a] if frame.a is not None else [])
+        for plane, data in zip(out.planes, planes):
             dst = plane_array(plane, np.uint16 if bits > 8 else np.uint8)
             ph, pw = data.shape
             dst[:ph, :pw] = data
@@ -680,6 +676,11 @@ class VideoWriter:
             if dst.shape[0] > ph:
                 dst[ph:, :] = dst[ph - 1:ph, :]
         self.colour.apply(out)
+        if not same:  # another layout or depth: FFmpeg's converter (chroma resampled, RGB to YUV, alpha dropped)
+            to_yuv = own.startswith("gbr") and not self.pix_fmt.startswith("gbr")
+            out = out.reformat(format=self.pix_fmt, dst_colorspace=self.colour.matrix if to_yuv else None,
+                               dst_color_range=self.colour.range if to_yuv else None)
+            self.colour.apply(out)
         if frame.pts is not None:
             tb = self.stream.codec_context.time_base
             out.pts = frame.pts if tb == self.in_time_base else int(round(frame.pts * self.in_time_base / tb))
