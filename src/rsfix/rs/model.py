@@ -46,7 +46,8 @@ from ..errors import RsfixError
 from ..options import ANCHORS
 from ..timing import SensorTiming
 
-__all__ = ["anchor_row", "RollingShutterModel", "accelerating_source_map", "row_source_map"]
+__all__ = ["anchor_row", "RollingShutterModel", "accelerating_source_map", "row_source_map", "RowMap", "row_map",
+           "accelerating_row_map"]
 
 
 def anchor_row(timing: SensorTiming, anchor: str | float = "middle") -> float:
@@ -126,6 +127,27 @@ class RollingShutterModel:
         return xy @ m[:, :2].T + m[:, 2]
 
 
+def _accelerating_moved(velocity_px_s, acceleration_px_s2, timing: SensorTiming, anchor_row: float,
+                        velocity_row: float):
+    tau = float(timing.row_time_s)
+    (vx, vy), (ax, ay) = (tuple(float(c) for c in velocity_px_s), tuple(float(c) for c in acceleration_px_s2))
+    a = float(anchor_row)
+    tv = (a - float(velocity_row)) * tau
+
+    def moved(y):
+        t = (y - a) * tau
+        return tuple(v * t + 0.5 * acc * ((t + tv) ** 2 - tv ** 2) for v, acc in ((vx, ax), (vy, ay)))
+
+    return moved
+
+
+def accelerating_row_map(velocity_px_s, acceleration_px_s2, timing: SensorTiming, anchor_row: float, *,
+                         velocity_row: float) -> "RowMap":
+    """:func:`accelerating_source_map` as a :class:`RowMap` (no full-size maps until a plane is sampled)."""
+    return row_map(_accelerating_moved(velocity_px_s, acceleration_px_s2, timing, anchor_row, velocity_row),
+                   timing.rows)
+
+
 def accelerating_source_map(velocity_px_s, acceleration_px_s2, timing: SensorTiming, anchor_row: float, *,
                             velocity_row: float, iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
     """Source map of the global model when the velocity changes linearly in time (video).
@@ -143,15 +165,7 @@ def accelerating_source_map(velocity_px_s, acceleration_px_s2, timing: SensorTim
     (map_x, map_y) : ndarray of shape (H, W), float32
         For :func:`rsfix.image.sampling.remap_image`.
     """
-    tau = float(timing.row_time_s)
-    (vx, vy), (ax, ay) = (tuple(float(c) for c in velocity_px_s), tuple(float(c) for c in acceleration_px_s2))
-    a = float(anchor_row)
-    tv = (a - float(velocity_row)) * tau
-
-    def moved(y):
-        t = (y - a) * tau
-        return tuple(v * t + 0.5 * acc * ((t + tv) ** 2 - tv ** 2) for v, acc in ((vx, ax), (vy, ay)))
-
+    moved = _accelerating_moved(velocity_px_s, acceleration_px_s2, timing, anchor_row, velocity_row)
     return row_source_map(moved, timing.rows, timing.cols, iterations=iterations)
 
 
@@ -171,3 +185,46 @@ def row_source_map(moved, rows: int, cols: int, *, iterations: int = 40) -> tupl
     map_y[:] = y.astype(np.float32)[:, None]
     map_x = np.arange(cols, dtype=np.float32)[None, :] + np.asarray(moved(y)[0], np.float32)[:, None]
     return map_x, map_y
+
+
+@dataclass(frozen=True)
+class RowMap:
+    """A source map that shifts whole rows, by row: output row y samples source row ``source_row[y]`` at
+    ``x + shift_x[y]`` (:func:`row_source_map` without the full-size arrays).  :meth:`plane_maps` builds
+    the map of any plane (chroma at its own size) under a zoom and shift, straight from the rows."""
+
+    source_row: np.ndarray
+    shift_x: np.ndarray
+
+    def plane_maps(self, shape: tuple[int, int], subsampling=(1, 1), framing=None) -> tuple[np.ndarray, np.ndarray]:
+        """``(map_x, map_y)`` float32 for a plane of ``shape`` (rows, cols) with ``subsampling`` (sx, sy) of the
+        luma grid; ``framing`` (3 x 3: output pixel -> corrected image, a zoom and a shift) applied first."""
+        h, w = shape
+        sx, sy = subsampling
+        f = np.eye(3) if framing is None else np.asarray(framing, np.float64)
+        s, cx, cy = f[0, 0], f[0, 2], f[1, 2]
+        # the plane's row yc sits at luma row sy yc + (sy - 1) / 2; the corrected image's row there:
+        rows = s * (sy * np.arange(h) + (sy - 1) / 2) + cy
+        n = len(self.source_row)
+        src = np.interp(rows, np.arange(n), self.source_row, left=np.nan, right=np.nan)
+        dx = np.interp(rows, np.arange(n), self.shift_x)
+        # outside the frame's rows: the rows continue at the edge's rate (the border then decides)
+        for end, k in ((rows < 0, 0), (rows > n - 1, n - 1)):
+            if end.any():
+                step = self.source_row[1] - self.source_row[0] if k == 0 else self.source_row[-1] - self.source_row[-2]
+                src[end] = self.source_row[k] + (rows[end] - k) * step
+        map_y = np.empty((h, w), np.float32)
+        map_y[:] = ((src - (sy - 1) / 2) / sy).astype(np.float32)[:, None]
+        # x: luma x = s (sx xc + (sx - 1) / 2) + cx + dx, in the plane's pixels
+        xs = np.arange(w, dtype=np.float32) * np.float32(s)
+        offset = ((s * (sx - 1) / 2 + cx + dx - (sx - 1) / 2) / sx).astype(np.float32)
+        return xs[None, :] + offset[:, None], map_y
+
+
+def row_map(moved, rows: int, *, iterations: int = 40) -> RowMap:
+    """:class:`RowMap` of a motion that shifts whole rows (the fixed point of :func:`row_source_map`)."""
+    q = np.arange(rows, dtype=np.float64)
+    y = q.copy()
+    for _ in range(iterations):
+        y = q + moved(y)[1]
+    return RowMap(y, np.asarray(moved(y)[0], np.float64))

@@ -137,6 +137,17 @@ class YuvFrame:
         v = remap_image(self.v, cx, cy, interp=interp, border=border)
         return self._new(y, u, v, a)
 
+    def warp_rows(self, rows, framing, *, interp: str, border: str) -> "YuvFrame":
+        """Sample every plane along a :class:`rsfix.rs.model.RowMap` under ``framing`` (3 x 3 zoom and shift),
+        each plane's map built at its own size."""
+        y = remap_image(self.y, *rows.plane_maps(self.y.shape, (1, 1), framing), interp=interp, border=border)
+        a = None if self.a is None else \
+            remap_image(self.a, *rows.plane_maps(self.a.shape, (1, 1), framing), interp=interp, border=border)
+        cmaps = rows.plane_maps(self.u.shape, self.subsampling, framing)
+        u = remap_image(self.u, *cmaps, interp=interp, border=border)
+        v = remap_image(self.v, *cmaps, interp=interp, border=border)
+        return self._new(y, u, v, a)
+
     def mix(self, fraction: np.ndarray, other: "YuvFrame") -> "YuvFrame":
         """``self + fraction (other - self)`` per plane; ``fraction`` on the luma grid (averaged for chroma)."""
         hc, wc = self.u.shape
@@ -199,6 +210,11 @@ class RgbFrame:
     def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "RgbFrame":
         return RgbFrame(remap_image(self.image, map_x, map_y, interp=interp, border=border), self.time_s, self.pts,
                         self.name)
+
+    def warp_rows(self, rows, framing, *, interp: str, border: str) -> "RgbFrame":
+        """Sample along a :class:`rsfix.rs.model.RowMap` under ``framing`` (3 x 3 zoom and shift)."""
+        maps = rows.plane_maps(self.image.shape[:2], (1, 1), framing)
+        return RgbFrame(remap_image(self.image, *maps, interp=interp, border=border), self.time_s, self.pts, self.name)
 
     def mix(self, fraction: np.ndarray, other: "RgbFrame") -> "RgbFrame":
         """``self + fraction (other - self)`` per pixel."""

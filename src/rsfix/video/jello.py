@@ -23,8 +23,7 @@ import numpy as np
 
 from ..path.bands import BANDS, measure_bands, reduce_for_bands
 from ..path.fit import fit_bands
-from ..rs.framing import zoom_maps
-from ..rs.model import row_source_map
+from ..rs.model import row_map
 from .cuts import ShotDetector
 from ..errors import InputError
 from ..image.pyramid import Pyramid
@@ -217,8 +216,8 @@ def run_path(frames, write, *, timing, anchor_row: float, framing, warp,
             write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0,
                                      shot_start=pt.shot_start(index), model="none"))
         else:
-            (mx, my), = zoom_maps([row_source_map(got.moved, timing.rows, timing.cols)], framing.grid(index))
-            write(frame.warp_map(mx, my, interp=warp.interp, border=warp.border), got.motion)
+            rows = row_map(got.moved, timing.rows)
+            write(frame.warp_rows(rows, framing.matrix(index), interp=warp.interp, border=warp.border), got.motion)
 
     for i, f in enumerate(frames):
         pt.push(f.time_s, f.luma)

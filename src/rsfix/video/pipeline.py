@@ -33,7 +33,7 @@ from ..options import CorrectionSettings, EncodeOptions, SCANS, WarpOptions
 from ..rs.correct import plan_correction
 from ..path.smooth import StabilisedPath, stabilise
 from ..rs.framing import Framing, auto_zoom, from_scan, shift_matrix, to_scan, zoom_maps
-from ..rs.model import accelerating_source_map, anchor_row
+from ..rs.model import accelerating_row_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
 from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name,
                  open_source)
@@ -195,10 +195,10 @@ def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
     def warp(frame, m: FrameMotion) -> None:
         # without acceleration the per-row map is the affine model exactly, and the affine warp is faster
         if accelerating and m.acceleration_px_s2 != (0.0, 0.0):
-            maps = accelerating_source_map(m.velocity_px_s, m.acceleration_px_s2, t, plan.anchor_row,
-                                           velocity_row=m.velocity_offset_s / t.row_time_s)
-            (mx, my), = zoom_maps([maps], framing.grid(m.index))
-            write(frame.warp_map(mx, my, interp=w.interp, border=w.border), replace(m, model="accelerating"))
+            rows = accelerating_row_map(m.velocity_px_s, m.acceleration_px_s2, t, plan.anchor_row,
+                                        velocity_row=m.velocity_offset_s / t.row_time_s)
+            write(frame.warp_rows(rows, framing.matrix(m.index), interp=w.interp, border=w.border),
+                  replace(m, model="accelerating"))
         else:
             affine = plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
             write(frame.warp(affine @ framing.matrix(m.index), interp=w.interp, border=w.border),
