@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from rsfix import SensorTiming, render_global_shutter, simulate_rolling_shutter
+from rsfix import InputError, SensorTiming, render_global_shutter, simulate_rolling_shutter
 from rsfix._cli.main import main
 from rsfix.sim.evaluate import evaluate_sequence, find_sequences
 from rsfix.image.io import read_image, write_image
@@ -56,3 +56,42 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
         assert seq["psnr_dense"] > seq["psnr_raw"] + 8
     img = read_image(sheet)
     assert img.shape[0] >= 3 * 200 and img.std() > 10
+
+
+def test_a_sequence_is_corrected_as_video_and_scored(tmp_path):
+    """Four frames with truths for frames 1 (middle scanline) and 2 (first scanline): each truth frame is
+    corrected with both its neighbours, as in video, and beats the uncorrected frame clearly."""
+    import cv2
+
+    from helpers import textured
+
+    from rsfix import MotionPath, SensorTiming
+    from rsfix.image.io import write_image
+    from rsfix.sim.evaluate import evaluate_sequence
+    from rsfix.sim.simulate import render_clip, render_frame
+
+    t = SensorTiming.from_readout_fraction(180, 240, 1.0, 30.0)
+    scene = cv2.resize(textured((300, 380), seed=4), (700, 600))
+    path = MotionPath.constant((400.0, 60.0))
+    seq = tmp_path / "seq"
+    seq.mkdir()
+    for k, (rs, gs) in enumerate(render_clip(scene, path, t, 4)):
+        write_image(seq / f"rs_{k}.png", rs)
+        if k == 1:
+            write_image(seq / "gs_1_m.png", gs)
+    top = render_frame(scene, path, frame_time_s=2 / 30.0, row_time_s=0.0, size=(240, 180))
+    write_image(seq / "gs_2_f.png", top)
+    results = evaluate_sequence(seq, 1.0, None, dense=False)
+    assert [(r.name, r.truth, r.anchor) for r in results] == [("seq/1", "gs_1_m", "middle"), ("seq/2", "gs_2_f", "top")]
+    for r in results:
+        assert r.psnr_corrected > r.psnr_raw + 8, r
+
+
+def test_trajectories_that_need_neighbours_need_a_sequence(tmp_path):
+    from rsfix import CorrectionSettings
+    from rsfix.sim.evaluate import evaluate_sequence
+
+    pair = tmp_path / "pair"
+    pair.mkdir()
+    with pytest.raises(InputError, match="three or more"):
+        evaluate_sequence(pair, 1.0, CorrectionSettings(trajectory="accelerating"))

@@ -81,9 +81,6 @@ def _eval_settings(args: argparse.Namespace) -> CorrectionSettings:
                          "in (0, 1]")
     settings = CorrectionSettings(model="global" if args.model == "global" else "dense", quality=args.quality,
                                   trajectory=args.trajectory, hfov_deg=args.fov)
-    if args.trajectory in ("accelerating", "path"):
-        raise InputError(f"--trajectory {args.trajectory} needs the frames around each one: it works on video; for "
-                         "a pair use constant or rigid")
     return settings
 
 

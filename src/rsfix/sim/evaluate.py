@@ -16,6 +16,7 @@ cancels between the scaler and the model, so none is needed.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -109,6 +110,11 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: Correc
     """
     seq = Path(seq)
     settings = CorrectionSettings(quality="best") if settings is None else settings
+    if (seq / "rs_2.png").exists():
+        return evaluate_frames(seq, readout_fraction, settings, dense=dense, keep_images=keep_images)
+    if settings.trajectory in ("accelerating", "path"):
+        raise InputError(f"sequence {seq.name}: trajectory {settings.trajectory!r} needs the frames around each one: "
+                         "a sequence of three or more (rs_0, rs_1, rs_2, ...)")
     spec = TimingSpec(readout_fraction=readout_fraction, fps=1.0)
     try:
         rs0, rs1, truths = _read_sequence(seq)
@@ -157,3 +163,61 @@ def summarise(results: list[PairResult]) -> dict:
         vals = [getattr(r, k) for r in results if getattr(r, k) is not None]
         out[k] = float(np.mean(vals)) if vals else None
     return out
+
+
+_FRAME_TRUTH = re.compile(r"^gs_(\d+)(?:_(m|f))?\.png$")
+
+
+def _frame_truths(seq: Path) -> list[tuple[int, str, str]]:
+    """``(frame, stem, anchor)`` of every ``gs_K.png`` / ``gs_K_m.png`` (middle) / ``gs_K_f.png`` (top)."""
+    out = []
+    for p in sorted(seq.iterdir()):
+        m = _FRAME_TRUTH.match(p.name)
+        if m:
+            out.append((int(m.group(1)), p.stem, "top" if m.group(2) == "f" else "middle"))
+    return out
+
+
+def evaluate_frames(seq: str | Path, readout_fraction: float, settings: CorrectionSettings, *, dense: bool = True,
+                    keep_images: bool = False) -> list[PairResult]:
+    """A sequence of frames (``rs_0.png, rs_1.png, ...``): every frame with a truth is corrected as in video,
+    with both neighbours (:func:`rsfix.video.pipeline.correct_video` on the whole sequence, once per
+    anchor and model), and scored.  The global model runs with ``settings``' trajectory where it is one
+    of its own (``auto``, ``constant``, ``accelerating``, ``path``), else ``auto``."""
+    import tempfile
+
+    from ..video.pipeline import correct_video
+
+    seq = Path(seq)
+    truths = _frame_truths(seq)
+    if not truths:
+        raise InputError(f"sequence {seq.name}: no truth (gs_K.png, gs_K_m.png or gs_K_f.png)")
+    spec = TimingSpec(readout_fraction=readout_fraction, fps=30.0)  # the time scale cancels: tau is R / (F H)
+    glob_traj = settings.trajectory if settings.trajectory in ("auto", "constant", "accelerating", "path") else "auto"
+    runs = {}
+    with tempfile.TemporaryDirectory(prefix="rsfix-eval-") as tmp:
+        for anchor in sorted({a for _, _, a in truths}):
+            models = [("global", replace(settings, model="global", trajectory=glob_traj, hfov_deg=None))]
+            if dense:
+                models.append(("dense", replace(settings, model="dense")))
+            for name, s in models:
+                out = Path(tmp) / f"{anchor}-{name}"
+                try:
+                    correct_video(seq / "rs_%d.png", out, spec, replace(s, anchor=anchor))
+                except RsfixError as e:
+                    raise InputError(f"sequence {seq.name}: {e}") from None
+                runs[anchor, name] = {int(p.stem): read_image(p) for p in out.iterdir()}
+    results = []
+    for k, stem, anchor in truths:
+        rs = _rgb(read_image(seq / f"rs_{k}.png"))
+        gs = _rgb(read_image(seq / f"{stem}.png"))
+        fixed = _rgb(runs[anchor, "global"][k])
+        images = {"rs": rs, "corrected": fixed, "truth": gs}
+        p_dense = s_dense = None
+        if dense:
+            images["dense"] = _rgb(runs[anchor, "dense"][k])
+            p_dense, s_dense = psnr(images["dense"], gs), ssim(images["dense"], gs)
+        r = PairResult(f"{seq.name}/{k}", stem, anchor, None, psnr(rs, gs), psnr(fixed, gs), ssim(rs, gs),
+                       ssim(fixed, gs), p_dense, s_dense, "", images)
+        results.append(r if keep_images else replace(r, images={}))
+    return results
