@@ -18,7 +18,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
            "TRAJECTORIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
-           "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength", "MOTION_WIDTH_PX"]
+           "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength", "MOTION_WIDTH_PX", "VideoInput"]
 
 Interpolation = Literal["nearest", "linear", "cubic"]
 Border = Literal["constant", "replicate", "reflect"]
@@ -277,6 +277,26 @@ class EncodeOptions:
                              "lossless, 23 their default")
         if self.preset is not None:
             check_choice(self.preset, PRESETS, "preset")
+
+
+@dataclass(frozen=True)
+class VideoInput:
+    """A video input beyond a plain file: ``input_format`` for anything FFmpeg opens with that format (a
+    device such as ``v4l2`` with ``/dev/video0``, a ``lavfi`` filter graph such as
+    ``testsrc2=size=640x480:rate=30``: a live source, read once), and ``max_frames`` to stop after that
+    many frames (any input)."""
+
+    spec: str
+    input_format: str | None = None
+    max_frames: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.max_frames is not None and (isinstance(self.max_frames, bool) or int(self.max_frames) != self.max_frames
+                                            or self.max_frames < 1):
+            raise InputError(f"frames {self.max_frames!r}: give a whole number of frames >= 1")
+
+    def __str__(self) -> str:
+        return self.spec
 
 
 #: x264's and x265's speed presets, fastest first.

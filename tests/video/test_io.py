@@ -272,3 +272,20 @@ def test_sequence_writer_does_not_replace_frames_unless_forced(tmp_path):
         SequenceWriter(shared / "f_%03d.png")
     with pytest.raises(InputError, match="missing"):
         SequenceWriter(tmp_path / "missing" / "out")  # the parent folder must exist
+
+
+def test_a_live_lavfi_source_with_a_frame_limit(tmp_path, capsys):
+    """Anything FFmpeg opens as an input format works as INPUT (a filter graph here), read once, stopped by
+    --frames; its raw frames are encoded as H.264 without a note."""
+    from rsfix._cli.main import main
+    from rsfix.video.io import VideoSource
+
+    out = tmp_path / "live.mp4"
+    assert main(["correct", "testsrc2=size=320x240:rate=30", "--input-format", "lavfi", "-o", str(out),
+                 "--readout-ms", "20", "--frames", "24", "--quiet"]) == 0
+    assert "note" not in capsys.readouterr().out
+    with VideoSource(out) as v:
+        assert sum(1 for _ in v.frames()) == 24 and v.stream.codec_context.name == "h264"
+    assert main(["correct", "testsrc2", "--input-format", "lavfi", "-o", str(tmp_path / "s.mp4"), "--readout-ms",
+                 "20", "--stabilize"]) == 1
+    assert "read the input twice" in capsys.readouterr().err

@@ -93,7 +93,7 @@ def _preview(args: argparse.Namespace, original: np.ndarray) -> Preview | None:
 
 
 def cmd_correct(args: argparse.Namespace) -> int:
-    if is_sequence(args.input) or is_video_file(args.input):
+    if getattr(args, "input_format", None) or is_sequence(args.input) or is_video_file(args.input):
         return cmd_correct_video(args)
     if not Path(args.input).exists():
         raise InputError(f"{args.input}: no such file")
@@ -158,7 +158,7 @@ def _with_camera(settings, args: argparse.Namespace, timing: ResolvedTiming):
 
 def cmd_correct_video(args: argparse.Namespace) -> int:
     from ..video.pipeline import correct_video
-    from ..options import EncodeOptions
+    from ..options import EncodeOptions, VideoInput
 
     if args.preview:
         raise InputError("--preview is for still images; a video's motion is measured between its own frames")
@@ -170,13 +170,19 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     if args.motion_log is not None:
         check_output(args.motion_log, [args.input], force=args.force, outputs=[args.output])
     _check_report(args, [args.input], [args.output, args.motion_log])
-    with open_source(args.input, fps=args.fps) as probe:
+    live = getattr(args, "input_format", None)
+    with open_source(args.input, fps=args.fps, input_format=live) as probe:
         info = probe.info
-    timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera, video=args.input)
+    timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera,
+                            video=None if live else args.input)
     settings = _with_camera(settings, args, timing)
+    limit = getattr(args, "frames", None)
+    if getattr(args, "duration", None) is not None:
+        limit = max(1, int(round(args.duration * (info.fps or args.fps or 30.0))))
+    source = VideoInput(str(args.input), live, limit) if (live or limit) else args.input
     bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
     try:
-        rep = correct_video(args.input, args.output, timing.spec, settings,
+        rep = correct_video(source, args.output, timing.spec, settings,
                             encode=encode, velocity=args.velocity,
                             force=args.force, progress=bar)
     finally:

@@ -142,6 +142,14 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity, acceleration, "
                                                        "validity, the model used and, with --stabilize, the measured "
                                                        "and smoothed path (.csv or .json)")
+    v.add_argument("--input-format", metavar="FMT",
+                   help="read INPUT with this FFmpeg input format: a device or a filter graph, read live, once "
+                        "(--input-format v4l2 /dev/video0; --input-format lavfi 'testsrc2=size=640x480:rate=30'); "
+                        "Ctrl-C then ends the input and the frames so far are written; not with --zoom auto or "
+                        "--stabilize")
+    stop = v.add_mutually_exclusive_group()
+    stop.add_argument("--frames", type=int, metavar="N", help="stop after N frames (any video input)")
+    stop.add_argument("--duration", type=float, metavar="S", help="stop after S seconds of video")
     v.add_argument("--codec", help="video encoder PyAV offers (default: the input's codec family where the encoder "
                                    "and the container allow: libx264 for H.264, libx265 for HEVC, prores_ks for "
                                    "ProRes (the input's profile), dnxhd, ffv1, libvpx-vp9, libsvtav1; else libx264). "

@@ -18,6 +18,7 @@ import os
 import re
 import shutil
 import tempfile
+import threading
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
@@ -247,15 +248,19 @@ class HdrMetadata:
 class VideoSource:
     """Decode the video stream of a file; remember the other streams for copying."""
 
-    def __init__(self, path: str | os.PathLike):
+    def __init__(self, path: str | os.PathLike, *, input_format: str | None = None):
         av = _av()
         self.path = Path(path)
-        self._file = open(self.path, "rb")  # a file object: any file name works, UTF-8 or not
+        self.live = input_format is not None
+        self.stop = threading.Event()  # a live source ends when set (Ctrl-C)
+        self._file = None if self.live else open(self.path, "rb")  # a file object: any file name works
         try:
-            self.container = av.open(self._file)
+            self.container = av.open(str(path), format=input_format) if self.live else av.open(self._file)
         except (av.FFmpegError, ValueError) as e:
-            self._file.close()
-            raise InputError(f"{self.path}: not a readable video ({e})") from None
+            if self._file is not None:
+                self._file.close()
+            what = f"FFmpeg's {input_format!r} input cannot open it" if self.live else "not a readable video"
+            raise InputError(f"{path}: {what} ({e})") from None
         if not self.container.streams.video:
             self.container.close()
             self._file.close()
@@ -283,7 +288,8 @@ class VideoSource:
 
     def close(self) -> None:
         self.container.close()
-        self._file.close()
+        if self._file is not None:
+            self._file.close()
 
     def __enter__(self):
         return self
@@ -299,6 +305,8 @@ class VideoSource:
         index = 0
         try:
             for packet in self.container.demux():
+                if self.stop.is_set():
+                    return
                 if packet.stream.index != self.stream.index:
                     if on_packet is not None and packet.dts is not None:
                         on_packet(packet)
@@ -395,8 +403,11 @@ class SequenceSource:
             yield RgbFrame(img, i / self.info.fps, i, f.name)
 
 
-def open_source(spec: str | os.PathLike, *, fps: float | None = None):
-    """A :class:`VideoSource` or :class:`SequenceSource` for ``spec``."""
+def open_source(spec: str | os.PathLike, *, fps: float | None = None, input_format: str | None = None):
+    """A :class:`VideoSource` or :class:`SequenceSource` for ``spec``; with ``input_format`` anything FFmpeg
+    opens with that input format (a device such as ``v4l2``, a ``lavfi`` filter graph)."""
+    if input_format is not None:
+        return VideoSource(spec, input_format=input_format)
     if is_sequence(spec):
         return SequenceSource(spec, fps)
     p = Path(spec)
@@ -464,6 +475,8 @@ def default_encoder(source, output: str | os.PathLike) -> tuple[str, str]:
     container takes it, else libx264; and why, when it is not the input's family ('' otherwise)."""
     name = getattr(getattr(getattr(source, "stream", None), "codec_context", None), "name", None)
     if name is None:
+        return "libx264", ""
+    if name in ("rawvideo", "wrapped_avframe"):  # a live source or uncompressed video: H.264 as usual
         return "libx264", ""
     enc = FAMILY_ENCODERS.get(name)
     if enc is None or enc not in _av().codecs_available:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from itertools import islice
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
@@ -29,7 +30,7 @@ from ..dense.velocity import NeighbourFlow
 from ..dense.views import combine_views
 from ..errors import InputError
 from ..image.io import check_output
-from ..options import CorrectionSettings, EncodeOptions, SCANS, WarpOptions
+from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, WarpOptions
 from ..rs.correct import plan_correction
 from ..path.smooth import StabilisedPath, stabilise
 from ..rs.framing import Framing, auto_zoom, from_scan, shift_matrix, to_scan, zoom_maps
@@ -298,12 +299,24 @@ def _uses_path(settings: CorrectionSettings, plan: _Plan, velocity) -> bool:
                                               and plan.timing.fps is not None)
 
 
+def _stop_on_ctrl_c(src):
+    """A live source: Ctrl-C ends the input (the frames so far are corrected and written); the restorer."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    previous = signal.signal(signal.SIGINT, lambda *_: src.stop.set())
+    return lambda: signal.signal(signal.SIGINT, previous)
+
+
 def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velocity, source,
-                    progress: Progress) -> list[FrameMotion]:
-    """Decode, correct and write every frame; their motions."""
+                    progress: Progress, max_frames: int | None = None) -> list[FrameMotion]:
+    """Decode, correct and write every frame (at most ``max_frames``); their motions."""
     motions: list[FrameMotion] = []
     to, back = to_scan(settings.scan), from_scan(settings.scan)
-    frames = prefetch(f.map_planes(to) for f in src.frames(on_packet=writer.copy_packet))  # decoded in a thread
+    decoded = islice(src.frames(on_packet=writer.copy_packet), max_frames)
+    frames = prefetch(f.map_planes(to) for f in decoded)  # decoded in a thread
 
     def write(frame, m: FrameMotion) -> None:
         writer.write(frame.map_planes(back))
@@ -346,7 +359,8 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     ----------
     source, output : path or pattern
         A video file (detected by content), a folder of images or a printf pattern such as
-        ``frames/%05d.png``.
+        ``frames/%05d.png``; ``source`` may be a :class:`rsfix.options.VideoInput` (a live source, a
+        frame limit).
     timing : TimingSpec
         Resolved against the scan-oriented frame and the video's own frame rate (``timing.fps``
         overrides it; an image sequence needs it).
@@ -361,6 +375,11 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
         :data:`Progress`.
     """
     _check(settings, velocity)
+    live = source if isinstance(source, VideoInput) else VideoInput(str(source))
+    if live.input_format is not None and (settings.zoom == "auto" or settings.stabilize is not None):
+        raise InputError("zoom 'auto' and stabilisation read the input twice: not a live source (input format "
+                         f"{live.input_format!r}); give a fixed zoom")
+    source = live.spec
     progress = progress or _no_progress
     if not is_sequence(output) and Path(str(output)).suffix.lower() in IMAGE_EXTS:
         raise InputError(f"{output}: one image for a whole video: give a video file (.mp4, .mkv, .mov), a folder "
@@ -374,18 +393,21 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     if not out_is_seq:
         check_output(output, [source], force=force)
     t_start = time.perf_counter()
-    src = open_source(source, fps=timing.fps)
+    src = open_source(source, fps=timing.fps, input_format=live.input_format)
     writer = None
+    restore = _stop_on_ctrl_c(src) if live.input_format is not None else None
     try:
         plan = _plan(src, source, timing, settings, velocity, progress)
         writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force))  # encodes in a thread
-        motions = _correct_frames(src, writer, plan, settings, velocity, source, progress)
+        motions = _correct_frames(src, writer, plan, settings, velocity, source, progress, live.max_frames)
         writer.close(ok=True)
     except BaseException:
         if writer is not None:
             writer.close(ok=False)
         raise
     finally:
+        if restore is not None:
+            restore()
         src.close()
     return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
                        writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3,
