@@ -18,7 +18,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
            "TRAJECTORIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
-           "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength", "MOTION_WIDTH_PX", "VideoInput"]
+           "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength", "MOTION_WIDTH_PX",
+           "VideoInput"]
 
 Interpolation = Literal["nearest", "linear", "cubic"]
 Border = Literal["constant", "replicate", "reflect"]

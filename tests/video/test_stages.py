@@ -31,11 +31,11 @@ def test_prefetch_stops_its_thread_when_the_consumer_stops():
             yield i
             i += 1
 
-    before = threading.active_count()
     gen = prefetch(endless(), depth=2)
     assert [next(gen) for _ in range(5)] == [0, 1, 2, 3, 4]
+    assert any(t.name == "rsfix-decode" for t in threading.enumerate())
     gen.close()
-    assert threading.active_count() == before
+    assert not any(t.name == "rsfix-decode" for t in threading.enumerate())  # joined, not left running
     assert len(made) <= 5 + 2 + 1  # no more than the queue's depth ahead
 
 

@@ -194,6 +194,12 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
 
         video_report(args.report, source=args.input, output=args.output, rep=rep, settings=settings,
                      readout_source=timing.source, replace=args.force)
+    _print_video_report(args, rep, settings, timing)
+    return 0
+
+
+def _print_video_report(args: argparse.Namespace, rep, settings, timing: ResolvedTiming) -> None:
+    """What ``correct`` says about a video: the ``--json`` document, or a summary line and notes."""
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
@@ -203,7 +209,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
                           "frames_by_model": rep.models, "stabilize_s": settings.stabilize}))
         if rep.truncated:
             print(_truncated(args.input, rep), file=sys.stderr)
-        return 0
+        return
     print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
           + (f", stabilised ({settings.stabilize:g} s)" if settings.stabilize is not None else "")
           + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
@@ -213,17 +219,14 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
           + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
     if rep.truncated:
         print(_truncated(args.input, rep), file=sys.stderr)
-    if rep.codec_note:
-        print(f"note: {rep.codec_note}")
     change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)
-    if change:
-        print(f"note: {change}")
-    if rep.padded:
-        print("note: the frame size is odd; the output is padded by one replicated row/column for the encoder")
-    for s in rep.skipped_streams:
-        print(f"note: not copied, the output container does not take it: {s}")
+    for note in [rep.codec_note, change] + (
+            ["the frame size is odd; the output is padded by one replicated row/column for the encoder"]
+            if rep.padded else []) + [f"not copied, the output container does not take it: {s}"
+                                      for s in rep.skipped_streams]:
+        if note:
+            print(f"note: {note}")
     print(f"wrote {args.output}")
-    return 0
 
 
 def _pattern_paths(pattern: str, n: int) -> list[Path]:

@@ -30,7 +30,7 @@ from ..image.pyramid import Pyramid
 from .temporal import FrameMotion, MotionTracker
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
-           "PathTracker", "run_path", "measure_path"]
+           "PathTracker", "Fallback", "run_path", "measure_path"]
 
 #: Pairs on each side of a frame whose bands fit its path.
 REACH = 5
@@ -189,27 +189,38 @@ class PathTracker:
         return index > 0 and self.shots.get(index - 1) != self.shots[index]
 
 
-def run_path(frames, write, *, timing, anchor_row: float, framing, warp,
-             fallback: tuple[MotionTracker, Callable] | None = None, known: list | None = None,
-             always_path: bool = False) -> None:
+@dataclass(frozen=True)
+class Fallback:
+    """The per-frame model beside the path (:func:`run_path`): its tracker (a :class:`MotionTracker` or
+    :class:`~rsfix.video.temporal.Replay`), the function that corrects a frame with a motion and writes
+    it, and whether the path is used wherever it exists (``trajectory="path"``) rather than where
+    :func:`path_explains` says (``auto``)."""
+
+    tracker: object
+    warp: Callable
+    always_path: bool = False
+
+
+def run_path(frames, write, *, timing, anchor_row: float, framing, warp, fallback: Fallback | None = None,
+             known: list | None = None) -> None:
     """Correct each frame of ``frames`` (scan-oriented, in order) with its path and ``write(frame, motion)``;
     ``framing``: a :class:`rsfix.rs.framing.Framing` (zoom, stabilising shifts).
 
-    ``fallback``: ``(tracker, warp_frame)`` for ``trajectory="auto"``: a frame the path does not explain
-    better (:func:`path_explains`) goes to ``warp_frame(frame, motion)`` with the tracker's motion
-    (which then carries the path's criterion and bands for the log); with ``always_path``
-    (``trajectory="path"``) only the frames without a path do.  ``known``: the bands of a first pass
-    (:func:`measure_path`).
+    ``fallback`` (:class:`Fallback`): a frame the path does not explain better (:func:`path_explains`; with
+    ``always_path``, a frame without a path) goes to ``fallback.warp(frame, motion)`` with the tracker's
+    motion (which then carries the path's criterion and bands for the log).  ``known``: the bands of a
+    first pass (:func:`measure_path`).
     """
-    pt = PathTracker(timing, anchor_row, None if fallback is None else fallback[0], known)
+    pt = PathTracker(timing, anchor_row, None if fallback is None else fallback.tracker, known)
+    always = fallback is not None and fallback.always_path
     waiting: deque = deque()  # (index, frame)
 
     def emit(index, frame) -> None:
         got = pt.frame(index)
         tracked = None if fallback is None else pt.tracked.pop(index)
-        if tracked is not None and (got is None or not (always_path or path_explains(got.motion, tracked,
-                                                                                      (got.low, got.high)))):
-            fallback[1](frame, tracked if got is None else replace(
+        if tracked is not None and (got is None or not (always or path_explains(got.motion, tracked,
+                                                                                 (got.low, got.high)))):
+            fallback.warp(frame, tracked if got is None else replace(
                 tracked, band_spread_px=got.motion.band_spread_px, path_residual_px=got.motion.path_residual_px,
                 band_shift_px=got.motion.band_shift_px))
         elif got is None:

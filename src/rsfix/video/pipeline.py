@@ -39,7 +39,7 @@ from ..timing import SensorTiming, TimingSpec
 from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name,
                  open_source)
 from .cuts import ShotDetector
-from .jello import measure_path, run_path
+from .jello import Fallback, measure_path, run_path
 from .stages import BackgroundWriter, prefetch
 from .temporal import FrameMotion, MotionTracker, Replay
 
@@ -340,9 +340,9 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
         # the tracker alongside: auto's per-frame choice, and path's frames that have no path of their own
         tracker = Replay(plan.precomputed) if plan.precomputed is not None else \
             MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
+        fallback = Fallback(tracker, _global_warp(plan, settings, write), always_path=settings.trajectory == "path")
         run_path(frames, write, timing=t, anchor_row=plan.anchor_row, framing=plan.framing, warp=settings.warp,
-                 fallback=(tracker, _global_warp(plan, settings, write)), known=plan.bands,
-                 always_path=settings.trajectory == "path")
+                 fallback=fallback, known=plan.bands)
     else:
         tracker = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
         _run_global(frames, _global_warp(plan, settings, write), tracker, plan.precomputed, velocity, source)
