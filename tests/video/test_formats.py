@@ -87,6 +87,9 @@ def test_the_output_is_the_input_in_its_own_format(name, tmp_path, capsys):
     printed = capsys.readouterr().out
     fmt_in, colour_in, a, bits = probe(src)
     fmt_out, colour_out, b, _ = probe(out)
+    if codec == "libx265" and ext == ".mp4":
+        with av.open(str(out)) as c:
+            assert c.streams.video[0].codec_context.codec_tag == "hvc1"  # QuickTime and iOS play it
     assert "note" not in printed, printed
     assert fmt_out == fmt_in, (fmt_out, fmt_in)  # ProRes 4444 decodes as 12-bit both times (encoded as 10)
     assert colour_out == colour_in, (colour_out, colour_in)

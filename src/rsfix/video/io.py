@@ -602,6 +602,8 @@ class VideoWriter:
                                                            f"not written by {self.codec} (libx265 writes them)"]))
         opts.update(self.options)
         stream.options = opts
+        if self.codec == "libx265" and self.path.suffix.lower() in (".mp4", ".m4v", ".mov"):
+            stream.codec_context.codec_tag = "hvc1"  # what QuickTime and iOS play (FFmpeg writes hev1)
         self.in_time_base = stream.codec_context.time_base
         self._open_encoder(stream, rate)
         if src is not None:
