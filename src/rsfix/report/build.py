@@ -86,12 +86,12 @@ def eval_report(path, results, mean: dict, settings_doc: dict, *, replace: bool 
     page.summary(settings_doc)
     dense = any(r.psnr_dense is not None for r in results)
     head = ["sequence", "truth", "PSNR RS", "PSNR global"] + (["PSNR dense"] if dense else []) + \
-        ["SSIM RS", "SSIM global"] + (["SSIM dense"] if dense else [])
+        ["SSIM RS", "SSIM global"] + (["SSIM dense"] if dense else []) + ["note"]
     rows = [[r.name, r.truth, r.psnr_raw, r.psnr_corrected] + ([r.psnr_dense] if dense else []) +
-            [r.ssim_raw, r.ssim_corrected] + ([r.ssim_dense] if dense else []) for r in results]
+            [r.ssim_raw, r.ssim_corrected] + ([r.ssim_dense] if dense else []) + [r.note] for r in results]
     rows.append(["mean", ""] + [mean.get(k) for k in ("psnr_raw", "psnr_corrected")] +
                 ([mean.get("psnr_dense")] if dense else []) + [mean.get(k) for k in ("ssim_raw", "ssim_corrected")] +
-                ([mean.get("ssim_dense")] if dense else []))
+                ([mean.get("ssim_dense")] if dense else []) + [""])
     page.heading("Results")
     page.table(head, rows)
     for r in results:
