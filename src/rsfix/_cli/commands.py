@@ -188,7 +188,10 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     if args.motion_log is not None:
-        write_motion_log(Path(args.motion_log), rep.motions, replace=args.force)
+        write_motion_log(Path(args.motion_log), rep.motions, replace=args.force,
+                         about={"input": str(args.input), "readout_ms": rep.readout_ms,
+                                "readout_source": timing.source, "model": settings.model,
+                                "trajectory": settings.trajectory, "anchor": settings.anchor})
     if args.report:
         from ..report.build import video_report
 

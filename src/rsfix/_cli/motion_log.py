@@ -19,12 +19,24 @@ def _flat(row: dict) -> dict:
     return row
 
 
-def write_motion_log(path: Path, motions, *, replace: bool = False) -> None:
-    """Write :meth:`rsfix.video.temporal.FrameMotion.to_json` of each frame to ``path``."""
+#: What the columns mean (the JSON log carries it; ``docs/conventions.md`` has the conventions).
+UNITS = {"time_s": "the frame's presentation time, s",
+         "dx_px, dy_px": "the content's displacement from this frame to the next, px (empty: not measured or dropped)",
+         "vx_px_s, vy_px_s": "the velocity the frame was corrected with, px/s of the scan-oriented frame",
+         "ax_px_s2, ay_px_s2": "its change, px/s per second",
+         "band_spread_px, path_residual_px": "the sub-frame path's criterion (trajectory auto/path)",
+         "bandK_dx_px, bandK_dy_px / band_shift_px": "the path's shift of band K's centre row from the anchor, px",
+         "camera_*_px, smoothed_*_px": "stabilisation: the measured and smoothed camera path, px",
+         "model": "what corrected the frame: constant, accelerating, path, dense, none"}
+
+
+def write_motion_log(path: Path, motions, *, replace: bool = False, about: dict | None = None) -> None:
+    """Write :meth:`rsfix.video.temporal.FrameMotion.to_json` of each frame to ``path``; the JSON form also
+    holds ``about`` (the clip's frame rate, readout, ...) and :data:`UNITS`."""
     rows = [m.to_json() for m in motions]
     with atomic_path(path, replace=replace) as tmp:
         if path.suffix.lower() == ".json":
-            tmp.write_text(json.dumps({"frames": rows}, indent=1))
+            tmp.write_text(json.dumps({**(about or {}), "units": UNITS, "frames": rows}, indent=1))
         else:
             rows = [_flat(r) for r in rows]
             with open(tmp, "w", newline="") as f:
