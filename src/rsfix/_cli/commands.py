@@ -48,6 +48,8 @@ def cmd_motion(args: argparse.Namespace) -> int:
             print(f"  window {i:2d} at ({w[0]:4d}, {w[1]:4d}) {w[2]}x{w[3]}: {_fmt(v)} {what}")
         if est.global_px is not None:
             print(f"global motion (dx, dy): {_fmt(est.global_px)} px/frame")
+        if args.plot:
+            print(f"wrote {args.plot}")
     if est.global_px is None:
         raise NoReliableMotion(f"no reliable motion: {est.reason}")
     return 0
@@ -129,7 +131,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
         still_report(args.report, source=args.input, output=args.output, original=original, result=r,
                      preview=None if preview is None else preview.prev, replace=args.force)
     print(json.dumps({**r.to_json(), **readout_doc(r.timing, timing)}) if args.json
-          else "\n".join(_still_lines(r) + [f"wrote {out_path}"]))
+          else "\n".join(_still_lines(r) + [f"wrote {p}" for p in (out_path, args.compare, args.report) if p]))
     return 0
 
 
@@ -229,7 +231,9 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
                                       for s in rep.skipped_streams]:
         if note:
             print(f"note: {note}")
-    print(f"wrote {args.output}")
+    for path in (args.output, args.motion_log, args.report):
+        if path:
+            print(f"wrote {path}")
 
 
 def _pattern_paths(pattern: str, n: int) -> list[Path]:
