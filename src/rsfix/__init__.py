@@ -14,7 +14,7 @@ from .errors import InputError, NoReliableMotion, RsfixError, TimingError
 from . import cameras
 from .motion.detector import MotionEstimate, estimate_motion
 from .path.readout import ReadoutEstimate, estimate_readout
-from .options import CorrectionSettings, EncodeOptions, MotionOptions, WarpOptions
+from .options import CorrectionSettings, EncodeOptions, MotionOptions, VideoInput, WarpOptions
 from .rs.correct import Correction, apply_correction, correct_image, plan_correction, velocity_from_preview
 from .rs.model import RollingShutterModel, anchor_row
 from .rs.scaler import Velocity, displacement_to_velocity, velocity_to_displacement
@@ -27,7 +27,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "InputError", "NoReliableMotion", "RsfixError", "TimingError", "MotionEstimate", "estimate_motion",
-    "CorrectionSettings", "EncodeOptions", "MotionOptions", "WarpOptions",
+    "CorrectionSettings", "EncodeOptions", "MotionOptions", "VideoInput", "WarpOptions",
     "Correction", "apply_correction", "correct_image", "plan_correction", "velocity_from_preview",
     "RollingShutterModel", "anchor_row", "Velocity", "displacement_to_velocity", "velocity_to_displacement",
     "MotionPath", "render_frame", "render_global_shutter", "simulate_rolling_shutter",
