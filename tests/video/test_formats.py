@@ -8,7 +8,6 @@ what is measured is the pipeline, not the re-encoding (at the default crf 18 the
 back at 47 dB: the encoder's loss).
 """
 
-import cv2
 import numpy as np
 import pytest
 

@@ -98,7 +98,7 @@ def test_a_moving_object_does_not_turn_into_jello(tmp_path, big_photo):
     spec = TimingSpec(readout_fraction=0.8, fps=F)
     auto = correct_video(src, tmp_path / "auto", spec, CorrectionSettings(), force=True)
     assert auto.models == {"constant": N}, [(m.band_spread_px, m.path_residual_px) for m in auto.motions]
-    const = correct_video(src, tmp_path / "const", spec, CorrectionSettings(trajectory="constant"), force=True)
+    correct_video(src, tmp_path / "const", spec, CorrectionSettings(trajectory="constant"), force=True)
     for k in range(N):
         assert np.array_equal(read_image(tmp_path / "auto" / f"{k:06d}.png"),
                               read_image(tmp_path / "const" / f"{k:06d}.png"))

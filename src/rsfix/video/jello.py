@@ -27,7 +27,7 @@ from ..rs.model import row_map
 from .cuts import ShotDetector
 from ..errors import InputError
 from ..image.pyramid import Pyramid
-from .temporal import FrameMotion, MotionTracker
+from .temporal import FrameMotion
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
            "PathTracker", "Fallback", "run_path", "measure_path"]
@@ -130,7 +130,7 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
 
 class PathTracker:
     """Feed frames (scan-oriented luma) in order; get each frame's :class:`PathFrame` once the pairs within
-    :data:`REACH` after it are measured.  With ``tracker`` (a :class:`MotionTracker` or
+    :data:`REACH` after it are measured.  With ``tracker`` (a :class:`~rsfix.video.temporal.MotionTracker` or
     :class:`~rsfix.video.temporal.Replay`) fed alongside: its motions (``tracked``) and its displacement
     as the bands' starting guess.  Shots are found once, here, for both.  ``known``: every pair's bands
     from a first pass (:attr:`measured`), which are then not measured again."""
@@ -191,7 +191,7 @@ class PathTracker:
 
 @dataclass(frozen=True)
 class Fallback:
-    """The per-frame model beside the path (:func:`run_path`): its tracker (a :class:`MotionTracker` or
+    """The per-frame model beside the path (:func:`run_path`): its tracker (a :class:`~rsfix.video.temporal.MotionTracker` or
     :class:`~rsfix.video.temporal.Replay`), the function that corrects a frame with a motion and writes
     it, and whether the path is used wherever it exists (``trajectory="path"``) rather than where
     :func:`path_explains` says (``auto``)."""
