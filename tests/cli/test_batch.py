@@ -51,6 +51,10 @@ def test_batch_corrects_each_file_reports_failures_and_resumes(inputs, tmp_path,
     assert doc["skipped"] == 2 and doc["failed"] == 1
     assert {r["status"] for r in doc["results"] if "broken" not in r["input"]} == {"skipped"}
     assert all(r.get("frames") == 6 for r in doc["results"] if r["status"] == "skipped")
+    # other options: the outputs are kept, and that is said
+    assert main(["batch", str(inputs / "*.mp4"), "-o", str(out), "--readout-ms", "30", "--workers", "2",
+                 "--quiet"]) == 1
+    assert "made with other options" in capsys.readouterr().err
 
 
 def test_batch_refuses_per_file_options_and_bad_inputs(inputs, tmp_path, capsys):

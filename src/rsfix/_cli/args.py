@@ -65,6 +65,25 @@ def frame_rate(text: str) -> float:
     return f
 
 
+def positive_int(text: str) -> int:
+    """A whole number >= 1 (``--frames``)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a whole number >= 1")
+    return n
+
+
+def positive_seconds(text: str) -> float:
+    """A duration > 0 in seconds (``--duration``)."""
+    f = number(text)
+    if not (0 < f < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a duration in seconds, more than 0")
+    return f
+
+
 def seconds(text: str) -> float:
     """``--stabilize``'s optional value; a file name caught by it gets a hint."""
     try:

@@ -49,7 +49,9 @@ def _expand(inputs: list[str]) -> list[Path]:
 
 
 def _is_frames(folder: Path) -> bool:
-    return any(f.suffix.lower() in IMAGE_EXTS for f in folder.iterdir() if f.is_file())
+    """A folder of frames: images and nothing that looks like a video (a mixed folder is searched)."""
+    files = [f for f in folder.iterdir() if f.is_file() and not f.name.startswith(".")]
+    return any(f.suffix.lower() in IMAGE_EXTS for f in files) and not any(is_video_name(f) for f in files)
 
 
 def plan_jobs(inputs: list[str], outdir: Path) -> list[tuple[Path, Path]]:
@@ -126,14 +128,21 @@ def _client(args: argparse.Namespace):
     return Client(cluster), cluster
 
 
-def _previous(outdir: Path) -> dict:
-    """The results of the last run into ``outdir`` that succeeded, by input (frames, readout, seconds)."""
+def _previous(outdir: Path) -> tuple[dict, dict | None]:
+    """The results of the last run into ``outdir`` that succeeded, by input (frames, readout, seconds), and
+    the options it ran with."""
     try:
         doc = json.loads((outdir / SUMMARY).read_text())
-        return {r["input"]: {k: v for k, v in r.items() if k not in ("status", "reason")}
-                for r in doc.get("results", []) if r.get("status") == "ok"}
+        return ({r["input"]: {k: v for k, v in r.items() if k not in ("status", "reason")}
+                 for r in doc.get("results", []) if r.get("status") in ("ok", "skipped")}, doc.get("options"))
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        return {}
+        return {}, None
+
+
+def _comparable(options: dict) -> dict:
+    """The options that change an output (not --force, --json, --quiet)."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in sorted(options.items())
+            if k not in ("force", "json", "quiet") and isinstance(v, (str, int, float, bool, tuple, list, type(None)))}
 
 
 def _remove_partial(outdir: Path) -> None:
@@ -181,9 +190,10 @@ def cmd_batch(args: argparse.Namespace) -> int:
     outdir.mkdir(parents=True, exist_ok=True)
     options = {k: v for k, v in vars(args).items() if k not in _OWN}
     todo = [(s, o) for s, o in pairs if args.force or not o.exists()]
-    before = _previous(outdir)
+    before, old_options = _previous(outdir)
     skipped = [{**before.get(str(s), {}), "input": str(s), "output": str(o), "status": "skipped",
                 "reason": "already done"} for s, o in pairs if (s, o) not in todo]
+    changed = bool(skipped) and old_options is not None and old_options != _comparable(options)
     t0 = time.perf_counter()
     try:
         results = _run(args, todo, options) if todo else []
@@ -193,7 +203,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
     order = {str(s): i for i, (s, _) in enumerate(pairs)}
     results = sorted(results + skipped, key=lambda r: order[r["input"]])
     failed = [r for r in results if r["status"] == "failed"]
-    summary = {"outdir": str(outdir), "files": len(results), "ok": sum(r["status"] == "ok" for r in results),
+    summary = {"outdir": str(outdir), "options": _comparable(options),
+               "files": len(results), "ok": sum(r["status"] == "ok" for r in results),
                "failed": len(failed), "skipped": len(skipped), "seconds": round(time.perf_counter() - t0, 3),
                "results": results}
     with atomic_path(outdir / SUMMARY, replace=True) as tmp:
@@ -205,6 +216,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
     else:
         for r in failed:
             print(f"failed: {r['input']}: {r['reason']}")
+    if changed:
+        print(f"warning: {len(skipped)} outputs already in {outdir} were made with other options; they were kept "
+              "(--force corrects them again with these)", file=sys.stderr)
         print(f"{summary['ok']} corrected, {len(failed)} failed, {len(skipped)} already done "
               f"in {summary['seconds']:.1f} s; summary: {outdir / SUMMARY}")
     return 1 if failed else 0

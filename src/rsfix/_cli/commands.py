@@ -218,7 +218,7 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
     print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
           + (f", stabilised ({settings.stabilize:g} s)" if settings.stabilize is not None else "")
           + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
-          + (f", {rep.uncorrected} frames without reliable motion left uncorrected" if rep.uncorrected else "")
+          + (f", {rep.uncorrected} of them without reliable motion, left as they were" if rep.uncorrected else "")
           + (f", {rep.models['path']} frames along the sub-frame path (jello)"
              if rep.models.get("path") and settings.trajectory == "auto" else "")
           + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))

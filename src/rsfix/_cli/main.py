@@ -12,7 +12,8 @@ from ..errors import NoReliableMotion, RsfixError
 from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS, MODELS, QUALITIES,
                        SCALERS, SCANS, TRAJECTORIES)
 from . import batch, commands
-from .args import add_timing_options, fix_negative_values, frame_rate, seconds, size_pair, vector
+from .args import (add_timing_options, fix_negative_values, frame_rate, positive_int, positive_seconds, seconds,
+                   size_pair, vector)
 from .cameras import add_cameras_parser
 from .reports import add_report_parsers
 
@@ -148,8 +149,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "Ctrl-C then ends the input and the frames so far are written; not with --zoom auto or "
                         "--stabilize")
     stop = v.add_mutually_exclusive_group()
-    stop.add_argument("--frames", type=int, metavar="N", help="stop after N frames (any video input)")
-    stop.add_argument("--duration", type=float, metavar="S", help="stop after S seconds of video")
+    stop.add_argument("--frames", type=positive_int, metavar="N", help="stop after N frames (any video input)")
+    stop.add_argument("--duration", type=positive_seconds, metavar="S", help="stop after S seconds of video")
     v.add_argument("--codec", help="video encoder PyAV offers (default: the input's codec family where the encoder "
                                    "and the container allow: libx264 for H.264, libx265 for HEVC, prores_ks for "
                                    "ProRes (the input's profile), dnxhd, ffv1, libvpx-vp9, libsvtav1; else libx264). "

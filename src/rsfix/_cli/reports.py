@@ -87,12 +87,14 @@ def _eval_settings(args: argparse.Namespace) -> CorrectionSettings:
 def _print_table(results, mean, dense: bool) -> None:
     if not results:
         return
-    head = f"{'sequence':10s} {'truth':7s} {'motion px':>16s} {'PSNR raw':>8s} {'global':>7s}"
+    nw = max([10] + [len(r.name) for r in results])
+    tw = max([7] + [len(r.truth) for r in results])
+    head = f"{'sequence':{nw}s} {'truth':{tw}s} {'motion px':>16s} {'PSNR raw':>8s} {'global':>7s}"
     head += f" {'dense':>7s}" if dense else ""
     print(head + f" {'SSIM raw':>8s} {'global':>7s}" + (f" {'dense':>7s}" if dense else ""))
 
     def row(name, truth, motion, m):
-        line = f"{name:10s} {truth:7s} {motion:>16s} {m['psnr_raw']:8.2f} {m['psnr_corrected']:7.2f}"
+        line = f"{name:{nw}s} {truth:{tw}s} {motion:>16s} {m['psnr_raw']:8.2f} {m['psnr_corrected']:7.2f}"
         line += f" {m['psnr_dense']:7.2f}" if dense else ""
         line += f" {m['ssim_raw']:8.3f} {m['ssim_corrected']:7.3f}"
         return line + (f" {m['ssim_dense']:7.3f}" if dense else "")
@@ -184,7 +186,10 @@ def add_report_parsers(sub) -> None:
                        description="Evaluate on folders of real rolling-shutter pairs: each sequence subfolder holds "
                                    "rs_0.png, rs_1.png and a global-shutter truth gs_1.png or gs_1_m.png (middle "
                                    "scanline) and/or gs_1_f.png (first scanline). rs_1 is corrected with the motion "
-                                   "between rs_0 and rs_1; PSNR and SSIM of uncorrected and corrected against each "
+                                   "between rs_0 and rs_1. A folder of three or more frames (rs_0.png, rs_1.png, "
+                                   "rs_2.png, ... with truths gs_K.png / gs_K_m.png / gs_K_f.png for some frames K) "
+                                   "is corrected as a video, each frame with both neighbours, and every frame with a "
+                                   "truth scored. PSNR and SSIM of uncorrected and corrected against each "
                                    "truth are printed per sequence and as a mean. Sequences that cannot be read are "
                                    "named and skipped; the exit code is then 1. Example: "
                                    "rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0")

@@ -203,10 +203,11 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
             for name, s in models:
                 out = Path(tmp) / f"{anchor}-{name}"
                 try:
-                    correct_video(seq / "rs_%d.png", out, spec, replace(s, anchor=anchor))
+                    rep = correct_video(seq / "rs_%d.png", out, spec, replace(s, anchor=anchor))
                 except RsfixError as e:
                     raise InputError(f"sequence {seq.name}: {e}") from None
                 runs[anchor, name] = {int(p.stem): read_image(p) for p in out.iterdir()}
+                runs[anchor, name, "motions"] = list(rep.motions)
     results = []
     for k, stem, anchor in truths:
         rs = _rgb(read_image(seq / f"rs_{k}.png"))
@@ -217,7 +218,10 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
         if dense:
             images["dense"] = _rgb(runs[anchor, "dense"][k])
             p_dense, s_dense = psnr(images["dense"], gs), ssim(images["dense"], gs)
-        r = PairResult(f"{seq.name}/{k}", stem, anchor, None, psnr(rs, gs), psnr(fixed, gs), ssim(rs, gs),
-                       ssim(fixed, gs), p_dense, s_dense, "", images)
+        m = runs[anchor, "global", "motions"][k]
+        d = None if m.displacement_px is None else tuple(float(x) for x in m.displacement_px)
+        note = "" if m.valid else "no reliable motion (global model); left uncorrected"
+        r = PairResult(f"{seq.name}/{k}", stem, anchor, d, psnr(rs, gs), psnr(fixed, gs), ssim(rs, gs),
+                       ssim(fixed, gs), p_dense, s_dense, note, images)
         results.append(r if keep_images else replace(r, images={}))
     return results

@@ -376,9 +376,11 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     """
     _check(settings, velocity)
     live = source if isinstance(source, VideoInput) else VideoInput(str(source))
-    if live.input_format is not None and (settings.zoom == "auto" or settings.stabilize is not None):
-        raise InputError("zoom 'auto' and stabilisation read the input twice: not a live source (input format "
-                         f"{live.input_format!r}); give a fixed zoom")
+    if live.input_format is not None and settings.stabilize is not None:
+        raise InputError(f"stabilisation reads the input twice: not a live source (input format {live.input_format!r})")
+    if live.input_format is not None and settings.zoom == "auto":
+        raise InputError(f"zoom 'auto' reads the input twice: not a live source (input format {live.input_format!r}); "
+                         "give a fixed zoom")
     source = live.spec
     progress = progress or _no_progress
     if not is_sequence(output) and Path(str(output)).suffix.lower() in IMAGE_EXTS:
@@ -411,5 +413,6 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
         src.close()
     return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
                        writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3,
-                       plan.total, getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""),
+                       plan.total if live.max_frames is None or plan.total is None else min(plan.total, live.max_frames),
+                       getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""),
                        getattr(writer, "codec", ""), getattr(writer, "note", ""), getattr(src, "input_pix_fmt", ""))
