@@ -288,4 +288,4 @@ def test_a_live_lavfi_source_with_a_frame_limit(tmp_path, capsys):
         assert sum(1 for _ in v.frames()) == 24 and v.stream.codec_context.name == "h264"
     assert main(["correct", "testsrc2", "--input-format", "lavfi", "-o", str(tmp_path / "s.mp4"), "--readout-ms",
                  "20", "--stabilize"]) == 1
-    assert "read the input twice" in capsys.readouterr().err
+    assert "reads the input twice" in capsys.readouterr().err
