@@ -326,3 +326,14 @@ def test_path_trajectory_falls_back_per_frame(tmp_path):
     models = [m.model for m in rep.motions]
     assert rep.cuts == (6, 8), rep.cuts
     assert models[6:8] == ["constant", "constant"] and models.count("path") == 12, models
+
+
+def test_stopping_early_is_not_truncation(corpus, capsys, tmp_path):
+    code, out, err = run(capsys, "correct", corpus / "good.mp4", "-o", tmp_path / "o.mp4", "--readout-ms", "20",
+                         "--frames", "5", "--quiet")
+    clean(code, err, ok=(0,))
+    assert "truncated" not in err and "corrected 5 frames" in out
+    with pytest.raises(SystemExit):
+        main(["correct", str(corpus / "good.mp4"), "-o", str(tmp_path / "p.mp4"), "--readout-ms", "20",
+              "--frames", "0"])
+    assert "whole number >= 1" in capsys.readouterr().err
