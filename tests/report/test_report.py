@@ -47,6 +47,7 @@ def test_video_report(clip, capsys):
     assert page.count("data:image/png;base64,") == 2  # the motion chart and the stabilised path
     assert page.count('class=before') == 3 and page.count("data:image/jpeg;base64,") == 6  # 3 frames before/after
     assert page.count("<tr>") >= 12 + 1 and "stabilised" in page and "0.5 s" in page
+    assert "--readout-fraction 0.8 --stabilize" in page  # the command as typed
 
 
 def test_still_and_eval_reports(clip, tmp_path):

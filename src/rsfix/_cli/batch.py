@@ -29,7 +29,7 @@ __all__ = ["SUMMARY", "plan_jobs", "run_one", "cmd_batch"]
 
 #: The summary's file name in OUTDIR.
 SUMMARY = "rsfix-batch.json"
-_OWN = ("inputs", "outdir", "workers", "scheduler", "func", "command")
+_OWN = ("inputs", "outdir", "workers", "scheduler", "func", "command", "command_line")
 
 
 def _expand(inputs: list[str]) -> list[Path]:
@@ -142,7 +142,7 @@ def _previous(outdir: Path) -> tuple[dict, dict | None]:
 def _comparable(options: dict) -> dict:
     """The options that change an output (not --force, --json, --quiet)."""
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in sorted(options.items())
-            if k not in ("force", "json", "quiet") and isinstance(v, (str, int, float, bool, tuple, list, type(None)))}
+            if k not in ("force", "json", "quiet", "command_line") and isinstance(v, (str, int, float, bool, tuple, list, type(None)))}
 
 
 def _remove_partial(outdir: Path) -> None:
@@ -211,14 +211,14 @@ def cmd_batch(args: argparse.Namespace) -> int:
         tmp.write_text(json.dumps(summary, indent=1))
     if not args.quiet and sys.stderr.isatty():
         print(file=sys.stderr)
+    if changed:
+        print(f"warning: {len(skipped)} outputs already in {outdir} were made with other options; they were kept "
+              "(--force corrects them again with these)", file=sys.stderr)
     if args.json:
         print(json.dumps(summary))
     else:
         for r in failed:
             print(f"failed: {r['input']}: {r['reason']}")
-    if changed:
-        print(f"warning: {len(skipped)} outputs already in {outdir} were made with other options; they were kept "
-              "(--force corrects them again with these)", file=sys.stderr)
         print(f"{summary['ok']} corrected, {len(failed)} failed, {len(skipped)} already done "
               f"in {summary['seconds']:.1f} s; summary: {outdir / SUMMARY}")
     return 1 if failed else 0

@@ -129,7 +129,8 @@ def cmd_correct(args: argparse.Namespace) -> int:
         from ..report.build import still_report
 
         still_report(args.report, source=args.input, output=args.output, original=original, result=r,
-                     preview=None if preview is None else preview.prev, replace=args.force)
+                     preview=None if preview is None else preview.prev,
+                     command=getattr(args, "command_line", ""), replace=args.force)
     print(json.dumps({**r.to_json(), **readout_doc(r.timing, timing)}) if args.json
           else "\n".join(_still_lines(r) + [f"wrote {p}" for p in (out_path, args.compare, args.report) if p]))
     return 0
@@ -198,7 +199,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
         from ..report.build import video_report
 
         video_report(args.report, source=args.input, output=args.output, rep=rep, settings=settings,
-                     readout_source=timing.source, replace=args.force)
+                     readout_source=timing.source, command=getattr(args, "command_line", ""), replace=args.force)
     _print_video_report(args, rep, settings, timing)
     return 0
 

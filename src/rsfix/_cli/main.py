@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 import threading
 
@@ -326,6 +327,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = fix_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.command_line = "rsfix " + " ".join(shlex.quote(a) for a in argv)  # for reports
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

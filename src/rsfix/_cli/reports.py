@@ -153,7 +153,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.report and results:
         from ..report.build import eval_report
 
-        eval_report(args.report, results, mean, {"folder": args.dir, "readout fraction": args.readout_fraction,
+        eval_report(args.report, results, mean, {"command": getattr(args, "command_line", ""), "folder": args.dir, "readout fraction": args.readout_fraction,
                                                  "model": args.model, "quality": args.quality,
                                                  "trajectory": args.trajectory}, replace=args.force)
         if not args.json:

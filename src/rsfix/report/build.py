@@ -34,12 +34,14 @@ def _largest(motions, n: int) -> list[int]:
     return sorted(m.index for m in sorted(valid, key=lambda m: -np.hypot(*m.velocity_px_s))[:n])
 
 
-def video_report(path, *, source, output, rep, settings, readout_source: str, replace: bool = False) -> None:
+def video_report(path, *, source, output, rep, settings, readout_source: str, command: str = "",
+                 replace: bool = False) -> None:
     """A video's report: summary, the motion chart (and the stabilised path), the per-frame table, and the
     frames with the largest correction before and after."""
     page = Page(f"rsfix: {source}")
     models = ", ".join(f"{k} {v}" for k, v in sorted(rep.models.items()))
-    page.summary({"input": source, "output": output, "frames": rep.frames, "time taken": f"{rep.seconds:.1f} s",
+    page.summary({**({"command": command} if command else {}),
+                  "input": source, "output": output, "frames": rep.frames, "time taken": f"{rep.seconds:.1f} s",
                   "model": settings.model, "trajectory": f"{settings.trajectory} (frames: {models})",
                   "readout": f"{rep.readout_ms:.2f} ms ({readout_source})" if rep.readout_ms else "-",
                   "zoom": f"{rep.zoom:.3f}", "stabilised": f"{settings.stabilize:g} s" if settings.stabilize else "no",
@@ -64,11 +66,13 @@ def video_report(path, *, source, output, rep, settings, readout_source: str, re
     page.write(path, replace=replace)
 
 
-def still_report(path, *, source, output, original, result, preview=None, replace: bool = False) -> None:
+def still_report(path, *, source, output, original, result, preview=None, command: str = "",
+                 replace: bool = False) -> None:
     """A still's report: summary, the windows' vectors on the preview frame, before and after."""
     page = Page(f"rsfix: {source}")
     doc = result.to_json()
-    page.summary({"input": source, "output": output, "model": result.settings.model,
+    page.summary({**({"command": command} if command else {}),
+                  "input": source, "output": output, "model": result.settings.model,
                   "velocity (px/s)": doc.get("velocity_px_s", "-"),
                   "readout": f"{result.timing.readout_s * 1e3:.2f} ms",
                   "zoom": f"{result.zoom:.3f}"})
