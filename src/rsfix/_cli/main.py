@@ -111,7 +111,7 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "(video, either model): the velocity changes linearly in time, measured from the frame "
                         "before and after; path (video, global model): every row along the camera's path fitted "
                         "finer than the frame from bands of rows over several frames (jello; simulated 2-10 Hz: "
-                        "91-100 %% of the exact correction's gain)")
+                        "92-100 %% of the exact correction's gain)")
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width), for "
                         "--trajectory rigid: camera rotation then moves off-centre pixels as a pinhole's (a phone's "
