@@ -337,3 +337,12 @@ def test_stopping_early_is_not_truncation(corpus, capsys, tmp_path):
         main(["correct", str(corpus / "good.mp4"), "-o", str(tmp_path / "p.mp4"), "--readout-ms", "20",
               "--frames", "0"])
     assert "whole number >= 1" in capsys.readouterr().err
+
+
+def test_video_only_options_on_a_still_are_refused(tmp_path, capsys):
+    img = tmp_path / "s.png"
+    write_image(img, textured((120, 160), seed=1))
+    code, _, err = run(capsys, "correct", img, "-o", tmp_path / "o.png", "--velocity", "10,0", "--readout-ms", "20",
+                       "--frames", "5")
+    clean(code, err)
+    assert "INPUT is a still image" in err

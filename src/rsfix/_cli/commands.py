@@ -105,6 +105,9 @@ def cmd_correct(args: argparse.Namespace) -> int:
     if args.stabilize is not None:
         raise InputError("--stabilize smooths the camera's path over a video's frames: give a video or an image "
                          "sequence")
+    if args.frames is not None or args.duration is not None:
+        raise InputError(f"--{'frames' if args.frames is not None else 'duration'} stops a video: INPUT is a still "
+                         "image")
     settings = correction_settings(args)
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
