@@ -15,7 +15,6 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from ..image.luma import luma_u8
 from ..image.pyramid import Pyramid
 
 __all__ = ["COARSE_WIDTH_PX", "MIN_RESPONSE", "CoarseMotion", "small_luma", "coarse_displacement"]
@@ -43,15 +42,9 @@ class CoarseMotion:
 def small_luma(image, width: int = COARSE_WIDTH_PX) -> tuple[np.ndarray, float]:
     """The luma halved (Gaussian pyramid) until at most ``width`` wide (float32), and the scale; ``image``
     may be a :class:`~rsfix.image.pyramid.Pyramid` (its levels are reused)."""
-    if isinstance(image, Pyramid):
-        y = image.level(image.halvings(width, min_height=16))
-        return y.astype(np.float32), y.shape[1] / image.shape[1]
-    y = luma_u8(image)
-    scale = 1.0
-    while y.shape[1] > width and y.shape[0] >= 16:
-        y = cv2.pyrDown(y)
-        scale /= 2.0
-    return y.astype(np.float32), y.shape[1] / image.shape[1] if scale < 1.0 else 1.0
+    pyr = image if isinstance(image, Pyramid) else Pyramid(image)
+    y = pyr.level(pyr.halvings(width, min_height=16))
+    return y.astype(np.float32), y.shape[1] / pyr.shape[1]
 
 
 @lru_cache(maxsize=8)

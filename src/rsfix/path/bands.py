@@ -9,7 +9,6 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..image.luma import luma_u8
 from ..image.pyramid import Pyramid
 from ..motion.coarse import coarse_displacement
 
@@ -33,13 +32,9 @@ class BandMotion:
 def reduce_for_bands(image) -> tuple[np.ndarray, float]:
     """The luma halved until at most :data:`WORK_WIDTH_PX` wide, and the factor it was reduced by; ``image`` may
     be a :class:`~rsfix.image.pyramid.Pyramid`."""
-    if isinstance(image, Pyramid):
-        k = image.halvings(WORK_WIDTH_PX)
-        return image.level(k), float(2 ** k)
-    y, scale = luma_u8(image), 1.0
-    while y.shape[1] > WORK_WIDTH_PX:
-        y, scale = cv2.pyrDown(y), scale * 2.0
-    return y, scale
+    pyr = image if isinstance(image, Pyramid) else Pyramid(image)
+    k = pyr.halvings(WORK_WIDTH_PX)
+    return pyr.level(k), float(2 ** k)
 
 
 def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points: int = 12, *,

@@ -177,14 +177,7 @@ def row_source_map(moved, rows: int, cols: int, *, iterations: int = 40) -> tupl
     iteration; it contracts while the content moves less than a row per row read) and at
     ``x' = x + D_x(y')``: one source row and one horizontal shift per output row.
     """
-    q = np.arange(rows, dtype=np.float64)
-    y = q.copy()
-    for _ in range(iterations):
-        y = q + moved(y)[1]
-    map_y = np.empty((rows, cols), np.float32)
-    map_y[:] = y.astype(np.float32)[:, None]
-    map_x = np.arange(cols, dtype=np.float32)[None, :] + np.asarray(moved(y)[0], np.float32)[:, None]
-    return map_x, map_y
+    return row_map(moved, rows, iterations=iterations).plane_maps((rows, cols))
 
 
 @dataclass(frozen=True)
