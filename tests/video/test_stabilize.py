@@ -157,3 +157,22 @@ def test_the_command_line(clip, tmp_path, capsys):
     assert main(["correct", str(clip["src"] / "000.png"), "-o", str(tmp_path / "s.png"), "--velocity", "10,0",
                  "--readout-ms", "20", "--stabilize"]) == 1
     assert "give a video or an image sequence" in capsys.readouterr().err
+
+
+def test_a_frame_limit_bounds_the_first_pass_too(clip, tmp_path):
+    """With --frames, the stabilised path is the one of the frames written: the same as for a clip that ends
+    there (the first pass does not smooth towards frames that are never output)."""
+    import shutil
+
+    from rsfix import VideoInput
+
+    half = tmp_path / "half"
+    half.mkdir()
+    for k in range(N // 2):
+        shutil.copy(clip["src"] / f"{k:03d}.png", half / f"{k:03d}.png")
+    spec = TimingSpec(readout_fraction=FRACTION, fps=F)
+    cut = correct_video(VideoInput(str(clip["src"]), max_frames=N // 2), tmp_path / "a", spec,
+                        CorrectionSettings(stabilize=STRENGTH, zoom=1.0))
+    short = correct_video(half, tmp_path / "b", spec, CorrectionSettings(stabilize=STRENGTH, zoom=1.0))
+    assert cut.frames == short.frames == N // 2 and not cut.truncated
+    assert np.allclose([m.smoothed_px for m in cut.motions], [m.smoothed_px for m in short.motions], atol=1e-9)

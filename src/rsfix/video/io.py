@@ -263,7 +263,8 @@ class VideoSource:
             raise InputError(f"{path}: {what} ({e})") from None
         if not self.container.streams.video:
             self.container.close()
-            self._file.close()
+            if self._file is not None:
+                self._file.close()
             what = "audio only" if self.container.streams.audio else "no video stream"
             raise InputError(f"{self.path}: {what}: a video to correct needs a video stream")
         self.stream = self.container.streams.video[0]

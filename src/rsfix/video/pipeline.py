@@ -123,26 +123,27 @@ def _known(velocity, i: int, time_s: float) -> FrameMotion:
     return FrameMotion(i, time_s, None, tuple(velocity), True, 0)
 
 
-def _measure_all(source, timing: TimingSpec, settings: CorrectionSettings, velocity, t: SensorTiming, anchor: float,
+def _measure_all(frames, settings: CorrectionSettings, velocity, t: SensorTiming, anchor: float,
                  progress: Progress, total: int | None) -> tuple[list[FrameMotion], list | None, list | None]:
-    """Every frame's motion, from a first decode of the clip (zoom "auto", stabilisation), each frame's
-    displacement to the next at the anchor instants along the sub-frame path, and every pair's bands
-    (None, None: a given velocity)."""
+    """Every frame's motion, from a first decode of the clip (zoom "auto", stabilisation; ``frames``), each
+    frame's displacement to the next at the anchor instants along the sub-frame path, and every pair's
+    bands (None, None: a given velocity)."""
     turn = to_scan(settings.scan)
-    with open_source(source, fps=timing.fps) as first_pass:
-        def lumas():
-            for n, f in enumerate(prefetch(first_pass.frames()), 1):
-                yield f.time_s, turn(f.luma)
-                progress("measuring motion", n, total)
 
-        if velocity is not None:
-            return [_known(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None, None
-        return measure_path(lumas(), t, anchor, MotionTracker(t.row_time_s, smooth=settings.smooth,
-                                                              motion=settings.motion))
+    def lumas():
+        for n, f in enumerate(prefetch(frames), 1):
+            yield f.time_s, turn(f.luma)
+            progress("measuring motion", n, total)
+
+    if velocity is not None:
+        return [_known(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None, None
+    return measure_path(lumas(), t, anchor, MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion))
 
 
-def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocity, progress: Progress) -> _Plan:
+def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocity, progress: Progress,
+          max_frames: int | None) -> _Plan:
     info = src.info
+    total = info.frames if max_frames is None or info.frames is None else min(info.frames, max_frames)
     fps = info.fps or timing.fps
     if not fps:
         raise InputError(f"{source}: the frame rate is unknown: give fps")
@@ -151,15 +152,16 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     a = anchor_row(t, settings.anchor)
     if settings.zoom != "auto" and settings.stabilize is None:
         zoom = float(settings.zoom)
-        return _Plan(t, fps, zoom, a, None, info.frames, Framing(zoom, cols, rows), None, None)
-    pre, steps, bands = _measure_all(source, timing, settings, velocity, t, a, progress, info.frames)
+        return _Plan(t, fps, zoom, a, None, total, Framing(zoom, cols, rows), None, None)
+    with open_source(source, fps=timing.fps) as first_pass:  # the frames the correction will see, no more
+        pre, steps, bands = _measure_all(islice(first_pass.frames(), max_frames), settings, velocity, t, a, progress,
+                                         total)
     stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps)
     shifts = np.zeros((len(pre), 2)) if stab is None else stab.shift_px
-    affines = [plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine @ shift_matrix(c)
-               for m, c in zip(pre, shifts)]
-    zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(affines, cols, rows)
-    return _Plan(t, fps, zoom, a, pre, info.frames, Framing(zoom, cols, rows, None if stab is None else shifts), stab,
-                 bands)
+    zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(
+        (plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine @ shift_matrix(c)
+         for m, c in zip(pre, shifts)), cols, rows)
+    return _Plan(t, fps, zoom, a, pre, total, Framing(zoom, cols, rows, None if stab is None else shifts), stab, bands)
 
 
 def _run_global(frames, warp, tracker: MotionTracker, precomputed, velocity, source) -> None:
@@ -399,7 +401,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     writer = None
     restore = _stop_on_ctrl_c(src) if live.input_format is not None else None
     try:
-        plan = _plan(src, source, timing, settings, velocity, progress)
+        plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames)
         writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force))  # encodes in a thread
         motions = _correct_frames(src, writer, plan, settings, velocity, source, progress, live.max_frames)
         writer.close(ok=True)
@@ -413,6 +415,5 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
         src.close()
     return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
                        writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3,
-                       plan.total if live.max_frames is None or plan.total is None else min(plan.total, live.max_frames),
-                       getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""),
+                       plan.total, getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""),
                        getattr(writer, "codec", ""), getattr(writer, "note", ""), getattr(src, "input_pix_fmt", ""))
