@@ -142,7 +142,8 @@ def _previous(outdir: Path) -> tuple[dict, dict | None]:
 def _comparable(options: dict) -> dict:
     """The options that change an output (not --force, --json, --quiet)."""
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in sorted(options.items())
-            if k not in ("force", "json", "quiet", "command_line") and isinstance(v, (str, int, float, bool, tuple, list, type(None)))}
+            if k not in ("force", "json", "quiet", "command_line")
+            and isinstance(v, (str, int, float, bool, tuple, list, type(None)))}
 
 
 def _remove_partial(outdir: Path) -> None:

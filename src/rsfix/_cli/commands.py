@@ -117,7 +117,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
     out_path = check_output(args.output, inputs, force=args.force)
     if args.compare:
         check_output(args.compare, inputs, force=args.force, outputs=[args.output])
-    _check_report(args, inputs, [args.output, args.compare])
+    check_report(args, inputs, [args.output, args.compare])
     if args.motion_log:
         raise InputError("--motion-log is for video (per-frame motion); for a still, --json prints its motion")
     original = read_image(args.input)
@@ -139,7 +139,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_report(args: argparse.Namespace, inputs, outputs) -> None:
+def check_report(args: argparse.Namespace, inputs, outputs) -> None:
     """Refuse ``--report`` before any work: a path that clashes, or no matplotlib."""
     if not getattr(args, "report", None):
         return
@@ -175,7 +175,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     settings = correction_settings(args)
     if args.motion_log is not None:
         check_output(args.motion_log, [args.input], force=args.force, outputs=[args.output])
-    _check_report(args, [args.input], [args.output, args.motion_log])
+    check_report(args, [args.input], [args.output, args.motion_log])
     live = getattr(args, "input_format", None)
     with open_source(args.input, fps=args.fps, input_format=live) as probe:
         info = probe.info

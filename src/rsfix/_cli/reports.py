@@ -126,9 +126,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.sheet:
         check_output(args.sheet, force=args.force)
     if args.report:
-        from .commands import _check_report
+        from .commands import check_report
 
-        _check_report(args, [], [args.sheet])
+        check_report(args, [], [args.sheet])
     seqs = find_sequences(args.dir)
     results, failures = [], []
     for s in seqs:
@@ -153,9 +153,10 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.report and results:
         from ..report.build import eval_report
 
-        eval_report(args.report, results, mean, {"command": getattr(args, "command_line", ""), "folder": args.dir, "readout fraction": args.readout_fraction,
-                                                 "model": args.model, "quality": args.quality,
-                                                 "trajectory": args.trajectory}, replace=args.force)
+        about = {"command": getattr(args, "command_line", ""), "folder": args.dir,
+                 "readout fraction": args.readout_fraction, "model": args.model, "quality": args.quality,
+                 "trajectory": args.trajectory}
+        eval_report(args.report, results, mean, about, replace=args.force)
         if not args.json:
             print(f"wrote {args.report}")
     if failures:

@@ -194,7 +194,8 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
         raise InputError(f"sequence {seq.name}: no truth (gs_K.png, gs_K_m.png or gs_K_f.png)")
     spec = TimingSpec(readout_fraction=readout_fraction, fps=30.0)  # the time scale cancels: tau is R / (F H)
     glob_traj = settings.trajectory if settings.trajectory in ("auto", "constant", "accelerating", "path") else "auto"
-    runs = {}
+    images: dict = {}   # (anchor, model) -> {frame: corrected image}
+    motions: dict = {}  # anchor -> the global model's FrameMotion per frame
     with tempfile.TemporaryDirectory(prefix="rsfix-eval-") as tmp:
         for anchor in sorted({a for _, _, a in truths}):
             models = [("global", replace(settings, model="global", trajectory=glob_traj, hfov_deg=None))]
@@ -206,22 +207,23 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
                     rep = correct_video(seq / "rs_%d.png", out, spec, replace(s, anchor=anchor))
                 except RsfixError as e:
                     raise InputError(f"sequence {seq.name}: {e}") from None
-                runs[anchor, name] = {int(p.stem): read_image(p) for p in out.iterdir()}
-                runs[anchor, name, "motions"] = list(rep.motions)
+                images[anchor, name] = {int(p.stem): read_image(p) for p in out.iterdir()}
+                if name == "global":
+                    motions[anchor] = rep.motions
     results = []
     for k, stem, anchor in truths:
         rs = _rgb(read_image(seq / f"rs_{k}.png"))
         gs = _rgb(read_image(seq / f"{stem}.png"))
-        fixed = _rgb(runs[anchor, "global"][k])
-        images = {"rs": rs, "corrected": fixed, "truth": gs}
+        fixed = _rgb(images[anchor, "global"][k])
+        shown = {"rs": rs, "corrected": fixed, "truth": gs}
         p_dense = s_dense = None
         if dense:
-            images["dense"] = _rgb(runs[anchor, "dense"][k])
-            p_dense, s_dense = psnr(images["dense"], gs), ssim(images["dense"], gs)
-        m = runs[anchor, "global", "motions"][k]
+            shown["dense"] = _rgb(images[anchor, "dense"][k])
+            p_dense, s_dense = psnr(shown["dense"], gs), ssim(shown["dense"], gs)
+        m = motions[anchor][k]
         d = None if m.displacement_px is None else tuple(float(x) for x in m.displacement_px)
         note = "" if m.valid else "no reliable motion (global model); left uncorrected"
         r = PairResult(f"{seq.name}/{k}", stem, anchor, d, psnr(rs, gs), psnr(fixed, gs), ssim(rs, gs),
-                       ssim(fixed, gs), p_dense, s_dense, note, images)
+                       ssim(fixed, gs), p_dense, s_dense, note, shown)
         results.append(r if keep_images else replace(r, images={}))
     return results

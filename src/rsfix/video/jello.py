@@ -21,12 +21,12 @@ from typing import Callable
 
 import numpy as np
 
+from ..errors import InputError
+from ..image.pyramid import Pyramid
 from ..path.bands import BANDS, measure_bands, reduce_for_bands
 from ..path.fit import fit_bands
 from ..rs.model import row_map
 from .cuts import ShotDetector
-from ..errors import InputError
-from ..image.pyramid import Pyramid
 from .temporal import FrameMotion
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
@@ -191,10 +191,10 @@ class PathTracker:
 
 @dataclass(frozen=True)
 class Fallback:
-    """The per-frame model beside the path (:func:`run_path`): its tracker (a :class:`~rsfix.video.temporal.MotionTracker` or
-    :class:`~rsfix.video.temporal.Replay`), the function that corrects a frame with a motion and writes
-    it, and whether the path is used wherever it exists (``trajectory="path"``) rather than where
-    :func:`path_explains` says (``auto``)."""
+    """The per-frame model beside the path (:func:`run_path`): its tracker (a
+    :class:`~rsfix.video.temporal.MotionTracker` or :class:`~rsfix.video.temporal.Replay`), the function
+    that corrects a frame with a motion and writes it, and whether the path is used wherever it exists
+    (``trajectory="path"``) rather than where :func:`path_explains` says (``auto``)."""
 
     tracker: object
     warp: Callable
