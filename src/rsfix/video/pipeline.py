@@ -164,8 +164,9 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     return _Plan(t, fps, zoom, a, pre, total, Framing(zoom, cols, rows, None if stab is None else shifts), stab, bands)
 
 
-def _run_global(frames, warp, tracker: MotionTracker, precomputed, velocity, source) -> None:
-    """One velocity per frame: from the precomputed pass, a given velocity, or the tracker (with lookahead)."""
+def _run_global(frames, warp, tracker, velocity) -> None:
+    """One velocity per frame: a given velocity, or the tracker's (a :class:`MotionTracker`, with lookahead, or
+    a :class:`Replay` of the first pass)."""
     pending: deque = deque()
     done = 0
 
@@ -178,15 +179,11 @@ def _run_global(frames, warp, tracker: MotionTracker, precomputed, velocity, sou
     for f in frames:
         pending.append(f)
         i = done + len(pending) - 1
-        if precomputed is not None:
-            if i >= len(precomputed):
-                raise InputError(f"{source}: changed while being read (more frames on the second pass)")
-            emit([precomputed[i]])
-        elif velocity is not None:
+        if velocity is not None:
             emit([_known(velocity, i, f.time_s)])
         else:
-            emit(tracker.push(f.time_s, f.luma))
-    if precomputed is None and velocity is None:
+            emit(tracker.push(f.time_s, None if isinstance(tracker, Replay) else f.luma))
+    if velocity is None:
         emit(tracker.finish())
 
 
@@ -338,16 +335,16 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
         job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, plan.framing,
                         settings.warp, focal)
         _run_dense(frames, write, job, source)
-    elif _uses_path(settings, plan, velocity):
+        return motions
+    tracker = Replay(plan.precomputed, str(source)) if plan.precomputed is not None else \
+        MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
+    if _uses_path(settings, plan, velocity):
         # the tracker alongside: auto's per-frame choice, and path's frames that have no path of their own
-        tracker = Replay(plan.precomputed) if plan.precomputed is not None else \
-            MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
         fallback = Fallback(tracker, _global_warp(plan, settings, write), always_path=settings.trajectory == "path")
         run_path(frames, write, timing=t, anchor_row=plan.anchor_row, framing=plan.framing, warp=settings.warp,
                  fallback=fallback, known=plan.bands)
     else:
-        tracker = MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
-        _run_global(frames, _global_warp(plan, settings, write), tracker, plan.precomputed, velocity, source)
+        _run_global(frames, _global_warp(plan, settings, write), tracker, velocity)
     return motions
 
 

@@ -269,16 +269,18 @@ class MotionTracker:
 
 class Replay:
     """A :class:`MotionTracker`'s interface over motions measured before (a first pass over the clip): each
-    frame pushed returns its own motion at once."""
+    frame pushed returns its own motion at once (its luma is not looked at).  ``source`` names the clip
+    in the error when the second pass holds more frames than the first."""
 
-    def __init__(self, motions) -> None:
+    def __init__(self, motions, source: str = "the clip") -> None:
         self.motions = list(motions)
+        self.source = source
         self.pair_d: list[tuple | None] = []
         self._n = 0
 
     def push(self, time_s: float, luma: np.ndarray, *, cut: bool | None = None) -> list[FrameMotion]:
         if self._n >= len(self.motions):
-            raise InputError("the clip changed while being read (more frames on the second pass)")
+            raise InputError(f"{self.source}: changed while being read (more frames on the second pass)")
         if self._n > 0:
             self.pair_d.append(self.motions[self._n - 1].displacement_px)
         self._n += 1
