@@ -193,7 +193,8 @@ class CorrectionSettings:
         ``rigid`` is part of the dense model; ``auto`` (default) chooses per frame in video
         (:func:`rsfix.video.jello.path_explains`), ``constant`` elsewhere.
     hfov_deg : float, optional
-        The lens's horizontal field of view (over the stored width), for ``trajectory="rigid"``.
+        The lens's horizontal field of view (over the stored width): the global model's rotation field
+        (:mod:`rsfix.rs.rotation`) and the dense model's ``trajectory="rigid"``.
     motion : MotionOptions
     smooth : bool
         Video: check each frame's motion against its neighbours' (:mod:`rsfix.video.temporal`).
@@ -243,9 +244,9 @@ class CorrectionSettings:
         if self.stabilize is not None:
             object.__setattr__(self, "stabilize", check_strength(self.stabilize))
         if self.hfov_deg is not None:
-            if self.trajectory != "rigid":
-                raise InputError("the field of view (fov) is used by trajectory 'rigid' only: set model 'dense' "
-                                 "and trajectory 'rigid'")
+            if self.model == "dense" and self.trajectory != "rigid":
+                raise InputError("the field of view (fov) is used by the global model's rotation and the dense "
+                                 "model's trajectory 'rigid': set trajectory 'rigid' or model 'global'")
             check_fov(self.hfov_deg)
 
     @property

@@ -157,7 +157,8 @@ def _with_camera(settings, args: argparse.Namespace, timing: ResolvedTiming):
 
     if args.scan is None and timing.scan is not None:
         settings = replace(settings, scan=timing.scan)
-    if args.fov is None and timing.hfov_deg is not None and settings.trajectory == "rigid":
+    if args.fov is None and timing.hfov_deg is not None and (settings.trajectory == "rigid"
+                                                             or settings.model == "global"):
         settings = replace(settings, hfov_deg=timing.hfov_deg)
     return settings
 

@@ -86,6 +86,27 @@ class MotionPath:
         w = ((t - t0) / (t1 - t0))[..., None]
         return self.positions_px[k] * (1 - w) + self.positions_px[k + 1] * w
 
+    def source_maps(self, t_rows: np.ndarray, width: int, offset: tuple[float, float]):
+        """Where output pixel (x, r) samples the source, row r seen at ``t_rows[r]``: ``(map_x, map_y)``."""
+        p = self.position(t_rows)  # (h, 2)
+        xs = np.arange(width, dtype=np.float64)
+        map_x = (xs[None, :] + offset[0] - p[:, 0:1]).astype(np.float32)
+        map_y = np.broadcast_to((np.arange(len(t_rows)) + offset[1] - p[:, 1])[:, None],
+                                (len(t_rows), width)).astype(np.float32)
+        return map_x, map_y
+
+    def correction_maps(self, frame_time_s: float, timing: SensorTiming, anchor_row: float):
+        """The exact correction's source map of a frame starting at ``frame_time_s`` (:func:`exact_correction`)."""
+        from ..rs.model import row_source_map
+
+        pa = self.position(np.array([frame_time_s + anchor_row * timing.row_time_s]))[0]
+
+        def moved(y):
+            q = self.position(frame_time_s + np.asarray(y) * timing.row_time_s)
+            return q[:, 0] - pa[0], q[:, 1] - pa[1]
+
+        return row_source_map(moved, timing.rows, timing.cols)
+
     def velocity(self, t_s) -> np.ndarray:
         """``dp/dt`` (px/s) at times ``t_s`` (the segment's velocity)."""
         t = np.asarray(t_s, dtype=np.float64)
@@ -110,7 +131,8 @@ def render_frame(source: np.ndarray, path: MotionPath, *, frame_time_s: float, r
     ----------
     source : ndarray of shape (Hs, Ws) or (Hs, Ws, C)
         Still image of the scene.
-    path : MotionPath
+    path : MotionPath or RotatingCamera
+        The content's motion, or the camera's rotation (:class:`rsfix.sim.rotating.RotatingCamera`).
     frame_time_s, row_time_s : float
         Start of the frame and tau (0 for a global-shutter frame).
     size : (width, height), optional
@@ -128,10 +150,7 @@ def render_frame(source: np.ndarray, path: MotionPath, *, frame_time_s: float, r
     w, h = size
     ox, oy = _offset(source.shape, size, offset)
     t_rows = frame_time_s + np.arange(h) * row_time_s
-    p = path.position(t_rows)  # (h, 2)
-    xs = np.arange(w, dtype=np.float64)
-    map_x = (xs[None, :] + ox - p[:, 0:1]).astype(np.float32)
-    map_y = np.broadcast_to((np.arange(h) + oy - p[:, 1])[:, None], (h, w)).astype(np.float32)
+    map_x, map_y = path.source_maps(t_rows, w, (ox, oy))
     return remap_image(source, map_x, map_y, interp=interp, border=border)
 
 
@@ -161,16 +180,8 @@ def exact_correction(frame: np.ndarray, path: MotionPath, frame_time_s: float, t
                      anchor_row: float | None = None) -> np.ndarray:
     """``frame`` corrected with the true ``path``: every row moved by the path between its read instant and
     the anchor's (the best any correction can do; benchmarks compare against it)."""
-    from ..rs.model import row_source_map
-
     a = (timing.rows - 1) / 2.0 if anchor_row is None else float(anchor_row)
-    pa = path.position(np.array([frame_time_s + a * timing.row_time_s]))[0]
-
-    def moved(y):
-        q = path.position(frame_time_s + np.asarray(y) * timing.row_time_s)
-        return q[:, 0] - pa[0], q[:, 1] - pa[1]
-
-    return remap_image(frame, *row_source_map(moved, timing.rows, timing.cols))
+    return remap_image(frame, *path.correction_maps(frame_time_s, timing, a))
 
 
 def render_clip(source: np.ndarray, path: MotionPath, timing: SensorTiming, frames: int, *,

@@ -34,6 +34,7 @@ from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, Warp
 from ..rs.correct import plan_correction
 from ..path.smooth import StabilisedPath, stabilise
 from ..rs.framing import Framing, auto_zoom, from_scan, shift_matrix, to_scan, zoom_maps
+from ..rs.rotation import MIN_ROLL_EFFECT_PX, RotationMotion
 from ..rs.model import accelerating_row_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
 from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name,
@@ -137,7 +138,7 @@ def _measure_all(frames, settings: CorrectionSettings, velocity, t: SensorTiming
 
     if velocity is not None:
         return [_known(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None, None
-    return measure_path(lumas(), t, anchor, MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion))
+    return measure_path(lumas(), t, anchor, _tracker(settings, t))
 
 
 def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocity, progress: Progress,
@@ -187,10 +188,21 @@ def _run_global(frames, warp, tracker, velocity) -> None:
         emit(tracker.finish())
 
 
+def _focal_px(settings: CorrectionSettings, t: SensorTiming) -> float | None:
+    """The lens's focal length in pixels, from the field of view over the stored frame's width."""
+    width = t.cols if settings.scan in SCANS[:2] else t.rows
+    return None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
+
+
+def _tracker(settings: CorrectionSettings, t: SensorTiming) -> MotionTracker:
+    return MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion, focal_px=_focal_px(settings, t))
+
+
 def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
     """The function that corrects one frame with its :class:`FrameMotion` (global model) and writes it."""
     t, w, framing = plan.timing, settings.warp, plan.framing
     accelerating = settings.trajectory == "accelerating"
+    focal, centre = _focal_px(settings, t), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0)
 
     def warp(frame, m: FrameMotion) -> None:
         # without acceleration the per-row map is the affine model exactly, and the affine warp is faster
@@ -199,6 +211,12 @@ def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
                                         velocity_row=m.velocity_offset_s / t.row_time_s)
             write(frame.warp_rows(rows, framing.matrix(m.index), interp=w.interp, border=w.border),
                   replace(m, model="accelerating"))
+            return
+        turn = RotationMotion(m.velocity_px_s, m.roll_rad_s, focal if m.focal_px is None else m.focal_px, t.row_time_s,
+                              plan.anchor_row, centre)
+        if m.valid and turn.effect_px(t.cols, t.rows) >= MIN_ROLL_EFFECT_PX:
+            write(frame.warp_rows(turn, framing.matrix(m.index), interp=w.interp, border=w.border),
+                  replace(m, model="rotation"))
         else:
             affine = plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
             write(frame.warp(affine @ framing.matrix(m.index), interp=w.interp, border=w.border),
@@ -336,8 +354,7 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
                         settings.warp, focal)
         _run_dense(frames, write, job, source)
         return motions
-    tracker = Replay(plan.precomputed, str(source)) if plan.precomputed is not None else \
-        MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion)
+    tracker = Replay(plan.precomputed, str(source)) if plan.precomputed is not None else _tracker(settings, t)
     if _uses_path(settings, plan, velocity):
         # the tracker alongside: auto's per-frame choice, and path's frames that have no path of their own
         fallback = Fallback(tracker, _global_warp(plan, settings, write), always_path=settings.trajectory == "path")

@@ -38,10 +38,11 @@ from ..errors import InputError
 from ..image.pyramid import Pyramid
 from ..motion.detector import estimate_motion
 from ..options import MotionOptions
+from ..rs.rotation import MIN_ROLL_EFFECT_PX, FocalEstimate, RotationMotion, fit_rotation
 from ..rs.scaler import exact_velocity
 from .cuts import ShotDetector
 
-__all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "SPREAD_FACTOR"]
+__all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "pair_rotation", "SPREAD_FACTOR"]
 
 #: A pair is an outlier only if it strays from the line by more than this many times the median
 #: change from one pair to the next among the other pairs in its window (and by more than
@@ -62,6 +63,18 @@ def theil_sen_at(x: np.ndarray, y: np.ndarray, x0: float) -> np.ndarray:
     slopes = np.median((y[j] - y[i]) / (x[j] - x[i])[:, None], axis=0)
     intercept = np.median(y - slopes * x[:, None], axis=0)
     return intercept + slopes * x0
+
+
+def pair_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int], focal_px: float | None = None):
+    """The :class:`~rsfix.rs.rotation.RotationFit` of the velocities of a pair's agreeing windows (about the
+    centre of a frame of ``size`` (cols, rows); growth terms free without ``focal_px``); None when they
+    cannot show one."""
+    t = est.windows[est.valid].astype(np.float64)
+    if len(t) < 4:
+        return None
+    centres = t[:, :2] + (t[:, 2:4] - 1) / 2.0
+    v = exact_velocity(est.local_px[est.valid], dt_s, row_time_s)
+    return fit_rotation(centres, v, ((size[0] - 1) / 2.0, (size[1] - 1) / 2.0), focal_px, growth=focal_px is None)
 
 
 @dataclass(frozen=True)
@@ -101,6 +114,12 @@ class FrameMotion:
     camera_px, smoothed_px : (x, y) or None
         With stabilisation: the content's measured and smoothed position at the frame's anchor
         instant (:mod:`rsfix.path.smooth`); the frame was shifted by their difference.
+    roll_rad_s : float
+        The camera's roll rate (:mod:`rsfix.rs.rotation`): the mean of the adjacent pairs' whose velocity
+        was used, fitted to their windows; ``velocity_px_s`` is the velocity at the frame's centre.
+    focal_px : float or None
+        The lens's focal length the rotation field uses (given, or estimated from the pans so far:
+        :class:`~rsfix.rs.rotation.FocalEstimate`); None: uniform pan and tilt.
     """
 
     index: int
@@ -118,6 +137,8 @@ class FrameMotion:
     model: str = ""
     camera_px: tuple[float, float] | None = None
     smoothed_px: tuple[float, float] | None = None
+    roll_rad_s: float = 0.0
+    focal_px: float | None = None
 
     def to_json(self) -> dict:
         d = self.displacement_px
@@ -131,7 +152,8 @@ class FrameMotion:
                 "camera_x_px": None if self.camera_px is None else self.camera_px[0],
                 "camera_y_px": None if self.camera_px is None else self.camera_px[1],
                 "smoothed_x_px": None if self.smoothed_px is None else self.smoothed_px[0],
-                "smoothed_y_px": None if self.smoothed_px is None else self.smoothed_px[1]}
+                "smoothed_y_px": None if self.smoothed_px is None else self.smoothed_px[1],
+                "roll_deg_s": float(np.degrees(self.roll_rad_s)), "focal_px": self.focal_px}
 
 
 class MotionTracker:
@@ -145,9 +167,12 @@ class MotionTracker:
         Check each estimate against its neighbours (default) or use them as they are.
     motion : MotionOptions
         How each pair's motion is measured (:func:`rsfix.motion.detector.estimate_motion`).
+    focal_px : float, optional
+        The lens's focal length, for the roll's fit (:func:`rsfix.rs.rotation.fit_rotation`).
     """
 
-    def __init__(self, row_time_s: float, *, smooth: bool = True, motion: MotionOptions = MotionOptions()):
+    def __init__(self, row_time_s: float, *, smooth: bool = True, motion: MotionOptions = MotionOptions(),
+                 focal_px: float | None = None):
         self.tau = float(row_time_s)
         self.smooth = smooth
         self.reach = 3 if smooth else 0  # pairs each side used to check an estimate
@@ -156,6 +181,9 @@ class MotionTracker:
         self.pair_v: list[np.ndarray] = []      # per pair: velocity or NaN
         self.pair_d: list[tuple | None] = []
         self.pair_dt: list[float] = []
+        self.pair_roll: list[float] = []        # per pair: the roll fitted to its windows (NaN: none)
+        self.focal_px = focal_px
+        self.focal: FocalEstimate | None = None  # from the pairs, without focal_px (made at the first frame)
         self.shot: list[int] = []               # per frame: its shot's number
         self.shots = ShotDetector()
         self._prev = None
@@ -169,16 +197,32 @@ class MotionTracker:
         if est is None or est.global_px is None or dt <= 0:
             self.pair_v.append(np.array([np.nan, np.nan]))
             self.pair_d.append(None)
+            self.pair_roll.append(np.nan)
             return
         dx, dy = (float(v) for v in est.global_px)
-        self.pair_v.append(exact_velocity((dx, dy), dt, self.tau))  # NaN when impossible: the pair is dropped
+        v = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
+        fit = pair_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px)
+        if self.focal_px is None:
+            self.focal.add(fit, dt)
+        roll = np.nan
+        if fit is not None and np.isfinite(v).all():
+            (rx, ry, rr), focal = fit.rotation, self.focal_px or self.focal.focal_px
+            m = RotationMotion((rx, ry), rr, focal, self.tau, self._centre_row, ((a.shape[1] - 1) / 2.0, self._centre_row))
+            if m.effect_px(a.shape[1], a.shape[0]) >= MIN_ROLL_EFFECT_PX:
+                # a rotation: the fitted field's velocity at the centre (the windows' median is not, when the
+                # agreeing windows lie off-centre)
+                v, roll = np.array([rx, ry]), rr
+        self.pair_v.append(v)
         self.pair_d.append((dx, dy))
+        self.pair_roll.append(roll)
 
     def push(self, time_s: float, luma: np.ndarray, *, cut: bool | None = None) -> list[FrameMotion]:
         """Add the next frame; return the frames whose motion became final.  ``cut``: whether a cut precedes
         the frame, if the caller's :class:`~rsfix.video.cuts.ShotDetector` knows (else the tracker's own)."""
         luma = luma if isinstance(luma, Pyramid) else Pyramid(luma)  # reduced copies made once per frame
         self._centre_row = (luma.shape[0] - 1) / 2.0
+        if self.focal is None:
+            self.focal = FocalEstimate(luma.shape[1])
         cut = self.shots.push(luma) if cut is None else bool(cut)
         self.shot.append(self.shot[-1] + cut if self.shot else 0)
         if self._prev is not None:
@@ -261,8 +305,12 @@ class MotionTracker:
             acc, offset = self._acceleration(i, pairs)
             # a pair dropped as an outlier is not reported as the frame's displacement
             d = self.pair_d[i] if i < n_pairs and not self._outlier(i, n_pairs, self.shot[i]) else None
+            rolls = [self.pair_roll[j] for j in (pairs or [j for j in (i - 1, i) if self._finite(j, n_pairs)])
+                     if np.isfinite(self.pair_roll[j])] if valid else []
             out.append(FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset,
-                                   i > 0 and self.shot[i] != self.shot[i - 1]))
+                                   i > 0 and self.shot[i] != self.shot[i - 1],
+                                   roll_rad_s=float(np.mean(rolls)) if rolls else 0.0,
+                                   focal_px=self.focal_px or self.focal.focal_px))
             self._next_out += 1
         return out
 

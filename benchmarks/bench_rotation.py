@@ -1,0 +1,88 @@
+"""Rotation benchmark (issue #20): clips of a camera turning at a constant rate, against the exact correction.
+
+Run:  python benchmarks/bench_rotation.py [--frames 12] [--size 640x360]
+
+Clips of the shipped photo seen by a camera turning (roll; yaw + pitch; all three axes) through a
+pinhole lens of 40, 60 and 90 degrees, readout fraction 0.9, 30 fps, exact rolling shutter
+(:class:`rsfix.sim.rotating.RotatingCamera`), written as PNG sequences; corrected by the default
+command, by ``--trajectory constant``, and with the lens's field of view given (``--fov``), plus a
+pure pan (translation) for reference.  Prints the mean PSNR (a border of 24 px left out) against the
+global-shutter truth and each method's share of the exact correction's gain (target >= 85 %).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
+from rsfix.dense.rigid import focal_from_fov
+from rsfix.image.io import read_image, write_image
+from rsfix.sim.demo import sample_image
+from rsfix.sim.metrics import psnr
+from rsfix.sim.rotating import RotatingCamera
+from rsfix.sim.simulate import exact_correction, render_clip
+
+F = 30.0
+READOUT = 0.9
+MOTIONS = {"roll 30": (0.0, 0.0, 30.0), "yaw 20 + pitch 8": (8.0, 20.0, 0.0), "all three": (10.0, 15.0, 25.0)}
+
+
+def clip_scores(photo, path, t: SensorTiming, frames: int, methods: dict, border: int = 24):
+    """(uncorrected, exact, {method: PSNR}) means over the clip's frames."""
+    pairs = list(render_clip(photo, path, t, frames))
+    m = np.zeros((t.rows, t.cols), bool)
+    m[border:-border, border:-border] = True
+    raw = np.mean([psnr(rs, gs, mask=m) for rs, gs in pairs])
+    ex = np.mean([psnr(exact_correction(rs, path, k / F, t), gs, mask=m) for k, (rs, gs) in enumerate(pairs)])
+    got = {}
+    with tempfile.TemporaryDirectory() as d:
+        src = Path(d) / "in"
+        src.mkdir()
+        for k, (rs, _) in enumerate(pairs):
+            write_image(src / f"{k:04d}.png", rs)
+        for name, opts in methods.items():
+            out = Path(d) / name.replace(" ", "_")
+            correct_video(src, out, TimingSpec(readout_fraction=READOUT, fps=F), CorrectionSettings(**opts))
+            got[name] = np.mean([psnr(read_image(out / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
+    return raw, ex, got
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--frames", type=int, default=12)
+    ap.add_argument("--size", default="640x360")
+    a = ap.parse_args()
+    w, h = (int(v) for v in a.size.split("x"))
+    photo = cv2.resize(sample_image(), (int(w * 2.2), int(h * 2.6)), interpolation=cv2.INTER_CUBIC)
+    t = SensorTiming.from_readout_fraction(h, w, READOUT, F)
+    print(f"{w}x{h}, {F:g} fps, readout fraction {READOUT}, {a.frames} frames; PSNR dB (share of the exact gain)")
+    print(f"{'clip':28s} {'raw':>6s} {'exact':>6s} {'default':>15s} {'constant':>15s} {'--fov':>15s}")
+    shares = {"default": [], "constant": [], "--fov": []}
+    for fov in (40.0, 60.0, 90.0):
+        focal = focal_from_fov(w, fov)
+        methods = {"default": {}, "constant": {"trajectory": "constant"}, "--fov": {"hfov_deg": fov}}
+        for name, rate in MOTIONS.items():
+            raw, ex, got = clip_scores(photo, RotatingCamera(rate, focal), t, a.frames, methods)
+            cells = []
+            for k, v in got.items():
+                share = (v - raw) / (ex - raw)
+                shares[k].append(share)
+                cells.append(f"{v:6.2f} ({share * 100:4.0f} %)")
+            print(f"{name + f', fov {fov:g}':28s} {raw:6.2f} {ex:6.2f} " + " ".join(f"{c:>15s}" for c in cells))
+    pan = MotionPath.constant((-300.0, 60.0))
+    raw, ex, got = clip_scores(photo, pan, t, a.frames, {"default": {}, "constant": {"trajectory": "constant"}})
+    print(f"{'pan (translation)':28s} {raw:6.2f} {ex:6.2f} "
+          + " ".join(f"{v:6.2f} ({(v - raw) / (ex - raw) * 100:4.0f} %)" for v in got.values()))
+    print()
+    for k, v in shares.items():
+        v = np.array(v)
+        print(f"{k:9s} share of the exact gain on rotating clips: mean {v.mean() * 100:.0f} %, min {v.min() * 100:.0f} %")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,195 @@
+"""The global model with rotation: pan, tilt and roll of the camera as one image-velocity field.
+
+A camera turning at angular velocity ``w = (w_x, w_y, w_z)`` (rad/s, camera axes: x right, y down, z
+forward; ``docs/conventions.md``) moves the content seen at pixel p (measured from the centre c) at
+the image velocity of :func:`rotation_flow` with ``r = (-f w_y, f w_x, w_z)``: the velocity at the
+centre ``(r_x, r_y)`` (px/s; the translation model's velocity) and the roll rate ``r_r`` (rad/s),
+with the lens's focal length f making pan and tilt flows grow off-centre (a pinhole's small-angle
+rotation flow; f unknown: the narrow-angle limit, uniform pan and tilt).  Translation is the
+special case ``r_r = 0`` with f unknown.
+
+Correction (one interpolation): the content at the corrected pixel p at the anchor instant (row a)
+moves at ``V(p)``; the row that reads it is ``y' = y + V_y(p) (y' - a) tau``, so with
+``s = (y - a) tau / (1 - V_y(p) tau)`` the source pixel is ``p' = p + V(p) s``.  With a uniform V this
+is :meth:`rsfix.rs.model.RollingShutterModel.affine` exactly; with roll, it neglects the change of
+V along the path within half a readout (``|J_V| |V| s^2``: 0.01 px at 30 deg/s, 400 px from the
+centre, a 1/60 s half readout).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+__all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "MIN_ROLL_EFFECT_PX"]
+
+#: A roll (and lens growth) that moves no pixel by more than this over half the readout is left to
+#: the translation model (bit-identical to it, and its faster affine warp).
+MIN_ROLL_EFFECT_PX = 0.05
+#: Grid step of the source map, in output pixels (the map is smooth: linear interpolation between
+#: grid points costs below 1e-3 px).
+MAP_STEP_PX = 8
+
+
+def rotation_flow(x: np.ndarray, y: np.ndarray, rotation, focal_px: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """The image flow of a camera rotation at pixels ``(x, y)`` measured from the centre.
+
+    ``rotation = (r_x, r_y, r_r)``: the flow at the centre ``(r_x, r_y)`` (pan and tilt, in px
+    per unit time) and the roll rate ``r_r``; with a focal length f the pan and tilt flows grow
+    off-centre, ``u = r_x (1 + x^2/f^2) + r_y x y/f^2 + r_r y``,
+    ``v = r_x x y/f^2 + r_y (1 + y^2/f^2) - r_r x`` (the small-angle rotation flow of a pinhole
+    camera); ``focal_px=None`` is the limit of a narrow field of view (uniform pan and tilt).
+    """
+    g = 0.0 if focal_px is None else 1.0 / focal_px ** 2
+    rx, ry, rr = rotation
+    return rx * (1 + g * x * x) + ry * g * x * y + rr * y, rx * g * x * y + ry * (1 + g * y * y) - rr * x
+
+
+@dataclass(frozen=True)
+class RotationMotion:
+    """One frame's rotation field and timing: the source map of the global model with roll.
+
+    Attributes
+    ----------
+    velocity_px_s : (vx, vy)
+        Content velocity at the frame's centre, px/s.
+    roll_rad_s : float
+        Roll rate ``r_r`` (:func:`rotation_flow`), rad/s; positive turns the content clockwise on screen
+        (x right, y down).
+    focal_px : float or None
+        The lens's focal length in pixels (None: uniform pan and tilt).
+    row_time_s, anchor_row : float
+    centre : (cx, cy)
+        Pixel about which the camera turns (the frame's centre).
+    """
+
+    velocity_px_s: tuple[float, float]
+    roll_rad_s: float
+    focal_px: float | None
+    row_time_s: float
+    anchor_row: float
+    centre: tuple[float, float]
+
+    def field(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Image velocity (px/s) of the content at pixels ``(x, y)``."""
+        vx, vy = self.velocity_px_s
+        return rotation_flow(x - self.centre[0], y - self.centre[1], (vx, vy, self.roll_rad_s), self.focal_px)
+
+    def source_points(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The input pixel each corrected pixel ``(x, y)`` is sampled from (module docstring)."""
+        u, v = self.field(x, y)
+        s = (y - self.anchor_row) * self.row_time_s / (1.0 - v * self.row_time_s)
+        return x + u * s, y + v * s
+
+    def effect_px(self, cols: int, rows: int) -> float:
+        """How far, at most, the roll and the lens's growth move a pixel beyond the translation model over
+        half the readout (at the frame's corners)."""
+        cx, cy = self.centre
+        x = np.array([0.0, cols - 1.0, 0.0, cols - 1.0])
+        y = np.array([0.0, 0.0, rows - 1.0, rows - 1.0])
+        u, v = self.field(x, y)
+        vx, vy = self.velocity_px_s
+        return float(np.max(np.hypot(u - vx, v - vy)) * 0.5 * rows * self.row_time_s)
+
+    def plane_maps(self, shape: tuple[int, int], subsampling=(1, 1), framing=None) -> tuple[np.ndarray, np.ndarray]:
+        """``(map_x, map_y)`` float32 for a plane of ``shape`` with ``subsampling`` (sx, sy) of the luma grid;
+        ``framing`` (3 x 3: output pixel -> corrected image) applied first; as
+        :meth:`rsfix.rs.model.RowMap.plane_maps`."""
+        h, w = shape
+        sx, sy = subsampling
+        f = np.eye(3) if framing is None else np.asarray(framing, np.float64)
+        n = int(np.ceil((w - 1) / MAP_STEP_PX)) + 1, int(np.ceil((h - 1) / MAP_STEP_PX)) + 1
+        gx, gy = np.arange(n[0]) * float(MAP_STEP_PX), np.arange(n[1]) * float(MAP_STEP_PX)  # to the edges, or past
+        xx, yy = np.meshgrid(gx * sx + (sx - 1) / 2, gy * sy + (sy - 1) / 2)  # luma-grid positions
+        px = f[0, 0] * xx + f[0, 1] * yy + f[0, 2]
+        py = f[1, 0] * xx + f[1, 1] * yy + f[1, 2]
+        qx, qy = self.source_points(px, py)
+        # the offset from the plane's own pixel is interpolated (small and smooth; remap's 1/32 px weights)
+        qx, qy = (qx - (sx - 1) / 2) / sx - gx[None, :], (qy - (sy - 1) / 2) / sy - gy[:, None]
+        return (_upsample(qx, w, h) + np.arange(w, dtype=np.float32)[None, :],
+                _upsample(qy, w, h) + np.arange(h, dtype=np.float32)[:, None])
+
+
+def _upsample(grid: np.ndarray, w: int, h: int) -> np.ndarray:
+    """Bilinear interpolation of values on every :data:`MAP_STEP_PX`-th pixel (from 0) to every pixel of a
+    ``h`` x ``w`` plane."""
+    mx = np.broadcast_to((np.arange(w, dtype=np.float32) / MAP_STEP_PX)[None, :], (h, w))
+    my = np.broadcast_to((np.arange(h, dtype=np.float32) / MAP_STEP_PX)[:, None], (h, w))
+    return cv2.remap(grid.astype(np.float32), np.ascontiguousarray(mx), np.ascontiguousarray(my),
+                     cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+
+@dataclass(frozen=True)
+class RotationFit:
+    """:func:`fit_rotation`'s result: ``rotation`` ``(r_x, r_y, r_r)``, the lens's growth terms ``(a, b)`` (the
+    flow's ``a x^2 + b x y``, ``a x y + b y^2``; ``(r_x, r_y) / f^2`` for a pinhole; zero unless fitted) and
+    the RMS residual (px/s)."""
+
+    rotation: tuple[float, float, float]
+    growth: tuple[float, float]
+    residual: float
+
+
+def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: float | None = None, *,
+                 growth: bool = False) -> RotationFit | None:
+    """Least-squares rotation of the windows' velocities.
+
+    The windows' velocities (N, 2) at ``centres`` (N, 2) are fitted with :func:`rotation_flow` about
+    ``centre`` (with ``focal_px``, or, with ``growth``, free growth terms from which a focal length can be
+    estimated: :class:`FocalEstimate`), plus a nuisance expansion (a camera moving along its axis).
+    Fewer than four windows, or windows too close together to see a roll: None.
+    """
+    p = np.asarray(centres, np.float64) - np.asarray(centre, np.float64)
+    v = np.asarray(velocities, np.float64)
+    keep = np.isfinite(v).all(axis=1)
+    p, v = p[keep], v[keep]
+    x, y = p[:, 0], p[:, 1]
+    if len(p) < 4 or np.ptp(x) + np.ptp(y) < 8:
+        return None
+    cols = [rotation_flow(x, y, r, focal_px) for r in np.eye(3)]
+    cols.append((x, y))  # expansion
+    free = growth and focal_px is None and len(p) >= 6
+    if free:
+        cols += [(x * x, x * y), (x * y, y * y)]
+    a = np.stack([np.concatenate(c) for c in cols], axis=1)
+    b = np.concatenate([v[:, 0], v[:, 1]])
+    sol, *_ = np.linalg.lstsq(a, b, rcond=None)
+    rms = float(np.sqrt(np.mean((a @ sol - b) ** 2)))
+    return RotationFit((float(sol[0]), float(sol[1]), float(sol[2])),
+                       (float(sol[4]), float(sol[5])) if free else (0.0, 0.0), rms)
+
+
+class FocalEstimate:
+    """The lens's focal length from the growth of pan and tilt flows off-centre, over many pairs.
+
+    Each pair's :class:`RotationFit` (with ``growth``) gives ``(a, b) = (r_x, r_y) g``, ``g = 1 / f^2``; ``g`` is
+    their least-squares fit over the pairs so far.  It is known (:attr:`focal_px`) once the pans add up to
+    :data:`MIN_PAN_PX` and ``g`` gives a field of view from 20 to 150 degrees over ``width``; otherwise None
+    (a camera that translates, or too little pan to tell).
+    """
+
+    def __init__(self, width: int) -> None:
+        self.width = float(width)
+        self.num = 0.0
+        self.den = 0.0
+
+    def add(self, fit: RotationFit | None, dt_s: float) -> None:
+        if fit is None:
+            return
+        (rx, ry, _), (a, b) = fit.rotation, fit.growth
+        self.num += (a * rx + b * ry) * dt_s * dt_s
+        self.den += (rx * rx + ry * ry) * dt_s * dt_s
+
+    @property
+    def focal_px(self) -> float | None:
+        if self.den < MIN_PAN_PX ** 2 or self.num <= 0:
+            return None
+        f = 1.0 / np.sqrt(self.num / self.den)
+        fov = 2 * np.degrees(np.arctan(self.width / 2 / f))
+        return float(f) if 20.0 <= fov <= 150.0 else None
+
+
+#: The pans (px per pair, added in quadrature) a focal length is estimated from.
+MIN_PAN_PX = 8.0

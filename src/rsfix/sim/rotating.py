@@ -1,0 +1,118 @@
+"""A camera turning at a constant rate: exact rolling-shutter frames of a rotation (pinhole or fisheye lens).
+
+The scene is the source image as the camera sees it at t = 0 (the output window placed in it by the
+offset, the lens's principal point at the window's centre).  At time t the camera's orientation is
+``R(t) = exp(t [w]_x)`` (``w`` in rad/s about the camera's x right, y down, z forward axes;
+``docs/conventions.md``), so output pixel p, read at t, shows the ray ``R(t) K^-1 p`` of the t = 0
+view, i.e. source pixel ``K R(t) K^-1 p`` (with a fisheye lens, its projection in place of K).  The
+content then moves at :func:`rsfix.rs.rotation.rotation_flow` with ``r = (-f w_y, f w_x, w_z)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..errors import InputError
+from ..timing import SensorTiming
+
+__all__ = ["RotatingCamera"]
+
+
+@dataclass(frozen=True)
+class RotatingCamera:
+    """A camera turning at ``rate_deg_s`` (deg/s about x, y, z) with focal length ``focal_px``.
+
+    ``fisheye``: the OpenCV fisheye coefficients ``(k1, k2, k3, k4)`` of the lens (equidistant model,
+    ``r = f theta_d``, ``theta_d = theta (1 + k1 theta^2 + ...)``); None is a pinhole.
+    """
+
+    rate_deg_s: tuple[float, float, float]
+    focal_px: float
+    fisheye: tuple[float, float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        r = tuple(float(v) for v in self.rate_deg_s)
+        if len(r) != 3 or not np.isfinite(r).all():
+            raise InputError(f"rotation rate {self.rate_deg_s!r}: give three finite rates WX,WY,WZ in deg/s")
+        if not (np.isfinite(self.focal_px) and self.focal_px > 0):
+            raise InputError(f"focal length {self.focal_px!r} px must be positive")
+        object.__setattr__(self, "rate_deg_s", r)
+
+    @property
+    def rate_rad_s(self) -> np.ndarray:
+        return np.radians(np.asarray(self.rate_deg_s))
+
+    @property
+    def flow_rotation(self) -> tuple[float, float, float]:
+        """``(r_x, r_y, r_r)`` of :func:`rsfix.rs.rotation.rotation_flow`: centre velocity (px/s) and roll."""
+        wx, wy, wz = self.rate_rad_s
+        return (-self.focal_px * wy, self.focal_px * wx, wz)
+
+    def _rotations(self, t) -> np.ndarray:
+        """``R(t)`` for an array of times: shape ``(N, 3, 3)`` (Rodrigues' formula, vectorised)."""
+        t = np.ravel(np.asarray(t, np.float64))
+        w = self.rate_rad_s
+        speed = float(np.linalg.norm(w))
+        if speed == 0.0:
+            return np.broadcast_to(np.eye(3), (len(t), 3, 3)).copy()
+        kx, ky, kz = w / speed
+        k = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
+        th = (speed * t)[:, None, None]
+        return np.eye(3) + np.sin(th) * k + (1 - np.cos(th)) * (k @ k)
+
+    def _rays(self, x, y):
+        """Unit-depth rays (X, Y, 1) of pixels measured from the principal point."""
+        if self.fisheye is None:
+            return x / self.focal_px, y / self.focal_px
+        pts = np.stack([x.ravel(), y.ravel()], axis=1).reshape(-1, 1, 2)
+        k = np.eye(3)
+        k[0, 0] = k[1, 1] = self.focal_px
+        und = cv2.fisheye.undistortPoints(pts.astype(np.float64), k, np.asarray(self.fisheye, np.float64))
+        return und[:, 0, 0].reshape(x.shape), und[:, 0, 1].reshape(x.shape)
+
+    def _project(self, ray: np.ndarray):
+        """Pixel (from the principal point) of rays (..., 3); NaN behind the camera."""
+        z = np.where(ray[..., 2] > 1e-6, ray[..., 2], np.nan)
+        a, b = ray[..., 0] / z, ray[..., 1] / z
+        if self.fisheye is None:
+            return self.focal_px * a, self.focal_px * b
+        r = np.hypot(a, b)
+        th = np.arctan(r)
+        k1, k2, k3, k4 = self.fisheye
+        thd = th * (1 + k1 * th ** 2 + k2 * th ** 4 + k3 * th ** 6 + k4 * th ** 8)
+        scale = np.where(r > 1e-12, thd / np.maximum(r, 1e-12), 1.0)
+        return self.focal_px * a * scale, self.focal_px * b * scale
+
+    def _turn(self, x, y, rot: np.ndarray):
+        """Pixels (x, y) from the centre, per row, through the rotations ``rot`` (one per row)."""
+        a, b = self._rays(x, y)
+        ray = np.stack([a, b, np.ones_like(a)], axis=-1)
+        return self._project(np.einsum("rij,rwj->rwi", rot, ray))
+
+    def source_maps(self, t_rows: np.ndarray, width: int, offset: tuple[float, float]):
+        """Where output pixel (x, r) samples the source, row r seen at ``t_rows[r]`` (module docstring)."""
+        h = len(t_rows)
+        c = ((width - 1) / 2.0, (h - 1) / 2.0)
+        x, y = np.meshgrid(np.arange(width) - c[0], np.arange(h) - c[1])
+        sx, sy = self._turn(x, y, self._rotations(t_rows))
+        return ((sx + c[0] + offset[0]).astype(np.float32), (sy + c[1] + offset[1]).astype(np.float32))
+
+    def correction_maps(self, frame_time_s: float, timing: SensorTiming, anchor_row: float, iterations: int = 12):
+        """The exact correction's source map: each pixel of the view at the anchor instant found in the row that
+        reads it (a fixed point per pixel)."""
+        h, w = timing.rows, timing.cols
+        c = ((w - 1) / 2.0, (h - 1) / 2.0)
+        x, y = np.meshgrid(np.arange(w) - c[0], np.arange(h) - c[1])
+        ra = self._rotations([frame_time_s + anchor_row * timing.row_time_s])[0]
+        a, b = self._rays(x, y)
+        world = np.stack([a, b, np.ones_like(a)], axis=-1) @ ra.T
+        row = y + c[1]
+        for _ in range(iterations):
+            r = np.clip(np.nan_to_num(row, nan=c[1]), -h, 2 * h)
+            rots = self._rotations(frame_time_s + r.ravel() * timing.row_time_s).reshape(h, w, 3, 3)
+            qx, qy = self._project(np.einsum("hwji,hwj->hwi", rots, world))  # R(t)^T applied
+            row = qy + c[1]
+        return (qx + c[0]).astype(np.float32), (qy + c[1]).astype(np.float32)
