@@ -19,6 +19,8 @@ from .options import CorrectionSettings
 from .rs.correct import Correction, apply_correction, plan_correction, velocity_from_preview
 from .rs.framing import auto_zoom, from_scan, to_scan, zoom_matrix
 from .rs.model import anchor_row
+from .rs.rotation import MIN_ROLL_EFFECT_PX, FocalEstimate, RotationMotion, window_rotation
+from .image.sampling import remap_image
 from .rs.scaler import Velocity
 from .timing import SensorTiming, TimingSpec
 
@@ -65,7 +67,10 @@ class StillResult:
     motion : MotionEstimate or None
         The preview frames' motion, when measured.
     correction : Correction or None
-        The global model's plan (None with the dense model).
+        The global model's plan (None with the dense model); with ``rotation``, the translation part of it.
+    rotation : RotationMotion or None
+        The global model's rotation field, where the preview frames showed a roll or a lens's growth of
+        pan and tilt (:mod:`rsfix.rs.rotation`); the still was corrected with it.
     """
 
     image: np.ndarray
@@ -75,6 +80,7 @@ class StillResult:
     velocity: Velocity | None
     motion: MotionEstimate | None = None
     correction: Correction | None = None
+    rotation: RotationMotion | None = None
 
     def to_json(self) -> dict:
         """The ``rsfix correct --json`` document of a still."""
@@ -82,6 +88,9 @@ class StillResult:
         if self.correction is not None:
             doc = self.correction.to_json()
             doc["affine"] = [[float(x) for x in row] for row in self.framed_affine()]
+            if self.rotation is not None:  # the affine is then the translation's only
+                doc["rotation"] = {"roll_deg_s": float(np.degrees(self.rotation.roll_rad_s)),
+                                   "focal_px": self.rotation.focal_px}
         else:
             v = self.velocity
             doc = {"model": "dense", "quality": s.quality, "trajectory": s.trajectory, "fov_deg": s.hfov_deg,
@@ -169,7 +178,35 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     if settings.model == "dense":
         fixed = _dense(img, t, settings, preview, velocity, parts, original.shape[1])
         return StillResult(turn_back(fixed), t, settings, float(settings.zoom), velocity, motion)
+    turn = None if motion is None else _preview_rotation(motion, parts[0], t, settings, original.shape[1])
+    if turn is not None:
+        velocity = Velocity(*turn.velocity_px_s)
     corr = plan_correction(velocity, t, anchor=settings.anchor, affine=settings.affine)
     zoom = auto_zoom([corr.affine], w, h) if settings.zoom == "auto" else float(settings.zoom)
-    fixed = apply_correction(img, corr, settings.warp, zoom=zoom)
-    return StillResult(turn_back(fixed), t, settings, zoom, corr.velocity, motion, corr)
+    if turn is None:
+        fixed = apply_correction(img, corr, settings.warp, zoom=zoom)
+    else:
+        maps = turn.plane_maps((h, w), framing=zoom_matrix(zoom, w, h))
+        fixed = remap_image(img, *maps, interp=settings.warp.interp, border=settings.warp.border)
+    return StillResult(turn_back(fixed), t, settings, zoom, corr.velocity, motion, corr, turn)
+
+
+def _preview_rotation(motion: MotionEstimate, pt: SensorTiming, t: SensorTiming, settings: CorrectionSettings,
+                      stored_width: int) -> RotationMotion | None:
+    """The rotation field of the preview pair in the still's grid (:mod:`rsfix.rs.rotation`), or None where the
+    translation model is as good (no roll, no lens growth worth a twentieth of a pixel)."""
+    if settings.affine != "exact" or not settings.exact_scaler:
+        return None  # the paper's model, as published
+    sx, sy = t.cols / pt.cols, t.rows / pt.rows
+    focal = None if settings.hfov_deg is None else focal_from_fov(stored_width, settings.hfov_deg) / sx
+    fit = window_rotation(motion, 1.0 / t.fps, pt.row_time_s, (pt.cols, pt.rows), focal)
+    if fit is None:
+        return None
+    if focal is None:
+        est = FocalEstimate(pt.cols)
+        est.add(fit, 1.0 / t.fps)
+        focal = est.focal_px
+    (rx, ry, rr), a = fit.rotation, anchor_row(t, settings.anchor)
+    turn = RotationMotion((rx * sx, ry * sy), rr, None if focal is None else focal * sx, t.row_time_s, a,
+                          ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0))
+    return turn if turn.effect_px(t.cols, t.rows) >= MIN_ROLL_EFFECT_PX else None

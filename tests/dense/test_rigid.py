@@ -219,10 +219,10 @@ def test_fov_options_are_checked(tmp_path, texture, capsys):
     base = ["correct", str(f1), "-o", str(tmp_path / "o.png"), "--preview", str(f0), str(f1), "--fps", "30",
             "--readout-fraction", "1.0", "--model", "dense"]
     assert main(base + ["--fov", "70"]) == 1
-    assert "is used by trajectory 'rigid' only" in capsys.readouterr().err
+    assert "the dense model's trajectory 'rigid'" in capsys.readouterr().err
     assert main(base + ["--trajectory", "rigid", "--fov", "200"]) == 1
     assert "between 1 and 179 degrees" in capsys.readouterr().err
     assert not (tmp_path / "o.png").exists()
     assert main(base + ["--trajectory", "rigid", "--fov", "70"]) == 0
-    assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--fov", "70"]) == 1
-    assert "is used by trajectory 'rigid' only" in capsys.readouterr().err
+    assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--model", "dense", "--fov", "70"]) == 1
+    assert "the dense model's trajectory 'rigid'" in capsys.readouterr().err

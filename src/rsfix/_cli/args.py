@@ -49,6 +49,17 @@ def vector(text: str) -> tuple[float, float]:
     return vx, vy
 
 
+def rates(text: str) -> tuple[float, float, float]:
+    """``"0,20,5"`` -> (0.0, 20.0, 5.0): three finite numbers."""
+    try:
+        r = tuple(float(p) for p in text.split(","))
+    except ValueError:
+        r = ()
+    if len(r) != 3 or not all(math.isfinite(v) for v in r):
+        raise argparse.ArgumentTypeError(f"{text!r} is not WX,WY,WZ (three rates in deg/s, for example 0,20,5)")
+    return r
+
+
 def number(text: str) -> float:
     """A float that may be NaN or negative: the timing checks give the clear message."""
     try:

@@ -283,17 +283,29 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     if args.frames < 1:
         raise InputError(f"--frames must be at least 1, got {args.frames}")
-    if (args.velocity is None) == (args.path is None):
-        raise InputError("give the motion as --velocity VX,VY (constant) or --path FILE (per frame)")
+    if sum(v is not None for v in (args.velocity, args.path, args.rotation)) != 1:
+        raise InputError("give the motion as --velocity VX,VY (constant), --path FILE (per frame) or --rotation "
+                         "WX,WY,WZ (a turning camera, with --fov)")
+    if (args.rotation is None) != (args.fov is None):
+        raise InputError("--rotation and --fov go together: the lens's field of view sets how far a turn moves "
+                         "the pixels")
     if is_video_file(args.input):
         raise InputError(f"{args.input} is a video: simulate moves a still image (the scene) past a rolling "
                          "shutter; give one of its frames as a PNG or JPEG")
     source = read_image(args.input)
     w, h = args.size if args.size else (source.shape[1], source.shape[0])
     timing = SensorTiming.from_readout_ms(h, w, args.readout_ms, fps=args.fps)
-    path = MotionPath.constant(args.velocity) if args.velocity is not None else \
-        _read_path(args.path, args.fps, args.frames)
-    for v in np.diff(path.positions_px, axis=0) / np.diff(path.times_s)[:, None]:
+    if args.rotation is not None:
+        from ..dense.rigid import focal_from_fov
+        from ..sim.rotating import RotatingCamera
+
+        path = RotatingCamera(args.rotation, focal_from_fov(w, args.fov))
+        velocities = [path.flow_rotation[:2]]
+    else:
+        path = MotionPath.constant(args.velocity) if args.velocity is not None else \
+            _read_path(args.path, args.fps, args.frames)
+        velocities = np.diff(path.positions_px, axis=0) / np.diff(path.times_s)[:, None]
+    for v in velocities:
         check_plausible(Velocity(float(v[0]), float(v[1])), timing)
 
     if args.truth is not None and Path(args.truth).resolve() == Path(args.output).resolve():

@@ -13,7 +13,7 @@ from ..errors import NoReliableMotion, RsfixError
 from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS, MODELS, QUALITIES,
                        SCALERS, SCANS, TRAJECTORIES)
 from . import batch, commands
-from .args import (add_timing_options, fix_negative_values, frame_rate, positive_int, positive_seconds, seconds,
+from .args import (add_timing_options, rates, fix_negative_values, frame_rate, positive_int, positive_seconds, seconds,
                    size_pair, vector)
 from .cameras import add_cameras_parser
 from .reports import add_report_parsers
@@ -113,10 +113,11 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "finer than the frame from bands of rows over several frames (jello; simulated 2-10 Hz: "
                         "92-100 %% of the exact correction's gain)")
     c.add_argument("--fov", type=float, metavar="DEG",
-                   help="horizontal field of view of the lens in degrees (over INPUT's stored width), for "
-                        "--trajectory rigid: camera rotation then moves off-centre pixels as a pinhole's (a phone's "
-                        "main camera is about 65-75, a dashcam or action camera 110-140; lens distortion is not "
-                        "modelled). Default: unknown, a narrow-angle model")
+                   help="horizontal field of view of the lens in degrees (over INPUT's stored width): the camera's "
+                        "pan and tilt then move off-centre pixels as a pinhole's, in the global model's rotation "
+                        "field and --trajectory rigid (a phone's main camera is about 65-75, a dashcam or action "
+                        "camera 110-140; lens distortion is not modelled). Default: the camera table's; else, in "
+                        "video, estimated from the pans (the log's focal_px), else a narrow-angle model")
     c.add_argument("--affine", choices=AFFINES, default="exact",
                    help="global model's matrix: exact (default) or the paper's first-order Eq. 10 (needs --anchor top)")
     c.add_argument("--scaler", choices=SCALERS, default="exact",
@@ -236,6 +237,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--velocity", type=vector, metavar="VX,VY", help="constant content velocity, px/s")
     s.add_argument("--path", metavar="FILE", help="per-frame velocities: CSV lines 'vx,vy' (px/s) or a JSON list "
                                                   "[[vx, vy], ...]; velocity k holds from frame k to k+1")
+    s.add_argument("--rotation", type=rates, metavar="WX,WY,WZ",
+                   help="a camera turning at these rates (deg/s about x right, y down, z forward: tilt, pan, roll) "
+                        "in place of --velocity/--path; INPUT is its view at t = 0 (needs --fov)")
+    s.add_argument("--fov", type=float, metavar="DEG", help="--rotation: the pinhole lens's horizontal field of view "
+                                                            "over the output's width")
     s.add_argument("--fps", type=frame_rate, required=True, metavar="F", help="frame rate")
     s.add_argument("--readout-ms", type=float, required=True, metavar="MS", help="readout time of a frame")
     s.add_argument("--frames", type=int, default=2, metavar="N", help="number of frames (default 2)")

@@ -23,7 +23,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-__all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "MIN_ROLL_EFFECT_PX"]
+from .scaler import exact_velocity
+
+__all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "window_rotation",
+           "MIN_ROLL_EFFECT_PX"]
 
 #: A roll (and lens growth) that moves no pixel by more than this over half the readout is left to
 #: the translation model (bit-identical to it, and its faster affine warp).
@@ -159,6 +162,19 @@ def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: 
     rms = float(np.sqrt(np.mean((a @ sol - b) ** 2)))
     return RotationFit((float(sol[0]), float(sol[1]), float(sol[2])),
                        (float(sol[4]), float(sol[5])) if free else (0.0, 0.0), rms)
+
+
+def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int],
+                    focal_px: float | None = None) -> RotationFit | None:
+    """The :class:`RotationFit` of the velocities of a pair's agreeing windows (a
+    :class:`~rsfix.motion.detector.MotionEstimate`, over ``dt_s``), about the centre of a frame of ``size``
+    (cols, rows); growth terms free without ``focal_px``.  None when they cannot show one."""
+    t = est.windows[est.valid].astype(np.float64)
+    if len(t) < 4:
+        return None
+    centres = t[:, :2] + (t[:, 2:4] - 1) / 2.0
+    v = exact_velocity(est.local_px[est.valid], dt_s, row_time_s)
+    return fit_rotation(centres, v, ((size[0] - 1) / 2.0, (size[1] - 1) / 2.0), focal_px, growth=focal_px is None)
 
 
 class FocalEstimate:

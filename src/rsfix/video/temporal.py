@@ -38,11 +38,11 @@ from ..errors import InputError
 from ..image.pyramid import Pyramid
 from ..motion.detector import estimate_motion
 from ..options import MotionOptions
-from ..rs.rotation import MIN_ROLL_EFFECT_PX, FocalEstimate, RotationMotion, fit_rotation
+from ..rs.rotation import MIN_ROLL_EFFECT_PX, FocalEstimate, RotationMotion, window_rotation
 from ..rs.scaler import exact_velocity
 from .cuts import ShotDetector
 
-__all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "pair_rotation", "SPREAD_FACTOR"]
+__all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "SPREAD_FACTOR"]
 
 #: A pair is an outlier only if it strays from the line by more than this many times the median
 #: change from one pair to the next among the other pairs in its window (and by more than
@@ -63,18 +63,6 @@ def theil_sen_at(x: np.ndarray, y: np.ndarray, x0: float) -> np.ndarray:
     slopes = np.median((y[j] - y[i]) / (x[j] - x[i])[:, None], axis=0)
     intercept = np.median(y - slopes * x[:, None], axis=0)
     return intercept + slopes * x0
-
-
-def pair_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int], focal_px: float | None = None):
-    """The :class:`~rsfix.rs.rotation.RotationFit` of the velocities of a pair's agreeing windows (about the
-    centre of a frame of ``size`` (cols, rows); growth terms free without ``focal_px``); None when they
-    cannot show one."""
-    t = est.windows[est.valid].astype(np.float64)
-    if len(t) < 4:
-        return None
-    centres = t[:, :2] + (t[:, 2:4] - 1) / 2.0
-    v = exact_velocity(est.local_px[est.valid], dt_s, row_time_s)
-    return fit_rotation(centres, v, ((size[0] - 1) / 2.0, (size[1] - 1) / 2.0), focal_px, growth=focal_px is None)
 
 
 @dataclass(frozen=True)
@@ -201,7 +189,7 @@ class MotionTracker:
             return
         dx, dy = (float(v) for v in est.global_px)
         v = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
-        fit = pair_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px)
+        fit = window_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px)
         if self.focal_px is None:
             self.focal.add(fit, dt)
         roll = np.nan

@@ -1,0 +1,68 @@
+"""Rotation (issue #20): clips of a turning camera corrected by the default command, against exact truth."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
+from rsfix.dense.rigid import focal_from_fov
+from rsfix.image.io import read_image, write_image
+from rsfix.sim.metrics import psnr
+from rsfix.sim.rotating import RotatingCamera
+from rsfix.sim.simulate import exact_correction, render_clip
+from rsfix.still import Preview, correct_still
+
+F, N, W, H = 30.0, 8, 320, 240
+
+
+@pytest.fixture(scope="module")
+def scene(photo):
+    return cv2.resize(photo, (760, 640), interpolation=cv2.INTER_CUBIC)
+
+
+def _run(tmp_path, scene, path, settings=CorrectionSettings()):
+    """(uncorrected, exact, ours) mean PSNR over the clip, and the frames' models."""
+    t = SensorTiming.from_readout_fraction(H, W, 0.9, F)
+    pairs = list(render_clip(scene, path, t, N))
+    src, out = tmp_path / "in", tmp_path / "out"
+    src.mkdir(exist_ok=True)
+    for k, (rs, _) in enumerate(pairs):
+        write_image(src / f"{k:03d}.png", rs, replace=True)
+    m = np.zeros((H, W), bool)
+    m[20:-20, 20:-20] = True
+    raw = np.mean([psnr(rs, gs, mask=m) for rs, gs in pairs])
+    exact = np.mean([psnr(exact_correction(rs, path, k / F, t), gs, mask=m) for k, (rs, gs) in enumerate(pairs)])
+    result = correct_video(src, out, TimingSpec(readout_fraction=0.9, fps=F), settings, force=True)
+    ours = np.mean([psnr(read_image(out / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
+    return raw, exact, ours, [f.model for f in result.motions]
+
+
+@pytest.mark.parametrize("rate,fov", [((0.0, 0.0, 30.0), 60.0), ((8.0, 20.0, 0.0), 90.0), ((10.0, 15.0, 25.0), 60.0)])
+def test_a_turning_camera_gets_most_of_the_exact_gain(tmp_path, scene, rate, fov):
+    """Roll, yaw + pitch through a 90-degree lens (focal length estimated from the pans), all three axes:
+    the default command reaches at least 85 % of the exact correction's gain."""
+    raw, exact, ours, models = _run(tmp_path, scene, RotatingCamera(rate, focal_from_fov(W, fov)))
+    assert (ours - raw) / (exact - raw) >= 0.85
+    if rate[2]:
+        assert "rotation" in models  # a roll needs the rotation field
+
+
+def test_a_pan_stays_the_translation_model(tmp_path, scene):
+    raw, exact, ours, models = _run(tmp_path, scene, MotionPath.constant((-250.0, 50.0)))
+    assert set(models) == {"constant"}
+    assert (ours - raw) / (exact - raw) >= 0.95
+
+
+def test_a_still_with_roll_is_corrected_from_its_preview(scene):
+    t = SensorTiming.from_readout_fraction(H, W, 0.9, F)
+    cam = RotatingCamera((0.0, 0.0, 30.0), focal_from_fov(W, 60.0))
+    f0, f1 = render_clip(scene, cam, t, 2)
+    gs = f1[1]
+    m = np.zeros((H, W), bool)
+    m[20:-20, 20:-20] = True
+    got = correct_still(f1[0], TimingSpec(readout_fraction=0.9, fps=F), preview=Preview(f0[0], f1[0]))
+    assert got.rotation is not None and np.degrees(got.rotation.roll_rad_s) == pytest.approx(30.0, abs=2.0)
+    assert psnr(got.image, gs, mask=m) > psnr(f1[0], gs, mask=m) + 8.0
+    assert json.dumps(got.to_json())  # the rotation is in the --json document
