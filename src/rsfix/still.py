@@ -178,7 +178,8 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     if settings.model == "dense":
         fixed = _dense(img, t, settings, preview, velocity, parts, original.shape[1])
         return StillResult(turn_back(fixed), t, settings, float(settings.zoom), velocity, motion)
-    turn = None if motion is None else _preview_rotation(motion, parts[0], t, settings, original.shape[1])
+    turn = None if motion is None else _preview_rotation(motion, velocity, parts[0], t, settings,
+                                                              original.shape[1])
     if turn is not None:
         velocity = Velocity(*turn.velocity_px_s)
     corr = plan_correction(velocity, t, anchor=settings.anchor, affine=settings.affine)
@@ -191,8 +192,8 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     return StillResult(turn_back(fixed), t, settings, zoom, corr.velocity, motion, corr, turn)
 
 
-def _preview_rotation(motion: MotionEstimate, pt: SensorTiming, t: SensorTiming, settings: CorrectionSettings,
-                      stored_width: int) -> RotationMotion | None:
+def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTiming, t: SensorTiming,
+                      settings: CorrectionSettings, stored_width: int) -> RotationMotion | None:
     """The rotation field of the preview pair in the still's grid (:mod:`rsfix.rs.rotation`), or None where the
     translation model is as good (no roll, no lens growth worth a twentieth of a pixel)."""
     if settings.affine != "exact" or not settings.exact_scaler:
@@ -206,7 +207,8 @@ def _preview_rotation(motion: MotionEstimate, pt: SensorTiming, t: SensorTiming,
         est = FocalEstimate(pt.cols)
         est.add(fit, 1.0 / t.fps)
         focal = est.focal_px
-    (rx, ry, rr), a = fit.rotation, anchor_row(t, settings.anchor)
-    turn = RotationMotion((rx * sx, ry * sy), rr, None if focal is None else focal * sx, t.row_time_s, a,
-                          ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0))
+    # the windows' vote holds near their centroid: the fitted field moves it to the centre
+    v = np.array([velocity.vx_px_s / sx, velocity.vy_px_s / sy]) + fit.to_centre
+    turn = RotationMotion((v[0] * sx, v[1] * sy), fit.rotation[2], None if focal is None else focal * sx,
+                          t.row_time_s, anchor_row(t, settings.anchor), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0))
     return turn if turn.effect_px(t.cols, t.rows) >= MIN_ROLL_EFFECT_PX else None

@@ -31,6 +31,11 @@ __all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "Fo
 #: A roll (and lens growth) that moves no pixel by more than this over half the readout is left to
 #: the translation model (bit-identical to it, and its faster affine warp).
 MIN_ROLL_EFFECT_PX = 0.05
+#: The fewest agreeing windows a rotation is fitted to (twice the equations of its four unknowns; five
+#: windows on one side of the frame extrapolated a real pair's parallax into a wrong centre velocity) ...
+MIN_WINDOWS = 8
+#: ... and the fewest the growth terms are fitted to as well.
+MIN_WINDOWS_GROWTH = 10
 #: Grid step of the source map, in output pixels (the map is smooth: linear interpolation between
 #: grid points costs below 1e-3 px).
 MAP_STEP_PX = 8
@@ -133,16 +138,36 @@ class RotationFit:
     rotation: tuple[float, float, float]
     growth: tuple[float, float]
     residual: float
+    expansion: float = 0.0
+    focal_px: float | None = None
+    centroid: tuple[float, float] = (0.0, 0.0)
+    sheared: bool = False
+
+    def at(self, x, y) -> tuple[np.ndarray, np.ndarray]:
+        """The fitted field (px/s) at pixels ``(x, y)`` measured from the centre, expansion included."""
+        u, v = rotation_flow(x, y, self.rotation, self.focal_px)
+        (a, b), e = self.growth, self.expansion
+        return u + e * x + a * x * x + b * x * y, v + e * y + a * x * y + b * y * y
+
+    @property
+    def to_centre(self) -> np.ndarray:
+        """What the field adds from the windows' centroid to the centre (px/s): moves a robust vote over the
+        windows (which holds near their centroid) to the frame's centre."""
+        c = self.at(np.array(self.centroid[0]), np.array(self.centroid[1]))
+        o = self.at(np.array(0.0), np.array(0.0))
+        return np.array([float(o[0] - c[0]), float(o[1] - c[1])])
 
 
 def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: float | None = None, *,
-                 growth: bool = False) -> RotationFit | None:
+                 growth: bool = False, reach_s: float = 1 / 60) -> RotationFit | None:
     """Least-squares rotation of the windows' velocities.
 
     The windows' velocities (N, 2) at ``centres`` (N, 2) are fitted with :func:`rotation_flow` about
     ``centre`` (with ``focal_px``, or, with ``growth``, free growth terms from which a focal length can be
-    estimated: :class:`FocalEstimate`), plus a nuisance expansion (a camera moving along its axis).
-    Fewer than four windows, or windows too close together to see a roll: None.
+    estimated: :class:`FocalEstimate`), plus a nuisance expansion (a camera moving along its axis).  The
+    roll (and the growth) is zero where the velocities' gradient is not a rotation's (:func:`_sheared`;
+    ``reach_s``: half the readout, over which a gradient moves rows).  Fewer than four windows, or
+    windows too close together to see a roll: None.
     """
     p = np.asarray(centres, np.float64) - np.asarray(centre, np.float64)
     v = np.asarray(velocities, np.float64)
@@ -151,17 +176,38 @@ def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: 
     x, y = p[:, 0], p[:, 1]
     if len(p) < 4 or np.ptp(x) + np.ptp(y) < 8:
         return None
+    sheared = _sheared(x, y, v, reach_s)
     cols = [rotation_flow(x, y, r, focal_px) for r in np.eye(3)]
     cols.append((x, y))  # expansion
-    free = growth and focal_px is None and len(p) >= 6
+    free = growth and focal_px is None and len(p) >= MIN_WINDOWS_GROWTH and not sheared
     if free:
         cols += [(x * x, x * y), (x * y, y * y)]
     a = np.stack([np.concatenate(c) for c in cols], axis=1)
     b = np.concatenate([v[:, 0], v[:, 1]])
+    if sheared:
+        a[:, 2] = 0.0  # not a roll: pan, tilt and expansion are still fitted, the roll is zero
     sol, *_ = np.linalg.lstsq(a, b, rcond=None)
     rms = float(np.sqrt(np.mean((a @ sol - b) ** 2)))
     return RotationFit((float(sol[0]), float(sol[1]), float(sol[2])),
-                       (float(sol[4]), float(sol[5])) if free else (0.0, 0.0), rms)
+                       (float(sol[4]), float(sol[5])) if free else (0.0, 0.0), rms, float(sol[3]), focal_px,
+                       (float(np.median(x)), float(np.median(y))), sheared)
+
+
+def _sheared(x: np.ndarray, y: np.ndarray, v: np.ndarray, reach_s: float) -> bool:
+    """The velocities' gradient is not a rotation's: an affine fit's shear ``(du/dy + dv/dx) / 2`` moves the
+    windows' corners by more than :data:`MIN_ROLL_EFFECT_PX` over ``reach_s`` and exceeds :data:`MAX_SHEAR`
+    times its roll ``(du/dy - dv/dx) / 2`` (content speeding up while the rows are read makes ``du/dy``
+    alone, and a moving object or parallax gradients of any kind)."""
+    a = np.column_stack([np.ones_like(x), x, y])
+    (_, _, uy), *_ = np.linalg.lstsq(a, v[:, 0], rcond=None)
+    (_, vx, _), *_ = np.linalg.lstsq(a, v[:, 1], rcond=None)
+    shear, roll = abs(uy + vx) / 2, abs(uy - vx) / 2
+    moves = shear * np.hypot(np.abs(x).max(), np.abs(y).max()) * reach_s
+    return bool(moves > MIN_ROLL_EFFECT_PX and shear > MAX_SHEAR * roll)
+
+
+#: How large an affine shear may be beside a roll for the gradient to count as a rotation.
+MAX_SHEAR = 0.5
 
 
 def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int],
@@ -170,11 +216,12 @@ def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int],
     :class:`~rsfix.motion.detector.MotionEstimate`, over ``dt_s``), about the centre of a frame of ``size``
     (cols, rows); growth terms free without ``focal_px``.  None when they cannot show one."""
     t = est.windows[est.valid].astype(np.float64)
-    if len(t) < 4:
+    if len(t) < MIN_WINDOWS:
         return None
     centres = t[:, :2] + (t[:, 2:4] - 1) / 2.0
     v = exact_velocity(est.local_px[est.valid], dt_s, row_time_s)
-    return fit_rotation(centres, v, ((size[0] - 1) / 2.0, (size[1] - 1) / 2.0), focal_px, growth=focal_px is None)
+    return fit_rotation(centres, v, ((size[0] - 1) / 2.0, (size[1] - 1) / 2.0), focal_px, growth=focal_px is None,
+                        reach_s=0.5 * size[1] * row_time_s)
 
 
 class FocalEstimate:
@@ -192,7 +239,7 @@ class FocalEstimate:
         self.den = 0.0
 
     def add(self, fit: RotationFit | None, dt_s: float) -> None:
-        if fit is None:
+        if fit is None or fit.sheared:
             return
         (rx, ry, _), (a, b) = fit.rotation, fit.growth
         self.num += (a * rx + b * ry) * dt_s * dt_s

@@ -194,12 +194,12 @@ class MotionTracker:
             self.focal.add(fit, dt)
         roll = np.nan
         if fit is not None and np.isfinite(v).all():
-            (rx, ry, rr), focal = fit.rotation, self.focal_px or self.focal.focal_px
-            m = RotationMotion((rx, ry), rr, focal, self.tau, self._centre_row, ((a.shape[1] - 1) / 2.0, self._centre_row))
+            # the windows' vote holds near their centroid: the fitted field moves it to the centre
+            centred, focal = v + fit.to_centre, self.focal_px or self.focal.focal_px
+            m = RotationMotion(tuple(centred), fit.rotation[2], focal, self.tau, self._centre_row,
+                               ((a.shape[1] - 1) / 2.0, self._centre_row))
             if m.effect_px(a.shape[1], a.shape[0]) >= MIN_ROLL_EFFECT_PX:
-                # a rotation: the fitted field's velocity at the centre (the windows' median is not, when the
-                # agreeing windows lie off-centre)
-                v, roll = np.array([rx, ry]), rr
+                v, roll = centred, fit.rotation[2]
         self.pair_v.append(v)
         self.pair_d.append((dx, dy))
         self.pair_roll.append(roll)
