@@ -200,15 +200,16 @@ def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTimi
         return None  # the paper's model, as published
     sx, sy = t.cols / pt.cols, t.rows / pt.rows
     focal = None if settings.hfov_deg is None else focal_from_fov(stored_width, settings.hfov_deg) / sx
-    fit = window_rotation(motion, 1.0 / t.fps, pt.row_time_s, (pt.cols, pt.rows), focal)
-    if fit is None:
+    got = window_rotation(motion, 1.0 / t.fps, pt.row_time_s, (pt.cols, pt.rows), focal)
+    if got is None:
         return None
+    fit = got[0]
     if focal is None:
         est = FocalEstimate(pt.cols)
         est.add(fit, 1.0 / t.fps)
         focal = est.focal_px
-    # the windows' vote holds near their centroid: the fitted field moves it to the centre
-    v = np.array([velocity.vx_px_s / sx, velocity.vy_px_s / sy]) + fit.to_centre
+    # the windows' vote holds where the field's median over them does: the field moves it to the centre
+    v = np.array([velocity.vx_px_s / sx, velocity.vy_px_s / sy]) + got[1]
     turn = RotationMotion((v[0] * sx, v[1] * sy), fit.rotation[2], None if focal is None else focal * sx,
                           t.row_time_s, anchor_row(t, settings.anchor), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0))
     return turn if turn.effect_px(t.cols, t.rows) >= MIN_ROLL_EFFECT_PX else None

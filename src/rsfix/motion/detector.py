@@ -57,6 +57,8 @@ class MotionEstimate:
     coarse_px : (dx, dy) or None
         The coarse stage's displacement (``method="lk"`` without ``initial``; used as the windows'
         start only when the frames matched, :data:`rsfix.motion.coarse.MIN_RESPONSE`).
+    voted : ndarray of shape (K,), bool, or None
+        ``method="lk"``: the windows PMVselect's median was taken over.
     """
 
     global_px: np.ndarray | None
@@ -67,6 +69,7 @@ class MotionEstimate:
     reason: str = ""
     group: np.ndarray | None = None
     coarse_px: tuple[float, float] | None = None
+    voted: np.ndarray | None = None
 
     def scaled(self, factor: float) -> "MotionEstimate":
         """The same estimate in the pixels of a frame ``factor`` times as large (from a reduced copy)."""
@@ -225,6 +228,7 @@ def _by_agreement(tracks, layout: WindowLayout, size, initial, prefer, options: 
         chosen, reason = None, (f"the frames do not match (coarse response {coarse.response:.2f}) and the windows' "
                                 "content differs")
         valid = np.zeros(len(labels), bool)
-    g = pmv_select(tracks.displacements, good if good.sum() >= 3 else valid)[0] if chosen is not None else None
+    g, voted = pmv_select(tracks.displacements, good if good.sum() >= 3 else valid) if chosen is not None else \
+        (None, None)
     return MotionEstimate(g, tracks.displacements, valid, layout.templates, "lk", reason, labels,
-                          None if coarse is None else coarse.displacement_px)
+                          None if coarse is None else coarse.displacement_px, voted)

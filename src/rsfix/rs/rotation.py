@@ -31,11 +31,12 @@ __all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "Fo
 #: A roll (and lens growth) that moves no pixel by more than this over half the readout is left to
 #: the translation model (bit-identical to it, and its faster affine warp).
 MIN_ROLL_EFFECT_PX = 0.05
-#: The fewest agreeing windows a rotation is fitted to (twice the equations of its four unknowns; five
-#: windows on one side of the frame extrapolated a real pair's parallax into a wrong centre velocity) ...
-MIN_WINDOWS = 8
+#: The fewest agreeing windows a rotation is fitted to (12 equations for its four unknowns and the shear
+#: test's fifth; five windows on one side of a real pair extrapolated its parallax into a wrong centre
+#: velocity) ...
+MIN_WINDOWS = 6
 #: ... and the fewest the growth terms are fitted to as well.
-MIN_WINDOWS_GROWTH = 10
+MIN_WINDOWS_GROWTH = 8
 #: Grid step of the source map, in output pixels (the map is smooth: linear interpolation between
 #: grid points costs below 1e-3 px).
 MAP_STEP_PX = 8
@@ -140,7 +141,6 @@ class RotationFit:
     residual: float
     expansion: float = 0.0
     focal_px: float | None = None
-    centroid: tuple[float, float] = (0.0, 0.0)
     sheared: bool = False
 
     def at(self, x, y) -> tuple[np.ndarray, np.ndarray]:
@@ -149,13 +149,12 @@ class RotationFit:
         (a, b), e = self.growth, self.expansion
         return u + e * x + a * x * x + b * x * y, v + e * y + a * x * y + b * y * y
 
-    @property
-    def to_centre(self) -> np.ndarray:
-        """What the field adds from the windows' centroid to the centre (px/s): moves a robust vote over the
-        windows (which holds near their centroid) to the frame's centre."""
-        c = self.at(np.array(self.centroid[0]), np.array(self.centroid[1]))
+    def to_centre(self, voters: np.ndarray) -> np.ndarray:
+        """What the field adds from a vote to the centre (px/s): a component-wise median over windows at
+        ``voters`` (N, 2; pixels from the centre) holds where the field's median over them does."""
+        u, v = self.at(voters[:, 0], voters[:, 1])
         o = self.at(np.array(0.0), np.array(0.0))
-        return np.array([float(o[0] - c[0]), float(o[1] - c[1])])
+        return np.array([float(o[0] - np.median(u)), float(o[1] - np.median(v))])
 
 
 def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: float | None = None, *,
@@ -176,34 +175,34 @@ def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: 
     x, y = p[:, 0], p[:, 1]
     if len(p) < 4 or np.ptp(x) + np.ptp(y) < 8:
         return None
-    sheared = _sheared(x, y, v, reach_s)
+    free = growth and focal_px is None and len(p) >= MIN_WINDOWS_GROWTH
     cols = [rotation_flow(x, y, r, focal_px) for r in np.eye(3)]
     cols.append((x, y))  # expansion
-    free = growth and focal_px is None and len(p) >= MIN_WINDOWS_GROWTH and not sheared
     if free:
         cols += [(x * x, x * y), (x * y, y * y)]
     a = np.stack([np.concatenate(c) for c in cols], axis=1)
     b = np.concatenate([v[:, 0], v[:, 1]])
+    sheared = _sheared(a, b, np.hypot(np.abs(x).max(), np.abs(y).max()) * reach_s, np.concatenate([y, x]))
     if sheared:
-        a[:, 2] = 0.0  # not a roll: pan, tilt and expansion are still fitted, the roll is zero
+        a = a[:, :4].copy()
+        a[:, 2] = 0.0  # not a roll: pan, tilt and expansion are still fitted; no roll, no growth
     sol, *_ = np.linalg.lstsq(a, b, rcond=None)
     rms = float(np.sqrt(np.mean((a @ sol - b) ** 2)))
+    free = free and not sheared
     return RotationFit((float(sol[0]), float(sol[1]), float(sol[2])),
                        (float(sol[4]), float(sol[5])) if free else (0.0, 0.0), rms, float(sol[3]), focal_px,
-                       (float(np.median(x)), float(np.median(y))), sheared)
+                       sheared)
 
 
-def _sheared(x: np.ndarray, y: np.ndarray, v: np.ndarray, reach_s: float) -> bool:
-    """The velocities' gradient is not a rotation's: an affine fit's shear ``(du/dy + dv/dx) / 2`` moves the
-    windows' corners by more than :data:`MIN_ROLL_EFFECT_PX` over ``reach_s`` and exceeds :data:`MAX_SHEAR`
-    times its roll ``(du/dy - dv/dx) / 2`` (content speeding up while the rows are read makes ``du/dy``
-    alone, and a moving object or parallax gradients of any kind)."""
-    a = np.column_stack([np.ones_like(x), x, y])
-    (_, _, uy), *_ = np.linalg.lstsq(a, v[:, 0], rcond=None)
-    (_, vx, _), *_ = np.linalg.lstsq(a, v[:, 1], rcond=None)
-    shear, roll = abs(uy + vx) / 2, abs(uy - vx) / 2
-    moves = shear * np.hypot(np.abs(x).max(), np.abs(y).max()) * reach_s
-    return bool(moves > MIN_ROLL_EFFECT_PX and shear > MAX_SHEAR * roll)
+def _sheared(a: np.ndarray, b: np.ndarray, reach: float, shear_column: np.ndarray) -> bool:
+    """The velocities' gradient is not a rotation's: fitted beside the model (columns ``a``, the roll third),
+    a shear ``u = c y, v = c x`` moves the windows' farthest corner by more than :data:`MIN_ROLL_EFFECT_PX`
+    over ``reach`` (that distance times half the readout) and exceeds :data:`MAX_SHEAR` times the roll
+    (content speeding up while the rows are read makes ``du/dy`` alone; a moving object or parallax,
+    gradients of any kind)."""
+    sol, *_ = np.linalg.lstsq(np.column_stack([a, shear_column]), b, rcond=None)
+    shear, roll = abs(sol[-1]), abs(sol[2])
+    return bool(shear * reach > MIN_ROLL_EFFECT_PX and shear > MAX_SHEAR * roll)
 
 
 #: How large an affine shear may be beside a roll for the gradient to count as a rotation.
@@ -211,17 +210,23 @@ MAX_SHEAR = 0.5
 
 
 def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int],
-                    focal_px: float | None = None) -> RotationFit | None:
+                    focal_px: float | None = None) -> tuple[RotationFit, np.ndarray] | None:
     """The :class:`RotationFit` of the velocities of a pair's agreeing windows (a
     :class:`~rsfix.motion.detector.MotionEstimate`, over ``dt_s``), about the centre of a frame of ``size``
-    (cols, rows); growth terms free without ``focal_px``.  None when they cannot show one."""
+    (cols, rows), growth terms free without ``focal_px``; and what it adds to the pair's vote to give the
+    velocity at the centre (:meth:`RotationFit.to_centre`, px/s).  None when the windows cannot show one."""
     t = est.windows[est.valid].astype(np.float64)
     if len(t) < MIN_WINDOWS:
         return None
-    centres = t[:, :2] + (t[:, 2:4] - 1) / 2.0
+    centre = np.array([(size[0] - 1) / 2.0, (size[1] - 1) / 2.0])
+    centres = est.windows[:, :2] + (est.windows[:, 2:4] - 1) / 2.0
     v = exact_velocity(est.local_px[est.valid], dt_s, row_time_s)
-    return fit_rotation(centres, v, ((size[0] - 1) / 2.0, (size[1] - 1) / 2.0), focal_px, growth=focal_px is None,
-                        reach_s=0.5 * size[1] * row_time_s)
+    fit = fit_rotation(centres[est.valid], v, centre, focal_px, growth=focal_px is None,
+                       reach_s=0.5 * size[1] * row_time_s)
+    if fit is None:
+        return None
+    voters = est.voted if est.voted is not None and est.voted.any() else est.valid
+    return fit, fit.to_centre(centres[voters] - centre)
 
 
 class FocalEstimate:

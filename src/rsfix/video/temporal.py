@@ -189,13 +189,14 @@ class MotionTracker:
             return
         dx, dy = (float(v) for v in est.global_px)
         v = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
-        fit = window_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px)
+        got = window_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px)
+        fit = None if got is None else got[0]
         if self.focal_px is None:
             self.focal.add(fit, dt)
         roll = np.nan
         if fit is not None and np.isfinite(v).all():
-            # the windows' vote holds near their centroid: the fitted field moves it to the centre
-            centred, focal = v + fit.to_centre, self.focal_px or self.focal.focal_px
+            # the windows' vote holds where the field's median over them does: the field moves it to the centre
+            centred, focal = v + got[1], self.focal_px or self.focal.focal_px
             m = RotationMotion(tuple(centred), fit.rotation[2], focal, self.tau, self._centre_row,
                                ((a.shape[1] - 1) / 2.0, self._centre_row))
             if m.effect_px(a.shape[1], a.shape[0]) >= MIN_ROLL_EFFECT_PX:
