@@ -5,8 +5,9 @@ Run:  python benchmarks/bench_rotation.py [--frames 12] [--size 640x360]
 Clips of the shipped photo seen by a camera turning (roll; yaw + pitch; all three axes) through a
 pinhole lens of 40, 60 and 90 degrees, readout fraction 0.9, 30 fps, exact rolling shutter
 (:class:`rsfix.sim.rotating.RotatingCamera`), written as PNG sequences; corrected by the default
-command, by ``--trajectory constant``, and with the lens's field of view given (``--fov``), plus a
-pure pan (translation) for reference.  Prints the mean PSNR (a border of 24 px left out) against the
+command, by ``--trajectory constant``, and with the lens's field of view given (``--fov``); then
+through a fisheye lens (a GoPro wide mode) by default, with ``--fov`` and with the lens (``--lens``);
+and a pure pan (translation) for reference.  Prints the mean PSNR (a border of 24 px left out) against the
 global-shutter truth and each method's share of the exact correction's gain (target >= 85 %).
 """
 
@@ -22,6 +23,7 @@ import numpy as np
 from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.dense.rigid import focal_from_fov
 from rsfix.image.io import read_image, write_image
+from rsfix.rs.lens import Lens
 from rsfix.sim.demo import sample_image
 from rsfix.sim.metrics import psnr
 from rsfix.sim.rotating import RotatingCamera
@@ -74,6 +76,17 @@ def main() -> None:
                 shares[k].append(share)
                 cells.append(f"{v:6.2f} ({share * 100:4.0f} %)")
             print(f"{name + f', fov {fov:g}':28s} {raw:6.2f} {ex:6.2f} " + " ".join(f"{c:>15s}" for c in cells))
+    # a fisheye lens from the camera table (GoPro HERO6 Black wide, 117 degrees), with and without it given
+    k = (0.0460807, 0.0463912, -0.0572097, 0.0280224)
+    fx = 879.574 * w / 1920
+    lens = Lens(fx, fx, (w - 1) / 2, (h - 1) / 2, k, w, h)
+    methods = {"default": {}, "--fov": {"hfov_deg": lens.hfov_deg}, "--lens": {"lens": lens}}
+    print(f"\nfisheye lens, {lens.hfov_deg:.0f} degrees:{'':11s} {'raw':>6s} {'exact':>6s} "
+          + " ".join(f"{k:>15s}" for k in methods))
+    for name, rate in MOTIONS.items():
+        raw, ex, got = clip_scores(photo, RotatingCamera(rate, fx, fisheye=k), t, a.frames, methods)
+        print(f"{name + ', fisheye':28s} {raw:6.2f} {ex:6.2f} "
+              + " ".join(f"{v:6.2f} ({(v - raw) / (ex - raw) * 100:4.0f} %)" for v in got.values()))
     pan = MotionPath.constant((-300.0, 60.0))
     raw, ex, got = clip_scores(photo, pan, t, a.frames, {"default": {}, "constant": {"trajectory": "constant"}})
     print(f"{'pan (translation)':28s} {raw:6.2f} {ex:6.2f} "

@@ -48,10 +48,10 @@ def main() -> None:
     truth = np.diff(angle) / np.diff(times)
     e, g = est[ok], truth[ok]
     print(f"{len(files)} frames, {ok.sum()} of {len(est)} pairs gave a roll")
-    deg = np.degrees
-    print(f"correlation with the gyro: {np.corrcoef(e, g)[0, 1]:.2f}; RMS roll: footage {deg(np.sqrt(np.mean(e ** 2))):.2f} "
-          f"deg/s, gyro {deg(np.sqrt(np.mean(g ** 2))):.2f} deg/s (all pairs: {deg(np.sqrt(np.mean(truth ** 2))):.2f}); "
-          f"RMS difference {deg(np.sqrt(np.mean((e - g) ** 2))):.2f} deg/s")
+    deg, rms = np.degrees, (lambda x: float(np.sqrt(np.mean(x ** 2))))
+    print(f"correlation with the gyro: {np.corrcoef(e, g)[0, 1]:.2f}; RMS roll: footage {deg(rms(e)):.2f} deg/s, "
+          f"gyro {deg(rms(g)):.2f} deg/s (all pairs: {deg(rms(truth)):.2f}); "
+          f"RMS difference {deg(rms(e - g)):.2f} deg/s")
 
 
 if __name__ == "__main__":

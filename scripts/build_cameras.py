@@ -4,8 +4,9 @@ Run:  python scripts/build_cameras.py ../shared/data/cameras/gyroflow_profiles.t
 
 Writes ``src/rsfix/data/cameras.tsv.gz``: one row per profile with brand, model, lens, setting,
 width, height, fps, the frame readout time in ms (signed: negative = rows read bottom to top;
-empty = not measured), the horizontal field of view in degrees from the profile's lens model, and
-whether the camera has a global shutter.  Source: the Gyroflow lens-profile collection
+empty = not measured), the horizontal field of view in degrees from the profile's lens model,
+whether the camera has a global shutter, and the lens's intrinsics (fx, fy, cx, cy in the profile's
+pixels, and k1..k4 of OpenCV's fisheye model; empty for other models and digital lenses).  Source: the Gyroflow lens-profile collection
 (https://github.com/gyroflow/lens_profiles), CC0 1.0 (``src/rsfix/data/cameras-LICENSE.txt``).
 
 The field of view: Gyroflow's default lens model is OpenCV's fisheye (Kannala-Brandt) model,
@@ -24,24 +25,11 @@ import gzip
 import math
 from pathlib import Path
 
+from rsfix.rs.lens import fisheye_angle
+
 OUT = Path(__file__).resolve().parent.parent / "src" / "rsfix" / "data" / "cameras.tsv.gz"
-COLUMNS = ["brand", "model", "lens", "setting", "width", "height", "fps", "readout_ms", "hfov_deg", "global_shutter"]
-
-
-def fisheye_angle(r_over_f: float, k) -> float | None:
-    """The angle theta (radians) whose distorted radius is ``r / f`` (Newton's method), or None."""
-    theta = min(r_over_f, 1.5)
-    for _ in range(60):
-        t2 = theta * theta
-        poly = 1 + k[0] * t2 + k[1] * t2 ** 2 + k[2] * t2 ** 3 + k[3] * t2 ** 4
-        dpoly = 1 + 3 * k[0] * t2 + 5 * k[1] * t2 ** 2 + 7 * k[2] * t2 ** 3 + 9 * k[3] * t2 ** 4
-        if dpoly <= 1e-9:
-            return None
-        step = (theta * poly - r_over_f) / dpoly
-        theta -= step
-        if abs(step) < 1e-10:
-            break
-    return theta if 0 < theta < math.pi / 2 + 0.5 and abs(theta * poly - r_over_f) < 1e-6 else None
+COLUMNS = ["brand", "model", "lens", "setting", "width", "height", "fps", "readout_ms", "hfov_deg", "global_shutter",
+           "fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"]
 
 
 def hfov_deg(row: dict) -> str:
@@ -57,6 +45,17 @@ def hfov_deg(row: dict) -> str:
         return ""
     deg = math.degrees(left + right)
     return f"{deg:.1f}" if 1 <= deg <= 179 else ""
+
+
+def intrinsics(row: dict) -> list[str]:
+    """fx, fy, cx, cy, k1..k4 of an OpenCV fisheye lens (Gyroflow's default model); blanks otherwise."""
+    if row["digital_lens"] or (row["distortion_model"] or "opencv_fisheye") != "opencv_fisheye" or not hfov_deg(row):
+        return [""] * 8
+    try:
+        px = [f"{float(row[k]):.1f}" for k in ("fx_px", "fy_px", "cx_px", "cy_px")]
+        return px + [f"{float(row[f'k{i}'] or 0):.5g}" for i in range(1, 5)]
+    except ValueError:
+        return [""] * 8
 
 
 def readout(row: dict) -> str:
@@ -80,7 +79,7 @@ def main() -> None:
     out = []
     for r in rows:
         out.append([r["brand"], r["model"], r["lens"], r["setting"], r["width"], r["height"], r["fps"], readout(r),
-                    hfov_deg(r), "1" if r["global_shutter"] == "True" else ""])
+                    hfov_deg(r), "1" if r["global_shutter"] == "True" else ""] + intrinsics(r))
     out.sort(key=lambda x: [s.lower() for s in x[:4]] + [int(x[4] or 0), int(x[5] or 0), float(x[6] or 0)])
     with gzip.open(OUT, "wt", newline="", compresslevel=9) as f:
         w = csv.writer(f, delimiter="\t", lineterminator="\n")

@@ -21,6 +21,7 @@ from importlib import resources
 import numpy as np
 
 from .errors import InputError
+from .rs.lens import Lens
 
 __all__ = ["CameraProfile", "CameraMode", "profiles", "find", "choose_mode", "describe"]
 
@@ -42,6 +43,7 @@ class CameraProfile:
     readout_ms: float | None
     hfov_deg: float | None
     global_shutter: bool
+    lens_model: Lens | None = None
 
     @property
     def name(self) -> str:
@@ -72,6 +74,12 @@ class CameraMode:
     hfov_deg: float | None
     exact: bool
     note: str
+    lens_model: Lens | None = None
+
+    @property
+    def stabilised(self) -> bool:
+        """The mode's lens or setting names in-camera stabilisation (EIS): its rows are no longer the sensor's."""
+        return any(_eis(f"{p.lens} {p.setting}") for p in self.profiles)
 
     @property
     def name(self) -> str:
@@ -85,6 +93,23 @@ def _number(text: str) -> float | None:
     return float(text) if text else None
 
 
+def _eis(text: str) -> bool:
+    """A lens or setting name that says in-camera stabilisation is on ("EIS", "EIS on", "SteadyShot Active",
+    "HyperSmooth"; not "NO EIS", "EIS off")."""
+    pattern = r"(\bno[\s-]*)?\b(eis|hypersmooth|steadyshot|rocksteady)\b(\s*(?:off|on|active)\b)?"
+    return any(not neg and (state or "").strip() != "off" for neg, _, state in re.findall(pattern, text.lower()))
+
+
+def _lens(r: dict, width: int, height: int) -> Lens | None:
+    if not r.get("fx"):
+        return None
+    try:
+        return Lens(float(r["fx"]), float(r["fy"]), float(r["cx"]), float(r["cy"]),
+                    tuple(float(r[f"k{i}"]) for i in range(1, 5)), width, height)
+    except (InputError, ValueError):
+        return None
+
+
 @lru_cache(maxsize=1)
 def profiles() -> tuple[CameraProfile, ...]:
     """Every profile of the shipped table."""
@@ -96,8 +121,9 @@ def profiles() -> tuple[CameraProfile, ...]:
         ro = _number(r["readout_ms"])
         if ro is not None and (fps <= 0 or abs(ro) > 1000.0 / fps):
             ro = None  # longer than the frame period: wrong
-        out.append(CameraProfile(r["brand"], r["model"], r["lens"], r["setting"], int(r["width"] or 0),
-                                 int(r["height"] or 0), fps, ro, _number(r["hfov_deg"]), r["global_shutter"] == "1"))
+        w, h = int(r["width"] or 0), int(r["height"] or 0)
+        out.append(CameraProfile(r["brand"], r["model"], r["lens"], r["setting"], w, h, fps, ro,
+                                 _number(r["hfov_deg"]), r["global_shutter"] == "1", _lens(r, w, h)))
     return tuple(out)
 
 
@@ -210,8 +236,21 @@ def choose_mode(query: str, width: int, height: int, fps: float | None) -> Camer
     ro = float(np.median(np.abs(readouts))) if readouts else None
     spread = float(np.ptp(np.abs(readouts))) if len(readouts) > 1 else 0.0
     scan = "bottom-to-top" if readouts and np.median(readouts) < 0 else "top-to-bottom"
-    fovs = [p.hfov_deg for p in hits if p.hfov_deg is not None and (p.width, p.height) == (p0.width, p0.height)
-            and p.lens == p0.lens]
+    same = [p for p in hits if (p.width, p.height) == (p0.width, p0.height) and p.lens == p0.lens]
+    fovs = [p.hfov_deg for p in same if p.hfov_deg is not None]
+    # the lens only where the mode's picture has the clip's shape (another shape is another crop of the lens)
+    lenses = [p.lens_model for p in same if p.lens_model is not None
+              and abs(np.log((p.width / p.height) / (width / height))) < 0.01]
     if mode[0].global_shutter and ro is None:
         note = (note + "; " if note else "") + "a global-shutter camera: no rolling-shutter distortion to correct"
-    return CameraMode(tuple(mode), ro, spread, scan, float(np.median(fovs)) if fovs else None, exact, note)
+    return CameraMode(tuple(mode), ro, spread, scan, float(np.median(fovs)) if fovs else None, exact, note,
+                      _median_lens(lenses))
+
+
+def _median_lens(lenses: list[Lens]) -> Lens | None:
+    """The profile whose field of view is the median of the mode's (its lens, whole: coefficients belong
+    together)."""
+    if not lenses:
+        return None
+    fov = [lens.hfov_deg or 0.0 for lens in lenses]
+    return lenses[int(np.argsort(fov)[len(fov) // 2])]

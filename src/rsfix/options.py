@@ -15,6 +15,7 @@ from .errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .dense.settings import DenseSettings
+    from .rs.lens import Lens
 
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
            "TRAJECTORIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
@@ -201,6 +202,11 @@ class CorrectionSettings:
     stabilize : float, optional
         Video: also stabilise, smoothing the camera's path by a Gaussian of this many seconds
         (:mod:`rsfix.path.smooth`), in the same warp.
+    lens : rsfix.rs.lens.Lens, optional
+        The lens (fisheye model): the global model measures and corrects in its pinhole's geometry
+        (:mod:`rsfix.rs.lens`) and writes the lens's geometry back ...
+    undistort : bool
+        ... or, with ``undistort``, the pinhole's (rectilinear) picture.
     """
 
     model: Literal["global", "dense"] = "global"
@@ -216,6 +222,8 @@ class CorrectionSettings:
     motion: MotionOptions = field(default_factory=MotionOptions)
     smooth: bool = True
     stabilize: float | None = None
+    lens: Lens | None = None
+    undistort: bool = False
 
     def __post_init__(self) -> None:
         check_choice(self.model, MODELS, "model")
@@ -243,6 +251,11 @@ class CorrectionSettings:
             raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet)")
         if self.stabilize is not None:
             object.__setattr__(self, "stabilize", check_strength(self.stabilize))
+        if self.undistort and self.lens is None:
+            raise InputError("undistort needs the lens: give its profile (--lens FILE or a camera from the table)")
+        if self.lens is not None and (self.model != "global" or self.scan != SCANS[0] or self.affine != "exact"):
+            raise InputError("a lens works with the global model's exact model on rows read top to bottom "
+                             "(the dense model and other scan directions do not model the lens yet)")
         if self.hfov_deg is not None:
             if self.model == "dense" and self.trajectory != "rigid":
                 raise InputError("the field of view (fov) is used by the global model's rotation and the dense "

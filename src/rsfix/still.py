@@ -200,16 +200,21 @@ def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTimi
         return None  # the paper's model, as published
     sx, sy = t.cols / pt.cols, t.rows / pt.rows
     focal = None if settings.hfov_deg is None else focal_from_fov(stored_width, settings.hfov_deg) / sx
-    got = window_rotation(motion, 1.0 / t.fps, pt.row_time_s, (pt.cols, pt.rows), focal)
-    if got is None:
+    lens = None if settings.lens is None else settings.lens.scaled(pt.cols, pt.rows)
+    got = window_rotation(motion, 1.0 / t.fps, pt.row_time_s, (pt.cols, pt.rows), focal, lens)
+    if got is None and lens is None:
         return None
-    fit = got[0]
-    if focal is None:
+    if got is not None and focal is None and lens is None:
         est = FocalEstimate(pt.cols)
-        est.add(fit, 1.0 / t.fps)
+        est.add(got[0], 1.0 / t.fps)
         focal = est.focal_px
     # the windows' vote holds where the field's median over them does: the field moves it to the centre
-    v = np.array([velocity.vx_px_s / sx, velocity.vy_px_s / sy]) + got[1]
-    turn = RotationMotion((v[0] * sx, v[1] * sy), fit.rotation[2], None if focal is None else focal * sx,
-                          t.row_time_s, anchor_row(t, settings.anchor), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0))
+    v = np.array([velocity.vx_px_s / sx, velocity.vy_px_s / sy]) + (0.0 if got is None else got[1])
+    roll = 0.0 if got is None else got[0].rotation[2]
+    centre, big = ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0), None
+    if lens is not None:
+        big = settings.lens.scaled(t.cols, t.rows)
+        focal, centre = big.fx / sx, (big.cx, big.cy)
+    turn = RotationMotion((v[0] * sx, v[1] * sy), roll, None if focal is None else focal * sx, t.row_time_s,
+                          anchor_row(t, settings.anchor), centre, big, settings.undistort)
     return turn if turn.effect_px(t.cols, t.rows) >= MIN_ROLL_EFFECT_PX else None

@@ -12,6 +12,7 @@ from rsfix.image.io import read_image, write_image
 from rsfix.sim.metrics import psnr
 from rsfix.sim.rotating import RotatingCamera
 from rsfix.sim.simulate import exact_correction, render_clip
+from rsfix.rs.lens import Lens
 from rsfix.still import Preview, correct_still
 
 F, N, W, H = 30.0, 8, 320, 240
@@ -66,3 +67,19 @@ def test_a_still_with_roll_is_corrected_from_its_preview(scene):
     assert got.rotation is not None and np.degrees(got.rotation.roll_rad_s) == pytest.approx(30.0, abs=2.0)
     assert psnr(got.image, gs, mask=m) > psnr(f1[0], gs, mask=m) + 8.0
     assert json.dumps(got.to_json())  # the rotation is in the --json document
+
+
+def test_a_fisheye_lens_is_corrected_in_its_own_geometry(tmp_path, scene):
+    """A GoPro-like wide lens (117 degrees) turning: with the lens the default reaches 95 % of the exact gain,
+    and more than the pinhole's rotation field does without it (at 320x240 the gap is small: 0.15 dB;
+    ``benchmarks/bench_rotation.py`` measures 99-100 % against 87-91 % at 640x360)."""
+    k = (0.0460807, 0.0463912, -0.0572097, 0.0280224)
+    fx = 879.574 * W / 1920
+    lens = Lens(fx, fx, (W - 1) / 2, (H - 1) / 2, k, W, H)
+    cam = RotatingCamera((8.0, 15.0, 20.0), fx, fisheye=k)
+    raw, exact, with_lens, models = _run(tmp_path, scene, cam, CorrectionSettings(lens=lens))
+    assert set(models) == {"rotation"}
+    assert (with_lens - raw) / (exact - raw) >= 0.95
+    (tmp_path / "pinhole").mkdir()
+    _, _, without, _ = _run(tmp_path / "pinhole", scene, cam)
+    assert with_lens > without + 0.1

@@ -153,9 +153,12 @@ def motion_options(args: argparse.Namespace) -> MotionOptions:
 
 def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
     """The :class:`CorrectionSettings` of ``rsfix correct``'s options."""
+    from ..rs.lens import read_lens
+
     zoom = args.zoom if args.zoom is not None else "auto" if args.stabilize is not None else 1.0
     return CorrectionSettings(model=args.model, anchor=args.anchor, warp=WarpOptions(args.interp, args.border),
                               zoom=zoom, scan=args.scan or "top-to-bottom",
                               affine=args.affine, scaler=args.scaler, quality=args.quality,
                               trajectory=args.trajectory, hfov_deg=args.fov, motion=motion_options(args),
-                              smooth=not args.no_smooth, stabilize=args.stabilize)
+                              smooth=not args.no_smooth, stabilize=args.stabilize,
+                              lens=None if args.lens is None else read_lens(args.lens), undistort=args.undistort)

@@ -23,6 +23,7 @@ class ResolvedTiming:
     source: str
     scan: str | None = None
     hfov_deg: float | None = None
+    lens: object = None  # rsfix.rs.lens.Lens of the camera table's mode
 
 
 def _given(args: argparse.Namespace) -> bool:
@@ -85,8 +86,12 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
     print(f"rsfix: camera table ({how}): {mode.name}: readout {mode.readout_ms:g} ms{spread}, {mode.scan}"
           + (f", field of view {mode.hfov_deg:.1f} deg" if mode.hfov_deg else "")
           + (f" ({mode.note})" if mode.note else ""), file=sys.stderr)
+    if mode.stabilised:
+        print("rsfix: warning: this mode has in-camera stabilisation (EIS) on: each frame was warped after it was "
+              "read, so its rows are no longer the sensor's; the correction still removes most of the skew where "
+              "the stabilisation crops little, but film with it off for a correction that holds", file=sys.stderr)
     spec = TimingSpec(readout_ms=mode.readout_ms, fps=args.fps, area=args.area)
-    return ResolvedTiming(spec, f"camera table: {mode.name}", mode.scan, mode.hfov_deg)
+    return ResolvedTiming(spec, f"camera table: {mode.name}", mode.scan, mode.hfov_deg, mode.lens_model)
 
 
 def readout_doc(timing, resolved: ResolvedTiming) -> dict:

@@ -157,9 +157,11 @@ def _with_camera(settings, args: argparse.Namespace, timing: ResolvedTiming):
 
     if args.scan is None and timing.scan is not None:
         settings = replace(settings, scan=timing.scan)
-    if args.fov is None and timing.hfov_deg is not None and (settings.trajectory == "rigid"
-                                                             or settings.model == "global"):
+    if args.fov is None and timing.hfov_deg is not None and settings.trajectory == "rigid":
         settings = replace(settings, hfov_deg=timing.hfov_deg)
+    if settings.lens is None and timing.lens is not None and args.fov is None and settings.model == "global" \
+            and settings.scan == "top-to-bottom" and settings.affine == "exact":
+        settings = replace(settings, lens=timing.lens)  # the global model's rotation field in the lens's geometry
     return settings
 
 

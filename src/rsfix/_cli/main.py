@@ -116,8 +116,15 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width): the camera's "
                         "pan and tilt then move off-centre pixels as a pinhole's, in the global model's rotation "
                         "field and --trajectory rigid (a phone's main camera is about 65-75, a dashcam or action "
-                        "camera 110-140; lens distortion is not modelled). Default: the camera table's; else, in "
-                        "video, estimated from the pans (the log's focal_px), else a narrow-angle model")
+                        "camera 110-140: give a fisheye lens as --lens, whose distortion this pinhole model lacks). "
+                        "Default: in video, estimated from the pans (the log's focal_px), else a narrow-angle model")
+    c.add_argument("--lens", metavar="FILE",
+                   help="the lens's profile (Gyroflow JSON, OpenCV fisheye model): the motion is measured and the "
+                        "rotation corrected in its undistorted geometry, and the lens's geometry written back "
+                        "(action cameras, drones; simulated: 99-100 %% of the exact gain against 87-91 %% without). "
+                        "Default: the camera table's lens with --camera")
+    c.add_argument("--undistort", action="store_true",
+                   help="with a lens: write the undistorted (rectilinear) picture instead of the lens's geometry")
     c.add_argument("--affine", choices=AFFINES, default="exact",
                    help="global model's matrix: exact (default) or the paper's first-order Eq. 10 (needs --anchor top)")
     c.add_argument("--scaler", choices=SCALERS, default="exact",

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from .lens import Lens
 from .scaler import exact_velocity
 
 __all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "window_rotation",
@@ -80,21 +81,37 @@ class RotationMotion:
     row_time_s: float
     anchor_row: float
     centre: tuple[float, float]
+    lens: Lens | None = None
+    rectilinear: bool = False
 
     def field(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Image velocity (px/s) of the content at pixels ``(x, y)``."""
+        """Image velocity (px/s) of the content at pixels ``(x, y)`` (of the pinhole, with a lens)."""
         vx, vy = self.velocity_px_s
         return rotation_flow(x - self.centre[0], y - self.centre[1], (vx, vy, self.roll_rad_s), self.focal_px)
 
     def source_points(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The input pixel each corrected pixel ``(x, y)`` is sampled from (module docstring)."""
-        u, v = self.field(x, y)
-        s = (y - self.anchor_row) * self.row_time_s / (1.0 - v * self.row_time_s)
-        return x + u * s, y + v * s
+        """The input pixel each corrected pixel ``(x, y)`` is sampled from (module docstring).
+
+        With a lens (``centre`` its principal point, ``focal_px`` its fx): the pixel is undistorted (unless
+        the output is ``rectilinear``, the pinhole's geometry), moved in the pinhole's geometry, and
+        distorted; the row that reads it is the distorted one (a fixed point, three steps)."""
+        if self.lens is None:
+            u, v = self.field(x, y)
+            s = (y - self.anchor_row) * self.row_time_s / (1.0 - v * self.row_time_s)
+            return x + u * s, y + v * s
+        xu, yu = (x, y) if self.rectilinear else self.lens.undistort(x, y)
+        u, v = self.field(xu, yu)
+        qx, qy = self.lens.distort(xu, yu)
+        for _ in range(3):
+            s = (qy - self.anchor_row) * self.row_time_s
+            qx, qy = self.lens.distort(xu + u * s, yu + v * s)
+        return qx, qy
 
     def effect_px(self, cols: int, rows: int) -> float:
         """How far, at most, the roll and the lens's growth move a pixel beyond the translation model over
-        half the readout (at the frame's corners)."""
+        half the readout (at the frame's corners); with a lens, infinite (its geometry always matters)."""
+        if self.lens is not None:
+            return float("inf")
         cx, cy = self.centre
         x = np.array([0.0, cols - 1.0, 0.0, cols - 1.0])
         y = np.array([0.0, 0.0, rows - 1.0, rows - 1.0])
@@ -149,13 +166,6 @@ class RotationFit:
         (a, b), e = self.growth, self.expansion
         return u + e * x + a * x * x + b * x * y, v + e * y + a * x * y + b * y * y
 
-    def to_centre(self, voters: np.ndarray) -> np.ndarray:
-        """What the field adds from a vote to the centre (px/s): a component-wise median over windows at
-        ``voters`` (N, 2; pixels from the centre) holds where the field's median over them does."""
-        u, v = self.at(voters[:, 0], voters[:, 1])
-        o = self.at(np.array(0.0), np.array(0.0))
-        return np.array([float(o[0] - np.median(u)), float(o[1] - np.median(v))])
-
 
 def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: float | None = None, *,
                  growth: bool = False, reach_s: float = 1 / 60) -> RotationFit | None:
@@ -209,24 +219,40 @@ def _sheared(a: np.ndarray, b: np.ndarray, reach: float, shear_column: np.ndarra
 MAX_SHEAR = 0.5
 
 
-def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int],
-                    focal_px: float | None = None) -> tuple[RotationFit, np.ndarray] | None:
+def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int], focal_px: float | None = None,
+                    lens: Lens | None = None) -> tuple[RotationFit, np.ndarray] | None:
     """The :class:`RotationFit` of the velocities of a pair's agreeing windows (a
     :class:`~rsfix.motion.detector.MotionEstimate`, over ``dt_s``), about the centre of a frame of ``size``
-    (cols, rows), growth terms free without ``focal_px``; and what it adds to the pair's vote to give the
-    velocity at the centre (:meth:`RotationFit.to_centre`, px/s).  None when the windows cannot show one."""
-    t = est.windows[est.valid].astype(np.float64)
-    if len(t) < MIN_WINDOWS:
+    (cols, rows), growth terms free without ``focal_px``; with a ``lens``, in its pinhole's geometry about
+    its principal point, with its fx.  And what it adds to the pair's vote to give the velocity at the
+    centre (px/s: the field's value there less its median over the windows PMVselect kept, where the vote
+    holds).  None when the windows cannot show one."""
+    if int(est.valid.sum()) < MIN_WINDOWS:
         return None
-    centre = np.array([(size[0] - 1) / 2.0, (size[1] - 1) / 2.0])
     centres = est.windows[:, :2] + (est.windows[:, 2:4] - 1) / 2.0
-    v = exact_velocity(est.local_px[est.valid], dt_s, row_time_s)
-    fit = fit_rotation(centres[est.valid], v, centre, focal_px, growth=focal_px is None,
+    d = np.asarray(est.local_px, np.float64)
+    if lens is None:
+        centre, pts, moved = np.array([(size[0] - 1) / 2.0, (size[1] - 1) / 2.0]), centres, centres + d
+    else:
+        centre, focal_px = np.array([lens.cx, lens.cy]), lens.fx
+        pts = np.column_stack(lens.undistort(centres[:, 0], centres[:, 1]))
+        moved = np.column_stack(lens.undistort(centres[:, 0] + d[:, 0], centres[:, 1] + d[:, 1]))
+    # the interval between the two sightings is the distorted rows' (the sensor's)
+    v = (moved - pts)[est.valid] / (dt_s + d[est.valid, 1:2] * row_time_s)
+    fit = fit_rotation(pts[est.valid], v, centre, focal_px, growth=focal_px is None,
                        reach_s=0.5 * size[1] * row_time_s)
     if fit is None:
         return None
     voters = est.voted if est.voted is not None and est.voted.any() else est.valid
-    return fit, fit.to_centre(centres[voters] - centre)
+    q = pts[voters] - centre
+    u, w = fit.at(q[:, 0], q[:, 1])
+    if lens is not None:  # the field as the image sees it at the voters (the lens's Jacobian)
+        eps = 1e-3
+        a = np.column_stack(lens.distort(pts[voters, 0], pts[voters, 1]))
+        b = np.column_stack(lens.distort(pts[voters, 0] + u * eps, pts[voters, 1] + w * eps))
+        u, w = (b[:, 0] - a[:, 0]) / eps, (b[:, 1] - a[:, 1]) / eps
+    o = fit.at(np.array(0.0), np.array(0.0))
+    return fit, np.array([float(o[0] - np.median(u)), float(o[1] - np.median(w))])
 
 
 class FocalEstimate:

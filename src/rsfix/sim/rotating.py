@@ -26,12 +26,15 @@ class RotatingCamera:
     """A camera turning at ``rate_deg_s`` (deg/s about x, y, z) with focal length ``focal_px``.
 
     ``fisheye``: the OpenCV fisheye coefficients ``(k1, k2, k3, k4)`` of the lens (equidistant model,
-    ``r = f theta_d``, ``theta_d = theta (1 + k1 theta^2 + ...)``); None is a pinhole.
+    ``r = f theta_d``, ``theta_d = theta (1 + k1 theta^2 + ...)``); None is a pinhole.  ``shake``: tones
+    ``(freq_hz, (ax, ay, az) deg, phase_rad)`` added to the rotation vector ``w t`` (hand-held shake,
+    vibration), so the orientation is ``exp([w t + sum a sin(2 pi f t + phase)]_x)``.
     """
 
     rate_deg_s: tuple[float, float, float]
     focal_px: float
     fisheye: tuple[float, float, float, float] | None = None
+    shake: tuple = ()
 
     def __post_init__(self) -> None:
         r = tuple(float(v) for v in self.rate_deg_s)
@@ -54,14 +57,17 @@ class RotatingCamera:
     def _rotations(self, t) -> np.ndarray:
         """``R(t)`` for an array of times: shape ``(N, 3, 3)`` (Rodrigues' formula, vectorised)."""
         t = np.ravel(np.asarray(t, np.float64))
-        w = self.rate_rad_s
-        speed = float(np.linalg.norm(w))
-        if speed == 0.0:
-            return np.broadcast_to(np.eye(3), (len(t), 3, 3)).copy()
-        kx, ky, kz = w / speed
-        k = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
-        th = (speed * t)[:, None, None]
-        return np.eye(3) + np.sin(th) * k + (1 - np.cos(th)) * (k @ k)
+        vec = np.outer(t, self.rate_rad_s)
+        for freq, amp, phase in self.shake:
+            vec += np.outer(np.sin(2 * np.pi * float(freq) * t + float(phase)), np.radians(np.asarray(amp, float)))
+        th = np.linalg.norm(vec, axis=1)
+        k = vec / np.maximum(th, 1e-300)[:, None]
+        kx, ky, kz = k[:, 0], k[:, 1], k[:, 2]
+        zero = np.zeros_like(kx)
+        km = np.stack([np.stack([zero, -kz, ky], -1), np.stack([kz, zero, -kx], -1),
+                       np.stack([-ky, kx, zero], -1)], -2)
+        th = th[:, None, None]
+        return np.eye(3) + np.sin(th) * km + (1 - np.cos(th)) * (km @ km)
 
     def _rays(self, x, y):
         """Unit-depth rays (X, Y, 1) of pixels measured from the principal point."""

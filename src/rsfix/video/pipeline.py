@@ -194,15 +194,22 @@ def _focal_px(settings: CorrectionSettings, t: SensorTiming) -> float | None:
     return None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
 
 
+def _lens(settings: CorrectionSettings, t: SensorTiming):
+    return None if settings.lens is None else settings.lens.scaled(t.cols, t.rows)
+
+
 def _tracker(settings: CorrectionSettings, t: SensorTiming) -> MotionTracker:
-    return MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion, focal_px=_focal_px(settings, t))
+    return MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion, focal_px=_focal_px(settings, t),
+                         lens=_lens(settings, t))
 
 
 def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
     """The function that corrects one frame with its :class:`FrameMotion` (global model) and writes it."""
     t, w, framing = plan.timing, settings.warp, plan.framing
     accelerating = settings.trajectory == "accelerating"
-    focal, centre = _focal_px(settings, t), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0)
+    focal, centre, lens = _focal_px(settings, t), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0), _lens(settings, t)
+    if lens is not None:
+        focal, centre = lens.fx, (lens.cx, lens.cy)
 
     def warp(frame, m: FrameMotion) -> None:
         # without acceleration the per-row map is the affine model exactly, and the affine warp is faster
@@ -212,9 +219,10 @@ def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
             write(frame.warp_rows(rows, framing.matrix(m.index), interp=w.interp, border=w.border),
                   replace(m, model="accelerating"))
             return
-        turn = RotationMotion(m.velocity_px_s, m.roll_rad_s, focal if m.focal_px is None else m.focal_px, t.row_time_s,
-                              plan.anchor_row, centre)
-        if m.valid and turn.effect_px(t.cols, t.rows) >= MIN_ROLL_EFFECT_PX:
+        turn = RotationMotion(m.velocity_px_s if m.valid else (0.0, 0.0), m.roll_rad_s if m.valid else 0.0,
+                              focal if m.focal_px is None else m.focal_px, t.row_time_s, plan.anchor_row, centre,
+                              lens, settings.undistort)
+        if (m.valid or settings.undistort) and turn.effect_px(t.cols, t.rows) >= MIN_ROLL_EFFECT_PX:
             write(frame.warp_rows(turn, framing.matrix(m.index), interp=w.interp, border=w.border),
                   replace(m, model="rotation"))
         else:
@@ -312,6 +320,8 @@ def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: floa
 
 def _uses_path(settings: CorrectionSettings, plan: _Plan, velocity) -> bool:
     """The global model fits the sub-frame path: ``path``, or ``auto`` with the motion measured from the frames."""
+    if settings.lens is not None:
+        return False  # the path does not model the lens yet: the per-frame rotation field does
     return settings.trajectory == "path" or (settings.trajectory == "auto" and velocity is None
                                               and plan.timing.fps is not None)
 

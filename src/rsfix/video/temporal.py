@@ -157,10 +157,12 @@ class MotionTracker:
         How each pair's motion is measured (:func:`rsfix.motion.detector.estimate_motion`).
     focal_px : float, optional
         The lens's focal length, for the roll's fit (:func:`rsfix.rs.rotation.fit_rotation`).
+    lens : rsfix.rs.lens.Lens, optional
+        The lens at the frames' size: the windows' motion is fitted in its pinhole's geometry.
     """
 
     def __init__(self, row_time_s: float, *, smooth: bool = True, motion: MotionOptions = MotionOptions(),
-                 focal_px: float | None = None):
+                 focal_px: float | None = None, lens=None):
         self.tau = float(row_time_s)
         self.smooth = smooth
         self.reach = 3 if smooth else 0  # pairs each side used to check an estimate
@@ -170,7 +172,8 @@ class MotionTracker:
         self.pair_d: list[tuple | None] = []
         self.pair_dt: list[float] = []
         self.pair_roll: list[float] = []        # per pair: the roll fitted to its windows (NaN: none)
-        self.focal_px = focal_px
+        self.lens = lens
+        self.focal_px = focal_px if lens is None else lens.fx
         self.focal: FocalEstimate | None = None  # from the pairs, without focal_px (made at the first frame)
         self.shot: list[int] = []               # per frame: its shot's number
         self.shots = ShotDetector()
@@ -189,7 +192,7 @@ class MotionTracker:
             return
         dx, dy = (float(v) for v in est.global_px)
         v = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
-        got = window_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px)
+        got = window_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px, self.lens)
         fit = None if got is None else got[0]
         if self.focal_px is None:
             self.focal.add(fit, dt)
