@@ -94,7 +94,8 @@ def main() -> None:
     print()
     for k, v in shares.items():
         v = np.array(v)
-        print(f"{k:9s} share of the exact gain on rotating clips: mean {v.mean() * 100:.0f} %, min {v.min() * 100:.0f} %")
+        print(f"{k:9s} share of the exact gain on rotating pinhole clips: mean {v.mean() * 100:.0f} %, "
+              f"min {v.min() * 100:.0f} %")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@ Writes ``src/rsfix/data/cameras.tsv.gz``: one row per profile with brand, model,
 width, height, fps, the frame readout time in ms (signed: negative = rows read bottom to top;
 empty = not measured), the horizontal field of view in degrees from the profile's lens model,
 whether the camera has a global shutter, and the lens's intrinsics (fx, fy, cx, cy in the profile's
-pixels, and k1..k4 of OpenCV's fisheye model; empty for other models and digital lenses).  Source: the Gyroflow lens-profile collection
+pixels, and k1..k4 of OpenCV's fisheye model; empty for other models and digital lenses).
+Source: the Gyroflow lens-profile collection
 (https://github.com/gyroflow/lens_profiles), CC0 1.0 (``src/rsfix/data/cameras-LICENSE.txt``).
 
 The field of view: Gyroflow's default lens model is OpenCV's fisheye (Kannala-Brandt) model,

@@ -122,3 +122,23 @@ def test_correct_takes_the_readout_from_the_table(tmp_path, capsys, photo):
     assert main(["correct", str(tagged), "-o", str(tmp_path / "g.mp4"), "--readout-ms", "20", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["readout_ms"] == pytest.approx(20.0) and doc["readout_source"] == "given"
+
+
+def test_the_table_gives_a_modes_fisheye_lens_where_the_picture_has_the_clips_shape():
+    from rsfix.cameras import choose_mode
+
+    mode = choose_mode("gopro hero6 black wide", 2704, 1520, 29.97)
+    assert mode.lens_model is not None and (mode.lens_model.width, mode.lens_model.height) == (2704, 1520)
+    assert mode.lens_model.hfov_deg == pytest.approx(mode.hfov_deg, abs=2.0)  # the table's fov is the lens model's
+    assert mode.hfov_deg > 100  # the wide mode, through the fisheye model
+    assert choose_mode("gopro hero6 black wide", 1000, 1000, 29.97).lens_model is None  # another crop
+    assert choose_mode("gopro hero6 black", 2704, 1520, 29.97).lens_model is None  # its Wide and Linear modes
+
+
+def test_in_camera_stabilisation_is_recognised_in_names():
+    from rsfix.cameras import _eis
+
+    for on in ("EIS", "EIS on", "HS EIS", "2.7k EIS", "Steadyshot Active", "HyperSmooth"):
+        assert _eis(on), on
+    for off in ("NO EIS", "EIS off", "wide mode no EIS", "SteadyShot off", "Wide", ""):
+        assert not _eis(off), off

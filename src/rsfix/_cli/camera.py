@@ -85,6 +85,7 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
         if mode.readout_spread_ms else ""
     print(f"rsfix: camera table ({how}): {mode.name}: readout {mode.readout_ms:g} ms{spread}, {mode.scan}"
           + (f", field of view {mode.hfov_deg:.1f} deg" if mode.hfov_deg else "")
+          + (", its fisheye lens" if mode.lens_model is not None else "")
           + (f" ({mode.note})" if mode.note else ""), file=sys.stderr)
     if mode.stabilised:
         print("rsfix: warning: this mode has in-camera stabilisation (EIS) on: each frame was warped after it was "

@@ -24,7 +24,6 @@ import cv2
 import numpy as np
 
 from .lens import Lens
-from .scaler import exact_velocity
 
 __all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "window_rotation",
            "MIN_ROLL_EFFECT_PX"]
