@@ -22,11 +22,15 @@ WORK_WIDTH_PX = 640
 
 @dataclass(frozen=True)
 class BandMotion:
-    """Per band of one pair: centre row (in the first frame), displacement (dx, dy) in px, and validity."""
+    """Per band of one pair: centre row (in the first frame), displacement (dx, dy) in px, and validity; and
+    ``roll``, the roll angle (rad) the band's left and right halves show between the frames,
+    ``-(dy_right - dy_left) / (x_right - x_left)`` (NaN where a half has too few points;
+    ``docs/conventions.md``)."""
 
     rows: np.ndarray
     displacements: np.ndarray
     valid: np.ndarray
+    roll: np.ndarray | None = None
 
 
 def reduce_for_bands(image) -> tuple[np.ndarray, float]:
@@ -78,5 +82,18 @@ def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points
         disp = np.nanmedian(np.where(close[..., None], d, np.nan), axis=1)
     valid = (ok.sum(axis=1) >= need) & (close.sum(axis=1) >= need)
     disp[~valid] = np.nan
+    roll = _halves_roll(d, close & valid[:, None], xs, max(2, need // 2))
     # a pyramid level's pixel (x, y) covers the frame's (2x + 0.5, 2y + 0.5)
-    return BandMotion((rows + 0.5) * scale - 0.5, disp * scale, valid)
+    return BandMotion((rows + 0.5) * scale - 0.5, disp * scale, valid, roll)
+
+
+def _halves_roll(d: np.ndarray, use: np.ndarray, xs: np.ndarray, need: int) -> np.ndarray:
+    """Per band, the roll angle from its halves' vertical displacements (:class:`BandMotion`); the scale of the
+    pixels cancels."""
+    left = xs < np.median(xs)
+    dy, out = d[..., 1], np.full(len(d), np.nan)
+    for k in range(len(d)):
+        a, b = use[k] & left, use[k] & ~left
+        if a.sum() >= need and b.sum() >= need:
+            out[k] = -(np.median(dy[k, b]) - np.median(dy[k, a])) / (np.median(xs[b]) - np.median(xs[a]))
+    return out

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["KNOTS_PER_FRAME", "SMOOTHNESS", "PathFit", "fit_path", "fit_bands"]
+__all__ = ["KNOTS_PER_FRAME", "SMOOTHNESS", "ROLL_ARM", "ROLL_GAIN", "PathFit", "fit_path", "fit_bands",
+           "fit_turning"]
 
 #: Knots of the path per frame period.
 KNOTS_PER_FRAME = 4
@@ -23,11 +24,13 @@ KNOTS_PER_FRAME = 4
 
 @dataclass(frozen=True)
 class PathFit:
-    """The fitted path: knot times (s) and positions (px), and the RMS residual of the bands (px)."""
+    """The fitted path: knot times (s) and positions (px), and the RMS residual of the bands (px); with roll, the
+    camera's roll angle at the knots (rad, ``docs/conventions.md``)."""
 
     times_s: np.ndarray
     positions_px: np.ndarray
     residual_px: float
+    roll_rad: np.ndarray | None = None
 
 
 def _interp_rows(t: np.ndarray, t0: float, step: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -38,14 +41,28 @@ def _interp_rows(t: np.ndarray, t0: float, step: float, n: int) -> tuple[np.ndar
     return i, 1 - w, w
 
 
+#: The bands' halves' roll counts in a turning path's fit as a displacement at this fraction of the width
+#: from the centre (half their lever: on simulated roll vibration and hand-held shake on three axes, W/8
+#: beat W/4 and W/16; ``docs/design-notes.md`` 2.7) ...
+ROLL_ARM = 0.125
+#: ... and the path turns only where turning leaves at most this share of the residual of the path without
+#: (on translation the roll's freedom cost simulated vibration up to 6 % of the exact gain, and 0.8 still 1 %).
+ROLL_GAIN = 0.6
+
 #: Weight of the second-difference penalty (chosen on simulated shake and vibration, 2-10 Hz:
 #: ``benchmarks/bench_readout.py``).
 SMOOTHNESS = 0.3
 
 
 def fit_path(starts_s: np.ndarray, ends_s: np.ndarray, increments_px: np.ndarray, fps: float, *,
-             smoothness: float = SMOOTHNESS) -> PathFit:
-    """The smooth path whose increments from ``starts_s`` to ``ends_s`` best match ``increments_px`` (N, 2)."""
+             smoothness: float = SMOOTHNESS, roll=None) -> PathFit:
+    """The smooth path whose increments from ``starts_s`` to ``ends_s`` best match ``increments_px`` (N, 2).
+
+    ``roll = (lever_y, roll_rad, arm_px)``: the path also turns about the frame's centre by an angle
+    ``theta(t)``; increment i's dx then holds ``dtheta lever_y[i]`` (its row's distance below the centre),
+    and ``roll_rad[i]`` (NaN: not measured) measures ``dtheta`` directly, weighted as a displacement at
+    ``arm_px`` from the centre (the bands' halves, :class:`rsfix.path.bands.BandMotion`).
+    """
     step = 1.0 / (KNOTS_PER_FRAME * fps)
     t0 = float(min(starts_s.min(), ends_s.min())) - step
     n = int(np.ceil((max(starts_s.max(), ends_s.max()) - t0) / step)) + 2
@@ -56,17 +73,48 @@ def fit_path(starts_s: np.ndarray, ends_s: np.ndarray, increments_px: np.ndarray
         np.add.at(a, (rows, i), sign * w0)
         np.add.at(a, (rows, i + 1), sign * w1)
     d2 = np.diff(np.eye(n), 2, axis=0) * smoothness * KNOTS_PER_FRAME
+    times = t0 + step * np.arange(n)
+    if roll is None:
+        normal = a.T @ a + d2.T @ d2
+        normal[0, 0] += 1.0  # p is defined up to a constant: p(t0) = 0
+        p = np.linalg.solve(normal, a.T @ increments_px)
+        res = a @ p - increments_px
+        return PathFit(times, p, float(np.sqrt(np.mean(res ** 2))))
+    lever, angle, arm = np.asarray(roll[0], float), np.asarray(roll[1], float), float(roll[2])
+    seen = np.isfinite(angle)
+    # p_y is on its own (the roll moves the bands' centres sideways only); p_x and the roll (scaled by arm) together
     normal = a.T @ a + d2.T @ d2
-    normal[0, 0] += 1.0  # p is defined up to a constant: p(t0) = 0
-    p = np.linalg.solve(normal, a.T @ increments_px)
-    res = a @ p - increments_px
-    return PathFit(t0 + step * np.arange(n), p, float(np.sqrt(np.mean(res ** 2))))
+    normal[0, 0] += 1.0
+    py = np.linalg.solve(normal, a.T @ increments_px[:, 1])
+    big = np.block([[a, a * lever[:, None] / arm], [np.zeros_like(a[seen]), a[seen]]])
+    rhs = np.concatenate([increments_px[:, 0], arm * angle[seen]])
+    pen = np.kron(np.eye(2), d2)
+    joint = big.T @ big + pen.T @ pen
+    joint[0, 0] += 1.0  # each defined up to a constant
+    joint[n, n] += 1.0
+    sol = np.linalg.solve(joint, big.T @ rhs)
+    p = np.column_stack([sol[:n], py])
+    res = np.concatenate([big[:len(a)] @ sol - increments_px[:, 0], a @ py - increments_px[:, 1]])
+    return PathFit(times, p, float(np.sqrt(np.mean(res ** 2))), sol[n:] / arm)
 
 
-def fit_bands(bands: np.ndarray, row_time_s: float, fps: float) -> PathFit:
+def fit_bands(bands: np.ndarray, row_time_s: float, fps: float, *, arm_px: float | None = None) -> PathFit:
     """:func:`fit_path` through band rows ``(row, start_s, end_s, dx, dy)`` (:func:`rsfix.path.readout.band_data`):
     the band at row r moved by d from its frame's start to the next's, so its increment spans
-    ``start + r tau`` to ``end + (r + d_y) tau``."""
+    ``start + r tau`` to ``end + (r + d_y) tau``.  With ``arm_px`` and two more columns ``(roll_rad, lever_y)``
+    (the halves' roll and the row's distance below the centre), the path turns too (``roll`` of
+    :func:`fit_path`)."""
     rows, t1, t2, inc = bands[:, 0], bands[:, 1], bands[:, 2], bands[:, 3:5]
     tau = float(row_time_s)
-    return fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps)
+    roll = None if arm_px is None or bands.shape[1] < 7 else (bands[:, 6], bands[:, 5], arm_px)
+    return fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps, roll=roll)
+
+
+def fit_turning(bands: np.ndarray, row_time_s: float, fps: float, width: int) -> PathFit:
+    """:func:`fit_bands` with the roll where it explains enough (:data:`ROLL_GAIN`), else without; ``bands`` with
+    the roll columns, of frames ``width`` wide."""
+    plain = fit_bands(bands, row_time_s, fps)
+    if bands.shape[1] < 7 or not np.isfinite(bands[:, 5]).any():
+        return plain
+    turning = fit_bands(bands, row_time_s, fps, arm_px=ROLL_ARM * width)
+    return turning if turning.residual_px < ROLL_GAIN * plain.residual_px else plain

@@ -19,6 +19,7 @@ centre, a 1/60 s half readout).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import cv2
 import numpy as np
@@ -26,7 +27,7 @@ import numpy as np
 from .lens import Lens
 
 __all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "window_rotation",
-           "MIN_ROLL_EFFECT_PX"]
+           "TurningRows", "grid_maps", "MIN_ROLL_EFFECT_PX"]
 
 #: A roll (and lens growth) that moves no pixel by more than this over half the readout is left to
 #: the translation model (bit-identical to it, and its faster affine warp).
@@ -122,19 +123,50 @@ class RotationMotion:
         """``(map_x, map_y)`` float32 for a plane of ``shape`` with ``subsampling`` (sx, sy) of the luma grid;
         ``framing`` (3 x 3: output pixel -> corrected image) applied first; as
         :meth:`rsfix.rs.model.RowMap.plane_maps`."""
-        h, w = shape
-        sx, sy = subsampling
-        f = np.eye(3) if framing is None else np.asarray(framing, np.float64)
-        n = int(np.ceil((w - 1) / MAP_STEP_PX)) + 1, int(np.ceil((h - 1) / MAP_STEP_PX)) + 1
-        gx, gy = np.arange(n[0]) * float(MAP_STEP_PX), np.arange(n[1]) * float(MAP_STEP_PX)  # to the edges, or past
-        xx, yy = np.meshgrid(gx * sx + (sx - 1) / 2, gy * sy + (sy - 1) / 2)  # luma-grid positions
-        px = f[0, 0] * xx + f[0, 1] * yy + f[0, 2]
-        py = f[1, 0] * xx + f[1, 1] * yy + f[1, 2]
-        qx, qy = self.source_points(px, py)
-        # the offset from the plane's own pixel is interpolated (small and smooth; remap's 1/32 px weights)
-        qx, qy = (qx - (sx - 1) / 2) / sx - gx[None, :], (qy - (sy - 1) / 2) / sy - gy[:, None]
-        return (_upsample(qx, w, h) + np.arange(w, dtype=np.float32)[None, :],
-                _upsample(qy, w, h) + np.arange(h, dtype=np.float32)[:, None])
+        return grid_maps(self.source_points, shape, subsampling, framing)
+
+
+@dataclass(frozen=True)
+class TurningRows:
+    """A sub-frame path with roll (:mod:`rsfix.video.jello`): ``moved(y) -> (D_x, D_y, theta)`` is how far the
+    content moved, and turned about ``centre``, between the anchor's instant and row y's.  The content at
+    the corrected pixel p is read at the row y' with ``y' = p_y + D_y(y') - theta(y') (p_x - c_x)``, at
+    ``x' = p_x + D_x(y') + theta(y') (p_y - c_y)`` (a fixed point per pixel); :class:`rsfix.rs.model.RowMap`
+    is the case theta = 0."""
+
+    moved: Callable
+    centre: tuple[float, float]
+
+    def source_points(self, x: np.ndarray, y: np.ndarray, iterations: int = 8) -> tuple[np.ndarray, np.ndarray]:
+        ox, oy = x - self.centre[0], y - self.centre[1]
+        row = y
+        for _ in range(iterations):
+            dx, dy, th = self.moved(row)
+            row = y + dy - th * ox
+        return x + dx + th * oy, row
+
+    def plane_maps(self, shape: tuple[int, int], subsampling=(1, 1), framing=None) -> tuple[np.ndarray, np.ndarray]:
+        """As :meth:`RotationMotion.plane_maps`."""
+        return grid_maps(self.source_points, shape, subsampling, framing)
+
+
+def grid_maps(source_points, shape: tuple[int, int], subsampling=(1, 1), framing=None) -> tuple[np.ndarray, np.ndarray]:
+    """The source map of a smooth ``source_points(x, y)`` (luma-grid pixels) for a plane of ``shape`` with
+    ``subsampling`` (sx, sy), ``framing`` (3 x 3) applied first: computed every :data:`MAP_STEP_PX` and
+    interpolated."""
+    h, w = shape
+    sx, sy = subsampling
+    f = np.eye(3) if framing is None else np.asarray(framing, np.float64)
+    n = int(np.ceil((w - 1) / MAP_STEP_PX)) + 1, int(np.ceil((h - 1) / MAP_STEP_PX)) + 1
+    gx, gy = np.arange(n[0]) * float(MAP_STEP_PX), np.arange(n[1]) * float(MAP_STEP_PX)  # to the edges, or past
+    xx, yy = np.meshgrid(gx * sx + (sx - 1) / 2, gy * sy + (sy - 1) / 2)  # luma-grid positions
+    px = f[0, 0] * xx + f[0, 1] * yy + f[0, 2]
+    py = f[1, 0] * xx + f[1, 1] * yy + f[1, 2]
+    qx, qy = source_points(px, py)
+    # the offset from the plane's own pixel is interpolated (small and smooth; remap's 1/32 px weights)
+    qx, qy = (qx - (sx - 1) / 2) / sx - gx[None, :], (qy - (sy - 1) / 2) / sy - gy[:, None]
+    return (_upsample(qx, w, h) + np.arange(w, dtype=np.float32)[None, :],
+            _upsample(qy, w, h) + np.arange(h, dtype=np.float32)[:, None])
 
 
 def _upsample(grid: np.ndarray, w: int, h: int) -> np.ndarray:

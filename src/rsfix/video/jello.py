@@ -24,8 +24,9 @@ import numpy as np
 from ..errors import InputError
 from ..image.pyramid import Pyramid
 from ..path.bands import BANDS, measure_bands, reduce_for_bands
-from ..path.fit import fit_bands
+from ..path.fit import fit_turning
 from ..rs.model import row_map
+from ..rs.rotation import MIN_ROLL_EFFECT_PX, TurningRows
 from .cuts import ShotDetector
 from .temporal import FrameMotion
 
@@ -72,23 +73,38 @@ class PathFrame:
     """The path around one frame: ``moved(y)`` (the content's shift between the anchor's instant and row y's),
     the range of its displacement over one frame at the central rows (``low``, ``high``), the frame's
     :class:`FrameMotion` along it, and ``step_px``: the path's displacement from this frame's anchor
-    instant to the next frame's (stabilisation)."""
+    instant to the next frame's (stabilisation); ``turned(y)`` where the path's roll matters (shift and
+    angle, :class:`rsfix.rs.rotation.TurningRows`), else None."""
 
     moved: Callable
     low: np.ndarray
     high: np.ndarray
     motion: FrameMotion
     step_px: tuple[float, float]
+    turned: Callable | None = None
 
 
 def _bands(prev_luma, t_prev: float, t_curr: float, reduced, guess=None) -> np.ndarray | None:
-    """``(row, start, end, dx, dy)`` of a pair's valid bands (None: no match); ``guess``: the pair's
-    displacement, if known."""
+    """``(row, start, end, dx, dy, roll, lever_y)`` of a pair's valid bands (None: no match; roll: the halves',
+    lever_y: the row below the centre, :func:`rsfix.path.fit.fit_bands`); ``guess``: the pair's displacement,
+    if known."""
     bm = measure_bands(prev_luma, None, reduced=reduced, guess_px=guess)
     if bm is None or bm.valid.sum() < 4:
         return None
     k = bm.valid
-    return np.column_stack([bm.rows[k], np.full(k.sum(), t_prev), np.full(k.sum(), t_curr), bm.displacements[k]])
+    lever = bm.rows[k] - (prev_luma.shape[0] - 1) / 2.0
+    return np.column_stack([bm.rows[k], np.full(k.sum(), t_prev), np.full(k.sum(), t_curr), bm.displacements[k],
+                            bm.roll[k], lever])
+
+
+def _per_pair(w: np.ndarray) -> np.ndarray:
+    """Squared distances of a pair's bands from one motion for the pair: its median displacement and, where its
+    halves saw one, its median roll (a steady roll turns the bands' dx with their row; the per-frame rotation
+    field corrects that)."""
+    d = w[:, 3:5].copy()
+    if w.shape[1] >= 7 and np.isfinite(w[:, 5]).sum() >= 3:
+        d[:, 0] -= np.nanmedian(w[:, 5]) * w[:, 6]
+    return ((d - np.median(d, axis=0)) ** 2).sum(axis=1)
 
 
 def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, timing, anchor: float):
@@ -100,20 +116,26 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
     own = [j for j in (index - 1, index) if pairs.get(j) is not None and shots.get(j) == shots[index]]
     if len(window) < MIN_PAIRS or not own:  # a path only where the frame's own rows were seen moving
         return None
-    fit = fit_bands(np.vstack(window), tau, fps)
+    fit = fit_turning(np.vstack(window), tau, fps, timing.cols)
     # one motion per pair explains the bands this well (the per-frame models' best)
-    spread = float(np.sqrt(np.mean(np.concatenate([((w[:, 3:5] - np.median(w[:, 3:5], axis=0)) ** 2).sum(axis=1)
-                                                   for w in window]))))
+    spread = float(np.sqrt(np.mean(np.concatenate([_per_pair(w) for w in window]))))
 
     def p(t):
         return np.stack([np.interp(t, fit.times_s, fit.positions_px[:, c]) for c in (0, 1)])
 
+    def roll(t):
+        return np.zeros(np.shape(t)) if fit.roll_rad is None else np.interp(t, fit.times_s, fit.roll_rad)
+
     ta = t0 + anchor * tau
-    pa = p(np.array([ta]))[:, 0]
+    pa, ra = p(np.array([ta]))[:, 0], roll(ta)
 
     def moved(y):
         q = p(t0 + np.asarray(y) * tau)
         return q[0] - pa[0], q[1] - pa[1]
+
+    def turned(y):  # the content's shift and turn, for :class:`rsfix.rs.rotation.TurningRows`
+        q = p(t0 + np.asarray(y) * tau)
+        return q[0] - pa[0], q[1] - pa[1], roll(t0 + np.asarray(y) * tau) - ra
 
     v = (p(np.array([ta + 0.5 / fps])) - p(np.array([ta - 0.5 / fps])))[:, 0] * fps
     # over one frame, at the rows the tracker's windows cover (the centre row first)
@@ -125,7 +147,10 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
                     shot_start=index > 0 and shots.get(index - 1) != shots[index], band_spread_px=spread,
                     path_residual_px=float(fit.residual_px * np.sqrt(2)),
                     band_shift_px=tuple((float(a), float(b)) for a, b in bands), model="path")
-    return PathFrame(moved, over.min(axis=1), over.max(axis=1), m, (float(step[0]), float(step[1])))
+    # the roll matters where it moves a corner by MIN_ROLL_EFFECT_PX between the anchor's instant and the ends'
+    turn = np.ptp(roll(t0 + np.array([0.0, anchor, rows - 1.0]) * tau)) * np.hypot(timing.cols, rows) / 2
+    return PathFrame(moved, over.min(axis=1), over.max(axis=1), m, (float(step[0]), float(step[1])),
+                     turned if turn >= MIN_ROLL_EFFECT_PX else None)
 
 
 class PathTracker:
@@ -227,7 +252,8 @@ def run_path(frames, write, *, timing, anchor_row: float, framing, warp, fallbac
             write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0,
                                      shot_start=pt.shot_start(index), model="none"))
         else:
-            rows = row_map(got.moved, timing.rows)
+            rows = row_map(got.moved, timing.rows) if got.turned is None else \
+                TurningRows(got.turned, ((timing.cols - 1) / 2.0, (timing.rows - 1) / 2.0))
             write(frame.warp_rows(rows, framing.matrix(index), interp=warp.interp, border=warp.border), got.motion)
 
     for i, f in enumerate(frames):

@@ -1,0 +1,65 @@
+"""The sub-frame path with roll (rsfix.path.fit, rsfix.path.bands, rsfix.rs.rotation.TurningRows)."""
+
+import cv2
+import numpy as np
+import pytest
+
+from helpers import textured
+from rsfix.path.bands import measure_bands
+from rsfix.path.fit import fit_path, fit_turning
+from rsfix.rs.model import row_map
+from rsfix.rs.rotation import TurningRows
+
+F = 30.0
+
+
+def _increments(theta, shift, n_pairs=10, bands=8, h=240):
+    """Noise-free bands of a path: (rows, start, end, dx, dy, roll, lever) and the instants they span."""
+    rows = (np.arange(bands) + 0.5) * h / bands
+    tau = 0.8 / (F * h)
+    out = []
+    for k in range(n_pairs):
+        for r in rows:
+            t1, t2 = k / F + r * tau, (k + 1) / F + r * tau
+            lever = r - (h - 1) / 2
+            d = shift(t2) - shift(t1)
+            dth = theta(t2) - theta(t1)
+            out.append((r, k / F, (k + 1) / F, d[0] + dth * lever, d[1], dth, lever))
+    return np.array(out), tau
+
+
+def test_a_turning_path_is_recovered_from_the_bands_and_their_halves():
+    theta = lambda t: 0.02 * np.sin(2 * np.pi * 6 * t)  # noqa: E731  (a 1.1-degree roll vibration)
+    shift = lambda t: np.array([120 * t, 40 * t])  # noqa: E731
+    bands, tau = _increments(theta, shift)
+    rows, t1, t2 = bands[:, 0], bands[:, 1], bands[:, 2]
+    fit = fit_path(t1 + rows * tau, t2 + rows * tau, bands[:, 3:5], F, roll=(bands[:, 6], bands[:, 5], 40.0))
+    inner = (fit.times_s > 0.05) & (fit.times_s < 0.3)
+    got = fit.roll_rad[inner] - fit.roll_rad[inner].mean()
+    want = theta(fit.times_s[inner]) - theta(fit.times_s[inner]).mean()
+    assert np.abs(got - want).max() < 0.004  # 20 % of the amplitude, against a smoothness penalty
+    assert fit.residual_px < 0.1
+    # fit_turning takes the roll here, and leaves it out where there is none
+    assert fit_turning(bands, tau, F, 320).roll_rad is not None
+    still, _ = _increments(lambda t: 0.0 * t, shift)
+    assert fit_turning(still, tau, F, 320).roll_rad is None
+
+
+def test_band_halves_show_a_roll():
+    img = textured((240, 320), seed=5, channels=1)
+    for deg in (0.5, -0.8):
+        m = cv2.getRotationMatrix2D((159.5, 119.5), deg, 1.0)
+        turned = cv2.warpAffine(img, m, (320, 240), flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
+        bm = measure_bands(img, turned)
+        assert np.nanmedian(bm.roll) == pytest.approx(np.radians(deg), abs=0.1 * abs(np.radians(deg)))
+
+
+def test_turning_rows_without_a_turn_are_the_row_map():
+    def moved(y):
+        y = np.asarray(y, float)
+        return 3.0 + 0.01 * y, -2.0 + 0.005 * y
+
+    rows = row_map(moved, 240)
+    turning = TurningRows(lambda y: (*moved(y), np.zeros(np.shape(y))), (159.5, 119.5))
+    a, b = rows.plane_maps((240, 320)), turning.plane_maps((240, 320))
+    assert max(np.abs(a[0] - b[0]).max(), np.abs(a[1] - b[1]).max()) < 0.01
