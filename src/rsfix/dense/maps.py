@@ -25,6 +25,7 @@ from ..options import TRAJECTORIES, check_choice
 from .settings import dense_settings
 from .trajectories import accelerating_velocity, rigid_change
 from .velocity import VelocityField, velocity_from_flows
+from .working import WorkingGrid, working_luma, working_settings
 
 __all__ = ["dense_source_map", "neighbour_velocities", "neighbour_maps", "DenseMaps", "dense_maps"]
 
@@ -84,16 +85,19 @@ class DenseMaps:
     Attributes
     ----------
     field : VelocityField
-        The constant-velocity field and its reliable pixels.
+        The constant-velocity field and its reliable pixels, on ``grid``'s working grid (its px/s).
     own : (map_x, map_y)
-        The corrected image's source map in the frame (:func:`dense_source_map`).
+        The corrected image's source map in the frame (:func:`dense_source_map`), full size.
     neighbours : tuple of (map_x, map_y)
         For each neighbour, in the flows' order, where the corrected pixels' scene points appear in it.
+    grid : WorkingGrid
+        The frame's full grid and the working grid of the flows and ``field``.
     """
 
     field: VelocityField
     own: tuple[np.ndarray, np.ndarray]
     neighbours: tuple[tuple[np.ndarray, np.ndarray], ...]
+    grid: WorkingGrid | None = None
 
 
 def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float, trajectory: str,
@@ -114,15 +118,21 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     """From a frame's measured :class:`~rsfix.dense.velocity.NeighbourFlow` s to the maps that correct it.
 
     The velocity field, the own view's source map (its effective velocity from
-    :mod:`rsfix.dense.trajectories`; ``rigid`` needs the frame's 8-bit ``luma``) and each
-    neighbour's map, placed with that neighbour's own velocity.  Stills and video both go
-    through here.
+    :mod:`rsfix.dense.trajectories`; ``rigid`` needs the frame's 8-bit ``luma``, full size or working) and
+    each neighbour's map, placed with that neighbour's own velocity.  All of it is solved on the flows'
+    working grid, in its units, and the maps are upsampled to the full one (:mod:`rsfix.dense.working`).
+    ``row_time_s``, ``anchor_row``, ``focal_px`` and ``global_velocity`` are the full grid's.  Stills and
+    video both go through here.
     """
-    s = dense_settings(quality)
     check_choice(trajectory, TRAJECTORIES, "trajectory")
-    vf = velocity_from_flows(flows, row_time_s, quality=s, global_velocity=global_velocity)
-    v_own = _own_velocity(flows, vf, row_time_s, anchor_row, trajectory, luma, focal_px)
-    mx, my = dense_source_map(v_own, row_time_s, anchor_row, iterations=s.fixed_point_iterations)
-    maps = neighbour_maps(neighbour_velocities(vf.constants, vf.velocity), mx, my, [n.dt_s for n in flows],
-                          row_time_s)
-    return DenseMaps(vf, (mx, my), tuple(maps))
+    grid = flows[0].grid
+    s = working_settings(dense_settings(quality), grid.level)
+    tau, a = grid.row_time(row_time_s), grid.row(anchor_row)
+    vf = velocity_from_flows(flows, tau, quality=s, global_velocity=grid.velocity(global_velocity))
+    if luma is not None and luma.shape[:2] != grid.work:
+        luma = working_luma(luma, grid.level)
+    focal = None if focal_px is None else focal_px / float(grid.scale[0])
+    v_own = _own_velocity(flows, vf, tau, a, trajectory, luma, focal)
+    mx, my = dense_source_map(v_own, tau, a, iterations=s.fixed_point_iterations)
+    maps = neighbour_maps(neighbour_velocities(vf.constants, vf.velocity), mx, my, [n.dt_s for n in flows], tau)
+    return DenseMaps(vf, grid.upsample(mx, my), tuple(grid.upsample(*m) for m in maps), grid)

@@ -9,7 +9,10 @@ import cv2
 from ..errors import InputError
 from ..options import QUALITIES
 
-__all__ = ["FlowSettings", "DenseSettings", "QUALITY", "dense_settings"]
+__all__ = ["FlowSettings", "DenseSettings", "QUALITY", "dense_settings", "MIN_WORKING_WIDTH"]
+
+#: The narrowest working resolution (:mod:`rsfix.dense.working`).
+MIN_WORKING_WIDTH = 64
 
 
 @dataclass(frozen=True)
@@ -53,6 +56,9 @@ class DenseSettings:
         Combine each corrected pixel with the neighbours' views of the same scene point, each weighted
         ``exp(-(d / agreement_levels)**2)`` against the frame's own view (weight 1), d the luma difference
         in 8-bit levels; None uses a neighbour only where the frame itself did not see the point.
+    working_width : int or None
+        Measure flow, velocity and trajectories on the frame halved until it is at most this wide
+        (:mod:`rsfix.dense.working`); None: at full resolution.
     """
 
     flow: FlowSettings = field(default_factory=FlowSettings)
@@ -62,13 +68,23 @@ class DenseSettings:
     fill_sigma_px: float = 8.0
     fixed_point_iterations: int = 5
     agreement_levels: float | None = None
+    working_width: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.working_width is not None and (isinstance(self.working_width, bool) or
+                                               int(self.working_width) != self.working_width or
+                                               self.working_width < MIN_WORKING_WIDTH):
+            raise InputError(f"working_width {self.working_width!r}: give a whole number of pixels of at least "
+                             f"{MIN_WORKING_WIDTH}, or None for full resolution")
 
 
-#: The presets behind :data:`rsfix.options.QUALITIES` (measurements: ``docs/design-notes.md``).  ``best``'s
-#: forward-backward tolerance is lenient on purpose: it only catches flow that failed outright.
+#: The presets behind :data:`rsfix.options.QUALITIES` (measurements: ``docs/design-notes.md``,
+#: ``docs/dense-speed.md``).  ``best``'s forward-backward tolerance is lenient on purpose: it only catches
+#: flow that failed outright; ``best`` measures at full resolution.
 QUALITY = dict(zip(QUALITIES, (
-    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST)),
-    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True), agreement_levels=20.0),
+    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640),
+    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True), agreement_levels=20.0,
+                  working_width=960),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True),
                   check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0, agreement_levels=20.0),
 )))

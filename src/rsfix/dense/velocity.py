@@ -19,9 +19,11 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
+from ..image.luma import luma_u8
 from ..rs.scaler import exact_velocity
 from .flow import dense_flow, dense_flow_both, forward_backward_error
 from .settings import DenseSettings, dense_settings
+from .working import WorkingGrid, working_level, working_luma, working_settings
 
 __all__ = ["NeighbourFlow", "VelocityField", "velocity_from_flow", "flow_velocities", "measure_flows",
            "velocity_from_flows", "velocity_field", "resample_velocity"]
@@ -32,16 +34,24 @@ class NeighbourFlow:
     """The flow from a frame to a neighbour ``dt_s`` away (negative: earlier), and the flow back.
 
     ``back`` is None without the forward-backward check.  Video measures each pair's flows once,
-    for both frames (:meth:`reversed`).
+    for both frames (:meth:`reversed`).  ``full_shape``: the frame's (H, W) when the flows were measured
+    on a working grid (:mod:`rsfix.dense.working`; None: on the frame's own).
     """
 
     flow: np.ndarray
     back: np.ndarray | None
     dt_s: float
+    full_shape: tuple[int, int] | None = None
 
     def reversed(self, dt_s: float) -> "NeighbourFlow":
         """The same pair seen from the neighbour: its flow is this one's ``back``."""
-        return NeighbourFlow(self.back, self.flow, dt_s)
+        return NeighbourFlow(self.back, self.flow, dt_s, self.full_shape)
+
+    @property
+    def grid(self) -> WorkingGrid:
+        """The frame's full grid and the one the flows were measured on."""
+        work = self.flow.shape[:2]
+        return WorkingGrid(work if self.full_shape is None else tuple(self.full_shape), work)
 
 
 @dataclass(frozen=True)
@@ -80,17 +90,19 @@ def flow_velocities(flows, row_time_s: float) -> list[np.ndarray]:
 
 
 def measure_flows(frame: np.ndarray, neighbours, quality="balanced") -> list[NeighbourFlow]:
-    """The :class:`NeighbourFlow` of each ``(image, dt_s)`` neighbour of ``frame``."""
+    """The :class:`NeighbourFlow` of each ``(image, dt_s)`` neighbour of ``frame``, on the working grid."""
     s = dense_settings(quality)
     h, w = frame.shape[:2]
+    k = working_level((h, w), s.working_width)
+    fs = working_settings(s, k).flow
+    la = working_luma(luma_u8(frame), k)
     flows = []
     for img, dt in neighbours:
         if img.shape[:2] != (h, w):
             raise InputError(f"neighbour frame {img.shape[1]}x{img.shape[0]} differs from the frame {w}x{h}")
-        if s.check_consistency:
-            flows.append(NeighbourFlow(*dense_flow_both(frame, img, s.flow), dt))
-        else:
-            flows.append(NeighbourFlow(dense_flow(frame, img, s.flow), None, dt))
+        lb = working_luma(luma_u8(img), k)
+        f, b = dense_flow_both(la, lb, fs) if s.check_consistency else (dense_flow(la, lb, fs), None)
+        flows.append(NeighbourFlow(f, b, dt, (h, w) if k else None))
     return flows
 
 
@@ -154,11 +166,14 @@ def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality=
                    global_velocity=None) -> VelocityField:
     """:func:`velocity_from_flows` of the flows from ``frame`` to its ``(image, dt_s)`` neighbours.
 
-    ``dt_s < 0`` for an earlier frame, ``> 0`` for a later one.
+    ``dt_s < 0`` for an earlier frame, ``> 0`` for a later one.  On the working grid, in its px/s
+    (:func:`resample_velocity` expresses it on another).
     """
     s = dense_settings(quality)
-    return velocity_from_flows(measure_flows(frame, neighbours, s), row_time_s, quality=s,
-                               global_velocity=global_velocity)
+    flows = measure_flows(frame, neighbours, s)
+    grid = flows[0].grid
+    return velocity_from_flows(flows, grid.row_time(row_time_s), quality=working_settings(s, grid.level),
+                               global_velocity=grid.velocity(global_velocity))
 
 
 def resample_velocity(velocity: np.ndarray, size: tuple[int, int]) -> np.ndarray:

@@ -27,6 +27,7 @@ from ..dense.maps import dense_maps
 from ..dense.rigid import focal_from_fov
 from ..dense.settings import DenseSettings, dense_settings
 from ..dense.velocity import NeighbourFlow
+from ..dense.working import working_level, working_luma, working_settings
 from ..dense.views import combine_views
 from ..errors import InputError
 from ..image.io import check_output
@@ -220,17 +221,18 @@ class _DenseJob:
     focal_px: float | None
 
 
-def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot_start: bool) -> None:
-    """Correct one frame from its neighbours' flows and write it (a frame alone in its shot: as it is)."""
+def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot_start: bool, luma) -> None:
+    """Correct one frame from its neighbours' flows and write it (a frame alone in its shot: as it is); ``luma``:
+    its working-grid luma."""
     if not flows:
         write(cur, FrameMotion(index, cur.time_s, None, (0.0, 0.0), False, 0, shot_start=shot_start, model="none"))
         return
     dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
-                    luma=cur.luma if job.trajectory == "rigid" else None, focal_px=job.focal_px)
+                    luma=luma if job.trajectory == "rigid" else None, focal_px=job.focal_px)
     # every map sampled at the output's grid (zoom, stabilising shift)
     (mx, my), *maps = zoom_maps([dm.own, *dm.neighbours], job.framing.grid(index))
     v, reliable = dm.field.velocity, dm.field.reliable
-    med = np.median(v.reshape(-1, 2), axis=0)
+    med = dm.grid.full_velocity(np.median(v.reshape(-1, 2), axis=0))
     m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
                     len(neighbours), shot_start=shot_start, model="dense")
 
@@ -240,45 +242,55 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
     write(combine_views(sample(cur, mx, my), (mx, my), neighbours, maps, job.settings.agreement_levels, sample), m)
 
 
-def _run_dense(frames, write, job: _DenseJob, source) -> None:
-    """Per-pixel velocity from both neighbours (one at the ends of the clip and of each shot); three frames
-    in memory."""
-    index = 0
+def _dense_pairs(frames, job: _DenseJob):
+    """Each frame, whether it starts a shot, the flows from the frame before it and back (None: the first of a
+    shot), on the working grid, and its working luma: run ahead in a thread of its own (:func:`prefetch`)."""
     shots = ShotDetector()
-    window: deque = deque()
+    level = working_level((job.timing.rows, job.timing.cols), job.settings.working_width)
+    fs = working_settings(job.settings, level).flow
+    prev = None
+    for f in frames:
+        start = shots.push(f.luma) and prev is not None
+        lw = working_luma(f.luma, level)
+        pair = None
+        if prev is not None and not start:
+            pair = NeighbourFlow(*dense_flow_both(prev[1], lw, fs), f.time_s - prev[0].time_s,
+                                 f.luma.shape if level else None)
+        yield f, start, pair, lw
+        prev = (f, lw)
+
+
+def _run_dense(frames, write, job: _DenseJob, source) -> None:
+    """Per-pixel velocity from both neighbours (one at the ends of the clip and of each shot); the flows measured
+    a few frames ahead in a thread (:func:`_dense_pairs`), three frames corrected from."""
+    index = 0
+    window: deque = deque()  # (frame, starts a shot, working luma)
     # pairs[i]: the flows window[i] -> window[i + 1] and back, measured once for both frames (one homography);
     # None across a cut
     pairs: deque = deque()
-    starts: deque = deque()  # per frame in the window: whether it starts a shot
 
     def emit(k: int) -> None:
         nonlocal index
-        cur, neighbours, flows = window[k], [], []
+        (cur, start, luma), neighbours, flows = window[k], [], []
         if k > 0 and pairs[k - 1] is not None:
-            neighbours.append(window[k - 1])
-            flows.append(pairs[k - 1].reversed(window[k - 1].time_s - cur.time_s))
+            neighbours.append(window[k - 1][0])
+            flows.append(pairs[k - 1].reversed(window[k - 1][0].time_s - cur.time_s))
         if k + 1 < len(window) and pairs[k] is not None:
-            neighbours.append(window[k + 1])
+            neighbours.append(window[k + 1][0])
             flows.append(pairs[k])
-        _dense_frame(job, cur, neighbours, flows, index, write, bool(starts[k]))
+        _dense_frame(job, cur, neighbours, flows, index, write, bool(start), luma)
         index += 1
 
-    for f in frames:
-        starts.append(shots.push(f.luma) and len(window) > 0)
-        window.append(f)
+    for f, start, pair, luma in prefetch(_dense_pairs(frames, job)):
+        window.append((f, start, luma))
         if len(window) >= 2:
-            if starts[-1]:
-                pairs.append(None)
-            else:
-                fwd, bwd = dense_flow_both(window[-2].luma, window[-1].luma, job.settings.flow)
-                pairs.append(NeighbourFlow(fwd, bwd, window[-1].time_s - window[-2].time_s))
+            pairs.append(pair)
         if len(window) == 2 and index == 0:
             emit(0)
         elif len(window) == 3:
             emit(1)
             window.popleft()
             pairs.popleft()
-            starts.popleft()
     if len(window) == 2:
         emit(1)
     elif index == 0:

@@ -1,0 +1,144 @@
+"""The dense model's working resolution: flow, velocity and trajectories on a reduced copy, maps at full size.
+
+The velocity field of rolling-shutter motion is smooth over most of a frame, and DIS measures it on a
+coarse grid anyway (its presets stop at a quarter or half of the input's resolution and upsample the
+result).  So flow is measured on the frame's luma halved ``k`` times (the widest
+:class:`~rsfix.image.pyramid.Pyramid` level at most ``DenseSettings.working_width`` wide), with DIS's
+finest scale lowered by ``k`` so that its own grid stays where it was; the velocity field, the
+forward-backward check and fill and the trajectories follow on that grid, in its own units
+(:func:`working_settings`: px and px/s of the working grid, the row time of a working row).  The
+source maps are solved there too, and only their *displacements* (map minus pixel: as smooth as
+the velocity) are upsampled to the full grid (:meth:`WorkingGrid.upsample`); sampling, the views'
+outside tests and their blending stay at full resolution.  Conventions: ``docs/conventions.md``
+(a working pixel ``p_w`` covers full pixels around ``(p_w + 0.5) s - 0.5``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from ..errors import InputError
+from ..image.pyramid import Pyramid
+from .settings import DenseSettings
+
+__all__ = ["MIN_WORKING_ROWS", "working_level", "working_settings", "WorkingGrid", "working_luma"]
+
+#: A frame is not reduced below this many rows (nor below the working width).
+MIN_WORKING_ROWS = 64
+
+
+def _halved(shape: tuple[int, ...]) -> tuple[int, int]:
+    return (shape[0] + 1) // 2, (shape[1] + 1) // 2  # cv2.pyrDown's size
+
+
+def working_level(shape: tuple[int, ...], width: int | None) -> int:
+    """How many halvings (``cv2.pyrDown`` sizes) bring a frame of ``shape`` to at most ``width`` wide.
+
+    None: 0 (full resolution); never below :data:`MIN_WORKING_ROWS` rows.
+    """
+    k, hw = 0, tuple(shape[:2])
+    while width is not None and hw[1] > width and _halved(hw)[0] >= MIN_WORKING_ROWS:
+        k, hw = k + 1, _halved(hw)
+    return k
+
+
+@lru_cache(maxsize=None)
+def _preset_finest_scale(preset: int) -> int:
+    return int(cv2.DISOpticalFlow_create(preset).getFinestScale())
+
+
+def working_settings(s: DenseSettings, level: int) -> DenseSettings:
+    """``s`` for the frame halved ``level`` times: lengths in working pixels, DIS's finest grid kept.
+
+    The forward-backward tolerance, the fill's sigma and the fusion window are stated in full-resolution
+    pixels; DIS's finest scale drops by ``level`` (not below 0), so its grid is the full-resolution one's
+    as long as the preset stopped that many halvings short of the input.
+    """
+    if level == 0:
+        return s
+    k = 2.0 ** level
+    finest = s.flow.finest_scale if s.flow.finest_scale is not None else _preset_finest_scale(s.flow.preset)
+    window = max(3, int(round(s.flow.fusion_window_px / k)) | 1)
+    flow = replace(s.flow, finest_scale=max(0, finest - level), fusion_window_px=window)
+    return replace(s, flow=flow, fb_tolerance_px=s.fb_tolerance_px / k, fill_sigma_px=max(1.0, s.fill_sigma_px / k))
+
+
+def working_luma(luma: np.ndarray | Pyramid, level: int) -> np.ndarray:
+    """A frame's 8-bit luma (or its :class:`Pyramid`) halved ``level`` times, contiguous."""
+    pyr = luma if isinstance(luma, Pyramid) else Pyramid(luma)
+    return np.ascontiguousarray(pyr.level(level))
+
+
+@dataclass(frozen=True)
+class WorkingGrid:
+    """A frame's full grid ``full = (H, W)`` and the working grid ``work = (h, w)`` its flow was measured on."""
+
+    full: tuple[int, int]
+    work: tuple[int, int]
+
+    @classmethod
+    def of(cls, shape: tuple[int, ...], level: int) -> "WorkingGrid":
+        """The grid of a frame of ``shape`` halved ``level`` times."""
+        full = work = (int(shape[0]), int(shape[1]))
+        for _ in range(level):
+            work = _halved(work)
+        return cls(full, work)
+
+    @property
+    def level(self) -> int:
+        """How many halvings lead from the full grid to the working one."""
+        k, hw = 0, self.full
+        while hw != self.work:
+            if hw[0] < self.work[0] or hw[1] < self.work[1]:
+                raise InputError(f"flow measured on a {self.work[1]}x{self.work[0]} grid is no halving of the "
+                                 f"{self.full[1]}x{self.full[0]} frame: measure it with measure_flows")
+            k, hw = k + 1, _halved(hw)
+        return k
+
+    @property
+    def scale(self) -> np.ndarray:
+        """``(sx, sy)``: full pixels per working pixel."""
+        return np.array([self.full[1] / self.work[1], self.full[0] / self.work[0]], np.float32)
+
+    @property
+    def reduced(self) -> bool:
+        return self.full != self.work
+
+    def row_time(self, row_time_s: float) -> float:
+        """The time between two working rows."""
+        return float(row_time_s) * float(self.scale[1])
+
+    def row(self, full_row: float) -> float:
+        """A full-grid row in working rows."""
+        return (float(full_row) + 0.5) / float(self.scale[1]) - 0.5
+
+    def velocity(self, v) -> np.ndarray | None:
+        """A velocity in full px/s in working px/s (None stays None)."""
+        return None if v is None else np.asarray(v, np.float32) / self.scale
+
+    def full_velocity(self, v: np.ndarray) -> np.ndarray:
+        """A working-grid velocity (..., 2) in full px/s."""
+        return v * self.scale
+
+    def upsample(self, map_x: np.ndarray, map_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A working-grid source map as the full grid's: its displacement upsampled (bilinear), in full pixels.
+
+        With ``q`` a full pixel and ``q_w`` its working position, the source is ``q + s d(q_w)``, ``d`` the
+        working map minus its own pixel; beyond the outer working pixels' centres ``d`` is held.
+        """
+        if not self.reduced:
+            return map_x, map_y
+        h, w = self.work
+        H, W = self.full
+        d = np.empty((h, w, 2), np.float32)
+        np.subtract(map_x, np.arange(w, dtype=np.float32), out=d[..., 0])
+        np.subtract(map_y, np.arange(h, dtype=np.float32)[:, None], out=d[..., 1])
+        d *= self.scale
+        up = cv2.resize(d, (W, H), interpolation=cv2.INTER_LINEAR)
+        mx = np.add(up[..., 0], np.arange(W, dtype=np.float32))
+        my = np.add(up[..., 1], np.arange(H, dtype=np.float32)[:, None])
+        return mx, my
