@@ -27,12 +27,14 @@ __all__ = ["dense_flow", "dense_flow_both", "fit_homography", "plausible_homogra
            "forward_backward_error"]
 
 
-def _dis(a: np.ndarray, b: np.ndarray, s: FlowSettings) -> np.ndarray:
+def _dis(a: np.ndarray, b: np.ndarray, s: FlowSettings, init: np.ndarray | None = None) -> np.ndarray:
     dis = cv2.DISOpticalFlow_create(s.preset)
     if s.finest_scale is not None:
         dis.setFinestScale(s.finest_scale)
+    if init is not None:  # a warm start: DIS takes a flow of the image's size as its first guess
+        init = np.array(init, np.float32, order="C")  # and writes its result into it
     # DIS needs continuous buffers; decoded video planes carry line padding
-    return dis.calc(np.ascontiguousarray(a), np.ascontiguousarray(b), None)
+    return dis.calc(np.ascontiguousarray(a), np.ascontiguousarray(b), init)
 
 
 def fit_homography(a: np.ndarray, b: np.ndarray, *, max_corners: int = 1000,
@@ -90,8 +92,8 @@ def _matching_error(a: np.ndarray, b: np.ndarray, f: np.ndarray, window: int) ->
     return cv2.boxFilter(e, -1, (window, window))
 
 
-def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | None) -> np.ndarray:
-    f = _dis(la, lb, s)
+def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | None, init=None) -> np.ndarray:
+    f = _dis(la, lb, s, init)
     g = _prealigned(la, lb, s, hom) if s.prealign else None
     if g is not None:
         k = s.fusion_window_px
@@ -117,13 +119,17 @@ def dense_flow(a: np.ndarray, b: np.ndarray, settings: FlowSettings = FlowSettin
     return _flow(la, lb, settings, fit_homography(la, lb) if settings.prealign else None)
 
 
-def dense_flow_both(a: np.ndarray, b: np.ndarray,
-                    settings: FlowSettings = FlowSettings()) -> tuple[np.ndarray, np.ndarray]:
-    """The flows ``a -> b`` and ``b -> a`` (for a forward-backward check), sharing one homography fit."""
+def dense_flow_both(a: np.ndarray, b: np.ndarray, settings: FlowSettings = FlowSettings(), *,
+                    init=None) -> tuple[np.ndarray, np.ndarray]:
+    """The flows ``a -> b`` and ``b -> a`` (for a forward-backward check), sharing one homography fit.
+
+    ``init``: ``(forward, backward)`` flows DIS starts from (video: the previous pair's; a warm start).
+    """
     la, lb = _lumas(a, b)
     hom = fit_homography(la, lb) if settings.prealign else None
     back = None if hom is None else np.linalg.inv(hom)
-    return _flow(la, lb, settings, hom), _flow(lb, la, settings, back)
+    fwd0, bwd0 = (None, None) if init is None else init
+    return _flow(la, lb, settings, hom, fwd0), _flow(lb, la, settings, back, bwd0)
 
 
 def forward_backward_error(f_ab: np.ndarray, f_ba: np.ndarray) -> np.ndarray:

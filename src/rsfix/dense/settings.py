@@ -29,12 +29,16 @@ class FlowSettings:
         Also measure DIS after a homography pre-alignment and fuse the two per pixel.
     fusion_window_px : int
         Side of the box over which the two candidates' matching errors are compared.
+    warm_start : bool
+        Video: DIS starts from the previous pair's flows (in the same shot), which bring it the large
+        displacements the pre-alignment is for: the pre-aligned candidate is then not measured.
     """
 
     preset: int = cv2.DISOPTICAL_FLOW_PRESET_MEDIUM
     finest_scale: int | None = None
     prealign: bool = False
     fusion_window_px: int = 31
+    warm_start: bool = True
 
 
 @dataclass(frozen=True)
@@ -84,8 +88,8 @@ class DenseSettings:
 QUALITY = dict(zip(QUALITIES, (
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True), agreement_levels=20.0,
-                  working_width=960),
-    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True),
+                  working_width=640),
+    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True, warm_start=False),
                   check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0, agreement_levels=20.0),
 )))
 

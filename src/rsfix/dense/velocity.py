@@ -51,7 +51,7 @@ class NeighbourFlow:
     def grid(self) -> WorkingGrid:
         """The frame's full grid and the one the flows were measured on."""
         work = self.flow.shape[:2]
-        return WorkingGrid(work if self.full_shape is None else tuple(self.full_shape), work)
+        return WorkingGrid.between(work if self.full_shape is None else self.full_shape, work)
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ they disagree).  Measurements: ``docs/design-notes.md``.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from ..image.luma import luma_u8
@@ -18,7 +19,17 @@ from ..image.sampling import mix_images, outside
 __all__ = ["view_fractions", "ImageView", "combine_views"]
 
 
-def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float | None) -> list[np.ndarray]:
+def _agreement(luma: np.ndarray, own_luma: np.ndarray, levels: float) -> np.ndarray:
+    """``exp(-(d / levels)**2)``, d the luma difference of two views; 8-bit lumas through a table of the 256 d."""
+    if luma.dtype == np.uint8 and own_luma.dtype == np.uint8:
+        table = np.exp(-(np.arange(256, dtype=np.float32) / np.float32(levels)) ** 2).astype(np.float32)
+        return cv2.LUT(cv2.absdiff(luma, own_luma), table)
+    d = (luma.astype(np.float32) - own_luma.astype(np.float32)) / np.float32(levels)
+    return np.exp(-d * d)
+
+
+def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float | None, *,
+                   inside=None) -> list[np.ndarray]:
     """How much of each neighbour's view goes into each corrected pixel.
 
     The frame's own view has weight 1 where its source is inside the frame (0 outside: that
@@ -36,6 +47,8 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
     views : sequence of (luma, (map_x, map_y))
         Each neighbour's view of the corrected pixels and its map.
     agreement_levels : float or None
+    inside : (ndarray, list of ndarray), optional
+        The own map's and each view's map's pixels inside the frame, if the caller has them.
 
     Returns
     -------
@@ -43,18 +56,18 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
         Fraction k: mix neighbour k's view into the running result with it
         (:func:`rsfix.image.sampling.mix_images`), in order.
     """
-    own_in = ~outside(*own_map)
+    own_in, views_in = inside if inside is not None else (~outside(*own_map), [~outside(*m) for _, m in views])
     total = own_in.astype(np.float32)
     fractions = []
-    for luma, nmap in views:
-        wk = (~outside(*nmap)).astype(np.float32)
+    for (luma, _), view_in in zip(views, views_in):
         if agreement_levels is None:
-            wk[own_in] = 0.0
+            wk = (view_in & ~own_in).astype(np.float32)
         else:
-            d = (luma.astype(np.float32) - own_luma.astype(np.float32)) / np.float32(agreement_levels)
-            wk *= np.where(own_in, np.exp(-d * d), np.float32(1.0))
+            wk = np.where(own_in, _agreement(luma, own_luma, agreement_levels), np.float32(1.0))
+            wk *= view_in
         total += wk
-        fractions.append(np.divide(wk, total, out=np.zeros_like(wk), where=total > 0))
+        # every weight is >= 0, so total >= wk: where total is 0, so is wk (and the fraction)
+        fractions.append(wk / np.maximum(total, np.float32(1e-30)))
     return fractions
 
 
@@ -80,15 +93,18 @@ def combine_views(own, own_map, neighbours, maps, agreement_levels: float | None
     ``mix(fraction, other)`` (:class:`rsfix.video.frames.Frame`, :class:`ImageView`).  A neighbour
     that contributes nothing is not sampled (when ``agreement_levels`` is None).
     """
-    views = []
+    views, views_in = [], []
     own_in = ~outside(*own_map)
     for frame, nmap in zip(neighbours, maps):
-        if agreement_levels is None and (own_in | outside(*nmap)).all():
+        view_in = ~outside(*nmap)
+        if agreement_levels is None and (own_in | ~view_in).all():
             continue
         views.append((sample(frame, *nmap), nmap))
+        views_in.append(view_in)
     out = own
-    for (view, _), frac in zip(views, view_fractions(own.luma, own_map, [(v.luma, m) for v, m in views],
-                                                     agreement_levels)):
+    fractions = view_fractions(own.luma, own_map, [(v.luma, m) for v, m in views], agreement_levels,
+                               inside=(own_in, views_in))
+    for (view, _), frac in zip(views, fractions):
         if frac.any():
             out = out.mix(frac, view)
     return out

@@ -10,7 +10,7 @@ forward-backward check and fill and the trajectories follow on that grid, in its
 source maps are solved there too, and only their *displacements* (map minus pixel: as smooth as
 the velocity) are upsampled to the full grid (:meth:`WorkingGrid.upsample`); sampling, the views'
 outside tests and their blending stay at full resolution.  Conventions: ``docs/conventions.md``
-(a working pixel ``p_w`` covers full pixels around ``(p_w + 0.5) s - 0.5``).
+(a working pixel ``p_w`` is centred on full pixel ``2**level p_w``, as ``cv2.pyrDown`` places it).
 """
 
 from __future__ import annotations
@@ -75,70 +75,67 @@ def working_luma(luma: np.ndarray | Pyramid, level: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class WorkingGrid:
-    """A frame's full grid ``full = (H, W)`` and the working grid ``work = (h, w)`` its flow was measured on."""
+    """A frame's full grid ``full = (H, W)`` and the working grid its flow was measured on, ``level`` halvings
+    down.  As in ``cv2.pyrDown``, working pixel ``p_w`` is centred on full pixel ``s p_w``, ``s = 2 ** level``."""
 
     full: tuple[int, int]
-    work: tuple[int, int]
+    level: int = 0
 
     @classmethod
-    def of(cls, shape: tuple[int, ...], level: int) -> "WorkingGrid":
-        """The grid of a frame of ``shape`` halved ``level`` times."""
-        full = work = (int(shape[0]), int(shape[1]))
-        for _ in range(level):
-            work = _halved(work)
-        return cls(full, work)
-
-    @property
-    def level(self) -> int:
-        """How many halvings lead from the full grid to the working one."""
-        k, hw = 0, self.full
-        while hw != self.work:
-            if hw[0] < self.work[0] or hw[1] < self.work[1]:
-                raise InputError(f"flow measured on a {self.work[1]}x{self.work[0]} grid is no halving of the "
-                                 f"{self.full[1]}x{self.full[0]} frame: measure it with measure_flows")
+    def between(cls, full: tuple[int, ...], work: tuple[int, ...]) -> "WorkingGrid":
+        """The grid whose halvings lead from ``full`` to ``work``."""
+        k, hw, work = 0, (int(full[0]), int(full[1])), (int(work[0]), int(work[1]))
+        while hw != work:
+            if hw[0] < work[0] or hw[1] < work[1]:
+                raise InputError(f"flow measured on a {work[1]}x{work[0]} grid is no halving of the "
+                                 f"{full[1]}x{full[0]} frame: measure it with measure_flows")
             k, hw = k + 1, _halved(hw)
-        return k
+        return cls((int(full[0]), int(full[1])), k)
 
     @property
-    def scale(self) -> np.ndarray:
-        """``(sx, sy)``: full pixels per working pixel."""
-        return np.array([self.full[1] / self.work[1], self.full[0] / self.work[0]], np.float32)
+    def work(self) -> tuple[int, int]:
+        hw = self.full
+        for _ in range(self.level):
+            hw = _halved(hw)
+        return hw
 
     @property
-    def reduced(self) -> bool:
-        return self.full != self.work
+    def scale(self) -> float:
+        """Full pixels per working pixel."""
+        return float(2 ** self.level)
 
     def row_time(self, row_time_s: float) -> float:
         """The time between two working rows."""
-        return float(row_time_s) * float(self.scale[1])
+        return float(row_time_s) * self.scale
 
     def row(self, full_row: float) -> float:
         """A full-grid row in working rows."""
-        return (float(full_row) + 0.5) / float(self.scale[1]) - 0.5
+        return float(full_row) / self.scale
 
     def velocity(self, v) -> np.ndarray | None:
         """A velocity in full px/s in working px/s (None stays None)."""
-        return None if v is None else np.asarray(v, np.float32) / self.scale
+        return None if v is None else np.asarray(v, np.float32) / np.float32(self.scale)
 
     def full_velocity(self, v: np.ndarray) -> np.ndarray:
         """A working-grid velocity (..., 2) in full px/s."""
-        return v * self.scale
+        return v * np.float32(self.scale)
 
     def upsample(self, map_x: np.ndarray, map_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """A working-grid source map as the full grid's: its displacement upsampled (bilinear), in full pixels.
+        """A working-grid source map as the full grid's: its displacement interpolated (bilinear), in full pixels.
 
-        With ``q`` a full pixel and ``q_w`` its working position, the source is ``q + s d(q_w)``, ``d`` the
-        working map minus its own pixel; beyond the outer working pixels' centres ``d`` is held.
+        The source of full pixel ``q`` is ``q + s d(q / s)``, ``d`` the working map minus its own pixel; beyond
+        the outer working pixels ``d`` is held.
         """
-        if not self.reduced:
+        if not self.level:
             return map_x, map_y
-        h, w = self.work
-        H, W = self.full
-        d = np.empty((h, w, 2), np.float32)
-        np.subtract(map_x, np.arange(w, dtype=np.float32), out=d[..., 0])
-        np.subtract(map_y, np.arange(h, dtype=np.float32)[:, None], out=d[..., 1])
-        d *= self.scale
-        up = cv2.resize(d, (W, H), interpolation=cv2.INTER_LINEAR)
-        mx = np.add(up[..., 0], np.arange(W, dtype=np.float32))
-        my = np.add(up[..., 1], np.arange(H, dtype=np.float32)[:, None])
-        return mx, my
+        (h, w), (H, W), s = self.work, self.full, np.float32(self.scale)
+        to_full = np.array([[1 / s, 0, 0], [0, 1 / s, 0]], np.float64)  # full pixel -> working pixel
+        out = []
+        # each coordinate on its own: contiguous arrays all the way (interpolated, then the pixel added in place)
+        for m, own in ((map_x, np.arange(w, dtype=np.float32)), (map_y, np.arange(h, dtype=np.float32)[:, None])):
+            d = cv2.warpAffine((m - own) * s, to_full, (W, H), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                               borderMode=cv2.BORDER_REPLICATE)
+            out.append(d)
+        out[0] += np.arange(W, dtype=np.float32)
+        out[1] += np.arange(H, dtype=np.float32)[:, None]
+        return out[0], out[1]

@@ -248,14 +248,17 @@ def _dense_pairs(frames, job: _DenseJob):
     shots = ShotDetector()
     level = working_level((job.timing.rows, job.timing.cols), job.settings.working_width)
     fs = working_settings(job.settings, level).flow
-    prev = None
+    warm_fs = replace(fs, prealign=False)
+    prev, pair = None, None
     for f in frames:
         start = shots.push(f.luma) and prev is not None
         lw = working_luma(f.luma, level)
+        warm = (pair.flow, pair.back) if pair is not None and fs.warm_start else None  # the previous pair's
         pair = None
         if prev is not None and not start:
-            pair = NeighbourFlow(*dense_flow_both(prev[1], lw, fs), f.time_s - prev[0].time_s,
-                                 f.luma.shape if level else None)
+            flows = dense_flow_both(prev[1], lw, fs) if warm is None else dense_flow_both(prev[1], lw, warm_fs,
+                                                                                          init=warm)
+            pair = NeighbourFlow(*flows, f.time_s - prev[0].time_s, f.luma.shape if level else None)
         yield f, start, pair, lw
         prev = (f, lw)
 
