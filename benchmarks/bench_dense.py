@@ -1,7 +1,7 @@
 """Dense model benchmark (issues #5, #18): speed and PSNR of each quality setting, working resolution against full.
 
 Run:  python benchmarks/bench_dense.py [--data ../shared/data/rs-pairs] [--repeat 5]
-                                       [--video 1920x1080,3840x2160] [--frames 30] [--keep DIR]
+                                       [--video 1920x1080,3840x2160] [--frames 30] [--keep DIR] [--before SRC]
 
 * One dense correction of a 640x480 pair (flow, velocity field, source map, remap) per setting (and two with
   ``--trajectory rigid``), against one bare DIS flow measured in the same run.
@@ -12,8 +12,9 @@ Run:  python benchmarks/bench_dense.py [--data ../shared/data/rs-pairs] [--repea
   photo) moving along a hand-held path, with a disc moving along another (two regions moving differently),
   readout 0.9, 30 fps, H.264.  Per size and setting: PSNR against the exact global-shutter truth with the
   video path (both neighbours), working resolution against full; end-to-end ``correct_video`` frames per
-  second (libx264 crf 18, preset medium, the defaults) against full-resolution flow and a plain PyAV
-  transcode, best of two; peak memory (VmHWM of a fresh process) for two clip lengths at the largest size.
+  second (libx264 crf 18, preset medium, the defaults) against full-resolution flow, the library in
+  ``--before`` (e.g. main's ``src``, timed in the same run) and a plain PyAV transcode; peak memory (VmHWM
+  of a fresh process) for two clip lengths at the largest size.
 """
 
 from __future__ import annotations
@@ -226,6 +227,19 @@ def correct_clip(src: Path, dst: Path, quality: str, width="default") -> float:
     return time.perf_counter() - t0
 
 
+def before_seconds(before: str, src: Path, dst: Path, quality: str) -> float:
+    """Seconds for ``correct_video`` of ``src`` by the library in ``before`` (a checkout's ``src``, e.g. main's:
+    the speed before this change, timed in the same run), in a fresh process."""
+    code = ("import sys, time; sys.path.insert(0, %r); "
+            "from rsfix import CorrectionSettings, EncodeOptions, TimingSpec; "
+            "from rsfix.video.pipeline import correct_video; t0 = time.perf_counter(); "
+            "correct_video(%r, %r, TimingSpec(readout_fraction=%r), CorrectionSettings('dense', quality=%r), "
+            "encode=EncodeOptions(), force=True); print(time.perf_counter() - t0)"
+            % (before, str(src), str(dst), READOUT, quality))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(r.stdout.strip().splitlines()[-1])
+
+
 def peak_rss_mb(src: Path, dst: Path, quality: str) -> float:
     """Peak memory of a fresh process correcting ``src`` (its VmHWM, as ``bench_video.py`` measures it)."""
     code = ("import re, sys; from pathlib import Path; sys.path.insert(0, %r); import bench_dense as b; "
@@ -236,8 +250,9 @@ def peak_rss_mb(src: Path, dst: Path, quality: str) -> float:
     return float(r.stdout.strip().splitlines()[-1])
 
 
-def bench_size(w: int, h: int, n: int, data: str | None, d: Path, full_speed: bool) -> dict:
-    """PSNR (working against full flow) and end-to-end speed (against full flow and a transcode) at one size."""
+def bench_size(w: int, h: int, n: int, data: str | None, d: Path, before: str | None) -> dict:
+    """PSNR (working against full flow) and end-to-end speed (against full flow, the ``before`` library and a
+    transcode) at one size."""
     sys.path.insert(0, str(Path(__file__).parent))
     from bench_video import transcode
 
@@ -254,11 +269,13 @@ def bench_size(w: int, h: int, n: int, data: str | None, d: Path, full_speed: bo
         p_full, p_work = (video_psnr(scene, CorrectionSettings("dense", quality=q) if k == "default" else
                                      at_width(q, k), sim) for k in ("full", "default"))
         work = min(correct_clip(clip, d / "out.mp4", q) for _ in range(2))
-        full = min(correct_clip(clip, d / "out_full.mp4", q, "full") for _ in range(2 if full_speed else 1))
-        print(f"  {q:9s} full-resolution flow {n / full:5.2f} fps, working resolution {n / work:5.2f} fps "
-              f"({full / work:4.1f}x; {base / work:.2f} of a transcode's speed); PSNR {p_full:6.2f} -> {p_work:6.2f} dB "
-              f"({p_work - p_full:+.2f}; frames {sim.start}-{sim.stop - 1})", flush=True)
-        res[q] = {"fps_full": n / full, "fps": n / work, "psnr_full": p_full, "psnr": p_work}
+        full = correct_clip(clip, d / "out_full.mp4", q, "full")
+        old = before_seconds(before, clip, d / "out_before.mp4", q) if before else float("nan")
+        print(f"  {q:9s} before {n / old:5.2f} fps, full-resolution flow {n / full:5.2f} fps, working resolution "
+              f"{n / work:5.2f} fps ({old / work:4.1f}x before; {base / work:.2f} of a transcode's speed); "
+              f"PSNR full-resolution flow {p_full:6.2f}, working {p_work:6.2f} dB ({p_work - p_full:+.2f}; "
+              f"frames {sim.start}-{sim.stop - 1})", flush=True)
+        res[q] = {"fps_before": n / old, "fps_full": n / full, "fps": n / work, "psnr_full": p_full, "psnr": p_work}
     return res
 
 
@@ -282,6 +299,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=30, help="frames per clip (a third of them at 4K and above)")
     ap.add_argument("--keep", metavar="DIR", help="keep the clips in DIR (reused on the next run)")
     ap.add_argument("--skip-pairs", action="store_true", help="only the clips")
+    ap.add_argument("--before", metavar="SRC", help="the src folder of another checkout (e.g. main's) to time too")
     a = ap.parse_args()
     if not a.skip_pairs:
         times = bench_pair(a.repeat)
@@ -292,7 +310,7 @@ def main() -> None:
         d = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="rsfix-bench-dense-"))
         d.mkdir(parents=True, exist_ok=True)
         for w, h in sizes:
-            bench_size(w, h, a.frames if w < 3000 else max(6, a.frames // 3), a.data, d, w < 3000)
+            bench_size(w, h, a.frames if w < 3000 else max(6, a.frames // 3), a.data, d, a.before)
         w, h = max(sizes)
         bench_memory(w, h, a.frames if w < 3000 else max(6, a.frames // 3), a.data, d)
 
