@@ -279,12 +279,25 @@ def bench_size(w: int, h: int, n: int, data: str | None, d: Path, before: str | 
     return res
 
 
+def transcode_rss_mb(src: Path, dst: Path) -> float:
+    """Peak memory of a fresh process that only decodes and encodes ``src`` (``bench_video.transcode``)."""
+    code = ("import re, sys; from pathlib import Path; sys.path.insert(0, %r); import bench_video as b; "
+            "b.transcode(Path(%r), Path(%r)); "
+            "print(int(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1)) / 1024)"
+            % (str(Path(__file__).parent), str(src), str(dst)))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(r.stdout.strip().splitlines()[-1])
+
+
 def bench_memory(w: int, h: int, n: int, data: str | None, d: Path) -> None:
+    """Peak memory for ``n`` and ``2 n`` frames (x264 at preset medium holds about 40 frames: give n >= 50)."""
     scene = Scene(w, h, data, 2 * n)
     for k in (n, 2 * n):
         clip = d / f"dense_{w}x{h}_{k}.mp4"
         if not clip.exists():
             make_clip(clip, scene, k)
+    t1, t2 = (transcode_rss_mb(d / f"dense_{w}x{h}_{k}.mp4", d / "m.mp4") for k in (n, 2 * n))
+    print(f"\n  peak memory {w}x{h}, plain transcode: {t1:.0f} MB for {n} frames, {t2:.0f} MB for {2 * n}")
     for q in VIDEO_QUALITIES:
         m1, m2 = (peak_rss_mb(d / f"dense_{w}x{h}_{k}.mp4", d / "m.mp4", q) for k in (n, 2 * n))
         print(f"  peak memory {w}x{h} {q}: {m1:.0f} MB for {n} frames, {m2:.0f} MB for {2 * n} (target < 2048 MB, "
@@ -299,6 +312,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=30, help="frames per clip (a third of them at 4K and above)")
     ap.add_argument("--keep", metavar="DIR", help="keep the clips in DIR (reused on the next run)")
     ap.add_argument("--skip-pairs", action="store_true", help="only the clips")
+    ap.add_argument("--memory-frames", type=int, default=50, help="the shorter clip of the memory test")
     ap.add_argument("--before", metavar="SRC", help="the src folder of another checkout (e.g. main's) to time too")
     a = ap.parse_args()
     if not a.skip_pairs:
@@ -312,7 +326,7 @@ def main() -> None:
         for w, h in sizes:
             bench_size(w, h, a.frames if w < 3000 else max(6, a.frames // 3), a.data, d, a.before)
         w, h = max(sizes)
-        bench_memory(w, h, a.frames if w < 3000 else max(6, a.frames // 3), a.data, d)
+        bench_memory(w, h, a.memory_frames, a.data, d)
 
 
 if __name__ == "__main__":
