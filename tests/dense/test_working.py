@@ -94,11 +94,19 @@ def test_warm_start_takes_the_given_flow_as_its_first_guess(texture):
     assert np.median(np.abs(warm[..., 0] - 60)[inner]) < np.median(np.abs(cold[..., 0] - 60)[inner])
 
 
-def test_a_still_at_working_resolution_is_full_size(texture):
+@pytest.mark.parametrize("trajectory", ["constant", "rigid", "accelerating"])
+def test_a_frame_at_working_resolution_is_corrected_at_full_size(texture, trajectory):
+    """Every trajectory on the working grid: a constant pan of 6 px per frame (3 working px) is corrected as at
+    full resolution, to a small fraction of a level."""
     img = cv2.resize(texture, (640, 480))
-    out = correct_dense(img, [(np.roll(img, 3, axis=1), -1 / FPS)], T.row_time_s, 239.5,
-                        settings(at("balanced", 320)))
-    assert out.shape == img.shape and out.dtype == img.dtype
+    t = SensorTiming.from_readout_fraction(480, 640, 0.9, FPS)
+    nb = [(np.roll(img, 6, axis=1), -1 / FPS), (np.roll(img, -6, axis=1), 1 / FPS)]
+    out = {w: correct_dense(img, nb, t.row_time_s, 239.5, settings(at("balanced", w), trajectory=trajectory,
+                                                                 hfov_deg=70.0 if trajectory == "rigid" else None))
+           for w in (None, 320)}
+    assert out[320].shape == img.shape and out[320].dtype == img.dtype
+    inner = (slice(32, -32), slice(32, -32))
+    assert psnr(out[320][inner], out[None][inner]) > 35
 
 
 # -- against full-resolution flow on a simulated clip ------------------------------------------------------
