@@ -312,7 +312,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=30, help="frames per clip (a third of them at 4K and above)")
     ap.add_argument("--keep", metavar="DIR", help="keep the clips in DIR (reused on the next run)")
     ap.add_argument("--skip-pairs", action="store_true", help="only the clips")
-    ap.add_argument("--memory-frames", type=int, default=50, help="the shorter clip of the memory test")
+    ap.add_argument("--memory-frames", type=int, default=50, help="the shorter clip of the memory test (0: none)")
     ap.add_argument("--before", metavar="SRC", help="the src folder of another checkout (e.g. main's) to time too")
     a = ap.parse_args()
     if not a.skip_pairs:
@@ -326,7 +326,8 @@ def main() -> None:
         for w, h in sizes:
             bench_size(w, h, a.frames if w < 3000 else max(6, a.frames // 3), a.data, d, a.before)
         w, h = max(sizes)
-        bench_memory(w, h, a.memory_frames, a.data, d)
+        if a.memory_frames > 0:
+            bench_memory(w, h, a.memory_frames, a.data, d)
 
 
 if __name__ == "__main__":
