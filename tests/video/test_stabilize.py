@@ -176,3 +176,44 @@ def test_a_frame_limit_bounds_the_first_pass_too(clip, tmp_path):
     short = correct_video(half, tmp_path / "b", spec, CorrectionSettings(stabilize=STRENGTH, zoom=1.0))
     assert cut.frames == short.frames == N // 2 and not cut.truncated
     assert np.allclose([m.smoothed_px for m in cut.motions], [m.smoothed_px for m in short.motions], atol=1e-9)
+
+
+def _roll_rates(frames) -> np.ndarray:
+    """The roll between consecutive frames (deg/s), from tracked corners (an independent measurement)."""
+    out = []
+    for a, b in zip(frames, frames[1:]):
+        ga, gb = (cv2.cvtColor(x, cv2.COLOR_RGB2GRAY) for x in (a, b))
+        p = cv2.goodFeaturesToTrack(ga, 300, 0.01, 8)
+        q, st, _ = cv2.calcOpticalFlowPyrLK(ga, gb, p, None)
+        m, _ = cv2.estimateAffinePartial2D(p[st == 1], q[st == 1])
+        out.append(np.degrees(np.arctan2(m[1, 0], m[0, 0])) * F)
+    return np.array(out)
+
+
+def test_a_rolling_shake_is_stabilised_too(photo, tmp_path):
+    """A camera panning at 6 deg/s with roll shake (1.2 degrees at 3 Hz, 0.6 at 5.5 Hz): the roll rate's
+    energy above 2 Hz falls by at least 60 % (measured 77 % here, 64 frames; 76 % at 480x270); rolling
+    shutter correction alone leaves it."""
+    from rsfix.dense.rigid import focal_from_fov
+    from rsfix.sim.rotating import RotatingCamera
+
+    scene = cv2.resize(photo, (1000, 900), interpolation=cv2.INTER_CUBIC)
+    cam = RotatingCamera((0.0, 6.0, 0.0), focal_from_fov(320, 60.0),
+                         shake=((3.0, (0.3, 0.3, 1.2), 0.3), (5.5, (0.2, 0.2, 0.6), 1.0)))
+    t = SensorTiming.from_readout_fraction(240, 320, 0.8, F)
+    src = tmp_path / "in"
+    src.mkdir()
+    frames = [rs for rs, _ in render_clip(scene, cam, t, N)]
+    for k, f in enumerate(frames):
+        write_image(src / f"{k:04d}.png", f)
+    rep = correct_video(src, tmp_path / "out", TimingSpec(readout_fraction=0.8, fps=F),
+                        CorrectionSettings(stabilize=STRENGTH, zoom="auto"))
+    out = [read_image(tmp_path / "out" / f"{k:06d}.png") for k in range(N)]
+
+    def above(r):
+        spec = np.fft.rfft(r - r.mean())
+        return np.sqrt((np.abs(spec[np.fft.rfftfreq(len(r), 1 / F) > 2.0]) ** 2).sum())
+
+    before, after = above(_roll_rates(frames)), above(_roll_rates(out))
+    assert after <= 0.4 * before, (after, before)
+    assert rep.zoom <= 1 / 0.9, rep.zoom

@@ -9,7 +9,9 @@ pan stays steady up to the first and last frame instead of bending, and the shak
 too (reflecting through the end point itself would keep the end frames' shake offsets and tilt the
 pan between them).  A stabilised frame k shows the corrected image shifted by
 ``c_k = P_k - S_k``: output pixel x samples the corrected image at ``x + c_k``, so content at
-``P_k`` lands at ``S_k``.
+``P_k`` lands at ``S_k``.  The roll is smoothed alike: the angle ``A_k`` integrated from the frames'
+roll rates (:mod:`rsfix.rs.rotation`), smoothed to ``B_k``, and each frame turned about its centre by
+``A_k - B_k`` (:func:`rsfix.rs.framing.turn_matrix`).
 """
 
 from __future__ import annotations
@@ -19,28 +21,42 @@ from dataclasses import dataclass
 import numpy as np
 
 
-__all__ = ["StabilisedPath", "camera_positions", "smooth_positions", "stabilise"]
+__all__ = ["StabilisedPath", "camera_positions", "smooth_positions", "stabilise", "MIN_ROLL_SHARE"]
+
+#: The roll is stabilised when at least this share of the frames showed one.
+MIN_ROLL_SHARE = 0.25
+
 
 @dataclass(frozen=True)
 class StabilisedPath:
     """Per frame: the measured path ``camera_px`` (K, 2), the smoothed one ``smoothed_px`` and the shift
-    ``shift_px = camera_px - smoothed_px`` each frame is moved by (module docstring)."""
+    ``shift_px = camera_px - smoothed_px`` each frame is moved by (module docstring); where the frames'
+    motions had a roll, the content's roll angle ``camera_rad`` (K,) integrated from their roll rates, its
+    smoothed ``smoothed_rad`` and the turn ``turn_rad`` each frame is turned by (None without a roll)."""
 
     camera_px: np.ndarray
     smoothed_px: np.ndarray
+    camera_rad: np.ndarray | None = None
+    smoothed_rad: np.ndarray | None = None
 
     @property
     def shift_px(self) -> np.ndarray:
         return self.camera_px - self.smoothed_px
 
+    @property
+    def turn_rad(self) -> np.ndarray | None:
+        return None if self.camera_rad is None else self.camera_rad - self.smoothed_rad
+
 
 def camera_positions(displacements, velocities, times_s) -> np.ndarray:
-    """``P_k`` (K, 2) from each frame's displacement to the next (None: ``velocity * interval``)."""
+    """``P_k`` (K, 2) from each frame's displacement to the next (None: ``velocity * interval``; a third element,
+    the roll, is not used here)."""
     t = np.asarray(times_s, np.float64)
     p = np.zeros((len(t), 2))
     for k in range(len(t) - 1):
         d = displacements[k]
-        step = np.asarray(d, np.float64) if d is not None else np.asarray(velocities[k], np.float64) * (t[k + 1] - t[k])
+        step = np.asarray(d[:2], np.float64) if d is not None else \
+            np.asarray(velocities[k], np.float64) * (t[k + 1] - t[k])
         p[k + 1] = p[k] + step
     return p
 
@@ -78,8 +94,17 @@ def smooth_positions(positions_px: np.ndarray, fps: float, strength_s: float, sh
 def stabilise(motions, fps: float, strength_s: float, steps=None) -> StabilisedPath:
     """The measured and smoothed path of frames with :class:`~rsfix.video.temporal.FrameMotion` s ``motions``;
     ``steps``: each frame's displacement to the next at the anchor instants, if known better than the
-    motions' own (:func:`rsfix.video.jello.measure_path`)."""
+    motions' own, with the roll angle between them (:func:`rsfix.video.jello.measure_path`)."""
     steps = [m.displacement_px for m in motions] if steps is None else steps
-    p = camera_positions(steps, [m.velocity_px_s for m in motions], [m.time_s for m in motions])
-    s = smooth_positions(p, fps, strength_s, [m.index for m in motions if m.shot_start])
-    return StabilisedPath(p, s)
+    t = [m.time_s for m in motions]
+    p = camera_positions(steps, [m.velocity_px_s for m in motions], t)
+    cuts = [m.index for m in motions if m.shot_start]
+    s = smooth_positions(p, fps, strength_s, cuts)
+    # the roll angle at the anchor instants: the steps' own (the pairs'), else each frame's rate over the interval
+    rates = np.array([getattr(m, "roll_rad_s", 0.0) for m in motions])
+    turns = np.array([d[2] if d is not None and len(d) > 2 else r * dt
+                      for d, r, dt in zip(steps, rates, np.append(np.diff(t), 0.0))])
+    if np.count_nonzero(turns) < MIN_ROLL_SHARE * len(turns):
+        return StabilisedPath(p, s)  # a roll seen on a few pairs only is not the camera's to smooth
+    angle = np.concatenate([[0.0], np.cumsum(turns[:-1])])[:, None]
+    return StabilisedPath(p, s, angle[:, 0], smooth_positions(angle, fps, strength_s, cuts)[:, 0])

@@ -17,7 +17,8 @@ import numpy as np
 from ..image.sampling import pixel_grid
 from ..options import SCANS, check_choice
 
-__all__ = ["to_scan", "from_scan", "zoom_matrix", "zoom_grid", "zoom_maps", "auto_zoom", "shift_matrix", "Framing"]
+__all__ = ["to_scan", "from_scan", "zoom_matrix", "zoom_grid", "zoom_maps", "auto_zoom", "shift_matrix", "turn_matrix",
+           "Framing"]
 
 
 def to_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
@@ -50,13 +51,23 @@ def shift_matrix(shift_px) -> np.ndarray:
     return np.array([[1.0, 0.0, float(shift_px[0])], [0.0, 1.0, float(shift_px[1])], [0.0, 0.0, 1.0]])
 
 
+def turn_matrix(angle_rad: float, width: int, height: int) -> np.ndarray:
+    """3 x 3 map from an output pixel p to the corrected image's ``c + R (p - c)`` about the centre c, with
+    ``R = [[cos, sin], [-sin, cos]]`` of ``angle_rad`` (the content's roll, ``docs/conventions.md``)."""
+    cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
+    co, si = np.cos(angle_rad), np.sin(angle_rad)
+    return np.array([[co, si, cx - co * cx - si * cy], [-si, co, cy + si * cx - co * cy], [0.0, 0.0, 1.0]])
+
+
 class Framing:
     """Where each output pixel of frame k lies in its corrected image: a fixed zoom about the centre, then
-    the frame's stabilising shift (``shifts_px`` (K, 2), or None)."""
+    the frame's stabilising turn about the centre (``turns_rad`` (K,), or None) and shift (``shifts_px``
+    (K, 2), or None)."""
 
-    def __init__(self, zoom: float, width: int, height: int, shifts_px=None) -> None:
+    def __init__(self, zoom: float, width: int, height: int, shifts_px=None, turns_rad=None) -> None:
         self.zoom, self.width, self.height = float(zoom), int(width), int(height)
         self.shifts = None if shifts_px is None else np.asarray(shifts_px, np.float64)
+        self.turns = None if turns_rad is None else np.asarray(turns_rad, np.float64)
         self._zoomed = zoom_grid(zoom, width, height) if zoom != 1.0 else None
 
     def shift(self, index: int) -> np.ndarray:
@@ -64,13 +75,29 @@ class Framing:
             return np.zeros(2)
         return self.shifts[index]
 
+    def turn(self, index: int) -> float:
+        if self.turns is None or index >= len(self.turns):
+            return 0.0
+        return float(self.turns[index])
+
+    def motion_matrix(self, index: int) -> np.ndarray:
+        """The stabilising motion alone (no zoom): output pixel -> corrected image."""
+        m = shift_matrix(self.shift(index))
+        a = self.turn(index)
+        return m if a == 0.0 else m @ turn_matrix(a, self.width, self.height)
+
     def matrix(self, index: int) -> np.ndarray:
         """For an affine warp: output pixel -> corrected image."""
-        return shift_matrix(self.shift(index)) @ zoom_matrix(self.zoom, self.width, self.height)
+        return self.motion_matrix(index) @ zoom_matrix(self.zoom, self.width, self.height)
 
     def grid(self, index: int):
         """For remapping per-pixel maps (:func:`zoom_maps`); None where nothing moves."""
         c = self.shift(index)
+        if self.turn(index) != 0.0:
+            m = self.matrix(index)
+            gx, gy = pixel_grid(self.height, self.width)
+            return ((m[0, 0] * gx + m[0, 1] * gy + m[0, 2]).astype(np.float32),
+                    (m[1, 0] * gx + m[1, 1] * gy + m[1, 2]).astype(np.float32))
         if not c.any():
             return self._zoomed
         if self._zoomed is None:

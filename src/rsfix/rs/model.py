@@ -189,12 +189,21 @@ class RowMap:
     source_row: np.ndarray
     shift_x: np.ndarray
 
+    def source_points(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The input pixel each corrected pixel ``(x, y)`` is sampled from."""
+        return x + _rows_at(self.shift_x, y), _rows_at(self.source_row, y)
+
     def plane_maps(self, shape: tuple[int, int], subsampling=(1, 1), framing=None) -> tuple[np.ndarray, np.ndarray]:
         """``(map_x, map_y)`` float32 for a plane of ``shape`` (rows, cols) with ``subsampling`` (sx, sy) of the
-        luma grid; ``framing`` (3 x 3: output pixel -> corrected image, a zoom and a shift) applied first."""
+        luma grid; ``framing`` (3 x 3: output pixel -> corrected image, a zoom and a shift, or with a turn)
+        applied first."""
         h, w = shape
         sx, sy = subsampling
         f = np.eye(3) if framing is None else np.asarray(framing, np.float64)
+        if f[0, 1] != 0.0 or f[1, 0] != 0.0:  # a stabilising turn: not rows any more
+            from .rotation import grid_maps
+
+            return grid_maps(self.source_points, shape, subsampling, f)
         s, cx, cy = f[0, 0], f[0, 2], f[1, 2]
         # the plane's row yc sits at luma row sy yc + (sy - 1) / 2; the corrected image's row there:
         rows = s * (sy * np.arange(h) + (sy - 1) / 2) + cy
@@ -212,6 +221,15 @@ class RowMap:
         xs = np.arange(w, dtype=np.float32) * np.float32(s)
         offset = ((s * (sx - 1) / 2 + cx + dx - (sx - 1) / 2) / sx).astype(np.float32)
         return xs[None, :] + offset[:, None], map_y
+
+
+def _rows_at(values: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``values`` (one per row) at fractional ``rows``, continued linearly past the ends."""
+    n = len(values)
+    out = np.interp(rows, np.arange(n), values)
+    lo, hi = rows < 0, rows > n - 1
+    out = np.where(lo, values[0] + rows * (values[1] - values[0]), out)
+    return np.where(hi, values[-1] + (rows - n + 1) * (values[-1] - values[-2]), out)
 
 
 def row_map(moved, rows: int, *, iterations: int = 40) -> RowMap:

@@ -270,7 +270,8 @@ def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameM
     """A first pass over ``lumas`` (``(time_s, luma)`` in order): the tracker's motion of every frame, each
     frame's displacement to the next at the anchor instants (the path's where it exists and
     :func:`path_agrees` with the tracker, else the tracker's; None where neither is known: the camera
-    path stabilisation smooths), and every pair's bands (for :func:`run_path`'s ``known``)."""
+    path stabilisation smooths) with the roll angle between them (rad, the pair's), and every pair's bands
+    (for :func:`run_path`'s ``known``)."""
     pt = PathTracker(timing, anchor_row, tracker)
     steps: list = []
     motions: list[FrameMotion] = []
@@ -279,7 +280,12 @@ def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameM
         got, m = pt.frame(index), pt.tracked.pop(index)
         motions.append(m)
         use_path = got is not None and (not m.valid or path_agrees(m, (got.low, got.high)))
-        steps.append(got.step_px if use_path else m.displacement_px)
+        step = got.step_px if use_path else m.displacement_px
+        # and the roll from this frame to the next: the pair's own where its windows showed one
+        rolls = getattr(tracker, "pair_roll", [])
+        rate = rolls[index] if index < len(rolls) and np.isfinite(rolls[index]) else m.roll_rad_s
+        dt = pt.times[index + 1] - pt.times[index] if index + 1 in pt.times else 0.0
+        steps.append(None if step is None else (*step, rate * dt))
 
     for time_s, luma in lumas:
         pt.push(time_s, luma)

@@ -34,7 +34,7 @@ from ..image.io import check_output
 from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, WarpOptions
 from ..rs.correct import plan_correction
 from ..path.smooth import StabilisedPath, stabilise
-from ..rs.framing import Framing, auto_zoom, from_scan, shift_matrix, to_scan, zoom_maps
+from ..rs.framing import Framing, auto_zoom, from_scan, to_scan, zoom_maps
 from ..rs.rotation import MIN_ROLL_EFFECT_PX, RotationMotion
 from ..rs.model import accelerating_row_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
@@ -159,11 +159,12 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
         pre, steps, bands = _measure_all(islice(first_pass.frames(), max_frames), settings, velocity, t, a, progress,
                                          total)
     stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps)
-    shifts = np.zeros((len(pre), 2)) if stab is None else stab.shift_px
+    moves = Framing(1.0, cols, rows, None if stab is None else stab.shift_px, None if stab is None else stab.turn_rad)
     zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(
-        (plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine @ shift_matrix(c)
-         for m, c in zip(pre, shifts)), cols, rows)
-    return _Plan(t, fps, zoom, a, pre, total, Framing(zoom, cols, rows, None if stab is None else shifts), stab, bands)
+        (plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine @ moves.motion_matrix(k)
+         for k, m in enumerate(pre)), cols, rows)
+    framing = Framing(zoom, cols, rows, moves.shifts, moves.turns)
+    return _Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
 
 
 def _run_global(frames, warp, tracker, velocity) -> None:
