@@ -224,14 +224,15 @@ def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: 
     a = np.stack([np.concatenate(c) for c in cols], axis=1)
     b = np.concatenate([v[:, 0], v[:, 1]])
     sheared = _sheared(a, b, np.hypot(np.abs(x).max(), np.abs(y).max()) * reach_s, np.concatenate([y, x]))
-    if not sheared:
-        sol, *_ = np.linalg.lstsq(a, b, rcond=None)
-        rms = float(np.sqrt(np.sum((a @ sol - b) ** 2) / max(1, len(b) - a.shape[1])))
-        sigma = rms * np.sqrt(np.linalg.pinv(a.T @ a)[2, 2])
-        sheared = abs(sol[2]) < MIN_ROLL_SIGMA * sigma  # a roll the windows cannot tell from their noise
     if sheared:
         a = a[:, :4].copy()
         a[:, 2] = 0.0  # not a roll: pan, tilt and expansion are still fitted; no roll, no growth
+    else:
+        sol, *_ = np.linalg.lstsq(a, b, rcond=None)
+        rms = float(np.sqrt(np.sum((a @ sol - b) ** 2) / max(1, len(b) - a.shape[1])))
+        if abs(sol[2]) < MIN_ROLL_SIGMA * rms * np.sqrt(np.linalg.pinv(a.T @ a)[2, 2]):
+            a = a.copy()
+            a[:, 2] = 0.0  # a roll the windows cannot tell from their noise: zero (the growth stays)
     sol, *_ = np.linalg.lstsq(a, b, rcond=None)
     rms = float(np.sqrt(np.mean((a @ sol - b) ** 2)))
     free = free and not sheared
