@@ -79,7 +79,7 @@ def test_report_refuses_what_it_cannot_do(clip, tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # as if not installed
     assert main(["correct", str(src), "-o", str(tmp_path / "o.mp4"), "--fps", "30", "--readout-ms", "20",
                  "--report", str(tmp_path / "r.html")]) == 1
-    assert "pip install 'rsfix[report]'" in capsys.readouterr().err
+    assert "pip install matplotlib" in capsys.readouterr().err
     assert not (tmp_path / "o.mp4").exists()  # refused before any work
 
 

@@ -161,4 +161,5 @@ def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
                               affine=args.affine, scaler=args.scaler, quality=args.quality,
                               trajectory=args.trajectory, hfov_deg=args.fov, motion=motion_options(args),
                               smooth=not args.no_smooth, stabilize=args.stabilize,
-                              lens=None if args.lens is None else read_lens(args.lens), undistort=args.undistort)
+                              lens=None if args.lens is None else read_lens(args.lens),
+                              undistort=args.undistort and args.lens is not None)  # else the camera table's lens

@@ -116,7 +116,7 @@ def _client(args: argparse.Namespace):
         from dask.distributed import Client, LocalCluster
     except ImportError:
         raise InputError("rsfix batch runs on Dask's distributed scheduler, which is not installed: "
-                         "pip install 'rsfix[batch]' (or pip install 'dask[distributed]')") from None
+                         "pip install 'dask[distributed]' (in a checkout of rsfix: pip install '.[batch]')") from None
     if args.scheduler:
         try:
             return Client(args.scheduler, timeout="10s"), None

@@ -51,8 +51,13 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
     """The timing the options give; else measured (``--readout auto`` on ``video``); else the camera table's
     for ``--camera`` or the file's metadata."""
     if _given(args):
-        if getattr(args, "camera", None):
-            raise InputError("--camera and a timing option both give the readout: give one")
+        if getattr(args, "camera", None):  # the readout given; the table's scan direction, field of view and lens
+            mode = choose_mode(args.camera, width, height, fps)
+            print(f"rsfix: camera table (--camera): {mode.name}: readout as given"
+                  + (f", field of view {mode.hfov_deg:.1f} deg" if mode.hfov_deg else "")
+                  + (", its fisheye lens" if mode.lens_model is not None else ""), file=sys.stderr)
+            return ResolvedTiming(timing_spec(args), "given", mode.scan if mode.readout_ms is not None else None,
+                                  mode.hfov_deg, mode.lens_model)
         return ResolvedTiming(timing_spec(args), "given")
     if getattr(args, "readout", None) == "auto":
         measured = _measured(args, video)
@@ -75,7 +80,8 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
                          "(--readout-ms ...) or --camera NAME") from None
     if mode.readout_ms is None:
         raise InputError(f"the camera table has no usable readout time for {mode.name}"
-                         + (f" ({mode.note})" if mode.note else "") + ": give --readout-ms or --readout-fraction")
+                         + (f" ({mode.note})" if mode.note else "") + ": give --readout-ms or --readout-fraction "
+                         "(with --camera, the table's lens and scan direction are still used)")
     if mode.readout_spread_ms > 0.25 * mode.readout_ms:  # e.g. a phone's wide and ultra-wide cameras
         options = sorted({f"{p.lens or 'no lens named'}: {abs(p.readout_ms):g} ms" for p in mode.profiles
                           if p.readout_ms is not None})

@@ -161,7 +161,11 @@ def _with_camera(settings, args: argparse.Namespace, timing: ResolvedTiming):
         settings = replace(settings, hfov_deg=timing.hfov_deg)
     if settings.lens is None and timing.lens is not None and args.fov is None and settings.model == "global" \
             and settings.scan == "top-to-bottom" and settings.affine == "exact":
-        settings = replace(settings, lens=timing.lens)  # the global model's rotation field in the lens's geometry
+        # the global model's rotation field in the lens's geometry
+        settings = replace(settings, lens=timing.lens, undistort=getattr(args, "undistort", False))
+    if getattr(args, "undistort", False) and settings.lens is None:
+        raise InputError("--undistort needs the lens: give its profile with --lens FILE, or --camera NAME for a "
+                         "mode of the camera table that has one (rsfix cameras NAME)")
     return settings
 
 
@@ -288,9 +292,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if sum(v is not None for v in (args.velocity, args.path, args.rotation)) != 1:
         raise InputError("give the motion as --velocity VX,VY (constant), --path FILE (per frame) or --rotation "
                          "WX,WY,WZ (a turning camera, with --fov)")
-    if (args.rotation is None) != (args.fov is None):
-        raise InputError("--rotation and --fov go together: the lens's field of view sets how far a turn moves "
-                         "the pixels")
+    if args.rotation is not None and args.fov is None:
+        raise InputError("--rotation needs --fov: the lens's field of view sets how far a turn moves the pixels")
+    if args.fov is not None and args.rotation is None:
+        raise InputError("--fov is the lens of --rotation's turning camera; --velocity and --path move the picture "
+                         "itself, with no lens: leave --fov out")
     if is_video_file(args.input):
         raise InputError(f"{args.input} is a video: simulate moves a still image (the scene) past a rolling "
                          "shutter; give one of its frames as a PNG or JPEG")

@@ -115,8 +115,10 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width): the camera's "
                         "pan and tilt then move off-centre pixels as a pinhole's, in the global model's rotation "
-                        "field and --trajectory rigid (a phone's main camera is about 65-75, a dashcam or action "
-                        "camera 110-140: give a fisheye lens as --lens, whose distortion this pinhole model lacks). "
+                        "field (a camera that turns; one that slides sideways, as from a car's side window, moves "
+                        "them evenly: leave it out) and --trajectory rigid (a phone's main camera is about 65-75; "
+                        "a dashcam's or action camera's fisheye goes in --lens, whose distortion this pinhole "
+                        "model lacks: a fisheye's field of view here makes things worse). "
                         "Default: in video, estimated from the pans (the log's focal_px), else a narrow-angle model")
     c.add_argument("--lens", metavar="FILE",
                    help="the lens's profile (Gyroflow JSON, OpenCV fisheye model): the motion is measured and the "
@@ -174,7 +176,7 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "video: a chart and table of every frame's velocity and acceleration with cuts and frames "
                         "left uncorrected, the stabilised path; the frames with the largest correction before and "
                         "after (a slider); stills: the windows' motion vectors. Needs matplotlib: "
-                        "pip install 'rsfix[report]'")
+                        "pip install matplotlib")
     c.add_argument("--force", action="store_true", help="overwrite OUTPUT (and the --compare file) if they exist")
     c.add_argument("--json", action="store_true", help="print velocity, timing and the affine map as JSON")
 
@@ -214,7 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "--scheduler tcp://host:port. Outputs mirror the inputs' paths under OUTDIR; "
                                    "outputs already there are skipped (a rerun resumes), one failing file does not "
                                    "stop the others, and OUTDIR/rsfix-batch.json lists every file's result. Exit 0 "
-                                   "only if every file was corrected. Needs pip install 'rsfix[batch]'.",
+                                   "only if every file was corrected. Needs pip install 'dask[distributed]'.",
                        epilog="examples:\n  rsfix batch 'clips/*.mp4' -o fixed --readout-ms 28\n"
                               "  rsfix batch shoot/ -o fixed --camera 'GoPro HERO5 Black' --workers 2 --json\n"
                               "  rsfix batch a.mov b.mov -o fixed --scheduler tcp://10.0.0.5:8786")

@@ -211,6 +211,6 @@ def add_report_parsers(sub) -> None:
     e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | global | dense | truth | difference")
     e.add_argument("--report", metavar="FILE.html", help="write a self-contained HTML report: the table and each "
                                                        "sequence's RS | corrected | truth (needs matplotlib: "
-                                                       "pip install 'rsfix[report]')")
+                                                       "pip install matplotlib)")
     e.add_argument("--force", action="store_true", help="overwrite the sheet and report files")
     e.set_defaults(func=cmd_eval)

@@ -85,15 +85,15 @@ def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear"
 
 
 def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, interp: str = "linear",
-                border: str = "replicate") -> np.ndarray:
+                border: str = "replicate", border_value: float = 0.0) -> np.ndarray:
     """Sample ``image`` at ``(map_x[y, x], map_y[y, x])`` for every output pixel (a per-pixel inverse map).
 
-    Same shape and dtype as ``image``; ``interp`` and ``border`` as for :func:`warp_affine`.
+    Same shape and dtype as ``image``; ``interp``, ``border`` and ``border_value`` as for :func:`warp_affine`.
     """
     img = np.asarray(image)
     flags, mode = _cv_flags(interp, border)
     work = img if img.dtype in _REMAP_DTYPES else img.astype(np.float32)
-    out = cv2.remap(work, map_x, map_y, flags, borderMode=mode)
+    out = cv2.remap(work, map_x, map_y, flags, borderMode=mode, borderValue=border_value)
     if img.ndim == 3 and out.ndim == 2:
         out = out[:, :, None]
     return out.astype(img.dtype, copy=False)

@@ -20,7 +20,7 @@ def require_matplotlib():
         import matplotlib.pyplot as plt
     except ImportError:
         raise InputError("--report draws its charts with matplotlib, which is not installed: "
-                         "pip install 'rsfix[report]' (or pip install matplotlib)") from None
+                         "pip install matplotlib (in a checkout of rsfix: pip install '.[report]')") from None
     return plt
 
 

@@ -121,17 +121,28 @@ def zoom_matrix(zoom: float, width: int, height: int) -> np.ndarray:
     return np.array([[s, 0.0, cx * (1 - s)], [0.0, s, cy * (1 - s)], [0.0, 0.0, 1.0]])
 
 
-def _inside(affine: np.ndarray, zoom: float, width: int, height: int) -> bool:
-    m = affine @ zoom_matrix(zoom, width, height)
-    corners = np.array([[0, 0, 1], [width - 1, 0, 1], [0, height - 1, 1], [width - 1, height - 1, 1]], float)
-    p = corners @ m.T
+def _inside(affine, zoom: float, width: int, height: int) -> bool:
+    """``affine`` (2 x 3 or 3 x 3), or a function ``(x, y) -> (x', y')`` of output pixels, samples only inside
+    the input at ``zoom`` (checked at the corners, and for a function along the edges too)."""
+    if callable(affine):
+        n = 9
+        xs, ys = np.linspace(0, width - 1, n), np.linspace(0, height - 1, n)
+        edge = np.concatenate([np.column_stack([xs, np.zeros(n)]), np.column_stack([xs, np.full(n, height - 1.0)]),
+                               np.column_stack([np.zeros(n), ys]), np.column_stack([np.full(n, width - 1.0), ys])])
+        z = zoom_matrix(zoom, width, height)
+        p = np.column_stack(affine(z[0, 0] * edge[:, 0] + z[0, 2], z[1, 1] * edge[:, 1] + z[1, 2]))
+    else:
+        m = affine @ zoom_matrix(zoom, width, height)
+        corners = np.array([[0, 0, 1], [width - 1, 0, 1], [0, height - 1, 1], [width - 1, height - 1, 1]], float)
+        p = corners @ m.T
     eps = 1e-6
     return bool((p[:, 0] >= -eps).all() and (p[:, 0] <= width - 1 + eps).all()
                 and (p[:, 1] >= -eps).all() and (p[:, 1] <= height - 1 + eps).all())
 
 
 def auto_zoom(affines, width: int, height: int, *, max_zoom: float = 4.0) -> float:
-    """Smallest zoom >= 1 for which every frame's corrected output samples only inside the input."""
+    """Smallest zoom >= 1 for which every frame's corrected output samples only inside the input (``affines``:
+    per frame, the map from a corrected pixel to the input's, as a matrix or a function, :func:`_inside`)."""
     z = 1.0
     for a in affines:
         if _inside(a, z, width, height):

@@ -109,6 +109,8 @@ def read_lens(path) -> Lens:
         raise InputError(f"{path}: cannot read the lens profile ({e})") from None
     except json.JSONDecodeError as e:
         raise InputError(f"{path}: not a JSON lens profile ({e})") from None
+    if not isinstance(doc, dict):
+        raise InputError(f"{path}: a lens profile is a JSON object (Gyroflow's format), not a {type(doc).__name__}")
     model = doc.get("distortion_model") or "opencv_fisheye"
     if model != "opencv_fisheye":
         raise InputError(f"{path}: lens model {model!r}: only OpenCV's fisheye model (Gyroflow's default) is supported")
@@ -116,6 +118,8 @@ def read_lens(path) -> Lens:
         m = doc["fisheye_params"]["camera_matrix"]
         k = doc["fisheye_params"]["distortion_coeffs"]
         size = doc["calib_dimension"]
+        if len(k) < 4:
+            raise InputError(f"{path}: distortion_coeffs holds {len(k)} values: the fisheye model has four, k1..k4")
         return Lens(float(m[0][0]), float(m[1][1]), float(m[0][2]), float(m[1][2]), tuple(float(v) for v in k[:4]),
                     int(size["w"]), int(size["h"]))
     except (KeyError, IndexError, TypeError, ValueError):

@@ -125,7 +125,8 @@ class YuvFrame:
 
     def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "YuvFrame":
         """Sample every plane at the luma-grid source map (chroma at its own positions)."""
-        y = remap_image(self.y, map_x, map_y, interp=interp, border=border)
+        black_y, black_c = self._black
+        y = remap_image(self.y, map_x, map_y, interp=interp, border=border, border_value=black_y)
         a = None if self.a is None else remap_image(self.a, map_x, map_y, interp=interp, border=border)
         (sx, sy), (hc, wc) = self.subsampling, self.u.shape
         if (sx, sy) == (1, 1):
@@ -133,19 +134,21 @@ class YuvFrame:
         else:  # resize samples the map at the chroma pixels' luma positions
             cx = (cv2.resize(map_x, (wc, hc), interpolation=cv2.INTER_LINEAR) - (sx - 1) / 2) / sx
             cy = (cv2.resize(map_y, (wc, hc), interpolation=cv2.INTER_LINEAR) - (sy - 1) / 2) / sy
-        u = remap_image(self.u, cx, cy, interp=interp, border=border)
-        v = remap_image(self.v, cx, cy, interp=interp, border=border)
+        u = remap_image(self.u, cx, cy, interp=interp, border=border, border_value=black_c)
+        v = remap_image(self.v, cx, cy, interp=interp, border=border, border_value=black_c)
         return self._new(y, u, v, a)
 
     def warp_rows(self, rows, framing, *, interp: str, border: str) -> "YuvFrame":
         """Sample every plane along a :class:`rsfix.rs.model.RowMap` under ``framing`` (3 x 3 zoom and shift),
         each plane's map built at its own size."""
-        y = remap_image(self.y, *rows.plane_maps(self.y.shape, (1, 1), framing), interp=interp, border=border)
+        black_y, black_c = self._black
+        y = remap_image(self.y, *rows.plane_maps(self.y.shape, (1, 1), framing), interp=interp, border=border,
+                        border_value=black_y)
         a = None if self.a is None else \
             remap_image(self.a, *rows.plane_maps(self.a.shape, (1, 1), framing), interp=interp, border=border)
         cmaps = rows.plane_maps(self.u.shape, self.subsampling, framing)
-        u = remap_image(self.u, *cmaps, interp=interp, border=border)
-        v = remap_image(self.v, *cmaps, interp=interp, border=border)
+        u = remap_image(self.u, *cmaps, interp=interp, border=border, border_value=black_c)
+        v = remap_image(self.v, *cmaps, interp=interp, border=border, border_value=black_c)
         return self._new(y, u, v, a)
 
     def mix(self, fraction: np.ndarray, other: "YuvFrame") -> "YuvFrame":

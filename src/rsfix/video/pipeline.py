@@ -111,6 +111,26 @@ class _Plan:
     bands: list | None        # every pair's bands, from the first pass
 
 
+def _frame_map(m: FrameMotion, t: SensorTiming, settings: CorrectionSettings, anchor: float):
+    """A frame's correction for zoom auto: the model's affine, or, where the rotation field corrects the frame,
+    its :meth:`~rsfix.rs.rotation.RotationMotion.source_points` (a roll turns the corners)."""
+    lens, focal = _lens(settings, t), _focal_px(settings, t) if m.focal_px is None else m.focal_px
+    centre = ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0) if lens is None else (lens.cx, lens.cy)
+    turn = RotationMotion(m.velocity_px_s, m.roll_rad_s, focal if lens is None else lens.fx, t.row_time_s, anchor,
+                          centre, lens, settings.undistort)
+    if not m.valid or turn.effect_px(t.cols, t.rows) < MIN_ROLL_EFFECT_PX:
+        return plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
+    return turn.source_points
+
+
+def _framed(correction, motion: np.ndarray):
+    """``correction`` (an affine or a function of points) after the stabilising ``motion`` (3 x 3)."""
+    if not callable(correction):
+        return correction @ motion
+    return lambda x, y: correction(motion[0, 0] * x + motion[0, 1] * y + motion[0, 2],
+                                   motion[1, 0] * x + motion[1, 1] * y + motion[1, 2])
+
+
 def _check(settings: CorrectionSettings, velocity) -> None:
     if settings.affine != "exact" or settings.scaler != "exact":
         raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
@@ -161,8 +181,7 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps)
     moves = Framing(1.0, cols, rows, None if stab is None else stab.shift_px, None if stab is None else stab.turn_rad)
     zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(
-        (plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine @ moves.motion_matrix(k)
-         for k, m in enumerate(pre)), cols, rows)
+        (_framed(_frame_map(m, t, settings, a), moves.motion_matrix(k)) for k, m in enumerate(pre)), cols, rows)
     framing = Framing(zoom, cols, rows, moves.shifts, moves.turns)
     return _Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
 
