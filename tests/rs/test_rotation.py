@@ -94,3 +94,19 @@ def test_no_focal_length_from_a_translating_camera():
         est.add(fit_rotation(p, vel, (0.0, 0.0), growth=True), 1 / 30)
     assert est.focal_px is None
     assert fit_rotation(p[:3], vel[:3], (0.0, 0.0)) is None  # too few windows
+
+
+def test_a_window_whose_match_failed_is_left_out_of_the_fit():
+    """Seven agreeing windows of a 30 deg/s roll, one of them 3 px off (a failed match the consensus let in):
+    the roll is still found within 1 %, where least squares alone is bent by more than 3 deg/s."""
+    p = np.array([[-180, -120], [-60, -120], [60, -120], [60, -40], [-180, 40], [-60, 40], [-60, 120]], float)
+    r = np.radians(30.0)
+    u, v = rotation_flow(p[:, 0], p[:, 1], (0.0, 0.0, r), None)
+    vel = np.column_stack([u, v])
+    vel[2] += (82.0, 45.0)  # 2.7 and 1.5 px per frame at 30 fps
+    fit = fit_rotation(p, vel, (0.0, 0.0))
+    assert np.degrees(fit.rotation[2]) == pytest.approx(30.0, rel=0.01)
+    cols = [rotation_flow(p[:, 0], p[:, 1], e, None) for e in np.eye(3)] + [(p[:, 0], p[:, 1])]
+    a = np.stack([np.concatenate(c) for c in cols], axis=1)
+    plain = np.linalg.lstsq(a, np.concatenate([vel[:, 0], vel[:, 1]]), rcond=None)[0]
+    assert abs(np.degrees(plain[2]) - 30.0) > 3.0  # least squares alone is bent

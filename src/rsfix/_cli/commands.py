@@ -64,6 +64,11 @@ def _still_lines(r: StillResult) -> list[str]:
         lines = [f"velocity: {_fmt((v.vx_px_s, v.vy_px_s))} px/s" + (" (clamped to the sensor limits)" if v.clamped
                                                                     else ""),
                  f"row time: {c.row_time_s * 1e6:.3f} us, anchor row {c.anchor_row:g}"]
+        if r.rotation is not None:  # the velocity is then the field's at the centre
+            f = r.rotation.focal_px
+            lines.append(f"rotation: roll {np.degrees(r.rotation.roll_rad_s):.2f} deg/s"
+                         + ("" if f is None else f", focal length {f:.0f} px")
+                         + (", through the lens" if r.rotation.lens is not None else ""))
     if r.motion is not None:
         lines.insert(0, f"preview motion: {_fmt(r.motion.global_px)} px/frame")
     if r.zoom != 1.0:

@@ -212,7 +212,7 @@ def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: 
     p = np.asarray(centres, np.float64) - np.asarray(centre, np.float64)
     v = np.asarray(velocities, np.float64)
     keep = np.isfinite(v).all(axis=1)
-    p, v = p[keep], v[keep]
+    p, v = _trimmed(p[keep], v[keep], focal_px)
     x, y = p[:, 0], p[:, 1]
     if len(p) < 4 or np.ptp(x) + np.ptp(y) < 8:
         return None
@@ -239,6 +239,35 @@ def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: 
     return RotationFit((float(sol[0]), float(sol[1]), float(sol[2])),
                        (float(sol[4]), float(sol[5])) if free else (0.0, 0.0), rms, float(sol[3]), focal_px,
                        sheared)
+
+
+def _trimmed(p: np.ndarray, v: np.ndarray, focal_px: float | None, rounds: int = 2):
+    """The windows without the one whose leaving out shrinks the fit's RMS residual (rotation and expansion) to
+    :data:`TRIM_FACTOR` of it or less, up to ``rounds`` times, keeping at least six: the consensus group's
+    tolerance (2-3 px) lets in a window whose match failed, and one of seven bent a 30 deg/s roll to 23."""
+    for _ in range(rounds):
+        n = len(p)
+        if n <= 6:
+            break
+        x, y = p[:, 0], p[:, 1]
+        cols = [rotation_flow(x, y, r, focal_px) for r in np.eye(3)] + [(x, y)]
+        a = np.stack([np.stack(c, axis=1) for c in cols], axis=2)  # (n, 2, 4)
+
+        def rms(keep):
+            aa, bb = a[keep].reshape(-1, 4), v[keep].reshape(-1)
+            return float(np.sqrt(np.mean((aa @ np.linalg.lstsq(aa, bb, rcond=None)[0] - bb) ** 2)))
+
+        full = rms(np.ones(n, bool))
+        without = [rms(np.arange(n) != i) for i in range(n)]
+        worst = int(np.argmin(without))
+        if without[worst] > TRIM_FACTOR * full:
+            break
+        p, v = np.delete(p, worst, axis=0), np.delete(v, worst, axis=0)
+    return p, v
+
+
+#: A window is left out of the rotation's fit when the fit without it leaves at most this share of the residual.
+TRIM_FACTOR = 0.5
 
 
 def _sheared(a: np.ndarray, b: np.ndarray, reach: float, shear_column: np.ndarray) -> bool:
