@@ -102,3 +102,18 @@ def test_a_rolling_vibration_is_followed_within_frames(tmp_path, photo):
     assert "path" in models
     assert (ours - raw) / (exact - raw) >= 0.65
     assert ours > constant + 1.0, (ours, constant)
+
+
+def test_a_strong_translation_vibration_shows_no_roll(photo):
+    """A 5 Hz vibration of 300 px/s gave two isolated pairs false rolls of 20 and -23 deg/s (they pass the shear
+    and significance tests); a pair's roll counts only where a neighbouring pair shows one too."""
+    from helpers import FPS, vibration
+    from rsfix.image.luma import luma_u8
+    from rsfix.video.temporal import MotionTracker
+
+    t = SensorTiming.from_readout_fraction(H, W, 0.9, FPS)
+    tracker, motions = MotionTracker(t.row_time_s), []
+    for k, (rs, _) in enumerate(render_clip(photo, vibration(5.0, 300.0, frames=10), t, 10)):
+        motions += tracker.push(k / FPS, luma_u8(rs))
+    motions += tracker.finish()
+    assert all(m.roll_rad_s == 0.0 for m in motions)

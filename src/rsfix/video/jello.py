@@ -282,8 +282,8 @@ def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameM
         use_path = got is not None and (not m.valid or path_agrees(m, (got.low, got.high)))
         step = got.step_px if use_path else m.displacement_px
         # and the roll from this frame to the next: the pair's own where its windows showed one
-        rolls = getattr(tracker, "pair_roll", [])
-        rate = rolls[index] if index < len(rolls) and np.isfinite(rolls[index]) else m.roll_rad_s
+        own = tracker.roll(index) if hasattr(tracker, "roll") else float("nan")
+        rate = own if np.isfinite(own) else m.roll_rad_s
         dt = pt.times[index + 1] - pt.times[index] if index + 1 in pt.times else 0.0
         steps.append(None if step is None else (*step, rate * dt))
 

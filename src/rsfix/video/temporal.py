@@ -233,6 +233,13 @@ class MotionTracker:
         return (0 <= j < n_pairs and bool(np.isfinite(self.pair_v[j]).all())
                 and (shot is None or self.shot[j] == shot))
 
+    def roll(self, j: int) -> float:
+        """Pair j's roll rate where a neighbouring pair of its shot shows one too (a camera's roll lasts; one
+        pair alone was a false one in a strong translation vibration), else NaN."""
+        r = self.pair_roll[j] if 0 <= j < len(self.pair_roll) else np.nan
+        near = [k for k in (j - 1, j + 1) if 0 <= k < len(self.pair_roll) and self.shot[k] == self.shot[j]]
+        return float(r) if np.isfinite(r) and any(np.isfinite(self.pair_roll[k]) for k in near) else float("nan")
+
     def _line(self, pairs: list[int], at: float) -> np.ndarray:
         v = np.array([self.pair_v[k] for k in pairs])
         return theil_sen_at(np.array(pairs) + 0.5, v, at)  # pair j lies between frames j and j + 1
@@ -297,8 +304,8 @@ class MotionTracker:
             acc, offset = self._acceleration(i, pairs)
             # a pair dropped as an outlier is not reported as the frame's displacement
             d = self.pair_d[i] if i < n_pairs and not self._outlier(i, n_pairs, self.shot[i]) else None
-            rolls = [self.pair_roll[j] for j in (pairs or [j for j in (i - 1, i) if self._finite(j, n_pairs)])
-                     if np.isfinite(self.pair_roll[j])] if valid else []
+            rolls = [self.roll(j) for j in (pairs or [j for j in (i - 1, i) if self._finite(j, n_pairs)])
+                     if np.isfinite(self.roll(j))] if valid else []
             out.append(FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset,
                                    i > 0 and self.shot[i] != self.shot[i - 1],
                                    roll_rad_s=float(np.mean(rolls)) if rolls else 0.0,
