@@ -10,6 +10,7 @@ import threading
 
 from .. import __version__
 from ..errors import NoReliableMotion, RsfixError
+from ..image.io import remove_partial_outputs
 from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS, MODELS, QUALITIES,
                        SCALERS, SCANS, TRAJECTORIES)
 from . import batch, commands
@@ -359,9 +360,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"rsfix {args.command}: error: {e.strerror or e}{where}", file=sys.stderr)
         return 1
     except Terminated:
+        remove_partial_outputs()
         print(f"rsfix {args.command}: terminated; no output was written", file=sys.stderr)
         return 143
     except KeyboardInterrupt:
+        remove_partial_outputs()
         print(f"rsfix {args.command}: interrupted; no output was written", file=sys.stderr)
         return 130
     except Exception as e:  # an rsfix bug, not a user error: one line, traceback on request

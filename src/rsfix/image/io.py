@@ -72,6 +72,29 @@ def default_mode(base: int = 0o666) -> int:
     return base & ~mask
 
 
+#: Temporary files of :class:`atomic_path` not yet moved or removed (:func:`remove_partial_outputs`).
+_LIVE: set = set()
+
+
+def remove_partial_outputs() -> None:
+    """Remove every temporary output still open: for a signal that lands between a temporary file's creation
+    and the code that would clean it up (the CLI calls this when Ctrl-C or SIGTERM ends a command)."""
+    import threading
+
+    for t in threading.enumerate():  # an encoder thread still writing would make the file again
+        if t.name.startswith("rsfix-") and t is not threading.current_thread():
+            try:
+                t.join(timeout=2.0)
+            except RuntimeError:  # still starting (a signal cut its start short): it has no file yet
+                pass
+    for p in list(_LIVE):
+        try:
+            p.unlink()
+        except OSError:
+            pass
+        _LIVE.discard(p)
+
+
 class atomic_path:
     """Context manager giving a temporary path beside ``target``; moved onto it on success.
 
@@ -92,6 +115,7 @@ class atomic_path:
                                        dir=str(self.target.parent))
         except OSError as e:
             raise InputError(f"cannot write in {self.target.parent}: {e.strerror or e}") from None
+        _LIVE.add(Path(tmp))
         os.close(fd)
         self.tmp = Path(tmp)
         return self.tmp
@@ -132,6 +156,7 @@ class atomic_path:
                 self.tmp.unlink()
             except FileNotFoundError:
                 pass
+            _LIVE.discard(self.tmp)
         return False
 
 

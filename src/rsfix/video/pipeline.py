@@ -330,16 +330,20 @@ def _run_dense(frames, write, job: _DenseJob, source) -> None:
         _dense_frame(job, cur, neighbours, flows, index, write, bool(start), luma)
         index += 1
 
-    for f, start, pair, luma in prefetch(_dense_pairs(frames, job)):
-        window.append((f, start, luma))
-        if len(window) >= 2:
-            pairs.append(pair)
-        if len(window) == 2 and index == 0:
-            emit(0)
-        elif len(window) == 3:
-            emit(1)
-            window.popleft()
-            pairs.popleft()
+    ahead = prefetch(_dense_pairs(frames, job))
+    try:
+        for f, start, pair, luma in ahead:
+            window.append((f, start, luma))
+            if len(window) >= 2:
+                pairs.append(pair)
+            if len(window) == 2 and index == 0:
+                emit(0)
+            elif len(window) == 3:
+                emit(1)
+                window.popleft()
+                pairs.popleft()
+    finally:
+        ahead.close()  # its thread joined (it reads ``frames``, which the caller closes next)
     if len(window) == 2:
         emit(1)
     elif index == 0:
@@ -374,11 +378,23 @@ def _stop_on_ctrl_c(src):
 
 def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velocity, source,
                     progress: Progress, max_frames: int | None = None) -> list[FrameMotion]:
-    """Decode, correct and write every frame (at most ``max_frames``); their motions."""
-    motions: list[FrameMotion] = []
-    to, back = to_scan(settings.scan), from_scan(settings.scan)
+    """Decode, correct and write every frame (at most ``max_frames``); their motions.  The decoder's thread is
+    stopped before this returns or raises (the source is closed right after: a thread still decoding from it
+    crashed the process when SIGTERM stopped the dense model)."""
+    to = to_scan(settings.scan)
     decoded = islice(src.frames(on_packet=writer.copy_packet), max_frames)
     frames = prefetch(f.map_planes(to) for f in decoded)  # decoded in a thread
+    try:
+        return _correct_with(frames, writer, plan, settings, velocity, source, progress)
+    finally:
+        frames.close()
+
+
+def _correct_with(frames, writer, plan: _Plan, settings: CorrectionSettings, velocity, source,
+                  progress: Progress) -> list[FrameMotion]:
+    """Correct and write every frame of ``frames`` (scan-oriented); their motions."""
+    motions: list[FrameMotion] = []
+    back = from_scan(settings.scan)
 
     def write(frame, m: FrameMotion) -> None:
         writer.write(frame.map_planes(back))

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
 from typing import Iterator
 
 __all__ = ["DEPTH", "prefetch", "BackgroundWriter"]
@@ -46,10 +47,16 @@ def prefetch(items: Iterator, depth: int = DEPTH) -> Iterator:
             _put(q, (True, _END), stop)
         except BaseException as e:  # handed to the consumer
             _put(q, (False, e), stop)
+        finally:
+            # closed here, in its own thread: a prefetch inside ``items`` (the dense model's flows read the
+            # decoder's) then stops and joins its thread before this one ends, so no thread outlives the call
+            close = getattr(items, "close", None)
+            if close is not None:
+                close()
 
     t = threading.Thread(target=produce, name="rsfix-decode", daemon=True)
-    t.start()
     try:
+        t.start()  # inside: a signal right after the start still stops and joins the thread
         while True:
             ok, item = q.get()
             if not ok:
@@ -59,7 +66,17 @@ def prefetch(items: Iterator, depth: int = DEPTH) -> Iterator:
             yield item
     finally:
         stop.set()
-        t.join()
+        _join(t)
+
+
+def _join(t: threading.Thread) -> None:
+    """Join ``t`` if it was started, also when a signal cut its start short (it is then starting: wait)."""
+    while t.ident is not None:
+        try:
+            t.join()
+            return
+        except RuntimeError:  # started, but not yet marked so
+            time.sleep(0.01)
 
 
 class BackgroundWriter:
