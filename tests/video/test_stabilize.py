@@ -217,3 +217,6 @@ def test_a_rolling_shake_is_stabilised_too(photo, tmp_path):
     before, after = above(_roll_rates(frames)), above(_roll_rates(out))
     assert after <= 0.4 * before, (after, before)
     assert rep.zoom <= 1 / 0.9, rep.zoom
+    # the measured and smoothed roll are reported for every frame (--motion-log)
+    turn = np.array([m.camera_roll_rad - m.smoothed_roll_rad for m in rep.motions])
+    assert np.degrees(np.abs(turn)).max() > 0.2 and "camera_roll_deg" in rep.motions[0].to_json()

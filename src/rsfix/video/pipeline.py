@@ -399,8 +399,11 @@ def _correct_with(frames, writer, plan: _Plan, settings: CorrectionSettings, vel
     def write(frame, m: FrameMotion) -> None:
         writer.write(frame.map_planes(back))
         if plan.stabilised is not None and m.index < len(plan.stabilised.camera_px):
-            m = replace(m, camera_px=tuple(map(float, plan.stabilised.camera_px[m.index])),
-                        smoothed_px=tuple(map(float, plan.stabilised.smoothed_px[m.index])))
+            st = plan.stabilised
+            m = replace(m, camera_px=tuple(map(float, st.camera_px[m.index])),
+                        smoothed_px=tuple(map(float, st.smoothed_px[m.index])),
+                        camera_roll_rad=None if st.camera_rad is None else float(st.camera_rad[m.index]),
+                        smoothed_roll_rad=None if st.smoothed_rad is None else float(st.smoothed_rad[m.index]))
         motions.append(m)
         progress("correcting", len(motions), plan.total)
 

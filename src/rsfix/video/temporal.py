@@ -108,6 +108,9 @@ class FrameMotion:
     focal_px : float or None
         The lens's focal length the rotation field uses (given, or estimated from the pans so far:
         :class:`~rsfix.rs.rotation.FocalEstimate`); None: uniform pan and tilt.
+    camera_roll_rad, smoothed_roll_rad : float or None
+        With stabilisation of a rolling camera: the content's measured and smoothed roll angle at the
+        anchor instant; the frame was turned by their difference.
     """
 
     index: int
@@ -127,6 +130,8 @@ class FrameMotion:
     smoothed_px: tuple[float, float] | None = None
     roll_rad_s: float = 0.0
     focal_px: float | None = None
+    camera_roll_rad: float | None = None
+    smoothed_roll_rad: float | None = None
 
     def to_json(self) -> dict:
         d = self.displacement_px
@@ -141,7 +146,10 @@ class FrameMotion:
                 "camera_y_px": None if self.camera_px is None else self.camera_px[1],
                 "smoothed_x_px": None if self.smoothed_px is None else self.smoothed_px[0],
                 "smoothed_y_px": None if self.smoothed_px is None else self.smoothed_px[1],
-                "roll_deg_s": float(np.degrees(self.roll_rad_s)), "focal_px": self.focal_px}
+                "roll_deg_s": float(np.degrees(self.roll_rad_s)), "focal_px": self.focal_px,
+                "camera_roll_deg": None if self.camera_roll_rad is None else float(np.degrees(self.camera_roll_rad)),
+                "smoothed_roll_deg": None if self.smoothed_roll_rad is None else
+                float(np.degrees(self.smoothed_roll_rad))}
 
 
 class MotionTracker:
