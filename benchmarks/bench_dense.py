@@ -241,13 +241,10 @@ def before_seconds(before: str, src: Path, dst: Path, quality: str) -> float:
 
 
 def peak_rss_mb(src: Path, dst: Path, quality: str) -> float:
-    """Peak memory of a fresh process correcting ``src`` (its VmHWM, as ``bench_video.py`` measures it)."""
-    code = ("import re, sys; from pathlib import Path; sys.path.insert(0, %r); import bench_dense as b; "
-            "b.correct_clip(Path(%r), Path(%r), %r); "
-            "print(int(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1)) / 1024)"
-            % (str(Path(__file__).parent), str(src), str(dst), quality))
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return float(r.stdout.strip().splitlines()[-1])
+    """Peak memory of a fresh process correcting ``src`` (``bench_video.fresh_peak_mb``)."""
+    from bench_video import fresh_peak_mb
+
+    return fresh_peak_mb("bench_dense", f"b.correct_clip(Path({str(src)!r}), Path({str(dst)!r}), {quality!r})")
 
 
 def bench_size(w: int, h: int, n: int, data: str | None, d: Path, before: str | None) -> dict:
@@ -281,12 +278,9 @@ def bench_size(w: int, h: int, n: int, data: str | None, d: Path, before: str | 
 
 def transcode_rss_mb(src: Path, dst: Path) -> float:
     """Peak memory of a fresh process that only decodes and encodes ``src`` (``bench_video.transcode``)."""
-    code = ("import re, sys; from pathlib import Path; sys.path.insert(0, %r); import bench_video as b; "
-            "b.transcode(Path(%r), Path(%r)); "
-            "print(int(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1)) / 1024)"
-            % (str(Path(__file__).parent), str(src), str(dst)))
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return float(r.stdout.strip().splitlines()[-1])
+    from bench_video import fresh_peak_mb
+
+    return fresh_peak_mb("bench_video", f"b.transcode(Path({str(src)!r}), Path({str(dst)!r}))")
 
 
 def bench_memory(w: int, h: int, n: int, data: str | None, d: Path) -> None:

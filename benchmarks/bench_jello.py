@@ -34,9 +34,31 @@ def shake(freqs, amps, n, seed, pan=(120.0, 40.0)) -> MotionPath:
     return MotionPath.shake(freqs, amps, n, F, pan_px_s=pan, seed=seed)
 
 
-def exact(frame, k, path: MotionPath, t: SensorTiming) -> np.ndarray:
-    """Frame k corrected with the true path (the best any method can do)."""
-    return exact_correction(frame, path, k / F, t)
+def clip_scores(photo, path, t: SensorTiming, frames: int, methods: dict, *, border: int = 16):
+    """Frames 0..frames-1 of ``photo`` moved by ``path`` (a :class:`MotionPath` or a turning camera) through
+    ``t``'s rolling shutter, written as PNGs and corrected by ``correct_video`` with each of ``methods``
+    (name -> :class:`CorrectionSettings` keywords): the mean PSNR against the global-shutter truth (a
+    ``border`` left out) uncorrected, exactly corrected with the true path (the best any method can do),
+    per method, and each method's seconds."""
+    pairs = list(render_clip(photo, path, t, frames))
+    m = np.zeros((t.rows, t.cols), bool)
+    m[border:-border, border:-border] = True
+    raw = np.mean([psnr(rs, gs, mask=m) for rs, gs in pairs])
+    ex = np.mean([psnr(exact_correction(rs, path, k / t.fps, t), gs, mask=m) for k, (rs, gs) in enumerate(pairs)])
+    got, seconds = {}, {}
+    fraction = round(t.readout_s * t.fps, 12)
+    with tempfile.TemporaryDirectory() as d:
+        src = Path(d) / "in"
+        src.mkdir()
+        for k, (rs, _) in enumerate(pairs):
+            write_image(src / f"{k:04d}.png", rs)
+        for name, opts in methods.items():
+            out = Path(d) / name.replace(" ", "_")
+            t0 = time.perf_counter()
+            correct_video(src, out, TimingSpec(readout_fraction=fraction, fps=t.fps), CorrectionSettings(**opts))
+            seconds[name] = time.perf_counter() - t0
+            got[name] = np.mean([psnr(read_image(out / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
+    return raw, ex, got, seconds
 
 
 def main() -> None:
@@ -48,35 +70,20 @@ def main() -> None:
                "vib 8 Hz": ((8.0,), (3.0,)), "vib 10 Hz": ((10.0,), (2.0,)), "steady": ((), ())}
     methods = {"constant": {"trajectory": "constant"}, "accelerating": {"trajectory": "accelerating"},
                "path": {"trajectory": "path"}, "auto (default)": {}}
-    m = np.zeros((240, 320), bool)
-    m[16:-16, 16:-16] = True
     print(f"{'clip':22s} {'raw':>6s} {'exact':>6s} " + " ".join(f"{k:>18s}" for k in methods))
     shares = {k: [] for k in methods}
     seconds = {k: 0.0 for k in methods}
     for seed, (name, (freqs, amps)) in enumerate(motions.items()):
         for r in (0.3, 0.6, 1.0):
             t = SensorTiming.from_readout_fraction(240, 320, r, F)
-            path = shake(freqs, amps, a.frames, seed)
-            pairs = list(render_clip(photo, path, t, a.frames))
-            raw = np.mean([psnr(rs, gs, mask=m) for rs, gs in pairs])
-            ex = np.mean([psnr(exact(rs, k, path, t), gs, mask=m) for k, (rs, gs) in enumerate(pairs)])
+            raw, ex, got, took = clip_scores(photo, shake(freqs, amps, a.frames, seed), t, a.frames, methods)
             cells = []
-            with tempfile.TemporaryDirectory() as d:
-                src = Path(d) / "in"
-                src.mkdir()
-                for k, (rs, _) in enumerate(pairs):
-                    write_image(src / f"{k:04d}.png", rs)
-                for mname, opts in methods.items():
-                    out = Path(d) / mname
-                    t0 = time.perf_counter()
-                    correct_video(src, out, TimingSpec(readout_fraction=r, fps=F), CorrectionSettings(**opts))
-                    seconds[mname] += time.perf_counter() - t0
-                    got = np.mean([psnr(read_image(out / f"{k:06d}.png"), gs, mask=m)
-                                   for k, (_, gs) in enumerate(pairs)])
-                    share = (got - raw) / (ex - raw) if ex > raw + 0.5 else float("nan")
-                    if name != "steady":
-                        shares[mname].append(share)
-                    cells.append(f"{got:6.2f} ({share * 100:4.0f} %)" if np.isfinite(share) else f"{got:6.2f}")
+            for mname, v in got.items():
+                seconds[mname] += took[mname]
+                share = (v - raw) / (ex - raw) if ex > raw + 0.5 else float("nan")
+                if name != "steady":
+                    shares[mname].append(share)
+                cells.append(f"{v:6.2f} ({share * 100:4.0f} %)" if np.isfinite(share) else f"{v:6.2f}")
             print(f"{name + f' R={r}':22s} {raw:6.2f} {ex:6.2f} " + " ".join(f"{c:>18s}" for c in cells))
     print()
     for k, v in shares.items():

@@ -14,44 +14,21 @@ global-shutter truth and each method's share of the exact correction's gain (tar
 from __future__ import annotations
 
 import argparse
-import tempfile
-from pathlib import Path
 
 import cv2
 import numpy as np
 
-from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
+from bench_jello import clip_scores
+from rsfix import MotionPath, SensorTiming
 from rsfix.dense.rigid import focal_from_fov
-from rsfix.image.io import read_image, write_image
 from rsfix.rs.lens import Lens
 from rsfix.sim.demo import sample_image
-from rsfix.sim.metrics import psnr
 from rsfix.sim.rotating import RotatingCamera
-from rsfix.sim.simulate import exact_correction, render_clip
 
 F = 30.0
 READOUT = 0.9
+BORDER = 24
 MOTIONS = {"roll 30": (0.0, 0.0, 30.0), "yaw 20 + pitch 8": (8.0, 20.0, 0.0), "all three": (10.0, 15.0, 25.0)}
-
-
-def clip_scores(photo, path, t: SensorTiming, frames: int, methods: dict, border: int = 24):
-    """(uncorrected, exact, {method: PSNR}) means over the clip's frames."""
-    pairs = list(render_clip(photo, path, t, frames))
-    m = np.zeros((t.rows, t.cols), bool)
-    m[border:-border, border:-border] = True
-    raw = np.mean([psnr(rs, gs, mask=m) for rs, gs in pairs])
-    ex = np.mean([psnr(exact_correction(rs, path, k / F, t), gs, mask=m) for k, (rs, gs) in enumerate(pairs)])
-    got = {}
-    with tempfile.TemporaryDirectory() as d:
-        src = Path(d) / "in"
-        src.mkdir()
-        for k, (rs, _) in enumerate(pairs):
-            write_image(src / f"{k:04d}.png", rs)
-        for name, opts in methods.items():
-            out = Path(d) / name.replace(" ", "_")
-            correct_video(src, out, TimingSpec(readout_fraction=READOUT, fps=F), CorrectionSettings(**opts))
-            got[name] = np.mean([psnr(read_image(out / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
-    return raw, ex, got
 
 
 def main() -> None:
@@ -69,7 +46,7 @@ def main() -> None:
         focal = focal_from_fov(w, fov)
         methods = {"default": {}, "constant": {"trajectory": "constant"}, "--fov": {"hfov_deg": fov}}
         for name, rate in MOTIONS.items():
-            raw, ex, got = clip_scores(photo, RotatingCamera(rate, focal), t, a.frames, methods)
+            raw, ex, got, _ = clip_scores(photo, RotatingCamera(rate, focal), t, a.frames, methods, border=BORDER)
             cells = []
             for k, v in got.items():
                 share = (v - raw) / (ex - raw)
@@ -84,11 +61,13 @@ def main() -> None:
     print(f"\nfisheye lens, {lens.hfov_deg:.0f} degrees:{'':11s} {'raw':>6s} {'exact':>6s} "
           + " ".join(f"{k:>15s}" for k in methods))
     for name, rate in MOTIONS.items():
-        raw, ex, got = clip_scores(photo, RotatingCamera(rate, fx, fisheye=k), t, a.frames, methods)
+        raw, ex, got, _ = clip_scores(photo, RotatingCamera(rate, fx, fisheye=k), t, a.frames, methods,
+                                      border=BORDER)
         print(f"{name + ', fisheye':28s} {raw:6.2f} {ex:6.2f} "
               + " ".join(f"{v:6.2f} ({(v - raw) / (ex - raw) * 100:4.0f} %)" for v in got.values()))
     pan = MotionPath.constant((-300.0, 60.0))
-    raw, ex, got = clip_scores(photo, pan, t, a.frames, {"default": {}, "constant": {"trajectory": "constant"}})
+    raw, ex, got, _ = clip_scores(photo, pan, t, a.frames, {"default": {}, "constant": {"trajectory": "constant"}},
+                                  border=BORDER)
     print(f"{'pan (translation)':28s} {raw:6.2f} {ex:6.2f} "
           + " ".join(f"{v:6.2f} ({(v - raw) / (ex - raw) * 100:4.0f} %)" for v in got.values()))
     print()

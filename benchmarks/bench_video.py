@@ -104,15 +104,20 @@ def rsfix_correct(src: Path, dst: Path, trajectory: str = "auto", stabilize: flo
     return time.perf_counter() - t0
 
 
-def peak_rss_mb(src: Path, dst: Path) -> float:
-    """Peak memory of a fresh process correcting ``src``: its VmHWM (ru_maxrss would carry the high-water
-    mark of the benchmark process it was forked from across exec)."""
-    code = ("import re, sys; from pathlib import Path; sys.path.insert(0, %r); import bench_video as b; "
-            "b.rsfix_correct(Path(%r), Path(%r)); "
-            "print(int(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1)) / 1024)"
-            % (str(Path(__file__).parent), str(src), str(dst)))
+def fresh_peak_mb(module: str, call: str) -> float:
+    """Peak memory (MB) of a fresh process that imports ``module`` of this folder as ``b`` and runs ``call``:
+    its VmHWM (ru_maxrss would carry the high-water mark of the benchmark process it was forked from across
+    exec)."""
+    code = (f"import re, sys; from pathlib import Path; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+            f"import {module} as b; {call}; "
+            "print(int(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1)) / 1024)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(r.stdout.strip().splitlines()[-1])
+
+
+def peak_rss_mb(src: Path, dst: Path) -> float:
+    """Peak memory of a fresh process correcting ``src`` (:func:`fresh_peak_mb`)."""
+    return fresh_peak_mb("bench_video", f"b.rsfix_correct(Path({str(src)!r}), Path({str(dst)!r}))")
 
 
 def _clips(d: Path, n: int, quick: bool) -> dict:

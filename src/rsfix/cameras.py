@@ -240,9 +240,9 @@ def choose_mode(query: str, width: int, height: int, fps: float | None) -> Camer
     fovs = [p.hfov_deg for p in same if p.hfov_deg is not None]
     # the lens only where the mode's picture has the clip's shape (another shape is another crop of the lens) and
     # the mode's profiles name one lens (a "Wide" and a "Linear" mode are different pictures)
-    lenses = [p.lens_model for p in same if p.lens_model is not None
-              and abs(np.log((p.width / p.height) / (width / height))) < 0.01] \
-        if len({p.lens for p in mode}) == 1 else []
+    shaped = abs(np.log((p0.width / p0.height) / (width / height))) < 0.01
+    lenses = [p.lens_model for p in same if p.lens_model is not None] \
+        if shaped and len({p.lens for p in mode}) == 1 else []
     if mode[0].global_shutter and ro is None:
         note = (note + "; " if note else "") + "a global-shutter camera: no rolling-shutter distortion to correct"
     return CameraMode(tuple(mode), ro, spread, scan, float(np.median(fovs)) if fovs else None, exact, note,

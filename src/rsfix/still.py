@@ -19,7 +19,7 @@ from .options import CorrectionSettings
 from .rs.correct import Correction, apply_correction, plan_correction, velocity_from_preview
 from .rs.framing import auto_zoom, from_scan, to_scan, zoom_matrix
 from .rs.model import anchor_row
-from .rs.rotation import MIN_ROLL_EFFECT_PX, FocalEstimate, RotationMotion, window_rotation
+from .rs.rotation import FocalEstimate, RotationMotion, window_rotation
 from .image.sampling import remap_image
 from .rs.scaler import Velocity
 from .timing import SensorTiming, TimingSpec
@@ -211,10 +211,9 @@ def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTimi
     # the windows' vote holds where the field's median over them does: the field moves it to the centre
     v = np.array([velocity.vx_px_s / sx, velocity.vy_px_s / sy]) + (0.0 if got is None else got[1])
     roll = 0.0 if got is None else got[0].rotation[2]
-    centre, big = ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0), None
-    if lens is not None:
-        big = settings.lens.scaled(t.cols, t.rows)
-        focal, centre = big.fx / sx, (big.cx, big.cy)
-    turn = RotationMotion((v[0] * sx, v[1] * sy), roll, None if focal is None else focal * sx, t.row_time_s,
-                          anchor_row(t, settings.anchor), centre, big, settings.undistort)
-    return turn if turn.effect_px(t.cols, t.rows) >= MIN_ROLL_EFFECT_PX else None
+    big = None if lens is None else settings.lens.scaled(t.cols, t.rows)  # the still's lens
+    centre = ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0) if big is None else (big.cx, big.cy)
+    focal = big.fx if big is not None else None if focal is None else focal * sx
+    turn = RotationMotion((v[0] * sx, v[1] * sy), roll, focal, t.row_time_s, anchor_row(t, settings.anchor), centre,
+                          big, settings.undistort)
+    return turn if turn.matters(t.cols, t.rows) else None

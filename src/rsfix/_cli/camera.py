@@ -53,9 +53,7 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
     if _given(args):
         if getattr(args, "camera", None):  # the readout given; the table's scan direction, field of view and lens
             mode = choose_mode(args.camera, width, height, fps)
-            print(f"rsfix: camera table (--camera): {mode.name}: readout as given"
-                  + (f", field of view {mode.hfov_deg:.1f} deg" if mode.hfov_deg else "")
-                  + (", its fisheye lens" if mode.lens_model is not None else ""), file=sys.stderr)
+            _announce(mode, "--camera", "readout as given")
             return ResolvedTiming(timing_spec(args), "given", mode.scan if mode.readout_ms is not None else None,
                                   mode.hfov_deg, mode.lens_model)
         return ResolvedTiming(timing_spec(args), "given")
@@ -89,7 +87,14 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
                          "give --readout-ms with the one of the lens that shot it")
     spread = f", spread {mode.readout_spread_ms:.2f} ms over {len(mode.profiles)} profiles" \
         if mode.readout_spread_ms else ""
-    print(f"rsfix: camera table ({how}): {mode.name}: readout {mode.readout_ms:g} ms{spread}, {mode.scan}"
+    _announce(mode, how, f"readout {mode.readout_ms:g} ms{spread}, {mode.scan}")
+    spec = TimingSpec(readout_ms=mode.readout_ms, fps=args.fps, area=args.area)
+    return ResolvedTiming(spec, f"camera table: {mode.name}", mode.scan, mode.hfov_deg, mode.lens_model)
+
+
+def _announce(mode, how: str, readout: str) -> None:
+    """What the camera table gives, on stderr, and a warning when the mode had in-camera stabilisation on."""
+    print(f"rsfix: camera table ({how}): {mode.name}: {readout}"
           + (f", field of view {mode.hfov_deg:.1f} deg" if mode.hfov_deg else "")
           + (", its fisheye lens" if mode.lens_model is not None else "")
           + (f" ({mode.note})" if mode.note else ""), file=sys.stderr)
@@ -97,8 +102,6 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
         print("rsfix: warning: this mode has in-camera stabilisation (EIS) on: each frame was warped after it was "
               "read, so its rows are no longer the sensor's; the correction still removes most of the skew where "
               "the stabilisation crops little, but film with it off for a correction that holds", file=sys.stderr)
-    spec = TimingSpec(readout_ms=mode.readout_ms, fps=args.fps, area=args.area)
-    return ResolvedTiming(spec, f"camera table: {mode.name}", mode.scan, mode.hfov_deg, mode.lens_model)
 
 
 def readout_doc(timing, resolved: ResolvedTiming) -> dict:

@@ -124,8 +124,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     c.add_argument("--lens", metavar="FILE",
                    help="the lens's profile (Gyroflow JSON, OpenCV fisheye model): the motion is measured and the "
                         "rotation corrected in its undistorted geometry, and the lens's geometry written back "
-                        "(action cameras, drones; simulated: 99-100 %% of the exact gain against 87-91 %% without). "
-                        "Default: the camera table's lens with --camera")
+                        "(action cameras, drones; a simulated 117-degree fisheye: 98-100 %% of the exact gain, "
+                        "88-98 %% without). Default: the camera table's lens with --camera")
     c.add_argument("--undistort", action="store_true",
                    help="with a lens: write the undistorted (rectilinear) picture instead of the lens's geometry")
     c.add_argument("--affine", choices=AFFINES, default="exact",

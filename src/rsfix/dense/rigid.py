@@ -46,6 +46,7 @@ import numpy as np
 
 from ..image.sampling import pixel_grid
 from ..options import check_fov
+from ..rs.rotation import rotation_flow
 from ..rs.scaler import exact_velocity
 
 __all__ = ["RigidMotion", "focal_from_fov", "rotation_flow", "fit_rigid_motion", "rigid_velocity"]
@@ -73,20 +74,6 @@ class RigidMotion:
     residual_px: float
     samples: int
     focal_px: float | None = None
-
-
-def rotation_flow(x: np.ndarray, y: np.ndarray, rotation, focal_px: float | None) -> tuple[np.ndarray, np.ndarray]:
-    """The image flow of a camera rotation at pixels ``(x, y)`` measured from the centre.
-
-    ``rotation = (r_x, r_y, r_r)``: the flow at the centre ``(r_x, r_y)`` (pan and tilt, in px
-    per unit time) and the roll rate ``r_r``; with a focal length f the pan and tilt flows grow
-    off-centre, ``u = r_x (1 + x^2/f^2) + r_y x y/f^2 + r_r y``,
-    ``v = r_x x y/f^2 + r_y (1 + y^2/f^2) - r_r x`` (the small-angle rotation flow of a pinhole
-    camera); ``focal_px=None`` is the limit of a narrow field of view (uniform pan and tilt).
-    """
-    g = 0.0 if focal_px is None else 1.0 / focal_px ** 2
-    rx, ry, rr = rotation
-    return rx * (1 + g * x * x) + ry * g * x * y + rr * y, rx * g * x * y + ry * (1 + g * y * y) - rr * x
 
 
 def _fit_rotations(p, u, centre, candidates, robust_px: float, focal_px: float | None, prior: float):

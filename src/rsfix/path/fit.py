@@ -74,17 +74,15 @@ def fit_path(starts_s: np.ndarray, ends_s: np.ndarray, increments_px: np.ndarray
         np.add.at(a, (rows, i + 1), sign * w1)
     d2 = np.diff(np.eye(n), 2, axis=0) * smoothness * KNOTS_PER_FRAME
     times = t0 + step * np.arange(n)
+    normal = a.T @ a + d2.T @ d2
+    normal[0, 0] += 1.0  # p is defined up to a constant: p(t0) = 0
     if roll is None:
-        normal = a.T @ a + d2.T @ d2
-        normal[0, 0] += 1.0  # p is defined up to a constant: p(t0) = 0
         p = np.linalg.solve(normal, a.T @ increments_px)
         res = a @ p - increments_px
         return PathFit(times, p, float(np.sqrt(np.mean(res ** 2))))
     lever, angle, arm = np.asarray(roll[0], float), np.asarray(roll[1], float), float(roll[2])
     seen = np.isfinite(angle)
     # p_y is on its own (the roll moves the bands' centres sideways only); p_x and the roll (scaled by arm) together
-    normal = a.T @ a + d2.T @ d2
-    normal[0, 0] += 1.0
     py = np.linalg.solve(normal, a.T @ increments_px[:, 1])
     big = np.block([[a, a * lever[:, None] / arm], [np.zeros_like(a[seen]), a[seen]]])
     rhs = np.concatenate([increments_px[:, 0], arm * angle[seen]])

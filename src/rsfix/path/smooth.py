@@ -101,7 +101,7 @@ def stabilise(motions, fps: float, strength_s: float, steps=None) -> StabilisedP
     cuts = [m.index for m in motions if m.shot_start]
     s = smooth_positions(p, fps, strength_s, cuts)
     # the roll angle at the anchor instants: the steps' own (the pairs'), else each frame's rate over the interval
-    rates = np.array([getattr(m, "roll_rad_s", 0.0) for m in motions])
+    rates = np.array([m.roll_rad_s for m in motions])
     turns = np.array([d[2] if d is not None and len(d) > 2 else r * dt
                       for d, r, dt in zip(steps, rates, np.append(np.diff(t), 0.0))])
     if np.count_nonzero(turns) < MIN_ROLL_SHARE * len(turns):

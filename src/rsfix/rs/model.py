@@ -189,9 +189,16 @@ class RowMap:
     source_row: np.ndarray
     shift_x: np.ndarray
 
+    def _at(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Source row and shift at fractional corrected ``rows``; outside the frame's rows the rows continue at
+        the edge's rate (the border then decides) and the shift stays the edge's."""
+        n = len(self.source_row)
+        return _rows_at(self.source_row, rows), np.interp(rows, np.arange(n), self.shift_x)
+
     def source_points(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The input pixel each corrected pixel ``(x, y)`` is sampled from."""
-        return x + _rows_at(self.shift_x, y), _rows_at(self.source_row, y)
+        src, dx = self._at(y)
+        return x + dx, src
 
     def plane_maps(self, shape: tuple[int, int], subsampling=(1, 1), framing=None) -> tuple[np.ndarray, np.ndarray]:
         """``(map_x, map_y)`` float32 for a plane of ``shape`` (rows, cols) with ``subsampling`` (sx, sy) of the
@@ -207,14 +214,7 @@ class RowMap:
         s, cx, cy = f[0, 0], f[0, 2], f[1, 2]
         # the plane's row yc sits at luma row sy yc + (sy - 1) / 2; the corrected image's row there:
         rows = s * (sy * np.arange(h) + (sy - 1) / 2) + cy
-        n = len(self.source_row)
-        src = np.interp(rows, np.arange(n), self.source_row, left=np.nan, right=np.nan)
-        dx = np.interp(rows, np.arange(n), self.shift_x)
-        # outside the frame's rows: the rows continue at the edge's rate (the border then decides)
-        for end, k in ((rows < 0, 0), (rows > n - 1, n - 1)):
-            if end.any():
-                step = self.source_row[1] - self.source_row[0] if k == 0 else self.source_row[-1] - self.source_row[-2]
-                src[end] = self.source_row[k] + (rows[end] - k) * step
+        src, dx = self._at(rows)
         map_y = np.empty((h, w), np.float32)
         map_y[:] = ((src - (sy - 1) / 2) / sy).astype(np.float32)[:, None]
         # x: luma x = s (sx xc + (sx - 1) / 2) + cx + dx, in the plane's pixels

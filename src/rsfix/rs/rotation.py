@@ -112,12 +112,15 @@ class RotationMotion:
         half the readout (at the frame's corners); with a lens, infinite (its geometry always matters)."""
         if self.lens is not None:
             return float("inf")
-        cx, cy = self.centre
         x = np.array([0.0, cols - 1.0, 0.0, cols - 1.0])
         y = np.array([0.0, 0.0, rows - 1.0, rows - 1.0])
         u, v = self.field(x, y)
         vx, vy = self.velocity_px_s
         return float(np.max(np.hypot(u - vx, v - vy)) * 0.5 * rows * self.row_time_s)
+
+    def matters(self, cols: int, rows: int) -> bool:
+        """The rotation field corrects the frame rather than the translation's affine (:data:`MIN_ROLL_EFFECT_PX`)."""
+        return self.effect_px(cols, rows) >= MIN_ROLL_EFFECT_PX
 
     def plane_maps(self, shape: tuple[int, int], subsampling=(1, 1), framing=None) -> tuple[np.ndarray, np.ndarray]:
         """``(map_x, map_y)`` float32 for a plane of ``shape`` with ``subsampling`` (sx, sy) of the luma grid;
@@ -165,13 +168,13 @@ def grid_maps(source_points, shape: tuple[int, int], subsampling=(1, 1), framing
     qx, qy = source_points(px, py)
     # the offset from the plane's own pixel is interpolated (small and smooth; remap's 1/32 px weights)
     qx, qy = (qx - (sx - 1) / 2) / sx - gx[None, :], (qy - (sy - 1) / 2) / sy - gy[:, None]
-    return (_upsample(qx, w, h) + np.arange(w, dtype=np.float32)[None, :],
-            _upsample(qy, w, h) + np.arange(h, dtype=np.float32)[:, None])
+    up = _upsample(np.dstack([qx, qy]), w, h)
+    return up[..., 0] + np.arange(w, dtype=np.float32)[None, :], up[..., 1] + np.arange(h, dtype=np.float32)[:, None]
 
 
 def _upsample(grid: np.ndarray, w: int, h: int) -> np.ndarray:
-    """Bilinear interpolation of values on every :data:`MAP_STEP_PX`-th pixel (from 0) to every pixel of a
-    ``h`` x ``w`` plane."""
+    """Bilinear interpolation of values (channels) on every :data:`MAP_STEP_PX`-th pixel (from 0) to every pixel
+    of a ``h`` x ``w`` plane (both offsets in one remap)."""
     mx = np.broadcast_to((np.arange(w, dtype=np.float32) / MAP_STEP_PX)[None, :], (h, w))
     my = np.broadcast_to((np.arange(h, dtype=np.float32) / MAP_STEP_PX)[:, None], (h, w))
     return cv2.remap(grid.astype(np.float32), np.ascontiguousarray(mx), np.ascontiguousarray(my),
@@ -217,28 +220,33 @@ def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: 
     if len(p) < 4 or np.ptp(x) + np.ptp(y) < 8:
         return None
     free = growth and focal_px is None and len(p) >= MIN_WINDOWS_GROWTH
-    cols = [rotation_flow(x, y, r, focal_px) for r in np.eye(3)]
-    cols.append((x, y))  # expansion
-    if free:
-        cols += [(x * x, x * y), (x * y, y * y)]
-    a = np.stack([np.concatenate(c) for c in cols], axis=1)
-    b = np.concatenate([v[:, 0], v[:, 1]])
-    sheared = _sheared(a, b, np.hypot(np.abs(x).max(), np.abs(y).max()) * reach_s, np.concatenate([y, x]))
+    a = _design(x, y, focal_px, free).reshape(-1, 6 if free else 4)
+    b = v.reshape(-1)
+    sheared = _sheared(a, b, np.hypot(np.abs(x).max(), np.abs(y).max()) * reach_s, np.column_stack([y, x]).ravel())
     if sheared:
         a = a[:, :4].copy()
         a[:, 2] = 0.0  # not a roll: pan, tilt and expansion are still fitted; no roll, no growth
-    else:
-        sol, *_ = np.linalg.lstsq(a, b, rcond=None)
-        rms = float(np.sqrt(np.sum((a @ sol - b) ** 2) / max(1, len(b) - a.shape[1])))
-        if abs(sol[2]) < MIN_ROLL_SIGMA * rms * np.sqrt(np.linalg.pinv(a.T @ a)[2, 2]):
+    sol, *_ = np.linalg.lstsq(a, b, rcond=None)
+    if not sheared:
+        sigma = np.sqrt(np.sum((a @ sol - b) ** 2) / max(1, len(b) - a.shape[1]) * np.linalg.pinv(a.T @ a)[2, 2])
+        if abs(sol[2]) < MIN_ROLL_SIGMA * sigma:
             a = a.copy()
             a[:, 2] = 0.0  # a roll the windows cannot tell from their noise: zero (the growth stays)
-    sol, *_ = np.linalg.lstsq(a, b, rcond=None)
+            sol, *_ = np.linalg.lstsq(a, b, rcond=None)
     rms = float(np.sqrt(np.mean((a @ sol - b) ** 2)))
     free = free and not sheared
     return RotationFit((float(sol[0]), float(sol[1]), float(sol[2])),
                        (float(sol[4]), float(sol[5])) if free else (0.0, 0.0), rms, float(sol[3]), focal_px,
                        sheared)
+
+
+def _design(x: np.ndarray, y: np.ndarray, focal_px: float | None, growth: bool) -> np.ndarray:
+    """The fit's columns at windows ``(x, y)`` (from the centre), shape (N, 2, k): the rotation flow's three
+    (:func:`rotation_flow`), the expansion, and with ``growth`` the two growth terms."""
+    cols = [rotation_flow(x, y, r, focal_px) for r in np.eye(3)] + [(x, y)]
+    if growth:
+        cols += [(x * x, x * y), (x * y, y * y)]
+    return np.stack([np.stack(c, axis=1) for c in cols], axis=2)
 
 
 def _trimmed(p: np.ndarray, v: np.ndarray, focal_px: float | None, rounds: int = 2):
@@ -249,9 +257,7 @@ def _trimmed(p: np.ndarray, v: np.ndarray, focal_px: float | None, rounds: int =
         n = len(p)
         if n <= 6:
             break
-        x, y = p[:, 0], p[:, 1]
-        cols = [rotation_flow(x, y, r, focal_px) for r in np.eye(3)] + [(x, y)]
-        a = np.stack([np.stack(c, axis=1) for c in cols], axis=2)  # (n, 2, 4)
+        a = _design(p[:, 0], p[:, 1], focal_px, False)
 
         def rms(keep):
             aa, bb = a[keep].reshape(-1, 4), v[keep].reshape(-1)

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from ..errors import InputError
+from ..rs.lens import Lens
 from ..timing import SensorTiming
 
 __all__ = ["RotatingCamera"]
@@ -69,28 +69,22 @@ class RotatingCamera:
         th = th[:, None, None]
         return np.eye(3) + np.sin(th) * km + (1 - np.cos(th)) * (km @ km)
 
+    @property
+    def _lens(self) -> Lens:
+        """The fisheye lens about the principal point (pixels measured from it)."""
+        return Lens(self.focal_px, self.focal_px, 0.0, 0.0, self.fisheye, 1, 1)
+
     def _rays(self, x, y):
         """Unit-depth rays (X, Y, 1) of pixels measured from the principal point."""
-        if self.fisheye is None:
-            return x / self.focal_px, y / self.focal_px
-        pts = np.stack([x.ravel(), y.ravel()], axis=1).reshape(-1, 1, 2)
-        k = np.eye(3)
-        k[0, 0] = k[1, 1] = self.focal_px
-        und = cv2.fisheye.undistortPoints(pts.astype(np.float64), k, np.asarray(self.fisheye, np.float64))
-        return und[:, 0, 0].reshape(x.shape), und[:, 0, 1].reshape(x.shape)
+        if self.fisheye is not None:
+            x, y = self._lens.undistort(x, y)  # the pinhole's pixels of the same rays
+        return x / self.focal_px, y / self.focal_px
 
     def _project(self, ray: np.ndarray):
         """Pixel (from the principal point) of rays (..., 3); NaN behind the camera."""
         z = np.where(ray[..., 2] > 1e-6, ray[..., 2], np.nan)
-        a, b = ray[..., 0] / z, ray[..., 1] / z
-        if self.fisheye is None:
-            return self.focal_px * a, self.focal_px * b
-        r = np.hypot(a, b)
-        th = np.arctan(r)
-        k1, k2, k3, k4 = self.fisheye
-        thd = th * (1 + k1 * th ** 2 + k2 * th ** 4 + k3 * th ** 6 + k4 * th ** 8)
-        scale = np.where(r > 1e-12, thd / np.maximum(r, 1e-12), 1.0)
-        return self.focal_px * a * scale, self.focal_px * b * scale
+        x, y = self.focal_px * ray[..., 0] / z, self.focal_px * ray[..., 1] / z
+        return (x, y) if self.fisheye is None else self._lens.distort(x, y)
 
     def _turn(self, x, y, rot: np.ndarray):
         """Pixels (x, y) from the centre, per row, through the rotations ``rot`` (one per row)."""

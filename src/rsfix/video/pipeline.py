@@ -35,7 +35,7 @@ from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, Warp
 from ..rs.correct import plan_correction
 from ..path.smooth import StabilisedPath, stabilise
 from ..rs.framing import Framing, auto_zoom, from_scan, to_scan, zoom_maps
-from ..rs.rotation import MIN_ROLL_EFFECT_PX, RotationMotion
+from ..rs.rotation import RotationMotion
 from ..rs.model import accelerating_row_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
 from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name,
@@ -111,16 +111,27 @@ class _Plan:
     bands: list | None        # every pair's bands, from the first pass
 
 
-def _frame_map(m: FrameMotion, t: SensorTiming, settings: CorrectionSettings, anchor: float):
+def _rotations(settings: CorrectionSettings, t: SensorTiming, anchor: float):
+    """The function giving a frame's :class:`~rsfix.rs.rotation.RotationMotion` from its :class:`FrameMotion`
+    (no motion where it has none), and whether that field corrects it (rather than the affine)."""
+    focal, centre, lens = _focal_px(settings, t), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0), _lens(settings, t)
+    if lens is not None:
+        focal, centre = lens.fx, (lens.cx, lens.cy)
+
+    def rotation(m: FrameMotion):
+        turn = RotationMotion(m.velocity_px_s if m.valid else (0.0, 0.0), m.roll_rad_s if m.valid else 0.0,
+                              focal if m.focal_px is None or lens is not None else m.focal_px, t.row_time_s, anchor,
+                              centre, lens, settings.undistort)
+        return turn, (m.valid or settings.undistort) and turn.matters(t.cols, t.rows)
+
+    return rotation
+
+
+def _frame_map(m: FrameMotion, t: SensorTiming, settings: CorrectionSettings, rotation):
     """A frame's correction for zoom auto: the model's affine, or, where the rotation field corrects the frame,
     its :meth:`~rsfix.rs.rotation.RotationMotion.source_points` (a roll turns the corners)."""
-    lens, focal = _lens(settings, t), _focal_px(settings, t) if m.focal_px is None else m.focal_px
-    centre = ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0) if lens is None else (lens.cx, lens.cy)
-    turn = RotationMotion(m.velocity_px_s, m.roll_rad_s, focal if lens is None else lens.fx, t.row_time_s, anchor,
-                          centre, lens, settings.undistort)
-    if not m.valid or turn.effect_px(t.cols, t.rows) < MIN_ROLL_EFFECT_PX:
-        return plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
-    return turn.source_points
+    turn, used = rotation(m)
+    return turn.source_points if used else plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
 
 
 def _framed(correction, motion: np.ndarray):
@@ -180,8 +191,10 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
                                          total)
     stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps)
     moves = Framing(1.0, cols, rows, None if stab is None else stab.shift_px, None if stab is None else stab.turn_rad)
+    rotation = _rotations(settings, t, a)
     zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(
-        (_framed(_frame_map(m, t, settings, a), moves.motion_matrix(k)) for k, m in enumerate(pre)), cols, rows)
+        (_framed(_frame_map(m, t, settings, rotation), moves.motion_matrix(k)) for k, m in enumerate(pre)),
+        cols, rows)
     framing = Framing(zoom, cols, rows, moves.shifts, moves.turns)
     return _Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
 
@@ -228,9 +241,7 @@ def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
     """The function that corrects one frame with its :class:`FrameMotion` (global model) and writes it."""
     t, w, framing = plan.timing, settings.warp, plan.framing
     accelerating = settings.trajectory == "accelerating"
-    focal, centre, lens = _focal_px(settings, t), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0), _lens(settings, t)
-    if lens is not None:
-        focal, centre = lens.fx, (lens.cx, lens.cy)
+    rotation = _rotations(settings, t, plan.anchor_row)
 
     def warp(frame, m: FrameMotion) -> None:
         # without acceleration the per-row map is the affine model exactly, and the affine warp is faster
@@ -240,10 +251,8 @@ def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
             write(frame.warp_rows(rows, framing.matrix(m.index), interp=w.interp, border=w.border),
                   replace(m, model="accelerating"))
             return
-        turn = RotationMotion(m.velocity_px_s if m.valid else (0.0, 0.0), m.roll_rad_s if m.valid else 0.0,
-                              focal if m.focal_px is None else m.focal_px, t.row_time_s, plan.anchor_row, centre,
-                              lens, settings.undistort)
-        if (m.valid or settings.undistort) and turn.effect_px(t.cols, t.rows) >= MIN_ROLL_EFFECT_PX:
+        turn, used = rotation(m)
+        if used:
             write(frame.warp_rows(turn, framing.matrix(m.index), interp=w.interp, border=w.border),
                   replace(m, model="rotation"))
         else:

@@ -38,7 +38,7 @@ from ..errors import InputError
 from ..image.pyramid import Pyramid
 from ..motion.detector import estimate_motion
 from ..options import MotionOptions
-from ..rs.rotation import MIN_ROLL_EFFECT_PX, FocalEstimate, RotationMotion, window_rotation
+from ..rs.rotation import FocalEstimate, RotationMotion, window_rotation
 from ..rs.scaler import exact_velocity
 from .cuts import ShotDetector
 
@@ -210,7 +210,7 @@ class MotionTracker:
             centred, focal = v + got[1], self.focal_px or self.focal.focal_px
             m = RotationMotion(tuple(centred), fit.rotation[2], focal, self.tau, self._centre_row,
                                ((a.shape[1] - 1) / 2.0, self._centre_row))
-            if m.effect_px(a.shape[1], a.shape[0]) >= MIN_ROLL_EFFECT_PX:
+            if m.matters(a.shape[1], a.shape[0]):
                 v, roll = centred, fit.rotation[2]
         self.pair_v.append(v)
         self.pair_d.append((dx, dy))
@@ -312,8 +312,9 @@ class MotionTracker:
             acc, offset = self._acceleration(i, pairs)
             # a pair dropped as an outlier is not reported as the frame's displacement
             d = self.pair_d[i] if i < n_pairs and not self._outlier(i, n_pairs, self.shot[i]) else None
-            rolls = [self.roll(j) for j in (pairs or [j for j in (i - 1, i) if self._finite(j, n_pairs)])
-                     if np.isfinite(self.roll(j))] if valid else []
+            rolls = [self.roll(j) for j in (pairs or [j for j in (i - 1, i) if self._finite(j, n_pairs)])] \
+                if valid else []
+            rolls = [r for r in rolls if np.isfinite(r)]
             out.append(FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset,
                                    i > 0 and self.shot[i] != self.shot[i - 1],
                                    roll_rad_s=float(np.mean(rolls)) if rolls else 0.0,
