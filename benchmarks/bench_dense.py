@@ -197,18 +197,16 @@ def make_clip(path: Path, scene: Scene, n: int) -> None:
 
 def video_psnr(scene: Scene, settings: CorrectionSettings, frames: range) -> float:
     """Mean PSNR (inside a margin of 1/12 of each side) of ``frames`` corrected by the video path."""
-    from rsfix.options import WarpOptions
-    from rsfix.rs.framing import Framing
-    from rsfix.video import pipeline
-    from rsfix.video.frames import RgbFrame
+    from rsfix import Corrector, TimingSpec
 
     w, h = scene.size
-    t = scene.timing
-    job = pipeline._DenseJob(t, (h - 1) / 2, QUALITY[settings.quality] if isinstance(settings.quality, str)
-                             else settings.quality, "constant", Framing(1.0, w, h), WarpOptions(), None)
+    corrector = Corrector(TimingSpec(readout_ms=scene.timing.readout_s * 1e3, fps=FPS),
+                          replace(settings, trajectory="constant"))
     out: dict = {}
-    clip = (RgbFrame(scene.frame(i), i / FPS) for i in range(frames.start - 1, frames.stop + 1))
-    pipeline._run_dense(clip, lambda f, m: out.__setitem__(m.index + frames.start - 1, f.image), job, "clip")
+    for i in range(frames.start - 1, frames.stop + 1):
+        for c in corrector.push(scene.frame(i)):
+            out[c.index + frames.start - 1] = c.image
+    out.update((c.index + frames.start - 1, c.image) for c in corrector.finish())
     mask = np.zeros((h, w), bool)
     mask[h // 12:-(h // 12), w // 12:-(w // 12)] = True
     return float(np.mean([psnr(out[i], scene.frame(i, truth=True), mask=mask) for i in frames]))

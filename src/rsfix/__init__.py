@@ -21,6 +21,7 @@ from .rs.scaler import Velocity, displacement_to_velocity, velocity_to_displacem
 from .sim.simulate import MotionPath, render_frame, render_global_shutter, simulate_rolling_shutter
 from .still import Preview, StillResult, correct_still
 from .timing import EffectiveArea, SensorTiming, TimingSpec
+from .video.corrector import Corrected, Corrector
 from .video.pipeline import VideoReport, correct_video
 
 __version__ = "0.1.0"
@@ -32,5 +33,5 @@ __all__ = [
     "RollingShutterModel", "anchor_row", "Velocity", "displacement_to_velocity", "velocity_to_displacement",
     "MotionPath", "render_frame", "render_global_shutter", "simulate_rolling_shutter",
     "Preview", "StillResult", "correct_still", "EffectiveArea", "SensorTiming", "TimingSpec",
-    "VideoReport", "correct_video", "cameras", "ReadoutEstimate", "estimate_readout", "__version__",
+    "VideoReport", "correct_video", "Corrector", "Corrected", "cameras", "ReadoutEstimate", "estimate_readout", "__version__",
 ]

@@ -18,7 +18,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .rs.lens import Lens
 
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
-           "TRAJECTORIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
+           "TRAJECTORIES", "LATENCIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
            "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength", "MOTION_WIDTH_PX",
            "VideoInput"]
 
@@ -46,6 +46,8 @@ QUALITIES = ("fast", "balanced", "best")
 #: global model, ``path`` for the frames whose motion it explains better, else ``constant``; elsewhere
 #: ``constant``).
 TRAJECTORIES = ("auto", "constant", "rigid", "accelerating", "path")
+#: Video: how many frames after a frame its correction waits for (:mod:`rsfix.video.corrector`).
+LATENCIES = ("full", "low")
 #: Motion detectors: windows and LK from a coarse stage, valid by agreement (default); the paper's as
 #: published; the exhaustive SSD baseline (:mod:`rsfix.motion.detector`).
 METHODS = ("lk", "paper", "exhaustive")
@@ -207,6 +209,10 @@ class CorrectionSettings:
         (:mod:`rsfix.rs.lens`) and writes the lens's geometry back ...
     undistort : bool
         ... or, with ``undistort``, the pinhole's (rectilinear) picture.
+    latency : one of :data:`LATENCIES`
+        Video: ``full`` (default) waits for the frames after each frame that the robust check and the
+        sub-frame path look at; ``low`` gives each frame out once its next neighbour is known (live
+        sources; :mod:`rsfix.video.corrector`).
     """
 
     model: Literal["global", "dense"] = "global"
@@ -224,6 +230,7 @@ class CorrectionSettings:
     stabilize: float | None = None
     lens: Lens | None = None
     undistort: bool = False
+    latency: str = "full"
 
     def __post_init__(self) -> None:
         check_choice(self.model, MODELS, "model")
@@ -237,6 +244,10 @@ class CorrectionSettings:
         if isinstance(self.quality, str):
             check_choice(self.quality, QUALITIES, "quality")
         check_choice(self.trajectory, TRAJECTORIES, "trajectory")
+        check_choice(self.latency, LATENCIES, "latency")
+        if self.latency == "low" and self.trajectory == "path":
+            raise InputError("trajectory 'path' fits each frame's path from the frames after it: not with latency "
+                             "'low' (use trajectory 'auto', which is 'constant' there, or 'accelerating')")
         if self.zoom != "auto":
             try:
                 z = float(self.zoom)

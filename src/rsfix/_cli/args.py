@@ -162,4 +162,6 @@ def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
                               trajectory=args.trajectory, hfov_deg=args.fov, motion=motion_options(args),
                               smooth=not args.no_smooth, stabilize=args.stabilize,
                               lens=None if args.lens is None else read_lens(args.lens),
-                              undistort=args.undistort and args.lens is not None)  # else the camera table's lens
+                              undistort=args.undistort and args.lens is not None,  # else the camera table's lens
+                              latency=getattr(args, "latency", None) or (
+                                  "low" if getattr(args, "input_format", None) else "full"))

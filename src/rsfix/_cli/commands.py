@@ -227,7 +227,8 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
                           "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
                           "readout_source": timing.source, "expected_frames": rep.expected_frames,
                           "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt,
-                          "frames_by_model": rep.models, "stabilize_s": settings.stabilize}))
+                          "frames_by_model": rep.models, "stabilize_s": settings.stabilize,
+                          "latency": settings.latency, "latency_frames": rep.latency_frames}))
         if rep.truncated:
             print(_truncated(args.input, rep), file=sys.stderr)
         return
@@ -238,6 +239,9 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
           + (f", {rep.models['path']} frames along the sub-frame path (jello)"
              if rep.models.get("path") and settings.trajectory == "auto" else "")
           + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
+    if getattr(args, "input_format", None) or settings.latency == "low":
+        print(f"latency: each frame written {rep.latency_frames} frame{'s' * (rep.latency_frames != 1)} after it was "
+              f"read (latency {settings.latency})")
     if rep.truncated:
         print(_truncated(args.input, rep), file=sys.stderr)
     change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)

@@ -12,7 +12,7 @@ from .. import __version__
 from ..errors import NoReliableMotion, RsfixError
 from ..image.io import remove_partial_outputs
 from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS, MODELS, QUALITIES,
-                       SCALERS, SCANS, TRAJECTORIES)
+                       LATENCIES, SCALERS, SCANS, TRAJECTORIES)
 from . import batch, commands
 from .args import (add_timing_options, rates, fix_negative_values, frame_rate, positive_int, positive_seconds, seconds,
                    size_pair, vector)
@@ -159,7 +159,13 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                    help="read INPUT with this FFmpeg input format: a device or a filter graph, read live, once "
                         "(--input-format v4l2 /dev/video0; --input-format lavfi 'testsrc2=size=640x480:rate=30'); "
                         "Ctrl-C then ends the input and the frames so far are written; not with --zoom auto or "
-                        "--stabilize")
+                        "--stabilize; --latency is then 'low' unless given")
+    v.add_argument("--latency", choices=LATENCIES, default=None,
+                   help="how many frames after a frame its correction waits for: 'full' (default for files: the "
+                        "robust check of each frame's motion looks at the 3 pairs after it, the sub-frame path "
+                        "(jello) at the 5 after it) or 'low' (default for --input-format: a frame is written once "
+                        "its next neighbour is read, checked against the frames before it; no sub-frame path); "
+                        "the dense model holds 2 frames with 'full', 1 with 'low'")
     stop = v.add_mutually_exclusive_group()
     stop.add_argument("--frames", type=positive_int, metavar="N", help="stop after N frames (any video input)")
     stop.add_argument("--duration", type=positive_seconds, metavar="S", help="stop after S seconds of video")

@@ -31,7 +31,7 @@ from .cuts import ShotDetector
 from .temporal import FrameMotion
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
-           "PathTracker", "Fallback", "run_path", "measure_path"]
+           "PathTracker", "Fallback", "PathRun", "measure_path"]
 
 #: Pairs on each side of a frame whose bands fit its path.
 REACH = 5
@@ -216,7 +216,7 @@ class PathTracker:
 
 @dataclass(frozen=True)
 class Fallback:
-    """The per-frame model beside the path (:func:`run_path`): its tracker (a
+    """The per-frame model beside the path (:class:`PathRun`): its tracker (a
     :class:`~rsfix.video.temporal.MotionTracker` or :class:`~rsfix.video.temporal.Replay`), the function
     that corrects a frame with a motion and writes it, and whether the path is used wherever it exists
     (``trajectory="path"``) rather than where :func:`path_explains` says (``auto``)."""
@@ -226,21 +226,37 @@ class Fallback:
     always_path: bool = False
 
 
-def run_path(frames, write, *, timing, anchor_row: float, framing, warp, fallback: Fallback | None = None,
-             known: list | None = None) -> None:
-    """Correct each frame of ``frames`` (scan-oriented, in order) with its path and ``write(frame, motion)``;
-    ``framing``: a :class:`rsfix.rs.framing.Framing` (zoom, stabilising shifts).
+class PathRun:
+    """Frames in (scan-oriented, in order: :meth:`push`), each corrected with its path and written with
+    ``write(frame, motion)`` once the pairs within :data:`REACH` after it are measured (:meth:`finish`: the
+    rest); ``framing``: a :class:`rsfix.rs.framing.Framing` (zoom, stabilising shifts).
 
     ``fallback`` (:class:`Fallback`): a frame the path does not explain better (:func:`path_explains`; with
     ``always_path``, a frame without a path) goes to ``fallback.warp(frame, motion)`` with the tracker's
     motion (which then carries the path's criterion and bands for the log).  ``known``: the bands of a
     first pass (:func:`measure_path`).
     """
-    pt = PathTracker(timing, anchor_row, None if fallback is None else fallback.tracker, known)
-    always = fallback is not None and fallback.always_path
-    waiting: deque = deque()  # (index, frame)
 
-    def emit(index, frame) -> None:
+    def __init__(self, write, *, timing, anchor_row: float, framing, warp, fallback: Fallback | None = None,
+                 known: list | None = None) -> None:
+        self.write, self.timing, self.framing, self.warp, self.fallback = write, timing, framing, warp, fallback
+        self.pt = PathTracker(timing, anchor_row, None if fallback is None else fallback.tracker, known)
+        self.waiting: deque = deque()  # (index, frame)
+
+    def push(self, frame) -> None:
+        self.pt.push(frame.time_s, frame.luma)
+        self.waiting.append((self.pt.count - 1, frame))
+        while self.waiting and self.pt.ready(self.waiting[0][0]):
+            self._emit(*self.waiting.popleft())
+
+    def finish(self) -> None:
+        self.pt.finish()
+        while self.waiting:
+            self._emit(*self.waiting.popleft())
+
+    def _emit(self, index: int, frame) -> None:
+        pt, fallback, timing, warp = self.pt, self.fallback, self.timing, self.warp
+        always = fallback is not None and fallback.always_path
         got = pt.frame(index)
         tracked = None if fallback is None else pt.tracked.pop(index)
         if tracked is not None and (got is None or not (always or path_explains(got.motion, tracked,
@@ -249,21 +265,13 @@ def run_path(frames, write, *, timing, anchor_row: float, framing, warp, fallbac
                 tracked, band_spread_px=got.motion.band_spread_px, path_residual_px=got.motion.path_residual_px,
                 band_shift_px=got.motion.band_shift_px))
         elif got is None:
-            write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0,
-                                     shot_start=pt.shot_start(index), model="none"))
+            self.write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0,
+                                          shot_start=pt.shot_start(index), model="none"))
         else:
             rows = row_map(got.moved, timing.rows) if got.turned is None else \
                 TurningRows(got.turned, ((timing.cols - 1) / 2.0, (timing.rows - 1) / 2.0))
-            write(frame.warp_rows(rows, framing.matrix(index), interp=warp.interp, border=warp.border), got.motion)
-
-    for i, f in enumerate(frames):
-        pt.push(f.time_s, f.luma)
-        waiting.append((i, f))
-        while waiting and pt.ready(waiting[0][0]):
-            emit(*waiting.popleft())
-    pt.finish()
-    while waiting:
-        emit(*waiting.popleft())
+            self.write(frame.warp_rows(rows, self.framing.matrix(index), interp=warp.interp, border=warp.border),
+                       got.motion)
 
 
 def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameMotion], list, list]:
@@ -271,7 +279,7 @@ def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameM
     frame's displacement to the next at the anchor instants (the path's where it exists and
     :func:`path_agrees` with the tracker, else the tracker's; None where neither is known: the camera
     path stabilisation smooths) with the roll angle between them (rad, the pair's), and every pair's bands
-    (for :func:`run_path`'s ``known``)."""
+    (for :class:`PathRun`'s ``known``)."""
     pt = PathTracker(timing, anchor_row, tracker)
     steps: list = []
     motions: list[FrameMotion] = []

@@ -167,13 +167,17 @@ class MotionTracker:
         The lens's focal length, for the roll's fit (:func:`rsfix.rs.rotation.fit_rotation`).
     lens : rsfix.rs.lens.Lens, optional
         The lens at the frames' size: the windows' motion is fitted in its pinhole's geometry.
+    lookahead : int, optional
+        Pairs after a frame's own that it waits for (default: the robust check's reach, 3; 0: a frame's
+        motion is final once its next neighbour is pushed, checked against the pairs before it only).
     """
 
     def __init__(self, row_time_s: float, *, smooth: bool = True, motion: MotionOptions = MotionOptions(),
-                 focal_px: float | None = None, lens=None):
+                 focal_px: float | None = None, lens=None, lookahead: int | None = None):
         self.tau = float(row_time_s)
         self.smooth = smooth
         self.reach = 3 if smooth else 0  # pairs each side used to check an estimate
+        self.lookahead = self.reach if lookahead is None else max(0, min(int(lookahead), self.reach))
         self.motion = motion
         self.times: list[float] = []
         self.pair_v: list[np.ndarray] = []      # per pair: velocity or NaN
@@ -305,8 +309,8 @@ class MotionTracker:
         n_pairs = len(self.pair_v)
         while self._next_out < n_frames:
             i = self._next_out
-            # frame i needs pairs up to i + reach (to check pair i against its neighbours)
-            if not final and i + self.reach + 1 > n_pairs:
+            # frame i needs pairs up to i + lookahead (to check pair i against its neighbours)
+            if not final and i + self.lookahead + 1 > n_pairs:
                 break
             vel, valid, used, pairs = self._velocity(i, n_pairs)
             acc, offset = self._acceleration(i, pairs)

@@ -1,0 +1,432 @@
+"""Streaming correction: frames in, corrected frames out, holding only the frames each model needs.
+
+:class:`Corrector` is the video path's core (:func:`rsfix.video.pipeline.correct_video` feeds it the
+decoded frames and encodes what it returns) and a Python API of its own::
+
+    corrector = rsfix.Corrector(rsfix.TimingSpec(readout_s=0.025), fps=30)
+    for image in frames:                 # arrays (H, W) or (H, W, C), or the pipeline's frames
+        for out in corrector.push(image):
+            show(out.image)              # out.motion: its FrameMotion
+    for out in corrector.finish(): ...
+
+A frame comes out once the frames it is corrected from are known.  ``latency`` (frames pushed after a
+frame before it comes out; ``CorrectionSettings.latency``):
+
+========================  =====================================================================
+global, ``full``          4: the robust check looks at the 3 pairs after the frame's own
+                          (:class:`~rsfix.video.temporal.MotionTracker`); the sub-frame path
+                          (``trajectory`` ``auto`` or ``path``) 5 (:data:`rsfix.video.jello.REACH`)
+global, ``low``           1: its next neighbour (the check looks back only; ``auto`` is ``constant``)
+dense, ``full``           2: the next pair's flow is measured in a thread while a frame is corrected
+dense, ``low``            1
+========================  =====================================================================
+
+``zoom="auto"`` and stabilisation look at the whole clip before the first frame: they are for
+:func:`~rsfix.video.pipeline.correct_video` (which measures it first), not for a stream.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..dense.correct import MIN_SIZE_PX
+from ..dense.flow import dense_flow_both
+from ..dense.maps import dense_maps
+from ..dense.rigid import focal_from_fov
+from ..dense.settings import DenseSettings, dense_settings
+from ..dense.velocity import NeighbourFlow
+from ..dense.views import combine_views
+from ..dense.working import working_level, working_luma, working_settings
+from ..errors import InputError
+from ..options import SCANS, CorrectionSettings, WarpOptions
+from ..path.smooth import StabilisedPath
+from ..rs.correct import plan_correction
+from ..rs.framing import Framing, from_scan, to_scan, zoom_maps
+from ..rs.model import accelerating_row_map, anchor_row
+from ..rs.rotation import RotationMotion
+from ..timing import SensorTiming, TimingSpec
+from .cuts import ShotDetector
+from .frames import RgbFrame
+from .jello import Fallback, PathRun
+from .temporal import FrameMotion, MotionTracker, Replay
+
+__all__ = ["Corrected", "Corrector"]
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """What is known before the frames are corrected."""
+
+    timing: SensorTiming      # of the scan-oriented frames
+    fps: float                # nominal
+    zoom: float
+    anchor_row: float
+    precomputed: list | None  # every frame's motion, from the first pass (zoom "auto", stabilisation)
+    total: int | None
+    framing: Framing          # each frame's zoom and stabilising shift
+    stabilised: StabilisedPath | None
+    bands: list | None        # every pair's bands, from the first pass
+
+
+def _check(settings: CorrectionSettings, velocity) -> None:
+    if settings.affine != "exact" or settings.scaler != "exact":
+        raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
+    if settings.trajectory == "path" and velocity is not None:
+        raise InputError("trajectory 'path' measures the motion within frames: a given velocity works with the other "
+                         "trajectories")
+    if settings.model == "dense" and velocity is not None:
+        raise InputError("the dense model measures motion per pixel: a given velocity works with the global model")
+
+
+def _known(velocity, i: int, time_s: float) -> FrameMotion:
+    return FrameMotion(i, time_s, None, tuple(velocity), True, 0)
+
+
+def _focal_px(settings: CorrectionSettings, t: SensorTiming) -> float | None:
+    """The lens's focal length in pixels, from the field of view over the stored frame's width."""
+    width = t.cols if settings.scan in SCANS[:2] else t.rows
+    return None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
+
+
+def _lens(settings: CorrectionSettings, t: SensorTiming):
+    return None if settings.lens is None else settings.lens.scaled(t.cols, t.rows)
+
+
+def _tracker(settings: CorrectionSettings, t: SensorTiming) -> MotionTracker:
+    return MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion, focal_px=_focal_px(settings, t),
+                         lens=_lens(settings, t), lookahead=0 if settings.latency == "low" else None)
+
+
+def _rotations(settings: CorrectionSettings, t: SensorTiming, anchor: float):
+    """The function giving a frame's :class:`~rsfix.rs.rotation.RotationMotion` from its :class:`FrameMotion`
+    (no motion where it has none), and whether that field corrects it (rather than the affine)."""
+    focal, centre, lens = _focal_px(settings, t), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0), _lens(settings, t)
+    if lens is not None:
+        focal, centre = lens.fx, (lens.cx, lens.cy)
+
+    def rotation(m: FrameMotion):
+        turn = RotationMotion(m.velocity_px_s if m.valid else (0.0, 0.0), m.roll_rad_s if m.valid else 0.0,
+                              focal if m.focal_px is None or lens is not None else m.focal_px, t.row_time_s, anchor,
+                              centre, lens, settings.undistort)
+        return turn, (m.valid or settings.undistort) and turn.matters(t.cols, t.rows)
+
+    return rotation
+
+
+def _uses_path(settings: CorrectionSettings, plan: _Plan, velocity) -> bool:
+    """The global model fits the sub-frame path: ``path``, or ``auto`` with the motion measured from the frames
+    (not with ``latency="low"``: the path waits for :data:`~rsfix.video.jello.REACH` frames)."""
+    if settings.lens is not None:
+        return False  # the path does not model the lens yet: the per-frame rotation field does
+    return settings.trajectory == "path" or (settings.trajectory == "auto" and velocity is None
+                                              and settings.latency != "low" and plan.timing.fps is not None)
+
+
+def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
+    """The function that corrects one frame with its :class:`FrameMotion` (global model) and writes it."""
+    t, w, framing = plan.timing, settings.warp, plan.framing
+    accelerating = settings.trajectory == "accelerating"
+    rotation = _rotations(settings, t, plan.anchor_row)
+
+    def warp(frame, m: FrameMotion) -> None:
+        # without acceleration the per-row map is the affine model exactly, and the affine warp is faster
+        if accelerating and m.acceleration_px_s2 != (0.0, 0.0):
+            rows = accelerating_row_map(m.velocity_px_s, m.acceleration_px_s2, t, plan.anchor_row,
+                                        velocity_row=m.velocity_offset_s / t.row_time_s)
+            write(frame.warp_rows(rows, framing.matrix(m.index), interp=w.interp, border=w.border),
+                  replace(m, model="accelerating"))
+            return
+        turn, used = rotation(m)
+        if used:
+            write(frame.warp_rows(turn, framing.matrix(m.index), interp=w.interp, border=w.border),
+                  replace(m, model="rotation"))
+        else:
+            affine = plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
+            write(frame.warp(affine @ framing.matrix(m.index), interp=w.interp, border=w.border),
+                  replace(m, model="constant" if m.valid else "none"))
+
+    return warp
+
+
+class _GlobalRun:
+    """One velocity per frame: a given velocity, or the tracker's (a :class:`MotionTracker`, with lookahead, or
+    a :class:`Replay` of the first pass); ``warp(frame, motion)`` corrects and writes."""
+
+    def __init__(self, warp, tracker, velocity) -> None:
+        self.warp, self.tracker, self.velocity = warp, tracker, velocity
+        self.pending: deque = deque()
+        self.done = 0
+
+    def _emit(self, motions) -> None:
+        for m in motions:
+            self.warp(self.pending.popleft(), m)
+            self.done += 1
+
+    def push(self, f) -> None:
+        self.pending.append(f)
+        if self.velocity is not None:
+            self._emit([_known(self.velocity, self.done + len(self.pending) - 1, f.time_s)])
+        else:
+            self._emit(self.tracker.push(f.time_s, None if isinstance(self.tracker, Replay) else f.luma))
+
+    def finish(self) -> None:
+        if self.velocity is None:
+            self._emit(self.tracker.finish())
+
+
+@dataclass(frozen=True)
+class _DenseJob:
+    """The dense model's per-frame settings in video."""
+
+    timing: SensorTiming
+    anchor_row: float
+    settings: DenseSettings
+    trajectory: str
+    framing: Framing
+    warp: WarpOptions
+    focal_px: float | None
+
+
+def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot_start: bool, luma) -> None:
+    """Correct one frame from its neighbours' flows and write it (a frame alone in its shot: as it is); ``luma``:
+    its working-grid luma."""
+    if not flows:
+        write(cur, FrameMotion(index, cur.time_s, None, (0.0, 0.0), False, 0, shot_start=shot_start, model="none"))
+        return
+    dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
+                    luma=luma if job.trajectory == "rigid" else None, focal_px=job.focal_px)
+    # every map sampled at the output's grid (zoom, stabilising shift)
+    (mx, my), *maps = zoom_maps([dm.own, *dm.neighbours], job.framing.grid(index))
+    v, reliable = dm.field.velocity, dm.field.reliable
+    med = dm.grid.full_velocity(np.median(v.reshape(-1, 2), axis=0))
+    m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
+                    len(neighbours), shot_start=shot_start, model="dense")
+
+    def sample(frame, x, y):
+        return frame.warp_map(x, y, interp=job.warp.interp, border=job.warp.border)
+
+    write(combine_views(sample(cur, mx, my), (mx, my), neighbours, maps, job.settings.agreement_levels, sample), m)
+
+
+class _DenseRun:
+    """Per-pixel velocity from both neighbours (one at the ends of the stream and of each shot): each pair's
+    flows (on the working grid, warm-started from the pair before) measured once for both its frames, and
+    with ``lag`` 1 in a thread of their own while the frame before is corrected."""
+
+    def __init__(self, write, job: _DenseJob, source: str, lag: int) -> None:
+        self.write, self.job, self.source, self.lag = write, job, source, int(lag)
+        self.shots = ShotDetector()
+        self.level = working_level((job.timing.rows, job.timing.cols), job.settings.working_width)
+        self.fs = working_settings(job.settings, self.level).flow
+        self.warm_fs = replace(self.fs, prealign=False)
+        self.pool = ThreadPoolExecutor(1, thread_name_prefix="rsfix-flow") if self.lag else None
+        self.frames: dict[int, tuple] = {}   # index -> (frame, starts a shot)
+        self.measured: dict[int, Future] = {}  # index -> its (working luma, flows from the frame before or None)
+        self.count = 0
+        self.index = 0  # the next frame to correct
+
+    def _measure(self, luma, start: bool, time_s: float, before: Future | None, t_before: float):
+        lw = working_luma(luma, self.level)
+        if before is None or start:
+            return lw, None
+        prev_lw, prev_pair = before.result()  # done: the one thread measures in order
+        if prev_pair is not None and self.fs.warm_start:
+            flows = dense_flow_both(prev_lw, lw, self.warm_fs, init=(prev_pair.flow, prev_pair.back))
+        else:
+            flows = dense_flow_both(prev_lw, lw, self.fs)
+        return lw, NeighbourFlow(*flows, time_s - t_before, luma.shape if self.level else None)
+
+    def push(self, f) -> None:
+        i = self.count
+        start = self.shots.push(f.luma) and i > 0
+        before = self.measured.get(i - 1)
+        t_before = self.frames[i - 1][0].time_s if before is not None else 0.0
+        args = (f.luma, start, f.time_s, before, t_before)
+        if self.pool is None:
+            done: Future = Future()
+            done.set_result(self._measure(*args))
+            self.measured[i] = done
+        else:
+            self.measured[i] = self.pool.submit(self._measure, *args)
+        self.frames[i] = (f, start)
+        self.count += 1
+        while self.index + 2 + self.lag <= self.count:
+            self._emit()
+
+    def finish(self) -> None:
+        if self.count == 1:
+            raise InputError(f"{self.source}: a single frame: the dense model needs at least two frames")
+        while self.index < self.count:
+            self._emit()
+
+    def _emit(self) -> None:
+        k = self.index
+        (cur, start), neighbours, flows = self.frames[k], [], []
+        luma, back = self.measured[k].result()
+        if back is not None:
+            neighbours.append(self.frames[k - 1][0])
+            flows.append(back.reversed(self.frames[k - 1][0].time_s - cur.time_s))
+        if k + 1 < self.count:
+            ahead = self.measured[k + 1].result()[1]
+            if ahead is not None:
+                neighbours.append(self.frames[k + 1][0])
+                flows.append(ahead)
+        _dense_frame(self.job, cur, neighbours, flows, k, self.write, bool(start), luma)
+        self.index += 1
+        for j in [j for j in self.frames if j < k]:  # frame k - 1 and its flows are needed no more
+            del self.frames[j], self.measured[j]
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+@dataclass(frozen=True)
+class Corrected:
+    """One corrected frame: ``frame`` (as stored: the scan direction turned back; the kind pushed) and its
+    :class:`~rsfix.video.temporal.FrameMotion` (``motion.model``: what corrected it)."""
+
+    frame: object
+    motion: FrameMotion
+
+    @property
+    def index(self) -> int:
+        return self.motion.index
+
+    @property
+    def image(self) -> np.ndarray:
+        """The picture as an array: an array pushed comes back in its own dtype and channels; a decoded video
+        frame as 8-bit RGB."""
+        f = self.frame
+        return f.image if isinstance(f, RgbFrame) else f.to_rgb()
+
+
+class Corrector:
+    """Correct a stream of frames as they come: :meth:`push` each frame, take the frames it returns, and
+    :meth:`finish` at the end (module docstring: what each model holds).
+
+    Parameters
+    ----------
+    timing : TimingSpec
+        Resolved at the first frame, against its scan-oriented size.
+    settings : CorrectionSettings
+        A fixed zoom (not ``"auto"``) and no stabilisation: those need the whole clip first.
+    fps : float, optional
+        The nominal frame rate (default ``timing.fps``); frames pushed without a time are ``1 / fps`` apart.
+    velocity : (vx, vy), optional
+        Known constant velocity in px/s of the scan-oriented frame; skips motion detection.
+    source : str
+        Names the stream in errors.
+    """
+
+    def __init__(self, timing: TimingSpec, settings: CorrectionSettings = CorrectionSettings(), *,
+                 fps: float | None = None, velocity: tuple[float, float] | None = None, source: str = "the stream"):
+        _check(settings, velocity)
+        if settings.zoom == "auto" or settings.stabilize is not None:
+            raise InputError("zoom 'auto' and stabilisation look at the whole clip before its first frame: correct a "
+                             "file with correct_video, or give a fixed zoom and no stabilisation")
+        self._init(timing, settings, velocity, source, None)
+        self._fps = fps or timing.fps
+        if not self._fps:
+            raise InputError(f"{source}: the frame rate is unknown: give fps")
+
+    def _init(self, timing, settings, velocity, source, plan: _Plan | None) -> None:
+        self.timing, self.settings, self.velocity, self.source = timing, settings, velocity, source
+        self.plan: _Plan | None = plan
+        self._run = None if plan is None else self._runner(plan)
+        self._to, self._back = to_scan(settings.scan), from_scan(settings.scan)
+        self._out: list[Corrected] = []
+        self._size: tuple[int, int] | None = None
+        self.pushed = 0
+        #: The most frames pushed after a frame before it came out (the stream's latency in frames).
+        self.latency_frames = 0
+
+    @classmethod
+    def _planned(cls, plan: _Plan, settings: CorrectionSettings, velocity, source: str) -> "Corrector":
+        """A corrector with what a first pass over the clip found (:func:`rsfix.video.pipeline.correct_video`)."""
+        self = cls.__new__(cls)
+        _check(settings, velocity)
+        self._init(None, settings, velocity, source, plan)
+        self._fps = plan.fps
+        return self
+
+    def _first(self, rows: int, cols: int) -> _Plan:
+        t = self.timing.resolve(rows, cols, self._fps)
+        zoom = float(self.settings.zoom)
+        return _Plan(t, self._fps, zoom, anchor_row(t, self.settings.anchor), None, None, Framing(zoom, cols, rows),
+                     None, None)
+
+    def _runner(self, plan: _Plan):
+        settings, velocity, t = self.settings, self.velocity, plan.timing
+        if settings.model == "dense":
+            if min(t.rows, t.cols) < MIN_SIZE_PX:
+                raise InputError(f"{self.source}: {t.cols}x{t.rows} frames: the dense model needs at least "
+                                 f"{MIN_SIZE_PX}x{MIN_SIZE_PX} (use the global model)")
+            job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, plan.framing,
+                            settings.warp, _focal_px(settings, t))
+            return _DenseRun(self._write, job, self.source, lag=0 if settings.latency == "low" else 1)
+        tracker = Replay(plan.precomputed, self.source) if plan.precomputed is not None else _tracker(settings, t)
+        warp = _global_warp(plan, settings, self._write)
+        if _uses_path(settings, plan, velocity):
+            # the tracker alongside: auto's per-frame choice, and path's frames that have no path of their own
+            return PathRun(self._write, timing=t, anchor_row=plan.anchor_row, framing=plan.framing,
+                           warp=settings.warp, fallback=Fallback(tracker, warp, settings.trajectory == "path"),
+                           known=plan.bands)
+        return _GlobalRun(warp, tracker, velocity)
+
+    def _write(self, frame, m: FrameMotion) -> None:
+        self._out.append(Corrected(frame.map_planes(self._back), m))
+
+    def _taken(self) -> list[Corrected]:
+        out, self._out = self._out, []
+        if out:
+            self.latency_frames = max(self.latency_frames, self.pushed - 1 - out[0].index)
+        return out
+
+    def push(self, frame, time_s: float | None = None) -> list[Corrected]:
+        """Add the next frame (an array (H, W) or (H, W, C) of any dtype :mod:`rsfix.image` takes, or a
+        decoded frame of :mod:`rsfix.video.frames`); the frames that became ready, in order.  ``time_s``:
+        when it was read (default: its own, or ``index / fps``)."""
+        if isinstance(frame, np.ndarray):
+            frame = RgbFrame(frame, self.pushed / self._fps if time_s is None else float(time_s))
+        elif time_s is not None:
+            frame = replace(frame, time_s=float(time_s))
+        frame = frame.map_planes(self._to)
+        cols, rows = frame.size
+        if self._size is None:
+            self._size = (rows, cols)
+            if self.plan is None:
+                self.plan = self._first(rows, cols)
+                self._run = self._runner(self.plan)
+        elif self._size != (rows, cols):
+            raise InputError(f"{self.source}: frame {self.pushed} is {cols}x{rows}, the first was "
+                             f"{self._size[1]}x{self._size[0]} (scan-oriented): one stream, one size")
+        self.pushed += 1
+        self._run.push(frame)
+        return self._taken()
+
+    def finish(self) -> list[Corrected]:
+        """The frames still held, at the end of the stream."""
+        if self._run is None:
+            return []
+        try:
+            self._run.finish()
+        finally:
+            self.close()
+        return self._taken()
+
+    def close(self) -> None:
+        """Stop any thread the corrector started (also after an error; :meth:`finish` does this)."""
+        close = getattr(self._run, "close", None)  # the dense model's flow thread
+        if close is not None:
+            close()
+
+    def __enter__(self) -> "Corrector":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
