@@ -35,6 +35,7 @@ import numpy as np
 from rsfix import CorrectionSettings, MotionPath, SensorTiming, simulate_rolling_shutter
 from rsfix.sim.demo import sample_image
 from rsfix.dense import QUALITY, correct_dense
+from rsfix.dense.working import working_level
 from rsfix.sim.evaluate import evaluate_sequence, find_sequences, summarise
 from rsfix.sim.metrics import psnr
 from rsfix.sim.simulate import render_frame
@@ -56,9 +57,13 @@ def timed(fn, repeat: int) -> float:
 
 
 def at_width(quality: str, width) -> CorrectionSettings:
-    """The dense model with ``quality``'s preset measuring flow at most ``width`` wide (``"full"``: full size)."""
+    """The dense model with ``quality``'s preset measuring flow at most ``width`` wide (``"full"``: full size,
+    ``"default"``: the preset's own working grid)."""
     q = QUALITY[quality]
-    return CorrectionSettings("dense", quality=replace(q, working_width=None if width == "full" else width))
+    if width == "default":
+        return CorrectionSettings("dense", quality=q)
+    return CorrectionSettings("dense", quality=replace(q, working_width=None if width == "full" else width,
+                                                       min_working_width=None))
 
 
 # -- one 640x480 pair ------------------------------------------------------------------------------------------
@@ -120,9 +125,10 @@ def bench_working_pairs(ds: Path, readout: float) -> None:
     print(f"  working resolution ({w} px wide frames): PSNR with flow at full size / the setting's working width "
           "/ one halving below it")
     for q in QUALITY:
-        own = QUALITY[q].working_width
-        below = (w if own is None else min(own, w)) // 2
-        full, work, half = (_mean_dense(ds, readout, at_width(q, k))[1]["psnr_dense"] for k in ("full", own, below))
+        own = QUALITY[q]
+        below = (w >> working_level((1 << 20, w), own.working_width, own.min_working_width)) // 2
+        full, work, half = (_mean_dense(ds, readout, at_width(q, k))[1]["psnr_dense"]
+                            for k in ("full", "default", below))
         print(f"    {q:9s} {full:7.2f} / {work:7.2f} ({work - full:+.2f} dB) / {half:7.2f} ({half - full:+.2f} dB; "
               f"at most {below} px)", flush=True)
 

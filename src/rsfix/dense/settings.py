@@ -63,6 +63,8 @@ class DenseSettings:
     working_width : int or None
         Measure flow, velocity and trajectories on the frame halved until it is at most this wide
         (:mod:`rsfix.dense.working`); None: at full resolution.
+    min_working_width : int or None
+        A frame no wider than ``working_width`` is still halved once where its half is at least this wide.
     """
 
     flow: FlowSettings = field(default_factory=FlowSettings)
@@ -73,6 +75,7 @@ class DenseSettings:
     fixed_point_iterations: int = 5
     agreement_levels: float | None = None
     working_width: int | None = None
+    min_working_width: int | None = None
 
     def __post_init__(self) -> None:
         if self.working_width is not None and (isinstance(self.working_width, bool) or
@@ -86,7 +89,7 @@ class DenseSettings:
 #: ``docs/dense-speed.md``).  ``best``'s forward-backward tolerance is lenient on purpose: it only catches
 #: flow that failed outright; ``best`` measures at full resolution.
 QUALITY = dict(zip(QUALITIES, (
-    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640),
+    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640, min_working_width=320),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True), agreement_levels=20.0,
                   working_width=640),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True, warm_start=False),

@@ -93,7 +93,7 @@ def measure_flows(frame: np.ndarray, neighbours, quality="balanced") -> list[Nei
     """The :class:`NeighbourFlow` of each ``(image, dt_s)`` neighbour of ``frame``, on the working grid."""
     s = dense_settings(quality)
     h, w = frame.shape[:2]
-    k = working_level((h, w), s.working_width)
+    k = working_level((h, w), s.working_width, s.min_working_width)
     fs = working_settings(s, k).flow
     la = working_luma(luma_u8(frame), k)
     flows = []

@@ -35,14 +35,18 @@ def _halved(shape: tuple[int, ...]) -> tuple[int, int]:
     return (shape[0] + 1) // 2, (shape[1] + 1) // 2  # cv2.pyrDown's size
 
 
-def working_level(shape: tuple[int, ...], width: int | None) -> int:
-    """How many halvings (``cv2.pyrDown`` sizes) bring a frame of ``shape`` to at most ``width`` wide.
+def working_level(shape: tuple[int, ...], width: int | None, min_width: int | None = None) -> int:
+    """How many halvings (``cv2.pyrDown`` sizes) bring a frame of ``shape`` to at most ``width`` wide; a frame
+    that needs none is still halved once where its half is at least ``min_width`` wide.
 
     None: 0 (full resolution); never below :data:`MIN_WORKING_ROWS` rows.
     """
     k, hw = 0, tuple(shape[:2])
     while width is not None and hw[1] > width and _halved(hw)[0] >= MIN_WORKING_ROWS:
         k, hw = k + 1, _halved(hw)
+    if k == 0 and width is not None and min_width is not None and _halved(hw)[1] >= min_width \
+            and _halved(hw)[0] >= MIN_WORKING_ROWS:
+        k = 1
     return k
 
 

@@ -220,7 +220,8 @@ class _DenseRun:
     def __init__(self, write, job: _DenseJob, source: str, lag: int) -> None:
         self.write, self.job, self.source, self.lag = write, job, source, int(lag)
         self.shots = ShotDetector()
-        self.level = working_level((job.timing.rows, job.timing.cols), job.settings.working_width)
+        self.level = working_level((job.timing.rows, job.timing.cols), job.settings.working_width,
+                                   job.settings.min_working_width)
         self.fs = working_settings(job.settings, self.level).flow
         self.warm_fs = replace(self.fs, prealign=False)
         self.pool = ThreadPoolExecutor(1, thread_name_prefix="rsfix-flow") if self.lag else None
