@@ -10,28 +10,59 @@ sign of motion, time origin): ``docs/conventions.md``; layout: ``docs/architectu
 
 from __future__ import annotations
 
-from .errors import InputError, NoReliableMotion, RsfixError, TimingError
-from . import cameras
-from .motion.detector import MotionEstimate, estimate_motion
-from .path.readout import ReadoutEstimate, estimate_readout
-from .options import CorrectionSettings, EncodeOptions, MotionOptions, VideoInput, WarpOptions
-from .rs.correct import Correction, apply_correction, correct_image, plan_correction, velocity_from_preview
-from .rs.model import RollingShutterModel, anchor_row
-from .rs.scaler import Velocity, displacement_to_velocity, velocity_to_displacement
-from .sim.simulate import MotionPath, render_frame, render_global_shutter, simulate_rolling_shutter
-from .still import Preview, StillResult, correct_still
-from .timing import EffectiveArea, SensorTiming, TimingSpec
-from .video.corrector import Corrected, Corrector
-from .video.pipeline import VideoReport, correct_video
+from importlib import import_module
+from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "InputError", "NoReliableMotion", "RsfixError", "TimingError", "MotionEstimate", "estimate_motion",
-    "CorrectionSettings", "EncodeOptions", "MotionOptions", "VideoInput", "WarpOptions",
-    "Correction", "apply_correction", "correct_image", "plan_correction", "velocity_from_preview",
-    "RollingShutterModel", "anchor_row", "Velocity", "displacement_to_velocity", "velocity_to_displacement",
-    "MotionPath", "render_frame", "render_global_shutter", "simulate_rolling_shutter",
-    "Preview", "StillResult", "correct_still", "EffectiveArea", "SensorTiming", "TimingSpec",
-    "VideoReport", "correct_video", "Corrector", "Corrected", "cameras", "ReadoutEstimate", "estimate_readout", "__version__",
-]
+#: Where each public name lives; loaded on first use (``import rsfix`` stays light, so the command line starts
+#: fast and Ctrl-C during its start is handled).
+_WHERE = {
+    "InputError": "errors", "NoReliableMotion": "errors", "RsfixError": "errors", "TimingError": "errors",
+    "MotionEstimate": "motion.detector", "estimate_motion": "motion.detector",
+    "ReadoutEstimate": "path.readout", "estimate_readout": "path.readout",
+    "CorrectionSettings": "options", "EncodeOptions": "options", "MotionOptions": "options", "VideoInput": "options",
+    "WarpOptions": "options",
+    "Correction": "rs.correct", "apply_correction": "rs.correct", "correct_image": "rs.correct",
+    "plan_correction": "rs.correct", "velocity_from_preview": "rs.correct",
+    "RollingShutterModel": "rs.model", "anchor_row": "rs.model",
+    "Velocity": "rs.scaler", "displacement_to_velocity": "rs.scaler", "velocity_to_displacement": "rs.scaler",
+    "MotionPath": "sim.simulate", "render_frame": "sim.simulate", "render_global_shutter": "sim.simulate",
+    "simulate_rolling_shutter": "sim.simulate",
+    "Preview": "still", "StillResult": "still", "correct_still": "still",
+    "EffectiveArea": "timing", "SensorTiming": "timing", "TimingSpec": "timing",
+    "Corrected": "video.corrector", "Corrector": "video.corrector",
+    "VideoReport": "video.pipeline", "correct_video": "video.pipeline",
+}
+
+__all__ = [*_WHERE, "cameras", "__version__"]
+
+
+def __getattr__(name: str):
+    if name == "cameras":
+        return import_module(".cameras", __name__)
+    if name in _WHERE:
+        value = getattr(import_module("." + _WHERE[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'rsfix' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+if TYPE_CHECKING:  # for type checkers and editors: the same names, imported eagerly
+    from . import cameras
+    from .errors import InputError, NoReliableMotion, RsfixError, TimingError
+    from .motion.detector import MotionEstimate, estimate_motion
+    from .options import CorrectionSettings, EncodeOptions, MotionOptions, VideoInput, WarpOptions
+    from .path.readout import ReadoutEstimate, estimate_readout
+    from .rs.correct import Correction, apply_correction, correct_image, plan_correction, velocity_from_preview
+    from .rs.model import RollingShutterModel, anchor_row
+    from .rs.scaler import Velocity, displacement_to_velocity, velocity_to_displacement
+    from .sim.simulate import MotionPath, render_frame, render_global_shutter, simulate_rolling_shutter
+    from .still import Preview, StillResult, correct_still
+    from .timing import EffectiveArea, SensorTiming, TimingSpec
+    from .video.corrector import Corrected, Corrector
+    from .video.pipeline import VideoReport, correct_video

@@ -1,3 +1,3 @@
-from rsfix._cli.main import main
+from rsfix._cli.entry import main
 
 raise SystemExit(main())

@@ -204,6 +204,25 @@ def test_sigterm_leaves_no_partial_output(corpus, tmp_path):
     no_partial(tmp_path)
 
 
+def test_ctrl_c_while_starting_ends_quietly():
+    """Ctrl-C while numpy, OpenCV and PyAV load (the first half second): exit 130, one line, no traceback."""
+    import signal
+
+    # -X importtime reports each module as it is loaded: the signal comes while numpy loads
+    p = subprocess.Popen([sys.executable, "-X", "importtime", "-m", "rsfix", "correct", "--help"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    seen = []
+    for line in p.stderr:
+        seen.append(line.decode())
+        if "numpy" in seen[-1]:  # loaded by the entry point, inside its guard
+            break
+    p.send_signal(signal.SIGINT)
+    err = "".join(seen) + p.communicate(timeout=30)[1].decode()
+    said = [line for line in err.splitlines() if not line.startswith("import time:")]
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and said == ["rsfix: interrupted while starting"], said
+
+
 def test_ten_bit_video_stays_ten_bit(tmp_path, capsys):
     import av
 

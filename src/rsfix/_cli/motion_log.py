@@ -22,12 +22,15 @@ def _flat(row: dict) -> dict:
 #: What the columns mean (the JSON log carries it; ``docs/conventions.md`` has the conventions).
 UNITS = {"time_s": "the frame's presentation time, s",
          "dx_px, dy_px": "the content's displacement from this frame to the next, px (empty: not measured or dropped)",
-         "vx_px_s, vy_px_s": "the velocity the frame was corrected with, px/s of the scan-oriented frame",
-         "ax_px_s2, ay_px_s2": "its change, px/s per second",
+         "vx_px_s, vy_px_s": "the velocity the frame was corrected with, px/s of the scan-oriented frame (empty: "
+                             "no reliable motion, the frame was left as it was)",
+         "ax_px_s2, ay_px_s2": "its change, px/s per second (0: not measured, e.g. at the ends of a shot)",
+         "roll_deg_s, focal_px": "the camera's roll rate and the focal length the rotation field used",
+         "camera_roll_deg, smoothed_roll_deg": "stabilisation: the measured and smoothed roll angle",
          "band_spread_px, path_residual_px": "the sub-frame path's criterion (trajectory auto/path)",
          "bandK_dx_px, bandK_dy_px / band_shift_px": "the path's shift of band K's centre row from the anchor, px",
          "camera_*_px, smoothed_*_px": "stabilisation: the measured and smoothed camera path, px",
-         "model": "what corrected the frame: constant, accelerating, path, dense, none"}
+         "model": "what corrected the frame: constant, accelerating, rotation, path, dense, none"}
 
 
 def write_motion_log(path: Path, motions, *, replace: bool = False, about: dict | None = None) -> None:

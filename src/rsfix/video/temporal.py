@@ -135,10 +135,10 @@ class FrameMotion:
 
     def to_json(self) -> dict:
         d = self.displacement_px
+        v, a = (self.velocity_px_s, self.acceleration_px_s2) if self.valid else ((None, None), (None, None))
         return {"frame": self.index, "time_s": self.time_s, "dx_px": None if d is None else d[0],
-                "dy_px": None if d is None else d[1], "vx_px_s": self.velocity_px_s[0],
-                "vy_px_s": self.velocity_px_s[1], "ax_px_s2": self.acceleration_px_s2[0],
-                "ay_px_s2": self.acceleration_px_s2[1], "valid": self.valid, "pairs_used": self.pairs_used,
+                "dy_px": None if d is None else d[1], "vx_px_s": v[0], "vy_px_s": v[1], "ax_px_s2": a[0],
+                "ay_px_s2": a[1], "valid": self.valid, "pairs_used": self.pairs_used,
                 "shot_start": self.shot_start, "band_spread_px": self.band_spread_px,
                 "path_residual_px": self.path_residual_px, "model": self.model,
                 "band_shift_px": None if self.band_shift_px is None else [list(b) for b in self.band_shift_px],
