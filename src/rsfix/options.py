@@ -20,7 +20,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
            "TRAJECTORIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
            "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength", "MOTION_WIDTH_PX",
-           "VideoInput"]
+           "VideoInput", "ZOOMS", "STABILIZE_PATHS", "DEFAULT_MAX_CROP"]
 
 Interpolation = Literal["nearest", "linear", "cubic"]
 Border = Literal["constant", "replicate", "reflect"]
@@ -51,6 +51,12 @@ TRAJECTORIES = ("auto", "constant", "rigid", "accelerating", "path")
 METHODS = ("lk", "paper", "exhaustive")
 #: Engines of the exhaustive search.
 ENGINES = ("opencv", "direct")
+#: Zooms found from the motion (video's first pass): the smallest fixed one for the clip, or one per frame that
+#: changes slowly (:func:`rsfix.rs.framing.dynamic_zoom`); else a number.
+ZOOMS = ("auto", "dynamic")
+#: How stabilisation smooths the camera path: a Gaussian of ``stabilize`` seconds, or the L1-optimal path within
+#: the crop (:mod:`rsfix.path.l1`: still where it can, constant speed elsewhere).
+STABILIZE_PATHS = ("gaussian", "l1")
 
 
 #: The largest zoom (a zoom of 4 keeps a sixteenth of the frame).
@@ -160,6 +166,8 @@ class MotionOptions:
 
 #: ``--stabilize`` without a value: the Gaussian's standard deviation in seconds.
 DEFAULT_STRENGTH_S = 0.5
+#: The L1 path's largest crop (a share of the width and of the height) with ``zoom`` auto or dynamic.
+DEFAULT_MAX_CROP = 0.1
 
 
 def check_strength(strength_s: float) -> float:
@@ -183,9 +191,10 @@ class CorrectionSettings:
     model : one of :data:`MODELS`
     anchor : one of :data:`ANCHORS`, or a row number
     warp : WarpOptions
-    zoom : float or "auto"
+    zoom : float, "auto" or "dynamic"
         Fixed zoom about the centre (>= 1) to hide undefined borders; ``"auto"`` (global model) finds the
-        smallest that does.
+        smallest that does; ``"dynamic"`` (video) one per frame, smoothed in time, never below what hides that
+        frame's borders.
     scan : one of :data:`SCANS`
     affine, scaler : one of :data:`AFFINES`, :data:`SCALERS`
         The paper's first-order matrix and ``v = D F`` (stills only).
@@ -202,6 +211,12 @@ class CorrectionSettings:
     stabilize : float, optional
         Video: also stabilise, smoothing the camera's path by a Gaussian of this many seconds
         (:mod:`rsfix.path.smooth`), in the same warp.
+    stabilize_path : one of :data:`STABILIZE_PATHS`
+        ``"l1"``: the L1-optimal path within the crop instead of the Gaussian (``stabilize`` then only turns
+        stabilisation on).
+    max_crop : float
+        The L1 path's crop with ``zoom`` auto or dynamic, a share of each side (0.1: the output keeps 90 % of
+        the width and height, zoom <= 1 / 0.9); with a fixed zoom, the zoom's.
     lens : rsfix.rs.lens.Lens, optional
         The lens (fisheye model): the global model measures and corrects in its pinhole's geometry
         (:mod:`rsfix.rs.lens`) and writes the lens's geometry back ...
@@ -222,6 +237,8 @@ class CorrectionSettings:
     motion: MotionOptions = field(default_factory=MotionOptions)
     smooth: bool = True
     stabilize: float | None = None
+    stabilize_path: str = "gaussian"
+    max_crop: float = DEFAULT_MAX_CROP
     lens: Lens | None = None
     undistort: bool = False
 
@@ -237,20 +254,19 @@ class CorrectionSettings:
         if isinstance(self.quality, str):
             check_choice(self.quality, QUALITIES, "quality")
         check_choice(self.trajectory, TRAJECTORIES, "trajectory")
-        if self.zoom != "auto":
+        if self.zoom not in ZOOMS:
             try:
                 z = float(self.zoom)
             except (TypeError, ValueError):
                 z = float("nan")
             if not math.isfinite(z) or not 1.0 <= z <= MAX_ZOOM:
-                raise InputError(f"zoom {self.zoom!r} must be 'auto' or a number from 1 to {MAX_ZOOM:g}")
+                raise InputError(f"zoom {self.zoom!r} must be 'auto', 'dynamic' or a number from 1 to {MAX_ZOOM:g}")
             object.__setattr__(self, "zoom", z)
+        self._check_stabilize()
         if self.trajectory == "rigid" and self.model == "global":
             raise InputError("trajectory 'rigid' is part of the dense model: set model to 'dense'")
         if self.trajectory == "path" and self.model == "dense":
             raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet)")
-        if self.stabilize is not None:
-            object.__setattr__(self, "stabilize", check_strength(self.stabilize))
         if self.undistort and self.lens is None:
             raise InputError("undistort needs the lens: give its profile (--lens FILE or a camera from the table)")
         if self.lens is not None and (self.model != "global" or self.scan != SCANS[0] or self.affine != "exact"):
@@ -261,6 +277,29 @@ class CorrectionSettings:
                 raise InputError("the field of view (fov) is used by the global model's rotation and the dense "
                                  "model's trajectory 'rigid': set trajectory 'rigid' or model 'global'")
             check_fov(self.hfov_deg)
+
+    def _check_stabilize(self) -> None:
+        if self.stabilize is not None:
+            object.__setattr__(self, "stabilize", check_strength(self.stabilize))
+        check_choice(self.stabilize_path, STABILIZE_PATHS, "stabilize path")
+        try:
+            crop = float(self.max_crop)
+        except (TypeError, ValueError):
+            crop = float("nan")
+        if not math.isfinite(crop) or not 0.0 < crop <= 1 - 1 / MAX_ZOOM:
+            raise InputError(f"max crop {self.max_crop!r}: give the share of each side the L1 path may crop, more "
+                             f"than 0 and at most {1 - 1 / MAX_ZOOM:g} (default {DEFAULT_MAX_CROP:g}: 10 %)")
+        object.__setattr__(self, "max_crop", crop)
+        if self.stabilize_path == "l1" and self.stabilize is None:
+            raise InputError("stabilize path 'l1' is a way to stabilise: set stabilize too")
+        if self.stabilize_path == "l1" and self.zoom == 1.0:
+            raise InputError("stabilize path 'l1' moves each frame within the crop, and zoom 1 leaves none: give zoom "
+                             "'auto', 'dynamic' or a factor > 1")
+
+    @property
+    def crop_zoom(self) -> float:
+        """The zoom whose crop the L1 path may use: the fixed zoom, else ``1 / (1 - max_crop)``."""
+        return float(self.zoom) if self.zoom not in ZOOMS else 1.0 / (1.0 - self.max_crop)
 
     @property
     def exact_scaler(self) -> bool:

@@ -165,6 +165,9 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     if settings.model == "dense" and preview is None:
         raise InputError("the dense model measures a velocity per pixel: give preview frames, not a velocity")
     check_both_sides(settings.trajectory, False)
+    if settings.zoom == "dynamic":
+        raise InputError("zoom 'dynamic' changes the zoom from frame to frame of a video: give a still 'auto' or a "
+                         "factor")
     if settings.model == "dense":
         fixed_zoom(settings)  # refuses "auto" before any work
     turn, turn_back = to_scan(settings.scan), from_scan(settings.scan)

@@ -6,7 +6,7 @@ import argparse
 import math
 import re
 
-from ..options import CorrectionSettings, MotionOptions, WarpOptions
+from ..options import DEFAULT_MAX_CROP, DEFAULT_STRENGTH_S, CorrectionSettings, MotionOptions, WarpOptions
 from ..timing import EffectiveArea, TimingSpec
 
 #: Options whose value may start with "-" (negative numbers): "--velocity -12.5,3" must work.
@@ -104,6 +104,15 @@ def seconds(text: str) -> float:
                                          "INPUT before --stabilize (or write --stabilize=0.5)") from None
 
 
+def percent(text: str) -> float:
+    """``--max-crop``: a percentage as a share (10 -> 0.1)."""
+    f = number(text)
+    if not 0 < f <= 75:
+        raise argparse.ArgumentTypeError(f"{text!r}: give the crop in percent of each side, more than 0 and at most "
+                                         "75 (default 10)")
+    return f / 100.0
+
+
 def area(text: str) -> EffectiveArea:
     """``"MxN+X+Y"`` -> EffectiveArea."""
     m = re.fullmatch(r"\s*(\d+)[xX](\d+)\+(\d+)\+(\d+)\s*", text)
@@ -155,11 +164,14 @@ def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
     """The :class:`CorrectionSettings` of ``rsfix correct``'s options."""
     from ..rs.lens import read_lens
 
-    zoom = args.zoom if args.zoom is not None else "auto" if args.stabilize is not None else 1.0
+    stabilize = args.stabilize if args.stabilize is not None or not args.stabilize_path else DEFAULT_STRENGTH_S
+    zoom = args.zoom if args.zoom is not None else "auto" if stabilize is not None else 1.0
     return CorrectionSettings(model=args.model, anchor=args.anchor, warp=WarpOptions(args.interp, args.border),
                               zoom=zoom, scan=args.scan or "top-to-bottom",
                               affine=args.affine, scaler=args.scaler, quality=args.quality,
                               trajectory=args.trajectory, hfov_deg=args.fov, motion=motion_options(args),
-                              smooth=not args.no_smooth, stabilize=args.stabilize,
+                              smooth=not args.no_smooth, stabilize=stabilize,
+                              stabilize_path=args.stabilize_path or "gaussian",
+                              max_crop=DEFAULT_MAX_CROP if args.max_crop is None else args.max_crop,
                               lens=None if args.lens is None else read_lens(args.lens),
                               undistort=args.undistort and args.lens is not None)  # else the camera table's lens

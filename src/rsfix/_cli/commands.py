@@ -107,7 +107,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
     if Path(args.input).is_dir():
         raise InputError(f"{args.input}: a folder without images (a sequence needs image files)")
     _check_still(Path(args.input))
-    if args.stabilize is not None:
+    if args.stabilize is not None or args.stabilize_path:
         raise InputError("--stabilize smooths the camera's path over a video's frames: give a video or an image "
                          "sequence")
     if args.frames is not None or args.duration is not None:
@@ -219,6 +219,18 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     return 0
 
 
+def _mean_zoom(rep) -> float:
+    """The clip's mean zoom (a dynamic zoom's frames' own, else the fixed one)."""
+    zooms = [m.zoom for m in rep.motions if m.zoom is not None]
+    return float(sum(zooms) / len(zooms)) if zooms else rep.zoom
+
+
+def _stabilised(settings) -> str:
+    if settings.stabilize_path == "l1":
+        return f", stabilised (L1 path within a {100 * (1 - 1 / settings.crop_zoom):.3g} % crop)"
+    return f", stabilised ({settings.stabilize:g} s)"
+
+
 def _print_video_report(args: argparse.Namespace, rep, settings, timing: ResolvedTiming) -> None:
     """What ``correct`` says about a video: the ``--json`` document, or a summary line and notes."""
     if args.json:
@@ -227,13 +239,17 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
                           "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
                           "readout_source": timing.source, "expected_frames": rep.expected_frames,
                           "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt,
-                          "frames_by_model": rep.models, "stabilize_s": settings.stabilize}))
+                          "frames_by_model": rep.models, "stabilize_s": settings.stabilize,
+                          "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
+                          "zoom_mean": _mean_zoom(rep)}))
         if rep.truncated:
             print(_truncated(args.input, rep), file=sys.stderr)
         return
     print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
-          + (f", stabilised ({settings.stabilize:g} s)" if settings.stabilize is not None else "")
-          + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 else "")
+          + (_stabilised(settings) if settings.stabilize is not None else "")
+          + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 and settings.zoom != "dynamic" else "")
+          + (f", zoom {_mean_zoom(rep):.3f} on average, at most {rep.zoom:.3f} (dynamic)"
+             if settings.zoom == "dynamic" else "")
           + (f", {rep.uncorrected} of them without reliable motion, left as they were" if rep.uncorrected else "")
           + (f", {rep.models['path']} frames along the sub-frame path (jello)"
              if rep.models.get("path") and settings.trajectory == "auto" else "")

@@ -11,11 +11,11 @@ import threading
 from .. import __version__
 from ..errors import NoReliableMotion, RsfixError
 from ..image.io import remove_partial_outputs
-from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS, MODELS, QUALITIES,
-                       SCALERS, SCANS, TRAJECTORIES)
+from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_MAX_CROP, DEFAULT_STRENGTH_S, INTERPOLATIONS, METHODS,
+                       MODELS, QUALITIES, SCALERS, SCANS, STABILIZE_PATHS, TRAJECTORIES)
 from . import batch, commands
-from .args import (add_timing_options, rates, fix_negative_values, frame_rate, positive_int, positive_seconds, seconds,
-                   size_pair, vector)
+from .args import (add_timing_options, rates, fix_negative_values, frame_rate, percent, positive_int, positive_seconds,
+                   seconds, size_pair, vector)
 from .cameras import add_cameras_parser
 from .reports import add_report_parsers
 
@@ -137,10 +137,12 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     f.add_argument("--scan", choices=SCANS,
                    help="readout direction of the sensor as the picture is stored (default top-to-bottom, or the "
                         "camera table's with --camera; portrait or rotated mounts differ)")
-    f.add_argument("--zoom", metavar="auto|Z", help="zoom about the centre to hide the borders the correction leaves "
-                                                   "undefined: 'auto' (video: the smallest fixed zoom for the whole "
-                                                   "clip, sized from the global model's motion) or a factor >= 1 "
-                                                   "(default: none, see --border; with --stabilize: auto)")
+    f.add_argument("--zoom", metavar="auto|dynamic|Z",
+                   help="zoom about the centre to hide the borders the correction leaves undefined: 'auto' (video: the "
+                        "smallest fixed zoom for the whole clip, sized from the global model's motion), 'dynamic' "
+                        "(video: each frame's own, changing slowly: never below what hides that frame's borders, "
+                        "so calm stretches are cropped less) or a factor >= 1 (default: none, see --border; with "
+                        "--stabilize: auto)")
     v = c.add_argument_group("video (INPUT a video file, a folder of images or a pattern like frames/%05d.png)")
     v.add_argument("--no-smooth", action="store_true",
                    help="use each frame's two neighbour estimates as they are (default: each estimate is checked "
@@ -150,8 +152,17 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     v.add_argument("--stabilize", nargs="?", type=seconds, const=DEFAULT_STRENGTH_S, metavar="SECONDS",
                    help="also stabilise, in the same warp: the camera's path is smoothed by a Gaussian of SECONDS "
                         f"(its standard deviation; default {DEFAULT_STRENGTH_S:g}: larger holds the view steadier and "
-                        "crops more) and each frame is moved onto it; the zoom is then 'auto' unless --zoom is given; "
-                        "cuts restart the smoothing (translation only: camera roll is not removed)")
+                        "crops more) and each frame is moved onto it, its roll too where the camera rolls; the zoom "
+                        "is then 'auto' unless --zoom is given; cuts restart the smoothing")
+    v.add_argument("--stabilize-path", choices=STABILIZE_PATHS,
+                   help="how --stabilize smooths the path (implies --stabilize): gaussian (default; SECONDS sets "
+                        "it) or l1, the L1-optimal path of Grundmann et al. 2011: it holds the view still where "
+                        "the crop allows, pans at constant speed elsewhere and eases between, and never moves a "
+                        "frame further than the crop hides (--max-crop, or the --zoom factor given)")
+    v.add_argument("--max-crop", type=percent, metavar="PERCENT",
+                   help=f"the l1 path's largest crop, percent of each side (default {100 * DEFAULT_MAX_CROP:g}: the "
+                        "output keeps 90 %% of the width and height; a larger crop holds steadier); the zoom then "
+                        "follows from the result (auto, or dynamic)")
     v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity, acceleration, "
                                                        "validity, the model used and, with --stabilize, the measured "
                                                        "and smoothed path (.csv or .json)")

@@ -27,6 +27,8 @@ UNITS = {"time_s": "the frame's presentation time, s",
          "band_spread_px, path_residual_px": "the sub-frame path's criterion (trajectory auto/path)",
          "bandK_dx_px, bandK_dy_px / band_shift_px": "the path's shift of band K's centre row from the anchor, px",
          "camera_*_px, smoothed_*_px": "stabilisation: the measured and smoothed camera path, px",
+         "camera_roll_deg, smoothed_roll_deg": "stabilisation of a rolling camera: the measured and smoothed roll",
+         "zoom": "zoom dynamic: the frame's zoom about the centre (empty: the clip's fixed zoom)",
          "model": "what corrected the frame: constant, accelerating, path, dense, none"}
 
 

@@ -108,7 +108,7 @@ def _step_to_boundary(x: np.ndarray, dx: np.ndarray) -> float:
     return float(min(1.0, np.min(-x[neg] / dx[neg]))) if neg.any() else 1.0
 
 
-def l1_path(positions, margins, *, weights=L1_WEIGHTS, tol: float = 1e-9, max_iter: int = 80) -> L1Result:
+def l1_path(positions, margins, *, weights=L1_WEIGHTS, tol: float = 1e-8, max_iter: int = 80) -> L1Result:
     """The L1-optimal smoothing of one axis of a path within a margin.
 
     Parameters
@@ -120,7 +120,7 @@ def l1_path(positions, margins, *, weights=L1_WEIGHTS, tol: float = 1e-9, max_it
     weights : three floats
         Of ``|D1 S|``, ``|D2 S|`` and ``|D3 S|`` (the paper's 10, 1, 100).
     tol : float
-        The duality gap at which it stops, relative to the objective (and at least ``tol`` absolute).
+        The duality gap at which it stops, relative to the objective (at least ``tol`` per frame).
 
     Returns
     -------
@@ -156,13 +156,15 @@ def l1_path(positions, margins, *, weights=L1_WEIGHTS, tol: float = 1e-9, max_it
         ds = pr.d(s_)
         rp = [ds - e + sl[0], -ds - e + sl[1], s_ + sl[2] - (p + room), -s_ + sl[3] + (p - room)]
         gap = float(sum(a @ b for a, b in zip(sl, lam)))
-        obj = float(pr.cw @ np.abs(ds))
-        if gap <= tol * max(1.0, obj):
+        if gap <= tol * max(float(pr.cw @ np.abs(ds)), n):
             converged = True
             break
         mu = gap / cnt
         w = [b / a for a, b in zip(sl, lam)]
-        mat = pr.band(4 * w[0] * w[1] / (w[0] + w[1]), w[2] + w[3] + 1e-12)
+        mat = pr.band(4 * w[0] * w[1] / (w[0] + w[1]), w[2] + w[3])
+        # a path held still may move as a whole within the box: the system is singular along constants as the box's
+        # multipliers vanish; a ridge far below the rest keeps the factorisation defined
+        mat[0] += 1e-13 * max(float(mat[0].max()), 1.0)
 
         def direction(rc):
             q = [wi * rpi + rci / si for wi, rpi, rci, si in zip(w, rp, rc, sl)]
@@ -188,6 +190,8 @@ def l1_path(positions, margins, *, weights=L1_WEIGHTS, tol: float = 1e-9, max_it
         d_s, d_e, d_sl, d_lam = direction([-a * b - da * db + sigma * mu
                                            for a, b, da, db in zip(sl, lam, aff[2], aff[3])])
         alpha = min(1.0, 0.99 * longest(d_sl, d_lam))
+        if not (np.isfinite(alpha) and np.isfinite(d_s).all()):
+            break  # lost to rounding: the last iterate is strictly feasible
         s_, e = s_ + alpha * d_s, e + alpha * d_e
         sl = [a + alpha * b for a, b in zip(sl, d_sl)]
         lam = [a + alpha * b for a, b in zip(lam, d_lam)]

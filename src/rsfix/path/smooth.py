@@ -12,6 +12,13 @@ pan between them).  A stabilised frame k shows the corrected image shifted by
 ``P_k`` lands at ``S_k``.  The roll is smoothed alike: the angle ``A_k`` integrated from the frames'
 roll rates (:mod:`rsfix.rs.rotation`), smoothed to ``B_k``, and each frame turned about its centre by
 ``A_k - B_k`` (:func:`rsfix.rs.framing.turn_matrix`).
+
+``method="l1"`` smooths both instead by the L1-optimal path within the crop (:mod:`rsfix.path.l1`): the roll
+first, within its share of each frame's room (:class:`rsfix.rs.framing.CropRoom`), then x and y within what
+the turn leaves, so the crop hides every frame's borders.  Each shot is extended at both ends by ``L1_PAD_S``
+seconds, reflected through a line as for the Gaussian: the programme's first-difference term would otherwise
+slow a pan towards the free ends of the shot (a 300-frame pan at 100 px/s: the step's std 0.26 px without the
+extension, 0.04 with it).
 """
 
 from __future__ import annotations
@@ -20,11 +27,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..options import STABILIZE_PATHS, check_choice
+from ..rs.framing import CropRoom
+from .l1 import l1_path
 
-__all__ = ["StabilisedPath", "camera_positions", "smooth_positions", "stabilise", "MIN_ROLL_SHARE"]
+__all__ = ["StabilisedPath", "camera_positions", "smooth_positions", "l1_positions", "stabilise", "MIN_ROLL_SHARE",
+           "L1_PAD_S"]
 
 #: The roll is stabilised when at least this share of the frames showed one.
 MIN_ROLL_SHARE = 0.25
+#: The L1 path's extension of each shot at both ends, seconds.
+L1_PAD_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -91,20 +104,52 @@ def smooth_positions(positions_px: np.ndarray, fps: float, strength_s: float, sh
     return np.vstack([_gaussian(p[a:b], strength_s * fps) for a, b in zip(cuts, cuts[1:])] or [p])
 
 
-def stabilise(motions, fps: float, strength_s: float, steps=None) -> StabilisedPath:
+def l1_positions(positions, margins, fps: float, shot_starts=()) -> np.ndarray:
+    """``positions`` (K, C) smoothed per column by the L1-optimal path within ``margins`` (K, C) of them
+    (:func:`rsfix.path.l1.l1_path`), within each shot, each shot extended by ``L1_PAD_S`` at both ends (the
+    extension's margins: the end frame's)."""
+    p = np.asarray(positions, np.float64)
+    room = np.broadcast_to(np.asarray(margins, np.float64), p.shape)
+    cuts = sorted({0, len(p), *[int(i) for i in shot_starts if 0 < int(i) < len(p)]})
+    r, m = int(round(L1_PAD_S * fps)), max(2, int(round(fps)))
+    out = p.copy()
+    for a, b in zip(cuts, cuts[1:]):
+        if b - a < 2:
+            continue
+        q = np.vstack([_end_pad(p[a:b], r, m), p[a:b], _end_pad(p[a:b][::-1], r, m)[::-1]])
+        mq = np.vstack([np.repeat(room[a:a + 1], r, axis=0), room[a:b], np.repeat(room[b - 1:b], r, axis=0)])
+        for c in range(p.shape[1]):
+            out[a:b, c] = l1_path(q[:, c], mq[:, c]).path[r:r + b - a]
+    return np.clip(out, p - room, p + room)
+
+
+def stabilise(motions, fps: float, strength_s: float, steps=None, *, method: str = "gaussian",
+              room: CropRoom | None = None) -> StabilisedPath:
     """The measured and smoothed path of frames with :class:`~rsfix.video.temporal.FrameMotion` s ``motions``;
     ``steps``: each frame's displacement to the next at the anchor instants, if known better than the
-    motions' own, with the roll angle between them (:func:`rsfix.video.jello.measure_path`)."""
+    motions' own, with the roll angle between them (:func:`rsfix.video.jello.measure_path`); ``method``: one
+    of :data:`~rsfix.options.STABILIZE_PATHS` (``"l1"`` needs the crop's ``room``, and ignores
+    ``strength_s``)."""
+    check_choice(method, STABILIZE_PATHS, "stabilize path")
+    if method == "l1" and room is None:
+        raise ValueError("the L1 path needs the crop's room")
     steps = [m.displacement_px for m in motions] if steps is None else steps
     t = [m.time_s for m in motions]
     p = camera_positions(steps, [m.velocity_px_s for m in motions], t)
     cuts = [m.index for m in motions if m.shot_start]
-    s = smooth_positions(p, fps, strength_s, cuts)
     # the roll angle at the anchor instants: the steps' own (the pairs'), else each frame's rate over the interval
     rates = np.array([m.roll_rad_s for m in motions])
     turns = np.array([d[2] if d is not None and len(d) > 2 else r * dt
                       for d, r, dt in zip(steps, rates, np.append(np.diff(t), 0.0))])
-    if np.count_nonzero(turns) < MIN_ROLL_SHARE * len(turns):
-        return StabilisedPath(p, s)  # a roll seen on a few pairs only is not the camera's to smooth
-    angle = np.concatenate([[0.0], np.cumsum(turns[:-1])])[:, None]
-    return StabilisedPath(p, s, angle[:, 0], smooth_positions(angle, fps, strength_s, cuts)[:, 0])
+    angle = None  # a roll seen on a few pairs only is not the camera's to smooth
+    if np.count_nonzero(turns) >= MIN_ROLL_SHARE * len(turns):
+        angle = np.concatenate([[0.0], np.cumsum(turns[:-1])])[:, None]
+    if method == "gaussian":
+        s = smooth_positions(p, fps, strength_s, cuts)
+        if angle is None:
+            return StabilisedPath(p, s)
+        return StabilisedPath(p, s, angle[:, 0], smooth_positions(angle, fps, strength_s, cuts)[:, 0])
+    if angle is None:
+        return StabilisedPath(p, l1_positions(p, room.shift_margin_px(), fps, cuts))
+    b = l1_positions(angle, room.roll_margin_rad()[:, None], fps, cuts)
+    return StabilisedPath(p, l1_positions(p, room.shift_margin_px((angle - b)[:, 0]), fps, cuts), angle[:, 0], b[:, 0])

@@ -31,10 +31,10 @@ from ..dense.working import working_level, working_luma, working_settings
 from ..dense.views import combine_views
 from ..errors import InputError
 from ..image.io import check_output
-from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, WarpOptions
+from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, WarpOptions, ZOOMS
 from ..rs.correct import plan_correction
 from ..path.smooth import StabilisedPath, stabilise
-from ..rs.framing import Framing, auto_zoom, from_scan, to_scan, zoom_maps
+from ..rs.framing import ZOOM_SMOOTH_S, Framing, auto_zoom, crop_room, dynamic_zoom, from_scan, to_scan, zoom_maps
 from ..rs.rotation import RotationMotion
 from ..rs.model import accelerating_row_map, anchor_row
 from ..timing import SensorTiming, TimingSpec
@@ -183,19 +183,23 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     rows, cols = (info.height, info.width) if settings.scan in SCANS[:2] else (info.width, info.height)
     t = timing.resolve(rows, cols, fps)
     a = anchor_row(t, settings.anchor)
-    if settings.zoom != "auto" and settings.stabilize is None:
+    if settings.zoom not in ZOOMS and settings.stabilize is None:
         zoom = float(settings.zoom)
         return _Plan(t, fps, zoom, a, None, total, Framing(zoom, cols, rows), None, None)
     with open_source(source, fps=timing.fps) as first_pass:  # the frames the correction will see, no more
         pre, steps, bands = _measure_all(islice(first_pass.frames(), max_frames), settings, velocity, t, a, progress,
                                          total)
-    stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps)
-    moves = Framing(1.0, cols, rows, None if stab is None else stab.shift_px, None if stab is None else stab.turn_rad)
     rotation = _rotations(settings, t, a)
-    zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(
-        (_framed(_frame_map(m, t, settings, rotation), moves.motion_matrix(k)) for k, m in enumerate(pre)),
-        cols, rows)
-    framing = Framing(zoom, cols, rows, moves.shifts, moves.turns)
+    fixes = [_frame_map(m, t, settings, rotation) for m in pre]
+    room = crop_room(fixes, cols, rows, settings.crop_zoom) if settings.stabilize_path == "l1" else None
+    stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps,
+                                                             method=settings.stabilize_path, room=room)
+    moves = Framing(1.0, cols, rows, None if stab is None else stab.shift_px, None if stab is None else stab.turn_rad)
+    framed = [_framed(f, moves.motion_matrix(k)) for k, f in enumerate(fixes)]
+    zooms = None if settings.zoom != "dynamic" else dynamic_zoom(
+        framed, cols, rows, ZOOM_SMOOTH_S * fps, [m.index for m in pre if m.shot_start])
+    zoom = float(settings.zoom) if settings.zoom not in ZOOMS else auto_zoom(framed, cols, rows)
+    framing = Framing(zoom, cols, rows, moves.shifts, moves.turns, zooms)
     return _Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
 
 
@@ -413,6 +417,8 @@ def _correct_with(frames, writer, plan: _Plan, settings: CorrectionSettings, vel
                         smoothed_px=tuple(map(float, st.smoothed_px[m.index])),
                         camera_roll_rad=None if st.camera_rad is None else float(st.camera_rad[m.index]),
                         smoothed_roll_rad=None if st.smoothed_rad is None else float(st.smoothed_rad[m.index]))
+        if plan.framing.zooms is not None:
+            m = replace(m, zoom=plan.framing.zoom_at(m.index))
         motions.append(m)
         progress("correcting", len(motions), plan.total)
 
@@ -467,8 +473,8 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     live = source if isinstance(source, VideoInput) else VideoInput(str(source))
     if live.input_format is not None and settings.stabilize is not None:
         raise InputError(f"stabilisation reads the input twice: not a live source (input format {live.input_format!r})")
-    if live.input_format is not None and settings.zoom == "auto":
-        raise InputError(f"zoom 'auto' reads the input twice: not a live source (input format {live.input_format!r}); "
+    if live.input_format is not None and settings.zoom in ZOOMS:
+        raise InputError(f"zoom {settings.zoom!r} reads the input twice: not a live source (input format {live.input_format!r}); "
                          "give a fixed zoom")
     source = live.spec
     progress = progress or _no_progress

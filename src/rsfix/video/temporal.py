@@ -111,6 +111,8 @@ class FrameMotion:
     camera_roll_rad, smoothed_roll_rad : float or None
         With stabilisation of a rolling camera: the content's measured and smoothed roll angle at the
         anchor instant; the frame was turned by their difference.
+    zoom : float or None
+        With a dynamic zoom (:func:`rsfix.rs.framing.dynamic_zoom`): the frame's own.
     """
 
     index: int
@@ -132,6 +134,7 @@ class FrameMotion:
     focal_px: float | None = None
     camera_roll_rad: float | None = None
     smoothed_roll_rad: float | None = None
+    zoom: float | None = None
 
     def to_json(self) -> dict:
         d = self.displacement_px
@@ -149,7 +152,7 @@ class FrameMotion:
                 "roll_deg_s": float(np.degrees(self.roll_rad_s)), "focal_px": self.focal_px,
                 "camera_roll_deg": None if self.camera_roll_rad is None else float(np.degrees(self.camera_roll_rad)),
                 "smoothed_roll_deg": None if self.smoothed_roll_rad is None else
-                float(np.degrees(self.smoothed_roll_rad))}
+                float(np.degrees(self.smoothed_roll_rad)), "zoom": self.zoom}
 
 
 class MotionTracker:
