@@ -189,3 +189,26 @@ def shots(photo):
         pairs = list(render_clip(scene, MotionPath.constant(v), timing, n))
         out.append(([p[0] for p in pairs], [p[1] for p in pairs]))
     return out
+
+
+# -- stabilisation: the output's path, measured independently of rsfix -------------------------------------
+
+
+def tracked_path(frames) -> np.ndarray:
+    """The content's position in each frame (K, 2): the median Lucas-Kanade motion of corners in the centre
+    of consecutive frames, summed."""
+    y = [cv2.cvtColor(f, cv2.COLOR_RGB2GRAY) for f in frames]
+    steps = []
+    for a, b in zip(y, y[1:]):
+        p0 = cv2.goodFeaturesToTrack(a[40:-40, 40:-40], 200, 0.01, 6) + np.float32([40, 40])
+        p1, st, _ = cv2.calcOpticalFlowPyrLK(a, b, p0, None, winSize=(21, 21), maxLevel=3)
+        steps.append(np.median((p1 - p0)[st[:, 0] == 1, 0], axis=0))
+    return np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
+
+
+def motion_above(p: np.ndarray, hz: float, fps: float = FPS) -> float:
+    """RMS of a path's motion above ``hz`` (linear trend removed, Hann window)."""
+    k = np.arange(len(p))
+    rest = p - np.array([np.polyval(np.polyfit(k, p[:, c], 1), k) for c in (0, 1)]).T
+    spec = np.fft.rfft(rest * np.hanning(len(p))[:, None], axis=0)
+    return float(np.sqrt((np.abs(spec[np.fft.rfftfreq(len(p), 1 / fps) > hz]) ** 2).sum()))

@@ -3,7 +3,7 @@
 import cv2
 import numpy as np
 import pytest
-from helpers import shots
+from helpers import motion_above, shots, tracked_path
 
 from rsfix import CorrectionSettings, InputError, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
@@ -43,33 +43,14 @@ def run(clip, out, **kw):
     return rep, [read_image(out / f"{k:06d}.png") for k in range(N)]
 
 
-def measured_path(frames) -> np.ndarray:
-    """The content's position in each frame: the median Lucas-Kanade motion of corners in the centre of
-    consecutive frames, summed."""
-    y = [cv2.cvtColor(f, cv2.COLOR_RGB2GRAY) for f in frames]
-    steps = []
-    for a, b in zip(y, y[1:]):
-        p0 = cv2.goodFeaturesToTrack(a[40:-40, 40:-40], 200, 0.01, 6) + np.float32([40, 40])
-        p1, st, _ = cv2.calcOpticalFlowPyrLK(a, b, p0, None, winSize=(21, 21), maxLevel=3)
-        steps.append(np.median((p1 - p0)[st[:, 0] == 1, 0], axis=0))
-    return np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
-
-
-def above(p: np.ndarray, hz: float) -> float:
-    """RMS of the path's motion above ``hz`` (linear trend removed, Hann window)."""
-    k = np.arange(len(p))
-    rest = p - np.array([np.polyval(np.polyfit(k, p[:, c], 1), k) for c in (0, 1)]).T
-    spec = np.fft.rfft(rest * np.hanning(len(p))[:, None], axis=0)
-    return float(np.sqrt((np.abs(spec[np.fft.rfftfreq(len(p), 1 / F) > hz]) ** 2).sum()))
-
-
 def test_shake_above_2_hz_is_removed_and_the_pan_kept(clip, tmp_path):
     rep, out = run(clip, tmp_path / "stab", stabilize=STRENGTH, zoom="auto")
     assert rep.frames == N
-    before, after = measured_path(clip["gs"]), measured_path(out) / rep.zoom  # in the input's pixels
+    before, after = tracked_path(clip["gs"]), tracked_path(out) / rep.zoom  # in the input's pixels
     # the measurement itself: the truths' path is the true one
     assert np.abs(np.diff(before, axis=0) - np.diff(clip["true_p"], axis=0)).max() < 0.3
-    assert above(after, 2.0) <= 0.2 * above(before, 2.0), (above(after, 2.0), above(before, 2.0))
+    high = motion_above(before, 2.0, F), motion_above(after, 2.0, F)
+    assert high[1] <= 0.2 * high[0], high
     slope = [np.polyfit(np.arange(N), p, 1)[0] for p in (before, after)]
     assert np.allclose(slope[1], slope[0], rtol=0.05, atol=0.05), slope
     assert 1.0 < rep.zoom <= 1 / 0.9, rep.zoom  # a crop of at most 10 %
