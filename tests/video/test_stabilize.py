@@ -171,10 +171,11 @@ def _roll_rates(frames) -> np.ndarray:
     return np.array(out)
 
 
-def test_a_rolling_shake_is_stabilised_too(photo, tmp_path):
+@pytest.mark.parametrize("path", ["gaussian", "l1"])
+def test_a_rolling_shake_is_stabilised_too(photo, tmp_path, path):
     """A camera panning at 6 deg/s with roll shake (1.2 degrees at 3 Hz, 0.6 at 5.5 Hz): the roll rate's
-    energy above 2 Hz falls by at least 60 % (measured 77 % here, 64 frames; 76 % at 480x270); rolling
-    shutter correction alone leaves it."""
+    energy above 2 Hz falls by at least 60 % (measured 77 % here, 64 frames, both paths; 76 % at 480x270);
+    rolling shutter correction alone leaves it."""
     from rsfix.dense.rigid import focal_from_fov
     from rsfix.sim.rotating import RotatingCamera
 
@@ -188,7 +189,7 @@ def test_a_rolling_shake_is_stabilised_too(photo, tmp_path):
     for k, f in enumerate(frames):
         write_image(src / f"{k:04d}.png", f)
     rep = correct_video(src, tmp_path / "out", TimingSpec(readout_fraction=0.8, fps=F),
-                        CorrectionSettings(stabilize=STRENGTH, zoom="auto"))
+                        CorrectionSettings(stabilize=STRENGTH, stabilize_path=path, zoom="auto"))
     out = [read_image(tmp_path / "out" / f"{k:06d}.png") for k in range(N)]
 
     def above(r):

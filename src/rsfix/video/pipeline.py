@@ -474,8 +474,8 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     if live.input_format is not None and settings.stabilize is not None:
         raise InputError(f"stabilisation reads the input twice: not a live source (input format {live.input_format!r})")
     if live.input_format is not None and settings.zoom in ZOOMS:
-        raise InputError(f"zoom {settings.zoom!r} reads the input twice: not a live source (input format {live.input_format!r}); "
-                         "give a fixed zoom")
+        raise InputError(f"zoom {settings.zoom!r} reads the input twice: not a live source (input format "
+                         f"{live.input_format!r}); give a fixed zoom")
     source = live.spec
     progress = progress or _no_progress
     if not is_sequence(output) and Path(str(output)).suffix.lower() in IMAGE_EXTS:
