@@ -44,7 +44,8 @@ def video_report(path, *, source, output, rep, settings, readout_source: str, co
                   "input": source, "output": output, "frames": rep.frames, "time taken": f"{rep.seconds:.1f} s",
                   "model": settings.model, "trajectory": f"{settings.trajectory} (frames: {models})",
                   "readout": f"{rep.readout_ms:.2f} ms ({readout_source})" if rep.readout_ms else "-",
-                  "zoom": f"{rep.zoom:.3f}", "stabilised": f"{settings.stabilize:g} s" if settings.stabilize else "no",
+                  "zoom": f"{rep.zoom:.3f}", "stabilised": ("no" if not settings.stabilize else "L1 path"
+                                                if settings.stabilize_path == "l1" else f"{settings.stabilize:g} s"),
                   "uncorrected frames": rep.uncorrected, "cuts (new shots at)": ", ".join(map(str, rep.cuts)) or "none",
                   "encoded": f"{rep.codec or 'image sequence'} {rep.pix_fmt}".strip()})
     page.heading("Motion")
