@@ -90,6 +90,8 @@ def test_arrays_of_any_kind_and_clear_errors(photo):
         Corrector(SPEC, CorrectionSettings(zoom="auto"))
     with pytest.raises(InputError, match="whole clip"):
         Corrector(SPEC, CorrectionSettings(stabilize=0.5))
+    with pytest.raises(InputError, match="whole clip"):
+        Corrector(SPEC, CorrectionSettings(zoom="dynamic"))
     with pytest.raises(InputError, match="latency"):
         CorrectionSettings(trajectory="path", latency="low")
     with pytest.raises(InputError, match="frame rate"):

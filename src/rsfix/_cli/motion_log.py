@@ -26,10 +26,11 @@ UNITS = {"time_s": "the frame's presentation time, s",
                              "no reliable motion, the frame was left as it was)",
          "ax_px_s2, ay_px_s2": "its change, px/s per second (0: not measured, e.g. at the ends of a shot)",
          "roll_deg_s, focal_px": "the camera's roll rate and the focal length the rotation field used",
-         "camera_roll_deg, smoothed_roll_deg": "stabilisation: the measured and smoothed roll angle",
          "band_spread_px, path_residual_px": "the sub-frame path's criterion (trajectory auto/path)",
          "bandK_dx_px, bandK_dy_px / band_shift_px": "the path's shift of band K's centre row from the anchor, px",
          "camera_*_px, smoothed_*_px": "stabilisation: the measured and smoothed camera path, px",
+         "camera_roll_deg, smoothed_roll_deg": "stabilisation of a rolling camera: the measured and smoothed roll",
+         "zoom": "zoom dynamic: the frame's zoom about the centre (empty: the clip's fixed zoom)",
          "model": "what corrected the frame: constant, accelerating, rotation, path, dense, none"}
 
 

@@ -21,7 +21,7 @@ dense, ``full``           2: the next pair's flow is measured in a thread while 
 dense, ``low``            1
 ========================  =====================================================================
 
-``zoom="auto"`` and stabilisation look at the whole clip before the first frame: they are for
+``zoom="auto"``, ``"dynamic"`` and stabilisation look at the whole clip before the first frame: they are for
 :func:`~rsfix.video.pipeline.correct_video` (which measures it first), not for a stream.
 """
 
@@ -42,7 +42,7 @@ from ..dense.velocity import NeighbourFlow
 from ..dense.views import combine_views
 from ..dense.working import working_level, working_luma, working_settings
 from ..errors import InputError
-from ..options import SCANS, CorrectionSettings, WarpOptions
+from ..options import SCANS, ZOOMS, CorrectionSettings, WarpOptions
 from ..path.smooth import StabilisedPath
 from ..rs.correct import plan_correction
 from ..rs.framing import Framing, from_scan, to_scan, zoom_maps
@@ -327,9 +327,9 @@ class Corrector:
     def __init__(self, timing: TimingSpec, settings: CorrectionSettings = CorrectionSettings(), *,
                  fps: float | None = None, velocity: tuple[float, float] | None = None, source: str = "the stream"):
         _check(settings, velocity)
-        if settings.zoom == "auto" or settings.stabilize is not None:
-            raise InputError("zoom 'auto' and stabilisation look at the whole clip before its first frame: correct a "
-                             "file with correct_video, or give a fixed zoom and no stabilisation")
+        if settings.zoom in ZOOMS or settings.stabilize is not None:
+            raise InputError(f"zoom {settings.zoom!r} and stabilisation look at the whole clip before its first frame: "
+                             "correct a file with correct_video, or give a fixed zoom and no stabilisation")
         self._init(timing, settings, velocity, source, None)
         self._fps = fps or timing.fps
         if not self._fps:
