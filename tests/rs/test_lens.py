@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rsfix.errors import InputError
-from rsfix.rs.lens import Lens, read_lens
+from rsfix.rs.lens import Lens, read_lens, read_profile_readout
 
 #: A GoPro HERO6 Black wide lens (Gyroflow profile), at 1920x1080.
 GOPRO = Lens(879.574, 879.948, 953.486, 538.389, (0.0460807, 0.0463912, -0.0572097, 0.0280224), 1920, 1080)
@@ -53,3 +53,37 @@ def test_gyroflow_profiles_are_read(tmp_path):
     p.write_text(json.dumps({"calib_dimension": {"w": 10}}))
     with pytest.raises(InputError, match="calib_dimension"):
         read_lens(p)
+
+
+def test_a_profiles_readout_time_and_direction(tmp_path, capsys):
+    """frame_readout_time (ms; negative: bottom to top where no direction is given) and frame_readout_direction
+    (a name or Gyroflow's number); none in most profiles; and the CLI takes it when no readout is given."""
+    from helpers import make_clip, textured
+    from rsfix._cli.main import main
+
+    doc = {"calib_dimension": {"w": 1920, "h": 1080},
+           "fisheye_params": {"camera_matrix": [[879.574, 0, 953.486], [0, 879.948, 538.389], [0, 0, 1]],
+                              "distortion_coeffs": list(GOPRO.k)}}
+    p = tmp_path / "gopro.json"
+    for extra, want in (({}, None), ({"frame_readout_time": 0}, None),
+                        ({"frame_readout_time": 8.2}, (8.2, "top-to-bottom")),
+                        ({"frame_readout_time": -8.2}, (8.2, "bottom-to-top")),
+                        ({"frame_readout_time": 8.2, "frame_readout_direction": "BottomToTop"}, (8.2, "bottom-to-top")),
+                        ({"frame_readout_time": 8.2, "frame_readout_direction": 0}, (8.2, "top-to-bottom"))):
+        p.write_text(json.dumps({**doc, **extra}))
+        assert read_profile_readout(p) == want, extra
+    p.write_text(json.dumps({**doc, "frame_readout_time": 8.2, "frame_readout_direction": "Diagonal"}))
+    with pytest.raises(InputError, match="TopToBottom"):
+        read_profile_readout(p)
+    p.write_text(json.dumps({**doc, "frame_readout_time": 12.5}))
+    tex = textured((200, 360), seed=3, sigma=2.0)
+    clip = tmp_path / "c.mp4"
+    make_clip(clip, [np.ascontiguousarray(tex[i:i + 180, 2 * i:2 * i + 320]) for i in range(4)])
+    assert main(["correct", str(clip), "-o", str(tmp_path / "o.mp4"), "--lens", str(p), "--json"]) == 0
+    out, err = capsys.readouterr()
+    doc_out = json.loads(out.splitlines()[0])
+    assert doc_out["readout_ms"] == pytest.approx(12.5) and doc_out["readout_source"].startswith("lens profile")
+    assert "readout 12.5 ms" in err
+    p.write_text(json.dumps(doc))
+    assert main(["correct", str(clip), "-o", str(tmp_path / "o2.mp4"), "--lens", str(p)]) == 1
+    assert "has no frame_readout_time" in capsys.readouterr().err

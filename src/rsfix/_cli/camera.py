@@ -1,5 +1,5 @@
-"""Where the timing comes from: the options, ``--readout auto`` (measured from the footage), ``--camera`` or
-the camera named in a file's metadata (the camera table)."""
+"""Where the timing comes from: the options, ``--readout auto`` (measured from the footage), the ``--lens``
+profile's own readout, ``--camera`` or the camera named in a file's metadata (the camera table)."""
 
 from __future__ import annotations
 
@@ -48,8 +48,8 @@ def _measured(args: argparse.Namespace, video) -> ResolvedTiming | None:
 
 def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float | None,
                    metadata_camera: str = "", video=None) -> ResolvedTiming:
-    """The timing the options give; else measured (``--readout auto`` on ``video``); else the camera table's
-    for ``--camera`` or the file's metadata."""
+    """The timing the options give; else measured (``--readout auto`` on ``video``); else the ``--lens``
+    profile's; else the camera table's for ``--camera`` or the file's metadata."""
     if _given(args):
         if getattr(args, "camera", None):  # the readout given; the table's scan direction, field of view and lens
             mode = choose_mode(args.camera, width, height, fps)
@@ -61,12 +61,17 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
         measured = _measured(args, video)
         if measured is not None:
             return measured
+    profile = _profile_readout(args)
+    if profile is not None:
+        return profile
     query, how = args.camera, "--camera"
     if not query and metadata_camera:
         query, how = metadata_camera, "the file's metadata"
     if not query:
         raise InputError("the sensor's readout time is needed: give --readout-ms, --readout-fraction, --blank-ms or "
                          "--pixel-clock, or --camera NAME to take it from the camera table (rsfix cameras NAME)"
+                         + (f" (the lens profile {args.lens} has no frame_readout_time)"
+                            if getattr(args, "lens", None) else "")
                          + ("" if getattr(args, "readout", None) == "auto" else
                             ", or --readout auto to measure it from a shaky video"))
     try:
@@ -90,6 +95,19 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
     _announce(mode, how, f"readout {mode.readout_ms:g} ms{spread}, {mode.scan}")
     spec = TimingSpec(readout_ms=mode.readout_ms, fps=args.fps, area=args.area)
     return ResolvedTiming(spec, f"camera table: {mode.name}", mode.scan, mode.hfov_deg, mode.lens_model)
+
+
+def _profile_readout(args: argparse.Namespace) -> ResolvedTiming | None:
+    """The readout time and direction the ``--lens`` profile gives (Gyroflow's ``frame_readout_time``), if any."""
+    from ..rs.lens import read_profile_readout
+
+    got = read_profile_readout(args.lens) if getattr(args, "lens", None) else None
+    if got is None:
+        return None
+    ms, scan = got
+    print(f"rsfix: lens profile {args.lens}: readout {ms:g} ms, {scan}", file=sys.stderr)
+    return ResolvedTiming(TimingSpec(readout_ms=ms, fps=args.fps, area=args.area), f"lens profile: {args.lens}",
+                          scan)
 
 
 def _announce(mode, how: str, readout: str) -> None:

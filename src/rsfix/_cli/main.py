@@ -125,7 +125,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                    help="the lens's profile (Gyroflow JSON, OpenCV fisheye model): the motion is measured and the "
                         "rotation corrected in its undistorted geometry, and the lens's geometry written back "
                         "(action cameras, drones; a simulated 117-degree fisheye: 98-100 %% of the exact gain, "
-                        "88-98 %% without). Default: the camera table's lens with --camera")
+                        "88-98 %% without); its frame_readout_time, where it has one, is the readout unless one is "
+                        "given. Default: the camera table's lens with --camera")
     c.add_argument("--undistort", action="store_true",
                    help="with a lens: write the undistorted (rectilinear) picture instead of the lens's geometry")
     c.add_argument("--affine", choices=AFFINES, default="exact",

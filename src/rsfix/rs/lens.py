@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["Lens", "fisheye_angle", "read_lens"]
+__all__ = ["Lens", "fisheye_angle", "read_lens", "read_profile_readout"]
 
 
 def fisheye_angle(r_over_f: float, k) -> float | None:
@@ -101,8 +101,7 @@ class Lens:
         return self.fx * a * s + self.cx, self.fy * b * s + self.cy
 
 
-def read_lens(path) -> Lens:
-    """A Gyroflow lens profile (JSON): ``calib_dimension`` and ``fisheye_params`` (OpenCV fisheye model)."""
+def _profile(path) -> dict:
     try:
         doc = json.loads(Path(path).read_text())
     except (OSError, UnicodeDecodeError) as e:
@@ -111,6 +110,40 @@ def read_lens(path) -> Lens:
         raise InputError(f"{path}: not a JSON lens profile ({e})") from None
     if not isinstance(doc, dict):
         raise InputError(f"{path}: a lens profile is a JSON object (Gyroflow's format), not a {type(doc).__name__}")
+    return doc
+
+
+#: Gyroflow's ``frame_readout_direction`` (a name, or its number) as a scan direction of :data:`rsfix.options.SCANS`.
+_DIRECTIONS = {"toptobottom": "top-to-bottom", "bottomtotop": "bottom-to-top", "lefttoright": "left-to-right",
+               "righttoleft": "right-to-left", "0": "top-to-bottom", "1": "bottom-to-top", "2": "left-to-right",
+               "3": "right-to-left"}
+
+
+def read_profile_readout(path) -> tuple[float, str] | None:
+    """A Gyroflow lens profile's readout time (ms, positive) and scan direction, or None where it has none
+    (``frame_readout_time`` 0 or missing: most profiles).  A negative time is read bottom to top, as Gyroflow
+    writes it where no direction is given."""
+    doc = _profile(path)
+    try:
+        ms = float(doc.get("frame_readout_time") or 0.0)
+    except (TypeError, ValueError):
+        raise InputError(f"{path}: frame_readout_time {doc.get('frame_readout_time')!r} is not a number of "
+                         "milliseconds") from None
+    if ms == 0.0 or not math.isfinite(ms):
+        return None
+    given = doc.get("frame_readout_direction")
+    if given is None or str(given) == "":
+        return abs(ms), "bottom-to-top" if ms < 0 else "top-to-bottom"
+    scan = _DIRECTIONS.get(str(given).replace("_", "").replace(" ", "").lower())
+    if scan is None:
+        raise InputError(f"{path}: frame_readout_direction {given!r}: expected TopToBottom, BottomToTop, "
+                         "LeftToRight or RightToLeft")
+    return abs(ms), scan
+
+
+def read_lens(path) -> Lens:
+    """A Gyroflow lens profile (JSON): ``calib_dimension`` and ``fisheye_params`` (OpenCV fisheye model)."""
+    doc = _profile(path)
     model = doc.get("distortion_model") or "opencv_fisheye"
     if model != "opencv_fisheye":
         raise InputError(f"{path}: lens model {model!r}: only OpenCV's fisheye model (Gyroflow's default) is supported")
