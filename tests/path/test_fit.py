@@ -46,12 +46,19 @@ def test_a_turning_path_is_recovered_from_the_bands_and_their_halves():
 
 
 def test_band_halves_show_a_roll():
+    """Every band keeps its points and reads the roll, also at 2.5 degrees (its dy then spans 11 px across the
+    points, and a tolerance about one value dropped every band from 1.3 degrees on)."""
     img = textured((240, 320), seed=5, channels=1)
-    for deg in (0.5, -0.8):
+    for deg in (0.5, -0.8, 2.5):
         m = cv2.getRotationMatrix2D((159.5, 119.5), deg, 1.0)
         turned = cv2.warpAffine(img, m, (320, 240), flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
         bm = measure_bands(img, turned)
+        assert bm.valid.all()
         assert np.nanmedian(bm.roll) == pytest.approx(np.radians(deg), abs=0.1 * abs(np.radians(deg)))
+        # the band's displacement is the centre column's: the turn about the centre moves it sideways only
+        lever = bm.rows - 119.5
+        want = np.column_stack([np.radians(deg) * lever, np.zeros(8)])
+        assert np.abs(bm.displacements - want).max() < 0.3
 
 
 def test_turning_rows_without_a_turn_are_the_row_map():

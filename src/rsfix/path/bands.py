@@ -72,17 +72,26 @@ def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points
     d = (p1 - p0).reshape(bands, points, 2).astype(np.float64)
     ok = (st.reshape(bands, points) == 1) & np.isfinite(d).all(axis=2)
     ok &= (p1.reshape(bands, points, 2)[..., 1] >= 0) & (p1.reshape(bands, points, 2)[..., 1] <= h - 1)
-    # per band: the median of its points, then the median of those close to it (vectorised over bands)
+    # per band: the median of its points, then the median of those close to it (vectorised over bands); a roll
+    # tilts a band's dy along x (by 5 px across 320 at 2 degrees), so "close" is to the band's line, whose slope
+    # the halves give (a tolerance about one value dropped every band that turned by more than 1.3 degrees)
     need = max(3, points // 3)
-    dm = np.where(ok[..., None], d, np.nan)
+    half = max(2, need // 2)
+    xc = (w - 1) / 2.0
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a band with no point left: NaN, not valid
-        med = np.nanmedian(dm, axis=1)
-        close = ok & (np.hypot(*(d - med[:, None]).transpose(2, 0, 1)) < 1.0 + 0.05 * np.hypot(*med.T)[:, None])
-        disp = np.nanmedian(np.where(close[..., None], d, np.nan), axis=1)
+        close = ok
+        for _ in range(2):  # the slope from every matched point, then from the close ones
+            slope = np.nan_to_num(-_halves_roll(d, close, xs, half))
+            flat = d.copy()
+            flat[..., 1] -= slope[:, None] * (xs - xc)  # each point's dy at the centre column
+            med = np.nanmedian(np.where(ok[..., None], flat, np.nan), axis=1)
+            close = ok & (np.hypot(*(flat - med[:, None]).transpose(2, 0, 1))
+                          < 1.0 + 0.05 * np.hypot(*med.T)[:, None])
+        disp = np.nanmedian(np.where(close[..., None], flat, np.nan), axis=1)
     valid = (ok.sum(axis=1) >= need) & (close.sum(axis=1) >= need)
     disp[~valid] = np.nan
-    roll = _halves_roll(d, close & valid[:, None], xs, max(2, need // 2))
+    roll = _halves_roll(d, close & valid[:, None], xs, half)
     # a pyramid level's pixel (x, y) covers the frame's (2x + 0.5, 2y + 0.5)
     return BandMotion((rows + 0.5) * scale - 0.5, disp * scale, valid, roll)
 

@@ -71,7 +71,8 @@ def path_explains(path: FrameMotion, tracked: FrameMotion | None, pair_range) ->
 @dataclass(frozen=True)
 class PathFrame:
     """The path around one frame: ``moved(y)`` (the content's shift between the anchor's instant and row y's),
-    the range of its displacement over one frame at the central rows (``low``, ``high``), the frame's
+    the range of its displacement over one frame where the windows are (0.2-0.8 of the height and, where the path
+    turns, of the width; ``low``, ``high``), the frame's
     :class:`FrameMotion` along it, and ``step_px``: the path's displacement from this frame's anchor
     instant to the next frame's (stabilisation); ``turned(y)`` where the path's roll matters (shift and
     angle, :class:`rsfix.rs.rotation.TurningRows`), else None."""
@@ -139,8 +140,14 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
 
     v = (p(np.array([ta + 0.5 / fps])) - p(np.array([ta - 0.5 / fps])))[:, 0] * fps
     # over one frame, at the rows the tracker's windows cover (the centre row first)
-    read = t0 + np.array([0.5, *np.linspace(0.2, 0.8, 7)]) * (rows - 1) * tau
+    at = np.array([0.5, *np.linspace(0.2, 0.8, 7)]) * (rows - 1)
+    read = t0 + at * tau
     over = p(read + 1.0 / fps) - p(read)
+    # and where the path turns, the roll's displacement there too: dx by the row's lever, dy by the columns'
+    # (0.2-0.8 of the width; a 2-degree roll between frames moved the windows' vote 1.3 px from the centre's)
+    turn = roll(read + 1.0 / fps) - roll(read)
+    ends = over + np.stack([turn * (at - (rows - 1) / 2.0), np.zeros_like(turn)])
+    reach = np.stack([np.zeros_like(turn), 0.3 * timing.cols * np.abs(turn)])
     step = p(np.array([t_next + anchor * tau]))[:, 0] - pa
     bands = np.column_stack(moved((np.arange(BANDS) + 0.5) * rows / BANDS - 0.5))
     m = FrameMotion(index, t0, (float(over[0, 0]), float(over[1, 0])), (float(v[0]), float(v[1])), True, len(window),
@@ -149,7 +156,7 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
                     band_shift_px=tuple((float(a), float(b)) for a, b in bands), model="path")
     # the roll matters where it moves a corner by MIN_ROLL_EFFECT_PX between the anchor's instant and the ends'
     turn = np.ptp(roll(t0 + np.array([0.0, anchor, rows - 1.0]) * tau)) * np.hypot(timing.cols, rows) / 2
-    return PathFrame(moved, over.min(axis=1), over.max(axis=1), m, (float(step[0]), float(step[1])),
+    return PathFrame(moved, (ends - reach).min(axis=1), (ends + reach).max(axis=1), m, (float(step[0]), float(step[1])),
                      turned if turn >= MIN_ROLL_EFFECT_PX else None)
 
 
