@@ -6,7 +6,9 @@ Clips of the shipped photo (320x240 at 30 fps) under hand-held shake (several to
 vibration (one tone, 5, 8 and 10 Hz) with a slow pan, for readout fractions 0.25-1.0, rendered with
 an exact rolling shutter (optionally through H.264, crf 18), and steady pans.  Prints each clip's
 measured fraction and the share within 0.03 of the truth (target: 90 %), that steady clips say
-"not observable", and the time against correcting the same frames with the global model.
+"not observable", and the time against correcting the same frames with the global model.  Then turning
+cameras (issue #20; a 70-degree pinhole, 30 frames): shake in pan and tilt, in roll too, and a steady roll
+with shake, at fractions 0.4 and 0.8, and steady rotations (which must say "not observable").
 """
 
 from __future__ import annotations
@@ -69,7 +71,7 @@ def main() -> None:
             err = abs(e.readout_fraction - r) if e.observable else np.inf
             errors.append(err)
             print(f"{name:12s} {r:5.2f} {e.readout_fraction if e.observable else '-':>8} "
-                  f"{e.uncertainty_fraction if e.observable else '':>5}")
+                  f"{f'{e.uncertainty_fraction:.2f}' if e.observable else '':>5}")
     steady = []
     for r in (0.4, 1.0):
         t = SensorTiming.from_readout_fraction(240, 320, r, F)
@@ -89,7 +91,34 @@ def main() -> None:
     print(f"steady clips observable: {steady} (target: all False)")
     print(f"time in memory: measuring {t_measure:.1f} s, correcting the same frames (global model, stills path, "
           f"estimated) {t_correct:.1f} s")
+    turning(photo, a.frames, a.h264)
     file_timing(photo)
+
+
+def turning(photo, frames: int, encode: bool) -> None:
+    """Turning cameras (module docstring): the measured fraction and the bands' model."""
+    from rsfix.dense.rigid import focal_from_fov
+    from rsfix.sim.rotating import RotatingCamera
+
+    f = focal_from_fov(320, 70.0)
+    yaw_pitch = ((3.0, (0.6, 0.8, 0.0), 0.3), (6.0, (0.3, 0.3, 0.0), 1.0))
+    cams = {"pan/tilt shake": RotatingCamera((0, 5, 0), f, shake=yaw_pitch),
+            "roll shake too": RotatingCamera((0, 5, 0), f, shake=((3.0, (0.6, 0.8, 1.5), 0.3),
+                                                                  (6.0, (0.3, 0.3, 0.8), 1.0))),
+            "steady roll + shake": RotatingCamera((0, 5, 20), f, shake=yaw_pitch)}
+    print(f"\nturning cameras, 70-degree pinhole: {'truth':>5s} {'measured':>8s} {'+-':>5s}  model")
+    for name, cam in cams.items():
+        for r in (0.4, 0.8):
+            t = SensorTiming.from_readout_fraction(240, 320, r, F)
+            got = [rs for rs, _ in render_clip(photo, cam, t, frames)]
+            e = estimate_readout(h264(got) if encode else got, F)
+            print(f"{name:35s} {r:5.2f} {e.readout_fraction if e.observable else '-':>8} "
+                  f"{f'{e.uncertainty_fraction:.2f}' if e.observable else '':>5}  {e.model}")
+    t = SensorTiming.from_readout_fraction(240, 320, 0.6, F)
+    for rate, fov in (((0, 8, 20), 70.0), ((8, 20, 0), 90.0), ((10, 15, 25), 60.0)):
+        got = [rs for rs, _ in render_clip(photo, RotatingCamera(rate, focal_from_fov(320, fov)), t, frames)]
+        e = estimate_readout(h264(got) if encode else got, F)
+        print(f"steady {rate} deg/s, {fov:g} degrees: observable {e.observable} (target: False)")
 
 
 def file_timing(photo, n: int = 300) -> None:

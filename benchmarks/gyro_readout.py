@@ -262,7 +262,7 @@ def main() -> None:
         print(f"\nmodel {name}:")
         best[name] = report(setup, maps, name.endswith("bias"))
     path_against_gyro(setup, gyro, *best["rotation"])
-    e = readout_from_bands(data[:, :5], n, h, fps)
+    e = readout_from_bands(data[:, :5], n, (h, w), fps)
     r = np.array(e.residuals_px)
     print(f"\nfootage only (rsfix.path.readout.readout_from_bands, same bands): observable {e.observable}, "
           f"R {e.readout_fraction}; residual {r.min():.3f} px at R {FRACTIONS[np.argmin(r)]:.2f}, "

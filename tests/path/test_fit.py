@@ -70,3 +70,21 @@ def test_turning_rows_without_a_turn_are_the_row_map():
     turning = TurningRows(lambda y: (*moved(y), np.zeros(np.shape(y))), (159.5, 119.5))
     a, b = rows.plane_maps((240, 320)), turning.plane_maps((240, 320))
     assert max(np.abs(a[0] - b[0]).max(), np.abs(a[1] - b[1]).max()) < 0.01
+
+
+def test_a_pinholes_growth_is_part_of_the_path():
+    """Bands of a turning pinhole camera (f = 230 px): off-centre rows move vertically by ``1 + y^2 / f^2`` times
+    the centre's (up to 21 % more here), and the halves see a roll of ``-y / f^2`` times the pan.  With the
+    focal length the turning path explains them as well as the same path's bands without growth (the
+    smoothness penalty's 0.03 px); without it, it leaves six times that."""
+    f = 230.0
+    shift = lambda t: np.array([8 * np.sin(2 * np.pi * 4 * t), 6 * np.sin(2 * np.pi * 5 * t + 1)])  # noqa: E731
+    bands, tau = _increments(lambda t: 0.0 * t, shift)
+    rows, t1, t2, lever = bands[:, 0], bands[:, 1], bands[:, 2], bands[:, 6]
+    base = fit_path(t1 + rows * tau, t2 + rows * tau, bands[:, 3:5], F).residual_px
+    bands[:, 5] = -lever / f ** 2 * bands[:, 3]
+    bands[:, 4] *= 1 + lever ** 2 / f ** 2
+    roll = (lever, bands[:, 5], 40.0)
+    grown = fit_path(t1 + rows * tau, t2 + rows * tau, bands[:, 3:5], F, roll=roll, growth=(lever, 1 / f ** 2))
+    flat = fit_path(t1 + rows * tau, t2 + rows * tau, bands[:, 3:5], F, roll=roll)
+    assert grown.residual_px < 1.1 * base < 0.04 and flat.residual_px > 5 * base

@@ -72,3 +72,30 @@ def test_readout_command_and_auto(tmp_path, big_photo, capsys):
     assert main(["correct", str(steady), "-o", str(tmp_path / "p.mp4"), "--readout", "auto"]) == 1
     err = capsys.readouterr().err
     assert "cannot be measured" in err and "--camera" in err
+
+
+@pytest.mark.parametrize("rate,shake_tones,fraction", [
+    ((0.0, 5.0, 0.0), ((3.0, (0.6, 0.8, 1.5), 0.3), (6.0, (0.3, 0.3, 0.8), 1.0)), 0.4),
+    ((0.0, 5.0, 20.0), ((3.0, (0.6, 0.8, 0.0), 0.3), (6.0, (0.3, 0.3, 0.0), 1.0)), 0.8)])
+def test_a_turning_camera_shows_the_readout(big_photo, rate, shake_tones, fraction):
+    """A camera shaking in roll (and pitch and yaw), and one rolling steadily while it shakes, through a 70-degree
+    pinhole: the translation's path leaves 0.55-0.6 px at every fraction (not observable); the turning camera's
+    model (the roll, and the growth off-centre with the focal length it picks) finds the readout (measured:
+    within 0.02, contrast 0.38-0.60)."""
+    from rsfix.dense.rigid import focal_from_fov
+    from rsfix.sim.rotating import RotatingCamera
+
+    cam = RotatingCamera(rate, focal_from_fov(320, 70.0), shake=shake_tones)
+    est = estimate_readout(clip(big_photo, cam, fraction, 24), F)
+    assert est.observable and abs(est.readout_fraction - fraction) <= 0.03, est
+    assert est.model.startswith("rotation (pinhole")
+
+
+def test_a_steadily_turning_camera_is_not_observable(big_photo):
+    """Steady rotation looks the same for every readout time, with the turning camera's model too."""
+    from rsfix.dense.rigid import focal_from_fov
+    from rsfix.sim.rotating import RotatingCamera
+
+    cam = RotatingCamera((10.0, 15.0, 25.0), focal_from_fov(320, 60.0))
+    est = estimate_readout(clip(big_photo, cam, 0.6, 24), F)
+    assert not est.observable and est.readout_fraction is None

@@ -55,57 +55,88 @@ SMOOTHNESS = 0.3
 
 
 def fit_path(starts_s: np.ndarray, ends_s: np.ndarray, increments_px: np.ndarray, fps: float, *,
-             smoothness: float = SMOOTHNESS, roll=None) -> PathFit:
+             smoothness: float = SMOOTHNESS, roll=None, growth=None) -> PathFit:
     """The smooth path whose increments from ``starts_s`` to ``ends_s`` best match ``increments_px`` (N, 2).
 
     ``roll = (lever_y, roll_rad, arm_px)``: the path also turns about the frame's centre by an angle
     ``theta(t)``; increment i's dx then holds ``dtheta lever_y[i]`` (its row's distance below the centre),
     and ``roll_rad[i]`` (NaN: not measured) measures ``dtheta`` directly, weighted as a displacement at
     ``arm_px`` from the centre (the bands' halves, :class:`rsfix.path.bands.BandMotion`).
+    ``growth = (lever_y, g)``: the path is the content's at the centre of a camera turning through a pinhole
+    of focal length ``f = g ** -0.5`` (px): at ``lever_y`` below the centre the content moves vertically by
+    ``1 + g lever_y^2`` times the centre's, and the halves' roll holds ``-g lever_y`` times the centre's
+    horizontal increment (the tilt's and the pan's growth, :func:`rsfix.rs.rotation.rotation_flow`).
     """
     step = 1.0 / (KNOTS_PER_FRAME * fps)
     t0 = float(min(starts_s.min(), ends_s.min())) - step
     n = int(np.ceil((max(starts_s.max(), ends_s.max()) - t0) / step)) + 2
-    a = np.zeros((len(starts_s), n))
-    rows = np.arange(len(starts_s))
-    for t, sign in ((ends_s, 1.0), (starts_s, -1.0)):
-        i, w0, w1 = _interp_rows(t, t0, step, n)
-        np.add.at(a, (rows, i), sign * w0)
-        np.add.at(a, (rows, i + 1), sign * w1)
+    # each increment is p(end) - p(start): four knots' weights per row (the rows' matrix is sparse)
+    (i, a0, a1), (j, b0, b1) = _interp_rows(ends_s, t0, step, n), _interp_rows(starts_s, t0, step, n)
+    rows = (np.column_stack([i, i + 1, j, j + 1]), np.column_stack([a0, a1, -b0, -b1]))
     d2 = np.diff(np.eye(n), 2, axis=0) * smoothness * KNOTS_PER_FRAME
+    pen = d2.T @ d2
+    pen[0, 0] += 1.0  # p is defined up to a constant: p(t0) = 0
     times = t0 + step * np.arange(n)
-    normal = a.T @ a + d2.T @ d2
-    normal[0, 0] += 1.0  # p is defined up to a constant: p(t0) = 0
+    lever = None if roll is None and growth is None else np.asarray((growth if roll is None else roll)[0], float)
+    g = 0.0 if growth is None else float(growth[1])
+    grow = np.ones(len(i)) if growth is None else 1.0 + g * lever ** 2
+    dx, dy = increments_px[:, 0], increments_px[:, 1]
+    # p_y is on its own (the roll moves the bands' centres sideways only)
+    py = np.linalg.solve(_gram(rows, grow ** 2, n) + pen, _atb(rows, grow * dy, n))
+    res_y = grow * _apply(rows, py) - dy
     if roll is None:
-        p = np.linalg.solve(normal, a.T @ increments_px)
-        res = a @ p - increments_px
-        return PathFit(times, p, float(np.sqrt(np.mean(res ** 2))))
-    lever, angle, arm = np.asarray(roll[0], float), np.asarray(roll[1], float), float(roll[2])
+        px = np.linalg.solve(_gram(rows, np.ones(len(i)), n) + pen, _atb(rows, dx, n))
+        res = np.concatenate([_apply(rows, px) - dx, res_y])
+        return PathFit(times, np.column_stack([px, py]), float(np.sqrt(np.mean(res ** 2))))
+    angle, arm = np.asarray(roll[1], float), float(roll[2])
     seen = np.isfinite(angle)
-    # p_y is on its own (the roll moves the bands' centres sideways only); p_x and the roll (scaled by arm) together
-    py = np.linalg.solve(normal, a.T @ increments_px[:, 1])
-    big = np.block([[a, a * lever[:, None] / arm], [np.zeros_like(a[seen]), a[seen]]])
-    rhs = np.concatenate([increments_px[:, 0], arm * angle[seen]])
-    pen = np.kron(np.eye(2), d2)
-    joint = big.T @ big + pen.T @ pen
-    joint[0, 0] += 1.0  # each defined up to a constant
-    joint[n, n] += 1.0
-    sol = np.linalg.solve(joint, big.T @ rhs)
-    p = np.column_stack([sol[:n], py])
-    res = np.concatenate([big[:len(a)] @ sol - increments_px[:, 0], a @ py - increments_px[:, 1]])
-    return PathFit(times, p, float(np.sqrt(np.mean(res ** 2))), sol[n:] / arm)
+    # p_x and the roll (scaled by arm) together: a band's dx is p_x's increment + the turn's (lever / arm), its
+    # halves' roll (times arm) the turn's increment - the pan's growth's (g arm lever) times p_x's
+    lv, cross, mes = lever / arm, np.where(seen, -g * arm * lever, 0.0), np.where(seen, arm * angle, 0.0)
+    on = seen.astype(float)
+    joint = np.block([[_gram(rows, 1.0 + cross ** 2, n), _gram(rows, lv + cross * on, n)],
+                      [_gram(rows, lv + cross * on, n), _gram(rows, lv ** 2 + on, n)]])
+    joint += np.kron(np.eye(2), pen)
+    sol = np.linalg.solve(joint, np.concatenate([_atb(rows, dx + cross * mes, n), _atb(rows, lv * dx + mes, n)]))
+    px, turn = sol[:n], sol[n:]
+    res = np.concatenate([_apply(rows, px) + lv * _apply(rows, turn) - dx, res_y])
+    return PathFit(times, np.column_stack([px, py]), float(np.sqrt(np.mean(res ** 2))), turn / arm)
 
 
-def fit_bands(bands: np.ndarray, row_time_s: float, fps: float, *, arm_px: float | None = None) -> PathFit:
+def _gram(rows, weight: np.ndarray, n: int) -> np.ndarray:
+    """``A^T diag(weight) A`` of the sparse rows ``(knots, weights)`` (each row four knots)."""
+    k, v = rows
+    out = np.zeros((n, n))
+    np.add.at(out, (k[:, :, None], k[:, None, :]), weight[:, None, None] * v[:, :, None] * v[:, None, :])
+    return out
+
+
+def _atb(rows, b: np.ndarray, n: int) -> np.ndarray:
+    """``A^T b`` of the sparse rows."""
+    out = np.zeros(n)
+    np.add.at(out, rows[0], rows[1] * b[:, None])
+    return out
+
+
+def _apply(rows, p: np.ndarray) -> np.ndarray:
+    """``A p`` of the sparse rows."""
+    return (rows[1] * p[rows[0]]).sum(axis=1)
+
+
+def fit_bands(bands: np.ndarray, row_time_s: float, fps: float, *, arm_px: float | None = None,
+              focal_px: float | None = None) -> PathFit:
     """:func:`fit_path` through band rows ``(row, start_s, end_s, dx, dy)`` (:func:`rsfix.path.readout.band_data`):
     the band at row r moved by d from its frame's start to the next's, so its increment spans
     ``start + r tau`` to ``end + (r + d_y) tau``.  With ``arm_px`` and two more columns ``(roll_rad, lever_y)``
     (the halves' roll and the row's distance below the centre), the path turns too (``roll`` of
-    :func:`fit_path`)."""
+    :func:`fit_path`); with ``focal_px`` (and those columns) it grows off-centre as a pinhole's
+    (``growth``)."""
     rows, t1, t2, inc = bands[:, 0], bands[:, 1], bands[:, 2], bands[:, 3:5]
     tau = float(row_time_s)
-    roll = None if arm_px is None or bands.shape[1] < 7 else (bands[:, 6], bands[:, 5], arm_px)
-    return fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps, roll=roll)
+    turns = bands.shape[1] >= 7
+    roll = None if arm_px is None or not turns else (bands[:, 6], bands[:, 5], arm_px)
+    growth = None if focal_px is None or not turns else (bands[:, 6], 1.0 / float(focal_px) ** 2)
+    return fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps, roll=roll, growth=growth)
 
 
 def fit_turning(bands: np.ndarray, row_time_s: float, fps: float, width: int) -> PathFit:

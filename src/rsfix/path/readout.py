@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bands import measure_bands
-from .fit import fit_bands
+from .fit import ROLL_ARM, ROLL_GAIN, fit_bands
 
 __all__ = ["ReadoutEstimate", "estimate_readout", "band_data", "readout_from_bands", "FRACTIONS"]
 
@@ -23,6 +23,10 @@ __all__ = ["ReadoutEstimate", "estimate_readout", "band_data", "readout_from_ban
 FRACTIONS = np.round(np.arange(0.05, 1.0001, 0.01), 4)
 #: Frames per stretch of path fitted at once.
 CHUNK_FRAMES = 40
+#: A turning camera's candidate horizontal fields of view (degrees; besides none, the narrow-angle limit).
+FOCAL_FOVS_DEG = (30.0, 45.0, 60.0, 70.0, 80.0, 90.0, 105.0, 120.0)
+#: Stretches of :data:`CHUNK_FRAMES` frames the focal length is chosen on.
+FOCAL_PARTS = 2
 
 
 @dataclass(frozen=True)
@@ -35,27 +39,32 @@ class ReadoutEstimate:
     frames_used: int
     reason: str
     residuals_px: tuple[float, ...] = ()
+    #: the bands' model the residuals are of: "translation", or "rotation" (with the pinhole's field of view)
+    model: str = "translation"
 
     def to_json(self, fps: float | None = None, scan: str = "top-to-bottom") -> dict:
         ms = None if self.readout_fraction is None or not fps else self.readout_fraction / fps * 1e3
         return {"observable": self.observable, "readout_fraction": self.readout_fraction, "readout_ms": ms,
                 "uncertainty_fraction": self.uncertainty_fraction, "scan": scan, "frames_used": self.frames_used,
-                "reason": self.reason}
+                "reason": self.reason, "model": self.model}
 
 
-def band_data(frames) -> tuple[np.ndarray, int, int]:
-    """From ``(time_s, image)`` pairs in order: ``(row, start, end, dx, dy)`` of every valid band of every
-    pair (rows of the image as given), the frames read and their height.  Streams: two frames in memory."""
-    out, prev, n, h = [], None, 0, 0
+def band_data(frames) -> tuple[np.ndarray, int, tuple[int, int]]:
+    """From ``(time_s, image)`` pairs in order: ``(row, start, end, dx, dy, roll, lever_y)`` of every valid band of
+    every pair (rows of the image as given; the halves' roll and the row below the centre, as
+    :func:`rsfix.path.fit.fit_bands` takes them), the frames read and their shape ``(H, W)``.  Streams: two
+    frames in memory."""
+    out, prev, n, shape = [], None, 0, (0, 0)
     for t, img in frames:
         n += 1
-        h = img.shape[0]
+        shape = img.shape[:2]
         if prev is not None:
             bm = measure_bands(prev[1], img)
             if bm is not None:
-                out += [(r, prev[0], t, d[0], d[1]) for r, d, ok in zip(bm.rows, bm.displacements, bm.valid) if ok]
+                out += [(r, prev[0], t, d[0], d[1], th, r - (shape[0] - 1) / 2.0)
+                        for r, d, ok, th in zip(bm.rows, bm.displacements, bm.valid, bm.roll) if ok]
         prev = (t, img)
-    return np.array(out, np.float64).reshape(-1, 5), n, h
+    return np.array(out, np.float64).reshape(-1, 7), n, shape
 
 
 def estimate_readout(frames, fps: float, times_s=None, *, min_contrast: float = 0.3) -> ReadoutEstimate:
@@ -69,8 +78,38 @@ def estimate_readout(frames, fps: float, times_s=None, *, min_contrast: float = 
     return readout_from_bands(*band_data(zip(times, frames)), fps, min_contrast=min_contrast)
 
 
-def readout_from_bands(data: np.ndarray, n: int, h: int, fps: float, *, min_contrast: float = 0.3) -> ReadoutEstimate:
-    """:func:`estimate_readout` from :func:`band_data`'s result."""
+def _curve(residual) -> np.ndarray:
+    """``residual(fraction)`` over :data:`FRACTIONS`: every 0.05, then every 0.01 around the best (the residual
+    is smooth in the fraction), the rest interpolated."""
+    res = np.full(len(FRACTIONS), np.nan)
+    coarse = np.arange(0, len(FRACTIONS), 5)
+    res[coarse] = [residual(FRACTIONS[i]) for i in coarse]
+    c = int(coarse[np.nanargmin(res[coarse])])
+    for i in range(max(0, c - 5), min(len(FRACTIONS), c + 6)):
+        if np.isnan(res[i]):
+            res[i] = residual(FRACTIONS[i])
+    return np.where(np.isnan(res), np.interp(FRACTIONS, FRACTIONS[~np.isnan(res)], res[~np.isnan(res)]), res)
+
+
+def _turning_model(residual, data: np.ndarray, width: int):
+    """The turning camera's model for :func:`readout_from_bands`: the bands' halves' roll where they measured one,
+    and the pinhole's growth with the focal length (of :data:`FOCAL_FOVS_DEG`, or none) whose best residual over
+    the fractions 0.2-0.95 is smallest on the clip's first stretches (a lens's; :data:`FOCAL_PARTS`);
+    ``(arm_px, focal_px)``."""
+    arm = ROLL_ARM * width if np.isfinite(data[:, 5]).any() else None
+    focals = [None] + [width / 2.0 / np.tan(np.radians(v) / 2) for v in FOCAL_FOVS_DEG]
+    best = [min(residual(r, (arm, f), FOCAL_PARTS) for r in (0.2, 0.45, 0.7, 0.95)) for f in focals]
+    return arm, focals[int(np.argmin(best))]
+
+
+def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: float, *,
+                       min_contrast: float = 0.3) -> ReadoutEstimate:
+    """:func:`estimate_readout` from :func:`band_data`'s result (``shape``: the frames' ``(H, W)``).
+
+    The path is the translation's; where the bands have the roll columns and a turning camera (the roll and
+    a pinhole's growth, :func:`_turning_model`) leaves at most :data:`rsfix.path.fit.ROLL_GAIN` of its
+    smallest residual, the turning camera's (``docs/design-notes.md`` 3.2)."""
+    h, w = shape
     if n < 4:
         return ReadoutEstimate(False, None, None, n, "too few frames: at least 4 are needed")
     if len(data) < 4 * 8:
@@ -81,20 +120,21 @@ def readout_from_bands(data: np.ndarray, n: int, h: int, fps: float, *, min_cont
     parts = [np.flatnonzero(chunk == c) for c in np.unique(chunk)]
     parts = [i for i in parts if len(i) >= 8]
 
-    def residual(r: float) -> float:
+    def residual(r: float, model=None, stretches: int | None = None) -> float:
         tau = r / (fps * h)
-        sq = [fit_bands(data[i], tau, fps).residual_px ** 2 * len(i) for i in parts]
-        return float(np.sqrt(np.sum(sq) / sum(len(i) for i in parts)))
+        arm, focal = (None, None) if model is None else model
+        use = parts[:stretches]
+        sq = [fit_bands(data[i], tau, fps, arm_px=arm, focal_px=focal).residual_px ** 2 * len(i) for i in use]
+        return float(np.sqrt(np.sum(sq) / sum(len(i) for i in use)))
 
-    # every 0.05, then every 0.01 around the best (the residual is smooth in the fraction)
-    res = np.full(len(FRACTIONS), np.nan)
-    coarse = np.arange(0, len(FRACTIONS), 5)
-    res[coarse] = [residual(FRACTIONS[i]) for i in coarse]
-    c = int(coarse[np.nanargmin(res[coarse])])
-    for i in range(max(0, c - 5), min(len(FRACTIONS), c + 6)):
-        if np.isnan(res[i]):
-            res[i] = residual(FRACTIONS[i])
-    res = np.where(np.isnan(res), np.interp(FRACTIONS, FRACTIONS[~np.isnan(res)], res[~np.isnan(res)]), res)
+    res, model = _curve(residual), "translation"
+    if data.shape[1] >= 7:
+        turning = _turning_model(residual, data, w)
+        turned = _curve(lambda r: residual(r, turning))
+        if turned.min() < ROLL_GAIN * res.min():
+            res = turned
+            model = "rotation" + ("" if turning[1] is None else
+                                  f" (pinhole, {np.degrees(2 * np.arctan(w / 2 / turning[1])):.0f} degrees)")
     k = int(np.argmin(res))
     best = res[k]
     # the ends of the range, except the one the best is at (a readout of the whole frame period is common)
@@ -103,8 +143,8 @@ def readout_from_bands(data: np.ndarray, n: int, h: int, fps: float, *, min_cont
     if not (contrast >= min_contrast and all(best < (1 - min_contrast) * e for e in ends)) or k == 0:
         return ReadoutEstimate(False, None, None, n, "the motion does not change within frames enough to show the "
                                "readout (steady motion looks the same for every readout time); give the readout "
-                               "time or use --camera", tuple(res))
+                               "time or use --camera", tuple(res), model)
     # uncertainty: the fractions whose residual is within 10 % of the best
     near = FRACTIONS[res <= best * 1.1]
     unc = float(max(near.max() - FRACTIONS[k], FRACTIONS[k] - near.min(), 0.01))
-    return ReadoutEstimate(True, float(FRACTIONS[k]), unc, n, "", tuple(res))
+    return ReadoutEstimate(True, float(FRACTIONS[k]), unc, n, "", tuple(res), model)

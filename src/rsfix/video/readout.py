@@ -21,7 +21,7 @@ def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = 
     with open_source(source, fps=fps) as src:
         rate = src.info.fps or fps
         frames = ((f.time_s, turn(f.luma)) for f in islice(src.frames(), max_frames))
-        data, n, h = band_data(frames)
+        data, n, shape = band_data(frames)
     if not rate:
         return ReadoutEstimate(False, None, None, n, "the frame rate is unknown: give fps"), 0.0
-    return readout_from_bands(data, n, h, rate), rate
+    return readout_from_bands(data, n, shape, rate), rate
