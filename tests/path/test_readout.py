@@ -81,14 +81,14 @@ def test_a_turning_camera_shows_the_readout(big_photo, rate, shake_tones, fracti
     """A camera shaking in roll (and pitch and yaw), and one rolling steadily while it shakes, through a 70-degree
     pinhole: the translation's path leaves 0.55-0.6 px at every fraction (not observable); the turning camera's
     model (the roll, and the growth off-centre with the focal length it picks) finds the readout (measured:
-    within 0.02, contrast 0.38-0.60)."""
+    within 0.03, contrast 0.36-0.60)."""
     from rsfix.dense.rigid import focal_from_fov
     from rsfix.sim.rotating import RotatingCamera
 
     cam = RotatingCamera(rate, focal_from_fov(320, 70.0), shake=shake_tones)
     est = estimate_readout(clip(big_photo, cam, fraction, 24), F)
     assert est.observable and abs(est.readout_fraction - fraction) <= 0.03, est
-    assert est.model.startswith("rotation (pinhole")
+    assert est.model.startswith("rotation (roll, pinhole")
 
 
 def test_a_steadily_turning_camera_is_not_observable(big_photo):

@@ -39,7 +39,8 @@ class ReadoutEstimate:
     frames_used: int
     reason: str
     residuals_px: tuple[float, ...] = ()
-    #: the bands' model the residuals are of: "translation", or "rotation" (with the pinhole's field of view)
+    #: the bands' model the residuals are of: "translation", or "rotation (...)" with the roll and/or the
+    #: pinhole's growth (and its field of view)
     model: str = "translation"
 
     def to_json(self, fps: float | None = None, scan: str = "top-to-bottom") -> dict:
@@ -92,14 +93,19 @@ def _curve(residual) -> np.ndarray:
 
 
 def _turning_model(residual, data: np.ndarray, width: int):
-    """The turning camera's model for :func:`readout_from_bands`: the bands' halves' roll where they measured one,
-    and the pinhole's growth with the focal length (of :data:`FOCAL_FOVS_DEG`, or none) whose best residual over
-    the fractions 0.2-0.95 is smallest on the clip's first stretches (a lens's; :data:`FOCAL_PARTS`);
-    ``(arm_px, focal_px)``."""
-    arm = ROLL_ARM * width if np.isfinite(data[:, 5]).any() else None
+    """The turning camera's model for :func:`readout_from_bands`, ``(arm_px, focal_px)``: the pinhole's growth with
+    the focal length (of :data:`FOCAL_FOVS_DEG`, or none) whose best residual over the fractions 0.2-0.95 is
+    smallest on the clip's first stretches (a lens's; :data:`FOCAL_PARTS`), and the bands' halves' roll where
+    it leaves at most :data:`rsfix.path.fit.ROLL_GAIN` of that."""
+    grid = (0.2, 0.45, 0.7, 0.95)
     focals = [None] + [width / 2.0 / np.tan(np.radians(v) / 2) for v in FOCAL_FOVS_DEG]
-    best = [min(residual(r, (arm, f), FOCAL_PARTS) for r in (0.2, 0.45, 0.7, 0.95)) for f in focals]
-    return arm, focals[int(np.argmin(best))]
+    best = [min(residual(r, (None, f), FOCAL_PARTS) for r in grid) for f in focals]
+    focal = focals[int(np.argmin(best))]
+    if not np.isfinite(data[:, 5]).any():
+        return None, focal
+    arm = ROLL_ARM * width
+    turns = min(residual(r, (arm, focal), FOCAL_PARTS) for r in grid) < ROLL_GAIN * min(best)
+    return (arm if turns else None), focal
 
 
 def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: float, *,
@@ -127,14 +133,11 @@ def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: fl
         sq = [fit_bands(data[i], tau, fps, arm_px=arm, focal_px=focal).residual_px ** 2 * len(i) for i in use]
         return float(np.sqrt(np.sum(sq) / sum(len(i) for i in use)))
 
-    res, model = _curve(residual), "translation"
-    if data.shape[1] >= 7:
-        turning = _turning_model(residual, data, w)
-        turned = _curve(lambda r: residual(r, turning))
-        if turned.min() < ROLL_GAIN * res.min():
-            res = turned
-            model = "rotation" + ("" if turning[1] is None else
-                                  f" (pinhole, {np.degrees(2 * np.arctan(w / 2 / turning[1])):.0f} degrees)")
+    turning = (None, None) if data.shape[1] < 7 else _turning_model(residual, data, w)
+    res = _curve(lambda r: residual(r, turning))
+    parts_of = ([] if turning[0] is None else ["roll"]) + ([] if turning[1] is None else [
+        f"pinhole {np.degrees(2 * np.arctan(w / 2 / turning[1])):.0f} degrees"])
+    model = f"rotation ({', '.join(parts_of)})" if parts_of else "translation"
     k = int(np.argmin(res))
     best = res[k]
     # the ends of the range, except the one the best is at (a readout of the whole frame period is common)
