@@ -87,8 +87,9 @@ def test_a_fisheye_lens_is_corrected_in_its_own_geometry(tmp_path, scene):
 
 def test_a_rolling_vibration_is_followed_within_frames(tmp_path, photo):
     """Jello in roll (1.5 degrees at 8 Hz, readout 0.8): the path turns with the bands' halves, so the default
-    gets 70 % of the exact gain here (80 % in ``docs/design-notes.md`` 2.7's clip) where one motion per frame
-    gets about half (target 85 %: not met yet)."""
+    gets 96 % of the exact gain here where one motion per frame gets about half (target 85 %).  Before the
+    bands kept their points under a roll, every band that turned by more than 1.3 degrees was dropped (70 %),
+    and the windows' vote, off the centre under the roll, sent 4 of 16 frames back to one motion."""
     global N
     scene = cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
     cam = RotatingCamera((0.0, 8.0, 0.0), focal_from_fov(W, 70.0), shake=((8.0, (0.0, 0.0, 1.5), 0.3),))
@@ -99,8 +100,8 @@ def test_a_rolling_vibration_is_followed_within_frames(tmp_path, photo):
         _, _, constant, _ = _run(tmp_path / "c", scene, cam, CorrectionSettings(trajectory="constant"))
     finally:
         N = n
-    assert "path" in models
-    assert (ours - raw) / (exact - raw) >= 0.65
+    assert set(models) == {"path"}
+    assert (ours - raw) / (exact - raw) >= 0.9
     assert ours > constant + 1.0, (ours, constant)
 
 
