@@ -33,6 +33,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .._blas import one_blas_thread
 from ..dense.correct import MIN_SIZE_PX
 from ..dense.flow import dense_flow_both
 from ..dense.maps import dense_maps
@@ -407,7 +408,8 @@ class Corrector:
             raise InputError(f"{self.source}: frame {self.pushed} is {cols}x{rows}, the first was "
                              f"{self._size[1]}x{self._size[0]} (scan-oriented): one stream, one size")
         self.pushed += 1
-        self._run.push(frame)
+        with one_blas_thread():
+            self._run.push(frame)
         return self._taken()
 
     def finish(self) -> list[Corrected]:
@@ -415,7 +417,8 @@ class Corrector:
         if self._run is None:
             return []
         try:
-            self._run.finish()
+            with one_blas_thread():
+                self._run.finish()
         finally:
             self.close()
         return self._taken()

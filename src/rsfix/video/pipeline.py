@@ -20,6 +20,7 @@ from typing import Callable
 
 import numpy as np
 
+from .._blas import one_blas_thread
 from ..errors import InputError
 from ..image.io import check_output
 from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, ZOOMS
@@ -132,7 +133,7 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     if settings.zoom not in ZOOMS and settings.stabilize is None:
         zoom = float(settings.zoom)
         return _Plan(t, fps, zoom, a, None, total, Framing(zoom, cols, rows), None, None)
-    with open_source(source, fps=timing.fps) as first_pass:  # the frames the correction will see, no more
+    with open_source(source, fps=timing.fps) as first_pass, one_blas_thread():  # the frames it will correct
         pre, steps, bands = _measure_all(islice(first_pass.frames(), max_frames), settings, velocity, t, a, progress,
                                          total)
     rotation = _rotations(settings, t, a)

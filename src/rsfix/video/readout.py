@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from itertools import islice
 
+from .._blas import one_blas_thread
 from ..path.readout import ReadoutEstimate, band_data, readout_from_bands
 from ..rs.framing import to_scan
 from .io import open_source
@@ -18,10 +19,11 @@ def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = 
                     max_frames: int = MAX_FRAMES) -> tuple[ReadoutEstimate, float]:
     """The readout of ``source`` from its first ``max_frames`` frames, and the frame rate it refers to."""
     turn = to_scan(scan)
-    with open_source(source, fps=fps) as src:
+    with open_source(source, fps=fps) as src, one_blas_thread():
         rate = src.info.fps or fps
         frames = ((f.time_s, turn(f.luma)) for f in islice(src.frames(), max_frames))
         data, n, shape = band_data(frames)
     if not rate:
         return ReadoutEstimate(False, None, None, n, "the frame rate is unknown: give fps"), 0.0
-    return readout_from_bands(data, n, shape, rate), rate
+    with one_blas_thread():
+        return readout_from_bands(data, n, shape, rate), rate
