@@ -298,7 +298,7 @@ class CorrectionSettings:
         except (TypeError, ValueError):
             crop = float("nan")
         if not math.isfinite(crop) or not 0.0 < crop <= 1 - 1 / MAX_ZOOM:
-            raise InputError(f"max crop {self.max_crop!r}: give the share of each side the L1 path may crop, more "
+            raise InputError(f"max crop {self.max_crop!r}: give the share of the width and height the L1 path may crop, more "
                              f"than 0 and at most {1 - 1 / MAX_ZOOM:g} (default {DEFAULT_MAX_CROP:g}: 10 %)")
         object.__setattr__(self, "max_crop", crop)
         if self.stabilize_path == "l1" and self.stabilize is None:

@@ -104,6 +104,21 @@ def test_arrays_of_any_kind_and_clear_errors(photo):
         d = Corrector(SPEC, dense())
         d.push(clip[0][0])
         d.finish()
+    for bad, says in (([1, 2, 3], "push an array"), (None, "push an array"), (np.zeros(10), "shape"),
+                      (clip[0][0].astype(np.float64), "0..1 scale"), (clip[0][0].astype(np.int32), "dtype")):
+        with pytest.raises(InputError, match=says):
+            Corrector(SPEC).push(bad)
+    c = Corrector(SPEC)
+    c.push(clip[0][0], time_s=1.0)
+    with pytest.raises(InputError, match="increasing times"):
+        c.push(clip[1][0], time_s=0.5)
+    c.finish()
+    assert c.finish() == []
+    with pytest.raises(InputError, match="new Corrector"):
+        c.push(clip[1][0])
+    for fps in (0, -30, float("nan")):
+        with pytest.raises(InputError, match="more than 0"):
+            Corrector(TimingSpec(readout_ms=30.0), fps=fps)
 
 
 def test_a_live_source_streams_with_low_latency(tmp_path, capsys):
@@ -119,3 +134,36 @@ def test_a_live_source_streams_with_low_latency(tmp_path, capsys):
     assert main(args + ["-o", str(tmp_path / "live.mp4"), "--force", "--latency", "full"]) == 0
     rep = json.loads(capsys.readouterr().out.strip().splitlines()[0])
     assert rep["latency"] == "full" and rep["latency_frames"] == 5
+
+
+def test_sigterm_ends_a_live_source_and_keeps_what_was_read(tmp_path):
+    """A live source stopped by SIGTERM (as `timeout` does) writes the frames read so far and says so, exit 0;
+    --report and --max-crop without the l1 path are refused before any work."""
+    import json
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from rsfix._cli.main import main
+    from rsfix.video.io import VideoSource
+
+    out = tmp_path / "live.mp4"
+    p = subprocess.Popen([sys.executable, "-m", "rsfix", "correct", "testsrc2=size=320x240:rate=30", "--input-format",
+                          "lavfi", "-o", str(out), "--readout-ms", "20", "--json"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)
+    deadline = time.time() + 60
+    while time.time() < deadline and not list(tmp_path.glob(".*part*")):
+        time.sleep(0.05)
+    time.sleep(0.5)
+    p.send_signal(signal.SIGTERM)
+    stdout, err = p.communicate(timeout=60)
+    assert p.returncode == 0, err
+    rep = json.loads(stdout.decode().splitlines()[0])
+    assert rep["stopped"] and rep["frames"] > 0
+    with VideoSource(out) as v:
+        assert sum(1 for _ in v.frames()) == rep["frames"]
+    live = ["correct", "testsrc2", "--input-format", "lavfi", "-o", str(tmp_path / "r.mp4"), "--readout-ms", "20"]
+    assert main(live + ["--report", str(tmp_path / "r.html")]) == 1
+    assert not (tmp_path / "r.mp4").exists()
+    assert main(live + ["--max-crop", "5"]) == 1

@@ -108,8 +108,8 @@ def percent(text: str) -> float:
     """``--max-crop``: a percentage as a share (10 -> 0.1)."""
     f = number(text)
     if not 0 < f <= 75:
-        raise argparse.ArgumentTypeError(f"{text!r}: give the crop in percent of each side, more than 0 and at most "
-                                         "75 (default 10)")
+        raise argparse.ArgumentTypeError(f"{text!r}: give the crop in percent of the width and height, more than 0 "
+                                         "and at most 75 (default 10)")
     return f / 100.0
 
 

@@ -113,6 +113,9 @@ def cmd_correct(args: argparse.Namespace) -> int:
     if args.frames is not None or args.duration is not None:
         raise InputError(f"--{'frames' if args.frames is not None else 'duration'} stops a video: INPUT is a still "
                          "image")
+    if args.max_crop is not None or args.latency is not None:
+        raise InputError(f"--{'max-crop' if args.max_crop is not None else 'latency'} is for video: INPUT is a still "
+                         "image")
     settings = correction_settings(args)
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
@@ -189,6 +192,14 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
         check_output(args.motion_log, [args.input], force=args.force, outputs=[args.output])
     check_report(args, [args.input], [args.output, args.motion_log])
     live = getattr(args, "input_format", None)
+    if live and args.report:
+        raise InputError("--report shows frames of the input before and after correction, and a live source is read "
+                         "once and not kept: record it to a file first, then correct the file with --report")
+    if args.max_crop is not None and settings.stabilize_path != "l1":
+        raise InputError("--max-crop bounds the l1 path's crop: add --stabilize-path l1 (the Gaussian path's crop is "
+                         "the zoom's: --zoom auto finds the smallest that hides the borders)")
+    if args.max_crop is not None and settings.zoom not in ("auto", "dynamic"):
+        raise InputError("--max-crop and a fixed --zoom both set the l1 path's crop: give one of them")
     with open_source(args.input, fps=args.fps, input_format=live) as probe:
         info = probe.info
     timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera,
@@ -242,7 +253,7 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
                           "frames_by_model": rep.models, "stabilize_s": settings.stabilize,
                           "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
                           "zoom_mean": _mean_zoom(rep),
-                          "latency": settings.latency, "latency_frames": rep.latency_frames}))
+                          "latency": settings.latency, "latency_frames": rep.latency_frames, "stopped": rep.stopped}))
         if rep.truncated:
             print(_truncated(args.input, rep), file=sys.stderr)
         return
@@ -255,6 +266,8 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
           + (f", {rep.models['path']} frames along the sub-frame path (jello)"
              if rep.models.get("path") and settings.trajectory == "auto" else "")
           + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
+    if rep.stopped:
+        print(f"stopped by a signal (Ctrl-C or SIGTERM) after {rep.frames} frames: they are all written")
     if getattr(args, "input_format", None) or settings.latency == "low":
         print(f"latency: each frame written {rep.latency_frames} frame{'s' * (rep.latency_frames != 1)} after it was "
               f"read (latency {settings.latency})")

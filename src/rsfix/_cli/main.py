@@ -161,9 +161,10 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "the crop allows, pans at constant speed elsewhere and eases between, and never moves a "
                         "frame further than the crop hides (--max-crop, or the --zoom factor given)")
     v.add_argument("--max-crop", type=percent, metavar="PERCENT",
-                   help=f"the l1 path's largest crop, percent of each side (default {100 * DEFAULT_MAX_CROP:g}: the "
-                        "output keeps 90 %% of the width and height; a larger crop holds steadier); the zoom then "
-                        "follows from the result (auto, or dynamic)")
+                   help=f"the l1 path's largest crop, percent of the width and of the height (default "
+                        f"{100 * DEFAULT_MAX_CROP:g}: the output shows at least 90 %% of each, a zoom of up to 1.11; a "
+                        "larger crop holds steadier); the zoom then follows from the result (auto, or dynamic); "
+                        "with --stabilize-path l1 only")
     v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity, acceleration, "
                                                        "validity, the model used and, with --stabilize, the measured "
                                                        "and smoothed path (.csv or .json)")

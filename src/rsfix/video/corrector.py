@@ -3,7 +3,7 @@
 :class:`Corrector` is the video path's core (:func:`rsfix.video.pipeline.correct_video` feeds it the
 decoded frames and encodes what it returns) and a Python API of its own::
 
-    corrector = rsfix.Corrector(rsfix.TimingSpec(readout_s=0.025), fps=30)
+    corrector = rsfix.Corrector(rsfix.TimingSpec(readout_ms=25), fps=30)
     for image in frames:                 # arrays (H, W) or (H, W, C), or the pipeline's frames
         for out in corrector.push(image):
             show(out.image)              # out.motion: its FrameMotion
@@ -27,6 +27,7 @@ dense, ``low``            1
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, replace
@@ -43,6 +44,7 @@ from ..dense.velocity import NeighbourFlow
 from ..dense.views import combine_views
 from ..dense.working import working_level, working_luma, working_settings
 from ..errors import InputError
+from ..image.check import check_image
 from ..options import SCANS, ZOOMS, CorrectionSettings, WarpOptions
 from ..path.smooth import StabilisedPath
 from ..rs.correct import plan_correction
@@ -328,13 +330,18 @@ class Corrector:
     def __init__(self, timing: TimingSpec, settings: CorrectionSettings = CorrectionSettings(), *,
                  fps: float | None = None, velocity: tuple[float, float] | None = None, source: str = "the stream"):
         _check(settings, velocity)
-        if settings.zoom in ZOOMS or settings.stabilize is not None:
-            raise InputError(f"zoom {settings.zoom!r} and stabilisation look at the whole clip before its first frame: "
-                             "correct a file with correct_video, or give a fixed zoom and no stabilisation")
+        if settings.stabilize is not None:
+            raise InputError("stabilisation looks at the whole clip before its first frame: correct a file with "
+                             "correct_video to stabilise it")
+        if settings.zoom in ZOOMS:
+            raise InputError(f"zoom {settings.zoom!r} looks at the whole clip before its first frame: give a fixed "
+                             "zoom (a number >= 1), or correct a file with correct_video")
         self._init(timing, settings, velocity, source, None)
-        self._fps = fps or timing.fps
-        if not self._fps:
+        self._fps = fps if fps is not None else timing.fps
+        if self._fps is None:
             raise InputError(f"{source}: the frame rate is unknown: give fps")
+        if not isinstance(self._fps, (int, float)) or not math.isfinite(self._fps) or self._fps <= 0:
+            raise InputError(f"fps {self._fps!r}: give the frame rate in frames per second, more than 0")
 
     def _init(self, timing, settings, velocity, source, plan: _Plan | None) -> None:
         self.timing, self.settings, self.velocity, self.source = timing, settings, velocity, source
@@ -344,6 +351,8 @@ class Corrector:
         self._out: list[Corrected] = []
         self._size: tuple[int, int] | None = None
         self.pushed = 0
+        self._finished = False
+        self._last_time: float | None = None
         #: The most frames pushed after a frame before it came out (the stream's latency in frames).
         self.latency_frames = 0
 
@@ -393,10 +402,23 @@ class Corrector:
         """Add the next frame (an array (H, W) or (H, W, C) of any dtype :mod:`rsfix.image` takes, or a
         decoded frame of :mod:`rsfix.video.frames`); the frames that became ready, in order.  ``time_s``:
         when it was read (default: its own, or ``index / fps``)."""
+        if self._finished:
+            raise InputError(f"{self.source}: finish() ended the stream: make a new Corrector for another one")
         if isinstance(frame, np.ndarray):
+            check_image(frame, f"frame {self.pushed}", min_size=2)
             frame = RgbFrame(frame, self.pushed / self._fps if time_s is None else float(time_s))
+        elif not (hasattr(frame, "luma") and hasattr(frame, "map_planes")):
+            raise InputError(f"frame {self.pushed} is a {type(frame).__module__}.{type(frame).__name__}: push an array "
+                             "(H, W) or (H, W, C) (a PyAV frame: frame.to_ndarray(format='rgb24')) or a frame of "
+                             "rsfix.video.frames")
         elif time_s is not None:
             frame = replace(frame, time_s=float(time_s))
+        if not math.isfinite(frame.time_s):
+            raise InputError(f"frame {self.pushed}: time {frame.time_s!r} s: give a finite time in seconds")
+        if self._last_time is not None and frame.time_s <= self._last_time:
+            raise InputError(f"frame {self.pushed} at {frame.time_s:g} s does not come after the frame before it "
+                             f"({self._last_time:g} s): push the frames in order, with increasing times")
+        self._last_time = frame.time_s
         frame = frame.map_planes(self._to)
         cols, rows = frame.size
         if self._size is None:
@@ -414,8 +436,9 @@ class Corrector:
 
     def finish(self) -> list[Corrected]:
         """The frames still held, at the end of the stream."""
-        if self._run is None:
+        if self._run is None or self._finished:
             return []
+        self._finished = True
         try:
             with one_blas_thread():
                 self._run.finish()

@@ -51,7 +51,8 @@ def _no_progress(stage: str, done: int, total: int | None) -> None:
 class VideoReport:
     """What :func:`correct_video` did: frames, seconds, zoom, frames left uncorrected, whether the output
     was padded to an even size, streams not copied, every frame's motion (``motions``), the readout
-    time used and the most frames read after a frame before it was written (``latency_frames``)."""
+    time used, the most frames read after a frame before it was written (``latency_frames``) and whether Ctrl-C
+    or SIGTERM ended a live source (``stopped``)."""
 
     frames: int
     seconds: float
@@ -68,6 +69,7 @@ class VideoReport:
     codec_note: str = ""
     input_pix_fmt: str = ""
     latency_frames: int = 0
+    stopped: bool = False
 
     @property
     def truncated(self) -> bool:
@@ -157,15 +159,16 @@ def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: floa
                        preset=encode.preset, fps=fps, replace=force)
 
 
-def _stop_on_ctrl_c(src):
-    """A live source: Ctrl-C ends the input (the frames so far are corrected and written); the restorer."""
+def _stop_on_signals(src):
+    """A live source: Ctrl-C or SIGTERM (``timeout``, a service manager) ends the input, and the frames so far are
+    corrected and written; the restorer."""
     import signal
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         return None
-    previous = signal.signal(signal.SIGINT, lambda *_: src.stop.set())
-    return lambda: signal.signal(signal.SIGINT, previous)
+    previous = {s: signal.signal(s, lambda *_: src.stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    return lambda: [signal.signal(s, h) for s, h in previous.items()]
 
 
 def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velocity, source,
@@ -231,7 +234,8 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     _check(settings, velocity)
     live = source if isinstance(source, VideoInput) else VideoInput(str(source))
     if live.input_format is not None and settings.stabilize is not None:
-        raise InputError(f"stabilisation reads the input twice: not a live source (input format {live.input_format!r})")
+        raise InputError(f"stabilisation reads the input twice: not a live source (input format {live.input_format!r}); "
+                         "record it to a file first, then stabilise the file")
     if live.input_format is not None and settings.zoom in ZOOMS:
         raise InputError(f"zoom {settings.zoom!r} reads the input twice: not a live source (input format "
                          f"{live.input_format!r}); give a fixed zoom")
@@ -251,7 +255,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     t_start = time.perf_counter()
     src = open_source(source, fps=timing.fps, input_format=live.input_format)
     writer = None
-    restore = _stop_on_ctrl_c(src) if live.input_format is not None else None
+    restore = _stop_on_signals(src) if live.input_format is not None else None
     try:
         plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames)
         writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force))  # encodes in a thread
@@ -269,4 +273,4 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
                        writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3,
                        plan.total, getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""),
                        getattr(writer, "codec", ""), getattr(writer, "note", ""), getattr(src, "input_pix_fmt", ""),
-                       latency)
+                       latency, live.input_format is not None and src.stop.is_set())
