@@ -182,6 +182,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
         if value:
             raise InputError(f"{flag} names one file: it is for rsfix correct; a batch's results are in "
                              f"OUTDIR/{SUMMARY}")
+    if getattr(args, "input_format", None) or getattr(args, "latency", None):
+        raise InputError(f"--{'input-format' if getattr(args, 'input_format', None) else 'latency'} is for a live "
+                         "source: a batch corrects files; give the source to rsfix correct")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers {args.workers}: give at least 1")
     outdir = Path(args.outdir)
