@@ -84,7 +84,8 @@ def bench_pair(repeat: int) -> dict:
         times[q, tr] = dt = timed(lambda: correct_dense(rs1, [(rs0, -1 / 30.0)], t.row_time_s, 239.5,
                                                         CorrectionSettings("dense", quality=q, trajectory=tr)), repeat)
         print(f"  {name:11s} {dt * 1e3:7.1f} ms  {1 / dt:6.1f} fps  {dt / base:5.1f}x baseline"
-              + ("   (target >= 10 fps)" if name == "fast" else ""), flush=True)
+              + {"fast": "   (target >= 30 fps, #16)", "balanced": "   (target >= 10 fps, #16)"}.get(name, ""),
+              flush=True)
     return times
 
 
