@@ -3,7 +3,6 @@ period starting at that band's read instant (``docs/conventions.md``)."""
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import cv2
@@ -78,17 +77,16 @@ def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points
     need = max(3, points // 3)
     half = max(2, need // 2)
     xc = (w - 1) / 2.0
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # a band with no point left: NaN, not valid
+    with np.errstate(all="ignore"):  # a band with no point left: NaN, not valid
         close = ok
         for _ in range(2):  # the slope from every matched point, then from the close ones
             slope = np.nan_to_num(-_halves_roll(d, close, xs, half))
             flat = d.copy()
             flat[..., 1] -= slope[:, None] * (xs - xc)  # each point's dy at the centre column
-            med = np.nanmedian(np.where(ok[..., None], flat, np.nan), axis=1)
+            med = _medians(flat, ok)
             close = ok & (np.hypot(*(flat - med[:, None]).transpose(2, 0, 1))
                           < 1.0 + 0.05 * np.hypot(*med.T)[:, None])
-        disp = np.nanmedian(np.where(close[..., None], flat, np.nan), axis=1)
+        disp = _medians(flat, close)
     valid = (ok.sum(axis=1) >= need) & (close.sum(axis=1) >= need)
     disp[~valid] = np.nan
     roll = _halves_roll(d, close & valid[:, None], xs, half)
@@ -96,13 +94,32 @@ def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points
     return BandMotion((rows + 0.5) * scale - 0.5, disp * scale, valid, roll)
 
 
+def _medians(values: np.ndarray, use: np.ndarray) -> np.ndarray:
+    """Per row of ``values`` (B, P) or (B, P, C), the median of the entries ``use`` (B, P) selects, as
+    ``np.median`` gives it (NaN where none): one sort for all rows (``np.nanmedian`` of arrays this small went
+    through masked arrays, 40 us a call)."""
+    v = values if values.ndim == 3 else values[..., None]
+    sel = np.broadcast_to(use[..., None], v.shape)
+    s = np.sort(np.where(sel, v, np.inf), axis=1)  # the unselected sort last
+    n = use.sum(axis=1)
+    lo, hi = np.maximum((n - 1) // 2, 0), np.maximum(n // 2, 0)
+    r = np.arange(len(v))
+    with np.errstate(invalid="ignore"):
+        med = (s[r, np.minimum(lo, v.shape[1] - 1)] + s[r, np.minimum(hi, v.shape[1] - 1)]) / 2
+    med[n == 0] = np.nan
+    return med if values.ndim == 3 else med[:, 0]
+
+
 def _halves_roll(d: np.ndarray, use: np.ndarray, xs: np.ndarray, need: int) -> np.ndarray:
     """Per band, the roll angle from its halves' vertical displacements (:class:`BandMotion`); the scale of the
-    pixels cancels."""
+    pixels cancels.  Vectorised over the bands (a loop of four medians per band cost 4 ms a pair at 1080p)."""
     left = xs < np.median(xs)
-    dy, out = d[..., 1], np.full(len(d), np.nan)
-    for k in range(len(d)):
-        a, b = use[k] & left, use[k] & ~left
-        if a.sum() >= need and b.sum() >= need:
-            out[k] = -(np.median(dy[k, b]) - np.median(dy[k, a])) / (np.median(xs[b]) - np.median(xs[a]))
+    sides = []
+    for half in (left, ~left):
+        sel = use & half[None, :]
+        sides.append((sel.sum(axis=1), _medians(d[..., 1], sel), _medians(np.broadcast_to(xs, sel.shape), sel)))
+    (na, ya, xa), (nb, yb, xb) = sides
+    with np.errstate(all="ignore"):
+        out = -(yb - ya) / (xb - xa)
+    out[(na < need) | (nb < need)] = np.nan
     return out
