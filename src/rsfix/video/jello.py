@@ -108,18 +108,24 @@ def _per_pair(w: np.ndarray) -> np.ndarray:
     return ((d - np.median(d, axis=0)) ** 2).sum(axis=1)
 
 
-def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, timing, anchor: float):
+def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, timing, anchor: float,
+                spreads: dict | None = None):
     """The path around frame ``index`` (read from ``t0``; the next frame from ``t_next``) from its window's
-    bands (its own shot's only): a :class:`PathFrame`, or None."""
+    bands (its own shot's only): a :class:`PathFrame`, or None.  ``spreads``: each pair's :func:`_per_pair`,
+    kept by the caller for the frames after (filled here)."""
     tau, fps, rows = timing.row_time_s, timing.fps, timing.rows
-    window = [pairs[j] for j in range(index - REACH, index + REACH)
-              if pairs.get(j) is not None and shots.get(j) == shots[index]]
+    spreads = {} if spreads is None else spreads
+    used = [j for j in range(index - REACH, index + REACH) if pairs.get(j) is not None and shots.get(j) == shots[index]]
+    window = [pairs[j] for j in used]
     own = [j for j in (index - 1, index) if pairs.get(j) is not None and shots.get(j) == shots[index]]
     if len(window) < MIN_PAIRS or not own:  # a path only where the frame's own rows were seen moving
         return None
     fit = fit_turning(np.vstack(window), tau, fps, timing.cols)
     # one motion per pair explains the bands this well (the per-frame models' best)
-    spread = float(np.sqrt(np.mean(np.concatenate([_per_pair(w) for w in window]))))
+    for j in used:
+        if j not in spreads:
+            spreads[j] = _per_pair(pairs[j])
+    spread = float(np.sqrt(np.mean(np.concatenate([spreads[j] for j in used]))))
 
     def p(t):
         return np.stack([np.interp(t, fit.times_s, fit.positions_px[:, c]) for c in (0, 1)])
@@ -171,6 +177,7 @@ class PathTracker:
         self.timing, self.anchor, self.tracker, self.known = timing, float(anchor_row), tracker, known
         self.measured: list = []  # every pair's bands, in order
         self.pairs: dict[int, np.ndarray | None] = {}  # pair j: frames j and j + 1 (None across a cut)
+        self.spreads: dict[int, np.ndarray] = {}       # pair j's bands' distances from one motion (_per_pair)
         self.shots: dict[int, int] = {}                # frame (and the pair it starts) -> its shot's number
         self.times: dict[int, float] = {}
         self.tracked: dict[int, FrameMotion] = {}
@@ -212,9 +219,10 @@ class PathTracker:
         """Frame ``index``'s path; forgets the pairs no later frame needs."""
         t0 = self.times[index]
         t_next = self.times.get(index + 1, t0 + 1.0 / self.timing.fps)
-        got = _frame_path(index, t0, t_next, self.pairs, self.shots, self.timing, self.anchor)
+        got = _frame_path(index, t0, t_next, self.pairs, self.shots, self.timing, self.anchor, self.spreads)
         for j in [j for j in self.pairs if j < index - REACH]:
             del self.pairs[j], self.shots[j], self.times[j]
+            self.spreads.pop(j, None)
         return got
 
     def shot_start(self, index: int) -> bool:
