@@ -65,6 +65,11 @@ examples:
     rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid --fov 120
   a vibrating camera (jello: the motion changes within each frame):
     rsfix correct shaky.mp4 -o fixed.mp4 --readout-ms 28 --trajectory path
+  also stabilise, in the same warp (Gaussian path, zoom auto); or the L1 path, still where it can, zoom per frame:
+    rsfix correct walk.mp4 -o steady.mp4 --readout-ms 28 --stabilize
+    rsfix correct walk.mp4 -o steady.mp4 --readout-ms 28 --stabilize-path l1 --zoom dynamic
+  a webcam, live (each frame written once the next is read; Ctrl-C ends it and keeps what was read):
+    rsfix correct /dev/video0 --input-format v4l2 -o live.mkv --readout-ms 30
 """
 
 
