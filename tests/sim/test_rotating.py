@@ -47,3 +47,36 @@ def test_bad_rates_are_refused():
         RotatingCamera((1.0, 2.0), 300.0)
     with pytest.raises(InputError, match="focal length"):
         RotatingCamera((1.0, 2.0, 3.0), -1.0)
+
+
+def test_simulate_turns_the_camera_through_a_lens_profile(tmp_path, capsys):
+    """rsfix simulate --rotation with --lens renders through the profile's fisheye (scaled to the output), the
+    frames RotatingCamera gives with its focal length and k1..k4; --fov or --lens, one of them."""
+    import json
+
+    from rsfix._cli.main import main
+    from rsfix.image.io import read_image, write_image
+    from rsfix.rs.lens import read_lens
+    from rsfix.sim.simulate import render_clip
+
+    profile = tmp_path / "gopro.json"
+    profile.write_text(json.dumps({"calib_dimension": {"w": 1920, "h": 1080}, "fisheye_params": {
+        "camera_matrix": [[879.574, 0, 953.486], [0, 879.948, 538.389], [0, 0, 1]],
+        "distortion_coeffs": [0.0460807, 0.0463912, -0.0572097, 0.0280224]}}))
+    photo = tmp_path / "scene.png"
+    write_image(photo, textured((400, 640), seed=5))
+    base = ["simulate", str(photo), "--rotation", "0,20,10", "--fps", "30", "--readout-ms", "25", "--frames", "2",
+            "--size", "320x180"]
+    assert main(base + ["-o", str(tmp_path / "fish_%d.png"), "--lens", str(profile)]) == 0
+    lens = read_lens(profile).scaled(320, 180)
+    cam = RotatingCamera((0.0, 20.0, 10.0), lens.fx, fisheye=lens.k)
+    t = SensorTiming.from_readout_ms(180, 320, 25.0, fps=30.0)
+    want = [rs for rs, _ in render_clip(read_image(photo), cam, t, 2)]
+    for i in range(2):
+        np.testing.assert_array_equal(read_image(tmp_path / f"fish_{i}.png"), want[i])
+    assert main(base + ["-o", str(tmp_path / "pin_%d.png"), "--fov", "117"]) == 0
+    assert not np.array_equal(read_image(tmp_path / "pin_1.png"), want[1])
+    capsys.readouterr()
+    assert main(base + ["-o", str(tmp_path / "x_%d.png"), "--fov", "117", "--lens", str(profile)]) == 1
+    assert main(base + ["-o", str(tmp_path / "y_%d.png")]) == 1
+    assert "--fov DEG (a pinhole) or --lens FILE" in capsys.readouterr().err

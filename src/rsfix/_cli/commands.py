@@ -331,11 +331,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if sum(v is not None for v in (args.velocity, args.path, args.rotation)) != 1:
         raise InputError("give the motion as --velocity VX,VY (constant), --path FILE (per frame) or --rotation "
                          "WX,WY,WZ (a turning camera, with --fov)")
-    if args.rotation is not None and args.fov is None:
-        raise InputError("--rotation needs --fov: the lens's field of view sets how far a turn moves the pixels")
-    if args.fov is not None and args.rotation is None:
-        raise InputError("--fov is the lens of --rotation's turning camera; --velocity and --path move the picture "
-                         "itself, with no lens: leave --fov out")
+    if args.rotation is not None and (args.fov is None) == (args.lens is None):
+        raise InputError("--rotation needs its lens: --fov DEG (a pinhole) or --lens FILE (a fisheye profile), "
+                         "one of them: the lens sets how far a turn moves the pixels")
+    if (args.fov is not None or args.lens is not None) and args.rotation is None:
+        raise InputError(f"--{'fov' if args.fov is not None else 'lens'} is the lens of --rotation's turning camera; "
+                         "--velocity and --path move the picture itself, with no lens: leave it out")
     if is_video_file(args.input):
         raise InputError(f"{args.input} is a video: simulate moves a still image (the scene) past a rolling "
                          "shutter; give one of its frames as a PNG or JPEG")
@@ -346,7 +347,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         from ..dense.rigid import focal_from_fov
         from ..sim.rotating import RotatingCamera
 
-        path = RotatingCamera(args.rotation, focal_from_fov(w, args.fov))
+        if args.lens is not None:
+            from ..rs.lens import read_lens
+
+            lens = read_lens(args.lens).scaled(w, h)  # the principal point at the centre, fx for both axes
+            path = RotatingCamera(args.rotation, lens.fx, fisheye=lens.k)
+        else:
+            path = RotatingCamera(args.rotation, focal_from_fov(w, args.fov))
         velocities = [path.flow_rotation[:2]]
     else:
         path = MotionPath.constant(args.velocity) if args.velocity is not None else \

@@ -273,9 +273,12 @@ def build_parser() -> argparse.ArgumentParser:
                                                   "[[vx, vy], ...]; velocity k holds from frame k to k+1")
     s.add_argument("--rotation", type=rates, metavar="WX,WY,WZ",
                    help="a camera turning at these rates (deg/s about x right, y down, z forward: tilt, pan, roll) "
-                        "in place of --velocity/--path; INPUT is its view at t = 0 (needs --fov)")
+                        "in place of --velocity/--path; INPUT is its view at t = 0 (needs --fov or --lens)")
     s.add_argument("--fov", type=float, metavar="DEG", help="--rotation: the pinhole lens's horizontal field of view "
                                                             "over the output's width")
+    s.add_argument("--lens", metavar="FILE", help="--rotation through this fisheye lens instead (a Gyroflow lens "
+                                                  "profile, OpenCV fisheye model, scaled to the output's size; its "
+                                                  "focal length and k1..k4, about the frame's centre)")
     s.add_argument("--fps", type=frame_rate, required=True, metavar="F", help="frame rate")
     s.add_argument("--readout-ms", type=float, required=True, metavar="MS", help="readout time of a frame")
     s.add_argument("--frames", type=int, default=2, metavar="N", help="number of frames (default 2)")
