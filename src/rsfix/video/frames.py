@@ -78,8 +78,9 @@ class YuvFrame:
                 k = 1.0 / (1 << (self.bit_depth - 8))
                 g, b, r = (p.astype(np.float32) * k for p in (self.y, self.u, self.v))
                 cached = np.clip(0.299 * r + 0.587 * g + 0.114 * b + 0.5, 0, 255).astype(np.uint8)
-            else:
-                cached = (self.y >> (self.bit_depth - 8)).astype(np.uint8)
+            else:  # one pass: the shifted values fit in 8 bits
+                cached = np.empty(self.y.shape, np.uint8)
+                np.right_shift(self.y, self.bit_depth - 8, out=cached, casting="unsafe")
             self.__dict__["_luma8"] = cached
         return cached
 

@@ -112,14 +112,19 @@ def _measure_all(frames, settings: CorrectionSettings, velocity, t: SensorTiming
     bands (None, None: a given velocity)."""
     turn = to_scan(settings.scan)
 
+    decoded = prefetch(frames)
+
     def lumas():
-        for n, f in enumerate(prefetch(frames), 1):
+        for n, f in enumerate(decoded, 1):
             yield f.time_s, turn(f.luma)
             progress("measuring motion", n, total)
 
-    if velocity is not None:
-        return [_known(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None, None
-    return measure_path(lumas(), t, anchor, _tracker(settings, t))
+    try:
+        if velocity is not None:
+            return [_known(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None, None
+        return measure_path(lumas(), t, anchor, _tracker(settings, t))
+    finally:
+        decoded.close()  # its thread stopped now, also after Ctrl-C (it went on decoding the clip, 2 s)
 
 
 def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocity, progress: Progress,
