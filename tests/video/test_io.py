@@ -289,3 +289,18 @@ def test_a_live_lavfi_source_with_a_frame_limit(tmp_path, capsys):
     assert main(["correct", "testsrc2", "--input-format", "lavfi", "-o", str(tmp_path / "s.mp4"), "--readout-ms",
                  "20", "--stabilize"]) == 1
     assert "reads the input twice" in capsys.readouterr().err
+
+
+def test_an_avi_output_keeps_the_frames_in_order(tmp_path):
+    """AVI stores no presentation order: without B-frames the decoded frames come in order (they were
+    shuffled: 1, 3, 4, 2, ...)."""
+    import av
+
+    from rsfix._cli.main import main
+
+    out = tmp_path / "live.avi"
+    assert main(["correct", "testsrc2=size=320x240:rate=30", "--input-format", "lavfi", "-o", str(out),
+                 "--readout-ms", "20", "--frames", "12", "--quiet"]) == 0
+    with av.open(str(out)) as c:
+        pts = [f.pts for f in c.decode(video=0)]
+    assert len(pts) == 12 and pts == sorted(pts)

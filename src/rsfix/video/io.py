@@ -40,6 +40,8 @@ IMAGE_EXTS = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr",
 #: Names that mean a video file as an output (anything else without a frame-number field is a folder).
 VIDEO_EXTS = {".mp4", ".mkv", ".mov", ".avi", ".webm", ".m4v", ".ts", ".mts", ".m2ts", ".mxf", ".flv", ".wmv",
               ".3gp", ".mpg", ".mpeg", ".ogv", ".y4m", ".gif", ".nut"}
+#: Containers that store no presentation order apart from the decoding order (B-frames came out of order).
+_NO_REORDER = {".avi", ".flv"}
 #: Formats PyAV reports for still images: not video even when PyAV can open them.
 _IMAGE_DEMUXERS = {"image2", "png_pipe", "jpeg_pipe", "tiff_pipe", "bmp_pipe", "webp_pipe", "ppm_pipe",
                    "pgm_pipe", "exr_pipe", "j2k_pipe", "qoi_pipe"}
@@ -603,6 +605,8 @@ class VideoWriter:
                                                            f"not written by {self.codec} (libx265 writes them)"]))
         opts.update(self.options)
         stream.options = opts
+        if self.path.suffix.lower() in _NO_REORDER:
+            stream.codec_context.max_b_frames = 0  # the container keeps no presentation order: no B-frames
         if self.codec == "libx265" and self.path.suffix.lower() in (".mp4", ".m4v", ".mov"):
             stream.codec_context.codec_tag = "hvc1"  # what QuickTime and iOS play (FFmpeg writes hev1)
         self.in_time_base = stream.codec_context.time_base
