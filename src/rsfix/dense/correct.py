@@ -90,17 +90,14 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     dm = dense_maps(flows, row_time_s, anchor_row, quality=s, trajectory=settings.trajectory,
                     luma=luma_u8(image) if settings.trajectory == "rigid" else None, focal_px=focal_px,
                     global_velocity=global_velocity)
-    (mx, my), maps = dm.own, list(dm.neighbours)
-    if zoom != 1.0:
-        h, w = image.shape[:2]
-        (mx, my), *maps = zoom_maps([(mx, my)] + maps, zoom_grid(zoom, w, h))
+    h, w = image.shape[:2]
+    maps = dm.lazy(zoom_grid(zoom, w, h) if zoom != 1.0 else None)  # each made when it is used (combine_views)
     warp = settings.warp
 
     def sample(frame, x, y):
         return ImageView(remap_image(frame.image, x, y, interp=warp.interp, border=warp.border))
 
-    own = sample(ImageView(image), mx, my)
-    return combine_views(own, (mx, my), [ImageView(n) for n, _ in neighbours], maps, s.agreement_levels,
+    return combine_views(ImageView(image), maps, [ImageView(n) for n, _ in neighbours], s.agreement_levels,
                          sample).image
 
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..image.sampling import pixel_grid
 from ..options import TRAJECTORIES, check_choice
+from ..rs.framing import zoom_maps
 from .settings import dense_settings
 from .trajectories import accelerating_velocity, rigid_change
 from .velocity import VelocityField, velocity_from_flows
@@ -86,18 +87,35 @@ class DenseMaps:
     ----------
     field : VelocityField
         The constant-velocity field and its reliable pixels, on ``grid``'s working grid (its px/s).
-    own : (map_x, map_y)
-        The corrected image's source map in the frame (:func:`dense_source_map`), full size.
-    neighbours : tuple of (map_x, map_y)
-        For each neighbour, in the flows' order, where the corrected pixels' scene points appear in it.
+    work : tuple of (map_x, map_y)
+        The corrected image's source map in the frame (:func:`dense_source_map`), then, for each
+        neighbour in the flows' order, where the corrected pixels' scene points appear in it: on the
+        working grid, in its pixels.
     grid : WorkingGrid
         The frame's full grid and the working grid of the flows and ``field``.
     """
 
     field: VelocityField
-    own: tuple[np.ndarray, np.ndarray]
-    neighbours: tuple[tuple[np.ndarray, np.ndarray], ...]
-    grid: WorkingGrid | None = None
+    work: tuple[tuple[np.ndarray, np.ndarray], ...]
+    grid: WorkingGrid
+
+    @property
+    def own(self) -> tuple[np.ndarray, np.ndarray]:
+        """The own source map at full size (made on each call)."""
+        return self.grid.upsample(*self.work[0])
+
+    @property
+    def neighbours(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """Each neighbour's map at full size (made on each call)."""
+        return tuple(self.grid.upsample(*m) for m in self.work[1:])
+
+    def lazy(self, at=None) -> list:
+        """The own map and each neighbour's as functions that make it at full size, sampled at the
+        :func:`rsfix.rs.framing.zoom_grid` ``at`` if given, when called: :func:`rsfix.dense.views.combine_views`
+        then holds one full-size map at a time (three at 4K were 200 MB)."""
+        def make(m):
+            return lambda: zoom_maps([self.grid.upsample(*m)], at)[0]
+        return [make(m) for m in self.work]
 
 
 def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float, trajectory: str,
@@ -135,4 +153,4 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     v_own = _own_velocity(flows, vf, tau, a, trajectory, luma, focal)
     mx, my = dense_source_map(v_own, tau, a, iterations=s.fixed_point_iterations)
     maps = neighbour_maps(neighbour_velocities(vf.constants, vf.velocity), mx, my, [n.dt_s for n in flows], tau)
-    return DenseMaps(vf, grid.upsample(mx, my), tuple(grid.upsample(*m) for m in maps), grid)
+    return DenseMaps(vf, ((mx, my), *maps), grid)

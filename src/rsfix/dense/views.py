@@ -44,8 +44,9 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
     own_luma : ndarray (H, W)
         Luma of the frame's own corrected view.
     own_map : (map_x, map_y)
+        Not needed (None) with ``inside``.
     views : sequence of (luma, (map_x, map_y))
-        Each neighbour's view of the corrected pixels and its map.
+        Each neighbour's view of the corrected pixels and its map (None with ``inside``).
     agreement_levels : float or None
     inside : (ndarray, list of ndarray), optional
         The own map's and each view's map's pixels inside the frame, if the caller has them.
@@ -62,12 +63,15 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
     for (luma, _), view_in in zip(views, views_in):
         if agreement_levels is None:
             wk = (view_in & ~own_in).astype(np.float32)
-        else:
-            wk = np.where(own_in, _agreement(luma, own_luma, agreement_levels), np.float32(1.0))
+        else:  # in place: a full-size float array less each (33 MB at 4K)
+            wk = _agreement(luma, own_luma, agreement_levels)
+            np.copyto(wk, np.float32(1.0), where=~own_in)
             wk *= view_in
         total += wk
         # every weight is >= 0, so total >= wk: where total is 0, so is wk (and the fraction)
-        fractions.append(wk / np.maximum(total, np.float32(1e-30)))
+        frac = np.maximum(total, np.float32(1e-30))
+        np.divide(wk, frac, out=frac)
+        fractions.append(frac)
     return fractions
 
 
@@ -85,26 +89,37 @@ class ImageView:
         return ImageView(mix_images(self.image, other.image, fraction))
 
 
-def combine_views(own, own_map, neighbours, maps, agreement_levels: float | None, sample):
+def _made(m):
+    return m() if callable(m) else m
+
+
+def combine_views(frame, maps: list, neighbours, agreement_levels: float | None, sample):
     """The corrected frame from its own view and its neighbours' (:func:`view_fractions`).
 
-    ``own`` is the sampled own view; ``neighbours`` the neighbour frames and ``maps`` their maps;
-    ``sample(frame, map_x, map_y)`` samples a frame.  Frames need ``luma`` and
-    ``mix(fraction, other)`` (:class:`rsfix.video.frames.Frame`, :class:`ImageView`).  A neighbour
-    that contributes nothing is not sampled (when ``agreement_levels`` is None).
+    ``maps``: the frame's own source map, then each neighbour's (each a pair of arrays, or a function that
+    makes it: :meth:`rsfix.dense.maps.DenseMaps.lazy`), as a list that this empties as it samples: each
+    map is made when it is needed and freed once its view and inside mask are (at 4K the three maps are
+    200 MB, all held through the blending before); ``neighbours`` the neighbour frames; ``sample(frame, map_x, map_y)``
+    samples a frame.  Frames need ``luma`` and ``mix(fraction, other)`` (:class:`rsfix.video.frames.Frame`,
+    :class:`ImageView`).  A neighbour that contributes nothing is not sampled (when ``agreement_levels`` is
+    None).
     """
+    own_map = _made(maps.pop(0))
+    own, own_in = sample(frame, *own_map), ~outside(*own_map)
+    del own_map
     views, views_in = [], []
-    own_in = ~outside(*own_map)
-    for frame, nmap in zip(neighbours, maps):
+    for neighbour in neighbours:
+        nmap = _made(maps.pop(0))
         view_in = ~outside(*nmap)
         if agreement_levels is None and (own_in | ~view_in).all():
             continue
-        views.append((sample(frame, *nmap), nmap))
+        views.append(sample(neighbour, *nmap))
         views_in.append(view_in)
-    out = own
-    fractions = view_fractions(own.luma, own_map, [(v.luma, m) for v, m in views], agreement_levels,
+        del nmap
+    fractions = view_fractions(own.luma, None, [(v.luma, None) for v in views], agreement_levels,
                                inside=(own_in, views_in))
-    for (view, _), frac in zip(views, fractions):
+    out = own
+    for view, frac in zip(views, fractions):
         if frac.any():
             out = out.mix(frac, view)
     return out

@@ -114,8 +114,12 @@ def mix_images(a: np.ndarray, b: np.ndarray, fraction: np.ndarray) -> np.ndarray
         return out
     frac = fraction if a.ndim == fraction.ndim else fraction[..., None]
     af = a.astype(np.float32)
-    out = af + frac * (b.astype(np.float32) - af)
+    out = b.astype(np.float32)  # then in place: two full-size float arrays, not seven (150 MB at 4K)
+    out -= af
+    out *= frac
+    out += af
     if np.issubdtype(a.dtype, np.integer):
         info = np.iinfo(a.dtype)
-        out = np.clip(np.rint(out), info.min, info.max)
+        np.rint(out, out=out)
+        np.clip(out, info.min, info.max, out=out)
     return out.astype(a.dtype)

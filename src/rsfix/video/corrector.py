@@ -48,7 +48,7 @@ from ..image.check import check_image
 from ..options import SCANS, ZOOMS, CorrectionSettings, WarpOptions
 from ..path.smooth import StabilisedPath
 from ..rs.correct import plan_correction
-from ..rs.framing import Framing, from_scan, to_scan, zoom_maps
+from ..rs.framing import Framing, from_scan, to_scan
 from ..rs.model import accelerating_row_map, anchor_row
 from ..rs.rotation import RotationMotion
 from ..timing import SensorTiming, TimingSpec
@@ -203,7 +203,7 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
     dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
                     luma=luma if job.trajectory == "rigid" else None, focal_px=job.focal_px)
     # every map sampled at the output's grid (zoom, stabilising shift)
-    (mx, my), *maps = zoom_maps([dm.own, *dm.neighbours], job.framing.grid(index))
+    maps = dm.lazy(job.framing.grid(index))  # each made at full size when it is used (combine_views)
     v, reliable = dm.field.velocity, dm.field.reliable
     med = dm.grid.full_velocity(np.median(v.reshape(-1, 2), axis=0))
     m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
@@ -212,7 +212,7 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
     def sample(frame, x, y):
         return frame.warp_map(x, y, interp=job.warp.interp, border=job.warp.border)
 
-    write(combine_views(sample(cur, mx, my), (mx, my), neighbours, maps, job.settings.agreement_levels, sample), m)
+    write(combine_views(cur, maps, neighbours, job.settings.agreement_levels, sample), m)
 
 
 class _DenseRun:

@@ -33,7 +33,7 @@ from .corrector import Corrector, _check, _known, _Plan, _rotations, _tracker
 from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name,
                  open_source)
 from .jello import measure_path
-from .stages import BackgroundWriter, prefetch
+from .stages import BackgroundWriter, depth_for, prefetch
 from .temporal import FrameMotion
 
 __all__ = ["VideoReport", "Progress", "correct_video"]
@@ -199,7 +199,8 @@ def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velo
             motions.append(m)
             progress("correcting", len(motions), plan.total)
 
-    frames = prefetch(islice(src.frames(on_packet=writer.copy_packet), max_frames))  # decoded in a thread
+    depth = depth_for(plan.timing.cols, plan.timing.rows)
+    frames = prefetch(islice(src.frames(on_packet=writer.copy_packet), max_frames), depth)  # decoded in a thread
     corrector = Corrector._planned(plan, settings, velocity, str(source))
     try:
         for f in frames:
@@ -263,7 +264,8 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     restore = _stop_on_signals(src) if live.input_format is not None else None
     try:
         plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames)
-        writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force))  # encodes in a thread
+        writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force),
+                                  depth_for(plan.timing.cols, plan.timing.rows))  # encodes in a thread
         motions, latency = _correct_frames(src, writer, plan, settings, velocity, source, progress, live.max_frames)
         writer.close(ok=True)
     except BaseException:

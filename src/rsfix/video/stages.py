@@ -16,10 +16,18 @@ import threading
 import time
 from typing import Iterator
 
-__all__ = ["DEPTH", "prefetch", "BackgroundWriter"]
+__all__ = ["DEPTH", "depth_for", "prefetch", "BackgroundWriter"]
 
 #: Frames that may wait between two stages.
 DEPTH = 4
+#: Frames larger than this (pixels) wait two at a time (a 4K frame is 12 MB, and the encoder's lookahead
+#: alone takes 1.5 GB there).
+LARGE_FRAME_PX = 4_000_000
+
+
+def depth_for(width: int, height: int) -> int:
+    """How many frames may wait between two stages, for frames of this size."""
+    return 2 if width * height > LARGE_FRAME_PX else DEPTH
 _END = object()
 
 
