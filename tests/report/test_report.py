@@ -48,6 +48,11 @@ def test_video_report(clip, capsys):
     assert page.count('class=before') == 3 and page.count("data:image/jpeg;base64,") == 6  # 3 frames before/after
     assert page.count("<tr>") >= 12 + 1 and "stabilised" in page and "0.5 s" in page
     assert "--readout-fraction 0.8 --stabilize" in page  # the command as typed
+    # the L1 path with a dynamic zoom: the report gives the crop bound and the zoom's range
+    assert main(["correct", str(src), "-o", str(d / "l1.mp4"), "--fps", "30", "--readout-fraction", "0.8",
+                 "--stabilize-path", "l1", "--zoom", "dynamic", "--quiet", "--report", str(d / "l1.html")]) == 0
+    page = (d / "l1.html").read_text()
+    assert "L1 path (crop at most 10 %)" in page and "dynamic: " in page and ", mean " in page
 
 
 def test_still_and_eval_reports(clip, tmp_path):

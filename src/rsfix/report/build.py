@@ -34,6 +34,14 @@ def _largest(motions, n: int) -> list[int]:
     return sorted(m.index for m in sorted(valid, key=lambda m: -np.hypot(*m.velocity_px_s))[:n])
 
 
+def _zoom_text(rep, settings) -> str:
+    """The zoom the clip was written with: fixed, or per frame (``--zoom dynamic``: its mean and range)."""
+    zooms = [m.zoom for m in rep.motions if getattr(m, "zoom", None) is not None]
+    if settings.zoom != "dynamic" or not zooms:
+        return f"{rep.zoom:.3f}"
+    return f"dynamic: {min(zooms):.3f} to {max(zooms):.3f}, mean {sum(zooms) / len(zooms):.3f}"
+
+
 def video_report(path, *, source, output, rep, settings, readout_source: str, command: str = "",
                  replace: bool = False) -> None:
     """A video's report: summary, the motion chart (and the stabilised path), the per-frame table, and the
@@ -44,8 +52,10 @@ def video_report(path, *, source, output, rep, settings, readout_source: str, co
                   "input": source, "output": output, "frames": rep.frames, "time taken": f"{rep.seconds:.1f} s",
                   "model": settings.model, "trajectory": f"{settings.trajectory} (frames: {models})",
                   "readout": f"{rep.readout_ms:.2f} ms ({readout_source})" if rep.readout_ms else "-",
-                  "zoom": f"{rep.zoom:.3f}", "stabilised": ("no" if not settings.stabilize else "L1 path"
-                                                if settings.stabilize_path == "l1" else f"{settings.stabilize:g} s"),
+                  "zoom": _zoom_text(rep, settings),
+                  "stabilised": ("no" if not settings.stabilize else
+                                 f"L1 path (crop at most {100 * (1 - 1 / settings.crop_zoom):.3g} %)"
+                                 if settings.stabilize_path == "l1" else f"{settings.stabilize:g} s"),
                   "uncorrected frames": rep.uncorrected, "cuts (new shots at)": ", ".join(map(str, rep.cuts)) or "none",
                   "encoded": f"{rep.codec or 'image sequence'} {rep.pix_fmt}".strip()})
     page.heading("Motion")
