@@ -183,6 +183,14 @@ def test_output_that_appears_meanwhile_is_kept(tmp_path):
             tmp.write_text("mine")
             target.write_text("theirs")  # another process got there first
     assert target.read_text() == "theirs" and not [p for p in tmp_path.iterdir() if ".part" in p.name]
+    # a file that was there before is the caller's to replace, not a race: the message says how
+    from rsfix.image.io import write_image
+
+    png = tmp_path / "o.png"
+    png.write_bytes(b"theirs")
+    with pytest.raises(InputError, match="exists and was left as it is.*replace=True"):
+        write_image(png, np.zeros((4, 4), np.uint8))
+    assert png.read_bytes() == b"theirs"
 
 
 def test_sigterm_leaves_no_partial_output(corpus, tmp_path):

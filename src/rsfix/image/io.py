@@ -109,6 +109,7 @@ class atomic_path:
         self.replace = replace
 
     def __enter__(self) -> Path:
+        self.existed = not self.replace and self.target.exists()  # before: the caller's to decide, not a race
         stem = self.target.stem if self.target.stem.isascii() else "rsfix"  # encoders take ASCII names best
         try:
             fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=f".part{self.target.suffix}",
@@ -137,15 +138,20 @@ class atomic_path:
         try:
             os.link(self.tmp, self.target)
         except FileExistsError:
-            raise InputError(f"{self.target} appeared while rsfix was writing it (another program or run?): "
-                             "it was left as it is; choose another name or pass --force") from None
+            raise self._exists() from None
         except OSError:  # no hard links here (some network or FAT file systems): check, then move
             if self.target.exists():
-                raise InputError(f"{self.target} appeared while rsfix was writing it: it was left as it is; "
-                                 "choose another name or pass --force") from None
+                raise self._exists() from None
             os.replace(self.tmp, self.target)
             return
         self.tmp.unlink()
+
+    def _exists(self) -> InputError:
+        if self.existed:
+            return InputError(f"{self.target} exists and was left as it is: choose another name, or replace it "
+                              "(--force on the command line, replace=True in the library)")
+        return InputError(f"{self.target} appeared while rsfix was writing it (another program or run?): it was "
+                          "left as it is; choose another name or pass --force")
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         try:
