@@ -18,9 +18,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from .rs.lens import Lens
 
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
-           "TRAJECTORIES", "LATENCIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions", "MotionOptions",
-           "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength", "MOTION_WIDTH_PX",
-           "VideoInput", "ZOOMS", "STABILIZE_PATHS", "DEFAULT_MAX_CROP"]
+           "TRAJECTORIES", "LATENCIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions",
+           "MotionOptions", "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength",
+           "MOTION_WIDTH_PX", "VideoInput", "ZOOMS", "STABILIZE_PATHS", "DEFAULT_MAX_CROP"]
 
 Interpolation = Literal["nearest", "linear", "cubic"]
 Border = Literal["constant", "replicate", "reflect"]
@@ -217,8 +217,8 @@ class CorrectionSettings:
         ``"l1"``: the L1-optimal path within the crop instead of the Gaussian (``stabilize`` then only turns
         stabilisation on).
     max_crop : float
-        The L1 path's crop with ``zoom`` auto or dynamic, a share of each side (0.1: the output keeps 90 % of
-        the width and height, zoom <= 1 / 0.9); with a fixed zoom, the zoom's.
+        The L1 path's crop with ``zoom`` auto or dynamic, a share of the width and of the height (0.1: the
+        output keeps 90 % of each, zoom <= 1 / 0.9); with a fixed zoom, the zoom's.
     lens : rsfix.rs.lens.Lens, optional
         The lens (fisheye model): the global model measures and corrects in its pinhole's geometry
         (:mod:`rsfix.rs.lens`) and writes the lens's geometry back ...
@@ -298,8 +298,8 @@ class CorrectionSettings:
         except (TypeError, ValueError):
             crop = float("nan")
         if not math.isfinite(crop) or not 0.0 < crop <= 1 - 1 / MAX_ZOOM:
-            raise InputError(f"max crop {self.max_crop!r}: give the share of the width and height the L1 path may crop, more "
-                             f"than 0 and at most {1 - 1 / MAX_ZOOM:g} (default {DEFAULT_MAX_CROP:g}: 10 %)")
+            raise InputError(f"max crop {self.max_crop!r}: give the share of the width and height the L1 path may "
+                             f"crop, more than 0 and at most {1 - 1 / MAX_ZOOM:g} (default {DEFAULT_MAX_CROP:g}: 10 %)")
         object.__setattr__(self, "max_crop", crop)
         if self.stabilize_path == "l1" and self.stabilize is None:
             raise InputError("stabilize path 'l1' is a way to stabilise: set stabilize too")

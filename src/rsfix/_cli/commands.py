@@ -12,6 +12,7 @@ import numpy as np
 from ..errors import InputError, NoReliableMotion
 from ..image.io import check_output, read_image, write_image
 from ..motion.detector import estimate_motion
+from ..options import ZOOMS
 from ..rs.correct import check_plausible
 from ..rs.scaler import Velocity
 from ..sim.draw import draw_motion, side_by_side
@@ -198,7 +199,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     if args.max_crop is not None and settings.stabilize_path != "l1":
         raise InputError("--max-crop bounds the l1 path's crop: add --stabilize-path l1 (the Gaussian path's crop is "
                          "the zoom's: --zoom auto finds the smallest that hides the borders)")
-    if args.max_crop is not None and settings.zoom not in ("auto", "dynamic"):
+    if args.max_crop is not None and settings.zoom not in ZOOMS:
         raise InputError("--max-crop and a fixed --zoom both set the l1 path's crop: give one of them")
     with open_source(args.input, fps=args.fps, input_format=live) as probe:
         info = probe.info

@@ -99,16 +99,6 @@ class DenseMaps:
     work: tuple[tuple[np.ndarray, np.ndarray], ...]
     grid: WorkingGrid
 
-    @property
-    def own(self) -> tuple[np.ndarray, np.ndarray]:
-        """The own source map at full size (made on each call)."""
-        return self.grid.upsample(*self.work[0])
-
-    @property
-    def neighbours(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
-        """Each neighbour's map at full size (made on each call)."""
-        return tuple(self.grid.upsample(*m) for m in self.work[1:])
-
     def lazy(self, at=None) -> list:
         """The own map and each neighbour's as functions that make it at full size, sampled at the
         :func:`rsfix.rs.framing.zoom_grid` ``at`` if given, when called: :func:`rsfix.dense.views.combine_views`

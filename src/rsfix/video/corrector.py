@@ -75,6 +75,12 @@ class _Plan:
     bands: list | None        # every pair's bands, from the first pass
 
 
+def _fixed_plan(t: SensorTiming, fps: float, settings: CorrectionSettings, total: int | None = None) -> _Plan:
+    """The plan of a fixed zoom without stabilisation: nothing to measure first."""
+    zoom = float(settings.zoom)
+    return _Plan(t, fps, zoom, anchor_row(t, settings.anchor), None, total, Framing(zoom, t.cols, t.rows), None, None)
+
+
 def _check(settings: CorrectionSettings, velocity) -> None:
     if settings.affine != "exact" or settings.scaler != "exact":
         raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
@@ -245,11 +251,11 @@ class _DenseRun:
         return lw, NeighbourFlow(*flows, time_s - t_before, luma.shape if self.level else None)
 
     def push(self, f) -> None:
-        i = self.count
-        start = self.shots.push(f.luma) and i > 0
+        i, luma = self.count, f.luma  # read once: an RgbFrame computes it on each read
+        start = self.shots.push(luma) and i > 0
         before = self.measured.get(i - 1)
         t_before = self.frames[i - 1][0].time_s if before is not None else 0.0
-        args = (f.luma, start, f.time_s, before, t_before)
+        args = (luma, start, f.time_s, before, t_before)
         if self.pool is None:
             done: Future = Future()
             done.set_result(self._measure(*args))
@@ -345,6 +351,9 @@ class Corrector:
 
     def _init(self, timing, settings, velocity, source, plan: _Plan | None) -> None:
         self.timing, self.settings, self.velocity, self.source = timing, settings, velocity, source
+        # a caller's frames are checked; a file's decoded timestamps go to the trackers as they are (a pair with
+        # no time between its frames is dropped there, as correct_video always did)
+        self._check_times = plan is None
         self.plan: _Plan | None = plan
         self._run = None if plan is None else self._runner(plan)
         self._to, self._back = to_scan(settings.scan), from_scan(settings.scan)
@@ -359,17 +368,11 @@ class Corrector:
     @classmethod
     def _planned(cls, plan: _Plan, settings: CorrectionSettings, velocity, source: str) -> "Corrector":
         """A corrector with what a first pass over the clip found (:func:`rsfix.video.pipeline.correct_video`)."""
-        self = cls.__new__(cls)
-        _check(settings, velocity)
+        self = cls.__new__(cls)  # correct_video has checked the settings
         self._init(None, settings, velocity, source, plan)
         self._fps = plan.fps
         return self
 
-    def _first(self, rows: int, cols: int) -> _Plan:
-        t = self.timing.resolve(rows, cols, self._fps)
-        zoom = float(self.settings.zoom)
-        return _Plan(t, self._fps, zoom, anchor_row(t, self.settings.anchor), None, None, Framing(zoom, cols, rows),
-                     None, None)
 
     def _runner(self, plan: _Plan):
         settings, velocity, t = self.settings, self.velocity, plan.timing
@@ -413,18 +416,14 @@ class Corrector:
                              "rsfix.video.frames")
         elif time_s is not None:
             frame = replace(frame, time_s=float(time_s))
-        if not math.isfinite(frame.time_s):
-            raise InputError(f"frame {self.pushed}: time {frame.time_s!r} s: give a finite time in seconds")
-        if self._last_time is not None and frame.time_s <= self._last_time:
-            raise InputError(f"frame {self.pushed} at {frame.time_s:g} s does not come after the frame before it "
-                             f"({self._last_time:g} s): push the frames in order, with increasing times")
-        self._last_time = frame.time_s
+        if self._check_times:
+            self._check_time(frame.time_s)
         frame = frame.map_planes(self._to)
         cols, rows = frame.size
         if self._size is None:
             self._size = (rows, cols)
             if self.plan is None:
-                self.plan = self._first(rows, cols)
+                self.plan = _fixed_plan(self.timing.resolve(rows, cols, self._fps), self._fps, self.settings)
                 self._run = self._runner(self.plan)
         elif self._size != (rows, cols):
             raise InputError(f"{self.source}: frame {self.pushed} is {cols}x{rows}, the first was "
@@ -433,6 +432,14 @@ class Corrector:
         with one_blas_thread():
             self._run.push(frame)
         return self._taken()
+
+    def _check_time(self, time_s: float) -> None:
+        if not math.isfinite(time_s):
+            raise InputError(f"frame {self.pushed}: time {time_s!r} s: give a finite time in seconds")
+        if self._last_time is not None and time_s <= self._last_time:
+            raise InputError(f"frame {self.pushed} at {time_s:g} s does not come after the frame before it "
+                             f"({self._last_time:g} s): push the frames in order, with increasing times")
+        self._last_time = time_s
 
     def finish(self) -> list[Corrected]:
         """The frames still held, at the end of the stream."""

@@ -117,7 +117,7 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
     spreads = {} if spreads is None else spreads
     used = [j for j in range(index - REACH, index + REACH) if pairs.get(j) is not None and shots.get(j) == shots[index]]
     window = [pairs[j] for j in used]
-    own = [j for j in (index - 1, index) if pairs.get(j) is not None and shots.get(j) == shots[index]]
+    own = [j for j in (index - 1, index) if j in used]
     if len(window) < MIN_PAIRS or not own:  # a path only where the frame's own rows were seen moving
         return None
     fit = fit_turning(np.vstack(window), tau, fps, timing.cols)
@@ -161,9 +161,9 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
                     path_residual_px=float(fit.residual_px * np.sqrt(2)),
                     band_shift_px=tuple((float(a), float(b)) for a, b in bands), model="path")
     # the roll matters where it moves a corner by MIN_ROLL_EFFECT_PX between the anchor's instant and the ends'
-    turn = np.ptp(roll(t0 + np.array([0.0, anchor, rows - 1.0]) * tau)) * np.hypot(timing.cols, rows) / 2
+    corner_px = np.ptp(roll(t0 + np.array([0.0, anchor, rows - 1.0]) * tau)) * np.hypot(timing.cols, rows) / 2
     return PathFrame(moved, (ends - reach).min(axis=1), (ends + reach).max(axis=1), m, (float(step[0]), float(step[1])),
-                     turned if turn >= MIN_ROLL_EFFECT_PX else None)
+                     turned if corner_px >= MIN_ROLL_EFFECT_PX else None)
 
 
 class PathTracker:

@@ -2,12 +2,13 @@
 
 Per frame (decoding and encoding each in a thread of their own, :mod:`rsfix.video.stages`; the
 correction in between is :class:`rsfix.video.corrector.Corrector`'s): decode -> turn to the scan
-direction -> motion (the global model: each pair's displacement through :class:`~rsfix.video.temporal.MotionTracker`; the dense model: the flows to
-both neighbours) -> model plus an optional fixed zoom -> warp (all planes) -> turn back ->
-encode.  Shot boundaries (:mod:`rsfix.video.cuts`) split the clip: no motion, flow or view is
-used across a cut.  Frames wait only until their neighbours' motion is known (a few frames), so memory
-does not grow with the clip.  ``zoom="auto"`` first runs the motion pass alone over the whole
-clip (decoding it twice) to find the smallest fixed zoom that hides every undefined border.
+direction -> motion (the global model: each pair's displacement through
+:class:`~rsfix.video.temporal.MotionTracker`; the dense model: the flows to both neighbours) -> model
+plus an optional fixed zoom -> warp (all planes) -> turn back -> encode.  Shot boundaries
+(:mod:`rsfix.video.cuts`) split the clip: no motion, flow or view is used across a cut.  Frames wait only
+until their neighbours' motion is known (a few frames), so memory does not grow with the clip.
+``zoom="auto"`` or ``"dynamic"`` and stabilisation first run the motion pass alone over the whole clip
+(decoding it twice) to find the zoom that hides every undefined border and the path to smooth.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from ..path.smooth import stabilise
 from ..rs.framing import ZOOM_SMOOTH_S, Framing, auto_zoom, crop_room, dynamic_zoom, to_scan
 from ..rs.model import anchor_row
 from ..timing import SensorTiming, TimingSpec
-from .corrector import Corrector, _check, _known, _Plan, _rotations, _tracker
+from .corrector import Corrector, _check, _fixed_plan, _known, _Plan, _rotations, _tracker
 from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name,
                  open_source)
 from .jello import measure_path
@@ -138,8 +139,7 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     t = timing.resolve(rows, cols, fps)
     a = anchor_row(t, settings.anchor)
     if settings.zoom not in ZOOMS and settings.stabilize is None:
-        zoom = float(settings.zoom)
-        return _Plan(t, fps, zoom, a, None, total, Framing(zoom, cols, rows), None, None)
+        return _fixed_plan(t, fps, settings, total)
     with open_source(source, fps=timing.fps) as first_pass, one_blas_thread():  # the frames it will correct
         pre, steps, bands = _measure_all(islice(first_pass.frames(), max_frames), settings, velocity, t, a, progress,
                                          total)
@@ -152,7 +152,10 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     framed = [_framed(f, moves.motion_matrix(k)) for k, f in enumerate(fixes)]
     zooms = None if settings.zoom != "dynamic" else dynamic_zoom(
         framed, cols, rows, ZOOM_SMOOTH_S * fps, [m.index for m in pre if m.shot_start])
-    zoom = float(settings.zoom) if settings.zoom not in ZOOMS else auto_zoom(framed, cols, rows)
+    if zooms is not None:
+        zoom = float(zooms.max())  # each frame's is at least what it needs, at most the largest need: auto's
+    else:
+        zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(framed, cols, rows)
     framing = Framing(zoom, cols, rows, moves.shifts, moves.turns, zooms)
     return _Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
 
@@ -240,8 +243,8 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     _check(settings, velocity)
     live = source if isinstance(source, VideoInput) else VideoInput(str(source))
     if live.input_format is not None and settings.stabilize is not None:
-        raise InputError(f"stabilisation reads the input twice: not a live source (input format {live.input_format!r}); "
-                         "record it to a file first, then stabilise the file")
+        raise InputError(f"stabilisation reads the input twice: not a live source (input format "
+                         f"{live.input_format!r}); record it to a file first, then stabilise the file")
     if live.input_format is not None and settings.zoom in ZOOMS:
         raise InputError(f"zoom {settings.zoom!r} reads the input twice: not a live source (input format "
                          f"{live.input_format!r}); give a fixed zoom")

@@ -23,7 +23,6 @@ def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = 
         rate = src.info.fps or fps
         frames = ((f.time_s, turn(f.luma)) for f in islice(src.frames(), max_frames))
         data, n, shape = band_data(frames)
-    if not rate:
-        return ReadoutEstimate(False, None, None, n, "the frame rate is unknown: give fps"), 0.0
-    with one_blas_thread():
+        if not rate:
+            return ReadoutEstimate(False, None, None, n, "the frame rate is unknown: give fps"), 0.0
         return readout_from_bands(data, n, shape, rate), rate

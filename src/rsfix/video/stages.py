@@ -28,6 +28,8 @@ LARGE_FRAME_PX = 4_000_000
 def depth_for(width: int, height: int) -> int:
     """How many frames may wait between two stages, for frames of this size."""
     return 2 if width * height > LARGE_FRAME_PX else DEPTH
+
+
 _END = object()
 
 
