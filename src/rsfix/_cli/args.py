@@ -142,7 +142,8 @@ def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> N
         g.add_argument("--camera", metavar="NAME",
                        help="take the readout time, scan direction and field of view from the camera table for "
                             "the mode that fits INPUT (e.g. \"gopro hero5 black\"; see rsfix cameras). Without any "
-                            "timing option, a video whose metadata names its camera uses the table too")
+                            "timing option, a GoPro file's own readout (its SROT setting) is used, and a video "
+                            "whose metadata names its camera uses the table")
     g.add_argument("--fps", type=frame_rate, metavar="F", help="frame rate in frames per second (a video file's own "
                                                           "rate is used when omitted)")
     g.add_argument("--area", type=area, metavar="MxN+X+Y",

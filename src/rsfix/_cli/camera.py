@@ -1,5 +1,6 @@
 """Where the timing comes from: the options, ``--readout auto`` (measured from the footage), the ``--lens``
-profile's own readout, ``--camera`` or the camera named in a file's metadata (the camera table)."""
+profile's own readout, the readout the file itself gives (GoPro), ``--camera`` or the camera named in a file's
+metadata (the camera table)."""
 
 from __future__ import annotations
 
@@ -47,13 +48,17 @@ def _measured(args: argparse.Namespace, video) -> ResolvedTiming | None:
 
 
 def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float | None,
-                   metadata_camera: str = "", video=None) -> ResolvedTiming:
+                   metadata_camera: str = "", video=None, file_camera=None) -> ResolvedTiming:
     """The timing the options give; else measured (``--readout auto`` on ``video``); else the ``--lens``
-    profile's; else the camera table's for ``--camera`` or the file's metadata."""
+    profile's; else the file's own (``file_camera``: :class:`rsfix.video.telemetry.FileCamera`); else the camera
+    table's for ``--camera`` or the file's metadata.  Warns when the file says in-camera stabilisation was on."""
+    if file_camera is not None and file_camera.stabilised:
+        _warn_stabilised(f"the file's metadata says in-camera stabilisation was on ({file_camera.stabilisation})")
+    table_warns = file_camera is None or file_camera.stabilised is None  # the file's word comes first
     if _given(args):
         if getattr(args, "camera", None):  # the readout given; the table's scan direction, field of view and lens
             mode = choose_mode(args.camera, width, height, fps)
-            _announce(mode, "--camera", "readout as given")
+            _announce(mode, "--camera", "readout as given", table_warns)
             return ResolvedTiming(timing_spec(args), "given", mode.scan if mode.readout_ms is not None else None,
                                   mode.hfov_deg, mode.lens_model)
         return ResolvedTiming(timing_spec(args), "given")
@@ -67,6 +72,8 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
     query, how = args.camera, "--camera"
     if not query and metadata_camera:
         query, how = metadata_camera, "the file's metadata"
+    if file_camera is not None and file_camera.readout_ms is not None and not args.camera:
+        return _file_readout(args, file_camera.readout_ms, query, width, height, fps, table_warns)
     if not query:
         raise InputError("the sensor's readout time is needed: give --readout-ms, --readout-fraction, --blank-ms or "
                          "--pixel-clock, or --camera NAME to take it from the camera table (rsfix cameras NAME)"
@@ -92,7 +99,7 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
                          "give --readout-ms with the one of the lens that shot it")
     spread = f", spread {mode.readout_spread_ms:.2f} ms over {len(mode.profiles)} profiles" \
         if mode.readout_spread_ms else ""
-    _announce(mode, how, f"readout {mode.readout_ms:g} ms{spread}, {mode.scan}")
+    _announce(mode, how, f"readout {mode.readout_ms:g} ms{spread}, {mode.scan}", table_warns)
     spec = TimingSpec(readout_ms=mode.readout_ms, fps=args.fps, area=args.area)
     return ResolvedTiming(spec, f"camera table: {mode.name}", mode.scan, mode.hfov_deg, mode.lens_model)
 
@@ -110,16 +117,42 @@ def _profile_readout(args: argparse.Namespace) -> ResolvedTiming | None:
                           scan)
 
 
-def _announce(mode, how: str, readout: str) -> None:
-    """What the camera table gives, on stderr, and a warning when the mode had in-camera stabilisation on."""
+def _file_readout(args: argparse.Namespace, readout_ms: float, query: str, width: int, height: int,
+                  fps: float | None, warn: bool) -> ResolvedTiming:
+    """The readout the file gives (GoPro ``SROT``), with the camera table's scan, field of view and lens where the
+    file names a camera the table has."""
+    mode = None
+    if query:
+        try:
+            mode = choose_mode(query, width, height, fps)
+        except RsfixError:
+            mode = None
+    print(f"rsfix: the file's metadata (GoPro SROT): readout {readout_ms:g} ms", file=sys.stderr)
+    if mode is not None:
+        _announce(mode, "the file's metadata", "readout from the file", warn)
+    spec = TimingSpec(readout_ms=readout_ms, fps=args.fps, area=args.area)
+    if mode is None:
+        return ResolvedTiming(spec, "the file's metadata (GoPro SROT)")
+    return ResolvedTiming(spec, "the file's metadata (GoPro SROT)", mode.scan if mode.readout_ms is not None else None,
+                          mode.hfov_deg, mode.lens_model)
+
+
+def _warn_stabilised(why: str) -> None:
+    """The in-camera stabilisation warning."""
+    print(f"rsfix: warning: {why}: each frame was warped after it was read, so its rows are no longer the "
+          "sensor's; the correction still removes most of the skew where the stabilisation crops little, but film "
+          "with it off for a correction that holds", file=sys.stderr)
+
+
+def _announce(mode, how: str, readout: str, warn: bool = True) -> None:
+    """What the camera table gives, on stderr, and a warning (``warn``) when the mode had in-camera stabilisation
+    on."""
     print(f"rsfix: camera table ({how}): {mode.name}: {readout}"
           + (f", field of view {mode.hfov_deg:.1f} deg" if mode.hfov_deg else "")
           + (", its fisheye lens" if mode.lens_model is not None else "")
           + (f" ({mode.note})" if mode.note else ""), file=sys.stderr)
-    if mode.stabilised:
-        print("rsfix: warning: this mode has in-camera stabilisation (EIS) on: each frame was warped after it was "
-              "read, so its rows are no longer the sensor's; the correction still removes most of the skew where "
-              "the stabilisation crops little, but film with it off for a correction that holds", file=sys.stderr)
+    if mode.stabilised and warn:
+        _warn_stabilised("this mode has in-camera stabilisation (EIS) on")
 
 
 def readout_doc(timing, resolved: ResolvedTiming) -> dict:

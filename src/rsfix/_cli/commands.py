@@ -204,7 +204,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
     with open_source(args.input, fps=args.fps, input_format=live) as probe:
         info = probe.info
     timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera,
-                            video=None if live else args.input)
+                            video=None if live else args.input, file_camera=info.file_camera)
     settings = _with_camera(settings, args, timing)
     limit = getattr(args, "frames", None)
     if getattr(args, "duration", None) is not None:
@@ -227,7 +227,7 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
 
         video_report(args.report, source=args.input, output=args.output, rep=rep, settings=settings,
                      readout_source=timing.source, command=getattr(args, "command_line", ""), replace=args.force)
-    _print_video_report(args, rep, settings, timing)
+    _print_video_report(args, rep, settings, timing, info.file_camera.stabilised)
     return 0
 
 
@@ -243,13 +243,16 @@ def _stabilised(settings) -> str:
     return f", stabilised ({settings.stabilize:g} s)"
 
 
-def _print_video_report(args: argparse.Namespace, rep, settings, timing: ResolvedTiming) -> None:
-    """What ``correct`` says about a video: the ``--json`` document, or a summary line and notes."""
+def _print_video_report(args: argparse.Namespace, rep, settings, timing: ResolvedTiming,
+                        in_camera_stabilisation: bool | None = None) -> None:
+    """What ``correct`` says about a video: the ``--json`` document, or a summary line and notes
+    (``in_camera_stabilisation``: what the file says, :class:`rsfix.video.telemetry.FileCamera`)."""
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
                           "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
-                          "readout_source": timing.source, "expected_frames": rep.expected_frames,
+                          "readout_source": timing.source, "in_camera_stabilisation": in_camera_stabilisation,
+                          "expected_frames": rep.expected_frames,
                           "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt,
                           "frames_by_model": rep.models,
                           "stabilize_s": settings.stabilize if settings.stabilize_path != "l1" else None,

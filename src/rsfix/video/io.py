@@ -31,6 +31,7 @@ from typing import Iterator
 from ..errors import InputError, RsfixError
 from ..image.io import atomic_path, default_mode, read_image, write_image
 from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_yuv420
+from .telemetry import FileCamera, read_file_camera
 
 __all__ = ["VideoInfo", "camera_name", "is_still_image", "is_video_file", "is_video_name", "why_not_video",
            "is_sequence", "open_source", "VideoSource", "SequenceSource", "VideoWriter", "SequenceWriter",
@@ -57,7 +58,8 @@ def _av():
 
 @dataclass(frozen=True)
 class VideoInfo:
-    """What the source says about itself; ``camera``: the make and model its metadata names, if any."""
+    """What the source says about itself; ``camera``: the make and model its metadata names, if any;
+    ``file_camera``: what the camera wrote about its capture (:mod:`rsfix.video.telemetry`)."""
 
     width: int
     height: int
@@ -65,6 +67,7 @@ class VideoInfo:
     frames: int | None
     time_base: Fraction | None = None
     camera: str = ""
+    file_camera: FileCamera = FileCamera()
 
 
 #: Metadata keys that name the camera's make and model (QuickTime/MP4, Android, EXIF-like).
@@ -80,6 +83,13 @@ def camera_name(metadata: dict) -> str:
     if make and model.lower().startswith(make.lower()):
         make = ""
     return " ".join(x for x in (make, model) if x)
+
+
+def _gopro_name(model: str) -> str:
+    """The camera table's name for the model GoPro's settings name (``HERO8 Black`` -> ``GoPro HERO8 Black``)."""
+    if not model:
+        return ""
+    return model if model.lower().startswith("gopro") else f"GoPro {model}"
 
 
 def is_video_name(spec: str | os.PathLike) -> bool:
@@ -278,8 +288,11 @@ class VideoSource:
             frames = int(round(float(self.stream.duration * self.stream.time_base) * float(fps)))
         elif not frames and self.container.duration and fps:  # Matroska: the duration is the container's
             frames = int(round(self.container.duration / 1e6 * float(fps)))
-        camera = camera_name({**self.stream.metadata, **self.container.metadata})
-        self.info = VideoInfo(cc.width, cc.height, float(fps) if fps else None, frames, self.stream.time_base, camera)
+        metadata = {**self.stream.metadata, **self.container.metadata}
+        own = FileCamera() if self.live else read_file_camera(self.path, metadata)
+        camera = camera_name(metadata) or _gopro_name(own.model)
+        self.info = VideoInfo(cc.width, cc.height, float(fps) if fps else None, frames, self.stream.time_base, camera,
+                              own)
         self.rotation = 0.0  # degrees counter-clockwise, known once the first frame is decoded
         self.colour = Colour()  # likewise
         self.input_pix_fmt = ""  # likewise
