@@ -93,8 +93,10 @@ def _matching_error(a: np.ndarray, b: np.ndarray, f: np.ndarray, window: int) ->
 
 
 def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | None, init=None) -> np.ndarray:
-    f = _dis(la, lb, s, init)
     g = _prealigned(la, lb, s, hom) if s.prealign else None
+    if g is not None and not s.fuse:
+        return g
+    f = _dis(la, lb, s, init)
     if g is not None:
         k = s.fusion_window_px
         use = _matching_error(la, lb, g, k) < _matching_error(la, lb, f, k)

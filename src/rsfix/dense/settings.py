@@ -26,7 +26,9 @@ class FlowSettings:
     finest_scale : int or None
         DIS finest pyramid level (0 = full resolution); None keeps the preset's.
     prealign : bool
-        Also measure DIS after a homography pre-alignment and fuse the two per pixel.
+        Measure DIS after a homography pre-alignment (where one is fitted).
+    fuse : bool
+        With ``prealign``, also measure DIS without it and take, per pixel, the candidate that matches best.
     fusion_window_px : int
         Side of the box over which the two candidates' matching errors are compared.
     warm_start : bool
@@ -37,6 +39,7 @@ class FlowSettings:
     preset: int = cv2.DISOPTICAL_FLOW_PRESET_MEDIUM
     finest_scale: int | None = None
     prealign: bool = False
+    fuse: bool = True
     fusion_window_px: int = 31
     warm_start: bool = True
 
@@ -90,9 +93,10 @@ class DenseSettings:
 #: flow that failed outright; ``best`` measures at full resolution.
 QUALITY = dict(zip(QUALITIES, (
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640, min_working_width=320),
-    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True), agreement_levels=20.0,
+    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True, fuse=False), agreement_levels=20.0,
                   working_width=640),
-    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True, warm_start=False),
+    DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True, fuse=False,
+                                warm_start=False),
                   check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0, agreement_levels=20.0),
 )))
 
