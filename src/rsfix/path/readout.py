@@ -50,6 +50,11 @@ class ReadoutEstimate:
                 "reason": self.reason, "model": self.model}
 
 
+#: Points per band for the readout (the jello path uses 12): the halves' roll of a turning camera needs them
+#: through compression (``docs/design-notes.md`` 3.2).
+READOUT_POINTS = 24
+
+
 def band_data(frames) -> tuple[np.ndarray, int, tuple[int, int]]:
     """From ``(time_s, image)`` pairs in order: ``(row, start, end, dx, dy, roll, lever_y)`` of every valid band of
     every pair (rows of the image as given; the halves' roll and the row below the centre, as
@@ -60,7 +65,7 @@ def band_data(frames) -> tuple[np.ndarray, int, tuple[int, int]]:
         n += 1
         shape = img.shape[:2]
         if prev is not None:
-            bm = measure_bands(prev[1], img)
+            bm = measure_bands(prev[1], img, points=READOUT_POINTS)
             if bm is not None:
                 out += [(r, prev[0], t, d[0], d[1], th, r - (shape[0] - 1) / 2.0)
                         for r, d, ok, th in zip(bm.rows, bm.displacements, bm.valid, bm.roll) if ok]
