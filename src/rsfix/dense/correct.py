@@ -97,8 +97,11 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     def sample(frame, x, y):
         return ImageView(remap_image(frame.image, x, y, interp=warp.interp, border=warp.border))
 
+    def fill(frame, other, map_at, index, fraction):
+        return frame.fill(other, map_at, index, fraction, interp=warp.interp, border=warp.border)
+
     return combine_views(ImageView(image), maps, [ImageView(n) for n, _ in neighbours], s.agreement_levels,
-                         sample).image
+                         sample, fill).image
 
 
 def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..image.sampling import pixel_grid
+from ..image.sampling import pixel_grid, sample_points
 from ..options import TRAJECTORIES, check_choice
 from ..rs.framing import zoom_maps
 from .settings import dense_settings
@@ -28,7 +28,7 @@ from .trajectories import accelerating_velocity, rigid_change
 from .velocity import VelocityField, velocity_from_flows
 from .working import WorkingGrid, working_luma, working_settings
 
-__all__ = ["dense_source_map", "neighbour_velocities", "neighbour_maps", "DenseMaps", "dense_maps"]
+__all__ = ["dense_source_map", "neighbour_velocities", "neighbour_maps", "DenseMaps", "LazyMap", "dense_maps"]
 
 
 def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float, *,
@@ -100,12 +100,29 @@ class DenseMaps:
     grid: WorkingGrid
 
     def lazy(self, at=None) -> list:
-        """The own map and each neighbour's as functions that make it at full size, sampled at the
-        :func:`rsfix.rs.framing.zoom_grid` ``at`` if given, when called: :func:`rsfix.dense.views.combine_views`
-        then holds one full-size map at a time (three at 4K were 200 MB)."""
-        def make(m):
-            return lambda: zoom_maps([self.grid.upsample(*m)], at)[0]
-        return [make(m) for m in self.work]
+        """The own map and each neighbour's as :class:`LazyMap` s, sampled at the :func:`rsfix.rs.framing.zoom_grid`
+        ``at`` if given: :func:`rsfix.dense.views.combine_views` then holds one full-size map at a time (three at
+        4K were 200 MB), or reads a map at the pixels it needs."""
+        return [LazyMap(self.grid, m, at) for m in self.work]
+
+
+@dataclass(frozen=True)
+class LazyMap:
+    """A working-grid source map ``work`` brought to the full grid (sampled at a zoom grid ``at``, if given):
+    made at full size when called, or read at some output pixels (:meth:`at`)."""
+
+    grid: WorkingGrid
+    work: tuple[np.ndarray, np.ndarray]
+    zoom: tuple[np.ndarray, np.ndarray] | None = None
+
+    def __call__(self) -> tuple[np.ndarray, np.ndarray]:
+        return zoom_maps([self.grid.upsample(*self.work)], self.zoom)[0]
+
+    def at(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The map at output pixels ``(x, y)`` (1-D, full-grid coordinates; between pixels, bilinear)."""
+        if self.zoom is not None:
+            x, y = (sample_points(g, x, y, border="replicate") for g in self.zoom)
+        return self.grid.upsample_points(*self.work, x, y)
 
 
 def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float, trajectory: str,

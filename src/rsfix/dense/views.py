@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from ..image.luma import luma_u8
-from ..image.sampling import mix_images, outside
+from ..image.sampling import fill_points, mix_images, outside, sample_points
 
 __all__ = ["view_fractions", "ImageView", "combine_views"]
 
@@ -88,12 +88,20 @@ class ImageView:
     def mix(self, fraction: np.ndarray, other: "ImageView") -> "ImageView":
         return ImageView(mix_images(self.image, other.image, fraction))
 
+    def fill(self, other: "ImageView", map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
+             border: str) -> "ImageView":
+        """As :meth:`rsfix.video.frames.YuvFrame.fill`."""
+        h, w = self.image.shape[:2]
+        r, c = np.divmod(index, w)
+        return ImageView(fill_points(self.image, other.image, *map_at(c, r), index, fraction, interp=interp,
+                                     border=border))
+
 
 def _made(m):
     return m() if callable(m) else m
 
 
-def combine_views(frame, maps: list, neighbours, agreement_levels: float | None, sample):
+def combine_views(frame, maps: list, neighbours, agreement_levels: float | None, sample, fill=None):
     """The corrected frame from its own view and its neighbours' (:func:`view_fractions`).
 
     ``maps``: the frame's own source map, then each neighbour's (each a pair of arrays, or a function that
@@ -102,8 +110,13 @@ def combine_views(frame, maps: list, neighbours, agreement_levels: float | None,
     200 MB, all held through the blending before); ``neighbours`` the neighbour frames; ``sample(frame, map_x, map_y)``
     samples a frame.  Frames need ``luma`` and ``mix(fraction, other)`` (:class:`rsfix.video.frames.Frame`,
     :class:`ImageView`).  A neighbour that contributes nothing is not sampled (when ``agreement_levels`` is
-    None).
+    None).  ``fill(frame, other, map_x, map_y, index, fraction)`` (``Frame.fill``), if given, is used when
+    ``agreement_levels`` is None: only the pixels the own view misses are sampled from the neighbours, and the
+    neighbours' maps are read there alone (maps with an ``at(x, y)``, :class:`rsfix.dense.maps.LazyMap`); the
+    result is the same but for the maps' interpolation (at 1080p the pixels are about 0.5 % of the frame).
     """
+    if agreement_levels is None and fill is not None:
+        return _fill_views(frame, maps, neighbours, sample, fill)
     own_map = _made(maps.pop(0))
     own, own_in = sample(frame, *own_map), ~outside(*own_map)
     del own_map
@@ -122,4 +135,39 @@ def combine_views(frame, maps: list, neighbours, agreement_levels: float | None,
     for view, frac in zip(views, fractions):
         if frac.any():
             out = out.mix(frac, view)
+    return out
+
+
+def _map_at(m):
+    """``(x, y) -> (map_x, map_y)`` at those output pixels: a :class:`~rsfix.dense.maps.LazyMap`'s own, or read
+    from arrays (bilinear between pixels)."""
+    if hasattr(m, "at"):
+        return m.at
+    mx, my = _made(m)
+    return lambda x, y: (sample_points(mx, x, y), sample_points(my, x, y))
+
+
+def _fill_views(frame, maps: list, neighbours, sample, fill):
+    """:func:`combine_views` without agreement: the own view, and where its source is outside the frame the
+    mean of the neighbours' views that see it (the fractions :func:`view_fractions` gives there), sampled at
+    those pixels alone."""
+    own_map = _made(maps.pop(0))
+    h, w = own_map[0].shape
+    out = sample(frame, *own_map)
+    missing = np.flatnonzero(outside(*own_map))
+    del own_map
+    total = np.zeros(len(missing), np.float32)
+    rows, cols = np.divmod(missing, w)
+    for neighbour in neighbours:
+        m = maps.pop(0)
+        if not len(missing):
+            continue
+        map_at = _map_at(m)
+        px, py = map_at(cols, rows)
+        wk = (~((px < -0.5) | (px > w - 0.5) | (py < -0.5) | (py > h - 0.5))).astype(np.float32)  # ~outside
+        total += wk
+        frac = wk / np.maximum(total, np.float32(1e-30))
+        use = frac > 0
+        if use.any():
+            out = fill(out, neighbour, map_at, missing[use], frac[use])
     return out

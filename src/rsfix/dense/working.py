@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..image.pyramid import Pyramid
+from ..image.sampling import sample_points
 from .settings import DenseSettings
 
 __all__ = ["MIN_WORKING_ROWS", "working_level", "working_settings", "WorkingGrid", "working_luma"]
@@ -143,3 +144,16 @@ class WorkingGrid:
         out[0] += np.arange(W, dtype=np.float32)
         out[1] += np.arange(H, dtype=np.float32)[:, None]
         return out[0], out[1]
+
+    def upsample_points(self, map_x: np.ndarray, map_y: np.ndarray, x: np.ndarray,
+                        y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`upsample`'s map at full-grid points ``(x, y)`` (1-D; between pixels: its bilinear value), at the
+        cost of the points alone."""
+        x, y = np.asarray(x, np.float32), np.asarray(y, np.float32)
+        if not self.level:
+            return (sample_points(map_x, x, y, border="replicate"), sample_points(map_y, x, y, border="replicate"))
+        (h, w), s = self.work, np.float32(self.scale)
+        xs, ys = x / s, y / s
+        dx = sample_points((map_x - np.arange(w, dtype=np.float32)) * s, xs, ys, border="replicate")
+        dy = sample_points((map_y - np.arange(h, dtype=np.float32)[:, None]) * s, xs, ys, border="replicate")
+        return x + dx, y + dy

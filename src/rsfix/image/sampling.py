@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import InputError
 from ..options import BORDERS, INTERPOLATIONS, check_choice
 
-__all__ = ["pixel_grid", "outside", "warp_affine", "remap_image", "mix_images"]
+__all__ = ["pixel_grid", "outside", "warp_affine", "remap_image", "mix_images", "fill_points", "sample_points"]
 
 _CV_INTERP = dict(zip(INTERPOLATIONS, (cv2.INTER_NEAREST, cv2.INTER_LINEAR, cv2.INTER_CUBIC)))
 _CV_BORDER = dict(zip(BORDERS, (cv2.BORDER_CONSTANT, cv2.BORDER_REPLICATE, cv2.BORDER_REFLECT_101)))
@@ -97,6 +97,46 @@ def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, inte
     if img.ndim == 3 and out.ndim == 2:
         out = out[:, :, None]
     return out.astype(img.dtype, copy=False)
+
+
+#: Points per row of the maps :func:`sample_points` hands to ``cv2.remap`` (which takes maps below 32767 wide).
+_POINTS_PER_ROW = 4096
+
+
+def _packed(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points as maps ``cv2.remap`` takes: rows of :data:`_POINTS_PER_ROW`, the padding far outside."""
+    n = len(x)
+    rows = max(1, -(-n // _POINTS_PER_ROW))
+    mx = np.full(rows * _POINTS_PER_ROW, -1e4, np.float32)
+    my = mx.copy()
+    mx[:n], my[:n] = x, y
+    return mx.reshape(rows, -1), my.reshape(rows, -1)
+
+
+def sample_points(image: np.ndarray, x: np.ndarray, y: np.ndarray, *, interp: str = "linear",
+                  border: str = "replicate", border_value: float = 0.0) -> np.ndarray:
+    """``image`` (2-D, or 3-D with channels) sampled at the points ``(x, y)`` (1-D): ``(N,)`` or ``(N, C)``, the
+    values :func:`remap_image` gives at a pixel whose map holds that point."""
+    flags, mode = _cv_flags(interp, border)
+    work = image if image.dtype in _REMAP_DTYPES else image.astype(np.float32)
+    vals = cv2.remap(work, *_packed(x, y), flags, borderMode=mode, borderValue=border_value)
+    return vals.reshape(-1, *image.shape[2:])[:len(x)].astype(image.dtype, copy=False)
+
+
+def fill_points(image: np.ndarray, source: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, index: np.ndarray,
+                fraction: np.ndarray, *, interp: str = "linear", border: str = "replicate",
+                border_value: float = 0.0) -> np.ndarray:
+    """A copy of ``image`` with the pixels at the flat indices ``index`` mixed by ``fraction`` toward ``source``
+    sampled at ``(map_x, map_y)`` (1-D, one value per index): what :func:`mix_images` of a full
+    :func:`remap_image` gives at those pixels, at the cost of the pixels alone."""
+    out = image.copy()
+    if len(index) == 0:
+        return out
+    vals = sample_points(source, map_x, map_y, interp=interp, border=border, border_value=border_value)
+    chans = image.shape[2:]
+    flat = out.reshape(-1, *chans)
+    flat[index] = mix_images(flat[index], vals, np.asarray(fraction, np.float32))
+    return out
 
 
 def mix_images(a: np.ndarray, b: np.ndarray, fraction: np.ndarray) -> np.ndarray:

@@ -218,7 +218,10 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
     def sample(frame, x, y):
         return frame.warp_map(x, y, interp=job.warp.interp, border=job.warp.border)
 
-    write(combine_views(cur, maps, neighbours, job.settings.agreement_levels, sample), m)
+    def fill(frame, other, map_at, index, fraction):
+        return frame.fill(other, map_at, index, fraction, interp=job.warp.interp, border=job.warp.border)
+
+    write(combine_views(cur, maps, neighbours, job.settings.agreement_levels, sample, fill), m)
 
 
 class _DenseRun:

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..image.dtype import to_rgb8
 from ..image.luma import luma_u8
-from ..image.sampling import mix_images, remap_image, warp_affine
+from ..image.sampling import fill_points, mix_images, remap_image, warp_affine
 
 __all__ = ["Frame", "YuvFrame", "RgbFrame", "plane_array", "rgb_to_yuv420"]
 
@@ -36,6 +36,9 @@ class Frame(Protocol):
     def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "Frame": ...
 
     def mix(self, fraction: np.ndarray, other) -> "Frame": ...
+
+    def fill(self, other, map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
+             border: str) -> "Frame": ...
 
 
 def plane_array(plane, dtype=np.uint8) -> np.ndarray:
@@ -161,6 +164,44 @@ class YuvFrame:
         return self._new(mix_images(self.y, other.y, fraction), mix_images(self.u, other.u, fc),
                          mix_images(self.v, other.v, fc), a)
 
+    def fill(self, other: "YuvFrame", map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
+             border: str) -> "YuvFrame":
+        """``self.mix(f, other.warp_map(map_x, map_y))`` for a fraction ``f`` that is ``fraction`` at the flat luma
+        indices ``index`` and 0 elsewhere, sampling and mixing those pixels (and their chroma) alone; ``map_at(x,
+        y)`` gives the map at output pixels (luma coordinates; between pixels, its bilinear value)."""
+        black_y, black_c = self._black
+        (h, w), (hc, wc), (sx, sy) = self.y.shape, self.u.shape, self.subsampling
+        r, c = np.divmod(index, w)
+        px, py = map_at(c, r)
+        kw = dict(interp=interp, border=border)
+        y = fill_points(self.y, other.y, px, py, index, fraction, border_value=black_y, **kw)
+        a = None if self.a is None or other.a is None else fill_points(self.a, other.a, px, py, index, fraction, **kw)
+        if (sx, sy) == (1, 1):
+            cidx, fc, cx, cy = index, fraction, px, py
+        else:
+            cidx, fc = self._chroma_fraction(r, c, index, fraction)
+            rc, cc = np.divmod(cidx, wc)
+            # a chroma pixel's position in luma pixels, as resize samples it (warp_map)
+            mx, my = map_at((cc + 0.5) * (w / wc) - 0.5, (rc + 0.5) * (h / hc) - 0.5)
+            cx, cy = (mx - (sx - 1) / 2) / sx, (my - (sy - 1) / 2) / sy
+        u = fill_points(self.u, other.u, cx, cy, cidx, fc, border_value=black_c, **kw)
+        v = fill_points(self.v, other.v, cx, cy, cidx, fc, border_value=black_c, **kw)
+        return self._new(y, u, v, a)
+
+    def _chroma_fraction(self, r, c, index, fraction):
+        """The chroma pixels a luma fraction at ``index`` (rows ``r``, columns ``c``) touches and their fraction:
+        the luma's averaged over the chroma pixel, as :meth:`mix` makes it."""
+        (sx, sy), (hc, wc), (h, w) = self.subsampling, self.u.shape, self.y.shape
+        if (hc * sy, wc * sx) != (h, w):  # an odd edge: the full arrays, as mix does
+            full = np.zeros((h, w), np.float32)
+            full.ravel()[index] = fraction
+            fcs = cv2.resize(full, (wc, hc), interpolation=cv2.INTER_AREA).ravel()
+            cidx = np.flatnonzero(fcs)
+            return cidx, fcs[cidx]
+        cidx, inverse = np.unique((r // sy) * wc + c // sx, return_inverse=True)
+        sums = np.bincount(inverse.ravel(), weights=fraction, minlength=len(cidx))
+        return cidx, (sums / (sx * sy)).astype(np.float32)
+
     def to_rgb(self) -> np.ndarray:
         """8-bit RGB (BT.601), for pictures and tests."""
         if self.rgb:
@@ -223,6 +264,13 @@ class RgbFrame:
     def mix(self, fraction: np.ndarray, other: "RgbFrame") -> "RgbFrame":
         """``self + fraction (other - self)`` per pixel."""
         return RgbFrame(mix_images(self.image, other.image, fraction), self.time_s, self.pts, self.name)
+
+    def fill(self, other: "RgbFrame", map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
+             border: str) -> "RgbFrame":
+        """As :meth:`YuvFrame.fill`."""
+        r, c = np.divmod(index, self.image.shape[1])
+        img = fill_points(self.image, other.image, *map_at(c, r), index, fraction, interp=interp, border=border)
+        return RgbFrame(img, self.time_s, self.pts, self.name)
 
 
 def rgb_to_yuv420(frame: RgbFrame) -> YuvFrame:
