@@ -1,5 +1,7 @@
 """Flow stage (rsfix.dense.flow) against known warps."""
 
+from dataclasses import replace
+
 import cv2
 import numpy as np
 
@@ -50,6 +52,17 @@ def test_prealignment_rescues_a_large_rotation(photo):
     plain = _interior_error(dense_flow(a, b, FlowSettings()), truth)
     fused = _interior_error(dense_flow(a, b, FlowSettings(prealign=True)), truth)
     assert fused < 0.1 and fused < plain / 3, (plain, fused)
+
+
+def test_coarse_start_rescues_a_large_translation(photo):
+    """120 px across a 640-wide frame: DIS fast alone loses it (measured median error 130 px), started from the
+    coarse stage's translation it holds (below 0.001 px)."""
+    shift = np.array([[1.0, 0, 120.0], [0, 1.0, 12.0], [0, 0, 1.0]])
+    a, b, truth = _pair(photo, shift)
+    fast = FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST)
+    plain = _interior_error(dense_flow(a, b, replace(fast, coarse_start_px=None)), truth)
+    started = _interior_error(dense_flow(a, b, fast), truth)
+    assert started < 0.1 and plain > 10 * started, (plain, started)
 
 
 def test_prealignment_falls_back_to_plain_dis_without_corners():

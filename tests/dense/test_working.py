@@ -132,7 +132,14 @@ def _scene(photo, frames: int):
     return [render(i / FPS, tau) for i in range(frames)], [render(i / FPS + a * tau, 0.0) for i in range(frames)]
 
 
-@pytest.mark.parametrize("quality", ["fast", "balanced", "best"])
+def test_best_measures_at_full_resolution():
+    """``best`` measures DIS at its finest scale 0: any halving coarsens its grid (on the clip below, halved:
+    -0.30 dB, measured), so it keeps full resolution; ``fast`` and ``balanced`` halve where DIS's grid is kept."""
+    assert QUALITY["best"].working_width is None
+    assert QUALITY["best"].flow.finest_scale == 0
+
+
+@pytest.mark.parametrize("quality", ["fast", "balanced"])
 def test_video_at_working_resolution_stays_near_full_resolution_flow(tmp_path, photo, quality):
     """Ground truth: on a simulated hand-held clip with two regions moving differently, the flow measured on
     the frame halved (160 x 120) corrects within 0.3 dB of the flow measured at full size, and far better

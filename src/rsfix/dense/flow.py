@@ -11,7 +11,8 @@ tracked corners warps the second image onto the first, DIS measures only the
 remainder ``r``, and the flow is ``f(p) = Hom(p + r(p)) - p``.  Each pixel takes
 the candidate whose warped second image matches the first best: the absolute
 luma difference summed over a ``fusion_window_px`` box (a local "fusion move"
-between two proposals).  Measurements: ``docs/design-notes.md``.
+between two proposals).  Without it, DIS starts from the coarse stage's translation where that is large
+(``coarse_start_px``).  Measurements: ``docs/design-notes.md``.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 
 from ..image.luma import luma_u8
 from ..image.sampling import pixel_grid
+from ..motion.coarse import coarse_displacement
 from .settings import FlowSettings
 
 __all__ = ["dense_flow", "dense_flow_both", "fit_homography", "plausible_homography",
@@ -92,10 +94,24 @@ def _matching_error(a: np.ndarray, b: np.ndarray, f: np.ndarray, window: int) ->
     return cv2.boxFilter(e, -1, (window, window))
 
 
+def _coarse_start(la: np.ndarray, lb: np.ndarray, s: FlowSettings) -> np.ndarray | None:
+    """A uniform flow at the coarse stage's translation, where it moves more than ``s.coarse_start_px``."""
+    if s.coarse_start_px is None:
+        return None
+    c = coarse_displacement(la, lb)
+    if not c.matched or np.hypot(*c.displacement_px) <= s.coarse_start_px:
+        return None
+    init = np.empty(la.shape + (2,), np.float32)
+    init[..., 0], init[..., 1] = c.displacement_px
+    return init
+
+
 def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | None, init=None) -> np.ndarray:
     g = _prealigned(la, lb, s, hom) if s.prealign else None
     if g is not None and not s.fuse:
         return g
+    if init is None and not s.prealign:
+        init = _coarse_start(la, lb, s)
     f = _dis(la, lb, s, init)
     if g is not None:
         k = s.fusion_window_px

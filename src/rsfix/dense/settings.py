@@ -34,6 +34,10 @@ class FlowSettings:
     warm_start : bool
         Video: DIS starts from the previous pair's flows (in the same shot), which bring it the large
         displacements the pre-alignment is for: the pre-aligned candidate is then not measured.
+    coarse_start_px : float or None
+        Without ``prealign`` and with no flow to start from: DIS starts from the coarse stage's translation
+        (:func:`rsfix.motion.coarse.coarse_displacement`, a phase correlation of small copies) where it moves
+        more than this many pixels (large motion, which DIS's pyramid alone loses); None: never.
     """
 
     preset: int = cv2.DISOPTICAL_FLOW_PRESET_MEDIUM
@@ -42,6 +46,7 @@ class FlowSettings:
     fuse: bool = True
     fusion_window_px: int = 31
     warm_start: bool = True
+    coarse_start_px: float | None = 8.0
 
 
 @dataclass(frozen=True)
