@@ -108,6 +108,28 @@ def test_without_the_readout_a_short_readout_is_overcorrected(scene):
     assert blind < known - 3.0, (blind, known)
 
 
+def test_jello_is_corrected_as_far_as_the_motion_between_frames_shows_it(scene):
+    """Readout 0.6 given, both neighbours: under hand-held shake (2-6 Hz) the mixtures take over 80 % of the exact
+    correction's gain (measured 91 %); under the 10 Hz vibration whose per-row displacements the first test
+    fits within 0.25 px, under 50 % (measured 35 %).  Not the fit: a row's displacement to a neighbour is its
+    velocity averaged over a frame period, and the two neighbours' mean its average over the two periods around
+    the row's instant, which keeps sin(2 pi / 3) / (2 pi / 3) = 41 % of a 10 Hz tone at 30 fps
+    (``docs/mixtures.md``)."""
+    t = SensorTiming.from_readout_fraction(H, W, 0.6, F)
+    m = np.zeros((H, W), bool)
+    m[16:-16, 16:-16] = True
+    share = {}
+    for name, freqs, amps, seed in (("hand", (2.0, 3.5, 6.0), (4.0, 3.0, 2.0), 0), ("vib", (10.0,), (3.0,), 1)):
+        path = MotionPath.shake(freqs, amps, 4, F, pan_px_s=(120.0, 40.0), seed=seed)
+        pairs = list(render_clip(scene, path, t, 3))
+        rs, gs = [p[0] for p in pairs], pairs[1][1]
+        mixes = [(mixture_between(rs[1], rs[0]).mixture, -1), (mixture_between(rs[1], rs[2]).mixture, 1)]
+        raw = psnr(rs[1], gs, mask=m)
+        exact = psnr(exact_correction(rs[1], path, 1 / F, t), gs, mask=m)
+        share[name] = (psnr(correct_with_mixtures(rs[1], mixes, 0.6), gs, mask=m) - raw) / (exact - raw)
+    assert share["hand"] > 0.8 and share["vib"] < 0.5, share
+
+
 def test_failures_say_why(scene):
     fit = fit_mixture(np.zeros((5, 2)), np.zeros((5, 2)), (H, W))
     assert not fit and "too few" in fit.reason
@@ -120,3 +142,5 @@ def test_failures_say_why(scene):
     frame = render_frame(scene, MotionPath.constant((0.0, 0.0)), frame_time_s=0.0, row_time_s=0.0, size=(W, H))
     with pytest.raises(InputError):
         mixture_maps([(HomographyMixture(np.tile(np.eye(3), (10, 1, 1)), H), 2)], frame.shape[:2])
+    with pytest.raises(InputError, match="rows"):
+        mixture_maps([(HomographyMixture(np.tile(np.eye(3), (10, 1, 1)), H + 1), 1)], frame.shape[:2])

@@ -262,9 +262,12 @@ def mixture_maps(mixtures, shape: tuple[int, int], readout_fraction: float = 1.0
     mixtures = [(m, int(j)) for m, j in mixtures]
     if not mixtures or any(j not in (-1, 1) for _, j in mixtures):
         raise InputError("give at least one mixture, each to the next (+1) or the previous (-1) frame")
+    first = mixtures[0][0]
+    if any((m.rows, m.blocks, m.sigma_rows) != (h, first.blocks, first.sigma_rows) for m, _ in mixtures):
+        raise InputError(f"the mixtures must index the {h} rows of the frame, with the same blocks and weights")
     a = (h - 1) / 2.0 if anchor_row is None else float(anchor_row)
     tau = float(readout_fraction) / h  # frame periods per row
-    rows_grid, table = _cumulative_weights(mixtures[0][0], a, h)
+    rows_grid, table = _cumulative_weights(first, a, h)
 
     def source_points(x, y):
         qx, qy = x.copy(), y.copy()
