@@ -103,10 +103,12 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "pixel from optical flow, the choice for real footage with rotation, parallax or moving "
                         "objects (needs measured motion: --preview, or a video)")
     c.add_argument("--quality", choices=QUALITIES, default="balanced",
-                   help="dense flow quality: fast (DIS fast preset: 19 pairs per second at 640x480, video about "
-                        "8 fps end to end), balanced (default: DIS fused with a homography pre-alignment, "
-                        "neighbours' views blended in), best (the same at full resolution with a forward-backward "
-                        "check; slowest, most accurate). Speeds and PSNR: the README's table")
+                   help="dense flow quality: fast (DIS fast preset, started from the coarse translation where the "
+                        "motion is large; neighbours only fill what the frame missed: 27-37 pairs per second at "
+                        "640x480, a 640x480 video about 20 fps end to end), balanced (default: DIS after a "
+                        "homography pre-alignment, neighbours' views blended in: about 7 pairs per second), best "
+                        "(the same at full resolution with a forward-backward check: about 2 per second). Speeds "
+                        "and PSNR: the README's table")
     c.add_argument("--trajectory", choices=TRAJECTORIES, default="auto",
                    help="how each pixel moves between its row's instant and the anchor's: auto (default): in video "
                         "with the global model, path for the frames whose motion changes within the frame (shake, "
