@@ -71,3 +71,70 @@ def test_row_map_builds_each_planes_map_as_the_full_maps_would():
     ry = (cv2.resize(zy, (cols // 2, rows // 2), interpolation=cv2.INTER_LINEAR) - 0.5) / 2
     inner = (slice(4, -4), slice(4, -4))
     assert np.abs(cx - rx)[inner].max() < 2e-3 and np.abs(cy - ry)[inner].max() < 2e-3
+
+
+@pytest.mark.parametrize("bend", [0.0, 6.0, 40.0])
+def test_row_map_strips_follow_its_maps(bend):
+    """RowMap.plane_strips: each band's affine within 0.01 px of plane_maps at every pixel, luma and chroma,
+    under a zoom and shift; a motion that bends within the frame gets more, narrower bands (``bend``: px of a
+    sine over the frame, 40 is far more than a frame of real shake); a turn has none."""
+    from rsfix.rs.framing import Framing
+    from rsfix.rs.model import row_map
+
+    rows, cols = 240, 320
+
+    def moved(y):
+        t = (np.asarray(y) - 119.5) / rows
+        return 30 * t + bend * np.sin(9 * t), 12 * t + 0.5 * bend * np.cos(7 * t)
+
+    rm = row_map(moved, rows)
+    framing = Framing(1.08, cols, rows, np.array([[2.5, -1.25]])).matrix(0)
+    counts = []
+    for shape, sub in (((rows, cols), (1, 1)), ((rows // 2, cols // 2), (2, 2)), ((rows, cols // 2), (2, 1))):
+        mx, my = rm.plane_maps(shape, sub, framing)
+        strips = rm.plane_strips(shape, sub, framing)
+        covered = np.concatenate([np.arange(y0, y1) for y0, y1, _ in strips])
+        assert np.array_equal(covered, np.arange(shape[0]))
+        for y0, y1, m in strips:
+            gx, gy = np.meshgrid(np.arange(shape[1]), np.arange(y1 - y0))
+            assert np.abs(m[0, 0] * gx + m[0, 1] * gy + m[0, 2] - mx[y0:y1]).max() <= 0.0101
+            assert np.abs(m[1, 0] * gx + m[1, 1] * gy + m[1, 2] - my[y0:y1]).max() <= 0.0101
+        counts.append(len(strips))
+    assert counts[0] == 8 if bend == 0 else counts[0] > 8
+    turn = np.array([[1.0, 0.01, 0.0], [-0.01, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    assert rm.plane_strips((rows, cols), (1, 1), turn) is None
+
+
+def test_frames_warped_by_strips_match_the_remap():
+    """A YUV 4:2:0 frame (10-bit, alpha; smooth content) along a RowMap: band by band as through the full maps,
+    within one level (the two OpenCV routes round positions to 1/32 px differently) at under 10 % of pixels
+    inside a 12 px margin (at the edge, where the black border is blended in, up to 3 levels measured)."""
+    import cv2
+
+    from rsfix.image.sampling import remap_image
+    from rsfix.rs.framing import Framing
+    from rsfix.rs.model import row_map
+    from rsfix.video.frames import YuvFrame
+
+    rows, cols = 120, 160
+    rng = np.random.default_rng(4)
+    def smooth(shape):
+        return cv2.GaussianBlur(rng.uniform(0, 1023, shape).astype(np.float32), (0, 0), 2.0).astype(np.uint16)
+
+    f = YuvFrame(smooth((rows, cols)), smooth((60, 80)), smooth((60, 80)), 0.0, bit_depth=10, a=smooth((rows, cols)))
+
+    def moved(y):
+        t = (np.asarray(y) - 59.5) / rows
+        return 25 * t + 3 * np.sin(5 * t), 9 * t
+
+    rm = row_map(moved, rows)
+    framing = Framing(1.05, cols, rows, np.array([[1.5, 0.75]])).matrix(0)
+    out = f.warp_rows(rm, framing, interp="linear", border="constant")
+    black_y, black_c = f._black
+    for name, sub, bv in (("y", (1, 1), black_y), ("a", (1, 1), 0.0), ("u", (2, 2), black_c), ("v", (2, 2), black_c)):
+        plane = getattr(f, name)
+        ref = remap_image(plane, *rm.plane_maps(plane.shape, sub, framing), interp="linear", border="constant",
+                          border_value=bv)
+        m = 12 // sub[0]
+        d = np.abs(getattr(out, name).astype(int) - ref.astype(int))[m:-m, m:-m]
+        assert d.max() <= 1 and (d > 0).mean() < 0.1, (name, d.max(), (d > 0).mean())

@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import InputError
 from ..options import BORDERS, INTERPOLATIONS, check_choice
 
-__all__ = ["pixel_grid", "outside", "warp_affine", "remap_image", "mix_images", "fill_points", "sample_points"]
+__all__ = ["pixel_grid", "outside", "warp_affine", "remap_image", "mix_images", "fill_points", "sample_points", "warp_strips"]
 
 _CV_INTERP = dict(zip(INTERPOLATIONS, (cv2.INTER_NEAREST, cv2.INTER_LINEAR, cv2.INTER_CUBIC)))
 _CV_BORDER = dict(zip(BORDERS, (cv2.BORDER_CONSTANT, cv2.BORDER_REPLICATE, cv2.BORDER_REFLECT_101)))
@@ -81,6 +81,29 @@ def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear"
         out = np.stack([cv2.warpAffine(np.ascontiguousarray(work[:, :, c]), affine, size, flags=flags,
                                        borderMode=mode, borderValue=(border_value,))
                         for c in range(chans)], axis=2)
+    return out.astype(image.dtype, copy=False)
+
+
+def warp_strips(image: np.ndarray, strips, *, interp: str = "linear", border: str = "replicate",
+                border_value: float = 0.0) -> np.ndarray:
+    """``image`` sampled band by band: ``strips`` of ``(y0, y1, M)`` (output rows y0..y1-1, ``M`` 2 x 3 taking a
+    band's pixel ``(x, y - y0)`` to the input) covering the output, which has ``image``'s size, dtype and
+    channels (:meth:`rsfix.rs.model.RowMap.plane_strips`)."""
+    image = np.asarray(image)
+    flags, mode = _cv_flags(interp, border)
+    flags |= cv2.WARP_INVERSE_MAP
+    work = image if image.dtype in _CV_DTYPES else image.astype(np.float64)
+    planes = [work] if work.ndim == 2 or work.shape[2] <= 4 else \
+        [np.ascontiguousarray(work[:, :, c]) for c in range(work.shape[2])]
+    h, w = image.shape[:2]
+    outs = []
+    for plane in planes:
+        out = np.empty_like(plane)
+        value = (border_value,) * (1 if plane.ndim == 2 else min(plane.shape[2], 4))
+        for y0, y1, m in strips:
+            cv2.warpAffine(plane, m, (w, y1 - y0), dst=out[y0:y1], flags=flags, borderMode=mode, borderValue=value)
+        outs.append(out)
+    out = outs[0] if len(outs) == 1 else np.stack(outs, axis=2)
     return out.astype(image.dtype, copy=False)
 
 

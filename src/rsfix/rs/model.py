@@ -222,6 +222,39 @@ class RowMap:
         offset = ((s * (sx - 1) / 2 + cx + dx - (sx - 1) / 2) / sx).astype(np.float32)
         return xs[None, :] + offset[:, None], map_y
 
+    def plane_strips(self, shape: tuple[int, int], subsampling=(1, 1), framing=None, *, tolerance_px: float = 0.01,
+                     max_rows: int = 32) -> list[tuple[int, int, np.ndarray]] | None:
+        """The map of :meth:`plane_maps` as bands of rows ``(y0, y1, M)``, each an affine ``M`` (2 x 3: a band's
+        output pixel ``(x, y - y0)`` -> its source in the plane) within ``tolerance_px`` of the rows' own map
+        (bands of up to ``max_rows``, halved where the rows bend more; a single row is exact).  One
+        ``warpAffine`` a band needs no full-size map (:func:`rsfix.image.sampling.warp_strips`).  None with a
+        stabilising turn."""
+        h, w = shape
+        sx, sy = subsampling
+        f = np.eye(3) if framing is None else np.asarray(framing, np.float64)
+        if f[0, 1] != 0.0 or f[1, 0] != 0.0:
+            return None
+        s, cx, cy = f[0, 0], f[0, 2], f[1, 2]
+        src, dx = self._at(s * (sy * np.arange(h) + (sy - 1) / 2) + cy)
+        src = (src - (sy - 1) / 2) / sy
+        off = (s * (sx - 1) / 2 + cx + dx - (sx - 1) / 2) / sx
+        out: list[tuple[int, int, np.ndarray]] = []
+
+        def band(y0: int, y1: int) -> None:
+            n = y1 - y0
+            ks, kx = ((src[y1 - 1] - src[y0]) / (n - 1), (off[y1 - 1] - off[y0]) / (n - 1)) if n > 1 else (0.0, 0.0)
+            t = np.arange(n)
+            bent = max(np.abs(src[y0:y1] - src[y0] - ks * t).max(), np.abs(off[y0:y1] - off[y0] - kx * t).max())
+            if n > 1 and bent > tolerance_px:
+                band(y0, y0 + n // 2)
+                band(y0 + n // 2, y1)
+            else:
+                out.append((y0, y1, np.array([[s, kx, off[y0]], [0.0, ks, src[y0]]])))
+
+        for y0 in range(0, h, max_rows):
+            band(y0, min(h, y0 + max_rows))
+        return out
+
 
 def _rows_at(values: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """``values`` (one per row) at fractional ``rows``, continued linearly past the ends."""

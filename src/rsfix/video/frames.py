@@ -15,7 +15,7 @@ import numpy as np
 
 from ..image.dtype import to_rgb8
 from ..image.luma import luma_u8
-from ..image.sampling import fill_points, mix_images, remap_image, warp_affine
+from ..image.sampling import fill_points, mix_images, remap_image, warp_affine, warp_strips
 
 __all__ = ["Frame", "YuvFrame", "RgbFrame", "plane_array", "rgb_to_yuv420"]
 
@@ -144,15 +144,12 @@ class YuvFrame:
 
     def warp_rows(self, rows, framing, *, interp: str, border: str) -> "YuvFrame":
         """Sample every plane along a :class:`rsfix.rs.model.RowMap` under ``framing`` (3 x 3 zoom and shift),
-        each plane's map built at its own size."""
+        each plane's map built at its own size (or a rotation's ``plane_maps``)."""
         black_y, black_c = self._black
-        y = remap_image(self.y, *rows.plane_maps(self.y.shape, (1, 1), framing), interp=interp, border=border,
-                        border_value=black_y)
-        a = None if self.a is None else \
-            remap_image(self.a, *rows.plane_maps(self.a.shape, (1, 1), framing), interp=interp, border=border)
-        cmaps = rows.plane_maps(self.u.shape, self.subsampling, framing)
-        u = remap_image(self.u, *cmaps, interp=interp, border=border, border_value=black_c)
-        v = remap_image(self.v, *cmaps, interp=interp, border=border, border_value=black_c)
+        kw = dict(interp=interp, border=border)
+        y = _rows_warp(self.y, rows, (1, 1), framing, border_value=black_y, **kw)
+        a = None if self.a is None else _rows_warp(self.a, rows, (1, 1), framing, **kw)
+        u, v = (_rows_warp(p, rows, self.subsampling, framing, border_value=black_c, **kw) for p in (self.u, self.v))
         return self._new(y, u, v, a)
 
     def mix(self, fraction: np.ndarray, other: "YuvFrame") -> "YuvFrame":
@@ -217,6 +214,17 @@ class YuvFrame:
         return _yuv_to_rgb(self.y, u, v, self.full_range)
 
 
+def _rows_warp(plane: np.ndarray, rows, subsampling, framing, *, interp: str, border: str,
+               border_value: float = 0.0) -> np.ndarray:
+    """A plane sampled along ``rows``: band by band where its map is an affine per band (a
+    :class:`~rsfix.rs.model.RowMap` without a turn: no full-size map), else through its ``plane_maps``."""
+    strips = rows.plane_strips(plane.shape[:2], subsampling, framing) if hasattr(rows, "plane_strips") else None
+    if strips is not None:
+        return warp_strips(plane, strips, interp=interp, border=border, border_value=border_value)
+    maps = rows.plane_maps(plane.shape[:2], subsampling, framing)
+    return remap_image(plane, *maps, interp=interp, border=border, border_value=border_value)
+
+
 def _yuv_to_rgb(y, u, v, full_range: bool = False) -> np.ndarray:
     """BT.601 YUV (limited or full range) to RGB (for pictures and tests)."""
     ky, kc = (1.0, 1.0) if full_range else (255 / 219, 255 / 224)
@@ -258,8 +266,8 @@ class RgbFrame:
 
     def warp_rows(self, rows, framing, *, interp: str, border: str) -> "RgbFrame":
         """Sample along a :class:`rsfix.rs.model.RowMap` under ``framing`` (3 x 3 zoom and shift)."""
-        maps = rows.plane_maps(self.image.shape[:2], (1, 1), framing)
-        return RgbFrame(remap_image(self.image, *maps, interp=interp, border=border), self.time_s, self.pts, self.name)
+        return RgbFrame(_rows_warp(self.image, rows, (1, 1), framing, interp=interp, border=border), self.time_s,
+                        self.pts, self.name)
 
     def mix(self, fraction: np.ndarray, other: "RgbFrame") -> "RgbFrame":
         """``self + fraction (other - self)`` per pixel."""
