@@ -15,7 +15,8 @@ import numpy as np
 from ..errors import InputError
 from ..options import BORDERS, INTERPOLATIONS, check_choice
 
-__all__ = ["pixel_grid", "outside", "warp_affine", "remap_image", "mix_images", "fill_points", "sample_points", "warp_strips"]
+__all__ = ["pixel_grid", "outside", "warp_affine", "warp_strips", "remap_image", "mix_images", "fill_points",
+           "sample_points"]
 
 _CV_INTERP = dict(zip(INTERPOLATIONS, (cv2.INTER_NEAREST, cv2.INTER_LINEAR, cv2.INTER_CUBIC)))
 _CV_BORDER = dict(zip(BORDERS, (cv2.BORDER_CONSTANT, cv2.BORDER_REPLICATE, cv2.BORDER_REFLECT_101)))
