@@ -1,7 +1,8 @@
 """The dense model: a velocity per pixel from optical flow to the neighbouring frames.
 
-flow (DIS + homography fusion) -> velocity (the per-pixel scaler) -> trajectories (how a pixel
-moves to the anchor instant) -> maps (the per-pixel model) -> views (neighbours blended in).
+flow (DIS, after a homography pre-alignment or from a coarse translation) -> velocity (the per-pixel
+scaler) -> trajectories (how a pixel moves to the anchor instant) -> maps (the per-pixel model) -> views
+(neighbours blended in).
 """
 
 from .correct import DENSE, correct_dense, correct_dense_from_preview

@@ -1,4 +1,4 @@
-"""Dense optical flow for the dense model: DIS, optionally fused with DIS after a homography pre-alignment.
+"""Dense optical flow for the dense model: DIS, after a homography pre-alignment (optionally fused with plain DIS).
 
 Convention (``docs/conventions.md``): a flow ``f`` of shape (H, W, 2),
 float32, ``(dx, dy)`` in pixels, measured at every pixel p of the first image:
