@@ -115,7 +115,11 @@ def test_correct_takes_the_readout_from_the_table(tmp_path, capsys, photo):
     out = capsys.readouterr()
     doc = json.loads(out.out)
     assert doc["readout_ms"] == pytest.approx(8.7, abs=0.2) and doc["readout_source"].startswith("camera table: Sony")
-    assert "nearest" in out.err
+    assert "warning: no 320x240 30 fps mode in the table; using the nearest" in out.err  # another mode: said so
+    assert doc["in_camera_stabilisation"] is False  # the table's mode names none
+    assert main(["correct", str(plain), "-o", str(tmp_path / "e.mp4"), "--camera", "gopro hero5(2018)", "--json"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["in_camera_stabilisation"] is True and "warning: this mode has in-camera" in out.err
     assert main(["correct", str(tagged), "-o", str(tmp_path / "m.mp4"), "--json"]) == 0  # the metadata names it
     out = capsys.readouterr()
     assert json.loads(out.out)["readout_source"].startswith("camera table") and "metadata" in out.err
@@ -142,3 +146,18 @@ def test_in_camera_stabilisation_is_recognised_in_names():
         assert _eis(on), on
     for off in ("NO EIS", "EIS off", "wide mode no EIS", "SteadyShot off", "Wide", ""):
         assert not _eis(off), off
+
+
+def test_a_lens_named_whole_and_one_name_a_camera():
+    from rsfix.cameras import choose_mode
+
+    wide = choose_mode("iphone 12 wide", 1920, 1080, 24.0)  # not the 12 Pro's, nor the Ultra Wide's
+    assert {p.model for p in wide.profiles} == {"iPhone 12"} and {p.lens for p in wide.profiles} == {"Wide"}
+    assert wide.readout_ms == pytest.approx(6.6, abs=0.05) and wide.readout_spread_ms == 0.0
+    both = choose_mode("iphone 12", 1920, 1080, 24.0)  # both lenses: the CLI asks which
+    assert {p.lens for p in both.profiles} == {"Wide", "Ultra Wide"}
+    with pytest.raises(InputError) as e:
+        choose_mode("iphone 12 p", 1920, 1080, 24.0)  # "p" is no lens: the Pro, the Pro Max (spelt two ways)
+    msg = str(e.value)
+    n = int(msg.split(" matches ")[1].split()[0])
+    assert n >= 2 and n == len(msg.split(": ", 1)[1].split("; give")[0].split(", "))  # as many names as it counts

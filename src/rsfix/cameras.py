@@ -218,13 +218,23 @@ def choose_mode(query: str, width: int, height: int, fps: float | None) -> Camer
     cameras = sorted({k for k in key.values()})
     q = _compact(query)
     exact_name = [k for k in cameras if q == k or any(q == _compact(p.model) for p in hits if key[p] == k)]
+    if len(cameras) > 1 and not exact_name:  # "iphone 12 wide": the iPhone 12's Wide lens, not a 12 Pro's
+        held = [k for k in cameras if any(_names_lens(p, query) for p in hits if key[p] == k)]
+        if len(held) == 1:
+            exact_name = held
     if len(cameras) > 1 and exact_name:  # "gopro hero 9" is the HERO9, not the HERO9 Black
         cameras = exact_name[:1]
         hits = [p for p in hits if key[p] == cameras[0]]
     if len(cameras) > 1:
-        names = sorted({f"{p.brand} {p.model}" for p in hits if key[p] in cameras})
+        spelled = {key[p]: f"{p.brand} {p.model}" for p in hits if key[p] in cameras}  # one spelling a camera
+        names = sorted(spelled.values())
         raise InputError(f"{query!r} matches {len(cameras)} cameras: {', '.join(names[:12])}"
                          + (" ..." if len(names) > 12 else "") + "; give a fuller name")
+    # a lens named whole ("... wide") is that lens, not every lens whose name holds the word ("Ultra Wide")
+    rest = [w for w in (_compact(x) for x in query.split()) if w and w not in _compact(hits[0].brand + hits[0].model)]
+    named = [p for p in hits if rest and _compact(p.lens) in rest]
+    if named and len({p.lens for p in hits}) > 1:
+        hits = named
     usable = [p for p in hits if p.readout_ms is not None] or hits
     best = min(_distance(p, width, height, fps) for p in usable)
     mode = [p for p in usable if _distance(p, width, height, fps) <= best + 1e-9]
@@ -247,6 +257,16 @@ def choose_mode(query: str, width: int, height: int, fps: float | None) -> Camer
         note = (note + "; " if note else "") + "a global-shutter camera: no rolling-shutter distortion to correct"
     return CameraMode(tuple(mode), ro, spread, scan, float(np.median(fovs)) if fovs else None, exact, note,
                       _median_lens(lenses))
+
+
+def _names_lens(p: CameraProfile, query: str) -> bool:
+    """``query`` is the profile's camera name and then whole words of its lens or setting ("iphone 12 wide")."""
+    words = [w for w in (_compact(x) for x in query.split()) if w]
+    own = {_compact(x) for x in f"{p.lens} {p.setting}".split()}
+    for k in range(len(words), 0, -1):
+        if "".join(words[:k]) in (_compact(p.model), _compact(p.brand + p.model)):
+            return k < len(words) and all(w in own for w in words[k:])
+    return False
 
 
 def _median_lens(lenses: list[Lens]) -> Lens | None:

@@ -25,6 +25,7 @@ class ResolvedTiming:
     scan: str | None = None
     hfov_deg: float | None = None
     lens: object = None  # rsfix.rs.lens.Lens of the camera table's mode
+    stabilised: bool | None = None  # the camera table's mode names in-camera stabilisation (None: no mode used)
 
 
 def _given(args: argparse.Namespace) -> bool:
@@ -60,7 +61,7 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
             mode = choose_mode(args.camera, width, height, fps)
             _announce(mode, "--camera", "readout as given", table_warns)
             return ResolvedTiming(timing_spec(args), "given", mode.scan if mode.readout_ms is not None else None,
-                                  mode.hfov_deg, mode.lens_model)
+                                  mode.hfov_deg, mode.lens_model, mode.stabilised)
         return ResolvedTiming(timing_spec(args), "given")
     if getattr(args, "readout", None) == "auto":
         measured = _measured(args, video)
@@ -101,7 +102,8 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
         if mode.readout_spread_ms else ""
     _announce(mode, how, f"readout {mode.readout_ms:g} ms{spread}, {mode.scan}", table_warns)
     spec = TimingSpec(readout_ms=mode.readout_ms, fps=args.fps, area=args.area)
-    return ResolvedTiming(spec, f"camera table: {mode.name}", mode.scan, mode.hfov_deg, mode.lens_model)
+    return ResolvedTiming(spec, f"camera table: {mode.name}", mode.scan, mode.hfov_deg, mode.lens_model,
+                          mode.stabilised)
 
 
 def _profile_readout(args: argparse.Namespace) -> ResolvedTiming | None:
@@ -134,7 +136,7 @@ def _file_readout(args: argparse.Namespace, readout_ms: float, query: str, width
     if mode is None:
         return ResolvedTiming(spec, "the file's metadata (GoPro SROT)")
     return ResolvedTiming(spec, "the file's metadata (GoPro SROT)", mode.scan if mode.readout_ms is not None else None,
-                          mode.hfov_deg, mode.lens_model)
+                          mode.hfov_deg, mode.lens_model, mode.stabilised)
 
 
 def _warn_stabilised(why: str) -> None:
@@ -147,10 +149,15 @@ def _warn_stabilised(why: str) -> None:
 def _announce(mode, how: str, readout: str, warn: bool = True) -> None:
     """What the camera table gives, on stderr, and a warning (``warn``) when the mode had in-camera stabilisation
     on."""
+    other_mode = not mode.exact and mode.readout_ms is not None
     print(f"rsfix: camera table ({how}): {mode.name}: {readout}"
           + (f", field of view {mode.hfov_deg:.1f} deg" if mode.hfov_deg else "")
           + (", its fisheye lens" if mode.lens_model is not None else "")
-          + (f" ({mode.note})" if mode.note else ""), file=sys.stderr)
+          + (f" ({mode.note})" if mode.note and not other_mode else ""), file=sys.stderr)
+    if other_mode:
+        print(f"rsfix: warning: {mode.note}: each mode reads its rows at its own rate, so that readout may not be "
+              "this clip's; give --readout-ms (or --readout auto on a shaky video) if you know the clip's mode is "
+              "not that one", file=sys.stderr)
     if mode.stabilised and warn:
         _warn_stabilised("this mode has in-camera stabilisation (EIS) on")
 

@@ -227,7 +227,8 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
 
         video_report(args.report, source=args.input, output=args.output, rep=rep, settings=settings,
                      readout_source=timing.source, command=getattr(args, "command_line", ""), replace=args.force)
-    _print_video_report(args, rep, settings, timing, info.file_camera.stabilised)
+    eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
+    _print_video_report(args, rep, settings, timing, eis if eis is not None else timing.stabilised)
     return 0
 
 
@@ -246,7 +247,8 @@ def _stabilised(settings) -> str:
 def _print_video_report(args: argparse.Namespace, rep, settings, timing: ResolvedTiming,
                         in_camera_stabilisation: bool | None = None) -> None:
     """What ``correct`` says about a video: the ``--json`` document, or a summary line and notes
-    (``in_camera_stabilisation``: what the file says, :class:`rsfix.video.telemetry.FileCamera`)."""
+    (``in_camera_stabilisation``: what the file says, :class:`rsfix.video.telemetry.FileCamera`, else the camera
+    table's mode; None when neither says)."""
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                           "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
