@@ -277,7 +277,8 @@ class CorrectionSettings:
         if self.trajectory == "rigid" and self.model == "global":
             raise InputError("trajectory 'rigid' is part of the dense model: set model to 'dense'")
         if self.trajectory == "path" and self.model == "dense":
-            raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet)")
+            raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet): "
+                             "set model to 'global'")
         if self.undistort and self.lens is None:
             raise InputError("undistort needs the lens: give its profile (--lens FILE or a camera from the table)")
         if self.lens is not None and (self.model != "global" or self.scan != SCANS[0] or self.affine != "exact"):

@@ -1,5 +1,7 @@
 """Video and image-sequence input/output (rsfix.video.io)."""
 
+from fractions import Fraction
+
 import av
 import numpy as np
 import pytest
@@ -304,3 +306,30 @@ def test_an_avi_output_keeps_the_frames_in_order(tmp_path):
     with av.open(str(out)) as c:
         pts = [f.pts for f in c.decode(video=0)]
     assert len(pts) == 12 and pts == sorted(pts)
+
+
+def test_an_avi_from_a_file_keeps_its_frame_rate_and_a_webm_gets_vp9(tmp_path, capsys):
+    """AVI has no timestamps: its time base is one frame (an MP4's 1/15360 read back as 15360 fps, with a
+    frame count of every tick); WebM takes VP8/VP9/AV1 only, so H.264 input becomes VP9 there."""
+    import av
+
+    from rsfix._cli.main import main
+
+    src = tmp_path / "in.mp4"
+    assert main(["correct", "testsrc2=size=320x240:rate=30", "--input-format", "lavfi", "-o", str(src),
+                 "--readout-ms", "20", "--frames", "10", "--quiet"]) == 0
+    with av.open(str(src)) as c:
+        assert c.streams.video[0].time_base != Fraction(1, 30)  # the case: a finer time base than the rate
+    out = tmp_path / "o.avi"
+    assert main(["correct", str(src), "-o", str(out), "--readout-ms", "20", "--quiet"]) == 0
+    with av.open(str(out)) as c:
+        s = c.streams.video[0]
+        assert s.average_rate == 30 and s.frames == 10 and sum(1 for _ in c.decode(s)) == 10
+    assert main(["correct", str(out), "-o", str(tmp_path / "back.mp4"), "--readout-ms", "20", "--quiet"]) == 0
+    web = tmp_path / "o.webm"
+    capsys.readouterr()
+    assert main(["correct", str(src), "-o", str(web), "--readout-ms", "20"]) == 0
+    said = capsys.readouterr()
+    assert "written as VP9" in said.out + said.err
+    with av.open(str(web)) as c:
+        assert c.streams.video[0].codec_context.name == "vp9" and sum(1 for _ in c.decode(video=0)) == 10

@@ -194,7 +194,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                                    "ProRes (the input's profile), dnxhd, ffv1, libvpx-vp9, libsvtav1; else libx264). "
                                    "The input's bit depth, chroma layout, alpha, colour primaries, transfer, "
                                    "matrix and range are kept where the encoder takes them")
-    v.add_argument("--crf", type=float, default=18, help="quality for libx264/libx265 (default 18; lower is better)")
+    v.add_argument("--crf", type=float, default=18, help="quality for libx264/libx265 (default 18; lower is better; VP9 takes it 13 higher "
+                        "on its own 0-63 scale)")
     v.add_argument("--preset", default="medium", help="speed preset for libx264/libx265 (default medium)")
     v.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--compare", metavar="FILE", help="also write INPUT | OUTPUT side by side (a PNG or JPEG)")
@@ -318,7 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--frames", type=int, default=300, metavar="N", help="frames to read at the most (default 300)")
     r.add_argument("--json", action="store_true",
                    help='print {"observable", "readout_fraction", "readout_ms", "uncertainty_fraction", "scan", '
-                        '"frames_used", "reason"}')
+                        '"frames_used", "reason", "model"} (model: the camera motion the bands were fitted with)')
     r.set_defaults(func=commands.cmd_readout)
     return p
 
@@ -344,7 +345,9 @@ def threading_main() -> bool:
 
 #: Library parameter names as the command line spells them, in the library's messages.
 FLAGS = (("allow replacing it (force)", "pass --force"), ("give fps", "give --fps"),
-         ("set model to 'dense'", "add --model dense"))
+         ("set model to 'dense'", "add --model dense"), ("set model to 'global'", "add --model global"),
+         ("readout_fraction needs the frame rate (fps)", "--readout-fraction needs the frame rate (--fps F)"),
+         ("blank_ms needs the frame rate (fps)", "--blank-ms needs the frame rate (--fps F)"))
 
 
 def as_flags(message: str, error: RsfixError) -> str:
@@ -371,7 +374,11 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGTERM, _terminate)
     argv = fix_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # said by the command's own parser, which names its own --help
+        sub = getattr(args, "command", None)
+        chosen = parser._subparsers._group_actions[0].choices.get(sub) if sub and parser._subparsers else None
+        (chosen or parser).error(f"unrecognized arguments: {' '.join(extra)}")
     args.command_line = "rsfix " + " ".join(shlex.quote(a) for a in argv)  # for reports
     if not getattr(args, "func", None):
         parser.print_help()

@@ -203,8 +203,9 @@ def add_report_parsers(sub) -> None:
     e.add_argument("--quality", choices=QUALITIES, default="best",
                    help="dense flow quality (default best; see rsfix correct --help)")
     e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
-                   help="dense model: constant (default) or rigid (accelerating needs a video; "
-                        "see rsfix correct --help)")
+                   help="constant (default; auto is constant here); rigid (dense model); accelerating (sequence "
+                        "folders of three or more frames); path (global model: add --model global); see rsfix "
+                        "correct --help")
     e.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens, for --trajectory rigid (see rsfix correct --help)")
     e.add_argument("--json", action="store_true", help="print the results as JSON")

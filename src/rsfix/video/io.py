@@ -486,9 +486,20 @@ FAMILY_ENCODERS = {"h264": "libx264", "hevc": "libx265", "prores": "prores_ks", 
 _MP4_CODECS = ("libx264", "libx265", "libsvtav1", "libaom-av1", "libvpx-vp9", "mpeg4")
 
 
+#: WebM takes VP8, VP9 and AV1 only.
+_WEBM_CODECS = ("libvpx-vp9", "libvpx", "libsvtav1", "libaom-av1")
+
+
 def default_encoder(source, output: str | os.PathLike) -> tuple[str, str]:
     """The encoder for ``output`` when none is given: the input's family where PyAV has its encoder and the
-    container takes it, else libx264; and why, when it is not the input's family ('' otherwise)."""
+    container takes it, else libx264 (VP9 for WebM); and why, when it is not the input's family ('' otherwise)."""
+    enc, why = _family_encoder(source, output)
+    if Path(output).suffix.lower() == ".webm" and enc not in _WEBM_CODECS:
+        return "libvpx-vp9", "WebM takes VP8, VP9 or AV1: written as VP9 (libvpx-vp9)"
+    return enc, why
+
+
+def _family_encoder(source, output: str | os.PathLike) -> tuple[str, str]:
     name = getattr(getattr(getattr(source, "stream", None), "codec_context", None), "name", None)
     if name is None:
         return "libx264", ""
@@ -504,7 +515,7 @@ def default_encoder(source, output: str | os.PathLike) -> tuple[str, str]:
 
 
 def encoder_options(codec: str, pix_fmt: str, crf, preset, source_profile: str | None) -> dict:
-    """The encoder's own options: quality for x264/x265, the ProRes profile (the input's, or HQ / 4444 by
+    """The encoder's own options: quality for x264/x265 and VP9, the ProRes profile (the input's, or HQ / 4444 by
     layout), DNxHR's profile by layout, FFV1 version 3."""
     opts: dict = {}
     if codec in ("libx264", "libx265"):
@@ -523,6 +534,8 @@ def encoder_options(codec: str, pix_fmt: str, crf, preset, source_profile: str |
             "dnxhr_hqx" if format_bits(pix_fmt) > 8 else "dnxhr_hq"
     elif codec == "ffv1":
         opts["level"] = "3"
+    elif codec == "libvpx-vp9":  # constant quality, as crf for x264 (VP9's scale: 0-63, 31 is its usual default)
+        opts.update({"crf": f"{min(63.0, crf + 13.0) if crf is not None else 31:g}", "b": "0", "row-mt": "1"})
     return opts
 
 
@@ -623,6 +636,8 @@ class VideoWriter:
         if self.codec == "libx265" and self.path.suffix.lower() in (".mp4", ".m4v", ".mov"):
             stream.codec_context.codec_tag = "hvc1"  # what QuickTime and iOS play (FFmpeg writes hev1)
         self.in_time_base = stream.codec_context.time_base
+        if self.path.suffix.lower() == ".avi":  # AVI has no timestamps: one tick a frame (a finer time base reads
+            stream.codec_context.time_base = Fraction(1, 1) / rate  # back as that many frames a second)
         self._open_encoder(stream, rate)
         if src is not None:
             self._copy_from_source(stream)
