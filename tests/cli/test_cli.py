@@ -120,6 +120,11 @@ def test_simulate_and_demo(capsys, tmp_path, pair):
     assert code == 0, e
     assert read_image(tmp_path / "sim" / "rs_02.png").shape == (150, 200, 3)
     assert (tmp_path / "sim" / "gs_00.png").exists()
+    assert "warning" not in e  # 3 frames of a 200x150 window inside the 320x240 image
+    # 900 px/s: frame 2's last row is 83 px off, past the 60 px margin (frame 1's: 53)
+    code, o, e = run(capsys, "simulate", pair[0], "-o", tmp_path / "far" / "rs_%02d.png", "--velocity", "-900,0",
+                     "--fps", "30", "--readout-ms", "25", "--frames", "3", "--size", "200x150")
+    assert code == 0 and "from frame 2 on the 200x150 window moves past the edge of the 320x240 image" in e, e
     code, o, e = run(capsys, "demo", "-o", tmp_path / "demo")
     assert code == 0, e
     assert "PSNR" in o and (tmp_path / "demo" / "compare.png").exists()

@@ -387,6 +387,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         return SequenceWriter(spec, force=args.force)
 
     sinks = [sink(args.output), sink(args.truth)]
+    if args.rotation is None:
+        _warn_if_the_scene_runs_out(source, (w, h), path, timing, args.frames, args.fps)
+    if args.size and (w % 2 or h % 2) and is_video_name(args.output):
+        print(f"note: {w}x{h} is padded to {w + w % 2}x{h + h % 2} in the video (4:2:0 encoders need even sizes)",
+              file=sys.stderr)
     try:
         for i, frames in enumerate(render_clip(source, path, timing, args.frames)):
             for s, img in zip(sinks, frames):
@@ -403,6 +408,25 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     print(f"wrote {args.frames} rolling-shutter frames to {args.output}"
           + (f" and their global-shutter truth (middle-row instant) to {args.truth}" if args.truth else ""))
     return 0
+
+
+def _warn_if_the_scene_runs_out(source, size, path, timing, frames: int, fps: float) -> None:
+    """Warn when the moving window leaves the still: beyond its edges the frames show its mirror image."""
+    from ..sim.simulate import _offset
+
+    (w, h), (hs, ws) = size, source.shape[:2]
+    ox, oy = _offset(source.shape, size, None)
+    t = np.arange(frames) / fps
+    p0, p1 = path.position(t), path.position(t + (h - 1) * timing.row_time_s)
+    out = np.zeros(frames, bool)
+    for p in (p0, p1):
+        x0, y0 = ox - p[:, 0], oy - p[:, 1]
+        out |= (x0 < -0.5) | (x0 + w - 1 > ws - 0.5) | (y0 < -0.5) | (y0 + h - 1 > hs - 0.5)
+    if out.any():
+        first = int(np.argmax(out))
+        print(f"warning: from frame {first} on the {w}x{h} window moves past the edge of the {ws}x{hs} image, "
+              "where the frames show its mirror image (not a scene a camera could see): use a larger image, a "
+              "smaller --size, a slower motion or fewer --frames", file=sys.stderr)
 
 
 class _ImageSink:
