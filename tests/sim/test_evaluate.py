@@ -85,6 +85,19 @@ def test_a_sequence_is_corrected_as_video_and_scored(tmp_path):
     assert [(r.name, r.truth, r.anchor) for r in results] == [("seq/1", "gs_1_m", "middle"), ("seq/2", "gs_2_f", "top")]
     for r in results:
         assert r.psnr_corrected > r.psnr_raw + 8, r
+    # a truth with a mask (Carla-RS's first-scanline truths mark what the RS frame never saw) is scored there only
+    spoilt = top.copy()
+    spoilt[:, :40] = 255 - spoilt[:, :40]  # pixels no correction can get right
+    write_image(seq / "gs_2_f.png", spoilt, replace=True)
+    plain = evaluate_sequence(seq, 1.0, None, dense=False)[1]
+    mask = np.full(top.shape[:2], 255, np.uint8)
+    mask[:, :40] = 0
+    write_image(seq / "gs_2_f_mask.png", mask)
+    masked = evaluate_sequence(seq, 1.0, None, dense=False)
+    assert [r.truth for r in masked] == ["gs_1_m", "gs_2_f"]  # the mask is no truth of its own
+    assert masked[1].psnr_corrected > plain.psnr_corrected + 5 and "83.3 % of pixels" in masked[1].note
+    assert masked[1].psnr_corrected == pytest.approx(results[1].psnr_corrected, abs=1.5)  # as without the spoilt band
+    assert masked[0].psnr_corrected == results[0].psnr_corrected and masked[0].note == ""
 
 
 def test_trajectories_that_need_neighbours_need_a_sequence(tmp_path):

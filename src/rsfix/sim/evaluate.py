@@ -8,7 +8,9 @@ anchor.  ``rs_1`` is corrected with the motion measured between ``rs_0`` and
 ``rs_1``, with the global model (the paper's) and with the dense model
 (:func:`rsfix.still.correct_still`, ``rs_1`` as its own second preview frame);
 PSNR and SSIM (:mod:`rsfix.sim.metrics`) of the uncorrected and corrected frames
-against the truth are computed over the whole RGB image (alpha dropped).
+against the truth are computed over the whole RGB image (alpha dropped), or over the white pixels of a
+``<truth>_mask.png`` beside the truth where there is one (Carla-RS's first-scanline truths mark the
+pixels the RS frame never saw).
 
 Only the readout fraction matters: with tau = R / (F H) the frame rate F
 cancels between the scaler and the model, so none is needed.
@@ -124,16 +126,44 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: Correc
             if gs.shape != rs1.shape:
                 raise InputError(f"{stem}.png is {gs.shape[1]}x{gs.shape[0]} but rs_1.png is "
                                  f"{rs1.shape[1]}x{rs1.shape[0]}")
-            r = _evaluate_truth(seq.name, stem, (rs0, rs1, gs), spec, replace(settings, anchor=anchor), dense)
+            r = _evaluate_truth(seq.name, stem, (rs0, rs1, gs), spec, replace(settings, anchor=anchor), dense,
+                                _truth_mask(seq, stem, gs.shape))
             results.append(r if keep_images else replace(r, images={}))
         return results
     except RsfixError as e:
         raise InputError(f"sequence {seq.name}: {e}") from None
 
 
+def _truth_mask(folder: Path, stem: str, shape) -> np.ndarray | None:
+    """The pixels a truth is scored on: the white ones of ``<stem>_mask.png`` if there is one, else None (all)."""
+    path = folder / f"{stem}_mask.png"
+    if not path.exists():
+        return None
+    m = read_image(path)
+    m = m if m.ndim == 2 else m[..., :3].max(axis=2)
+    if m.shape[:2] != tuple(shape[:2]):
+        raise InputError(f"{path.name} is {m.shape[1]}x{m.shape[0]} but {stem}.png is {shape[1]}x{shape[0]}")
+    mask = m > (m.max() / 2 if m.max() > 0 else 0)
+    if not mask.any():
+        raise InputError(f"{path.name} marks no pixel to score")
+    return mask
+
+
+def _scores(images: dict, mask) -> tuple:
+    """PSNR and SSIM of the RS frame and each correction in ``images`` against ``images["truth"]`` (over
+    ``mask``): raw, corrected, and the dense model's (None without it)."""
+    gs = images["truth"]
+
+    def both(key):
+        return (psnr(images[key], gs, mask=mask), ssim(images[key], gs, mask=mask)) if key in images else (None, None)
+
+    (pr, sr), (pc, sc), (pd, sd) = both("rs"), both("corrected"), both("dense")
+    return pr, pc, sr, sc, pd, sd
+
+
 def _evaluate_truth(name: str, stem: str, frames, spec: TimingSpec, settings: CorrectionSettings,
-                    dense: bool) -> PairResult:
-    """``rs_1`` of ``frames = (rs_0, rs_1, truth)`` corrected and scored against the truth."""
+                    dense: bool, mask=None) -> PairResult:
+    """``rs_1`` of ``frames = (rs_0, rs_1, truth)`` corrected and scored against the truth (over ``mask``)."""
     rs0, rs1, gs = frames
     pair = Preview(rs0, rs1, is_input=True)
     glob = replace(settings, model="global", trajectory="constant", hfov_deg=None)
@@ -145,14 +175,16 @@ def _evaluate_truth(name: str, stem: str, frames, spec: TimingSpec, settings: Co
         fixed = rs1
         note = f"no reliable motion ({e.reason}); left uncorrected"
     images = {"rs": rs1, "corrected": fixed, "truth": gs}
-    p_dense = s_dense = None
     if dense:
-        fixed_dense = correct_still(rs1, spec, replace(settings, model="dense"), preview=pair).image
-        p_dense, s_dense = psnr(fixed_dense, gs), ssim(fixed_dense, gs)
-        images["dense"] = fixed_dense
+        images["dense"] = correct_still(rs1, spec, replace(settings, model="dense"), preview=pair).image
     d = None if motion is None else tuple(float(x) for x in motion.global_px)
-    return PairResult(name, stem, settings.anchor, d, psnr(rs1, gs), psnr(fixed, gs), ssim(rs1, gs), ssim(fixed, gs),
-                      p_dense, s_dense, note, images)
+    pr, pc, sr, sc, pd, sd = _scores(images, mask)
+    return PairResult(name, stem, settings.anchor, d, pr, pc, sr, sc, pd, sd, _masked(note, mask), images)
+
+
+def _masked(note: str, mask) -> str:
+    said = "" if mask is None else f"scored on the {100 * mask.mean():.1f} % of pixels its mask marks"
+    return "; ".join(x for x in (note, said) if x)
 
 
 def summarise(results: list[PairResult]) -> dict:
@@ -216,14 +248,12 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
         gs = _rgb(read_image(seq / f"{stem}.png"))
         fixed = _rgb(images[anchor, "global"][k])
         shown = {"rs": rs, "corrected": fixed, "truth": gs}
-        p_dense = s_dense = None
         if dense:
             shown["dense"] = _rgb(images[anchor, "dense"][k])
-            p_dense, s_dense = psnr(shown["dense"], gs), ssim(shown["dense"], gs)
         m = motions[anchor][k]
         d = None if m.displacement_px is None else tuple(float(x) for x in m.displacement_px)
         note = "" if m.valid else "no reliable motion (global model); left uncorrected"
-        r = PairResult(f"{seq.name}/{k}", stem, anchor, d, psnr(rs, gs), psnr(fixed, gs), ssim(rs, gs),
-                       ssim(fixed, gs), p_dense, s_dense, note, shown)
+        mask = _truth_mask(seq, stem, gs.shape)
+        r = PairResult(f"{seq.name}/{k}", stem, anchor, d, *_scores(shown, mask), _masked(note, mask), shown)
         results.append(r if keep_images else replace(r, images={}))
     return results
