@@ -187,3 +187,21 @@ def test_outputs_get_the_usual_file_mode(pair, tmp_path):
         assert stat.S_IMODE(frames.stat().st_mode) == 0o755
     finally:
         os.umask(old)
+
+
+def test_a_failed_simulate_leaves_no_frames_nor_the_folders_it_made(capsys, tmp_path, pair, monkeypatch):
+    import rsfix.sim.simulate as sim
+
+    real = sim.render_clip
+
+    def broken(*a, **k):  # the second frame fails (as Ctrl-C would)
+        for i, frames in enumerate(real(*a, **k)):
+            if i == 1:
+                raise KeyboardInterrupt
+            yield frames
+
+    monkeypatch.setattr(sim, "render_clip", broken)
+    out = tmp_path / "new" / "deeper" / "rs_%02d.png"
+    code, o, e = run(capsys, "simulate", pair[0], "-o", out, "--velocity", "-100,20", "--fps", "30",
+                     "--readout-ms", "25", "--frames", "3")
+    assert code == 130 and not (tmp_path / "new").exists(), e

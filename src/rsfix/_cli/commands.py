@@ -433,8 +433,12 @@ class _ImageSink:
     """Frames to the names of a printf pattern (each written atomically)."""
 
     def __init__(self, paths, source, force):
+        self.made = []  # folders made for the frames (removed again, if left empty, when the run fails)
+        for d in sorted({p.parent for p in paths}):
+            missing = [a for a in [d, *d.parents] if not a.exists()]
+            d.mkdir(parents=True, exist_ok=True)
+            self.made += missing
         for p in paths:
-            p.parent.mkdir(parents=True, exist_ok=True)
             check_output(p, [source], force=force)
         self.paths, self.force, self.written = paths, force, []
 
@@ -443,9 +447,12 @@ class _ImageSink:
         self.written.append(self.paths[frame.pts])
 
     def close(self, ok: bool = True) -> None:
-        if not ok:  # interrupted or failed: no partial set of frames is left
+        if not ok:  # interrupted or failed: no partial set of frames is left, nor the folders made for it
             for p in self.written:
                 p.unlink(missing_ok=True)
+            for d in self.made:  # deepest first
+                if d.is_dir() and not any(d.iterdir()):
+                    d.rmdir()
 
 
 def cmd_readout(args: argparse.Namespace) -> int:
