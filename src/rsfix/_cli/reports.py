@@ -191,8 +191,10 @@ def add_report_parsers(sub) -> None:
                                    "rs_2.png, ... with truths gs_K.png / gs_K_m.png / gs_K_f.png for some frames K) "
                                    "is corrected as a video, each frame with both neighbours, and every frame with a "
                                    "truth scored. PSNR and SSIM of uncorrected and corrected against each "
-                                   "truth are printed per sequence and as a mean. Sequences that cannot be read are "
-                                   "named and skipped; the exit code is then 1. Example: "
+                                   "truth are printed per sequence and as a mean, over the whole image or, where a "
+                                   "gs_..._mask.png lies beside the truth, over its white pixels. Sequences that "
+                                   "cannot be read are named and skipped; the exit code is then 1. Give a dataset's "
+                                   "folder (of sequence folders) or one sequence. Example: "
                                    "rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0")
     e.add_argument("dir", metavar="DIR", help="folder of sequence folders (or one sequence folder)")
     e.add_argument("--readout-fraction", type=float, required=True, metavar="R",

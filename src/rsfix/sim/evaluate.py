@@ -89,6 +89,9 @@ def _read_sequence(seq: Path) -> tuple[np.ndarray, np.ndarray, list[tuple[str, s
     missing = [f for f in ("rs_0.png", "rs_1.png") if not (seq / f).exists()]
     if missing or not truths:
         what = ", ".join(missing + ([] if truths else ["gs_1.png (or gs_1_m.png / gs_1_f.png)"]))
+        if any((d / "rs_0.png").exists() for d in seq.iterdir() if d.is_dir()):  # a dataset, one level up
+            raise InputError(f"missing {what}: {seq} is a dataset's folder of sequences; evaluate it on its own "
+                             f"(rsfix eval {seq})")
         raise InputError(f"missing {what}")
     rs0 = _rgb(read_image(seq / "rs_0.png"))
     rs1 = _rgb(read_image(seq / "rs_1.png"))
