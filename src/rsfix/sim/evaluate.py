@@ -257,7 +257,7 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
         d = None if m.displacement_px is None else tuple(float(x) for x in m.displacement_px)
         note = "" if m.valid else "no reliable motion (global model); left uncorrected"
         if m.valid and glob_traj in ("path", "accelerating") and m.model != glob_traj:  # said, not silent
-            note = f"global model: {m.model} for this frame, not the {glob_traj} trajectory (--motion-log says why)"
+            note = f"global model: {m.model} for this frame, not the {glob_traj} trajectory"
         mask = _truth_mask(seq, stem, gs.shape)
         r = PairResult(f"{seq.name}/{k}", stem, anchor, d, *_scores(shown, mask), _masked(note, mask), shown)
         results.append(r if keep_images else replace(r, images={}))
