@@ -333,3 +333,38 @@ def test_an_avi_from_a_file_keeps_its_frame_rate_and_a_webm_gets_vp9(tmp_path, c
     assert "written as VP9" in said.out + said.err
     with av.open(str(web)) as c:
         assert c.streams.video[0].codec_context.name == "vp9" and sum(1 for _ in c.decode(video=0)) == 10
+
+
+def test_audio_a_container_refuses_is_re_encoded_not_dropped(tmp_path, capsys):
+    """WebM takes no AAC: the audio comes out as Opus, as long as it went in (it was dropped with a note)."""
+    from fractions import Fraction
+
+    src = tmp_path / "in.mp4"
+    with av.open(str(src), "w") as o:
+        v = o.add_stream("libx264", rate=30)
+        v.width, v.height, v.pix_fmt = 160, 120, "yuv420p"
+        a = o.add_stream("aac", rate=44100)
+        a.layout = "stereo"
+        img = textured((120, 160), seed=3)
+        for i in range(15):
+            f = av.VideoFrame.from_ndarray(np.ascontiguousarray(np.roll(img, 3 * i, axis=1)), format="rgb24")
+            f.pts, f.time_base = i, Fraction(1, 30)
+            for p in v.encode(f):
+                o.mux(p)
+        for k in range(22):  # 22 x 1024 samples: 0.51 s
+            x = (0.3 * np.sin(2 * np.pi * 440 * (np.arange(1024) + 1024 * k) / 44100)).astype(np.float32)
+            af = av.AudioFrame.from_ndarray(np.stack([x, x]), format="fltp", layout="stereo")
+            af.sample_rate, af.pts = 44100, 1024 * k
+            for p in a.encode(af):
+                o.mux(p)
+        for s in (v, a):
+            for p in s.encode():
+                o.mux(p)
+    out = tmp_path / "o.webm"
+    assert main(["correct", str(src), "-o", str(out), "--readout-ms", "20"]) == 0
+    said = capsys.readouterr()
+    assert "re-encoded as Opus" in said.out + said.err
+    with av.open(str(out)) as c:
+        assert [s.codec_context.name for s in c.streams] == ["vp9", "opus"]
+        seconds = sum(f.samples for f in c.decode(audio=0)) / 48000
+    assert seconds == pytest.approx(22 * 1024 / 44100, abs=0.03)

@@ -583,6 +583,7 @@ class VideoWriter:
         self.container = None
         self.stream = None
         self.copied: dict = {}
+        self.transcoded: dict = {}  # source stream index -> (decoder, resampler, output stream): audio re-encoded
         self.skipped: list[str] = []
         self.buffered: list = []
         self.padded = False
@@ -680,7 +681,38 @@ class VideoWriter:
                 out.metadata.update({k: v for k, v in s.metadata.items() if k.lower() != "encoder"})
                 self.copied[s.index] = out
             except (self.av.FFmpegError, ValueError) as e:
-                self.skipped.append(f"stream #{s.index} ({s.type}, {s.codec_context.name}): {e}")
+                if not (s.type == "audio" and self._transcode_audio(s)):
+                    self.skipped.append(f"stream #{s.index} ({s.type}, {s.codec_context.name}): {e}")
+
+    def _transcode_audio(self, s) -> bool:
+        """An audio stream the container will not take as it is, re-encoded to Opus (WebM's; Matroska and MP4 take
+        it too) where it can be: True, and said in the note."""
+        av = self.av
+        if "libopus" not in av.codecs_available:
+            return False
+        try:
+            out = self.container.add_stream("libopus", rate=48000)
+            dec = av.CodecContext.create(s.codec_context.name, "r")
+            if s.codec_context.extradata:
+                dec.extradata = s.codec_context.extradata
+            dec.sample_rate, dec.layout = s.codec_context.sample_rate, s.codec_context.layout
+        except (av.FFmpegError, ValueError, TypeError) as e:
+            self.skipped.append(f"stream #{s.index} (audio, {s.codec_context.name}): not re-encoded ({e})")
+            return False
+        out.metadata.update({k: v for k, v in s.metadata.items() if k.lower() != "encoder"})
+        resampler = av.AudioResampler(format="flt", layout=out.codec_context.layout, rate=48000)
+        self.transcoded[s.index] = (dec, resampler, out)
+        self.note = "; ".join(filter(None, [self.note, f"audio stream #{s.index} ({s.codec_context.name}) re-encoded "
+                                                       f"as Opus: {self.path.suffix} does not take it as it is"]))
+        return True
+
+    def _mux_transcoded(self, packet, flush: bool = False) -> None:
+        dec, resampler, out = self.transcoded[packet.stream.index] if packet is not None else flush
+        for frame in (dec.decode(packet) if packet is not None else dec.decode(None)):
+            frame.pts = None  # the resampler and the encoder count the samples
+            for f in resampler.resample(frame):
+                for p in out.encode(f):
+                    self._mux(p)
 
     def _mux(self, packet) -> None:
         try:
@@ -690,6 +722,9 @@ class VideoWriter:
                              "such as .mkv") from None
 
     def _mux_copy(self, packet) -> None:
+        if packet.stream.index in self.transcoded:
+            self._mux_transcoded(packet)
+            return
         out = self.copied.get(packet.stream.index)
         if out is None:
             return
@@ -744,6 +779,13 @@ class VideoWriter:
             if ok and self.container is not None:
                 for p in self.stream.encode():
                     self._mux(p)
+                for dec, resampler, out in self.transcoded.values():  # what the decoder and encoder still hold
+                    self._mux_transcoded(None, flush=(dec, resampler, out))
+                    for f in resampler.resample(None):
+                        for p in out.encode(f):
+                            self._mux(p)
+                    for p in out.encode(None):
+                        self._mux(p)
             if self.container is not None:
                 self.container.close()
         finally:
