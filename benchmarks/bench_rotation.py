@@ -57,7 +57,8 @@ def jello() -> None:
     w, h = 320, 240
     photo = cv2.resize(sample_image(), (900, 900), interpolation=cv2.INTER_CUBIC)
     t = SensorTiming.from_readout_fraction(h, w, 0.8, F)
-    methods = {"default": {}, "constant": {"trajectory": "constant"}, "path": {"trajectory": "path"}}
+    methods = {"default": {}, "constant": {"trajectory": "constant"}, "path": {"trajectory": "path"},
+               "--fov": {"hfov_deg": 70.0}}
     print(f"\njello on turning cameras, {w}x{h}, readout 0.8, 70-degree pinhole, 16 frames:")
     print(f"{'clip':28s} {'raw':>6s} {'exact':>6s} " + " ".join(f"{k:>15s}" for k in methods))
     for name, (rate, tones) in SHAKES.items():

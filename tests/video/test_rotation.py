@@ -118,3 +118,21 @@ def test_a_strong_translation_vibration_shows_no_roll(photo):
         motions += tracker.push(k / FPS, luma_u8(rs))
     motions += tracker.finish()
     assert all(m.roll_rad_s == 0.0 for m in motions)
+
+
+def test_a_tilting_vibration_with_the_lens_known_grows_off_centre(tmp_path, photo):
+    """Jello in pan and tilt (8 Hz, readout 0.9): with the field of view given the path grows off-centre as the
+    pinhole's (a row's vertical motion 1 + lever^2 / f^2 of the centre's): here 87 -> 90 % of the exact gain
+    (bench_rotation.py at readout 0.8: 88 -> 91 %, hand-held on three axes 89 -> 95 %); without it, as before."""
+    global N
+    scene = cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
+    cam = RotatingCamera((0.0, 8.0, 0.0), focal_from_fov(W, 70.0), shake=((8.0, (0.5, 0.6, 0.0), 0.3),))
+    n, N = N, 16
+    try:
+        raw, exact, plain, _ = _run(tmp_path, scene, cam)
+        (tmp_path / "f").mkdir()
+        _, _, lens, models = _run(tmp_path / "f", scene, cam, CorrectionSettings(hfov_deg=70.0))
+    finally:
+        N = n
+    assert set(models) == {"path"}
+    assert (lens - raw) / (exact - raw) >= (plain - raw) / (exact - raw) + 0.02, (raw, plain, lens, exact)

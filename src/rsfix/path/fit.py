@@ -11,7 +11,7 @@ motion every row time explains the bands equally.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -31,6 +31,7 @@ class PathFit:
     positions_px: np.ndarray
     residual_px: float
     roll_rad: np.ndarray | None = None
+    focal_px: float | None = None  # the pinhole's growth it was fitted with (None: none)
 
 
 def _interp_rows(t: np.ndarray, t0: float, step: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -139,11 +140,18 @@ def fit_bands(bands: np.ndarray, row_time_s: float, fps: float, *, arm_px: float
     return fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps, roll=roll, growth=growth)
 
 
-def fit_turning(bands: np.ndarray, row_time_s: float, fps: float, width: int) -> PathFit:
+def fit_turning(bands: np.ndarray, row_time_s: float, fps: float, width: int,
+                focal_px: float | None = None) -> PathFit:
     """:func:`fit_bands` with the roll where it explains enough (:data:`ROLL_GAIN`), else without; ``bands`` with
-    the roll columns, of frames ``width`` wide."""
+    the roll columns, of frames ``width`` wide; with ``focal_px`` (a lens known) the path grows off-centre as a
+    pinhole's."""
     plain = fit_bands(bands, row_time_s, fps)
+    if focal_px is not None and bands.shape[1] >= 7:  # the growth where it explains the bands better: a turning
+        grown = fit_bands(bands, row_time_s, fps, focal_px=focal_px)  # camera's, not a translating one's
+        if grown.residual_px < plain.residual_px:
+            plain = replace(grown, focal_px=float(focal_px))
     if bands.shape[1] < 7 or not np.isfinite(bands[:, 5]).any():
         return plain
-    turning = fit_bands(bands, row_time_s, fps, arm_px=ROLL_ARM * width)
+    turning = fit_bands(bands, row_time_s, fps, arm_px=ROLL_ARM * width, focal_px=plain.focal_px)
+    turning = replace(turning, focal_px=plain.focal_px)
     return turning if turning.residual_px < ROLL_GAIN * plain.residual_px else plain

@@ -392,7 +392,7 @@ class Corrector:
             # the tracker alongside: auto's per-frame choice, and path's frames that have no path of their own
             return PathRun(self._write, timing=t, anchor_row=plan.anchor_row, framing=plan.framing,
                            warp=settings.warp, fallback=Fallback(tracker, warp, settings.trajectory == "path"),
-                           known=plan.bands)
+                           known=plan.bands, focal_px=_focal_px(settings, t))
         return _GlobalRun(warp, tracker, velocity)
 
     def _write(self, frame, m: FrameMotion) -> None:

@@ -109,7 +109,7 @@ def _per_pair(w: np.ndarray) -> np.ndarray:
 
 
 def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, timing, anchor: float,
-                spreads: dict | None = None):
+                spreads: dict | None = None, focal_px: float | None = None):
     """The path around frame ``index`` (read from ``t0``; the next frame from ``t_next``) from its window's
     bands (its own shot's only): a :class:`PathFrame`, or None.  ``spreads``: each pair's :func:`_per_pair`,
     kept by the caller for the frames after (filled here)."""
@@ -120,7 +120,11 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
     own = [j for j in (index - 1, index) if j in used]
     if len(window) < MIN_PAIRS or not own:  # a path only where the frame's own rows were seen moving
         return None
-    fit = fit_turning(np.vstack(window), tau, fps, timing.cols)
+    fit = fit_turning(np.vstack(window), tau, fps, timing.cols, focal_px)
+    g = 0.0 if fit.focal_px is None else 1.0 / fit.focal_px ** 2  # a row's vertical motion: 1 + g lever^2 times
+
+    def grow(y):
+        return 1.0 + g * (np.asarray(y, np.float64) - (rows - 1) / 2.0) ** 2
     # one motion per pair explains the bands this well (the per-frame models' best)
     for j in used:
         if j not in spreads:
@@ -138,11 +142,11 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
 
     def moved(y):
         q = p(t0 + np.asarray(y) * tau)
-        return q[0] - pa[0], q[1] - pa[1]
+        return q[0] - pa[0], (q[1] - pa[1]) * grow(y)
 
     def turned(y):  # the content's shift and turn, for :class:`rsfix.rs.rotation.TurningRows`
         q = p(t0 + np.asarray(y) * tau)
-        return q[0] - pa[0], q[1] - pa[1], roll(t0 + np.asarray(y) * tau) - ra
+        return q[0] - pa[0], (q[1] - pa[1]) * grow(y), roll(t0 + np.asarray(y) * tau) - ra
 
     v = (p(np.array([ta + 0.5 / fps])) - p(np.array([ta - 0.5 / fps])))[:, 0] * fps
     # over one frame, at the rows the tracker's windows cover (the centre row first)
@@ -173,8 +177,10 @@ class PathTracker:
     as the bands' starting guess.  Shots are found once, here, for both.  ``known``: every pair's bands
     from a first pass (:attr:`measured`), which are then not measured again."""
 
-    def __init__(self, timing, anchor_row: float, tracker=None, known: list | None = None) -> None:
+    def __init__(self, timing, anchor_row: float, tracker=None, known: list | None = None,
+                 focal_px: float | None = None) -> None:
         self.timing, self.anchor, self.tracker, self.known = timing, float(anchor_row), tracker, known
+        self.focal_px = focal_px  # the lens's, if known: the path grows off-centre as a pinhole's
         self.measured: list = []  # every pair's bands, in order
         self.pairs: dict[int, np.ndarray | None] = {}  # pair j: frames j and j + 1 (None across a cut)
         self.spreads: dict[int, np.ndarray] = {}       # pair j's bands' distances from one motion (_per_pair)
@@ -219,7 +225,8 @@ class PathTracker:
         """Frame ``index``'s path; forgets the pairs no later frame needs."""
         t0 = self.times[index]
         t_next = self.times.get(index + 1, t0 + 1.0 / self.timing.fps)
-        got = _frame_path(index, t0, t_next, self.pairs, self.shots, self.timing, self.anchor, self.spreads)
+        got = _frame_path(index, t0, t_next, self.pairs, self.shots, self.timing, self.anchor, self.spreads,
+                          self.focal_px)
         for j in [j for j in self.pairs if j < index - REACH]:
             del self.pairs[j], self.shots[j], self.times[j]
             self.spreads.pop(j, None)
@@ -253,9 +260,9 @@ class PathRun:
     """
 
     def __init__(self, write, *, timing, anchor_row: float, framing, warp, fallback: Fallback | None = None,
-                 known: list | None = None) -> None:
+                 known: list | None = None, focal_px: float | None = None) -> None:
         self.write, self.timing, self.framing, self.warp, self.fallback = write, timing, framing, warp, fallback
-        self.pt = PathTracker(timing, anchor_row, None if fallback is None else fallback.tracker, known)
+        self.pt = PathTracker(timing, anchor_row, None if fallback is None else fallback.tracker, known, focal_px)
         self.waiting: deque = deque()  # (index, frame)
 
     def push(self, frame) -> None:
