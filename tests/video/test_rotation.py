@@ -136,3 +136,25 @@ def test_a_tilting_vibration_with_the_lens_known_grows_off_centre(tmp_path, phot
         N = n
     assert set(models) == {"path"}
     assert (lens - raw) / (exact - raw) >= (plain - raw) / (exact - raw) + 0.02, (raw, plain, lens, exact)
+
+
+def test_hand_held_jello_takes_the_focal_length_estimated_from_the_pans(tmp_path, photo, monkeypatch):
+    """Hand-held on three axes (2-6 Hz, readout 0.9), no field of view given: the path grows as the pinhole the
+    tracker estimates from the pans (measured: 88 -> 92 % of the exact gain here; bench_rotation.py at readout
+    0.8: 89 -> 92 %)."""
+    import rsfix.video.jello as jello
+
+    global N
+    scene = cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
+    cam = RotatingCamera((2.0, 8.0, 5.0), focal_from_fov(W, 70.0),
+                         shake=((2.0, (0.8, 1.0, 1.0), 0.3), (3.5, (0.5, 0.6, 0.8), 1.0), (6.0, (0.3, 0.3, 0.5), 2.0)))
+    n, N = N, 16
+    try:
+        raw, exact, est, models = _run(tmp_path, scene, cam)
+        monkeypatch.setattr(jello.PathTracker, "_estimated_focal", lambda self: None)
+        (tmp_path / "n").mkdir()
+        _, _, none, _ = _run(tmp_path / "n", scene, cam)
+    finally:
+        N = n
+    assert "path" in models
+    assert (est - raw) / (exact - raw) >= (none - raw) / (exact - raw) + 0.02, (raw, none, est, exact)

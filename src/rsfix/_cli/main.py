@@ -123,7 +123,7 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width): the camera's "
                         "pan and tilt then move off-centre pixels as a pinhole's, in the global model's rotation "
-                        "field (a camera that turns; one that slides sideways, as from a car's side window, moves "
+                        "field and its sub-frame path (jello) (a camera that turns; one that slides sideways, as from a car's side window, moves "
                         "them evenly: leave it out) and --trajectory rigid (a phone's main camera is about 65-75; "
                         "a dashcam's or action camera's fisheye goes in --lens, whose distortion this pinhole "
                         "model lacks: a fisheye's field of view here makes things worse). "

@@ -226,7 +226,7 @@ class PathTracker:
         t0 = self.times[index]
         t_next = self.times.get(index + 1, t0 + 1.0 / self.timing.fps)
         got = _frame_path(index, t0, t_next, self.pairs, self.shots, self.timing, self.anchor, self.spreads,
-                          self.focal_px)
+                          self.focal_px or self._estimated_focal())
         for j in [j for j in self.pairs if j < index - REACH]:
             del self.pairs[j], self.shots[j], self.times[j]
             self.spreads.pop(j, None)
@@ -234,6 +234,11 @@ class PathTracker:
 
     def shot_start(self, index: int) -> bool:
         return index > 0 and self.shots.get(index - 1) != self.shots[index]
+
+    def _estimated_focal(self) -> float | None:
+        """The tracker's focal length from the pans so far (:class:`rsfix.rs.rotation.FocalEstimate`), if any."""
+        est = getattr(self.tracker, "focal", None)
+        return None if est is None else est.focal_px
 
 
 @dataclass(frozen=True)
