@@ -38,14 +38,15 @@ def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float,
     gx, gy = pixel_grid(h, w)
     vel = np.ascontiguousarray(velocity, dtype=np.float32)
     tau, a = np.float32(row_time_s), np.float32(anchor_row)
-    px, py = gx.copy(), gy.copy()
-    for _ in range(iterations):
+    px, py = gx, gy
+    for i in range(iterations):
         # s(p) = -v(p) (p_y - a) tau: the velocity is sampled at p (the border replicated), the row factor is
-        # exact, so beyond the frame's edge rows the map continues the model instead of freezing
-        v = cv2.remap(vel, px, py, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        # exact, so beyond the frame's edge rows the map continues the model instead of freezing; the first
+        # step starts at the pixels themselves, where the sample is the field as it is
+        v = vel if i == 0 else cv2.remap(vel, px, py, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         k = (py - a) * tau
         px, py = gx + v[..., 0] * k, gy + v[..., 1] * k
-    return px, py
+    return (px, py) if iterations else (gx.copy(), gy.copy())
 
 
 def neighbour_velocities(constants, velocity: np.ndarray) -> list[np.ndarray]:
