@@ -23,10 +23,10 @@ def scene(photo):
     return cv2.resize(photo, (760, 640), interpolation=cv2.INTER_CUBIC)
 
 
-def _run(tmp_path, scene, path, settings=CorrectionSettings()):
-    """(uncorrected, exact, ours) mean PSNR over the clip, and the frames' models."""
+def _run(tmp_path, scene, path, settings=CorrectionSettings(), frames: int = N):
+    """(uncorrected, exact, ours) mean PSNR over the clip of ``frames``, and the frames' models."""
     t = SensorTiming.from_readout_fraction(H, W, 0.9, F)
-    pairs = list(render_clip(scene, path, t, N))
+    pairs = list(render_clip(scene, path, t, frames))
     src, out = tmp_path / "in", tmp_path / "out"
     src.mkdir(exist_ok=True)
     for k, (rs, _) in enumerate(pairs):
@@ -38,6 +38,15 @@ def _run(tmp_path, scene, path, settings=CorrectionSettings()):
     result = correct_video(src, out, TimingSpec(readout_fraction=0.9, fps=F), settings, force=True)
     ours = np.mean([psnr(read_image(out / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
     return raw, exact, ours, [f.model for f in result.motions]
+
+
+def _default_and(tmp_path, scene, path, settings, frames: int = 16):
+    """:func:`_run` with the default settings and with ``settings``: (raw, exact, default, its models, other, its
+    models)."""
+    raw, exact, default, models = _run(tmp_path, scene, path, frames=frames)
+    (tmp_path / "other").mkdir()
+    _, _, other, other_models = _run(tmp_path / "other", scene, path, settings, frames=frames)
+    return raw, exact, default, models, other, other_models
 
 
 @pytest.mark.parametrize("rate,fov", [((0.0, 0.0, 30.0), 60.0), ((8.0, 20.0, 0.0), 90.0), ((10.0, 15.0, 25.0), 60.0)])
@@ -90,16 +99,10 @@ def test_a_rolling_vibration_is_followed_within_frames(tmp_path, photo):
     gets 96 % of the exact gain here where one motion per frame gets about half (target 85 %).  Before the
     bands kept their points under a roll, every band that turned by more than 1.3 degrees was dropped (70 %),
     and the windows' vote, off the centre under the roll, sent 4 of 16 frames back to one motion."""
-    global N
     scene = cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
     cam = RotatingCamera((0.0, 8.0, 0.0), focal_from_fov(W, 70.0), shake=((8.0, (0.0, 0.0, 1.5), 0.3),))
-    n, N = N, 16
-    try:
-        raw, exact, ours, models = _run(tmp_path, scene, cam)
-        (tmp_path / "c").mkdir()
-        _, _, constant, _ = _run(tmp_path / "c", scene, cam, CorrectionSettings(trajectory="constant"))
-    finally:
-        N = n
+    constant_only = CorrectionSettings(trajectory="constant")
+    raw, exact, ours, models, constant, _ = _default_and(tmp_path, scene, cam, constant_only)
     assert set(models) == {"path"}
     assert (ours - raw) / (exact - raw) >= 0.9
     assert ours > constant + 1.0, (ours, constant)
@@ -124,16 +127,9 @@ def test_a_tilting_vibration_with_the_lens_known_grows_off_centre(tmp_path, phot
     """Jello in pan and tilt (8 Hz, readout 0.9): with the field of view given the path grows off-centre as the
     pinhole's (a row's vertical motion 1 + lever^2 / f^2 of the centre's): here 87 -> 90 % of the exact gain
     (bench_rotation.py at readout 0.8: 88 -> 91 %, hand-held on three axes 89 -> 95 %); without it, as before."""
-    global N
     scene = cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
     cam = RotatingCamera((0.0, 8.0, 0.0), focal_from_fov(W, 70.0), shake=((8.0, (0.5, 0.6, 0.0), 0.3),))
-    n, N = N, 16
-    try:
-        raw, exact, plain, _ = _run(tmp_path, scene, cam)
-        (tmp_path / "f").mkdir()
-        _, _, lens, models = _run(tmp_path / "f", scene, cam, CorrectionSettings(hfov_deg=70.0))
-    finally:
-        N = n
+    raw, exact, plain, _, lens, models = _default_and(tmp_path, scene, cam, CorrectionSettings(hfov_deg=70.0))
     assert set(models) == {"path"}
     assert (lens - raw) / (exact - raw) >= (plain - raw) / (exact - raw) + 0.02, (raw, plain, lens, exact)
 
@@ -144,17 +140,12 @@ def test_hand_held_jello_takes_the_focal_length_estimated_from_the_pans(tmp_path
     0.8: 89 -> 92 %)."""
     import rsfix.video.jello as jello
 
-    global N
     scene = cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
     cam = RotatingCamera((2.0, 8.0, 5.0), focal_from_fov(W, 70.0),
                          shake=((2.0, (0.8, 1.0, 1.0), 0.3), (3.5, (0.5, 0.6, 0.8), 1.0), (6.0, (0.3, 0.3, 0.5), 2.0)))
-    n, N = N, 16
-    try:
-        raw, exact, est, models = _run(tmp_path, scene, cam)
-        monkeypatch.setattr(jello.PathTracker, "_estimated_focal", lambda self: None)
-        (tmp_path / "n").mkdir()
-        _, _, none, _ = _run(tmp_path / "n", scene, cam)
-    finally:
-        N = n
+    raw, exact, est, models = _run(tmp_path, scene, cam, frames=16)
+    monkeypatch.setattr(jello.PathTracker, "_estimated_focal", lambda self: None)
+    (tmp_path / "n").mkdir()
+    _, _, none, _ = _run(tmp_path / "n", scene, cam, frames=16)
     assert "path" in models
     assert (est - raw) / (exact - raw) >= (none - raw) / (exact - raw) + 0.02, (raw, none, est, exact)

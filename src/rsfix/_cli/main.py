@@ -123,10 +123,11 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width): the camera's "
                         "pan and tilt then move off-centre pixels as a pinhole's, in the global model's rotation "
-                        "field and its sub-frame path (jello) (a camera that turns; one that slides sideways, as from a car's side window, moves "
-                        "them evenly: leave it out) and --trajectory rigid (a phone's main camera is about 65-75; "
-                        "a dashcam's or action camera's fisheye goes in --lens, whose distortion this pinhole "
-                        "model lacks: a fisheye's field of view here makes things worse). "
+                        "field and its sub-frame path (jello) (a camera that turns; one that slides sideways, as "
+                        "from a car's side window, moves them evenly: leave it out) and --trajectory rigid (a "
+                        "phone's main camera is about 65-75; a dashcam's or action camera's fisheye goes in --lens, "
+                        "whose distortion this pinhole model lacks: a fisheye's field of view here makes things "
+                        "worse). "
                         "Default: in video, estimated from the pans (the log's focal_px), else a narrow-angle model")
     c.add_argument("--lens", metavar="FILE",
                    help="the lens's profile (Gyroflow JSON, OpenCV fisheye model): the motion is measured and the "
@@ -194,8 +195,9 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                                    "ProRes (the input's profile), dnxhd, ffv1, libvpx-vp9, libsvtav1; else libx264). "
                                    "The input's bit depth, chroma layout, alpha, colour primaries, transfer, "
                                    "matrix and range are kept where the encoder takes them")
-    v.add_argument("--crf", type=float, default=18, help="quality for libx264/libx265 (default 18; lower is better; VP9 takes it 13 higher "
-                        "on its own 0-63 scale)")
+    v.add_argument("--crf", type=float, default=18,
+                   help="quality for libx264/libx265 (default 18; lower is better; VP9 takes it 13 higher on its own "
+                        "0-63 scale)")
     v.add_argument("--preset", default="medium", help="speed preset for libx264/libx265 (default medium)")
     v.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--compare", metavar="FILE", help="also write INPUT | OUTPUT side by side (a PNG or JPEG)")

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from ..image.luma import luma_u8
-from ..image.sampling import fill_points, mix_images, outside, sample_points
+from ..image.sampling import fill_mapped, mix_images, outside, sample_points
 
 __all__ = ["view_fractions", "ImageView", "combine_views"]
 
@@ -91,10 +91,7 @@ class ImageView:
     def fill(self, other: "ImageView", map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
              border: str) -> "ImageView":
         """As :meth:`rsfix.video.frames.YuvFrame.fill`."""
-        h, w = self.image.shape[:2]
-        r, c = np.divmod(index, w)
-        return ImageView(fill_points(self.image, other.image, *map_at(c, r), index, fraction, interp=interp,
-                                     border=border))
+        return ImageView(fill_mapped(self.image, other.image, map_at, index, fraction, interp=interp, border=border))
 
 
 def _made(m):
@@ -110,7 +107,7 @@ def combine_views(frame, maps: list, neighbours, agreement_levels: float | None,
     200 MB, all held through the blending before); ``neighbours`` the neighbour frames; ``sample(frame, map_x, map_y)``
     samples a frame.  Frames need ``luma`` and ``mix(fraction, other)`` (:class:`rsfix.video.frames.Frame`,
     :class:`ImageView`).  A neighbour that contributes nothing is not sampled (when ``agreement_levels`` is
-    None).  ``fill(frame, other, map_x, map_y, index, fraction)`` (``Frame.fill``), if given, is used when
+    None).  ``fill(frame, other, map_at, index, fraction)`` (``Frame.fill``), if given, is used when
     ``agreement_levels`` is None: only the pixels the own view misses are sampled from the neighbours, and the
     neighbours' maps are read there alone (maps with an ``at(x, y)``, :class:`rsfix.dense.maps.LazyMap`); the
     result is the same but for the maps' interpolation (at 1080p the pixels are about 0.5 % of the frame).
@@ -164,7 +161,7 @@ def _fill_views(frame, maps: list, neighbours, sample, fill):
             continue
         map_at = _map_at(m)
         px, py = map_at(cols, rows)
-        wk = (~((px < -0.5) | (px > w - 0.5) | (py < -0.5) | (py > h - 0.5))).astype(np.float32)  # ~outside
+        wk = (~outside(px, py, (h, w))).astype(np.float32)
         total += wk
         frac = wk / np.maximum(total, np.float32(1e-30))
         use = frac > 0

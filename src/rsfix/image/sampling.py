@@ -16,7 +16,7 @@ from ..errors import InputError
 from ..options import BORDERS, INTERPOLATIONS, check_choice
 
 __all__ = ["pixel_grid", "outside", "warp_affine", "warp_strips", "remap_image", "mix_images", "fill_points",
-           "sample_points"]
+           "fill_mapped", "sample_points"]
 
 _CV_INTERP = dict(zip(INTERPOLATIONS, (cv2.INTER_NEAREST, cv2.INTER_LINEAR, cv2.INTER_CUBIC)))
 _CV_BORDER = dict(zip(BORDERS, (cv2.BORDER_CONSTANT, cv2.BORDER_REPLICATE, cv2.BORDER_REFLECT_101)))
@@ -29,9 +29,10 @@ def pixel_grid(height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
     return np.meshgrid(np.arange(width, dtype=np.float32), np.arange(height, dtype=np.float32))
 
 
-def outside(map_x: np.ndarray, map_y: np.ndarray) -> np.ndarray:
-    """Pixels of a map whose source lies outside the (same-size) frame it samples."""
-    h, w = map_x.shape
+def outside(map_x: np.ndarray, map_y: np.ndarray, shape: tuple[int, int] | None = None) -> np.ndarray:
+    """Pixels of a map whose source lies outside the frame it samples: of the map's own size, or ``shape``
+    ``(H, W)`` (a map of some points, :func:`sample_points`)."""
+    h, w = map_x.shape if shape is None else shape
     return (map_x < -0.5) | (map_x > w - 0.5) | (map_y < -0.5) | (map_y > h - 0.5)
 
 
@@ -96,7 +97,7 @@ def warp_strips(image: np.ndarray, strips, *, interp: str = "linear", border: st
     work = image if image.dtype in _CV_DTYPES else image.astype(np.float64)
     planes = [work] if work.ndim == 2 or work.shape[2] <= 4 else \
         [np.ascontiguousarray(work[:, :, c]) for c in range(work.shape[2])]
-    h, w = image.shape[:2]
+    w = image.shape[1]
     outs = []
     for plane in planes:
         out = np.empty_like(plane)
@@ -161,6 +162,15 @@ def fill_points(image: np.ndarray, source: np.ndarray, map_x: np.ndarray, map_y:
     flat = out.reshape(-1, *chans)
     flat[index] = mix_images(flat[index], vals, np.asarray(fraction, np.float32))
     return out
+
+
+def fill_mapped(image: np.ndarray, source: np.ndarray, map_at, index: np.ndarray, fraction: np.ndarray, *,
+                interp: str = "linear", border: str = "replicate", border_value: float = 0.0) -> np.ndarray:
+    """:func:`fill_points` with the map given as ``map_at(x, y)``, read at the pixels of ``index`` (flat indices of
+    ``image``'s grid)."""
+    r, c = np.divmod(index, image.shape[1])
+    return fill_points(image, source, *map_at(c, r), index, fraction, interp=interp, border=border,
+                       border_value=border_value)
 
 
 def mix_images(a: np.ndarray, b: np.ndarray, fraction: np.ndarray) -> np.ndarray:

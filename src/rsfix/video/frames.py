@@ -15,7 +15,7 @@ import numpy as np
 
 from ..image.dtype import to_rgb8
 from ..image.luma import luma_u8
-from ..image.sampling import fill_points, mix_images, remap_image, warp_affine, warp_strips
+from ..image.sampling import fill_mapped, fill_points, mix_images, remap_image, warp_affine, warp_strips
 
 __all__ = ["Frame", "YuvFrame", "RgbFrame", "plane_array", "rgb_to_yuv420"]
 
@@ -147,10 +147,10 @@ class YuvFrame:
         each plane's map built at its own size (or a rotation's ``plane_maps``)."""
         black_y, black_c = self._black
         kw = dict(interp=interp, border=border)
-        y = _rows_warp(self.y, rows, (1, 1), framing, border_value=black_y, **kw)
-        a = None if self.a is None else _rows_warp(self.a, rows, (1, 1), framing, **kw)
-        u, v = (_rows_warp(p, rows, self.subsampling, framing, border_value=black_c, **kw) for p in (self.u, self.v))
-        return self._new(y, u, v, a)
+        luma = [(self.y, black_y)] + ([] if self.a is None else [(self.a, 0.0)])
+        y, *a = _rows_warp(luma, rows, (1, 1), framing, **kw)  # one map for the planes of a grid
+        u, v = _rows_warp([(self.u, black_c), (self.v, black_c)], rows, self.subsampling, framing, **kw)
+        return self._new(y, u, v, a[0] if a else None)
 
     def mix(self, fraction: np.ndarray, other: "YuvFrame") -> "YuvFrame":
         """``self + fraction (other - self)`` per plane; ``fraction`` on the luma grid (averaged for chroma)."""
@@ -214,15 +214,16 @@ class YuvFrame:
         return _yuv_to_rgb(self.y, u, v, self.full_range)
 
 
-def _rows_warp(plane: np.ndarray, rows, subsampling, framing, *, interp: str, border: str,
-               border_value: float = 0.0) -> np.ndarray:
-    """A plane sampled along ``rows``: band by band where its map is an affine per band (a
-    :class:`~rsfix.rs.model.RowMap` without a turn: no full-size map), else through its ``plane_maps``."""
-    strips = rows.plane_strips(plane.shape[:2], subsampling, framing) if hasattr(rows, "plane_strips") else None
+def _rows_warp(planes, rows, subsampling, framing, *, interp: str, border: str) -> list[np.ndarray]:
+    """Planes of one size (``(plane, border_value)`` pairs) sampled along ``rows``, their map made once: band by
+    band where it is an affine per band (a :class:`~rsfix.rs.model.RowMap` without a turn: no full-size map),
+    else through ``rows.plane_maps``."""
+    shape = planes[0][0].shape[:2]
+    strips = rows.plane_strips(shape, subsampling, framing) if hasattr(rows, "plane_strips") else None
     if strips is not None:
-        return warp_strips(plane, strips, interp=interp, border=border, border_value=border_value)
-    maps = rows.plane_maps(plane.shape[:2], subsampling, framing)
-    return remap_image(plane, *maps, interp=interp, border=border, border_value=border_value)
+        return [warp_strips(p, strips, interp=interp, border=border, border_value=b) for p, b in planes]
+    maps = rows.plane_maps(shape, subsampling, framing)
+    return [remap_image(p, *maps, interp=interp, border=border, border_value=b) for p, b in planes]
 
 
 def _yuv_to_rgb(y, u, v, full_range: bool = False) -> np.ndarray:
@@ -266,8 +267,8 @@ class RgbFrame:
 
     def warp_rows(self, rows, framing, *, interp: str, border: str) -> "RgbFrame":
         """Sample along a :class:`rsfix.rs.model.RowMap` under ``framing`` (3 x 3 zoom and shift)."""
-        return RgbFrame(_rows_warp(self.image, rows, (1, 1), framing, interp=interp, border=border), self.time_s,
-                        self.pts, self.name)
+        (image,) = _rows_warp([(self.image, 0.0)], rows, (1, 1), framing, interp=interp, border=border)
+        return RgbFrame(image, self.time_s, self.pts, self.name)
 
     def mix(self, fraction: np.ndarray, other: "RgbFrame") -> "RgbFrame":
         """``self + fraction (other - self)`` per pixel."""
@@ -276,9 +277,8 @@ class RgbFrame:
     def fill(self, other: "RgbFrame", map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
              border: str) -> "RgbFrame":
         """As :meth:`YuvFrame.fill`."""
-        r, c = np.divmod(index, self.image.shape[1])
-        img = fill_points(self.image, other.image, *map_at(c, r), index, fraction, interp=interp, border=border)
-        return RgbFrame(img, self.time_s, self.pts, self.name)
+        return RgbFrame(fill_mapped(self.image, other.image, map_at, index, fraction, interp=interp, border=border),
+                        self.time_s, self.pts, self.name)
 
 
 def rgb_to_yuv420(frame: RgbFrame) -> YuvFrame:

@@ -706,13 +706,21 @@ class VideoWriter:
                                                        f"as Opus: {self.path.suffix} does not take it as it is"]))
         return True
 
-    def _mux_transcoded(self, packet, flush: bool = False) -> None:
-        dec, resampler, out = self.transcoded[packet.stream.index] if packet is not None else flush
-        for frame in (dec.decode(packet) if packet is not None else dec.decode(None)):
+    def _encode_audio(self, entry, packet) -> None:
+        """A re-encoded stream's packet (None: what its decoder, resampler and encoder still hold) decoded,
+        resampled, encoded and written."""
+        dec, resampler, out = entry
+        for frame in dec.decode(packet):
             frame.pts = None  # the resampler and the encoder count the samples
             for f in resampler.resample(frame):
                 for p in out.encode(f):
                     self._mux(p)
+        if packet is None:
+            for f in resampler.resample(None):
+                for p in out.encode(f):
+                    self._mux(p)
+            for p in out.encode(None):
+                self._mux(p)
 
     def _mux(self, packet) -> None:
         try:
@@ -723,7 +731,7 @@ class VideoWriter:
 
     def _mux_copy(self, packet) -> None:
         if packet.stream.index in self.transcoded:
-            self._mux_transcoded(packet)
+            self._encode_audio(self.transcoded[packet.stream.index], packet)
             return
         out = self.copied.get(packet.stream.index)
         if out is None:
@@ -779,13 +787,8 @@ class VideoWriter:
             if ok and self.container is not None:
                 for p in self.stream.encode():
                     self._mux(p)
-                for dec, resampler, out in self.transcoded.values():  # what the decoder and encoder still hold
-                    self._mux_transcoded(None, flush=(dec, resampler, out))
-                    for f in resampler.resample(None):
-                        for p in out.encode(f):
-                            self._mux(p)
-                    for p in out.encode(None):
-                        self._mux(p)
+                for entry in self.transcoded.values():
+                    self._encode_audio(entry, None)
             if self.container is not None:
                 self.container.close()
         finally:
