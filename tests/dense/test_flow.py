@@ -101,3 +101,15 @@ def test_both_directions_share_one_homography(photo):
     assert _interior_error(f_ba, truth_back) < 0.1
     m = slice(48, -48)
     assert np.median(forward_backward_error(f_ab, f_ba)[m, m]) < 0.1
+
+
+def test_both_directions_in_parallel_are_the_sequential_flows(photo):
+    """The backward flow measured in its own thread is the same flow, bit for bit."""
+    from rsfix.dense.flow import dense_flow_both
+
+    a, b, _ = _pair(photo, _rotation(3.0, (5.0, -2.0)))
+    for s in (FlowSettings(prealign=True), FlowSettings()):
+        together = dense_flow_both(a, b, s)
+        one_by_one = dense_flow_both(a, b, s, parallel=False)
+        for x, y in zip(together, one_by_one):
+            np.testing.assert_array_equal(x, y)

@@ -17,6 +17,8 @@ between two proposals).  Without it, DIS starts from the coarse stage's translat
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import cv2
 import numpy as np
 
@@ -137,17 +139,33 @@ def dense_flow(a: np.ndarray, b: np.ndarray, settings: FlowSettings = FlowSettin
     return _flow(la, lb, settings, fit_homography(la, lb) if settings.prealign else None)
 
 
+#: The thread the backward flow of :func:`dense_flow_both` is measured in, beside the forward one (OpenCV's
+#: DIS runs on one core and releases the GIL): made when first used.
+_BACKWARD: ThreadPoolExecutor | None = None
+
+
+def _backward_pool() -> ThreadPoolExecutor:
+    global _BACKWARD
+    if _BACKWARD is None:
+        _BACKWARD = ThreadPoolExecutor(1, thread_name_prefix="rsfix-dis")
+    return _BACKWARD
+
+
 def dense_flow_both(a: np.ndarray, b: np.ndarray, settings: FlowSettings = FlowSettings(), *,
-                    init=None) -> tuple[np.ndarray, np.ndarray]:
+                    init=None, parallel: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """The flows ``a -> b`` and ``b -> a`` (for a forward-backward check), sharing one homography fit.
 
     ``init``: ``(forward, backward)`` flows DIS starts from (video: the previous pair's; a warm start).
+    ``parallel``: the backward flow in a thread of its own while the forward one is measured (the same flows).
     """
     la, lb = _lumas(a, b)
     hom = fit_homography(la, lb) if settings.prealign else None
     back = None if hom is None else np.linalg.inv(hom)
     fwd0, bwd0 = (None, None) if init is None else init
-    return _flow(la, lb, settings, hom, fwd0), _flow(lb, la, settings, back, bwd0)
+    if not parallel:
+        return _flow(la, lb, settings, hom, fwd0), _flow(lb, la, settings, back, bwd0)
+    backward = _backward_pool().submit(_flow, lb, la, settings, back, bwd0)
+    return _flow(la, lb, settings, hom, fwd0), backward.result()
 
 
 def forward_backward_error(f_ab: np.ndarray, f_ba: np.ndarray) -> np.ndarray:
