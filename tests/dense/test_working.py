@@ -13,7 +13,7 @@ from rsfix import MotionPath, SensorTiming, TimingSpec, render_frame
 from rsfix.dense import QUALITY, DenseSettings, correct_dense, dense_source_map
 from rsfix.dense.flow import dense_flow_both
 from rsfix.dense.velocity import measure_flows
-from rsfix.dense.working import WorkingGrid, working_level, working_settings
+from rsfix.dense.working import WorkingGrid, working_level, working_luma, working_settings
 from rsfix.errors import InputError
 from rsfix.sim.metrics import psnr
 
@@ -52,21 +52,42 @@ def test_a_working_width_below_the_minimum_is_refused(width):
         DenseSettings(working_width=width)
 
 
-def test_upsampled_map_is_the_full_grids_for_a_smooth_field():
+@pytest.mark.parametrize("working_filter", ["gaussian", "area"])
+def test_upsampled_map_is_the_full_grids_for_a_smooth_field(working_filter):
     """A velocity that varies linearly over the frame: the map solved on the working grid and upsampled
-    matches the one solved at full size to a small fraction of a pixel."""
-    grid = WorkingGrid((H, W), 2)
+    matches the one solved at full size to a small fraction of a pixel, wherever the grid's pixels sit."""
+    grid = WorkingGrid((H, W), 2, working_filter)
     h, w = grid.work
+    o = grid.offset
+    assert o == {"gaussian": 0.0, "area": 1.5}[working_filter]
     yy, xx = np.mgrid[0:H, 0:W].astype(np.float32)
     full_v = np.dstack([300 + 0.4 * xx, -120 + 0.3 * yy]).astype(np.float32)
-    work_v = grid.velocity(full_v[::4, ::4])  # working pixel p sits on full pixel 4 p
+    wy, wx = np.mgrid[0:h, 0:w].astype(np.float32) * 4 + o  # working pixel p sits on full pixel 4 p + offset
+    work_v = grid.velocity(np.dstack([300 + 0.4 * wx, -120 + 0.3 * wy]))
     assert work_v.shape[:2] == (h, w)
     a = (H - 1) / 2
     mx, my = grid.upsample(*dense_source_map(work_v, grid.row_time(T.row_time_s), grid.row(a)))
     fx, fy = dense_source_map(full_v, T.row_time_s, a)
-    inner = (slice(0, 4 * (h - 1) + 1), slice(0, 4 * (w - 1) + 1))  # beyond the last working pixel it is held
+    inner = (slice(int(np.ceil(o)), int(4 * (h - 1) + o) + 1), slice(int(np.ceil(o)), int(4 * (w - 1) + o) + 1))
     assert mx.shape == (H, W) and mx.dtype == np.float32
     assert np.abs(mx - fx)[inner].max() < 0.02 and np.abs(my - fy)[inner].max() < 0.02
+    px, py = grid.upsample_points(*dense_source_map(work_v, grid.row_time(T.row_time_s), grid.row(a)),
+                                  xx[inner].ravel(), yy[inner].ravel())
+    assert np.abs(px - mx[inner].ravel()).max() < 0.01 and np.abs(py - my[inner].ravel()).max() < 0.01
+
+
+def test_area_reduction_averages_whole_blocks_and_replicates_the_edge():
+    """``area``: each working pixel is the mean of its 2**level block; a frame of odd size is padded with its
+    edge to whole blocks (the grid's size is pyrDown's either way)."""
+    rng = np.random.default_rng(3)
+    img = rng.integers(0, 256, (37, 53), dtype=np.uint8)
+    out = working_luma(img, 2, "area")
+    assert out.shape == WorkingGrid((37, 53), 2).work == (10, 14) == working_luma(img, 2).shape
+    padded = np.pad(img.astype(np.float64), ((0, 3), (0, 3)), mode="edge")
+    means = padded.reshape(10, 4, 14, 4).mean(axis=(1, 3))
+    assert np.abs(out - means).max() <= 0.5 + 1e-9
+    with pytest.raises(InputError, match="working filter"):
+        DenseSettings(working_filter="bicubic")
 
 
 def test_flows_of_a_reduced_frame_carry_its_size(texture):

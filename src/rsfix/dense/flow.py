@@ -81,11 +81,14 @@ def _prealigned(a: np.ndarray, b: np.ndarray, s: FlowSettings, hom: np.ndarray |
     h, w = a.shape
     warped = cv2.warpPerspective(b, hom, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                  borderMode=cv2.BORDER_REPLICATE)
-    r = _dis(a, warped, s)
-    gx, gy = pixel_grid(h, w)
-    q = np.stack([gx + r[..., 0], gy + r[..., 1]], -1).reshape(-1, 1, 2).astype(np.float64)
-    m = cv2.perspectiveTransform(q, hom).reshape(h, w, 2)
-    return (m - np.stack([gx, gy], -1)).astype(np.float32)
+    q = _dis(a, warped, s)  # the remainder r, made p + r in place and taken through the homography
+    gx, gy = np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)[:, None]
+    q[..., 0] += gx
+    q[..., 1] += gy
+    m = cv2.perspectiveTransform(q.reshape(-1, 1, 2), hom).reshape(h, w, 2)
+    m[..., 0] -= gx
+    m[..., 1] -= gy
+    return m
 
 
 def _matching_error(a: np.ndarray, b: np.ndarray, f: np.ndarray, window: int) -> np.ndarray:

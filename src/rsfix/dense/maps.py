@@ -156,7 +156,7 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     tau, a = grid.row_time(row_time_s), grid.row(anchor_row)
     vf = velocity_from_flows(flows, tau, quality=s, global_velocity=grid.velocity(global_velocity))
     if luma is not None and luma.shape[:2] != grid.work:
-        luma = working_luma(luma, grid.level)
+        luma = working_luma(luma, grid.level, grid.working_filter)
     focal = None if focal_px is None else focal_px / grid.scale
     v_own = _own_velocity(flows, vf, tau, a, trajectory, luma, focal)
     mx, my = dense_source_map(v_own, tau, a, iterations=s.fixed_point_iterations)

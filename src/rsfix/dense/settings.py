@@ -7,12 +7,15 @@ from dataclasses import dataclass, field
 import cv2
 
 from ..errors import InputError
-from ..options import QUALITIES
+from ..options import QUALITIES, check_choice
 
-__all__ = ["FlowSettings", "DenseSettings", "QUALITY", "dense_settings", "MIN_WORKING_WIDTH"]
+__all__ = ["FlowSettings", "DenseSettings", "QUALITY", "dense_settings", "MIN_WORKING_WIDTH",
+           "WORKING_FILTERS"]
 
 #: The narrowest working resolution (:mod:`rsfix.dense.working`).
 MIN_WORKING_WIDTH = 64
+#: How a frame is reduced to its working grid (:mod:`rsfix.dense.working`).
+WORKING_FILTERS = ("gaussian", "area")
 
 
 @dataclass(frozen=True)
@@ -73,6 +76,9 @@ class DenseSettings:
         (:mod:`rsfix.dense.working`); None: at full resolution.
     min_working_width : int or None
         A frame no wider than ``working_width`` is still halved once where its half is at least this wide.
+    working_filter : str
+        How the frame is reduced to the working grid: ``"gaussian"`` (``cv2.pyrDown``) or ``"area"`` (block
+        means: sharper, which DIS's medium preset measures better; :mod:`rsfix.dense.working`).
     """
 
     flow: FlowSettings = field(default_factory=FlowSettings)
@@ -84,8 +90,10 @@ class DenseSettings:
     agreement_levels: float | None = None
     working_width: int | None = None
     min_working_width: int | None = None
+    working_filter: str = "gaussian"
 
     def __post_init__(self) -> None:
+        check_choice(self.working_filter, WORKING_FILTERS, "working filter")
         if self.working_width is not None and (isinstance(self.working_width, bool) or
                                                int(self.working_width) != self.working_width or
                                                self.working_width < MIN_WORKING_WIDTH):
@@ -99,7 +107,7 @@ class DenseSettings:
 QUALITY = dict(zip(QUALITIES, (
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640, min_working_width=320),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True, fuse=False), agreement_levels=20.0,
-                  working_width=640),
+                  working_width=640, working_filter="area"),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True, fuse=False,
                                 warm_start=False),
                   check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0, agreement_levels=20.0),

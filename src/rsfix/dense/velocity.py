@@ -13,7 +13,7 @@ Conventions: ``docs/conventions.md``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -35,23 +35,24 @@ class NeighbourFlow:
 
     ``back`` is None without the forward-backward check.  Video measures each pair's flows once,
     for both frames (:meth:`reversed`).  ``full_shape``: the frame's (H, W) when the flows were measured
-    on a working grid (:mod:`rsfix.dense.working`; None: on the frame's own).
+    on a working grid (:mod:`rsfix.dense.working`; None: on the frame's own), reduced with ``working_filter``.
     """
 
     flow: np.ndarray
     back: np.ndarray | None
     dt_s: float
     full_shape: tuple[int, int] | None = None
+    working_filter: str = "gaussian"
 
     def reversed(self, dt_s: float) -> "NeighbourFlow":
         """The same pair seen from the neighbour: its flow is this one's ``back``."""
-        return NeighbourFlow(self.back, self.flow, dt_s, self.full_shape)
+        return replace(self, flow=self.back, back=self.flow, dt_s=dt_s)
 
     @property
     def grid(self) -> WorkingGrid:
         """The frame's full grid and the one the flows were measured on."""
         work = self.flow.shape[:2]
-        return WorkingGrid.between(work if self.full_shape is None else self.full_shape, work)
+        return WorkingGrid.between(work if self.full_shape is None else self.full_shape, work, self.working_filter)
 
 
 @dataclass(frozen=True)
@@ -95,14 +96,14 @@ def measure_flows(frame: np.ndarray, neighbours, quality="balanced") -> list[Nei
     h, w = frame.shape[:2]
     k = working_level((h, w), s.working_width, s.min_working_width)
     fs = working_settings(s, k).flow
-    la = working_luma(luma_u8(frame), k)
+    la = working_luma(luma_u8(frame), k, s.working_filter)
     flows = []
     for img, dt in neighbours:
         if img.shape[:2] != (h, w):
             raise InputError(f"neighbour frame {img.shape[1]}x{img.shape[0]} differs from the frame {w}x{h}")
-        lb = working_luma(luma_u8(img), k)
+        lb = working_luma(luma_u8(img), k, s.working_filter)
         f, b = dense_flow_both(la, lb, fs) if s.check_consistency else (dense_flow(la, lb, fs), None)
-        flows.append(NeighbourFlow(f, b, dt, (h, w) if k else None))
+        flows.append(NeighbourFlow(f, b, dt, (h, w) if k else None, s.working_filter))
     return flows
 
 

@@ -9,8 +9,12 @@ forward-backward check and fill and the trajectories follow on that grid, in its
 (:func:`working_settings`: px and px/s of the working grid, the row time of a working row).  The
 source maps are solved there too, and only their *displacements* (map minus pixel: as smooth as
 the velocity) are upsampled to the full grid (:meth:`WorkingGrid.upsample`); sampling, the views'
-outside tests and their blending stay at full resolution.  Conventions: ``docs/conventions.md``
-(a working pixel ``p_w`` is centred on full pixel ``2**level p_w``, as ``cv2.pyrDown`` places it).
+outside tests and their blending stay at full resolution.  Conventions: ``docs/conventions.md``.
+
+Two reductions (``DenseSettings.working_filter``): ``"gaussian"`` halves with ``cv2.pyrDown`` (working pixel
+``p_w`` centred on full pixel ``s p_w``, ``s = 2**level``); ``"area"`` averages each ``s x s`` block (the frame's
+edge replicated up to a whole number of blocks; ``p_w`` centred on ``s p_w + (s - 1) / 2``): sharper, which
+DIS's medium preset measures better (``docs/dense-speed.md`` §7).
 """
 
 from __future__ import annotations
@@ -24,13 +28,14 @@ import numpy as np
 from ..errors import InputError
 from ..image.pyramid import Pyramid
 from ..image.sampling import sample_points
-from .settings import DenseSettings
+from ..options import check_choice
+from .settings import WORKING_FILTERS, DenseSettings
 
-__all__ = ["MIN_WORKING_ROWS", "working_level", "working_settings", "WorkingGrid", "working_luma"]
+__all__ = ["MIN_WORKING_ROWS", "WORKING_FILTERS", "working_level", "working_settings", "WorkingGrid",
+           "working_luma"]
 
 #: A frame is not reduced below this many rows (nor below the working width).
 MIN_WORKING_ROWS = 64
-
 
 def _halved(shape: tuple[int, ...]) -> tuple[int, int]:
     return (shape[0] + 1) // 2, (shape[1] + 1) // 2  # cv2.pyrDown's size
@@ -72,22 +77,36 @@ def working_settings(s: DenseSettings, level: int) -> DenseSettings:
     return replace(s, flow=flow, fb_tolerance_px=s.fb_tolerance_px / k, fill_sigma_px=max(1.0, s.fill_sigma_px / k))
 
 
-def working_luma(luma: np.ndarray | Pyramid, level: int) -> np.ndarray:
-    """A frame's 8-bit luma (or its :class:`Pyramid`) halved ``level`` times, contiguous."""
+def working_luma(luma: np.ndarray | Pyramid, level: int, working_filter: str = "gaussian") -> np.ndarray:
+    """A frame's 8-bit luma (or its :class:`Pyramid`) halved ``level`` times, contiguous (``working_filter``:
+    :data:`WORKING_FILTERS`)."""
     pyr = luma if isinstance(luma, Pyramid) else Pyramid(luma)
-    return np.ascontiguousarray(pyr.level(level))
+    if working_filter == "gaussian" or level == 0:
+        return np.ascontiguousarray(pyr.level(level))
+    base, s = pyr.base, 2 ** level
+    (h, w) = WorkingGrid(base.shape[:2], level).work
+    pad_y, pad_x = h * s - base.shape[0], w * s - base.shape[1]
+    if pad_y or pad_x:
+        base = cv2.copyMakeBorder(base, 0, pad_y, 0, pad_x, cv2.BORDER_REPLICATE)
+    return np.ascontiguousarray(cv2.resize(base, (w, h), interpolation=cv2.INTER_AREA))
 
 
 @dataclass(frozen=True)
 class WorkingGrid:
     """A frame's full grid ``full = (H, W)`` and the working grid its flow was measured on, ``level`` halvings
-    down.  As in ``cv2.pyrDown``, working pixel ``p_w`` is centred on full pixel ``s p_w``, ``s = 2 ** level``."""
+    down with ``working_filter``: working pixel ``p_w`` is centred on full pixel ``s p_w + offset``,
+    ``s = 2 ** level`` (:attr:`offset`)."""
 
     full: tuple[int, int]
     level: int = 0
+    working_filter: str = "gaussian"
+
+    def __post_init__(self) -> None:
+        check_choice(self.working_filter, WORKING_FILTERS, "working filter")
 
     @classmethod
-    def between(cls, full: tuple[int, ...], work: tuple[int, ...]) -> "WorkingGrid":
+    def between(cls, full: tuple[int, ...], work: tuple[int, ...],
+                working_filter: str = "gaussian") -> "WorkingGrid":
         """The grid whose halvings lead from ``full`` to ``work``."""
         k, hw, work = 0, (int(full[0]), int(full[1])), (int(work[0]), int(work[1]))
         while hw != work:
@@ -95,7 +114,7 @@ class WorkingGrid:
                 raise InputError(f"flow measured on a {work[1]}x{work[0]} grid is no halving of the "
                                  f"{full[1]}x{full[0]} frame: measure it with measure_flows")
             k, hw = k + 1, _halved(hw)
-        return cls((int(full[0]), int(full[1])), k)
+        return cls((int(full[0]), int(full[1])), k, working_filter)
 
     @property
     def work(self) -> tuple[int, int]:
@@ -109,13 +128,18 @@ class WorkingGrid:
         """Full pixels per working pixel."""
         return float(2 ** self.level)
 
+    @property
+    def offset(self) -> float:
+        """Where working pixel 0 is centred on the full grid: 0 (``gaussian``), ``(s - 1) / 2`` (``area``)."""
+        return 0.0 if self.working_filter == "gaussian" else (self.scale - 1) / 2
+
     def row_time(self, row_time_s: float) -> float:
         """The time between two working rows."""
         return float(row_time_s) * self.scale
 
     def row(self, full_row: float) -> float:
         """A full-grid row in working rows."""
-        return float(full_row) / self.scale
+        return (float(full_row) - self.offset) / self.scale
 
     def velocity(self, v) -> np.ndarray | None:
         """A velocity in full px/s in working px/s (None stays None)."""
@@ -128,13 +152,13 @@ class WorkingGrid:
     def upsample(self, map_x: np.ndarray, map_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A working-grid source map as the full grid's: its displacement interpolated (bilinear), in full pixels.
 
-        The source of full pixel ``q`` is ``q + s d(q / s)``, ``d`` the working map minus its own pixel; beyond
-        the outer working pixels ``d`` is held.
+        The source of full pixel ``q`` is ``q + s d((q - offset) / s)``, ``d`` the working map minus its own pixel;
+        beyond the outer working pixels ``d`` is held.
         """
         if not self.level:
             return map_x, map_y
-        (h, w), (H, W), s = self.work, self.full, np.float32(self.scale)
-        to_full = np.array([[1 / s, 0, 0], [0, 1 / s, 0]], np.float64)  # full pixel -> working pixel
+        (h, w), (H, W), s, o = self.work, self.full, np.float32(self.scale), self.offset
+        to_full = np.array([[1 / s, 0, -o / s], [0, 1 / s, -o / s]], np.float64)  # full pixel -> working pixel
         out = []
         # each coordinate on its own: contiguous arrays all the way (interpolated, then the pixel added in place)
         for m, own in ((map_x, np.arange(w, dtype=np.float32)), (map_y, np.arange(h, dtype=np.float32)[:, None])):
@@ -152,8 +176,8 @@ class WorkingGrid:
         x, y = np.asarray(x, np.float32), np.asarray(y, np.float32)
         if not self.level:
             return (sample_points(map_x, x, y, border="replicate"), sample_points(map_y, x, y, border="replicate"))
-        (h, w), s = self.work, np.float32(self.scale)
-        xs, ys = x / s, y / s
+        (h, w), s, o = self.work, np.float32(self.scale), np.float32(self.offset)
+        xs, ys = (x - o) / s, (y - o) / s
         dx = sample_points((map_x - np.arange(w, dtype=np.float32)) * s, xs, ys, border="replicate")
         dy = sample_points((map_y - np.arange(h, dtype=np.float32)[:, None]) * s, xs, ys, border="replicate")
         return x + dx, y + dy

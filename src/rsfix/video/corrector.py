@@ -243,7 +243,7 @@ class _DenseRun:
         self.index = 0  # the next frame to correct
 
     def _measure(self, luma, start: bool, time_s: float, before: Future | None, t_before: float):
-        lw = working_luma(luma, self.level)
+        lw = working_luma(luma, self.level, self.job.settings.working_filter)
         if before is None or start:
             return lw, None
         prev_lw, prev_pair = before.result()  # done: the one thread measures in order
@@ -251,7 +251,8 @@ class _DenseRun:
             flows = dense_flow_both(prev_lw, lw, self.warm_fs, init=(prev_pair.flow, prev_pair.back))
         else:
             flows = dense_flow_both(prev_lw, lw, self.fs)
-        return lw, NeighbourFlow(*flows, time_s - t_before, luma.shape if self.level else None)
+        return lw, NeighbourFlow(*flows, time_s - t_before, luma.shape if self.level else None,
+                                 self.job.settings.working_filter)
 
     def push(self, f) -> None:
         i, luma = self.count, f.luma  # read once: an RgbFrame computes it on each read
