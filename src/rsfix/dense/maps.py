@@ -51,7 +51,7 @@ def dense_source_map(velocity: np.ndarray, row_time_s: float, anchor_row: float,
 
 def neighbour_velocities(constants, velocity: np.ndarray) -> list[np.ndarray]:
     """Each neighbour's own constant velocity, ``velocity`` where that is not finite."""
-    return [np.where(np.isfinite(vk), vk, velocity).astype(np.float32) for vk in constants]
+    return [np.where(np.isfinite(vk), vk, velocity).astype(np.float32, copy=False) for vk in constants]
 
 
 def neighbour_maps(velocity, map_x: np.ndarray, map_y: np.ndarray, dts,
@@ -76,7 +76,7 @@ def neighbour_maps(velocity, map_x: np.ndarray, map_y: np.ndarray, dts,
         vx, vy = v[..., 0], v[..., 1]
         yn = (map_y + vy * (dt - map_y * tau)) / (1.0 - vy * tau)
         xn = map_x + vx * (dt + (yn - map_y) * tau)
-        out.append((xn.astype(np.float32), yn.astype(np.float32)))
+        out.append((xn.astype(np.float32, copy=False), yn.astype(np.float32, copy=False)))
     return out
 
 

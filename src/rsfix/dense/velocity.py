@@ -82,7 +82,7 @@ def velocity_from_flow(flow: np.ndarray, dt_s: float, row_time_s: float, *, late
 
     NaN where no constant velocity explains the flow (:func:`rsfix.rs.scaler.exact_velocity`).
     """
-    return exact_velocity(flow if later else -flow, dt_s, row_time_s).astype(np.float32)
+    return exact_velocity(flow if later else -flow, dt_s, row_time_s).astype(np.float32, copy=False)
 
 
 def flow_velocities(flows, row_time_s: float) -> list[np.ndarray]:
@@ -143,6 +143,9 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
     s = dense_settings(quality)
     constants = flow_velocities(flows, row_time_s)
     h, w = flows[0].flow.shape[:2]
+    if len(flows) == 1 and not (s.check_consistency and flows[0].back is not None) and np.isfinite(constants[0]).all():
+        every = np.ones((h, w), bool)  # one unchecked flow that a velocity explains everywhere: the field itself
+        return VelocityField(constants[0], every, (every,), tuple(constants))
     usable = []
     acc = np.zeros((h, w, 2), np.float32)
     weight = np.zeros((h, w), np.float32)
