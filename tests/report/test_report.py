@@ -68,12 +68,16 @@ def test_still_and_eval_reports(clip, tmp_path):
     for k in (0, 1):
         write_image(seq / f"rs_{k}.png", pairs[k][0])
     write_image(seq / "gs_1.png", pairs[1][1])
-    rep = tmp_path / "eval.html"
-    assert main(["eval", str(tmp_path / "seqs"), "--readout-fraction", "0.8", "--model", "global",
-                 "--report", str(rep)]) == 0
-    page = rep.read_text()
-    self_contained(page)
-    assert ">a<" in page and ">mean<" in page and page.count("data:image/jpeg;base64,") == 1
+    for model, shown in (("global", ["global"]), ("dense", ["dense"]), ("both", ["global", "dense"])):
+        rep = tmp_path / f"eval-{model}.html"
+        assert main(["eval", str(tmp_path / "seqs"), "--readout-fraction", "0.8", "--model", model, "--quality",
+                     "fast", "--report", str(rep)]) == 0
+        page = rep.read_text()
+        self_contained(page)
+        assert ">a<" in page and ">mean<" in page and page.count("data:image/jpeg;base64,") == 1
+        assert re.findall(r"<th>([^<]*)</th>", page) == ["sequence", "truth", "PSNR RS", *(f"PSNR {m}" for m in shown),
+                                                         "SSIM RS", *(f"SSIM {m}" for m in shown), "note"]
+        assert f"RS, corrected ({', '.join(shown)}), truth" in page  # the models' pictures only
 
 
 def test_report_refuses_what_it_cannot_do(clip, tmp_path, capsys, monkeypatch):

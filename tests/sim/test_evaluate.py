@@ -108,3 +108,102 @@ def test_trajectories_that_need_neighbours_need_a_sequence(tmp_path):
     pair.mkdir()
     with pytest.raises(InputError, match="three or more"):
         evaluate_sequence(pair, 1.0, CorrectionSettings(trajectory="accelerating"))
+
+
+def _count_models(monkeypatch, module, name):
+    """Wrap ``module.name`` (a correction taking its settings third) to record each call's model."""
+    real, calls = getattr(module, name), []
+
+    def counted(*a, **k):
+        calls.append(a[3].model if name == "correct_video" else a[2].model)
+        return real(*a, **k)
+
+    monkeypatch.setattr(module, name, counted)
+    return calls
+
+
+def test_model_dense_runs_and_shows_the_dense_model_only(tmp_path, texture, capsys, monkeypatch):
+    import shutil
+
+    import rsfix.sim.evaluate as ev
+    from rsfix import CorrectionSettings
+
+    _make_sequences(tmp_path, texture)
+    for broken in ("seq_c", "seq_d"):
+        shutil.rmtree(tmp_path / broken)
+    calls = _count_models(monkeypatch, ev, "correct_still")
+    fast = CorrectionSettings(quality="fast")
+    both = evaluate_sequence(tmp_path / "seq_b", 1.0, fast)
+    assert calls == ["global", "dense"] * 2 and all(r.models == ("global", "dense") for r in both)
+    calls.clear()
+    res = evaluate_sequence(tmp_path / "seq_b", 1.0, fast, global_model=False)
+    assert calls == ["dense", "dense"]  # the global model not run
+    for r, b in zip(res, both):
+        assert r.models == ("dense",) and r.psnr_corrected is None and r.ssim_corrected is None
+        assert r.displacement_px is None and r.note == "" and r.psnr_dense == b.psnr_dense
+    with pytest.raises(ValueError, match="nothing to evaluate"):
+        evaluate_sequence(tmp_path / "seq_b", 1.0, fast, dense=False, global_model=False)
+
+    def cli(model, *more):
+        calls.clear()
+        code = main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--quality", "fast", "--model", model, *more])
+        out, err = capsys.readouterr()
+        assert code == 0, err
+        return out
+
+    doc = json.loads(cli("dense", "--json"))
+    assert calls == ["dense"] * 3 and len(doc["sequences"]) == 3
+    for seq in doc["sequences"]:
+        assert seq["psnr_corrected"] is None and seq["ssim_corrected"] is None and seq["displacement"] is None
+        assert seq["psnr_dense"] > seq["psnr_raw"] + 8
+    assert doc["mean"]["psnr_corrected"] is None and doc["mean"]["ssim_corrected"] is None
+    assert doc["mean"]["psnr_dense"] > doc["mean"]["psnr_raw"] + 8
+    head, *rows = cli("dense").splitlines()
+    assert head.split() == ["sequence", "truth", "PSNR", "raw", "dense", "SSIM", "raw", "dense"]
+    assert len(rows) == 4 and rows[-1].split()[0] == "mean" and all(len(r.split()) == 6 for r in rows[:-1])
+    head, *rows = cli("both").splitlines()
+    assert head.split().count("global") == 2 and head.split().count("dense") == 2 and "motion px" in head
+    assert calls == ["global", "dense"] * 3 and all("(+" in r or "(-" in r for r in rows[:-1])
+    head = cli("global").splitlines()[0]
+    assert calls == ["global"] * 3 and "dense" not in head and head.split().count("global") == 2
+    widths = {}
+    for model in ("dense", "both"):
+        sheet = tmp_path / f"{model}.png"
+        assert f"wrote {sheet}" in cli(model, "--sheet", str(sheet))
+        widths[model] = read_image(sheet).shape[1]
+    assert widths["dense"] < widths["both"]  # RS | dense | truth | difference: no global panel
+
+
+def test_a_sequence_with_the_dense_model_only(tmp_path, monkeypatch):
+    """A sequence of frames with --model dense: correct_video runs once per anchor with the dense model only,
+    and no global model's motion or note is reported."""
+    import cv2
+
+    from helpers import textured
+
+    import rsfix.video.pipeline as pipeline
+    from rsfix import CorrectionSettings, MotionPath, SensorTiming
+    from rsfix.sim.simulate import render_clip, render_frame
+
+    t = SensorTiming.from_readout_fraction(120, 160, 1.0, 30.0)
+    scene = cv2.resize(textured((300, 380), seed=5), (500, 400))
+    path = MotionPath.constant((300.0, 40.0))
+    seq = tmp_path / "seq"
+    seq.mkdir()
+    for k, (rs, gs) in enumerate(render_clip(scene, path, t, 3)):
+        write_image(seq / f"rs_{k}.png", rs)
+        if k == 1:
+            write_image(seq / "gs_1.png", gs)
+    write_image(seq / "gs_2_f.png", render_frame(scene, path, frame_time_s=2 / 30.0, row_time_s=0.0, size=(160, 120)))
+    calls = _count_models(monkeypatch, pipeline, "correct_video")
+    res = evaluate_sequence(seq, 1.0, CorrectionSettings(quality="fast", trajectory="accelerating"),
+                            global_model=False)
+    assert calls == ["dense", "dense"]  # the middle and the top anchor
+    assert [(r.name, r.truth) for r in res] == [("seq/1", "gs_1"), ("seq/2", "gs_2_f")]
+    for r in res:
+        assert r.models == ("dense",) and r.psnr_corrected is None and r.displacement_px is None and r.note == ""
+        assert r.psnr_dense > r.psnr_raw + 5, r
+    calls.clear()
+    both = evaluate_sequence(seq, 1.0, CorrectionSettings(quality="fast"))
+    assert sorted(calls) == ["dense", "dense", "global", "global"]
+    assert all(r.models == ("global", "dense") for r in both) and both[0].displacement_px is not None

@@ -13,7 +13,7 @@ from ..image.dtype import to_rgb8
 from ..image.io import check_output, write_image
 from ..options import ENGINES, MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings
 from ..sim.draw import line_chart, side_by_side
-from ..sim.evaluate import evaluate_sequence, find_sequences, summarise
+from ..sim.evaluate import MODEL_FIELDS, evaluate_sequence, find_sequences, summarise
 
 
 def _v(v, nd=2) -> str:
@@ -84,20 +84,30 @@ def _eval_settings(args: argparse.Namespace) -> CorrectionSettings:
     return settings
 
 
-def _print_table(results, mean, dense: bool) -> None:
+def _asked_models(model: str) -> tuple[str, ...]:
+    """The models ``--model`` runs, in the order shown."""
+    return tuple(MODEL_FIELDS) if model == "both" else (model,)
+
+
+def _print_table(results, mean, models: tuple[str, ...]) -> None:
+    """The per-result table and the mean: PSNR and SSIM of the RS frame and of each of ``models``; the motion
+    (the global model's) with it."""
     if not results:
         return
     nw = max([10] + [len(r.name) for r in results])
     tw = max([7] + [len(r.truth) for r in results])
-    head = f"{'sequence':{nw}s} {'truth':{tw}s} {'motion px':>16s} {'PSNR raw':>8s} {'global':>7s}"
-    head += f" {'dense':>7s}" if dense else ""
-    print(head + f" {'SSIM raw':>8s} {'global':>7s}" + (f" {'dense':>7s}" if dense else ""))
+    motion = "global" in models
+    print(f"{'sequence':{nw}s} {'truth':{tw}s}" + (f" {'motion px':>16s}" if motion else "") +
+          "".join(f" {metric + ' raw':>8s}" + "".join(f" {x:>7s}" for x in models) for metric in ("PSNR", "SSIM")))
 
-    def row(name, truth, motion, m):
-        line = f"{name:{nw}s} {truth:{tw}s} {motion:>16s} {m['psnr_raw']:8.2f} {m['psnr_corrected']:7.2f}"
-        line += f" {m['psnr_dense']:7.2f}" if dense else ""
-        line += f" {m['ssim_raw']:8.3f} {m['ssim_corrected']:7.3f}"
-        return line + (f" {m['ssim_dense']:7.3f}" if dense else "")
+    def num(v, width: int, nd: int) -> str:
+        return f" {'-' if v is None else f'{v:.{nd}f}':>{width}s}"
+
+    def row(name, truth, shift, m):
+        line = f"{name:{nw}s} {truth:{tw}s}" + (f" {shift:>16s}" if motion else "")
+        for raw, col, nd in (("psnr_raw", 1, 2), ("ssim_raw", 2, 3)):  # col: the field in MODEL_FIELDS
+            line += num(m[raw], 8, nd) + "".join(num(m[MODEL_FIELDS[x][col]], 7, nd) for x in models)
+        return line
 
     for r in results:
         print(row(r.name, r.truth, _v(r.displacement_px), r.to_json()) + (f"  {r.note}" if r.note else ""))
@@ -105,16 +115,14 @@ def _print_table(results, mean, dense: bool) -> None:
 
 
 def _write_sheet(path, results, force: bool) -> None:
-    """RS | global | dense | truth | difference, a row per result."""
+    """RS | each model's correction (global, dense) | truth | difference of the last one, a row per result."""
     rows = []
     for r in results:
-        im = r.images
-        best = im.get("dense", im["corrected"])
-        panels = [im["rs"], im["corrected"]] + ([im["dense"]] if "dense" in im else []) + \
-            [im["truth"], _diff(best, im["truth"])]
-        labels = [f"{r.name} RS {r.psnr_raw:.2f} dB", f"global {r.psnr_corrected:.2f} dB"] + \
-            ([f"dense {r.psnr_dense:.2f} dB"] if "dense" in im else []) + \
-            [f"truth {r.truth}", f"|{'dense' if 'dense' in im else 'global'} - truth| x3"]
+        im, fields = r.images, [MODEL_FIELDS[m] for m in r.models]
+        panels = [im["rs"]] + [im[key] for key, _, _ in fields] + [im["truth"], _diff(im[fields[-1][0]], im["truth"])]
+        labels = [f"{r.name} RS {r.psnr_raw:.2f} dB"] + \
+            [f"{m} {getattr(r, p):.2f} dB" for m, (_, p, _) in zip(r.models, fields)] + \
+            [f"truth {r.truth}", f"|{r.models[-1]} - truth| x3"]
         rows.append(side_by_side(panels, labels, height=200))
     width = max(x.shape[1] for x in rows)
     rows = [np.pad(x, ((0, 4), (0, width - x.shape[1]), (0, 0)), constant_values=255) for x in rows]
@@ -122,7 +130,7 @@ def _write_sheet(path, results, force: bool) -> None:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    settings = _eval_settings(args)
+    settings, models = _eval_settings(args), _asked_models(args.model)
     if args.sheet:
         check_output(args.sheet, force=args.force)
     if args.report:
@@ -133,8 +141,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
     results, failures = [], []
     for s in seqs:
         try:
-            results += evaluate_sequence(s, args.readout_fraction, settings, dense=args.model != "global",
-                                         keep_images=bool(args.sheet or args.report))
+            results += evaluate_sequence(s, args.readout_fraction, settings, dense="dense" in models,
+                                         global_model="global" in models, keep_images=bool(args.sheet or args.report))
         except RsfixError as e:
             failures.append(str(e))
             print(f"rsfix eval: error: {e}", file=sys.stderr)
@@ -145,7 +153,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
         print(json.dumps({"settings": doc, "sequences": [r.to_json() for r in results], "mean": mean,
                           "failed": failures}))
     else:
-        _print_table(results, mean, args.model != "global")
+        _print_table(results, mean, models)
     if args.sheet and results:
         _write_sheet(args.sheet, results, args.force)
         if not args.json:
@@ -200,8 +208,9 @@ def add_report_parsers(sub) -> None:
     e.add_argument("--readout-fraction", type=float, required=True, metavar="R",
                    help="readout time / frame interval of the RS frames (about 1.0 for Fastec-RS and Carla-RS)")
     e.add_argument("--model", choices=("both",) + MODELS, default="both",
-                   help="global: the paper's one-velocity model; dense: per-pixel velocity from optical flow; "
-                        "both (default): side by side")
+                   help="the models run and scored: global: only the paper's one-velocity model (and its "
+                        "motion); dense: only the per-pixel velocity from optical flow (no global model, no motion "
+                        "column); both (default): both, side by side")
     e.add_argument("--quality", choices=QUALITIES, default="best",
                    help="dense flow quality (default best; see rsfix correct --help)")
     e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
@@ -211,9 +220,10 @@ def add_report_parsers(sub) -> None:
     e.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens, for --trajectory rigid (see rsfix correct --help)")
     e.add_argument("--json", action="store_true", help="print the results as JSON")
-    e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | global | dense | truth | difference")
+    e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | each model's correction (global, "
+                                                    "dense) | truth | difference")
     e.add_argument("--report", metavar="FILE.html", help="write a self-contained HTML report: the table and each "
-                                                       "sequence's RS | corrected | truth (needs matplotlib: "
-                                                       "pip install matplotlib)")
+                                                       "sequence's RS | each model's correction | truth (needs "
+                                                       "matplotlib: pip install matplotlib)")
     e.add_argument("--force", action="store_true", help="overwrite the sheet and report files")
     e.set_defaults(func=cmd_eval)

@@ -7,6 +7,7 @@ from itertools import islice
 import numpy as np
 
 from ..sim.draw import draw_motion, side_by_side
+from ..sim.evaluate import MODEL_FIELDS
 from .charts import motion_chart, path_chart, require_matplotlib
 from .page import Page
 
@@ -96,24 +97,24 @@ def still_report(path, *, source, output, original, result, preview=None, comman
 
 
 def eval_report(path, results, mean: dict, settings_doc: dict, *, replace: bool = False) -> None:
-    """``rsfix eval``'s report: the per-sequence table and each sequence's RS | corrected | truth."""
+    """``rsfix eval``'s report: the per-sequence table (the models that ran) and each sequence's RS |
+    corrected (by each model) | truth."""
     page = Page("rsfix eval")
     page.summary(settings_doc)
-    dense = any(r.psnr_dense is not None for r in results)
-    head = ["sequence", "truth", "PSNR RS", "PSNR global"] + (["PSNR dense"] if dense else []) + \
-        ["SSIM RS", "SSIM global"] + (["SSIM dense"] if dense else []) + ["note"]
-    rows = [[r.name, r.truth, r.psnr_raw, r.psnr_corrected] + ([r.psnr_dense] if dense else []) +
-            [r.ssim_raw, r.ssim_corrected] + ([r.ssim_dense] if dense else []) + [r.note] for r in results]
-    rows.append(["mean", ""] + [mean.get(k) for k in ("psnr_raw", "psnr_corrected")] +
-                ([mean.get("psnr_dense")] if dense else []) + [mean.get(k) for k in ("ssim_raw", "ssim_corrected")] +
-                ([mean.get("ssim_dense")] if dense else []) + [""])
+    models = [m for m in MODEL_FIELDS if any(m in r.models for r in results)]
+    psnr, ssim = ([MODEL_FIELDS[m][col] for m in models] for col in (1, 2))
+    head = ["sequence", "truth", "PSNR RS"] + [f"PSNR {m}" for m in models] + \
+        ["SSIM RS"] + [f"SSIM {m}" for m in models] + ["note"]
+    rows = [[r.name, r.truth] + [getattr(r, k) for k in ["psnr_raw", *psnr, "ssim_raw", *ssim]] + [r.note]
+            for r in results]
+    rows.append(["mean", ""] + [mean.get(k) for k in ["psnr_raw", *psnr, "ssim_raw", *ssim]] + [""])
     page.heading("Results")
     page.table(head, rows)
     for r in results:
         im = getattr(r, "images", None) or {}
         if "rs" in im:
-            panels = [im["rs"], im["corrected"]] + ([im["dense"]] if "dense" in im else []) + [im["truth"]]
-            labels = ["RS", "global"] + (["dense"] if "dense" in im else []) + ["truth"]
+            panels = [im["rs"]] + [im[MODEL_FIELDS[m][0]] for m in r.models] + [im["truth"]]
             page.heading(f"{r.name} ({r.truth})")
-            page.image(side_by_side(panels, labels, height=240), f"{r.name}: RS, corrected, truth")
+            page.image(side_by_side(panels, ["RS", *r.models, "truth"], height=240),
+                       f"{r.name}: RS, corrected ({', '.join(r.models)}), truth")
     page.write(path, replace=replace)

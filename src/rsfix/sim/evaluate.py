@@ -5,7 +5,7 @@ rows read top to bottom) and one or more truths of ``rs_1``'s scene:
 ``gs_1.png`` or ``gs_1_m.png`` (at the middle scanline's instant) and
 ``gs_1_f.png`` (first scanline).  Each truth is evaluated with the matching
 anchor.  ``rs_1`` is corrected with the motion measured between ``rs_0`` and
-``rs_1``, with the global model (the paper's) and with the dense model
+``rs_1``, with the global model (the paper's) and/or with the dense model
 (:func:`rsfix.still.correct_still`, ``rs_1`` as its own second preview frame);
 PSNR and SSIM (:mod:`rsfix.sim.metrics`) of the uncorrected and corrected frames
 against the truth are computed over the whole RGB image (alpha dropped), or over the white pixels of a
@@ -31,28 +31,37 @@ from ..still import Preview, correct_still
 from ..timing import TimingSpec
 from .metrics import psnr, ssim
 
-__all__ = ["TRUTHS", "PairResult", "find_sequences", "evaluate_sequence", "summarise"]
+__all__ = ["TRUTHS", "MODEL_FIELDS", "PairResult", "find_sequences", "evaluate_sequence", "summarise"]
 
 #: Truth file stem -> anchor.
 TRUTHS = {"gs_1": "middle", "gs_1_m": "middle", "gs_1_f": "top"}
+#: Model -> its key in :attr:`PairResult.images`, its PSNR and its SSIM field, in the order shown.
+MODEL_FIELDS = {"global": ("corrected", "psnr_corrected", "ssim_corrected"),
+                "dense": ("dense", "psnr_dense", "ssim_dense")}
 
 
 @dataclass(frozen=True)
 class PairResult:
-    """One (sequence, truth) evaluation."""
+    """One (sequence, truth) evaluation; a model's scores are None when it did not run (``*_corrected``: the
+    global model's, whose motion ``displacement_px`` is)."""
 
     name: str
     truth: str
     anchor: str
     displacement_px: tuple[float, float] | None
     psnr_raw: float
-    psnr_corrected: float
+    psnr_corrected: float | None
     ssim_raw: float
-    ssim_corrected: float
+    ssim_corrected: float | None
     psnr_dense: float | None = None
     ssim_dense: float | None = None
     note: str = ""
     images: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def models(self) -> tuple[str, ...]:
+        """The models scored (of :data:`MODEL_FIELDS`), in the order shown."""
+        return tuple(m for m, (_, p, _) in MODEL_FIELDS.items() if getattr(self, p) is not None)
 
     def to_json(self) -> dict:
         return {"name": self.name, "truth": self.truth, "anchor": self.anchor,
@@ -101,22 +110,27 @@ def _read_sequence(seq: Path) -> tuple[np.ndarray, np.ndarray, list[tuple[str, s
 
 
 def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: CorrectionSettings | None = None, *,
-                      dense: bool = True, keep_images: bool = False) -> list[PairResult]:
+                      dense: bool = True, global_model: bool = True, keep_images: bool = False) -> list[PairResult]:
     """Evaluate one sequence folder against each truth it holds.
 
-    ``psnr_corrected`` / ``ssim_corrected`` are the global model's (the paper's); with ``dense`` the
-    dense model's too.  ``settings`` gives the dense model's quality (default ``best``), trajectory
+    With ``global_model``, ``psnr_corrected`` / ``ssim_corrected`` and the motion are the global model's
+    (the paper's); with ``dense``, ``psnr_dense`` / ``ssim_dense`` the dense model's; a model not run is
+    not computed (its fields None).  ``settings`` gives the dense model's quality (default ``best``), trajectory
     and field of view and the interpolation (linear by default); the anchor comes from each truth.
 
     Raises
     ------
     InputError
         Naming the sequence, when a file is missing, unreadable or of the wrong size.
+    ValueError
+        When neither model is asked for.
     """
     seq = Path(seq)
     settings = CorrectionSettings(quality="best") if settings is None else settings
     if (seq / "rs_2.png").exists():
-        return evaluate_frames(seq, readout_fraction, settings, dense=dense, keep_images=keep_images)
+        return evaluate_frames(seq, readout_fraction, settings, dense=dense, global_model=global_model,
+                               keep_images=keep_images)
+    models = _models(settings, dense, global_model, "constant")
     if settings.trajectory in ("accelerating", "path"):
         raise InputError(f"sequence {seq.name}: trajectory {settings.trajectory!r} needs the frames around each one: "
                          "a sequence of three or more (rs_0, rs_1, rs_2, ...)")
@@ -129,12 +143,21 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: Correc
             if gs.shape != rs1.shape:
                 raise InputError(f"{stem}.png is {gs.shape[1]}x{gs.shape[0]} but rs_1.png is "
                                  f"{rs1.shape[1]}x{rs1.shape[0]}")
-            r = _evaluate_truth(seq.name, stem, (rs0, rs1, gs), spec, replace(settings, anchor=anchor), dense,
-                                _truth_mask(seq, stem, gs.shape))
+            r = _evaluate_truth(seq.name, stem, (rs0, rs1, gs), spec, anchor,
+                                [(m, replace(s, anchor=anchor)) for m, s in models], _truth_mask(seq, stem, gs.shape))
             results.append(r if keep_images else replace(r, images={}))
         return results
     except RsfixError as e:
         raise InputError(f"sequence {seq.name}: {e}") from None
+
+
+def _models(settings: CorrectionSettings, dense: bool, global_model: bool,
+            trajectory: str) -> list[tuple[str, CorrectionSettings]]:
+    """The models to run, each with its settings (the global model's with ``trajectory`` and no field of view)."""
+    if not (dense or global_model):
+        raise ValueError("nothing to evaluate: give dense=True and/or global_model=True")
+    out = [("global", replace(settings, model="global", trajectory=trajectory, hfov_deg=None))] if global_model else []
+    return out + ([("dense", replace(settings, model="dense"))] if dense else [])
 
 
 def _truth_mask(folder: Path, stem: str, shape) -> np.ndarray | None:
@@ -154,7 +177,7 @@ def _truth_mask(folder: Path, stem: str, shape) -> np.ndarray | None:
 
 def _scores(images: dict, mask) -> tuple:
     """PSNR and SSIM of the RS frame and each correction in ``images`` against ``images["truth"]`` (over
-    ``mask``): raw, corrected, and the dense model's (None without it)."""
+    ``mask``): raw, the global model's and the dense model's (None for a model not in ``images``)."""
     gs = images["truth"]
 
     def both(key):
@@ -164,25 +187,25 @@ def _scores(images: dict, mask) -> tuple:
     return pr, pc, sr, sc, pd, sd
 
 
-def _evaluate_truth(name: str, stem: str, frames, spec: TimingSpec, settings: CorrectionSettings,
-                    dense: bool, mask=None) -> PairResult:
-    """``rs_1`` of ``frames = (rs_0, rs_1, truth)`` corrected and scored against the truth (over ``mask``)."""
+def _evaluate_truth(name: str, stem: str, frames, spec: TimingSpec, anchor: str, models: list, mask=None) -> PairResult:
+    """``rs_1`` of ``frames = (rs_0, rs_1, truth)`` corrected with each of ``models`` (:func:`_models`) and
+    scored against the truth (over ``mask``)."""
     rs0, rs1, gs = frames
     pair = Preview(rs0, rs1, is_input=True)
-    glob = replace(settings, model="global", trajectory="constant", hfov_deg=None)
+    images = {"rs": rs1, "truth": gs}
     note, motion = "", None
-    try:
-        r = correct_still(rs1, spec, glob, preview=pair)
-        fixed, motion = r.image, r.motion
-    except NoReliableMotion as e:
-        fixed = rs1
-        note = f"no reliable motion ({e.reason}); left uncorrected"
-    images = {"rs": rs1, "corrected": fixed, "truth": gs}
-    if dense:
-        images["dense"] = correct_still(rs1, spec, replace(settings, model="dense"), preview=pair).image
+    for model, s in models:
+        try:
+            r = correct_still(rs1, spec, s, preview=pair)
+        except NoReliableMotion as e:
+            if model != "global":
+                raise
+            r, note = None, f"no reliable motion ({e.reason}); left uncorrected"
+        images[MODEL_FIELDS[model][0]] = rs1 if r is None else r.image
+        if model == "global" and r is not None:
+            motion = r.motion
     d = None if motion is None else tuple(float(x) for x in motion.global_px)
-    pr, pc, sr, sc, pd, sd = _scores(images, mask)
-    return PairResult(name, stem, settings.anchor, d, pr, pc, sr, sc, pd, sd, _masked(note, mask), images)
+    return PairResult(name, stem, anchor, d, *_scores(images, mask), _masked(note, mask), images)
 
 
 def _masked(note: str, mask) -> str:
@@ -214,11 +237,11 @@ def _frame_truths(seq: Path) -> list[tuple[int, str, str]]:
 
 
 def evaluate_frames(seq: str | Path, readout_fraction: float, settings: CorrectionSettings, *, dense: bool = True,
-                    keep_images: bool = False) -> list[PairResult]:
+                    global_model: bool = True, keep_images: bool = False) -> list[PairResult]:
     """A sequence of frames (``rs_0.png, rs_1.png, ...``): every frame with a truth is corrected as in video,
     with both neighbours (:func:`rsfix.video.pipeline.correct_video` on the whole sequence, once per
-    anchor and model), and scored.  The global model runs with ``settings``' trajectory where it is one
-    of its own (``auto``, ``constant``, ``accelerating``, ``path``), else ``auto``."""
+    anchor and model asked for), and scored.  The global model runs with ``settings``' trajectory where it is
+    one of its own (``auto``, ``constant``, ``accelerating``, ``path``), else ``auto``."""
     import tempfile
 
     from ..video.pipeline import correct_video
@@ -229,13 +252,11 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
         raise InputError(f"sequence {seq.name}: no truth (gs_K.png, gs_K_m.png or gs_K_f.png)")
     spec = TimingSpec(readout_fraction=readout_fraction, fps=30.0)  # the time scale cancels: tau is R / (F H)
     glob_traj = settings.trajectory if settings.trajectory in ("auto", "constant", "accelerating", "path") else "auto"
+    models = _models(settings, dense, global_model, glob_traj)
     images: dict = {}   # (anchor, model) -> {frame: corrected image}
     motions: dict = {}  # anchor -> the global model's FrameMotion per frame
     with tempfile.TemporaryDirectory(prefix="rsfix-eval-") as tmp:
         for anchor in sorted({a for _, _, a in truths}):
-            models = [("global", replace(settings, model="global", trajectory=glob_traj, hfov_deg=None))]
-            if dense:
-                models.append(("dense", replace(settings, model="dense")))
             for name, s in models:
                 out = Path(tmp) / f"{anchor}-{name}"
                 try:
@@ -249,16 +270,18 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
     for k, stem, anchor in truths:
         rs = _rgb(read_image(seq / f"rs_{k}.png"))
         gs = _rgb(read_image(seq / f"{stem}.png"))
-        fixed = _rgb(images[anchor, "global"][k])
-        shown = {"rs": rs, "corrected": fixed, "truth": gs}
-        if dense:
-            shown["dense"] = _rgb(images[anchor, "dense"][k])
-        m = motions[anchor][k]
-        d = None if m.displacement_px is None else tuple(float(x) for x in m.displacement_px)
-        note = "" if m.valid else "no reliable motion (global model); left uncorrected"
-        if m.valid and glob_traj in ("path", "accelerating") and m.model != glob_traj:  # said, not silent
-            note = f"global model: {m.model} for this frame, not the {glob_traj} trajectory"
+        shown = {"rs": rs, "truth": gs, **{MODEL_FIELDS[name][0]: _rgb(images[anchor, name][k]) for name, _ in models}}
+        d, note = _global_motion(motions[anchor][k], glob_traj) if global_model else (None, "")
         mask = _truth_mask(seq, stem, gs.shape)
         r = PairResult(f"{seq.name}/{k}", stem, anchor, d, *_scores(shown, mask), _masked(note, mask), shown)
         results.append(r if keep_images else replace(r, images={}))
     return results
+
+
+def _global_motion(m, trajectory: str) -> tuple[tuple[float, float] | None, str]:
+    """A frame's displacement by the global model (its ``FrameMotion`` ``m``) and the note it calls for."""
+    d = None if m.displacement_px is None else tuple(float(x) for x in m.displacement_px)
+    note = "" if m.valid else "no reliable motion (global model); left uncorrected"
+    if m.valid and trajectory in ("path", "accelerating") and m.model != trajectory:  # said, not silent
+        note = f"global model: {m.model} for this frame, not the {trajectory} trajectory"
+    return d, note
