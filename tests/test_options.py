@@ -9,7 +9,7 @@ import pytest
 from rsfix.dense.settings import QUALITY
 from rsfix.errors import InputError
 from rsfix.options import (AFFINES, ANCHORS, BORDERS, INTERPOLATIONS, METHODS, MODELS, QUALITIES, SCALERS, SCANS,
-                           TRAJECTORIES, CorrectionSettings, MotionOptions, WarpOptions, check_choice)
+                           RIGID_TRAJECTORIES, TRAJECTORIES, CorrectionSettings, MotionOptions, WarpOptions, check_choice)
 
 
 def test_check_choice():
@@ -51,7 +51,7 @@ def test_motion_options_normalise_pairs():
 def test_correction_settings_vocabularies(name, values):
     for v in values:
         kw = {name: v}
-        if v == "rigid":
+        if v in RIGID_TRAJECTORIES:
             kw["model"] = "dense"
         assert getattr(CorrectionSettings(**kw), name) == v
     with pytest.raises(InputError, match="unknown .*'no-such-value'"):

@@ -18,8 +18,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .rs.lens import Lens
 
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
-           "TRAJECTORIES", "LATENCIES", "METHODS", "ENGINES", "check_choice", "WarpOptions", "LKOptions",
-           "MotionOptions", "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength",
+           "TRAJECTORIES", "RIGID_TRAJECTORIES", "LATENCIES", "METHODS", "ENGINES", "check_choice", "WarpOptions",
+           "LKOptions", "MotionOptions", "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength",
            "MOTION_WIDTH_PX", "VideoInput", "ZOOMS", "STABILIZE_PATHS", "DEFAULT_MAX_CROP"]
 
 Interpolation = Literal["nearest", "linear", "cubic"]
@@ -45,7 +45,9 @@ QUALITIES = ("fast", "balanced", "best")
 #: along the camera's path fitted finer than the frame, :mod:`rsfix.video.jello`; ``auto``: in video with the
 #: global model, ``path`` for the frames whose motion it explains better, else ``constant``; elsewhere
 #: ``constant``).
-TRAJECTORIES = ("auto", "constant", "rigid", "accelerating", "path")
+TRAJECTORIES = ("auto", "constant", "rigid", "accelerating", "rigid+accelerating", "path")
+#: The dense model's trajectories that fit a rigid camera motion (they use the frame's luma and the field of view).
+RIGID_TRAJECTORIES = ("rigid", "rigid+accelerating")
 #: Video: how many frames after a frame its correction waits for (:mod:`rsfix.video.corrector`).
 LATENCIES = ("full", "low")
 #: Motion detectors: windows and LK from a coarse stage, valid by agreement (default); the paper's as
@@ -274,8 +276,8 @@ class CorrectionSettings:
                 raise InputError(f"zoom {self.zoom!r} must be 'auto', 'dynamic' or a number from 1 to {MAX_ZOOM:g}")
             object.__setattr__(self, "zoom", z)
         self._check_stabilize()
-        if self.trajectory == "rigid" and self.model == "global":
-            raise InputError("trajectory 'rigid' is part of the dense model: set model to 'dense'")
+        if self.trajectory in RIGID_TRAJECTORIES and self.model == "global":
+            raise InputError(f"trajectory {self.trajectory!r} is part of the dense model: set model to 'dense'")
         if self.trajectory == "path" and self.model == "dense":
             raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet): "
                              "set model to 'global'")
@@ -285,7 +287,7 @@ class CorrectionSettings:
             raise InputError("a lens works with the global model's exact model on rows read top to bottom "
                              "(the dense model and other scan directions do not model the lens yet)")
         if self.hfov_deg is not None:
-            if self.model == "dense" and self.trajectory != "rigid":
+            if self.model == "dense" and self.trajectory not in RIGID_TRAJECTORIES:
                 raise InputError("the field of view (fov) is used by the global model's rotation and the dense "
                                  "model's trajectory 'rigid': set trajectory 'rigid' or model 'global'")
             check_fov(self.hfov_deg)

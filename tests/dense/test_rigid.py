@@ -226,3 +226,23 @@ def test_fov_options_are_checked(tmp_path, texture, capsys):
     assert main(base + ["--trajectory", "rigid", "--fov", "70"]) == 0
     assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--model", "dense", "--fov", "70"]) == 1
     assert "the dense model's trajectory 'rigid'" in capsys.readouterr().err
+
+
+def test_rigid_and_accelerating_combined(tmp_path, texture, capsys):
+    """``rigid+accelerating``: a frame with a neighbour on each side is corrected as ``accelerating`` does, the ends
+    of the clip (and a still) as ``rigid`` does, frame for frame."""
+    frames = [render_approach(texture, i / F, True) for i in range(5)]
+    truths = [render_approach(texture, i / F + A * TAU, False) for i in range(5)]
+    scores = trajectory_scores(tmp_path, frames, truths, ["--readout-fraction", "1.0", "--model", "dense"],
+                               ("rigid", "accelerating", "rigid+accelerating", "constant"), fps=int(F))
+    both, rigid, acc = scores["rigid+accelerating"], scores["rigid"], scores["accelerating"]
+    assert np.array_equal(both[1:4], acc[1:4]) and np.array_equal(both[[0, 4]], rigid[[0, 4]]), scores
+    assert not np.array_equal(acc[[0, 4]], rigid[[0, 4]])  # at the ends accelerating is constant: they differ
+    assert both.mean() > scores["constant"].mean() + 1.0, scores
+    pair = correct_dense(frames[1], [(frames[0], -1 / F)], TAU, A, dense("balanced", "rigid+accelerating"))
+    assert np.array_equal(pair, correct_dense(frames[1], [(frames[0], -1 / F)], TAU, A, dense("balanced", "rigid")))
+    from rsfix import CorrectionSettings
+
+    with pytest.raises(InputError, match="'rigid\\+accelerating' is part of the dense model"):
+        CorrectionSettings(trajectory="rigid+accelerating")
+    CorrectionSettings(model="dense", trajectory="rigid+accelerating", hfov_deg=90.0)  # the field of view is used

@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import InputError, NoReliableMotion
 from ..image.io import check_output, read_image, write_image
 from ..motion.detector import estimate_motion
-from ..options import ZOOMS
+from ..options import RIGID_TRAJECTORIES, ZOOMS
 from ..rs.correct import check_plausible
 from ..rs.scaler import Velocity
 from ..sim.draw import draw_motion, side_by_side
@@ -166,7 +166,7 @@ def _with_camera(settings, args: argparse.Namespace, timing: ResolvedTiming):
 
     if args.scan is None and timing.scan is not None:
         settings = replace(settings, scan=timing.scan)
-    if args.fov is None and timing.hfov_deg is not None and settings.trajectory == "rigid":
+    if args.fov is None and timing.hfov_deg is not None and settings.trajectory in RIGID_TRAJECTORIES:
         settings = replace(settings, hfov_deg=timing.hfov_deg)
     if settings.lens is None and timing.lens is not None and args.fov is None and settings.model == "global" \
             and settings.scan == "top-to-bottom" and settings.affine == "exact":

@@ -117,16 +117,19 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "still given as its own second --preview frame): along the path of a static scene seen by a "
                         "camera moving at constant 3D velocity, for footage from a vehicle or a walker; accelerating "
                         "(video, either model): the velocity changes linearly in time, measured from the frame "
-                        "before and after; path (video, global model): every row along the camera's path fitted "
+                        "before and after; rigid+accelerating (dense model): accelerating where a frame has a "
+                        "neighbour on each side, rigid at the ends of each shot and for a still (vehicle footage: "
+                        "on ten Carla-RS frames 32.91 dB where constant gives 32.05); path (video, global model): "
+                        "every row along the camera's path fitted "
                         "finer than the frame from bands of rows over several frames (jello; simulated 2-10 Hz: "
                         "92-100 %% of the exact correction's gain)")
     c.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens in degrees (over INPUT's stored width): the camera's "
                         "pan and tilt then move off-centre pixels as a pinhole's, in the global model's rotation "
                         "field and its sub-frame path (jello) (a camera that turns; one that slides sideways, as "
-                        "from a car's side window, moves them evenly: leave it out) and --trajectory rigid (a "
-                        "phone's main camera is about 65-75; a dashcam's or action camera's fisheye goes in --lens, "
-                        "whose distortion this pinhole model lacks: a fisheye's field of view here makes things "
+                        "from a car's side window, moves them evenly: leave it out) and --trajectory rigid or "
+                        "rigid+accelerating (a phone's main camera is about 65-75; a dashcam's or action camera's "
+                        "fisheye goes in --lens, whose distortion this pinhole model lacks: a fisheye's field of view here makes things "
                         "worse). "
                         "Default: in video, estimated from the pans (the log's focal_px), else a narrow-angle model")
     c.add_argument("--lens", metavar="FILE",

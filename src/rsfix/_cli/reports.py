@@ -215,10 +215,12 @@ def add_report_parsers(sub) -> None:
                    help="dense flow quality (default best; see rsfix correct --help)")
     e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
                    help="constant (default; auto is constant here); rigid (dense model); accelerating (sequence "
-                        "folders of three or more frames); path (global model: add --model global); see rsfix "
-                        "correct --help")
+                        "folders of three or more frames); rigid+accelerating (dense model: accelerating where a "
+                        "frame has both neighbours, else rigid); path (global model: add --model global); see "
+                        "rsfix correct --help")
     e.add_argument("--fov", type=float, metavar="DEG",
-                   help="horizontal field of view of the lens, for --trajectory rigid (see rsfix correct --help)")
+                   help="horizontal field of view of the lens, for --trajectory rigid and rigid+accelerating "
+                        "(see rsfix correct --help)")
     e.add_argument("--json", action="store_true", help="print the results as JSON")
     e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | each model's correction (global, "
                                                     "dense) | truth | difference")

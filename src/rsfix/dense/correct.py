@@ -13,13 +13,13 @@ from ..errors import InputError
 from ..image.check import check_image, check_same
 from ..image.luma import luma_u8
 from ..image.sampling import remap_image
-from ..options import CorrectionSettings
+from ..options import RIGID_TRAJECTORIES, CorrectionSettings
 from ..rs.framing import zoom_grid, zoom_maps
 from ..rs.model import anchor_row as _anchor_row
 from ..timing import SensorTiming
 from .maps import dense_maps, dense_source_map
 from .settings import dense_settings
-from .trajectories import check_both_sides
+from .trajectories import both_sides, check_both_sides
 from .velocity import measure_flows, resample_velocity, velocity_field
 from .views import ImageView, combine_views
 
@@ -84,11 +84,11 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     image = check_image(image, min_size=MIN_SIZE_PX)
     dts = check_neighbours(image, neighbours)
     s = dense_settings(settings.quality)
-    check_both_sides(settings.trajectory, min(dts) < 0 < max(dts))
+    check_both_sides(settings.trajectory, both_sides(dts))
     zoom = fixed_zoom(settings)
     flows = measure_flows(image, neighbours, s)
     dm = dense_maps(flows, row_time_s, anchor_row, quality=s, trajectory=settings.trajectory,
-                    luma=luma_u8(image) if settings.trajectory == "rigid" else None, focal_px=focal_px,
+                    luma=luma_u8(image) if settings.trajectory in RIGID_TRAJECTORIES else None, focal_px=focal_px,
                     global_velocity=global_velocity)
     h, w = image.shape[:2]
     maps = dm.lazy(zoom_grid(zoom, w, h) if zoom != 1.0 else None)  # each made when it is used (combine_views)

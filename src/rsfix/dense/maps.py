@@ -24,7 +24,7 @@ from ..image.sampling import pixel_grid, sample_points
 from ..options import TRAJECTORIES, check_choice
 from ..rs.framing import zoom_maps
 from .settings import dense_settings
-from .trajectories import accelerating_velocity, rigid_change
+from .trajectories import accelerating_velocity, both_sides, rigid_change
 from .velocity import VelocityField, velocity_from_flows
 from .working import WorkingGrid, working_luma, working_settings
 
@@ -128,9 +128,11 @@ class LazyMap:
 
 def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float, trajectory: str,
                   luma, focal_px) -> np.ndarray:
+    if trajectory == "rigid+accelerating":  # the acceleration measured where both sides show it, else modelled
+        trajectory = "accelerating" if both_sides([n.dt_s for n in flows]) else "rigid"
     if trajectory == "rigid":
         if luma is None:
-            raise ValueError("trajectory='rigid' needs the frame's luma")
+            raise ValueError(f"trajectory {trajectory!r} needs the frame's luma")
         return rigid_change(flows, vf.velocity, vf.reliable, row_time_s, anchor_row, luma, focal_px,
                             constants=vf.constants)
     if trajectory == "accelerating":

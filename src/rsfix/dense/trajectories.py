@@ -16,7 +16,12 @@ from ..image.sampling import outside, pixel_grid
 from .rigid import fit_rigid_motion, rigid_velocity
 from .velocity import flow_velocities
 
-__all__ = ["check_both_sides", "rigid_change", "accelerating_velocity"]
+__all__ = ["both_sides", "check_both_sides", "rigid_change", "accelerating_velocity"]
+
+
+def both_sides(dts) -> bool:
+    """Whether neighbours ``dts`` (s, negative: earlier) include one before the frame and one after it."""
+    return bool(dts) and min(dts) < 0 < max(dts)
 
 
 def check_both_sides(trajectory: str, both_sides: bool) -> None:

@@ -45,7 +45,7 @@ from ..dense.views import combine_views
 from ..dense.working import working_level, working_luma, working_settings
 from ..errors import InputError
 from ..image.check import check_image
-from ..options import SCANS, ZOOMS, CorrectionSettings, WarpOptions
+from ..options import RIGID_TRAJECTORIES, SCANS, ZOOMS, CorrectionSettings, WarpOptions
 from ..path.smooth import StabilisedPath
 from ..rs.correct import plan_correction
 from ..rs.framing import Framing, from_scan, to_scan
@@ -207,7 +207,7 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
         write(cur, FrameMotion(index, cur.time_s, None, (0.0, 0.0), False, 0, shot_start=shot_start, model="none"))
         return
     dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
-                    luma=luma if job.trajectory == "rigid" else None, focal_px=job.focal_px)
+                    luma=luma if job.trajectory in RIGID_TRAJECTORIES else None, focal_px=job.focal_px)
     # every map sampled at the output's grid (zoom, stabilising shift)
     maps = dm.lazy(job.framing.grid(index))  # each made at full size when it is used (combine_views)
     v, reliable = dm.field.velocity, dm.field.reliable
