@@ -93,10 +93,19 @@ def test_options_and_video(tmp_path, photo, capsys):
     # a video: every frame but the first and last has both neighbours
     clip = list(render_clip(photo, vibration(5.0, 300.0), T, 6))
     scores = trajectory_scores(tmp_path, [p[0] for p in clip], [p[1] for p in clip],
-                               ["--readout-fraction", "1.0", "--model", "dense"], ("constant", "accelerating"))
+                               ["--readout-fraction", "1.0", "--model", "dense"], ("constant", "accelerating", "auto"))
     c, a = scores["constant"], scores["accelerating"]
     assert abs(a[0] - c[0]) < 0.01 and abs(a[5] - c[5]) < 0.01  # one neighbour: unchanged
     assert (a[1:5] - c[1:5]).mean() > 1.0, (c, a)
+    assert np.array_equal(scores["auto"], a)  # the dense model's default in video
+
+
+def test_auto_is_constant_for_a_pair(photo):
+    frames = list(render_clip(photo, vibration(5.0, 300.0), T, 2))
+    nb = [(frames[0][0], -1 / F)]
+    auto, const = (correct_dense(frames[1][0], nb, TAU, A, CorrectionSettings(model="dense", trajectory=tr))
+                   for tr in ("auto", "constant"))
+    assert np.array_equal(auto, const)
 
 
 def test_trajectory_is_checked(texture):

@@ -113,7 +113,9 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                    help="how each pixel moves between its row's instant and the anchor's: auto (default): in video "
                         "with the global model, path for the frames whose motion changes within the frame (shake, "
                         "vibration) and constant for the others, chosen per frame and written to --motion-log; "
-                        "elsewhere constant; constant: with its measured velocity; rigid (dense model; video, or a "
+                        "with the dense model, accelerating for every frame with a neighbour on each side "
+                        "(constant at the ends of each shot); elsewhere constant; constant: with its measured "
+                        "velocity; rigid (dense model; video, or a "
                         "still given as its own second --preview frame): along the path of a static scene seen by a "
                         "camera moving at constant 3D velocity, for footage from a vehicle or a walker; accelerating "
                         "(video, either model): the velocity changes linearly in time, measured from the frame "
@@ -129,8 +131,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "field and its sub-frame path (jello) (a camera that turns; one that slides sideways, as "
                         "from a car's side window, moves them evenly: leave it out) and --trajectory rigid or "
                         "rigid+accelerating (a phone's main camera is about 65-75; a dashcam's or action camera's "
-                        "fisheye goes in --lens, whose distortion this pinhole model lacks: a fisheye's field of view here makes things "
-                        "worse). "
+                        "fisheye goes in --lens, whose distortion this pinhole model lacks: a fisheye's field of "
+                        "view here makes things worse). "
                         "Default: in video, estimated from the pans (the log's focal_px), else a narrow-angle model")
     c.add_argument("--lens", metavar="FILE",
                    help="the lens's profile (Gyroflow JSON, OpenCV fisheye model): the motion is measured and the "

@@ -214,8 +214,10 @@ def add_report_parsers(sub) -> None:
     e.add_argument("--quality", choices=QUALITIES, default="best",
                    help="dense flow quality (default best; see rsfix correct --help)")
     e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
-                   help="constant (default; auto is constant here); rigid (dense model); accelerating (sequence "
-                        "folders of three or more frames); rigid+accelerating (dense model: accelerating where a "
+                   help="constant (default); auto (as rsfix correct's: constant on pairs; on sequence folders "
+                        "of three or more frames the global model's per-frame choice and the dense model's "
+                        "accelerating); rigid (dense model); accelerating (sequence folders of three or more "
+                        "frames); rigid+accelerating (dense model: accelerating where a "
                         "frame has both neighbours, else rigid); path (global model: add --model global); see "
                         "rsfix correct --help")
     e.add_argument("--fov", type=float, metavar="DEG",

@@ -128,8 +128,9 @@ class LazyMap:
 
 def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float, trajectory: str,
                   luma, focal_px) -> np.ndarray:
-    if trajectory == "rigid+accelerating":  # the acceleration measured where both sides show it, else modelled
-        trajectory = "accelerating" if both_sides([n.dt_s for n in flows]) else "rigid"
+    if trajectory in ("auto", "rigid+accelerating"):  # the acceleration measured where both sides show it
+        fallback = "rigid" if trajectory == "rigid+accelerating" else "constant"
+        trajectory = "accelerating" if both_sides([n.dt_s for n in flows]) else fallback
     if trajectory == "rigid":
         if luma is None:
             raise ValueError(f"trajectory {trajectory!r} needs the frame's luma")
