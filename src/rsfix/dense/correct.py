@@ -68,7 +68,8 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     row_time_s, anchor_row : float
         tau and the anchor row a.
     settings : CorrectionSettings
-        ``quality``, ``trajectory`` (``accelerating`` needs a neighbour before and one after),
+        ``quality``, ``trajectory`` (``accelerating`` needs a neighbour before and one after; ``auto`` is
+        ``accelerating`` where there are both, else ``constant``),
         ``warp`` and a fixed ``zoom`` are used.
     global_velocity : (vx, vy), optional
         Used where no pixel nearby has a reliable flow.
