@@ -37,6 +37,7 @@ __all__ = ["MIN_WORKING_ROWS", "WORKING_FILTERS", "working_level", "working_sett
 #: A frame is not reduced below this many rows (nor below the working width).
 MIN_WORKING_ROWS = 64
 
+
 def _halved(shape: tuple[int, ...]) -> tuple[int, int]:
     return (shape[0] + 1) // 2, (shape[1] + 1) // 2  # cv2.pyrDown's size
 
