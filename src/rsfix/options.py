@@ -288,8 +288,9 @@ class CorrectionSettings:
                              "(the dense model and other scan directions do not model the lens yet)")
         if self.hfov_deg is not None:
             if self.model == "dense" and self.trajectory not in RIGID_TRAJECTORIES:
-                raise InputError("the field of view (fov) is used by the global model's rotation and the dense "
-                                 "model's trajectory 'rigid': set trajectory 'rigid' or model 'global'")
+                raise InputError("the field of view (fov) is used by the global model's rotation and by the dense "
+                                 "model's trajectories 'rigid' and 'rigid+accelerating': set trajectory "
+                                 "'rigid+accelerating' (or 'rigid'), or model 'global'")
             check_fov(self.hfov_deg)
 
     def _check_stabilize(self) -> None:

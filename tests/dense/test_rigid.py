@@ -219,13 +219,19 @@ def test_fov_options_are_checked(tmp_path, texture, capsys):
     base = ["correct", str(f1), "-o", str(tmp_path / "o.png"), "--preview", str(f0), str(f1), "--fps", "30",
             "--readout-fraction", "1.0", "--model", "dense"]
     assert main(base + ["--fov", "70"]) == 1
-    assert "the dense model's trajectory 'rigid'" in capsys.readouterr().err
+    assert "--fov is used by" in (err := capsys.readouterr().err) and "add --trajectory rigid+accelerating" in err
     assert main(base + ["--trajectory", "rigid", "--fov", "200"]) == 1
     assert "between 1 and 179 degrees" in capsys.readouterr().err
     assert not (tmp_path / "o.png").exists()
     assert main(base + ["--trajectory", "rigid", "--fov", "70"]) == 0
+    assert main(base + ["--trajectory", "rigid+accelerating", "--fov", "70", "--force"]) == 0
     assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--model", "dense", "--fov", "70"]) == 1
-    assert "the dense model's trajectory 'rigid'" in capsys.readouterr().err
+    assert "add --trajectory rigid+accelerating (or rigid), or --model global" in capsys.readouterr().err
+    # a given velocity is the global model's; the dense model measures its own from preview frames
+    assert main(["correct", str(f1), "-o", str(tmp_path / "v.png"), "--velocity", "100,0", "--readout-ms", "30",
+                 "--model", "dense"]) == 1
+    assert "give --preview PREV CURR --fps F instead of --velocity" in capsys.readouterr().err
+    assert not (tmp_path / "v.png").exists()
 
 
 def test_rigid_and_accelerating_combined(tmp_path, texture, capsys):

@@ -117,3 +117,19 @@ def test_trajectory_is_checked(texture):
     with pytest.raises(InputError, match="unknown trajectory"):
         from rsfix.dense import measure_flows, dense_maps
         dense_maps(measure_flows(img, [(img, -1 / F)]), TAU, 31.5, trajectory="curvy")
+
+
+def test_each_frame_says_which_trajectory_corrected_it(photo):
+    """The motion log's model: ``dense`` (constant) at the ends, ``dense-accelerating`` between, by default."""
+    from rsfix import Corrector, TimingSpec
+
+    frames = [f for f, _ in render_clip(photo, vibration(5.0, 300.0), T, 4)]
+    models = {}
+    for tr in ("auto", "constant", "rigid+accelerating"):
+        c = Corrector(TimingSpec(readout_fraction=1.0, fps=F), CorrectionSettings(model="dense", quality="fast",
+                                                                              trajectory=tr))
+        out = [o for f in frames for o in c.push(f)] + list(c.finish())
+        models[tr] = [o.motion.model for o in out]
+    assert models["auto"] == ["dense", "dense-accelerating", "dense-accelerating", "dense"]
+    assert models["constant"] == ["dense"] * 4
+    assert models["rigid+accelerating"] == ["dense-rigid", "dense-accelerating", "dense-accelerating", "dense-rigid"]

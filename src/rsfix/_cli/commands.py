@@ -118,6 +118,10 @@ def cmd_correct(args: argparse.Namespace) -> int:
         raise InputError(f"--{'max-crop' if args.max_crop is not None else 'latency'} is for video: INPUT is a still "
                          "image")
     settings = correction_settings(args)
+    if not args.preview and args.velocity is not None and args.model == "dense":
+        raise InputError("the dense model measures a velocity per pixel from preview frames: give --preview PREV "
+                         "CURR --fps F instead of --velocity, or keep --velocity with the global model (leave out "
+                         "--model dense)")
     if not args.preview and (args.velocity is None or args.model == "dense"):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
                          + ("" if args.model == "dense" else ", or --velocity VX,VY")

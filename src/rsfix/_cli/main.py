@@ -104,11 +104,11 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "objects (needs measured motion: --preview, or a video)")
     c.add_argument("--quality", choices=QUALITIES, default="balanced",
                    help="dense flow quality: fast (DIS fast preset, started from the coarse translation where the "
-                        "motion is large; neighbours only fill what the frame missed: 27-37 pairs per second at "
-                        "640x480, a 640x480 video about 20 fps end to end), balanced (default: DIS after a "
-                        "homography pre-alignment, neighbours' views blended in: about 7 pairs per second), best "
-                        "(the same at full resolution with a forward-backward check: about 2 per second). Speeds "
-                        "and PSNR: the README's table")
+                        "motion is large; neighbours only fill what the frame missed: about 50 pairs per second at "
+                        "640x480, a 640x480 video about 30 fps end to end), balanced (default: DIS after a "
+                        "homography pre-alignment, neighbours' views blended in: about 10 pairs per second), best "
+                        "(at full resolution with a forward-backward check: about 3 per second). Speeds and PSNR: "
+                        "the README's table")
     c.add_argument("--trajectory", choices=TRAJECTORIES, default="auto",
                    help="how each pixel moves between its row's instant and the anchor's: auto (default): in video "
                         "with the global model, path for the frames whose motion changes within the frame (shake, "
@@ -120,8 +120,9 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "camera moving at constant 3D velocity, for footage from a vehicle or a walker; accelerating "
                         "(video, either model): the velocity changes linearly in time, measured from the frame "
                         "before and after; rigid+accelerating (dense model): accelerating where a frame has a "
-                        "neighbour on each side, rigid at the ends of each shot and for a still (vehicle footage: "
-                        "on ten Carla-RS frames 32.91 dB where constant gives 32.05); path (video, global model): "
+                        "neighbour on each side, rigid at the ends of each shot and for a still: auto with rigid "
+                        "at the ends, for vehicle footage (three real driving frames: 27.97 dB, auto 27.88, "
+                        "constant 27.76); path (video, global model): "
                         "every row along the camera's path fitted "
                         "finer than the frame from bands of rows over several frames (jello; simulated 2-10 Hz: "
                         "92-100 %% of the exact correction's gain)")
@@ -353,6 +354,8 @@ def threading_main() -> bool:
 #: Library parameter names as the command line spells them, in the library's messages.
 FLAGS = (("allow replacing it (force)", "pass --force"), ("give fps", "give --fps"),
          ("set model to 'dense'", "add --model dense"), ("set model to 'global'", "add --model global"),
+         ("the field of view (fov)", "--fov"), ("set trajectory 'rigid+accelerating' (or 'rigid'), or model 'global'",
+                                                "add --trajectory rigid+accelerating (or rigid), or --model global"),
          ("readout_fraction needs the frame rate (fps)", "--readout-fraction needs the frame rate (--fps F)"),
          ("blank_ms needs the frame rate (fps)", "--blank-ms needs the frame rate (--fps F)"))
 

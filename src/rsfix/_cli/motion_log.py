@@ -31,7 +31,8 @@ UNITS = {"time_s": "the frame's presentation time, s",
          "camera_*_px, smoothed_*_px": "stabilisation: the measured and smoothed camera path, px",
          "camera_roll_deg, smoothed_roll_deg": "stabilisation of a rolling camera: the measured and smoothed roll",
          "zoom": "zoom dynamic: the frame's zoom about the centre (empty: the clip's fixed zoom)",
-         "model": "what corrected the frame: constant, accelerating, rotation, path, dense, none"}
+         "model": "what corrected the frame: constant, accelerating, rotation, path, dense (constant), "
+                  "dense-accelerating, dense-rigid, none"}
 
 
 def write_motion_log(path: Path, motions, *, replace: bool = False, about: dict | None = None) -> None:

@@ -94,11 +94,15 @@ class DenseMaps:
         working grid, in its pixels.
     grid : WorkingGrid
         The frame's full grid and the working grid of the flows and ``field``.
+    trajectory : str
+        The trajectory the own map took: ``constant``, ``accelerating`` or ``rigid`` (``auto`` and
+        ``rigid+accelerating`` resolved for this frame's neighbours).
     """
 
     field: VelocityField
     work: tuple[tuple[np.ndarray, np.ndarray], ...]
     grid: WorkingGrid
+    trajectory: str = "constant"
 
     def lazy(self, at=None) -> list:
         """The own map and each neighbour's as :class:`LazyMap` s, sampled at the :func:`rsfix.rs.framing.zoom_grid`
@@ -126,11 +130,17 @@ class LazyMap:
         return self.grid.upsample_points(*self.work, x, y)
 
 
+def _resolved(trajectory: str, flows) -> str:
+    """The trajectory a frame with these neighbours takes: ``auto`` and ``rigid+accelerating`` take the
+    acceleration measured where both sides show it, else ``constant`` / ``rigid``."""
+    if trajectory in ("auto", "rigid+accelerating"):
+        fallback = "rigid" if trajectory == "rigid+accelerating" else "constant"
+        return "accelerating" if both_sides([n.dt_s for n in flows]) else fallback
+    return trajectory
+
+
 def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float, trajectory: str,
                   luma, focal_px) -> np.ndarray:
-    if trajectory in ("auto", "rigid+accelerating"):  # the acceleration measured where both sides show it
-        fallback = "rigid" if trajectory == "rigid+accelerating" else "constant"
-        trajectory = "accelerating" if both_sides([n.dt_s for n in flows]) else fallback
     if trajectory == "rigid":
         if luma is None:
             raise ValueError(f"trajectory {trajectory!r} needs the frame's luma")
@@ -161,7 +171,8 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     if luma is not None and luma.shape[:2] != grid.work:
         luma = working_luma(luma, grid.level, grid.working_filter)
     focal = None if focal_px is None else focal_px / grid.scale
-    v_own = _own_velocity(flows, vf, tau, a, trajectory, luma, focal)
+    used = _resolved(trajectory, flows)
+    v_own = _own_velocity(flows, vf, tau, a, used, luma, focal)
     mx, my = dense_source_map(v_own, tau, a, iterations=s.fixed_point_iterations)
     maps = neighbour_maps(neighbour_velocities(vf.constants, vf.velocity), mx, my, [n.dt_s for n in flows], tau)
-    return DenseMaps(vf, ((mx, my), *maps), grid)
+    return DenseMaps(vf, ((mx, my), *maps), grid, used)

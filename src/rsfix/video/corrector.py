@@ -213,7 +213,8 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
     v, reliable = dm.field.velocity, dm.field.reliable
     med = dm.grid.full_velocity(np.median(v.reshape(-1, 2), axis=0))
     m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
-                    len(neighbours), shot_start=shot_start, model="dense")
+                    len(neighbours), shot_start=shot_start,
+                    model="dense" if dm.trajectory == "constant" else f"dense-{dm.trajectory}")
 
     def sample(frame, x, y):
         return frame.warp_map(x, y, interp=job.warp.interp, border=job.warp.border)

@@ -97,8 +97,9 @@ class FrameMotion:
         Where the path was fitted: how far it moved the content between the anchor's instant and the
         read instant of each band's centre row (:data:`rsfix.path.bands.BANDS` bands, top first), px.
     model : str
-        What corrected the frame: ``constant``, ``accelerating``, ``path``, ``dense``, or ``none``
-        (left as it is); empty where not known.
+        What corrected the frame: ``constant``, ``accelerating``, ``path``, ``rotation``, ``dense`` (its
+        constant trajectory), ``dense-accelerating``, ``dense-rigid``, or ``none`` (left as it is); empty where
+        not known.
     camera_px, smoothed_px : (x, y) or None
         With stabilisation: the content's measured and smoothed position at the frame's anchor
         instant (:mod:`rsfix.path.smooth`); the frame was shifted by their difference.
