@@ -99,12 +99,13 @@ def accelerating_velocity(flows, velocity: np.ndarray, row_time_s: float, anchor
     vb, vf = constants[b], constants[f]
     h, w = velocity.shape[:2]
     tau = float(row_time_s)
-    y = pixel_grid(h, w)[1]
+    y = np.arange(h, dtype=np.float32)[:, None]
     lb = abs(nb.dt_s) - nb.flow[..., 1] * tau  # the displacement from the earlier sighting is -flow
     lf = abs(nf.dt_s) + nf.flow[..., 1] * tau
     frac = ((anchor_row - y) * tau / 2 + lb / 2) / np.maximum((lb + lf) / 2, 1e-12)
     out = vb + (vf - vb) * frac[..., None]
-    ok = np.isfinite(out).all(axis=2)
+    finite = np.isfinite(out)
+    ok = finite[..., 0] & finite[..., 1]
     if usable is not None:
         ok &= usable[b] & usable[f]
-    return np.where(ok[..., None], out, velocity).astype(np.float32)
+    return (out if ok.all() else np.where(ok[..., None], out, velocity)).astype(np.float32, copy=False)

@@ -143,9 +143,12 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
     s = dense_settings(quality)
     constants = flow_velocities(flows, row_time_s)
     h, w = flows[0].flow.shape[:2]
-    if len(flows) == 1 and not (s.check_consistency and flows[0].back is not None) and np.isfinite(constants[0]).all():
-        every = np.ones((h, w), bool)  # one unchecked flow that a velocity explains everywhere: the field itself
-        return VelocityField(constants[0], every, (every,), tuple(constants))
+    unchecked = not (s.check_consistency and any(n.back is not None for n in flows))
+    if unchecked and all(np.isfinite(v).all() for v in constants):
+        # unchecked flows that a velocity explains everywhere: their mean (one flow: the field itself)
+        every = np.ones((h, w), bool)
+        v = constants[0] if len(flows) == 1 else sum(constants[1:], constants[0]) / np.float32(len(flows))
+        return VelocityField(v, every, (every,) * len(flows), tuple(constants))
     usable = []
     acc = np.zeros((h, w, 2), np.float32)
     weight = np.zeros((h, w), np.float32)
