@@ -28,7 +28,7 @@ from ..motion.coarse import coarse_displacement
 from .settings import FlowSettings
 
 __all__ = ["dense_flow", "dense_flow_both", "fit_homography", "plausible_homography",
-           "forward_backward_error"]
+           "forward_backward_error", "matching_error"]
 
 
 def _dis(a: np.ndarray, b: np.ndarray, s: FlowSettings, init: np.ndarray | None = None) -> np.ndarray:
@@ -91,7 +91,9 @@ def _prealigned(a: np.ndarray, b: np.ndarray, s: FlowSettings, hom: np.ndarray |
     return m
 
 
-def _matching_error(a: np.ndarray, b: np.ndarray, f: np.ndarray, window: int) -> np.ndarray:
+def matching_error(a: np.ndarray, b: np.ndarray, f: np.ndarray, window: int) -> np.ndarray:
+    """Mean absolute luma difference between ``a`` and ``b`` sampled along the flow ``f`` (a -> b), over a
+    ``window`` box around each pixel of ``a`` (8-bit levels)."""
     h, w = a.shape
     gx, gy = pixel_grid(h, w)
     wb = cv2.remap(b, gx + f[..., 0], gy + f[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
@@ -120,7 +122,7 @@ def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | Non
     f = _dis(la, lb, s, init)
     if g is not None:
         k = s.fusion_window_px
-        use = _matching_error(la, lb, g, k) < _matching_error(la, lb, f, k)
+        use = matching_error(la, lb, g, k) < matching_error(la, lb, f, k)
         f = np.where(use[..., None], g, f)
     return f
 

@@ -79,6 +79,11 @@ class DenseSettings:
     working_filter : str
         How the frame is reduced to the working grid: ``"gaussian"`` (``cv2.pyrDown``) or ``"area"`` (block
         means: sharper, which DIS's medium preset measures better; :mod:`rsfix.dense.working`).
+    mismatch_ratio, mismatch_levels : float or None, float
+        With neighbours on both sides: a pixel's flow to one of them is not used where its matching error
+        (:func:`rsfix.dense.flow.matching_error`, a 5-pixel box on the working grid) exceeds
+        ``mismatch_ratio`` times the other's plus ``mismatch_levels`` (8-bit levels): an occlusion or a flow that
+        failed on one side; None: both always used.
     """
 
     flow: FlowSettings = field(default_factory=FlowSettings)
@@ -91,6 +96,8 @@ class DenseSettings:
     working_width: int | None = None
     min_working_width: int | None = None
     working_filter: str = "gaussian"
+    mismatch_ratio: float | None = 2.0
+    mismatch_levels: float = 12.0
 
     def __post_init__(self) -> None:
         check_choice(self.working_filter, WORKING_FILTERS, "working filter")

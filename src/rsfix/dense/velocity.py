@@ -21,12 +21,16 @@ import numpy as np
 from ..errors import InputError
 from ..image.luma import luma_u8
 from ..rs.scaler import exact_velocity
-from .flow import dense_flow, dense_flow_both, forward_backward_error
+from .flow import dense_flow, dense_flow_both, forward_backward_error, matching_error
 from .settings import DenseSettings, dense_settings
 from .working import WorkingGrid, working_level, working_luma, working_settings
 
 __all__ = ["NeighbourFlow", "VelocityField", "velocity_from_flow", "flow_velocities", "measure_flows",
            "velocity_from_flows", "velocity_field", "resample_velocity"]
+
+
+#: Side of the box (working pixels) over which a flow's matching error is taken (``DenseSettings.mismatch_ratio``).
+MISMATCH_WINDOW = 5
 
 
 @dataclass(frozen=True)
@@ -36,6 +40,8 @@ class NeighbourFlow:
     ``back`` is None without the forward-backward check.  Video measures each pair's flows once,
     for both frames (:meth:`reversed`).  ``full_shape``: the frame's (H, W) when the flows were measured
     on a working grid (:mod:`rsfix.dense.working`; None: on the frame's own), reduced with ``working_filter``.
+    ``error`` / ``back_error``: each flow's matching error (:func:`~rsfix.dense.flow.matching_error`), where
+    measured.
     """
 
     flow: np.ndarray
@@ -43,10 +49,13 @@ class NeighbourFlow:
     dt_s: float
     full_shape: tuple[int, int] | None = None
     working_filter: str = "gaussian"
+    error: np.ndarray | None = None
+    back_error: np.ndarray | None = None
 
     def reversed(self, dt_s: float) -> "NeighbourFlow":
         """The same pair seen from the neighbour: its flow is this one's ``back``."""
-        return replace(self, flow=self.back, back=self.flow, dt_s=dt_s)
+        return replace(self, flow=self.back, back=self.flow, dt_s=dt_s, error=self.back_error,
+                       back_error=self.error)
 
     @property
     def grid(self) -> WorkingGrid:
@@ -103,7 +112,8 @@ def measure_flows(frame: np.ndarray, neighbours, quality="balanced") -> list[Nei
             raise InputError(f"neighbour frame {img.shape[1]}x{img.shape[0]} differs from the frame {w}x{h}")
         lb = working_luma(luma_u8(img), k, s.working_filter)
         f, b = dense_flow_both(la, lb, fs) if s.check_consistency else (dense_flow(la, lb, fs), None)
-        flows.append(NeighbourFlow(f, b, dt, (h, w) if k else None, s.working_filter))
+        e = None if s.mismatch_ratio is None else matching_error(la, lb, f, MISMATCH_WINDOW)
+        flows.append(NeighbourFlow(f, b, dt, (h, w) if k else None, s.working_filter, e))
     return flows
 
 
@@ -118,6 +128,17 @@ def _usable(n: NeighbourFlow, v: np.ndarray, s: DenseSettings) -> tuple[np.ndarr
     else:
         ok = np.ones((h, w), np.float32)
     return ok, checked
+
+
+def _matched(flows, s: DenseSettings) -> list[np.ndarray] | None:
+    """Per flow, the pixels where its matching error is not far above the best flow's (float 0/1), or None when
+    every flow is kept everywhere (one flow, errors not measured, or none far above)."""
+    if s.mismatch_ratio is None or len(flows) < 2 or any(n.error is None for n in flows):
+        return None
+    best = np.minimum.reduce([n.error for n in flows])
+    limit = best * np.float32(s.mismatch_ratio) + np.float32(s.mismatch_levels)
+    keep = [(n.error <= limit).astype(np.float32) for n in flows]
+    return None if all(k.all() for k in keep) else keep
 
 
 def _fill(v: np.ndarray, reliable: np.ndarray, sigma: float, global_velocity) -> np.ndarray:
@@ -143,8 +164,9 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
     s = dense_settings(quality)
     constants = flow_velocities(flows, row_time_s)
     h, w = flows[0].flow.shape[:2]
+    matched = _matched(flows, s)
     unchecked = not (s.check_consistency and any(n.back is not None for n in flows))
-    if unchecked and all(np.isfinite(v).all() for v in constants):
+    if unchecked and matched is None and all(np.isfinite(v).all() for v in constants):
         # unchecked flows that a velocity explains everywhere: their mean (one flow: the field itself)
         every = np.ones((h, w), bool)
         v = constants[0] if len(flows) == 1 else sum(constants[1:], constants[0]) / np.float32(len(flows))
@@ -152,8 +174,11 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
     usable = []
     acc = np.zeros((h, w, 2), np.float32)
     weight = np.zeros((h, w), np.float32)
-    for n, v in zip(flows, constants):
+    for k, (n, v) in enumerate(zip(flows, constants)):
         ok, checked = _usable(n, v, s)
+        if matched is not None:
+            ok *= matched[k]
+            checked = True
         finite = np.isfinite(v).all(axis=2)  # a flow no velocity explains is not evidence
         if finite.all() and not checked:
             acc += v

@@ -36,11 +36,11 @@ import numpy as np
 
 from .._blas import one_blas_thread
 from ..dense.correct import MIN_SIZE_PX
-from ..dense.flow import dense_flow_both
+from ..dense.flow import dense_flow_both, matching_error
 from ..dense.maps import dense_maps
 from ..dense.rigid import focal_from_fov
 from ..dense.settings import DenseSettings, dense_settings
-from ..dense.velocity import NeighbourFlow
+from ..dense.velocity import MISMATCH_WINDOW, NeighbourFlow
 from ..dense.views import combine_views
 from ..dense.working import working_level, working_luma, working_settings
 from ..errors import InputError
@@ -252,8 +252,10 @@ class _DenseRun:
             flows = dense_flow_both(prev_lw, lw, self.warm_fs, init=(prev_pair.flow, prev_pair.back))
         else:
             flows = dense_flow_both(prev_lw, lw, self.fs)
+        errors = (None, None) if self.job.settings.mismatch_ratio is None else (
+            matching_error(prev_lw, lw, flows[0], MISMATCH_WINDOW), matching_error(lw, prev_lw, flows[1], MISMATCH_WINDOW))
         return lw, NeighbourFlow(*flows, time_s - t_before, luma.shape if self.level else None,
-                                 self.job.settings.working_filter)
+                                 self.job.settings.working_filter, *errors)
 
     def push(self, f) -> None:
         i, luma = self.count, f.luma  # read once: an RgbFrame computes it on each read
