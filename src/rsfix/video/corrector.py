@@ -253,7 +253,8 @@ class _DenseRun:
         else:
             flows = dense_flow_both(prev_lw, lw, self.fs)
         errors = (None, None) if self.job.settings.mismatch_ratio is None else (
-            matching_error(prev_lw, lw, flows[0], MISMATCH_WINDOW), matching_error(lw, prev_lw, flows[1], MISMATCH_WINDOW))
+            matching_error(prev_lw, lw, flows[0], MISMATCH_WINDOW),
+            matching_error(lw, prev_lw, flows[1], MISMATCH_WINDOW))
         return lw, NeighbourFlow(*flows, time_s - t_before, luma.shape if self.level else None,
                                  self.job.settings.working_filter, *errors)
 
