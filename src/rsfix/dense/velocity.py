@@ -106,13 +106,13 @@ def measure_flows(frame: np.ndarray, neighbours, quality="balanced") -> list[Nei
     k = working_level((h, w), s.working_width, s.min_working_width)
     fs = working_settings(s, k).flow
     la = working_luma(luma_u8(frame), k, s.working_filter)
-    flows = []
+    flows, neighbours = [], list(neighbours)
     for img, dt in neighbours:
         if img.shape[:2] != (h, w):
             raise InputError(f"neighbour frame {img.shape[1]}x{img.shape[0]} differs from the frame {w}x{h}")
         lb = working_luma(luma_u8(img), k, s.working_filter)
         f, b = dense_flow_both(la, lb, fs) if s.check_consistency else (dense_flow(la, lb, fs), None)
-        e = None if s.mismatch_ratio is None else matching_error(la, lb, f, MISMATCH_WINDOW)
+        e = None if s.mismatch_ratio is None or len(neighbours) < 2 else matching_error(la, lb, f, MISMATCH_WINDOW)
         flows.append(NeighbourFlow(f, b, dt, (h, w) if k else None, s.working_filter, e))
     return flows
 
