@@ -121,7 +121,7 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "(video, either model): the velocity changes linearly in time, measured from the frame "
                         "before and after; rigid+accelerating (dense model): accelerating where a frame has a "
                         "neighbour on each side, rigid at the ends of each shot and for a still: auto with rigid "
-                        "at the ends, for vehicle footage (three real driving frames: 27.97 dB, auto 27.88, "
+                        "at the ends, for vehicle footage (three real driving frames: 28.01 dB, auto 27.93, "
                         "constant 27.76); path (video, global model): "
                         "every row along the camera's path fitted "
                         "finer than the frame from bands of rows over several frames (jello; simulated 2-10 Hz: "
