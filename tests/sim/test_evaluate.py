@@ -56,6 +56,10 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
         assert seq["psnr_dense"] > seq["psnr_raw"] + 8
     img = read_image(sheet)
     assert img.shape[0] >= 3 * 200 and img.std() > 10
+    # a trajectory that needs three frames, on a folder of pairs: refused once, before any work
+    assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--trajectory", "accelerating"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("error") == 1 and "holds pairs only" in err
 
 
 def test_a_sequence_is_corrected_as_video_and_scored(tmp_path):

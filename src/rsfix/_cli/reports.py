@@ -138,6 +138,10 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
         check_report(args, [], [args.sheet])
     seqs = find_sequences(args.dir)
+    if args.trajectory in ("accelerating", "path") and seqs and not any((s / "rs_2.png").exists() for s in seqs):
+        raise InputError(f"--trajectory {args.trajectory} needs the frames around each one: {args.dir} holds pairs "
+                         "only (rs_0, rs_1); give it sequences of three or more frames, or use constant, auto or "
+                         "rigid")
     results, failures = [], []
     for s in seqs:
         try:
