@@ -60,6 +60,10 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--trajectory", "accelerating"]) == 1
     err = capsys.readouterr().err
     assert err.count("error") == 1 and "holds pairs only" in err
+    # a sheet of a format that cannot be written: said before any work
+    assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--sheet", str(tmp_path / "s.jpgx")]) == 1
+    out, err = capsys.readouterr()
+    assert "cannot write images with extension '.jpgx'" in err and out == ""
 
 
 def test_a_sequence_is_corrected_as_video_and_scored(tmp_path):

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import InputError, RsfixError
 from ..image.dtype import to_rgb8
-from ..image.io import check_output, write_image
+from ..image.io import check_image_extension, check_output, write_image
 from ..options import ENGINES, MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings
 from ..sim.draw import line_chart, side_by_side
 from ..sim.evaluate import MODEL_FIELDS, evaluate_sequence, find_sequences, summarise
@@ -133,6 +133,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     settings, models = _eval_settings(args), _asked_models(args.model)
     if args.sheet:
         check_output(args.sheet, force=args.force)
+        check_image_extension(args.sheet)
     if args.report:
         from .commands import check_report
 

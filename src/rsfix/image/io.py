@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["read_image", "write_image", "check_output", "atomic_path", "EIGHT_BIT_EXTS"]
+__all__ = ["read_image", "write_image", "check_image_extension", "check_output", "atomic_path", "EIGHT_BIT_EXTS"]
 
 #: Image formats that hold 8 bits per channel only.
 EIGHT_BIT_EXTS = (".jpg", ".jpeg", ".bmp", ".webp")
@@ -208,6 +208,14 @@ def _write_exr(p: Path, img: np.ndarray, replace: bool) -> None:
         tmp.write_bytes(b"".join(bytes(k) for k in packets))
 
 
+def check_image_extension(path: str | os.PathLike) -> None:
+    """Raise :class:`InputError` unless :func:`write_image` can write ``path``'s format (its extension)."""
+    p = Path(path)
+    ext = p.suffix.lower()
+    if ext != ".exr" and (not ext or not cv2.haveImageWriter("x" + ext)):
+        raise InputError(f"{p}: cannot write images with extension {ext or '(none)'!r}: use .png, .jpg, .tif, ...")
+
+
 def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = False) -> None:
     """Write an RGB(A) or gray image atomically (temporary file, then moved into place).
 
@@ -216,11 +224,10 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = F
     """
     p = Path(path)
     ext = p.suffix.lower()
+    check_image_extension(p)
     if ext == ".exr" and not cv2.haveImageWriter("x.exr"):
         _write_exr(p, np.asarray(image), replace)
         return
-    if not ext or not cv2.haveImageWriter("x" + ext):
-        raise InputError(f"{p}: cannot write images with extension {ext or '(none)'!r}: use .png, .jpg, .tif, ...")
     img = np.asarray(image)
     if ext in EIGHT_BIT_EXTS and img.dtype != np.uint8:
         from .dtype import data_range
