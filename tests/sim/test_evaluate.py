@@ -66,29 +66,35 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     assert "cannot write images with extension '.jpgx'" in err and out == ""
 
 
-def test_a_sequence_is_corrected_as_video_and_scored(tmp_path):
-    """Four frames with truths for frames 1 (middle scanline) and 2 (first scanline): each truth frame is
-    corrected with both its neighbours, as in video, and beats the uncorrected frame clearly."""
+def _frame_sequence(root, size, scene_size, seed, velocity, frames, middle_truth):
+    """A folder ``root/seq`` of ``frames`` RS frames of a textured scene moving at ``velocity``, with frame 1's
+    middle-scanline truth named ``middle_truth`` and frame 2's first-scanline truth ``gs_2_f``; and that truth."""
     import cv2
 
     from helpers import textured
 
-    from rsfix import MotionPath, SensorTiming
-    from rsfix.image.io import write_image
-    from rsfix.sim.evaluate import evaluate_sequence
+    from rsfix import MotionPath
     from rsfix.sim.simulate import render_clip, render_frame
 
-    t = SensorTiming.from_readout_fraction(180, 240, 1.0, 30.0)
-    scene = cv2.resize(textured((300, 380), seed=4), (700, 600))
-    path = MotionPath.constant((400.0, 60.0))
-    seq = tmp_path / "seq"
+    w, h = size
+    t = SensorTiming.from_readout_fraction(h, w, 1.0, 30.0)
+    scene = cv2.resize(textured((300, 380), seed=seed), scene_size)
+    path = MotionPath.constant(velocity)
+    seq = root / "seq"
     seq.mkdir()
-    for k, (rs, gs) in enumerate(render_clip(scene, path, t, 4)):
+    for k, (rs, gs) in enumerate(render_clip(scene, path, t, frames)):
         write_image(seq / f"rs_{k}.png", rs)
         if k == 1:
-            write_image(seq / "gs_1_m.png", gs)
-    top = render_frame(scene, path, frame_time_s=2 / 30.0, row_time_s=0.0, size=(240, 180))
+            write_image(seq / f"{middle_truth}.png", gs)
+    top = render_frame(scene, path, frame_time_s=2 / 30.0, row_time_s=0.0, size=(w, h))
     write_image(seq / "gs_2_f.png", top)
+    return seq, top
+
+
+def test_a_sequence_is_corrected_as_video_and_scored(tmp_path):
+    """Four frames with truths for frames 1 (middle scanline) and 2 (first scanline): each truth frame is
+    corrected with both its neighbours, as in video, and beats the uncorrected frame clearly."""
+    seq, top = _frame_sequence(tmp_path, (240, 180), (700, 600), 4, (400.0, 60.0), 4, "gs_1_m")
     results = evaluate_sequence(seq, 1.0, None, dense=False)
     assert [(r.name, r.truth, r.anchor) for r in results] == [("seq/1", "gs_1_m", "middle"), ("seq/2", "gs_2_f", "top")]
     for r in results:
@@ -185,24 +191,10 @@ def test_model_dense_runs_and_shows_the_dense_model_only(tmp_path, texture, caps
 def test_a_sequence_with_the_dense_model_only(tmp_path, monkeypatch):
     """A sequence of frames with --model dense: correct_video runs once per anchor with the dense model only,
     and no global model's motion or note is reported."""
-    import cv2
-
-    from helpers import textured
-
     import rsfix.video.pipeline as pipeline
-    from rsfix import CorrectionSettings, MotionPath, SensorTiming
-    from rsfix.sim.simulate import render_clip, render_frame
+    from rsfix import CorrectionSettings
 
-    t = SensorTiming.from_readout_fraction(120, 160, 1.0, 30.0)
-    scene = cv2.resize(textured((300, 380), seed=5), (500, 400))
-    path = MotionPath.constant((300.0, 40.0))
-    seq = tmp_path / "seq"
-    seq.mkdir()
-    for k, (rs, gs) in enumerate(render_clip(scene, path, t, 3)):
-        write_image(seq / f"rs_{k}.png", rs)
-        if k == 1:
-            write_image(seq / "gs_1.png", gs)
-    write_image(seq / "gs_2_f.png", render_frame(scene, path, frame_time_s=2 / 30.0, row_time_s=0.0, size=(160, 120)))
+    seq, _ = _frame_sequence(tmp_path, (160, 120), (500, 400), 5, (300.0, 40.0), 3, "gs_1")
     calls = _count_models(monkeypatch, pipeline, "correct_video")
     res = evaluate_sequence(seq, 1.0, CorrectionSettings(quality="fast", trajectory="accelerating"),
                             global_model=False)
