@@ -13,7 +13,7 @@ from ..image.dtype import to_rgb8
 from ..image.io import check_image_extension, check_output, write_image
 from ..options import ENGINES, MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings
 from ..sim.draw import line_chart, side_by_side
-from ..sim.evaluate import MODEL_FIELDS, evaluate_sequence, find_sequences, summarise
+from ..sim.evaluate import MODEL_FIELDS, evaluate_sequence, find_sequences, is_frame_sequence, summarise
 
 
 def _v(v, nd=2) -> str:
@@ -139,7 +139,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
         check_report(args, [], [args.sheet])
     seqs = find_sequences(args.dir)
-    if args.trajectory in ("accelerating", "path") and seqs and not any((s / "rs_2.png").exists() for s in seqs):
+    if args.trajectory in ("accelerating", "path") and seqs and not any(map(is_frame_sequence, seqs)):
         raise InputError(f"--trajectory {args.trajectory} needs the frames around each one: {args.dir} holds pairs "
                          "only (rs_0, rs_1); give it sequences of three or more frames, or use constant, auto or "
                          "rigid")

@@ -24,11 +24,12 @@ def both_sides(dts) -> bool:
     return bool(dts) and min(dts) < 0 < max(dts)
 
 
-def check_both_sides(trajectory: str, both_sides: bool) -> None:
-    """Refuse ``accelerating`` and ``path`` unless the frame has a neighbour before and one after it."""
-    if trajectory == "path" and not both_sides:
+def check_both_sides(trajectory: str, two_sided: bool) -> None:
+    """Refuse ``accelerating`` and ``path`` unless the frame has a neighbour before and one after it
+    (``two_sided``)."""
+    if trajectory == "path" and not two_sided:
         raise InputError("trajectory 'path' fits the camera's path over many frames: it works on video")
-    if trajectory == "accelerating" and not both_sides:
+    if trajectory == "accelerating" and not two_sided:
         raise InputError("trajectory 'accelerating' measures how the motion changes from the frame before to "
                          "the frame after: it works on video; for a still or a pair use constant or rigid")
 

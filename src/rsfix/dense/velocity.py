@@ -176,11 +176,11 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
     weight = np.zeros((h, w), np.float32)
     for k, (n, v) in enumerate(zip(flows, constants)):
         ok, checked = _usable(n, v, s)
+        masked = checked or matched is not None  # ok may be 0 somewhere
         if matched is not None:
             ok *= matched[k]
-            checked = True
         finite = np.isfinite(v).all(axis=2)  # a flow no velocity explains is not evidence
-        if finite.all() and not checked:
+        if finite.all() and not masked:
             acc += v
         else:
             ok *= finite

@@ -31,7 +31,8 @@ from ..still import Preview, correct_still
 from ..timing import TimingSpec
 from .metrics import psnr, ssim
 
-__all__ = ["TRUTHS", "MODEL_FIELDS", "PairResult", "find_sequences", "evaluate_sequence", "summarise"]
+__all__ = ["TRUTHS", "MODEL_FIELDS", "PairResult", "is_frame_sequence", "find_sequences", "evaluate_sequence",
+           "summarise"]
 
 #: Truth file stem -> anchor.
 TRUTHS = {"gs_1": "middle", "gs_1_m": "middle", "gs_1_f": "top"}
@@ -69,6 +70,11 @@ class PairResult:
                 "psnr_raw": self.psnr_raw, "psnr_corrected": self.psnr_corrected,
                 "ssim_raw": self.ssim_raw, "ssim_corrected": self.ssim_corrected,
                 "psnr_dense": self.psnr_dense, "ssim_dense": self.ssim_dense, "note": self.note}
+
+
+def is_frame_sequence(seq: str | Path) -> bool:
+    """Whether a sequence folder holds three or more frames (``rs_2.png``), corrected as video, not a pair."""
+    return (Path(seq) / "rs_2.png").exists()
 
 
 def find_sequences(folder: str | Path) -> list[Path]:
@@ -127,7 +133,7 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: Correc
     """
     seq = Path(seq)
     settings = CorrectionSettings(quality="best") if settings is None else settings
-    if (seq / "rs_2.png").exists():
+    if is_frame_sequence(seq):
         return evaluate_frames(seq, readout_fraction, settings, dense=dense, global_model=global_model,
                                keep_images=keep_images)
     models = _models(settings, dense, global_model, "constant")
