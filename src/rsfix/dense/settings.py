@@ -80,10 +80,10 @@ class DenseSettings:
         How the frame is reduced to the working grid: ``"gaussian"`` (``cv2.pyrDown``) or ``"area"`` (block
         means: sharper, which DIS's medium preset measures better; :mod:`rsfix.dense.working`).
     mismatch_ratio, mismatch_levels : float or None, float
-        With neighbours on both sides: a pixel's flow to one of them is not used where its matching error
-        (:func:`rsfix.dense.flow.matching_error`, a 5-pixel box on the working grid) exceeds
-        ``mismatch_ratio`` times the other's plus ``mismatch_levels`` (8-bit levels): an occlusion or a flow that
-        failed on one side; None: both always used.
+        With two or more neighbours (in video, one on each side): a pixel's flow to one of them is not used
+        where its matching error (:func:`rsfix.dense.flow.matching_error`, a 5-pixel box on the working grid)
+        exceeds ``mismatch_ratio`` times the best one's plus ``mismatch_levels`` (8-bit levels): an occlusion or
+        a flow that failed on one side; None: every flow always used.
     """
 
     flow: FlowSettings = field(default_factory=FlowSettings)
