@@ -264,6 +264,21 @@ def test_ten_bit_video_stays_ten_bit(tmp_path, capsys):
     assert np.mean([np.abs(x - y).mean() for x, y in zip(a, b)]) < 4
 
 
+def test_a_sixteen_bit_sequence_reports_its_depth(tmp_path, capsys):
+    import json
+
+    tex = textured((260, 360), seed=7, sigma=3.0)
+    src = tmp_path / "deep"
+    src.mkdir()
+    for i in range(3):
+        write_image(src / f"f{i}.png", tex[i:i + 240, 2 * i:2 * i + 320].astype(np.uint16) * 257)
+    code, o, err = run(capsys, "correct", src, "-o", tmp_path / "out", "--fps", "30", "--readout-fraction", "0.5",
+                       "--velocity", "0,0", "--json")
+    clean(code, err, ok=(0,))
+    doc = json.loads(o)
+    assert doc["frames"] == 3 and doc["bit_depth"] == 16 and doc["pix_fmt"] is None  # images: no pixel format
+
+
 def test_paths_through_a_file_are_errors_not_bugs(capsys, tmp_path):
     f = tmp_path / "notes.txt"
     f.write_text("x")

@@ -259,7 +259,7 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
                           "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
                           "readout_source": timing.source, "in_camera_stabilisation": in_camera_stabilisation,
                           "expected_frames": rep.expected_frames,
-                          "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt,
+                          "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt or None,
                           "frames_by_model": rep.models,
                           "stabilize_s": settings.stabilize if settings.stabilize_path != "l1" else None,
                           "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,

@@ -395,6 +395,8 @@ class SequenceSource:
         self.files = files
         first = read_image(files[0])
         self.info = VideoInfo(first.shape[1], first.shape[0], float(fps), len(files), None)
+        #: Bits per sample of the first image: 8, 16 (16-bit PNG / TIFF) or 32 (float, e.g. OpenEXR).
+        self.bit_depth = 32 if first.dtype.kind == "f" else 8 * first.dtype.itemsize
 
     def close(self) -> None:
         pass
