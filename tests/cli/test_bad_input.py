@@ -279,6 +279,25 @@ def test_a_sixteen_bit_sequence_reports_its_depth(tmp_path, capsys):
     assert doc["frames"] == 3 and doc["bit_depth"] == 16 and doc["pix_fmt"] is None  # images: no pixel format
 
 
+def test_a_frame_folder_output_never_replaces_the_input_frames(tmp_path, capsys):
+    tex = textured((260, 360), seed=8, sigma=3.0)
+    src = tmp_path / "seq"
+    src.mkdir()
+    for i in range(3):
+        write_image(src / f"f{i}.png", tex[i:i + 240, 2 * i:2 * i + 320])
+    before = {p.name: p.read_bytes() for p in src.iterdir()}
+    common = ("--velocity", "10,0", "--readout-ms", "30", "--fps", "30")
+    for out in (src, src / "f%d.png", tmp_path / "." / "seq"):  # the folder itself, a pattern naming the inputs
+        code, _, err = run(capsys, "correct", src if out != src / "f%d.png" else out, "-o", out, "--force", *common)
+        clean(code, err)
+        assert "would replace or remove the input frames" in err, err
+    assert {p.name: p.read_bytes() for p in src.iterdir()} == before
+    code, _, err = run(capsys, "correct", src / "f%d.png", "-o", src / "fixed_%d.png", *common)  # beside them: fine
+    clean(code, err, ok=(0,))
+    assert {p.name for p in src.iterdir()} == set(before) | {"fixed_0.png", "fixed_1.png", "fixed_2.png"}
+    assert all((src / n).read_bytes() == b for n, b in before.items())
+
+
 def test_paths_through_a_file_are_errors_not_bugs(capsys, tmp_path):
     f = tmp_path / "notes.txt"
     f.write_text("x")

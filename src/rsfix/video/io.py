@@ -33,7 +33,7 @@ from ..image.io import atomic_path, default_mode, read_image, write_image
 from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_yuv420
 from .telemetry import FileCamera, read_file_camera
 
-__all__ = ["VideoInfo", "camera_name", "is_still_image", "is_video_file", "is_video_name", "why_not_video",
+__all__ = ["VideoInfo", "check_sequence_output", "camera_name", "is_still_image", "is_video_file", "is_video_name", "why_not_video",
            "is_sequence", "open_source", "VideoSource", "SequenceSource", "VideoWriter", "SequenceWriter",
            "check_encoder", "IMAGE_EXTS", "VIDEO_EXTS"]
 
@@ -799,19 +799,39 @@ class VideoWriter:
             self.atomic.__exit__(None if ok else RuntimeError, None, None)
 
 
+def _sequence_target(spec: str) -> tuple[Path, str]:
+    """A sequence output's folder and file-name pattern (a bare folder gets ``%06d.png``)."""
+    if re.search(r"%0?\d*d", spec):
+        return Path(spec).parent, Path(spec).name
+    return Path(spec), "%06d.png"
+
+
+def check_sequence_output(spec: str | os.PathLike, inputs=()) -> None:
+    """Refuse, even where replacing is allowed, a sequence output (folder or pattern) whose frames would replace or
+    remove an input's: the input frames' own folder, or a pattern that names an input file."""
+    spec = str(spec)
+    folder, pattern = _sequence_target(spec)
+    if not folder.is_dir():
+        return
+    here, rx, bare = folder.resolve(), _pattern_regex(pattern), not re.search(r"%0?\d*d", spec)
+    for i in (str(i) for i in inputs if i is not None):
+        files = (sorted(p for p in Path(i).iterdir() if p.suffix.lower() in IMAGE_EXTS) if Path(i).is_dir()
+                 else _pattern_files(i) if re.search(r"%0?\d*d", i) else [Path(i)])
+        mine = [f for f in files if f.parent.resolve() == here and (bare or rx.match(f.name))]
+        if mine:
+            raise InputError(f"output {spec} would replace or remove the input frames ({mine[0]}): choose another "
+                             "folder or pattern")
+
+
 class SequenceWriter:
     """Write frames as images into a new folder or printf pattern, renamed into place at the end."""
 
-    def __init__(self, spec: str | os.PathLike, *, force: bool = False):
+    def __init__(self, spec: str | os.PathLike, *, force: bool = False, inputs=()):
         s = str(spec)
-        if re.search(r"%0?\d*d", s):
-            self.final_dir = Path(s).parent
-            self.pattern = Path(s).name
-        else:
-            self.final_dir = Path(s)
-            self.pattern = "%06d.png"
+        self.final_dir, self.pattern = _sequence_target(s)
         if not self.final_dir.parent.exists():
             raise InputError(f"folder {self.final_dir.parent} does not exist: create it first")
+        check_sequence_output(s, inputs)
         self.existing = self.final_dir.exists()
         if self.existing and not force:
             # a pattern may share its folder with other files; a bare folder must be empty

@@ -31,8 +31,8 @@ from ..rs.framing import ZOOM_SMOOTH_S, Framing, auto_zoom, crop_room, dynamic_z
 from ..rs.model import anchor_row
 from ..timing import SensorTiming, TimingSpec
 from .corrector import Corrector, _check, _fixed_plan, _known, _Plan, _rotations, _tracker
-from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, is_sequence, is_video_name,
-                 open_source)
+from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, check_sequence_output, is_sequence,
+                 is_video_name, open_source)
 from .jello import measure_path
 from .stages import BackgroundWriter, depth_for, prefetch
 from .temporal import FrameMotion
@@ -160,9 +160,9 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     return _Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
 
 
-def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: float, force: bool):
+def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: float, force: bool, src_spec=None):
     if out_is_seq:
-        return SequenceWriter(output, force=force)
+        return SequenceWriter(output, force=force, inputs=[src_spec])
     return VideoWriter(output, src if isinstance(src, VideoSource) else None, codec=encode.codec, crf=encode.crf,
                        preset=encode.preset, fps=fps, replace=force)
 
@@ -261,13 +261,15 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     out_is_seq = is_sequence(output) or not is_video_name(output)  # a pattern or a folder of images
     if not out_is_seq:
         check_output(output, [source], force=force)
+    else:
+        check_sequence_output(output, [source])
     t_start = time.perf_counter()
     src = open_source(source, fps=timing.fps, input_format=live.input_format)
     writer = None
     restore = _stop_on_signals(src) if live.input_format is not None else None
     try:
         plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames)
-        writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force),
+        writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force, source),
                                   depth_for(plan.timing.cols, plan.timing.rows))  # encodes in a thread
         motions, latency = _correct_frames(src, writer, plan, settings, velocity, source, progress, live.max_frames)
         writer.close(ok=True)
