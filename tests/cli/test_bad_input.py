@@ -112,6 +112,18 @@ def test_sixteen_bit_to_jpeg_is_scaled(corpus, capsys, tmp_path):
     assert abs(got.mean() - want.mean()) < 2 and np.abs(got - want).mean() < 10, (got.mean(), want.mean())
 
 
+@pytest.mark.parametrize("ext", [".png", ".ppm", ".tif"])
+def test_float_images_keep_their_levels_in_integer_formats(corpus, capsys, tmp_path, ext):
+    want = read_image(corpus / "a.png").astype(np.float64) / 255
+    write_image(tmp_path / "in.exr", want.astype(np.float32))
+    code, out, err = run(capsys, "correct", tmp_path / "in.exr", "-o", tmp_path / f"o{ext}", "--velocity", "0,0",
+                         "--readout-ms", "20")
+    clean(code, err, ok=(0,))
+    got = read_image(tmp_path / f"o{ext}")
+    scale = 1.0 if got.dtype.kind == "f" else 65535.0  # PNG and PNM: 16 bits (it wrote 0 and 1: black); TIFF: float
+    assert got.dtype in (np.uint16, np.float32) and np.abs(got / scale - want).max() < 1e-3
+
+
 @pytest.mark.parametrize("argv", [
     ["--readout-ms", "1e308", "--velocity", "100,0"], ["--readout-ms", "20", "--velocity", "1e6,0"],
     ["--readout-ms", "20", "--velocity", "-1e308,0"], ["--pixel-clock", "1e-300", "--velocity", "10,0"],

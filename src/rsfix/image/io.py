@@ -216,11 +216,28 @@ def check_image_extension(path: str | os.PathLike) -> None:
         raise InputError(f"{p}: cannot write images with extension {ext or '(none)'!r}: use .png, .jpg, .tif, ...")
 
 
+def _storable(img: np.ndarray, ext: str) -> np.ndarray:
+    """``img`` in a sample type the format holds, scaled by its dtype's range: 8 bits for JPEG, BMP and WebP;
+    8 or 16 for PNG and PNM (floats become 16 bits); TIFF also takes float32."""
+    keep = (np.uint8,) if ext in EIGHT_BIT_EXTS else \
+        (np.uint8, np.uint16, np.float32) if ext in (".tif", ".tiff") else (np.uint8, np.uint16)
+    if img.dtype in keep:
+        return img
+    if img.dtype == np.float64 and np.float32 in keep:
+        return img.astype(np.float32)
+    from .dtype import data_range
+
+    top = 255.0 if np.uint16 not in keep else 65535.0
+    out = np.clip(np.nan_to_num(img.astype(np.float64)) * (top / data_range(img.dtype)) + 0.5, 0, top)
+    return out.astype(np.uint8 if top == 255.0 else np.uint16)
+
+
 def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = False) -> None:
     """Write an RGB(A) or gray image atomically (temporary file, then moved into place).
 
-    An existing file at ``path`` is replaced only with ``replace``.  A 16-bit or float image written
-    to a format that holds only 8 bits (JPEG, BMP, WebP) is scaled to 8 bits.
+    An existing file at ``path`` is replaced only with ``replace``.  An image whose sample type the format does
+    not hold is scaled by its type's range (floats: 0-1) to one it does: 8 bits for JPEG, BMP and WebP, 16 bits
+    for PNG and PNM (floats; TIFF and OpenEXR keep them).
     """
     p = Path(path)
     ext = p.suffix.lower()
@@ -228,11 +245,7 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = F
     if ext == ".exr" and not cv2.haveImageWriter("x.exr"):
         _write_exr(p, np.asarray(image), replace)
         return
-    img = np.asarray(image)
-    if ext in EIGHT_BIT_EXTS and img.dtype != np.uint8:
-        from .dtype import data_range
-
-        img = np.clip(img.astype(np.float64) * (255.0 / data_range(img.dtype)) + 0.5, 0, 255).astype(np.uint8)
+    img = _storable(np.asarray(image), ext)
     if img.ndim == 3 and img.shape[2] == 3:
         img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
     elif img.ndim == 3 and img.shape[2] == 4:
