@@ -160,6 +160,12 @@ def test_an_exr_sequence_stays_float(tmp_path):
     for k in range(N):
         a, b = read_image(src / f"{k:03d}.exr"), read_image(tmp_path / "out" / f"{k:03d}.exr")
         assert b.dtype == np.float32 and np.abs(a - b).max() < 1e-6
+    # into a bare folder: OpenEXR too (its default, PNG, would clip values above 1), HDR levels kept
+    write_image(src / "000.exr", np.ascontiguousarray(tex[:H, :W]) * 4, replace=True)
+    assert main(["correct", str(src), "-o", str(tmp_path / "plain"), "--velocity", "0,0", "--readout-ms", "20",
+                 "--fps", "30", "--quiet"]) == 0
+    assert sorted(p.name for p in (tmp_path / "plain").iterdir()) == [f"{k:06d}.exr" for k in range(N)]
+    assert read_image(tmp_path / "plain" / "000000.exr").max() > 1.5
 
 
 def test_rgb_to_an_encoder_without_rgb_is_converted_and_said(tmp_path, capsys):

@@ -241,7 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description=CORRECT_DESCRIPTION, epilog=CORRECT_EPILOG)
     c.add_argument("input", metavar="INPUT", help="image, video file, folder of images or pattern (frames/%%05d.png)")
     c.add_argument("-o", "--output", required=True, metavar="OUTPUT",
-                   help="corrected image, video file (.mp4, .mkv, .mov), folder or pattern")
+                   help="corrected image, video file (.mp4, .mkv, .mov), folder (frames 000000.png..., OpenEXR for float "
+                        "frames) or pattern")
     add_correct_options(c)
     c.set_defaults(func=commands.cmd_correct)
 

@@ -800,7 +800,8 @@ class VideoWriter:
 
 
 def _sequence_target(spec: str) -> tuple[Path, str]:
-    """A sequence output's folder and file-name pattern (a bare folder gets ``%06d.png``)."""
+    """A sequence output's folder and file-name pattern (a bare folder gets ``%06d.png``; float frames are written
+    as ``%06d.exr`` there, :meth:`SequenceWriter.write`)."""
     if re.search(r"%0?\d*d", spec):
         return Path(spec).parent, Path(spec).name
     return Path(spec), "%06d.png"
@@ -829,6 +830,7 @@ class SequenceWriter:
     def __init__(self, spec: str | os.PathLike, *, force: bool = False, inputs=()):
         s = str(spec)
         self.final_dir, self.pattern = _sequence_target(s)
+        self.bare = not re.search(r"%0?\d*d", s)  # the format follows the frames (float: OpenEXR)
         if not self.final_dir.parent.exists():
             raise InputError(f"folder {self.final_dir.parent} does not exist: create it first")
         check_sequence_output(s, inputs)
@@ -851,6 +853,8 @@ class SequenceWriter:
 
     def write(self, frame) -> None:
         img = frame.image if isinstance(frame, RgbFrame) else frame.to_rgb()
+        if self.bare and self.count == 0 and img.dtype.kind == "f":
+            self.pattern = "%06d.exr"  # float frames (HDR: values above 1) would be clipped in PNG
         write_image(self.tmp / (self.pattern % self.count), img)
         self.count += 1
 
