@@ -225,6 +225,25 @@ def test_video_writer_leaves_nothing_when_not_ok(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_video_writer_publishes_nothing_when_the_flush_fails(tmp_path):
+    """A full disk (or an encoder error) while the last frames are flushed: no truncated file at the target."""
+    w = VideoWriter(tmp_path / "full.mp4", None, fps=30)
+    for i in range(5):
+        w.write(RgbFrame(textured((48, 64), seed=i), i / 30, i))
+    muxed = w._mux
+
+    def full(packet, n=[0]):
+        n[0] += 1
+        if n[0] > 1:
+            raise OSError(28, "No space left on device")
+        muxed(packet)
+
+    w._mux = full
+    with pytest.raises(OSError):
+        w.close(ok=True)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_sequence_writer_is_atomic(tmp_path):
     img = textured((20, 30))
     target = tmp_path / "out"

@@ -785,18 +785,26 @@ class VideoWriter:
         self.frames_written += 1
 
     def close(self, ok: bool = True) -> None:
+        """Flush the encoders and publish the file (``ok``), or discard it.  The file is published only when
+        the flush and the container's close succeed (a full disk, an encoder error: nothing is left)."""
+        done = False
         try:
-            if ok and self.container is not None:
-                for p in self.stream.encode():
-                    self._mux(p)
-                for entry in self.transcoded.values():
-                    self._encode_audio(entry, None)
-            if self.container is not None:
-                self.container.close()
+            try:
+                if ok and self.container is not None:
+                    for p in self.stream.encode():
+                        self._mux(p)
+                    for entry in self.transcoded.values():
+                        self._encode_audio(entry, None)
+            finally:
+                if self.container is not None:
+                    try:
+                        self.container.close()
+                    except Exception:
+                        if ok:
+                            raise  # discarding anyway: the error that brought us here is the one to report
+            done = ok and self.container is not None
         finally:
-            if ok and self.container is None:
-                ok = False
-            self.atomic.__exit__(None if ok else RuntimeError, None, None)
+            self.atomic.__exit__(None if done else RuntimeError, None, None)
 
 
 def _sequence_target(spec: str) -> tuple[Path, str]:
