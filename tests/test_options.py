@@ -42,6 +42,10 @@ def test_motion_options_normalise_pairs():
         for bad in (5, (1, 2, 3), ("a", "b"), (object(), 2)):
             with pytest.raises(InputError, match=name):
                 MotionOptions(**{name: bad})
+    # lk counts motion where 5 windows agree: fewer could never give one (the paper's PMVselect takes them)
+    with pytest.raises(InputError, match="grid 2x2 gives 4 windows: .* at least 5"):
+        MotionOptions(grid=(2, 2))
+    assert MotionOptions("paper", (2, 2)).grid == (2, 2) and MotionOptions(grid=(5, 1)).grid == (5, 1)
 
 
 @pytest.mark.parametrize("name, values", [

@@ -142,9 +142,9 @@ class MotionOptions:
     lk : LKOptions
     max_width : int, optional
         ``"lk"`` with the default window sizes: frames wider than this are measured on a halved
-        copy (Gaussian pyramid) at most this wide, and the result is scaled back (the paper's
-        preview mode; 1080p: 2.2x faster, median error 0.028 px instead of 0.022 px).  None: at full
-        resolution.
+        copy (Gaussian pyramid) at most this wide (but not below 120 rows), and the result is scaled back
+        (the paper's preview mode; 1080p: 2.2x faster, median error 0.028 px instead of 0.022 px).  None: at
+        full resolution.
     """
 
     method: Literal["lk", "paper", "exhaustive"] = "lk"
@@ -160,6 +160,12 @@ class MotionOptions:
         if max(self.grid) > MAX_GRID:
             raise InputError(f"grid {self.grid[0]}x{self.grid[1]}: at most {MAX_GRID}x{MAX_GRID} windows "
                              "(the paper: 4x4)")
+        from .motion.consensus import MIN_GROUP  # here: the motion package imports this module
+
+        if self.method == "lk" and self.grid[0] * self.grid[1] < MIN_GROUP:
+            raise InputError(f"grid {self.grid[0]}x{self.grid[1]} gives {self.grid[0] * self.grid[1]} windows: method "
+                             f"'lk' counts motion only where {MIN_GROUP} agree; give at least {MIN_GROUP} (e.g. 3x2) "
+                             "or method 'paper'")
         object.__setattr__(self, "template", _pair(self.template, "template"))
         object.__setattr__(self, "search", _pair(self.search, "search"))
         if self.max_width is not None and (isinstance(self.max_width, bool) or int(self.max_width) != self.max_width

@@ -89,6 +89,16 @@ def test_image_smaller_than_layout():
         estimate_motion(np.zeros((40, 60)), np.zeros((40, 60)), MotionOptions(template=(10, 10), search=(80, 80)))
 
 
+def test_wide_short_frames_keep_their_rows():
+    """A 4160 x 40 strip: halving it to the motion width would leave 5 rows, smaller than any window; it is
+    measured at full resolution instead (it said the 520x5 copy was too small)."""
+    import cv2
+
+    base = cv2.GaussianBlur(np.random.default_rng(0).random((60, 4200)).astype(np.float32), (0, 0), 2)
+    a, b = base[5:45, 10:4170], base[4:44, 5:4165]  # the content moves (+5, +1)
+    assert np.abs(estimate_motion(a, b).global_px - (5, 1)).max() < 0.05
+
+
 def test_uint16_and_float_inputs(texture):
     (f0, f1), truth = _pair(texture, (2.5, 1.5))
     for a, b in ((f0.astype(np.uint16) * 257, f1.astype(np.uint16) * 257), (f0 / 255.0, f1 / 255.0)):

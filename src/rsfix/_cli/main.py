@@ -340,7 +340,7 @@ def add_motion_options(p: argparse.ArgumentParser) -> None:
                         "windows refine it, and their vectors count when they agree (moving objects split off "
                         "as groups; no agreement: no reliable motion); paper: the paper's detector as published; "
                         "exhaustive: full SSD search (the paper's baseline)")
-    g.add_argument("--grid", type=size_pair, default=(4, 4), metavar="GxG", help="window grid (default 4x4)")
+    g.add_argument("--grid", type=size_pair, default=(4, 4), metavar="GxG", help="window grid, columns x rows (default 4x4; the default method needs 5 windows or more)")
     g.add_argument("--template", type=size_pair, metavar="MxN",
                    help="template window size (default 10x10 at 320x240, scaled with the image)")
     g.add_argument("--search", type=size_pair, metavar="UxV",

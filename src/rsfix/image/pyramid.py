@@ -46,6 +46,10 @@ class Pyramid:
             k += 1
         return k
 
-    def reduced(self, width: int) -> "Pyramid":
-        """The pyramid from the first level at most ``width`` wide (sharing the levels)."""
-        return Pyramid(None, _levels=self._levels, _start=self._start + self.halvings(width))
+    def reduced(self, width: int, *, min_height: int = 0) -> "Pyramid":
+        """The pyramid from the first level at most ``width`` wide, or the last one at least ``min_height`` rows
+        high if that comes first (sharing the levels)."""
+        k = self.halvings(width)
+        while k and self.level(k).shape[0] < min_height:
+            k -= 1
+        return Pyramid(None, _levels=self._levels, _start=self._start + k)

@@ -161,6 +161,10 @@ def _times(v, f: float):
     return None if v is None else (float(v[0]) * f, float(v[1]) * f)
 
 
+#: A frame is not reduced (``MotionOptions.max_width``) below this many rows.
+MIN_ROWS = 120
+
+
 def _reduced(prev, curr, options: MotionOptions):
     """Both frames as pyramids from the level at most ``options.max_width`` wide, and the factor back to
     full resolution; None when the frames are measured as they are."""
@@ -170,8 +174,11 @@ def _reduced(prev, curr, options: MotionOptions):
     if len(prev.shape) < 2 or len(curr.shape) < 2 or prev.shape[1] <= w \
             or tuple(prev.shape[:2]) != tuple(curr.shape[:2]):
         return None  # as they are (and check_image says what is wrong with them)
-    a = (prev if isinstance(prev, Pyramid) else Pyramid(check_image(prev, "prev"))).reduced(w)
-    b = (curr if isinstance(curr, Pyramid) else Pyramid(check_image(curr, "curr"))).reduced(w)
+    # wide and short frames (a strip, a slit scan) keep their rows: the windows need them
+    a = (prev if isinstance(prev, Pyramid) else Pyramid(check_image(prev, "prev"))).reduced(w, min_height=MIN_ROWS)
+    b = (curr if isinstance(curr, Pyramid) else Pyramid(check_image(curr, "curr"))).reduced(w, min_height=MIN_ROWS)
+    if a.shape[1] == prev.shape[1]:
+        return None
     return (a, b), float(2 ** round(np.log2(prev.shape[1] / a.shape[1])))  # a level's pixel is 2^k of the frame's
 
 
