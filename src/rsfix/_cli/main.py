@@ -241,8 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description=CORRECT_DESCRIPTION, epilog=CORRECT_EPILOG)
     c.add_argument("input", metavar="INPUT", help="image, video file, folder of images or pattern (frames/%%05d.png)")
     c.add_argument("-o", "--output", required=True, metavar="OUTPUT",
-                   help="corrected image, video file (.mp4, .mkv, .mov), folder (frames 000000.png..., OpenEXR for float "
-                        "frames) or pattern")
+                   help="corrected image, video file (.mp4, .mkv, .mov), folder (frames 000000.png..., OpenEXR "
+                        "for float frames) or pattern")
     add_correct_options(c)
     c.set_defaults(func=commands.cmd_correct)
 
@@ -340,7 +340,8 @@ def add_motion_options(p: argparse.ArgumentParser) -> None:
                         "windows refine it, and their vectors count when they agree (moving objects split off "
                         "as groups; no agreement: no reliable motion); paper: the paper's detector as published; "
                         "exhaustive: full SSD search (the paper's baseline)")
-    g.add_argument("--grid", type=size_pair, default=(4, 4), metavar="GxG", help="window grid, columns x rows (default 4x4; the default method needs 5 windows or more)")
+    g.add_argument("--grid", type=size_pair, default=(4, 4), metavar="GxG",
+                   help="window grid, columns x rows (default 4x4; the default method needs 5 windows or more)")
     g.add_argument("--template", type=size_pair, metavar="MxN",
                    help="template window size (default 10x10 at 320x240, scaled with the image)")
     g.add_argument("--search", type=size_pair, metavar="UxV",

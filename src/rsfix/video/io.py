@@ -33,7 +33,8 @@ from ..image.io import atomic_path, default_mode, read_image, write_image
 from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_yuv420
 from .telemetry import FileCamera, read_file_camera
 
-__all__ = ["VideoInfo", "check_sequence_output", "camera_name", "is_still_image", "is_video_file", "is_video_name", "why_not_video",
+__all__ = ["VideoInfo", "check_sequence_output", "camera_name", "is_still_image", "is_video_file", "is_video_name",
+           "why_not_video",
            "is_sequence", "open_source", "VideoSource", "SequenceSource", "VideoWriter", "SequenceWriter",
            "check_encoder", "IMAGE_EXTS", "VIDEO_EXTS"]
 
