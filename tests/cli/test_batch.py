@@ -68,6 +68,19 @@ def test_batch_refuses_per_file_options_and_bad_inputs(inputs, tmp_path, capsys)
     assert "would replace the input" in capsys.readouterr().err
 
 
+def test_an_outdir_inside_the_searched_folder_is_not_an_input(inputs):
+    from rsfix._cli.batch import plan_jobs
+
+    out = inputs / "fixed"
+    (out / "day2").mkdir(parents=True)
+    for name in ("a.mp4", "day2/b.mp4"):  # a first run's outputs
+        (out / name).write_bytes((inputs / name).read_bytes())
+    for given in ([str(inputs)], [str(inputs / "*")]):
+        pairs = plan_jobs(given, out)
+        assert sorted(str(j.relative_to(inputs)) for j, _ in pairs) == ["a.mp4", "broken.mp4", "day2/b.mp4"], pairs
+        assert all(o.parent in (out, out / "day2") for _, o in pairs)  # not fixed/fixed/...
+
+
 def test_interrupting_a_batch_leaves_no_partial_output(tmp_path):
     d = tmp_path / "many"
     d.mkdir()

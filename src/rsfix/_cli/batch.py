@@ -58,11 +58,19 @@ def plan_jobs(inputs: list[str], outdir: Path) -> list[tuple[Path, Path]]:
     """``(input, output)`` per task: videos, stills and folders of frames; a folder holding no frames is
     searched for those; outputs mirror the inputs' paths relative to their common folder."""
     jobs: list[Path] = []
+    done = outdir.resolve()
+
+    def earlier_output(f: Path) -> bool:  # OUTDIR inside a searched folder: its files are this batch's outputs
+        return f.resolve().is_relative_to(done)
+
     for p in _expand(inputs):
+        if p.is_dir() and earlier_output(p):
+            continue
         if p.is_dir() and not _is_frames(p):
             # by extension too: a broken video is then reported as failed, not left out unseen
             jobs += sorted(f for f in p.rglob("*") if f.is_file() and not f.name.startswith(".") and (
-                f.suffix.lower() in IMAGE_EXTS or is_video_name(f) or is_video_file(f)) and f.name != SUMMARY)
+                f.suffix.lower() in IMAGE_EXTS or is_video_name(f) or is_video_file(f)) and f.name != SUMMARY
+                and not earlier_output(f))
         else:
             jobs.append(p)
     if not jobs:
