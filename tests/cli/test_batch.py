@@ -45,8 +45,8 @@ def test_batch_corrects_each_file_reports_failures_and_resumes(inputs, tmp_path,
     assert not (out / "broken.mp4").exists() and not list(out.rglob(".*part*"))
     printed = capsys.readouterr().out
     assert "failed: " in printed and "2 corrected, 1 failed, 0 already done" in printed, printed
-    # a rerun skips what is done (and keeps its results); --json prints the summary
-    assert main(["batch", str(inputs / "*.mp4"), str(inputs / "day2"), "-o", str(out), "--readout-ms", "20",
+    # a rerun skips what is done (and keeps its results, whatever the inputs' spelling); --json prints the summary
+    assert main(["batch", str(inputs / "." / "*.mp4"), str(inputs / "day2"), "-o", str(out), "--readout-ms", "20",
                  "--workers", "2", "--json"]) == 1
     doc = json.loads(capsys.readouterr().out)
     assert doc["skipped"] == 2 and doc["failed"] == 1

@@ -137,11 +137,11 @@ def _client(args: argparse.Namespace):
 
 
 def _previous(outdir: Path) -> tuple[dict, dict | None]:
-    """The results of the last run into ``outdir`` that succeeded, by input (frames, readout, seconds), and
-    the options it ran with."""
+    """The results of the last run into ``outdir`` that succeeded, by input (its resolved path; frames, readout,
+    seconds), and the options it ran with."""
     try:
         doc = json.loads((outdir / SUMMARY).read_text())
-        return ({r["input"]: {k: v for k, v in r.items() if k not in ("status", "reason")}
+        return ({str(Path(r["input"]).resolve()): {k: v for k, v in r.items() if k not in ("status", "reason")}
                  for r in doc.get("results", []) if r.get("status") in ("ok", "skipped")}, doc.get("options"))
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return {}, None
@@ -203,7 +203,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     options = {k: v for k, v in vars(args).items() if k not in _OWN}
     todo = [(s, o) for s, o in pairs if args.force or not o.exists()]
     before, old_options = _previous(outdir)
-    skipped = [{**before.get(str(s), {}), "input": str(s), "output": str(o), "status": "skipped",
+    skipped = [{**before.get(str(s.resolve()), {}), "input": str(s), "output": str(o), "status": "skipped",
                 "reason": "already done"} for s, o in pairs if (s, o) not in todo]
     changed = bool(skipped) and old_options is not None and old_options != _comparable(options)
     t0 = time.perf_counter()

@@ -280,6 +280,14 @@ class VideoSource:
                 self._file.close()
             what = "audio only" if self.container.streams.audio else "no video stream"
             raise InputError(f"{self.path}: {what}: a video to correct needs a video stream")
+        try:
+            self._describe()
+        except BaseException:  # not left open, whatever went wrong reading what the file says
+            self.close()
+            raise
+
+    def _describe(self) -> None:
+        """The stream and what the file says of itself (after opening)."""
         self.stream = self.container.streams.video[0]
         self.stream.thread_type = "AUTO"
         cc = self.stream.codec_context
