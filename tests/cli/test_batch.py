@@ -32,7 +32,7 @@ def summary(out):
     return json.loads((out / "rsfix-batch.json").read_text())
 
 
-def test_batch_corrects_each_file_reports_failures_and_resumes(inputs, tmp_path, capsys):
+def test_batch_corrects_each_file_reports_failures_and_resumes(inputs, tmp_path, capsys, monkeypatch):
     out = tmp_path / "fixed"
     assert main(["batch", str(inputs), "-o", str(out), "--readout-ms", "20", "--workers", "2", "--quiet"]) == 1
     doc = summary(out)
@@ -45,8 +45,9 @@ def test_batch_corrects_each_file_reports_failures_and_resumes(inputs, tmp_path,
     assert not (out / "broken.mp4").exists() and not list(out.rglob(".*part*"))
     printed = capsys.readouterr().out
     assert "failed: " in printed and "2 corrected, 1 failed, 0 already done" in printed, printed
-    # a rerun skips what is done (and keeps its results, whatever the inputs' spelling); --json prints the summary
-    assert main(["batch", str(inputs / "." / "*.mp4"), str(inputs / "day2"), "-o", str(out), "--readout-ms", "20",
+    # a rerun skips what is done (and keeps its results, the inputs now given relative); --json prints the summary
+    monkeypatch.chdir(inputs.parent)
+    assert main(["batch", "shoot/*.mp4", "shoot/day2", "-o", str(out), "--readout-ms", "20",
                  "--workers", "2", "--json"]) == 1
     doc = json.loads(capsys.readouterr().out)
     assert doc["skipped"] == 2 and doc["failed"] == 1
