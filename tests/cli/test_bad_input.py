@@ -310,6 +310,22 @@ def test_a_frame_folder_output_never_replaces_the_input_frames(tmp_path, capsys)
     assert all((src / n).read_bytes() == b for n, b in before.items())
 
 
+def test_ctrl_c_after_one_output_names_it(tmp_path, capsys, monkeypatch):
+    """Ctrl-C while a later output (the report) is made: the finished one is named, not "no output was written"."""
+    from rsfix._cli import commands
+
+    def video_then_interrupted(args):
+        write_image(args.output, textured((20, 30)))  # the corrected output, moved into place
+        raise KeyboardInterrupt  # while the report was being made
+
+    monkeypatch.setattr(commands, "cmd_correct", video_then_interrupted)
+    code, _, err = run(capsys, "correct", "in.mp4", "-o", tmp_path / "o.png", "--readout-ms", "20")
+    assert code == 130 and f"interrupted; finished before it: {tmp_path / 'o.png'};" in err, err
+    monkeypatch.setattr(commands, "cmd_correct", lambda args: (_ for _ in ()).throw(KeyboardInterrupt))
+    code, _, err = run(capsys, "correct", "in.mp4", "-o", tmp_path / "p.png", "--readout-ms", "20")
+    assert code == 130 and "interrupted; no output was written" in err, err
+
+
 def test_paths_through_a_file_are_errors_not_bugs(capsys, tmp_path):
     f = tmp_path / "notes.txt"
     f.write_text("x")

@@ -10,7 +10,7 @@ import threading
 
 from .. import __version__
 from ..errors import NoReliableMotion, RsfixError
-from ..image.io import remove_partial_outputs
+from ..image.io import finished_outputs, remove_partial_outputs
 from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_MAX_CROP, DEFAULT_STRENGTH_S, INTERPOLATIONS, LATENCIES,
                        METHODS, MODELS, QUALITIES, SCALERS, SCANS, STABILIZE_PATHS, TRAJECTORIES)
 from . import batch, commands
@@ -379,6 +379,14 @@ def _terminate(signum, frame):
     raise Terminated()
 
 
+def _unfinished(done_before: int) -> str:
+    """What a signal left: nothing, or the outputs this command had finished before it."""
+    done = finished_outputs()[done_before:]
+    if not done:
+        return "no output was written"
+    return f"finished before it: {', '.join(map(str, done))}; the outputs not finished were not written"
+
+
 def main(argv: list[str] | None = None) -> int:
     import signal
 
@@ -395,6 +403,7 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    done_before = len(finished_outputs())
     try:
         return int(args.func(args) or 0)
     except RsfixError as e:
@@ -409,11 +418,11 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except Terminated:
         remove_partial_outputs()
-        print(f"rsfix {args.command}: terminated; no output was written", file=sys.stderr)
+        print(f"rsfix {args.command}: terminated; {_unfinished(done_before)}", file=sys.stderr)
         return 143
     except KeyboardInterrupt:
         remove_partial_outputs()
-        print(f"rsfix {args.command}: interrupted; no output was written", file=sys.stderr)
+        print(f"rsfix {args.command}: interrupted; {_unfinished(done_before)}", file=sys.stderr)
         return 130
     except Exception as e:  # an rsfix bug, not a user error: one line, traceback on request
         if os.environ.get("RSFIX_DEBUG"):

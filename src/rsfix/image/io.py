@@ -11,7 +11,8 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["read_image", "write_image", "check_image_extension", "check_output", "atomic_path", "EIGHT_BIT_EXTS"]
+__all__ = ["read_image", "write_image", "check_image_extension", "check_output", "atomic_path", "EIGHT_BIT_EXTS",
+           "finished_outputs", "mark_finished", "remove_partial_outputs"]
 
 #: Image formats that hold 8 bits per channel only.
 EIGHT_BIT_EXTS = (".jpg", ".jpeg", ".bmp", ".webp")
@@ -74,6 +75,19 @@ def default_mode(base: int = 0o666) -> int:
 
 #: Temporary files of :class:`atomic_path` not yet moved or removed (:func:`remove_partial_outputs`).
 _LIVE: set = set()
+#: Every output moved into place in this process, in order (:func:`finished_outputs`).
+_FINISHED: list = []
+
+
+def finished_outputs() -> list[Path]:
+    """The outputs moved into place so far in this process, in order (the CLI names them when a signal ends a
+    command after some were finished)."""
+    return list(_FINISHED)
+
+
+def mark_finished(path: str | os.PathLike) -> None:
+    """Record an output moved into place by other means than :class:`atomic_path` (a folder of frames)."""
+    _FINISHED.append(Path(path))
 
 
 def remove_partial_outputs() -> None:
@@ -124,6 +138,7 @@ class atomic_path:
     def _finish(self) -> None:
         try:
             self._move()
+            _FINISHED.append(self.target)
         except InputError:
             raise
         except OSError as e:

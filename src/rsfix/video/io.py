@@ -29,7 +29,7 @@ from typing import Iterator
 
 
 from ..errors import InputError, RsfixError
-from ..image.io import atomic_path, default_mode, read_image, write_image
+from ..image.io import atomic_path, default_mode, mark_finished, read_image, write_image
 from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_yuv420
 from .telemetry import FileCamera, read_file_camera
 
@@ -882,6 +882,7 @@ class SequenceWriter:
         if not self.existing:
             os.chmod(self.tmp, default_mode(0o777))  # mkdtemp makes it private (0700)
             os.replace(self.tmp, self.final_dir)
+            mark_finished(self.final_dir)
             return
         new = {f.name for f in self.tmp.iterdir()}
         rx = _pattern_regex(self.pattern)
@@ -891,4 +892,5 @@ class SequenceWriter:
         for f in sorted(self.tmp.iterdir()):
             os.replace(f, self.final_dir / f.name)
         self.tmp.rmdir()
+        mark_finished(self.final_dir)
 
