@@ -61,8 +61,9 @@ class MotionPath:
               seed: int = 0) -> "MotionPath":
         """A pan plus shake: a sine of each frequency and amplitude (px) on both axes, random phases.
 
-        Sampled every 1 / (40 fps) s from 0.2 s before frame 0 to 0.3 s after frame ``frames``: hand-held
-        shake is a few tones of 1-6 Hz, vibration one of 5-15 Hz (jello).
+        Sampled at ``40 frames`` instants from 0.2 s before frame 0 to 0.3 s after frame ``frames`` (about
+        1 / (40 fps) apart for long clips, coarser for a few frames; the renderer and the truth share the samples)
+        and linear between them: hand-held shake is a few tones of 1-6 Hz, vibration one of 5-15 Hz (jello).
         """
         rng = np.random.default_rng(seed)
         t = np.linspace(-0.2, frames / fps + 0.3, 40 * frames)
