@@ -311,9 +311,14 @@ def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int], 
         centre, focal_px = np.array([lens.cx, lens.cy]), lens.fx
         pts = np.column_stack(lens.undistort(centres[:, 0], centres[:, 1]))
         moved = np.column_stack(lens.undistort(centres[:, 0] + d[:, 0], centres[:, 1] + d[:, 1]))
-    # the interval between the two sightings is the distorted rows' (the sensor's)
-    v = (moved - pts)[est.valid] / (dt_s + d[est.valid, 1:2] * row_time_s)
-    fit = fit_rotation(pts[est.valid], v, centre, focal_px, growth=focal_px is None,
+    # the interval between the two sightings is the distorted rows' (the sensor's); the exact scaler's, with the
+    # lens's displacement above it (rsfix.rs.scaler.exact_velocity): no window whose interval is not positive
+    interval = dt_s + d[:, 1] * row_time_s
+    use = est.valid & (interval > 0)
+    if int(use.sum()) < MIN_WINDOWS:
+        return None
+    v = (moved - pts)[use] / interval[use, None]
+    fit = fit_rotation(pts[use], v, centre, focal_px, growth=focal_px is None,
                        reach_s=0.5 * size[1] * row_time_s)
     if fit is None:
         return None
