@@ -181,18 +181,18 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     if settings.model == "dense":
         fixed = _dense(img, t, settings, preview, velocity, parts, original.shape[1])
         return StillResult(turn_back(fixed), t, settings, float(settings.zoom), velocity, motion)
-    turn = None if motion is None else _preview_rotation(motion, velocity, parts[0], t, settings,
-                                                              original.shape[1])
-    if turn is not None:
-        velocity = Velocity(*turn.velocity_px_s)
+    rotation = None if motion is None else _preview_rotation(motion, velocity, parts[0], t, settings,
+                                                                  original.shape[1])
+    if rotation is not None:
+        velocity = Velocity(*rotation.velocity_px_s)
     corr = plan_correction(velocity, t, anchor=settings.anchor, affine=settings.affine)
     zoom = auto_zoom([corr.affine], w, h) if settings.zoom == "auto" else float(settings.zoom)
-    if turn is None:
+    if rotation is None:
         fixed = apply_correction(img, corr, settings.warp, zoom=zoom)
     else:
-        maps = turn.plane_maps((h, w), framing=zoom_matrix(zoom, w, h))
+        maps = rotation.plane_maps((h, w), framing=zoom_matrix(zoom, w, h))
         fixed = remap_image(img, *maps, interp=settings.warp.interp, border=settings.warp.border)
-    return StillResult(turn_back(fixed), t, settings, zoom, corr.velocity, motion, corr, turn)
+    return StillResult(turn_back(fixed), t, settings, zoom, corr.velocity, motion, corr, rotation)
 
 
 def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTiming, t: SensorTiming,
