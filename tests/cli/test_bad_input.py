@@ -84,6 +84,33 @@ def test_truncated_video_is_reported(corpus, capsys, tmp_path):
     no_partial(tmp_path)
 
 
+def test_a_variable_frame_rate_mkv_is_not_called_truncated(capsys, tmp_path):
+    """Matroska says no frame count: the duration at the average rate over-counts a variable frame rate (33 and
+    60 ms gaps here), which was reported as a truncated file; a file cut short still is."""
+    import av
+    from fractions import Fraction
+
+    tex = textured((300, 400), seed=1)
+    src = tmp_path / "vfr.mkv"
+    with av.open(str(src), "w") as c:
+        s = c.add_stream("libx264", rate=30)
+        s.width, s.height, s.pix_fmt, s.time_base = 320, 240, "yuv420p", Fraction(1, 1000)
+        for i in range(40):
+            f = av.VideoFrame.from_ndarray(np.ascontiguousarray(tex[i:i + 240, i:i + 320]),
+                                           format="rgb24")
+            f.pts, f.time_base = sum(33 if k % 2 else 60 for k in range(i)), Fraction(1, 1000)
+            for p in s.encode(f):
+                c.mux(p)
+        for p in s.encode():
+            c.mux(p)
+    code, out, err = run(capsys, "correct", src, "-o", tmp_path / "o.mkv", "--readout-ms", "15")
+    clean(code, err, ok=(0,))
+    assert "corrected 40 frames" in out and "truncated" not in err, err
+    (tmp_path / "cut.mkv").write_bytes(src.read_bytes()[:int(src.stat().st_size * 0.7)])
+    code, out, err = run(capsys, "correct", tmp_path / "cut.mkv", "-o", tmp_path / "c.mkv", "--readout-ms", "15")
+    assert code == 0 and "truncated" in err, err
+
+
 def test_flipped_bytes_do_not_crash(corpus, capsys, tmp_path):
     code, out, err = run(capsys, "correct", corpus / "flipped.mp4", "-o", tmp_path / "o.mp4", "--readout-ms", "20",
                          "--quiet")

@@ -69,6 +69,10 @@ class VideoInfo:
     time_base: Fraction | None = None
     camera: str = ""
     file_camera: FileCamera = FileCamera()
+    #: ``frames`` guessed from the duration at the average rate (the file does not say it): a variable frame rate
+    #: makes the guess wrong; ``duration_s`` is then what the file says of its length.
+    frames_estimated: bool = False
+    duration_s: float | None = None
 
 
 #: Metadata keys that name the camera's make and model (QuickTime/MP4, Android, EXIF-like).
@@ -293,15 +297,16 @@ class VideoSource:
         cc = self.stream.codec_context
         fps = self.stream.average_rate or self.stream.guessed_rate
         frames = self.stream.frames or None
-        if not frames and self.stream.duration and fps:
-            frames = int(round(float(self.stream.duration * self.stream.time_base) * float(fps)))
-        elif not frames and self.container.duration and fps:  # Matroska: the duration is the container's
-            frames = int(round(self.container.duration / 1e6 * float(fps)))
+        duration = float(self.stream.duration * self.stream.time_base) if self.stream.duration else \
+            self.container.duration / 1e6 if self.container.duration else None  # Matroska: the container's
+        estimated = not frames and bool(duration and fps)
+        if estimated:
+            frames = int(round(duration * float(fps)))
         metadata = {**self.stream.metadata, **self.container.metadata}
         own = FileCamera() if self.live else read_file_camera(self.path, metadata)
         camera = camera_name(metadata) or _gopro_name(own.model)
         self.info = VideoInfo(cc.width, cc.height, float(fps) if fps else None, frames, self.stream.time_base, camera,
-                              own)
+                              own, estimated, duration)
         self.rotation = 0.0  # degrees counter-clockwise, known once the first frame is decoded
         self.colour = Colour()  # likewise
         self.input_pix_fmt = ""  # likewise

@@ -160,6 +160,18 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     return _Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
 
 
+def _expected_frames(src, plan, motions) -> int | None:
+    """The frame count the file says it holds, for :attr:`VideoReport.truncated`; where it is guessed from the
+    duration (no count in the file: a variable frame rate makes that guess wrong), only when the frames decoded
+    end well before the duration does (truncated), else None."""
+    info = getattr(src, "info", None)
+    if info is None or not info.frames_estimated or not motions or not info.duration_s:
+        return plan.total
+    period = 1.0 / plan.fps
+    span = motions[-1].time_s - motions[0].time_s + period
+    return plan.total if span < info.duration_s - max(0.5, 2 * period) else None
+
+
 def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: float, force: bool, src_spec=None):
     if out_is_seq:
         return SequenceWriter(output, force=force, inputs=[src_spec])
@@ -283,6 +295,6 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
         src.close()
     return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
                        writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3,
-                       plan.total, getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""),
+                       _expected_frames(src, plan, motions), getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""),
                        getattr(writer, "codec", ""), getattr(writer, "note", ""), getattr(src, "input_pix_fmt", ""),
                        latency, live.input_format is not None and src.stop.is_set())
