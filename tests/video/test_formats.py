@@ -116,6 +116,27 @@ def test_a_16_bit_png_sequence_stays_16_bit(tmp_path, capsys):
     for k in range(N):
         a, b = read_image(src / f"{k:03d}.png"), read_image(out / f"{k:06d}.png")
         assert b.dtype == np.uint16 and np.array_equal(a, b)
+    # into video: FFV1 keeps all 16 bits (planar RGB), x264 the 10 it takes, and says so (it wrote 8 bits, silently)
+    assert main(["correct", str(src), "-o", str(tmp_path / "o.mkv"), "--velocity", "0,0", "--readout-ms", "20", "--fps",
+                 "30", "--codec", "ffv1", "--quiet"]) == 0
+    with av.open(str(tmp_path / "o.mkv")) as c:
+        frames = list(c.decode(video=0))
+    assert len(frames) == N and frames[0].format.name == "gbrp16le"
+    for k, f in enumerate(frames):
+        rgb = np.dstack([plane_array(f.planes[i], np.uint16) for i in (2, 0, 1)])  # planes G, B, R
+        assert np.array_equal(rgb, read_image(src / f"{k:03d}.png"))  # bit for bit
+    # a gray ramp over four 8-bit levels: x264 takes 10 bits, so about 16 distinct luma levels come out, not 4-5
+    ramp = tmp_path / "ramp"
+    ramp.mkdir()
+    for k in range(N):
+        write_image(ramp / f"{k}.png", np.tile(np.linspace(32768, 33792, W).astype(np.uint16), (H, 1)))
+    capsys.readouterr()
+    assert main(["correct", str(ramp), "-o", str(tmp_path / "o.mp4"), "--velocity", "0,0", "--readout-ms", "20",
+                 "--fps", "30", "--crf", "0"]) == 0
+    assert "gbrp16le is written as yuv444p10le" in capsys.readouterr().out
+    with av.open(str(tmp_path / "o.mp4")) as c:
+        y = plane_array(next(c.decode(video=0)).planes[0], np.uint16)
+    assert len(np.unique(y[H // 2, 8:-8])) >= 12, np.unique(y)
 
 
 def test_an_encoder_without_the_inputs_layout_says_so(tmp_path, capsys):

@@ -281,6 +281,26 @@ class RgbFrame:
                         self.time_s, self.pts, self.name)
 
 
+def rgb_to_planar16(frame: RgbFrame) -> YuvFrame:
+    """A 16-bit or float image frame as planar 16-bit RGB (``gbrp16le``, with alpha ``gbrap16le``; floats 0-1): the
+    writer converts it to the encoder's format with FFmpeg, keeping what bits the encoder takes."""
+    img = frame.image
+    if img.dtype != np.uint16:
+        from ..image.dtype import data_range
+
+        img = (np.clip(np.nan_to_num(img.astype(np.float64)) * (65535.0 / data_range(img.dtype)), 0, 65535)
+               + 0.5).astype(np.uint16)
+    if img.ndim == 2:
+        r = g = b = img
+        a = None
+    else:
+        r, g, b = img[..., 0], img[..., 1], img[..., 2]
+        a = img[..., 3] if img.shape[2] == 4 else None
+    planes = [np.ascontiguousarray(p) for p in (g, b, r)]
+    return YuvFrame(*planes, frame.time_s, None, bit_depth=16, a=None if a is None else np.ascontiguousarray(a),
+                    full_range=True, pix_fmt="gbrp16le" if a is None else "gbrap16le")
+
+
 def rgb_to_yuv420(frame: RgbFrame) -> YuvFrame:
     img = to_rgb8(frame.image)
     h, w = img.shape[:2]

@@ -30,7 +30,7 @@ from typing import Iterator
 
 from ..errors import InputError, RsfixError
 from ..image.io import atomic_path, default_mode, mark_finished, read_image, write_image
-from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_yuv420
+from .frames import RgbFrame, YuvFrame, plane_array, rgb_to_planar16, rgb_to_yuv420
 from .telemetry import FileCamera, read_file_camera
 
 __all__ = ["VideoInfo", "check_sequence_output", "camera_name", "is_still_image", "is_video_file", "is_video_name",
@@ -411,6 +411,10 @@ class SequenceSource:
         self.info = VideoInfo(first.shape[1], first.shape[0], float(fps), len(files), None)
         #: Bits per sample of the first image: 8, 16 (16-bit PNG / TIFF) or 32 (float, e.g. OpenEXR).
         self.bit_depth = 32 if first.dtype.kind == "f" else 8 * first.dtype.itemsize
+        alpha = first.ndim == 3 and first.shape[2] == 4
+        #: What a video writer is given (:func:`rsfix.video.frames.rgb_to_planar16`) where that is not 8-bit 4:2:0
+        kind = "" if first.dtype == np.uint8 else "f32" if first.dtype.kind == "f" else "16"
+        self.input_pix_fmt = f"gbr{'a' if alpha else ''}p{kind}le" if kind else ""
 
     def close(self) -> None:
         pass
@@ -491,8 +495,9 @@ def format_change(input_fmt: str, output_fmt: str, codec: str) -> str:
         return ""
     if codec == "prores_ks" and input_fmt.replace("12le", "10le") == output_fmt:
         return ""
+    others = [c for c in ("libx265", "prores_ks", "ffv1") if c != codec]
     return (f"the input's pixel format {input_fmt} is written as {output_fmt}: the encoder {codec} takes no "
-            f"{input_fmt} (--codec libx265, prores_ks or ffv1 keep more layouts)")
+            f"{input_fmt} (--codec {', '.join(others[:-1])} or {others[-1]} keep more layouts)")
 
 
 #: Encoder for each decoder family, when the output is to keep the input's codec.
@@ -764,8 +769,8 @@ class VideoWriter:
 
     def write(self, frame) -> None:
         av = self.av
-        if isinstance(frame, RgbFrame):
-            frame = rgb_to_yuv420(frame)
+        if isinstance(frame, RgbFrame):  # 8 bits as 4:2:0; deeper frames through FFmpeg's converter, bits kept
+            frame = rgb_to_yuv420(frame) if frame.image.dtype == np.uint8 else rgb_to_planar16(frame)
         if self.container is None:
             self._open(frame)
         w, h = self.stream.width, self.stream.height
