@@ -69,7 +69,10 @@ def test_image_sequences_odd_size_and_log(tmp_path, texture):
                  "--motion-log", str(log), "--template", "8x8", "--search", "40x40"]) == 0
     assert is_video_file(out)
     dec = decode_y(out)
-    assert len(dec) == 6 and dec[0][0].shape == (122, 162)  # padded to even
+    assert len(dec) == 6 and dec[0][0].shape == (122, 162)  # padded to even (x264 takes whole chroma samples)
+    assert main(["correct", str(seq), "-o", str(tmp_path / "odd.mkv"), "--fps", "30", "--readout-ms", "30", "--quiet",
+                 "--codec", "ffv1", "--template", "8x8", "--search", "40x40"]) == 0
+    assert decode_y(tmp_path / "odd.mkv")[0][0].shape == (121, 161)  # FFV1 takes the odd size as it is
     doc = json.loads(log.read_text())
     assert len(doc["frames"]) == 6 and all(f["valid"] for f in doc["frames"])
     outseq = tmp_path / "outseq" / "%04d.png"

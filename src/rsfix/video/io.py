@@ -574,6 +574,10 @@ def check_encoder(codec: str) -> None:
                          f"video encoder, e.g. {', '.join(video)}")
 
 
+#: Encoders that take a 4:2:0 or 4:2:2 frame of odd width or height as it is (others get a row or column more).
+ODD_SIZE_ENCODERS = frozenset({"ffv1", "libvpx-vp9", "libsvtav1", "mpeg4", "prores_ks"})
+
+
 def _even(n: int) -> int:
     return n + (n & 1)
 
@@ -630,8 +634,9 @@ class VideoWriter:
         self.pix_fmt = choose_format(self.codec, getattr(frame, "pix_fmt", "yuv420p"))
         w, h = frame.size
         chroma = format_chroma(self.pix_fmt)
-        stream.width = _even(w) if chroma in ("420", "422") else w
-        stream.height = _even(h) if chroma == "420" else h
+        pad = self.codec not in ODD_SIZE_ENCODERS  # x264, x265: whole chroma samples only
+        stream.width = _even(w) if pad and chroma in ("420", "422") else w
+        stream.height = _even(h) if pad and chroma == "420" else h
         self.padded = (stream.width, stream.height) != (w, h)
         stream.pix_fmt = self.pix_fmt
         if in_stream is not None and in_stream.time_base:
