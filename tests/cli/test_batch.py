@@ -67,6 +67,12 @@ def test_batch_refuses_per_file_options_and_bad_inputs(inputs, tmp_path, capsys)
     assert "matches no file" in capsys.readouterr().err
     assert main(["batch", str(inputs / "a.mp4"), "-o", str(inputs), "--readout-ms", "20"]) == 1
     assert "would replace the input" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # the refused options are not offered either
+        main(["batch", "--help"])
+    shown = capsys.readouterr().out
+    offered = {line.split()[0].rstrip(",") for line in shown.splitlines() if line.lstrip().startswith("--")}
+    assert "--readout-ms" in offered and not offered & {"--report", "--compare", "--motion-log", "--input-format",
+                                                        "--latency"}
 
 
 def test_an_outdir_inside_the_searched_folder_is_not_an_input(inputs):

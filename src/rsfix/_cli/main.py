@@ -266,7 +266,9 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
     add_correct_options(b)
     for action in b._actions:
-        if action.dest == "json":
+        if action.dest in ("compare", "report", "motion_log", "input_format", "latency"):
+            action.help = argparse.SUPPRESS  # one file's, or a live source's: refused by batch, so not offered
+        elif action.dest == "json":
             action.help = "print the summary (every file's result) as JSON"
         elif action.dest == "force":
             action.help = "correct again files whose output exists (default: skip them)"
