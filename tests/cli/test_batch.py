@@ -96,8 +96,9 @@ def test_interrupting_a_batch_leaves_no_partial_output(tmp_path):
     scene = cv2.resize(textured(), (1000, 800))
     frames = [cv2.resize(f, (640, 480)) for f in clip_frames(scene, MotionPath.constant((200.0, 30.0)), 30)[0]]
     make_clip(d / "c0.mp4", frames)
-    for k in range(1, 6):
-        (d / f"c{k}.mp4").write_bytes((d / "c0.mp4").read_bytes())
+    (d / "sub").mkdir()
+    for k in range(1, 6):  # some in a subfolder: its output folder is made when a worker starts on one
+        (d / ("sub" if k > 3 else "") / f"c{k}.mp4").write_bytes((d / "c0.mp4").read_bytes())
     out = tmp_path / "fixed"
     p = subprocess.Popen([sys.executable, "-m", "rsfix", "batch", str(d), "-o", str(out), "--readout-ms", "20",
                           "--workers", "2", "--model", "dense"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -108,3 +109,5 @@ def test_interrupting_a_batch_leaves_no_partial_output(tmp_path):
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
     assert not list(out.rglob(".*part*")), list(out.rglob("*"))
+    assert not [q for q in out.rglob("*") if q.is_dir() and not any(q.iterdir())], list(out.rglob("*"))  # no empty
+    assert b"distributed" not in err and b"Traceback" not in err, err.decode()[-2000:]  # Dask's shutdown noise

@@ -132,7 +132,8 @@ def _client(args: argparse.Namespace):
             raise InputError(f"--scheduler {args.scheduler}: no Dask scheduler answers there ({e})") from None
     n = args.workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+                           silence_logs=logging.CRITICAL)  # each file's failure is in its result; Ctrl-C reaches
+    # the workers too, and their connection errors while stopping are no news
     return Client(cluster), cluster
 
 
@@ -155,9 +156,15 @@ def _comparable(options: dict) -> dict:
 
 
 def _remove_partial(outdir: Path) -> None:
-    """What interrupted workers left: the atomic writers' temporary files and folders (``.NAME.*.part*``)."""
+    """What interrupted workers left: the atomic writers' temporary files and folders (``.NAME.*.part*``), and
+    the output folders that were made for files not finished (left empty)."""
     for p in outdir.rglob(".*.part*"):
         shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
+    for d in sorted((p for p in outdir.rglob("*") if p.is_dir()), key=lambda p: len(p.parts), reverse=True):
+        try:
+            d.rmdir()  # only if empty
+        except OSError:
+            pass
 
 
 def _progress(done: int, total: int, failed: int, frames: int, quiet: bool) -> None:
