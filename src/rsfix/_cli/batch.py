@@ -237,7 +237,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         for r in failed:
-            print(f"failed: {r['input']}: {r['reason']}")
+            reason = r["reason"].removeprefix(f"{r['input']}: ")  # the path once
+            print(f"failed: {r['input']}: {reason}")
         print(f"{summary['ok']} corrected, {len(failed)} failed, {len(skipped)} already done "
               f"in {summary['seconds']:.1f} s; summary: {outdir / SUMMARY}")
     return 1 if failed else 0

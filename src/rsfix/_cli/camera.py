@@ -80,7 +80,7 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
                          "--pixel-clock, or --camera NAME to take it from the camera table (rsfix cameras NAME)"
                          + (f" (the lens profile {args.lens} has no frame_readout_time)"
                             if getattr(args, "lens", None) else "")
-                         + ("" if getattr(args, "readout", None) == "auto" else
+                         + ("" if getattr(args, "readout", None) == "auto" or video is None else
                             ", or --readout auto to measure it from a shaky video"))
     try:
         mode = choose_mode(query, width, height, fps)

@@ -268,18 +268,22 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
         if rep.truncated:
             print(_truncated(args.input, rep), file=sys.stderr)
         return
-    print(f"corrected {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
+    done = "corrected" if rep.uncorrected < rep.frames else "no reliable motion in any frame: wrote"
+    print(f"{done} {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
           + (_stabilised(settings) if settings.stabilize is not None else "")
           + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 and settings.zoom != "dynamic" else "")
           + (f", zoom {_mean_zoom(rep):.3f} on average, at most {rep.zoom:.3f} (dynamic)"
              if settings.zoom == "dynamic" else "")
-          + (f", {rep.uncorrected} of them without reliable motion, left as they were" if rep.uncorrected else "")
+          + (f", {rep.uncorrected} of them without reliable motion, left as they were"
+             if 0 < rep.uncorrected < rep.frames else " as they were" if rep.uncorrected else "")
           + (f", {rep.models['path']} frames along the sub-frame path (jello)"
              if rep.models.get("path") and settings.trajectory == "auto" else "")
-          + (f", {len(rep.cuts)} cuts (new shots at frames {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
+          + (f", {len(rep.cuts)} cut{'s' * (len(rep.cuts) != 1)} (new shot{'s' * (len(rep.cuts) != 1)} at "
+             f"frame{'s' * (len(rep.cuts) != 1)} {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
     if rep.stopped:
         print(f"stopped by a signal (Ctrl-C or SIGTERM) after {rep.frames} frames: they are all written")
-    if getattr(args, "input_format", None) or settings.latency == "low":
+    two_pass = settings.stabilize is not None or settings.zoom in ("auto", "dynamic")  # the whole file read first
+    if getattr(args, "input_format", None) or (settings.latency == "low" and not two_pass):
         print(f"latency: each frame written {rep.latency_frames} frame{'s' * (rep.latency_frames != 1)} after it was "
               f"read (latency {settings.latency})")
     if rep.truncated:
