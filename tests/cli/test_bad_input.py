@@ -353,6 +353,18 @@ def test_ctrl_c_after_one_output_names_it(tmp_path, capsys, monkeypatch):
     assert code == 130 and "interrupted; no output was written" in err, err
 
 
+def test_audio_into_frames_is_said_not_dropped_unseen(tmp_path, capsys):
+    import json
+
+    frames = [textured((240, 320), seed=3)[:, :] for _ in range(4)]
+    make_clip(tmp_path / "a.mp4", frames, audio=True)
+    code, o, err = run(capsys, "correct", tmp_path / "a.mp4", "-o", tmp_path / "f_%03d.png", "--velocity", "0,0",
+                       "--readout-ms", "15", "--json")
+    clean(code, err, ok=(0,))
+    skipped = json.loads(o)["skipped_streams"]
+    assert len(skipped) == 1 and "audio" in skipped[0] and "images hold only the picture" in skipped[0], skipped
+
+
 def test_paths_through_a_file_are_errors_not_bugs(capsys, tmp_path):
     f = tmp_path / "notes.txt"
     f.write_text("x")

@@ -174,7 +174,11 @@ def _expected_frames(src, plan, motions) -> int | None:
 
 def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: float, force: bool, src_spec=None):
     if out_is_seq:
-        return SequenceWriter(output, force=force, inputs=[src_spec])
+        writer = SequenceWriter(output, force=force, inputs=[src_spec])
+        if isinstance(src, VideoSource):  # images hold no audio (nor subtitles, data): said, not dropped unseen
+            writer.skipped += [f"stream #{s.index} ({s.type}, {s.codec_context.name}): images hold only the picture"
+                               for s in src.container.streams if s.index != src.stream.index]
+        return writer
     return VideoWriter(output, src if isinstance(src, VideoSource) else None, codec=encode.codec, crf=encode.crf,
                        preset=encode.preset, fps=fps, replace=force)
 
