@@ -36,7 +36,7 @@ examples:
   rsfix correct shot.png -o fixed.png --preview prev.png curr.png --fps 30 --readout-fraction 0.9
   rsfix correct shot.png -o fixed.png --velocity -12.5,3 --readout-ms 30
   rsfix correct clip.mp4 -o fixed.mp4 --readout-fraction 0.9 --model dense --zoom 1.05
-  rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid --fov 120
+  rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid+accelerating --fov 70
   rsfix simulate photo.png -o rs_%02d.png --velocity 300,0 --fps 30 --readout-ms 30
   rsfix bench paper --plot fig9.png           the paper's Table I / Fig. 9 on exact simulation
   rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0 --sheet sheet.png
@@ -62,7 +62,7 @@ examples:
   hand-held video, per-pixel motion, a small fixed zoom to hide the borders:
     rsfix correct clip.mp4 -o fixed.mp4 --readout-fraction 0.9 --model dense --zoom 1.05
   footage from a moving car (points speed up as they stream away from where it is heading):
-    rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid --fov 120
+    rsfix correct drive.mp4 -o fixed.mp4 --readout-ms 28 --model dense --trajectory rigid+accelerating --fov 70
   a vibrating camera (jello: the motion changes within each frame):
     rsfix correct shaky.mp4 -o fixed.mp4 --readout-ms 28 --trajectory path
   also stabilise, in the same warp (Gaussian path, zoom auto); or the L1 path, still where it can, zoom per frame:
@@ -156,7 +156,7 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                    help="zoom about the centre to hide the borders the correction leaves undefined: 'auto' (video: the "
                         "smallest fixed zoom for the whole clip, sized from the global model's motion), 'dynamic' "
                         "(video: each frame's own, changing slowly: never below what hides that frame's borders, "
-                        "so calm stretches are cropped less) or a factor >= 1 (default: none, see --border; with "
+                        "so calm stretches are cropped less) or a factor from 1 to 4 (default: none, see --border; with "
                         "--stabilize: auto)")
     v = c.add_argument_group("video (INPUT a video file, a folder of images or a pattern like frames/%05d.png)")
     v.add_argument("--no-smooth", action="store_true",
@@ -166,7 +166,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "estimates are kept)")
     v.add_argument("--stabilize", nargs="?", type=seconds, const=DEFAULT_STRENGTH_S, metavar="SECONDS",
                    help="also stabilise, in the same warp: the camera's path is smoothed by a Gaussian of SECONDS "
-                        f"(its standard deviation; default {DEFAULT_STRENGTH_S:g}: larger holds the view steadier and "
+                        f"(its standard deviation, up to 10; default {DEFAULT_STRENGTH_S:g}: larger holds the view "
+                        "steadier and "
                         "crops more) and each frame is moved onto it, its roll too where the camera rolls; the zoom "
                         "is then 'auto' unless --zoom is given; cuts restart the smoothing")
     v.add_argument("--stabilize-path", choices=STABILIZE_PATHS,
