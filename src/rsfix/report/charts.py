@@ -31,6 +31,13 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
+def _mark_cuts(ax, motions) -> None:
+    """A dashed line at each shot's first frame."""
+    for m in motions:
+        if m.shot_start:
+            ax.axvline(m.time_s, color="0.4", ls="--", lw=1)
+
+
 def motion_chart(motions) -> bytes:
     """Each frame's velocity (x, y; px/s) and acceleration over time, with the frames left uncorrected,
     the frames whose own estimate was dropped (their velocity comes from their neighbours) and the cuts."""
@@ -48,9 +55,7 @@ def motion_chart(motions) -> bytes:
     if dropped.any():
         top.plot(t[dropped], v[dropped, 0], "o", mfc="none", color="tab:purple", label="estimate dropped")
     for ax in (top, bottom):
-        for m in motions:
-            if m.shot_start:
-                ax.axvline(m.time_s, color="0.4", ls="--", lw=1)
+        _mark_cuts(ax, motions)
     top.set_ylabel("velocity (px/s)")
     top.legend(loc="upper right", fontsize=8)
     bottom.plot(t, a[:, 0], label="ax", color="tab:blue")
@@ -62,7 +67,7 @@ def motion_chart(motions) -> bytes:
 
 
 def path_chart(motions) -> bytes:
-    """The measured and the smoothed camera path (stabilisation), x and y in px."""
+    """The measured and the smoothed camera path (stabilisation), x and y in px, and the cuts."""
     plt = require_matplotlib()
     t = np.array([m.time_s for m in motions])
     cam = np.array([m.camera_px for m in motions])
@@ -71,7 +76,8 @@ def path_chart(motions) -> bytes:
     for c, name, colour in ((0, "x", "tab:blue"), (1, "y", "tab:orange")):
         ax.plot(t, cam[:, c], color=colour, lw=1, alpha=0.6, label=f"measured {name}")
         ax.plot(t, smooth[:, c], color=colour, lw=2, label=f"smoothed {name}")
-    ax.set_xlabel("time (s)")
+    _mark_cuts(ax, motions)  # the smoothing restarts there
+    ax.set_xlabel("time (s); dashed: cuts")
     ax.set_ylabel("camera path (px)")
     ax.legend(loc="best", fontsize=8, ncol=2)
     return _png(fig)
