@@ -273,8 +273,10 @@ def bench_size(w: int, h: int, n: int, data: str | None, d: Path, before: str | 
         work = min(correct_clip(clip, d / "out.mp4", q) for _ in range(2))
         full = correct_clip(clip, d / "out_full.mp4", q, "full")
         old = before_seconds(before, clip, d / "out_before.mp4", q) if before else float("nan")
-        print(f"  {q:9s} before {n / old:5.2f} fps, full-resolution flow {n / full:5.2f} fps, working resolution "
-              f"{n / work:5.2f} fps ({old / work:4.1f}x before; {base / work:.2f} of a transcode's speed); "
+        was = f"before {n / old:5.2f} fps, " if before else ""  # --before not given: nothing to compare with
+        than = f"{old / work:4.1f}x before; " if before else ""
+        print(f"  {q:9s} {was}full-resolution flow {n / full:5.2f} fps, working resolution "
+              f"{n / work:5.2f} fps ({than}{base / work:.2f} of a transcode's speed); "
               f"PSNR full-resolution flow {p_full:6.2f}, working {p_work:6.2f} dB ({p_work - p_full:+.2f}; "
               f"frames {sim.start}-{sim.stop - 1})", flush=True)
         res[q] = {"fps_before": n / old, "fps_full": n / full, "fps": n / work, "psnr_full": p_full, "psnr": p_work}
