@@ -495,9 +495,11 @@ def format_change(input_fmt: str, output_fmt: str, codec: str) -> str:
         return ""
     if codec == "prores_ks" and input_fmt.replace("12le", "10le") == output_fmt:
         return ""
-    others = [c for c in ("libx265", "prores_ks", "ffv1") if c != codec]
-    return (f"the input's pixel format {input_fmt} is written as {output_fmt}: the encoder {codec} takes no "
-            f"{input_fmt} (--codec {', '.join(others[:-1])} or {others[-1]} keep more layouts)")
+    alternatives = [c for c in ("libx265", "prores_ks", "ffv1") if c != codec]
+    others = [c for c in alternatives if input_fmt in _encoder_formats(c)]
+    keep = f"--codec {' or '.join(others)} keeps it" if others else f"nor does {' or '.join(alternatives)}"
+    return f"the input's pixel format {input_fmt} is written as {output_fmt}: the encoder {codec} takes no {input_fmt} " \
+           f"({keep})"
 
 
 #: Encoder for each decoder family, when the output is to keep the input's codec.
