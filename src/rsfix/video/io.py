@@ -498,8 +498,8 @@ def format_change(input_fmt: str, output_fmt: str, codec: str) -> str:
     alternatives = [c for c in ("libx265", "prores_ks", "ffv1") if c != codec]
     others = [c for c in alternatives if input_fmt in _encoder_formats(c)]
     keep = f"--codec {' or '.join(others)} keeps it" if others else f"nor does {' or '.join(alternatives)}"
-    return f"the input's pixel format {input_fmt} is written as {output_fmt}: the encoder {codec} takes no {input_fmt} " \
-           f"({keep})"
+    return (f"the input's pixel format {input_fmt} is written as {output_fmt}: the encoder {codec} takes no "
+            f"{input_fmt} ({keep})")
 
 
 #: Encoder for each decoder family, when the output is to keep the input's codec.
