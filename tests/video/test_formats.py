@@ -167,7 +167,7 @@ def test_hdr10_metadata_is_carried(tmp_path, capsys):
     assert (int(f.color_primaries), int(f.color_trc), int(f.colorspace)) == (9, 16, 9)
 
 
-def test_an_exr_sequence_stays_float(tmp_path):
+def test_an_exr_sequence_stays_float(tmp_path, capsys):
     src = tmp_path / "in"
     src.mkdir()
     tex = textured((H + 40, W + 40), seed=4, sigma=2.0).astype(np.float32) / 255.0
@@ -187,6 +187,10 @@ def test_an_exr_sequence_stays_float(tmp_path):
                  "--fps", "30", "--quiet"]) == 0
     assert sorted(p.name for p in (tmp_path / "plain").iterdir()) == [f"{k:06d}.exr" for k in range(N)]
     assert read_image(tmp_path / "plain" / "000000.exr").max() > 1.5
+    # into video: clipped at 1, and said
+    assert main(["correct", str(src), "-o", str(tmp_path / "o.mkv"), "--velocity", "0,0", "--readout-ms", "20",
+                 "--fps", "30", "--codec", "ffv1"]) == 0
+    assert "values above 1 (HDR) are clipped" in capsys.readouterr().out
 
 
 def test_rgb_to_an_encoder_without_rgb_is_converted_and_said(tmp_path, capsys):
