@@ -778,7 +778,8 @@ class VideoWriter:
         av = self.av
         if isinstance(frame, RgbFrame):  # 8 bits as 4:2:0; deeper frames through FFmpeg's converter, bits kept
             img = frame.image
-            if img.dtype.kind == "f" and "clipped" not in self.note and np.nanmax(img if img.ndim == 2 else img[..., :3]) > 1.0:
+            colour = img if img.ndim == 2 else img[..., :3]
+            if img.dtype.kind == "f" and "clipped" not in self.note and np.nanmax(colour) > 1.0:
                 self.note = "; ".join(filter(None, [self.note, "float frames with values above 1 (HDR) are clipped "
                                                                "to 1 in video: write OpenEXR frames to keep them"]))
             frame = rgb_to_yuv420(frame) if img.dtype == np.uint8 else rgb_to_planar16(frame)
