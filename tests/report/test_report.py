@@ -63,6 +63,9 @@ def test_still_and_eval_reports(clip, tmp_path):
     page = rep.read_text()
     self_contained(page)
     assert "Motion vectors of the windows" in page and page.count("data:image/jpeg;base64,") == 3
+    summary = dict(re.findall(r"<th class=l>([^<]*)</th><td class=l>([^<]*)</td>", page))
+    assert re.fullmatch(r"\([+-]\d+\.\d, [+-]\d+\.\d\)", summary["velocity (px/s)"]), summary  # it showed "-"
+    assert "(given) at 30 fps" in summary["readout"] and summary["anchor"] == "middle", summary
     seq = tmp_path / "seqs" / "a"
     seq.mkdir(parents=True)
     for k in (0, 1):

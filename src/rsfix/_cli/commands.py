@@ -146,7 +146,7 @@ def cmd_correct(args: argparse.Namespace) -> int:
 
         still_report(args.report, source=args.input, output=args.output, original=original, result=r,
                      preview=None if preview is None else preview.prev,
-                     command=getattr(args, "command_line", ""), replace=args.force)
+                     command=getattr(args, "command_line", ""), readout_source=timing.source, replace=args.force)
     print(json.dumps({**r.to_json(), **readout_doc(r.timing, timing)}) if args.json
           else "\n".join(_still_lines(r) + [f"wrote {p}" for p in (out_path, args.compare, args.report) if p]))
     return 0

@@ -79,15 +79,20 @@ def video_report(path, *, source, output, rep, settings, readout_source: str, co
 
 
 def still_report(path, *, source, output, original, result, preview=None, command: str = "",
-                 replace: bool = False) -> None:
-    """A still's report: summary, the windows' vectors on the preview frame, before and after."""
+                 readout_source: str = "", replace: bool = False) -> None:
+    """A still's report: summary (the velocity, the readout and where it came from, the settings), the windows'
+    vectors on the preview frame, before and after."""
     page = Page(f"rsfix: {source}")
-    doc = result.to_json()
+    doc, s, t = result.to_json(), result.settings, result.timing
+    v = doc.get("velocity") or doc.get("global_velocity")  # the global model's; the dense model's global vote
     page.summary({**({"command": command} if command else {}),
-                  "input": source, "output": output, "model": result.settings.model,
-                  "velocity (px/s)": doc.get("velocity_px_s", "-"),
-                  "readout": f"{result.timing.readout_s * 1e3:.2f} ms",
-                  "zoom": f"{result.zoom:.3f}"})
+                  "input": source, "output": output,
+                  "model": s.model if s.model == "global" else f"dense ({s.quality}, trajectory {s.trajectory})",
+                  "velocity (px/s)": "-" if v is None else f"({v[0]:+.1f}, {v[1]:+.1f})"
+                  + (" (the global vote; each pixel has its own)" if s.model == "dense" else ""),
+                  "readout": f"{t.readout_s * 1e3:.2f} ms" + (f" ({readout_source})" if readout_source else "")
+                  + (f" at {t.fps:g} fps" if t.fps else ""),
+                  "anchor": s.anchor, "scan": s.scan, "zoom": f"{result.zoom:.3f}"})
     if result.motion is not None and preview is not None:
         page.heading("Motion vectors of the windows (green: used, red: rejected; yellow: the global motion)")
         page.image(draw_motion(preview, result.motion), "motion vectors")
