@@ -14,6 +14,7 @@ from .dense.correct import correct_dense, correct_dense_from_preview, fixed_zoom
 from .dense.rigid import focal_from_fov
 from .dense.trajectories import check_both_sides
 from .errors import InputError, NoReliableMotion
+from .image.check import check_image
 from .motion.detector import MotionEstimate
 from .options import CorrectionSettings
 from .rs.correct import Correction, apply_correction, plan_correction, velocity_from_preview
@@ -110,8 +111,9 @@ def _preview_velocity(preview: Preview, timing: SensorTiming, settings: Correcti
     """(velocity in the still's grid or None, motion, preview timing, turned prev, turned curr)."""
     prev, curr = turn(np.asarray(preview.prev)), turn(np.asarray(preview.curr))
     if prev.shape != curr.shape:
-        raise InputError(f"preview frames differ in size ({prev.shape[1]}x{prev.shape[0]} and "
-                         f"{curr.shape[1]}x{curr.shape[0]}): give two frames of the same stream")
+        def form(a):
+            return f"{a.shape[1]}x{a.shape[0]}" + (f" with {a.shape[2]} channels" if a.ndim == 3 else " gray")
+        raise InputError(f"preview frames differ ({form(prev)} and {form(curr)}): give two frames of the same stream")
     if timing.fps is None:
         raise InputError("preview frames need the frame rate (fps) to turn displacement into velocity")
     ph, pw = prev.shape[:2]
@@ -171,7 +173,14 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     if settings.model == "dense":
         fixed_zoom(settings)  # refuses "auto" before any work
     turn, turn_back = to_scan(settings.scan), from_scan(settings.scan)
-    original = np.asarray(image)
+    original = check_image(image, "image")
+    if preview is not None:
+        check_image(preview.prev, "preview.prev")
+        check_image(preview.curr, "preview.curr")
+        if preview.is_input and np.shape(preview.curr) != original.shape:
+            raise InputError(f"preview.is_input says the still is preview.curr, but they differ in shape "
+                             f"({np.shape(preview.curr)} and {original.shape}): give the still as curr, or "
+                             "is_input=False")
     img = turn(original)
     h, w = img.shape[:2]
     t = timing.resolve(h, w)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from ..errors import InputError
@@ -17,8 +19,10 @@ def check_image(image, name: str = "image", *, min_size: int = 1) -> np.ndarray:
 
     Floats must be finite and on the 0..1 scale (a float image reaching 255 was meant as uint8).
     """
-    a = np.asarray(image)
     form = "an array of shape (H, W) or (H, W, C) with C = 1, 3 or 4, of uint8, uint16 or float in 0..1"
+    if isinstance(image, (str, os.PathLike)):
+        raise InputError(f"{name} is a path ({image}): give the image itself, e.g. rsfix.image.io.read_image(path)")
+    a = np.asarray(image)
     if a.dtype.type not in DTYPES:
         raise InputError(f"{name} has dtype {a.dtype}: give {form}")
     if a.ndim not in (2, 3) or (a.ndim == 3 and a.shape[2] not in (1, 3, 4)):

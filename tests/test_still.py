@@ -1,0 +1,32 @@
+"""rsfix.still.correct_still: what it refuses (its corrections are tested with the models they use)."""
+
+import numpy as np
+import pytest
+
+from rsfix import InputError, Preview, TimingSpec, correct_still
+
+T = TimingSpec(readout_ms=20, fps=30)
+
+
+@pytest.mark.parametrize("image, said", [
+    (np.full((60, 80), np.nan, np.float32), "NaN"),
+    (np.full((60, 80), 200.0), "0..1 scale"),
+    (np.zeros((60, 80), np.int32), "dtype int32"),
+    (np.zeros((60, 80, 2), np.uint8), "shape (60, 80, 2)"),
+    (np.zeros(5), "shape (5,)"),
+    ("shot.png", "is a path"),
+    (None, "dtype object"),
+])
+def test_the_still_is_checked_like_every_image(image, said):
+    with pytest.raises(InputError, match=said.replace("(", r"\(").replace(")", r"\)")):
+        correct_still(image, T, velocity=(100.0, 0.0))
+
+
+def test_preview_frames_are_checked(texture):
+    shot = texture[:120, :160]
+    with pytest.raises(InputError, match="preview.prev holds NaN"):
+        correct_still(shot, T, preview=Preview(np.full((60, 80), np.nan, np.float32), shot[::2, ::2]))
+    with pytest.raises(InputError, match=r"preview frames differ \(80x60 gray and 80x60 with 3 channels\)"):
+        correct_still(shot, T, preview=Preview(shot[::2, ::2, 0], shot[::2, ::2]))
+    with pytest.raises(InputError, match="is_input says the still is preview.curr, but they differ"):
+        correct_still(shot, T, preview=Preview(shot[::2, ::2], shot[::2, ::2], is_input=True))
