@@ -99,3 +99,17 @@ def test_a_steadily_turning_camera_is_not_observable(big_photo):
     cam = RotatingCamera((10.0, 15.0, 25.0), focal_from_fov(320, 60.0))
     est = estimate_readout(clip(big_photo, cam, 0.6, 24), F)
     assert not est.observable and est.readout_fraction is None
+
+
+def test_bad_arguments_are_input_errors():
+    from rsfix import InputError
+
+    frames = [np.zeros((60, 80), np.uint8)] * 5
+    for fps, times, said in ((float("nan"), None, "fps nan"), (0, None, "fps 0"), (np.int64(30), [0, 1, 1, 2, 3],
+                                                                                    "increasing")):
+        with pytest.raises(InputError, match=said):
+            estimate_readout(frames, fps, times)
+    with pytest.raises(InputError, match="differ"):
+        estimate_readout([frames[0], np.zeros((60, 82), np.uint8)], 30)
+    with pytest.raises(InputError, match="0..1 scale"):
+        estimate_readout([np.full((60, 80), 200.0)] * 5, 30)

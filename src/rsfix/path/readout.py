@@ -10,10 +10,15 @@ sides of the minimum; with steady motion it is flat and the answer is "not obser
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
+from ..image.check import check_image, check_same
+from ..image.luma import luma_u8
 from .bands import measure_bands
 from .fit import ROLL_ARM, ROLL_GAIN, fit_bands
 
@@ -80,8 +85,16 @@ def estimate_readout(frames, fps: float, times_s=None, *, min_contrast: float = 
     best fraction is below ``1 - min_contrast`` times the median over the range and the residual
     at its far end(s).
     """
+    if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not math.isfinite(fps) or fps <= 0:
+        raise InputError(f"fps {fps!r}: give the frame rate, a positive number of frames per second")
+    frames = list(frames)
+    lumas = [luma_u8(check_image(f, f"frames[{i}]")) for i, f in enumerate(frames)]
+    for i in range(1, len(lumas)):
+        check_same(lumas[0], lumas[i], ("frames[0]", f"frames[{i}]"))
     times = np.arange(len(frames)) / fps if times_s is None else np.asarray(times_s, np.float64)
-    return readout_from_bands(*band_data(zip(times, frames)), fps, min_contrast=min_contrast)
+    if times.shape != (len(frames),) or not np.isfinite(times).all() or (np.diff(times) <= 0).any():
+        raise InputError(f"times_s: give one finite start time per frame ({len(frames)}), increasing")
+    return readout_from_bands(*band_data(zip(times, lumas)), fps, min_contrast=min_contrast)
 
 
 def _curve(residual) -> np.ndarray:
