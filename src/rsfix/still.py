@@ -157,8 +157,17 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     preview : Preview, optional
         Frames to measure the motion on (the dense model needs them).
 
+    Returns
+    -------
+    StillResult
+        The corrected image (stored as the still was), the timing, velocity, motion and correction used.
+
     Raises
     ------
+    InputError
+        A bad image, preview frame or option (the message names it and the fix).
+    TimingError
+        Impossible timing (NaN, negative, a readout longer than the frame period).
     NoReliableMotion
         The global model and no reliable motion between the preview frames.
     """

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError, NoReliableMotion, RsfixError
+from ..errors import InputError, NoReliableMotion
 from ..image.check import check_image
 from ..image.sampling import warp_affine
 from ..motion.detector import MotionEstimate, estimate_motion
@@ -64,9 +64,9 @@ def as_velocity(velocity) -> Velocity:
     try:
         vx, vy = (float(v) for v in velocity)
     except (TypeError, ValueError):
-        raise RsfixError(f"velocity must be a pair (vx, vy) in px/s, got {velocity!r}") from None
+        raise InputError(f"velocity must be a pair (vx, vy) in px/s, got {velocity!r}") from None
     if not (np.isfinite(vx) and np.isfinite(vy)):
-        raise RsfixError(f"velocity must be finite, got ({vx}, {vy})")
+        raise InputError(f"velocity must be finite, got ({vx}, {vy})")
     return Velocity(vx, vy)
 
 
@@ -114,7 +114,7 @@ def plan_correction(velocity, timing: SensorTiming, *, anchor: str | float = "mi
     m = RollingShutterModel(v.vx_px_s, v.vy_px_s, timing.row_time_s, a)
     if affine == "paper":
         if a != 0.0:
-            raise RsfixError("the paper's matrix is anchored at the top row: use anchor 'top' with affine 'paper'")
+            raise InputError("the paper's matrix is anchored at the top row: use anchor 'top' with affine 'paper'")
         rows = timing.area.height if timing.area is not None else timing.rows
         matrix = m.paper_affine(rows)
     else:

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import RsfixError
+from ..errors import InputError
 from ..options import ANCHORS
 from ..timing import SensorTiming
 
@@ -61,13 +61,13 @@ def anchor_row(timing: SensorTiming, anchor: str | float = "middle") -> float:
             return (timing.rows - 1) / 2.0
         if anchor == "top":
             return 0.0
-        raise RsfixError(f"unknown anchor {anchor!r}: use one of {', '.join(ANCHORS)} or a row number")
+        raise InputError(f"unknown anchor {anchor!r}: use one of {', '.join(ANCHORS)} or a row number")
     try:
         a = float(anchor)
     except (TypeError, ValueError):
         a = float("nan")
     if not 0.0 <= a <= timing.rows - 1:
-        raise RsfixError(f"anchor {anchor!r}: use one of {', '.join(ANCHORS)} or a row number in 0..{timing.rows - 1}")
+        raise InputError(f"anchor {anchor!r}: use one of {', '.join(ANCHORS)} or a row number in 0..{timing.rows - 1}")
     return a
 
 
@@ -92,7 +92,7 @@ class RollingShutterModel:
 
     def __post_init__(self) -> None:
         if self.vy_px_s * self.row_time_s >= 1.0:
-            raise RsfixError(
+            raise InputError(
                 f"v_y = {self.vy_px_s:g} px/s moves content at least one row per row time "
                 f"({self.row_time_s:g} s): no rolling-shutter image can show it"
             )

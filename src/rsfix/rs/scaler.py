@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import RsfixError, TimingError
+from ..errors import InputError, TimingError
 from ..timing import SensorTiming
 
 __all__ = ["Velocity", "exact_velocity", "displacement_to_velocity", "velocity_to_displacement", "velocity_limits",
@@ -98,7 +98,7 @@ def displacement_to_velocity(displacement_px, timing: SensorTiming, *, exact: bo
         return Velocity(dx * f, dy * f)
     vx, vy = exact_velocity((dx, dy), 1.0 / f, timing.row_time_s)
     if not np.isfinite(vx):
-        raise RsfixError(
+        raise InputError(
             f"displacement dy = {dy:g} px/frame is impossible for this timing (content would move "
             "faster than the readout): check the readout time"
         )
@@ -111,7 +111,7 @@ def velocity_to_displacement(velocity_px_s, timing: SensorTiming) -> np.ndarray:
     f = _fps(timing)
     denom = f * (1.0 - vy * timing.row_time_s)
     if denom <= 0:
-        raise RsfixError(f"v_y = {vy:g} px/s is at least one row per row time: no image can be formed")
+        raise InputError(f"v_y = {vy:g} px/s is at least one row per row time: no image can be formed")
     return np.array([vx / denom, vy / denom])
 
 
