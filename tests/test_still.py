@@ -30,3 +30,23 @@ def test_preview_frames_are_checked(texture):
         correct_still(shot, T, preview=Preview(shot[::2, ::2, 0], shot[::2, ::2]))
     with pytest.raises(InputError, match="is_input says the still is preview.curr, but they differ"):
         correct_still(shot, T, preview=Preview(shot[::2, ::2], shot[::2, ::2], is_input=True))
+
+
+def test_zoom_auto_hides_the_borders_of_a_rolling_still(tmp_path):
+    """The rotation field corrects a rolling still: zoom auto is sized from its map (the translation's affine alone
+    left one-pixel strips undefined: 721 pixels at 640x480)."""
+    from rsfix._cli.main import main
+    from rsfix.image.io import read_image, write_image
+    from rsfix.sim.demo import sample_image
+
+    photo = str(tmp_path / "photo.png")
+    write_image(photo, sample_image())
+    assert main(["simulate", photo, "-o", str(tmp_path / "r_%02d.png"), "--rotation", "0,10,30", "--fov", "70",
+                 "--size", "640x480", "--fps", "30", "--readout-ms", "30", "--frames", "2"]) == 0
+    out = {}
+    for border in ("constant", "replicate"):
+        assert main(["correct", str(tmp_path / "r_01.png"), "--preview", str(tmp_path / "r_00.png"),
+                     str(tmp_path / "r_01.png"), "--fps", "30", "--readout-ms", "30", "--zoom", "auto", "--border",
+                     border, "-o", str(tmp_path / f"{border}.png"), "--json"]) == 0
+        out[border] = read_image(tmp_path / f"{border}.png").astype(int)
+    assert (np.abs(out["constant"] - out["replicate"]).max(axis=2) > 0).sum() == 0  # no pixel from outside

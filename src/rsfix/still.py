@@ -204,7 +204,10 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     if rotation is not None:
         velocity = Velocity(*rotation.velocity_px_s)
     corr = plan_correction(velocity, t, anchor=settings.anchor, affine=settings.affine)
-    zoom = auto_zoom([corr.affine], w, h) if settings.zoom == "auto" else float(settings.zoom)
+    # the rotation field's own map where it corrects the still (a roll turns the corners; the translation's affine
+    # alone left one-pixel strips undefined)
+    zoom = auto_zoom([corr.affine if rotation is None else rotation.source_points], w, h) \
+        if settings.zoom == "auto" else float(settings.zoom)
     if rotation is None:
         fixed = apply_correction(img, corr, settings.warp, zoom=zoom)
     else:
