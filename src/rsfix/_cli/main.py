@@ -151,7 +151,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     f = c.add_argument_group("framing (stills and video)")
     f.add_argument("--scan", choices=SCANS,
                    help="readout direction of the sensor as the picture is stored (default top-to-bottom, or the "
-                        "camera table's with --camera; portrait or rotated mounts differ)")
+                        "camera table's with --camera; portrait or rotated mounts differ). --velocity and the "
+                        "reported motion are then in the readout's grid: flipped or transposed (docs/conventions.md)")
     f.add_argument("--zoom", metavar="auto|dynamic|Z",
                    help="zoom about the centre to hide the borders the correction leaves undefined: 'auto' (video: the "
                         "smallest fixed zoom for the whole clip, sized from the global model's motion), 'dynamic' "
