@@ -365,6 +365,24 @@ def test_audio_into_frames_is_said_not_dropped_unseen(tmp_path, capsys):
     assert len(skipped) == 1 and "audio" in skipped[0] and "images hold only the picture" in skipped[0], skipped
 
 
+def test_a_phone_jpeg_keeps_its_orientation(tmp_path, capsys):
+    """A portrait phone photo is stored sideways with EXIF orientation 6: the corrected JPEG keeps the tag (it
+    came out without EXIF, shown sideways); a PNG output cannot, and that is said."""
+    Image = pytest.importorskip("PIL.Image")
+
+    src = tmp_path / "phone.jpg"
+    exif = Image.Exif()
+    exif[0x0112], exif[0x010F] = 6, "Phone maker"  # orientation: rotate 90 degrees to show; make
+    Image.fromarray(textured((240, 320), seed=4)).save(src, exif=exif, quality=95)
+    code, _, err = run(capsys, "correct", src, "-o", tmp_path / "o.jpg", "--velocity", "300,0", "--readout-ms", "20")
+    clean(code, err, ok=(0,))
+    with Image.open(tmp_path / "o.jpg") as im:
+        assert im.getexif().get(0x0112) == 6 and im.getexif().get(0x010F) == "Phone maker" and im.size == (320, 240)
+        assert np.abs(np.asarray(im).astype(int) - read_image(tmp_path / "o.jpg")).max() <= 1  # the same picture
+    code, _, err = run(capsys, "correct", src, "-o", tmp_path / "o.png", "--velocity", "300,0", "--readout-ms", "20")
+    assert code == 0 and "kept in JPEG output only" in err, err
+
+
 def test_paths_through_a_file_are_errors_not_bugs(capsys, tmp_path):
     f = tmp_path / "notes.txt"
     f.write_text("x")

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError, NoReliableMotion
-from ..image.io import check_output, read_image, write_image
+from ..image.io import check_output, jpeg_exif, read_image, write_image
 from ..motion.detector import estimate_motion
 from ..options import RIGID_TRAJECTORIES, ZOOMS
 from ..rs.correct import check_plausible
@@ -138,7 +138,11 @@ def cmd_correct(args: argparse.Namespace) -> int:
     preview = _preview(args, original)
     r = correct_still(original, timing.spec, _with_camera(settings, args, timing), velocity=args.velocity,
                       preview=preview)
-    write_image(out_path, r.image, replace=args.force)
+    exif = jpeg_exif(args.input)  # a phone's orientation tag: without it the still shows sideways
+    write_image(out_path, r.image, replace=args.force, exif=exif)
+    if exif and out_path.suffix.lower() not in (".jpg", ".jpeg"):
+        print(f"note: the input's EXIF metadata (orientation, camera) is kept in JPEG output only, not "
+              f"{out_path.suffix}; a viewer shows {out_path.name} as it was stored", file=sys.stderr)
     if args.compare:
         write_image(args.compare, side_by_side([original, r.image], ["before", "after"]), replace=args.force)
     if args.report:

@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import InputError
 
 __all__ = ["read_image", "write_image", "check_image_extension", "check_output", "atomic_path", "EIGHT_BIT_EXTS",
-           "finished_outputs", "mark_finished", "remove_partial_outputs"]
+           "finished_outputs", "mark_finished", "remove_partial_outputs", "jpeg_exif"]
 
 #: Image formats that hold 8 bits per channel only.
 EIGHT_BIT_EXTS = (".jpg", ".jpeg", ".bmp", ".webp")
@@ -231,6 +231,33 @@ def check_image_extension(path: str | os.PathLike) -> None:
         raise InputError(f"{p}: cannot write images with extension {ext or '(none)'!r}: use .png, .jpg, .tif, ...")
 
 
+def jpeg_exif(path: str | os.PathLike) -> bytes | None:
+    """The EXIF segment (APP1, marker included) of a JPEG file, or None (not a JPEG, or no EXIF): the orientation
+    a phone records, which :func:`write_image` can carry into the corrected JPEG (``exif``)."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read(1 << 20)  # the APP segments come first; EXIF is at most 64 KB
+    except OSError:
+        return None
+    if data[:2] != b"\xff\xd8":
+        return None
+    k = 2
+    while k + 4 <= len(data) and data[k] == 0xFF and data[k + 1] not in (0xDA, 0xD9):  # up to the image data
+        n = int.from_bytes(data[k + 2:k + 4], "big")
+        if data[k + 1] == 0xE1 and data[k + 4:k + 10] == b"Exif\x00\x00":
+            return data[k:k + 2 + n]
+        k += 2 + n
+    return None
+
+
+def _with_exif(jpeg: bytes, exif: bytes) -> bytes:
+    """``jpeg`` with the APP1 segment ``exif`` after its JFIF header (or its start)."""
+    k = 2
+    if jpeg[2:4] == b"\xff\xe0":
+        k += 2 + int.from_bytes(jpeg[4:6], "big")
+    return jpeg[:k] + exif + jpeg[k:]
+
+
 def _storable(img: np.ndarray, ext: str) -> np.ndarray:
     """``img`` in a sample type the format holds, scaled by its dtype's range: 8 bits for JPEG, BMP and WebP;
     8 or 16 for PNG and PNM (floats become 16 bits); TIFF also takes float32."""
@@ -247,8 +274,10 @@ def _storable(img: np.ndarray, ext: str) -> np.ndarray:
     return out.astype(np.uint8 if top == 255.0 else np.uint16)
 
 
-def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = False) -> None:
-    """Write an RGB(A) or gray image atomically (temporary file, then moved into place).
+def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = False,
+                exif: bytes | None = None) -> None:
+    """Write an RGB(A) or gray image atomically (temporary file, then moved into place); a JPEG gets the EXIF
+    segment ``exif`` (:func:`jpeg_exif`: the input's orientation and camera tags), other formats ignore it.
 
     An existing file at ``path`` is replaced only with ``replace``.  An image whose sample type the format does
     not hold is scaled by its type's range (floats: 0-1) to one it does: 8 bits for JPEG, BMP and WebP, 16 bits
@@ -268,5 +297,8 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = F
     ok, buf = cv2.imencode(ext, img)
     if not ok:
         raise InputError(f"{p}: OpenCV could not encode a {img.dtype} image of shape {img.shape} as {ext}")
+    data = buf.tobytes()
+    if exif and ext in (".jpg", ".jpeg"):
+        data = _with_exif(data, exif)
     with atomic_path(p, replace=replace) as tmp:
-        tmp.write_bytes(buf.tobytes())
+        tmp.write_bytes(data)
