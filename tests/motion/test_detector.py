@@ -99,6 +99,12 @@ def test_wide_short_frames_keep_their_rows():
     assert np.abs(estimate_motion(a, b).global_px - (5, 1)).max() < 0.05
 
 
+def test_a_bad_initial_guess_is_an_input_error(texture):
+    for bad in ((np.nan, 0.0), (1, 2, 3), ("a", "b"), "ab"):
+        with pytest.raises(InputError, match="initial"):
+            estimate_motion(texture, texture, initial=bad)
+
+
 def test_uint16_and_float_inputs(texture):
     (f0, f1), truth = _pair(texture, (2.5, 1.5))
     for a, b in ((f0.astype(np.uint16) * 257, f1.astype(np.uint16) * 257), (f0 / 255.0, f1 / 255.0)):

@@ -123,6 +123,9 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
     >>> estimate_motion(a, b).global_px.round(2).tolist()
     [3.0, 2.0]
     """
+    for name, v in (("initial", initial), ("prefer", prefer)):
+        if v is not None and not _finite_pair(v):
+            raise InputError(f"{name} {v!r}: give a finite displacement (dx, dy) in pixels, or None")
     small = _reduced(prev, curr, options)
     if small is not None:
         (a, b), f = small
@@ -155,6 +158,14 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
         return MotionEstimate(g, tracks.displacements, tracks.valid, layout.templates, "paper", reason,
                               np.where(tracks.valid, 0, -1))
     return _by_agreement(tracks, layout, (width, height), initial, prefer, options, coarse)
+
+
+def _finite_pair(v) -> bool:
+    try:
+        a = np.asarray(v, np.float64)
+    except (TypeError, ValueError):
+        return False
+    return a.shape == (2,) and bool(np.isfinite(a).all())
 
 
 def _times(v, f: float):
