@@ -111,8 +111,8 @@ def bench_pairs(data: Path, times: dict) -> None:
             if base is None:
                 base = m
                 print(f"  {'uncorrected':20s} {m['psnr_raw']:7.2f} {m['ssim_raw']:7.3f}")
-                worst = min(r.psnr_corrected - r.psnr_raw for r in res)
-                print(f"  {'global':20s} {m['psnr_corrected']:7.2f} {m['ssim_corrected']:7.3f} {worst:+14.2f}dB")
+                worst = min(r.psnr_global - r.psnr_raw for r in res)
+                print(f"  {'global':20s} {m['psnr_global']:7.2f} {m['ssim_global']:7.3f} {worst:+14.2f}dB")
             worst = min(r.psnr_dense - r.psnr_raw for r in res)
             name = "dense " + q + ("" if tr == "constant" else " rigid")
             print(f"  {name:20s} {m['psnr_dense']:7.2f} {m['ssim_dense']:7.3f} {worst:+14.2f}dB "

@@ -211,8 +211,8 @@ def real(data: Path) -> None:
             mr = psnr(correct_with_mixtures(rs1, [(fit.mixture, -1)], r) if fit else rs1, gs)
             one = mixture_between(rs1, rs0, blocks=1)
             m1b = psnr(correct_with_mixtures(rs1, [(one.mixture, -1)], r) if one else rs1, gs)
-            rows.append((g.psnr_raw, g.psnr_corrected, g.psnr_dense, m1, mr, m1b))
-            print(f"{group + '/' + seq.name:22s} {r:5.2f} {g.psnr_raw:6.2f} {g.psnr_corrected:7.2f} "
+            rows.append((g.psnr_raw, g.psnr_global, g.psnr_dense, m1, mr, m1b))
+            print(f"{group + '/' + seq.name:22s} {r:5.2f} {g.psnr_raw:6.2f} {g.psnr_global:7.2f} "
                   f"{g.psnr_dense:7.2f} {m1:8.2f} {mr:7.2f} {m1b:7.2f} {ms:4.0f}  {fit.residual_px:.2f}, {fit.matches}"
                   f"{'' if fit else ' ' + fit.reason}{'  ' + g.note if g.note else ''}", flush=True)
         mean = np.mean(rows, axis=0)

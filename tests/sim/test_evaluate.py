@@ -36,7 +36,7 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     res = evaluate_sequence(tmp_path / "seq_b", 1.0)
     assert [(r.truth, r.anchor) for r in res] == [("gs_1_m", "middle"), ("gs_1_f", "top")]
     for r in res:
-        assert r.psnr_corrected > r.psnr_raw + 8 and r.ssim_corrected > r.ssim_raw
+        assert r.psnr_global > r.psnr_raw + 8 and r.ssim_global > r.ssim_raw
         assert r.psnr_dense > r.psnr_raw + 8 and r.ssim_dense > r.ssim_raw
     with pytest.raises(ValueError, match="seq_c: missing rs_1.png"):
         evaluate_sequence(tmp_path / "seq_c", 1.0)
@@ -50,7 +50,7 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
                                "fov_deg": None}
     assert [(s["name"], s["truth"]) for s in doc["sequences"]] == [("seq_a", "gs_1"), ("seq_b", "gs_1_m"),
                                                                     ("seq_b", "gs_1_f")]
-    assert set(doc["mean"]) == {"psnr_raw", "psnr_corrected", "ssim_raw", "ssim_corrected", "psnr_dense",
+    assert set(doc["mean"]) == {"psnr_raw", "psnr_global", "ssim_raw", "ssim_global", "psnr_dense",
                                 "ssim_dense"}
     for seq in doc["sequences"]:
         assert seq["psnr_dense"] > seq["psnr_raw"] + 8
@@ -98,7 +98,7 @@ def test_a_sequence_is_corrected_as_video_and_scored(tmp_path):
     results = evaluate_sequence(seq, 1.0, None, dense=False)
     assert [(r.name, r.truth, r.anchor) for r in results] == [("seq/1", "gs_1_m", "middle"), ("seq/2", "gs_2_f", "top")]
     for r in results:
-        assert r.psnr_corrected > r.psnr_raw + 8, r
+        assert r.psnr_global > r.psnr_raw + 8, r
     # a truth with a mask (Carla-RS's first-scanline truths mark what the RS frame never saw) is scored there only
     spoilt = top.copy()
     spoilt[:, :40] = 255 - spoilt[:, :40]  # pixels no correction can get right
@@ -109,9 +109,9 @@ def test_a_sequence_is_corrected_as_video_and_scored(tmp_path):
     write_image(seq / "gs_2_f_mask.png", mask)
     masked = evaluate_sequence(seq, 1.0, None, dense=False)
     assert [r.truth for r in masked] == ["gs_1_m", "gs_2_f"]  # the mask is no truth of its own
-    assert masked[1].psnr_corrected > plain.psnr_corrected + 5 and "83.3 % of pixels" in masked[1].note
-    assert masked[1].psnr_corrected == pytest.approx(results[1].psnr_corrected, abs=1.5)  # as without the spoilt band
-    assert masked[0].psnr_corrected == results[0].psnr_corrected and masked[0].note == ""
+    assert masked[1].psnr_global > plain.psnr_global + 5 and "83.3 % of pixels" in masked[1].note
+    assert masked[1].psnr_global == pytest.approx(results[1].psnr_global, abs=1.5)  # as without the spoilt band
+    assert masked[0].psnr_global == results[0].psnr_global and masked[0].note == ""
 
 
 def test_trajectories_that_need_neighbours_need_a_sequence(tmp_path):
@@ -153,7 +153,7 @@ def test_model_dense_runs_and_shows_the_dense_model_only(tmp_path, texture, caps
     res = evaluate_sequence(tmp_path / "seq_b", 1.0, fast, global_model=False)
     assert calls == ["dense", "dense"]  # the global model not run
     for r, b in zip(res, both):
-        assert r.models == ("dense",) and r.psnr_corrected is None and r.ssim_corrected is None
+        assert r.models == ("dense",) and r.psnr_global is None and r.ssim_global is None
         assert r.displacement_px is None and r.note == "" and r.psnr_dense == b.psnr_dense
     with pytest.raises(ValueError, match="nothing to evaluate"):
         evaluate_sequence(tmp_path / "seq_b", 1.0, fast, dense=False, global_model=False)
@@ -168,9 +168,9 @@ def test_model_dense_runs_and_shows_the_dense_model_only(tmp_path, texture, caps
     doc = json.loads(cli("dense", "--json"))
     assert calls == ["dense"] * 3 and len(doc["sequences"]) == 3
     for seq in doc["sequences"]:
-        assert seq["psnr_corrected"] is None and seq["ssim_corrected"] is None and seq["displacement"] is None
+        assert seq["psnr_global"] is None and seq["ssim_global"] is None and seq["displacement"] is None
         assert seq["psnr_dense"] > seq["psnr_raw"] + 8
-    assert doc["mean"]["psnr_corrected"] is None and doc["mean"]["ssim_corrected"] is None
+    assert doc["mean"]["psnr_global"] is None and doc["mean"]["ssim_global"] is None
     assert doc["mean"]["psnr_dense"] > doc["mean"]["psnr_raw"] + 8
     head, *rows = cli("dense").splitlines()
     assert head.split() == ["sequence", "truth", "PSNR", "raw", "dense", "SSIM", "raw", "dense"]
@@ -201,7 +201,7 @@ def test_a_sequence_with_the_dense_model_only(tmp_path, monkeypatch):
     assert calls == ["dense", "dense"]  # the middle and the top anchor
     assert [(r.name, r.truth) for r in res] == [("seq/1", "gs_1"), ("seq/2", "gs_2_f")]
     for r in res:
-        assert r.models == ("dense",) and r.psnr_corrected is None and r.displacement_px is None and r.note == ""
+        assert r.models == ("dense",) and r.psnr_global is None and r.displacement_px is None and r.note == ""
         assert r.psnr_dense > r.psnr_raw + 5, r
     calls.clear()
     both = evaluate_sequence(seq, 1.0, CorrectionSettings(quality="fast"))

@@ -153,7 +153,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
             print(f"rsfix eval: error: {e}", file=sys.stderr)
     mean = summarise(results)
     if args.json:
-        doc = {"readout_fraction": args.readout_fraction, "model": args.model, "quality": args.quality,
+        doc = {"readout_fraction": args.readout_fraction, "model": args.model,
+               "quality": args.quality if "dense" in models else None,  # the dense model's flow
                "trajectory": args.trajectory, "fov_deg": args.fov}
         print(json.dumps({"settings": doc, "sequences": [r.to_json() for r in results], "mean": mean,
                           "failed": failures}))

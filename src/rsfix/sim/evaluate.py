@@ -37,13 +37,13 @@ __all__ = ["TRUTHS", "MODEL_FIELDS", "PairResult", "is_frame_sequence", "find_se
 #: Truth file stem -> anchor.
 TRUTHS = {"gs_1": "middle", "gs_1_m": "middle", "gs_1_f": "top"}
 #: Model -> its key in :attr:`PairResult.images`, its PSNR and its SSIM field, in the order shown.
-MODEL_FIELDS = {"global": ("corrected", "psnr_corrected", "ssim_corrected"),
+MODEL_FIELDS = {"global": ("corrected", "psnr_global", "ssim_global"),
                 "dense": ("dense", "psnr_dense", "ssim_dense")}
 
 
 @dataclass(frozen=True)
 class PairResult:
-    """One (sequence, truth) evaluation; a model's scores are None when it did not run (``*_corrected``: the
+    """One (sequence, truth) evaluation; a model's scores are None when it did not run (``*_global``: the
     global model's, whose motion ``displacement_px`` is)."""
 
     name: str
@@ -51,9 +51,9 @@ class PairResult:
     anchor: str
     displacement_px: tuple[float, float] | None
     psnr_raw: float
-    psnr_corrected: float | None
+    psnr_global: float | None
     ssim_raw: float
-    ssim_corrected: float | None
+    ssim_global: float | None
     psnr_dense: float | None = None
     ssim_dense: float | None = None
     note: str = ""
@@ -67,8 +67,8 @@ class PairResult:
     def to_json(self) -> dict:
         return {"name": self.name, "truth": self.truth, "anchor": self.anchor,
                 "displacement": None if self.displacement_px is None else list(self.displacement_px),
-                "psnr_raw": self.psnr_raw, "psnr_corrected": self.psnr_corrected,
-                "ssim_raw": self.ssim_raw, "ssim_corrected": self.ssim_corrected,
+                "psnr_raw": self.psnr_raw, "psnr_global": self.psnr_global,
+                "ssim_raw": self.ssim_raw, "ssim_global": self.ssim_global,
                 "psnr_dense": self.psnr_dense, "ssim_dense": self.ssim_dense, "note": self.note}
 
 
@@ -119,7 +119,7 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: Correc
                       dense: bool = True, global_model: bool = True, keep_images: bool = False) -> list[PairResult]:
     """Evaluate one sequence folder against each truth it holds.
 
-    With ``global_model``, ``psnr_corrected`` / ``ssim_corrected`` and the motion are the global model's
+    With ``global_model``, ``psnr_global`` / ``ssim_global`` and the motion are the global model's
     (the paper's); with ``dense``, ``psnr_dense`` / ``ssim_dense`` the dense model's; a model not run is
     not computed (its fields None).  ``settings`` gives the dense model's quality (default ``best``), trajectory
     and field of view and the interpolation (linear by default); the anchor comes from each truth.
@@ -221,7 +221,7 @@ def _masked(note: str, mask) -> str:
 
 def summarise(results: list[PairResult]) -> dict:
     """Mean of each metric over the results."""
-    keys = ("psnr_raw", "psnr_corrected", "ssim_raw", "ssim_corrected", "psnr_dense", "ssim_dense")
+    keys = ("psnr_raw", "psnr_global", "ssim_raw", "ssim_global", "psnr_dense", "ssim_dense")
     out = {}
     for k in keys:
         vals = [getattr(r, k) for r in results if getattr(r, k) is not None]
