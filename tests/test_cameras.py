@@ -85,6 +85,14 @@ def test_cameras_command(capsys):
                                                          "global_shutter"}
     assert main(["cameras", "nokia", "3310"]) == 1
     assert "closest" in capsys.readouterr().err
+    # the table: every column lined up on the terminal (a CJK setting takes two columns a character), settings uncut
+    from rsfix._cli.cameras import _width
+
+    assert main(["cameras", "sony", "a7s", "iii", "--readout-only", "--limit", "0"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    at = lines[0].index("hfov") + len("hfov")
+    assert all(_width(line[:at]) == at for line in lines[1:] if not line.startswith("...")), lines[:5]
+    assert any("无防抖" in line for line in lines) and any(line.endswith("Sigma 19mm on FF") for line in lines)
 
 
 def _clip(path, frames, make=None, model=None):

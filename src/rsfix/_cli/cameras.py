@@ -4,18 +4,55 @@ from __future__ import annotations
 
 import argparse
 import json
+import unicodedata
 from collections import Counter
 
 from ..cameras import describe, find, profiles
 from ..errors import InputError
 
 
-def _row(p) -> str:
-    ro = "-" if p.readout_ms is None else f"{abs(p.readout_ms):g}"
-    direction = p.readout_direction or ("global shutter" if p.global_shutter else "-")
-    fov = "-" if p.hfov_deg is None else f"{p.hfov_deg:.1f}"
-    return (f"{p.brand + ' ' + p.model:28.28s} {p.lens:22.22s} {p.setting:16.16s} {p.width:>5d}x{p.height:<5d} "
-            f"{p.fps:7.3f} {ro:>8s} {direction:14s} {fov:>5s}")
+def _width(text: str) -> int:
+    """Columns ``text`` takes on a terminal (East Asian wide characters take two)."""
+    return sum(2 if unicodedata.east_asian_width(c) in "WF" else 1 for c in text)
+
+
+def _fit(text: str, width: int) -> str:
+    """``text`` cut to at most ``width`` columns (with an ellipsis) and padded to them."""
+    if _width(text) > width:
+        while _width(text) > width - 1:
+            text = text[:-1]
+        text += "…"
+    return text + " " * (width - _width(text))
+
+
+#: The table's columns: header, the widest it gets, right-aligned; the setting (free text) comes last, uncut.
+_COLUMNS = (("camera", 30, False), ("lens", 26, False), ("size", 11, True), ("fps", 7, True),
+            ("readout ms", 10, True), ("direction", 14, False), ("hfov", 5, True), ("setting", None, False))
+
+
+def _cells(p) -> list[str]:
+    return [p.brand + " " + p.model, p.lens, f"{p.width}x{p.height}", f"{p.fps:.3f}",
+            "-" if p.readout_ms is None else f"{abs(p.readout_ms):g}",
+            p.readout_direction or ("global shutter" if p.global_shutter else "-"),
+            "-" if p.hfov_deg is None else f"{p.hfov_deg:.1f}", p.setting]
+
+
+def _table(rows: list[list[str]]) -> list[str]:
+    """Header and rows, each column as wide as its content needs (up to its limit)."""
+    widths = [max([_width(h)] + [_width(r[k]) for r in rows]) if top is None else
+              min(top, max([_width(h)] + [_width(r[k]) for r in rows])) for k, (h, top, _) in enumerate(_COLUMNS)]
+    out = []
+    for cells in [[h for h, _, _ in _COLUMNS]] + rows:
+        parts = []
+        for k, (c, w, (_, top, right)) in enumerate(zip(cells, widths, _COLUMNS)):
+            if top is None:
+                parts.append(c)
+            elif right:
+                parts.append(" " * max(0, w - _width(c)) + c)
+            else:
+                parts.append(_fit(c, w))
+        out.append("  ".join(parts).rstrip())
+    return out
 
 
 def cmd_cameras(args: argparse.Namespace) -> int:
@@ -41,10 +78,7 @@ def cmd_cameras(args: argparse.Namespace) -> int:
             print(f"  {b:24s} {n:5d} profiles, {with_readout[b]:4d} with a readout time")
         return 0
     shown = hits if args.limit == 0 else hits[:args.limit]
-    print(f"{'camera':28s} {'lens':22s} {'setting':16s} {'size':>11s} {'fps':>7s} {'readout':>8s} "
-          f"{'direction':14s} {'hfov':>5s}")
-    for p in shown:
-        print(_row(p))
+    print("\n".join(_table([_cells(p) for p in shown])))
     if len(shown) < len(hits):
         print(f"... {len(hits) - len(shown)} more (--limit 0 shows all, --readout-only those with a readout time)")
     return 0
