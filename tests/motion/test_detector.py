@@ -77,6 +77,8 @@ def test_half_flat_uses_textured_windows(texture):
     est = estimate_motion(f0, f1)
     assert 0 < est.valid.sum() < 16
     assert np.hypot(*(est.global_px - truth)) < 0.15
+    flat = est.windows[:, 1] + est.windows[:, 3] <= 120  # windows wholly in the flat half: not tracked at all
+    assert flat.any() and not est.tracked[flat].any() and est.tracked[est.valid].all()
 
 
 def test_frames_of_different_sizes():

@@ -44,8 +44,11 @@ def cmd_motion(args: argparse.Namespace) -> int:
     else:
         print(f"method: {est.method}")
         groups = est.to_json()["group"]
-        for i, (v, ok, w, g) in enumerate(zip(est.local_px, est.valid, est.windows, groups)):
-            what = "valid" if ok else ("rejected" if g < 0 else f"group {g} (another motion)")
+        tracked = est.tracked if est.tracked is not None else np.ones(len(est.valid), bool)
+        for i, (v, ok, w, g, t) in enumerate(zip(est.local_px, est.valid, est.windows, groups, tracked)):
+            what = "valid" if ok else f"group {g} (another motion)" if g >= 0 else \
+                "rejected: agrees with no 5 windows" if t and est.method == "lk" else \
+                "rejected: flat, lost, or beyond its search window or the frame" if est.method == "lk" else "rejected"
             print(f"  window {i:2d} at ({w[0]:4d}, {w[1]:4d}) {w[2]}x{w[3]}: {_fmt(v)} {what}")
         if est.global_px is not None:
             print(f"global motion (dx, dy): {_fmt(est.global_px)} px/frame")

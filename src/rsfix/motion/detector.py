@@ -59,6 +59,9 @@ class MotionEstimate:
         start only when the frames matched, :data:`rsfix.motion.coarse.MIN_RESPONSE`).
     voted : ndarray of shape (K,), bool, or None
         ``method="lk"``: the windows PMVselect's median was taken over.
+    tracked : ndarray of shape (K,), bool, or None
+        ``method="lk"``: the windows tracked at all (textured, followed, still inside the frame); the others
+        of them agree with no group of windows, or with another group than the chosen one.
     """
 
     global_px: np.ndarray | None
@@ -70,6 +73,7 @@ class MotionEstimate:
     group: np.ndarray | None = None
     coarse_px: tuple[float, float] | None = None
     voted: np.ndarray | None = None
+    tracked: np.ndarray | None = None
 
     def scaled(self, factor: float) -> "MotionEstimate":
         """The same estimate in the pixels of a frame ``factor`` times as large (from a reduced copy)."""
@@ -249,4 +253,4 @@ def _by_agreement(tracks, layout: WindowLayout, size, initial, prefer, options: 
     g, voted = pmv_select(tracks.displacements, good if good.sum() >= 3 else valid) if chosen is not None else \
         (None, None)
     return MotionEstimate(g, tracks.displacements, valid, layout.templates, "lk", reason, labels,
-                          None if coarse is None else coarse.displacement_px, voted)
+                          None if coarse is None else coarse.displacement_px, voted, candidates)
