@@ -66,6 +66,9 @@ def test_flat_frames_no_reliable_motion():
     est = estimate_motion(flat, flat)
     assert est.global_px is None and not est.valid.any()
     assert "flat" in est.reason
+    rng = np.random.default_rng(0)
+    a, b = (rng.integers(0, 256, (240, 320), dtype=np.uint8) for _ in range(2))  # unrelated frames
+    assert estimate_motion(a, b).coarse_px is None  # the coarse stage did not match: no displacement to report
     assert estimate_motion(flat, flat, MotionOptions("exhaustive")).global_px is None
 
 

@@ -55,8 +55,8 @@ class MotionEstimate:
         ``method="lk"``: each window's agreement group (0 the largest, -1 none); the valid
         windows are one group.  Otherwise 0 for valid windows and -1 for the rest.
     coarse_px : (dx, dy) or None
-        The coarse stage's displacement (``method="lk"`` without ``initial``; used as the windows'
-        start only when the frames matched, :data:`rsfix.motion.coarse.MIN_RESPONSE`).
+        The coarse stage's displacement, the windows' start (``method="lk"`` without ``initial``); None
+        where the frames did not match (:data:`rsfix.motion.coarse.MIN_RESPONSE`: flat or unrelated frames).
     voted : ndarray of shape (K,), bool, or None
         ``method="lk"``: the windows PMVselect's median was taken over.
     tracked : ndarray of shape (K,), bool, or None
@@ -253,4 +253,4 @@ def _by_agreement(tracks, layout: WindowLayout, size, initial, prefer, options: 
     g, voted = pmv_select(tracks.displacements, good if good.sum() >= 3 else valid) if chosen is not None else \
         (None, None)
     return MotionEstimate(g, tracks.displacements, valid, layout.templates, "lk", reason, labels,
-                          None if coarse is None else coarse.displacement_px, voted, candidates)
+                          coarse.displacement_px if coarse is not None and coarse.matched else None, voted, candidates)
