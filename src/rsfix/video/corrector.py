@@ -38,95 +38,27 @@ from .._blas import one_blas_thread
 from ..dense.correct import MIN_SIZE_PX
 from ..dense.flow import dense_flow_both, matching_error
 from ..dense.maps import dense_maps
-from ..dense.rigid import focal_from_fov
 from ..dense.settings import DenseSettings, dense_settings
 from ..dense.velocity import MISMATCH_WINDOW, NeighbourFlow
 from ..dense.views import combine_views
 from ..dense.working import working_level, working_luma, working_settings
 from ..errors import InputError
 from ..image.check import check_image
-from ..options import RIGID_TRAJECTORIES, SCANS, ZOOMS, CorrectionSettings, WarpOptions
-from ..path.smooth import StabilisedPath
+from ..options import RIGID_TRAJECTORIES, ZOOMS, CorrectionSettings, WarpOptions
 from ..rs.correct import plan_correction
 from ..rs.framing import Framing, from_scan, to_scan
-from ..rs.model import accelerating_row_map, anchor_row
-from ..rs.rotation import RotationMotion
+from ..rs.model import accelerating_row_map
 from ..timing import SensorTiming, TimingSpec
 from .cuts import ShotDetector
 from .frames import RgbFrame
 from .jello import Fallback, PathRun
-from .temporal import FrameMotion, MotionTracker, Replay
+from .plan import Plan, check_video_settings, fixed_plan, focal_px, known_motion, rotations_for, tracker_for
+from .temporal import FrameMotion, Replay
 
 __all__ = ["Corrected", "Corrector"]
 
 
-@dataclass(frozen=True)
-class _Plan:
-    """What is known before the frames are corrected."""
-
-    timing: SensorTiming      # of the scan-oriented frames
-    fps: float                # nominal
-    zoom: float
-    anchor_row: float
-    precomputed: list | None  # every frame's motion, from the first pass (zoom "auto", stabilisation)
-    total: int | None
-    framing: Framing          # each frame's zoom and stabilising shift
-    stabilised: StabilisedPath | None
-    bands: list | None        # every pair's bands, from the first pass
-
-
-def _fixed_plan(t: SensorTiming, fps: float, settings: CorrectionSettings, total: int | None = None) -> _Plan:
-    """The plan of a fixed zoom without stabilisation: nothing to measure first."""
-    zoom = float(settings.zoom)
-    return _Plan(t, fps, zoom, anchor_row(t, settings.anchor), None, total, Framing(zoom, t.cols, t.rows), None, None)
-
-
-def _check(settings: CorrectionSettings, velocity) -> None:
-    if settings.affine != "exact" or settings.scaler != "exact":
-        raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
-    if settings.trajectory == "path" and velocity is not None:
-        raise InputError("trajectory 'path' measures the motion within frames: a given velocity works with the other "
-                         "trajectories")
-    if settings.model == "dense" and velocity is not None:
-        raise InputError("the dense model measures motion per pixel: a given velocity works with the global model")
-
-
-def _known(velocity, i: int, time_s: float) -> FrameMotion:
-    return FrameMotion(i, time_s, None, tuple(velocity), True, 0)
-
-
-def _focal_px(settings: CorrectionSettings, t: SensorTiming) -> float | None:
-    """The lens's focal length in pixels, from the field of view over the stored frame's width."""
-    width = t.cols if settings.scan in SCANS[:2] else t.rows
-    return None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
-
-
-def _lens(settings: CorrectionSettings, t: SensorTiming):
-    return None if settings.lens is None else settings.lens.scaled(t.cols, t.rows)
-
-
-def _tracker(settings: CorrectionSettings, t: SensorTiming) -> MotionTracker:
-    return MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion, focal_px=_focal_px(settings, t),
-                         lens=_lens(settings, t), lookahead=0 if settings.latency == "low" else None)
-
-
-def _rotations(settings: CorrectionSettings, t: SensorTiming, anchor: float):
-    """The function giving a frame's :class:`~rsfix.rs.rotation.RotationMotion` from its :class:`FrameMotion`
-    (no motion where it has none), and whether that field corrects it (rather than the affine)."""
-    focal, centre, lens = _focal_px(settings, t), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0), _lens(settings, t)
-    if lens is not None:
-        focal, centre = lens.fx, (lens.cx, lens.cy)
-
-    def rotation(m: FrameMotion):
-        turn = RotationMotion(m.velocity_px_s if m.valid else (0.0, 0.0), m.roll_rad_s if m.valid else 0.0,
-                              focal if m.focal_px is None or lens is not None else m.focal_px, t.row_time_s, anchor,
-                              centre, lens, settings.undistort)
-        return turn, (m.valid or settings.undistort) and turn.matters(t.cols, t.rows)
-
-    return rotation
-
-
-def _uses_path(settings: CorrectionSettings, plan: _Plan, velocity) -> bool:
+def _uses_path(settings: CorrectionSettings, plan: Plan, velocity) -> bool:
     """The global model fits the sub-frame path: ``path``, or ``auto`` with the motion measured from the frames
     (not with ``latency="low"``: the path waits for :data:`~rsfix.video.jello.REACH` frames)."""
     if settings.lens is not None:
@@ -135,11 +67,11 @@ def _uses_path(settings: CorrectionSettings, plan: _Plan, velocity) -> bool:
                                               and settings.latency != "low" and plan.timing.fps is not None)
 
 
-def _global_warp(plan: _Plan, settings: CorrectionSettings, write):
+def _global_warp(plan: Plan, settings: CorrectionSettings, write):
     """The function that corrects one frame with its :class:`FrameMotion` (global model) and writes it."""
     t, w, framing = plan.timing, settings.warp, plan.framing
     accelerating = settings.trajectory == "accelerating"
-    rotation = _rotations(settings, t, plan.anchor_row)
+    rotation = rotations_for(settings, t, plan.anchor_row)
 
     def warp(frame, m: FrameMotion) -> None:
         # without acceleration the per-row map is the affine model exactly, and the affine warp is faster
@@ -178,7 +110,7 @@ class _GlobalRun:
     def push(self, f) -> None:
         self.pending.append(f)
         if self.velocity is not None:
-            self._emit([_known(self.velocity, self.done + len(self.pending) - 1, f.time_s)])
+            self._emit([known_motion(self.velocity, self.done + len(self.pending) - 1, f.time_s)])
         else:
             self._emit(self.tracker.push(f.time_s, None if isinstance(self.tracker, Replay) else f.luma))
 
@@ -343,7 +275,7 @@ class Corrector:
 
     def __init__(self, timing: TimingSpec, settings: CorrectionSettings = CorrectionSettings(), *,
                  fps: float | None = None, velocity: tuple[float, float] | None = None, source: str = "the stream"):
-        _check(settings, velocity)
+        check_video_settings(settings, velocity)
         if settings.stabilize is not None:
             raise InputError("stabilisation looks at the whole clip before its first frame: correct a file with "
                              "correct_video to stabilise it")
@@ -357,12 +289,12 @@ class Corrector:
         if not isinstance(self._fps, (int, float)) or not math.isfinite(self._fps) or self._fps <= 0:
             raise InputError(f"fps {self._fps!r}: give the frame rate in frames per second, more than 0")
 
-    def _init(self, timing, settings, velocity, source, plan: _Plan | None) -> None:
+    def _init(self, timing, settings, velocity, source, plan: Plan | None) -> None:
         self.timing, self.settings, self.velocity, self.source = timing, settings, velocity, source
         # a caller's frames are checked; a file's decoded timestamps go to the trackers as they are (a pair with
         # no time between its frames is dropped there, as correct_video always did)
         self._check_times = plan is None
-        self.plan: _Plan | None = plan
+        self.plan: Plan | None = plan
         self._run = None if plan is None else self._runner(plan)
         self._to, self._back = to_scan(settings.scan), from_scan(settings.scan)
         self._out: list[Corrected] = []
@@ -374,7 +306,7 @@ class Corrector:
         self.latency_frames = 0
 
     @classmethod
-    def _planned(cls, plan: _Plan, settings: CorrectionSettings, velocity, source: str) -> "Corrector":
+    def _planned(cls, plan: Plan, settings: CorrectionSettings, velocity, source: str) -> "Corrector":
         """A corrector with what a first pass over the clip found (:func:`rsfix.video.pipeline.correct_video`)."""
         self = cls.__new__(cls)  # correct_video has checked the settings
         self._init(None, settings, velocity, source, plan)
@@ -382,22 +314,22 @@ class Corrector:
         return self
 
 
-    def _runner(self, plan: _Plan):
+    def _runner(self, plan: Plan):
         settings, velocity, t = self.settings, self.velocity, plan.timing
         if settings.model == "dense":
             if min(t.rows, t.cols) < MIN_SIZE_PX:
                 raise InputError(f"{self.source}: {t.cols}x{t.rows} frames: the dense model needs at least "
                                  f"{MIN_SIZE_PX}x{MIN_SIZE_PX} (use the global model)")
             job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, plan.framing,
-                            settings.warp, _focal_px(settings, t))
+                            settings.warp, focal_px(settings, t))
             return _DenseRun(self._write, job, self.source, lag=0 if settings.latency == "low" else 1)
-        tracker = Replay(plan.precomputed, self.source) if plan.precomputed is not None else _tracker(settings, t)
+        tracker = Replay(plan.precomputed, self.source) if plan.precomputed is not None else tracker_for(settings, t)
         warp = _global_warp(plan, settings, self._write)
         if _uses_path(settings, plan, velocity):
             # the tracker alongside: auto's per-frame choice, and path's frames that have no path of their own
             return PathRun(self._write, timing=t, anchor_row=plan.anchor_row, framing=plan.framing,
                            warp=settings.warp, fallback=Fallback(tracker, warp, settings.trajectory == "path"),
-                           known=plan.bands, focal_px=_focal_px(settings, t))
+                           known=plan.bands, focal_px=focal_px(settings, t))
         return _GlobalRun(warp, tracker, velocity)
 
     def _write(self, frame, m: FrameMotion) -> None:
@@ -431,7 +363,7 @@ class Corrector:
         if self._size is None:
             self._size = (rows, cols)
             if self.plan is None:
-                self.plan = _fixed_plan(self.timing.resolve(rows, cols, self._fps), self._fps, self.settings)
+                self.plan = fixed_plan(self.timing.resolve(rows, cols, self._fps), self._fps, self.settings)
                 self._run = self._runner(self.plan)
         elif self._size != (rows, cols):
             raise InputError(f"{self.source}: frame {self.pushed} is {cols}x{rows}, the first was "

@@ -30,7 +30,8 @@ from ..path.smooth import stabilise
 from ..rs.framing import ZOOM_SMOOTH_S, Framing, auto_zoom, crop_room, dynamic_zoom, to_scan
 from ..rs.model import anchor_row
 from ..timing import SensorTiming, TimingSpec
-from .corrector import Corrector, _check, _fixed_plan, _known, _Plan, _rotations, _tracker
+from .corrector import Corrector
+from .plan import Plan, check_video_settings, fixed_plan, known_motion, rotations_for, tracker_for
 from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, check_sequence_output, is_sequence,
                  is_video_name, open_source)
 from .jello import measure_path
@@ -122,14 +123,14 @@ def _measure_all(frames, settings: CorrectionSettings, velocity, t: SensorTiming
 
     try:
         if velocity is not None:
-            return [_known(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None, None
-        return measure_path(lumas(), t, anchor, _tracker(settings, t))
+            return [known_motion(velocity, i, time_s) for i, (time_s, _) in enumerate(lumas())], None, None
+        return measure_path(lumas(), t, anchor, tracker_for(settings, t))
     finally:
         decoded.close()  # its thread stopped now, also after Ctrl-C (it went on decoding the clip, 2 s)
 
 
 def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocity, progress: Progress,
-          max_frames: int | None) -> _Plan:
+          max_frames: int | None) -> Plan:
     info = src.info
     total = info.frames if max_frames is None or info.frames is None else min(info.frames, max_frames)
     fps = info.fps or timing.fps
@@ -139,11 +140,11 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     t = timing.resolve(rows, cols, fps)
     a = anchor_row(t, settings.anchor)
     if settings.zoom not in ZOOMS and settings.stabilize is None:
-        return _fixed_plan(t, fps, settings, total)
+        return fixed_plan(t, fps, settings, total)
     with open_source(source, fps=timing.fps) as first_pass, one_blas_thread():  # the frames it will correct
         pre, steps, bands = _measure_all(islice(first_pass.frames(), max_frames), settings, velocity, t, a, progress,
                                          total)
-    rotation = _rotations(settings, t, a)
+    rotation = rotations_for(settings, t, a)
     fixes = [_frame_map(m, t, settings, rotation) for m in pre]
     room = crop_room(fixes, cols, rows, settings.crop_zoom) if settings.stabilize_path == "l1" else None
     stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps,
@@ -157,7 +158,7 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     else:
         zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(framed, cols, rows)
     framing = Framing(zoom, cols, rows, moves.shifts, moves.turns, zooms)
-    return _Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
+    return Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
 
 
 def _expected_frames(src, plan, motions) -> int | None:
@@ -195,7 +196,7 @@ def _stop_on_signals(src):
     return lambda: [signal.signal(s, h) for s, h in previous.items()]
 
 
-def _correct_frames(src, writer, plan: _Plan, settings: CorrectionSettings, velocity, source,
+def _correct_frames(src, writer, plan: Plan, settings: CorrectionSettings, velocity, source,
                     progress: Progress, max_frames: int | None = None) -> tuple[list[FrameMotion], int]:
     """Decode, correct (:class:`~rsfix.video.corrector.Corrector`) and write every frame (at most
     ``max_frames``); their motions and the latency in frames.  The decoder's thread is stopped before this
@@ -256,7 +257,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     progress : callable, optional
         :data:`Progress`.
     """
-    _check(settings, velocity)
+    check_video_settings(settings, velocity)
     live = source if isinstance(source, VideoInput) else VideoInput(str(source))
     if live.input_format is not None and settings.stabilize is not None:
         raise InputError(f"stabilisation reads the input twice: not a live source (input format "
@@ -299,6 +300,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
         src.close()
     return VideoReport(len(motions), time.perf_counter() - t_start, plan.zoom, sum(not m.valid for m in motions),
                        writer.padded, tuple(writer.skipped), tuple(motions), plan.timing.readout_s * 1e3,
-                       _expected_frames(src, plan, motions), getattr(src, "bit_depth", 8), getattr(writer, "pix_fmt", ""),
+                       _expected_frames(src, plan, motions), getattr(src, "bit_depth", 8),
+                       getattr(writer, "pix_fmt", ""),
                        getattr(writer, "codec", ""), getattr(writer, "note", ""), getattr(src, "input_pix_fmt", ""),
                        latency, live.input_format is not None and src.stop.is_set())

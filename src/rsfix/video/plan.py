@@ -1,0 +1,87 @@
+"""What a video correction knows before its frames: the plan (timing, zoom, framing, the first pass's motion),
+the settings a video takes, and the per-frame models built from them (tracker, rotation field).
+
+:class:`~rsfix.video.corrector.Corrector` and :func:`~rsfix.video.pipeline.correct_video` share these."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..dense.rigid import focal_from_fov
+from ..errors import InputError
+from ..options import SCANS, CorrectionSettings
+from ..path.smooth import StabilisedPath
+from ..rs.framing import Framing
+from ..rs.model import anchor_row
+from ..rs.rotation import RotationMotion
+from ..timing import SensorTiming
+from .temporal import FrameMotion, MotionTracker
+
+__all__ = ["Plan", "fixed_plan", "check_video_settings", "known_motion", "focal_px", "lens_for", "tracker_for",
+           "rotations_for"]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What is known before the frames are corrected."""
+
+    timing: SensorTiming      # of the scan-oriented frames
+    fps: float                # nominal
+    zoom: float
+    anchor_row: float
+    precomputed: list | None  # every frame's motion, from the first pass (zoom "auto", stabilisation)
+    total: int | None
+    framing: Framing          # each frame's zoom and stabilising shift
+    stabilised: StabilisedPath | None
+    bands: list | None        # every pair's bands, from the first pass
+
+
+def fixed_plan(t: SensorTiming, fps: float, settings: CorrectionSettings, total: int | None = None) -> Plan:
+    """The plan of a fixed zoom without stabilisation: nothing to measure first."""
+    zoom = float(settings.zoom)
+    return Plan(t, fps, zoom, anchor_row(t, settings.anchor), None, total, Framing(zoom, t.cols, t.rows), None, None)
+
+
+def check_video_settings(settings: CorrectionSettings, velocity) -> None:
+    if settings.affine != "exact" or settings.scaler != "exact":
+        raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
+    if settings.trajectory == "path" and velocity is not None:
+        raise InputError("trajectory 'path' measures the motion within frames: a given velocity works with the other "
+                         "trajectories")
+    if settings.model == "dense" and velocity is not None:
+        raise InputError("the dense model measures motion per pixel: a given velocity works with the global model")
+
+
+def known_motion(velocity, i: int, time_s: float) -> FrameMotion:
+    return FrameMotion(i, time_s, None, tuple(velocity), True, 0)
+
+
+def focal_px(settings: CorrectionSettings, t: SensorTiming) -> float | None:
+    """The lens's focal length in pixels, from the field of view over the stored frame's width."""
+    width = t.cols if settings.scan in SCANS[:2] else t.rows
+    return None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
+
+
+def lens_for(settings: CorrectionSettings, t: SensorTiming):
+    return None if settings.lens is None else settings.lens.scaled(t.cols, t.rows)
+
+
+def tracker_for(settings: CorrectionSettings, t: SensorTiming) -> MotionTracker:
+    return MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion, focal_px=focal_px(settings, t),
+                         lens=lens_for(settings, t), lookahead=0 if settings.latency == "low" else None)
+
+
+def rotations_for(settings: CorrectionSettings, t: SensorTiming, anchor: float):
+    """The function giving a frame's :class:`~rsfix.rs.rotation.RotationMotion` from its :class:`FrameMotion`
+    (no motion where it has none), and whether that field corrects it (rather than the affine)."""
+    focal, centre, lens = focal_px(settings, t), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0), lens_for(settings, t)
+    if lens is not None:
+        focal, centre = lens.fx, (lens.cx, lens.cy)
+
+    def rotation(m: FrameMotion):
+        turn = RotationMotion(m.velocity_px_s if m.valid else (0.0, 0.0), m.roll_rad_s if m.valid else 0.0,
+                              focal if m.focal_px is None or lens is not None else m.focal_px, t.row_time_s, anchor,
+                              centre, lens, settings.undistort)
+        return turn, (m.valid or settings.undistort) and turn.matters(t.cols, t.rows)
+
+    return rotation
