@@ -191,7 +191,7 @@ class _DenseRun:
                                  self.job.settings.working_filter, *errors)
 
     def push(self, f) -> None:
-        i, luma = self.count, f.luma  # read once: an RgbFrame computes it on each read
+        i, luma = self.count, f.luma
         start = self.shots.push(luma) and i > 0
         before = self.measured.get(i - 1)
         t_before = self.frames[i - 1][0].time_s if before is not None else 0.0

@@ -47,7 +47,7 @@ def plane_array(plane, dtype=np.uint8) -> np.ndarray:
     return np.frombuffer(plane, dtype).reshape(plane.height, plane.line_size // itemsize)[:, :plane.width]
 
 
-@dataclass
+@dataclass(frozen=True)
 class YuvFrame:
     """Planar YUV frame as decoded: Y, U and V (and alpha ``a``) at their own sizes (4:2:0, 4:2:2 or
     4:4:4: the chroma planes' subsampling is read from their shapes); uint8, or uint16 holding
@@ -238,7 +238,7 @@ def _yuv_to_rgb(y, u, v, full_range: bool = False) -> np.ndarray:
     return np.clip(np.dstack([r, g, b]) + 0.5, 0, 255).astype(np.uint8)
 
 
-@dataclass
+@dataclass(frozen=True)
 class RgbFrame:
     """An image-sequence frame (any dtype and channels :func:`rsfix.image.io.read_image` gives)."""
 
@@ -249,7 +249,11 @@ class RgbFrame:
 
     @property
     def luma(self) -> np.ndarray:
-        return luma_u8(self.image)
+        """The 8-bit BT.601 luma, made once (``__dict__``: the dataclass is frozen)."""
+        cached = self.__dict__.get("_luma8")
+        if cached is None:
+            cached = self.__dict__["_luma8"] = luma_u8(self.image)
+        return cached
 
     @property
     def size(self) -> tuple[int, int]:
