@@ -383,6 +383,19 @@ def test_a_phone_jpeg_keeps_its_orientation(tmp_path, capsys):
     assert code == 0 and "kept in JPEG output only" in err, err
 
 
+def test_a_preview_of_another_shape_is_said(tmp_path, capsys):
+    import cv2
+
+    tex = textured((300, 420), seed=5)
+    shot = tex[:300, :400]
+    write_image(tmp_path / "shot.png", shot)
+    for k in (0, 1):  # 16:9 previews of a 4:3 still
+        write_image(tmp_path / f"p{k}.png", cv2.resize(tex[:225, 3 * k:3 * k + 400], (320, 180)))
+    code, _, err = run(capsys, "correct", tmp_path / "shot.png", "-o", tmp_path / "o.png", "--preview",
+                       tmp_path / "p0.png", tmp_path / "p1.png", "--fps", "30", "--readout-ms", "20")
+    assert code == 0 and "are not shaped like the still (400x300)" in err, err
+
+
 def test_paths_through_a_file_are_errors_not_bugs(capsys, tmp_path):
     f = tmp_path / "notes.txt"
     f.write_text("x")

@@ -100,6 +100,11 @@ def _preview(args: argparse.Namespace, original: np.ndarray) -> Preview | None:
     prev, curr = (read_image(p) for p in args.preview)
     # INPUT given as the second preview frame (--preview PREV INPUT): the pair itself is corrected
     is_input = args.preview_readout_ms is None and np.array_equal(original, curr)
+    (ph, pw), (h, w) = curr.shape[:2], original.shape[:2]
+    if abs((w / pw) / (h / ph) - 1) > 0.01:  # capture mode scales the motion by the size ratios, axis by axis
+        print(f"note: the preview frames ({pw}x{ph}) are not shaped like the still ({w}x{h}): their motion is scaled "
+              f"{w / pw:.3g}x across and {h / ph:.3g}x down; if they are a crop of the sensor, not the whole of it "
+              "scaled, the velocity is wrong", file=sys.stderr)
     return Preview(prev, curr, args.preview_readout_ms, is_input)
 
 
