@@ -65,6 +65,8 @@ def test_readout_command_and_auto(tmp_path, big_photo, capsys):
     doc = json.loads(capsys.readouterr().out)
     assert doc["observable"] and abs(doc["readout_fraction"] - 0.6) <= 0.03 and doc["frames_used"] == 24
     assert doc["readout_ms"] == pytest.approx(doc["readout_fraction"] / 30 * 1e3)
+    assert main(["readout", str(shaky), "--fov", "70", "--json"]) == 0  # a lens given (unused by a pan's model)
+    assert abs(json.loads(capsys.readouterr().out)["readout_fraction"] - 0.6) <= 0.03
     assert main(["readout", str(steady), "--json"]) == 1
     assert json.loads(capsys.readouterr().out)["observable"] is False
     assert main(["correct", str(shaky), "-o", str(tmp_path / "o.mp4"), "--readout", "auto", "--json"]) == 0
@@ -89,6 +91,9 @@ def test_a_turning_camera_shows_the_readout(big_photo, rate, shake_tones, fracti
     est = estimate_readout(clip(big_photo, cam, fraction, 24), F)
     assert est.observable and abs(est.readout_fraction - fraction) <= 0.03, est
     assert est.model.startswith("rotation (roll, pinhole")
+    given = estimate_readout(clip(big_photo, cam, fraction, 24), F, focal_px=focal_from_fov(320, 70.0))
+    assert given.observable and abs(given.readout_fraction - fraction) <= 0.03, given
+    assert given.model.endswith("pinhole 70 degrees (given))"), given.model
 
 
 def test_a_steadily_turning_camera_is_not_observable(big_photo):

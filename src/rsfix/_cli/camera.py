@@ -39,7 +39,8 @@ def _measured(args: argparse.Namespace, video) -> ResolvedTiming | None:
     if video is None:
         raise InputError("--readout auto measures the readout from a video's motion: for a still give the readout "
                          "time (--readout-ms ...) or --camera NAME")
-    est, rate = measure_readout(video, scan=args.scan or "top-to-bottom", fps=args.fps)
+    est, rate = measure_readout(video, scan=args.scan or "top-to-bottom", fps=args.fps,
+                                fov_deg=getattr(args, "fov", None))
     if not est.observable:
         print(f"rsfix: the readout cannot be measured from this footage: {est.reason}", file=sys.stderr)
         return None

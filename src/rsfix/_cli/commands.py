@@ -485,7 +485,7 @@ def cmd_readout(args: argparse.Namespace) -> int:
     if not (is_sequence(args.input) or is_video_file(args.input)):
         raise InputError(f"{args.input}: not a video file or image sequence (the readout is measured from motion "
                          "over time)")
-    est, rate = measure_readout(args.input, scan=args.scan, fps=args.fps, max_frames=args.frames)
+    est, rate = measure_readout(args.input, scan=args.scan, fps=args.fps, max_frames=args.frames, fov_deg=args.fov)
     if args.json:
         print(json.dumps(est.to_json(rate, args.scan)))
         return 0 if est.observable else 1

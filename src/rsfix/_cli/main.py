@@ -157,8 +157,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                    help="zoom about the centre to hide the borders the correction leaves undefined: 'auto' (video: the "
                         "smallest fixed zoom for the whole clip, sized from the global model's motion), 'dynamic' "
                         "(video: each frame's own, changing slowly: never below what hides that frame's borders, "
-                        "so calm stretches are cropped less) or a factor from 1 to 4 (default: none, see --border; with "
-                        "--stabilize: auto)")
+                        "so calm stretches are cropped less) or a factor from 1 to 4 (default: none, see --border; "
+                        "with --stabilize: auto)")
     v = c.add_argument_group("video (INPUT a video file, a folder of images or a pattern like frames/%05d.png)")
     v.add_argument("--no-smooth", action="store_true",
                    help="use each frame's two neighbour estimates as they are (default: each estimate is checked "
@@ -330,6 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--scan", choices=SCANS, default="top-to-bottom", help="readout direction (default top-to-bottom)")
     r.add_argument("--fps", type=frame_rate, metavar="F", help="frame rate of an image sequence")
     r.add_argument("--frames", type=int, default=300, metavar="N", help="frames to read at the most (default 300)")
+    r.add_argument("--fov", type=float, metavar="DEG",
+                   help="the lens's horizontal field of view, if known (a phone's main camera: about 65-75); a turning "
+                        "camera's off-centre motion is then modelled with it instead of the one that fits best")
     r.add_argument("--json", action="store_true",
                    help='print {"observable", "readout_fraction", "readout_ms", "uncertainty_fraction", "scan", '
                         '"frames_used", "reason", "model"} (model: the camera motion the bands were fitted with)')

@@ -78,13 +78,18 @@ def band_data(frames) -> tuple[np.ndarray, int, tuple[int, int]]:
     return np.array(out, np.float64).reshape(-1, 7), n, shape
 
 
-def estimate_readout(frames, fps: float, times_s=None, *, min_contrast: float = 0.3) -> ReadoutEstimate:
+def estimate_readout(frames, fps: float, times_s=None, *, min_contrast: float = 0.3,
+                     focal_px: float | None = None) -> ReadoutEstimate:
     """The readout fraction of scan-oriented ``frames`` (a sequence of images) at ``fps``.
 
     ``times_s``: each frame's start (default ``i / fps``).  Observable when the residual at the
     best fraction is below ``1 - min_contrast`` times the median over the range and the residual
-    at its far end(s).
+    at its far end(s).  ``focal_px``: the lens's focal length in pixels of the frames' width, if known (the turning
+    camera's model then chooses between it and no off-centre growth, instead of among :data:`FOCAL_FOVS_DEG`).
     """
+    if focal_px is not None and (not isinstance(focal_px, numbers.Real) or not math.isfinite(focal_px)
+                                 or focal_px <= 0):
+        raise InputError(f"focal_px {focal_px!r}: give the focal length in pixels, a positive number, or None")
     if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not math.isfinite(fps) or fps <= 0:
         raise InputError(f"fps {fps!r}: give the frame rate, a positive number of frames per second")
     frames = list(frames)
@@ -94,7 +99,7 @@ def estimate_readout(frames, fps: float, times_s=None, *, min_contrast: float = 
     times = np.arange(len(frames)) / fps if times_s is None else np.asarray(times_s, np.float64)
     if times.shape != (len(frames),) or not np.isfinite(times).all() or (np.diff(times) <= 0).any():
         raise InputError(f"times_s: give one finite start time per frame ({len(frames)}), increasing")
-    return readout_from_bands(*band_data(zip(times, lumas)), fps, min_contrast=min_contrast)
+    return readout_from_bands(*band_data(zip(times, lumas)), fps, min_contrast=min_contrast, focal_px=focal_px)
 
 
 def _curve(residual) -> np.ndarray:
@@ -110,13 +115,14 @@ def _curve(residual) -> np.ndarray:
     return np.where(np.isnan(res), np.interp(FRACTIONS, FRACTIONS[~np.isnan(res)], res[~np.isnan(res)]), res)
 
 
-def _turning_model(residual, data: np.ndarray, width: int):
+def _turning_model(residual, data: np.ndarray, width: int, focal_px: float | None = None):
     """The turning camera's model for :func:`readout_from_bands`, ``(arm_px, focal_px)``: the pinhole's growth with
     the focal length (of :data:`FOCAL_FOVS_DEG`, or none) whose best residual over the fractions 0.2-0.95 is
     smallest on the clip's first stretches (a lens's; :data:`FOCAL_PARTS`), and the bands' halves' roll where
     it leaves at most :data:`rsfix.path.fit.ROLL_GAIN` of that."""
     grid = (0.2, 0.45, 0.7, 0.95)
-    focals = [None] + [width / 2.0 / np.tan(np.radians(v) / 2) for v in FOCAL_FOVS_DEG]
+    focals = [None] + ([focal_px] if focal_px is not None else  # a lens given: it, or no growth at all
+                       [width / 2.0 / np.tan(np.radians(v) / 2) for v in FOCAL_FOVS_DEG])
     best = [min(residual(r, (None, f), FOCAL_PARTS) for r in grid) for f in focals]
     focal = focals[int(np.argmin(best))]
     if not np.isfinite(data[:, 5]).any():
@@ -127,7 +133,7 @@ def _turning_model(residual, data: np.ndarray, width: int):
 
 
 def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: float, *,
-                       min_contrast: float = 0.3) -> ReadoutEstimate:
+                       min_contrast: float = 0.3, focal_px: float | None = None) -> ReadoutEstimate:
     """:func:`estimate_readout` from :func:`band_data`'s result (``shape``: the frames' ``(H, W)``).
 
     The path is the translation's; where the bands have the roll columns and a turning camera (the roll and
@@ -151,10 +157,11 @@ def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: fl
         sq = [fit_bands(data[i], tau, fps, arm_px=arm, focal_px=focal).residual_px ** 2 * len(i) for i in use]
         return float(np.sqrt(np.sum(sq) / sum(len(i) for i in use)))
 
-    turning = (None, None) if data.shape[1] < 7 else _turning_model(residual, data, w)
+    turning = (None, None) if data.shape[1] < 7 else _turning_model(residual, data, w, focal_px)
     res = _curve(lambda r: residual(r, turning))
     parts_of = ([] if turning[0] is None else ["roll"]) + ([] if turning[1] is None else [
-        f"pinhole {np.degrees(2 * np.arctan(w / 2 / turning[1])):.0f} degrees"])
+        f"pinhole {np.degrees(2 * np.arctan(w / 2 / turning[1])):.0f} degrees"
+        + (" (given)" if focal_px is not None and turning[1] == focal_px else "")])
     model = f"rotation ({', '.join(parts_of)})" if parts_of else "translation"
     k = int(np.argmin(res))
     best = res[k]

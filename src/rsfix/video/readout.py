@@ -5,6 +5,7 @@ from __future__ import annotations
 from itertools import islice
 
 from .._blas import one_blas_thread
+from ..dense.rigid import focal_from_fov
 from ..path.readout import ReadoutEstimate, band_data, readout_from_bands
 from ..rs.framing import to_scan
 from .io import open_source
@@ -16,8 +17,9 @@ MAX_FRAMES = 300
 
 
 def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = None,
-                    max_frames: int = MAX_FRAMES) -> tuple[ReadoutEstimate, float]:
-    """The readout of ``source`` from its first ``max_frames`` frames, and the frame rate it refers to."""
+                    max_frames: int = MAX_FRAMES, fov_deg: float | None = None) -> tuple[ReadoutEstimate, float]:
+    """The readout of ``source`` from its first ``max_frames`` frames, and the frame rate it refers to;
+    ``fov_deg``: the lens's horizontal field of view (of the stored frame), if known."""
     turn = to_scan(scan)
     with open_source(source, fps=fps) as src, one_blas_thread():
         rate = src.info.fps or fps
@@ -25,4 +27,5 @@ def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = 
         data, n, shape = band_data(frames)
         if not rate:
             return ReadoutEstimate(False, None, None, n, "the frame rate is unknown: give fps"), 0.0
-        return readout_from_bands(data, n, shape, rate), rate
+        focal = None if fov_deg is None else focal_from_fov(src.info.width, fov_deg)
+        return readout_from_bands(data, n, shape, rate, focal_px=focal), rate
