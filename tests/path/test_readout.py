@@ -93,7 +93,7 @@ def test_a_turning_camera_shows_the_readout(big_photo, rate, shake_tones, fracti
     assert est.model.startswith("rotation (roll, pinhole")
     given = estimate_readout(clip(big_photo, cam, fraction, 24), F, focal_px=focal_from_fov(320, 70.0))
     assert given.observable and abs(given.readout_fraction - fraction) <= 0.03, given
-    assert given.model.endswith("pinhole 70 degrees (given))"), given.model
+    assert given.model.endswith("pinhole 70 degrees, given)"), given.model
 
 
 def test_a_steadily_turning_camera_is_not_observable(big_photo):

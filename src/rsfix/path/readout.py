@@ -161,7 +161,7 @@ def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: fl
     res = _curve(lambda r: residual(r, turning))
     parts_of = ([] if turning[0] is None else ["roll"]) + ([] if turning[1] is None else [
         f"pinhole {np.degrees(2 * np.arctan(w / 2 / turning[1])):.0f} degrees"
-        + (" (given)" if focal_px is not None and turning[1] == focal_px else "")])
+        + (", given" if focal_px is not None and turning[1] == focal_px else "")])
     model = f"rotation ({', '.join(parts_of)})" if parts_of else "translation"
     k = int(np.argmin(res))
     best = res[k]
