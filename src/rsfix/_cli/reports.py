@@ -121,7 +121,8 @@ def _write_sheet(path, results, force: bool) -> None:
         im, fields = r.images, [MODEL_FIELDS[m] for m in r.models]
         panels = [im["rs"]] + [im[key] for key, _, _ in fields] + [im["truth"], _diff(im[fields[-1][0]], im["truth"])]
         labels = [f"{r.name} RS {r.psnr_raw:.2f} dB"] + \
-            [f"{m} {getattr(r, p):.2f} dB" for m, (_, p, _) in zip(r.models, fields)] + \
+            [f"{m} {getattr(r, p):.2f} dB" + (" (no motion: as RS)" if m == "global" and r.displacement_px is None
+                                              else "") for m, (_, p, _) in zip(r.models, fields)] + \
             [f"truth {r.truth}", f"|{r.models[-1]} - truth| x3"]
         rows.append(side_by_side(panels, labels, height=200))
     width = max(x.shape[1] for x in rows)
