@@ -45,7 +45,9 @@ def test_video_report(clip, capsys):
     page = rep.read_text()
     self_contained(page)
     assert page.count("data:image/png;base64,") == 2  # the motion chart and the stabilised path
-    assert page.count('class=before') == 3 and page.count("data:image/jpeg;base64,") == 6  # 3 frames before/after
+    # 3 frames before / after (before left of the line), and where each correction moved the picture
+    assert page.count('alt="before"') == 3 and page.count("data:image/jpeg;base64,") == 9
+    assert "left of the line: before; right: after" in page and page.count("|after - before| x4</figcaption>") == 3
     assert page.count("<tr>") >= 12 + 1 and "stabilised" in page and "0.5 s" in page
     assert "--readout-fraction 0.8 --stabilize" in page  # the command as typed
     # the L1 path with a dynamic zoom: the report gives the crop bound and the zoom's range

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..sim.draw import draw_motion, side_by_side
 from ..sim.evaluate import MODEL_FIELDS
+from ..image.dtype import to_rgb8
 from .charts import motion_chart, path_chart, require_matplotlib
 from .page import Page
 
@@ -71,6 +72,9 @@ def video_report(path, *, source, output, rep, settings, readout_source: str, co
             m = rep.motions[k]
             page.compare(before[k], after[k], f"frame {k} at {m.time_s:.2f} s, velocity "
                                               f"({m.velocity_px_s[0]:.0f}, {m.velocity_px_s[1]:.0f}) px/s")
+            a, b = to_rgb8(after[k]).astype(np.int32), to_rgb8(before[k]).astype(np.int32)
+            page.image(np.clip(np.abs(a - b).max(axis=2) * 4, 0, 255).astype(np.uint8),
+                       f"frame {k}", caption=f"frame {k}: where the correction moved the picture, |after - before| x4")
     page.heading("Every frame")
     page.table(["frame", "time s", "vx px/s", "vy px/s", "ax px/s²", "ay px/s²", "model", "valid", "new shot"],
                [[m.index, m.time_s, m.velocity_px_s[0], m.velocity_px_s[1], m.acceleration_px_s2[0],

@@ -53,16 +53,16 @@ def motion_chart(motions) -> bytes:
     if bad.any():
         top.plot(t[bad], np.zeros(bad.sum()), "x", color="tab:red", ms=8, label="left uncorrected")
     if dropped.any():
-        top.plot(t[dropped], v[dropped, 0], "o", mfc="none", color="tab:purple", label="estimate dropped")
+        top.plot(t[dropped], v[dropped, 0], "o", mfc="none", color="tab:purple", label="estimate dropped (velocity from its neighbours)")
     for ax in (top, bottom):
         _mark_cuts(ax, motions)
     top.set_ylabel("velocity (px/s)")
-    top.legend(loc="upper right", fontsize=8)
+    top.legend(loc="best", fontsize=8)
     bottom.plot(t, a[:, 0], label="ax", color="tab:blue")
     bottom.plot(t, a[:, 1], label="ay", color="tab:orange")
     bottom.set_ylabel("acceleration (px/s²)")
     bottom.set_xlabel("time (s); dashed: cuts")
-    bottom.legend(loc="upper right", fontsize=8)
+    bottom.legend(loc="best", fontsize=8)
     return _png(fig)
 
 

@@ -21,13 +21,13 @@ color:#222;padding:0 16px}h1{font-size:22px}h2{font-size:17px;margin-top:28px;bo
 table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ddd;padding:3px 8px;text-align:right}
 th{background:#f4f4f4}td.l,th.l{text-align:left}img{max-width:100%}.note{color:#666}
 .cmp{position:relative;display:inline-block;max-width:100%;line-height:0}.cmp img{display:block}
-.cmp .after{position:absolute;top:0;left:0;height:100%;overflow:hidden;border-right:2px solid #fff}
-.cmp .after img{max-width:none;height:100%}.scroll{max-height:420px;overflow:auto}
+.cmp .over{position:absolute;top:0;left:0;height:100%;overflow:hidden;border-right:2px solid #fff}
+.cmp .over img{max-width:none;height:100%}.scroll{max-height:420px;overflow:auto}
 """
 
 _SCRIPT = """
 document.querySelectorAll('.cmpbox').forEach(function(box){
-  var r=box.querySelector('input'),a=box.querySelector('.after'),b=box.querySelector('.before');
+  var r=box.querySelector('input'),a=box.querySelector('.over'),b=box.querySelector('.under');
   function set(){a.style.width=r.value+'%';a.querySelector('img').style.width=b.clientWidth+'px';}
   r.addEventListener('input',set);window.addEventListener('resize',set);
   if(b.complete){set();}else{b.addEventListener('load',set);}
@@ -69,16 +69,19 @@ class Page:
         t = f"<table><tr>{head}</tr>{body}</table>"
         self.parts.append(f"<div class=scroll>{t}</div>" if scroll else t)
 
-    def image(self, image, alt: str) -> None:
-        self.parts.append(f'<img alt="{html.escape(alt)}" src="{data_uri(image)}">')
+    def image(self, image, alt: str, *, caption: str | None = None) -> None:
+        """An image (PNG bytes or an array), with a visible ``caption`` if given."""
+        img = f'<img alt="{html.escape(alt)}" src="{data_uri(image)}">'
+        self.parts.append(img if caption is None else
+                          f"<figure>{img}<figcaption>{html.escape(caption)}</figcaption></figure>")
 
     def compare(self, before: np.ndarray, after: np.ndarray, caption: str) -> None:
-        """Before and after on top of each other, a slider showing how much of the after."""
+        """Before and after on top of each other: before left of the slider's line, after right of it."""
         self.parts.append(
-            f'<figure class=cmpbox><div class=cmp><img class=before alt="before" src="{data_uri(before)}">'
-            f'<div class=after style="width:50%"><img alt="after" src="{data_uri(after)}"></div></div>'
+            f'<figure class=cmpbox><div class=cmp><img class=under alt="after" src="{data_uri(after)}">'
+            f'<div class=over style="width:50%"><img alt="before" src="{data_uri(before)}"></div></div>'
             f'<figcaption><input type=range min=0 max=100 value=50 aria-label="before / after"> '
-            f'{html.escape(caption)} (left of the line: after; right: before)</figcaption></figure>')
+            f'{html.escape(caption)} (left of the line: before; right: after)</figcaption></figure>')
 
     def to_html(self) -> str:
         return (f"<!doctype html><html lang=en><head><meta charset=utf-8><title>{html.escape(self.title)}</title>"
