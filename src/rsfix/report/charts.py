@@ -53,7 +53,8 @@ def motion_chart(motions) -> bytes:
     if bad.any():
         top.plot(t[bad], np.zeros(bad.sum()), "x", color="tab:red", ms=8, label="left uncorrected")
     if dropped.any():
-        top.plot(t[dropped], v[dropped, 0], "o", mfc="none", color="tab:purple", label="estimate dropped (velocity from its neighbours)")
+        top.plot(t[dropped], v[dropped, 0], "o", mfc="none", color="tab:purple",
+                 label="estimate dropped (velocity from its neighbours)")
     for ax in (top, bottom):
         _mark_cuts(ax, motions)
     top.set_ylabel("velocity (px/s)")
