@@ -396,6 +396,16 @@ def test_a_preview_of_another_shape_is_said(tmp_path, capsys):
     assert code == 0 and "are not shaped like the still (400x300)" in err, err
 
 
+def test_a_still_is_told_when_its_edges_are_invented(corpus, tmp_path, capsys):
+    code, out, _ = run(capsys, "correct", corpus / "a.png", "-o", tmp_path / "o.png", "--velocity", "600,100",
+                       "--readout-ms", "30")
+    assert code == 0 and "leaves the edges undefined (filled by --border replicate); --zoom auto (1.0" in out, out
+    for extra in (["--zoom", "auto"], ["--border", "constant"]):  # hidden, or left black as asked: nothing to say
+        code, out, _ = run(capsys, "correct", corpus / "a.png", "-o", tmp_path / "p.png", "--velocity", "600,100",
+                           "--readout-ms", "30", "--force", *extra)
+        assert code == 0 and "undefined" not in out, out
+
+
 def test_paths_through_a_file_are_errors_not_bugs(capsys, tmp_path):
     f = tmp_path / "notes.txt"
     f.write_text("x")

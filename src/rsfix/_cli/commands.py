@@ -14,6 +14,7 @@ from ..image.io import check_output, jpeg_exif, read_image, write_image
 from ..motion.detector import estimate_motion
 from ..options import RIGID_TRAJECTORIES, ZOOMS
 from ..rs.correct import check_plausible
+from ..rs.framing import auto_zoom
 from ..rs.scaler import Velocity
 from ..sim.draw import draw_motion, side_by_side
 from ..sim.simulate import MotionPath
@@ -77,6 +78,12 @@ def _still_lines(r: StillResult) -> list[str]:
         lines.insert(0, f"preview motion: {_fmt(r.motion.global_px)} px/frame")
     if r.zoom != 1.0:
         lines.append(f"zoom {r.zoom:.4f}")
+    elif r.correction is not None and r.settings.zoom not in ("auto",) and r.settings.warp.border != "constant":
+        t = r.timing
+        need = auto_zoom([r.correction.affine if r.rotation is None else r.rotation.source_points], t.cols, t.rows)
+        if need > 1.002:  # the border policy invents what the still never saw there
+            lines.append(f"note: the correction leaves the edges undefined (filled by --border "
+                         f"{r.settings.warp.border}); --zoom auto ({need:.3f}) crops them off")
     return lines
 
 
