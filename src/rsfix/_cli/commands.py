@@ -107,12 +107,20 @@ def _preview(args: argparse.Namespace, original: np.ndarray) -> Preview | None:
     prev, curr = (read_image(p) for p in args.preview)
     # INPUT given as the second preview frame (--preview PREV INPUT): the pair itself is corrected
     is_input = args.preview_readout_ms is None and np.array_equal(original, curr)
-    (ph, pw), (h, w) = curr.shape[:2], original.shape[:2]
-    if abs((w / pw) / (h / ph) - 1) > 0.01:  # capture mode scales the motion by the size ratios, axis by axis
-        print(f"note: the preview frames ({pw}x{ph}) are not shaped like the still ({w}x{h}): their motion is scaled "
-              f"{w / pw:.3g}x across and {h / ph:.3g}x down; if they are a crop of the sensor, not the whole of it "
-              "scaled, the velocity is wrong", file=sys.stderr)
     return Preview(prev, curr, args.preview_readout_ms, is_input)
+
+
+def _preview_shape_note(preview: Preview | None, original: np.ndarray) -> str:
+    """A note when the preview frames are not shaped like the still ('' otherwise)."""
+    if preview is None:
+        return ""
+    (ph, pw), (h, w) = preview.curr.shape[:2], original.shape[:2]
+    if abs((w / pw) / (h / ph) - 1) <= 0.01:
+        return ""
+    # capture mode scales the motion by the size ratios, axis by axis
+    return (f"note: the preview frames ({pw}x{ph}) are not shaped like the still ({w}x{h}): their motion is scaled "
+            f"{w / pw:.3g}x across and {h / ph:.3g}x down; if they are a crop of the sensor, not the whole of it "
+            "scaled, the velocity is wrong")
 
 
 def cmd_correct(args: argparse.Namespace) -> int:
@@ -153,6 +161,9 @@ def cmd_correct(args: argparse.Namespace) -> int:
     preview = _preview(args, original)
     r = correct_still(original, timing.spec, _with_camera(settings, args, timing), velocity=args.velocity,
                       preview=preview)
+    shape_note = _preview_shape_note(preview, original)
+    if shape_note:  # said once the correction has worked (a failure is one line)
+        print(shape_note, file=sys.stderr)
     exif = jpeg_exif(args.input)  # a phone's orientation tag: without it the still shows sideways
     write_image(out_path, r.image, replace=args.force, exif=exif)
     if exif and out_path.suffix.lower() not in (".jpg", ".jpeg"):
