@@ -267,11 +267,9 @@ def _storable(img: np.ndarray, ext: str) -> np.ndarray:
         return img
     if img.dtype == np.float64 and np.float32 in keep:
         return img.astype(np.float32)
-    from .dtype import data_range
+    from .dtype import rescaled
 
-    top = 255.0 if np.uint16 not in keep else 65535.0
-    out = np.clip(np.nan_to_num(img.astype(np.float64)) * (top / data_range(img.dtype)) + 0.5, 0, top)
-    return out.astype(np.uint8 if top == 255.0 else np.uint16)
+    return rescaled(img, np.uint16 if np.uint16 in keep else np.uint8)
 
 
 def write_image(path: str | os.PathLike, image: np.ndarray, *, replace: bool = False,

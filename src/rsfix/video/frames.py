@@ -13,7 +13,7 @@ from typing import Protocol
 import cv2
 import numpy as np
 
-from ..image.dtype import to_rgb8
+from ..image.dtype import rescaled, to_rgb8
 from ..image.luma import luma_u8
 from ..image.sampling import fill_mapped, fill_points, mix_images, remap_image, warp_affine, warp_strips
 
@@ -288,12 +288,7 @@ class RgbFrame:
 def rgb_to_planar16(frame: RgbFrame) -> YuvFrame:
     """A 16-bit or float image frame as planar 16-bit RGB (``gbrp16le``, with alpha ``gbrap16le``; floats 0-1): the
     writer converts it to the encoder's format with FFmpeg, keeping what bits the encoder takes."""
-    img = frame.image
-    if img.dtype != np.uint16:
-        from ..image.dtype import data_range
-
-        img = (np.clip(np.nan_to_num(img.astype(np.float64)) * (65535.0 / data_range(img.dtype)), 0, 65535)
-               + 0.5).astype(np.uint16)
+    img = rescaled(frame.image, np.uint16)
     if img.ndim == 2:
         r = g = b = img
         a = None
