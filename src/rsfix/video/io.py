@@ -102,10 +102,14 @@ def is_video_name(spec: str | os.PathLike) -> bool:
     return Path(str(spec)).suffix.lower() in VIDEO_EXTS
 
 
+def _is_pattern(spec: str | os.PathLike) -> bool:
+    """A printf pattern such as ``frames/%05d.png``."""
+    return bool(re.search(r"%0?\d*d", str(spec)))
+
+
 def is_sequence(spec: str | os.PathLike) -> bool:
     """A folder of images or a printf pattern such as ``frames/%05d.png``."""
-    s = str(spec)
-    return Path(s).is_dir() or bool(re.search(r"%0?\d*d", s))
+    return Path(str(spec)).is_dir() or _is_pattern(spec)
 
 
 #: The first bytes of the still-image formats OpenCV reads.
@@ -378,6 +382,13 @@ def _pattern_regex(name: str) -> re.Pattern:
     return re.compile(re.escape(name[:m.start()]) + number + re.escape(name[m.end():]) + "$")
 
 
+def _sequence_files(spec: str) -> list[Path]:
+    """The image files of a folder (by name) or a printf pattern (by number)."""
+    if Path(spec).is_dir():
+        return sorted(p for p in Path(spec).iterdir() if p.suffix.lower() in IMAGE_EXTS)
+    return _pattern_files(spec)
+
+
 def _pattern_files(spec: str) -> list[Path]:
     """The files of a printf pattern, in the order of their numbers, from the first one found on (no gaps)."""
     folder, name = Path(spec).parent, Path(spec).name
@@ -398,10 +409,7 @@ class SequenceSource:
 
     def __init__(self, spec: str | os.PathLike, fps: float | None):
         s = str(spec)
-        if Path(s).is_dir():
-            files = sorted(p for p in Path(s).iterdir() if p.suffix.lower() in IMAGE_EXTS)
-        else:
-            files = _pattern_files(s)
+        files = _sequence_files(s)
         if not files:
             raise InputError(f"{s}: no image files found (a folder of images or a pattern like frames/%05d.png)")
         if fps is None:
@@ -841,7 +849,7 @@ class VideoWriter:
 def _sequence_target(spec: str) -> tuple[Path, str]:
     """A sequence output's folder and file-name pattern (a bare folder gets ``%06d.png``; float frames are written
     as ``%06d.exr`` there, :meth:`SequenceWriter.write`)."""
-    if re.search(r"%0?\d*d", spec):
+    if _is_pattern(spec):
         return Path(spec).parent, Path(spec).name
     return Path(spec), "%06d.png"
 
@@ -853,10 +861,9 @@ def check_sequence_output(spec: str | os.PathLike, inputs=()) -> None:
     folder, pattern = _sequence_target(spec)
     if not folder.is_dir():
         return
-    here, rx, bare = folder.resolve(), _pattern_regex(pattern), not re.search(r"%0?\d*d", spec)
+    here, rx, bare = folder.resolve(), _pattern_regex(pattern), not _is_pattern(spec)
     for i in (str(i) for i in inputs if i is not None):
-        files = (sorted(p for p in Path(i).iterdir() if p.suffix.lower() in IMAGE_EXTS) if Path(i).is_dir()
-                 else _pattern_files(i) if re.search(r"%0?\d*d", i) else [Path(i)])
+        files = _sequence_files(i) if is_sequence(i) else [Path(i)]
         mine = [f for f in files if f.parent.resolve() == here and (bare or rx.match(f.name))]
         if mine:
             raise InputError(f"output {spec} would replace or remove the input frames ({mine[0]}): choose another "
@@ -866,18 +873,16 @@ def check_sequence_output(spec: str | os.PathLike, inputs=()) -> None:
 class SequenceWriter:
     """Write frames as images into a new folder or printf pattern, renamed into place at the end."""
 
-    def __init__(self, spec: str | os.PathLike, *, force: bool = False, inputs=()):
+    def __init__(self, spec: str | os.PathLike, *, force: bool = False):
         s = str(spec)
         self.final_dir, self.pattern = _sequence_target(s)
-        self.bare = not re.search(r"%0?\d*d", s)  # the format follows the frames (float: OpenEXR)
+        self.bare = not _is_pattern(s)  # the format follows the frames (float: OpenEXR)
         if not self.final_dir.parent.exists():
             raise InputError(f"folder {self.final_dir.parent} does not exist: create it first")
-        check_sequence_output(s, inputs)
         self.existing = self.final_dir.exists()
         if self.existing and not force:
             # a pattern may share its folder with other files; a bare folder must be empty
-            clash = (self.final_dir / (self.pattern % 0)).exists() if re.search(r"%0?\d*d", s) \
-                else any(self.final_dir.iterdir())
+            clash = any(self.final_dir.iterdir()) if self.bare else (self.final_dir / (self.pattern % 0)).exists()
             if clash:
                 raise InputError(f"{self.final_dir} already holds frames: choose another output or allow "
                                  "replacing it (force)")

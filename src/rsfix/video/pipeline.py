@@ -173,9 +173,9 @@ def _expected_frames(src, plan, motions) -> int | None:
     return plan.total if span < info.duration_s - max(0.5, 2 * period) else None
 
 
-def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: float, force: bool, src_spec=None):
-    if out_is_seq:
-        writer = SequenceWriter(output, force=force, inputs=[src_spec])
+def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: float, force: bool):
+    if out_is_seq:  # checked against the input before any work (correct_video: check_sequence_output)
+        writer = SequenceWriter(output, force=force)
         if isinstance(src, VideoSource):  # images hold no audio (nor subtitles, data): said, not dropped unseen
             writer.skipped += [f"stream #{s.index} ({s.type}, {s.codec_context.name}): images hold only the picture"
                                for s in src.container.streams if s.index != src.stream.index]
@@ -286,7 +286,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     restore = _stop_on_signals(src) if live.input_format is not None else None
     try:
         plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames)
-        writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force, source),
+        writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force),
                                   depth_for(plan.timing.cols, plan.timing.rows))  # encodes in a thread
         motions, latency = _correct_frames(src, writer, plan, settings, velocity, source, progress, live.max_frames)
         writer.close(ok=True)
