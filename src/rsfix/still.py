@@ -102,6 +102,13 @@ class StillResult:
             doc["motion"] = self.motion.to_json()
         return doc
 
+    def covering_zoom(self) -> float | None:
+        """The smallest zoom that hides the borders the global model's correction leaves undefined (None: the dense
+        model)."""
+        if self.correction is None:
+            return None
+        return _covering_zoom(self.correction, self.rotation, self.timing.cols, self.timing.rows)
+
     def framed_affine(self) -> np.ndarray:
         """The global model's affine with the zoom: output pixel -> input pixel (scan-oriented)."""
         return self.correction.affine @ zoom_matrix(self.zoom, self.timing.cols, self.timing.rows)
@@ -204,16 +211,19 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     if rotation is not None:
         velocity = Velocity(*rotation.velocity_px_s)
     corr = plan_correction(velocity, t, anchor=settings.anchor, affine=settings.affine)
-    # the rotation field's own map where it corrects the still (a roll turns the corners; the translation's affine
-    # alone left one-pixel strips undefined)
-    zoom = auto_zoom([corr.affine if rotation is None else rotation.source_points], w, h) \
-        if settings.zoom == "auto" else float(settings.zoom)
+    zoom = _covering_zoom(corr, rotation, w, h) if settings.zoom == "auto" else float(settings.zoom)
     if rotation is None:
         fixed = apply_correction(img, corr, settings.warp, zoom=zoom)
     else:
         maps = rotation.plane_maps((h, w), framing=zoom_matrix(zoom, w, h))
         fixed = remap_image(img, *maps, interp=settings.warp.interp, border=settings.warp.border)
     return StillResult(turn_back(fixed), t, settings, zoom, corr.velocity, motion, corr, rotation)
+
+
+def _covering_zoom(corr: Correction, rotation: RotationMotion | None, width: int, height: int) -> float:
+    """:func:`~rsfix.rs.framing.auto_zoom` of the map that corrects the still: the rotation field's own where it does
+    (a roll turns the corners; the translation's affine alone left one-pixel strips undefined), else the affine."""
+    return auto_zoom([corr.affine if rotation is None else rotation.source_points], width, height)
 
 
 def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTiming, t: SensorTiming,

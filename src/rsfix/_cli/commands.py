@@ -11,10 +11,10 @@ import numpy as np
 
 from ..errors import InputError, NoReliableMotion
 from ..image.io import check_output, jpeg_exif, read_image, write_image
+from ..motion.consensus import MIN_GROUP
 from ..motion.detector import estimate_motion
 from ..options import RIGID_TRAJECTORIES, ZOOMS
 from ..rs.correct import check_plausible
-from ..rs.framing import auto_zoom
 from ..rs.scaler import Velocity
 from ..sim.draw import draw_motion, side_by_side
 from ..sim.simulate import MotionPath
@@ -48,7 +48,7 @@ def cmd_motion(args: argparse.Namespace) -> int:
         tracked = est.tracked if est.tracked is not None else np.ones(len(est.valid), bool)
         for i, (v, ok, w, g, t) in enumerate(zip(est.local_px, est.valid, est.windows, groups, tracked)):
             what = "valid" if ok else f"group {g} (another motion)" if g >= 0 else \
-                "rejected: agrees with no 5 windows" if t and est.method == "lk" else \
+                f"rejected: agrees with no {MIN_GROUP} windows" if t and est.method == "lk" else \
                 "rejected: flat, lost, or beyond its search window or the frame" if est.method == "lk" else "rejected"
             print(f"  window {i:2d} at ({w[0]:4d}, {w[1]:4d}) {w[2]}x{w[3]}: {_fmt(v)} {what}")
         if est.global_px is not None:
@@ -78,9 +78,8 @@ def _still_lines(r: StillResult) -> list[str]:
         lines.insert(0, f"preview motion: {_fmt(r.motion.global_px)} px/frame")
     if r.zoom != 1.0:
         lines.append(f"zoom {r.zoom:.4f}")
-    elif r.correction is not None and r.settings.zoom not in ("auto",) and r.settings.warp.border != "constant":
-        t = r.timing
-        need = auto_zoom([r.correction.affine if r.rotation is None else r.rotation.source_points], t.cols, t.rows)
+    elif r.correction is not None and r.settings.warp.border != "constant":
+        need = r.covering_zoom()
         if need > 1.002:  # the border policy invents what the still never saw there
             lines.append(f"note: the correction leaves the edges undefined (filled by --border "
                          f"{r.settings.warp.border}); --zoom auto ({need:.3f}) crops them off")
@@ -312,7 +311,7 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
              f"frame{'s' * (len(rep.cuts) != 1)} {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
     if rep.stopped:
         print(f"stopped by a signal (Ctrl-C or SIGTERM) after {rep.frames} frames: they are all written")
-    two_pass = settings.stabilize is not None or settings.zoom in ("auto", "dynamic")  # the whole file read first
+    two_pass = settings.stabilize is not None or settings.zoom in ZOOMS  # the whole file read first
     if getattr(args, "input_format", None) or (settings.latency == "low" and not two_pass):
         print(f"latency: each frame written {rep.latency_frames} frame{'s' * (rep.latency_frames != 1)} after it was "
               f"read (latency {settings.latency})")
