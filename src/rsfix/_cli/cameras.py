@@ -39,8 +39,8 @@ def _cells(p) -> list[str]:
 
 def _table(rows: list[list[str]]) -> list[str]:
     """Header and rows, each column as wide as its content needs (up to its limit)."""
-    widths = [max([_width(h)] + [_width(r[k]) for r in rows]) if top is None else
-              min(top, max([_width(h)] + [_width(r[k]) for r in rows])) for k, (h, top, _) in enumerate(_COLUMNS)]
+    needs = [max([_width(h)] + [_width(r[k]) for r in rows]) for k, (h, _, _) in enumerate(_COLUMNS)]
+    widths = [n if top is None else min(top, n) for n, (_, top, _) in zip(needs, _COLUMNS)]
     out = []
     for cells in [[h for h, _, _ in _COLUMNS]] + rows:
         parts = []

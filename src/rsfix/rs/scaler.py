@@ -51,10 +51,11 @@ def exact_velocity(displacement_px, dt_s: float, row_time_s: float) -> np.ndarra
     (one global displacement), :class:`rsfix.video.temporal.MotionTracker` (each
     pair's own interval) and :func:`rsfix.dense.velocity.velocity_from_flow` (per
     pixel) call it; :func:`rsfix.rs.rotation.window_rotation` writes it out with a
-    lens's undistorted displacement over the sensor's interval (same guard).  ``u`` is the displacement of the content from a frame to
-    the one ``dt_s > 0`` later.  Where ``dt + u_y tau <= 0`` no motion at a
-    constant velocity explains ``u`` (the content would outrun the readout):
-    NaN, and each caller decides (raise, drop the pair, or distrust the pixel).
+    lens's undistorted displacement over the sensor's interval (same guard).  ``u``
+    is the displacement of the content from a frame to the one ``dt_s > 0`` later.
+    Where ``dt + u_y tau <= 0`` no motion at a constant velocity explains ``u`` (the
+    content would outrun the readout): NaN, and each caller decides (raise, drop the
+    pair, or distrust the pixel).
 
     Parameters
     ----------

@@ -625,6 +625,7 @@ class VideoWriter:
         self.frames_written = 0
         self.pix_fmt = "yuv420p"
         self.colour = Colour()
+        self.said_clipped = False  # float frames above 1 (the note is made once)
 
     def _open(self, frame: YuvFrame) -> None:
         av = self.av
@@ -787,7 +788,8 @@ class VideoWriter:
         if isinstance(frame, RgbFrame):  # 8 bits as 4:2:0; deeper frames through FFmpeg's converter, bits kept
             img = frame.image
             colour = img if img.ndim == 2 else img[..., :3]
-            if img.dtype.kind == "f" and "clipped" not in self.note and np.nanmax(colour) > 1.0:
+            if img.dtype.kind == "f" and not self.said_clipped and np.nanmax(colour) > 1.0:
+                self.said_clipped = True
                 self.note = "; ".join(filter(None, [self.note, "float frames with values above 1 (HDR) are clipped "
                                                                "to 1 in video: write OpenEXR frames to keep them"]))
             frame = rgb_to_yuv420(frame) if img.dtype == np.uint8 else rgb_to_planar16(frame)
