@@ -36,8 +36,8 @@ from rsfix import CorrectionSettings, MotionPath, SensorTiming, simulate_rolling
 from rsfix.sim.demo import sample_image
 from rsfix.dense import QUALITY, correct_dense
 from rsfix.dense.working import working_level
-from rsfix.sim.evaluate import evaluate_sequence, find_sequences, summarise
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.pairs import evaluate_sequence, find_sequences, summarise
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.simulate import render_frame
 from rsfix.image.io import read_image
 from rsfix.image.luma import luma_u8

@@ -24,7 +24,7 @@ import numpy as np
 from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
 from rsfix.sim.demo import sample_image
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.simulate import exact_correction, render_clip
 
 F = 30.0

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from rsfix.path.l1 import _DIFFS, L1_WEIGHTS, l1_path
+from rsfix.stabilize.l1 import _DIFFS, L1_WEIGHTS, l1_path
 
 F = 30.0
 MARGIN_PX = 12.0

@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bench_video import make_clip  # noqa: E402
 
 from rsfix import CorrectionSettings, Corrector, EncodeOptions, TimingSpec, VideoInput, correct_video  # noqa: E402
-from rsfix.video.io import VideoSource  # noqa: E402
+from rsfix.media.source import VideoSource
 
 FPS = 30
 TIMING = TimingSpec(readout_fraction=0.9)

@@ -15,13 +15,13 @@ no I/O); then each family's mean.  Each frame's mixtures are fitted to its neigh
 two).
 
 Real data (``--data``): the rs-pairs (rs_1 corrected; the global model and the dense one (``fast``) by
-``rsfix eval``'s own path, :func:`rsfix.sim.evaluate.evaluate_sequence`, the mixture fitted from rs_1 to rs_0,
+``rsfix eval``'s own path, :func:`rsfix.evaluate.pairs.evaluate_sequence`, the mixture fitted from rs_1 to rs_0,
 and a single homography in its place) and the rs-sequences (every frame with a truth, with both neighbours),
 at the readouts ``rsfix eval`` is given (1.0 Fastec and Carla, 0.42 BS-RSC) and with the mixture's "no
 readout" (1.0).  PSNR over the whole RGB image, as ``rsfix eval``.
 
 Readout check: the mixtures' per-row displacements fed to the readout measurement
-(:func:`rsfix.path.readout.readout_from_bands`) beside the bands' own (:func:`rsfix.path.estimate_readout`),
+(:func:`rsfix.readout.estimate.readout_from_bands`) beside the bands' own (:func:`rsfix.readout.estimate.estimate_readout`),
 on 30-frame shaky clips with known readouts and on the phone clip (readout unknown).
 
 Results and their reading: ``docs/mixtures.md``.
@@ -39,15 +39,15 @@ import numpy as np
 from bench_jello import clip_scores
 from bench_rotation import MOTIONS, SHAKES
 from rsfix import CorrectionSettings, MotionPath, SensorTiming
-from rsfix.dense.rigid import focal_from_fov
+from rsfix.lens import focal_from_fov
 from rsfix.image.io import read_image
-from rsfix.path import estimate_readout
-from rsfix.path.readout import readout_from_bands
-from rsfix.rs.lens import Lens
-from rsfix.rs.mixtures import correct_with_mixtures, mixture_band_data, mixture_between
+from rsfix.readout.estimate import estimate_readout
+from rsfix.readout.estimate import readout_from_bands
+from rsfix.lens import Lens
+from rsfix.evaluate.mixtures import correct_with_mixtures, mixture_band_data, mixture_between
 from rsfix.sim.demo import sample_image
-from rsfix.sim.evaluate import evaluate_sequence
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.pairs import evaluate_sequence
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.rotating import RotatingCamera
 from rsfix.sim.simulate import render_clip
 

@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec
-from rsfix.path import estimate_readout
+from rsfix.readout.estimate import estimate_readout
 from rsfix.sim.demo import sample_image
 from rsfix.sim.simulate import render_clip
 
@@ -97,7 +97,7 @@ def main() -> None:
 
 def turning(photo, frames: int, encode: bool) -> None:
     """Turning cameras (module docstring): the measured fraction and the bands' model."""
-    from rsfix.dense.rigid import focal_from_fov
+    from rsfix.lens import focal_from_fov
     from rsfix.sim.rotating import RotatingCamera
 
     f = focal_from_fov(320, 70.0)
@@ -130,7 +130,7 @@ def file_timing(photo, n: int = 300) -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
     from helpers import make_clip
     from rsfix import EncodeOptions, correct_video
-    from rsfix.video.readout import measure_readout
+    from rsfix.readout.measure import measure_readout
 
     big = cv2.resize(photo, (1600, 1600), interpolation=cv2.INTER_CUBIC)
     t = SensorTiming.from_readout_fraction(360, 640, 0.6, F)

@@ -24,8 +24,8 @@ import numpy as np
 
 from bench_jello import clip_scores
 from rsfix import MotionPath, SensorTiming
-from rsfix.dense.rigid import focal_from_fov
-from rsfix.rs.lens import Lens
+from rsfix.lens import focal_from_fov
+from rsfix.lens import Lens
 from rsfix.sim.demo import sample_image
 from rsfix.sim.rotating import RotatingCamera
 

@@ -37,7 +37,7 @@ import numpy as np
 from rsfix.image.io import read_image
 from rsfix.path.bands import measure_bands
 from rsfix.path.fit import fit_bands
-from rsfix.path.readout import FRACTIONS, readout_from_bands
+from rsfix.readout.estimate import FRACTIONS, readout_from_bands
 
 #: The clip authors' intrinsics for 800x600 (px).
 FX, FY, CX, CY = 573.85, 575.04, 406.01, 309.01
@@ -264,7 +264,7 @@ def main() -> None:
     path_against_gyro(setup, gyro, *best["rotation"])
     e = readout_from_bands(data[:, :5], n, (h, w), fps)
     r = np.array(e.residuals_px)
-    print(f"\nfootage only (rsfix.path.readout.readout_from_bands, same bands): observable {e.observable}, "
+    print(f"\nfootage only (rsfix.readout.estimate.readout_from_bands, same bands): observable {e.observable}, "
           f"R {e.readout_fraction}; residual {r.min():.3f} px at R {FRACTIONS[np.argmin(r)]:.2f}, "
           f"median {np.median(r):.3f}, contrast {1 - r.min() / np.median(r):.3f} (needs 0.3)")
     print(f"total {time.perf_counter() - t0:.1f} s")

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from rsfix.dense import dense_settings, dense_source_map, measure_flows, rigid_change, velocity_from_flows
-from rsfix.sim.evaluate import find_sequences
+from rsfix.evaluate.pairs import find_sequences
 from rsfix.image.io import read_image
 from rsfix.image.luma import luma_u8
 from rsfix.image.sampling import remap_image

@@ -26,7 +26,7 @@ import gzip
 import math
 from pathlib import Path
 
-from rsfix.rs.lens import fisheye_angle
+from rsfix.lens import fisheye_angle
 
 OUT = Path(__file__).resolve().parent.parent / "src" / "rsfix" / "data" / "cameras.tsv.gz"
 COLUMNS = ["brand", "model", "lens", "setting", "width", "height", "fps", "readout_ms", "hfov_deg", "global_shutter",

@@ -161,7 +161,7 @@ def trajectory_scores(tmp_path, frames, truths, options, trajectories, *, fps=FP
     (plus ``options``), and score each frame's luma against ``truths`` (RGB, one per frame), a 16 px
     margin left out: ``{trajectory: array of PSNR}``."""
     from rsfix._cli.main import main
-    from rsfix.sim.metrics import psnr
+    from rsfix.evaluate.metrics import psnr
 
     src = tmp_path / "in.mp4"
     make_clip(src, frames, fps=fps)

@@ -20,7 +20,7 @@ __version__ = "0.1.0"
 _WHERE = {
     "InputError": "errors", "NoReliableMotion": "errors", "RsfixError": "errors", "TimingError": "errors",
     "MotionEstimate": "motion.detector", "estimate_motion": "motion.detector",
-    "ReadoutEstimate": "path.readout", "estimate_readout": "path.readout",
+    "ReadoutEstimate": "readout.estimate", "estimate_readout": "readout.estimate",
     "CorrectionSettings": "options", "EncodeOptions": "options", "MotionOptions": "options", "VideoInput": "options",
     "WarpOptions": "options",
     "Correction": "rs.correct", "apply_correction": "rs.correct", "correct_image": "rs.correct",
@@ -57,7 +57,7 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, imported eag
     from .errors import InputError, NoReliableMotion, RsfixError, TimingError
     from .motion.detector import MotionEstimate, estimate_motion
     from .options import CorrectionSettings, EncodeOptions, MotionOptions, VideoInput, WarpOptions
-    from .path.readout import ReadoutEstimate, estimate_readout
+    from .readout.estimate import ReadoutEstimate, estimate_readout
     from .rs.correct import Correction, apply_correction, correct_image, plan_correction, velocity_from_preview
     from .rs.model import RollingShutterModel, anchor_row
     from .rs.scaler import Velocity, displacement_to_velocity, velocity_to_displacement

@@ -21,7 +21,7 @@ from importlib import resources
 import numpy as np
 
 from .errors import InputError
-from .rs.lens import Lens
+from .lens import Lens
 
 __all__ = ["CameraProfile", "CameraMode", "profiles", "find", "choose_mode", "describe"]
 

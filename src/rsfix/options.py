@@ -15,7 +15,7 @@ from .errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .dense.settings import DenseSettings
-    from .rs.lens import Lens
+    from .lens import Lens
 
 __all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
            "TRAJECTORIES", "RIGID_TRAJECTORIES", "LATENCIES", "METHODS", "ENGINES", "check_choice", "WarpOptions",
@@ -56,10 +56,10 @@ METHODS = ("lk", "paper", "exhaustive")
 #: Engines of the exhaustive search.
 ENGINES = ("opencv", "direct")
 #: Zooms found from the motion (video's first pass): the smallest fixed one for the clip, or one per frame that
-#: changes slowly (:func:`rsfix.rs.framing.dynamic_zoom`); else a number.
+#: changes slowly (:func:`rsfix.stabilize.framing.dynamic_zoom`); else a number.
 ZOOMS = ("auto", "dynamic")
 #: How stabilisation smooths the camera path: a Gaussian of ``stabilize`` seconds, or the L1-optimal path within
-#: the crop (:mod:`rsfix.path.l1`: still where it can, constant speed elsewhere).
+#: the crop (:mod:`rsfix.stabilize.l1`: still where it can, constant speed elsewhere).
 STABILIZE_PATHS = ("gaussian", "l1")
 
 
@@ -220,16 +220,16 @@ class CorrectionSettings:
         Video: check each frame's motion against its neighbours' (:mod:`rsfix.video.temporal`).
     stabilize : float, optional
         Video: also stabilise, smoothing the camera's path by a Gaussian of this many seconds
-        (:mod:`rsfix.path.smooth`), in the same warp.
+        (:mod:`rsfix.stabilize.smooth`), in the same warp.
     stabilize_path : one of :data:`STABILIZE_PATHS`
         ``"l1"``: the L1-optimal path within the crop instead of the Gaussian (``stabilize`` then only turns
         stabilisation on).
     max_crop : float
         The L1 path's crop with ``zoom`` auto or dynamic, a share of the width and of the height (0.1: the
         output keeps 90 % of each, zoom <= 1 / 0.9); with a fixed zoom, the zoom's.
-    lens : rsfix.rs.lens.Lens, optional
+    lens : rsfix.lens.Lens, optional
         The lens (fisheye model): the global model measures and corrects in its pinhole's geometry
-        (:mod:`rsfix.rs.lens`) and writes the lens's geometry back ...
+        (:mod:`rsfix.lens`) and writes the lens's geometry back ...
     undistort : bool
         ... or, with ``undistort``, the pinhole's (rectilinear) picture.
     latency : one of :data:`LATENCIES`

@@ -11,14 +11,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dense.correct import correct_dense, correct_dense_from_preview, fixed_zoom
-from .dense.rigid import focal_from_fov
+from .lens import focal_from_fov
 from .dense.trajectories import check_both_sides
 from .errors import InputError, NoReliableMotion
 from .image.check import check_image
 from .motion.detector import MotionEstimate
 from .options import CorrectionSettings
 from .rs.correct import Correction, apply_correction, plan_correction, velocity_from_preview
-from .rs.framing import auto_zoom, from_scan, to_scan, zoom_matrix
+from .stabilize.framing import auto_zoom, zoom_matrix
+from .rs.scan import from_scan, to_scan
 from .rs.model import anchor_row
 from .rs.rotation import FocalEstimate, RotationMotion, window_rotation
 from .image.sampling import remap_image
@@ -221,7 +222,7 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
 
 
 def _covering_zoom(corr: Correction, rotation: RotationMotion | None, width: int, height: int) -> float:
-    """:func:`~rsfix.rs.framing.auto_zoom` of the map that corrects the still: the rotation field's own where it does
+    """:func:`~rsfix.stabilize.framing.auto_zoom` of the map that corrects the still: the rotation field's own where it does
     (a roll turns the corners; the translation's affine alone left one-pixel strips undefined), else the affine."""
     return auto_zoom([corr.affine if rotation is None else rotation.source_points], width, height)
 

@@ -214,7 +214,7 @@ def test_non_utf8_file_name(corpus, tmp_path):
 
 def test_output_that_appears_meanwhile_is_kept(tmp_path):
     from rsfix.errors import InputError
-    from rsfix.image.io import atomic_path
+    from rsfix.image.outputs import atomic_path
 
     target = tmp_path / "o.txt"
     with pytest.raises(InputError, match="appeared"):
@@ -291,7 +291,7 @@ def test_ten_bit_video_stays_ten_bit(tmp_path, capsys):
     assert "note" not in o  # kept as it came: nothing to say
 
     def y_planes(path):
-        from rsfix.video.frames import plane_array
+        from rsfix.image.frame import plane_array
 
         with av.open(str(path)) as c:
             assert c.streams.video[0].codec_context.pix_fmt == "yuv420p10le"
@@ -515,3 +515,26 @@ def test_video_only_options_on_a_still_are_refused(tmp_path, capsys):
                        "--frames", "5")
     clean(code, err)
     assert "INPUT is a still image" in err
+
+
+def test_signal_inside_a_wrapped_error_is_a_signal(monkeypatch, capsys):
+    """SIGTERM landing while Python builds a class (a lazy import) comes out as RuntimeError('Error calling
+    __set_name__'): it is still a termination (exit 143), not an internal error."""
+    from rsfix._cli.main import Terminated
+
+    def wrapped(args):
+        try:
+            raise Terminated()
+        except Terminated as e:
+            raise RuntimeError("Error calling __set_name__ on 'Field' instance") from e
+
+    from rsfix._cli import main as cli_main
+
+    parser = cli_main.build_parser()
+    args = parser.parse_args(["cameras", "gopro"])
+    monkeypatch.setattr(args, "func", wrapped, raising=False)
+    monkeypatch.setattr(cli_main, "build_parser", lambda: type("P", (), {
+        "parse_known_args": lambda self, argv: (args, [])})())
+    assert cli_main.main(["cameras", "gopro"]) == 143
+    err = capsys.readouterr().err
+    assert "terminated" in err and "internal error" not in err

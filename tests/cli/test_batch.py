@@ -12,7 +12,7 @@ from helpers import clip_frames, make_clip, textured
 
 from rsfix._cli.main import main
 from rsfix.sim.simulate import MotionPath
-from rsfix.video.io import VideoSource
+from rsfix.media.source import VideoSource
 
 pytest.importorskip("distributed")
 

@@ -139,7 +139,7 @@ def test_python_m_and_help():
 
 def test_still_scan_and_zoom(capsys, tmp_path, texture):
     from rsfix import render_global_shutter
-    from rsfix.sim.metrics import psnr
+    from rsfix.evaluate.metrics import psnr
 
     # a sensor read left to right: simulate in its own orientation (rows = columns), store turned
     t = SensorTiming.from_readout_ms(320, 240, 30.0, fps=30.0)
@@ -174,7 +174,7 @@ def test_outputs_get_the_usual_file_mode(pair, tmp_path):
     import os
     import stat
 
-    from rsfix.video.io import SequenceWriter
+    from rsfix.media.sequence import SequenceWriter
 
     old = os.umask(0o022)
     try:

@@ -8,7 +8,7 @@ from helpers import interior, two_regions
 
 from rsfix import SensorTiming, correct_image, render_global_shutter, simulate_rolling_shutter
 from rsfix.dense import QUALITY, correct_dense
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
@@ -52,7 +52,7 @@ def test_capture_mode_paths(texture):
     from rsfix import Preview, TimingSpec, correct_still
     from rsfix.dense import correct_dense_from_preview
     from rsfix.image.sampling import remap_image
-    from rsfix.rs.framing import zoom_grid
+    from rsfix.stabilize.framing import zoom_grid
 
     v = (240.0, 90.0)
     rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)

@@ -7,7 +7,7 @@ import pytest
 from rsfix.dense.maps import LazyMap
 from rsfix.dense.views import ImageView, combine_views
 from rsfix.dense.working import WorkingGrid
-from rsfix.video.frames import RgbFrame, YuvFrame
+from rsfix.image.frame import RgbFrame, YuvFrame
 
 KW = dict(interp="linear", border="constant")
 

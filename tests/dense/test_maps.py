@@ -7,7 +7,7 @@ from helpers import dense as settings
 from rsfix import SensorTiming, render_global_shutter, simulate_rolling_shutter
 from rsfix.dense import correct_dense, dense_source_map
 from rsfix.rs.model import RollingShutterModel
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)

@@ -12,7 +12,7 @@ from rsfix.dense.rigid import RigidMotion, fit_rigid_motion, rigid_velocity
 from rsfix.dense.velocity import velocity_from_flow
 from rsfix.errors import InputError
 from rsfix.image.sampling import pixel_grid
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
@@ -190,7 +190,8 @@ def test_rigid_leaves_two_regions_of_straight_motion(texture):
 def test_wide_lens_rotation_needs_the_focal_length():
     """A pan seen through a 90 degree lens grows off-centre; with the focal length the fit separates it from
     the expansion, with the narrow-angle model it misplaces the FOE."""
-    from rsfix.dense.rigid import focal_from_fov, rotation_flow
+    from rsfix.lens import focal_from_fov
+    from rsfix.dense.rigid import rotation_flow
 
     focal = focal_from_fov(320, 90.0)
     assert focal == pytest.approx(160.0)

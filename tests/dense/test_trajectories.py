@@ -15,7 +15,7 @@ from rsfix.dense.velocity import flow_velocities
 from rsfix.errors import InputError
 from rsfix.image.io import write_image
 from rsfix.image.sampling import pixel_grid
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.simulate import render_clip
 
 F = 30.0

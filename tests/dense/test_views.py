@@ -8,7 +8,7 @@ from helpers import interior
 
 from rsfix import SensorTiming, render_global_shutter, simulate_rolling_shutter
 from rsfix.dense import QUALITY, correct_dense
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)

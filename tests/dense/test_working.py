@@ -15,7 +15,7 @@ from rsfix.dense.flow import dense_flow_both
 from rsfix.dense.velocity import measure_flows
 from rsfix.dense.working import WorkingGrid, working_level, working_luma, working_settings
 from rsfix.errors import InputError
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 
 W, H = 320, 240
 T = SensorTiming.from_readout_fraction(H, W, 0.9, FPS)

@@ -6,7 +6,7 @@ import pytest
 
 from rsfix import (SensorTiming, WarpOptions, correct_image, plan_correction, render_global_shutter,
                    simulate_rolling_shutter, velocity_from_preview)
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)

@@ -48,7 +48,7 @@ def test_row_map_builds_each_planes_map_as_the_full_maps_would():
     (zoom_maps), then chroma by resizing the luma maps."""
     import cv2
 
-    from rsfix.rs.framing import Framing, zoom_maps
+    from rsfix.stabilize.framing import Framing, zoom_maps
     from rsfix.rs.model import row_map, row_source_map
 
     rows, cols = 90, 120
@@ -78,7 +78,7 @@ def test_row_map_strips_follow_its_maps(bend):
     """RowMap.plane_strips: each band's affine within 0.01 px of plane_maps at every pixel, luma and chroma,
     under a zoom and shift; a motion that bends within the frame gets more, narrower bands (``bend``: px of a
     sine over the frame, 40 is far more than a frame of real shake); a turn has none."""
-    from rsfix.rs.framing import Framing
+    from rsfix.stabilize.framing import Framing
     from rsfix.rs.model import row_map
 
     rows, cols = 240, 320
@@ -112,9 +112,9 @@ def test_frames_warped_by_strips_match_the_remap():
     import cv2
 
     from rsfix.image.sampling import remap_image
-    from rsfix.rs.framing import Framing
+    from rsfix.stabilize.framing import Framing
     from rsfix.rs.model import row_map
-    from rsfix.video.frames import YuvFrame
+    from rsfix.image.frame import YuvFrame
 
     rows, cols = 120, 160
     rng = np.random.default_rng(4)

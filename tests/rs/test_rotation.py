@@ -5,11 +5,11 @@ import pytest
 
 from helpers import textured
 from rsfix import SensorTiming
-from rsfix.dense.rigid import focal_from_fov
+from rsfix.lens import focal_from_fov
 from rsfix.image.sampling import remap_image
 from rsfix.rs.model import RollingShutterModel
 from rsfix.rs.rotation import FocalEstimate, RotationMotion, fit_rotation, rotation_flow
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.rotating import RotatingCamera
 from rsfix.sim.simulate import exact_correction, render_frame
 

@@ -7,7 +7,7 @@ import pytest
 from helpers import textured
 from rsfix import SensorTiming
 from rsfix.errors import InputError
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.rotating import RotatingCamera
 from rsfix.sim.simulate import exact_correction, render_frame
 
@@ -56,7 +56,7 @@ def test_simulate_turns_the_camera_through_a_lens_profile(tmp_path, capsys):
 
     from rsfix._cli.main import main
     from rsfix.image.io import read_image, write_image
-    from rsfix.rs.lens import read_lens
+    from rsfix.lens import read_lens
     from rsfix.sim.simulate import render_clip
 
     profile = tmp_path / "gopro.json"

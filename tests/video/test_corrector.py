@@ -9,7 +9,7 @@ import pytest
 from helpers import dense
 from rsfix import CorrectionSettings, Corrector, InputError, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.simulate import render_clip
 
 FPS = 30.0
@@ -146,7 +146,7 @@ def test_sigterm_ends_a_live_source_and_keeps_what_was_read(tmp_path):
     import time
 
     from rsfix._cli.main import main
-    from rsfix.video.io import VideoSource
+    from rsfix.media.source import VideoSource
 
     out = tmp_path / "live.mp4"
     p = subprocess.Popen([sys.executable, "-m", "rsfix", "correct", "testsrc2=size=320x240:rate=30", "--input-format",

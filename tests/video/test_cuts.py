@@ -8,7 +8,7 @@ import pytest
 from helpers import shots
 from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.simulate import render_clip
 from rsfix.video.cuts import ShotDetector
 from rsfix.image.luma import luma_u8

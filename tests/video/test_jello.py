@@ -5,7 +5,7 @@ import pytest
 
 from rsfix import CorrectionSettings, InputError, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.simulate import exact_correction, render_clip
 
 F = 30.0

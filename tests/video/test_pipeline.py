@@ -12,10 +12,10 @@ from helpers import luma as _luma
 from rsfix import CorrectionSettings, EncodeOptions, MotionPath, SensorTiming, TimingSpec, WarpOptions, correct_image
 from rsfix._cli.main import main
 from rsfix.image.io import read_image, write_image
-from rsfix.rs.framing import auto_zoom
-from rsfix.sim.metrics import psnr
+from rsfix.stabilize.framing import auto_zoom
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.simulate import render_clip
-from rsfix.video.io import is_video_file
+from rsfix.media.probe import is_video_file
 from rsfix.video.pipeline import correct_video
 
 SPEC = TimingSpec(readout_ms=READOUT_MS)            # a video file says its frame rate
@@ -162,7 +162,7 @@ def test_dense_video(tmp_path, texture):
         fixed = read_image(out / f"{i:06d}.png")
         assert psnr(fixed, pairs[i][1], mask=m) > psnr(pairs[i][0], pairs[i][1], mask=m) + 10
     # zoom: every view's map goes through the zoom grid, so the result is the unzoomed one, zoomed
-    from rsfix.rs.framing import zoom_grid
+    from rsfix.stabilize.framing import zoom_grid
     from rsfix.image.sampling import remap_image
 
     zoomed = tmp_path / "zoomed"

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from rsfix import CorrectionSettings, MotionPath, SensorTiming, TimingSpec, correct_video
-from rsfix.dense.rigid import focal_from_fov
+from rsfix.lens import focal_from_fov
 from rsfix.image.io import read_image, write_image
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.rotating import RotatingCamera
 from rsfix.sim.simulate import exact_correction, render_clip
-from rsfix.rs.lens import Lens
+from rsfix.lens import Lens
 from rsfix.still import Preview, correct_still
 
 F, N, W, H = 30.0, 8, 320, 240

@@ -7,8 +7,8 @@ from helpers import motion_above, shots, tracked_path
 
 from rsfix import CorrectionSettings, InputError, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
-from rsfix.path.smooth import camera_positions, smooth_positions
-from rsfix.sim.metrics import psnr
+from rsfix.stabilize.smooth import camera_positions, smooth_positions
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.simulate import render_clip, render_frame
 
 F = 30.0
@@ -176,7 +176,7 @@ def test_a_rolling_shake_is_stabilised_too(photo, tmp_path, path):
     """A camera panning at 6 deg/s with roll shake (1.2 degrees at 3 Hz, 0.6 at 5.5 Hz): the roll rate's
     energy above 2 Hz falls by at least 60 % (measured 77 % here, 64 frames, both paths; 76 % at 480x270);
     rolling shutter correction alone leaves it."""
-    from rsfix.dense.rigid import focal_from_fov
+    from rsfix.lens import focal_from_fov
     from rsfix.sim.rotating import RotatingCamera
 
     scene = cv2.resize(photo, (1000, 900), interpolation=cv2.INTER_CUBIC)

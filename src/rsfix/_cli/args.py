@@ -163,7 +163,7 @@ def motion_options(args: argparse.Namespace) -> MotionOptions:
 
 def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
     """The :class:`CorrectionSettings` of ``rsfix correct``'s options."""
-    from ..rs.lens import read_lens
+    from ..lens import read_lens
 
     stabilize = args.stabilize if args.stabilize is not None or not args.stabilize_path else DEFAULT_STRENGTH_S
     zoom = args.zoom if args.zoom is not None else "auto" if stabilize is not None else 1.0

@@ -22,8 +22,8 @@ from contextlib import redirect_stdout
 from pathlib import Path
 
 from ..errors import InputError, RsfixError
-from ..image.io import atomic_path
-from ..video.io import IMAGE_EXTS, is_video_file, is_video_name
+from ..image.outputs import atomic_path
+from ..media.probe import IMAGE_EXTS, is_video_file, is_video_name
 
 __all__ = ["SUMMARY", "plan_jobs", "run_one", "cmd_batch"]
 

@@ -24,7 +24,7 @@ class ResolvedTiming:
     source: str
     scan: str | None = None
     hfov_deg: float | None = None
-    lens: object = None  # rsfix.rs.lens.Lens of the camera table's mode
+    lens: object = None  # rsfix.lens.Lens of the camera table's mode
     stabilised: bool | None = None  # the camera table's mode names in-camera stabilisation (None: no mode used)
 
 
@@ -34,7 +34,7 @@ def _given(args: argparse.Namespace) -> bool:
 
 def _measured(args: argparse.Namespace, video) -> ResolvedTiming | None:
     """``--readout auto``: the readout measured from ``video``, or None (said on stderr) when not observable."""
-    from ..video.readout import measure_readout
+    from ..readout.measure import measure_readout
 
     if video is None:
         raise InputError("--readout auto measures the readout from a video's motion: for a still give the readout "
@@ -52,7 +52,7 @@ def _measured(args: argparse.Namespace, video) -> ResolvedTiming | None:
 def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float | None,
                    metadata_camera: str = "", video=None, file_camera=None) -> ResolvedTiming:
     """The timing the options give; else measured (``--readout auto`` on ``video``); else the ``--lens``
-    profile's; else the file's own (``file_camera``: :class:`rsfix.video.telemetry.FileCamera`); else the camera
+    profile's; else the file's own (``file_camera``: :class:`rsfix.media.telemetry.FileCamera`); else the camera
     table's for ``--camera`` or the file's metadata.  Warns when the file says in-camera stabilisation was on."""
     if file_camera is not None and file_camera.stabilised:
         _warn_stabilised(f"the file's metadata says in-camera stabilisation was on ({file_camera.stabilisation})")
@@ -109,7 +109,7 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
 
 def _profile_readout(args: argparse.Namespace) -> ResolvedTiming | None:
     """The readout time and direction the ``--lens`` profile gives (Gyroflow's ``frame_readout_time``), if any."""
-    from ..rs.lens import read_profile_readout
+    from ..lens import read_profile_readout
 
     got = read_profile_readout(args.lens) if getattr(args, "lens", None) else None
     if got is None:

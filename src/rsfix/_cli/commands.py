@@ -10,18 +10,20 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError, NoReliableMotion
-from ..image.io import check_output, jpeg_exif, read_image, write_image
+from ..image.outputs import check_output
+from ..image.io import jpeg_exif, read_image, write_image
 from ..motion.consensus import MIN_GROUP
 from ..motion.detector import estimate_motion
 from ..options import RIGID_TRAJECTORIES, ZOOMS
 from ..rs.correct import check_plausible
 from ..rs.scaler import Velocity
-from ..sim.draw import draw_motion, side_by_side
+from ..report.draw import draw_motion, side_by_side
 from ..sim.simulate import MotionPath
 from ..still import Preview, StillResult, correct_still
 from ..timing import SensorTiming
-from ..video.io import (IMAGE_EXTS, format_change, is_sequence, is_still_image, is_video_file, is_video_name,
-                        open_source, why_not_video)
+from ..media.probe import IMAGE_EXTS, is_sequence, is_still_image, is_video_file, is_video_name, why_not_video
+from ..media.encode import format_change
+from ..media.source import open_source
 from .args import correction_settings, motion_options
 from .camera import ResolvedTiming, readout_doc, resolve_timing
 from .motion_log import write_motion_log
@@ -280,7 +282,7 @@ def _stabilised(settings) -> str:
 def _print_video_report(args: argparse.Namespace, rep, settings, timing: ResolvedTiming,
                         in_camera_stabilisation: bool | None = None) -> None:
     """What ``correct`` says about a video: the ``--json`` document, or a summary line and notes
-    (``in_camera_stabilisation``: what the file says, :class:`rsfix.video.telemetry.FileCamera`, else the camera
+    (``in_camera_stabilisation``: what the file says, :class:`rsfix.media.telemetry.FileCamera`, else the camera
     table's mode; None when neither says)."""
     if args.json:
         print(json.dumps({"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
@@ -366,8 +368,9 @@ def _read_path(file: str, fps: float, frames: int) -> MotionPath:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from ..sim.simulate import render_clip
-    from ..video.frames import RgbFrame
-    from ..video.io import SequenceWriter, VideoWriter
+    from ..image.frame import RgbFrame
+    from ..media.sequence import SequenceWriter
+    from ..media.writer import VideoWriter
 
     if args.frames < 1:
         raise InputError(f"--frames must be at least 1, got {args.frames}")
@@ -387,11 +390,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     w, h = args.size if args.size else (source.shape[1], source.shape[0])
     timing = SensorTiming.from_readout_ms(h, w, args.readout_ms, fps=args.fps)
     if args.rotation is not None:
-        from ..dense.rigid import focal_from_fov
+        from ..lens import focal_from_fov
         from ..sim.rotating import RotatingCamera
 
         if args.lens is not None:
-            from ..rs.lens import read_lens
+            from ..lens import read_lens
 
             lens = read_lens(args.lens).scaled(w, h)  # the principal point at the centre, fx for both axes
             path = RotatingCamera(args.rotation, lens.fx, fisheye=lens.k)
@@ -493,7 +496,7 @@ class _ImageSink:
 
 
 def cmd_readout(args: argparse.Namespace) -> int:
-    from ..video.readout import measure_readout
+    from ..readout.measure import measure_readout
 
     if args.frames < 4:
         raise InputError(f"--frames {args.frames}: the readout needs at least 4 frames")

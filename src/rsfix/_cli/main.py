@@ -10,7 +10,7 @@ import threading
 
 from .. import __version__
 from ..errors import NoReliableMotion, RsfixError
-from ..image.io import finished_outputs, remove_partial_outputs
+from ..image.outputs import finished_outputs, remove_partial_outputs
 from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_MAX_CROP, DEFAULT_STRENGTH_S, INTERPOLATIONS, LATENCIES,
                        METHODS, MODELS, QUALITIES, SCALERS, SCANS, STABILIZE_PATHS, TRAJECTORIES)
 from . import batch, commands
@@ -386,12 +386,34 @@ def _terminate(signum, frame):
     raise Terminated()
 
 
+def _signal_behind(e: BaseException) -> BaseException | None:
+    """The Ctrl-C or SIGTERM behind an exception: a signal that lands while Python builds a class (a lazy import)
+    comes out wrapped in a RuntimeError (``Error calling __set_name__``)."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, (Terminated, KeyboardInterrupt)):
+            return e
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return None
+
+
 def _unfinished(done_before: int) -> str:
     """What a signal left: nothing, or the outputs this command had finished before it."""
     done = finished_outputs()[done_before:]
     if not done:
         return "no output was written"
     return f"finished before it: {', '.join(map(str, done))}; the outputs not finished were not written"
+
+
+def _stopped(command: str, signal_error: BaseException, done_before: int) -> int:
+    """Ctrl-C (exit 130) or SIGTERM (exit 143): partial outputs removed, what was finished named."""
+    remove_partial_outputs()
+    if isinstance(signal_error, Terminated):
+        print(f"rsfix {command}: terminated; {_unfinished(done_before)}", file=sys.stderr)
+        return 143
+    print(f"rsfix {command}: interrupted; {_unfinished(done_before)}", file=sys.stderr)
+    return 130
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -423,15 +445,11 @@ def main(argv: list[str] | None = None) -> int:
         where = f": {e.filename}" if e.filename else ""
         print(f"rsfix {args.command}: error: {e.strerror or e}{where}", file=sys.stderr)
         return 1
-    except Terminated:
-        remove_partial_outputs()
-        print(f"rsfix {args.command}: terminated; {_unfinished(done_before)}", file=sys.stderr)
-        return 143
-    except KeyboardInterrupt:
-        remove_partial_outputs()
-        print(f"rsfix {args.command}: interrupted; {_unfinished(done_before)}", file=sys.stderr)
-        return 130
+    except (Terminated, KeyboardInterrupt) as e:
+        return _stopped(args.command, e, done_before)
     except Exception as e:  # an rsfix bug, not a user error: one line, traceback on request
+        if _signal_behind(e) is not None:
+            return _stopped(args.command, _signal_behind(e), done_before)
         if os.environ.get("RSFIX_DEBUG"):
             raise
         print(f"rsfix {args.command}: internal error: {type(e).__name__}: {e} "

@@ -6,7 +6,7 @@ import csv
 import json
 from pathlib import Path
 
-from ..image.io import atomic_path
+from ..image.outputs import atomic_path
 from ..path.bands import BANDS
 
 

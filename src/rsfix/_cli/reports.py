@@ -10,10 +10,11 @@ import numpy as np
 
 from ..errors import InputError, RsfixError
 from ..image.dtype import to_rgb8
-from ..image.io import check_image_extension, check_output, write_image
+from ..image.io import check_image_extension, write_image
+from ..image.outputs import check_output
 from ..options import ENGINES, MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings
-from ..sim.draw import line_chart, side_by_side
-from ..sim.evaluate import MODEL_FIELDS, evaluate_sequence, find_sequences, is_frame_sequence, summarise
+from ..report.draw import line_chart, side_by_side
+from ..evaluate.pairs import MODEL_FIELDS, evaluate_sequence, find_sequences, is_frame_sequence, summarise
 
 
 def _v(v, nd=2) -> str:
@@ -21,7 +22,7 @@ def _v(v, nd=2) -> str:
 
 
 def cmd_bench_paper(args: argparse.Namespace) -> int:
-    from ..sim.paper_experiment import run_paper_experiment
+    from ..evaluate.paper import run_paper_experiment
 
     if args.plot:
         check_output(args.plot, force=args.force)

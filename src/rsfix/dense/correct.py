@@ -14,7 +14,7 @@ from ..image.check import check_image, check_same
 from ..image.luma import luma_u8
 from ..image.sampling import remap_image
 from ..options import RIGID_TRAJECTORIES, CorrectionSettings
-from ..rs.framing import zoom_grid, zoom_maps
+from ..stabilize.framing import zoom_grid, zoom_maps
 from ..rs.model import anchor_row as _anchor_row
 from ..timing import SensorTiming
 from .maps import dense_maps, dense_source_map

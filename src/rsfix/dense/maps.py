@@ -22,7 +22,7 @@ import numpy as np
 
 from ..image.sampling import pixel_grid, sample_points
 from ..options import TRAJECTORIES, check_choice
-from ..rs.framing import zoom_maps
+from ..stabilize.framing import zoom_maps
 from .settings import dense_settings
 from .trajectories import accelerating_velocity, both_sides, rigid_change
 from .velocity import VelocityField, velocity_from_flows
@@ -105,7 +105,7 @@ class DenseMaps:
     trajectory: str = "constant"
 
     def lazy(self, at=None) -> list:
-        """The own map and each neighbour's as :class:`LazyMap` s, sampled at the :func:`rsfix.rs.framing.zoom_grid`
+        """The own map and each neighbour's as :class:`LazyMap` s, sampled at the :func:`rsfix.stabilize.framing.zoom_grid`
         ``at`` if given: :func:`rsfix.dense.views.combine_views` then holds one full-size map at a time (three at
         4K were 200 MB), or reads a map at the pixels it needs."""
         return [LazyMap(self.grid, m, at) for m in self.work]

@@ -45,11 +45,10 @@ import cv2
 import numpy as np
 
 from ..image.sampling import pixel_grid
-from ..options import check_fov
 from ..rs.rotation import rotation_flow
 from ..rs.scaler import exact_velocity
 
-__all__ = ["RigidMotion", "focal_from_fov", "rotation_flow", "fit_rigid_motion", "rigid_velocity"]
+__all__ = ["RigidMotion", "rotation_flow", "fit_rigid_motion", "rigid_velocity"]
 
 
 @dataclass(frozen=True)
@@ -105,18 +104,6 @@ def _fit_rotations(p, u, centre, candidates, robust_px: float, focal_px: float |
         w = 1.0 / np.maximum(r, 1.0)
     cost = np.mean(np.minimum(r, robust_px) ** 2, axis=1) + prior * ((rot * scale) ** 2).sum(axis=1)
     return rot, cost
-
-
-def focal_from_fov(width_px: float, hfov_deg: float) -> float:
-    """Focal length in pixels of a pinhole lens with horizontal field of view ``hfov_deg`` over ``width_px``.
-
-    >>> round(focal_from_fov(640, 90.0), 6)
-    320.0
-    >>> round(focal_from_fov(1920, 120.0), 1)  # a wide action camera
-    554.3
-    """
-    check_fov(hfov_deg)
-    return float(float(width_px) / 2.0 / np.tan(np.radians(hfov_deg) / 2.0))
 
 
 def fit_rigid_motion(velocity: np.ndarray, luma: np.ndarray, dt_s: float, *, samples: int = 1200,

@@ -90,7 +90,7 @@ class ImageView:
 
     def fill(self, other: "ImageView", map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
              border: str) -> "ImageView":
-        """As :meth:`rsfix.video.frames.YuvFrame.fill`."""
+        """As :meth:`rsfix.image.frame.YuvFrame.fill`."""
         return ImageView(fill_mapped(self.image, other.image, map_at, index, fraction, interp=interp, border=border))
 
 
@@ -105,7 +105,7 @@ def combine_views(frame, maps: list, neighbours, agreement_levels: float | None,
     makes it: :meth:`rsfix.dense.maps.DenseMaps.lazy`), as a list that this empties as it samples: each
     map is made when it is needed and freed once its view and inside mask are (at 4K the three maps are
     200 MB, all held through the blending before); ``neighbours`` the neighbour frames; ``sample(frame, map_x, map_y)``
-    samples a frame.  Frames need ``luma`` and ``mix(fraction, other)`` (:class:`rsfix.video.frames.Frame`,
+    samples a frame.  Frames need ``luma`` and ``mix(fraction, other)`` (:class:`rsfix.image.frame.Frame`,
     :class:`ImageView`).  A neighbour that contributes nothing is not sampled (when ``agreement_levels`` is
     None).  ``fill(frame, other, map_at, index, fraction)`` (``Frame.fill``), if given, is used when
     ``agreement_levels`` is None: only the pixels the own view misses are sampled from the neighbours, and the

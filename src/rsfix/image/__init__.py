@@ -1,7 +1,9 @@
-"""Images: luma (the paper's RGB-to-YUV step), sampling (remap, warp, mix), files, dtypes."""
+"""Images: luma (the paper's RGB-to-YUV step), the frame types, sampling (remap, warp, mix), files and
+outputs, dtypes."""
 
 from .dtype import data_range, to_rgb8
-from .io import atomic_path, check_output, read_image, write_image
+from .outputs import atomic_path, check_output
+from .io import read_image, write_image
 from .luma import BT601, luma_255, luma_u8, to_luma
 from .sampling import mix_images, pixel_grid, remap_image, warp_affine
 

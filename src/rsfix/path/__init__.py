@@ -1,11 +1,8 @@
-"""The camera's image motion as a path over time, finer than the frame (the shared core of the readout
-measurement, of jello and of stabilisation): band displacements -> a smooth path -> what it tells (the
-readout time); per-frame positions -> a smoothed path (stabilisation)."""
+"""The camera's path over time, finer than the frame: image motion of bands of rows (bands) -> a smooth
+path for any row's instant (fit).  Its users: the readout measurement (:mod:`rsfix.readout`), jello
+(:mod:`rsfix.video.jello`) and stabilisation (:mod:`rsfix.stabilize`)."""
 
 from .bands import BandMotion, measure_bands
 from .fit import PathFit, fit_path
-from .readout import ReadoutEstimate, estimate_readout
-from .smooth import StabilisedPath, stabilise
 
-__all__ = ["BandMotion", "measure_bands", "PathFit", "fit_path", "ReadoutEstimate", "estimate_readout",
-           "StabilisedPath", "stabilise"]
+__all__ = ["BandMotion", "measure_bands", "PathFit", "fit_path"]

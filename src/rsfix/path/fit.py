@@ -126,7 +126,7 @@ def _apply(rows, p: np.ndarray) -> np.ndarray:
 
 def fit_bands(bands: np.ndarray, row_time_s: float, fps: float, *, arm_px: float | None = None,
               focal_px: float | None = None) -> PathFit:
-    """:func:`fit_path` through band rows ``(row, start_s, end_s, dx, dy)`` (:func:`rsfix.path.readout.band_data`):
+    """:func:`fit_path` through band rows ``(row, start_s, end_s, dx, dy)`` (:func:`rsfix.readout.estimate.band_data`):
     the band at row r moved by d from its frame's start to the next's, so its increment spans
     ``start + r tau`` to ``end + (r + d_y) tau``.  With ``arm_px`` and two more columns ``(roll_rad, lever_y)``
     (the halves' roll and the row's distance below the centre), the path turns too (``roll`` of

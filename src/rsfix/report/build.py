@@ -6,8 +6,8 @@ from itertools import islice
 
 import numpy as np
 
-from ..sim.draw import draw_motion, side_by_side
-from ..sim.evaluate import MODEL_FIELDS
+from .draw import draw_motion, side_by_side
+from ..evaluate.pairs import MODEL_FIELDS
 from ..image.dtype import to_rgb8
 from .charts import motion_chart, path_chart, require_matplotlib
 from .page import Page
@@ -20,7 +20,7 @@ SHOWN = 3
 
 def _frames_at(spec, indices: set[int], fps: float | None) -> dict:
     """RGB pictures of the frames ``indices`` of a video or sequence, as stored."""
-    from ..video.io import open_source
+    from ..media.source import open_source
 
     out = {}
     with open_source(spec, fps=fps or 30.0) as src:

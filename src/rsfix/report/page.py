@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from ..image.dtype import to_rgb8
-from ..image.io import atomic_path
+from ..image.outputs import atomic_path
 
 __all__ = ["Page"]
 

@@ -15,7 +15,7 @@ from ..image.sampling import warp_affine
 from ..motion.detector import MotionEstimate, estimate_motion
 from ..options import AFFINES, MotionOptions, WarpOptions, check_choice
 from ..timing import SensorTiming
-from .framing import zoom_matrix
+from ..stabilize.framing import zoom_matrix
 from .model import RollingShutterModel, anchor_row as _anchor_row
 from .scaler import Velocity, clamp_velocity, displacement_to_velocity
 

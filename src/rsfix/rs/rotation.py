@@ -24,7 +24,7 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from .lens import Lens
+from ..lens import Lens
 
 __all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "window_rotation",
            "TurningRows", "grid_maps", "MIN_ROLL_EFFECT_PX"]

@@ -1,7 +1,7 @@
-"""Ground truth and evaluation: the exact simulator, metrics, real-pair evaluation, the paper's experiment, the demo."""
+"""Ground truth: the exact rolling-shutter simulator (a moving or turning camera, pinhole or fisheye) and
+the demo."""
 
-from .metrics import psnr, ssim
 from .simulate import MotionPath, render_clip, render_frame, render_global_shutter, simulate_rolling_shutter
 
-__all__ = ["psnr", "ssim", "MotionPath", "render_clip", "render_frame", "render_global_shutter",
+__all__ = ["MotionPath", "render_clip", "render_frame", "render_global_shutter",
            "simulate_rolling_shutter"]

@@ -14,7 +14,7 @@ from ..options import CorrectionSettings, WarpOptions
 from ..rs.scaler import velocity_to_displacement
 from ..still import Preview, correct_still
 from ..timing import TimingSpec
-from .metrics import psnr
+from ..evaluate.metrics import psnr
 from .simulate import render_global_shutter, simulate_rolling_shutter
 
 __all__ = ["sample_image", "DemoResult", "run_demo", "NAMES"]

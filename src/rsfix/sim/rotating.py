@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..rs.lens import Lens
+from ..lens import Lens
 from ..timing import SensorTiming
 
 __all__ = ["RotatingCamera"]

@@ -46,11 +46,12 @@ from ..errors import InputError
 from ..image.check import check_image
 from ..options import RIGID_TRAJECTORIES, ZOOMS, CorrectionSettings, WarpOptions
 from ..rs.correct import plan_correction
-from ..rs.framing import Framing, from_scan, to_scan
+from ..stabilize.framing import Framing
+from ..rs.scan import from_scan, to_scan
 from ..rs.model import accelerating_row_map
 from ..timing import SensorTiming, TimingSpec
 from .cuts import ShotDetector
-from .frames import RgbFrame
+from ..image.frame import RgbFrame
 from .jello import Fallback, PathRun
 from .plan import Plan, check_video_settings, fixed_plan, focal_px, known_motion, rotations_for, tracker_for
 from .temporal import FrameMotion, Replay
@@ -343,7 +344,7 @@ class Corrector:
 
     def push(self, frame, time_s: float | None = None) -> list[Corrected]:
         """Add the next frame (an array (H, W) or (H, W, C) of any dtype :mod:`rsfix.image` takes, or a
-        decoded frame of :mod:`rsfix.video.frames`); the frames that became ready, in order.  ``time_s``:
+        decoded frame of :mod:`rsfix.image.frame`); the frames that became ready, in order.  ``time_s``:
         when it was read (default: its own, or ``index / fps``)."""
         if self._finished:
             raise InputError(f"{self.source}: finish() ended the stream: make a new Corrector for another one")
@@ -353,7 +354,7 @@ class Corrector:
         elif not (hasattr(frame, "luma") and hasattr(frame, "map_planes")):
             raise InputError(f"frame {self.pushed} is a {type(frame).__module__}.{type(frame).__name__}: push an array "
                              "(H, W) or (H, W, C) (a PyAV frame: frame.to_ndarray(format='rgb24')) or a frame of "
-                             "rsfix.video.frames")
+                             "rsfix.image.frame")
         elif time_s is not None:
             frame = replace(frame, time_s=float(time_s))
         if self._check_times:

@@ -256,7 +256,7 @@ class Fallback:
 class PathRun:
     """Frames in (scan-oriented, in order: :meth:`push`), each corrected with its path and written with
     ``write(frame, motion)`` once the pairs within :data:`REACH` after it are measured (:meth:`finish`: the
-    rest); ``framing``: a :class:`rsfix.rs.framing.Framing` (zoom, stabilising shifts).
+    rest); ``framing``: a :class:`rsfix.stabilize.framing.Framing` (zoom, stabilising shifts).
 
     ``fallback`` (:class:`Fallback`): a frame the path does not explain better (:func:`path_explains`; with
     ``always_path``, a frame without a path) goes to ``fallback.warp(frame, motion)`` with the tracker's

@@ -23,17 +23,20 @@ import numpy as np
 
 from .._blas import one_blas_thread
 from ..errors import InputError
-from ..image.io import check_output
+from ..image.outputs import check_output
 from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, ZOOMS
 from ..rs.correct import plan_correction
-from ..path.smooth import stabilise
-from ..rs.framing import ZOOM_SMOOTH_S, Framing, auto_zoom, crop_room, dynamic_zoom, to_scan
+from ..stabilize.smooth import stabilise
+from ..stabilize.framing import ZOOM_SMOOTH_S, Framing, auto_zoom, crop_room, dynamic_zoom
+from ..rs.scan import to_scan
 from ..rs.model import anchor_row
 from ..timing import SensorTiming, TimingSpec
 from .corrector import Corrector
 from .plan import Plan, check_video_settings, fixed_plan, known_motion, rotations_for, tracker_for
-from .io import (IMAGE_EXTS, VIDEO_EXTS, SequenceWriter, VideoSource, VideoWriter, check_sequence_output, is_sequence,
-                 is_video_name, open_source)
+from ..media.probe import IMAGE_EXTS, VIDEO_EXTS, is_sequence, is_video_name
+from ..media.sequence import SequenceWriter, check_sequence_output
+from ..media.source import VideoSource, open_source
+from ..media.writer import VideoWriter
 from .jello import measure_path
 from .stages import BackgroundWriter, depth_for, prefetch
 from .temporal import FrameMotion

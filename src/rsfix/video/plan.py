@@ -7,11 +7,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..dense.rigid import focal_from_fov
+from ..lens import focal_from_fov
 from ..errors import InputError
 from ..options import SCANS, CorrectionSettings
-from ..path.smooth import StabilisedPath
-from ..rs.framing import Framing
+from ..stabilize.smooth import StabilisedPath
+from ..stabilize.framing import Framing
 from ..rs.model import anchor_row
 from ..rs.rotation import RotationMotion
 from ..timing import SensorTiming

@@ -102,7 +102,7 @@ class FrameMotion:
         not known.
     camera_px, smoothed_px : (x, y) or None
         With stabilisation: the content's measured and smoothed position at the frame's anchor
-        instant (:mod:`rsfix.path.smooth`); the frame was shifted by their difference.
+        instant (:mod:`rsfix.stabilize.smooth`); the frame was shifted by their difference.
     roll_rad_s : float
         The camera's roll rate (:mod:`rsfix.rs.rotation`): the mean of the adjacent pairs' whose velocity
         was used, fitted to their windows; ``velocity_px_s`` is the velocity at the frame's centre.
@@ -113,7 +113,7 @@ class FrameMotion:
         With stabilisation of a rolling camera: the content's measured and smoothed roll angle at the
         anchor instant; the frame was turned by their difference.
     zoom : float or None
-        With a dynamic zoom (:func:`rsfix.rs.framing.dynamic_zoom`): the frame's own.
+        With a dynamic zoom (:func:`rsfix.stabilize.framing.dynamic_zoom`): the frame's own.
     """
 
     index: int
@@ -169,7 +169,7 @@ class MotionTracker:
         How each pair's motion is measured (:func:`rsfix.motion.detector.estimate_motion`).
     focal_px : float, optional
         The lens's focal length, for the roll's fit (:func:`rsfix.rs.rotation.fit_rotation`).
-    lens : rsfix.rs.lens.Lens, optional
+    lens : rsfix.lens.Lens, optional
         The lens at the frames' size: the windows' motion is fitted in its pinhole's geometry.
     lookahead : int, optional
         Pairs after a frame's own that it waits for (default: the robust check's reach, 3; 0: a frame's

@@ -40,7 +40,7 @@ from ..errors import InputError
 from ..image.luma import luma_u8
 from ..image.sampling import remap_image
 from ..motion.coarse import coarse_displacement
-from .rotation import grid_maps
+from ..rs.rotation import grid_maps
 
 __all__ = ["HomographyMixture", "MixtureFit", "MODES", "track_points", "fit_mixture", "mixture_between",
            "mixture_maps", "correct_with_mixtures", "mixture_band_data"]
@@ -297,7 +297,7 @@ def correct_with_mixtures(frame: np.ndarray, mixtures, readout_fraction: float =
 
 def mixture_band_data(mixtures, times_s, width: int, bands: int = 8) -> np.ndarray:
     """The forward mixtures of consecutive frames (``mixtures[k]``: frame k to k+1, or None) as the rows
-    ``(row, start, end, dx, dy, roll, lever_y)`` :func:`rsfix.path.readout.readout_from_bands` takes: each band
+    ``(row, start, end, dx, dy, roll, lever_y)`` :func:`rsfix.readout.estimate.readout_from_bands` takes: each band
     centre's displacement at the centre column and the roll its dy shows across +-0.3 of the width (the
     readout check: the row time at which one smooth path explains every band)."""
     out = []

@@ -1,4 +1,4 @@
-"""Video and image-sequence input/output (rsfix.video.io)."""
+"""Video and image-sequence input/output (rsfix.media)."""
 
 from fractions import Fraction
 
@@ -12,8 +12,11 @@ from rsfix import MotionPath
 from rsfix._cli.main import main
 from rsfix.errors import InputError
 from rsfix.image.io import read_image, write_image
-from rsfix.video.frames import RgbFrame, rgb_to_yuv420
-from rsfix.video.io import SequenceWriter, VideoWriter, is_sequence, is_video_file, open_source
+from rsfix.image.frame import RgbFrame, rgb_to_yuv420
+from rsfix.media.sequence import SequenceWriter
+from rsfix.media.writer import VideoWriter
+from rsfix.media.probe import is_sequence, is_video_file
+from rsfix.media.source import open_source
 
 
 def test_timestamps_audio_rotation_metadata(tmp_path, texture):
@@ -56,7 +59,7 @@ def test_corrupt_and_truncated(tmp_path, texture, capsys):
 
 def test_interrupt_leaves_no_output(tmp_path, texture, monkeypatch):
     """Ctrl-C in the middle of a clip: no output file, no temporary file left behind."""
-    import rsfix.video.io as vio
+    import rsfix.media.writer as vio
 
     rs, _, _ = clip_frames(texture, MotionPath.constant((100.0, 0.0)), 8)
     src, out = tmp_path / "in.mp4", tmp_path / "out.mp4"
@@ -299,7 +302,7 @@ def test_a_live_lavfi_source_with_a_frame_limit(tmp_path, capsys):
     """Anything FFmpeg opens as an input format works as INPUT (a filter graph here), read once, stopped by
     --frames; its raw frames are encoded as H.264 without a note."""
     from rsfix._cli.main import main
-    from rsfix.video.io import VideoSource
+    from rsfix.media.source import VideoSource
 
     out = tmp_path / "live.mp4"
     assert main(["correct", "testsrc2=size=320x240:rate=30", "--input-format", "lavfi", "-o", str(out),

@@ -7,7 +7,7 @@ import pytest
 
 from rsfix import MotionPath, SensorTiming
 from rsfix.path.bands import measure_bands
-from rsfix.path.readout import estimate_readout
+from rsfix.readout.estimate import estimate_readout
 from rsfix.rs.scaler import velocity_to_displacement
 from rsfix.sim.simulate import render_clip
 
@@ -84,7 +84,7 @@ def test_a_turning_camera_shows_the_readout(big_photo, rate, shake_tones, fracti
     pinhole: the translation's path leaves 0.55-0.6 px at every fraction (not observable); the turning camera's
     model (the roll, and the growth off-centre with the focal length it picks) finds the readout (measured:
     within 0.03, contrast 0.36-0.60)."""
-    from rsfix.dense.rigid import focal_from_fov
+    from rsfix.lens import focal_from_fov
     from rsfix.sim.rotating import RotatingCamera
 
     cam = RotatingCamera(rate, focal_from_fov(320, 70.0), shake=shake_tones)
@@ -98,7 +98,7 @@ def test_a_turning_camera_shows_the_readout(big_photo, rate, shake_tones, fracti
 
 def test_a_steadily_turning_camera_is_not_observable(big_photo):
     """Steady rotation looks the same for every readout time, with the turning camera's model too."""
-    from rsfix.dense.rigid import focal_from_fov
+    from rsfix.lens import focal_from_fov
     from rsfix.sim.rotating import RotatingCamera
 
     cam = RotatingCamera((10.0, 15.0, 25.0), focal_from_fov(320, 60.0))

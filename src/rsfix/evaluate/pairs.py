@@ -7,7 +7,7 @@ rows read top to bottom) and one or more truths of ``rs_1``'s scene:
 anchor.  ``rs_1`` is corrected with the motion measured between ``rs_0`` and
 ``rs_1``, with the global model (the paper's) and/or with the dense model
 (:func:`rsfix.still.correct_still`, ``rs_1`` as its own second preview frame);
-PSNR and SSIM (:mod:`rsfix.sim.metrics`) of the uncorrected and corrected frames
+PSNR and SSIM (:mod:`rsfix.evaluate.metrics`) of the uncorrected and corrected frames
 against the truth are computed over the whole RGB image (alpha dropped), or over the white pixels of a
 ``<truth>_mask.png`` beside the truth where there is one (Carla-RS's first-scanline truths mark the
 pixels the RS frame never saw).

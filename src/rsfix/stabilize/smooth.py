@@ -11,10 +11,10 @@ pan between them).  A stabilised frame k shows the corrected image shifted by
 ``c_k = P_k - S_k``: output pixel x samples the corrected image at ``x + c_k``, so content at
 ``P_k`` lands at ``S_k``.  The roll is smoothed alike: the angle ``A_k`` integrated from the frames'
 roll rates (:mod:`rsfix.rs.rotation`), smoothed to ``B_k``, and each frame turned about its centre by
-``A_k - B_k`` (:func:`rsfix.rs.framing.turn_matrix`).
+``A_k - B_k`` (:func:`rsfix.stabilize.framing.turn_matrix`).
 
-``method="l1"`` smooths both instead by the L1-optimal path within the crop (:mod:`rsfix.path.l1`): the roll
-first, within its share of each frame's room (:class:`rsfix.rs.framing.CropRoom`), then x and y within what
+``method="l1"`` smooths both instead by the L1-optimal path within the crop (:mod:`rsfix.stabilize.l1`): the roll
+first, within its share of each frame's room (:class:`rsfix.stabilize.framing.CropRoom`), then x and y within what
 the turn leaves, so the crop hides every frame's borders.  Each shot is extended at both ends by ``L1_PAD_S``
 seconds, reflected through a line as for the Gaussian: the programme's first-difference term would otherwise
 slow a pan towards the free ends of the shot (a 300-frame pan at 100 px/s: the step's std 0.26 px without the
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..options import STABILIZE_PATHS, check_choice
-from ..rs.framing import CropRoom
+from .framing import CropRoom
 from .l1 import l1_path
 
 __all__ = ["StabilisedPath", "camera_positions", "smooth_positions", "l1_positions", "stabilise", "MIN_ROLL_SHARE",
@@ -106,7 +106,7 @@ def smooth_positions(positions_px: np.ndarray, fps: float, strength_s: float, sh
 
 def l1_positions(positions, margins, fps: float, shot_starts=()) -> np.ndarray:
     """``positions`` (K, C) smoothed per column by the L1-optimal path within ``margins`` (K, C) of them
-    (:func:`rsfix.path.l1.l1_path`), within each shot, each shot extended by ``L1_PAD_S`` at both ends (the
+    (:func:`rsfix.stabilize.l1.l1_path`), within each shot, each shot extended by ``L1_PAD_S`` at both ends (the
     extension's margins: the end frame's)."""
     p = np.asarray(positions, np.float64)
     room = np.broadcast_to(np.asarray(margins, np.float64), p.shape)

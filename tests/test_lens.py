@@ -1,4 +1,4 @@
-"""The fisheye lens (rsfix.rs.lens) and the global model's correction in its geometry."""
+"""The fisheye lens (rsfix.lens) and the global model's correction in its geometry."""
 
 import json
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rsfix.errors import InputError
-from rsfix.rs.lens import Lens, read_lens, read_profile_readout
+from rsfix.lens import Lens, read_lens, read_profile_readout
 
 #: A GoPro HERO6 Black wide lens (Gyroflow profile), at 1920x1080.
 GOPRO = Lens(879.574, 879.948, 953.486, 538.389, (0.0460807, 0.0463912, -0.0572097, 0.0280224), 1920, 1080)

@@ -11,39 +11,18 @@ smoothed in time; :func:`crop_room` how far a stabilised frame may move within a
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
 
 import cv2
 import numpy as np
 
 from ..image.sampling import pixel_grid
-from ..options import SCANS, check_choice
 
-__all__ = ["to_scan", "from_scan", "zoom_matrix", "zoom_grid", "zoom_maps", "auto_zoom", "shift_matrix", "turn_matrix",
-           "Framing", "frame_zoom", "dynamic_zoom", "CropRoom", "crop_room", "ZOOM_SMOOTH_S", "ROLL_SHARE"]
+__all__ = ["zoom_matrix", "zoom_grid", "zoom_maps", "auto_zoom", "shift_matrix", "turn_matrix", "Framing", "frame_zoom", "dynamic_zoom", "CropRoom", "crop_room", "ZOOM_SMOOTH_S", "ROLL_SHARE"]
 
 #: The dynamic zoom's smoothing: a Gaussian of this many seconds (standard deviation).
 ZOOM_SMOOTH_S = 0.5
 #: The share of the crop's room the L1 path's roll may use (the shift has the rest, and all of it without a roll).
 ROLL_SHARE = 0.5
-
-
-def to_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
-    """The function that turns a stored frame so that its readout lines are rows read top to bottom."""
-    check_choice(scan, SCANS, "scan direction")
-    return {"top-to-bottom": lambda a: a,
-            "bottom-to-top": lambda a: np.ascontiguousarray(a[::-1]),
-            "left-to-right": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)),
-            "right-to-left": lambda a: np.ascontiguousarray(np.swapaxes(a[:, ::-1], 0, 1))}[scan]
-
-
-def from_scan(scan: str) -> Callable[[np.ndarray], np.ndarray]:
-    """The inverse of :func:`to_scan`."""
-    check_choice(scan, SCANS, "scan direction")
-    return {"top-to-bottom": lambda a: a,
-            "bottom-to-top": lambda a: np.ascontiguousarray(a[::-1]),
-            "left-to-right": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)),
-            "right-to-left": lambda a: np.ascontiguousarray(np.swapaxes(a, 0, 1)[:, ::-1])}[scan]
 
 
 def zoom_grid(zoom: float, width: int, height: int):
@@ -222,7 +201,7 @@ def dynamic_zoom(affines, width: int, height: int, smooth_frames: float, shot_st
 
 @dataclass(frozen=True)
 class CropRoom:
-    """How far each stabilised frame may move within a crop, for the L1 path (:mod:`rsfix.path.l1`).
+    """How far each stabilised frame may move within a crop, for the L1 path (:mod:`rsfix.stabilize.l1`).
 
     ``out_half_px`` (a, b): the output's half-width and half-height in the corrected image at the crop's zoom;
     ``free_half_px`` (K, 2): per frame, those of the largest centred rectangle whose every pixel the

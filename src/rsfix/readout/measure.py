@@ -1,14 +1,14 @@
-"""The readout time measured from a video file or image sequence (:mod:`rsfix.path.readout`)."""
+"""The readout time measured from a video file or image sequence (:mod:`rsfix.readout.estimate`)."""
 
 from __future__ import annotations
 
 from itertools import islice
 
 from .._blas import one_blas_thread
-from ..dense.rigid import focal_from_fov
-from ..path.readout import ReadoutEstimate, band_data, readout_from_bands
-from ..rs.framing import to_scan
-from .io import open_source
+from ..lens import focal_from_fov
+from ..media.source import open_source
+from ..rs.scan import to_scan
+from .estimate import ReadoutEstimate, band_data, readout_from_bands
 
 __all__ = ["MAX_FRAMES", "measure_readout"]
 

@@ -1,4 +1,4 @@
-"""The paper's experiment (rsfix.sim.paper_experiment) and ``rsfix bench paper``."""
+"""The paper's experiment (rsfix.evaluate.paper) and ``rsfix bench paper``."""
 
 import json
 
@@ -8,7 +8,7 @@ import pytest
 from rsfix import SensorTiming
 from rsfix._cli.main import main
 from rsfix.image.io import read_image
-from rsfix.sim.paper_experiment import paper_path, run_paper_experiment
+from rsfix.evaluate.paper import paper_path, run_paper_experiment
 
 
 def test_paper_path_construction():

@@ -18,7 +18,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ..errors import InputError
+from .errors import InputError
+from .options import check_fov
 
 __all__ = ["Lens", "fisheye_angle", "read_lens", "read_profile_readout"]
 
@@ -158,3 +159,15 @@ def read_lens(path) -> Lens:
     except (KeyError, IndexError, TypeError, ValueError):
         raise InputError(f"{path}: a lens profile needs calib_dimension {{w, h}} and fisheye_params with "
                          "camera_matrix and distortion_coeffs (Gyroflow's format)") from None
+
+
+def focal_from_fov(width_px: float, hfov_deg: float) -> float:
+    """Focal length in pixels of a pinhole lens with horizontal field of view ``hfov_deg`` over ``width_px``.
+
+    >>> round(focal_from_fov(640, 90.0), 6)
+    320.0
+    >>> round(focal_from_fov(1920, 120.0), 1)  # a wide action camera
+    554.3
+    """
+    check_fov(hfov_deg)
+    return float(float(width_px) / 2.0 / np.tan(np.radians(hfov_deg) / 2.0))

@@ -1,4 +1,4 @@
-"""Framing (rsfix.rs.framing): turning frames to the readout direction and back, and the zoom."""
+"""Framing (rsfix.stabilize.framing): turning frames to the readout direction and back, and the zoom."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,8 @@ import pytest
 from rsfix.errors import InputError
 from rsfix.image.sampling import pixel_grid
 from rsfix.options import SCANS
-from rsfix.rs.framing import auto_zoom, from_scan, to_scan, zoom_grid, zoom_maps, zoom_matrix
+from rsfix.stabilize.framing import auto_zoom, zoom_grid, zoom_maps, zoom_matrix
+from rsfix.rs.scan import from_scan, to_scan
 
 W, H = 320, 240
 # a stored frame whose pixel says where it is: value = 1000 row + column (5 rows, 7 columns, 2 channels)

@@ -1,10 +1,10 @@
-"""The L1-optimal path (rsfix.path.l1) and its use per shot (rsfix.path.smooth.l1_positions)."""
+"""The L1-optimal path (rsfix.stabilize.l1) and its use per shot (rsfix.stabilize.smooth.l1_positions)."""
 
 import numpy as np
 import pytest
 
-from rsfix.path.l1 import l1_path
-from rsfix.path.smooth import l1_positions
+from rsfix.stabilize.l1 import l1_path
+from rsfix.stabilize.smooth import l1_positions
 
 F = 30.0
 

@@ -1,15 +1,16 @@
-"""Homography mixtures (rsfix.rs.mixtures) against exact rolling-shutter simulation."""
+"""Homography mixtures (rsfix.evaluate.mixtures) against exact rolling-shutter simulation."""
 
 import numpy as np
 import pytest
 
 from helpers import textured
 from rsfix import InputError, MotionPath, SensorTiming
-from rsfix.dense.rigid import focal_from_fov
-from rsfix.rs.mixtures import (HomographyMixture, correct_with_mixtures, fit_mixture, mixture_between, mixture_maps,
-                               track_points)
+from rsfix.lens import focal_from_fov
+from rsfix.evaluate.mixtures import (
+    HomographyMixture, correct_with_mixtures, fit_mixture, mixture_between, mixture_maps, track_points,
+)
 from rsfix.rs.model import RollingShutterModel
-from rsfix.sim.metrics import psnr
+from rsfix.evaluate.metrics import psnr
 from rsfix.sim.rotating import RotatingCamera
 from rsfix.sim.simulate import exact_correction, render_clip, render_frame
 

@@ -15,8 +15,8 @@ from helpers import textured
 
 from rsfix._cli.main import main
 from rsfix.image.io import read_image, write_image
-from rsfix.video.frames import plane_array
-from rsfix.video.io import format_bits
+from rsfix.image.frame import plane_array
+from rsfix.media.colour import format_bits
 
 av = pytest.importorskip("av")
 
@@ -151,7 +151,7 @@ def test_an_encoder_without_the_inputs_layout_says_so(tmp_path, capsys):
 
 def test_hdr10_metadata_is_carried(tmp_path, capsys):
     """PQ HEVC with a mastering display and content light level: both come out as they went in."""
-    from rsfix.video.io import HdrMetadata
+    from rsfix.media.colour import HdrMetadata
 
     if "libx265" not in av.codecs_available:
         pytest.skip("libx265 not in this PyAV build")

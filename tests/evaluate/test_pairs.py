@@ -1,4 +1,4 @@
-"""Evaluation against ground truth (rsfix.sim.evaluate, ``rsfix eval``)."""
+"""Evaluation against ground truth (rsfix.evaluate.pairs, ``rsfix eval``)."""
 
 import json
 
@@ -7,7 +7,7 @@ import pytest
 
 from rsfix import InputError, SensorTiming, render_global_shutter, simulate_rolling_shutter
 from rsfix._cli.main import main
-from rsfix.sim.evaluate import evaluate_sequence, find_sequences
+from rsfix.evaluate.pairs import evaluate_sequence, find_sequences
 from rsfix.image.io import read_image, write_image
 
 
@@ -116,7 +116,7 @@ def test_a_sequence_is_corrected_as_video_and_scored(tmp_path):
 
 def test_trajectories_that_need_neighbours_need_a_sequence(tmp_path):
     from rsfix import CorrectionSettings
-    from rsfix.sim.evaluate import evaluate_sequence
+    from rsfix.evaluate.pairs import evaluate_sequence
 
     pair = tmp_path / "pair"
     pair.mkdir()
@@ -139,7 +139,7 @@ def _count_models(monkeypatch, module, name):
 def test_model_dense_runs_and_shows_the_dense_model_only(tmp_path, texture, capsys, monkeypatch):
     import shutil
 
-    import rsfix.sim.evaluate as ev
+    import rsfix.evaluate.pairs as ev
     from rsfix import CorrectionSettings
 
     _make_sequences(tmp_path, texture)

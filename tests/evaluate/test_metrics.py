@@ -1,9 +1,9 @@
-"""Image metrics (rsfix.sim.metrics) against reference values."""
+"""Image metrics (rsfix.evaluate.metrics) against reference values."""
 
 import numpy as np
 import pytest
 
-from rsfix.sim.metrics import psnr, ssim
+from rsfix.evaluate.metrics import psnr, ssim
 
 
 def test_ssim_known_values():

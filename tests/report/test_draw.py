@@ -1,4 +1,4 @@
-"""Pictures (rsfix.sim.draw) as the command line writes them."""
+"""Pictures (rsfix.report.draw) as the command line writes them."""
 
 import numpy as np
 

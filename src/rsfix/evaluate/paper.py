@@ -32,9 +32,9 @@ from ..image.luma import luma_255
 from ..motion.detector import estimate_motion
 from ..motion.exhaustive import exhaustive_search
 from ..options import MotionOptions
+from ..sim.demo import sample_image
+from ..sim.simulate import MotionPath, render_frame
 from ..timing import SensorTiming
-from .demo import sample_image
-from .simulate import MotionPath, render_frame
 
 __all__ = ["PAPER_PATH_PX", "PaperFrame", "PaperResult", "paper_path", "run_paper_experiment"]
 

@@ -19,8 +19,8 @@ import numpy as np
 from ..errors import InputError
 from ..image.check import check_image, check_same
 from ..image.luma import luma_u8
-from .bands import measure_bands
-from .fit import ROLL_ARM, ROLL_GAIN, fit_bands
+from ..path.bands import measure_bands
+from ..path.fit import ROLL_ARM, ROLL_GAIN, fit_bands
 
 __all__ = ["ReadoutEstimate", "estimate_readout", "band_data", "readout_from_bands", "FRACTIONS"]
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from rsfix._cli.main import main
-from rsfix.video.io import open_source
-from rsfix.video.telemetry import FileCamera, parse_gpmf, read_file_camera, stabilisation_tags
+from rsfix.media.source import open_source
+from rsfix.media.telemetry import FileCamera, parse_gpmf, read_file_camera, stabilisation_tags
 from tests.helpers import make_clip, textured
 
 
