@@ -37,8 +37,29 @@ from .encode import (
 )
 from .probe import pyav
 from .source import NO_REORDER, VideoSource
+from .streams import (
+    ISO_FORMATS,
+    StreamAction,
+    clean_handler,
+    opus_layout,
+    plan_streams,
+    source_timecode,
+)
 
 __all__ = ["VideoWriter"]
+
+#: The stream metadata an output keeps (others, like the encoder's name or a stale timecode, are the input's).
+KEPT_METADATA = ("language", "title", "handler_name", "creation_time")
+
+
+def _kept_metadata(metadata) -> dict:
+    """The keys of :data:`KEPT_METADATA`, the handler name cleaned (:func:`rsfix.media.streams.clean_handler`)."""
+    kept = {k: v for k, v in metadata.items() if k.lower() in KEPT_METADATA}
+    for k in [k for k in kept if k.lower() == "handler_name"]:
+        name = clean_handler(kept.pop(k))
+        if name:
+            kept[k] = name
+    return kept
 
 
 class VideoWriter:
@@ -151,24 +172,38 @@ class VideoWriter:
                 raise InputError(f"encoder {self.codec!r} refused the settings for this video ({e2})") from None
 
     def _copy_from_source(self, stream) -> None:
-        """The source's rotation and metadata, and its other streams (added for copying)."""
+        """The source's rotation and metadata, its timecode, and its other streams (added for copying, or dropped
+        with a note: :func:`rsfix.media.streams.plan_streams`)."""
         src, in_stream = self.source, self.source.stream
         if src.rotation:
             stream.set_display_rotation(src.rotation)  # PyAV >= 18.1 writes the display matrix
         md = {k: v for k, v in src.container.metadata.items() if k.lower() not in ("encoder",)}
         self.container.metadata.update(md)
-        stream.metadata.update({k: v for k, v in in_stream.metadata.items()
-                                if k.lower() in ("language", "title", "handler_name", "creation_time")})
-        for s in src.container.streams:
-            if s.index == in_stream.index:
-                continue
-            try:
-                out = self.container.add_stream_from_template(s)
-                out.metadata.update({k: v for k, v in s.metadata.items() if k.lower() != "encoder"})
-                self.copied[s.index] = out
-            except (self.av.FFmpegError, ValueError) as e:
-                if not (s.type == "audio" and self._transcode_audio(s)):
-                    self.skipped.append(f"stream #{s.index} ({s.type}, {s.codec_context.name}): {e}")
+        stream.metadata.update(_kept_metadata(in_stream.metadata))
+        fps = float(stream.average_rate or 0) or float(self.fps or 30)
+        by_index = {s.index: s for s in src.container.streams}
+        for plan in plan_streams(src.container, in_stream.index, self.container.format.name, fps):
+            if plan.action is StreamAction.TIMECODE:
+                stream.metadata["timecode"] = source_timecode(src.container)
+                if self.container.format.name not in ISO_FORMATS:
+                    self.skipped.append(plan.note())
+            elif plan.action is StreamAction.DROP:
+                self.skipped.append(plan.note())
+            else:
+                self._add_copy(by_index[plan.index], plan)
+
+    def _add_copy(self, s, plan) -> None:
+        """Stream ``s`` added for copying its packets as they are (audio the container refuses: as Opus)."""
+        try:
+            out = self.container.add_stream_from_template(s)
+        except (self.av.FFmpegError, ValueError) as e:
+            if not (s.type == "audio" and self._transcode_audio(s)):
+                self.skipped.append(f"stream #{s.index} ({plan.label}): dropped: {self.path.suffix} does not take it "
+                                    f"({e})")
+            return
+        out.metadata.clear()  # the template's: a stale timecode, the handler name with its length byte
+        out.metadata.update(_kept_metadata(s.metadata))
+        self.copied[s.index] = out
 
     def _transcode_audio(self, s) -> bool:
         """An audio stream the container will not take as it is, re-encoded to Opus (WebM's; Matroska and MP4 take
@@ -178,6 +213,10 @@ class VideoWriter:
             return False
         try:
             out = self.container.add_stream("libopus", rate=48000)
+            channels = s.codec_context.layout.nb_channels
+            out.layout, opus_options = opus_layout(channels, s.codec_context.layout)
+            if opus_options:
+                out.options = opus_options
             dec = av.CodecContext.create(s.codec_context.name, "r")
             if s.codec_context.extradata:
                 dec.extradata = s.codec_context.extradata
@@ -289,9 +328,13 @@ class VideoWriter:
                 if self.container is not None:
                     try:
                         self.container.close()
+                    except self.av.FFmpegError as e:
+                        if ok:  # else discarding anyway: the error that brought us here is the one to report
+                            raise InputError(f"{self.path}: the output container could not be finished ({e}); "
+                                             "nothing was written: try another container such as .mkv") from None
                     except Exception:
                         if ok:
-                            raise  # discarding anyway: the error that brought us here is the one to report
+                            raise
             done = ok and self.container is not None
         finally:
             self.atomic.__exit__(None if done else RuntimeError, None, None)
