@@ -1,6 +1,7 @@
 """Settings objects (rsfix.options): every bad value is refused when the object is built, with an InputError
 naming the parameter; good values are normalised."""
 
+import json
 import math
 
 import numpy as np
@@ -9,7 +10,9 @@ import pytest
 from rsfix.dense.settings import QUALITY
 from rsfix.errors import InputError
 from rsfix.options import (AFFINES, ANCHORS, BORDERS, INTERPOLATIONS, METHODS, MODELS, QUALITIES, SCALERS, SCANS,
-                           RIGID_TRAJECTORIES, TRAJECTORIES, CorrectionSettings, MotionOptions, WarpOptions, check_choice)
+                           RIGID_TRAJECTORIES, TRAJECTORIES, Anchor, CorrectedBy, CorrectionSettings, Interpolation,
+                           Latency, Method, Model, MotionOptions, Quality, Scan, StabilizePath, Trajectory, WarpOptions,
+                           check_choice)
 
 
 def test_check_choice():
@@ -100,3 +103,67 @@ def test_settings_are_frozen():
         s.zoom = 2.0
     with pytest.raises(AttributeError):
         MotionOptions().grid = (2, 2)
+
+
+def test_vocabulary_words_read_as_strings():
+    assert Scan.TOP_TO_BOTTOM == "top-to-bottom" and {"top-to-bottom": 1}[Scan.TOP_TO_BOTTOM] == 1
+    assert str(Trajectory.RIGID_ACCELERATING) == f"{Trajectory.RIGID_ACCELERATING}" == "rigid+accelerating"
+    assert repr(Model.DENSE) == "'dense'" and json.dumps({"scan": Scan.LEFT_TO_RIGHT}) == '{"scan": "left-to-right"}'
+    assert SCANS == ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left") == Scan.words()
+    assert RIGID_TRAJECTORIES == ("rigid", "rigid+accelerating")
+    assert check_choice("cubic", Interpolation, "interpolation") is Interpolation.CUBIC
+    with pytest.raises(InputError, match="unknown interpolation 'bicubic': use one of nearest, linear, cubic"):
+        check_choice("bicubic", Interpolation, "interpolation")
+
+
+def test_settings_hold_the_members():
+    s = CorrectionSettings(model="dense", scan="right-to-left", trajectory="rigid", quality="fast", anchor="top")
+    assert (s.model, s.scan, s.trajectory, s.quality, s.anchor) == (Model.DENSE, Scan.RIGHT_TO_LEFT, Trajectory.RIGID,
+                                                                    Quality.FAST, Anchor.TOP)
+    assert type(s.scan) is Scan and type(s.latency) is Latency and type(s.stabilize_path) is StabilizePath
+    assert type(WarpOptions("cubic").interp) is Interpolation and type(MotionOptions("paper").method) is Method
+    assert CorrectionSettings(scan=Scan.BOTTOM_TO_TOP) == CorrectionSettings(scan="bottom-to-top")
+
+
+def test_scan_questions():
+    assert [s.is_transposed for s in Scan] == [False, False, True, True]
+    assert [s.is_reversed for s in Scan] == [False, True, False, True]
+
+
+@pytest.mark.parametrize("readout, scan", [(-12.5, "bottom-to-top"), (12.5, "top-to-bottom"), (0.0, "top-to-bottom"),
+                                           (-0.001, "bottom-to-top")])
+def test_scan_from_signed_readout(readout, scan):
+    assert Scan.from_signed_readout(readout) is Scan(scan)
+
+
+def test_trajectory_questions():
+    T = Trajectory
+    assert {t for t in T if t.is_rigid} == {T.RIGID, T.RIGID_ACCELERATING}
+    assert {t for t in T if t.needs_both_neighbours} == {T.ACCELERATING, T.PATH}
+    assert {t for t in T if not t.needs_own_frame} == {T.AUTO, T.CONSTANT}
+    assert {t for t in T if not t.works_with("global")} == {T.RIGID, T.RIGID_ACCELERATING}
+    assert {t for t in T if not t.works_with(Model.DENSE)} == {T.PATH}
+    for t in T:  # the settings refuse exactly the pairs works_with refuses
+        for model in Model:
+            if t.works_with(model):
+                assert CorrectionSettings(model=model, trajectory=t).trajectory is t
+            else:
+                with pytest.raises(InputError, match="model"):
+                    CorrectionSettings(model=model, trajectory=t)
+
+
+@pytest.mark.parametrize("trajectory, one_side, both_sides", [
+    ("auto", "constant", "accelerating"), ("rigid+accelerating", "rigid", "accelerating"),
+    ("constant", "constant", "constant"), ("rigid", "rigid", "rigid"), ("accelerating", "accelerating", "accelerating"),
+])
+def test_trajectory_for_dense_frame(trajectory, one_side, both_sides):
+    assert Trajectory(trajectory).for_dense_frame(False) is Trajectory(one_side)
+    assert Trajectory(trajectory).for_dense_frame(True) is Trajectory(both_sides)
+
+
+def test_corrected_by():
+    assert [CorrectedBy.dense(t) for t in ("constant", "accelerating", "rigid")] == [
+        "dense", "dense-accelerating", "dense-rigid"]
+    with pytest.raises(KeyError):
+        CorrectedBy.dense("rigid+accelerating")  # resolved per frame first (Trajectory.for_dense_frame)
+    assert not CorrectedBy.UNKNOWN and CorrectedBy.UNCORRECTED == "none"

@@ -22,6 +22,7 @@ import numpy as np
 
 from .errors import InputError
 from .lens import Lens
+from .options import Scan
 
 __all__ = ["CameraProfile", "CameraMode", "profiles", "find", "choose_mode", "describe"]
 
@@ -50,10 +51,8 @@ class CameraProfile:
         return " ".join(x for x in (self.brand, self.model, self.lens, self.setting) if x)
 
     @property
-    def readout_direction(self) -> str | None:
-        if self.readout_ms is None:
-            return None
-        return "bottom-to-top" if self.readout_ms < 0 else "top-to-bottom"
+    def readout_direction(self) -> Scan | None:
+        return None if self.readout_ms is None else Scan.from_signed_readout(self.readout_ms)
 
     def to_json(self) -> dict:
         return {"brand": self.brand, "model": self.model, "lens": self.lens, "setting": self.setting,
@@ -70,7 +69,7 @@ class CameraMode:
     profiles: tuple[CameraProfile, ...]
     readout_ms: float | None
     readout_spread_ms: float
-    scan: str
+    scan: Scan
     hfov_deg: float | None
     exact: bool
     note: str
@@ -245,7 +244,7 @@ def choose_mode(query: str, width: int, height: int, fps: float | None) -> Camer
     readouts = [p.readout_ms for p in mode if p.readout_ms is not None]
     ro = float(np.median(np.abs(readouts))) if readouts else None
     spread = float(np.ptp(np.abs(readouts))) if len(readouts) > 1 else 0.0
-    scan = "bottom-to-top" if readouts and np.median(readouts) < 0 else "top-to-bottom"
+    scan = Scan.from_signed_readout(float(np.median(readouts)) if readouts else 0.0)
     same = [p for p in hits if (p.width, p.height) == (p0.width, p0.height) and p.lens == p0.lens]
     fovs = [p.hfov_deg for p in same if p.hfov_deg is not None]
     # the lens only where the mode's picture has the clip's shape (another shape is another crop of the lens) and

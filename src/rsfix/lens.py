@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 
 from .errors import InputError
-from .options import check_fov
+from .options import Scan, check_fov
 
 __all__ = ["Lens", "fisheye_angle", "read_lens", "read_profile_readout"]
 
@@ -114,13 +114,15 @@ def _profile(path) -> dict:
     return doc
 
 
-#: Gyroflow's ``frame_readout_direction`` (a name, or its number) as a scan direction of :data:`rsfix.options.SCANS`.
-_DIRECTIONS = {"toptobottom": "top-to-bottom", "bottomtotop": "bottom-to-top", "lefttoright": "left-to-right",
-               "righttoleft": "right-to-left", "0": "top-to-bottom", "1": "bottom-to-top", "2": "left-to-right",
-               "3": "right-to-left"}
+#: Gyroflow's ``ReadoutDirection``, in its order (a profile's ``frame_readout_direction`` gives the name or the
+#: number), as a :class:`~rsfix.options.Scan`.
+_GYROFLOW_DIRECTIONS = (("TopToBottom", Scan.TOP_TO_BOTTOM), ("BottomToTop", Scan.BOTTOM_TO_TOP),
+                        ("LeftToRight", Scan.LEFT_TO_RIGHT), ("RightToLeft", Scan.RIGHT_TO_LEFT))
+_DIRECTIONS = {**{name.lower(): scan for name, scan in _GYROFLOW_DIRECTIONS},
+               **{str(i): scan for i, (_, scan) in enumerate(_GYROFLOW_DIRECTIONS)}}
 
 
-def read_profile_readout(path) -> tuple[float, str] | None:
+def read_profile_readout(path) -> tuple[float, Scan] | None:
     """A Gyroflow lens profile's readout time (ms, positive) and scan direction, or None where it has none
     (``frame_readout_time`` 0 or missing: most profiles).  A negative time is read bottom to top, as Gyroflow
     writes it where no direction is given."""
@@ -134,7 +136,7 @@ def read_profile_readout(path) -> tuple[float, str] | None:
         return None
     given = doc.get("frame_readout_direction")
     if given is None or str(given) == "":
-        return abs(ms), "bottom-to-top" if ms < 0 else "top-to-bottom"
+        return abs(ms), Scan.from_signed_readout(ms)
     scan = _DIRECTIONS.get(str(given).replace("_", "").replace(" ", "").lower())
     if scan is None:
         raise InputError(f"{path}: frame_readout_direction {given!r}: expected TopToBottom, BottomToTop, "

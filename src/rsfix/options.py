@@ -1,79 +1,290 @@
 """Option vocabularies and settings objects: each stated once, validated once.
 
-The CLI's ``choices`` come from the tuples below; the library takes the frozen
-settings objects, which refuse a bad value when they are built (the messages name
-the parameter).  Conventions: ``docs/conventions.md``.
+Every vocabulary is an enum of words (:class:`Vocabulary`: a member equals, hashes and prints as its
+word, so settings take the plain strings and outputs read as before); the questions code asks of a
+word are its properties (:attr:`Scan.is_transposed`, :attr:`Trajectory.needs_both_neighbours`, ...).
+The CLI's ``choices`` are the tuples of words below; the library takes the frozen settings objects,
+which refuse a bad value when they are built (the messages name the parameter) and hold the enum
+members.  This module depends on :mod:`rsfix.errors` alone.  Conventions: ``docs/conventions.md``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from enum import Enum
 
 from .errors import InputError
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .dense.settings import DenseSettings
-    from .lens import Lens
+__all__ = ["Vocabulary", "Interpolation", "Border", "Scan", "Anchor", "Model", "Affine", "Scaler", "Quality",
+           "Trajectory", "Latency", "Method", "Engine", "Zoom", "StabilizePath", "EncoderPreset", "CorrectedBy",
+           "INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
+           "TRAJECTORIES", "RIGID_TRAJECTORIES", "LATENCIES", "METHODS", "ENGINES", "PRESETS", "check_choice",
+           "WarpOptions", "LKOptions", "MotionOptions", "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S",
+           "check_strength", "check_fov", "MIN_GROUP", "MOTION_WIDTH_PX", "VideoInput", "ZOOMS", "STABILIZE_PATHS",
+           "DEFAULT_MAX_CROP"]
 
-__all__ = ["INTERPOLATIONS", "BORDERS", "SCANS", "ANCHORS", "MODELS", "AFFINES", "SCALERS", "QUALITIES",
-           "TRAJECTORIES", "RIGID_TRAJECTORIES", "LATENCIES", "METHODS", "ENGINES", "check_choice", "WarpOptions",
-           "LKOptions", "MotionOptions", "CorrectionSettings", "EncodeOptions", "DEFAULT_STRENGTH_S", "check_strength",
-           "MOTION_WIDTH_PX", "VideoInput", "ZOOMS", "STABILIZE_PATHS", "DEFAULT_MAX_CROP"]
 
-Interpolation = Literal["nearest", "linear", "cubic"]
-Border = Literal["constant", "replicate", "reflect"]
+class Vocabulary(str, Enum):
+    """A word of an option vocabulary: equal to its string (``Scan.TOP_TO_BOTTOM == "top-to-bottom"``), hashed,
+    printed and shown (``repr``) as it, so settings, messages and JSON read as the plain words do."""
 
-#: Sampling of the warp (the paper used nearest).
-INTERPOLATIONS = ("nearest", "linear", "cubic")
-#: What fills pixels whose source lies outside the input.
-BORDERS = ("constant", "replicate", "reflect")
-#: Readout directions as the picture is stored; frames are turned so that rows are read top to bottom.
-SCANS = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left")
-#: Which row's instant the corrected image shows (or a row number).
-ANCHORS = ("middle", "top")
-#: One velocity per frame (the paper's) or one per pixel from optical flow.
-MODELS = ("global", "dense")
-#: The global model's matrix: exact, or the paper's first-order Eq. 10.
-AFFINES = ("exact", "paper")
-#: Displacement to velocity: exact, or the paper's ``v = D F``.
-SCALERS = ("exact", "paper")
-#: Dense flow quality presets (:data:`rsfix.dense.settings.QUALITY`).
-QUALITIES = ("fast", "balanced", "best")
-#: How a pixel moves between its row's instant and the anchor's (:mod:`rsfix.dense.trajectories`; ``path``:
-#: along the camera's path fitted finer than the frame, :mod:`rsfix.video.jello`; ``auto``: in video with the
-#: global model, ``path`` for the frames whose motion it explains better, else ``constant``; elsewhere
-#: ``constant``).
-TRAJECTORIES = ("auto", "constant", "rigid", "accelerating", "rigid+accelerating", "path")
-#: The dense model's trajectories that fit a rigid camera motion (they use the frame's luma and the field of view).
-RIGID_TRAJECTORIES = ("rigid", "rigid+accelerating")
-#: Video: how many frames after a frame its correction waits for (:mod:`rsfix.video.corrector`).
-LATENCIES = ("full", "low")
-#: Motion detectors: windows and LK from a coarse stage, valid by agreement (default); the paper's as
-#: published; the exhaustive SSD baseline (:mod:`rsfix.motion.detector`).
-METHODS = ("lk", "paper", "exhaustive")
-#: Engines of the exhaustive search.
-ENGINES = ("opencv", "direct")
-#: Zooms found from the motion (video's first pass): the smallest fixed one for the clip, or one per frame that
-#: changes slowly (:func:`rsfix.stabilize.framing.dynamic_zoom`); else a number.
-ZOOMS = ("auto", "dynamic")
-#: How stabilisation smooths the camera path: a Gaussian of ``stabilize`` seconds, or the L1-optimal path within
-#: the crop (:mod:`rsfix.stabilize.l1`: still where it can, constant speed elsewhere).
-STABILIZE_PATHS = ("gaussian", "l1")
+    def __str__(self) -> str:
+        return str(self.value)
+
+    def __repr__(self) -> str:
+        return repr(self.value)
+
+    @classmethod
+    def words(cls) -> tuple[str, ...]:
+        """The vocabulary's words, in order (the CLI's ``choices``)."""
+        return tuple(m.value for m in cls)
+
+
+def check_choice(value, choices, name: str):
+    """``value`` if it is one of ``choices`` (a tuple of words, or a :class:`Vocabulary`: then its member),
+    else an :class:`InputError` naming ``name``."""
+    if isinstance(choices, type) and issubclass(choices, Vocabulary):
+        try:
+            return choices(value)
+        except (ValueError, TypeError):
+            raise InputError(f"unknown {name} {value!r}: use one of {', '.join(choices.words())}") from None
+    if value not in choices:
+        raise InputError(f"unknown {name} {value!r}: use one of {', '.join(choices)}")
+    return value
+
+
+class Interpolation(Vocabulary):
+    """Sampling of the warp (the paper used nearest)."""
+
+    NEAREST = "nearest"
+    LINEAR = "linear"
+    CUBIC = "cubic"
+
+
+class Border(Vocabulary):
+    """What fills pixels whose source lies outside the input."""
+
+    CONSTANT = "constant"
+    REPLICATE = "replicate"
+    REFLECT = "reflect"
+
+
+class Scan(Vocabulary):
+    """Readout directions as the picture is stored; frames are turned so that rows are read top to bottom
+    (:mod:`rsfix.rs.scan`)."""
+
+    TOP_TO_BOTTOM = "top-to-bottom"
+    BOTTOM_TO_TOP = "bottom-to-top"
+    LEFT_TO_RIGHT = "left-to-right"
+    RIGHT_TO_LEFT = "right-to-left"
+
+    @property
+    def is_transposed(self) -> bool:
+        """The readout lines are the stored picture's columns: turned to the scan's orientation, width and
+        height swap."""
+        return self in (Scan.LEFT_TO_RIGHT, Scan.RIGHT_TO_LEFT)
+
+    @property
+    def is_reversed(self) -> bool:
+        """The lines are read from the stored picture's bottom or right edge."""
+        return self in (Scan.BOTTOM_TO_TOP, Scan.RIGHT_TO_LEFT)
+
+    @classmethod
+    def from_signed_readout(cls, readout: float) -> Scan:
+        """The direction a signed readout time means (Gyroflow's profiles, the camera table): negative,
+        rows read bottom to top; else top to bottom."""
+        return cls.BOTTOM_TO_TOP if readout < 0 else cls.TOP_TO_BOTTOM
+
+
+class Anchor(Vocabulary):
+    """Which row's instant the corrected image shows (or a row number)."""
+
+    MIDDLE = "middle"
+    TOP = "top"
+
+
+class Model(Vocabulary):
+    """One velocity per frame (the paper's) or one per pixel from optical flow."""
+
+    GLOBAL = "global"
+    DENSE = "dense"
+
+
+class Affine(Vocabulary):
+    """The global model's matrix: exact, or the paper's first-order Eq. 10."""
+
+    EXACT = "exact"
+    PAPER = "paper"
+
+
+class Scaler(Vocabulary):
+    """Displacement to velocity: exact, or the paper's ``v = D F``."""
+
+    EXACT = "exact"
+    PAPER = "paper"
+
+
+class Quality(Vocabulary):
+    """Dense flow quality presets (the settings behind each: :data:`rsfix.dense.settings.QUALITY`)."""
+
+    FAST = "fast"
+    BALANCED = "balanced"
+    BEST = "best"
+
+
+class Trajectory(Vocabulary):
+    """How a pixel moves between its row's instant and the anchor's (:mod:`rsfix.dense.trajectories`).
+
+    ``path``: along the camera's path fitted finer than the frame (:mod:`rsfix.video.jello`); ``auto``: in
+    video with the global model, ``path`` for the frames whose motion it explains better, else ``constant``;
+    with the dense model, ``accelerating`` for a frame with a neighbour on each side, else ``constant``;
+    elsewhere ``constant``.
+    """
+
+    AUTO = "auto"
+    CONSTANT = "constant"
+    RIGID = "rigid"
+    ACCELERATING = "accelerating"
+    RIGID_ACCELERATING = "rigid+accelerating"
+    PATH = "path"
+
+    @property
+    def is_rigid(self) -> bool:
+        """Fits a rigid camera motion: uses the frame's luma and the field of view (the dense model's)."""
+        return self in (Trajectory.RIGID, Trajectory.RIGID_ACCELERATING)
+
+    @property
+    def needs_both_neighbours(self) -> bool:
+        """Measured from a frame before and one after (video, or a sequence of three or more frames)."""
+        return self in (Trajectory.ACCELERATING, Trajectory.PATH)
+
+    @property
+    def needs_own_frame(self) -> bool:
+        """Needs the corrected frame itself (its luma, or its flows to both sides), not only a velocity field
+        measured on other frames: all but ``auto`` and ``constant``."""
+        return self not in (Trajectory.AUTO, Trajectory.CONSTANT)
+
+    def works_with(self, model: Model | str) -> bool:
+        """Whether ``model`` has this trajectory: the rigid ones are the dense model's, ``path`` the global's."""
+        model = Model(model)
+        return not ((self.is_rigid and model is Model.GLOBAL) or (self is Trajectory.PATH and model is Model.DENSE))
+
+    def for_dense_frame(self, both_sides: bool) -> Trajectory:
+        """The trajectory the dense model takes for a frame with (``both_sides``) or without a neighbour on each
+        side: ``auto`` and ``rigid+accelerating`` take the acceleration where both sides show it, else
+        ``constant`` / ``rigid``; the others are themselves."""
+        if self is Trajectory.AUTO:
+            return Trajectory.ACCELERATING if both_sides else Trajectory.CONSTANT
+        if self is Trajectory.RIGID_ACCELERATING:
+            return Trajectory.ACCELERATING if both_sides else Trajectory.RIGID
+        return self
+
+
+class Latency(Vocabulary):
+    """Video: how many frames after a frame its correction waits for (:mod:`rsfix.video.corrector`)."""
+
+    FULL = "full"
+    LOW = "low"
+
+
+class Method(Vocabulary):
+    """Motion detectors: windows and LK from a coarse stage, valid by agreement (default); the paper's as
+    published; the exhaustive SSD baseline (:mod:`rsfix.motion.detector`)."""
+
+    LK = "lk"
+    PAPER = "paper"
+    EXHAUSTIVE = "exhaustive"
+
+
+class Engine(Vocabulary):
+    """Engines of the exhaustive search."""
+
+    OPENCV = "opencv"
+    DIRECT = "direct"
+
+
+class Zoom(Vocabulary):
+    """Zooms found from the motion (video's first pass): the smallest fixed one for the clip, or one per frame
+    that changes slowly (:func:`rsfix.stabilize.framing.dynamic_zoom`); else a number."""
+
+    AUTO = "auto"
+    DYNAMIC = "dynamic"
+
+
+class StabilizePath(Vocabulary):
+    """How stabilisation smooths the camera path: a Gaussian of ``stabilize`` seconds, or the L1-optimal path
+    within the crop (:mod:`rsfix.stabilize.l1`: still where it can, constant speed elsewhere)."""
+
+    GAUSSIAN = "gaussian"
+    L1 = "l1"
+
+
+class EncoderPreset(Vocabulary):
+    """x264's and x265's speed presets, fastest first."""
+
+    ULTRAFAST = "ultrafast"
+    SUPERFAST = "superfast"
+    VERYFAST = "veryfast"
+    FASTER = "faster"
+    FAST = "fast"
+    MEDIUM = "medium"
+    SLOW = "slow"
+    SLOWER = "slower"
+    VERYSLOW = "veryslow"
+    PLACEBO = "placebo"
+
+
+class CorrectedBy(Vocabulary):
+    """What corrected a video frame (:attr:`rsfix.video.temporal.FrameMotion.corrected_by`; the motion log's
+    ``model`` column): the global model's constant, accelerating, sub-frame path or rotation field; the dense
+    model with its constant, accelerating or rigid trajectory; or nothing (left as it is); empty where not
+    known."""
+
+    UNKNOWN = ""
+    UNCORRECTED = "none"
+    CONSTANT = "constant"
+    ACCELERATING = "accelerating"
+    PATH = "path"
+    ROTATION = "rotation"
+    DENSE = "dense"
+    DENSE_ACCELERATING = "dense-accelerating"
+    DENSE_RIGID = "dense-rigid"
+
+    @classmethod
+    def dense(cls, trajectory: Trajectory | str) -> CorrectedBy:
+        """The dense model's label for the trajectory a frame took (:meth:`Trajectory.for_dense_frame`)."""
+        return {Trajectory.CONSTANT: cls.DENSE, Trajectory.ACCELERATING: cls.DENSE_ACCELERATING,
+                Trajectory.RIGID: cls.DENSE_RIGID}[Trajectory(trajectory)]
+
+
+#: The words of each vocabulary, in order (the CLI's ``choices``).
+INTERPOLATIONS = Interpolation.words()
+BORDERS = Border.words()
+SCANS = Scan.words()
+ANCHORS = Anchor.words()
+MODELS = Model.words()
+AFFINES = Affine.words()
+SCALERS = Scaler.words()
+QUALITIES = Quality.words()
+TRAJECTORIES = Trajectory.words()
+#: The dense model's trajectories that fit a rigid camera motion (:attr:`Trajectory.is_rigid`).
+RIGID_TRAJECTORIES = tuple(t.value for t in Trajectory if t.is_rigid)
+LATENCIES = Latency.words()
+METHODS = Method.words()
+ENGINES = Engine.words()
+ZOOMS = Zoom.words()
+STABILIZE_PATHS = StabilizePath.words()
+PRESETS = EncoderPreset.words()
 
 
 #: The largest zoom (a zoom of 4 keeps a sixteenth of the frame).
 MAX_ZOOM = 4.0
 #: The largest window grid per side.
 MAX_GRID = 12
-
-
-def check_choice(value, choices: tuple, name: str) -> str:
-    """``value`` if it is one of ``choices``, else an :class:`InputError` naming ``name``."""
-    if value not in choices:
-        raise InputError(f"unknown {name} {value!r}: use one of {', '.join(choices)}")
-    return value
+#: The fewest windows that make a motion (three more than the two any similarity field fits): method ``lk``
+#: counts a motion where this many agree (:mod:`rsfix.motion.consensus`), so its grid needs at least as many.
+MIN_GROUP = 5
 
 
 def _pair(value, name: str, *, optional: bool = True):
@@ -91,14 +302,15 @@ def _pair(value, name: str, *, optional: bool = True):
 
 @dataclass(frozen=True)
 class WarpOptions:
-    """How the corrected image is sampled: ``interp`` in :data:`INTERPOLATIONS`, ``border`` in :data:`BORDERS`."""
+    """How the corrected image is sampled: ``interp`` an :class:`Interpolation`, ``border`` a :class:`Border`
+    (or their words)."""
 
-    interp: Interpolation = "linear"
-    border: Border = "replicate"
+    interp: Interpolation = Interpolation.LINEAR
+    border: Border = Border.REPLICATE
 
     def __post_init__(self) -> None:
-        check_choice(self.interp, INTERPOLATIONS, "interpolation")
-        check_choice(self.border, BORDERS, "border")
+        object.__setattr__(self, "interp", check_choice(self.interp, Interpolation, "interpolation"))
+        object.__setattr__(self, "border", check_choice(self.border, Border, "border"))
 
 
 @dataclass(frozen=True)
@@ -133,7 +345,7 @@ class MotionOptions:
 
     Parameters
     ----------
-    method : one of :data:`METHODS`
+    method : Method
     grid : (columns, rows)
         Window grid (the paper: 4 x 4).
     template, search : (w, h), optional
@@ -147,7 +359,7 @@ class MotionOptions:
         full resolution.
     """
 
-    method: Literal["lk", "paper", "exhaustive"] = "lk"
+    method: Method = Method.LK
     grid: tuple[int, int] = (4, 4)
     template: tuple[int, int] | None = None
     search: tuple[int, int] | None = None
@@ -155,14 +367,12 @@ class MotionOptions:
     max_width: int | None = MOTION_WIDTH_PX
 
     def __post_init__(self) -> None:
-        check_choice(self.method, METHODS, "method")
+        object.__setattr__(self, "method", check_choice(self.method, Method, "method"))
         object.__setattr__(self, "grid", _pair(self.grid, "grid", optional=False))
         if max(self.grid) > MAX_GRID:
             raise InputError(f"grid {self.grid[0]}x{self.grid[1]}: at most {MAX_GRID}x{MAX_GRID} windows "
                              "(the paper: 4x4)")
-        from .motion.consensus import MIN_GROUP  # here: the motion package imports this module
-
-        if self.method == "lk" and self.grid[0] * self.grid[1] < MIN_GROUP:
+        if self.method is Method.LK and self.grid[0] * self.grid[1] < MIN_GROUP:
             raise InputError(f"grid {self.grid[0]}x{self.grid[1]} gives {self.grid[0] * self.grid[1]} windows: method "
                              f"'lk' counts motion only where {MIN_GROUP} agree; give at least {MIN_GROUP} (e.g. 3x2) "
                              "or method 'paper'")
@@ -198,18 +408,18 @@ class CorrectionSettings:
 
     Parameters
     ----------
-    model : one of :data:`MODELS`
-    anchor : one of :data:`ANCHORS`, or a row number
+    model : Model
+    anchor : Anchor, or a row number
     warp : WarpOptions
     zoom : float, "auto" or "dynamic"
         Fixed zoom about the centre (>= 1) to hide undefined borders; ``"auto"`` (global model) finds the
         smallest that does; ``"dynamic"`` (video) one per frame, smoothed in time, never below what hides that
-        frame's borders.
-    scan : one of :data:`SCANS`
-    affine, scaler : one of :data:`AFFINES`, :data:`SCALERS`
+        frame's borders (:class:`Zoom`; kept as given: a word or a number).
+    scan : Scan
+    affine, scaler : Affine, Scaler
         The paper's first-order matrix and ``v = D F`` (stills only).
-    quality : one of :data:`QUALITIES`, or a :class:`rsfix.dense.settings.DenseSettings`
-    trajectory : one of :data:`TRAJECTORIES`
+    quality : Quality, or a :class:`rsfix.dense.settings.DenseSettings`
+    trajectory : Trajectory
         ``rigid`` is part of the dense model; ``auto`` (default) chooses per frame in video
         (:func:`rsfix.video.jello.path_explains`), ``constant`` elsewhere.
     hfov_deg : float, optional
@@ -221,7 +431,7 @@ class CorrectionSettings:
     stabilize : float, optional
         Video: also stabilise, smoothing the camera's path by a Gaussian of this many seconds
         (:mod:`rsfix.stabilize.smooth`), in the same warp.
-    stabilize_path : one of :data:`STABILIZE_PATHS`
+    stabilize_path : StabilizePath
         ``"l1"``: the L1-optimal path within the crop instead of the Gaussian (``stabilize`` then only turns
         stabilisation on).
     max_crop : float
@@ -232,45 +442,38 @@ class CorrectionSettings:
         (:mod:`rsfix.lens`) and writes the lens's geometry back ...
     undistort : bool
         ... or, with ``undistort``, the pinhole's (rectilinear) picture.
-    latency : one of :data:`LATENCIES`
+    latency : Latency
         Video: ``full`` (default) waits for the frames after each frame that the robust check and the
         sub-frame path look at; ``low`` gives each frame out once its next neighbour is known (live
         sources; :mod:`rsfix.video.corrector`).
+
+    Every vocabulary takes its words too (``scan="bottom-to-top"``); the object holds the enum members.
+    ``quality`` and ``lens`` are typed ``object`` here: their classes live in :mod:`rsfix.dense.settings` and
+    :mod:`rsfix.lens`, which import this module.
     """
 
-    model: Literal["global", "dense"] = "global"
-    anchor: str | float = "middle"
+    model: Model = Model.GLOBAL
+    anchor: Anchor | float = Anchor.MIDDLE
     warp: WarpOptions = field(default_factory=WarpOptions)
     zoom: float | str = 1.0
-    scan: str = "top-to-bottom"
-    affine: Literal["exact", "paper"] = "exact"
-    scaler: Literal["exact", "paper"] = "exact"
-    quality: str | DenseSettings = "balanced"
-    trajectory: str = "auto"
+    scan: Scan = Scan.TOP_TO_BOTTOM
+    affine: Affine = Affine.EXACT
+    scaler: Scaler = Scaler.EXACT
+    quality: Quality | object = Quality.BALANCED
+    trajectory: Trajectory = Trajectory.AUTO
     hfov_deg: float | None = None
     motion: MotionOptions = field(default_factory=MotionOptions)
     smooth: bool = True
     stabilize: float | None = None
-    stabilize_path: str = "gaussian"
+    stabilize_path: StabilizePath = StabilizePath.GAUSSIAN
     max_crop: float = DEFAULT_MAX_CROP
-    lens: Lens | None = None
+    lens: object | None = None
     undistort: bool = False
-    latency: str = "full"
+    latency: Latency = Latency.FULL
 
     def __post_init__(self) -> None:
-        check_choice(self.model, MODELS, "model")
-        if isinstance(self.anchor, str):
-            check_choice(self.anchor, ANCHORS, "anchor")
-        elif not isinstance(self.anchor, (int, float)) or not math.isfinite(self.anchor):
-            raise InputError(f"anchor {self.anchor!r}: use one of {', '.join(ANCHORS)} or a finite row number")
-        check_choice(self.scan, SCANS, "scan direction")
-        check_choice(self.affine, AFFINES, "affine")
-        check_choice(self.scaler, SCALERS, "scaler")
-        if isinstance(self.quality, str):
-            check_choice(self.quality, QUALITIES, "quality")
-        check_choice(self.trajectory, TRAJECTORIES, "trajectory")
-        check_choice(self.latency, LATENCIES, "latency")
-        if self.latency == "low" and self.trajectory == "path":
+        self._check_words()
+        if self.latency is Latency.LOW and self.trajectory is Trajectory.PATH:
             raise InputError("trajectory 'path' fits each frame's path from the frames after it: not with latency "
                              "'low' (use trajectory 'auto', which is 'constant' there, or 'accelerating')")
         if self.zoom not in ZOOMS:
@@ -282,27 +485,46 @@ class CorrectionSettings:
                 raise InputError(f"zoom {self.zoom!r} must be 'auto', 'dynamic' or a number from 1 to {MAX_ZOOM:g}")
             object.__setattr__(self, "zoom", z)
         self._check_stabilize()
-        if self.trajectory in RIGID_TRAJECTORIES and self.model == "global":
+        if self.trajectory.is_rigid and self.model is Model.GLOBAL:
             raise InputError(f"trajectory {self.trajectory!r} is part of the dense model: set model to 'dense'")
-        if self.trajectory == "path" and self.model == "dense":
+        if self.trajectory is Trajectory.PATH and self.model is Model.DENSE:
             raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet): "
                              "set model to 'global'")
         if self.undistort and self.lens is None:
             raise InputError("undistort needs the lens: give its profile (--lens FILE or a camera from the table)")
-        if self.lens is not None and (self.model != "global" or self.scan != SCANS[0] or self.affine != "exact"):
+        if self.lens is not None and (self.model is not Model.GLOBAL or self.scan is not Scan.TOP_TO_BOTTOM
+                                      or self.affine is not Affine.EXACT):
             raise InputError("a lens works with the global model's exact model on rows read top to bottom "
                              "(the dense model and other scan directions do not model the lens yet)")
         if self.hfov_deg is not None:
-            if self.model == "dense" and self.trajectory not in RIGID_TRAJECTORIES:
+            if self.model is Model.DENSE and not self.trajectory.is_rigid:
                 raise InputError("the field of view (fov) is used by the global model's rotation and by the dense "
                                  "model's trajectories 'rigid' and 'rigid+accelerating': set trajectory "
                                  "'rigid+accelerating' (or 'rigid'), or model 'global'")
             check_fov(self.hfov_deg)
 
+    def _word(self, name: str, vocabulary: type[Vocabulary], said: str) -> None:
+        """Field ``name`` as its :class:`Vocabulary` member, or InputError naming it ``said``."""
+        object.__setattr__(self, name, check_choice(getattr(self, name), vocabulary, said))
+
+    def _check_words(self) -> None:
+        self._word("model", Model, "model")
+        if isinstance(self.anchor, str):
+            self._word("anchor", Anchor, "anchor")
+        elif not isinstance(self.anchor, (int, float)) or not math.isfinite(self.anchor):
+            raise InputError(f"anchor {self.anchor!r}: use one of {', '.join(ANCHORS)} or a finite row number")
+        self._word("scan", Scan, "scan direction")
+        self._word("affine", Affine, "affine")
+        self._word("scaler", Scaler, "scaler")
+        if isinstance(self.quality, str):
+            self._word("quality", Quality, "quality")
+        self._word("trajectory", Trajectory, "trajectory")
+        self._word("latency", Latency, "latency")
+
     def _check_stabilize(self) -> None:
         if self.stabilize is not None:
             object.__setattr__(self, "stabilize", check_strength(self.stabilize))
-        check_choice(self.stabilize_path, STABILIZE_PATHS, "stabilize path")
+        self._word("stabilize_path", StabilizePath, "stabilize path")
         try:
             crop = float(self.max_crop)
         except (TypeError, ValueError):
@@ -311,9 +533,9 @@ class CorrectionSettings:
             raise InputError(f"max crop {self.max_crop!r}: give the share of the width and height the L1 path may "
                              f"crop, more than 0 and at most {1 - 1 / MAX_ZOOM:g} (default {DEFAULT_MAX_CROP:g}: 10 %)")
         object.__setattr__(self, "max_crop", crop)
-        if self.stabilize_path == "l1" and self.stabilize is None:
+        if self.stabilize_path is StabilizePath.L1 and self.stabilize is None:
             raise InputError("stabilize path 'l1' is a way to stabilise: set stabilize too")
-        if self.stabilize_path == "l1" and self.zoom == 1.0:
+        if self.stabilize_path is StabilizePath.L1 and self.zoom == 1.0:
             raise InputError("stabilize path 'l1' moves each frame within the crop, and zoom 1 leaves none: give zoom "
                              "'auto', 'dynamic' or a factor > 1")
 
@@ -324,7 +546,7 @@ class CorrectionSettings:
 
     @property
     def exact_scaler(self) -> bool:
-        return self.scaler == "exact"
+        return self.scaler is Scaler.EXACT
 
 
 def check_fov(hfov_deg: float) -> float:
@@ -351,7 +573,7 @@ class EncodeOptions:
             raise InputError(f"crf {self.crf!r}: x264 and x265 take 0 (lossless) to 51 (worst); 18 is visually "
                              "lossless, 23 their default")
         if self.preset is not None:
-            check_choice(self.preset, PRESETS, "preset")
+            check_choice(self.preset, PRESETS, "preset")  # kept as given: the encoder's own word
 
 
 @dataclass(frozen=True)
@@ -373,6 +595,3 @@ class VideoInput:
     def __str__(self) -> str:
         return self.spec
 
-
-#: x264's and x265's speed presets, fastest first.
-PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow", "placebo")

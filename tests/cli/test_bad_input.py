@@ -492,7 +492,7 @@ def test_path_trajectory_falls_back_per_frame(tmp_path):
             k += 1
     rep = correct_video(src, tmp_path / "out", TimingSpec(readout_ms=20.0, fps=30.0),
                         CorrectionSettings(trajectory="path"))
-    models = [m.model for m in rep.motions]
+    models = [m.corrected_by for m in rep.motions]
     assert rep.cuts == (6, 8), rep.cuts
     assert models[6:8] == ["constant", "constant"] and models.count("path") == 12, models
 

@@ -129,7 +129,7 @@ def test_each_frame_says_which_trajectory_corrected_it(photo):
         c = Corrector(TimingSpec(readout_fraction=1.0, fps=F), CorrectionSettings(model="dense", quality="fast",
                                                                               trajectory=tr))
         out = [o for f in frames for o in c.push(f)] + list(c.finish())
-        models[tr] = [o.motion.model for o in out]
+        models[tr] = [o.motion.corrected_by for o in out]
     assert models["auto"] == ["dense", "dense-accelerating", "dense-accelerating", "dense"]
     assert models["constant"] == ["dense"] * 4
     assert models["rigid+accelerating"] == ["dense-rigid", "dense-accelerating", "dense-accelerating", "dense-rigid"]

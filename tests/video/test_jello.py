@@ -48,7 +48,7 @@ def scores(tmp_path, scene, path, fraction):
             out["spread"] = np.median([f.band_spread_px for f in rep.motions if f.band_spread_px is not None])
             out["residual"] = np.median([f.path_residual_px for f in rep.motions if f.path_residual_px is not None])
             assert all(f.band_shift_px is not None and len(f.band_shift_px) == 8 for f in rep.motions if f.valid)
-        out[traj + " models"] = rep.models
+        out[traj + " models"] = rep.frames_corrected_by
     return out
 
 
@@ -97,7 +97,7 @@ def test_a_moving_object_does_not_turn_into_jello(tmp_path, big_photo):
         write_image(src / f"{k:03d}.png", np.where(np.arange(240)[:, None, None] < 80, *regions))
     spec = TimingSpec(readout_fraction=0.8, fps=F)
     auto = correct_video(src, tmp_path / "auto", spec, CorrectionSettings(), force=True)
-    assert auto.models == {"constant": N}, [(m.band_spread_px, m.path_residual_px) for m in auto.motions]
+    assert auto.frames_corrected_by == {"constant": N}, [(m.band_spread_px, m.path_residual_px) for m in auto.motions]
     correct_video(src, tmp_path / "const", spec, CorrectionSettings(trajectory="constant"), force=True)
     for k in range(N):
         assert np.array_equal(read_image(tmp_path / "auto" / f"{k:06d}.png"),

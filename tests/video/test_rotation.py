@@ -37,7 +37,7 @@ def _run(tmp_path, scene, path, settings=CorrectionSettings(), frames: int = N):
     exact = np.mean([psnr(exact_correction(rs, path, k / F, t), gs, mask=m) for k, (rs, gs) in enumerate(pairs)])
     result = correct_video(src, out, TimingSpec(readout_fraction=0.9, fps=F), settings, force=True)
     ours = np.mean([psnr(read_image(out / f"{k:06d}.png"), gs, mask=m) for k, (_, gs) in enumerate(pairs)])
-    return raw, exact, ours, [f.model for f in result.motions]
+    return raw, exact, ours, [f.corrected_by for f in result.motions]
 
 
 def _default_and(tmp_path, scene, path, settings, frames: int = 16):

@@ -14,7 +14,7 @@ from ..image.outputs import check_output
 from ..image.io import jpeg_exif, read_image, write_image
 from ..motion.consensus import MIN_GROUP
 from ..motion.detector import estimate_motion
-from ..options import RIGID_TRAJECTORIES, ZOOMS
+from ..options import ZOOMS
 from ..rs.correct import check_plausible
 from ..rs.scaler import Velocity
 from ..report.draw import draw_motion, side_by_side
@@ -201,7 +201,7 @@ def _with_camera(settings, args: argparse.Namespace, timing: ResolvedTiming):
 
     if args.scan is None and timing.scan is not None:
         settings = replace(settings, scan=timing.scan)
-    if args.fov is None and timing.hfov_deg is not None and settings.trajectory in RIGID_TRAJECTORIES:
+    if args.fov is None and timing.hfov_deg is not None and settings.trajectory.is_rigid:
         settings = replace(settings, hfov_deg=timing.hfov_deg)
     if settings.lens is None and timing.lens is not None and args.fov is None and settings.model == "global" \
             and settings.scan == "top-to-bottom" and settings.affine == "exact":
@@ -291,7 +291,7 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
                           "readout_source": timing.source, "in_camera_stabilisation": in_camera_stabilisation,
                           "expected_frames": rep.expected_frames,
                           "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt or None,
-                          "frames_by_model": rep.models,
+                          "frames_by_model": rep.frames_corrected_by,
                           "stabilize_s": settings.stabilize if settings.stabilize_path != "l1" else None,
                           "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
                           "zoom_mean": _mean_zoom(rep),
@@ -307,8 +307,8 @@ def _print_video_report(args: argparse.Namespace, rep, settings, timing: Resolve
              if settings.zoom == "dynamic" else "")
           + (f", {rep.uncorrected} of them without reliable motion, left as they were"
              if 0 < rep.uncorrected < rep.frames else " as they were" if rep.uncorrected else "")
-          + (f", {rep.models['path']} frames along the sub-frame path (jello)"
-             if rep.models.get("path") and settings.trajectory == "auto" else "")
+          + (f", {rep.frames_corrected_by['path']} frames along the sub-frame path (jello)"
+             if rep.frames_corrected_by.get("path") and settings.trajectory == "auto" else "")
           + (f", {len(rep.cuts)} cut{'s' * (len(rep.cuts) != 1)} (new shot{'s' * (len(rep.cuts) != 1)} at "
              f"frame{'s' * (len(rep.cuts) != 1)} {', '.join(map(str, rep.cuts))})" if rep.cuts else ""))
     if rep.stopped:

@@ -12,7 +12,7 @@ from ..errors import InputError, RsfixError
 from ..image.dtype import to_rgb8
 from ..image.io import check_image_extension, write_image
 from ..image.outputs import check_output
-from ..options import ENGINES, MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings
+from ..options import ENGINES, MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings, Trajectory
 from ..report.draw import line_chart, side_by_side
 from ..evaluate.pairs import MODEL_FIELDS, evaluate_sequence, find_sequences, is_frame_sequence, summarise
 
@@ -141,7 +141,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
         check_report(args, [], [args.sheet])
     seqs = find_sequences(args.dir)
-    if args.trajectory in ("accelerating", "path") and seqs and not any(map(is_frame_sequence, seqs)):
+    if Trajectory(args.trajectory).needs_both_neighbours and seqs and not any(map(is_frame_sequence, seqs)):
         raise InputError(f"--trajectory {args.trajectory} needs the frames around each one: {args.dir} holds pairs "
                          "only (rs_0, rs_1); give it sequences of three or more frames, or use constant, auto or "
                          "rigid")

@@ -13,7 +13,7 @@ from ..errors import InputError
 from ..image.check import check_image, check_same
 from ..image.luma import luma_u8
 from ..image.sampling import remap_image
-from ..options import RIGID_TRAJECTORIES, CorrectionSettings
+from ..options import CorrectionSettings
 from ..stabilize.framing import zoom_grid, zoom_maps
 from ..rs.model import anchor_row as _anchor_row
 from ..timing import SensorTiming
@@ -89,7 +89,7 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     zoom = fixed_zoom(settings)
     flows = measure_flows(image, neighbours, s)
     dm = dense_maps(flows, row_time_s, anchor_row, quality=s, trajectory=settings.trajectory,
-                    luma=luma_u8(image) if settings.trajectory in RIGID_TRAJECTORIES else None, focal_px=focal_px,
+                    luma=luma_u8(image) if settings.trajectory.is_rigid else None, focal_px=focal_px,
                     global_velocity=global_velocity)
     h, w = image.shape[:2]
     maps = dm.lazy(zoom_grid(zoom, w, h) if zoom != 1.0 else None)  # each made when it is used (combine_views)
@@ -129,7 +129,7 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
         raise InputError("the preview frame rate is needed: give fps in the preview timing")
     prev, curr = check_image(prev, "prev", min_size=MIN_SIZE_PX), check_image(curr, "curr", min_size=MIN_SIZE_PX)
     check_same(prev, curr, ("prev", "curr"))
-    if settings.trajectory not in ("auto", "constant"):
+    if settings.trajectory.needs_own_frame:
         raise InputError(f"trajectory {settings.trajectory!r} needs the frame the flow is measured on: correct "
                          "the second preview frame itself (the frame after PREV), or use a video")
     zoom = fixed_zoom(settings)

@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 
 from ..image.sampling import pixel_grid, sample_points
-from ..options import TRAJECTORIES, check_choice
+from ..options import Trajectory, check_choice
 from ..stabilize.framing import zoom_maps
 from .settings import dense_settings
 from .trajectories import accelerating_velocity, both_sides, rigid_change
@@ -94,7 +94,7 @@ class DenseMaps:
         working grid, in its pixels.
     grid : WorkingGrid
         The frame's full grid and the working grid of the flows and ``field``.
-    trajectory : str
+    trajectory : Trajectory
         The trajectory the own map took: ``constant``, ``accelerating`` or ``rigid`` (``auto`` and
         ``rigid+accelerating`` resolved for this frame's neighbours).
     """
@@ -102,7 +102,7 @@ class DenseMaps:
     field: VelocityField
     work: tuple[tuple[np.ndarray, np.ndarray], ...]
     grid: WorkingGrid
-    trajectory: str = "constant"
+    trajectory: Trajectory = Trajectory.CONSTANT
 
     def lazy(self, at=None) -> list:
         """The own map and each neighbour's as :class:`LazyMap` s, sampled at the :func:`rsfix.stabilize.framing.zoom_grid`
@@ -130,16 +130,7 @@ class LazyMap:
         return self.grid.upsample_points(*self.work, x, y)
 
 
-def _resolved(trajectory: str, flows) -> str:
-    """The trajectory a frame with these neighbours takes: ``auto`` and ``rigid+accelerating`` take the
-    acceleration measured where both sides show it, else ``constant`` / ``rigid``."""
-    if trajectory in ("auto", "rigid+accelerating"):
-        fallback = "rigid" if trajectory == "rigid+accelerating" else "constant"
-        return "accelerating" if both_sides([n.dt_s for n in flows]) else fallback
-    return trajectory
-
-
-def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float, trajectory: str,
+def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float, trajectory: Trajectory,
                   luma, focal_px) -> np.ndarray:
     if trajectory == "rigid":
         if luma is None:
@@ -152,7 +143,8 @@ def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float
     return vf.velocity
 
 
-def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced", trajectory: str = "constant",
+def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced",
+               trajectory: Trajectory | str = Trajectory.CONSTANT,
                luma: np.ndarray | None = None, focal_px: float | None = None, global_velocity=None) -> DenseMaps:
     """From a frame's measured :class:`~rsfix.dense.velocity.NeighbourFlow` s to the maps that correct it.
 
@@ -163,7 +155,7 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     ``row_time_s``, ``anchor_row``, ``focal_px`` and ``global_velocity`` are the full grid's.  Stills and
     video both go through here.
     """
-    check_choice(trajectory, TRAJECTORIES, "trajectory")
+    trajectory = check_choice(trajectory, Trajectory, "trajectory")
     grid = flows[0].grid
     s = working_settings(dense_settings(quality), grid.level)
     tau, a = grid.row_time(row_time_s), grid.row(anchor_row)
@@ -171,7 +163,7 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     if luma is not None and luma.shape[:2] != grid.work:
         luma = working_luma(luma, grid.level, grid.working_filter)
     focal = None if focal_px is None else focal_px / grid.scale
-    used = _resolved(trajectory, flows)
+    used = trajectory.for_dense_frame(both_sides([n.dt_s for n in flows]))
     v_own = _own_velocity(flows, vf, tau, a, used, luma, focal)
     mx, my = dense_source_map(v_own, tau, a, iterations=s.fixed_point_iterations)
     maps = neighbour_maps(neighbour_velocities(vf.constants, vf.velocity), mx, my, [n.dt_s for n in flows], tau)

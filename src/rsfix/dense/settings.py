@@ -7,15 +7,23 @@ from dataclasses import dataclass, field
 import cv2
 
 from ..errors import InputError
-from ..options import QUALITIES, check_choice
+from ..options import Quality, Vocabulary, check_choice
 
-__all__ = ["FlowSettings", "DenseSettings", "QUALITY", "dense_settings", "MIN_WORKING_WIDTH",
+__all__ = ["FlowSettings", "DenseSettings", "QUALITY", "dense_settings", "MIN_WORKING_WIDTH", "WorkingFilter",
            "WORKING_FILTERS"]
 
 #: The narrowest working resolution (:mod:`rsfix.dense.working`).
 MIN_WORKING_WIDTH = 64
-#: How a frame is reduced to its working grid (:mod:`rsfix.dense.working`).
-WORKING_FILTERS = ("gaussian", "area")
+
+
+class WorkingFilter(Vocabulary):
+    """How a frame is reduced to its working grid (:mod:`rsfix.dense.working`): ``cv2.pyrDown``, or block means."""
+
+    GAUSSIAN = "gaussian"
+    AREA = "area"
+
+
+WORKING_FILTERS = WorkingFilter.words()
 
 
 @dataclass(frozen=True)
@@ -76,7 +84,7 @@ class DenseSettings:
         (:mod:`rsfix.dense.working`); None: at full resolution.
     min_working_width : int or None
         A frame no wider than ``working_width`` is still halved once where its half is at least this wide.
-    working_filter : str
+    working_filter : WorkingFilter
         How the frame is reduced to the working grid: ``"gaussian"`` (``cv2.pyrDown``) or ``"area"`` (block
         means: sharper, which DIS's medium preset measures better; :mod:`rsfix.dense.working`).
     mismatch_ratio, mismatch_levels : float or None, float
@@ -95,12 +103,12 @@ class DenseSettings:
     agreement_levels: float | None = None
     working_width: int | None = None
     min_working_width: int | None = None
-    working_filter: str = "gaussian"
+    working_filter: WorkingFilter = WorkingFilter.GAUSSIAN
     mismatch_ratio: float | None = 2.0
     mismatch_levels: float = 12.0
 
     def __post_init__(self) -> None:
-        check_choice(self.working_filter, WORKING_FILTERS, "working filter")
+        object.__setattr__(self, "working_filter", check_choice(self.working_filter, WorkingFilter, "working filter"))
         if self.working_width is not None and (isinstance(self.working_width, bool) or
                                                int(self.working_width) != self.working_width or
                                                self.working_width < MIN_WORKING_WIDTH):
@@ -108,10 +116,10 @@ class DenseSettings:
                              f"{MIN_WORKING_WIDTH}, or None for full resolution")
 
 
-#: The presets behind :data:`rsfix.options.QUALITIES` (measurements: ``docs/design-notes.md``,
+#: The presets behind each :class:`rsfix.options.Quality` (measurements: ``docs/design-notes.md``,
 #: ``docs/dense-speed.md``).  ``best``'s forward-backward tolerance is lenient on purpose: it only catches
 #: flow that failed outright; ``best`` measures at full resolution.
-QUALITY = dict(zip(QUALITIES, (
+QUALITY = dict(zip(Quality, (
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640, min_working_width=320),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True, fuse=False), agreement_levels=20.0,
                   working_width=640, working_filter="area"),
@@ -125,7 +133,4 @@ def dense_settings(quality) -> DenseSettings:
     """The :class:`DenseSettings` for a quality name (a DenseSettings passes through)."""
     if isinstance(quality, DenseSettings):
         return quality
-    try:
-        return QUALITY[quality]
-    except KeyError:
-        raise InputError(f"unknown quality {quality!r}: use one of {', '.join(QUALITY)}") from None
+    return QUALITY[check_choice(quality, Quality, "quality")]

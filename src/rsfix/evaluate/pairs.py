@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InputError, NoReliableMotion, RsfixError
 from ..image.io import read_image
-from ..options import CorrectionSettings
+from ..options import CorrectedBy, CorrectionSettings, Model, Trajectory
 from ..still import Preview, correct_still
 from ..timing import TimingSpec
 from .metrics import psnr, ssim
@@ -137,7 +137,7 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: Correc
         return evaluate_frames(seq, readout_fraction, settings, dense=dense, global_model=global_model,
                                keep_images=keep_images)
     models = _models(settings, dense, global_model, "constant")
-    if settings.trajectory in ("accelerating", "path"):
+    if settings.trajectory.needs_both_neighbours:
         raise InputError(f"sequence {seq.name}: trajectory {settings.trajectory!r} needs the frames around each one: "
                          "a sequence of three or more (rs_0, rs_1, rs_2, ...)")
     spec = TimingSpec(readout_fraction=readout_fraction, fps=1.0)
@@ -257,7 +257,7 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
     if not truths:
         raise InputError(f"sequence {seq.name}: no truth (gs_K.png, gs_K_m.png or gs_K_f.png)")
     spec = TimingSpec(readout_fraction=readout_fraction, fps=30.0)  # the time scale cancels: tau is R / (F H)
-    glob_traj = settings.trajectory if settings.trajectory in ("auto", "constant", "accelerating", "path") else "auto"
+    glob_traj = settings.trajectory if settings.trajectory.works_with(Model.GLOBAL) else Trajectory.AUTO
     models = _models(settings, dense, global_model, glob_traj)
     images: dict = {}   # (anchor, model) -> {frame: corrected image}
     motions: dict = {}  # anchor -> the global model's FrameMotion per frame
@@ -288,6 +288,6 @@ def _global_motion(m, trajectory: str) -> tuple[tuple[float, float] | None, str]
     """A frame's displacement by the global model (its ``FrameMotion`` ``m``) and the note it calls for."""
     d = None if m.displacement_px is None else tuple(float(x) for x in m.displacement_px)
     note = "" if m.valid else "no reliable motion (global model); left uncorrected"
-    if m.valid and trajectory in ("path", "accelerating") and m.model != trajectory:  # said, not silent
-        note = f"global model: {m.model} for this frame, not the {trajectory} trajectory"
+    if m.valid and Trajectory(trajectory).needs_both_neighbours and m.corrected_by != CorrectedBy(trajectory):
+        note = f"global model: {m.corrected_by} for this frame, not the {trajectory} trajectory"  # said, not silent
     return d, note

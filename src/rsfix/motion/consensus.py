@@ -26,10 +26,10 @@ from itertools import combinations
 
 import numpy as np
 
+from ..options import MIN_GROUP
+
 __all__ = ["MIN_GROUP", "MIN_SHARE", "SPLIT_RATIO", "agreement_tolerance", "group_windows", "choose_group"]
 
-#: The fewest windows that make a motion (three more than the two any similarity field fits).
-MIN_GROUP = 5
 #: The share of the measurable windows the chosen group must hold.
 MIN_SHARE = 0.4
 #: How many times larger than the next group the largest must be to be chosen on size alone.

@@ -49,7 +49,7 @@ def video_report(path, *, source, output, rep, settings, readout_source: str, co
     """A video's report: summary, the motion chart (and the stabilised path), the per-frame table, and the
     frames with the largest correction before and after."""
     page = Page(f"rsfix: {source}")
-    models = ", ".join(f"{k} {v}" for k, v in sorted(rep.models.items()))
+    models = ", ".join(f"{k} {v}" for k, v in sorted(rep.frames_corrected_by.items()))
     page.summary({**({"command": command} if command else {}),
                   "input": source, "output": output, "frames": rep.frames, "time taken": f"{rep.seconds:.1f} s",
                   "model": settings.model, "trajectory": f"{settings.trajectory} (frames: {models})",
@@ -78,7 +78,7 @@ def video_report(path, *, source, output, rep, settings, readout_source: str, co
     page.heading("Every frame")
     page.table(["frame", "time s", "vx px/s", "vy px/s", "ax px/s²", "ay px/s²", "model", "valid", "new shot"],
                [[m.index, m.time_s, m.velocity_px_s[0], m.velocity_px_s[1], m.acceleration_px_s2[0],
-                 m.acceleration_px_s2[1], m.model, m.valid, m.shot_start] for m in rep.motions], scroll=True)
+                 m.acceleration_px_s2[1], m.corrected_by, m.valid, m.shot_start] for m in rep.motions], scroll=True)
     page.write(path, replace=replace)
 
 

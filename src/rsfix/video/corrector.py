@@ -44,7 +44,7 @@ from ..dense.views import combine_views
 from ..dense.working import working_level, working_luma, working_settings
 from ..errors import InputError
 from ..image.check import check_image
-from ..options import RIGID_TRAJECTORIES, ZOOMS, CorrectionSettings, WarpOptions
+from ..options import ZOOMS, CorrectedBy, CorrectionSettings, Trajectory, WarpOptions
 from ..rs.correct import plan_correction
 from ..stabilize.framing import Framing
 from ..rs.scan import from_scan, to_scan
@@ -80,16 +80,16 @@ def _global_warp(plan: Plan, settings: CorrectionSettings, write):
             rows = accelerating_row_map(m.velocity_px_s, m.acceleration_px_s2, t, plan.anchor_row,
                                         velocity_row=m.velocity_offset_s / t.row_time_s)
             write(frame.warp_rows(rows, framing.matrix(m.index), interp=w.interp, border=w.border),
-                  replace(m, model="accelerating"))
+                  replace(m, corrected_by=CorrectedBy.ACCELERATING))
             return
         turn, used = rotation(m)
         if used:
             write(frame.warp_rows(turn, framing.matrix(m.index), interp=w.interp, border=w.border),
-                  replace(m, model="rotation"))
+                  replace(m, corrected_by=CorrectedBy.ROTATION))
         else:
             affine = plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
             write(frame.warp(affine @ framing.matrix(m.index), interp=w.interp, border=w.border),
-                  replace(m, model="constant" if m.valid else "none"))
+                  replace(m, corrected_by=CorrectedBy.CONSTANT if m.valid else CorrectedBy.UNCORRECTED))
 
     return warp
 
@@ -127,7 +127,7 @@ class _DenseJob:
     timing: SensorTiming
     anchor_row: float
     settings: DenseSettings
-    trajectory: str
+    trajectory: Trajectory
     framing: Framing
     warp: WarpOptions
     focal_px: float | None
@@ -137,17 +137,18 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
     """Correct one frame from its neighbours' flows and write it (a frame alone in its shot: as it is); ``luma``:
     its working-grid luma."""
     if not flows:
-        write(cur, FrameMotion(index, cur.time_s, None, (0.0, 0.0), False, 0, shot_start=shot_start, model="none"))
+        write(cur, FrameMotion(index, cur.time_s, None, (0.0, 0.0), False, 0, shot_start=shot_start,
+                               corrected_by=CorrectedBy.UNCORRECTED))
         return
     dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
-                    luma=luma if job.trajectory in RIGID_TRAJECTORIES else None, focal_px=job.focal_px)
+                    luma=luma if job.trajectory.is_rigid else None, focal_px=job.focal_px)
     # every map sampled at the output's grid (zoom, stabilising shift)
     maps = dm.lazy(job.framing.grid(index))  # each made at full size when it is used (combine_views)
     v, reliable = dm.field.velocity, dm.field.reliable
     med = dm.grid.full_velocity(np.median(v.reshape(-1, 2), axis=0))
     m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
                     len(neighbours), shot_start=shot_start,
-                    model="dense" if dm.trajectory == "constant" else f"dense-{dm.trajectory}")
+                    corrected_by=CorrectedBy.dense(dm.trajectory))
 
     def sample(frame, x, y):
         return frame.warp_map(x, y, interp=job.warp.interp, border=job.warp.border)
@@ -239,7 +240,7 @@ class _DenseRun:
 @dataclass(frozen=True)
 class Corrected:
     """One corrected frame: ``frame`` (as stored: the scan direction turned back; the kind pushed) and its
-    :class:`~rsfix.video.temporal.FrameMotion` (``motion.model``: what corrected it)."""
+    :class:`~rsfix.video.temporal.FrameMotion` (``motion.corrected_by``: what corrected it)."""
 
     frame: object
     motion: FrameMotion

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..image.pyramid import Pyramid
+from ..options import CorrectedBy
 from ..path.bands import BANDS, measure_bands, reduce_for_bands
 from ..path.fit import fit_turning
 from ..rs.model import row_map
@@ -163,7 +164,7 @@ def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, 
     m = FrameMotion(index, t0, (float(over[0, 0]), float(over[1, 0])), (float(v[0]), float(v[1])), True, len(window),
                     shot_start=index > 0 and shots.get(index - 1) != shots[index], band_spread_px=spread,
                     path_residual_px=float(fit.residual_px * np.sqrt(2)),
-                    band_shift_px=tuple((float(a), float(b)) for a, b in bands), model="path")
+                    band_shift_px=tuple((float(a), float(b)) for a, b in bands), corrected_by=CorrectedBy.PATH)
     # the roll matters where it moves a corner by MIN_ROLL_EFFECT_PX between the anchor's instant and the ends'
     corner_px = np.ptp(roll(t0 + np.array([0.0, anchor, rows - 1.0]) * tau)) * np.hypot(timing.cols, rows) / 2
     return PathFrame(moved, (ends - reach).min(axis=1), (ends + reach).max(axis=1), m, (float(step[0]), float(step[1])),
@@ -293,7 +294,7 @@ class PathRun:
                 band_shift_px=got.motion.band_shift_px))
         elif got is None:
             self.write(frame, FrameMotion(index, frame.time_s, None, (0.0, 0.0), False, 0,
-                                          shot_start=pt.shot_start(index), model="none"))
+                                          shot_start=pt.shot_start(index), corrected_by=CorrectedBy.UNCORRECTED))
         else:
             rows = row_map(got.moved, timing.rows) if got.turned is None else \
                 TurningRows(got.turned, ((timing.cols - 1) / 2.0, (timing.rows - 1) / 2.0))

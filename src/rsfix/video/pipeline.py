@@ -14,6 +14,7 @@ until their neighbours' motion is known (a few frames), so memory does not grow 
 from __future__ import annotations
 
 import time
+import warnings
 from itertools import islice
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -24,7 +25,7 @@ import numpy as np
 from .._blas import one_blas_thread
 from ..errors import InputError
 from ..image.outputs import check_output
-from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, ZOOMS
+from ..options import CorrectionSettings, EncodeOptions, VideoInput, ZOOMS
 from ..rs.correct import plan_correction
 from ..stabilize.smooth import stabilise
 from ..stabilize.framing import ZOOM_SMOOTH_S, Framing, auto_zoom, crop_room, dynamic_zoom
@@ -82,12 +83,19 @@ class VideoReport:
         return self.expected_frames is not None and self.frames < self.expected_frames - 1
 
     @property
-    def models(self) -> dict[str, int]:
-        """How many frames each model corrected (``FrameMotion.model``: ``path``, ``constant``, ...)."""
+    def frames_corrected_by(self) -> dict[str, int]:
+        """How many frames each :class:`~rsfix.options.CorrectedBy` corrected (``FrameMotion.corrected_by``:
+        ``path``, ``constant``, ...; ``unknown`` where not known)."""
         out: dict[str, int] = {}
         for m in self.motions:
-            out[m.model or "unknown"] = out.get(m.model or "unknown", 0) + 1
+            out[m.corrected_by or "unknown"] = out.get(m.corrected_by or "unknown", 0) + 1
         return out
+
+    @property
+    def models(self) -> dict[str, int]:
+        """Deprecated: the old name of :attr:`frames_corrected_by`."""
+        warnings.warn("VideoReport.models is now VideoReport.frames_corrected_by", DeprecationWarning, stacklevel=2)
+        return self.frames_corrected_by
 
     @property
     def cuts(self) -> tuple[int, ...]:
@@ -139,7 +147,7 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     fps = info.fps or timing.fps
     if not fps:
         raise InputError(f"{source}: the frame rate is unknown: give fps")
-    rows, cols = (info.height, info.width) if settings.scan in SCANS[:2] else (info.width, info.height)
+    rows, cols = (info.width, info.height) if settings.scan.is_transposed else (info.height, info.width)
     t = timing.resolve(rows, cols, fps)
     a = anchor_row(t, settings.anchor)
     if settings.zoom not in ZOOMS and settings.stabilize is None:

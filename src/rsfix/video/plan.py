@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from ..lens import focal_from_fov
 from ..errors import InputError
-from ..options import SCANS, CorrectionSettings
+from ..options import CorrectionSettings
 from ..stabilize.smooth import StabilisedPath
 from ..stabilize.framing import Framing
 from ..rs.model import anchor_row
@@ -58,7 +58,7 @@ def known_motion(velocity, i: int, time_s: float) -> FrameMotion:
 
 def focal_px(settings: CorrectionSettings, t: SensorTiming) -> float | None:
     """The lens's focal length in pixels, from the field of view over the stored frame's width."""
-    width = t.cols if settings.scan in SCANS[:2] else t.rows
+    width = t.rows if settings.scan.is_transposed else t.cols
     return None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
 
 

@@ -30,6 +30,7 @@ A frame with no valid pair in its window gets zero velocity and
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +38,7 @@ import numpy as np
 from ..errors import InputError
 from ..image.pyramid import Pyramid
 from ..motion.detector import estimate_motion
-from ..options import MotionOptions
+from ..options import CorrectedBy, MotionOptions
 from ..rs.rotation import FocalEstimate, RotationMotion, window_rotation
 from ..rs.scaler import exact_velocity
 from .cuts import ShotDetector
@@ -96,10 +97,10 @@ class FrameMotion:
     band_shift_px : tuple of (dx, dy) or None
         Where the path was fitted: how far it moved the content between the anchor's instant and the
         read instant of each band's centre row (:data:`rsfix.path.bands.BANDS` bands, top first), px.
-    model : str
+    corrected_by : CorrectedBy
         What corrected the frame: ``constant``, ``accelerating``, ``path``, ``rotation``, ``dense`` (its
         constant trajectory), ``dense-accelerating``, ``dense-rigid``, or ``none`` (left as it is); empty where
-        not known.
+        not known (:meth:`to_json` and the motion log: ``model``).
     camera_px, smoothed_px : (x, y) or None
         With stabilisation: the content's measured and smoothed position at the frame's anchor
         instant (:mod:`rsfix.stabilize.smooth`); the frame was shifted by their difference.
@@ -128,7 +129,7 @@ class FrameMotion:
     band_spread_px: float | None = None
     path_residual_px: float | None = None
     band_shift_px: tuple[tuple[float, float], ...] | None = None
-    model: str = ""
+    corrected_by: CorrectedBy = CorrectedBy.UNKNOWN
     camera_px: tuple[float, float] | None = None
     smoothed_px: tuple[float, float] | None = None
     roll_rad_s: float = 0.0
@@ -137,6 +138,12 @@ class FrameMotion:
     smoothed_roll_rad: float | None = None
     zoom: float | None = None
 
+    @property
+    def model(self) -> CorrectedBy:
+        """Deprecated: the old name of :attr:`corrected_by`."""
+        warnings.warn("FrameMotion.model is now FrameMotion.corrected_by", DeprecationWarning, stacklevel=2)
+        return self.corrected_by
+
     def to_json(self) -> dict:
         d = self.displacement_px
         v, a = (self.velocity_px_s, self.acceleration_px_s2) if self.valid else ((None, None), (None, None))
@@ -144,7 +151,7 @@ class FrameMotion:
                 "dy_px": None if d is None else d[1], "vx_px_s": v[0], "vy_px_s": v[1], "ax_px_s2": a[0],
                 "ay_px_s2": a[1], "valid": self.valid, "pairs_used": self.pairs_used,
                 "shot_start": self.shot_start, "band_spread_px": self.band_spread_px,
-                "path_residual_px": self.path_residual_px, "model": self.model,
+                "path_residual_px": self.path_residual_px, "model": self.corrected_by,
                 "band_shift_px": None if self.band_shift_px is None else [list(b) for b in self.band_shift_px],
                 "camera_x_px": None if self.camera_px is None else self.camera_px[0],
                 "camera_y_px": None if self.camera_px is None else self.camera_px[1],
