@@ -57,17 +57,13 @@ def check_choice(value, choices, name: str):
 class Interpolation(Vocabulary):
     """Sampling of the warp (the paper used nearest)."""
 
-    NEAREST = "nearest"
-    LINEAR = "linear"
-    CUBIC = "cubic"
+    NEAREST, LINEAR, CUBIC = "nearest", "linear", "cubic"
 
 
 class Border(Vocabulary):
     """What fills pixels whose source lies outside the input."""
 
-    CONSTANT = "constant"
-    REPLICATE = "replicate"
-    REFLECT = "reflect"
+    CONSTANT, REPLICATE, REFLECT = "constant", "replicate", "reflect"
 
 
 class Scan(Vocabulary):
@@ -100,37 +96,31 @@ class Scan(Vocabulary):
 class Anchor(Vocabulary):
     """Which row's instant the corrected image shows (or a row number)."""
 
-    MIDDLE = "middle"
-    TOP = "top"
+    MIDDLE, TOP = "middle", "top"
 
 
 class Model(Vocabulary):
     """One velocity per frame (the paper's) or one per pixel from optical flow."""
 
-    GLOBAL = "global"
-    DENSE = "dense"
+    GLOBAL, DENSE = "global", "dense"
 
 
 class Affine(Vocabulary):
     """The global model's matrix: exact, or the paper's first-order Eq. 10."""
 
-    EXACT = "exact"
-    PAPER = "paper"
+    EXACT, PAPER = "exact", "paper"
 
 
 class Scaler(Vocabulary):
     """Displacement to velocity: exact, or the paper's ``v = D F``."""
 
-    EXACT = "exact"
-    PAPER = "paper"
+    EXACT, PAPER = "exact", "paper"
 
 
 class Quality(Vocabulary):
     """Dense flow quality presets (the settings behind each: :data:`rsfix.dense.settings.QUALITY`)."""
 
-    FAST = "fast"
-    BALANCED = "balanced"
-    BEST = "best"
+    FAST, BALANCED, BEST = "fast", "balanced", "best"
 
 
 class Trajectory(Vocabulary):
@@ -179,45 +169,41 @@ class Trajectory(Vocabulary):
         if self is Trajectory.RIGID_ACCELERATING:
             return Trajectory.ACCELERATING if both_sides else Trajectory.RIGID
         return self
+#: The dense model's trajectories that fit a rigid camera motion (:attr:`Trajectory.is_rigid`).
+RIGID_TRAJECTORIES = tuple(t.value for t in Trajectory if t.is_rigid)
 
 
 class Latency(Vocabulary):
     """Video: how many frames after a frame its correction waits for (:mod:`rsfix.video.corrector`)."""
 
-    FULL = "full"
-    LOW = "low"
+    FULL, LOW = "full", "low"
 
 
 class Method(Vocabulary):
     """Motion detectors: windows and LK from a coarse stage, valid by agreement (default); the paper's as
     published; the exhaustive SSD baseline (:mod:`rsfix.motion.detector`)."""
 
-    LK = "lk"
-    PAPER = "paper"
-    EXHAUSTIVE = "exhaustive"
+    LK, PAPER, EXHAUSTIVE = "lk", "paper", "exhaustive"
 
 
 class Engine(Vocabulary):
     """Engines of the exhaustive search."""
 
-    OPENCV = "opencv"
-    DIRECT = "direct"
+    OPENCV, DIRECT = "opencv", "direct"
 
 
 class Zoom(Vocabulary):
     """Zooms found from the motion (video's first pass): the smallest fixed one for the clip, or one per frame
     that changes slowly (:func:`rsfix.stabilize.framing.dynamic_zoom`); else a number."""
 
-    AUTO = "auto"
-    DYNAMIC = "dynamic"
+    AUTO, DYNAMIC = "auto", "dynamic"
 
 
 class StabilizePath(Vocabulary):
     """How stabilisation smooths the camera path: a Gaussian of ``stabilize`` seconds, or the L1-optimal path
     within the crop (:mod:`rsfix.stabilize.l1`: still where it can, constant speed elsewhere)."""
 
-    GAUSSIAN = "gaussian"
-    L1 = "l1"
+    GAUSSIAN, L1 = "gaussian", "l1"
 
 
 class EncoderPreset(Vocabulary):
@@ -258,24 +244,13 @@ class CorrectedBy(Vocabulary):
                 Trajectory.RIGID: cls.DENSE_RIGID}[Trajectory(trajectory)]
 
 
-#: The words of each vocabulary, in order (the CLI's ``choices``).
-INTERPOLATIONS = Interpolation.words()
-BORDERS = Border.words()
-SCANS = Scan.words()
-ANCHORS = Anchor.words()
-MODELS = Model.words()
-AFFINES = Affine.words()
-SCALERS = Scaler.words()
-QUALITIES = Quality.words()
-TRAJECTORIES = Trajectory.words()
+#: Each vocabulary's words, in order: the CLI's ``choices`` (``SCANS == Scan.words()``, ...).
+INTERPOLATIONS, BORDERS, SCANS, ANCHORS, MODELS, AFFINES, SCALERS, QUALITIES, TRAJECTORIES = (
+    v.words() for v in (Interpolation, Border, Scan, Anchor, Model, Affine, Scaler, Quality, Trajectory))
+LATENCIES, METHODS, ENGINES, ZOOMS, STABILIZE_PATHS, PRESETS = (
+    v.words() for v in (Latency, Method, Engine, Zoom, StabilizePath, EncoderPreset))
 #: The dense model's trajectories that fit a rigid camera motion (:attr:`Trajectory.is_rigid`).
 RIGID_TRAJECTORIES = tuple(t.value for t in Trajectory if t.is_rigid)
-LATENCIES = Latency.words()
-METHODS = Method.words()
-ENGINES = Engine.words()
-ZOOMS = Zoom.words()
-STABILIZE_PATHS = StabilizePath.words()
-PRESETS = EncoderPreset.words()
 
 
 #: The largest zoom (a zoom of 4 keeps a sixteenth of the frame).
@@ -408,18 +383,18 @@ class CorrectionSettings:
 
     Parameters
     ----------
-    model : Model
-    anchor : Anchor, or a row number
+    model : Model or str
+    anchor : Anchor or str, or a row number
     warp : WarpOptions
     zoom : float, "auto" or "dynamic"
         Fixed zoom about the centre (>= 1) to hide undefined borders; ``"auto"`` (global model) finds the
         smallest that does; ``"dynamic"`` (video) one per frame, smoothed in time, never below what hides that
         frame's borders (:class:`Zoom`; kept as given: a word or a number).
-    scan : Scan
-    affine, scaler : Affine, Scaler
+    scan : Scan or str
+    affine, scaler : Affine or str, Scaler or str
         The paper's first-order matrix and ``v = D F`` (stills only).
-    quality : Quality, or a :class:`rsfix.dense.settings.DenseSettings`
-    trajectory : Trajectory
+    quality : Quality or str, or a :class:`rsfix.dense.settings.DenseSettings`
+    trajectory : Trajectory or str
         ``rigid`` is part of the dense model; ``auto`` (default) chooses per frame in video
         (:func:`rsfix.video.jello.path_explains`), ``constant`` elsewhere.
     hfov_deg : float, optional
@@ -431,7 +406,7 @@ class CorrectionSettings:
     stabilize : float, optional
         Video: also stabilise, smoothing the camera's path by a Gaussian of this many seconds
         (:mod:`rsfix.stabilize.smooth`), in the same warp.
-    stabilize_path : StabilizePath
+    stabilize_path : StabilizePath or str
         ``"l1"``: the L1-optimal path within the crop instead of the Gaussian (``stabilize`` then only turns
         stabilisation on).
     max_crop : float
@@ -442,12 +417,12 @@ class CorrectionSettings:
         (:mod:`rsfix.lens`) and writes the lens's geometry back ...
     undistort : bool
         ... or, with ``undistort``, the pinhole's (rectilinear) picture.
-    latency : Latency
+    latency : Latency or str
         Video: ``full`` (default) waits for the frames after each frame that the robust check and the
         sub-frame path look at; ``low`` gives each frame out once its next neighbour is known (live
         sources; :mod:`rsfix.video.corrector`).
 
-    Every vocabulary takes its words too (``scan="bottom-to-top"``); the object holds the enum members.
+    Each vocabulary takes its member or its word (``scan="bottom-to-top"``); the object holds the member.
     ``quality`` and ``lens`` are typed ``object`` here: their classes live in :mod:`rsfix.dense.settings` and
     :mod:`rsfix.lens`, which import this module.
     """

@@ -62,11 +62,13 @@ class FlowSettings:
 
 @dataclass(frozen=True)
 class DenseSettings:
-    """Flow, reliability and synthesis settings behind a ``quality`` name.
+    """Flow, reliability and synthesis settings behind a ``quality`` name (the presets: :data:`QUALITY`; the
+    names: :class:`rsfix.options.Quality`).
 
     Attributes
     ----------
     flow : FlowSettings
+        How each flow is measured.
     check_consistency : bool
         Forward-backward check and fill of unreliable pixels (doubles the flow cost).
     fb_tolerance_px, fb_tolerance_rel : float
