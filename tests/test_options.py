@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from rsfix import options
 from rsfix.dense.settings import QUALITY
 from rsfix.errors import InputError
 from rsfix.options import (AFFINES, ANCHORS, BORDERS, INTERPOLATIONS, METHODS, MODELS, QUALITIES, SCALERS, SCANS,
@@ -111,6 +112,12 @@ def test_vocabulary_words_read_as_strings():
     assert repr(Model.DENSE) == "'dense'" and json.dumps({"scan": Scan.LEFT_TO_RIGHT}) == '{"scan": "left-to-right"}'
     assert SCANS == ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left") == Scan.words()
     assert RIGID_TRAJECTORIES == ("rigid", "rigid+accelerating")
+    words = {"INTERPOLATIONS": "Interpolation", "BORDERS": "Border", "SCANS": "Scan", "ANCHORS": "Anchor",
+             "MODELS": "Model", "AFFINES": "Affine", "SCALERS": "Scaler", "QUALITIES": "Quality",
+             "TRAJECTORIES": "Trajectory", "LATENCIES": "Latency", "METHODS": "Method", "ENGINES": "Engine",
+             "ZOOMS": "Zoom", "STABILIZE_PATHS": "StabilizePath", "PRESETS": "EncoderPreset"}
+    for alias, vocabulary in words.items():  # each word list is its own vocabulary's
+        assert getattr(options, alias) == getattr(options, vocabulary).words(), alias
     assert check_choice("cubic", Interpolation, "interpolation") is Interpolation.CUBIC
     with pytest.raises(InputError, match="unknown interpolation 'bicubic': use one of nearest, linear, cubic"):
         check_choice("bicubic", Interpolation, "interpolation")
