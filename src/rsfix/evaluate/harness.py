@@ -1,0 +1,224 @@
+"""The fresh-case harness: each feature judged on cases drawn at random from wide distributions.
+
+A *feature* is a function ``(rng, content) -> CaseResult`` that draws one case (content, motion, readout,
+clip length), runs one stage of rsfix on it against the exact simulator's truth, and returns its measures
+and, where it failed, the class of the failure.  Every case has its own seed, so any one reproduces alone
+(``python benchmarks/validate.py --feature NAME --case-seed SEED``).  :func:`run` draws cases for each
+feature and :func:`summarise` reports each measure's median and bad-tail percentile (the 5th where higher
+is better, the 95th where lower is) and the failures by class with their seeds.
+
+The distributions (``docs/evaluation.md``): content cut at random from the shipped photo, generated
+textures and any photos given, sharp or blurred; motion of 0 to a quarter of the frame per frame in any
+direction, with or without hand-held shake; readout 0.2-1.0 of the frame period; 24-60 frames a second.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import cv2
+import numpy as np
+
+from ..errors import NoReliableMotion
+from ..image.dtype import to_rgb8
+from ..motion.detector import estimate_motion
+from ..options import CorrectionSettings
+from ..readout.estimate import estimate_readout
+from ..sim.demo import sample_image
+from ..sim.simulate import MotionPath, render_clip
+from ..still import Preview, correct_still
+from ..timing import SensorTiming, TimingSpec
+from .metrics import psnr
+from .quality import sharpness_kept, torn_share
+
+__all__ = ["CaseResult", "FEATURES", "MEASURES", "draw_content", "run", "summarise"]
+
+#: The frame size of the harness's cases (the paper's preview size halved; small enough for CI's short mode).
+W, H = 320, 240
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """One case: its feature, seed, what was drawn (``case``), the measures, and the failure class or ''."""
+
+    feature: str
+    seed: int
+    case: dict
+    measures: dict = field(default_factory=dict)
+    failure: str = ""
+
+
+#: Each measure and whether higher (True) or lower (False) is better.
+MEASURES = {"error_px": False, "gain_db": True, "gain_share": True, "sharpness_kept": True, "torn": False,
+            "readout_error": False}
+
+
+def _texture(rng: np.random.Generator, size: int) -> np.ndarray:
+    """Multi-scale noise in colour: structure at every scale from a quarter of the image to two pixels, each
+    octave as strong as the next (natural images fall off more slowly than 1/f at fine scales once resized)."""
+    img = np.zeros((size, size, 3))
+    for octave in range(2, int(np.log2(size))):
+        n = 2 ** octave
+        img += cv2.resize(rng.random((n, n, 3)), (size, size), interpolation=cv2.INTER_CUBIC)
+    img = (img - img.min()) / (np.ptp(img) + 1e-9)
+    return (img * 255).astype(np.uint8)
+
+
+def draw_content(rng: np.random.Generator, photos: list[np.ndarray] = ()) -> tuple[np.ndarray, str]:
+    """A scene larger than the frame, and what it is: the shipped photo, a generated texture or one of
+    ``photos``, scaled 1.5-3 times, blurred in a third of the cases."""
+    pool = ["photo", "texture"] + [f"photos[{i}]" for i in range(len(photos))]
+    kind = pool[rng.integers(len(pool))]
+    if kind == "photo":
+        img = sample_image()
+    elif kind == "texture":
+        img = _texture(rng, 512)
+    else:
+        img = to_rgb8(photos[int(kind[7:-1])])[..., :3]
+    scale = rng.uniform(1.5, 3.0)
+    img = cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_CUBIC)
+    if rng.random() < 1 / 3:
+        sigma = rng.uniform(0.8, 2.0)
+        img = cv2.GaussianBlur(img, (0, 0), sigma)
+        kind += f" blurred {sigma:.1f}"
+    return img, kind
+
+
+def _motion(rng: np.random.Generator, fps: float, frames: int) -> tuple[MotionPath, dict]:
+    """A pan of 0 to a quarter of the frame's width per frame in any direction, with hand-held shake in half
+    the cases."""
+    step = rng.uniform(0.0, W / 4)
+    angle = rng.uniform(0, 2 * np.pi)
+    pan = (step * fps * np.cos(angle), step * fps * np.sin(angle))
+    drawn = {"pan_px_frame": round(step, 2), "angle_deg": round(float(np.degrees(angle)), 1)}
+    if rng.random() < 0.5:
+        amps = tuple(float(a) for a in rng.uniform(0.5, 4.0, 2))
+        freqs = tuple(float(f) for f in rng.uniform(2.0, 11.0, 2))
+        drawn.update(shake_hz=[round(f, 1) for f in freqs], shake_px=[round(a, 1) for a in amps])
+        return MotionPath.shake(freqs, amps, frames + 2, fps, pan_px_s=pan, seed=int(rng.integers(1 << 30))), drawn
+    return MotionPath.constant(pan), drawn
+
+
+def _timing(rng: np.random.Generator) -> tuple[SensorTiming, dict]:
+    fps = float(rng.choice([24.0, 25.0, 30.0, 50.0, 60.0]))
+    fraction = float(rng.uniform(0.2, 1.0))
+    return SensorTiming.from_readout_fraction(H, W, fraction, fps), {"fps": fps, "readout": round(fraction, 3)}
+
+
+def _mask() -> np.ndarray:
+    m = np.zeros((H, W), bool)
+    m[H // 8:-H // 8, W // 8:-W // 8] = True
+    return m
+
+
+def _centre_displacement(path: MotionPath, timing: SensorTiming) -> np.ndarray:
+    """The exact displacement from frame 0 to frame 1 of the content read at frame 0's middle row: it is read
+    in frame 1 at the row ``y1 = y0 + p_y(1/F + y1 tau) - p_y(y0 tau)`` (solved by iteration), so a pan of
+    velocity v moves ``v / (F (1 - v_y tau))`` (``docs/conventions.md``)."""
+    tau, period = timing.row_time_s, 1.0 / timing.fps
+    y0 = (H - 1) / 2
+    p0 = path.position(y0 * tau)
+    y1 = y0
+    for _ in range(50):
+        y1 = y0 + path.position(period + y1 * tau)[1] - p0[1]
+    return path.position(period + y1 * tau) - p0
+
+
+def motion_pair(rng: np.random.Generator, photos=()) -> CaseResult:
+    """The paper's path: a pair's global displacement by template windows, Lucas-Kanade and PMVselect, against
+    the exact displacement between the two frames' middle rows."""
+    scene, kind = draw_content(rng, photos)
+    timing, drawn = _timing(rng)
+    path, moved = _motion(rng, timing.fps, 2)
+    (rs0, _), (rs1, _) = render_clip(scene, path, timing, 2)
+    case = {"content": kind, **drawn, **moved}
+    est = estimate_motion(rs0, rs1)
+    truth = _centre_displacement(path, timing)
+    if est.global_px is None:
+        return CaseResult("motion_pair", 0, case, {}, "refused: " + est.reason.split(":")[0])
+    err = float(np.hypot(*(np.asarray(est.global_px) - truth)))
+    return CaseResult("motion_pair", 0, case, {"error_px": err}, "wrong by more than 1 px" if err > 1.0 else "")
+
+
+def still_global(rng: np.random.Generator, photos=()) -> CaseResult:
+    """A still corrected by the global model from its preview pair: PSNR gained against the truth, sharpness
+    kept, blocks torn."""
+    scene, kind = draw_content(rng, photos)
+    timing, drawn = _timing(rng)
+    path, moved = _motion(rng, timing.fps, 2)
+    (rs0, _), (rs1, gs1) = render_clip(scene, path, timing, 2)
+    case = {"content": kind, **drawn, **moved}
+    spec = TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps)
+    try:
+        out = correct_still(rs1, spec, CorrectionSettings(), preview=Preview(rs0, rs1, is_input=True)).image
+    except NoReliableMotion as e:
+        return CaseResult("still_global", 0, case, {}, "refused: " + str(e).split(":")[0])
+    m = _mask()
+    gain = psnr(out, gs1, mask=m) - psnr(rs1, gs1, mask=m)
+    measures = {"gain_db": gain, "sharpness_kept": sharpness_kept(out, gs1), "torn": torn_share(out, gs1, rs1)}
+    return CaseResult("still_global", 0, case, measures, "worse than uncorrected" if gain < -0.1 else "")
+
+
+def readout_shaky(rng: np.random.Generator, photos=()) -> CaseResult:
+    """The readout measured from a hand-held clip (shake of 2-11 Hz on a slow pan), against the true one."""
+    scene, kind = draw_content(rng, photos)
+    timing, drawn = _timing(rng)
+    frames = int(rng.integers(20, 61))
+    amps = tuple(float(a) for a in rng.uniform(1.0, 6.0, 3))
+    freqs = tuple(float(f) for f in rng.uniform(2.0, 11.0, 3))
+    pan = tuple(float(v) for v in rng.uniform(-150, 150, 2))
+    path = MotionPath.shake(freqs, amps, frames, timing.fps, pan_px_s=pan, seed=int(rng.integers(1 << 30)))
+    clip = [rs for rs, _ in render_clip(scene, path, timing, frames)]
+    case = {"content": kind, **drawn, "frames": frames, "shake_hz": [round(f, 1) for f in freqs],
+            "shake_px": [round(a, 1) for a in amps]}
+    est = estimate_readout(clip, timing.fps)
+    if not est.observable:
+        return CaseResult("readout_shaky", 0, case, {}, "not observable")
+    err = abs(est.readout_fraction - drawn["readout"])
+    return CaseResult("readout_shaky", 0, case, {"readout_error": err}, "off by more than 0.03" if err > 0.03 else "")
+
+
+#: The features, by name.
+FEATURES: dict[str, Callable[..., CaseResult]] = {
+    "motion_pair": motion_pair, "still_global": still_global, "readout_shaky": readout_shaky}
+
+
+def run_case(feature: str, seed: int, photos=()) -> CaseResult:
+    """One case of ``feature`` drawn with ``seed``: the same seed gives the same case and result."""
+    r = FEATURES[feature](np.random.default_rng(seed), photos)
+    return CaseResult(feature, seed, r.case, r.measures, r.failure)
+
+
+def run(features, cases: int, seed: int, photos=(), progress: Callable[[CaseResult], None] | None = None
+        ) -> list[CaseResult]:
+    """``cases`` cases of each of ``features``, case k of feature j seeded ``seed + 1000 j + k``."""
+    out = []
+    for j, name in enumerate(features):
+        for k in range(cases):
+            r = run_case(name, seed + 1000 * j + k, photos)
+            out.append(r)
+            if progress is not None:
+                progress(r)
+    return out
+
+
+def summarise(results: list[CaseResult]) -> dict:
+    """Per feature: the cases, each measure's median and bad-tail percentile, and the failures by class with
+    their seeds."""
+    doc = {}
+    for name in dict.fromkeys(r.feature for r in results):
+        rs = [r for r in results if r.feature == name]
+        stats = {}
+        for m, higher in MEASURES.items():
+            v = np.array([r.measures[m] for r in rs if m in r.measures], np.float64)
+            if len(v):
+                tail = "p5" if higher else "p95"
+                stats[m] = {"median": float(np.median(v)), tail: float(np.percentile(v, 5 if higher else 95))}
+        failures: dict[str, list[int]] = {}
+        for r in rs:
+            if r.failure:
+                failures.setdefault(r.failure, []).append(r.seed)
+        doc[name] = {"cases": len(rs), "measures": stats, "failures": failures,
+                     "failed_share": sum(map(len, failures.values())) / len(rs)}
+    return doc
