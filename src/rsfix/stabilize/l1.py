@@ -108,6 +108,107 @@ def _step_to_boundary(x: np.ndarray, dx: np.ndarray) -> float:
     return float(min(1.0, np.min(-x[neg] / dx[neg]))) if neg.any() else 1.0
 
 
+@dataclass(frozen=True)
+class _Iterate:
+    """A strictly feasible point: the path ``s``, the bounds ``e >= |D S|``, and the slacks and multipliers of the
+    four blocks of constraints, ``e - DS >= 0``, ``e + DS >= 0``, ``hi - S >= 0``, ``S - lo >= 0``."""
+
+    s: np.ndarray
+    e: np.ndarray
+    sl: list
+    lam: list
+
+    @classmethod
+    def start(cls, pr: _Problem, p: np.ndarray, room: np.ndarray) -> "_Iterate":
+        """The measured path, ``e`` one above ``|D P|``: feasible both ways."""
+        ds = pr.d(p)
+        e = np.abs(ds) + 1.0
+        return cls(p.copy(), e, [e - ds, e + ds, room.copy(), room.copy()],
+                   [pr.cw / 2, pr.cw / 2, np.ones(pr.n), np.ones(pr.n)])
+
+    def longest(self, d_sl: list, d_lam: list) -> float:
+        """The longest step along ``(d_sl, d_lam)`` that keeps every slack and multiplier >= 0 (at most 1)."""
+        return min(min(_step_to_boundary(a, b) for a, b in zip(self.sl, d_sl)),
+                   min(_step_to_boundary(a, b) for a, b in zip(self.lam, d_lam)))
+
+    def moved(self, alpha: float, d_s, d_e, d_sl: list, d_lam: list) -> "_Iterate":
+        return _Iterate(self.s + alpha * d_s, self.e + alpha * d_e, [a + alpha * b for a, b in zip(self.sl, d_sl)],
+                        [a + alpha * b for a, b in zip(self.lam, d_lam)])
+
+
+@dataclass(frozen=True)
+class _Residuals:
+    """How far an iterate is from optimal: the dual residuals (``c + G' lam``, in ``S`` and in ``e``), the primal
+    ones (``G y + s - h``, per block), ``D S`` and the duality gap."""
+
+    rd_s: np.ndarray
+    rd_e: np.ndarray
+    rp: list
+    ds: np.ndarray
+    gap: float
+
+    @classmethod
+    def of(cls, pr: _Problem, x: _Iterate, p: np.ndarray, room: np.ndarray) -> "_Residuals":
+        ds = pr.d(x.s)
+        rp = [ds - x.e + x.sl[0], -ds - x.e + x.sl[1], x.s + x.sl[2] - (p + room), -x.s + x.sl[3] + (p - room)]
+        return cls(pr.dt(x.lam[0] - x.lam[1]) + x.lam[2] - x.lam[3], pr.cw - x.lam[0] - x.lam[1], rp, ds,
+                   float(sum(a @ b for a, b in zip(x.sl, x.lam))))
+
+
+@dataclass(frozen=True)
+class _Newton:
+    """The Newton system at an iterate, ``e`` eliminated: the constraints' scalings ``w = lam / sl`` and the banded
+    matrix in ``S`` alone."""
+
+    pr: _Problem
+    x: _Iterate
+    res: _Residuals
+    w: list
+    mat: np.ndarray
+
+    @classmethod
+    def at(cls, pr: _Problem, x: _Iterate, res: _Residuals) -> "_Newton":
+        w = [b / a for a, b in zip(x.sl, x.lam)]
+        mat = pr.band(4 * w[0] * w[1] / (w[0] + w[1]), w[2] + w[3])
+        # a path held still may move as a whole within the box: the system is singular along constants as the box's
+        # multipliers vanish; a ridge far below the rest keeps the factorisation defined
+        mat[0] += 1e-13 * max(float(mat[0].max()), 1.0)
+        return cls(pr, x, res, w, mat)
+
+    def direction(self, rc: list) -> tuple:
+        """``(d_s, d_e, d_sl, d_lam)`` for the complementarity right-hand side ``rc`` (per block)."""
+        pr, w, sl, lam, rp = self.pr, self.w, self.x.sl, self.x.lam, self.res.rp
+        q = [wi * rpi + rci / si for wi, rpi, rci, si in zip(w, rp, rc, sl)]
+        g_s = -self.res.rd_s - (pr.dt(q[0] - q[1]) + q[2] - q[3])
+        g_e = -self.res.rd_e + q[0] + q[1]
+        we = w[0] + w[1]
+        d_s = _band_solve(self.mat, g_s - pr.dt((w[1] - w[0]) / we * g_e))
+        dd = pr.d(d_s)
+        d_e = (g_e - (w[1] - w[0]) * dd) / we
+        gd = [dd - d_e, -dd - d_e, d_s, -d_s]
+        d_lam = [wi * (gi + rpi) + rci / si for wi, gi, rpi, rci, si in zip(w, gd, rp, rc, sl)]
+        d_sl = [(rci - si * dl) / li for rci, si, dl, li in zip(rc, sl, d_lam, lam)]
+        return d_s, d_e, d_sl, d_lam
+
+
+def _predictor_corrector(pr: _Problem, x: _Iterate, res: _Residuals) -> _Iterate | None:
+    """Mehrotra's step from ``x``: the affine direction, the centring it asks for, the corrected direction; None
+    where rounding lost it."""
+    cnt = 2 * (len(pr.cw) + pr.n)
+    mu = res.gap / cnt
+    newton = _Newton.at(pr, x, res)
+    aff = newton.direction([-a * b for a, b in zip(x.sl, x.lam)])
+    alpha = x.longest(aff[2], aff[3])
+    mu_aff = sum((a + alpha * da) @ (b + alpha * db) for a, da, b, db in zip(x.sl, aff[2], x.lam, aff[3])) / cnt
+    sigma = (mu_aff / mu) ** 3
+    d_s, d_e, d_sl, d_lam = newton.direction([-a * b - da * db + sigma * mu
+                                              for a, b, da, db in zip(x.sl, x.lam, aff[2], aff[3])])
+    alpha = min(1.0, 0.99 * x.longest(d_sl, d_lam))
+    if not (np.isfinite(alpha) and np.isfinite(d_s).all()):
+        return None
+    return x.moved(alpha, d_s, d_e, d_sl, d_lam)
+
+
 def l1_path(positions, margins, *, weights=L1_WEIGHTS, tol: float = 1e-8, max_iter: int = 80) -> L1Result:
     """The L1-optimal smoothing of one axis of a path within a margin.
 
@@ -140,60 +241,16 @@ def l1_path(positions, margins, *, weights=L1_WEIGHTS, tol: float = 1e-8, max_it
         return L1Result(p.copy(), 0.0, 0, True)
     lo_b, hi_b = p - room, p + room
     room = np.maximum(room, 1e-9)  # a zero margin: S = P (the interior then has width 2e-9)
-    n, r = len(p), len(pr.cw)
-    s_ = p.copy()
-    ds = pr.d(s_)
-    e = np.abs(ds) + 1.0
-    # slacks and multipliers of e - DS >= 0, e + DS >= 0, hi - S >= 0, S - lo >= 0: feasible both ways
-    sl = [e - ds, e + ds, room.copy(), room.copy()]
-    lam = [pr.cw / 2, pr.cw / 2, np.ones(n), np.ones(n)]
-    cnt = 2 * (r + n)
+    x = _Iterate.start(pr, p, room)
     it, converged = 0, False
     for it in range(1, max_iter + 1):
-        # residuals (dual: c + G' lam; primal: G y + s - h)
-        rd_s = pr.dt(lam[0] - lam[1]) + lam[2] - lam[3]
-        rd_e = pr.cw - lam[0] - lam[1]
-        ds = pr.d(s_)
-        rp = [ds - e + sl[0], -ds - e + sl[1], s_ + sl[2] - (p + room), -s_ + sl[3] + (p - room)]
-        gap = float(sum(a @ b for a, b in zip(sl, lam)))
-        if gap <= tol * max(float(pr.cw @ np.abs(ds)), n):
+        res = _Residuals.of(pr, x, p, room)
+        if res.gap <= tol * max(float(pr.cw @ np.abs(res.ds)), pr.n):
             converged = True
             break
-        mu = gap / cnt
-        w = [b / a for a, b in zip(sl, lam)]
-        mat = pr.band(4 * w[0] * w[1] / (w[0] + w[1]), w[2] + w[3])
-        # a path held still may move as a whole within the box: the system is singular along constants as the box's
-        # multipliers vanish; a ridge far below the rest keeps the factorisation defined
-        mat[0] += 1e-13 * max(float(mat[0].max()), 1.0)
-
-        def direction(rc):
-            q = [wi * rpi + rci / si for wi, rpi, rci, si in zip(w, rp, rc, sl)]
-            g_s = -rd_s - (pr.dt(q[0] - q[1]) + q[2] - q[3])
-            g_e = -rd_e + q[0] + q[1]
-            we = w[0] + w[1]
-            d_s = _band_solve(mat, g_s - pr.dt((w[1] - w[0]) / we * g_e))
-            dd = pr.d(d_s)
-            d_e = (g_e - (w[1] - w[0]) * dd) / we
-            gd = [dd - d_e, -dd - d_e, d_s, -d_s]
-            d_lam = [wi * (gi + rpi) + rci / si for wi, gi, rpi, rci, si in zip(w, gd, rp, rc, sl)]
-            d_sl = [(rci - si * dl) / li for rci, si, dl, li in zip(rc, sl, d_lam, lam)]
-            return d_s, d_e, d_sl, d_lam
-
-        def longest(d_sl, d_lam):
-            return min(min(_step_to_boundary(a, b) for a, b in zip(sl, d_sl)),
-                       min(_step_to_boundary(a, b) for a, b in zip(lam, d_lam)))
-
-        aff = direction([-a * b for a, b in zip(sl, lam)])
-        alpha = longest(aff[2], aff[3])
-        mu_aff = sum((a + alpha * da) @ (b + alpha * db) for a, da, b, db in zip(sl, aff[2], lam, aff[3])) / cnt
-        sigma = (mu_aff / mu) ** 3
-        d_s, d_e, d_sl, d_lam = direction([-a * b - da * db + sigma * mu
-                                           for a, b, da, db in zip(sl, lam, aff[2], aff[3])])
-        alpha = min(1.0, 0.99 * longest(d_sl, d_lam))
-        if not (np.isfinite(alpha) and np.isfinite(d_s).all()):
+        step = _predictor_corrector(pr, x, res)
+        if step is None:
             break  # lost to rounding: the last iterate is strictly feasible
-        s_, e = s_ + alpha * d_s, e + alpha * d_e
-        sl = [a + alpha * b for a, b in zip(sl, d_sl)]
-        lam = [a + alpha * b for a, b in zip(lam, d_lam)]
-    out = np.clip(s_, lo_b, hi_b)
+        x = step
+    out = np.clip(x.s, lo_b, hi_b)
     return L1Result(out, float(pr.cw @ np.abs(pr.d(out))), it, converged)
