@@ -55,21 +55,31 @@ def pmv_select(vectors: np.ndarray, valid: np.ndarray | None = None) -> tuple[np
     if idx.size == 0:
         return None, kept
     v = vectors[idx]
+    keep = _trimmed(*_polar(v))
+    kept[idx[keep]] = True
+    return np.median(v[keep], axis=0), kept
+
+
+def _polar(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each vector's angle from the direction of their component-wise median (``(1, 0)`` if that is zero), in
+    (-pi, pi], and its length."""
     ref = np.median(v, axis=0)
     if not ref.any():
         ref = np.array([1.0, 0.0])
-    # angle of each vector relative to the reference direction, in (-pi, pi]
     angle = np.arctan2(ref[0] * v[:, 1] - ref[1] * v[:, 0], ref[0] * v[:, 0] + ref[1] * v[:, 1])
-    length = np.hypot(v[:, 0], v[:, 1])
-    keep = np.ones(len(v), bool)
-    if len(v) >= 5:
+    return angle, np.hypot(v[:, 0], v[:, 1])
+
+
+def _trimmed(angle: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """The vectors kept: from five on, without those of minimum and maximum angle; from three on, then also
+    without those of minimum and maximum length among the rest."""
+    keep = np.ones(len(angle), bool)
+    if len(angle) >= 5:
         keep[np.argmin(angle)] = False
         keep[np.argmax(np.where(keep, angle, -np.inf))] = False
-    if len(v) >= 3:
+    if len(angle) >= 3:
         rest = np.flatnonzero(keep)
-        lo = rest[np.argmin(length[rest])]
-        keep[lo] = False
+        keep[rest[np.argmin(length[rest])]] = False
         rest = np.flatnonzero(keep)
         keep[rest[np.argmax(length[rest])]] = False
-    kept[idx[keep]] = True
-    return np.median(v[keep], axis=0), kept
+    return keep
