@@ -127,23 +127,14 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
     >>> estimate_motion(a, b).global_px.round(2).tolist()
     [3.0, 2.0]
     """
-    for name, v in (("initial", initial), ("prefer", prefer)):
-        if v is not None and not _finite_pair(v):
-            raise InputError(f"{name} {v!r}: give a finite displacement (dx, dy) in pixels, or None")
+    _check_guesses(initial=initial, prefer=prefer)
     small = _reduced(prev, curr, options)
     if small is not None:
         (a, b), f = small
         est = estimate_motion(a, b, replace(options, max_width=None), prefer=_times(prefer, 1 / f),
                               initial=_times(initial, 1 / f))
         return est.scaled(f)
-    pyramids = (prev, curr) if isinstance(prev, Pyramid) and isinstance(curr, Pyramid) else None
-    if pyramids is not None:
-        prev, curr = prev.base, curr.base
-    prev, curr = check_image(prev, "prev"), check_image(curr, "curr")
-    if prev.shape != curr.shape:
-        raise InputError(
-            f"frames have different shapes {prev.shape} and {curr.shape}: both must be the same size and type"
-        )
+    prev, curr, pyramids = _checked_pair(prev, curr)
     if options.method == "exhaustive":
         return _exhaustive(prev, curr, options)
     height, width = prev.shape[:2]
@@ -157,11 +148,28 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
     second = (0.0, 0.0) if coarse is not None and initial is not None else None
     tracks = _track(prev, curr, layout, initial, options, second)
     if options.method == "paper":
-        g, _ = pmv_select(tracks.displacements, tracks.valid)
-        reason = "" if g is not None else _no_motion_reason(tracks, options)
-        return MotionEstimate(g, tracks.displacements, tracks.valid, layout.templates, "paper", reason,
-                              np.where(tracks.valid, 0, -1))
+        return _paper_vote(tracks, layout, options)
     return _by_agreement(tracks, layout, (width, height), initial, prefer, options, coarse)
+
+
+def _check_guesses(**guesses) -> None:
+    """Each given guess is a finite displacement."""
+    for name, v in guesses.items():
+        if v is not None and not _finite_pair(v):
+            raise InputError(f"{name} {v!r}: give a finite displacement (dx, dy) in pixels, or None")
+
+
+def _checked_pair(prev, curr):
+    """The two frames as arrays of the same shape, and the pair of pyramids they came from (or None)."""
+    pyramids = (prev, curr) if isinstance(prev, Pyramid) and isinstance(curr, Pyramid) else None
+    if pyramids is not None:
+        prev, curr = prev.base, curr.base
+    prev, curr = check_image(prev, "prev"), check_image(curr, "curr")
+    if prev.shape != curr.shape:
+        raise InputError(
+            f"frames have different shapes {prev.shape} and {curr.shape}: both must be the same size and type"
+        )
+    return prev, curr, pyramids
 
 
 def _finite_pair(v) -> bool:
@@ -220,6 +228,14 @@ def _track(prev, curr, layout: WindowLayout, initial, options: MotionOptions, al
     p = luma_u8(prev[y0:y1, x0:x1])
     c = luma_u8(curr[y0:y1, x0:x1])
     return track_windows(p, c, layout.shifted(-x0, -y0), initial=initial, options=options.lk, also_from=also_from)
+
+
+def _paper_vote(tracks, layout: WindowLayout, options: MotionOptions) -> MotionEstimate:
+    """``method="paper"``: PMVselect over the windows valid by their own texture and residual."""
+    g, _ = pmv_select(tracks.displacements, tracks.valid)
+    reason = "" if g is not None else _no_motion_reason(tracks, options)
+    return MotionEstimate(g, tracks.displacements, tracks.valid, layout.templates, "paper", reason,
+                          np.where(tracks.valid, 0, -1))
 
 
 def _no_motion_reason(tracks, options: MotionOptions) -> str:

@@ -109,36 +109,18 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     WindowTracks
     """
     k = layout.count
-    t = layout.templates
-    m, n = int(t[0, 2]), int(t[0, 3])
     starts = [np.zeros(2) if initial is None else np.asarray(initial, dtype=np.float64)]
     if also_from is not None:
         starts.append(np.asarray(also_from, dtype=np.float64))
     init = np.repeat(np.array(starts), k, axis=0)                               # (S K, 2)
-    start = np.tile(layout.centres.astype(np.float32), (len(starts), 1)).reshape(-1, 1, 2)
-    reach = np.tile(layout.reach.astype(np.float64), (len(starts), 1))
-    levels = pyramid_levels((m, n), float(layout.reach.max()))
-    crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, options.max_iterations, options.epsilon_px)
-    win = (m | 1, n | 1)  # odd, so the window is centred on the template centre
-    guess = start + init.astype(np.float32).reshape(-1, 1, 2)
-    flags = cv2.OPTFLOW_USE_INITIAL_FLOW
-    fwd, status, err = cv2.calcOpticalFlowPyrLK(prev, curr, start, guess.copy(), winSize=win, maxLevel=levels,
-                                                criteria=crit, flags=flags)
-    disp = (fwd - start).reshape(-1, 2).astype(np.float64)
-    stack = template_stack(prev, t)
-    texture = np.tile(structure_min_eig(stack).astype(np.float64), len(starts))
-    # OpenCV's err is the mean absolute difference between the template and the
-    # tracked patch; relate it to the template's own mean absolute deviation.
-    mad = np.tile(np.abs(stack - stack.mean(axis=(1, 2), keepdims=True)).mean(axis=(1, 2)), len(starts))
+    disp, tracked, err = _lk(prev, curr, layout, init, options)
+    texture, mad = _template_quality(prev, layout.templates, len(starts))
     # Lost points report no usable error (OpenCV may leave it uninitialised,
     # even a signalling NaN): take it only where the point was tracked.
-    tracked = status.ravel() == 1
     err_px = np.full(len(tracked), np.inf)
     err_px[tracked] = err.ravel()[tracked]
     residual = err_px / (mad + 1e-6)
-    rel = disp - init
-    inside = ((rel[:, 0] >= -reach[:, 0]) & (rel[:, 0] <= reach[:, 1])
-              & (rel[:, 1] >= -reach[:, 2]) & (rel[:, 1] <= reach[:, 3]))
+    inside = _within_reach(disp - init, np.tile(layout.reach.astype(np.float64), (len(starts), 1)))
     usable = tracked & np.isfinite(disp).all(axis=1) & inside & (texture >= options.min_texture)
     pick = np.arange(k)
     if len(starts) > 1:  # per window: a usable result first, then the smaller residual
@@ -147,3 +129,35 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
         pick = best * k + np.arange(k)
     return WindowTracks(disp[pick], usable[pick] & (residual[pick] <= options.max_residual), texture[pick],
                         residual[pick], usable[pick])
+
+
+def _lk(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, init: np.ndarray, options: LKOptions):
+    """OpenCV's pyramidal LK of every template centre (once per start, ``init`` (S K, 2)): the displacements,
+    whether each point was tracked, and OpenCV's error."""
+    t = layout.templates
+    m, n = int(t[0, 2]), int(t[0, 3])
+    start = np.tile(layout.centres.astype(np.float32), (len(init) // layout.count, 1)).reshape(-1, 1, 2)
+    levels = pyramid_levels((m, n), float(layout.reach.max()))
+    crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, options.max_iterations, options.epsilon_px)
+    win = (m | 1, n | 1)  # odd, so the window is centred on the template centre
+    guess = start + init.astype(np.float32).reshape(-1, 1, 2)
+    flags = cv2.OPTFLOW_USE_INITIAL_FLOW
+    fwd, status, err = cv2.calcOpticalFlowPyrLK(prev, curr, start, guess.copy(), winSize=win, maxLevel=levels,
+                                                criteria=crit, flags=flags)
+    return (fwd - start).reshape(-1, 2).astype(np.float64), status.ravel() == 1, err
+
+
+def _template_quality(prev: np.ndarray, templates: np.ndarray, starts: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each template's texture (:func:`structure_min_eig`) and mean absolute deviation, repeated per start."""
+    stack = template_stack(prev, templates)
+    texture = np.tile(structure_min_eig(stack).astype(np.float64), starts)
+    # OpenCV's err is the mean absolute difference between the template and the
+    # tracked patch; relate it to the template's own mean absolute deviation.
+    mad = np.tile(np.abs(stack - stack.mean(axis=(1, 2), keepdims=True)).mean(axis=(1, 2)), starts)
+    return texture, mad
+
+
+def _within_reach(rel: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """Displacements from the start (``rel``) the search window allows (``reach``: left, right, up, down)."""
+    return ((rel[:, 0] >= -reach[:, 0]) & (rel[:, 0] <= reach[:, 1])
+            & (rel[:, 1] >= -reach[:, 2]) & (rel[:, 1] <= reach[:, 3]))
