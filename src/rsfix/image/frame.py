@@ -171,8 +171,8 @@ class YuvFrame:
         r, c = np.divmod(index, w)
         px, py = map_at(c, r)
         kw = dict(interp=interp, border=border)
-        y = fill_points(self.y, other.y, px, py, index, fraction, border_value=black_y, **kw)
-        a = None if self.a is None or other.a is None else fill_points(self.a, other.a, px, py, index, fraction, **kw)
+        y = fill_points(self.y, other.y, (px, py), index, fraction, border_value=black_y, **kw)
+        a = None if self.a is None or other.a is None else fill_points(self.a, other.a, (px, py), index, fraction, **kw)
         if (sx, sy) == (1, 1):
             cidx, fc, cx, cy = index, fraction, px, py
         else:
@@ -181,8 +181,8 @@ class YuvFrame:
             # a chroma pixel's position in luma pixels, as resize samples it (warp_map)
             mx, my = map_at((cc + 0.5) * (w / wc) - 0.5, (rc + 0.5) * (h / hc) - 0.5)
             cx, cy = (mx - (sx - 1) / 2) / sx, (my - (sy - 1) / 2) / sy
-        u = fill_points(self.u, other.u, cx, cy, cidx, fc, border_value=black_c, **kw)
-        v = fill_points(self.v, other.v, cx, cy, cidx, fc, border_value=black_c, **kw)
+        u = fill_points(self.u, other.u, (cx, cy), cidx, fc, border_value=black_c, **kw)
+        v = fill_points(self.v, other.v, (cx, cy), cidx, fc, border_value=black_c, **kw)
         return self._new(y, u, v, a)
 
     def _chroma_fraction(self, r, c, index, fraction):

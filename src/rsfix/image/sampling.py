@@ -148,16 +148,16 @@ def sample_points(image: np.ndarray, x: np.ndarray, y: np.ndarray, *, interp: st
     return vals.reshape(-1, *image.shape[2:])[:len(x)].astype(image.dtype, copy=False)
 
 
-def fill_points(image: np.ndarray, source: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, index: np.ndarray,
+def fill_points(image: np.ndarray, source: np.ndarray, points: tuple[np.ndarray, np.ndarray], index: np.ndarray,
                 fraction: np.ndarray, *, interp: str = "linear", border: str = "replicate",
                 border_value: float = 0.0) -> np.ndarray:
     """A copy of ``image`` with the pixels at the flat indices ``index`` mixed by ``fraction`` toward ``source``
-    sampled at ``(map_x, map_y)`` (1-D, one value per index): what :func:`mix_images` of a full
+    sampled at ``points``, ``(map_x, map_y)`` (1-D, one value per index): what :func:`mix_images` of a full
     :func:`remap_image` gives at those pixels, at the cost of the pixels alone."""
     out = image.copy()
     if len(index) == 0:
         return out
-    vals = sample_points(source, map_x, map_y, interp=interp, border=border, border_value=border_value)
+    vals = sample_points(source, *points, interp=interp, border=border, border_value=border_value)
     chans = image.shape[2:]
     flat = out.reshape(-1, *chans)
     flat[index] = mix_images(flat[index], vals, np.asarray(fraction, np.float32))
@@ -169,7 +169,7 @@ def fill_mapped(image: np.ndarray, source: np.ndarray, map_at, index: np.ndarray
     """:func:`fill_points` with the map given as ``map_at(x, y)``, read at the pixels of ``index`` (flat indices of
     ``image``'s grid)."""
     r, c = np.divmod(index, image.shape[1])
-    return fill_points(image, source, *map_at(c, r), index, fraction, interp=interp, border=border,
+    return fill_points(image, source, map_at(c, r), index, fraction, interp=interp, border=border,
                        border_value=border_value)
 
 
