@@ -173,11 +173,10 @@ def cmd_correct(args: argparse.Namespace) -> int:
     if args.compare:
         write_image(args.compare, side_by_side([original, r.image], ["before", "after"]), replace=args.force)
     if args.report:
-        from ..report.build import still_report
+        from ..report.build import ReportRun, still_report
 
-        still_report(args.report, source=args.input, output=args.output, original=original, result=r,
-                     preview=None if preview is None else preview.prev,
-                     command=getattr(args, "command_line", ""), readout_source=timing.source, replace=args.force)
+        still_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""), timing.source),
+                     original=original, result=r, preview=None if preview is None else preview.prev, replace=args.force)
     print(json.dumps({**r.to_json(), **readout_doc(r.timing, timing)}) if args.json
           else "\n".join(_still_lines(r) + [f"wrote {p}" for p in (out_path, args.compare, args.report) if p]))
     return 0
@@ -258,10 +257,10 @@ def cmd_correct_video(args: argparse.Namespace) -> int:
                                 "readout_source": timing.source, "model": settings.model,
                                 "trajectory": settings.trajectory, "anchor": settings.anchor})
     if args.report:
-        from ..report.build import video_report
+        from ..report.build import ReportRun, video_report
 
-        video_report(args.report, source=args.input, output=args.output, rep=rep, settings=settings,
-                     readout_source=timing.source, command=getattr(args, "command_line", ""), replace=args.force)
+        video_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""), timing.source),
+                     rep=rep, settings=settings, replace=args.force)
     eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
     _print_video_report(args, rep, settings, timing, eis if eis is not None else timing.stabilised)
     return 0

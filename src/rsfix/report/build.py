@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+from dataclasses import dataclass
 from itertools import islice
 
 import numpy as np
@@ -12,10 +14,25 @@ from ..image.dtype import to_rgb8
 from .charts import motion_chart, path_chart, require_matplotlib
 from .page import Page
 
-__all__ = ["video_report", "still_report", "eval_report", "require_matplotlib"]
+__all__ = ["ReportRun", "video_report", "still_report", "eval_report", "require_matplotlib"]
 
 #: Frames shown before and after in a video's report.
 SHOWN = 3
+
+
+@dataclass(frozen=True)
+class ReportRun:
+    """What a correction's report is of: its input and output (as given), the command line that ran (the summary's
+    first line, when given) and where the readout came from (beside the readout, when given)."""
+
+    source: str | os.PathLike
+    output: str | os.PathLike
+    command: str = ""
+    readout_source: str = ""
+
+    def summary(self) -> dict:
+        """The summary's first rows: the command, the input and the output."""
+        return {**({"command": self.command} if self.command else {}), "input": self.source, "output": self.output}
 
 
 def _frames_at(spec, indices: set[int], fps: float | None) -> dict:
@@ -44,16 +61,14 @@ def _zoom_text(rep, settings) -> str:
     return f"dynamic: {min(zooms):.3f} to {max(zooms):.3f}, mean {sum(zooms) / len(zooms):.3f}"
 
 
-def video_report(path, *, source, output, rep, settings, readout_source: str, command: str = "",
-                 replace: bool = False) -> None:
+def video_report(path, run: ReportRun, *, rep, settings, replace: bool = False) -> None:
     """A video's report: summary, the motion chart (and the stabilised path), the per-frame table, and the
     frames with the largest correction before and after."""
-    page = Page(f"rsfix: {source}")
+    page = Page(f"rsfix: {run.source}")
     models = ", ".join(f"{k} {v}" for k, v in sorted(rep.models.items()))
-    page.summary({**({"command": command} if command else {}),
-                  "input": source, "output": output, "frames": rep.frames, "time taken": f"{rep.seconds:.1f} s",
+    page.summary({**run.summary(), "frames": rep.frames, "time taken": f"{rep.seconds:.1f} s",
                   "model": settings.model, "trajectory": f"{settings.trajectory} (frames: {models})",
-                  "readout": f"{rep.readout_ms:.2f} ms ({readout_source})" if rep.readout_ms else "-",
+                  "readout": f"{rep.readout_ms:.2f} ms ({run.readout_source})" if rep.readout_ms else "-",
                   "zoom": _zoom_text(rep, settings),
                   "stabilised": ("no" if not settings.stabilize else
                                  f"L1 path (crop at most {100 * (1 - 1 / settings.crop_zoom):.3g} %)"
@@ -66,7 +81,7 @@ def video_report(path, *, source, output, rep, settings, readout_source: str, co
         page.image(path_chart(rep.motions), "measured and smoothed camera path")
     page.heading("Before and after (the frames with the largest correction)")
     shown = _largest(rep.motions, SHOWN)
-    before, after = _frames_at(source, set(shown), None), _frames_at(output, set(shown), None)
+    before, after = _frames_at(run.source, set(shown), None), _frames_at(run.output, set(shown), None)
     for k in shown:
         if k in before and k in after and before[k].shape == after[k].shape:
             m = rep.motions[k]
@@ -82,19 +97,17 @@ def video_report(path, *, source, output, rep, settings, readout_source: str, co
     page.write(path, replace=replace)
 
 
-def still_report(path, *, source, output, original, result, preview=None, command: str = "",
-                 readout_source: str = "", replace: bool = False) -> None:
+def still_report(path, run: ReportRun, *, original, result, preview=None, replace: bool = False) -> None:
     """A still's report: summary (the velocity, the readout and where it came from, the settings), the windows'
-    vectors on the preview frame, before and after."""
-    page = Page(f"rsfix: {source}")
+    vectors on the preview frame (``preview``, if given), ``original`` and the corrected ``result`` side by side."""
+    page = Page(f"rsfix: {run.source}")
     doc, s, t = result.to_json(), result.settings, result.timing
     v = doc.get("velocity") or doc.get("global_velocity")  # the global model's; the dense model's global vote
-    page.summary({**({"command": command} if command else {}),
-                  "input": source, "output": output,
+    page.summary({**run.summary(),
                   "model": s.model if s.model == "global" else f"dense ({s.quality}, trajectory {s.trajectory})",
                   "velocity (px/s)": "-" if v is None else f"({v[0]:+.1f}, {v[1]:+.1f})"
                   + (" (the global vote; each pixel has its own)" if s.model == "dense" else ""),
-                  "readout": f"{t.readout_s * 1e3:.2f} ms" + (f" ({readout_source})" if readout_source else "")
+                  "readout": f"{t.readout_s * 1e3:.2f} ms" + (f" ({run.readout_source})" if run.readout_source else "")
                   + (f" at {t.fps:g} fps" if t.fps else ""),
                   "anchor": s.anchor, "scan": s.scan, "zoom": f"{result.zoom:.3f}"})
     if result.motion is not None and preview is not None:
