@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -24,7 +25,7 @@ import numpy as np
 from ..errors import InputError
 from ..image.pyramid import Pyramid
 from ..path.bands import BANDS, measure_bands, reduce_for_bands
-from ..path.fit import fit_turning
+from ..path.fit import PathFit, fit_turning
 from ..rs.model import row_map
 from ..rs.rotation import MIN_ROLL_EFFECT_PX, TurningRows
 from .cuts import ShotDetector
@@ -108,66 +109,94 @@ def _per_pair(w: np.ndarray) -> np.ndarray:
     return ((d - np.median(d, axis=0)) ** 2).sum(axis=1)
 
 
-def _frame_path(index: int, t0: float, t_next: float, pairs: dict, shots: dict, timing, anchor: float,
-                spreads: dict | None = None, focal_px: float | None = None):
-    """The path around frame ``index`` (read from ``t0``; the next frame from ``t_next``) from its window's
-    bands (its own shot's only): a :class:`PathFrame`, or None.  ``spreads``: each pair's :func:`_per_pair`,
-    kept by the caller for the frames after (filled here)."""
-    tau, fps, rows = timing.row_time_s, timing.fps, timing.rows
-    spreads = {} if spreads is None else spreads
-    used = [j for j in range(index - REACH, index + REACH) if pairs.get(j) is not None and shots.get(j) == shots[index]]
-    window = [pairs[j] for j in used]
-    own = [j for j in (index - 1, index) if j in used]
-    if len(window) < MIN_PAIRS or not own:  # a path only where the frame's own rows were seen moving
-        return None
-    fit = fit_turning(np.vstack(window), tau, fps, timing.cols, focal_px)
-    g = 0.0 if fit.focal_px is None else 1.0 / fit.focal_px ** 2  # a row's vertical motion: 1 + g lever^2 times
+@dataclass(frozen=True)
+class _Window:
+    """A frame's window: the bands of the pairs within :data:`REACH` of it in its own shot, how many pairs they
+    are, how far they lie from one motion per pair (RMS, px; :func:`_per_pair`), and whether the frame starts
+    its shot."""
 
-    def grow(y):
-        return 1.0 + g * (np.asarray(y, np.float64) - (rows - 1) / 2.0) ** 2
-    # one motion per pair explains the bands this well (the per-frame models' best)
-    for j in used:
-        if j not in spreads:
-            spreads[j] = _per_pair(pairs[j])
-    spread = float(np.sqrt(np.mean(np.concatenate([spreads[j] for j in used]))))
+    bands: np.ndarray
+    pairs: int
+    spread_px: float
+    shot_start: bool
 
-    def p(t):
-        return np.stack([np.interp(t, fit.times_s, fit.positions_px[:, c]) for c in (0, 1)])
 
-    def roll(t):
-        return np.zeros(np.shape(t)) if fit.roll_rad is None else np.interp(t, fit.times_s, fit.roll_rad)
+@dataclass(frozen=True)
+class _LocalPath:
+    """A fitted path (:func:`rsfix.path.fit.fit_turning`) seen from a frame read from ``t0_s``: the content's
+    position and roll at any instant, and their change from the anchor row's instant (``anchor_s``) to row y's."""
 
-    ta = t0 + anchor * tau
-    pa, ra = p(np.array([ta]))[:, 0], roll(ta)
+    fit: PathFit
+    t0_s: float
+    row_time_s: float
+    rows: int
+    anchor_s: float
 
-    def moved(y):
-        q = p(t0 + np.asarray(y) * tau)
-        return q[0] - pa[0], (q[1] - pa[1]) * grow(y)
+    def position(self, t: np.ndarray) -> np.ndarray:
+        """The content's position (px, shape (2, N)) at the instants ``t`` (N,)."""
+        return np.stack([np.interp(t, self.fit.times_s, self.fit.positions_px[:, c]) for c in (0, 1)])
 
-    def turned(y):  # the content's shift and turn, for :class:`rsfix.rs.rotation.TurningRows`
-        q = p(t0 + np.asarray(y) * tau)
-        return q[0] - pa[0], (q[1] - pa[1]) * grow(y), roll(t0 + np.asarray(y) * tau) - ra
+    def roll(self, t):
+        """The roll angle (rad) at ``t`` (0 where the path does not turn)."""
+        return np.zeros(np.shape(t)) if self.fit.roll_rad is None else np.interp(t, self.fit.times_s, self.fit.roll_rad)
 
-    v = (p(np.array([ta + 0.5 / fps])) - p(np.array([ta - 0.5 / fps])))[:, 0] * fps
-    # over one frame, at the rows the tracker's windows cover (the centre row first)
+    @cached_property
+    def at_anchor(self) -> tuple[np.ndarray, object]:
+        """The position (2,) and the roll at the anchor's instant."""
+        return self.position(np.array([self.anchor_s]))[:, 0], self.roll(self.anchor_s)
+
+    def _grow(self, y) -> np.ndarray:
+        """How many times a row's vertical motion the centre's is (a pinhole's ``1 + lever^2 / f^2``; 1 without)."""
+        g = 0.0 if self.fit.focal_px is None else 1.0 / self.fit.focal_px ** 2
+        return 1.0 + g * (np.asarray(y, np.float64) - (self.rows - 1) / 2.0) ** 2
+
+    def moved(self, y):
+        """The content's shift ``(dx, dy)`` between the anchor's instant and the read instants of rows ``y``."""
+        q, pa = self.position(self.t0_s + np.asarray(y) * self.row_time_s), self.at_anchor[0]
+        return q[0] - pa[0], (q[1] - pa[1]) * self._grow(y)
+
+    def turned(self, y):
+        """:meth:`moved` and the turn since the anchor's instant, for :class:`rsfix.rs.rotation.TurningRows`."""
+        (pa, ra), t = self.at_anchor, self.t0_s + np.asarray(y) * self.row_time_s
+        q = self.position(t)
+        return q[0] - pa[0], (q[1] - pa[1]) * self._grow(y), self.roll(t) - ra
+
+
+def _over_one_frame(path: _LocalPath, fps: float, cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The path's displacement over one frame at the rows the tracker's windows cover (0.2-0.8 of the height; the
+    centre row first, (2, 8)), and its lowest and highest there with the roll's (dx by the row's lever, dy by the
+    columns', 0.2-0.8 of the width: a 2-degree roll between frames moved the windows' vote 1.3 px from the
+    centre's)."""
+    rows = path.rows
     at = np.array([0.5, *np.linspace(0.2, 0.8, 7)]) * (rows - 1)
-    read = t0 + at * tau
-    over = p(read + 1.0 / fps) - p(read)
-    # and where the path turns, the roll's displacement there too: dx by the row's lever, dy by the columns'
-    # (0.2-0.8 of the width; a 2-degree roll between frames moved the windows' vote 1.3 px from the centre's)
-    turn = roll(read + 1.0 / fps) - roll(read)
+    read = path.t0_s + at * path.row_time_s
+    over = path.position(read + 1.0 / fps) - path.position(read)
+    turn = path.roll(read + 1.0 / fps) - path.roll(read)
     ends = over + np.stack([turn * (at - (rows - 1) / 2.0), np.zeros_like(turn)])
-    reach = np.stack([np.zeros_like(turn), 0.3 * timing.cols * np.abs(turn)])
-    step = p(np.array([t_next + anchor * tau]))[:, 0] - pa
-    bands = np.column_stack(moved((np.arange(BANDS) + 0.5) * rows / BANDS - 0.5))
-    m = FrameMotion(index, t0, (float(over[0, 0]), float(over[1, 0])), (float(v[0]), float(v[1])), True, len(window),
-                    shot_start=index > 0 and shots.get(index - 1) != shots[index], band_spread_px=spread,
+    reach = np.stack([np.zeros_like(turn), 0.3 * cols * np.abs(turn)])
+    return over, (ends - reach).min(axis=1), (ends + reach).max(axis=1)
+
+
+def _frame_path(index: int, times_s: tuple[float, float], window: _Window, timing, anchor: float,
+                focal_px: float | None = None) -> PathFrame:
+    """The path around frame ``index`` (read from ``times_s[0]``; the next frame from ``times_s[1]``) fitted to its
+    window's bands (:meth:`PathTracker._window`)."""
+    (t0, t_next), tau, fps, rows = times_s, timing.row_time_s, timing.fps, timing.rows
+    fit = fit_turning(window.bands, tau, fps, timing.cols, focal_px)
+    path = _LocalPath(fit, t0, tau, rows, t0 + anchor * tau)
+    ta = path.anchor_s
+    v = (path.position(np.array([ta + 0.5 / fps])) - path.position(np.array([ta - 0.5 / fps])))[:, 0] * fps
+    over, low, high = _over_one_frame(path, fps, timing.cols)
+    step = path.position(np.array([t_next + anchor * tau]))[:, 0] - path.at_anchor[0]
+    bands = np.column_stack(path.moved((np.arange(BANDS) + 0.5) * rows / BANDS - 0.5))
+    m = FrameMotion(index, t0, (float(over[0, 0]), float(over[1, 0])), (float(v[0]), float(v[1])), True,
+                    window.pairs, shot_start=window.shot_start, band_spread_px=window.spread_px,
                     path_residual_px=float(fit.residual_px * np.sqrt(2)),
                     band_shift_px=tuple((float(a), float(b)) for a, b in bands), model="path")
     # the roll matters where it moves a corner by MIN_ROLL_EFFECT_PX between the anchor's instant and the ends'
-    corner_px = np.ptp(roll(t0 + np.array([0.0, anchor, rows - 1.0]) * tau)) * np.hypot(timing.cols, rows) / 2
-    return PathFrame(moved, (ends - reach).min(axis=1), (ends + reach).max(axis=1), m, (float(step[0]), float(step[1])),
-                     turned if corner_px >= MIN_ROLL_EFFECT_PX else None)
+    corner_px = np.ptp(path.roll(t0 + np.array([0.0, anchor, rows - 1.0]) * tau)) * np.hypot(timing.cols, rows) / 2
+    return PathFrame(path.moved, low, high, m, (float(step[0]), float(step[1])),
+                     path.turned if corner_px >= MIN_ROLL_EFFECT_PX else None)
 
 
 class PathTracker:
@@ -225,8 +254,9 @@ class PathTracker:
         """Frame ``index``'s path; forgets the pairs no later frame needs."""
         t0 = self.times[index]
         t_next = self.times.get(index + 1, t0 + 1.0 / self.timing.fps)
-        got = _frame_path(index, t0, t_next, self.pairs, self.shots, self.timing, self.anchor, self.spreads,
-                          self.focal_px or self._estimated_focal())
+        focal_px = self.focal_px or self._estimated_focal()
+        window = self._window(index)
+        got = None if window is None else _frame_path(index, (t0, t_next), window, self.timing, self.anchor, focal_px)
         for j in [j for j in self.pairs if j < index - REACH]:
             del self.pairs[j], self.shots[j], self.times[j]
             self.spreads.pop(j, None)
@@ -234,6 +264,21 @@ class PathTracker:
 
     def shot_start(self, index: int) -> bool:
         return index > 0 and self.shots.get(index - 1) != self.shots[index]
+
+    def _window(self, index: int) -> _Window | None:
+        """Frame ``index``'s window; None where it has fewer than :data:`MIN_PAIRS` pairs with bands, or neither of
+        the frame's own (a path only where the frame's own rows were seen moving).  Each pair's distances from one
+        motion (:func:`_per_pair`) are kept for the frames after."""
+        used = [j for j in range(index - REACH, index + REACH)
+                if self.pairs.get(j) is not None and self.shots.get(j) == self.shots[index]]
+        if len(used) < MIN_PAIRS or not any(j in used for j in (index - 1, index)):
+            return None
+        for j in used:
+            if j not in self.spreads:
+                self.spreads[j] = _per_pair(self.pairs[j])
+        # one motion per pair explains the bands this well (the per-frame models' best)
+        spread = float(np.sqrt(np.mean(np.concatenate([self.spreads[j] for j in used]))))
+        return _Window(np.vstack([self.pairs[j] for j in used]), len(used), spread, self.shot_start(index))
 
     def _estimated_focal(self) -> float | None:
         """The tracker's focal length from the pans so far (:class:`rsfix.rs.rotation.FocalEstimate`), if any."""
