@@ -129,3 +129,20 @@ def test_the_report_renders_in_a_browser(clip, tmp_path):
     bad.write_text("<!doctype html><html><body><p>x</p><script>nosuchfunction()</script></body></html>")
     _, log = screenshot(bad, tmp_path, "bad")
     assert console_errors(log)
+
+
+def test_a_file_name_that_is_not_utf8_gets_its_report(tmp_path, texture):
+    """A name with a Latin-1 byte (Python carries it as a lone surrogate): the report is written as UTF-8, the
+    name shown with a replacement character (it was an internal error after the video was written)."""
+    import os
+
+    from tests.helpers import clip_frames, make_clip
+
+    rs, _, _ = clip_frames(texture, MotionPath.constant((120.0, 0.0)), 6)
+    src = os.fsdecode(os.fsencode(str(tmp_path)) + b"/caf\xe9.mp4")
+    make_clip(src, rs)
+    out, rep = src.replace(".mp4", "-out.mp4"), src.replace(".mp4", ".html")
+    assert main(["correct", src, "-o", out, "--readout-ms", "20", "--report", rep, "--quiet"]) == 0
+    with open(os.fsencode(rep), "rb") as f:
+        text = f.read().decode("utf-8")  # valid UTF-8
+    assert "caf\ufffd.mp4" in text and os.path.exists(os.fsencode(out))

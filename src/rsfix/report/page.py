@@ -89,8 +89,11 @@ class Page:
                 f"<script>{_SCRIPT}</script></body></html>")
 
     def write(self, path: str | Path, *, replace: bool = False) -> None:
+        """The page written atomically as UTF-8; a file name with bytes that are not UTF-8 (which Python carries as
+        lone surrogates) is shown with a replacement character for each."""
+        text = self.to_html().encode("utf-8", "surrogateescape").decode("utf-8", "replace")
         with atomic_path(Path(path), replace=replace) as tmp:
-            tmp.write_text(self.to_html(), encoding="utf-8")
+            tmp.write_text(text, encoding="utf-8")
 
 
 def _fmt(c) -> str:
