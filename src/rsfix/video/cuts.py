@@ -8,8 +8,8 @@ collapse.  A fast zoom through fine texture collapses them too (a translation ca
 it), so a cut must also change the content: the luma histograms (32 bins) must differ by
 :data:`CUT_HISTOGRAM` (half the L1 distance; a zoom keeps the histogram).  Measured on the shared
 real pairs (hand-held, vehicle and rendered footage; rolling shutter, parallax, blur): within a
-shot the score was at least 0.53 and the histogram distance at most 0.12; between frames of
-different sequences (182 pairs) the score was at most 0.27 and the distance at least 0.19, hence
+shot the score was at least 0.55 and the histogram distance at most 0.11; between frames of
+different sequences (182 pairs) the score was at most 0.28 and the distance at least 0.20, hence
 the thresholds.  Two shots with the same histogram are not told apart.  (The approach of
 PySceneDetect's content detector, with the motion taken out first.)
 """
