@@ -283,10 +283,11 @@ class CorrectionSettings:
             object.__setattr__(self, "zoom", z)
         self._check_stabilize()
         if self.trajectory in RIGID_TRAJECTORIES and self.model == "global":
-            raise InputError(f"trajectory {self.trajectory!r} is part of the dense model: set model to 'dense'")
+            raise InputError(f"{{trajectory}} {self.trajectory!r} is part of the dense model: {{set}} {{model=dense}}",
+                             param="model")
         if self.trajectory == "path" and self.model == "dense":
-            raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet): "
-                             "set model to 'global'")
+            raise InputError("{trajectory} 'path' works with the global model (the dense model's is not built yet): "
+                             "{set} {model=global}", param="model")
         if self.undistort and self.lens is None:
             raise InputError("undistort needs the lens: give its profile (--lens FILE or a camera from the table)")
         if self.lens is not None and (self.model != "global" or self.scan != SCANS[0] or self.affine != "exact"):
@@ -294,9 +295,9 @@ class CorrectionSettings:
                              "(the dense model and other scan directions do not model the lens yet)")
         if self.hfov_deg is not None:
             if self.model == "dense" and self.trajectory not in RIGID_TRAJECTORIES:
-                raise InputError("the field of view (fov) is used by the global model's rotation and by the dense "
-                                 "model's trajectories 'rigid' and 'rigid+accelerating': set trajectory "
-                                 "'rigid+accelerating' (or 'rigid'), or model 'global'")
+                raise InputError("{hfov_deg} is used by the global model's rotation and by the dense model's "
+                                 "trajectories 'rigid' and 'rigid+accelerating': {set} "
+                                 "{trajectory=rigid+accelerating} (or rigid), or {model=global}", param="hfov_deg")
             check_fov(self.hfov_deg)
 
     def _check_stabilize(self) -> None:

@@ -200,10 +200,11 @@ class TimingSpec:
             return SensorTiming.from_readout_ms(rows, cols, self.readout_ms, fps=f, area=a)
         if self.readout_fraction is not None:
             if f is None:
-                raise TimingError("readout_fraction needs the frame rate (fps): it is a fraction of the frame period")
+                raise TimingError("{readout_fraction} needs the frame rate ({fps}): it is a fraction of the frame "
+                                  "period", param="fps")
             return SensorTiming.from_readout_fraction(rows, cols, self.readout_fraction, f, area=a)
         if self.blank_ms is not None:
             if f is None:
-                raise TimingError("blank_ms needs the frame rate (fps): row time = (1 - b F) / (H F)")
+                raise TimingError("{blank_ms} needs the frame rate ({fps}): row time = (1 - b F) / (H F)", param="fps")
             return SensorTiming.from_blank(rows, cols, f, self.blank_ms / 1e3, area=a)
         return SensorTiming.from_pixel_clock(rows, cols, self.pixel_clock_hz, fps=f, area=a)

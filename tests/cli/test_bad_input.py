@@ -339,7 +339,7 @@ def test_a_frame_folder_output_never_replaces_the_input_frames(tmp_path, capsys)
 
 def test_ctrl_c_after_one_output_names_it(tmp_path, capsys, monkeypatch):
     """Ctrl-C while a later output (the report) is made: the finished one is named, not "no output was written"."""
-    from rsfix._cli import commands
+    from rsfix._cli import correct as commands
 
     def video_then_interrupted(args):
         write_image(args.output, textured((20, 30)))  # the corrected output, moved into place

@@ -1,12 +1,16 @@
-"""Argument parsing helpers shared by the subcommands."""
+"""What the subcommands share: argument types, the timing and motion option groups, the settings they describe,
+the ``--report`` check and the way a vector is printed."""
 
 from __future__ import annotations
 
 import argparse
 import math
 import re
+from pathlib import Path
 
-from ..options import DEFAULT_MAX_CROP, DEFAULT_STRENGTH_S, CorrectionSettings, MotionOptions, WarpOptions
+from ..errors import InputError
+from ..image.outputs import check_output
+from ..options import DEFAULT_MAX_CROP, DEFAULT_STRENGTH_S, METHODS, CorrectionSettings, MotionOptions, WarpOptions
 from ..timing import EffectiveArea, TimingSpec
 
 #: Options whose value may start with "-" (negative numbers): "--velocity -12.5,3" must work.
@@ -60,12 +64,17 @@ def rates(text: str) -> tuple[float, float, float]:
     return r
 
 
-def number(text: str) -> float:
-    """A float that may be NaN or negative: the timing checks give the clear message."""
+def _float(text: str, what: str) -> float:
+    """``text`` as a float, or the usage error ``'TEXT' WHAT``."""
     try:
         return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        raise argparse.ArgumentTypeError(f"{text!r} {what}") from None
+
+
+def number(text: str) -> float:
+    """A float that may be NaN or negative: the timing checks give the clear message."""
+    return _float(text, "is not a number")
 
 
 def frame_rate(text: str) -> float:
@@ -97,11 +106,8 @@ def positive_seconds(text: str) -> float:
 
 def seconds(text: str) -> float:
     """``--stabilize``'s optional value; a file name caught by it gets a hint."""
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds: give it as --stabilize 0.5, or put "
-                                         "INPUT before --stabilize (or write --stabilize=0.5)") from None
+    return _float(text, "is not a number of seconds: give it as --stabilize 0.5, or put INPUT before --stabilize "
+                        "(or write --stabilize=0.5)")
 
 
 def percent(text: str) -> float:
@@ -122,19 +128,23 @@ def area(text: str) -> EffectiveArea:
     return EffectiveArea(x, y, w, h)
 
 
+#: The timing options (one of them is given): flag, metavar, help.  Each takes any number: the timing checks
+#: say what is wrong with a bad one.
+TIMING_OPTIONS = (
+    ("--readout-ms", "MS", "readout time of the whole frame in milliseconds (first row to after the last)"),
+    ("--readout-fraction", "R", "readout time / frame period, in (0, 1] (After Effects' 'rolling shutter rate', "
+                                "Deshaker's 'amount'); needs --fps for stills and image sequences (a video file "
+                                "says its own)"),
+    ("--blank-ms", "B", "vertical blank time in ms; row time = (1 - b F) / (H F) (the paper's Eq. 1); needs --fps "
+                        "(except for a video file)"),
+    ("--pixel-clock", "HZ", "pixel clock in Hz; row time = W / f"))
+
+
 def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
     g = p.add_argument_group("sensor timing (give one; readout time = rows x row time)")
     x = g.add_mutually_exclusive_group(required=not camera)
-    x.add_argument("--readout-ms", type=number, metavar="MS",
-                   help="readout time of the whole frame in milliseconds (first row to after the last)")
-    x.add_argument("--readout-fraction", type=number, metavar="R",
-                   help="readout time / frame period, in (0, 1] (After Effects' 'rolling shutter rate', "
-                        "Deshaker's 'amount'); needs --fps for stills and image sequences (a video file "
-                        "says its own)")
-    x.add_argument("--blank-ms", type=number, metavar="B",
-                   help="vertical blank time in ms; row time = (1 - b F) / (H F) (the paper's Eq. 1); needs --fps "
-                        "(except for a video file)")
-    x.add_argument("--pixel-clock", type=number, metavar="HZ", help="pixel clock in Hz; row time = W / f")
+    for flag, metavar, text in TIMING_OPTIONS:
+        x.add_argument(flag, type=number, metavar=metavar, help=text)
     if camera:
         x.add_argument("--readout", choices=("auto",),
                        help="auto: measure the readout from the video's shake (rsfix readout); when the footage does "
@@ -148,6 +158,21 @@ def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> N
                                                           "rate is used when omitted)")
     g.add_argument("--area", type=area, metavar="MxN+X+Y",
                    help="effective (kept) area inside the sensor; enables the velocity limits (default: whole frame)")
+
+
+def add_motion_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("motion detection")
+    g.add_argument("--method", choices=METHODS, default="lk",
+                   help="lk (default): a coarse stage on a small copy finds motion up to half the frame, the 16 "
+                        "windows refine it, and their vectors count when they agree (moving objects split off "
+                        "as groups; no agreement: no reliable motion); paper: the paper's detector as published; "
+                        "exhaustive: full SSD search (the paper's baseline)")
+    g.add_argument("--grid", type=size_pair, default=(4, 4), metavar="GxG",
+                   help="window grid, columns x rows (default 4x4; the default method needs 5 windows or more)")
+    g.add_argument("--template", type=size_pair, metavar="MxN",
+                   help="template window size (default 10x10 at 320x240, scaled with the image)")
+    g.add_argument("--search", type=size_pair, metavar="UxV",
+                   help="search window size (default 80x80 at 320x240, scaled with the image)")
 
 
 def timing_spec(args: argparse.Namespace) -> TimingSpec:
@@ -178,3 +203,25 @@ def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
                               undistort=args.undistort and args.lens is not None,  # else the camera table's lens
                               latency=getattr(args, "latency", None) or (
                                   "low" if getattr(args, "input_format", None) else "full"))
+
+
+def check_report(args: argparse.Namespace, inputs, outputs) -> None:
+    """Refuse ``--report`` before any work: a path that clashes, or no matplotlib."""
+    if not getattr(args, "report", None):
+        return
+    if Path(args.report).suffix.lower() not in (".html", ".htm"):
+        raise InputError(f"--report {args.report}: the report is an HTML page: give a file name ending in .html")
+    check_output(args.report, inputs, force=args.force, outputs=[o for o in outputs if o])
+    from ..report.build import require_matplotlib
+
+    require_matplotlib()
+
+
+def fmt_vector(v) -> str:
+    """A vector as printed: ``(+1.000, -2.500)``."""
+    return "(" + ", ".join(f"{x:+.3f}" for x in v) + ")"
+
+
+def table_vector(v, nd: int = 2) -> str:
+    """A vector in a table's column: ``(+1.00,-2.50)``, or a dash for none."""
+    return "      -      " if v is None else f"({v[0]:+.{nd}f},{v[1]:+.{nd}f})"

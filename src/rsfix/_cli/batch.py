@@ -12,24 +12,55 @@ from __future__ import annotations
 
 import argparse
 import glob
-import io
 import json
 import os
 import shutil
 import sys
 import time
-from contextlib import redirect_stdout
 from pathlib import Path
 
 from ..errors import InputError, RsfixError
 from ..image.outputs import atomic_path
 from ..media.probe import IMAGE_EXTS, is_video_file, is_video_name
+from .correct import add_correct_options, correct_input
+from .flags import worded
 
-__all__ = ["SUMMARY", "plan_jobs", "run_one", "cmd_batch"]
+__all__ = ["SUMMARY", "add_parser", "plan_jobs", "run_one", "cmd_batch"]
 
 #: The summary's file name in OUTDIR.
 SUMMARY = "rsfix-batch.json"
 _OWN = ("inputs", "outdir", "workers", "scheduler", "func", "command", "command_line")
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    b = sub.add_parser("batch", help="correct many files at once on a Dask cluster",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="Correct many videos, stills and folders of frames, one task per file, on Dask's "
+                                   "distributed scheduler: a local cluster of --workers processes by default, or "
+                                   "--scheduler tcp://host:port. Outputs mirror the inputs' paths under OUTDIR; "
+                                   "outputs already there are skipped (a rerun resumes), one failing file does not "
+                                   "stop the others, and OUTDIR/rsfix-batch.json lists every file's result. Exit 0 "
+                                   "only if every file was corrected. Needs pip install 'dask[distributed]'.",
+                       epilog="examples:\n  rsfix batch 'clips/*.mp4' -o fixed --readout-ms 28\n"
+                              "  rsfix batch shoot/ -o fixed --camera 'GoPro HERO5 Black' --workers 2 --json\n"
+                              "  rsfix batch a.mov b.mov -o fixed --scheduler tcp://10.0.0.5:8786")
+    b.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="video, image, folder of frames, or a folder to search; globs such as 'clips/*.mp4' "
+                        "(quoted) are expanded")
+    b.add_argument("-o", "--outdir", required=True, metavar="OUTDIR", help="folder for the outputs (created)")
+    where = b.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    add_correct_options(b)
+    for action in b._actions:
+        if action.dest in ("compare", "report", "motion_log", "input_format", "latency"):
+            action.help = argparse.SUPPRESS  # one file's, or a live source's: refused by batch, so not offered
+        elif action.dest == "json":
+            action.help = "print the summary (every file's result) as JSON"
+        elif action.dest == "force":
+            action.help = "correct again files whose output exists (default: skip them)"
+    b.set_defaults(func=cmd_batch)
+    return b
 
 
 def _expand(inputs: list[str]) -> list[Path]:
@@ -91,24 +122,17 @@ def run_one(options: dict, source: str, output: str) -> dict:
     """One file through ``rsfix correct`` with the batch's ``options`` (a worker's task): its result."""
     import cv2
 
-    from . import commands
-    from .main import as_flags
-
     cv2.setNumThreads(1)  # one core per worker: the workers are the parallelism
     args = argparse.Namespace(**options)
-    args.input, args.output, args.json, args.quiet, args.report = source, output, True, True, None
+    args.input, args.output, args.quiet, args.report = source, output, True, None
     Path(output).parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    buf = io.StringIO()
     result = {"input": source, "output": output}
     try:
-        with redirect_stdout(buf):
-            commands.cmd_correct(args)
-        doc = json.loads(buf.getvalue().strip().splitlines()[-1])
-        result.update(status="ok", frames=doc.get("frames", 1), readout_ms=doc.get("readout_ms"),
-                      readout_source=doc.get("readout_source"))
+        done = correct_input(args)
+        result.update(status="ok", frames=done.frames, readout_ms=done.readout_ms, readout_source=done.readout_source)
     except RsfixError as e:
-        result.update(status="failed", reason=as_flags(str(e), e))
+        result.update(status="failed", reason=worded(e))
     except OSError as e:
         result.update(status="failed", reason=f"{e.strerror or e}" + (f": {e.filename}" if e.filename else ""))
     except Exception as e:  # an rsfix bug: the file fails, the batch goes on

@@ -1,15 +1,16 @@
 """Where the timing comes from: the options, ``--readout auto`` (measured from the footage), the ``--lens``
 profile's own readout, the readout the file itself gives (GoPro), ``--camera`` or the camera named in a file's
-metadata (the camera table)."""
+metadata (the camera table); and the settings the camera table's mode completes (:func:`with_camera`)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..cameras import choose_mode
 from ..errors import InputError, RsfixError
+from ..options import RIGID_TRAJECTORIES, CorrectionSettings
 from ..timing import TimingSpec
 from .args import timing_spec
 
@@ -166,3 +167,19 @@ def _announce(mode, how: str, readout: str, warn: bool = True) -> None:
 def readout_doc(timing, resolved: ResolvedTiming) -> dict:
     """The readout used and its source, for ``--json``."""
     return {"readout_ms": timing.readout_s * 1e3, "readout_source": resolved.source}
+
+
+def with_camera(settings: CorrectionSettings, args: argparse.Namespace, timing: ResolvedTiming) -> CorrectionSettings:
+    """The settings with the camera table's scan direction, field of view and lens where the options give none."""
+    if args.scan is None and timing.scan is not None:
+        settings = replace(settings, scan=timing.scan)
+    if args.fov is None and timing.hfov_deg is not None and settings.trajectory in RIGID_TRAJECTORIES:
+        settings = replace(settings, hfov_deg=timing.hfov_deg)
+    if settings.lens is None and timing.lens is not None and args.fov is None and settings.model == "global" \
+            and settings.scan == "top-to-bottom" and settings.affine == "exact":
+        # the global model's rotation field in the lens's geometry
+        settings = replace(settings, lens=timing.lens, undistort=getattr(args, "undistort", False))
+    if getattr(args, "undistort", False) and settings.lens is None:
+        raise InputError("--undistort needs the lens: give its profile with --lens FILE, or --camera NAME for a "
+                         "mode of the camera table that has one (rsfix cameras NAME)")
+    return settings

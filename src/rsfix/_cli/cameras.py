@@ -84,7 +84,7 @@ def cmd_cameras(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_cameras_parser(sub) -> None:
+def add_parser(sub) -> argparse.ArgumentParser:
     c = sub.add_parser("cameras", help="list cameras and modes of the camera table (readout times, fields of view)",
                        description="The camera table shipped with rsfix, from Gyroflow's lens-profile collection "
                                    "(CC0): per camera, lens, setting, resolution and frame rate, the measured frame "
@@ -98,3 +98,4 @@ def add_cameras_parser(sub) -> None:
                                                        'height, fps, readout_ms, readout_direction, hfov_deg, '
                                                        'global_shutter}, ...]}')
     c.set_defaults(func=cmd_cameras)
+    return c

@@ -126,7 +126,7 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
         In the capture grid; used where no flow is reliable.
     """
     if preview_timing.fps is None:
-        raise InputError("the preview frame rate is needed: give fps in the preview timing")
+        raise InputError("the preview frame rate is needed: give {fps} in the preview timing", param="fps")
     prev, curr = check_image(prev, "prev", min_size=MIN_SIZE_PX), check_image(curr, "curr", min_size=MIN_SIZE_PX)
     check_same(prev, curr, ("prev", "curr"))
     if settings.trajectory not in ("auto", "constant"):

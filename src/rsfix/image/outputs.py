@@ -25,7 +25,8 @@ def check_output(output: str | os.PathLike, inputs=(), *, force: bool = False, o
     if out.is_dir():
         raise InputError(f"output {out} is a folder: give a file name")
     if out.exists() and not force:
-        raise InputError(f"output {out} already exists: choose another name or allow replacing it (force)")
+        raise InputError(f"output {out} already exists: choose another name or allow replacing it ({{force}})",
+                         param="force")
     if not out.parent.exists():
         raise InputError(f"output folder {out.parent} does not exist: create it first")
     if not os.access(out.parent, os.W_OK | os.X_OK):

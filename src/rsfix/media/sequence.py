@@ -59,7 +59,7 @@ class SequenceSource:
         if not files:
             raise InputError(f"{s}: no image files found (a folder of images or a pattern like frames/%05d.png)")
         if fps is None:
-            raise InputError(f"{s}: an image sequence does not say its frame rate: give fps")
+            raise InputError(f"{s}: an image sequence does not say its frame rate: give {{fps}}", param="fps")
         self.files = files
         first = read_image(files[0])
         self.info = VideoInfo(first.shape[1], first.shape[0], float(fps), len(files), None)
@@ -117,22 +117,41 @@ def check_sequence_output(spec: str | os.PathLike, inputs=()) -> None:
                              "folder or pattern")
 
 
-class SequenceWriter:
-    """Write frames as images into a new folder or printf pattern, renamed into place at the end."""
+def _check_pattern(pattern: str) -> None:
+    """Refuse a file-name pattern that does not number the frames (``rs_%02d.png`` does)."""
+    try:
+        names = {pattern % 0, pattern % 1}
+    except (TypeError, ValueError):
+        raise InputError(f"output pattern {pattern!r} needs one printf field for the frame number, e.g. rs_%02d.png") \
+            from None
+    if len(names) == 1:
+        raise InputError(f"output pattern {pattern!r} gives the same name to every frame: add a field like %02d")
 
-    def __init__(self, spec: str | os.PathLike, *, force: bool = False):
+
+class SequenceWriter:
+    """Write frames as images into a new folder or printf pattern, renamed into place at the end.
+
+    ``parents``: make the missing folders above the target (removed again, if left empty, when the writing fails).
+    """
+
+    def __init__(self, spec: str | os.PathLike, *, force: bool = False, parents: bool = False):
         s = str(spec)
         self.final_dir, self.pattern = _sequence_target(s)
         self.bare = not is_pattern(s)  # the format follows the frames (float: OpenEXR)
-        if not self.final_dir.parent.exists():
+        if not self.bare:
+            _check_pattern(self.pattern)
+        self.made = [d for d in self.final_dir.parents if not d.exists()] if parents else []  # deepest first
+        if not self.final_dir.parent.exists() and not parents:
             raise InputError(f"folder {self.final_dir.parent} does not exist: create it first")
+        self.final_dir.parent.mkdir(parents=True, exist_ok=True)
         self.existing = self.final_dir.exists()
         if self.existing and not force:
-            # a pattern may share its folder with other files; a bare folder must be empty
-            clash = any(self.final_dir.iterdir()) if self.bare else (self.final_dir / (self.pattern % 0)).exists()
+            # a pattern may share its folder with other files, not with its own frames; a bare folder must be empty
+            rx = _pattern_regex(self.pattern)
+            clash = any(f.name if self.bare else rx.match(f.name) for f in self.final_dir.iterdir())
             if clash:
                 raise InputError(f"{self.final_dir} already holds frames: choose another output or allow "
-                                 "replacing it (force)")
+                                 "replacing it ({force})", param="force")
         self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.final_dir.name}.", suffix=".part",
                                          dir=str(self.final_dir.parent)))
         self.count = 0
@@ -152,8 +171,11 @@ class SequenceWriter:
     def close(self, ok: bool = True) -> None:
         if not ok:
             shutil.rmtree(self.tmp, ignore_errors=True)
+            for d in self.made:
+                if d.is_dir() and not any(d.iterdir()):
+                    d.rmdir()
             return
-        if not self.existing:
+        if not self.final_dir.exists():  # (another writer may have made it since: its frames are then kept)
             os.chmod(self.tmp, default_mode(0o777))  # mkdtemp makes it private (0700)
             os.replace(self.tmp, self.final_dir)
             mark_finished(self.final_dir)

@@ -204,7 +204,8 @@ def velocity_from_preview(prev: np.ndarray, curr: np.ndarray, preview_timing: Se
     check_size(np.asarray(prev), preview_timing)
     est = estimate_motion(prev, curr, motion)
     if est.global_px is None:
-        raise NoReliableMotion(f"no reliable motion between the preview frames: {est.reason}", est.reason)
+        raise NoReliableMotion(f"no reliable motion between the preview frames: {est.reason}", est.reason,
+                               param="preview")
     v = displacement_to_velocity(est.global_px, preview_timing, exact=exact)
     if capture_size is not None:
         sx = capture_size[0] / preview_timing.cols

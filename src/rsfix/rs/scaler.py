@@ -40,7 +40,7 @@ class Velocity:
 
 def _fps(timing: SensorTiming) -> float:
     if timing.fps is None:
-        raise TimingError("the frame rate is needed to turn displacement into velocity: give fps")
+        raise TimingError("the frame rate is needed to turn displacement into velocity: give {fps}", param="fps")
     return timing.fps
 
 

@@ -163,7 +163,7 @@ def simulate_rolling_shutter(source: np.ndarray, velocity_px_s, timing: SensorTi
     ``i / timing.fps``.
     """
     if timing.fps is None:
-        raise InputError("the simulator needs the frame rate: give fps in the timing")
+        raise InputError("the simulator needs the frame rate: give {fps} in the timing", param="fps")
     path = MotionPath.constant(velocity_px_s)
     return [render_frame(source, path, frame_time_s=i / timing.fps, row_time_s=timing.row_time_s,
                          size=(timing.cols, timing.rows), offset=offset, interp=interp)
@@ -193,7 +193,7 @@ def render_clip(source: np.ndarray, path: MotionPath, timing: SensorTiming, fram
     scene at the instant row ``anchor_row`` (default: the middle row) is read.
     """
     if timing.fps is None:
-        raise InputError("the simulator needs the frame rate: give fps in the timing")
+        raise InputError("the simulator needs the frame rate: give {fps} in the timing", param="fps")
     a = (timing.rows - 1) / 2.0 if anchor_row is None else float(anchor_row)
     size = (timing.cols, timing.rows)
     for i in range(frames):

@@ -286,7 +286,7 @@ class Corrector:
         self._init(timing, settings, velocity, source, None)
         self._fps = fps if fps is not None else timing.fps
         if self._fps is None:
-            raise InputError(f"{source}: the frame rate is unknown: give fps")
+            raise InputError(f"{source}: the frame rate is unknown: give {{fps}}", param="fps")
         if not isinstance(self._fps, (int, float)) or not math.isfinite(self._fps) or self._fps <= 0:
             raise InputError(f"fps {self._fps!r}: give the frame rate in frames per second, more than 0")
 

@@ -138,7 +138,7 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     total = info.frames if max_frames is None or info.frames is None else min(info.frames, max_frames)
     fps = info.fps or timing.fps
     if not fps:
-        raise InputError(f"{source}: the frame rate is unknown: give fps")
+        raise InputError(f"{source}: the frame rate is unknown: give {{fps}}", param="fps")
     rows, cols = (info.height, info.width) if settings.scan in SCANS[:2] else (info.width, info.height)
     t = timing.resolve(rows, cols, fps)
     a = anchor_row(t, settings.anchor)

@@ -1,0 +1,179 @@
+"""``rsfix correct`` on a video, an image sequence or a live source: the pipeline run, and what is said about it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import InputError
+from ..image.outputs import check_output
+from ..media.encode import format_change
+from ..media.source import open_source
+from ..options import ZOOMS, CorrectionSettings, EncodeOptions, VideoInput
+from .args import check_report, correction_settings
+from .camera import ResolvedTiming, resolve_timing, with_camera
+from .motion_log import write_motion_log
+from .progress import ProgressBar
+
+__all__ = ["VideoCorrected", "correct_video_input"]
+
+
+@dataclass(frozen=True)
+class VideoCorrected:
+    """A video through ``rsfix correct``: the pipeline's report (:class:`rsfix.video.pipeline.VideoReport`), the
+    settings and timing it ran with, what the file or the camera table says of in-camera stabilisation (None:
+    neither says), whether the source was live, and the files written (OUTPUT, ``--motion-log``, ``--report``)."""
+
+    report: object
+    settings: CorrectionSettings
+    timing: ResolvedTiming
+    source: str
+    in_camera_stabilisation: bool | None = None
+    live: bool = False
+    written: tuple[str, ...] = ()
+
+    @property
+    def frames(self) -> int:
+        return self.report.frames
+
+    @property
+    def readout_ms(self) -> float:
+        return self.report.readout_ms
+
+    @property
+    def readout_source(self) -> str:
+        return self.timing.source
+
+    def to_json(self) -> dict:
+        """The ``--json`` document."""
+        rep, settings = self.report, self.settings
+        return {"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
+                "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
+                "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
+                "readout_source": self.timing.source, "in_camera_stabilisation": self.in_camera_stabilisation,
+                "expected_frames": rep.expected_frames,
+                "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt or None,
+                "frames_by_model": rep.models,
+                "stabilize_s": settings.stabilize if settings.stabilize_path != "l1" else None,
+                "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
+                "zoom_mean": _mean_zoom(rep),
+                "latency": settings.latency, "latency_frames": rep.latency_frames, "stopped": rep.stopped}
+
+    def lines(self) -> list[str]:
+        """What is printed without ``--json``: a summary line, then notes and the files written."""
+        rep, settings = self.report, self.settings
+        lines = [_summary(rep, settings)]
+        if rep.stopped:
+            lines.append(f"stopped by a signal (Ctrl-C or SIGTERM) after {rep.frames} frames: they are all written")
+        two_pass = settings.stabilize is not None or settings.zoom in ZOOMS  # the whole file read first
+        if self.live or (settings.latency == "low" and not two_pass):
+            lines.append(f"latency: each frame written {rep.latency_frames} frame{'s' * (rep.latency_frames != 1)} "
+                         f"after it was read (latency {settings.latency})")
+        change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)
+        notes = [rep.codec_note, change] + (
+            ["the frame size is odd; the output is padded by one replicated row/column for the encoder"]
+            if rep.padded else []) + [f"not copied, the output container does not take it: {s}"
+                                      for s in rep.skipped_streams]
+        return lines + [f"note: {n}" for n in notes if n] + [f"wrote {p}" for p in self.written]
+
+    def warnings(self) -> list[str]:
+        """What is said on stderr once the result is printed: a truncated input."""
+        rep = self.report
+        if not rep.truncated:
+            return []
+        return [f"rsfix correct: warning: {self.source} says it holds {rep.expected_frames} frames but only "
+                f"{rep.frames} could be decoded (the file is truncated or corrupt); the output holds those"]
+
+
+def _mean_zoom(rep) -> float:
+    """The clip's mean zoom (a dynamic zoom's frames' own, else the fixed one)."""
+    zooms = [m.zoom for m in rep.motions if m.zoom is not None]
+    return float(sum(zooms) / len(zooms)) if zooms else rep.zoom
+
+
+def _stabilised(settings: CorrectionSettings) -> str:
+    if settings.stabilize_path == "l1":
+        return f", stabilised (L1 path within a {100 * (1 - 1 / settings.crop_zoom):.3g} % crop)"
+    return f", stabilised ({settings.stabilize:g} s)"
+
+
+def _summary(rep, settings: CorrectionSettings) -> str:
+    """The line that says what was done: frames, speed, stabilisation, zoom, frames left as they were, cuts."""
+    done = "corrected" if rep.uncorrected < rep.frames else "no reliable motion in any frame: wrote"
+    s = "s" * (len(rep.cuts) != 1)
+    return (f"{done} {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
+            + (_stabilised(settings) if settings.stabilize is not None else "")
+            + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 and settings.zoom != "dynamic" else "")
+            + (f", zoom {_mean_zoom(rep):.3f} on average, at most {rep.zoom:.3f} (dynamic)"
+               if settings.zoom == "dynamic" else "")
+            + (f", {rep.uncorrected} of them without reliable motion, left as they were"
+               if 0 < rep.uncorrected < rep.frames else " as they were" if rep.uncorrected else "")
+            + (f", {rep.models['path']} frames along the sub-frame path (jello)"
+               if rep.models.get("path") and settings.trajectory == "auto" else "")
+            + (f", {len(rep.cuts)} cut{s} (new shot{s} at frame{s} {', '.join(map(str, rep.cuts))})"
+               if rep.cuts else ""))
+
+
+def _refuse(args: argparse.Namespace, settings: CorrectionSettings) -> None:
+    """Refuse, before any work, outputs that clash and options that do not go together."""
+    if args.motion_log is not None:
+        check_output(args.motion_log, [args.input], force=args.force, outputs=[args.output])
+    check_report(args, [args.input], [args.output, args.motion_log])
+    if getattr(args, "input_format", None) and args.report:
+        raise InputError("--report shows frames of the input before and after correction, and a live source is read "
+                         "once and not kept: record it to a file first, then correct the file with --report")
+    if args.max_crop is not None and settings.stabilize_path != "l1":
+        raise InputError("--max-crop bounds the l1 path's crop: add --stabilize-path l1 (the Gaussian path's crop is "
+                         "the zoom's: --zoom auto finds the smallest that hides the borders)")
+    if args.max_crop is not None and settings.zoom not in ZOOMS:
+        raise InputError("--max-crop and a fixed --zoom both set the l1 path's crop: give one of them")
+
+
+def _source(args: argparse.Namespace, live: str | None, fps: float | None):
+    """What the pipeline reads: INPUT, or INPUT read live or up to ``--frames`` / ``--duration``."""
+    limit = getattr(args, "frames", None)
+    if getattr(args, "duration", None) is not None:
+        limit = max(1, int(round(args.duration * (fps or args.fps or 30.0))))
+    return VideoInput(str(args.input), live, limit) if (live or limit) else args.input
+
+
+def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
+    """Correct the video (or image sequence, or live source) INPUT as the options say; write OUTPUT, and
+    ``--motion-log`` and ``--report`` where given."""
+    from ..video.pipeline import correct_video
+
+    if args.preview:
+        raise InputError("--preview is for still images; a video's motion is measured between its own frames")
+    if args.compare:
+        raise InputError("--compare writes one picture of a still: for a video, --report FILE.html shows the frames "
+                         "with the largest correction before and after")
+    encode = EncodeOptions(args.codec, args.crf, args.preset)  # checked before any work
+    settings = correction_settings(args)
+    _refuse(args, settings)
+    live = getattr(args, "input_format", None)
+    with open_source(args.input, fps=args.fps, input_format=live) as probe:
+        info = probe.info
+    timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera,
+                            video=None if live else args.input, file_camera=info.file_camera)
+    settings = with_camera(settings, args, timing)
+    bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
+    try:
+        rep = correct_video(_source(args, live, info.fps), args.output, timing.spec, settings, encode=encode,
+                            velocity=args.velocity, force=args.force, progress=bar)
+    finally:
+        bar.close()
+    if args.motion_log is not None:
+        write_motion_log(Path(args.motion_log), rep.motions, replace=args.force,
+                         about={"input": str(args.input), "readout_ms": rep.readout_ms,
+                                "readout_source": timing.source, "model": settings.model,
+                                "trajectory": settings.trajectory, "anchor": settings.anchor})
+    if args.report:
+        from ..report.build import video_report
+
+        video_report(args.report, source=args.input, output=args.output, rep=rep, settings=settings,
+                     readout_source=timing.source, command=getattr(args, "command_line", ""), replace=args.force)
+    eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
+    return VideoCorrected(rep, settings, timing, str(args.input), eis if eis is not None else timing.stabilised,
+                          bool(live), tuple(str(p) for p in (args.output, args.motion_log, args.report) if p))

@@ -1,0 +1,60 @@
+"""``rsfix readout``: the sensor's readout time measured from a shaky video."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..errors import InputError
+from ..media.probe import is_sequence, is_video_file
+from ..options import SCANS
+from .args import frame_rate
+
+__all__ = ["add_parser", "cmd_readout"]
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    r = sub.add_parser("readout", help="measure the sensor's readout time from a shaky video",
+                       description="Measure the readout time from the footage: between two frames each band of rows "
+                                   "moved by the camera's motion over one frame period starting at that band's read "
+                                   "instant; when the motion changes within frames (hand-held shake, vibration), "
+                                   "only the right readout lets one smooth motion explain every band of every pair. "
+                                   "With steady motion the readout cannot be seen: it says so (exit code 1). Reads "
+                                   "at most --frames frames.")
+    r.add_argument("input", metavar="INPUT", help="video file, folder of images or pattern (frames/%%05d.png)")
+    r.add_argument("--scan", choices=SCANS, default="top-to-bottom", help="readout direction (default top-to-bottom)")
+    r.add_argument("--fps", type=frame_rate, metavar="F", help="frame rate of an image sequence")
+    r.add_argument("--frames", type=int, default=300, metavar="N", help="frames to read at the most (default 300)")
+    r.add_argument("--fov", type=float, metavar="DEG",
+                   help="the lens's horizontal field of view, if known (a phone's main camera: about 65-75); a turning "
+                        "camera's off-centre motion is then modelled with it instead of the one that fits best")
+    r.add_argument("--json", action="store_true",
+                   help='print {"observable", "readout_fraction", "readout_ms", "uncertainty_fraction", "scan", '
+                        '"frames_used", "reason", "model"} (model: the camera motion the bands were fitted with)')
+    r.set_defaults(func=cmd_readout)
+    return r
+
+
+def cmd_readout(args: argparse.Namespace) -> int:
+    from ..readout.measure import measure_readout
+
+    if args.frames < 4:
+        raise InputError(f"--frames {args.frames}: the readout needs at least 4 frames")
+    if not is_sequence(args.input) and not Path(args.input).exists():
+        raise InputError(f"{args.input}: no such file")
+    if not (is_sequence(args.input) or is_video_file(args.input)):
+        raise InputError(f"{args.input}: not a video file or image sequence (the readout is measured from motion "
+                         "over time)")
+    est, rate = measure_readout(args.input, scan=args.scan, fps=args.fps, max_frames=args.frames, fov_deg=args.fov)
+    if args.json:
+        print(json.dumps(est.to_json(rate, args.scan)))
+        return 0 if est.observable else 1
+    if est.observable:
+        print(f"readout: {est.readout_fraction:.2f} of the frame period (+- {est.uncertainty_fraction:.2f}), "
+              f"{est.readout_fraction / rate * 1e3:.2f} ms at {rate:g} fps, from {est.frames_used} frames")
+        fps = f" --fps {args.fps:g}" if args.fps else ""
+        print(f"use it with: rsfix correct {args.input} -o OUTPUT --readout-fraction {est.readout_fraction:.2f}{fps}")
+        return 0
+    print(f"readout not observable from {est.frames_used} frames: {est.reason}")
+    return 1
