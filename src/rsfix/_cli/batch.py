@@ -44,6 +44,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        epilog="examples:\n  rsfix batch 'clips/*.mp4' -o fixed --readout-ms 28\n"
                               "  rsfix batch shoot/ -o fixed --camera 'GoPro HERO5 Black' --workers 2 --json\n"
                               "  rsfix batch a.mov b.mov -o fixed --scheduler tcp://10.0.0.5:8786")
+    b.set_defaults(func=cmd_batch)
     b.add_argument("inputs", nargs="+", metavar="INPUT",
                    help="video, image, folder of frames, or a folder to search; globs such as 'clips/*.mp4' "
                         "(quoted) are expanded")
@@ -59,7 +60,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
             action.help = "print the summary (every file's result) as JSON"
         elif action.dest == "force":
             action.help = "correct again files whose output exists (default: skip them)"
-    b.set_defaults(func=cmd_batch)
     return b
 
 

@@ -16,16 +16,25 @@ from .args import table_vector as _v
 __all__ = ["add_parser", "cmd_bench_paper"]
 
 
+#: ``rsfix bench --help``'s description (argparse wraps it to the terminal).
+DESCRIPTION = """\
+Benchmarks with ground truth. 'rsfix bench paper' reproduces the paper's Section V experiment on exact simulation
+(Table I and Fig. 9).
+"""
+
+#: ``rsfix bench paper --help``'s description (argparse wraps it to the terminal).
+PAPER_DESCRIPTION = """\
+Ten 320x240 frames of the shipped photo under the paper's accelerating motion path, rendered with an exact rolling
+shutter; global motion from frame 0 to each later frame by the proposed detector and by exhaustive SSD search, with
+times and ground truth. Takes about 10 s (the direct exhaustive search dominates).
+"""
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
-    b = sub.add_parser("bench", help="reproduce the paper's experiment",
-                       description="Benchmarks with ground truth. 'rsfix bench paper' reproduces the paper's "
-                                   "Section V experiment on exact simulation (Table I and Fig. 9).")
+    b = sub.add_parser("bench", help="reproduce the paper's experiment", description=DESCRIPTION)
     bsub = b.add_subparsers(dest="bench", metavar="NAME", required=True)
-    p = bsub.add_parser("paper", help="the paper's Table I and Fig. 9",
-                        description="Ten 320x240 frames of the shipped photo under the paper's accelerating motion "
-                                    "path, rendered with an exact rolling shutter; global motion from frame 0 to each "
-                                    "later frame by the proposed detector and by exhaustive SSD search, with times "
-                                    "and ground truth. Takes about 10 s (the direct exhaustive search dominates).")
+    p = bsub.add_parser("paper", help="the paper's Table I and Fig. 9", description=PAPER_DESCRIPTION)
+    p.set_defaults(func=cmd_bench_paper)
     p.add_argument("--json", action="store_true", help="print frames, truth, results and seconds as JSON")
     p.add_argument("--plot", metavar="FILE", help="write a PNG like the paper's Fig. 9 (x and y per frame); "
                                                   "drawn with OpenCV, no extra package needed")
@@ -33,7 +42,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="exhaustive search engine: direct (term by term, the paper's; default) or opencv "
                         "(cv2.matchTemplate, same result, much faster)")
     p.add_argument("--force", action="store_true", help="overwrite the plot file")
-    p.set_defaults(func=cmd_bench_paper)
     return b
 
 

@@ -84,18 +84,23 @@ def cmd_cameras(args: argparse.Namespace) -> int:
     return 0
 
 
+#: ``rsfix cameras --help``'s description (argparse wraps it to the terminal).
+DESCRIPTION = """\
+The camera table shipped with rsfix, from Gyroflow's lens-profile collection (CC0): per camera, lens, setting,
+resolution and frame rate, the measured frame readout time in ms and its direction, and the horizontal field of view
+of the lens model. Matching ignores case, spaces and punctuation ('gopro hero 9', 'HERO9'). rsfix correct --camera
+NAME uses it.
+"""
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
     c = sub.add_parser("cameras", help="list cameras and modes of the camera table (readout times, fields of view)",
-                       description="The camera table shipped with rsfix, from Gyroflow's lens-profile collection "
-                                   "(CC0): per camera, lens, setting, resolution and frame rate, the measured frame "
-                                   "readout time in ms and its direction, and the horizontal field of view of the "
-                                   "lens model. Matching ignores case, spaces and punctuation ('gopro hero 9', "
-                                   "'HERO9'). rsfix correct --camera NAME uses it.")
+                       description=DESCRIPTION)
+    c.set_defaults(func=cmd_cameras)
     c.add_argument("query", nargs="*", metavar="NAME", help="words of the camera's name, in order (none: the brands)")
     c.add_argument("--readout-only", action="store_true", help="only the modes with a measured readout time")
     c.add_argument("--limit", type=int, default=40, metavar="N", help="show at most N modes (default 40; 0: all)")
     c.add_argument("--json", action="store_true", help='print {"cameras": [{brand, model, lens, setting, width, '
                                                        'height, fps, readout_ms, readout_direction, hfov_deg, '
                                                        'global_shutter}, ...]}')
-    c.set_defaults(func=cmd_cameras)
     return c

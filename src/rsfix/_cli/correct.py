@@ -191,12 +191,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     c = sub.add_parser("correct", help="correct a rolling-shutter image or video",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
                        description=CORRECT_DESCRIPTION, epilog=CORRECT_EPILOG)
+    c.set_defaults(func=cmd_correct)
     c.add_argument("input", metavar="INPUT", help="image, video file, folder of images or pattern (frames/%%05d.png)")
     c.add_argument("-o", "--output", required=True, metavar="OUTPUT",
                    help="corrected image, video file (.mp4, .mkv, .mov), folder (frames 000000.png..., OpenEXR "
                         "for float frames) or pattern")
     add_correct_options(c)
-    c.set_defaults(func=cmd_correct)
     return c
 
 

@@ -10,16 +10,20 @@ from .args import fmt_vector
 __all__ = ["add_parser", "cmd_demo"]
 
 
+#: ``rsfix demo --help``'s description (argparse wraps it to the terminal).
+DESCRIPTION = """\
+Simulate rolling shutter on the built-in sample photograph with known motion, detect the motion, correct, and write
+before/after images to DIR (rs_0.png, rs_1.png, corrected.png, truth.png, compare.png; replaced only with --force).
+Prints true vs estimated motion and the PSNR gain.
+"""
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
-    d = sub.add_parser("demo", help="run the whole pipeline on the built-in sample photo",
-                       description="Simulate rolling shutter on the built-in sample photograph with known motion, "
-                                   "detect the motion, correct, and write before/after images to DIR "
-                                   "(rs_0.png, rs_1.png, corrected.png, truth.png, compare.png; replaced only with "
-                                   "--force). Prints true vs estimated motion and the PSNR gain.")
+    d = sub.add_parser("demo", help="run the whole pipeline on the built-in sample photo", description=DESCRIPTION)
+    d.set_defaults(func=cmd_demo)
     d.add_argument("-o", "--output", default="rsfix-demo", metavar="DIR",
                    help="folder to write to (default rsfix-demo)")
     d.add_argument("--force", action="store_true", help="replace the pictures of an earlier run")
-    d.set_defaults(func=cmd_demo)
     return d
 
 

@@ -21,20 +21,23 @@ from .flags import worded
 __all__ = ["add_parser", "cmd_eval"]
 
 
+#: ``rsfix eval --help``'s description (argparse wraps it to the terminal).
+DESCRIPTION = """\
+Evaluate on folders of real rolling-shutter pairs: each sequence subfolder holds rs_0.png, rs_1.png and a
+global-shutter truth gs_1.png or gs_1_m.png (middle scanline) and/or gs_1_f.png (first scanline). rs_1 is corrected
+with the motion between rs_0 and rs_1. A folder of three or more frames (rs_0.png, rs_1.png, rs_2.png, ... with
+truths gs_K.png / gs_K_m.png / gs_K_f.png for some frames K) is corrected as a video, each frame with both
+neighbours, and every frame with a truth scored. PSNR and SSIM of uncorrected and corrected against each truth are
+printed per sequence and as a mean, over the whole image or, where a gs_..._mask.png lies beside the truth, over its
+white pixels. Sequences that cannot be read are named and skipped; the exit code is then 1. Give a dataset's folder
+(of sequence folders) or one sequence. Example: rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0
+"""
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
     e = sub.add_parser("eval", help="measure correction quality on real RS pairs with ground truth",
-                       description="Evaluate on folders of real rolling-shutter pairs: each sequence subfolder holds "
-                                   "rs_0.png, rs_1.png and a global-shutter truth gs_1.png or gs_1_m.png (middle "
-                                   "scanline) and/or gs_1_f.png (first scanline). rs_1 is corrected with the motion "
-                                   "between rs_0 and rs_1. A folder of three or more frames (rs_0.png, rs_1.png, "
-                                   "rs_2.png, ... with truths gs_K.png / gs_K_m.png / gs_K_f.png for some frames K) "
-                                   "is corrected as a video, each frame with both neighbours, and every frame with a "
-                                   "truth scored. PSNR and SSIM of uncorrected and corrected against each "
-                                   "truth are printed per sequence and as a mean, over the whole image or, where a "
-                                   "gs_..._mask.png lies beside the truth, over its white pixels. Sequences that "
-                                   "cannot be read are named and skipped; the exit code is then 1. Give a dataset's "
-                                   "folder (of sequence folders) or one sequence. Example: "
-                                   "rsfix eval ../shared/data/rs-pairs/fastec --readout-fraction 1.0")
+                       description=DESCRIPTION)
+    e.set_defaults(func=cmd_eval)
     e.add_argument("dir", metavar="DIR", help="folder of sequence folders (or one sequence folder)")
     e.add_argument("--readout-fraction", type=float, required=True, metavar="R",
                    help="readout time / frame interval of the RS frames (about 1.0 for Fastec-RS and Carla-RS)")
@@ -61,7 +64,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
                                                        "sequence's RS | each model's correction | truth (needs "
                                                        "matplotlib: pip install matplotlib)")
     e.add_argument("--force", action="store_true", help="overwrite the sheet and report files")
-    e.set_defaults(func=cmd_eval)
     return e
 
 

@@ -18,11 +18,16 @@ from .args import add_motion_options, fmt_vector, motion_options
 __all__ = ["add_parser", "cmd_motion"]
 
 
+#: ``rsfix motion --help``'s description (argparse wraps it to the terminal).
+DESCRIPTION = """\
+Measure the global motion between two consecutive frames and the vector of each template window. Prints dx, dy in
+pixels (content at (x, y) in PREV is at (x + dx, y + dy) in CURR). Exits 1 when no window gives reliable motion.
+"""
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
-    m = sub.add_parser("motion", help="measure motion between two frames",
-                       description="Measure the global motion between two consecutive frames and the vector of "
-                                   "each template window. Prints dx, dy in pixels (content at (x, y) in PREV is at "
-                                   "(x + dx, y + dy) in CURR). Exits 1 when no window gives reliable motion.")
+    m = sub.add_parser("motion", help="measure motion between two frames", description=DESCRIPTION)
+    m.set_defaults(func=cmd_motion)
     m.add_argument("prev", metavar="PREV", help="earlier frame (image file)")
     m.add_argument("curr", metavar="CURR", help="later frame, same size")
     add_motion_options(m)
@@ -31,7 +36,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
                                                   "(green valid, red rejected, yellow global); OpenCV drawing, no "
                                                   "extra package needed")
     m.add_argument("--force", action="store_true", help="overwrite the plot file")
-    m.set_defaults(func=cmd_motion)
     return m
 
 

@@ -14,14 +14,18 @@ from .args import frame_rate
 __all__ = ["add_parser", "cmd_readout"]
 
 
+#: ``rsfix readout --help``'s description (argparse wraps it to the terminal).
+DESCRIPTION = """\
+Measure the readout time from the footage: between two frames each band of rows moved by the camera's motion over
+one frame period starting at that band's read instant; when the motion changes within frames (hand-held shake,
+vibration), only the right readout lets one smooth motion explain every band of every pair. With steady motion the
+readout cannot be seen: it says so (exit code 1). Reads at most --frames frames.
+"""
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
-    r = sub.add_parser("readout", help="measure the sensor's readout time from a shaky video",
-                       description="Measure the readout time from the footage: between two frames each band of rows "
-                                   "moved by the camera's motion over one frame period starting at that band's read "
-                                   "instant; when the motion changes within frames (hand-held shake, vibration), "
-                                   "only the right readout lets one smooth motion explain every band of every pair. "
-                                   "With steady motion the readout cannot be seen: it says so (exit code 1). Reads "
-                                   "at most --frames frames.")
+    r = sub.add_parser("readout", help="measure the sensor's readout time from a shaky video", description=DESCRIPTION)
+    r.set_defaults(func=cmd_readout)
     r.add_argument("input", metavar="INPUT", help="video file, folder of images or pattern (frames/%%05d.png)")
     r.add_argument("--scan", choices=SCANS, default="top-to-bottom", help="readout direction (default top-to-bottom)")
     r.add_argument("--fps", type=frame_rate, metavar="F", help="frame rate of an image sequence")
@@ -32,7 +36,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true",
                    help='print {"observable", "readout_fraction", "readout_ms", "uncertainty_fraction", "scan", '
                         '"frames_used", "reason", "model"} (model: the camera motion the bands were fitted with)')
-    r.set_defaults(func=cmd_readout)
     return r
 
 

@@ -27,13 +27,19 @@ from .args import frame_rate, rates, size_pair, vector
 __all__ = ["add_parser", "cmd_simulate"]
 
 
+#: ``rsfix simulate --help``'s description (argparse wraps it to the terminal).
+DESCRIPTION = """\
+Render frames 0..N-1 of INPUT moving at a constant velocity (--velocity) or along a per-frame velocity path (--path)
+with an exact rolling shutter (row r of frame i read at t = i/F + r tau), sub-pixel accurate. OUT_PATTERN is a
+printf pattern such as rs_%02d.png, a folder, or a video file (.mp4, .mkv, .mov). --truth writes the global-shutter
+frames alongside.
+"""
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
     s = sub.add_parser("simulate", help="render rolling-shutter frames or a clip of a still image with known motion",
-                       description="Render frames 0..N-1 of INPUT moving at a constant velocity (--velocity) or "
-                                   "along a per-frame velocity path (--path) with an exact rolling shutter (row r "
-                                   "of frame i read at t = i/F + r tau), sub-pixel accurate. OUT_PATTERN is a "
-                                   "printf pattern such as rs_%02d.png, a folder, or a video file (.mp4, .mkv, "
-                                   ".mov). --truth writes the global-shutter frames alongside.")
+                       description=DESCRIPTION)
+    s.set_defaults(func=cmd_simulate)
     s.add_argument("input", metavar="INPUT", help="still image (the scene)")
     s.add_argument("-o", "--output", required=True, metavar="OUT_PATTERN", help="e.g. frames/rs_%%02d.png")
     s.add_argument("--velocity", type=vector, metavar="VX,VY", help="constant content velocity, px/s")
@@ -58,7 +64,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     s.add_argument("--crf", type=float, default=18, help="libx264 quality of a video output (default 18; 0 is "
                                                          "lossless)")
     s.add_argument("--force", action="store_true", help="overwrite existing files")
-    s.set_defaults(func=cmd_simulate)
     return s
 
 
