@@ -32,7 +32,8 @@ SUMMARY = "rsfix-batch.json"
 _OWN = ("inputs", "outdir", "workers", "scheduler", "func", "command", "command_line")
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``rsfix batch``'s parser to the top-level parser's subparsers ``sub``."""
     b = sub.add_parser("batch", help="correct many files at once on a Dask cluster",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Correct many videos, stills and folders of frames, one task per file, on Dask's "
@@ -217,6 +218,7 @@ def _run(args, todo, options) -> list[dict]:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
+    """Correct many files, one task each, on Dask's distributed scheduler; exit 1 if any failed."""
     for flag, value in (("--compare", args.compare), ("--report", args.report), ("--motion-log", args.motion_log)):
         if value:
             raise InputError(f"{flag} names one file: it is for rsfix correct; a batch's results are in "

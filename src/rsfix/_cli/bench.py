@@ -30,7 +30,8 @@ times and ground truth. Takes about 10 s (the direct exhaustive search dominates
 """
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``rsfix bench``'s parser to the top-level parser's subparsers ``sub``."""
     b = sub.add_parser("bench", help="reproduce the paper's experiment", description=DESCRIPTION)
     bsub = b.add_subparsers(dest="bench", metavar="NAME", required=True)
     p = bsub.add_parser("paper", help="the paper's Table I and Fig. 9", description=PAPER_DESCRIPTION)
@@ -46,6 +47,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def cmd_bench_paper(args: argparse.Namespace) -> int:
+    """Run a benchmark with ground truth (``rsfix bench paper``) and print or plot its numbers."""
     from ..evaluate.paper import run_paper_experiment
 
     if args.plot:

@@ -56,6 +56,7 @@ def _table(rows: list[list[str]]) -> list[str]:
 
 
 def cmd_cameras(args: argparse.Namespace) -> int:
+    """List the camera table's brands, or the modes matching the query."""
     query = " ".join(args.query)
     hits = find(query)
     if not hits:
@@ -93,7 +94,8 @@ NAME uses it.
 """
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``rsfix cameras``'s parser to the top-level parser's subparsers ``sub``."""
     c = sub.add_parser("cameras", help="list cameras and modes of the camera table (readout times, fields of view)",
                        description=DESCRIPTION)
     c.set_defaults(func=cmd_cameras)

@@ -14,11 +14,11 @@ from .args import add_motion_options, add_timing_options, percent, positive_int,
 from .correct_still import StillCorrected, correct_still_input
 from .correct_video import VideoCorrected, correct_video_input
 
-__all__ = ["add_correct_options", "add_parser", "correct_input", "cmd_correct", "Corrected"]
+__all__ = ["add_correct_options", "add_parser", "correct_input", "cmd_correct", "CorrectResult"]
 
 #: One input through ``rsfix correct``: ``frames``, ``readout_ms``, ``readout_source``, ``to_json()`` (the
 #: ``--json`` document), ``lines()`` (what is printed without it) and ``warnings()`` (said on stderr after).
-Corrected = StillCorrected | VideoCorrected
+CorrectResult = StillCorrected | VideoCorrected
 
 CORRECT_DESCRIPTION = """\
 Correct INPUT for rolling shutter. For a still image, motion is measured on two preview frames
@@ -187,7 +187,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     c.add_argument("--json", action="store_true", help="print velocity, timing and the affine map as JSON")
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``rsfix correct``'s parser to the top-level parser's subparsers ``sub``."""
     c = sub.add_parser("correct", help="correct a rolling-shutter image or video",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
                        description=CORRECT_DESCRIPTION, epilog=CORRECT_EPILOG)
@@ -200,7 +201,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return c
 
 
-def correct_input(args: argparse.Namespace) -> Corrected:
+def correct_input(args: argparse.Namespace) -> CorrectResult:
     """Correct INPUT as ``rsfix correct``'s options say and write its outputs; what was done (nothing printed on
     stdout: :func:`cmd_correct` prints it, ``rsfix batch`` keeps it in its summary)."""
     if getattr(args, "input_format", None) or is_sequence(args.input) or is_video_file(args.input):
@@ -209,6 +210,7 @@ def correct_input(args: argparse.Namespace) -> Corrected:
 
 
 def cmd_correct(args: argparse.Namespace) -> int:
+    """Correct INPUT, then print what was done (``--json``: as JSON) and any warnings."""
     done = correct_input(args)
     print(json.dumps(done.to_json()) if args.json else "\n".join(done.lines()))
     for warning in done.warnings():

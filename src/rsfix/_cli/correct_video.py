@@ -6,6 +6,7 @@ import argparse
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import InputError
 from ..image.outputs import check_output
@@ -17,16 +18,19 @@ from .camera import ResolvedTiming, resolve_timing, with_camera
 from .motion_log import write_motion_log
 from .progress import ProgressBar
 
+if TYPE_CHECKING:
+    from ..video.pipeline import VideoReport
+
 __all__ = ["VideoCorrected", "correct_video_input"]
 
 
 @dataclass(frozen=True)
 class VideoCorrected:
-    """A video through ``rsfix correct``: the pipeline's report (:class:`rsfix.video.pipeline.VideoReport`), the
-    settings and timing it ran with, what the file or the camera table says of in-camera stabilisation (None:
-    neither says), whether the source was live, and the files written (OUTPUT, ``--motion-log``, ``--report``)."""
+    """A video through ``rsfix correct``: the pipeline's report, the settings and timing it ran with, the source,
+    what the file or the camera table says of in-camera stabilisation (None: neither says), whether the source was
+    live, and the files written (OUTPUT, ``--motion-log``, ``--report``)."""
 
-    report: object
+    report: VideoReport
     settings: CorrectionSettings
     timing: ResolvedTiming
     source: str

@@ -18,7 +18,8 @@ Prints true vs estimated motion and the PSNR gain.
 """
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``rsfix demo``'s parser to the top-level parser's subparsers ``sub``."""
     d = sub.add_parser("demo", help="run the whole pipeline on the built-in sample photo", description=DESCRIPTION)
     d.set_defaults(func=cmd_demo)
     d.add_argument("-o", "--output", default="rsfix-demo", metavar="DIR",
@@ -28,6 +29,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    """Simulate, detect and correct the sample photo; print true vs estimated motion and the gain."""
     from ..sim.demo import run_demo
 
     r = run_demo(args.output, force=args.force)

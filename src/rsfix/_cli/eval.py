@@ -34,7 +34,8 @@ white pixels. Sequences that cannot be read are named and skipped; the exit code
 """
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``rsfix eval``'s parser to the top-level parser's subparsers ``sub``."""
     e = sub.add_parser("eval", help="measure correction quality on real RS pairs with ground truth",
                        description=DESCRIPTION)
     e.set_defaults(func=cmd_eval)
@@ -127,6 +128,7 @@ def _write_sheet(path, results, force: bool) -> None:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
+    """Score the corrections of every sequence under DIR; exit 1 if any could not be evaluated."""
     settings, models = _eval_settings(args), _asked_models(args.model)
     if args.sheet:
         check_output(args.sheet, force=args.force)

@@ -25,7 +25,8 @@ pixels (content at (x, y) in PREV is at (x + dx, y + dy) in CURR). Exits 1 when 
 """
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``rsfix motion``'s parser to the top-level parser's subparsers ``sub``."""
     m = sub.add_parser("motion", help="measure motion between two frames", description=DESCRIPTION)
     m.set_defaults(func=cmd_motion)
     m.add_argument("prev", metavar="PREV", help="earlier frame (image file)")
@@ -53,6 +54,7 @@ def _window_lines(est: MotionEstimate) -> list[str]:
 
 
 def cmd_motion(args: argparse.Namespace) -> int:
+    """Print (or plot) the motion between PREV and CURR; exit 1 without reliable motion."""
     if args.plot:
         check_output(args.plot, [args.prev, args.curr], force=args.force)
     prev = read_image(args.prev)

@@ -23,7 +23,8 @@ readout cannot be seen: it says so (exit code 1). Reads at most --frames frames.
 """
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``rsfix readout``'s parser to the top-level parser's subparsers ``sub``."""
     r = sub.add_parser("readout", help="measure the sensor's readout time from a shaky video", description=DESCRIPTION)
     r.set_defaults(func=cmd_readout)
     r.add_argument("input", metavar="INPUT", help="video file, folder of images or pattern (frames/%%05d.png)")
@@ -40,6 +41,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def cmd_readout(args: argparse.Namespace) -> int:
+    """Measure and print the readout time; exit 1 when the footage does not show it."""
     from ..readout.measure import measure_readout
 
     if args.frames < 4:

@@ -36,7 +36,8 @@ frames alongside.
 """
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``rsfix simulate``'s parser to the top-level parser's subparsers ``sub``."""
     s = sub.add_parser("simulate", help="render rolling-shutter frames or a clip of a still image with known motion",
                        description=DESCRIPTION)
     s.set_defaults(func=cmd_simulate)
@@ -185,6 +186,7 @@ def _notes(args: argparse.Namespace, source: np.ndarray, path, timing: SensorTim
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """Render the frames (and their truth) and write them."""
     from ..sim.simulate import render_clip
 
     _refuse(args)
