@@ -4,7 +4,7 @@ The per-frame fits (the sub-frame path, the rotation, the consensus) solve many 
 problems; numpy hands them to OpenBLAS, whose threads spin while they wait for a core.  In the video
 path the cores are already taken by the decoder, the encoder's threads and OpenCV's, and a 135 x 135
 solve then took 65 ms instead of 0.15 ms: one thread is faster for every problem this size (measured in
-``docs/design-notes.md`` 8.2.1).  :func:`one_blas_thread` limits BLAS (and only BLAS) to one thread for the
+``docs/log/design-notes.md`` 8.2.1).  :func:`one_blas_thread` limits BLAS (and only BLAS) to one thread for the
 duration, through threadpoolctl, and restores the caller's setting afterwards.
 """
 

@@ -169,8 +169,6 @@ class Trajectory(Vocabulary):
         if self is Trajectory.RIGID_ACCELERATING:
             return Trajectory.ACCELERATING if both_sides else Trajectory.RIGID
         return self
-#: The dense model's trajectories that fit a rigid camera motion (:attr:`Trajectory.is_rigid`).
-RIGID_TRAJECTORIES = tuple(t.value for t in Trajectory if t.is_rigid)
 
 
 class Latency(Vocabulary):
@@ -461,10 +459,11 @@ class CorrectionSettings:
             object.__setattr__(self, "zoom", z)
         self._check_stabilize()
         if self.trajectory.is_rigid and self.model is Model.GLOBAL:
-            raise InputError(f"trajectory {self.trajectory!r} is part of the dense model: set model to 'dense'")
+            raise InputError(f"{{trajectory}} {self.trajectory!r} is part of the dense model: {{set}} {{model=dense}}",
+                             param="model")
         if self.trajectory is Trajectory.PATH and self.model is Model.DENSE:
-            raise InputError("trajectory 'path' works with the global model (the dense model's is not built yet): "
-                             "set model to 'global'")
+            raise InputError("{trajectory} 'path' works with the global model (the dense model's is not built yet): "
+                             "{set} {model=global}", param="model")
         if self.undistort and self.lens is None:
             raise InputError("undistort needs the lens: give its profile (--lens FILE or a camera from the table)")
         if self.lens is not None and (self.model is not Model.GLOBAL or self.scan is not Scan.TOP_TO_BOTTOM
@@ -473,9 +472,9 @@ class CorrectionSettings:
                              "(the dense model and other scan directions do not model the lens yet)")
         if self.hfov_deg is not None:
             if self.model is Model.DENSE and not self.trajectory.is_rigid:
-                raise InputError("the field of view (fov) is used by the global model's rotation and by the dense "
-                                 "model's trajectories 'rigid' and 'rigid+accelerating': set trajectory "
-                                 "'rigid+accelerating' (or 'rigid'), or model 'global'")
+                raise InputError("{hfov_deg} is used by the global model's rotation and by the dense model's "
+                                 "trajectories 'rigid' and 'rigid+accelerating': {set} "
+                                 "{trajectory=rigid+accelerating} (or rigid), or {model=global}", param="hfov_deg")
             check_fov(self.hfov_deg)
 
     def _word(self, name: str, vocabulary: type[Vocabulary], said: str) -> None:

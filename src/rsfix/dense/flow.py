@@ -12,7 +12,7 @@ remainder ``r``, and the flow is ``f(p) = Hom(p + r(p)) - p``.  Each pixel takes
 the candidate whose warped second image matches the first best: the absolute
 luma difference summed over a ``fusion_window_px`` box (a local "fusion move"
 between two proposals).  Without it, DIS starts from the coarse stage's translation where that is large
-(``coarse_start_px``).  Measurements: ``docs/design-notes.md``.
+(``coarse_start_px``).  Measurements: ``docs/log/design-notes.md``.
 """
 
 from __future__ import annotations

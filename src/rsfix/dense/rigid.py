@@ -33,7 +33,7 @@ Safety: the effective velocity differs from the constant one by at most ``max_ch
 of its length, so a wrong fit costs little.  Two frames show the flow's radial structure, not
 the acceleration itself, and a scene at one depth cannot tell a moved FOE from a pan (both are
 ``lambda (p - e) + w`` with one ``lambda``): a small ridge prior on the rotation picks the
-explanation with the least rotation.  Measured on the shared pairs: ``docs/design-notes.md``
+explanation with the least rotation.  Measured on the shared pairs: ``docs/log/design-notes.md``
 (it helps vehicle footage and can cost a little elsewhere, hence an option, not the default).
 """
 

@@ -118,7 +118,7 @@ class DenseSettings:
                              f"{MIN_WORKING_WIDTH}, or None for full resolution")
 
 
-#: The presets behind each :class:`rsfix.options.Quality` (measurements: ``docs/design-notes.md``,
+#: The presets behind each :class:`rsfix.options.Quality` (measurements: ``docs/log/design-notes.md``,
 #: ``docs/dense-speed.md``).  ``best``'s forward-backward tolerance is lenient on purpose: it only catches
 #: flow that failed outright; ``best`` measures at full resolution.
 QUALITY = dict(zip(Quality, (

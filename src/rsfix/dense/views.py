@@ -5,7 +5,7 @@ there was out of view when those rows were read), the neighbour that saw it supp
 pixel; and, with ``agreement_levels`` (``balanced`` and ``best``), elsewhere each neighbour's
 view is averaged in, weighted by how well it agrees with the frame's own view (two
 observations of one point halve the noise where the flow is right; the weight drops where
-they disagree).  Measurements: ``docs/design-notes.md``.
+they disagree).  Measurements: ``docs/log/design-notes.md``.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ The chosen group is the camera's (background's) motion: the largest, or, in vide
 nearest the previous pair's motion when that one is substantial (:func:`choose_group`).  The
 largest must hold :data:`MIN_SHARE` of the windows that could be measured and :data:`SPLIT_RATIO`
 times as many as any other group, else there is no reliable motion.  Tolerance and share were chosen on the
-shared real pairs (``docs/design-notes.md``).
+shared real pairs (``docs/log/design-notes.md``).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Lucas-Kanade template tracking: one sub-pixel displacement per window (Eq. 11-12).
 
 Built on OpenCV's pyramidal, iterative, translation-only Lucas-Kanade
-(``cv2.calcOpticalFlowPyrLK``; speed and accuracy in ``docs/design-notes.md``).
+(``cv2.calcOpticalFlowPyrLK``; speed and accuracy in ``docs/log/design-notes.md``).
 The pyramid depth is chosen so that a displacement up to the search window's
 reach converges (coarse-to-fine), and each window gets a validity flag from
 

@@ -44,7 +44,7 @@ def _interp_rows(t: np.ndarray, t0: float, step: float, n: int) -> tuple[np.ndar
 
 #: The bands' halves' roll counts in a turning path's fit as a displacement at this fraction of the width
 #: from the centre (half their lever: on simulated roll vibration and hand-held shake on three axes, W/8
-#: beat W/4 and W/16; ``docs/design-notes.md`` 2.7) ...
+#: beat W/4 and W/16; ``docs/log/design-notes.md`` 2.7) ...
 ROLL_ARM = 0.125
 #: ... and the path turns only where turning leaves at most this share of the residual of the path without
 #: (on translation the roll's freedom cost simulated vibration up to 6 % of the exact gain, and 0.8 still 1 %).

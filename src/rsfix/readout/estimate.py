@@ -56,7 +56,7 @@ class ReadoutEstimate:
 
 
 #: Points per band for the readout (the jello path uses 12): the halves' roll of a turning camera needs them
-#: through compression (``docs/design-notes.md`` 3.2).
+#: through compression (``docs/log/design-notes.md`` 3.2).
 READOUT_POINTS = 24
 
 
@@ -138,7 +138,7 @@ def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: fl
 
     The path is the translation's; where the bands have the roll columns and a turning camera (the roll and
     a pinhole's growth, :func:`_turning_model`) leaves at most :data:`rsfix.path.fit.ROLL_GAIN` of its
-    smallest residual, the turning camera's (``docs/design-notes.md`` 3.2)."""
+    smallest residual, the turning camera's (``docs/log/design-notes.md`` 3.2)."""
     h, w = shape
     if n < 4:
         return ReadoutEstimate(False, None, None, n, "too few frames: at least 4 are needed")

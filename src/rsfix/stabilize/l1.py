@@ -8,7 +8,7 @@ margin allows, pans at a constant speed elsewhere and eases between (the paper's
 Notes
 -----
 OpenCV's ``cv2.solveLP`` (a dense-tableau simplex) reported this bounded problem unbounded at 20 frames, lost
-it at 40 and took 3 s at 60 (``docs/design-notes.md`` 6.7), so the programme is solved here in its inequality
+it at 40 and took 3 s at 60 (``docs/log/design-notes.md`` 6.7), so the programme is solved here in its inequality
 form, ``min c'y`` with ``G y <= h``, ``y = (S, e)`` and ``e >= |D S|``, by Mehrotra's predictor-corrector.
 Eliminating ``e`` leaves one system per step in ``S`` alone, ``(D' diag(4 w1 w2 / (w1 + w2)) D + w3 + w4) dS
 = r`` with the constraints' scalings ``w``, banded with half-width 3: each step costs O(K).  Every iterate

@@ -43,7 +43,7 @@ MIN_PAIRS = 3
 #: least this (RMS, px) ...
 JELLO_SPREAD_PX = 0.25
 #: ... and by this many times the residual of the fitted path (measured: shaky clips 0.6-1.2 px
-#: against 0.05-0.11 px, a steady pan 0.044 against 0.032: ``docs/design-notes.md`` 6.6).
+#: against 0.05-0.11 px, a steady pan 0.044 against 0.032: ``docs/log/design-notes.md`` 6.6).
 JELLO_RATIO = 3.0
 
 

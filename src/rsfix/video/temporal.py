@@ -14,7 +14,7 @@ Frame i is between pairs i-1 and i (its previous and next neighbour):
   dropped, the line's value at the frame.  Steady acceleration passes the
   check (the line follows it), and so does a vibrating camera (its estimates
   change a lot from pair to pair, so the tolerance grows with them; see
-  ``docs/design-notes.md``); one bad estimate among steady ones is caught;
+  ``docs/log/design-notes.md``); one bad estimate among steady ones is caught;
 * plain (``smooth=False``): the mean of the valid adjacent pairs.
 
 The first and last frames of the clip, and of each shot, have one adjacent pair; their velocity
