@@ -117,12 +117,14 @@ def test_correct_takes_the_readout_from_the_table(tmp_path, capsys, photo):
     plain, tagged = tmp_path / "plain.mov", tmp_path / "tagged.mov"
     _clip(plain, frames)
     _clip(tagged, frames, "Sony", "ILCE-7SM3")  # the model code the camera writes, not the marketing name
-    assert main(["correct", str(plain), "-o", str(tmp_path / "o.mp4"), "--quiet"]) == 1
-    assert "--camera NAME" in capsys.readouterr().err
+    assert main(["correct", str(plain), "-o", str(tmp_path / "a.mp4"), "--json"]) == 0  # nothing names it (#32)
+    said = capsys.readouterr()
+    assert json.loads(said.out)["readout_source"] == "assumed" and "warning: the readout time is assumed" in said.err
     assert main(["correct", str(plain), "-o", str(tmp_path / "o.mp4"), "--camera", "sony a7s iii", "--json"]) == 0
     out = capsys.readouterr()
     doc = json.loads(out.out)
-    assert doc["readout_ms"] == pytest.approx(8.7, abs=0.2) and doc["readout_source"].startswith("camera table: Sony")
+    assert doc["readout_ms"] == pytest.approx(8.7, abs=0.2) and doc["readout_source"] == "camera-table" \
+        and doc["readout_detail"].startswith("Sony")
     assert "warning: no 320x240 30 fps mode in the table; using the nearest" in out.err  # another mode: said so
     assert doc["in_camera_stabilisation"] is False  # the table's mode names none
     assert main(["correct", str(plain), "-o", str(tmp_path / "e.mp4"), "--camera", "gopro hero5(2018)", "--json"]) == 0
@@ -130,7 +132,7 @@ def test_correct_takes_the_readout_from_the_table(tmp_path, capsys, photo):
     assert json.loads(out.out)["in_camera_stabilisation"] is True and "warning: this mode has in-camera" in out.err
     assert main(["correct", str(tagged), "-o", str(tmp_path / "m.mp4"), "--json"]) == 0  # the metadata names it
     out = capsys.readouterr()
-    assert json.loads(out.out)["readout_source"].startswith("camera table") and "metadata" in out.err
+    assert json.loads(out.out)["readout_source"] == "camera-table" and "metadata" in out.err
     assert main(["correct", str(tagged), "-o", str(tmp_path / "g.mp4"), "--readout-ms", "20", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["readout_ms"] == pytest.approx(20.0) and doc["readout_source"] == "given"

@@ -82,8 +82,11 @@ def test_a_profiles_readout_time_and_direction(tmp_path, capsys):
     assert main(["correct", str(clip), "-o", str(tmp_path / "o.mp4"), "--lens", str(p), "--json"]) == 0
     out, err = capsys.readouterr()
     doc_out = json.loads(out.splitlines()[0])
-    assert doc_out["readout_ms"] == pytest.approx(12.5) and doc_out["readout_source"].startswith("lens profile")
+    assert doc_out["readout_ms"] == pytest.approx(12.5) and doc_out["readout_source"] == "given" \
+        and doc_out["readout_detail"].startswith("lens profile")
     assert "readout 12.5 ms" in err
     p.write_text(json.dumps(doc))
-    assert main(["correct", str(clip), "-o", str(tmp_path / "o2.mp4"), "--lens", str(p)]) == 1
-    assert "has no frame_readout_time" in capsys.readouterr().err
+    assert main(["correct", str(clip), "-o", str(tmp_path / "o2.mp4"), "--lens", str(p), "--json"]) == 0
+    said = capsys.readouterr()
+    assert "has no frame_readout_time" in said.err and json.loads(said.out.splitlines()[0])["readout_source"] in (
+        "footage", "assumed")

@@ -102,13 +102,14 @@ def test_correct_takes_the_files_readout_and_warns_of_stabilisation(clip, tmp_pa
     assert main(["correct", str(path), "-o", str(out), "--json", "--quiet"]) == 0
     captured = capsys.readouterr()
     doc = json.loads(captured.out)
-    assert doc["readout_ms"] == pytest.approx(30.0, abs=1e-4) and "GoPro SROT" in doc["readout_source"]
+    assert doc["readout_ms"] == pytest.approx(30.0, abs=1e-4) and doc["readout_source"] == "metadata" \
+        and "GoPro SROT" in doc["readout_detail"]
     assert doc["in_camera_stabilisation"] is True
     assert "in-camera stabilisation was on (GoPro EISE 'Y', EISA 'HS High')" in captured.err
     # a given readout comes first; the warning stays
     assert main(["correct", str(path), "-o", str(tmp_path / "b.mp4"), "--json", "--quiet", "--readout-ms", "20"]) == 0
     captured = capsys.readouterr()
     assert json.loads(captured.out)["readout_ms"] == pytest.approx(20.0) and "warning" in captured.err
-    # a plain file still needs the readout
-    assert main(["correct", str(clip), "-o", str(tmp_path / "c.mp4"), "--quiet"]) == 1
-    assert "readout time is needed" in capsys.readouterr().err
+    # a plain file says nothing: an announced assumption (#32)
+    assert main(["correct", str(clip), "-o", str(tmp_path / "c.mp4"), "--quiet", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["readout_source"] == "assumed"

@@ -70,10 +70,12 @@ def test_readout_command_and_auto(tmp_path, big_photo, capsys):
     assert main(["readout", str(steady), "--json"]) == 1
     assert json.loads(capsys.readouterr().out)["observable"] is False
     assert main(["correct", str(shaky), "-o", str(tmp_path / "o.mp4"), "--readout", "auto", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["readout_source"] == "measured"
-    assert main(["correct", str(steady), "-o", str(tmp_path / "p.mp4"), "--readout", "auto"]) == 1
-    err = capsys.readouterr().err
-    assert "cannot be measured" in err and "--camera" in err
+    assert json.loads(capsys.readouterr().out)["readout_source"] == "footage"
+    # steady footage: not measurable, said so; the chain goes on to an announced assumption (#32)
+    assert main(["correct", str(steady), "-o", str(tmp_path / "p.mp4"), "--readout", "auto", "--json"]) == 0
+    said = capsys.readouterr()
+    assert "cannot be measured" in said.err and "assumed" in said.err and "--readout-ms" in said.err
+    assert json.loads(said.out)["readout_source"] == "assumed"
 
 
 @pytest.mark.parametrize("rate,shake_tones,fraction", [

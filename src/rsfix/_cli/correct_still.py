@@ -38,7 +38,7 @@ class StillCorrected:
 
     @property
     def readout_source(self) -> str:
-        return self.timing.source
+        return str(self.timing.source)
 
     def to_json(self) -> dict:
         """The ``--json`` document."""
@@ -181,6 +181,7 @@ def correct_still_input(args: argparse.Namespace) -> StillCorrected:
     if args.report:
         from ..report.build import ReportRun, still_report
 
-        still_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""), timing.source),
+        still_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""),
+                                        f"{timing.source}: {timing.detail}"),
                      original=original, result=r, preview=None if preview is None else preview.prev, replace=args.force)
     return StillCorrected(r, timing, tuple(str(p) for p in (out_path, args.compare, args.report) if p))

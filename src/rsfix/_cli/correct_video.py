@@ -48,7 +48,7 @@ class VideoCorrected:
 
     @property
     def readout_source(self) -> str:
-        return self.timing.source
+        return str(self.timing.source)
 
     def to_json(self) -> dict:
         """The ``--json`` document."""
@@ -56,7 +56,8 @@ class VideoCorrected:
         return {"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
                 "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
                 "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
-                "readout_source": self.timing.source, "in_camera_stabilisation": self.in_camera_stabilisation,
+                "readout_source": str(self.timing.source), "readout_detail": self.timing.detail,
+                "in_camera_stabilisation": self.in_camera_stabilisation,
                 "expected_frames": rep.expected_frames,
                 "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt or None,
                 "frames_by_model": rep.frames_corrected_by,
@@ -171,12 +172,13 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
     if args.motion_log is not None:
         write_motion_log(Path(args.motion_log), rep.motions, replace=args.force,
                          about={"input": str(args.input), "readout_ms": rep.readout_ms,
-                                "readout_source": timing.source, "model": settings.model,
+                                "readout_source": str(timing.source), "model": settings.model,
                                 "trajectory": settings.trajectory, "anchor": settings.anchor})
     if args.report:
         from ..report.build import ReportRun, video_report
 
-        video_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""), timing.source),
+        video_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""),
+                                            f"{timing.source}: {timing.detail}"),
                      rep=rep, settings=settings, replace=args.force)
     eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
     return VideoCorrected(rep, settings, timing, str(args.input), eis if eis is not None else timing.stabilised,
