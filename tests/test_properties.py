@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from helpers import textured
-from rsfix import RsfixError, SensorTiming, correct_image, estimate_motion
+from rsfix import RsfixError, SensorTiming, correct_still, estimate_motion
 from rsfix._cli.main import main
 from rsfix.image.io import write_image
 
@@ -63,10 +63,9 @@ def test_api_arrays_work_or_say_why(dtype, shape, scale):
     rng = np.random.default_rng(0)
     a = (rng.random(shape) * scale).astype(dtype)
     for call in (lambda: estimate_motion(a, a),
-                 lambda: correct_image(a, velocity=(10.0, 2.0),
-                                       timing=SensorTiming.from_readout_ms(max(a.shape[0], 1) if a.ndim else 1,
-                                                                           max(a.shape[1], 1) if a.ndim > 1 else 1,
-                                                                           20.0))):
+                 lambda: correct_still(a, SensorTiming.from_readout_ms(max(a.shape[0], 1) if a.ndim else 1,
+                                                                       max(a.shape[1], 1) if a.ndim > 1 else 1, 20.0),
+                                       velocity=(10.0, 2.0))):
         try:
             call()
         except RsfixError:

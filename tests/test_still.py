@@ -22,6 +22,18 @@ def test_the_still_is_checked_like_every_image(image, said):
         correct_still(image, T, velocity=(100.0, 0.0))
 
 
+def test_the_timing_is_a_spec_or_the_stills_own(texture):
+    from rsfix import SensorTiming
+
+    shot = texture[:120, :160]
+    with pytest.raises(InputError, match="timing must be a TimingSpec"):
+        correct_still(shot, 20.0, velocity=(100.0, 0.0))
+    with pytest.raises(InputError, match="the timing is for a 80x60 frame"):
+        correct_still(shot, SensorTiming.from_readout_ms(60, 80, 20.0), velocity=(100.0, 0.0))
+    own = correct_still(shot, SensorTiming.from_readout_ms(120, 160, 20.0, fps=30), velocity=(100.0, 0.0))
+    assert np.array_equal(own.image, correct_still(shot, T, velocity=(100.0, 0.0)).image)
+
+
 def test_preview_frames_are_checked(texture):
     shot = texture[:120, :160]
     with pytest.raises(InputError, match="preview.prev holds NaN"):

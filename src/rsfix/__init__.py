@@ -23,8 +23,7 @@ _WHERE = {
     "ReadoutEstimate": "readout.estimate", "estimate_readout": "readout.estimate",
     "CorrectionSettings": "options", "EncodeOptions": "options", "MotionOptions": "options", "VideoInput": "options",
     "WarpOptions": "options",
-    "Correction": "rs.correct", "apply_correction": "rs.correct", "correct_image": "rs.correct",
-    "plan_correction": "rs.correct", "velocity_from_preview": "rs.correct",
+    "Correction": "rs.correct", "velocity_from_preview": "rs.correct",
     "RollingShutterModel": "rs.model", "anchor_row": "rs.model",
     "Velocity": "rs.scaler", "displacement_to_velocity": "rs.scaler", "velocity_to_displacement": "rs.scaler",
     "MotionPath": "sim.simulate", "render_frame": "sim.simulate", "render_global_shutter": "sim.simulate",
@@ -35,14 +34,18 @@ _WHERE = {
     "VideoReport": "video.pipeline", "correct_video": "video.pipeline",
 }
 
+#: Deprecated (a still is corrected by ``correct_still``): importable for one release, they warn when called.
+_DEPRECATED = {"apply_correction": "rs.correct", "correct_image": "rs.correct", "plan_correction": "rs.correct"}
+
 __all__ = [*_WHERE, "cameras", "__version__"]
 
 
 def __getattr__(name: str):
     if name == "cameras":
         return import_module(".cameras", __name__)
-    if name in _WHERE:
-        value = getattr(import_module("." + _WHERE[name], __name__), name)
+    where = _WHERE.get(name) or _DEPRECATED.get(name)
+    if where is not None:
+        value = getattr(import_module("." + where, __name__), name)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'rsfix' has no attribute {name!r}")
@@ -58,7 +61,7 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, imported eag
     from .motion.detector import MotionEstimate, estimate_motion
     from .options import CorrectionSettings, EncodeOptions, MotionOptions, VideoInput, WarpOptions
     from .readout.estimate import ReadoutEstimate, estimate_readout
-    from .rs.correct import Correction, apply_correction, correct_image, plan_correction, velocity_from_preview
+    from .rs.correct import Correction, velocity_from_preview
     from .rs.model import RollingShutterModel, anchor_row
     from .rs.scaler import Velocity, displacement_to_velocity, velocity_to_displacement
     from .sim.simulate import MotionPath, render_frame, render_global_shutter, simulate_rolling_shutter

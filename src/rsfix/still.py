@@ -15,14 +15,15 @@ from .lens import focal_from_fov
 from .dense.trajectories import check_both_sides
 from .errors import InputError, NoReliableMotion
 from .image.check import check_image
+from .image.frame import RgbFrame
 from .motion.detector import MotionEstimate
 from .options import CorrectionSettings
-from .rs.correct import Correction, apply_correction, plan_correction, velocity_from_preview
+from .rs.correct import (Correction, FrameCorrection, check_size, frame_correction, frame_lens, rotation_field,
+                         velocity_from_preview)
 from .stabilize.framing import auto_zoom, zoom_matrix
 from .rs.scan import from_scan, to_scan
 from .rs.model import anchor_row
 from .rs.rotation import FocalEstimate, RotationMotion, window_rotation
-from .image.sampling import remap_image
 from .rs.scaler import Velocity
 from .timing import SensorTiming, TimingSpec
 
@@ -108,7 +109,8 @@ class StillResult:
         model)."""
         if self.correction is None:
             return None
-        return _covering_zoom(self.correction, self.rotation, self.timing.cols, self.timing.rows)
+        return auto_zoom([FrameCorrection(self.correction, self.rotation).source_points], self.timing.cols,
+                         self.timing.rows)
 
     def framed_affine(self) -> np.ndarray:
         """The global model's affine with the zoom: output pixel -> input pixel (scan-oriented)."""
@@ -149,16 +151,56 @@ def _dense(image, timing: SensorTiming, settings: CorrectionSettings, preview: P
     return correct_dense_from_preview(image, prev, curr, pt, timing, settings, global_velocity=g)
 
 
-def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSettings = CorrectionSettings(), *,
-                  velocity=None, preview: Preview | None = None) -> StillResult:
+def _check_request(settings: CorrectionSettings, velocity, preview: Preview | None) -> None:
+    """Refuse settings that do not go with the motion given, or with a still, before any work."""
+    if (velocity is None) == (preview is None):
+        raise InputError("a still needs its motion: give preview frames or a velocity (not both)")
+    if settings.model == "dense" and preview is None:
+        raise InputError("the dense model measures a velocity per pixel: give preview frames, not a velocity")
+    check_both_sides(settings.trajectory, False)
+    if settings.zoom == "dynamic":
+        raise InputError("zoom 'dynamic' changes the zoom from frame to frame of a video: give a still 'auto' or a "
+                         "factor")
+    if settings.model == "dense":
+        fixed_zoom(settings)  # refuses "auto" before any work
+
+
+def _checked_images(image, preview: Preview | None) -> np.ndarray:
+    """The still as an array (:func:`~rsfix.image.check.check_image`), once it and the preview frames are usable."""
+    original = check_image(image, "image")
+    if preview is not None:
+        check_image(preview.prev, "preview.prev")
+        check_image(preview.curr, "preview.curr")
+        if preview.is_input and np.shape(preview.curr) != original.shape:
+            raise InputError(f"preview.is_input says the still is preview.curr, but they differ in shape "
+                             f"({np.shape(preview.curr)} and {original.shape}): give the still as curr, or "
+                             "is_input=False")
+    return original
+
+
+def _resolved(timing, img: np.ndarray) -> SensorTiming:
+    """The scan-oriented still's timing: a :class:`TimingSpec` resolved against its size, or a
+    :class:`SensorTiming` for it."""
+    if isinstance(timing, SensorTiming):
+        check_size(img, timing)
+        return timing
+    if not isinstance(timing, TimingSpec):
+        raise InputError(f"timing must be a TimingSpec (e.g. TimingSpec(readout_ms=20)) or a SensorTiming of the "
+                         f"still, got {type(timing).__name__}")
+    return timing.resolve(*img.shape[:2])
+
+
+def correct_still(image: np.ndarray, timing: TimingSpec | SensorTiming,
+                  settings: CorrectionSettings = CorrectionSettings(), *, velocity=None,
+                  preview: Preview | None = None) -> StillResult:
     """Remove rolling-shutter distortion from a still, with a known ``velocity`` or from ``preview`` frames.
 
     Parameters
     ----------
     image : ndarray of shape (H, W) or (H, W, C)
         The still as stored (``settings.scan`` says how its rows were read).
-    timing : TimingSpec
-        Resolved against the scan-oriented still's size.
+    timing : TimingSpec or SensorTiming
+        Resolved against the scan-oriented still's size (a SensorTiming: of that size).
     settings : CorrectionSettings
     velocity : Velocity or (vx, vy), optional
         Content velocity in px/s of the scan-oriented still's grid (global model only).
@@ -179,28 +221,11 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
     NoReliableMotion
         The global model and no reliable motion between the preview frames.
     """
-    if (velocity is None) == (preview is None):
-        raise InputError("a still needs its motion: give preview frames or a velocity (not both)")
-    if settings.model == "dense" and preview is None:
-        raise InputError("the dense model measures a velocity per pixel: give preview frames, not a velocity")
-    check_both_sides(settings.trajectory, False)
-    if settings.zoom == "dynamic":
-        raise InputError("zoom 'dynamic' changes the zoom from frame to frame of a video: give a still 'auto' or a "
-                         "factor")
-    if settings.model == "dense":
-        fixed_zoom(settings)  # refuses "auto" before any work
+    _check_request(settings, velocity, preview)
     turn, turn_back = to_scan(settings.scan), from_scan(settings.scan)
-    original = check_image(image, "image")
-    if preview is not None:
-        check_image(preview.prev, "preview.prev")
-        check_image(preview.curr, "preview.curr")
-        if preview.is_input and np.shape(preview.curr) != original.shape:
-            raise InputError(f"preview.is_input says the still is preview.curr, but they differ in shape "
-                             f"({np.shape(preview.curr)} and {original.shape}): give the still as curr, or "
-                             "is_input=False")
+    original = _checked_images(image, preview)
     img = turn(original)
-    h, w = img.shape[:2]
-    t = timing.resolve(h, w)
+    t = _resolved(timing, img)
     motion = None
     if preview is not None:
         velocity, motion, *parts = _preview_velocity(preview, t, settings, turn)
@@ -208,23 +233,14 @@ def correct_still(image: np.ndarray, timing: TimingSpec, settings: CorrectionSet
         fixed = _dense(img, t, settings, preview, velocity, parts, original.shape[1])
         return StillResult(turn_back(fixed), t, settings, float(settings.zoom), velocity, motion)
     rotation = None if motion is None else _preview_rotation(motion, velocity, parts[0], t, settings,
-                                                                  original.shape[1])
+                                                             original.shape[1])
     if rotation is not None:
         velocity = Velocity(*rotation.velocity_px_s)
-    corr = plan_correction(velocity, t, anchor=settings.anchor, affine=settings.affine)
-    zoom = _covering_zoom(corr, rotation, w, h) if settings.zoom == "auto" else float(settings.zoom)
-    if rotation is None:
-        fixed = apply_correction(img, corr, settings.warp, zoom=zoom)
-    else:
-        maps = rotation.plane_maps((h, w), framing=zoom_matrix(zoom, w, h))
-        fixed = remap_image(img, *maps, interp=settings.warp.interp, border=settings.warp.border)
-    return StillResult(turn_back(fixed), t, settings, zoom, corr.velocity, motion, corr, rotation)
-
-
-def _covering_zoom(corr: Correction, rotation: RotationMotion | None, width: int, height: int) -> float:
-    """:func:`~rsfix.stabilize.framing.auto_zoom` of the map that corrects the still: the rotation field's own where it does
-    (a roll turns the corners; the translation's affine alone left one-pixel strips undefined), else the affine."""
-    return auto_zoom([corr.affine if rotation is None else rotation.source_points], width, height)
+    fix = frame_correction(velocity, t, anchor=settings.anchor, affine=settings.affine, rows=rotation)
+    h, w = img.shape[:2]
+    zoom = auto_zoom([fix.source_points], w, h) if settings.zoom == "auto" else float(settings.zoom)
+    fixed = fix.apply(RgbFrame(img, 0.0), None if zoom == 1.0 else zoom_matrix(zoom, w, h), settings.warp).image
+    return StillResult(turn_back(fixed), t, settings, zoom, fix.plan.velocity, motion, fix.plan, rotation)
 
 
 def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTiming, t: SensorTiming,
@@ -235,7 +251,7 @@ def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTimi
         return None  # the paper's model, as published
     sx, sy = t.cols / pt.cols, t.rows / pt.rows
     focal = None if settings.hfov_deg is None else focal_from_fov(stored_width, settings.hfov_deg) / sx
-    lens = None if settings.lens is None else settings.lens.scaled(pt.cols, pt.rows)
+    lens = frame_lens(settings, pt)
     got = window_rotation(motion, 1.0 / t.fps, pt.row_time_s, (pt.cols, pt.rows), focal, lens)
     if got is None and lens is None:
         return None
@@ -246,9 +262,6 @@ def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTimi
     # the windows' vote holds where the field's median over them does: the field moves it to the centre
     v = np.array([velocity.vx_px_s / sx, velocity.vy_px_s / sy]) + (0.0 if got is None else got[1])
     roll = 0.0 if got is None else got[0].rotation[2]
-    big = None if lens is None else settings.lens.scaled(t.cols, t.rows)  # the still's lens
-    centre = ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0) if big is None else (big.cx, big.cy)
-    focal = big.fx if big is not None else None if focal is None else focal * sx
-    turn = RotationMotion((v[0] * sx, v[1] * sy), roll, focal, t.row_time_s, anchor_row(t, settings.anchor), centre,
-                          big, settings.undistort)
+    turn = rotation_field((v[0] * sx, v[1] * sy), roll, None if focal is None else focal * sx, t,
+                          anchor_row(t, settings.anchor), frame_lens(settings, t), settings.undistort)
     return turn if turn.matters(t.cols, t.rows) else None

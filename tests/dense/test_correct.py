@@ -6,7 +6,7 @@ import pytest
 from helpers import dense as settings
 from helpers import interior, two_regions
 
-from rsfix import SensorTiming, correct_image, render_global_shutter, simulate_rolling_shutter
+from rsfix import SensorTiming, correct_still, render_global_shutter, simulate_rolling_shutter
 from rsfix.dense import QUALITY, correct_dense
 from rsfix.evaluate.metrics import psnr
 
@@ -20,7 +20,7 @@ def test_dense_agrees_with_affine_on_constant_motion(texture, quality):
     v = (240.0, 90.0)
     rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
     truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
-    glob = correct_image(rs1, velocity=v, timing=T)
+    glob = correct_still(rs1, T, velocity=v).image
     dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings(quality))
     m = interior()
     p_glob, p_dense = psnr(glob, truth, mask=m), psnr(dense, truth, mask=m)
@@ -34,7 +34,7 @@ def test_two_regions_moving_differently(texture):
 
     (rs0, rs1), truth = two_regions(texture, (330.0, 0.0), (-270.0, 0.0), T)
     est = estimate_motion(rs0, rs1)
-    glob = correct_image(rs1, velocity=displacement_to_velocity(est.global_px, T), timing=T) \
+    glob = correct_still(rs1, T, velocity=displacement_to_velocity(est.global_px, T)).image \
         if est.global_px is not None else rs1
     dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings())
     regions = {"top": interior(24, 100), "bottom": interior(140, -24)}

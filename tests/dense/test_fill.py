@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from rsfix.dense.maps import LazyMap
-from rsfix.dense.views import ImageView, combine_views
+from rsfix.dense.views import combine_views
 from rsfix.dense.working import WorkingGrid
 from rsfix.image.frame import RgbFrame, YuvFrame
 
@@ -82,13 +82,14 @@ def test_rgb_fill_is_the_full_mix(kind):
     grid, work = _maps(h, w, SHIFTS)
     rng = np.random.default_rng(3)
     images = [rng.integers(0, 255, (h, w, 3)).astype(np.uint8) for _ in range(3)]
-    wrap = (lambda im: RgbFrame(im, 0.0)) if kind == "rgb" else ImageView
+    def wrap(im):
+        return RgbFrame(im, 0.0)
 
     def sample(f, x, y):
         if kind == "rgb":
             return f.warp_map(x, y, **KW)
         from rsfix.image.sampling import remap_image
-        return ImageView(remap_image(f.image, x, y, **KW))
+        return wrap(remap_image(f.image, x, y, **KW))
 
     def fill(f, other, map_at, index, fraction):
         return f.fill(other, map_at, index, fraction, **KW)

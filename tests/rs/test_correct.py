@@ -4,9 +4,10 @@ import cv2
 import numpy as np
 import pytest
 
-from rsfix import (SensorTiming, WarpOptions, correct_image, plan_correction, render_global_shutter,
+from rsfix import (CorrectionSettings, SensorTiming, WarpOptions, correct_still, render_global_shutter,
                    simulate_rolling_shutter, velocity_from_preview)
 from rsfix.evaluate.metrics import psnr
+from rsfix.rs.correct import frame_correction
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
@@ -34,8 +35,8 @@ def reference_remap(rs: np.ndarray, v, tau: float, a: float) -> np.ndarray:
 @pytest.mark.parametrize("anchor", ["middle", "top"])
 def test_true_velocity_within_1db_of_reference(texture, anchor):
     rs0, rs1 = simulate_rolling_shutter(texture, V, T, frames=2)
-    plan = plan_correction(V, T, anchor=anchor)
-    fixed = correct_image(rs1, velocity=V, timing=T, anchor=anchor, warp=WarpOptions("cubic"))
+    plan = frame_correction(V, T, anchor=anchor).plan
+    fixed = correct_still(rs1, T, CorrectionSettings(anchor=anchor, warp=WarpOptions("cubic")), velocity=V).image
     truth = render_global_shutter(texture, V, 1 / F + plan.anchor_row * T.row_time_s, (320, 240))
     ref = reference_remap(rs1, V, T.row_time_s, plan.anchor_row)
     mask = _interior(240, 320)
@@ -47,15 +48,15 @@ def test_true_velocity_within_1db_of_reference(texture, anchor):
 def test_dtype_channels_alpha_kept(texture):
     rgba = np.dstack([texture[:240, :320], np.full((240, 320), 255, np.uint8)])
     for img in (rgba, rgba[:, :, 0], rgba.astype(np.uint16) * 257, rgba.astype(np.float32) / 255):
-        out = correct_image(img, velocity=V, timing=T, warp=WarpOptions(border="constant"))
+        out = correct_still(img, T, CorrectionSettings(warp=WarpOptions(border="constant")), velocity=V).image
         assert out.shape == img.shape and out.dtype == img.dtype
-    out = correct_image(rgba, velocity=(0.0, 0.0), timing=T, warp=WarpOptions("nearest"))
+    out = correct_still(rgba, T, CorrectionSettings(warp=WarpOptions("nearest")), velocity=(0.0, 0.0)).image
     assert np.array_equal(out, rgba)
 
 
 def test_size_mismatch_refused(texture):
     with pytest.raises(ValueError, match="timing is for"):
-        correct_image(texture, velocity=V, timing=T)
+        correct_still(texture, T, velocity=V)
 
 
 def test_capture_mode_2x(texture):
@@ -71,7 +72,29 @@ def test_capture_mode_2x(texture):
     capture = simulate_rolling_shutter(big, vc_true, tc, frames=2)[1]
     v, est = velocity_from_preview(p0, p1, tp, (640, 480))
     assert np.allclose(v.as_array(), vc_true, rtol=0.02, atol=2.0)
-    fixed = correct_image(capture, velocity=v, timing=tc, warp=WarpOptions("cubic"))
+    fixed = correct_still(capture, tc, CorrectionSettings(warp=WarpOptions("cubic")), velocity=v).image
     truth = render_global_shutter(big, vc_true, 1 / F + 239.5 * tc.row_time_s, (640, 480))
     mask = _interior(480, 640, 40)
     assert psnr(fixed, truth, mask=mask) - psnr(capture, truth, mask=mask) > 10.0
+
+
+def test_deprecated_aliases_warn_and_match(texture):
+    """correct_image, plan_correction and apply_correction stay one release: they warn, naming correct_still, and
+    correct as it does."""
+    import rsfix
+
+    rs1 = simulate_rolling_shutter(texture, V, T, frames=2)[1]
+    warp = WarpOptions("cubic")
+    new = correct_still(rs1, T, CorrectionSettings(warp=warp), velocity=V)
+    with pytest.warns(DeprecationWarning, match="correct_still"):
+        old = rsfix.correct_image(rs1, velocity=V, timing=T, warp=warp)
+    assert np.array_equal(old, new.image)
+    with pytest.warns(DeprecationWarning, match="correct_still"):
+        plan = rsfix.plan_correction(V, T)
+    assert np.array_equal(plan.affine, new.correction.affine)
+    zoomed = correct_still(rs1, T, CorrectionSettings(warp=warp, zoom=1.2), velocity=V).image
+    with pytest.warns(DeprecationWarning, match="correct_still"):
+        assert np.array_equal(rsfix.apply_correction(rs1, plan, warp), new.image)
+    with pytest.warns(DeprecationWarning, match="correct_still"):
+        assert np.array_equal(rsfix.apply_correction(rs1, plan, warp, zoom=1.2), zoomed)
+    assert not {"correct_image", "plan_correction", "apply_correction"} & set(rsfix.__all__)

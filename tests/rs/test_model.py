@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from rsfix import RollingShutterModel, SensorTiming, plan_correction
+from rsfix import RollingShutterModel, SensorTiming
+from rsfix.rs.correct import frame_correction
 from rsfix.image.sampling import pixel_grid
 
 F = 30.0
@@ -29,7 +30,7 @@ def test_paper_matrix_first_order():
     big = RollingShutterModel(600.0, 600.0, T.row_time_s, 0.0)
     assert not np.allclose(big.paper_affine(240), big.affine(), atol=1e-3)
     with pytest.raises(ValueError, match="top"):
-        plan_correction((1, 1), T, anchor="middle", affine="paper")
+        frame_correction((1, 1), T, anchor="middle", affine="paper")
 
 
 def test_global_map_without_acceleration_is_the_affine_model():

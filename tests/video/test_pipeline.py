@@ -9,7 +9,7 @@ from helpers import FPS, READOUT_MS, H, W, clip_frames, decode_y, interior, make
 from helpers import dense as settings
 from helpers import luma as _luma
 
-from rsfix import CorrectionSettings, EncodeOptions, MotionPath, SensorTiming, TimingSpec, WarpOptions, correct_image
+from rsfix import CorrectionSettings, EncodeOptions, MotionPath, SensorTiming, TimingSpec, WarpOptions, correct_still
 from rsfix._cli.main import main
 from rsfix.image.io import read_image, write_image
 from rsfix.stabilize.framing import auto_zoom
@@ -44,7 +44,8 @@ def test_video_matches_exact_per_frame_correction(tmp_path, texture, kind):
     mask[30:-30, 30:-30] = True
     gaps = []
     for i in range(n):
-        exact = correct_image(decoded_in[i][0], velocity=true_v[i], timing=t, warp=WarpOptions("cubic"))
+        exact = correct_still(decoded_in[i][0], t, CorrectionSettings(warp=WarpOptions("cubic")),
+                              velocity=true_v[i]).image
         truth = _luma(gs[i])
         p_ours = psnr(decoded_out[i][0], truth, mask=mask)
         p_exact = psnr(exact, truth, mask=mask)

@@ -1,29 +1,33 @@
 """The dense model on one frame: flows to its neighbours -> velocity field -> maps -> views.
 
 The scaler and model of the global path, per pixel (:mod:`rsfix.dense.velocity`,
-:mod:`rsfix.dense.maps`); stills and eval pairs give one earlier neighbour, video both
-(:mod:`rsfix.video.pipeline`).  Conventions: ``docs/conventions.md``.
+:mod:`rsfix.dense.maps`); :func:`correct_frame` is the model's one per-frame correction, from the measured
+flows to a :class:`DenseCorrection` that samples and blends the views: stills and eval pairs give one
+earlier neighbour (:func:`correct_dense`), video both (:mod:`rsfix.video.corrector`).  Conventions:
+``docs/conventions.md``.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
 from ..image.check import check_image, check_same
-from ..image.luma import luma_u8
+from ..image.frame import Frame, RgbFrame
 from ..image.sampling import remap_image
-from ..options import RIGID_TRAJECTORIES, CorrectionSettings
+from ..options import RIGID_TRAJECTORIES, CorrectionSettings, WarpOptions
 from ..stabilize.framing import zoom_grid, zoom_maps
 from ..rs.model import anchor_row as _anchor_row
 from ..timing import SensorTiming
-from .maps import dense_maps, dense_source_map
-from .settings import dense_settings
+from .maps import DenseMaps, LazyMap, dense_maps, dense_source_map
+from .settings import DenseSettings, dense_settings
 from .trajectories import both_sides, check_both_sides
 from .velocity import measure_flows, resample_velocity, velocity_field
-from .views import ImageView, combine_views
+from .views import combine_views
 
-__all__ = ["DENSE", "correct_dense", "correct_dense_from_preview"]
+__all__ = ["DENSE", "DenseCorrection", "correct_frame", "correct_dense", "correct_dense_from_preview"]
 
 #: The default settings of the dense model.
 DENSE = CorrectionSettings(model="dense")
@@ -55,6 +59,67 @@ def fixed_zoom(settings: CorrectionSettings) -> float:
     return float(settings.zoom)
 
 
+@dataclass(frozen=True)
+class DenseCorrection:
+    """One frame's correction by the dense model (:func:`correct_frame`): where each corrected pixel is sampled in
+    the frame and in its neighbours (``maps``), and the views sampled and blended (:meth:`apply`).
+
+    Attributes
+    ----------
+    maps : DenseMaps
+    agreement_levels : float or None
+        How the neighbours' views are blended in (:func:`rsfix.dense.views.combine_views`).
+    """
+
+    maps: DenseMaps
+    agreement_levels: float | None
+
+    @property
+    def source_points(self):
+        """Corrected pixel -> input pixel of the frame's own view, ``(x, y) -> (x', y')`` (full-grid pixels)."""
+        return LazyMap(self.maps.grid, self.maps.work[0]).at
+
+    def apply(self, frame: Frame, neighbours, framing=None, warp: WarpOptions = WarpOptions()) -> Frame:
+        """``frame`` corrected, its neighbours' views (:class:`rsfix.image.frame.Frame` s, in the flows' order)
+        blended in; ``framing`` the ``(x, y)`` grids of each output pixel in the corrected image
+        (:func:`rsfix.stabilize.framing.zoom_grid`, :meth:`~rsfix.stabilize.framing.Framing.grid`; None: the same
+        pixel).  Each map is made at full size when it is used."""
+        def sample(f, x, y):
+            return f.warp_map(x, y, interp=warp.interp, border=warp.border)
+
+        def fill(f, other, map_at, index, fraction):
+            return f.fill(other, map_at, index, fraction, interp=warp.interp, border=warp.border)
+
+        return combine_views(frame, self.maps.lazy(framing), list(neighbours), self.agreement_levels, sample, fill)
+
+
+def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSettings, trajectory: str, *,
+                  luma: np.ndarray | None = None, focal_px: float | None = None,
+                  global_velocity=None) -> DenseCorrection:
+    """The dense model's correction of one frame from its measured :class:`~rsfix.dense.velocity.NeighbourFlow` s.
+
+    Parameters
+    ----------
+    flows : list of NeighbourFlow
+        To each neighbour (:func:`rsfix.dense.velocity.measure_flows`).
+    row_time_s, anchor_row : float
+        tau and the anchor row a of the full grid.
+    settings : DenseSettings
+    trajectory : str
+        One of :data:`rsfix.options.TRAJECTORIES` (``auto`` and ``rigid+accelerating`` resolved for these flows).
+    luma : ndarray, optional
+        The frame's 8-bit luma (full size or working grid): the ``rigid`` trajectories need it.
+    focal_px : float, optional
+        With a ``rigid`` trajectory: the lens's focal length in pixels, if known.
+    global_velocity : (vx, vy), optional
+        Used where no pixel nearby has a reliable flow.
+    """
+    dm = dense_maps(flows, row_time_s, anchor_row, quality=settings, trajectory=trajectory,
+                    luma=luma if trajectory in RIGID_TRAJECTORIES else None, focal_px=focal_px,
+                    global_velocity=global_velocity)
+    return DenseCorrection(dm, settings.agreement_levels)
+
+
 def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: float,
                   settings: CorrectionSettings = DENSE, *, global_velocity=None,
                   focal_px: float | None = None) -> np.ndarray:
@@ -75,7 +140,7 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
         Used where no pixel nearby has a reliable flow.
     focal_px : float, optional
         With ``trajectory="rigid"``: the lens's focal length in pixels, if known
-        (:func:`rsfix.dense.rigid.focal_from_fov`).
+        (:func:`rsfix.lens.focal_from_fov`).
 
     Returns
     -------
@@ -88,21 +153,12 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     check_both_sides(settings.trajectory, both_sides(dts))
     zoom = fixed_zoom(settings)
     flows = measure_flows(image, neighbours, s)
-    dm = dense_maps(flows, row_time_s, anchor_row, quality=s, trajectory=settings.trajectory,
-                    luma=luma_u8(image) if settings.trajectory in RIGID_TRAJECTORIES else None, focal_px=focal_px,
-                    global_velocity=global_velocity)
+    frame = RgbFrame(image, 0.0)
+    fix = correct_frame(flows, row_time_s, anchor_row, s, settings.trajectory, luma=frame.luma, focal_px=focal_px,
+                        global_velocity=global_velocity)
     h, w = image.shape[:2]
-    maps = dm.lazy(zoom_grid(zoom, w, h) if zoom != 1.0 else None)  # each made when it is used (combine_views)
-    warp = settings.warp
-
-    def sample(frame, x, y):
-        return ImageView(remap_image(frame.image, x, y, interp=warp.interp, border=warp.border))
-
-    def fill(frame, other, map_at, index, fraction):
-        return frame.fill(other, map_at, index, fraction, interp=warp.interp, border=warp.border)
-
-    return combine_views(ImageView(image), maps, [ImageView(n) for n, _ in neighbours], s.agreement_levels,
-                         sample, fill).image
+    return fix.apply(frame, [RgbFrame(n, dt) for n, dt in neighbours], zoom_grid(zoom, w, h) if zoom != 1.0 else None,
+                     settings.warp).image
 
 
 def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,

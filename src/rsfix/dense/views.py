@@ -13,10 +13,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from ..image.luma import luma_u8
-from ..image.sampling import fill_mapped, mix_images, outside, sample_points
+from ..image.frame import Frame
+from ..image.sampling import outside, sample_points
 
-__all__ = ["view_fractions", "ImageView", "combine_views"]
+__all__ = ["view_fractions", "combine_views"]
 
 
 def _agreement(luma: np.ndarray, own_luma: np.ndarray, levels: float) -> np.ndarray:
@@ -75,42 +75,24 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
     return fractions
 
 
-class ImageView:
-    """An image array with the frame interface :func:`combine_views` uses (``luma``, ``mix``)."""
-
-    def __init__(self, image: np.ndarray):
-        self.image = image
-
-    @property
-    def luma(self) -> np.ndarray:
-        return luma_u8(self.image)
-
-    def mix(self, fraction: np.ndarray, other: "ImageView") -> "ImageView":
-        return ImageView(mix_images(self.image, other.image, fraction))
-
-    def fill(self, other: "ImageView", map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
-             border: str) -> "ImageView":
-        """As :meth:`rsfix.image.frame.YuvFrame.fill`."""
-        return ImageView(fill_mapped(self.image, other.image, map_at, index, fraction, interp=interp, border=border))
-
-
 def _made(m):
     return m() if callable(m) else m
 
 
-def combine_views(frame, maps: list, neighbours, agreement_levels: float | None, sample, fill=None):
+def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float | None, sample, fill=None) -> Frame:
     """The corrected frame from its own view and its neighbours' (:func:`view_fractions`).
 
     ``maps``: the frame's own source map, then each neighbour's (each a pair of arrays, or a function that
     makes it: :meth:`rsfix.dense.maps.DenseMaps.lazy`), as a list that this empties as it samples: each
     map is made when it is needed and freed once its view and inside mask are (at 4K the three maps are
     200 MB, all held through the blending before); ``neighbours`` the neighbour frames; ``sample(frame, map_x, map_y)``
-    samples a frame.  Frames need ``luma`` and ``mix(fraction, other)`` (:class:`rsfix.image.frame.Frame`,
-    :class:`ImageView`).  A neighbour that contributes nothing is not sampled (when ``agreement_levels`` is
-    None).  ``fill(frame, other, map_at, index, fraction)`` (``Frame.fill``), if given, is used when
-    ``agreement_levels`` is None: only the pixels the own view misses are sampled from the neighbours, and the
-    neighbours' maps are read there alone (maps with an ``at(x, y)``, :class:`rsfix.dense.maps.LazyMap`); the
-    result is the same but for the maps' interpolation (at 1080p the pixels are about 0.5 % of the frame).
+    samples a frame.  Frames need ``luma`` and ``mix(fraction, other)`` (:class:`rsfix.image.frame.Frame`; an
+    image array is a :class:`~rsfix.image.frame.RgbFrame`).  A neighbour that contributes nothing is not sampled
+    (when ``agreement_levels`` is None).  ``fill(frame, other, map_at, index, fraction)`` (``Frame.fill``), if
+    given, is used when ``agreement_levels`` is None: only the pixels the own view misses are sampled from the
+    neighbours, and the neighbours' maps are read there alone (maps with an ``at(x, y)``,
+    :class:`rsfix.dense.maps.LazyMap`); the result is the same but for the maps' interpolation (at 1080p the
+    pixels are about 0.5 % of the frame).
     """
     if agreement_levels is None and fill is not None:
         return _fill_views(frame, maps, neighbours, sample, fill)

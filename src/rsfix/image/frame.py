@@ -1,7 +1,8 @@
-"""Frames as they travel through the video pipeline, behind one small interface (:class:`Frame`).
+"""Frames as they travel through the still, video and dense paths, behind one small interface (:class:`Frame`).
 
 :class:`YuvFrame`: planar YUV(A) from PyAV at its own bit depth and chroma layout (the luma plane
-feeds motion detection directly, no colour conversion); :class:`RgbFrame`: an image-sequence frame.  Both warp all
+feeds motion detection directly, no colour conversion); :class:`RgbFrame`: an image array (a still, an
+image-sequence frame, a pushed array).  Both warp all
 their planes with one map (chroma at its own positions).
 """
 
@@ -21,7 +22,8 @@ __all__ = ["Frame", "YuvFrame", "RgbFrame", "plane_array", "rgb_to_yuv420"]
 
 
 class Frame(Protocol):
-    """What the pipeline needs of a frame."""
+    """What the still, video and dense paths need of a frame (:class:`YuvFrame`, :class:`RgbFrame`): its luma and
+    size, and every plane warped, sampled, mixed and filled together (the chroma at its own positions)."""
 
     time_s: float
     pts: int | None
@@ -29,11 +31,16 @@ class Frame(Protocol):
     @property
     def luma(self) -> np.ndarray: ...
 
+    @property
+    def size(self) -> tuple[int, int]: ...
+
     def map_planes(self, fn) -> "Frame": ...
 
     def warp(self, affine: np.ndarray, *, interp: str, border: str) -> "Frame": ...
 
     def warp_map(self, map_x: np.ndarray, map_y: np.ndarray, *, interp: str, border: str) -> "Frame": ...
+
+    def warp_rows(self, rows, framing, *, interp: str, border: str) -> "Frame": ...
 
     def mix(self, fraction: np.ndarray, other) -> "Frame": ...
 
@@ -240,7 +247,8 @@ def _yuv_to_rgb(y, u, v, full_range: bool = False) -> np.ndarray:
 
 @dataclass(frozen=True)
 class RgbFrame:
-    """An image-sequence frame (any dtype and channels :func:`rsfix.image.io.read_image` gives)."""
+    """An image array as a frame: a still, an image-sequence frame (any dtype and channels
+    :func:`rsfix.image.io.read_image` gives)."""
 
     image: np.ndarray
     time_s: float

@@ -35,25 +35,23 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .._blas import one_blas_thread
-from ..dense.correct import MIN_SIZE_PX
+from ..dense.correct import MIN_SIZE_PX, correct_frame
 from ..dense.flow import dense_flow_both, matching_error
-from ..dense.maps import dense_maps
 from ..dense.settings import DenseSettings, dense_settings
 from ..dense.velocity import MISMATCH_WINDOW, NeighbourFlow
-from ..dense.views import combine_views
 from ..dense.working import working_level, working_luma, working_settings
 from ..errors import InputError
 from ..image.check import check_image
-from ..options import RIGID_TRAJECTORIES, ZOOMS, CorrectionSettings, WarpOptions
-from ..rs.correct import plan_correction
+from ..options import ZOOMS, CorrectionSettings, WarpOptions
+from ..rs.correct import frame_correction
 from ..stabilize.framing import Framing
 from ..rs.scan import from_scan, to_scan
 from ..rs.model import accelerating_row_map
 from ..timing import SensorTiming, TimingSpec
 from .cuts import ShotDetector
-from ..image.frame import RgbFrame
+from ..image.frame import Frame, RgbFrame
 from .jello import Fallback, PathRun
-from .plan import Plan, check_video_settings, fixed_plan, focal_px, known_motion, rotations_for, tracker_for
+from .plan import Plan, check_video_settings, corrections_for, fixed_plan, focal_px, known_motion, tracker_for
 from .temporal import FrameMotion, Replay
 
 __all__ = ["Corrected", "Corrector"]
@@ -70,26 +68,19 @@ def _uses_path(settings: CorrectionSettings, plan: Plan, velocity) -> bool:
 
 def _global_warp(plan: Plan, settings: CorrectionSettings, write):
     """The function that corrects one frame with its :class:`FrameMotion` (global model) and writes it."""
-    t, w, framing = plan.timing, settings.warp, plan.framing
+    t, framing = plan.timing, plan.framing
     accelerating = settings.trajectory == "accelerating"
-    rotation = rotations_for(settings, t, plan.anchor_row)
+    correction = corrections_for(settings, t, plan.anchor_row)
 
-    def warp(frame, m: FrameMotion) -> None:
+    def warp(frame: Frame, m: FrameMotion) -> None:
         # without acceleration the per-row map is the affine model exactly, and the affine warp is faster
         if accelerating and m.acceleration_px_s2 != (0.0, 0.0):
             rows = accelerating_row_map(m.velocity_px_s, m.acceleration_px_s2, t, plan.anchor_row,
                                         velocity_row=m.velocity_offset_s / t.row_time_s)
-            write(frame.warp_rows(rows, framing.matrix(m.index), interp=w.interp, border=w.border),
-                  replace(m, model="accelerating"))
-            return
-        turn, used = rotation(m)
-        if used:
-            write(frame.warp_rows(turn, framing.matrix(m.index), interp=w.interp, border=w.border),
-                  replace(m, model="rotation"))
+            fix, model = frame_correction(None, t, rows=rows), "accelerating"
         else:
-            affine = plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
-            write(frame.warp(affine @ framing.matrix(m.index), interp=w.interp, border=w.border),
-                  replace(m, model="constant" if m.valid else "none"))
+            fix, model = correction(m)
+        write(fix.apply(frame, framing.matrix(m.index), settings.warp), replace(m, model=model))
 
     return warp
 
@@ -139,23 +130,16 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
     if not flows:
         write(cur, FrameMotion(index, cur.time_s, None, (0.0, 0.0), False, 0, shot_start=shot_start, model="none"))
         return
-    dm = dense_maps(flows, job.timing.row_time_s, job.anchor_row, quality=job.settings, trajectory=job.trajectory,
-                    luma=luma if job.trajectory in RIGID_TRAJECTORIES else None, focal_px=job.focal_px)
-    # every map sampled at the output's grid (zoom, stabilising shift)
-    maps = dm.lazy(job.framing.grid(index))  # each made at full size when it is used (combine_views)
+    fix = correct_frame(flows, job.timing.row_time_s, job.anchor_row, job.settings, job.trajectory, luma=luma,
+                        focal_px=job.focal_px)
+    dm = fix.maps
     v, reliable = dm.field.velocity, dm.field.reliable
     med = dm.grid.full_velocity(np.median(v.reshape(-1, 2), axis=0))
     m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
                     len(neighbours), shot_start=shot_start,
                     model="dense" if dm.trajectory == "constant" else f"dense-{dm.trajectory}")
-
-    def sample(frame, x, y):
-        return frame.warp_map(x, y, interp=job.warp.interp, border=job.warp.border)
-
-    def fill(frame, other, map_at, index, fraction):
-        return frame.fill(other, map_at, index, fraction, interp=job.warp.interp, border=job.warp.border)
-
-    write(combine_views(cur, maps, neighbours, job.settings.agreement_levels, sample, fill), m)
+    # every map sampled at the output's grid (zoom, stabilising shift)
+    write(fix.apply(cur, neighbours, job.framing.grid(index), job.warp), m)
 
 
 class _DenseRun:
@@ -241,7 +225,7 @@ class Corrected:
     """One corrected frame: ``frame`` (as stored: the scan direction turned back; the kind pushed) and its
     :class:`~rsfix.video.temporal.FrameMotion` (``motion.model``: what corrected it)."""
 
-    frame: object
+    frame: Frame
     motion: FrameMotion
 
     @property

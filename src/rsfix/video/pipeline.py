@@ -25,14 +25,13 @@ from .._blas import one_blas_thread
 from ..errors import InputError
 from ..image.outputs import check_output
 from ..options import CorrectionSettings, EncodeOptions, SCANS, VideoInput, ZOOMS
-from ..rs.correct import plan_correction
 from ..stabilize.smooth import stabilise
 from ..stabilize.framing import ZOOM_SMOOTH_S, Framing, auto_zoom, crop_room, dynamic_zoom
 from ..rs.scan import to_scan
 from ..rs.model import anchor_row
 from ..timing import SensorTiming, TimingSpec
 from .corrector import Corrector
-from .plan import Plan, check_video_settings, fixed_plan, known_motion, rotations_for, tracker_for
+from .plan import Plan, check_video_settings, corrections_for, fixed_plan, known_motion, tracker_for
 from ..media.probe import IMAGE_EXTS, VIDEO_EXTS, is_sequence, is_video_name
 from ..media.sequence import SequenceWriter, check_sequence_output
 from ..media.source import VideoSource, open_source
@@ -95,13 +94,6 @@ class VideoReport:
         return tuple(m.index for m in self.motions if m.shot_start)
 
 
-def _frame_map(m: FrameMotion, t: SensorTiming, settings: CorrectionSettings, rotation):
-    """A frame's correction for zoom auto: the model's affine, or, where the rotation field corrects the frame,
-    its :meth:`~rsfix.rs.rotation.RotationMotion.source_points` (a roll turns the corners)."""
-    turn, used = rotation(m)
-    return turn.source_points if used else plan_correction(m.velocity_px_s, t, anchor=settings.anchor).affine
-
-
 def _framed(correction, motion: np.ndarray):
     """``correction`` (an affine or a function of points) after the stabilising ``motion`` (3 x 3)."""
     if not callable(correction):
@@ -147,8 +139,8 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     with open_source(source, fps=timing.fps) as first_pass, one_blas_thread():  # the frames it will correct
         pre, steps, bands = _measure_all(islice(first_pass.frames(), max_frames), settings, velocity, t, a, progress,
                                          total)
-    rotation = rotations_for(settings, t, a)
-    fixes = [_frame_map(m, t, settings, rotation) for m in pre]
+    correction = corrections_for(settings, t, a)
+    fixes = [correction(m)[0].source_points for m in pre]  # the affine, or the rotation field's (a roll turns corners)
     room = crop_room(fixes, cols, rows, settings.crop_zoom) if settings.stabilize_path == "l1" else None
     stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps,
                                                              method=settings.stabilize_path, room=room)
@@ -235,6 +227,38 @@ def _correct_frames(src, writer, plan: Plan, settings: CorrectionSettings, veloc
     return motions, corrector.latency_frames
 
 
+def _live_input(source, settings: CorrectionSettings) -> VideoInput:
+    """``source`` as a :class:`VideoInput`; a live one (an input format) is read once: no zoom auto, no
+    stabilisation."""
+    live = source if isinstance(source, VideoInput) else VideoInput(str(source))
+    if live.input_format is not None and settings.stabilize is not None:
+        raise InputError(f"stabilisation reads the input twice: not a live source (input format "
+                         f"{live.input_format!r}); record it to a file first, then stabilise the file")
+    if live.input_format is not None and settings.zoom in ZOOMS:
+        raise InputError(f"zoom {settings.zoom!r} reads the input twice: not a live source (input format "
+                         f"{live.input_format!r}); give a fixed zoom")
+    return live
+
+
+def _check_output(output, source: str, force: bool) -> bool:
+    """Refuse an output that cannot hold a video, or that would overwrite ``source`` (or anything, without
+    ``force``); whether it is an image sequence (a pattern or a folder of images)."""
+    if not is_sequence(output) and Path(str(output)).suffix.lower() in IMAGE_EXTS:
+        raise InputError(f"{output}: one image for a whole video: give a video file (.mp4, .mkv, .mov), a folder "
+                         "or a pattern such as out_%05d.png")
+    out_path = Path(str(output))
+    if not is_sequence(output) and out_path.suffix and not is_video_name(output) and not out_path.is_dir():
+        raise InputError(f"{output}: {out_path.suffix!r} is not a video file extension "
+                         f"({', '.join(sorted(VIDEO_EXTS))}); "
+                         "for frames give a folder name without an extension or a pattern such as out_%05d.png")
+    out_is_seq = is_sequence(output) or not is_video_name(output)  # a pattern or a folder of images
+    if not out_is_seq:
+        check_output(output, [source], force=force)
+    else:
+        check_sequence_output(output, [source])
+    return out_is_seq
+
+
 def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
                   settings: CorrectionSettings = CorrectionSettings(), *, encode: EncodeOptions = EncodeOptions(),
                   velocity: tuple[float, float] | None = None, force: bool = False,
@@ -261,28 +285,10 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
         :data:`Progress`.
     """
     check_video_settings(settings, velocity)
-    live = source if isinstance(source, VideoInput) else VideoInput(str(source))
-    if live.input_format is not None and settings.stabilize is not None:
-        raise InputError(f"stabilisation reads the input twice: not a live source (input format "
-                         f"{live.input_format!r}); record it to a file first, then stabilise the file")
-    if live.input_format is not None and settings.zoom in ZOOMS:
-        raise InputError(f"zoom {settings.zoom!r} reads the input twice: not a live source (input format "
-                         f"{live.input_format!r}); give a fixed zoom")
+    live = _live_input(source, settings)
     source = live.spec
     progress = progress or _no_progress
-    if not is_sequence(output) and Path(str(output)).suffix.lower() in IMAGE_EXTS:
-        raise InputError(f"{output}: one image for a whole video: give a video file (.mp4, .mkv, .mov), a folder "
-                         "or a pattern such as out_%05d.png")
-    out_path = Path(str(output))
-    if not is_sequence(output) and out_path.suffix and not is_video_name(output) and not out_path.is_dir():
-        raise InputError(f"{output}: {out_path.suffix!r} is not a video file extension "
-                         f"({', '.join(sorted(VIDEO_EXTS))}); "
-                         "for frames give a folder name without an extension or a pattern such as out_%05d.png")
-    out_is_seq = is_sequence(output) or not is_video_name(output)  # a pattern or a folder of images
-    if not out_is_seq:
-        check_output(output, [source], force=force)
-    else:
-        check_sequence_output(output, [source])
+    out_is_seq = _check_output(output, source, force)
     t_start = time.perf_counter()
     src = open_source(source, fps=timing.fps, input_format=live.input_format)
     writer = None

@@ -1,5 +1,5 @@
 """What a video correction knows before its frames: the plan (timing, zoom, framing, the first pass's motion),
-the settings a video takes, and the per-frame models built from them (tracker, rotation field).
+the settings a video takes, and the per-frame models built from them (tracker, the global model's correction).
 
 :class:`~rsfix.video.corrector.Corrector` and :func:`~rsfix.video.pipeline.correct_video` share these."""
 
@@ -12,13 +12,13 @@ from ..errors import InputError
 from ..options import SCANS, CorrectionSettings
 from ..stabilize.smooth import StabilisedPath
 from ..stabilize.framing import Framing
+from ..rs.correct import FrameCorrection, frame_correction, frame_lens, rotation_field
 from ..rs.model import anchor_row
-from ..rs.rotation import RotationMotion
 from ..timing import SensorTiming
 from .temporal import FrameMotion, MotionTracker
 
-__all__ = ["Plan", "fixed_plan", "check_video_settings", "known_motion", "focal_px", "lens_for", "tracker_for",
-           "rotations_for"]
+__all__ = ["Plan", "fixed_plan", "check_video_settings", "known_motion", "focal_px", "tracker_for",
+           "corrections_for"]
 
 
 @dataclass(frozen=True)
@@ -62,26 +62,23 @@ def focal_px(settings: CorrectionSettings, t: SensorTiming) -> float | None:
     return None if settings.hfov_deg is None else focal_from_fov(width, settings.hfov_deg)
 
 
-def lens_for(settings: CorrectionSettings, t: SensorTiming):
-    return None if settings.lens is None else settings.lens.scaled(t.cols, t.rows)
-
-
 def tracker_for(settings: CorrectionSettings, t: SensorTiming) -> MotionTracker:
     return MotionTracker(t.row_time_s, smooth=settings.smooth, motion=settings.motion, focal_px=focal_px(settings, t),
-                         lens=lens_for(settings, t), lookahead=0 if settings.latency == "low" else None)
+                         lens=frame_lens(settings, t), lookahead=0 if settings.latency == "low" else None)
 
 
-def rotations_for(settings: CorrectionSettings, t: SensorTiming, anchor: float):
-    """The function giving a frame's :class:`~rsfix.rs.rotation.RotationMotion` from its :class:`FrameMotion`
-    (no motion where it has none), and whether that field corrects it (rather than the affine)."""
-    focal, centre, lens = focal_px(settings, t), ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0), lens_for(settings, t)
-    if lens is not None:
-        focal, centre = lens.fx, (lens.cx, lens.cy)
+def corrections_for(settings: CorrectionSettings, t: SensorTiming, anchor: float):
+    """The function giving a frame's global-model :class:`~rsfix.rs.correct.FrameCorrection` from its
+    :class:`FrameMotion`, and what corrected it: the rotation field (``"rotation"``, :mod:`rsfix.rs.rotation`;
+    with no motion where the frame has none) where it matters, else the affine (``"constant"``; ``"none"`` where
+    the frame has no motion)."""
+    focal, lens = focal_px(settings, t), frame_lens(settings, t)
 
-    def rotation(m: FrameMotion):
-        turn = RotationMotion(m.velocity_px_s if m.valid else (0.0, 0.0), m.roll_rad_s if m.valid else 0.0,
-                              focal if m.focal_px is None or lens is not None else m.focal_px, t.row_time_s, anchor,
-                              centre, lens, settings.undistort)
-        return turn, (m.valid or settings.undistort) and turn.matters(t.cols, t.rows)
+    def correction(m: FrameMotion) -> tuple[FrameCorrection, str]:
+        turn = rotation_field(m.velocity_px_s if m.valid else (0.0, 0.0), m.roll_rad_s if m.valid else 0.0,
+                              focal if m.focal_px is None else m.focal_px, t, anchor, lens, settings.undistort)
+        if (m.valid or settings.undistort) and turn.matters(t.cols, t.rows):
+            return frame_correction(None, t, rows=turn), "rotation"
+        return frame_correction(m.velocity_px_s, t, anchor=settings.anchor), "constant" if m.valid else "none"
 
-    return rotation
+    return correction
