@@ -21,7 +21,7 @@ import time
 import cv2
 import numpy as np
 
-from rsfix import MotionOptions, SensorTiming, correct_image, estimate_motion, simulate_rolling_shutter
+from rsfix import MotionOptions, SensorTiming, correct_still, estimate_motion, simulate_rolling_shutter
 from rsfix.sim.demo import sample_image
 from rsfix.image.luma import to_luma
 from rsfix.rs.scaler import displacement_to_velocity, velocity_to_displacement
@@ -96,10 +96,10 @@ def bench_correct(repeat):
     mx += 0.3 * my / h * 30
     my *= 1.01
     t_remap, _ = timed(lambda: cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), repeat)
-    t_corr, _ = timed(lambda: correct_image(img, velocity=(600.0, 200.0), timing=t), repeat)
+    t_corr, _ = timed(lambda: correct_still(img, t, velocity=(600.0, 200.0)), repeat)
     print("\ncorrecting a 1080p RGB uint8 frame (linear)")
     print(f"  one cv2.remap:         {t_remap * 1e3:8.3f} ms")
-    print(f"  rsfix correct_image:   {t_corr * 1e3:8.3f} ms   ratio {t_corr / t_remap:.2f} (target <= 1.5)")
+    print(f"  rsfix correct_still:   {t_corr * 1e3:8.3f} ms   ratio {t_corr / t_remap:.2f} (target <= 1.5)")
     return t_corr / t_remap
 
 

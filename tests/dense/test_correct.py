@@ -72,3 +72,19 @@ def test_capture_mode_paths(texture):
     mb = np.zeros((480, 640), bool)
     mb[48:-48, 48:-48] = True
     assert psnr(fixed, truth, mask=mb) > psnr(big, truth, mask=mb) + 8
+
+
+def test_correct_frame_is_what_correct_dense_applies(texture):
+    """The dense model's one per-frame correction: its maps (and the own one at points) and views."""
+    from rsfix.dense import correct_frame, dense_settings, measure_flows
+    from rsfix.image.frame import RgbFrame
+
+    rs0, rs1 = simulate_rolling_shutter(texture, (240.0, 90.0), T, frames=2)
+    s = dense_settings("balanced")
+    fix = correct_frame(measure_flows(rs1, [(rs0, -1 / F)], s), T.row_time_s, A, s, "constant")
+    out = fix.apply(RgbFrame(rs1, 0.0), [RgbFrame(rs0, -1 / F)]).image
+    assert np.array_equal(out, correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings()))
+    mx, my = fix.maps.lazy()[0]()
+    y, x = np.array([10, 120, 230]), np.array([5, 160, 300])
+    px, py = fix.source_points(x.astype(np.float32), y.astype(np.float32))
+    assert np.allclose(px, mx[y, x], atol=1e-3) and np.allclose(py, my[y, x], atol=1e-3)

@@ -98,3 +98,16 @@ def test_deprecated_aliases_warn_and_match(texture):
     with pytest.warns(DeprecationWarning, match="correct_still"):
         assert np.array_equal(rsfix.apply_correction(rs1, plan, warp, zoom=1.2), zoomed)
     assert not {"correct_image", "plan_correction", "apply_correction"} & set(rsfix.__all__)
+
+
+def test_frame_correction_is_the_map_and_its_warp(texture):
+    """The global model's one per-frame correction: the affine as its map, its warp the still's."""
+    from rsfix import InputError
+    from rsfix.image.frame import RgbFrame
+
+    rs1 = simulate_rolling_shutter(texture, V, T, frames=2)[1]
+    fix = frame_correction(V, T)
+    assert fix.source_points is fix.plan.affine
+    assert np.array_equal(fix.apply(RgbFrame(rs1, 0.0)).image, correct_still(rs1, T, velocity=V).image)
+    with pytest.raises(InputError, match="needs its velocity"):
+        frame_correction(None, T)
