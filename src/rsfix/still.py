@@ -1,7 +1,9 @@
 """Correcting one still image: scan -> motion (given, or from preview frames) -> plan -> zoom -> warp.
 
-Both models go through :func:`correct_still`: the global one (:mod:`rsfix.rs`, the paper's) and
-the dense one (:mod:`rsfix.dense`).  Conventions: ``docs/conventions.md``.
+Both models go through :func:`correct_still`, the one way to correct a still: the global one
+(:mod:`rsfix.rs`, the paper's; :func:`rsfix.rs.correct.frame_correction`, as in video) and the dense one
+(:mod:`rsfix.dense`; :func:`rsfix.dense.correct.correct_frame` where the still is the preview's second frame,
+as in video, else the preview's velocity field resampled).  Conventions: ``docs/conventions.md``.
 """
 
 from __future__ import annotations
