@@ -6,7 +6,7 @@ import pytest
 from helpers import dense as settings
 from helpers import interior, two_regions
 
-from rsfix import SensorTiming, correct_image, render_global_shutter, simulate_rolling_shutter
+from rsfix import SensorTiming, correct_still, render_global_shutter, simulate_rolling_shutter
 from rsfix.dense import QUALITY, correct_dense
 from rsfix.evaluate.metrics import psnr
 
@@ -20,7 +20,7 @@ def test_dense_agrees_with_affine_on_constant_motion(texture, quality):
     v = (240.0, 90.0)
     rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
     truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
-    glob = correct_image(rs1, velocity=v, timing=T)
+    glob = correct_still(rs1, T, velocity=v).image
     dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings(quality))
     m = interior()
     p_glob, p_dense = psnr(glob, truth, mask=m), psnr(dense, truth, mask=m)
@@ -34,7 +34,7 @@ def test_two_regions_moving_differently(texture):
 
     (rs0, rs1), truth = two_regions(texture, (330.0, 0.0), (-270.0, 0.0), T)
     est = estimate_motion(rs0, rs1)
-    glob = correct_image(rs1, velocity=displacement_to_velocity(est.global_px, T), timing=T) \
+    glob = correct_still(rs1, T, velocity=displacement_to_velocity(est.global_px, T)).image \
         if est.global_px is not None else rs1
     dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings())
     regions = {"top": interior(24, 100), "bottom": interior(140, -24)}
@@ -72,3 +72,19 @@ def test_capture_mode_paths(texture):
     mb = np.zeros((480, 640), bool)
     mb[48:-48, 48:-48] = True
     assert psnr(fixed, truth, mask=mb) > psnr(big, truth, mask=mb) + 8
+
+
+def test_correct_frame_is_what_correct_dense_applies(texture):
+    """The dense model's one per-frame correction: its maps (and the own one at points) and views."""
+    from rsfix.dense import correct_frame, dense_settings, measure_flows
+    from rsfix.image.frame import RgbFrame
+
+    rs0, rs1 = simulate_rolling_shutter(texture, (240.0, 90.0), T, frames=2)
+    s = dense_settings("balanced")
+    fix = correct_frame(measure_flows(rs1, [(rs0, -1 / F)], s), T.row_time_s, A, s, "constant")
+    out = fix.apply(RgbFrame(rs1, 0.0), [RgbFrame(rs0, -1 / F)]).image
+    assert np.array_equal(out, correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings()))
+    mx, my = fix.maps.lazy()[0]()
+    y, x = np.array([10, 120, 230]), np.array([5, 160, 300])
+    px, py = fix.source_points(x.astype(np.float32), y.astype(np.float32))
+    assert np.allclose(px, mx[y, x], atol=1e-3) and np.allclose(py, my[y, x], atol=1e-3)
