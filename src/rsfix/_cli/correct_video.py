@@ -79,8 +79,7 @@ class VideoCorrected:
         change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)
         notes = [rep.codec_note, change] + (
             ["the frame size is odd; the output is padded by one replicated row/column for the encoder"]
-            if rep.padded else []) + [f"not copied, the output container does not take it: {s}"
-                                      for s in rep.skipped_streams]
+            if rep.padded else []) + list(rep.skipped_streams)  # each says what became of its stream
         return lines + [f"note: {n}" for n in notes if n] + [f"wrote {p}" for p in self.written]
 
     def warnings(self) -> list[str]:

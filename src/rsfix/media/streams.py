@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
-__all__ = ["StreamAction", "StreamPlan", "plan_streams", "clean_handler", "source_timecode", "opus_layout",
+__all__ = ["StreamAction", "StreamPlan", "plan_streams", "clean_handler", "source_timecode", "opus_layout", "stream_label",
            "ISO_FORMATS", "MATROSKA_FORMATS"]
 
 #: FFmpeg's muxers of the ISO family (MP4, MOV, ...): they take data tracks and write timecode tracks.
@@ -77,7 +77,7 @@ def _codec_name(stream) -> str | None:
     return getattr(stream, "name", None)
 
 
-def _label(stream) -> str:
+def stream_label(stream) -> str:
     """``audio, aac``; a data stream with its handler, which names it (``data, bin_data "GoPro MET"``)."""
     label = f"{stream.type}, {_codec_name(stream) or 'no codec'}"
     handler = clean_handler(stream.metadata.get("handler_name")) if stream.type == "data" else None
@@ -98,7 +98,7 @@ def source_timecode(container) -> str | None:
 
 
 def _timecode_plan(s, fmt: str, fps: float) -> StreamPlan:
-    label = _label(s)
+    label = stream_label(s)
     if fmt in ISO_FORMATS and fps <= TIMECODE_MAX_FPS:
         return StreamPlan(s.index, label, StreamAction.TIMECODE, "timecode written again as the video's timecode "
                                                                  "track, from the same start")
@@ -111,7 +111,7 @@ def _timecode_plan(s, fmt: str, fps: float) -> StreamPlan:
 
 
 def _data_plan(s, fmt: str) -> StreamPlan:
-    label = _label(s)
+    label = stream_label(s)
     if fmt in MATROSKA_FORMATS:
         return StreamPlan(s.index, label, StreamAction.DROP, "dropped: Matroska and WebM take no data streams "
                                                              "(telemetry among them): write .mp4 or .mov to keep it")
@@ -133,7 +133,7 @@ def plan_streams(container, video_index: int, fmt: str, fps: float) -> list[Stre
         elif s.type == "data":
             plans.append(_data_plan(s, fmt))
         else:  # audio, subtitles, attachments: the container decides when the stream is added
-            plans.append(StreamPlan(s.index, _label(s), StreamAction.COPY))
+            plans.append(StreamPlan(s.index, stream_label(s), StreamAction.COPY))
     return plans
 
 

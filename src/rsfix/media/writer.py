@@ -37,14 +37,8 @@ from .encode import (
 )
 from .probe import pyav
 from .source import NO_REORDER, VideoSource
-from .streams import (
-    ISO_FORMATS,
-    StreamAction,
-    clean_handler,
-    opus_layout,
-    plan_streams,
-    source_timecode,
-)
+from .streams import (ISO_FORMATS, StreamAction, clean_handler, opus_layout, plan_streams, source_timecode,
+                      stream_label)
 
 __all__ = ["VideoWriter"]
 
@@ -222,7 +216,8 @@ class VideoWriter:
                 dec.extradata = s.codec_context.extradata
             dec.sample_rate, dec.layout = s.codec_context.sample_rate, s.codec_context.layout
         except (av.FFmpegError, ValueError, TypeError) as e:
-            self.skipped.append(f"stream #{s.index} (audio, {s.codec_context.name}): not re-encoded ({e})")
+            self.skipped.append(f"stream #{s.index} ({stream_label(s)}): dropped: {self.path.suffix} does not take "
+                                f"it and it could not be re-encoded as Opus ({e})")
             return False
         out.metadata.update({k: v for k, v in s.metadata.items() if k.lower() != "encoder"})
         resampler = av.AudioResampler(format="flt", layout=out.codec_context.layout, rate=48000)

@@ -36,6 +36,7 @@ from .plan import Plan, check_video_settings, corrections_for, fixed_plan, known
 from ..media.probe import IMAGE_EXTS, VIDEO_EXTS, is_sequence, is_video_name
 from ..media.sequence import SequenceWriter, check_sequence_output
 from ..media.source import VideoSource, open_source
+from ..media.streams import stream_label
 from ..media.writer import VideoWriter
 from .jello import measure_path
 from .stages import BackgroundWriter, depth_for, prefetch
@@ -180,7 +181,7 @@ def _open_writer(src, output, out_is_seq: bool, encode: EncodeOptions, fps: floa
     if out_is_seq:  # checked against the input before any work (correct_video: check_sequence_output)
         writer = SequenceWriter(output, force=force)
         if isinstance(src, VideoSource):  # images hold no audio (nor subtitles, data): said, not dropped unseen
-            writer.skipped += [f"stream #{s.index} ({s.type}, {s.codec_context.name}): images hold only the picture"
+            writer.skipped += [f"stream #{s.index} ({stream_label(s)}): dropped: images hold only the picture"
                                for s in src.container.streams if s.index != src.stream.index]
         return writer
     return VideoWriter(output, src if isinstance(src, VideoSource) else None, codec=encode.codec, crf=encode.crf,
