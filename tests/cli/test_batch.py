@@ -111,3 +111,23 @@ def test_interrupting_a_batch_leaves_no_partial_output(tmp_path):
     assert not list(out.rglob(".*part*")), list(out.rglob("*"))
     assert not [q for q in out.rglob("*") if q.is_dir() and not any(q.iterdir())], list(out.rglob("*"))  # no empty
     assert b"distributed" not in err and b"Traceback" not in err, err.decode()[-2000:]  # Dask's shutdown noise
+
+
+def test_a_name_that_is_not_utf8_and_warnings_named_by_file(tmp_path, capsys):
+    """A file name with a Latin-1 byte goes through Dask (its task key is shown with a replacement character) and
+    the summary is written; each file's warnings come back named with its file (a worker's stderr named none)."""
+    import os
+
+    d = tmp_path / "in"
+    d.mkdir()
+    frames, _, _ = clip_frames(textured(), MotionPath.constant((200.0, 30.0)), 5)
+    name = os.fsdecode(os.fsencode(str(d)) + b"/caf\xe9.mp4")
+    make_clip(name, frames)
+    out = tmp_path / "out"
+    assert main(["batch", str(d), "-o", str(out), "--workers", "1", "--quiet"]) == 0  # no readout: assumed
+    doc = summary(out)
+    assert doc["ok"] == 1 and doc["results"][0]["readout_source"] == "assumed"
+    assert any("readout time is assumed" in w for w in doc["results"][0]["warnings"])
+    err = capsys.readouterr().err
+    assert "warning: " in err and "caf" in err and "readout time is assumed" in err
+    assert os.path.exists(os.fsencode(str(out)) + b"/caf\xe9.mp4")

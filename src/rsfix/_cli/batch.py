@@ -11,6 +11,8 @@ batch's end.  The summary goes to ``OUTDIR/rsfix-batch.json`` and, with ``--json
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import glob
 import json
 import os
@@ -129,15 +131,22 @@ def run_one(options: dict, source: str, output: str) -> dict:
     Path(output).parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     result = {"input": source, "output": output}
-    try:
-        done = correct_input(args)
-        result.update(status="ok", frames=done.frames, readout_ms=done.readout_ms, readout_source=done.readout_source)
-    except RsfixError as e:
-        result.update(status="failed", reason=worded(e))
-    except OSError as e:
-        result.update(status="failed", reason=f"{e.strerror or e}" + (f": {e.filename}" if e.filename else ""))
-    except Exception as e:  # an rsfix bug: the file fails, the batch goes on
-        result.update(status="failed", reason=f"internal error: {type(e).__name__}: {e}")
+    said = io.StringIO()  # the file's warnings, named with the file by the batch (a worker's stderr names none)
+    with contextlib.redirect_stderr(said):
+        try:
+            done = correct_input(args)
+            result.update(status="ok", frames=done.frames, readout_ms=done.readout_ms,
+                          readout_source=done.readout_source)
+        except RsfixError as e:
+            result.update(status="failed", reason=worded(e))
+        except OSError as e:
+            result.update(status="failed", reason=f"{e.strerror or e}" + (f": {e.filename}" if e.filename else ""))
+        except Exception as e:  # an rsfix bug: the file fails, the batch goes on
+            result.update(status="failed", reason=f"internal error: {type(e).__name__}: {e}")
+    warnings = [ln.removeprefix("rsfix: warning: ") for ln in said.getvalue().splitlines()
+                if ln.startswith("rsfix: warning: ")]
+    if warnings:
+        result["warnings"] = warnings
     result["seconds"] = round(time.perf_counter() - t0, 3)
     return result
 
@@ -197,6 +206,12 @@ def _progress(done: int, total: int, failed: int, frames: int, quiet: bool) -> N
         print(f"\rfiles {done}/{total} done ({failed} failed), {frames} frames", end="", file=sys.stderr, flush=True)
 
 
+def _shown(name: str) -> str:
+    """``name`` as valid UTF-8: bytes that are not UTF-8 (lone surrogates in Python) become replacement
+    characters."""
+    return name.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+
+
 def _run(args, todo, options) -> list[dict]:
     """Submit the tasks and gather their results as they finish."""
     from dask.distributed import as_completed
@@ -204,7 +219,9 @@ def _run(args, todo, options) -> list[dict]:
     client, cluster = _client(args)
     results: list[dict] = []
     try:
-        futures = [client.submit(run_one, options, str(s), str(o), key=f"rsfix-{i}-{s.name}", pure=False)
+        # the task's key is text the scheduler sends as UTF-8: a file name that is not (its bytes carried as lone
+        # surrogates) is shown with replacement characters there, and kept exact in the task's arguments
+        futures = [client.submit(run_one, options, str(s), str(o), key=f"rsfix-{i}-{_shown(s.name)}", pure=False)
                    for i, (s, o) in enumerate(todo)]
         for fut in as_completed(futures):
             results.append(fut.result())
@@ -256,6 +273,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
         tmp.write_text(json.dumps(summary, indent=1))
     if not args.quiet and sys.stderr.isatty():
         print(file=sys.stderr)
+    for r in results:
+        for w in r.get("warnings", ()):
+            print(f"warning: {r['input']}: {w}", file=sys.stderr)
     if changed:
         print(f"warning: {len(skipped)} outputs already in {outdir} were made with other options; they were kept "
               "(--force corrects them again with these)", file=sys.stderr)

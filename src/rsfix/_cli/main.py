@@ -105,11 +105,21 @@ def _stopped(command: str, signal_error: BaseException, done_before: int) -> int
     return 130
 
 
+def _printable_paths() -> None:
+    """A file name whose bytes are not UTF-8 (Python carries them as lone surrogates) printed as its bytes on
+    stdout and escaped on stderr, where a strict stream (a UTF-8 locale outside Python's UTF-8 mode) would
+    raise after the work was done."""
+    for stream, errors in ((sys.stdout, "surrogateescape"), (sys.stderr, "backslashreplace")):
+        if getattr(stream, "errors", None) == "strict" and hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors=errors)
+
+
 def main(argv: list[str] | None = None) -> int:
     import signal
 
     if threading_main():
         signal.signal(signal.SIGTERM, _terminate)
+    _printable_paths()
     argv = fix_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
