@@ -171,3 +171,20 @@ def test_a_lens_named_whole_and_one_name_a_camera():
     msg = str(e.value)
     n = int(msg.split(" matches ")[1].split()[0])
     assert n >= 2 and n == len(msg.split(": ", 1)[1].split("; give")[0].split(", "))  # as many names as it counts
+
+
+def test_modes_a_user_cannot_tell_apart_are_one_row(capsys):
+    """The HERO5 Black has many profiles alike in every column but their lens model's field of view: one row
+    each, with the range and the count (they were dozens of rows that looked the same)."""
+    import re
+
+    from rsfix.cameras import find
+
+    assert main(["cameras", "gopro", "hero5", "black", "--limit", "0"]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("GoPro")]
+    hits = find("gopro hero5 black")
+    assert len(lines) < len(hits)
+    blind = [re.sub(r"\s+([\d.]+(-[\d.]+)?|-) \(\d+\)|\s+[\d.]+$", "", ln) for ln in lines]  # the hfov cell removed
+    assert len(set(blind)) == len(blind)
+    counts = [int(n) for n in re.findall(r"\((\d+)\)", "\n".join(lines))]
+    assert sum(counts) + sum(1 for ln in lines if not re.search(r"\(\d+\)", ln)) == len(hits)

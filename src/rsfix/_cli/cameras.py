@@ -27,7 +27,9 @@ def _fit(text: str, width: int) -> str:
 
 #: The table's columns: header, the widest it gets, right-aligned; the setting (free text) comes last, uncut.
 _COLUMNS = (("camera", 30, False), ("lens", 26, False), ("size", 11, True), ("fps", 7, True),
-            ("readout ms", 10, True), ("direction", 14, False), ("hfov", 5, True), ("setting", None, False))
+            ("readout ms", 10, True), ("direction", 14, False), ("hfov", 15, True), ("setting", None, False))
+#: The hfov column's place: profiles alike in every other column are one row, their fields of view a range.
+_HFOV = 6
 
 
 def _cells(p) -> list[str]:
@@ -35,6 +37,24 @@ def _cells(p) -> list[str]:
             "-" if p.readout_ms is None else f"{abs(p.readout_ms):g}",
             p.readout_direction or ("global shutter" if p.global_shutter else "-"),
             "-" if p.hfov_deg is None else f"{p.hfov_deg:.1f}", p.setting]
+
+
+def _grouped(hits) -> list[list[str]]:
+    """One row for the profiles that a user could not tell apart (alike in every column but the field of view of
+    their lens models, which calibrations of one mode give a little differently): the fields of view as a range
+    with the number of profiles."""
+    groups: dict[tuple, list] = {}
+    for p in hits:
+        cells = _cells(p)
+        groups.setdefault(tuple(cells[:_HFOV] + cells[_HFOV + 1:]), []).append(p.hfov_deg)
+    rows = []
+    for key, fovs in groups.items():
+        known = [f for f in fovs if f is not None]
+        span = "-" if not known else f"{min(known):.1f}" if max(known) - min(known) < 0.05 else \
+            f"{min(known):.1f}-{max(known):.1f}"
+        hfov = span if len(fovs) == 1 else f"{span} ({len(fovs)})"
+        rows.append(list(key[:_HFOV]) + [hfov] + list(key[_HFOV:]))
+    return rows
 
 
 def _table(rows: list[list[str]]) -> list[str]:
@@ -78,10 +98,14 @@ def cmd_cameras(args: argparse.Namespace) -> int:
         for b, n in sorted(brands.items(), key=lambda kv: -kv[1]):
             print(f"  {b:24s} {n:5d} profiles, {with_readout[b]:4d} with a readout time")
         return 0
-    shown = hits if args.limit == 0 else hits[:args.limit]
-    print("\n".join(_table([_cells(p) for p in shown])))
-    if len(shown) < len(hits):
-        print(f"... {len(hits) - len(shown)} more (--limit 0 shows all, --readout-only those with a readout time)")
+    rows = _grouped(hits)
+    shown = rows if args.limit == 0 else rows[:args.limit]
+    print("\n".join(_table(shown)))
+    if len(shown) < len(rows):
+        print(f"... {len(rows) - len(shown)} more (--limit 0 shows all, --readout-only those with a readout time)")
+    if len(rows) < len(hits):
+        print(f"({len(hits)} profiles; those alike but for their lens model's field of view are one row, with the "
+              "range and the number of profiles)")
     return 0
 
 
