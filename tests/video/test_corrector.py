@@ -167,3 +167,17 @@ def test_sigterm_ends_a_live_source_and_keeps_what_was_read(tmp_path):
     assert main(live + ["--report", str(tmp_path / "r.html")]) == 1
     assert not (tmp_path / "r.mp4").exists()
     assert main(live + ["--max-crop", "5"]) == 1
+
+
+def test_a_refused_frame_leaves_the_stream_able_to_go_on(photo):
+    """One frame of the wrong size is refused; the next valid frame is taken (it was refused as 'not after the
+    frame before it', the refused frame's time having been kept), and the clip comes out whole."""
+    clip = _clip(photo, n=6)
+    c = Corrector(SPEC)
+    out = c.push(clip[0][0]) + c.push(clip[1][0])
+    with pytest.raises(InputError, match="one stream, one size"):
+        c.push(clip[2][0][:200])
+    for rs, _ in clip[2:]:
+        out += c.push(rs)
+    out += c.finish()
+    assert [o.index for o in out] == list(range(6))

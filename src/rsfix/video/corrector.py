@@ -354,6 +354,8 @@ class Corrector:
         elif self._size != (rows, cols):
             raise InputError(f"{self.source}: frame {self.pushed} is {cols}x{rows}, the first was "
                              f"{self._size[1]}x{self._size[0]} (scan-oriented): one stream, one size")
+        if self._check_times:  # a frame refused above leaves the stream as it was: the next may still come
+            self._last_time = frame.time_s
         self.pushed += 1
         with one_blas_thread():
             self._run.push(frame)
@@ -365,7 +367,6 @@ class Corrector:
         if self._last_time is not None and time_s <= self._last_time:
             raise InputError(f"frame {self.pushed} at {time_s:g} s does not come after the frame before it "
                              f"({self._last_time:g} s): push the frames in order, with increasing times")
-        self._last_time = time_s
 
     def finish(self) -> list[Corrected]:
         """The frames still held, at the end of the stream."""
