@@ -297,15 +297,22 @@ class LKOptions:
     epsilon_px : float
         Stop iterating when the update is smaller than this.
     min_texture : float
-        Minimum smallest eigenvalue of the mean structure tensor, in (grey levels per pixel)^2 (0..255 scale).
+        Smallest eigenvalue of the mean structure tensor, in (grey levels per pixel)^2 (0..255 scale), that makes a
+        window textured whatever its match.
     max_residual : float
         Maximum mean absolute residual divided by the template's mean absolute deviation.
+    precision_px : float
+        A window below ``min_texture`` is still textured when the precision its texture and its own matching
+        error allow, ``sigma / sqrt(N lambda_min)`` (N pixels; sigma from the match, at least
+        :data:`rsfix.motion.lk.NOISE_FLOOR`), is within this many pixels: smooth content that matches
+        exactly (a blurred photo) is tracked; a flat or noisy window is not.
     """
 
     max_iterations: int = 40
     epsilon_px: float = 0.003
     min_texture: float = 1.0
     max_residual: float = 0.5
+    precision_px: float = 0.3
 
 
 #: Frames wider than this have their motion measured on a halved copy (:class:`MotionOptions`).

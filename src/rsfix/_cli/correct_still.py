@@ -182,6 +182,6 @@ def correct_still_input(args: argparse.Namespace) -> StillCorrected:
         from ..report.build import ReportRun, still_report
 
         still_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""),
-                                        f"{timing.source}: {timing.detail}"),
+                                        timing.describe()),
                      original=original, result=r, preview=None if preview is None else preview.prev, replace=args.force)
     return StillCorrected(r, timing, tuple(str(p) for p in (out_path, args.compare, args.report) if p))

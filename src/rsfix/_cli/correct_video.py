@@ -177,7 +177,7 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
         from ..report.build import ReportRun, video_report
 
         video_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""),
-                                            f"{timing.source}: {timing.detail}"),
+                                            timing.describe()),
                      rep=rep, settings=settings, replace=args.force)
     eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
     return VideoCorrected(rep, settings, timing, str(args.input), eis if eis is not None else timing.stabilised,

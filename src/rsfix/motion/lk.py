@@ -26,7 +26,12 @@ import numpy as np
 from ..options import LKOptions
 from .windows import WindowLayout
 
-__all__ = ["WindowTracks", "track_windows", "pyramid_levels"]
+__all__ = ["WindowTracks", "track_windows", "pyramid_levels", "NOISE_FLOOR", "textured"]
+
+#: The least noise a window's match is taken to have, in grey levels (rms): 8-bit rounding alone gives 0.29.
+NOISE_FLOOR = 0.5
+#: Gaussian noise's rms over its mean absolute value.
+_RMS_PER_MAD = 1.2533
 
 
 @dataclass(frozen=True)
@@ -121,7 +126,7 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     err_px[tracked] = err.ravel()[tracked]
     residual = err_px / (mad + 1e-6)
     inside = _within_reach(disp - init, np.tile(layout.reach.astype(np.float64), (len(starts), 1)))
-    usable = tracked & np.isfinite(disp).all(axis=1) & inside & (texture >= options.min_texture)
+    usable = tracked & np.isfinite(disp).all(axis=1) & inside & textured(texture, err_px, layout.templates, options)
     pick = np.arange(k)
     if len(starts) > 1:  # per window: a usable result first, then the smaller residual
         score = np.where(usable, residual, np.inf).reshape(len(starts), k)
@@ -155,6 +160,17 @@ def _template_quality(prev: np.ndarray, templates: np.ndarray, starts: int) -> t
     # tracked patch; relate it to the template's own mean absolute deviation.
     mad = np.tile(np.abs(stack - stack.mean(axis=(1, 2), keepdims=True)).mean(axis=(1, 2)), starts)
     return texture, mad
+
+
+def textured(texture: np.ndarray, err_levels: np.ndarray, templates: np.ndarray, options: LKOptions) -> np.ndarray:
+    """Windows with texture enough to track: :attr:`LKOptions.min_texture`, or a displacement precision
+    ``sigma / sqrt(N lambda_min)`` within :attr:`LKOptions.precision_px`, sigma being the match's own error
+    (OpenCV's mean absolute difference, as an rms), at least :data:`NOISE_FLOOR`.  A window whose content
+    moved as a whole matches to its noise, so smooth content is kept; a flat or noisy one is not."""
+    n = float(templates[0, 2] * templates[0, 3])
+    sigma = np.maximum(np.where(np.isfinite(err_levels), err_levels, np.inf) * _RMS_PER_MAD, NOISE_FLOOR)
+    precise = sigma / np.sqrt(n * np.maximum(texture, 1e-12)) <= options.precision_px
+    return (texture >= options.min_texture) | precise
 
 
 def _within_reach(rel: np.ndarray, reach: np.ndarray) -> np.ndarray:

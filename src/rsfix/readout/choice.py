@@ -61,6 +61,10 @@ class ReadoutChoice:
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
 
+    def describe(self) -> str:
+        """``source: detail`` for reports (``given`` alone for the user's own readout)."""
+        return str(self.source) if self.detail == "as given" else f"{self.source}: {self.detail}"
+
     def said(self, notes=(), warnings=()) -> "ReadoutChoice":
         """The same choice with more said before it."""
         return replace(self, notes=tuple(notes) + self.notes, warnings=tuple(warnings) + self.warnings)
