@@ -120,3 +120,29 @@ def test_pyramid_depth_reaches_search_window():
     assert pyramid_levels((10, 10), 35) == 2   # 5 * (2**3 - 1) = 35
     assert pyramid_levels((10, 10), 36) == 3
     assert pyramid_levels((10, 10), 4) == 0
+
+
+@pytest.mark.parametrize("scale, sigma", [(2.0, 1.5), (2.0, 2.5), (3.0, 2.5)])
+def test_a_clean_pair_of_smooth_content_is_not_refused(scale, sigma):
+    """Issue #33: a pair of blurred photo content moving 1.7 px right and 6.7 px down per frame (24 fps, readout
+    0.85): every window follows it within 0.5 px, so the windows make a consensus (they were all dropped as
+    untextured before the vote).  With the precision test off (the old rule), the same pair is refused."""
+    import cv2
+    from dataclasses import replace
+
+    from rsfix import MotionOptions, MotionPath, SensorTiming
+    from rsfix.options import LKOptions
+    from rsfix.sim.demo import sample_image
+    from rsfix.sim.simulate import render_clip
+
+    scene = cv2.GaussianBlur(cv2.resize(sample_image(), None, fx=scale, fy=scale, interpolation=cv2.INTER_CUBIC),
+                             (0, 0), sigma)
+    t = SensorTiming.from_readout_fraction(240, 320, 0.85, 24.0)
+    (a, _), (b, _) = render_clip(scene, MotionPath.constant((1.7 * 24, 6.7 * 24)), t, 2)
+    est = estimate_motion(a, b)
+    assert est.global_px is not None, est.reason
+    tau = t.row_time_s
+    truth = np.array([1.7, 6.7]) / (1 - 6.7 * 24 * tau)  # the exact displacement between rolling-shutter frames
+    assert np.hypot(*(est.global_px - truth)) < 0.5 and est.valid.sum() >= 5
+    old = replace(MotionOptions(), lk=LKOptions(precision_px=0.0))
+    assert estimate_motion(a, b, old).global_px is None  # the rule this replaces refused it
