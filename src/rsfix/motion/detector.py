@@ -256,6 +256,13 @@ def _by_agreement(tracks, layout: WindowLayout, size, initial, prefer, options: 
     candidates = tracks.usable & inside
     labels = group_windows(tracks.displacements, layout.centres, candidates, width)
     chosen, reason = choose_group(labels, tracks.displacements, int(candidates.sum()), prefer, width)
+    if chosen is None and tracks.smooth is not None and (tracks.smooth & inside).any():
+        # no consensus among the textured windows: the smooth ones that matched precisely join (a blurred frame)
+        wider = (tracks.usable | tracks.smooth) & inside
+        labels2 = group_windows(tracks.displacements, layout.centres, wider, width)
+        chosen2, reason2 = choose_group(labels2, tracks.displacements, int(wider.sum()), prefer, width)
+        if chosen2 is not None:
+            candidates, labels, chosen, reason = wider, labels2, chosen2, reason2
     if chosen is None and not candidates.any():
         reason = _no_motion_reason(tracks, options)
     valid = labels == chosen if chosen is not None else np.zeros(len(labels), bool)

@@ -26,7 +26,7 @@ import numpy as np
 from ..options import LKOptions
 from .windows import WindowLayout
 
-__all__ = ["WindowTracks", "track_windows", "pyramid_levels", "NOISE_FLOOR", "textured"]
+__all__ = ["WindowTracks", "track_windows", "pyramid_levels", "NOISE_FLOOR", "precise"]
 
 #: The least noise a window's match is taken to have, in grey levels (rms): 8-bit rounding alone gives 0.29.
 NOISE_FLOOR = 0.5
@@ -49,6 +49,9 @@ class WindowTracks:
         The quantities the validity flag was computed from.
     usable : ndarray of shape (K,), bool
         Tracked, textured and inside the search window, whatever the residual.
+    smooth : ndarray of shape (K,), bool, optional
+        Tracked and inside, below the texture threshold but matched precisely enough to count
+        (:func:`textured`): the vote takes them when the textured windows make no consensus.
     """
 
     displacements: np.ndarray
@@ -56,6 +59,7 @@ class WindowTracks:
     texture: np.ndarray
     residual: np.ndarray
     usable: np.ndarray
+    smooth: np.ndarray | None = None
 
 
 def pyramid_levels(template: tuple[int, int], reach_px: float) -> int:
@@ -126,14 +130,16 @@ def track_windows(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, *,
     err_px[tracked] = err.ravel()[tracked]
     residual = err_px / (mad + 1e-6)
     inside = _within_reach(disp - init, np.tile(layout.reach.astype(np.float64), (len(starts), 1)))
-    usable = tracked & np.isfinite(disp).all(axis=1) & inside & textured(texture, err_px, layout.templates, options)
+    followed = tracked & np.isfinite(disp).all(axis=1) & inside
+    usable = followed & (texture >= options.min_texture)
+    smooth = followed & ~usable & precise(texture, err_px, layout.templates, options)
     pick = np.arange(k)
     if len(starts) > 1:  # per window: a usable result first, then the smaller residual
         score = np.where(usable, residual, np.inf).reshape(len(starts), k)
         best = np.argmin(score, axis=0)
         pick = best * k + np.arange(k)
     return WindowTracks(disp[pick], usable[pick] & (residual[pick] <= options.max_residual), texture[pick],
-                        residual[pick], usable[pick])
+                        residual[pick], usable[pick], smooth[pick])
 
 
 def _lk(prev: np.ndarray, curr: np.ndarray, layout: WindowLayout, init: np.ndarray, options: LKOptions):
@@ -162,15 +168,14 @@ def _template_quality(prev: np.ndarray, templates: np.ndarray, starts: int) -> t
     return texture, mad
 
 
-def textured(texture: np.ndarray, err_levels: np.ndarray, templates: np.ndarray, options: LKOptions) -> np.ndarray:
-    """Windows with texture enough to track: :attr:`LKOptions.min_texture`, or a displacement precision
-    ``sigma / sqrt(N lambda_min)`` within :attr:`LKOptions.precision_px`, sigma being the match's own error
-    (OpenCV's mean absolute difference, as an rms), at least :data:`NOISE_FLOOR`.  A window whose content
-    moved as a whole matches to its noise, so smooth content is kept; a flat or noisy one is not."""
+def precise(texture: np.ndarray, err_levels: np.ndarray, templates: np.ndarray, options: LKOptions) -> np.ndarray:
+    """Windows whose displacement precision ``sigma / sqrt(N lambda_min)`` is within
+    :attr:`LKOptions.precision_px`, sigma being the match's own error (OpenCV's mean absolute difference, as an
+    rms), at least :data:`NOISE_FLOOR`.  A window whose content moved as a whole matches to its noise, so smooth
+    content that matches exactly counts; a flat or noisy window does not."""
     n = float(templates[0, 2] * templates[0, 3])
     sigma = np.maximum(np.where(np.isfinite(err_levels), err_levels, np.inf) * _RMS_PER_MAD, NOISE_FLOOR)
-    precise = sigma / np.sqrt(n * np.maximum(texture, 1e-12)) <= options.precision_px
-    return (texture >= options.min_texture) | precise
+    return sigma / np.sqrt(n * np.maximum(texture, 1e-12)) <= options.precision_px
 
 
 def _within_reach(rel: np.ndarray, reach: np.ndarray) -> np.ndarray:
