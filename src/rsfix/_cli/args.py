@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import textwrap
 from pathlib import Path
 
 from ..errors import InputError
@@ -141,19 +142,26 @@ TIMING_OPTIONS = (
 
 
 def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
-    g = p.add_argument_group("sensor timing (give one; readout time = rows x row time)")
+    if camera:
+        g = p.add_argument_group("sensor timing (at most one)", textwrap.fill(
+            "Without one, the readout comes from the --lens profile, the file's own readout (GoPro SROT), the camera "
+            "table for --camera or the camera the file names, a measurement from the footage, or else an announced "
+            "assumption of 0.4 of the frame period (it under-corrects, which is safe); stderr says each step, "
+            "--json says which in readout_source.", 78))
+    else:
+        g = p.add_argument_group("sensor timing (give one; readout time = rows x row time)")
     x = g.add_mutually_exclusive_group(required=not camera)
     for flag, metavar, text in TIMING_OPTIONS:
         x.add_argument(flag, type=number, metavar=metavar, help=text)
     if camera:
         x.add_argument("--readout", choices=("auto",),
-                       help="auto: measure the readout from the video's shake (rsfix readout); when the footage does "
-                            "not show it (steady motion), take it from --camera or the file's metadata")
+                       help="auto: measure the readout from the video's shake first (rsfix readout); when the "
+                            "footage does not show it (steady motion), the rest of the chain above")
         g.add_argument("--camera", metavar="NAME",
                        help="take the readout time, scan direction and field of view from the camera table for "
-                            "the mode that fits INPUT (e.g. \"gopro hero5 black\"; see rsfix cameras). Without any "
-                            "timing option, a GoPro file's own readout (its SROT setting) is used, and a video "
-                            "whose metadata names its camera uses the table")
+                            "the mode that fits INPUT (e.g. \"gopro hero5 black wide\"; see rsfix cameras); a mode "
+                            "whose profiles disagree on the readout (a Linear and a Wide lens) is passed over: "
+                            "name the lens")
     g.add_argument("--fps", type=frame_rate, metavar="F", help="frame rate in frames per second (a video file's own "
                                                           "rate is used when omitted)")
     g.add_argument("--area", type=area, metavar="MxN+X+Y",
