@@ -1,0 +1,346 @@
+"""Synchronising a gyroscope with the footage: the clock offset, the IMU's axes, its bias, the lens's focal
+length and the sensor's readout, each found from the image motion and stated with its uncertainty.
+
+Each band of rows of each pair of frames moved (:func:`rsfix.path.bands.measure_bands`) by the camera's
+turn between the instants its rows were read: row ``r`` of frame ``k`` at video time ``t_k + r tau``
+(``docs/conventions.md``), so the band's increment runs from ``t_k + r tau`` to ``t_{k+1} + (r + dy) tau``,
+in gyro time that minus the offset.  The gyro's rates, turned into the camera's axes by one of the 24
+rotations among the signed axis permutations and less a constant bias, integrate over that interval to a
+turn ``theta``; through the pinhole's small-rotation flow (averaged over the band's columns, ``y`` the band's
+row from the centre, ``sx^2`` the columns' spread) the band moves
+
+    dx = -f theta_y (1 + sx^2 / f^2) + y theta_z,   dy = f theta_x (1 + y^2 / f^2),
+    roll = theta_z + y theta_y / f     (the band's halves, BandMotion.roll)
+
+For each axis mapping, offset and readout on a grid, focal length and bias are a linear least-squares fit
+(``f`` and ``f * bias``); the best is refined on finer grids and the uncertainties come from the curvature
+of the residual (offset, readout) and the fit's covariance (focal length).
+
+``GyroSync.offset_s`` is video time minus gyro time for the same instant; ``synced`` is False, with the reason,
+where the footage shows too little motion, the gyro does not explain it, or the offset or the axes are
+ambiguous.  The readout may stay unobservable (steady turns look alike at every readout) while the sync holds.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..path.bands import WORK_WIDTH_PX, measure_bands
+from .read import GyroLog
+
+__all__ = ["GyroSync", "AXIS_MAPPINGS", "synchronise", "band_observations", "SEARCH_S"]
+
+#: The offset is searched this far (s) on either side of the stated alignment (frame 0 at the log's time 0).
+SEARCH_S = 0.2
+#: The fit's minimum share of the image motion explained (R^2) for a sync.
+MIN_MATCH = 0.8
+#: A sync needs the offset within this (s, one standard deviation).
+MAX_OFFSET_SIGMA_S = 0.003
+#: The measured motion must be at least this (px rms per band) to synchronise on.
+MIN_MOTION_PX = 0.3
+#: Readout fractions searched.
+FRACTIONS = np.round(np.arange(0.05, 1.0001, 0.05), 3)
+
+
+def _proper_signed_permutations() -> np.ndarray:
+    out = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1, -1), repeat=3):
+            m = np.zeros((3, 3))
+            for i, (j, s) in enumerate(zip(perm, signs)):
+                m[i, j] = s
+            if np.linalg.det(m) > 0:
+                out.append(m)
+    return np.array(out)
+
+
+#: The 24 rotations among the signed axis permutations: camera = M @ imu.
+AXIS_MAPPINGS = _proper_signed_permutations()
+
+
+def _axes_name(m: np.ndarray) -> str:
+    """``"x=-y, y=x, z=z"``: each camera axis as the IMU's."""
+    names = "xyz"
+    parts = []
+    for i in range(3):
+        j = int(np.argmax(np.abs(m[i])))
+        parts.append(f"{names[i]}={'-' if m[i, j] < 0 else ''}{names[j]}")
+    return ", ".join(parts)
+
+
+@dataclass(frozen=True)
+class GyroSync:
+    """What synchronising a gyro with the footage found (module docstring).
+
+    ``axes``: camera = axes @ imu; ``bias_rad_s`` in the IMU's axes; ``match``: the share of the bands'
+    motion the gyro explains (R^2); ``residual_px``: the rms of what it leaves.
+    """
+
+    synced: bool
+    reason: str
+    offset_s: float | None = None
+    offset_sigma_s: float | None = None
+    axes: np.ndarray | None = None
+    bias_rad_s: np.ndarray | None = None
+    focal_px: float | None = None
+    focal_sigma_px: float | None = None
+    readout_fraction: float | None = None
+    readout_sigma: float | None = None
+    match: float | None = None
+    residual_px: float | None = None
+    pairs: int = 0
+
+    def to_json(self) -> dict:
+        """The ``gyro`` block's synchronisation fields of ``--json`` (``offset_ms``: video minus gyro time)."""
+        ms = (lambda v: None if v is None else round(v * 1e3, 3))
+        return {"synced": self.synced, "reason": self.reason, "offset_ms": ms(self.offset_s),
+                "offset_uncertainty_ms": ms(self.offset_sigma_s),
+                "axes": None if self.axes is None else _axes_name(self.axes),
+                "bias_rad_s": None if self.bias_rad_s is None else [round(float(b), 5) for b in self.bias_rad_s],
+                "focal_px": self.focal_px, "focal_uncertainty_px": self.focal_sigma_px,
+                "readout_fraction": self.readout_fraction, "readout_uncertainty": self.readout_sigma,
+                "match": self.match, "residual_px": self.residual_px, "pairs": self.pairs}
+
+
+@dataclass(frozen=True)
+class _Bands:
+    """The bands of every usable pair: row from the centre ``y``, displacement, roll, and the pair's times."""
+
+    row: np.ndarray
+    y: np.ndarray
+    dx: np.ndarray
+    dy: np.ndarray
+    roll: np.ndarray
+    t0: np.ndarray
+    t1: np.ndarray
+    width: int
+    height: int
+    pairs: int
+
+
+def band_observations(frames, times_s) -> _Bands:
+    """Each pair's band displacements (``frames``: scan-oriented luma, ``times_s``: when each frame's first row
+    is read, video clock)."""
+    rows, dx, dy, roll, t0, t1 = [], [], [], [], [], []
+    prev, pairs = None, 0
+    shape = None
+    for f, t in zip(frames, times_s):
+        shape = f.shape[:2]
+        if prev is not None:
+            bm = measure_bands(prev[0], f)
+            if bm is not None and bm.valid.sum() >= 3:
+                ok = bm.valid & np.isfinite(bm.roll if bm.roll is not None else bm.rows)
+                rows.append(bm.rows[ok])
+                dx.append(bm.displacements[ok, 0])
+                dy.append(bm.displacements[ok, 1])
+                roll.append(bm.roll[ok] if bm.roll is not None else np.full(ok.sum(), np.nan))
+                t0.append(np.full(ok.sum(), prev[1]))
+                t1.append(np.full(ok.sum(), float(t)))
+                pairs += 1
+        prev = (f, float(t))
+    h, w = shape if shape is not None else (0, 0)
+    cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0))
+    row = cat(rows)
+    return _Bands(row, row - (h - 1) / 2, cat(dx), cat(dy), cat(roll), cat(t0), cat(t1), w, h, pairs)
+
+
+def _cumulative(log: GyroLog) -> np.ndarray:
+    """The rates' trapezoid integral from the log's first sample, (N, 3) rad."""
+    steps = (log.rate_rad_s[1:] + log.rate_rad_s[:-1]) / 2 * np.diff(log.t_s)[:, None]
+    return np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
+
+
+@dataclass(frozen=True)
+class _Fit:
+    """One least-squares fit: its rss, parameters (f, f*bias_x, f*bias_y, bias_z), normal matrix (None where f was
+    given), rows and the residuals of the displacements."""
+
+    rss: float
+    params: np.ndarray
+    normal: np.ndarray | None
+    rows: int
+    residual: np.ndarray
+
+    def focal_sigma(self) -> float | None:
+        """The focal length's standard deviation from the fit's covariance (None where it was given)."""
+        if self.normal is None:
+            return None
+        cov = self.rss / max(1, self.rows - 4) * np.linalg.pinv(self.normal)
+        return float(np.sqrt(max(cov[0, 0], 0.0)))
+
+
+def _turns(b: _Bands, log: GyroLog, cum: np.ndarray, shift_s: float, row_time_s: float):
+    """The IMU's turn over each band's interval (rad, IMU axes) and the interval's length (s)."""
+    a = b.t0 + b.row * row_time_s - shift_s
+    e = b.t1 + (b.row + b.dy) * row_time_s - shift_s
+    d = np.stack([np.interp(e, log.t_s, cum[:, i]) - np.interp(a, log.t_s, cum[:, i]) for i in range(3)], -1)
+    return d, e - a
+
+
+def _column_spread(width: int, height: int, points: int = 12) -> float:
+    """The variance (px^2) of the columns :func:`rsfix.path.bands.measure_bands` samples across a band: ``points``
+    evenly spaced between its margins (its window and 2 px; on its reduced copy for wide frames)."""
+    scale = 1.0
+    while width / scale > WORK_WIDTH_PX:
+        scale *= 2.0
+    w, h = width / scale, height / scale
+    margin = max(15, int(min(h, w) // 24) | 1) + 2
+    half = (w - 1 - 2 * margin) / 2 * scale
+    return float(half ** 2 * (points + 1) / (3 * (points - 1)))
+
+
+def _system(b: _Bands, theta: np.ndarray, dt: np.ndarray, f_prev: float | None):
+    """The least-squares system ``A p = L`` for turns ``theta`` (K, n, 3) in camera axes (K mappings at once):
+    ``A`` (K, m, 4), ``L`` (K, m); unknowns f, f*bias_x, f*bias_y, bias_z (camera axes); ``f_prev`` in the
+    wide-angle terms (None: the narrow-angle model)."""
+    sx2 = _column_spread(b.width, b.height)
+    gx = 1.0 + (sx2 / f_prev ** 2 if f_prev else 0.0)
+    gy = 1.0 + (b.y ** 2 / f_prev ** 2 if f_prev else 0.0)
+    ry = b.y / f_prev if f_prev else 0.0 * b.y
+    s = b.width / 4.0  # the roll's weight: radians as pixels at a quarter width
+    has = np.isfinite(b.roll)
+    k = theta.shape[0]
+    zero, one = np.zeros_like(dt), np.ones((k, 1))
+    ax = np.stack(np.broadcast_arrays(-theta[..., 1] * gx, zero, dt * gx, -b.y * dt), -1)
+    ay = np.stack(np.broadcast_arrays(theta[..., 0] * gy, -dt * gy, zero, zero), -1)
+    ar = np.broadcast_to(np.stack([zero, zero, zero, -dt], -1)[has] * s, (k, int(has.sum()), 4))
+    lx = b.dx - b.y * theta[..., 2]
+    ly = b.dy * one
+    lr = (b.roll - theta[..., 2] - ry * theta[..., 1])[:, has] * s
+    return np.concatenate([ax, ay, ar], 1), np.concatenate([lx, ly, lr], 1)
+
+
+def _solve(b: _Bands, theta: np.ndarray, dt: np.ndarray, f_prev: float | None, focal_px) -> list[_Fit]:
+    """Focal length and bias by linear least squares (normal equations, every mapping of ``theta`` (K, n, 3) at
+    once); a fit whose focal length is not positive has an infinite rss (a mapping with two axes flipped fits as
+    well with -f: only the lens's sign is physical)."""
+    A, L = _system(b, theta, dt, f_prev)
+    if focal_px is not None:  # f known: it moves to the left-hand side
+        L = L - A[..., 0] * focal_px
+        A = A[..., 1:]
+    at = A.transpose(0, 2, 1)
+    ata = at @ A
+    p = np.linalg.solve(ata + 1e-12 * np.eye(ata.shape[-1]), at @ L[..., None])[..., 0]
+    res = L - (A @ p[..., None])[..., 0]
+    rss = (res * res).sum(axis=1)
+    fits = []
+    for j in range(len(p)):
+        pj, normal = p[j], ata[j]
+        if focal_px is not None:
+            pj, normal = np.concatenate([[focal_px], pj]), None
+        r = float(rss[j]) if pj[0] > 0 else float("inf")
+        fits.append(_Fit(r, pj, normal, L.shape[1], res[j, :2 * len(b.dx)]))
+    return fits
+
+
+def _fit(b: _Bands, log: GyroLog, cum, m: np.ndarray, shift_s: float, row_time_s: float, focal_px,
+         refine: bool = False) -> _Fit:
+    d, dt = _turns(b, log, cum, shift_s, row_time_s)
+    fit = _solve(b, (d @ m.T)[None], dt, None, focal_px)[0]
+    for _ in range(3 if refine else 0):  # the wide-angle terms with the focal length found
+        if not np.isfinite(fit.rss):
+            break
+        fit = _solve(b, (d @ m.T)[None], dt, float(fit.params[0]), focal_px)[0]
+    return fit
+
+
+def _coarse(b: _Bands, log: GyroLog, cum, period_s: float, base_s: float, focal_px):
+    """The best (rss, mapping index, shift, fraction) on the coarse grid, and each mapping's best rss."""
+    best, per_map = (np.inf, 0, 0.0, 0.5), np.full(len(AXIS_MAPPINGS), np.inf)
+    for shift in base_s + np.arange(-SEARCH_S, SEARCH_S + 1e-9, 0.005):
+        for frac in FRACTIONS:
+            tau = frac * period_s / b.height
+            d, dt = _turns(b, log, cum, shift, tau)
+            rss = np.array([f.rss for f in _solve(b, np.einsum("nj,kij->kni", d, AXIS_MAPPINGS), dt, None,
+                                                  focal_px)])
+            per_map = np.minimum(per_map, rss)
+            i = int(np.argmin(rss))
+            if rss[i] < best[0]:
+                best = (float(rss[i]), i, float(shift), float(frac))
+    return best, per_map
+
+
+def _parabola_sigma(xs: np.ndarray, rss: np.ndarray, noise_var: float) -> tuple[float, float]:
+    """The minimum of a parabola through the lowest points of ``rss(xs)`` and its one-sigma width (inf where the
+    points do not make a valley)."""
+    k = int(np.argmin(rss))
+    lo, hi = max(0, k - 3), min(len(xs), k + 4)
+    x, y = xs[lo:hi], rss[lo:hi]
+    if len(x) < 3 or not np.isfinite(y).all():
+        return float(xs[k]), float("inf")
+    c = np.polyfit(x - xs[k], y, 2)
+    if c[0] <= 0:
+        return float(xs[k]), float("inf")
+    return float(xs[k] - c[1] / (2 * c[0])), float(np.sqrt(noise_var / c[0]))
+
+
+def _floor(xs: np.ndarray, rss: np.ndarray) -> float:
+    """The least of ``rss(xs)`` between grid points: the minimum of the parabola through the lowest three (the
+    profile of one unknown with the other re-fitted, smooth where the grid is coarser than the valley)."""
+    k = int(np.clip(np.argmin(rss), 1, len(xs) - 2))
+    x, y = xs[k - 1:k + 2], rss[k - 1:k + 2]
+    if not np.isfinite(y).all():
+        return float(np.min(rss))
+    c = np.polyfit(x - x[1], y, 2)
+    return float(c[2] - c[1] ** 2 / (4 * c[0])) if c[0] > 0 else float(rss.min())
+
+
+def _refine(b: _Bands, log: GyroLog, cum, m, shift0: float, frac0: float, period_s: float, focal_px):
+    """Offset and readout refined together (they trade off: a later offset looks like a longer readout for the
+    middle band) on a fine grid about the coarse best, with the wide-angle model; each one's sigma from the
+    curvature of the residual along it, the other re-fitted (the profile)."""
+    shifts = shift0 + np.arange(-0.008, 0.008 + 1e-9, 0.0005)
+    fracs = np.unique(np.clip(np.round(frac0 + np.arange(-0.1, 0.1 + 1e-9, 0.01), 4), 0.01, 1.2))
+    rss = np.array([[_fit(b, log, cum, m, s, f * period_s / b.height, focal_px, refine=True).rss for f in fracs]
+                    for s in shifts])
+    i, j = np.unravel_index(int(np.argmin(rss)), rss.shape)
+    best = _fit(b, log, cum, m, shifts[i], fracs[j] * period_s / b.height, focal_px, refine=True)
+    noise = best.rss / max(1, best.rows - 4)
+    shift, shift_sigma = _parabola_sigma(shifts, np.array([_floor(fracs, r) for r in rss]), noise)
+    frac, frac_sigma = _parabola_sigma(fracs, np.array([_floor(shifts, r) for r in rss.T]), noise)
+    return shift, shift_sigma, float(np.clip(frac, fracs[0], fracs[-1])), frac_sigma
+
+
+def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None) -> GyroSync:
+    """Synchronise ``log`` with ``frames`` (scan-oriented luma, in order; ``times_s``: each frame's start, video
+    clock, with the stated alignment: video time 0 at the log's time 0).  See the module docstring."""
+    times = np.asarray(list(times_s), np.float64)
+    b = band_observations(frames, times)
+    if b.pairs < 8:
+        return GyroSync(False, f"too few frame pairs with measurable motion ({b.pairs}; 8 needed)", pairs=b.pairs)
+    motion = float(np.sqrt(np.mean(b.dx ** 2 + b.dy ** 2)))
+    if motion < MIN_MOTION_PX:
+        return GyroSync(False, f"the footage shows too little motion to synchronise on ({motion:.2f} px a band)",
+                        pairs=b.pairs)
+    if log.t_s[0] > times[0] + SEARCH_S or log.t_s[-1] < times[-1] - SEARCH_S:
+        return GyroSync(False, f"the gyro log ({log.t_s[0]:.2f}-{log.t_s[-1]:.2f} s) does not cover the clip "
+                               f"({times[0]:.2f}-{times[-1]:.2f} s)", pairs=b.pairs)
+    cum = _cumulative(log)
+    period = float(np.median(np.diff(times)))
+    (rss, i, shift0, frac0), per_map = _coarse(b, log, cum, period, 0.0, focal_px)
+    m = AXIS_MAPPINGS[i]
+    shift, shift_sigma, frac, frac_sigma = _refine(b, log, cum, m, shift0, frac0, period, focal_px)
+    fit = _fit(b, log, cum, m, shift, frac * period / b.height, focal_px, refine=True)
+    obs = np.concatenate([b.dx, b.dy])
+    match = float(1.0 - (fit.residual @ fit.residual) / max(float(((obs - obs.mean()) ** 2).sum()), 1e-12))
+    f = float(fit.params[0])
+    bias_cam = np.array([fit.params[1] / f, fit.params[2] / f, fit.params[3]]) if f > 0 else np.full(3, np.nan)
+    others = np.sort(per_map)[1] if len(per_map) > 1 else np.inf
+    reason = ""
+    if f <= 0:
+        reason = "the gyro's turns do not move the picture the way a lens would (the focal length fits below 0)"
+    elif match < MIN_MATCH:
+        reason = f"the gyro explains too little of the footage's motion (R^2 {match:.2f}, {MIN_MATCH} needed)"
+    elif not shift_sigma <= MAX_OFFSET_SIGMA_S:
+        reason = f"the clock offset is ambiguous (+- {shift_sigma * 1e3:.1f} ms)"
+    elif others < 1.2 * rss:
+        reason = "the footage's motion does not tell the IMU's axes apart (two mappings fit alike)"
+    readout_ok = frac_sigma <= 0.05
+    return GyroSync(
+        not reason, reason, shift, shift_sigma, m, m.T @ bias_cam, f if focal_px is None else focal_px,
+        fit.focal_sigma(),
+        frac if readout_ok else None, frac_sigma if readout_ok else None, match,
+        float(np.sqrt(np.mean(fit.residual ** 2))), b.pairs)

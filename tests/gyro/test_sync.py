@@ -1,0 +1,69 @@
+"""Synchronising a gyro with the footage (rsfix.gyro.sync) against the exact truth: a simulated camera that shakes
+and turns, and the log its IMU would write (rsfix.sim.gyro) with unknown axes, clock offset, bias, noise and
+sample-time jitter."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from rsfix.gyro.sync import AXIS_MAPPINGS, synchronise
+from rsfix.image.luma import luma_u8
+from rsfix.lens import focal_from_fov
+from rsfix.sim.demo import sample_image
+from rsfix.sim.gyro import ImuSetup, body_rates, simulated_log
+from rsfix.sim.rotating import RotatingCamera
+from rsfix.sim.simulate import render_clip
+from rsfix.timing import SensorTiming
+
+W, H, F = 320, 240, 30.0
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return cv2.resize(sample_image(), (1400, 1400), interpolation=cv2.INTER_CUBIC)
+
+
+def _clip(scene, cam, fraction, n):
+    t = SensorTiming.from_readout_fraction(H, W, fraction, F)
+    return [luma_u8(rs) for rs, _ in render_clip(scene, cam, t, n)]
+
+
+def test_body_rates_of_a_steady_turn_are_its_rate():
+    cam = RotatingCamera((10.0, -20.0, 5.0), 300.0)
+    np.testing.assert_allclose(body_rates(cam, np.linspace(0, 1, 5)), np.radians([[10.0, -20.0, 5.0]] * 5),
+                               atol=1e-6)
+
+
+def test_a_shaking_turning_camera_is_synchronised(scene):
+    """3-axis shake of 3-9 Hz on a slow turn, a 70-degree lens, readout 0.7; the IMU at 500 Hz with its axes
+    turned, 87 ms behind, biased, noisy and jittered: offset within 1 ms, the axes, readout within 0.02 of the
+    frame period and the focal length within 3 % (issue #34's targets)."""
+    f = focal_from_fov(W, 70.0)
+    cam = RotatingCamera((4.0, -6.0, 3.0), f, shake=((3.1, (0.6, -0.5, 0.4), 0.3), (5.7, (0.3, 0.4, -0.3), 1.1),
+                                                     (8.9, (-0.2, 0.2, 0.3), 2.0)))
+    axes = AXIS_MAPPINGS[17]
+    imu = ImuSetup(axes=tuple(map(tuple, axes)), offset_s=0.087, rate_hz=500.0, noise_rad_s=0.01,
+                   bias_rad_s=(0.01, -0.015, 0.005), jitter_s=1e-4)
+    clip = _clip(scene, cam, 0.7, 36)
+    log = simulated_log(cam, -0.5, 36 / F + 0.5, imu, seed=3)
+    s = synchronise(clip, np.arange(36) / F, log)
+    assert s.synced, s.reason
+    assert abs(s.offset_s - 0.087) < 0.001, s.offset_s
+    np.testing.assert_array_equal(s.axes, axes)
+    assert abs(s.readout_fraction - 0.7) < 0.02, s.readout_fraction
+    assert abs(s.focal_px / f - 1) < 0.03, (s.focal_px, f)
+    assert s.match > 0.95 and s.to_json()["offset_ms"] == pytest.approx(s.offset_s * 1e3, abs=1e-3)
+
+
+def test_what_cannot_be_synchronised_says_so(scene):
+    """A still camera shows too little motion; a log of another camera's motion does not explain the footage."""
+    f = focal_from_fov(W, 70.0)
+    still = RotatingCamera((0.0, 0.0, 0.0), f)
+    s = synchronise(_clip(scene, still, 0.7, 12), np.arange(12) / F, simulated_log(still, -0.5, 1.0))
+    assert not s.synced and "too little motion" in s.reason
+    moving = RotatingCamera((0.0, 0.0, 0.0), f, shake=((4.0, (0.6, 0.6, 0.3), 0.0),))
+    other = RotatingCamera((0.0, 0.0, 0.0), f, shake=((6.3, (0.5, -0.6, 0.4), 1.0),))
+    s = synchronise(_clip(scene, moving, 0.7, 24), np.arange(24) / F, simulated_log(other, -0.5, 1.5))
+    assert not s.synced and s.reason, s
