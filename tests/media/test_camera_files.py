@@ -93,3 +93,15 @@ def test_handler_names_lose_the_cameras_length_byte():
     assert clean_handler("\x0bGoPro AVC  ") == "GoPro AVC"
     assert clean_handler("\x05Hello world") == "\x05Hello world"  # a first character that is not its length
     assert clean_handler("") is None and clean_handler(None) is None
+
+
+def test_a_shorter_run_keeps_the_telemetry_of_the_frames_it_kept(tmp_path, capsys):
+    """--frames 5 of a 1 s camera file: the GPMF second that covers them comes after them in the file, and is
+    kept (it was lost without a note: the reading stopped at the last frame)."""
+    img = textured((96, 128), seed=7)
+    src = camera_file(tmp_path / "cam.mp4", [np.roll(img, i, axis=1) for i in range(30)])
+    out = tmp_path / "short.mp4"
+    code, doc, err = _correct(src, out, capsys, "--frames", "5")
+    assert code == 0, err
+    assert packets(out, "data") == packets(src, "data") and len(packets(src, "data")) == 1
+    assert 0 < len(packets(out, "audio")) < len(packets(src, "audio"))  # the audio of those frames, not all

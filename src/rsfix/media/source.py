@@ -110,6 +110,18 @@ class VideoSource:
         if index == 0:
             raise InputError(f"{self.path}: no video frame could be decoded (corrupt or truncated file)")
 
+    def copy_rest(self, on_packet, until_s: float, ahead_s: float = 2.0) -> None:
+        """After a run that stopped at a frame limit: the other streams' packets that start before ``until_s``
+        (the end of the last frame) but come later in the file (a camera writes each second of telemetry after
+        its frames), read until the video is ``ahead_s`` past ``until_s``."""
+        for packet in self.container.demux():
+            t = float(packet.pts * packet.time_base) if packet.pts is not None and packet.time_base else None
+            if packet.stream.index == self.stream.index:
+                if t is not None and t > until_s + ahead_s:
+                    return
+            elif packet.dts is not None and t is not None and t < until_s:
+                on_packet(packet)
+
     def _convert(self, f, tb, fps, index) -> YuvFrame:
         if index == 0:
             self.rotation = float(getattr(f, "rotation", 0) or 0)

@@ -226,13 +226,17 @@ def _correct_frames(src, writer, plan: Plan, settings: CorrectionSettings, veloc
     depth = depth_for(plan.timing.cols, plan.timing.rows)
     frames = prefetch(islice(src.frames(on_packet=writer.copy_packet), max_frames), depth)  # decoded in a thread
     corrector = Corrector._planned(plan, settings, velocity, str(source))
+    last = None
     try:
         for f in frames:
+            last = f.time_s
             write(corrector.push(f))
         write(corrector.finish())
     finally:
         corrector.close()
         frames.close()
+    if max_frames is not None and last is not None and isinstance(src, VideoSource):  # the rest of what they span
+        src.copy_rest(writer.copy_packet, last + 1.0 / (src.info.fps or 30.0))
     return motions, corrector.latency_frames
 
 
