@@ -59,12 +59,23 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, imported eag
     from . import cameras
     from .errors import InputError, NoReliableMotion, RsfixError, TimingError
     from .motion.detector import MotionEstimate, estimate_motion
-    from .options import CorrectionSettings, EncodeOptions, MotionOptions, VideoInput, WarpOptions
+    from .options import (
+        CorrectionSettings,
+        EncodeOptions,
+        MotionOptions,
+        VideoInput,
+        WarpOptions,
+    )
     from .readout.estimate import ReadoutEstimate, estimate_readout
     from .rs.correct import Correction, velocity_from_preview
     from .rs.model import RollingShutterModel, anchor_row
     from .rs.scaler import Velocity, displacement_to_velocity, velocity_to_displacement
-    from .sim.simulate import MotionPath, render_frame, render_global_shutter, simulate_rolling_shutter
+    from .sim.simulate import (
+        MotionPath,
+        render_frame,
+        render_global_shutter,
+        simulate_rolling_shutter,
+    )
     from .still import Preview, StillResult, correct_still
     from .timing import EffectiveArea, SensorTiming, TimingSpec
     from .video.corrector import Corrected, Corrector

@@ -13,20 +13,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dense.correct import correct_dense, correct_dense_from_preview, fixed_zoom
-from .lens import focal_from_fov
 from .dense.trajectories import check_both_sides
 from .errors import InputError, NoReliableMotion
 from .image.check import check_image
 from .image.frame import RgbFrame
+from .lens import focal_from_fov
 from .motion.detector import MotionEstimate
 from .options import CorrectionSettings
-from .rs.correct import (Correction, FrameCorrection, check_size, frame_correction, frame_lens, rotation_field,
-                         velocity_from_preview)
-from .stabilize.framing import auto_zoom, zoom_matrix
-from .rs.scan import from_scan, to_scan
+from .rs.correct import (
+    Correction,
+    FrameCorrection,
+    check_size,
+    frame_correction,
+    frame_lens,
+    rotation_field,
+    velocity_from_preview,
+)
 from .rs.model import anchor_row
 from .rs.rotation import FocalEstimate, RotationMotion, window_rotation
 from .rs.scaler import Velocity
+from .rs.scan import from_scan, to_scan
+from .stabilize.framing import auto_zoom, zoom_matrix
 from .timing import SensorTiming, TimingSpec
 
 __all__ = ["Preview", "StillResult", "correct_still"]

@@ -67,3 +67,38 @@ def test_what_cannot_be_synchronised_says_so(scene):
     other = RotatingCamera((0.0, 0.0, 0.0), f, shake=((6.3, (0.5, -0.6, 0.4), 1.0),))
     s = synchronise(_clip(scene, moving, 0.7, 24), np.arange(24) / F, simulated_log(other, -0.5, 1.5))
     assert not s.synced and s.reason, s
+
+
+def test_the_command_line_reads_synchronises_and_reports_the_gyro(scene, tmp_path, capsys):
+    """rsfix correct with --gyro LOG.csv of the simulated camera that shot the clip: the gyro block says what was
+    found (synchronised, the offset within 1 ms) and that it did not drive the correction (not built yet);
+    --no-gyro leaves it alone; a camera file's own gyro that does not match its frames cannot be synchronised."""
+    import json
+
+    from rsfix._cli.main import main
+    from tests.helpers import make_clip
+    from tests.media.camera_files import camera_file
+
+    f = focal_from_fov(W, 70.0)
+    cam = RotatingCamera((3.0, -5.0, 2.0), f, shake=((3.3, (0.6, -0.5, 0.4), 0.3), (6.1, (0.3, 0.4, -0.3), 1.1)))
+    t = SensorTiming.from_readout_fraction(H, W, 0.8, F)
+    clip = tmp_path / "clip.mp4"
+    make_clip(clip, [rs for rs, _ in render_clip(scene, cam, t, 36)], fps=30, crf=12)
+    log = simulated_log(cam, -0.5, 36 / F + 0.5, ImuSetup(offset_s=-0.042, rate_hz=400.0, noise_rad_s=0.005))
+    csv = tmp_path / "gyro.csv"
+    csv.write_text("t,gx,gy,gz\n" + "\n".join(f"{a},{w[0]},{w[1]},{w[2]}" for a, w in zip(log.t_s, log.rate_rad_s)))
+    assert main(["correct", str(clip), "-o", str(tmp_path / "o.mp4"), "--gyro", str(csv), "--json"]) == 0
+    said = capsys.readouterr()
+    g = json.loads(said.out)["gyro"]
+    assert g["synced"] and not g["used"] and "not built yet" in g["reason"], g
+    assert abs(g["offset_ms"] - (-42.0)) < 1.0 and g["axes"] == "x=x, y=y, z=z" and g["match"] > 0.9
+    assert "gyro synchronised" in said.err
+    assert main(["correct", str(clip), "-o", str(tmp_path / "p.mp4"), "--gyro", str(csv), "--no-gyro",
+                 "--json", "--readout-fraction", "0.8"]) == 0
+    assert json.loads(capsys.readouterr().out)["gyro"] is None
+    pytest.importorskip("telemetry_parser")
+    img = cv2.resize(scene, (128, 96))
+    cam_file = camera_file(tmp_path / "gopro.mp4", [np.roll(img, 3 * i, axis=1) for i in range(30)])
+    assert main(["correct", str(cam_file), "-o", str(tmp_path / "q.mp4"), "--json", "--readout-ms", "20"]) == 0
+    g = json.loads(capsys.readouterr().out)["gyro"]
+    assert g["source"].startswith("embedded gyro") and not g["synced"] and not g["used"] and g["sync_reason"]

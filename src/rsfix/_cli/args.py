@@ -11,7 +11,14 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..image.outputs import check_output
-from ..options import DEFAULT_MAX_CROP, DEFAULT_STRENGTH_S, METHODS, CorrectionSettings, MotionOptions, WarpOptions
+from ..options import (
+    DEFAULT_MAX_CROP,
+    DEFAULT_STRENGTH_S,
+    METHODS,
+    CorrectionSettings,
+    MotionOptions,
+    WarpOptions,
+)
 from ..timing import EffectiveArea, TimingSpec
 
 #: Options whose value may start with "-" (negative numbers): "--velocity -12.5,3" must work.
@@ -162,6 +169,14 @@ def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> N
                             "the mode that fits INPUT (e.g. \"gopro hero5 black wide\"; see rsfix cameras); a mode "
                             "whose profiles disagree on the readout (a Linear and a Wide lens) is passed over: "
                             "name the lens")
+    if camera:
+        g.add_argument("--gyro", metavar="FILE",
+                       help="a gyroscope log: a CSV whose header names t, gx, gy, gz (s, rad/s; any order; ax, ay, "
+                            "az optional), a Gyroflow .gcsv log or a camera file. A camera's own gyro (GoPro, Sony, "
+                            "DJI, ...) is read without asking. It is synchronised with the footage (offset, axes, "
+                            "bias, focal length, readout) and reported in --json's gyro; needs pip install "
+                            "'rsfix[gyro]'")
+        g.add_argument("--no-gyro", action="store_true", help="leave any gyro alone (embedded or given)")
     g.add_argument("--fps", type=frame_rate, metavar="F", help="frame rate in frames per second (a video file's own "
                                                           "rate is used when omitted)")
     g.add_argument("--area", type=area, metavar="MxN+X+Y",

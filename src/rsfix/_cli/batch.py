@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import io
 import glob
+import io
 import json
 import os
 import shutil

@@ -10,7 +10,12 @@ from dataclasses import replace
 
 from ..errors import InputError
 from ..options import CorrectionSettings
-from ..readout.choice import ReadoutChoice, ReadoutRequest, ReadoutSource, choose_readout
+from ..readout.choice import (
+    ReadoutChoice,
+    ReadoutRequest,
+    ReadoutSource,
+    choose_readout,
+)
 from .args import timing_spec
 
 TIMING_FLAGS = ("readout_ms", "readout_fraction", "blank_ms", "pixel_clock")
@@ -50,7 +55,7 @@ def _profile(args: argparse.Namespace) -> tuple | None:
 
 
 def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float | None,
-                   metadata_camera: str = "", video=None, file_camera=None) -> ReadoutChoice:
+                   metadata_camera: str = "", video=None, file_camera=None, gyro_sync=None) -> ReadoutChoice:
     """The timing the chain gives for a ``width`` x ``height`` still or clip (``video``: its path, for the footage
     measurement), with each step said on stderr; warns when the file or the mode says in-camera stabilisation
     was on."""
@@ -63,7 +68,7 @@ def resolve_timing(args: argparse.Namespace, width: int, height: int, fps: float
     request = ReadoutRequest(width, height, fps, given=timing_spec(args) if _given(args) else None,
                              profile=_profile(args), file_camera=file_camera, camera=args.camera or "",
                              metadata_camera=metadata_camera, measure=_measure(args, video), prefer_footage=auto,
-                             area=args.area, user_fps=args.fps)
+                             area=args.area, user_fps=args.fps, gyro_sync=gyro_sync)
     choice = choose_readout(request)
     for note in choice.notes:
         print(f"rsfix: {note}", file=sys.stderr)

@@ -8,9 +8,30 @@ import json
 import sys
 
 from ..media.probe import is_sequence, is_video_file
-from ..options import (AFFINES, ANCHORS, BORDERS, DEFAULT_MAX_CROP, DEFAULT_STRENGTH_S, INTERPOLATIONS, LATENCIES,
-                       MODELS, QUALITIES, SCALERS, SCANS, STABILIZE_PATHS, TRAJECTORIES)
-from .args import add_motion_options, add_timing_options, percent, positive_int, positive_seconds, seconds, vector
+from ..options import (
+    AFFINES,
+    ANCHORS,
+    BORDERS,
+    DEFAULT_MAX_CROP,
+    DEFAULT_STRENGTH_S,
+    INTERPOLATIONS,
+    LATENCIES,
+    MODELS,
+    QUALITIES,
+    SCALERS,
+    SCANS,
+    STABILIZE_PATHS,
+    TRAJECTORIES,
+)
+from .args import (
+    add_motion_options,
+    add_timing_options,
+    percent,
+    positive_int,
+    positive_seconds,
+    seconds,
+    vector,
+)
 from .correct_still import StillCorrected, correct_still_input
 from .correct_video import VideoCorrected, correct_video_input
 

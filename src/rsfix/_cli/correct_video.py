@@ -15,6 +15,7 @@ from ..media.source import open_source
 from ..options import ZOOMS, CorrectionSettings, EncodeOptions, VideoInput
 from .args import check_report, correction_settings
 from .camera import ResolvedTiming, resolve_timing, with_camera
+from .gyro import clip_gyro, gyro_doc
 from .motion_log import write_motion_log
 from .progress import ProgressBar
 
@@ -37,6 +38,7 @@ class VideoCorrected:
     in_camera_stabilisation: bool | None = None
     live: bool = False
     written: tuple[str, ...] = ()
+    gyro: dict | None = None  # --json's gyro block (gyro_doc), where the clip has a gyro
 
     @property
     def frames(self) -> int:
@@ -60,7 +62,7 @@ class VideoCorrected:
                 "in_camera_stabilisation": self.in_camera_stabilisation,
                 "expected_frames": rep.expected_frames,
                 "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt or None,
-                "frames_by_model": rep.frames_corrected_by,
+                "frames_by_model": rep.frames_corrected_by, "gyro": self.gyro,
                 "stabilize_s": settings.stabilize if settings.stabilize_path != "l1" else None,
                 "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
                 "zoom_mean": _mean_zoom(rep),
@@ -159,8 +161,9 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
     live = getattr(args, "input_format", None)
     with open_source(args.input, fps=args.fps, input_format=live) as probe:
         info = probe.info
+    log, sync = clip_gyro(args, None if live else args.input, info.file_camera.stabilised)
     timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera,
-                            video=None if live else args.input, file_camera=info.file_camera)
+                            video=None if live else args.input, file_camera=info.file_camera, gyro_sync=sync)
     settings = with_camera(settings, args, timing)
     bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
     try:
@@ -180,5 +183,7 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
                                             timing.describe()),
                      rep=rep, settings=settings, replace=args.force)
     eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
-    return VideoCorrected(rep, settings, timing, str(args.input), eis if eis is not None else timing.stabilised,
-                          bool(live), tuple(str(p) for p in (args.output, args.motion_log, args.report) if p))
+    eis = eis if eis is not None else timing.stabilised
+    return VideoCorrected(rep, settings, timing, str(args.input), eis, bool(live),
+                          tuple(str(p) for p in (args.output, args.motion_log, args.report) if p),
+                          gyro_doc(log, sync, eis))

@@ -9,7 +9,13 @@ import sys
 import numpy as np
 
 from ..errors import InputError, RsfixError
-from ..evaluate.pairs import MODEL_FIELDS, evaluate_sequence, find_sequences, is_frame_sequence, summarise
+from ..evaluate.pairs import (
+    MODEL_FIELDS,
+    evaluate_sequence,
+    find_sequences,
+    is_frame_sequence,
+    summarise,
+)
 from ..image.dtype import to_rgb8
 from ..image.io import check_image_extension, write_image
 from ..image.outputs import check_output

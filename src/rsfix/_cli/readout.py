@@ -34,6 +34,11 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     r.add_argument("--fov", type=float, metavar="DEG",
                    help="the lens's horizontal field of view, if known (a phone's main camera: about 65-75); a turning "
                         "camera's off-centre motion is then modelled with it instead of the one that fits best")
+    r.add_argument("--gyro", metavar="FILE",
+                   help="a gyroscope log (CSV with a header naming t, gx, gy, gz; Gyroflow .gcsv; a camera file): "
+                        "the readout that makes gyro and footage agree is reported beside the footage's own; a "
+                        "camera's embedded gyro is used without asking (pip install 'rsfix[gyro]')")
+    r.add_argument("--no-gyro", action="store_true", help="leave any gyro alone")
     r.add_argument("--json", action="store_true",
                    help='print {"observable", "readout_fraction", "readout_ms", "uncertainty_fraction", "scan", '
                         '"frames_used", "reason", "model"} (model: the camera motion the bands were fitted with)')
@@ -52,9 +57,16 @@ def cmd_readout(args: argparse.Namespace) -> int:
         raise InputError(f"{args.input}: not a video file or image sequence (the readout is measured from motion "
                          "over time)")
     est, rate = measure_readout(args.input, scan=args.scan, fps=args.fps, max_frames=args.frames, fov_deg=args.fov)
+    from .gyro import clip_gyro, gyro_doc
+
+    log, sync = clip_gyro(args, args.input, None)
     if args.json:
-        print(json.dumps(est.to_json(rate, args.scan)))
-        return 0 if est.observable else 1
+        print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, None)}))
+        return 0 if est.observable or (sync is not None and sync.readout_fraction is not None) else 1
+    if sync is not None and sync.synced and sync.readout_fraction is not None:
+        print(f"readout from the gyro and the footage: {sync.readout_fraction:.3f} of the frame period "
+              f"(+- {sync.readout_sigma:.3f}), {sync.readout_fraction / rate * 1e3:.2f} ms at {rate:g} fps; offset "
+              f"{sync.offset_s * 1e3:.1f} ms, match R^2 {sync.match:.3f}")
     if est.observable:
         print(f"readout: {est.readout_fraction:.2f} of the frame period (+- {est.uncertainty_fraction:.2f}), "
               f"{est.readout_fraction / rate * 1e3:.2f} ms at {rate:g} fps, from {est.frames_used} frames")

@@ -5,13 +5,25 @@ scaler) -> trajectories (how a pixel moves to the anchor instant) -> maps (the p
 (neighbours blended in).
 """
 
-from .correct import DENSE, DenseCorrection, correct_dense, correct_dense_from_preview, correct_frame
+from .correct import (
+           DENSE,
+           DenseCorrection,
+           correct_dense,
+           correct_dense_from_preview,
+           correct_frame,
+)
 from .flow import dense_flow, dense_flow_both
 from .maps import DenseMaps, dense_maps, dense_source_map, neighbour_maps
 from .rigid import RigidMotion, fit_rigid_motion, rigid_velocity
 from .settings import QUALITY, DenseSettings, FlowSettings, dense_settings
 from .trajectories import accelerating_velocity, rigid_change
-from .velocity import NeighbourFlow, VelocityField, measure_flows, velocity_field, velocity_from_flows
+from .velocity import (
+           NeighbourFlow,
+           VelocityField,
+           measure_flows,
+           velocity_field,
+           velocity_from_flows,
+)
 from .views import combine_views, view_fractions
 
 __all__ = ["DENSE", "DenseCorrection", "correct_frame", "correct_dense", "correct_dense_from_preview", "dense_flow", "dense_flow_both", "DenseMaps",

@@ -18,8 +18,8 @@ from ..image.check import check_image, check_same
 from ..image.frame import Frame, RgbFrame
 from ..image.sampling import remap_image
 from ..options import CorrectionSettings, Trajectory, WarpOptions
-from ..stabilize.framing import zoom_grid, zoom_maps
 from ..rs.model import anchor_row as _anchor_row
+from ..stabilize.framing import zoom_grid, zoom_maps
 from ..timing import SensorTiming
 from .maps import DenseMaps, LazyMap, dense_maps, dense_source_map
 from .settings import DenseSettings, dense_settings

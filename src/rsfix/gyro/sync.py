@@ -181,15 +181,16 @@ def _turns(b: _Bands, log: GyroLog, cum: np.ndarray, shift_s: float, row_time_s:
 
 
 def _column_spread(width: int, height: int, points: int = 12) -> float:
-    """The variance (px^2) of the columns :func:`rsfix.path.bands.measure_bands` samples across a band: ``points``
-    evenly spaced between its margins (its window and 2 px; on its reduced copy for wide frames)."""
+    """The median squared distance (px^2) from the centre of the columns :func:`rsfix.path.bands.measure_bands`
+    samples across a band (``points`` evenly spaced between its margins: its window and 2 px, on its reduced
+    copy for wide frames): a band's displacement is their median, and the flow's growth off-centre is x^2."""
     scale = 1.0
     while width / scale > WORK_WIDTH_PX:
         scale *= 2.0
     w, h = width / scale, height / scale
     margin = max(15, int(min(h, w) // 24) | 1) + 2
     half = (w - 1 - 2 * margin) / 2 * scale
-    return float(half ** 2 * (points + 1) / (3 * (points - 1)))
+    return float(np.median(np.linspace(-half, half, points) ** 2))
 
 
 def _system(b: _Bands, theta: np.ndarray, dt: np.ndarray, f_prev: float | None):
@@ -321,6 +322,9 @@ def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None)
     cum = _cumulative(log)
     period = float(np.median(np.diff(times)))
     (rss, i, shift0, frac0), per_map = _coarse(b, log, cum, period, 0.0, focal_px)
+    if not np.isfinite(rss):
+        return GyroSync(False, "the gyro's turns explain none of the footage's motion: no axis mapping and offset "
+                               "fits with a positive focal length", pairs=b.pairs)
     m = AXIS_MAPPINGS[i]
     shift, shift_sigma, frac, frac_sigma = _refine(b, log, cum, m, shift0, frac0, period, focal_px)
     fit = _fit(b, log, cum, m, shift, frac * period / b.height, focal_px, refine=True)
@@ -339,6 +343,11 @@ def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None)
     elif others < 1.2 * rss:
         reason = "the footage's motion does not tell the IMU's axes apart (two mappings fit alike)"
     readout_ok = frac_sigma <= 0.05
+    if f <= 0:  # no lens moves the picture that way: no match to speak of
+        return GyroSync(False, reason, pairs=b.pairs)
+    if reason:  # what was fitted is no sync: only how well it matched is said
+        return GyroSync(False, reason, match=match, residual_px=float(np.sqrt(np.mean(fit.residual ** 2))),
+                        pairs=b.pairs)
     return GyroSync(
         not reason, reason, shift, shift_sigma, m, m.T @ bias_cam, f if focal_px is None else focal_px,
         fit.focal_sigma(),

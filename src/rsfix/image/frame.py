@@ -16,7 +16,14 @@ import numpy as np
 
 from ..image.dtype import rescaled, to_rgb8
 from ..image.luma import luma_u8
-from ..image.sampling import fill_mapped, fill_points, mix_images, remap_image, warp_affine, warp_strips
+from ..image.sampling import (
+    fill_mapped,
+    fill_points,
+    mix_images,
+    remap_image,
+    warp_affine,
+    warp_strips,
+)
 
 __all__ = ["Frame", "YuvFrame", "RgbFrame", "plane_array", "rgb_to_yuv420"]
 

@@ -37,8 +37,15 @@ from .encode import (
 )
 from .probe import pyav
 from .source import NO_REORDER, VideoSource
-from .streams import (ISO_FORMATS, StreamAction, clean_handler, opus_layout, plan_streams, source_timecode,
-                      stream_label)
+from .streams import (
+    ISO_FORMATS,
+    StreamAction,
+    clean_handler,
+    opus_layout,
+    plan_streams,
+    source_timecode,
+    stream_label,
+)
 
 __all__ = ["VideoWriter"]
 

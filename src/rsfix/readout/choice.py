@@ -6,7 +6,8 @@
 3. ``camera-table``: the camera table's mode for the camera named (``camera``, or the file's make and model),
    used where its profiles agree on the readout (within :data:`TABLE_AGREEMENT`); modes whose profiles
    disagree (a Linear and a Wide mode of one size) are passed over with a note naming them;
-4. ``gyro``: the gyroscope and the footage together (not yet: the next step is taken);
+4. ``gyro``: the gyroscope synchronised with the footage (:mod:`rsfix.gyro.sync`), where the clip has one
+   and the readout is observable from it;
 5. ``footage``: measured from the clip's motion (:func:`rsfix.readout.measure.measure_readout`);
 6. ``assumed``: :data:`ASSUMED_FRACTION` of the frame period, announced (``docs/assumed-readout.md``).
 
@@ -89,6 +90,7 @@ class ReadoutRequest:
     prefer_footage: bool = False
     area: EffectiveArea | None = None
     user_fps: float | None = None
+    gyro_sync: object = None  # rsfix.gyro.sync.GyroSync, where the clip has a gyro
 
 
 def _mode(query: str, r: ReadoutRequest) -> tuple[CameraMode | None, str]:
@@ -151,6 +153,21 @@ def _footage(r: ReadoutRequest) -> tuple[ReadoutChoice | None, str]:
               f"(+- {est.uncertainty_fraction:.2f}), {ms:.2f} ms")
     spec = TimingSpec(readout_fraction=est.readout_fraction, fps=r.user_fps, area=r.area)
     return ReadoutChoice(spec, ReadoutSource.FOOTAGE, detail, notes=(f"readout {detail}",)), ""
+
+
+def _gyro(r: ReadoutRequest) -> tuple[ReadoutChoice | None, str]:
+    """Step 4: the readout the gyro's synchronisation with the footage found, or None and why not."""
+    s = r.gyro_sync
+    if s is None:
+        return None, ""
+    if not s.synced:
+        return None, f"the gyro could not be synchronised with the footage: {s.reason}"
+    if s.readout_fraction is None:
+        return None, "the gyro is synchronised, but the readout is not observable from it (the turns are too steady)"
+    detail = (f"gyro and footage: {s.readout_fraction:.3f} of the frame period (+- {s.readout_sigma:.3f}), offset "
+              f"{s.offset_s * 1e3:.1f} ms, match R^2 {s.match:.3f}")
+    spec = TimingSpec(readout_fraction=s.readout_fraction, fps=r.user_fps, area=r.area)
+    return ReadoutChoice(spec, ReadoutSource.GYRO, detail, notes=(f"readout from the {detail}",)), ""
 
 
 def _assumed(r: ReadoutRequest, tried: list[str]) -> ReadoutChoice:
@@ -232,7 +249,11 @@ def choose_readout(r: ReadoutRequest) -> ReadoutChoice:
     table, mode = _from_table(r, tried)
     if table is not None:
         return table
-    found = None
+    found, why = _gyro(r)
+    if why:
+        tried.append(why)
+    if found is not None:
+        return _with_mode(found.said(tried), mode, how)
     if not r.prefer_footage:
         found, why = _footage(r)
         if found is None:

@@ -10,10 +10,12 @@ from ..media.source import open_source
 from ..rs.scan import to_scan
 from .estimate import ReadoutEstimate, band_data, readout_from_bands
 
-__all__ = ["MAX_FRAMES", "measure_readout"]
+__all__ = ["MAX_FRAMES", "SYNC_FRAMES", "measure_readout", "synchronise_gyro"]
 
 #: Frames read at the most.
 MAX_FRAMES = 300
+#: Frames a gyro is synchronised on at the most (from the clip's start).
+SYNC_FRAMES = 90
 
 
 def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = None,
@@ -29,3 +31,16 @@ def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = 
             return ReadoutEstimate(False, None, None, n, "the frame rate is unknown: give fps"), 0.0
         focal = None if fov_deg is None else focal_from_fov(src.info.width, fov_deg)
         return readout_from_bands(data, n, shape, rate, focal_px=focal), rate
+
+
+def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | None = None,
+                     max_frames: int = SYNC_FRAMES, fov_deg: float | None = None):
+    """:func:`rsfix.gyro.sync.synchronise` of gyro ``log`` with the first ``max_frames`` frames of ``source``
+    (their own times: a video's timestamps, an image sequence's ``index / fps``)."""
+    from ..gyro.sync import synchronise
+
+    turn = to_scan(scan)
+    with open_source(source, fps=fps) as src, one_blas_thread():
+        frames = [(f.time_s, turn(f.luma)) for f in islice(src.frames(), max_frames)]
+        focal = None if fov_deg is None else focal_from_fov(src.info.width, fov_deg)
+    return synchronise([f for _, f in frames], [t for t, _ in frames], log, focal_px=focal)

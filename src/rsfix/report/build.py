@@ -8,10 +8,10 @@ from itertools import islice
 
 import numpy as np
 
-from .draw import draw_motion, side_by_side
 from ..evaluate.pairs import MODEL_FIELDS
 from ..image.dtype import to_rgb8
 from .charts import motion_chart, path_chart, require_matplotlib
+from .draw import draw_motion, side_by_side
 from .page import Page
 
 __all__ = ["ReportRun", "video_report", "still_report", "eval_report", "require_matplotlib"]

@@ -17,10 +17,17 @@ from ..image.check import check_image
 from ..image.frame import Frame, RgbFrame
 from ..lens import Lens
 from ..motion.detector import MotionEstimate, estimate_motion
-from ..options import AFFINES, CorrectionSettings, MotionOptions, WarpOptions, check_choice
-from ..timing import SensorTiming
+from ..options import (
+    AFFINES,
+    CorrectionSettings,
+    MotionOptions,
+    WarpOptions,
+    check_choice,
+)
 from ..stabilize.framing import zoom_matrix
-from .model import RollingShutterModel, anchor_row as _anchor_row
+from ..timing import SensorTiming
+from .model import RollingShutterModel
+from .model import anchor_row as _anchor_row
 from .rotation import RotationMotion
 from .scaler import Velocity, clamp_velocity, displacement_to_velocity
 

@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..evaluate.metrics import psnr
 from ..image.io import read_image, write_image
 from ..options import CorrectionSettings, WarpOptions
 from ..rs.scaler import velocity_to_displacement
 from ..still import Preview, correct_still
 from ..timing import TimingSpec
-from ..evaluate.metrics import psnr
 from .simulate import render_global_shutter, simulate_rolling_shutter
 
 __all__ = ["sample_image", "DemoResult", "run_demo", "NAMES"]

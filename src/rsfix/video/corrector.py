@@ -42,16 +42,24 @@ from ..dense.velocity import MISMATCH_WINDOW, NeighbourFlow
 from ..dense.working import working_level, working_luma, working_settings
 from ..errors import InputError
 from ..image.check import check_image
+from ..image.frame import Frame, RgbFrame
 from ..options import ZOOMS, CorrectedBy, CorrectionSettings, Trajectory, WarpOptions
 from ..rs.correct import frame_correction
-from ..stabilize.framing import Framing
-from ..rs.scan import from_scan, to_scan
 from ..rs.model import accelerating_row_map
+from ..rs.scan import from_scan, to_scan
+from ..stabilize.framing import Framing
 from ..timing import SensorTiming, TimingSpec
 from .cuts import ShotDetector
-from ..image.frame import Frame, RgbFrame
 from .jello import Fallback, PathRun
-from .plan import Plan, check_video_settings, corrections_for, fixed_plan, focal_px, known_motion, tracker_for
+from .plan import (
+    Plan,
+    check_video_settings,
+    corrections_for,
+    fixed_plan,
+    focal_px,
+    known_motion,
+    tracker_for,
+)
 from .temporal import FrameMotion, Replay
 
 __all__ = ["Corrected", "Corrector"]

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import time
 import warnings
-from itertools import islice
 from dataclasses import dataclass, replace
+from itertools import islice
 from pathlib import Path
 from typing import Callable
 
@@ -25,20 +25,33 @@ import numpy as np
 from .._blas import one_blas_thread
 from ..errors import InputError
 from ..image.outputs import check_output
-from ..options import CorrectionSettings, EncodeOptions, VideoInput, ZOOMS
-from ..stabilize.smooth import stabilise
-from ..stabilize.framing import ZOOM_SMOOTH_S, Framing, auto_zoom, crop_room, dynamic_zoom
-from ..rs.scan import to_scan
-from ..rs.model import anchor_row
-from ..timing import SensorTiming, TimingSpec
-from .corrector import Corrector
-from .plan import Plan, check_video_settings, corrections_for, fixed_plan, known_motion, tracker_for
 from ..media.probe import IMAGE_EXTS, VIDEO_EXTS, is_sequence, is_video_name
 from ..media.sequence import SequenceWriter, check_sequence_output
 from ..media.source import VideoSource, open_source
 from ..media.streams import stream_label
 from ..media.writer import VideoWriter
+from ..options import ZOOMS, CorrectionSettings, EncodeOptions, VideoInput
+from ..rs.model import anchor_row
+from ..rs.scan import to_scan
+from ..stabilize.framing import (
+    ZOOM_SMOOTH_S,
+    Framing,
+    auto_zoom,
+    crop_room,
+    dynamic_zoom,
+)
+from ..stabilize.smooth import stabilise
+from ..timing import SensorTiming, TimingSpec
+from .corrector import Corrector
 from .jello import measure_path
+from .plan import (
+    Plan,
+    check_video_settings,
+    corrections_for,
+    fixed_plan,
+    known_motion,
+    tracker_for,
+)
 from .stages import BackgroundWriter, depth_for, prefetch
 from .temporal import FrameMotion
 

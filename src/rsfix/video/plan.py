@@ -7,13 +7,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..lens import focal_from_fov
 from ..errors import InputError
+from ..lens import focal_from_fov
 from ..options import CorrectedBy, CorrectionSettings
-from ..stabilize.smooth import StabilisedPath
-from ..stabilize.framing import Framing
 from ..rs.correct import FrameCorrection, frame_correction, frame_lens, rotation_field
 from ..rs.model import anchor_row
+from ..stabilize.framing import Framing
+from ..stabilize.smooth import StabilisedPath
 from ..timing import SensorTiming
 from .temporal import FrameMotion, MotionTracker
 

@@ -1,0 +1,64 @@
+"""The gyro of a clip on the command line: found (``--gyro FILE``, or the camera's own), synchronised with the
+footage, said on stderr and in ``--json``'s ``gyro``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import InputError
+
+__all__ = ["clip_gyro", "gyro_doc"]
+
+
+def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
+    """``(log, sync)`` of the clip's gyro (both None without one, or with ``--no-gyro``); ``video``: the clip's path
+    (None for a live source)."""
+    from ..gyro.read import embedded_gyro, read_gyro
+    from ..media.probe import is_video_file
+    from ..readout.measure import synchronise_gyro
+
+    if getattr(args, "no_gyro", False):
+        return None, None
+    if getattr(args, "gyro", None):
+        log = read_gyro(args.gyro)
+    elif video is not None and is_video_file(video):
+        log = embedded_gyro(video)
+    else:
+        return None, None
+    if log is None:
+        return None, None
+    print(f"rsfix: gyro: {log.source}, {log.samples} samples at {log.rate_hz:.0f} Hz; synchronising it with the "
+          "footage ...", file=sys.stderr)
+    if video is None:
+        raise InputError("--gyro is synchronised with a clip's frames: not with a live source", param="gyro")
+    sync = synchronise_gyro(video, log, scan=args.scan or "top-to-bottom", fps=args.fps,
+                            fov_deg=getattr(args, "fov", None))
+    if sync.synced:
+        print(f"rsfix: gyro synchronised: offset {sync.offset_s * 1e3:.1f} ms (+- {sync.offset_sigma_s * 1e3:.1f}), "
+              f"axes {sync.to_json()['axes']}, focal {sync.focal_px:.0f} px, match R^2 {sync.match:.3f}"
+              + (" (the file says in-camera stabilisation was on: the frames were re-warped, so the match is of "
+                 "the stabilised picture)" if stabilised else ""), file=sys.stderr)
+    else:
+        print(f"rsfix: gyro: cannot synchronise: {sync.reason}"
+              + ("; the file says in-camera stabilisation was on, which takes the camera's turn out of the picture"
+                 if stabilised else ""), file=sys.stderr)
+    return log, sync
+
+
+def gyro_doc(log, sync, stabilised: bool | None) -> dict | None:
+    """``--json``'s ``gyro`` block: where it came from, what synchronising it found, and whether it drove the
+    correction (not yet: the correction along the gyro is the next stage)."""
+    if log is None:
+        return None
+    if stabilised:
+        reason = ("in-camera stabilisation was on: each frame was re-warped after it was read, so the raw gyro "
+                  "cannot drive a per-row correction")
+    elif not sync.synced:
+        reason = f"not synchronised: {sync.reason}"
+    else:
+        reason = "synchronised; the correction along the gyro is not built yet (it gives the readout only)"
+    synced = sync.to_json()
+    synced["sync_reason"] = synced.pop("reason")
+    return {"source": log.source, "samples": log.samples, "rate_hz": round(log.rate_hz, 3), "used": False,
+            "reason": reason, "undoes_in_camera_stabilisation": False, **synced}
