@@ -23,7 +23,11 @@ def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
     if getattr(args, "gyro", None):
         log = read_gyro(args.gyro)
     elif video is not None and is_video_file(video):
-        log = embedded_gyro(video)
+        try:
+            log = embedded_gyro(video)
+        except InputError as e:  # not asked for: the correction goes on without it
+            print(f"rsfix: warning: the camera's own gyro is left out: {e}", file=sys.stderr)
+            return None, None
     else:
         return None, None
     if log is None:

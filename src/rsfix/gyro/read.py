@@ -104,6 +104,11 @@ def _from_parser(path: str, what: str) -> GyroLog | None:
     """The gyro telemetry-parser finds in ``path``, or None where the file holds no telemetry."""
     tp = _parser()
     try:
+        path.encode("utf-8")
+    except UnicodeEncodeError:
+        raise InputError(f"{path.encode('utf-8', 'surrogateescape').decode('utf-8', 'replace')}: telemetry-parser "
+                         "reads only file names that are UTF-8: rename the file to read its gyro", param="gyro") from None
+    try:
         parser = tp.Parser(path)  # a str: it refuses a Path
         imu = [s for s in parser.normalized_imu() if s.get("gyro") is not None]
     except OSError:  # "Unsupported file format": no telemetry it knows
