@@ -265,17 +265,28 @@ def _coarse(b: _Bands, log: GyroLog, cum, period_s: float, base_s: float, focal_
 
 
 def _parabola_sigma(xs: np.ndarray, rss: np.ndarray, noise_var: float) -> tuple[float, float]:
-    """The minimum of a parabola through the lowest points of ``rss(xs)`` and its one-sigma width (inf where the
-    points do not make a valley)."""
+    """The best ``x`` and its one-sigma half-width: the interval where ``rss(xs)`` stays within ``noise_var`` of
+    its least (the profile's Delta chi^2 = 1, which holds for a flat-bottomed valley too: an offset and a readout
+    that trade off), its middle as the estimate; inf where the interval reaches the grid's end."""
     k = int(np.argmin(rss))
-    lo, hi = max(0, k - 3), min(len(xs), k + 4)
-    x, y = xs[lo:hi], rss[lo:hi]
-    if len(x) < 3 or not np.isfinite(y).all():
+    level = rss[k] + noise_var
+    if not np.isfinite(rss[k]):
         return float(xs[k]), float("inf")
-    c = np.polyfit(x - xs[k], y, 2)
-    if c[0] <= 0:
+
+    def crossing(step: int) -> float | None:
+        j = k
+        while 0 <= j + step < len(xs) and rss[j + step] <= level:
+            j += step
+        if not 0 <= j + step < len(xs):
+            return None
+        a, b = rss[j], rss[j + step]
+        frac = (level - a) / (b - a) if np.isfinite(b) and b != a else 0.0
+        return float(xs[j] + frac * (xs[j + step] - xs[j]))
+
+    lo, hi = crossing(-1), crossing(1)
+    if lo is None or hi is None:
         return float(xs[k]), float("inf")
-    return float(xs[k] - c[1] / (2 * c[0])), float(np.sqrt(noise_var / c[0]))
+    return (lo + hi) / 2, (hi - lo) / 2
 
 
 def _floor(xs: np.ndarray, rss: np.ndarray) -> float:
@@ -291,13 +302,18 @@ def _floor(xs: np.ndarray, rss: np.ndarray) -> float:
 
 def _refine(b: _Bands, log: GyroLog, cum, m, shift0: float, frac0: float, period_s: float, focal_px):
     """Offset and readout refined together (they trade off: a later offset looks like a longer readout for the
-    middle band) on a fine grid about the coarse best, with the wide-angle model; each one's sigma from the
-    curvature of the residual along it, the other re-fitted (the profile)."""
-    shifts = shift0 + np.arange(-0.008, 0.008 + 1e-9, 0.0005)
-    fracs = np.unique(np.clip(np.round(frac0 + np.arange(-0.1, 0.1 + 1e-9, 0.01), 4), 0.01, 1.2))
-    rss = np.array([[_fit(b, log, cum, m, s, f * period_s / b.height, focal_px, refine=True).rss for f in fracs]
-                    for s in shifts])
-    i, j = np.unravel_index(int(np.argmin(rss)), rss.shape)
+    middle band) on a fine grid about the coarse best, moved while the best lies on its edge, with the
+    wide-angle model; each one's sigma from its profile (the other re-fitted)."""
+    for _ in range(4):
+        shifts = shift0 + np.arange(-0.008, 0.008 + 1e-9, 0.0005)
+        fracs = np.unique(np.clip(np.round(frac0 + np.arange(-0.1, 0.1 + 1e-9, 0.01), 4), 0.01, 1.2))
+        rss = np.array([[_fit(b, log, cum, m, s, f * period_s / b.height, focal_px, refine=True).rss for f in fracs]
+                        for s in shifts])
+        i, j = np.unravel_index(int(np.argmin(rss)), rss.shape)
+        edge_s, edge_f = i in (0, len(shifts) - 1), j in (0, len(fracs) - 1) and 0.01 < fracs[j] < 1.2
+        if not (edge_s or edge_f):
+            break
+        shift0, frac0 = float(shifts[i]), float(fracs[j])
     best = _fit(b, log, cum, m, shifts[i], fracs[j] * period_s / b.height, focal_px, refine=True)
     noise = best.rss / max(1, best.rows - 4)
     shift, shift_sigma = _parabola_sigma(shifts, np.array([_floor(fracs, r) for r in rss]), noise)
