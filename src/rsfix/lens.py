@@ -173,3 +173,13 @@ def focal_from_fov(width_px: float, hfov_deg: float) -> float:
     """
     check_fov(hfov_deg)
     return float(float(width_px) / 2.0 / np.tan(np.radians(hfov_deg) / 2.0))
+
+
+def fov_from_focal(width_px: float, focal_px: float) -> float:
+    """The horizontal field of view (degrees) of a pinhole of ``focal_px`` over ``width_px``
+    (:func:`focal_from_fov`'s inverse).
+
+    >>> round(fov_from_focal(640, 320.0), 6)
+    90.0
+    """
+    return float(2.0 * np.degrees(np.arctan(float(width_px) / 2.0 / float(focal_px))))

@@ -222,7 +222,8 @@ class EncoderPreset(Vocabulary):
 class CorrectedBy(Vocabulary):
     """What corrected a video frame (:attr:`rsfix.video.temporal.FrameMotion.corrected_by`; the motion log's
     ``model`` column): the global model's constant, accelerating, sub-frame path or rotation field; the dense
-    model with its constant, accelerating or rigid trajectory; or nothing (left as it is); empty where not
+    model with its constant, accelerating or rigid trajectory; the gyroscope's orientation per row
+    (:mod:`rsfix.video.gyro_run`); or nothing (left as it is); empty where not
     known."""
 
     UNKNOWN = ""
@@ -234,6 +235,7 @@ class CorrectedBy(Vocabulary):
     DENSE = "dense"
     DENSE_ACCELERATING = "dense-accelerating"
     DENSE_RIGID = "dense-rigid"
+    GYRO = "gyro"
 
     @classmethod
     def dense(cls, trajectory: Trajectory | str) -> CorrectedBy:

@@ -71,7 +71,7 @@ def test_what_cannot_be_synchronised_says_so(scene):
 
 def test_the_command_line_reads_synchronises_and_reports_the_gyro(scene, tmp_path, capsys):
     """rsfix correct with --gyro LOG.csv of the simulated camera that shot the clip: the gyro block says what was
-    found (synchronised, the offset within 1 ms) and that it did not drive the correction (not built yet);
+    found (synchronised, the offset within 1 ms) and that it drove the correction (every frame along the gyro);
     --no-gyro leaves it alone; a camera file's own gyro that does not match its frames cannot be synchronised."""
     import json
 
@@ -89,10 +89,12 @@ def test_the_command_line_reads_synchronises_and_reports_the_gyro(scene, tmp_pat
     csv.write_text("t,gx,gy,gz\n" + "\n".join(f"{a},{w[0]},{w[1]},{w[2]}" for a, w in zip(log.t_s, log.rate_rad_s)))
     assert main(["correct", str(clip), "-o", str(tmp_path / "o.mp4"), "--gyro", str(csv), "--json"]) == 0
     said = capsys.readouterr()
-    g = json.loads(said.out)["gyro"]
-    assert g["synced"] and not g["used"] and "not built yet" in g["reason"], g
+    doc = json.loads(said.out)
+    g = doc["gyro"]
+    assert g["synced"] and g["used"] and "along the gyro" in g["reason"], g
+    assert doc["frames_by_model"] == {"gyro": 36} and doc["readout_source"] == "gyro"
     assert abs(g["offset_ms"] - (-42.0)) < 1.0 and g["axes"] == "x=x, y=y, z=z" and g["match"] > 0.9
-    assert "gyro synchronised" in said.err
+    assert "gyro synchronised" in said.err and "corrected along the gyro" in said.err
     assert main(["correct", str(clip), "-o", str(tmp_path / "p.mp4"), "--gyro", str(csv), "--no-gyro",
                  "--json", "--readout-fraction", "0.8"]) == 0
     assert json.loads(capsys.readouterr().out)["gyro"] is None

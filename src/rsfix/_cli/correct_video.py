@@ -15,7 +15,7 @@ from ..media.source import open_source
 from ..options import ZOOMS, CorrectionSettings, EncodeOptions, VideoInput
 from .args import check_report, correction_settings
 from .camera import ResolvedTiming, resolve_timing, with_camera
-from .gyro import clip_gyro, gyro_doc
+from .gyro import clip_gyro, gyro_doc, gyro_use
 from .motion_log import write_motion_log
 from .progress import ProgressBar
 
@@ -165,10 +165,19 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
     timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera,
                             video=None if live else args.input, file_camera=info.file_camera, gyro_sync=sync)
     settings = with_camera(settings, args, timing)
+    eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
+    eis = eis if eis is not None else timing.stabilised
+    orientation, settings, gyro_reason = gyro_use(log, sync, settings, eis, info.width, args.velocity)
+    if orientation is not None:
+        print("rsfix: gyro: each row is corrected along the gyro's orientation"
+              + (" (stabilised along its smoothed path)" if settings.stabilize is not None else ""), file=sys.stderr)
+    elif log is not None:
+        print(f"rsfix: gyro: not used: {gyro_reason}", file=sys.stderr)
     bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
     try:
         rep = correct_video(_source(args, live, info.fps), args.output, timing.spec, settings, encode=encode,
-                            velocity=args.velocity, force=args.force, progress=bar)
+                            velocity=orientation if orientation is not None else args.velocity, force=args.force,
+                            progress=bar)
     finally:
         bar.close()
     if args.motion_log is not None:
@@ -182,8 +191,6 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
         video_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""),
                                             timing.describe()),
                      rep=rep, settings=settings, replace=args.force)
-    eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
-    eis = eis if eis is not None else timing.stabilised
     return VideoCorrected(rep, settings, timing, str(args.input), eis, bool(live),
                           tuple(str(p) for p in (args.output, args.motion_log, args.report) if p),
-                          gyro_doc(log, sync, eis))
+                          gyro_doc(log, sync, gyro_reason, orientation is not None))

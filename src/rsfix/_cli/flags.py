@@ -16,11 +16,13 @@ FLAGS = {
     "force": "--force",
     "fps": "--fps",
     "hfov_deg": "--fov",
+    "lens": "--lens",
     "model": "--model",
     "pixel_clock_hz": "--pixel-clock",
     "preview": "--preview",
     "readout_fraction": "--readout-fraction",
     "readout_ms": "--readout-ms",
+    "stabilize_path": "--stabilize-path",
     "trajectory": "--trajectory",
     "velocity": "--velocity",
 }

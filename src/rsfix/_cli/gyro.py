@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 
 from ..errors import InputError
 
-__all__ = ["clip_gyro", "gyro_doc"]
+__all__ = ["clip_gyro", "gyro_use", "gyro_doc"]
 
 
 def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
@@ -50,19 +51,47 @@ def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
     return log, sync
 
 
-def gyro_doc(log, sync, stabilised: bool | None) -> dict | None:
-    """``--json``'s ``gyro`` block: where it came from, what synchronising it found, and whether it drove the
-    correction (not yet: the correction along the gyro is the next stage)."""
+def gyro_use(log, sync, settings, stabilised: bool | None, width: int, velocity=None):
+    """``(orientation, settings, reason)``: the camera's orientation the correction follows (None: vision alone, and
+    ``reason`` says why), and the settings with the sync's focal length (over the stored ``width``) where nothing
+    else gave the lens."""
+    from ..lens import fov_from_focal
+    from ..path.orientation import CameraOrientation
+
+    if log is None:
+        return None, settings, ""
+    why = _not_used(sync, settings, stabilised, velocity)
+    if why:
+        return None, settings, why
+    if settings.hfov_deg is None and settings.lens is None:  # the focal length the sync measured
+        settings = replace(settings, hfov_deg=fov_from_focal(width, sync.focal_px))
+    return CameraOrientation.from_gyro(log, sync), settings, "synchronised: each row corrected along the gyro"
+
+
+def _not_used(sync, settings, stabilised: bool | None, velocity) -> str:
+    """Why the gyro does not drive the correction ('' where it does)."""
+    if stabilised:
+        return ("in-camera stabilisation was on: each frame was re-warped after it was read, so the raw gyro "
+                "cannot drive a per-row correction")
+    if not sync.synced:
+        return f"not synchronised: {sync.reason}"
+    if settings.model == "dense":
+        return "the dense model does not take the gyro yet: vision alone (the global model follows the gyro)"
+    if velocity is not None:
+        return "--velocity gives the motion"
+    if settings.scan != "top-to-bottom":
+        return f"the correction along the gyro reads rows top to bottom; --scan {settings.scan} is vision's alone"
+    if settings.stabilize_path == "l1":
+        return "--stabilize-path l1 smooths vision's path; along the gyro the orientation is smoothed by a Gaussian"
+    return ""
+
+
+def gyro_doc(log, sync, reason: str, used: bool) -> dict | None:
+    """``--json``'s ``gyro`` block: where it came from, what synchronising it found, whether it drove the
+    correction and why (:func:`gyro_use`)."""
     if log is None:
         return None
-    if stabilised:
-        reason = ("in-camera stabilisation was on: each frame was re-warped after it was read, so the raw gyro "
-                  "cannot drive a per-row correction")
-    elif not sync.synced:
-        reason = f"not synchronised: {sync.reason}"
-    else:
-        reason = "synchronised; the correction along the gyro is not built yet (it gives the readout only)"
     synced = sync.to_json()
     synced["sync_reason"] = synced.pop("reason")
-    return {"source": log.source, "samples": log.samples, "rate_hz": round(log.rate_hz, 3), "used": False,
+    return {"source": log.source, "samples": log.samples, "rate_hz": round(log.rate_hz, 3), "used": used,
             "reason": reason, "undoes_in_camera_stabilisation": False, **synced}

@@ -61,7 +61,7 @@ def cmd_readout(args: argparse.Namespace) -> int:
 
     log, sync = clip_gyro(args, args.input, None)
     if args.json:
-        print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, None)}))
+        print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, _readout_reason(sync), False)}))
         return 0 if est.observable or (sync is not None and sync.readout_fraction is not None) else 1
     if sync is not None and sync.synced and sync.readout_fraction is not None:
         print(f"readout from the gyro and the footage: {sync.readout_fraction:.3f} of the frame period "
@@ -75,3 +75,10 @@ def cmd_readout(args: argparse.Namespace) -> int:
         return 0
     print(f"readout not observable from {est.frames_used} frames: {est.reason}")
     return 1
+
+
+def _readout_reason(sync) -> str:
+    """What the gyro did for ``rsfix readout``."""
+    if sync is None:
+        return ""
+    return "synchronised: the readout measured along it" if sync.synced else f"not synchronised: {sync.reason}"

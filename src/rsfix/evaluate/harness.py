@@ -21,14 +21,22 @@ import cv2
 import numpy as np
 
 from ..errors import NoReliableMotion
+from ..gyro.sync import AXIS_MAPPINGS, synchronise
 from ..image.dtype import to_rgb8
+from ..image.luma import luma_u8
+from ..image.sampling import remap_image
+from ..lens import focal_from_fov, fov_from_focal
 from ..motion.detector import estimate_motion
-from ..options import CorrectionSettings
+from ..options import CorrectionSettings, WarpOptions
+from ..path.orientation import CameraOrientation
 from ..readout.estimate import estimate_readout
 from ..sim.demo import sample_image
+from ..sim.gyro import ImuSetup, simulated_log
+from ..sim.rotating import RotatingCamera
 from ..sim.simulate import MotionPath, render_clip
 from ..still import Preview, correct_still
 from ..timing import SensorTiming, TimingSpec
+from ..video.corrector import Corrector
 from .metrics import psnr
 from .quality import sharpness_kept, torn_share
 
@@ -50,8 +58,8 @@ class CaseResult:
 
 
 #: Each measure and whether higher (True) or lower (False) is better.
-MEASURES = {"error_px": False, "gain_db": True, "gain_share": True, "sharpness_kept": True, "torn": False,
-            "readout_error": False}
+MEASURES = {"error_px": False, "gain_db": True, "gain_share": True, "vision_share": True, "sharpness_kept": True,
+            "torn": False, "readout_error": False}
 
 
 def _texture(rng: np.random.Generator, size: int) -> np.ndarray:
@@ -179,9 +187,73 @@ def readout_shaky(rng: np.random.Generator, photos=()) -> CaseResult:
     return CaseResult("readout_shaky", 0, case, {"readout_error": err}, "off by more than 0.03" if err > 0.03 else "")
 
 
+def _shaky_camera(rng: np.random.Generator) -> tuple[RotatingCamera, SensorTiming, ImuSetup, dict]:
+    """A hand-held camera with a gyro: turning at up to 15 deg/s with three shake tones of 2-11 Hz (0.2-1 degree,
+    so 10-40 deg/s at their peaks), a pinhole of 50-90 degrees, readout 0.5-1.0 at 30 fps; its IMU at 200-1000
+    Hz with its axes turned at random, an offset of up to +-0.2 s, bias, noise and jitter."""
+    fov = float(rng.uniform(50, 90))
+    tones = tuple((float(rng.uniform(2, 11)), tuple(float(a) for a in rng.uniform(0.2, 1.0, 3) * rng.choice([-1, 1], 3)),
+                   float(rng.uniform(0, 6))) for _ in range(3))
+    cam = RotatingCamera(tuple(float(v) for v in rng.uniform(-15, 15, 3)), focal_from_fov(W, fov), shake=tones)
+    fraction = float(rng.uniform(0.5, 1.0))
+    axes = AXIS_MAPPINGS[rng.integers(len(AXIS_MAPPINGS))]
+    imu = ImuSetup(axes=tuple(map(tuple, axes)), offset_s=float(rng.uniform(-0.2, 0.2)),
+                   rate_hz=float(rng.uniform(200, 1000)), noise_rad_s=0.01,
+                   bias_rad_s=tuple(float(b) for b in rng.uniform(-0.02, 0.02, 3)), jitter_s=1e-4)
+    drawn = {"fov": round(fov, 1), "readout": round(fraction, 3), "gyro_hz": round(imu.rate_hz),
+             "shake_hz": [round(t[0], 1) for t in tones]}
+    return cam, SensorTiming.from_readout_fraction(H, W, fraction, 30.0), imu, drawn
+
+
+def _mean_psnr(frames, truths) -> float:
+    m = _mask()
+    return float(np.mean([psnr(a, b, mask=m) for a, b in zip(frames, truths)]))
+
+
+def _corrected(clip, spec: TimingSpec, settings: CorrectionSettings, orientation=None) -> list[np.ndarray]:
+    c = Corrector(spec, settings, velocity=orientation)
+    out = [o.image for k, f in enumerate(clip) for o in c.push(f, k / spec.fps)]
+    return out + [o.image for o in c.finish()]
+
+
+def gyro_video(rng: np.random.Generator, photos=()) -> CaseResult:
+    """A shaking, turning camera's 45 frames corrected along its gyro (axes, offset, bias, focal length and
+    readout found by synchronisation): the share of the exact per-pixel correction's PSNR gain, beside vision
+    alone's (its readout given, no field of view)."""
+    scene, kind = draw_content(rng, photos)
+    if min(scene.shape[:2]) < 1200:  # room for a turn of 30 degrees and the shake around the frame
+        scene = cv2.resize(scene, None, fx=1200 / min(scene.shape[:2]), fy=1200 / min(scene.shape[:2]),
+                           interpolation=cv2.INTER_CUBIC)
+    cam, timing, imu, drawn = _shaky_camera(rng)
+    frames = 45
+    pairs = list(render_clip(scene, cam, timing, frames))
+    clip, truth = [p[0] for p in pairs], [p[1] for p in pairs]
+    case = {"content": kind, **drawn, "frames": frames}
+    a = (H - 1) / 2
+    interp = WarpOptions().interp
+    exact = [remap_image(rs, *cam.correction_maps(k / timing.fps, timing, a), interp=interp)
+             for k, rs in enumerate(clip)]
+    base = _mean_psnr(clip, truth)
+    full = _mean_psnr(exact, truth) - base
+    log = simulated_log(cam, -0.5, frames / timing.fps + 0.5, imu, seed=int(rng.integers(1 << 30)))
+    sync = synchronise([luma_u8(f) for f in clip], np.arange(frames) / timing.fps, log)
+    vision = _corrected(clip, TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings())
+    measures = {"vision_share": (_mean_psnr(vision, truth) - base) / full}
+    if not sync.synced:
+        return CaseResult("gyro_video", 0, case, measures, "not synchronised: " + sync.reason.split(":")[0])
+    spec = TimingSpec(readout_fraction=sync.readout_fraction or drawn["readout"], fps=timing.fps)
+    settings = CorrectionSettings(hfov_deg=fov_from_focal(W, sync.focal_px))
+    out = _corrected(clip, spec, settings, CameraOrientation.from_gyro(log, sync))
+    share = (_mean_psnr(out, truth) - base) / full
+    measures.update(gain_share=share, gain_db=_mean_psnr(out, truth) - base,
+                    sharpness_kept=float(np.median([sharpness_kept(o, g) for o, g in zip(out, truth)])))
+    return CaseResult("gyro_video", 0, case, measures, "below 95 % of the exact gain" if share < 0.95 else "")
+
+
 #: The features, by name.
 FEATURES: dict[str, Callable[..., CaseResult]] = {
-    "motion_pair": motion_pair, "still_global": still_global, "readout_shaky": readout_shaky}
+    "motion_pair": motion_pair, "still_global": still_global, "readout_shaky": readout_shaky,
+    "gyro_video": gyro_video}
 
 
 def run_case(feature: str, seed: int, photos=()) -> CaseResult:

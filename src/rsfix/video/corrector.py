@@ -50,6 +50,7 @@ from ..rs.scan import from_scan, to_scan
 from ..stabilize.framing import Framing
 from ..timing import SensorTiming, TimingSpec
 from .cuts import ShotDetector
+from .gyro_run import GyroRun, gyro_plan
 from .jello import Fallback, PathRun
 from .plan import (
     Plan,
@@ -58,6 +59,7 @@ from .plan import (
     fixed_plan,
     focal_px,
     known_motion,
+    split_motion,
     tracker_for,
 )
 from .temporal import FrameMotion, Replay
@@ -261,16 +263,21 @@ class Corrector:
         A fixed zoom (not ``"auto"``) and no stabilisation: those need the whole clip first.
     fps : float, optional
         The nominal frame rate (default ``timing.fps``); frames pushed without a time are ``1 / fps`` apart.
-    velocity : (vx, vy), optional
-        Known constant velocity in px/s of the scan-oriented frame; skips motion detection.
+    velocity : (vx, vy) or CameraOrientation, optional
+        The known motion, so that none is searched in the frames: a constant velocity in px/s of the scan-oriented
+        frame, or the camera's orientation from a synchronised gyro (:mod:`rsfix.path.orientation`, on the
+        frames' clock): each frame is then corrected along it (:mod:`rsfix.video.gyro_run`; the lens from
+        ``settings``), and ``settings.stabilize`` smooths it (the log is known ahead of the frames).
     source : str
         Names the stream in errors.
     """
 
     def __init__(self, timing: TimingSpec, settings: CorrectionSettings = CorrectionSettings(), *,
-                 fps: float | None = None, velocity: tuple[float, float] | None = None, source: str = "the stream"):
+                 fps: float | None = None, velocity=None, source: str = "the stream"):
+        velocity, orientation = split_motion(velocity, settings)
         check_video_settings(settings, velocity)
-        if settings.stabilize is not None:
+        self._orientation = orientation
+        if settings.stabilize is not None and orientation is None:
             raise InputError("stabilisation looks at the whole clip before its first frame: correct a file with "
                              "correct_video to stabilise it")
         if settings.zoom in ZOOMS:
@@ -303,6 +310,7 @@ class Corrector:
     def _planned(cls, plan: Plan, settings: CorrectionSettings, velocity, source: str) -> "Corrector":
         """A corrector with what a first pass over the clip found (:func:`rsfix.video.pipeline.correct_video`)."""
         self = cls.__new__(cls)  # correct_video has checked the settings
+        self._orientation = None  # in the plan (plan.gyro)
         self._init(None, settings, velocity, source, plan)
         self._fps = plan.fps
         return self
@@ -317,6 +325,8 @@ class Corrector:
             job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, plan.framing,
                             settings.warp, focal_px(settings, t))
             return _DenseRun(self._write, job, self.source, lag=0 if settings.latency == "low" else 1)
+        if plan.gyro is not None:
+            return GyroRun(self._write, plan.gyro, t, plan.anchor_row, plan.framing, settings.warp)
         tracker = Replay(plan.precomputed, self.source) if plan.precomputed is not None else tracker_for(settings, t)
         warp = _global_warp(plan, settings, self._write)
         if _uses_path(settings, plan, velocity):
@@ -357,7 +367,9 @@ class Corrector:
         if self._size is None:
             self._size = (rows, cols)
             if self.plan is None:
-                self.plan = fixed_plan(self.timing.resolve(rows, cols, self._fps), self._fps, self.settings)
+                t = self.timing.resolve(rows, cols, self._fps)
+                gyro = None if self._orientation is None else gyro_plan(self._orientation, self.settings, t)
+                self.plan = fixed_plan(t, self._fps, self.settings, gyro=gyro)
                 self._run = self._runner(self.plan)
         elif self._size != (rows, cols):
             raise InputError(f"{self.source}: frame {self.pushed} is {cols}x{rows}, the first was "

@@ -43,6 +43,7 @@ from ..stabilize.framing import (
 from ..stabilize.smooth import stabilise
 from ..timing import SensorTiming, TimingSpec
 from .corrector import Corrector
+from .gyro_run import gyro_fixes, gyro_plan
 from .jello import measure_path
 from .plan import (
     Plan,
@@ -50,6 +51,7 @@ from .plan import (
     corrections_for,
     fixed_plan,
     known_motion,
+    split_motion,
     tracker_for,
 )
 from .stages import BackgroundWriter, depth_for, prefetch
@@ -146,8 +148,20 @@ def _measure_all(frames, settings: CorrectionSettings, velocity, t: SensorTiming
         decoded.close()  # its thread stopped now, also after Ctrl-C (it went on decoding the clip, 2 s)
 
 
+def _gyro_plan(gyro, t: SensorTiming, fps: float, settings: CorrectionSettings, a: float, total: int) -> Plan:
+    """The plan along the gyro with zoom ``auto`` or ``dynamic``: each frame's map at its nominal time ``k / fps``
+    (the gyro's span, where the frame count is not known)."""
+    start, end = gyro.orientation.span_s
+    n = total or max(1, int((end - max(start, 0.0)) * fps))
+    fixes = gyro_fixes(gyro, t, a, np.arange(n) / fps)
+    zooms = None if settings.zoom != "dynamic" else dynamic_zoom(fixes, t.cols, t.rows, ZOOM_SMOOTH_S * fps)
+    zoom = float(zooms.max()) if zooms is not None else float(settings.zoom) if settings.zoom not in ZOOMS \
+        else auto_zoom(fixes, t.cols, t.rows)
+    return Plan(t, fps, zoom, a, None, total or None, Framing(zoom, t.cols, t.rows, zooms=zooms), None, None, gyro)
+
+
 def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocity, progress: Progress,
-          max_frames: int | None) -> Plan:
+          max_frames: int | None, orientation=None) -> Plan:
     info = src.info
     total = info.frames if max_frames is None or info.frames is None else min(info.frames, max_frames)
     fps = info.fps or timing.fps
@@ -156,8 +170,11 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     rows, cols = (info.width, info.height) if settings.scan.is_transposed else (info.height, info.width)
     t = timing.resolve(rows, cols, fps)
     a = anchor_row(t, settings.anchor)
-    if settings.zoom not in ZOOMS and settings.stabilize is None:
-        return fixed_plan(t, fps, settings, total)
+    gyro = None if orientation is None else gyro_plan(orientation, settings, t)
+    if settings.zoom not in ZOOMS and (settings.stabilize is None or gyro is not None):
+        return fixed_plan(t, fps, settings, total, gyro)
+    if gyro is not None:  # nothing to measure: the gyro states every frame's map (at the nominal frame times)
+        return _gyro_plan(gyro, t, fps, settings, a, total if total is not None else 0)
     with open_source(source, fps=timing.fps) as first_pass, one_blas_thread():  # the frames it will correct
         pre, steps, bands = _measure_all(islice(first_pass.frames(), max_frames), settings, velocity, t, a, progress,
                                          total)
@@ -303,13 +320,17 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     settings : CorrectionSettings
         ``trajectory="accelerating"`` works with both models here.
     encode : EncodeOptions
-    velocity : (vx, vy), optional
-        Known constant velocity in px/s of the scan-oriented frame; skips motion detection.
+    velocity : (vx, vy) or CameraOrientation, optional
+        The camera's motion where it is known, so that no motion is searched in the frames: a constant velocity in
+        px/s of the scan-oriented frame, or the camera's orientation from a synchronised gyro
+        (:class:`rsfix.path.orientation.CameraOrientation`: each row corrected along it, :mod:`rsfix.video.gyro_run`;
+        stabilised along its smoothed path; the lens from ``settings``: ``lens`` or ``hfov_deg``).
     force : bool
         Replace an existing output.
     progress : callable, optional
         :data:`Progress`.
     """
+    velocity, orientation = split_motion(velocity, settings)
     check_video_settings(settings, velocity)
     live = _live_input(source, settings)
     source = live.spec
@@ -320,7 +341,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     writer = None
     restore = _stop_on_signals(src) if live.input_format is not None else None
     try:
-        plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames)
+        plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames, orientation)
         writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force),
                                   depth_for(plan.timing.cols, plan.timing.rows))  # encodes in a thread
         motions, latency = _correct_frames(src, writer, plan, settings, velocity, source, progress, live.max_frames)

@@ -17,7 +17,7 @@ from ..stabilize.smooth import StabilisedPath
 from ..timing import SensorTiming
 from .temporal import FrameMotion, MotionTracker
 
-__all__ = ["Plan", "fixed_plan", "check_video_settings", "known_motion", "focal_px", "tracker_for",
+__all__ = ["Plan", "fixed_plan", "split_motion", "check_video_settings", "known_motion", "focal_px", "tracker_for",
            "corrections_for"]
 
 
@@ -34,12 +34,15 @@ class Plan:
     framing: Framing          # each frame's zoom and stabilising shift
     stabilised: StabilisedPath | None
     bands: list | None        # every pair's bands, from the first pass
+    gyro: object = None       # GyroPlan (rsfix.video.gyro_run): the frames corrected along the gyro
 
 
-def fixed_plan(t: SensorTiming, fps: float, settings: CorrectionSettings, total: int | None = None) -> Plan:
-    """The plan of a fixed zoom without stabilisation: nothing to measure first."""
+def fixed_plan(t: SensorTiming, fps: float, settings: CorrectionSettings, total: int | None = None,
+               gyro=None) -> Plan:
+    """The plan of a fixed zoom without stabilisation (or with the gyro's): nothing to measure first."""
     zoom = float(settings.zoom)
-    return Plan(t, fps, zoom, anchor_row(t, settings.anchor), None, total, Framing(zoom, t.cols, t.rows), None, None)
+    return Plan(t, fps, zoom, anchor_row(t, settings.anchor), None, total, Framing(zoom, t.cols, t.rows), None, None,
+                gyro)
 
 
 def check_video_settings(settings: CorrectionSettings, velocity) -> None:
@@ -50,6 +53,16 @@ def check_video_settings(settings: CorrectionSettings, velocity) -> None:
                          "trajectories")
     if settings.model == "dense" and velocity is not None:
         raise InputError("the dense model measures motion per pixel: a given velocity works with the global model")
+
+
+def split_motion(velocity, settings: CorrectionSettings):
+    """``(velocity, orientation)`` of the known motion a video correction was given (``velocity``: a constant
+    velocity, or a :class:`~rsfix.path.orientation.CameraOrientation` from a gyro)."""
+    if velocity is None or not hasattr(velocity, "rotations"):
+        return velocity, None
+    if settings.model == "dense":
+        raise InputError("the gyro drives the global model's correction: not the dense model's", param="model")
+    return None, velocity
 
 
 def known_motion(velocity, i: int, time_s: float) -> FrameMotion:
