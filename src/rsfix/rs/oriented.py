@@ -22,8 +22,12 @@ __all__ = ["Optics", "OrientedRows", "oriented_rows", "ROW_MARGIN"]
 
 #: Rows beyond the frame (as a share of its height) whose read instants are tabled: a fixed point may pass them.
 ROW_MARGIN = 0.5
-#: Fixed-point steps per pixel (the row moves by ``(|v_y| tau)^n``: below 1e-6 px at a tenth after six).
-STEPS = 6
+#: Projections per pixel: two fixed-point steps, Aitken's extrapolation, and the rest plain steps (at 1080p with
+#: 40 deg/s shake through an 82-degree lens, three are within 0.01 px of the converged map; plain steps alone: 0.4
+#: px after two, 0.035 after three).
+STEPS = 3
+#: The map is computed every this many output pixels and interpolated (0.015 px from every pixel's at 1080p).
+GRID_STEP_PX = 16
 
 
 @dataclass(frozen=True)
@@ -68,19 +72,25 @@ class OrientedRows:
         (cx, cy), f = o.centre, o.focal_px
         xu, yu = (x, y) if o.lens is None or o.rectilinear else o.lens.undistort(x, y)
         ray = np.stack([(xu - cx) / f, (yu - cy) / f, np.ones_like(xu, dtype=np.float64)], -1)
-        row = np.asarray(y, np.float64)
-        for _ in range(STEPS):
+        def read_at(row):
             c = np.einsum("...ij,...j->...i", self._turn_at(row), ray)
             z = np.where(c[..., 2] > 1e-6, c[..., 2], np.nan)
             qx, qy = cx + f * c[..., 0] / z, cy + f * c[..., 1] / z
-            if o.lens is not None:
-                qx, qy = o.lens.distort(qx, qy)
-            row = qy
-        return qx, qy
+            return (qx, qy) if o.lens is None else o.lens.distort(qx, qy)
+
+        r0 = np.asarray(y, np.float64)
+        r1 = read_at(r0)[1]
+        r2 = read_at(r1)[1]
+        bend = r2 - 2 * r1 + r0  # Aitken's step: the fixed point of a steady contraction from three of its points
+        safe = np.abs(bend) > 1e-9
+        row = np.where(safe, r0 - (r1 - r0) ** 2 / np.where(safe, bend, 1.0), r2)
+        for _ in range(STEPS - 3):
+            row = read_at(row)[1]
+        return read_at(row)
 
     def plane_maps(self, shape: tuple[int, int], subsampling=(1, 1), framing=None) -> tuple[np.ndarray, np.ndarray]:
         """As :meth:`rsfix.rs.rotation.RotationMotion.plane_maps`."""
-        return grid_maps(self.source_points, shape, subsampling, framing)
+        return grid_maps(self.source_points, shape, subsampling, framing, GRID_STEP_PX)
 
 
 def oriented_rows(orientation, frame_time_s: float, row_time_s: float, rows: int, output,

@@ -153,32 +153,32 @@ class TurningRows:
         return grid_maps(self.source_points, shape, subsampling, framing)
 
 
-def grid_maps(source_points, shape: tuple[int, int], subsampling=(1, 1), framing=None) -> tuple[np.ndarray, np.ndarray]:
+def grid_maps(source_points, shape: tuple[int, int], subsampling=(1, 1), framing=None,
+              step: int = MAP_STEP_PX) -> tuple[np.ndarray, np.ndarray]:
     """The source map of a smooth ``source_points(x, y)`` (luma-grid pixels) for a plane of ``shape`` with
-    ``subsampling`` (sx, sy), ``framing`` (3 x 3) applied first: computed every :data:`MAP_STEP_PX` and
-    interpolated."""
+    ``subsampling`` (sx, sy), ``framing`` (3 x 3) applied first: computed every ``step`` output pixels
+    (:data:`MAP_STEP_PX`) and interpolated."""
     h, w = shape
     sx, sy = subsampling
     f = np.eye(3) if framing is None else np.asarray(framing, np.float64)
-    n = int(np.ceil((w - 1) / MAP_STEP_PX)) + 1, int(np.ceil((h - 1) / MAP_STEP_PX)) + 1
-    gx, gy = np.arange(n[0]) * float(MAP_STEP_PX), np.arange(n[1]) * float(MAP_STEP_PX)  # to the edges, or past
+    n = int(np.ceil((w - 1) / step)) + 1, int(np.ceil((h - 1) / step)) + 1
+    gx, gy = np.arange(n[0]) * float(step), np.arange(n[1]) * float(step)  # to the edges, or past
     xx, yy = np.meshgrid(gx * sx + (sx - 1) / 2, gy * sy + (sy - 1) / 2)  # luma-grid positions
     px = f[0, 0] * xx + f[0, 1] * yy + f[0, 2]
     py = f[1, 0] * xx + f[1, 1] * yy + f[1, 2]
     qx, qy = source_points(px, py)
     # the offset from the plane's own pixel is interpolated (small and smooth; remap's 1/32 px weights)
     qx, qy = (qx - (sx - 1) / 2) / sx - gx[None, :], (qy - (sy - 1) / 2) / sy - gy[:, None]
-    up = _upsample(np.dstack([qx, qy]), w, h)
+    up = _upsample(np.dstack([qx, qy]), w, h, step)
     return up[..., 0] + np.arange(w, dtype=np.float32)[None, :], up[..., 1] + np.arange(h, dtype=np.float32)[:, None]
 
 
-def _upsample(grid: np.ndarray, w: int, h: int) -> np.ndarray:
-    """Bilinear interpolation of values (channels) on every :data:`MAP_STEP_PX`-th pixel (from 0) to every pixel
-    of a ``h`` x ``w`` plane (both offsets in one remap)."""
-    mx = np.broadcast_to((np.arange(w, dtype=np.float32) / MAP_STEP_PX)[None, :], (h, w))
-    my = np.broadcast_to((np.arange(h, dtype=np.float32) / MAP_STEP_PX)[:, None], (h, w))
-    return cv2.remap(grid.astype(np.float32), np.ascontiguousarray(mx), np.ascontiguousarray(my),
-                     cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+def _upsample(grid: np.ndarray, w: int, h: int, step: int = MAP_STEP_PX) -> np.ndarray:
+    """Bilinear interpolation of values (channels) on every ``step``-th pixel (from 0) to every pixel of a ``h`` x
+    ``w`` plane (both offsets in one scaling warp)."""
+    scale = np.float32([[1.0 / step, 0.0, 0.0], [0.0, 1.0 / step, 0.0]])
+    return cv2.warpAffine(grid.astype(np.float32), scale, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                          borderMode=cv2.BORDER_REPLICATE)
 
 
 @dataclass(frozen=True)
