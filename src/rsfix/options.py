@@ -416,6 +416,9 @@ class CorrectionSettings:
     stabilize_path : StabilizePath or str
         ``"l1"``: the L1-optimal path within the crop instead of the Gaussian (``stabilize`` then only turns
         stabilisation on).
+    horizon_lock : bool
+        Video along a gyro with an accelerometer: each output frame turned about its centre so that the horizon is
+        level (the accelerometer's gravity fixes the roll; :meth:`rsfix.path.orientation.CameraOrientation.levelled`).
     max_crop : float
         The L1 path's crop with ``zoom`` auto or dynamic, a share of the width and of the height (0.1: the
         output keeps 90 % of each, zoom <= 1 / 0.9); with a fixed zoom, the zoom's.
@@ -449,6 +452,7 @@ class CorrectionSettings:
     stabilize: float | None = None
     stabilize_path: StabilizePath = StabilizePath.GAUSSIAN
     max_crop: float = DEFAULT_MAX_CROP
+    horizon_lock: bool = False
     lens: object | None = None
     undistort: bool = False
     latency: Latency = Latency.FULL

@@ -150,3 +150,36 @@ def test_frames_the_gyro_does_not_cover_are_left_as_they_are(scene):
     out = _run(clip, TimingSpec(readout_fraction=0.8, fps=F), CorrectionSettings(hfov_deg=60.0), short)
     by = [o.motion.corrected_by for o in out]
     assert by[0] == "gyro" and by[-1] == "none" and np.array_equal(out[-1].image, clip[-1])
+
+
+def test_the_horizon_lock_levels_every_instant_by_the_accelerometer(scene):
+    """A log with the accelerometer's gravity (camera rolled 12 degrees and rolling on): the levelled orientation's
+    up points straight up the picture at every instant (1e-3 rad), its pan and tilt kept; a log without an
+    accelerometer says it cannot lock the horizon."""
+    from dataclasses import replace
+
+    from rsfix.errors import InputError
+    from rsfix.gyro.read import GyroAxes, GyroLog
+    from rsfix.gyro.sync import GyroSync
+
+    cam = RotatingCamera((4.0, -6.0, 9.0), 250.0, shake=SHAKE)
+    o = _exact_orientation(cam)
+    r0 = cam._rotations([o.t_s[0]])[0]  # the orientation's reference: its first sample
+    up_world = np.array([np.sin(np.radians(12)), -np.cos(np.radians(12)), 0.0])  # up, in the t = 0 view's axes
+    accel = 9.81 * np.einsum("nji,j->ni", cam._rotations(o.t_s), up_world)  # specific force at rest: up
+    accel += np.random.default_rng(0).normal(0, 0.5, accel.shape)
+    axes = AXIS_MAPPINGS[5]
+    log = GyroLog(o.t_s, body_rates(cam, o.t_s) @ axes, accel @ axes, GyroAxes.IMU, "simulated")
+    sync = GyroSync(True, "", 0.0, 1e-4, axes, np.zeros(3), 250.0)
+    got = CameraOrientation.from_gyro(log, sync)
+    np.testing.assert_allclose(got.up, r0.T @ up_world, atol=5e-3)
+    level = got.levelled()
+    t = np.linspace(0.0, 2.0, 9)
+    u = np.einsum("nji,j->ni", level.rotations(t), level.up)
+    assert np.abs(u[:, 0]).max() < 1e-3 and (u[:, 1] < -0.9).all()
+    view = np.einsum("nij,j->ni", got.rotations(t), [0.0, 0.0, 1.0])  # the optical axis is kept
+    np.testing.assert_allclose(np.einsum("nij,j->ni", level.rotations(t), [0.0, 0.0, 1.0]), view, atol=1e-9)
+    with pytest.raises(InputError, match="no accelerometer"):
+        CameraOrientation.from_gyro(replace(log, accel_m_s2=None), sync).levelled()
+    with pytest.raises(InputError, match="horizon lock"):
+        Corrector(TimingSpec(readout_fraction=0.5, fps=F), CorrectionSettings(horizon_lock=True))

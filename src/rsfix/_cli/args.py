@@ -222,6 +222,7 @@ def correction_settings(args: argparse.Namespace) -> CorrectionSettings:
                               smooth=not args.no_smooth, stabilize=stabilize,
                               stabilize_path=args.stabilize_path or "gaussian",
                               max_crop=DEFAULT_MAX_CROP if args.max_crop is None else args.max_crop,
+                              horizon_lock=getattr(args, "horizon_lock", False),
                               lens=None if args.lens is None else read_lens(args.lens),
                               undistort=args.undistort and args.lens is not None,  # else the camera table's lens
                               latency=getattr(args, "latency", None) or (

@@ -165,6 +165,10 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "it) or l1, the L1-optimal path of Grundmann et al. 2011: it holds the view still where "
                         "the crop allows, pans at constant speed elsewhere and eases between, and never moves a "
                         "frame further than the crop hides (--max-crop, or the --zoom factor given)")
+    v.add_argument("--horizon-lock", action="store_true",
+                   help="keep the horizon level: each frame is turned about its centre so that the gravity the "
+                        "camera's accelerometer felt points straight down the picture (along a synchronised gyro "
+                        "with an accelerometer only; with --stabilize, the smoothed view is levelled)")
     v.add_argument("--max-crop", type=percent, metavar="PERCENT",
                    help=f"the l1 path's largest crop, percent of the width and of the height (default "
                         f"{100 * DEFAULT_MAX_CROP:g}: the output shows at least 90 %% of each, a zoom of up to 1.11; a "

@@ -95,6 +95,8 @@ def _refuse_video_options(args: argparse.Namespace) -> None:
     if Path(args.input).is_dir():
         raise InputError(f"{args.input}: a folder without images (a sequence needs image files)")
     _check_still(Path(args.input))
+    if getattr(args, "horizon_lock", False):
+        raise InputError("--horizon-lock levels a video along its gyro: INPUT is a still image")
     if args.stabilize is not None or args.stabilize_path:
         raise InputError("--stabilize smooths the camera's path over a video's frames: give a video or an image "
                          "sequence")

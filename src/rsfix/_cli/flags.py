@@ -16,6 +16,7 @@ FLAGS = {
     "force": "--force",
     "fps": "--fps",
     "hfov_deg": "--fov",
+    "horizon_lock": "--horizon-lock",
     "lens": "--lens",
     "model": "--model",
     "pixel_clock_hz": "--pixel-clock",

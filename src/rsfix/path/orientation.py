@@ -10,13 +10,13 @@ used: the correction maps each row through ``R(t_row)^T R(t_anchor)``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["CameraOrientation", "quat_to_matrix", "GYRO_SMOOTH_MAX_S"]
+__all__ = ["CameraOrientation", "quat_to_matrix", "gravity_up", "GYRO_SMOOTH_MAX_S"]
 
 #: The longest Gaussian (seconds, standard deviation) the orientation is smoothed with for stabilisation.
 GYRO_SMOOTH_MAX_S = 5.0
@@ -54,6 +54,7 @@ class CameraOrientation:
     t_s: np.ndarray
     quat: np.ndarray
     source: str = "gyro"
+    up: np.ndarray | None = None  # the world's up (unit, in the first sample's axes), from the accelerometer
 
     @classmethod
     def from_rates(cls, t_s, rate_rad_s, source: str = "gyro") -> "CameraOrientation":
@@ -80,7 +81,11 @@ class CameraOrientation:
             np.asarray(sync.axes, np.float64).T
         t = np.asarray(log.t_s, np.float64) + float(sync.offset_s)
         keep = np.concatenate([[True], np.diff(t) > 0])  # repeated sample times (jitter) once
-        return cls.from_rates(t[keep], rates[keep], log.source)
+        out = cls.from_rates(t[keep], rates[keep], log.source)
+        if log.accel_m_s2 is None:
+            return out
+        accel = np.asarray(log.accel_m_s2, np.float64)[keep] @ np.asarray(sync.axes, np.float64).T
+        return replace(out, up=gravity_up(out, accel))
 
     @property
     def span_s(self) -> tuple[float, float]:
@@ -126,7 +131,31 @@ class CameraOrientation:
         k /= k.sum()
         padded = np.concatenate([_reflect(q[::-1], r)[::-1], q, _reflect(q, r)]) if r else q
         out = np.stack([np.convolve(padded[:, c], k, mode="valid") for c in range(4)], -1)
-        return CameraOrientation(grid, out / np.linalg.norm(out, axis=-1, keepdims=True), self.source + ", smoothed")
+        return CameraOrientation(grid, out / np.linalg.norm(out, axis=-1, keepdims=True), self.source + ", smoothed",
+                                 self.up)
+
+    def levelled(self) -> "CameraOrientation":
+        """The orientation turned about each instant's optical axis so that the world's :attr:`up` points straight
+        up the picture (the horizon level: ``--horizon-lock``); the camera's pan and tilt are kept."""
+        if self.up is None:
+            raise InputError(f"{self.source}: the horizon lock needs the accelerometer's gravity, and this log has "
+                             "no accelerometer")
+        r = self.rotations(self.t_s)
+        u = np.einsum("nji,j->ni", r, self.up)  # up in each instant's camera axes (x right, y down)
+        phi = np.arctan2(u[:, 0], -u[:, 1])  # how far up leans to the right of the picture's up
+        turn = _quat_exp(np.column_stack([np.zeros_like(phi), np.zeros_like(phi), phi]))  # about z
+        q = _quat_mul(self.quat, turn)
+        return CameraOrientation(self.t_s, q, self.source + ", level", self.up)
+
+
+def gravity_up(orientation: CameraOrientation, accel_m_s2: np.ndarray) -> np.ndarray | None:
+    """The world's up in the orientation's reference axes: the accelerometer's specific force (camera axes, at the
+    orientation's samples; at rest it points up) turned into the reference and averaged (the camera's own
+    accelerations average out over a clip); None where it is too weak to say (under 0.5 g on average)."""
+    world = np.einsum("nij,nj->ni", orientation.rotations(orientation.t_s), np.asarray(accel_m_s2, np.float64))
+    mean = np.nanmean(world, axis=0)
+    n = float(np.linalg.norm(mean))
+    return None if not np.isfinite(n) or n < 4.9 else mean / n
 
 
 def _quat_log(q: np.ndarray) -> np.ndarray:

@@ -54,7 +54,6 @@ from .gyro_run import GyroRun, gyro_plan
 from .jello import Fallback, PathRun
 from .plan import (
     Plan,
-    check_video_settings,
     corrections_for,
     fixed_plan,
     focal_px,
@@ -274,8 +273,7 @@ class Corrector:
 
     def __init__(self, timing: TimingSpec, settings: CorrectionSettings = CorrectionSettings(), *,
                  fps: float | None = None, velocity=None, source: str = "the stream"):
-        velocity, orientation = split_motion(velocity, settings)
-        check_video_settings(settings, velocity)
+        velocity, orientation = split_motion(velocity, settings)  # and checks the settings against it
         self._orientation = orientation
         if settings.stabilize is not None and orientation is None:
             raise InputError("stabilisation looks at the whole clip before its first frame: correct a file with "

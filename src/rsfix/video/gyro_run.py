@@ -91,8 +91,8 @@ def gyro_fixes(gyro: GyroPlan, t: SensorTiming, anchor_row: float, times_s) -> l
 
 
 def gyro_plan(orientation, settings, t: SensorTiming) -> GyroPlan:
-    """The :class:`GyroPlan` of ``orientation`` with the settings' lens (``lens``, else ``hfov_deg``) and
-    stabilisation (``stabilize``: the orientation smoothed by a Gaussian of that many seconds)."""
+    """The :class:`GyroPlan` of ``orientation`` with the settings' lens (``lens``, else ``hfov_deg``), stabilisation
+    (``stabilize``: the orientation smoothed by a Gaussian of that many seconds) and ``horizon_lock``."""
     lens = frame_lens(settings, t)
     focal = lens.fx if lens is not None else focal_px(settings, t)
     if focal is None:
@@ -102,4 +102,6 @@ def gyro_plan(orientation, settings, t: SensorTiming) -> GyroPlan:
         raise InputError("the L1 path smooths the image motion vision measures; along the gyro the orientation is "
                          "smoothed by a Gaussian: leave {stabilize_path} out", param="stabilize_path")
     output = orientation if settings.stabilize is None else orientation.smoothed(settings.stabilize)
+    if settings.horizon_lock:
+        output = output.levelled()
     return GyroPlan(orientation, output, float(focal), lens, bool(settings.undistort))

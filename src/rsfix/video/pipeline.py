@@ -47,7 +47,6 @@ from .gyro_run import gyro_fixes, gyro_plan
 from .jello import measure_path
 from .plan import (
     Plan,
-    check_video_settings,
     corrections_for,
     fixed_plan,
     known_motion,
@@ -330,8 +329,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     progress : callable, optional
         :data:`Progress`.
     """
-    velocity, orientation = split_motion(velocity, settings)
-    check_video_settings(settings, velocity)
+    velocity, orientation = split_motion(velocity, settings)  # and checks the settings against it
     live = _live_input(source, settings)
     source = live.spec
     progress = progress or _no_progress

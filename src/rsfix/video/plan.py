@@ -45,7 +45,10 @@ def fixed_plan(t: SensorTiming, fps: float, settings: CorrectionSettings, total:
                 gyro)
 
 
-def check_video_settings(settings: CorrectionSettings, velocity) -> None:
+def check_video_settings(settings: CorrectionSettings, velocity, gyro: bool = False) -> None:
+    if settings.horizon_lock and not gyro:
+        raise InputError("the horizon lock levels the picture by the accelerometer's gravity: it needs a gyro log with "
+                         "an accelerometer, and the correction along it", param="horizon_lock")
     if settings.affine != "exact" or settings.scaler != "exact":
         raise InputError("affine and scaler 'paper' are for still images; video uses the exact model")
     if settings.trajectory == "path" and velocity is not None:
@@ -59,9 +62,11 @@ def split_motion(velocity, settings: CorrectionSettings):
     """``(velocity, orientation)`` of the known motion a video correction was given (``velocity``: a constant
     velocity, or a :class:`~rsfix.path.orientation.CameraOrientation` from a gyro)."""
     if velocity is None or not hasattr(velocity, "rotations"):
+        check_video_settings(settings, velocity)
         return velocity, None
     if settings.model == "dense":
         raise InputError("the gyro drives the global model's correction: not the dense model's", param="model")
+    check_video_settings(settings, None, gyro=True)
     return None, velocity
 
 
