@@ -420,8 +420,9 @@ class CorrectionSettings:
         Video along a gyro with an accelerometer: each output frame turned about its centre so that the horizon is
         level (the accelerometer's gravity fixes the roll; :meth:`rsfix.path.orientation.CameraOrientation.levelled`).
     max_crop : float
-        The L1 path's crop with ``zoom`` auto or dynamic, a share of the width and of the height (0.1: the
-        output keeps 90 % of each, zoom <= 1 / 0.9); with a fixed zoom, the zoom's.
+        The stabilisation's crop with ``zoom`` auto (and the L1 path's with dynamic), a share of the width and of
+        the height (0.1: the output keeps 90 % of each, zoom <= 1 / 0.9): the L1 path keeps within it, the
+        Gaussian's strength is lowered until its zoom does; with a fixed zoom, the zoom's.
     lens : rsfix.lens.Lens, optional
         The lens (fisheye model): the global model measures and corrects in its pinhole's geometry
         (:mod:`rsfix.lens`) and writes the lens's geometry back ...

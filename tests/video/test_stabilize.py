@@ -202,3 +202,24 @@ def test_a_rolling_shake_is_stabilised_too(photo, tmp_path, path):
     # the measured and smoothed roll are reported for every frame (--motion-log)
     turn = np.array([m.camera_roll_rad - m.smoothed_roll_rad for m in rep.motions])
     assert np.degrees(np.abs(turn)).max() > 0.2 and "camera_roll_deg" in rep.motions[0].to_json()
+
+
+def test_a_smoothing_that_would_crop_past_max_crop_is_lowered_and_said(clip, tmp_path, capsys):
+    """--stabilize 3 with --max-crop 3 (a pan of 120 px/s: a steadier path moves each frame further): the zoom stays
+    within the crop (1 / 0.97), the smoothing is lowered and the output says so with the flags that change it; a
+    fixed zoom takes the smoothing as asked."""
+    import json
+
+    from rsfix._cli.main import main
+
+    out = tmp_path / "o" / "%03d.png"
+    out.parent.mkdir()
+    args = ["correct", str(clip["src"]), "-o", str(out), "--fps", "30", "--readout-fraction", str(FRACTION), "--quiet"]
+    assert main(args + ["--stabilize", "3", "--max-crop", "3", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["zoom"] <= 1 / 0.97 + 1e-9 and doc["stabilize_s"] < 3 and doc["stabilize_asked_s"] == 3, doc
+    assert main(args + ["--stabilize", "3", "--max-crop", "3", "--force"]) == 0
+    said = capsys.readouterr().out
+    assert "was lowered to" in said and "--max-crop" in said
+    assert main(args + ["--stabilize", "3", "--zoom", "1.05", "--json", "--force"]) == 0
+    assert json.loads(capsys.readouterr().out)["stabilize_s"] == 3

@@ -159,7 +159,8 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         f"(its standard deviation, up to 10; default {DEFAULT_STRENGTH_S:g}: larger holds the view "
                         "steadier and "
                         "crops more) and each frame is moved onto it, its roll too where the camera rolls; the zoom "
-                        "is then 'auto' unless --zoom is given; cuts restart the smoothing")
+                        "is then 'auto' unless --zoom is given, and SECONDS is lowered where the crop would pass "
+                        "--max-crop (said); along a gyro, its orientation is smoothed; cuts restart the smoothing")
     v.add_argument("--stabilize-path", choices=STABILIZE_PATHS,
                    help="how --stabilize smooths the path (implies --stabilize): gaussian (default; SECONDS sets "
                         "it) or l1, the L1-optimal path of Grundmann et al. 2011: it holds the view still where "
@@ -170,10 +171,11 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "camera's accelerometer felt points straight down the picture (along a synchronised gyro "
                         "with an accelerometer only; with --stabilize, the smoothed view is levelled)")
     v.add_argument("--max-crop", type=percent, metavar="PERCENT",
-                   help=f"the l1 path's largest crop, percent of the width and of the height (default "
+                   help=f"the stabilisation's largest crop, percent of the width and of the height (default "
                         f"{100 * DEFAULT_MAX_CROP:g}: the output shows at least 90 %% of each, a zoom of up to 1.11; a "
-                        "larger crop holds steadier); the zoom then follows from the result (auto, or dynamic); "
-                        "with --stabilize-path l1 only")
+                        "larger crop holds steadier): the l1 path keeps within it, and the Gaussian's SECONDS is "
+                        "lowered (and said) where its zoom would crop more; the zoom then follows from the result "
+                        "(auto, or dynamic for l1); with --stabilize")
     v.add_argument("--motion-log", metavar="FILE", help="write per-frame displacement, velocity, acceleration, "
                                                        "validity, the model used and, with --stabilize, the measured "
                                                        "and smoothed path (.csv or .json)")

@@ -63,7 +63,8 @@ class VideoCorrected:
                 "expected_frames": rep.expected_frames,
                 "truncated": rep.truncated, "bit_depth": rep.bit_depth, "pix_fmt": rep.pix_fmt or None,
                 "frames_by_model": rep.frames_corrected_by, "gyro": self.gyro,
-                "stabilize_s": settings.stabilize if settings.stabilize_path != "l1" else None,
+                "stabilize_s": rep.stabilize_s if settings.stabilize_path != "l1" else None,
+                "stabilize_asked_s": settings.stabilize if settings.stabilize_path != "l1" else None,
                 "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
                 "zoom_mean": _mean_zoom(rep),
                 "latency": settings.latency, "latency_frames": rep.latency_frames, "stopped": rep.stopped}
@@ -78,6 +79,9 @@ class VideoCorrected:
         if self.live or (settings.latency == "low" and not two_pass):
             lines.append(f"latency: each frame written {rep.latency_frames} frame{'s' * (rep.latency_frames != 1)} "
                          f"after it was read (latency {settings.latency})")
+        lowered = _lowered(rep, settings)
+        if lowered:
+            lines.append(lowered)
         change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)
         notes = [rep.codec_note, change] + (
             ["the frame size is odd; the output is padded by one replicated row/column for the encoder"]
@@ -99,10 +103,20 @@ def _mean_zoom(rep) -> float:
     return float(sum(zooms) / len(zooms)) if zooms else rep.zoom
 
 
-def _stabilised(settings: CorrectionSettings) -> str:
+def _stabilised(rep, settings: CorrectionSettings) -> str:
     if settings.stabilize_path == "l1":
         return f", stabilised (L1 path within a {100 * (1 - 1 / settings.crop_zoom):.3g} % crop)"
-    return f", stabilised ({settings.stabilize:g} s)"
+    return f", stabilised ({rep.stabilize_s or settings.stabilize:.3g} s)"
+
+
+def _lowered(rep, settings: CorrectionSettings) -> str:
+    """The note that the Gaussian's smoothing was lowered to keep the crop ('' where it was not)."""
+    asked, used = settings.stabilize, rep.stabilize_s
+    if asked is None or used is None or used >= asked or settings.stabilize_path == "l1":
+        return ""
+    return (f"note: --stabilize {asked:g} would crop more than {100 * settings.max_crop:.3g} % of the picture: it "
+            f"was lowered to {used:.3g} s (zoom {rep.zoom:.3f}); --max-crop PERCENT allows a larger crop, a fixed "
+            "--zoom takes the smoothing as asked")
 
 
 def _summary(rep, settings: CorrectionSettings) -> str:
@@ -110,7 +124,7 @@ def _summary(rep, settings: CorrectionSettings) -> str:
     done = "corrected" if rep.uncorrected < rep.frames else "no reliable motion in any frame: wrote"
     s = "s" * (len(rep.cuts) != 1)
     return (f"{done} {rep.frames} frames in {rep.seconds:.1f} s ({rep.frames / max(rep.seconds, 1e-9):.1f} fps)"
-            + (_stabilised(settings) if settings.stabilize is not None else "")
+            + (_stabilised(rep, settings) if settings.stabilize is not None else "")
             + (f", zoom {rep.zoom:.3f}" if rep.zoom != 1.0 and settings.zoom != "dynamic" else "")
             + (f", zoom {_mean_zoom(rep):.3f} on average, at most {rep.zoom:.3f} (dynamic)"
                if settings.zoom == "dynamic" else "")
@@ -130,11 +144,10 @@ def _refuse(args: argparse.Namespace, settings: CorrectionSettings) -> None:
     if getattr(args, "input_format", None) and args.report:
         raise InputError("--report shows frames of the input before and after correction, and a live source is read "
                          "once and not kept: record it to a file first, then correct the file with --report")
-    if args.max_crop is not None and settings.stabilize_path != "l1":
-        raise InputError("--max-crop bounds the l1 path's crop: add --stabilize-path l1 (the Gaussian path's crop is "
-                         "the zoom's: --zoom auto finds the smallest that hides the borders)")
+    if args.max_crop is not None and settings.stabilize is None:
+        raise InputError("--max-crop bounds the crop of stabilisation: add --stabilize (or --stabilize-path l1)")
     if args.max_crop is not None and settings.zoom not in ZOOMS:
-        raise InputError("--max-crop and a fixed --zoom both set the l1 path's crop: give one of them")
+        raise InputError("--max-crop and a fixed --zoom both set the stabilisation's crop: give one of them")
 
 
 def _source(args: argparse.Namespace, live: str | None, fps: float | None):

@@ -233,3 +233,26 @@ def crop_room(affines, width: int, height: int, zoom: float) -> CropRoom:
     half = np.array([(width - 1) / 2.0, (height - 1) / 2.0])
     own = np.array([frame_zoom(a, width, height, max_zoom=zoom) for a in affines])
     return CropRoom((float(half[0] / zoom), float(half[1] / zoom)), half[None, :] / own[:, None])
+
+
+#: The weakest smoothing (seconds) :func:`strength_within` goes down to.
+MIN_STRENGTH_S = 0.02
+
+
+def strength_within(strength_s: float, zoom_for, max_zoom: float, rounds: int = 8) -> tuple[float, float]:
+    """The strongest smoothing up to ``strength_s`` (seconds) whose zoom ``zoom_for(strength)`` stays within
+    ``max_zoom`` (the crop a user was promised), and that zoom: ``strength_s`` itself where it fits, else a
+    bisection over ``rounds`` (the zoom grows with the smoothing: a steadier view moves each frame further);
+    :data:`MIN_STRENGTH_S` and its zoom where even that needs more."""
+    z = zoom_for(strength_s)
+    if z <= max_zoom:
+        return float(strength_s), z
+    lo, hi = MIN_STRENGTH_S, float(strength_s)
+    z_lo = zoom_for(lo)
+    if z_lo > max_zoom:
+        return lo, z_lo
+    for _ in range(rounds):
+        mid = (lo * hi) ** 0.5  # the strength's scale is a ratio
+        z_mid = zoom_for(mid)
+        lo, hi, z_lo = (mid, hi, z_mid) if z_mid <= max_zoom else (lo, mid, z_lo)
+    return lo, z_lo

@@ -51,6 +51,7 @@ class StabilisedPath:
     smoothed_px: np.ndarray
     camera_rad: np.ndarray | None = None
     smoothed_rad: np.ndarray | None = None
+    strength_s: float | None = None  # the Gaussian's, where it was lowered to keep the crop (else as asked)
 
     @property
     def shift_px(self) -> np.ndarray:

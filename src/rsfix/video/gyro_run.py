@@ -35,6 +35,7 @@ class GyroPlan:
     focal_px: float
     lens: Lens | None = None
     rectilinear: bool = False
+    strength_s: float | None = None  # the smoothing of ``output`` (None: not smoothed)
 
     @property
     def stabilises(self) -> bool:
@@ -90,9 +91,10 @@ def gyro_fixes(gyro: GyroPlan, t: SensorTiming, anchor_row: float, times_s) -> l
     return out
 
 
-def gyro_plan(orientation, settings, t: SensorTiming) -> GyroPlan:
+def gyro_plan(orientation, settings, t: SensorTiming, strength_s: float | None = None) -> GyroPlan:
     """The :class:`GyroPlan` of ``orientation`` with the settings' lens (``lens``, else ``hfov_deg``), stabilisation
-    (``stabilize``: the orientation smoothed by a Gaussian of that many seconds) and ``horizon_lock``."""
+    (``stabilize``, or ``strength_s`` where given: the orientation smoothed by a Gaussian of that many seconds) and
+    ``horizon_lock``."""
     lens = frame_lens(settings, t)
     focal = lens.fx if lens is not None else focal_px(settings, t)
     if focal is None:
@@ -101,7 +103,8 @@ def gyro_plan(orientation, settings, t: SensorTiming) -> GyroPlan:
     if settings.stabilize_path == "l1":
         raise InputError("the L1 path smooths the image motion vision measures; along the gyro the orientation is "
                          "smoothed by a Gaussian: leave {stabilize_path} out", param="stabilize_path")
-    output = orientation if settings.stabilize is None else orientation.smoothed(settings.stabilize)
+    strength = settings.stabilize if strength_s is None or settings.stabilize is None else strength_s
+    output = orientation if strength is None else orientation.smoothed(strength)
     if settings.horizon_lock:
         output = output.levelled()
-    return GyroPlan(orientation, output, float(focal), lens, bool(settings.undistort))
+    return GyroPlan(orientation, output, float(focal), lens, bool(settings.undistort), strength)

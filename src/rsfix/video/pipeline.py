@@ -39,6 +39,7 @@ from ..stabilize.framing import (
     auto_zoom,
     crop_room,
     dynamic_zoom,
+    strength_within,
 )
 from ..stabilize.smooth import stabilise
 from ..timing import SensorTiming, TimingSpec
@@ -71,8 +72,8 @@ def _no_progress(stage: str, done: int, total: int | None) -> None:
 class VideoReport:
     """What :func:`correct_video` did: frames, seconds, zoom, frames left uncorrected, whether the output
     was padded to an even size, streams not copied, every frame's motion (``motions``), the readout
-    time used, the most frames read after a frame before it was written (``latency_frames``) and whether Ctrl-C
-    or SIGTERM ended a live source (``stopped``)."""
+    time used, the most frames read after a frame before it was written (``latency_frames``), whether Ctrl-C
+    or SIGTERM ended a live source (``stopped``) and the stabilisation's strength used (``stabilize_s``)."""
 
     frames: int
     seconds: float
@@ -90,6 +91,7 @@ class VideoReport:
     input_pix_fmt: str = ""
     latency_frames: int = 0
     stopped: bool = False
+    stabilize_s: float | None = None  # the Gaussian smoothing used (lowered from the asked where the crop needed it)
 
     @property
     def truncated(self) -> bool:
@@ -152,7 +154,12 @@ def _gyro_plan(gyro, t: SensorTiming, fps: float, settings: CorrectionSettings, 
     (the gyro's span, where the frame count is not known)."""
     start, end = gyro.orientation.span_s
     n = total or max(1, int((end - max(start, 0.0)) * fps))
-    fixes = gyro_fixes(gyro, t, a, np.arange(n) / fps)
+    times = np.arange(n) / fps
+    if gyro.strength_s is not None and settings.zoom == "auto":  # the smoothing that keeps the crop
+        strength, _ = strength_within(gyro.strength_s, lambda s: auto_zoom(gyro_fixes(
+            gyro_plan(gyro.orientation, settings, t, s), t, a, times), t.cols, t.rows), settings.crop_zoom)
+        gyro = gyro_plan(gyro.orientation, settings, t, strength)
+    fixes = gyro_fixes(gyro, t, a, times)
     zooms = None if settings.zoom != "dynamic" else dynamic_zoom(fixes, t.cols, t.rows, ZOOM_SMOOTH_S * fps)
     zoom = float(zooms.max()) if zooms is not None else float(settings.zoom) if settings.zoom not in ZOOMS \
         else auto_zoom(fixes, t.cols, t.rows)
@@ -169,21 +176,19 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
     rows, cols = (info.width, info.height) if settings.scan.is_transposed else (info.height, info.width)
     t = timing.resolve(rows, cols, fps)
     a = anchor_row(t, settings.anchor)
-    gyro = None if orientation is None else gyro_plan(orientation, settings, t)
-    if settings.zoom not in ZOOMS and (settings.stabilize is None or gyro is not None):
-        return fixed_plan(t, fps, settings, total, gyro)
-    if gyro is not None:  # nothing to measure: the gyro states every frame's map (at the nominal frame times)
+    if orientation is not None:
+        gyro = gyro_plan(orientation, settings, t)
+        if settings.zoom not in ZOOMS:
+            return fixed_plan(t, fps, settings, total, gyro)
         return _gyro_plan(gyro, t, fps, settings, a, total if total is not None else 0)
+    if settings.zoom not in ZOOMS and settings.stabilize is None:
+        return fixed_plan(t, fps, settings, total)
     with open_source(source, fps=timing.fps) as first_pass, one_blas_thread():  # the frames it will correct
         pre, steps, bands = _measure_all(islice(first_pass.frames(), max_frames), settings, velocity, t, a, progress,
                                          total)
     correction = corrections_for(settings, t, a)
     fixes = [correction(m)[0].source_points for m in pre]  # the affine, or the rotation field's (a roll turns corners)
-    room = crop_room(fixes, cols, rows, settings.crop_zoom) if settings.stabilize_path == "l1" else None
-    stab = None if settings.stabilize is None else stabilise(pre, fps, settings.stabilize, steps,
-                                                             method=settings.stabilize_path, room=room)
-    moves = Framing(1.0, cols, rows, None if stab is None else stab.shift_px, None if stab is None else stab.turn_rad)
-    framed = [_framed(f, moves.motion_matrix(k)) for k, f in enumerate(fixes)]
+    stab, moves, framed = _stabilised(pre, steps, fixes, settings, fps, (cols, rows))
     zooms = None if settings.zoom != "dynamic" else dynamic_zoom(
         framed, cols, rows, ZOOM_SMOOTH_S * fps, [m.index for m in pre if m.shot_start])
     if zooms is not None:
@@ -192,6 +197,27 @@ def _plan(src, source, timing: TimingSpec, settings: CorrectionSettings, velocit
         zoom = float(settings.zoom) if settings.zoom != "auto" else auto_zoom(framed, cols, rows)
     framing = Framing(zoom, cols, rows, moves.shifts, moves.turns, zooms)
     return Plan(t, fps, zoom, a, pre, total, framing, stab, bands)
+
+
+def _stabilised(pre, steps, fixes, settings: CorrectionSettings, fps: float, size: tuple[int, int]):
+    """The stabilised path (None without ``stabilize``), the framing's moves and each frame's framed map; the
+    Gaussian's strength lowered where its zoom ``auto`` would crop more than ``max_crop``
+    (:func:`~rsfix.stabilize.framing.strength_within`; ``StabilisedPath.strength_s`` says what was used)."""
+    cols, rows = size
+    room = crop_room(fixes, cols, rows, settings.crop_zoom) if settings.stabilize_path == "l1" else None
+
+    def framed_for(strength):
+        stab = None if strength is None else stabilise(pre, fps, strength, steps, method=settings.stabilize_path,
+                                                       room=room)
+        moves = Framing(1.0, cols, rows, None if stab is None else stab.shift_px,
+                        None if stab is None else stab.turn_rad)
+        return stab, moves, [_framed(f, moves.motion_matrix(k)) for k, f in enumerate(fixes)]
+
+    strength = settings.stabilize
+    if strength is not None and settings.stabilize_path == "gaussian" and settings.zoom == "auto":
+        strength, _ = strength_within(strength, lambda s: auto_zoom(framed_for(s)[2], cols, rows), settings.crop_zoom)
+    stab, moves, framed = framed_for(strength)
+    return (None if stab is None else replace(stab, strength_s=strength)), moves, framed
 
 
 def _expected_frames(src, plan, motions) -> int | None:
@@ -357,4 +383,11 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
                        _expected_frames(src, plan, motions), getattr(src, "bit_depth", 8),
                        getattr(writer, "pix_fmt", ""),
                        getattr(writer, "codec", ""), getattr(writer, "note", ""), getattr(src, "input_pix_fmt", ""),
-                       latency, live.input_format is not None and src.stop.is_set())
+                       latency, live.input_format is not None and src.stop.is_set(), _strength(plan))
+
+
+def _strength(plan: Plan) -> float | None:
+    """The Gaussian stabilisation's strength the plan used (None: none, or the L1 path)."""
+    if plan.gyro is not None:
+        return plan.gyro.strength_s
+    return None if plan.stabilised is None else plan.stabilised.strength_s
