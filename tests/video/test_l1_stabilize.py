@@ -140,6 +140,11 @@ def test_settings_and_the_command_line(clips, tmp_path, capsys):
     assert doc["stabilize_path"] == "l1" and 1.0 < doc["zoom_mean"] <= doc["zoom"] <= 1 / (1 - CROP)
     rows = list(csv.DictReader(log.read_text().splitlines()))
     assert len(rows) == N and all(r["zoom"] and r["smoothed_x_px"] for r in rows)
+    # a crop too tight to hold the hand-held view: the output says how little of the shake was removed
+    assert main(["correct", str(clips["hand"][0]), "-o", str(out), "--fps", "30", "--readout-fraction", str(FRACTION),
+                 "--stabilize-path", "l1", "--max-crop", "0.5", "--quiet", "--force"]) == 0
+    said = capsys.readouterr().out
+    assert "of the shake above 2 Hz" in said and "--max-crop" in said, said
     with pytest.raises(SystemExit):
         main(["correct", str(clips["hand"][0]), "-o", str(out), "--stabilize-path", "l1", "--max-crop", "80"])
     assert "percent" in capsys.readouterr().err

@@ -129,6 +129,7 @@ def test_the_command_line(clip, tmp_path, capsys):
                  "--stabilize", "--quiet", "--json", "--motion-log", str(log)]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["stabilize_s"] == 0.5 and 1.0 < doc["zoom"] < 1.11  # zoom auto unless --zoom is given
+    assert doc["shake_removed"] > 0.9, doc["shake_removed"]  # the planned path's motion above 2 Hz
     rows = list(csv.DictReader(log.read_text().splitlines()))
     assert len(rows) == N and all(r["camera_x_px"] and r["smoothed_x_px"] for r in rows)
     # a file name caught by the optional value, and a still

@@ -65,6 +65,7 @@ class VideoCorrected:
                 "frames_by_model": rep.frames_corrected_by, "gyro": self.gyro,
                 "stabilize_s": rep.stabilize_s if settings.stabilize_path != "l1" else None,
                 "stabilize_asked_s": settings.stabilize if settings.stabilize_path != "l1" else None,
+                "shake_removed": None if rep.shake_removed is None else round(rep.shake_removed, 4),
                 "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
                 "zoom_mean": _mean_zoom(rep),
                 "latency": settings.latency, "latency_frames": rep.latency_frames, "stopped": rep.stopped}
@@ -79,9 +80,7 @@ class VideoCorrected:
         if self.live or (settings.latency == "low" and not two_pass):
             lines.append(f"latency: each frame written {rep.latency_frames} frame{'s' * (rep.latency_frames != 1)} "
                          f"after it was read (latency {settings.latency})")
-        lowered = _lowered(rep, settings)
-        if lowered:
-            lines.append(lowered)
+        lines += [n for n in (_lowered(rep, settings), _little_removed(rep, settings)) if n]
         change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)
         notes = [rep.codec_note, change] + (
             ["the frame size is odd; the output is padded by one replicated row/column for the encoder"]
@@ -107,6 +106,21 @@ def _stabilised(rep, settings: CorrectionSettings) -> str:
     if settings.stabilize_path == "l1":
         return f", stabilised (L1 path within a {100 * (1 - 1 / settings.crop_zoom):.3g} % crop)"
     return f", stabilised ({rep.stabilize_s or settings.stabilize:.3g} s)"
+
+
+#: Stabilisation that removes less than this share of the shake above 2 Hz is said to.
+LITTLE_REMOVED = 0.5
+
+
+def _little_removed(rep, settings: CorrectionSettings) -> str:
+    """The note that stabilisation took out little of the shake ('' where it did its job, or was not asked)."""
+    share = rep.shake_removed
+    if settings.stabilize is None or share is None or share >= LITTLE_REMOVED:
+        return ""
+    room = (f"within a {100 * (1 - 1 / settings.crop_zoom):.3g} % crop" if settings.zoom not in ZOOMS
+            or settings.stabilize_path == "l1" else f"at {rep.stabilize_s or settings.stabilize:.3g} s")
+    return (f"note: stabilisation removed {100 * max(share, 0.0):.0f} % of the shake above 2 Hz ({room}): a larger "
+            "crop (--max-crop PERCENT, or --zoom Z) leaves it room to hold the view steady")
 
 
 def _lowered(rep, settings: CorrectionSettings) -> str:

@@ -8,8 +8,7 @@ Both need no truth, so they judge real video as well as simulations:
   RMS of the bands' displacements about the line fitted to them (px), per pair.  A steady pan's skew is the
   same in both frames of a pair and does not show: the measure is of wobble left.
 - *shake above a frequency*: the clip's path (the bands' median displacement, added up over the pairs) less its
-  part below ``hz`` (a Fourier low-pass; the path is extended by reflection through a line at both ends), RMS in
-  px: what stabilisation should remove.
+  part below ``hz`` (:func:`rsfix.stabilize.smooth.shake_above`), RMS in px: what stabilisation should remove.
 """
 
 from __future__ import annotations
@@ -20,6 +19,7 @@ import numpy as np
 
 from ..image.luma import luma_u8
 from ..path.bands import measure_bands, reduce_for_bands
+from ..stabilize.smooth import shake_above
 
 __all__ = ["ClipMotion", "clip_motion", "shake_above"]
 
@@ -52,23 +52,3 @@ def clip_motion(frames) -> ClipMotion:
         res = v - a @ np.linalg.lstsq(a, v, rcond=None)[0]
         spread[k] = float(np.sqrt(np.mean(np.sum(res ** 2, axis=1)) * len(r) / max(len(r) - 2, 1)))
     return ClipMotion(d, spread)
-
-
-def shake_above(displacement_px, fps: float, hz: float = 2.0) -> float:
-    """RMS (px) of the path's part above ``hz`` (module docstring); missing pairs count as the median step."""
-    d = np.asarray(displacement_px, np.float64)
-    if len(d) < 4:
-        return float("nan")
-    d = np.where(np.isfinite(d), d, np.nanmedian(d, axis=0))
-    p = np.vstack([np.zeros((1, 2)), np.cumsum(d, axis=0)])
-    n = len(p)
-    t = np.arange(n)
-    line = [np.polyfit(t, p[:, i], 1) for i in range(2)]
-    trend = np.column_stack([np.polyval(c, t) for c in line])
-    q = p - trend  # no jump where the FFT wraps: the line is removed, the rest reflected
-    q = np.vstack([q, q[::-1]])
-    spec = np.fft.rfft(q, axis=0)
-    freqs = np.fft.rfftfreq(len(q), 1.0 / fps)
-    spec[freqs < hz] = 0.0
-    high = np.fft.irfft(spec, len(q), axis=0)[:n]
-    return float(np.sqrt(np.mean(np.sum(high ** 2, axis=1))))

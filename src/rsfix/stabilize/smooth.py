@@ -31,7 +31,7 @@ from ..options import STABILIZE_PATHS, check_choice
 from .framing import CropRoom
 from .l1 import l1_path
 
-__all__ = ["StabilisedPath", "camera_positions", "smooth_positions", "l1_positions", "stabilise", "MIN_ROLL_SHARE",
+__all__ = ["StabilisedPath", "shake_above", "camera_positions", "smooth_positions", "l1_positions", "stabilise", "MIN_ROLL_SHARE",
            "L1_PAD_S"]
 
 #: The roll is stabilised when at least this share of the frames showed one.
@@ -154,3 +154,24 @@ def stabilise(motions, fps: float, strength_s: float, steps=None, *, method: str
         return StabilisedPath(p, l1_positions(p, room.shift_margin_px(), fps, cuts))
     b = l1_positions(angle, room.roll_margin_rad()[:, None], fps, cuts)
     return StabilisedPath(p, l1_positions(p, room.shift_margin_px((angle - b)[:, 0]), fps, cuts), angle[:, 0], b[:, 0])
+
+
+def shake_above(displacement_px, fps: float, hz: float = 2.0) -> float:
+    """RMS (px) of the part above ``hz`` of the path whose steps are ``displacement_px`` (K, 2): a Fourier high-pass
+    of the path less its line, mirrored so that its ends do not jump; missing steps count as the median step."""
+    d = np.asarray(displacement_px, np.float64)
+    if len(d) < 4:
+        return float("nan")
+    d = np.where(np.isfinite(d), d, np.nanmedian(d, axis=0))
+    p = np.vstack([np.zeros((1, 2)), np.cumsum(d, axis=0)])
+    n = len(p)
+    t = np.arange(n)
+    line = [np.polyfit(t, p[:, i], 1) for i in range(2)]
+    trend = np.column_stack([np.polyval(c, t) for c in line])
+    q = p - trend  # no jump where the FFT wraps: the line is removed, the rest reflected
+    q = np.vstack([q, q[::-1]])
+    spec = np.fft.rfft(q, axis=0)
+    freqs = np.fft.rfftfreq(len(q), 1.0 / fps)
+    spec[freqs < hz] = 0.0
+    high = np.fft.irfft(spec, len(q), axis=0)[:n]
+    return float(np.sqrt(np.mean(np.sum(high ** 2, axis=1))))

@@ -41,7 +41,7 @@ from ..stabilize.framing import (
     dynamic_zoom,
     strength_within,
 )
-from ..stabilize.smooth import stabilise
+from ..stabilize.smooth import shake_above, stabilise
 from ..timing import SensorTiming, TimingSpec
 from .corrector import Corrector
 from .gyro_run import gyro_fixes, gyro_plan
@@ -92,6 +92,7 @@ class VideoReport:
     latency_frames: int = 0
     stopped: bool = False
     stabilize_s: float | None = None  # the Gaussian smoothing used (lowered from the asked where the crop needed it)
+    shake_removed: float | None = None  # the share of the camera's motion above 2 Hz the stabilisation took out
 
     @property
     def truncated(self) -> bool:
@@ -383,7 +384,38 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
                        _expected_frames(src, plan, motions), getattr(src, "bit_depth", 8),
                        getattr(writer, "pix_fmt", ""),
                        getattr(writer, "codec", ""), getattr(writer, "note", ""), getattr(src, "input_pix_fmt", ""),
-                       latency, live.input_format is not None and src.stop.is_set(), _strength(plan))
+                       latency, live.input_format is not None and src.stop.is_set(), _strength(plan),
+                       _shake_removed(plan, len(motions)))
+
+
+#: Below this much motion above 2 Hz (px rms) there is no shake to speak of, and no share of it is stated.
+MIN_SHAKE_PX = 0.2
+
+
+def _shake_removed(plan: Plan, frames: int) -> float | None:
+    """The share of the camera's motion above 2 Hz (:func:`~rsfix.stabilize.smooth.shake_above`) that the planned
+    stabilisation removes: the measured path against the smoothed one the output follows (along a gyro, the
+    turns between frames as image motion at the centre); None without stabilisation or shake."""
+    if plan.gyro is not None:
+        if plan.gyro.strength_s is None:
+            return None
+        before, after = (_turn_steps(o, plan, frames) for o in (plan.gyro.orientation, plan.gyro.output))
+    elif plan.stabilised is not None:
+        before, after = (np.diff(p, axis=0) for p in (plan.stabilised.camera_px, plan.stabilised.smoothed_px))
+    else:
+        return None
+    b = shake_above(before, plan.fps)
+    return None if not b >= MIN_SHAKE_PX else float(1.0 - shake_above(after, plan.fps) / b)
+
+
+def _turn_steps(orientation, plan: Plan, frames: int) -> np.ndarray:
+    """The centre's image motion (px) from each frame's anchor instant to the next's along ``orientation``
+    (``(-f theta_y, f theta_x)``, docs/conventions.md)."""
+    t = (np.arange(frames) + plan.anchor_row * plan.timing.row_time_s * plan.fps) / plan.fps
+    r = orientation.rotations(t)
+    m = np.einsum("nji,njk->nik", r[:-1], r[1:])
+    theta = np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0]], -1) / 2
+    return np.column_stack([-plan.gyro.focal_px * theta[:, 1], plan.gyro.focal_px * theta[:, 0]])
 
 
 def _strength(plan: Plan) -> float | None:
