@@ -59,7 +59,8 @@ class CaseResult:
 
 #: Each measure and whether higher (True) or lower (False) is better.
 MEASURES = {"error_px": False, "gain_db": True, "gain_share": True, "vision_share": True, "sharpness_kept": True,
-            "torn": False, "readout_error": False}
+            "torn": False, "readout_error": False, "cut_loss_db": False, "cut_loss_global_db": False,
+            "cut_loss_dense_db": False}
 
 
 def _texture(rng: np.random.Generator, size: int) -> np.ndarray:
@@ -250,10 +251,86 @@ def gyro_video(rng: np.random.Generator, photos=()) -> CaseResult:
     return CaseResult("gyro_video", 0, case, measures, "below 95 % of the exact gain" if share < 0.95 else "")
 
 
+#: The kinds of cut :func:`cut_video` draws.
+CUT_KINDS = ("new scene", "jump", "fade", "flash")
+
+
+def _shot(scene, rng, timing: SensorTiming, frames: int, offset=None):
+    """One shot: a pan of up to a quarter of the frame a frame, with shake in half the cases; its RS and GS frames."""
+    path, moved = _motion(rng, timing.fps, frames)
+    pairs = list(render_clip(scene, path, timing, frames, offset=offset))
+    return [p[0] for p in pairs], [p[1] for p in pairs], moved
+
+
+def _cut_clip(rng, photos, timing: SensorTiming):
+    """Two shots and the cut between them (:data:`CUT_KINDS`): a new scene; a jump to another place of the same
+    scene (a third to a whole frame away); a fade through black over 3 frames each side; a flash (one frame of
+    the first shot lit up, no cut).  Returns the kind, the content, the RS frames, their truths, where the second
+    shot starts (None: a flash), the frames whose loss counts and the flash frame unlit."""
+    kind = CUT_KINDS[rng.integers(len(CUT_KINDS))]
+    n1, n2 = int(rng.integers(6, 13)), int(rng.integers(6, 13))
+    scene, content = draw_content(rng, photos)
+    if kind == "flash":
+        rs, gs, _ = _shot(scene, rng, timing, n1 + n2)
+        unlit, rs[n1] = rs[n1], np.clip(rs[n1].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8)
+        return kind, content, rs, gs, None, [n1 - 1, n1 + 1], unlit
+    h, w = scene.shape[:2]
+    centre = np.array([(w - W) / 2, (h - H) / 2])
+    rs1, gs1, _ = _shot(scene, rng, timing, n1, offset=tuple(centre))
+    if kind == "jump":
+        angle, reach = rng.uniform(0, 2 * np.pi), rng.uniform(1 / 3, 1.0)
+        jump = np.array([np.cos(angle) * W, np.sin(angle) * H]) * reach
+        rs2, gs2, _ = _shot(scene, rng, timing, n2, offset=tuple(np.clip(centre + jump, 0, [w - W, h - H])))
+    else:
+        other, content2 = draw_content(rng, photos)
+        content += " / " + content2
+        rs2, gs2, _ = _shot(other, rng, timing, n2)
+    if kind == "fade":
+        for j, g in enumerate((0.25, 0.5, 0.75)):
+            rs1[n1 - 1 - j], gs1[n1 - 1 - j] = (np.round(f * g).astype(np.uint8) for f in (rs1[n1 - 1 - j], gs1[n1 - 1 - j]))
+            rs2[j], gs2[j] = (np.round(f * g).astype(np.uint8) for f in (rs2[j], gs2[j]))
+    return kind, content, rs1 + rs2, gs1 + gs2, n1, [n1 - 1, n1], None
+
+
+def cut_video(rng: np.random.Generator, photos=()) -> CaseResult:
+    """A clip of two shots (:func:`_cut_clip`) corrected whole, by the global and the dense model, against each shot
+    corrected alone: the largest PSNR the frames beside the cut lose (dB; a flash: the frames beside it, against
+    the clip without it), and whether the cut was found."""
+    timing, drawn = _timing(rng)
+    kind, content, rs, gs, start, watch, unlit = _cut_clip(rng, photos, timing)
+    case = {"content": content, "kind": kind, **drawn, "frames": len(rs), "cut_at": start}
+    spec = TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps)
+    m, loss, found = _mask(), {}, True
+    for model in ("global", "dense"):
+        settings = CorrectionSettings(model=model)
+        frames = list(range(len(rs)))
+        whole = _corrected_runs(rs, frames, spec, settings)
+        if start is not None:
+            found = found and whole[start].motion.shot_start
+            alone = (_corrected_runs(rs[:start], frames[:start], spec, settings)
+                     + _corrected_runs(rs[start:], frames[start:], spec, settings))
+        else:  # the same clip without its flash
+            clean = list(rs)
+            clean[watch[0] + 1] = unlit
+            alone = _corrected_runs(clean, frames, spec, settings)
+        loss[model] = max(psnr(alone[k].image, gs[k], mask=m) - psnr(whole[k].image, gs[k], mask=m) for k in watch)
+    measures = {"cut_loss_db": max(loss.values()), "cut_loss_global_db": loss["global"],
+                "cut_loss_dense_db": loss["dense"]}
+    failure = "" if found else "cut not found"
+    failure = failure or ("frames beside the cut lose more than 0.5 dB" if measures["cut_loss_db"] > 0.5 else "")
+    return CaseResult("cut_video", 0, case, measures, failure)
+
+
+def _corrected_runs(clip, frames, spec: TimingSpec, settings: CorrectionSettings) -> list:
+    """The corrected frames of ``clip``, frame j at the time of frame ``frames[j]``."""
+    c = Corrector(spec, settings)
+    return [o for k, f in zip(frames, clip) for o in c.push(f, k / spec.fps)] + c.finish()
+
+
 #: The features, by name.
 FEATURES: dict[str, Callable[..., CaseResult]] = {
     "motion_pair": motion_pair, "still_global": still_global, "readout_shaky": readout_shaky,
-    "gyro_video": gyro_video}
+    "gyro_video": gyro_video, "cut_video": cut_video}
 
 
 def run_case(feature: str, seed: int, photos=()) -> CaseResult:

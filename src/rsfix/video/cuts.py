@@ -10,8 +10,9 @@ it), so a cut must also change the content: the luma histograms (32 bins) must d
 real pairs (hand-held, vehicle and rendered footage; rolling shutter, parallax, blur): within a
 shot the score was at least 0.55 and the histogram distance at most 0.11; between frames of
 different sequences (182 pairs) the score was at most 0.28 and the distance at least 0.20, hence
-the thresholds.  Two shots with the same histogram are not told apart.  (The approach of
-PySceneDetect's content detector, with the motion taken out first.)
+the thresholds.  (The approach of PySceneDetect's content detector, with the motion taken out first.)  A jump cut
+to another place of the same scene keeps the histogram and often overlaps the shot before: it is found as a jump
+of the view that no camera makes in one frame (:class:`ShotDetector`).
 """
 
 from __future__ import annotations
@@ -35,20 +36,25 @@ def _detail(small: np.ndarray) -> np.ndarray:
 
 def match_score(prev_small: np.ndarray, curr_small: np.ndarray) -> float:
     """Phase-correlation response plus the motion-compensated correlation of detail (about -1..2)."""
+    return _match(prev_small, curr_small)[0]
+
+
+def _match(prev_small: np.ndarray, curr_small: np.ndarray) -> tuple[float, np.ndarray | None]:
+    """:func:`match_score` and the dominant translation it compensated (small-luma px; None: none found)."""
     h, w = prev_small.shape
     (dx, dy), response = cv2.phaseCorrelate(prev_small, curr_small, _hanning(w, h))
     if not np.isfinite([dx, dy, response]).all():
-        return -1.0
+        return -1.0, None
     m = np.float32([[1, 0, dx], [0, 1, dy]])
     seen = cv2.warpAffine(np.ones((h, w), np.uint8), m, (w, h), flags=cv2.INTER_NEAREST, borderValue=0)
     seen = cv2.erode(seen, np.ones((5, 5), np.uint8)) > 0
     if seen.sum() < 50:
-        return float(response) - 1.0
+        return float(response) - 1.0, np.array([dx, dy])
     a = cv2.warpAffine(_detail(prev_small), m, (w, h), flags=cv2.INTER_LINEAR)[seen]
     b = _detail(curr_small)[seen]
     a, b = a - a.mean(), b - b.mean()
     zncc = float((a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum() + 1e-9))
-    return float(response) + zncc
+    return float(response) + zncc, np.array([dx, dy])
 
 
 def histogram_distance(prev_small: np.ndarray, curr_small: np.ndarray) -> float:
@@ -58,16 +64,45 @@ def histogram_distance(prev_small: np.ndarray, curr_small: np.ndarray) -> float:
     return float(0.5 * np.abs(a - b).sum())
 
 
+#: A match that collapses (below :data:`CUT_SCORE`) right after a pair that matched at least this well is a cut
+#: even where the histogram stays (a jump to another place of the same scene; a zoom's match fades over frames).
+SUDDEN_FROM = 1.0
+#: A jump cut: the pair's translation differs from the pair before it by more than this share of the frame's
+#: smaller side ...
+JUMP_SHARE = 1 / 6
+#: ... and by more than this many times the shot's median change from one pair to the next (a vibrating camera).
+JUMP_FACTOR = 4.0
+
+
 class ShotDetector:
-    """Feed frames' lumas in order; :meth:`push` says whether a new shot starts at each."""
+    """Feed frames' lumas in order; :meth:`push` says whether a new shot starts at each: where the match collapses
+    and the content changes (module docstring), or collapses suddenly (:data:`SUDDEN_FROM`), or where the view
+    jumps (a jump cut in one place: the two frames match, moved by far more than the camera's motion just before
+    could change in one frame, :data:`JUMP_SHARE`, :data:`JUMP_FACTOR`)."""
 
     def __init__(self) -> None:
         self._prev: np.ndarray | None = None
+        self._moved: np.ndarray | None = None  # the last pair's translation (small-luma px), within the shot
+        self._changes: list[float] = []  # the shot's changes of translation from one pair to the next
+        self._score: float | None = None  # the last pair's match_score, within the shot
 
     def push(self, luma: np.ndarray) -> bool:
         """True when a cut lies between the previous frame and this one (never for the first frame)."""
         small, _ = small_luma(luma)
         prev, self._prev = self._prev, small
         if prev is None or prev.shape != small.shape:
+            self._moved, self._changes, self._score = None, [], None
             return False
-        return histogram_distance(prev, small) > CUT_HISTOGRAM and match_score(prev, small) < CUT_SCORE
+        score, moved = _match(prev, small)
+        sudden = self._score is not None and self._score >= SUDDEN_FROM  # the pair before matched well
+        cut = score < CUT_SCORE and (sudden or histogram_distance(prev, small) > CUT_HISTOGRAM)
+        self._score = None if cut else score
+        if not cut and moved is not None and self._moved is not None:
+            change = float(np.hypot(*(moved - self._moved)))
+            limit = max(JUMP_SHARE * min(small.shape), JUMP_FACTOR * float(np.median(self._changes or [0.0])))
+            cut = change > limit
+            self._changes = [] if cut else (self._changes + [change])[-30:]
+        self._moved = None if cut or score < CUT_SCORE else moved
+        if cut:
+            self._changes = []
+        return bool(cut)
