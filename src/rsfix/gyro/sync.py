@@ -24,14 +24,15 @@ ambiguous.  The readout may stay unobservable (steady turns look alike at every 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..path.bands import WORK_WIDTH_PX, measure_bands
 from .read import GyroLog
 
-__all__ = ["GyroSync", "AXIS_MAPPINGS", "synchronise", "band_observations", "SEARCH_S"]
+__all__ = ["GyroSync", "BandCheck", "AXIS_MAPPINGS", "synchronise", "band_observations", "band_check", "frame_turns",
+           "SEARCH_S", "VALLEY_FRACTIONS"]
 
 #: The offset is searched this far (s) on either side of the stated alignment (frame 0 at the log's time 0).
 SEARCH_S = 0.2
@@ -43,6 +44,10 @@ MAX_OFFSET_SIGMA_S = 0.003
 MIN_MOTION_PX = 0.3
 #: Readout fractions searched.
 FRACTIONS = np.round(np.arange(0.05, 1.0001, 0.05), 3)
+#: Where the readout is not observable, the offset's uncertainty is its profile over these readout fractions.
+VALLEY_FRACTIONS = (0.05, 1.0)
+#: The readout is reported (and counts as observable) within this uncertainty (a share of the frame period).
+MAX_READOUT_SIGMA = 0.05
 
 
 def _proper_signed_permutations() -> np.ndarray:
@@ -92,6 +97,8 @@ class GyroSync:
     match: float | None = None
     residual_px: float | None = None
     pairs: int = 0
+    readout_note: str = ""
+    check: BandCheck | None = field(default=None, compare=False, repr=False)
 
     def to_json(self) -> dict:
         """The ``gyro`` block's synchronisation fields of ``--json`` (``offset_ms``: video minus gyro time)."""
@@ -102,7 +109,27 @@ class GyroSync:
                 "bias_rad_s": None if self.bias_rad_s is None else [round(float(b), 5) for b in self.bias_rad_s],
                 "focal_px": self.focal_px, "focal_uncertainty_px": self.focal_sigma_px,
                 "readout_fraction": self.readout_fraction, "readout_uncertainty": self.readout_sigma,
-                "match": self.match, "residual_px": self.residual_px, "pairs": self.pairs}
+                "match": self.match, "residual_px": self.residual_px, "pairs": self.pairs,
+                "readout_note": self.readout_note}
+
+
+@dataclass(frozen=True)
+class BandCheck:
+    """The picture a sync is checked by: each band's measured displacement beside the one the synchronised gyro
+    predicts (px, scan-oriented frame: from one frame to the next).
+
+    ``t_s``: when the band's rows were read in the first frame of its pair (video clock); ``row``: its row.
+    """
+
+    t_s: np.ndarray
+    row: np.ndarray
+    measured_px: np.ndarray
+    predicted_px: np.ndarray
+
+    @property
+    def residual_px(self) -> float:
+        """The rms of what the gyro leaves (px)."""
+        return float(np.sqrt(np.mean((self.measured_px - self.predicted_px) ** 2)))
 
 
 @dataclass(frozen=True)
@@ -248,11 +275,12 @@ def _fit(b: _Bands, log: GyroLog, cum, m: np.ndarray, shift_s: float, row_time_s
     return fit
 
 
-def _coarse(b: _Bands, log: GyroLog, cum, period_s: float, base_s: float, focal_px):
-    """The best (rss, mapping index, shift, fraction) on the coarse grid, and each mapping's best rss."""
+def _coarse(b: _Bands, log: GyroLog, cum, period_s: float, fracs: np.ndarray, focal_px):
+    """The best (rss, mapping index, shift, fraction) on the coarse grid (shifts within :data:`SEARCH_S` of the
+    stated alignment, readout fractions ``fracs``), and each mapping's best rss."""
     best, per_map = (np.inf, 0, 0.0, 0.5), np.full(len(AXIS_MAPPINGS), np.inf)
-    for shift in base_s + np.arange(-SEARCH_S, SEARCH_S + 1e-9, 0.005):
-        for frac in FRACTIONS:
+    for shift in np.arange(-SEARCH_S, SEARCH_S + 1e-9, 0.005):
+        for frac in fracs:
             tau = frac * period_s / b.height
             d, dt = _turns(b, log, cum, shift, tau)
             rss = np.array([f.rss for f in _solve(b, np.einsum("nj,kij->kni", d, AXIS_MAPPINGS), dt, None,
@@ -291,8 +319,12 @@ def _parabola_sigma(xs: np.ndarray, rss: np.ndarray, noise_var: float) -> tuple[
 
 def _floor(xs: np.ndarray, rss: np.ndarray) -> float:
     """The least of ``rss(xs)`` between grid points: the minimum of the parabola through the lowest three (the
-    profile of one unknown with the other re-fitted, smooth where the grid is coarser than the valley)."""
-    k = int(np.clip(np.argmin(rss), 1, len(xs) - 2))
+    profile of one unknown with the other re-fitted, smooth where the grid is coarser than the valley).  Where
+    the least lies on the grid's edge it is that value: the valley goes on beyond the grid, and a parabola
+    through the edge's three points would reach below what the grid holds."""
+    k = int(np.argmin(rss))
+    if len(xs) < 3 or k in (0, len(xs) - 1):
+        return float(rss[k])
     x, y = xs[k - 1:k + 2], rss[k - 1:k + 2]
     if not np.isfinite(y).all():
         return float(np.min(rss))
@@ -300,72 +332,173 @@ def _floor(xs: np.ndarray, rss: np.ndarray) -> float:
     return float(c[2] - c[1] ** 2 / (4 * c[0])) if c[0] > 0 else float(rss.min())
 
 
-def _refine(b: _Bands, log: GyroLog, cum, m, shift0: float, frac0: float, period_s: float, focal_px):
+def _fine_fracs(frac0: float, given: float | None) -> np.ndarray:
+    """The readout fractions of the fine grid: 0.01 steps within 0.1 of ``frac0``, or the one given."""
+    if given is not None:
+        return np.array([given])
+    return np.unique(np.clip(np.round(frac0 + np.arange(-0.1, 0.1 + 1e-9, 0.01), 4), 0.01, 1.2))
+
+
+def _refine(b: _Bands, log: GyroLog, cum, m, start: tuple[float, float], period_s: float, focal_px, given=None):
     """Offset and readout refined together (they trade off: a later offset looks like a longer readout for the
-    middle band) on a fine grid about the coarse best, moved while the best lies on its edge, with the
-    wide-angle model; each one's sigma from its profile (the other re-fitted)."""
+    middle band) on a fine grid about the coarse best ``start`` (shift, fraction), moved while the best lies on
+    its edge, with the wide-angle model; each one's sigma from its profile (the other re-fitted).  ``given``: the
+    readout fraction, fixed (its sigma 0)."""
+    shift0, frac0 = start
     for _ in range(4):
         shifts = shift0 + np.arange(-0.008, 0.008 + 1e-9, 0.0005)
-        fracs = np.unique(np.clip(np.round(frac0 + np.arange(-0.1, 0.1 + 1e-9, 0.01), 4), 0.01, 1.2))
+        fracs = _fine_fracs(frac0, given)
         rss = np.array([[_fit(b, log, cum, m, s, f * period_s / b.height, focal_px, refine=True).rss for f in fracs]
                         for s in shifts])
         i, j = np.unravel_index(int(np.argmin(rss)), rss.shape)
         edge_s, edge_f = i in (0, len(shifts) - 1), j in (0, len(fracs) - 1) and 0.01 < fracs[j] < 1.2
-        if not (edge_s or edge_f):
+        if not (edge_s or (edge_f and given is None)):
             break
         shift0, frac0 = float(shifts[i]), float(fracs[j])
     best = _fit(b, log, cum, m, shifts[i], fracs[j] * period_s / b.height, focal_px, refine=True)
     noise = best.rss / max(1, best.rows - 4)
     shift, shift_sigma = _parabola_sigma(shifts, np.array([_floor(fracs, r) for r in rss]), noise)
+    if given is not None:
+        return shift, shift_sigma, float(given), 0.0
     frac, frac_sigma = _parabola_sigma(fracs, np.array([_floor(shifts, r) for r in rss.T]), noise)
     return shift, shift_sigma, float(np.clip(frac, fracs[0], fracs[-1])), frac_sigma
 
 
-def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None) -> GyroSync:
-    """Synchronise ``log`` with ``frames`` (scan-oriented luma, in order; ``times_s``: each frame's start, video
-    clock, with the stated alignment: video time 0 at the log's time 0).  See the module docstring."""
-    times = np.asarray(list(times_s), np.float64)
-    b = band_observations(frames, times)
+def _valley(b: _Bands, log: GyroLog, cum, m, shift: float, period_s: float, focal_px) -> tuple[float, float]:
+    """The offset and its one-sigma half-width where the readout is not observable: the offset's profile with the
+    readout re-fitted anywhere in :data:`VALLEY_FRACTIONS` (the valley they trade along: a readout longer by a
+    share ``r`` of the frame period moves the best offset by about ``r / 2`` of it), in 0.5 ms steps."""
+    fit0 = _fit(b, log, cum, m, shift, 0.5 * period_s / b.height, focal_px, refine=True)
+    f_prev = float(fit0.params[0]) if np.isfinite(fit0.rss) else None
+    lo, hi = VALLEY_FRACTIONS
+    fracs = np.round(np.arange(lo, hi + 1e-9, 0.05), 3)
+    shifts = shift + np.arange(-0.75 * period_s, 0.75 * period_s + 1e-9, 0.0005)
+
+    def rss(s: float, f: float) -> float:
+        d, dt = _turns(b, log, cum, s, f * period_s / b.height)
+        return _solve(b, (d @ m.T)[None], dt, f_prev, focal_px)[0].rss
+
+    grid = np.array([[rss(s, f) for f in fracs] for s in shifts])
+    noise = float(grid.min()) / max(1, 2 * len(b.dx) + int(np.isfinite(b.roll).sum()) - 4)  # the fit's rows
+    return _parabola_sigma(shifts, np.array([_floor(fracs, r) for r in grid]), noise)
+
+
+def _select(b: _Bands, keep: np.ndarray) -> _Bands:
+    """The bands ``keep`` says."""
+    return _Bands(b.row[keep], b.y[keep], b.dx[keep], b.dy[keep], b.roll[keep], b.t0[keep], b.t1[keep], b.width,
+                  b.height, len(np.unique(b.t0[keep])))
+
+
+def _covered(b: _Bands, log: GyroLog, period_s: float) -> _Bands:
+    """The bands whose interval lies within the log at every offset searched (a log that starts after the clip's
+    first frames, or ends before its last, leaves those out: the same bands at every offset)."""
+    start = b.t0 - SEARCH_S - 0.01
+    end = b.t1 + 1.2 * period_s + SEARCH_S + 0.01
+    return _select(b, (start >= log.t_s[0]) & (end <= log.t_s[-1]))
+
+
+def _readout(frac: float, frac_sigma: float, given: float | None) -> tuple[bool, str]:
+    """Whether the readout was observable, and the note that says how the offset's uncertainty was found."""
+    if given is not None:
+        return False, f"the readout was given ({given:g} of the frame period): the offset's uncertainty is with it fixed"
+    if frac_sigma <= MAX_READOUT_SIGMA:
+        return True, ""
+    lo, hi = VALLEY_FRACTIONS
+    return False, (f"the readout is not observable in this footage ({frac:.2f} +- {frac_sigma:.2f} of the frame "
+                   f"period fit alike): the offset's uncertainty is its profile over readouts {lo:.2f}-{hi:.2f} of the "
+                   "frame period (give the readout to fix it)")
+
+
+def _reason(f: float, match: float, shift_sigma: float, ambiguous_axes: bool, note: str) -> str:
+    """Why the fit is no sync ("" where it is one)."""
+    if f <= 0:
+        return "the gyro's turns do not move the picture the way a lens would (the focal length fits below 0)"
+    if match < MIN_MATCH:
+        return f"the gyro explains too little of the footage's motion (R^2 {match:.2f}, {MIN_MATCH} needed)"
+    if not shift_sigma <= MAX_OFFSET_SIGMA_S:
+        return f"the clock offset is ambiguous (+- {shift_sigma * 1e3:.1f} ms)" + (f"; {note}" if note else "")
+    if ambiguous_axes:
+        return "the footage's motion does not tell the IMU's axes apart (two mappings fit alike)"
+    return ""
+
+
+def _check(b: _Bands, fit: _Fit, shift_s: float, row_time_s: float) -> BandCheck:
+    """The bands' measured displacements beside the fit's prediction (what it leaves is its residual)."""
+    n = len(b.dx)
+    measured = np.stack([b.dx, b.dy], -1)
+    predicted = measured - np.stack([fit.residual[:n], fit.residual[n:2 * n]], -1)
+    return BandCheck(b.t0 + b.row * row_time_s, b.row, measured, predicted)
+
+
+def band_check(sync: GyroSync) -> BandCheck | None:
+    """Each band's measured and gyro-predicted displacement of a synchronised ``sync`` (None where it is not)."""
+    return sync.check if sync.synced else None
+
+
+def frame_turns(log: GyroLog, sync: GyroSync, times_s) -> np.ndarray:
+    """The gyro's turn (rad, camera axes, less its bias) from each frame's start (``times_s``, video clock) to the
+    next's, after ``sync``: shape (N, 3), the last row NaN (no next frame)."""
+    t = np.asarray(times_s, np.float64) - sync.offset_s
+    cum = _cumulative(log)
+    at = np.stack([np.interp(t, log.t_s, cum[:, i]) for i in range(3)], -1)
+    turn = (np.diff(at, axis=0) - np.diff(t)[:, None] * sync.bias_rad_s) @ sync.axes.T
+    outside = (t[1:] > log.t_s[-1]) | (t[:-1] < log.t_s[0])
+    turn[outside] = np.nan
+    return np.vstack([turn, np.full((1, 3), np.nan)])
+
+
+def _motion_refusal(b: _Bands, log: GyroLog, times: np.ndarray) -> str:
+    """Why the footage cannot be synchronised on before any fit ("" where it can)."""
     if b.pairs < 8:
-        return GyroSync(False, f"too few frame pairs with measurable motion ({b.pairs}; 8 needed)", pairs=b.pairs)
+        return f"too few frame pairs with measurable motion ({b.pairs}; 8 needed)"
     motion = float(np.sqrt(np.mean(b.dx ** 2 + b.dy ** 2)))
     if motion < MIN_MOTION_PX:
-        return GyroSync(False, f"the footage shows too little motion to synchronise on ({motion:.2f} px a band)",
-                        pairs=b.pairs)
+        return f"the footage shows too little motion to synchronise on ({motion:.2f} px a band)"
     if log.t_s[0] > times[0] + SEARCH_S or log.t_s[-1] < times[-1] - SEARCH_S:
-        return GyroSync(False, f"the gyro log ({log.t_s[0]:.2f}-{log.t_s[-1]:.2f} s) does not cover the clip "
-                               f"({times[0]:.2f}-{times[-1]:.2f} s)", pairs=b.pairs)
+        return (f"the gyro log ({log.t_s[0]:.2f}-{log.t_s[-1]:.2f} s) does not cover the clip "
+                f"({times[0]:.2f}-{times[-1]:.2f} s)")
+    return ""
+
+
+def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None,
+                readout_fraction: float | None = None) -> GyroSync:
+    """Synchronise ``log`` with ``frames`` (scan-oriented luma, in order; ``times_s``: each frame's start, video
+    clock, with the stated alignment: video time 0 at the log's time 0, or the frames' times on the log's clock).
+    ``readout_fraction``: the readout, where it is known (then fixed).  See the module docstring."""
+    times = np.asarray(list(times_s), np.float64)
+    b = band_observations(frames, times)
+    period = float(np.median(np.diff(times))) if len(times) > 1 else 0.0
+    why = _motion_refusal(b, log, times)
+    if not why:
+        b = _covered(b, log, period)
+        why = "" if b.pairs >= 8 else f"the gyro log covers too few of the frame pairs ({b.pairs}; 8 needed)"
+    if why:
+        return GyroSync(False, why, pairs=b.pairs)
     cum = _cumulative(log)
-    period = float(np.median(np.diff(times)))
-    (rss, i, shift0, frac0), per_map = _coarse(b, log, cum, period, 0.0, focal_px)
+    fracs = FRACTIONS if readout_fraction is None else np.array([float(readout_fraction)])
+    (rss, i, shift0, frac0), per_map = _coarse(b, log, cum, period, fracs, focal_px)
     if not np.isfinite(rss):
         return GyroSync(False, "the gyro's turns explain none of the footage's motion: no axis mapping and offset "
                                "fits with a positive focal length", pairs=b.pairs)
     m = AXIS_MAPPINGS[i]
-    shift, shift_sigma, frac, frac_sigma = _refine(b, log, cum, m, shift0, frac0, period, focal_px)
-    fit = _fit(b, log, cum, m, shift, frac * period / b.height, focal_px, refine=True)
+    shift, shift_sigma, frac, frac_sigma = _refine(b, log, cum, m, (shift0, frac0), period, focal_px,
+                                                   readout_fraction)
+    observable, note = _readout(frac, frac_sigma, readout_fraction)
+    if readout_fraction is None and not observable:
+        shift, shift_sigma = _valley(b, log, cum, m, shift, period, focal_px)
+    tau = frac * period / b.height
+    fit = _fit(b, log, cum, m, shift, tau, focal_px, refine=True)
     obs = np.concatenate([b.dx, b.dy])
     match = float(1.0 - (fit.residual @ fit.residual) / max(float(((obs - obs.mean()) ** 2).sum()), 1e-12))
     f = float(fit.params[0])
     bias_cam = np.array([fit.params[1] / f, fit.params[2] / f, fit.params[3]]) if f > 0 else np.full(3, np.nan)
     others = np.sort(per_map)[1] if len(per_map) > 1 else np.inf
-    reason = ""
-    if f <= 0:
-        reason = "the gyro's turns do not move the picture the way a lens would (the focal length fits below 0)"
-    elif match < MIN_MATCH:
-        reason = f"the gyro explains too little of the footage's motion (R^2 {match:.2f}, {MIN_MATCH} needed)"
-    elif not shift_sigma <= MAX_OFFSET_SIGMA_S:
-        reason = f"the clock offset is ambiguous (+- {shift_sigma * 1e3:.1f} ms)"
-    elif others < 1.2 * rss:
-        reason = "the footage's motion does not tell the IMU's axes apart (two mappings fit alike)"
-    readout_ok = frac_sigma <= 0.05
+    reason = _reason(f, match, shift_sigma, others < 1.2 * rss, note)
+    residual = float(np.sqrt(np.mean(fit.residual ** 2)))
     if f <= 0:  # no lens moves the picture that way: no match to speak of
         return GyroSync(False, reason, pairs=b.pairs)
     if reason:  # what was fitted is no sync: only how well it matched is said
-        return GyroSync(False, reason, match=match, residual_px=float(np.sqrt(np.mean(fit.residual ** 2))),
-                        pairs=b.pairs)
-    return GyroSync(
-        not reason, reason, shift, shift_sigma, m, m.T @ bias_cam, f if focal_px is None else focal_px,
-        fit.focal_sigma(),
-        frac if readout_ok else None, frac_sigma if readout_ok else None, match,
-        float(np.sqrt(np.mean(fit.residual ** 2))), b.pairs)
+        return GyroSync(False, reason, match=match, residual_px=residual, pairs=b.pairs, readout_note=note)
+    return GyroSync(True, "", shift, shift_sigma, m, m.T @ bias_cam, f if focal_px is None else focal_px,
+                    fit.focal_sigma(), frac if observable else None, frac_sigma if observable else None, match,
+                    residual, b.pairs, note, _check(b, fit, shift, tau))
