@@ -22,7 +22,7 @@ from ..options import (
 from ..timing import EffectiveArea, TimingSpec
 
 #: Options whose value may start with "-" (negative numbers): "--velocity -12.5,3" must work.
-VECTOR_OPTIONS = ("--velocity",)
+VECTOR_OPTIONS = ("--velocity", "--gyro-bias")
 
 
 def fix_negative_values(argv: list[str]) -> list[str]:

@@ -1,5 +1,5 @@
 """``rsfix simulate``: frames of a still image moving past an exact rolling shutter (and their global-shutter
-truth), written as a video, a printf pattern or folder of frames, or one image."""
+truth), written as a video, a printf pattern or folder of frames, or one image; with a turning camera, the gyro log its IMU would write (``--gyro-log``)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from ..rs.correct import check_plausible
 from ..rs.scaler import Velocity
 from ..sim.simulate import MotionPath
 from ..timing import SensorTiming
-from .args import frame_rate, rates, size_pair, vector
+from .args import frame_rate, number, rates, size_pair, vector
 
 __all__ = ["add_parser", "cmd_simulate"]
 
@@ -32,8 +32,51 @@ DESCRIPTION = """\
 Render frames 0..N-1 of INPUT moving at a constant velocity (--velocity) or along a per-frame velocity path (--path)
 with an exact rolling shutter (row r of frame i read at t = i/F + r tau), sub-pixel accurate. OUT_PATTERN is a
 printf pattern such as rs_%02d.png, a folder, or a video file (.mp4, .mkv, .mov). --truth writes the global-shutter
-frames alongside.
+frames alongside. With --rotation (and --shake), --gyro-log writes the log the camera's gyroscope would write (a
+CSV t,gx,gy,gz or Gyroflow's .gcsv), with its axes, clock offset, rate, noise and bias as given: the truth
+rsfix correct --gyro is checked against.
 """
+
+
+def shake_tone(text: str) -> tuple:
+    """``"4:0.5,-0.3,0.2[:1.1]"`` -> (4.0, (0.5, -0.3, 0.2), 1.1): a shake tone's frequency (Hz), amplitudes (deg
+    about x, y, z) and phase (rad, default 0)."""
+    parts = text.split(":")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        freq, amp = float(parts[0]), rates(parts[1])
+        phase = float(parts[2]) if len(parts) == 3 else 0.0
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(f"{text!r} is not HZ:AX,AY,AZ[:PHASE] (a tone of HZ, amplitudes in "
+                                         "degrees about x, y, z, phase in rad; for example 4:0.5,-0.3,0.2)") from None
+    if not (0 < freq < float("inf") and np.isfinite(phase)):
+        raise argparse.ArgumentTypeError(f"{text!r}: the tone's frequency must be a positive number of Hz")
+    return freq, amp, phase
+
+
+def _add_gyro_options(s: argparse.ArgumentParser) -> None:
+    g = s.add_argument_group("the camera's gyroscope (with --rotation)")
+    g.add_argument("--shake", type=shake_tone, action="append", metavar="HZ:AX,AY,AZ[:PHASE]",
+                   help="--rotation: add a shake tone of HZ with amplitudes AX,AY,AZ degrees about x, y, z "
+                        "(repeat it for more tones); a steady turn alone cannot be synchronised with a gyro")
+    g.add_argument("--gyro-log", metavar="FILE.csv|FILE.gcsv",
+                   help="also write the log the camera's gyroscope would write: a CSV with the header t,gx,gy,gz "
+                        "(s, rad/s, the IMU's axes) or Gyroflow's .gcsv (its orientation stated). The IMU's clock "
+                        "starts at its first sample, which is at video time --gyro-offset-ms")
+    g.add_argument("--imu-axes", default="x=x, y=y, z=z", metavar="AXES",
+                   help="the IMU's axes: each camera axis as the IMU's, as --json's gyro.axes says it (default "
+                        "\"x=x, y=y, z=z\"; e.g. \"x=-y, y=x, z=z\")")
+    g.add_argument("--gyro-offset-ms", type=number, default=-50.0, metavar="MS",
+                   help="video time minus gyro time for the same instant (gyro.offset_ms): the IMU starts "
+                        "logging at this video time (default -50: 50 ms before frame 0)")
+    g.add_argument("--gyro-rate", type=frame_rate, default=400.0, metavar="HZ", help="samples a second (default 400)")
+    g.add_argument("--gyro-noise", type=number, default=0.005, metavar="RAD_S",
+                   help="white noise of each sample, rad/s rms (default 0.005)")
+    g.add_argument("--gyro-bias", type=rates, default=(0.0, 0.0, 0.0), metavar="BX,BY,BZ",
+                   help="constant bias, rad/s in the IMU's axes (default 0,0,0)")
+    g.add_argument("--gyro-jitter-ms", type=number, default=0.0, metavar="MS",
+                   help="sample-time jitter, ms rms (default 0)")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -65,6 +108,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--crf", type=float, default=18, help="libx264 quality of a video output (default 18; 0 is "
                                                          "lossless)")
     s.add_argument("--force", action="store_true", help="overwrite existing files")
+    _add_gyro_options(s)
     return s
 
 
@@ -81,9 +125,32 @@ def _refuse(args: argparse.Namespace) -> None:
     if (args.fov is not None or args.lens is not None) and args.rotation is None:
         raise InputError(f"--{'fov' if args.fov is not None else 'lens'} is the lens of --rotation's turning camera; "
                          "--velocity and --path move the picture itself, with no lens: leave it out")
+    if (args.gyro_log is not None or args.shake) and args.rotation is None:
+        raise InputError(f"--{'gyro-log' if args.gyro_log is not None else 'shake'} is of the turning camera: add "
+                         "--rotation WX,WY,WZ (0,0,0 for shake alone) and its lens (--fov or --lens)")
+    if args.gyro_log is not None:
+        _refuse_gyro(args)
     if is_video_file(args.input):
         raise InputError(f"{args.input} is a video: simulate moves a still image (the scene) past a rolling "
                          "shutter; give one of its frames as a PNG or JPEG")
+
+
+def _refuse_gyro(args: argparse.Namespace) -> None:
+    """Refuse a gyro log's settings that no IMU has, before any work."""
+    from ..gyro.sync import parse_axes
+    from ..gyro.write import LogFormat
+
+    LogFormat.of(args.gyro_log)
+    parse_axes(args.imu_axes)
+    if args.gyro_offset_ms / 1e3 >= args.frames / args.fps:
+        raise InputError(f"--gyro-offset-ms {args.gyro_offset_ms:g}: the IMU would start logging after the clip's "
+                         "last frame: give a smaller offset (negative: it starts before frame 0)")
+    for flag, v in (("--gyro-noise", args.gyro_noise), ("--gyro-jitter-ms", args.gyro_jitter_ms)):
+        if not 0 <= v < float("inf"):
+            raise InputError(f"{flag} {v:g}: give a finite number, 0 or more")
+    if not np.isfinite(args.gyro_offset_ms):
+        raise InputError(f"--gyro-offset-ms {args.gyro_offset_ms:g}: give a finite number of milliseconds")
+    check_output(args.gyro_log, [args.input], force=args.force, outputs=[args.output, args.truth])
 
 
 def _read_path(file: str, fps: float, frames: int) -> MotionPath:
@@ -119,9 +186,9 @@ def _motion(args: argparse.Namespace, w: int, h: int):
 
     if args.lens is not None:
         lens = read_lens(args.lens).scaled(w, h)  # the principal point at the centre, fx for both axes
-        path = RotatingCamera(args.rotation, lens.fx, fisheye=lens.k)
+        path = RotatingCamera(args.rotation, lens.fx, fisheye=lens.k, shake=tuple(args.shake or ()))
     else:
-        path = RotatingCamera(args.rotation, focal_from_fov(w, args.fov))
+        path = RotatingCamera(args.rotation, focal_from_fov(w, args.fov), shake=tuple(args.shake or ()))
     return path, [path.flow_rotation[:2]]
 
 
@@ -206,7 +273,27 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                     writer.write(RgbFrame(img, i / args.fps, i))
     print(f"wrote {args.frames} rolling-shutter frames to {args.output}"
           + (f" and their global-shutter truth (middle-row instant) to {args.truth}" if args.truth else ""))
+    if args.gyro_log is not None:
+        _write_gyro_log(args, path)
     return 0
+
+
+def _write_gyro_log(args: argparse.Namespace, camera) -> None:
+    """The log of the camera's IMU (``--gyro-log``): from video time ``--gyro-offset-ms`` (its clock's 0) to a
+    quarter second after the last frame."""
+    from ..gyro.sync import parse_axes
+    from ..gyro.write import write_gyro_log
+    from ..sim.gyro import ImuSetup, simulated_log
+
+    axes = parse_axes(args.imu_axes)
+    imu = ImuSetup(axes=tuple(map(tuple, axes)), offset_s=args.gyro_offset_ms / 1e3, rate_hz=args.gyro_rate,
+                   noise_rad_s=args.gyro_noise, bias_rad_s=tuple(args.gyro_bias), jitter_s=args.gyro_jitter_ms / 1e3)
+    log = simulated_log(camera, imu.offset_s, args.frames / args.fps + 0.25, imu)
+    write_gyro_log(args.gyro_log, log, axes=axes, readout_ms=args.readout_ms, replace=args.force)
+    print(f"wrote the gyro log of {log.samples} samples at {args.gyro_rate:g} Hz to {args.gyro_log} (axes "
+          f"{args.imu_axes}, offset {args.gyro_offset_ms:g} ms: video minus gyro time, noise {args.gyro_noise:g} "
+          f"rad/s, bias {','.join(f'{b:g}' for b in args.gyro_bias)} rad/s)"
+          + ("; it starts after frame 0: the first frames have no gyro" if imu.offset_s > 0 else ""))
 
 
 def _warn_if_the_scene_runs_out(source, size, path, timing, frames: int, fps: float) -> None:

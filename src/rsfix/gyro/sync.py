@@ -28,11 +28,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
 from ..path.bands import WORK_WIDTH_PX, measure_bands
 from .read import GyroLog
 
 __all__ = ["GyroSync", "BandCheck", "AXIS_MAPPINGS", "synchronise", "band_observations", "band_check", "frame_turns",
-           "SEARCH_S", "VALLEY_FRACTIONS"]
+           "parse_axes", "SEARCH_S", "VALLEY_FRACTIONS"]
 
 #: The offset is searched this far (s) on either side of the stated alignment (frame 0 at the log's time 0).
 SEARCH_S = 0.2
@@ -74,6 +75,27 @@ def _axes_name(m: np.ndarray) -> str:
         j = int(np.argmax(np.abs(m[i])))
         parts.append(f"{names[i]}={'-' if m[i, j] < 0 else ''}{names[j]}")
     return ", ".join(parts)
+
+
+def parse_axes(text: str) -> np.ndarray:
+    """``"x=-y, y=x, z=z"`` (each camera axis as the IMU's, as :func:`_axes_name` writes it) -> the rotation
+    ``axes`` (camera = axes @ imu), one of :data:`AXIS_MAPPINGS`."""
+    m = np.zeros((3, 3))
+    parts = [p.strip().replace(" ", "") for p in text.split(",")]
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        for part in parts:
+            cam, imu = part.split("=")
+            sign = -1.0 if imu.startswith("-") else 1.0
+            m["xyz".index(cam), "xyz".index(imu.lstrip("+-"))] = sign
+    except ValueError:
+        m = np.zeros((3, 3))
+    if not any(np.array_equal(m, a) for a in AXIS_MAPPINGS):
+        raise InputError(f"IMU axes {text!r}: give each camera axis as one of the IMU's, a rotation (for example "
+                         "\"x=-y, y=x, z=z\"; an odd number of minus signs with a swap, or none, keeps it right-handed)",
+                         param="imu_axes")
+    return m
 
 
 @dataclass(frozen=True)
@@ -342,7 +364,7 @@ def _fine_fracs(frac0: float, given: float | None) -> np.ndarray:
 def _refine(b: _Bands, log: GyroLog, cum, m, start: tuple[float, float], period_s: float, focal_px, given=None):
     """Offset and readout refined together (they trade off: a later offset looks like a longer readout for the
     middle band) on a fine grid about the coarse best ``start`` (shift, fraction), moved while the best lies on
-    its edge, with the wide-angle model; each one's sigma from its profile (the other re-fitted).  ``given``: the
+    or next to its edge, with the wide-angle model; each one's sigma from its profile (the other re-fitted).  ``given``: the
     readout fraction, fixed (its sigma 0)."""
     shift0, frac0 = start
     for _ in range(4):
@@ -351,7 +373,9 @@ def _refine(b: _Bands, log: GyroLog, cum, m, start: tuple[float, float], period_
         rss = np.array([[_fit(b, log, cum, m, s, f * period_s / b.height, focal_px, refine=True).rss for f in fracs]
                         for s in shifts])
         i, j = np.unravel_index(int(np.argmin(rss)), rss.shape)
-        edge_s, edge_f = i in (0, len(shifts) - 1), j in (0, len(fracs) - 1) and 0.01 < fracs[j] < 1.2
+        # near the edge (within a step: the profile's floor lies between grid points) the grid moves
+        edge_s = i <= 1 or i >= len(shifts) - 2
+        edge_f = (j <= 1 and fracs[0] > 0.01) or (j >= len(fracs) - 2 and fracs[-1] < 1.2)
         if not (edge_s or (edge_f and given is None)):
             break
         shift0, frac0 = float(shifts[i]), float(fracs[j])

@@ -47,7 +47,8 @@ def simulated_log(camera, start_s: float, end_s: float, imu: ImuSetup = ImuSetup
     rng = np.random.default_rng(seed)
     n = int(np.floor((end_s - start_s) * imu.rate_hz)) + 1
     t_gyro = (start_s - imu.offset_s) + np.arange(n) / imu.rate_hz
-    t_gyro = t_gyro + rng.normal(0.0, imu.jitter_s, n) if imu.jitter_s else t_gyro
+    if imu.jitter_s:  # the first sample is the clock's start: on time
+        t_gyro = t_gyro + np.concatenate([[0.0], rng.normal(0.0, imu.jitter_s, n)[1:]])
     t_gyro = np.sort(t_gyro)
     w_cam = body_rates(camera, t_gyro + imu.offset_s)
     axes = np.asarray(imu.axes, np.float64)
