@@ -177,6 +177,12 @@ def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> N
                             "bias, focal length, readout) and reported in --json's gyro; needs pip install "
                             "'rsfix[gyro]'")
         g.add_argument("--no-gyro", action="store_true", help="leave any gyro alone (embedded or given)")
+        g.add_argument("--frame-times", metavar="FILE",
+                       help="when each frame of INPUT was read (its first row), one a line on the gyro log's clock "
+                            "(s, ms, us or ns: the unit that puts them within the log; an index column before it, "
+                            "or a header naming it, is taken too): it places a folder of frames, or overrides a "
+                            "video's own times, and the sync searches +-0.2 s about it. Without it frame 0 is at "
+                            "the log's time 0")
     g.add_argument("--fps", type=frame_rate, metavar="F", help="frame rate in frames per second (a video file's own "
                                                           "rate is used when omitted)")
     g.add_argument("--area", type=area, metavar="MxN+X+Y",

@@ -11,42 +11,61 @@ from ..errors import InputError
 __all__ = ["clip_gyro", "gyro_doc"]
 
 
-def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
-    """``(log, sync)`` of the clip's gyro (both None without one, or with ``--no-gyro``); ``video``: the clip's path
-    (None for a live source)."""
+def _said(sync, stabilised: bool | None) -> str:
+    """The line stderr says of a sync."""
+    if not sync.synced:
+        return (f"rsfix: gyro: cannot synchronise: {sync.reason}"
+                + ("; the file says in-camera stabilisation was on, which takes the camera's turn out of the picture"
+                   if stabilised else ""))
+    return (f"rsfix: gyro synchronised: offset {sync.offset_s * 1e3:.1f} ms (+- {sync.offset_sigma_s * 1e3:.1f}), "
+            f"axes {sync.to_json()['axes']}, focal {sync.focal_px:.0f} px, match R^2 {sync.match:.3f}"
+            + (f"; {sync.readout_note}" if sync.readout_note else "")
+            + (" (the file says in-camera stabilisation was on: the frames were re-warped, so the match is of "
+               "the stabilised picture)" if stabilised else ""))
+
+
+def _log(args: argparse.Namespace, video):
+    """The clip's gyro log: ``--gyro FILE``, or the camera's own (None without one)."""
     from ..gyro.read import embedded_gyro, read_gyro
     from ..media.probe import is_video_file
-    from ..readout.measure import synchronise_gyro
 
-    if getattr(args, "no_gyro", False):
-        return None, None
     if getattr(args, "gyro", None):
-        log = read_gyro(args.gyro)
-    elif video is not None and is_video_file(video):
+        return read_gyro(args.gyro)
+    if video is not None and is_video_file(video):
         try:
-            log = embedded_gyro(video)
+            return embedded_gyro(video)
         except InputError as e:  # not asked for: the correction goes on without it
             print(f"rsfix: warning: the camera's own gyro is left out: {e}", file=sys.stderr)
-            return None, None
-    else:
+    return None
+
+
+def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
+    """``(log, sync)`` of the clip's gyro (both None without one, or with ``--no-gyro``); ``video``: the clip's path
+    (None for a live source).  ``--frame-times`` places the frames on the log's clock."""
+    from ..gyro.read import read_frame_times
+    from ..readout.measure import synchronise_gyro
+
+    frame_times = getattr(args, "frame_times", None)
+    if getattr(args, "no_gyro", False):
+        if frame_times:
+            raise InputError("--frame-times places the frames on a gyro log's clock, and --no-gyro leaves the gyro "
+                             "alone: give one of them")
         return None, None
+    log = _log(args, video)
     if log is None:
+        if frame_times:
+            raise InputError("--frame-times places the frames on a gyro log's clock: give the log with --gyro FILE",
+                             param="gyro")
         return None, None
     print(f"rsfix: gyro: {log.source}, {log.samples} samples at {log.rate_hz:.0f} Hz; synchronising it with the "
           "footage ...", file=sys.stderr)
     if video is None:
         raise InputError("--gyro is synchronised with a clip's frames: not with a live source", param="gyro")
+    times = None if not frame_times else read_frame_times(frame_times, log)
     sync = synchronise_gyro(video, log, scan=args.scan or "top-to-bottom", fps=args.fps,
-                            fov_deg=getattr(args, "fov", None))
-    if sync.synced:
-        print(f"rsfix: gyro synchronised: offset {sync.offset_s * 1e3:.1f} ms (+- {sync.offset_sigma_s * 1e3:.1f}), "
-              f"axes {sync.to_json()['axes']}, focal {sync.focal_px:.0f} px, match R^2 {sync.match:.3f}"
-              + (" (the file says in-camera stabilisation was on: the frames were re-warped, so the match is of "
-                 "the stabilised picture)" if stabilised else ""), file=sys.stderr)
-    else:
-        print(f"rsfix: gyro: cannot synchronise: {sync.reason}"
-              + ("; the file says in-camera stabilisation was on, which takes the camera's turn out of the picture"
-                 if stabilised else ""), file=sys.stderr)
+                            fov_deg=getattr(args, "fov", None), frame_times_s=times,
+                            readout_fraction=getattr(args, "readout_fraction", None))
+    print(_said(sync, stabilised), file=sys.stderr)
     return log, sync
 
 

@@ -24,12 +24,17 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["GyroAxes", "GyroLog", "read_gyro", "embedded_gyro", "read_csv_log", "CAMERA_FROM_NORMALISED"]
+__all__ = ["GyroAxes", "GyroLog", "read_gyro", "embedded_gyro", "read_csv_log", "read_frame_times",
+           "CAMERA_FROM_NORMALISED", "TIME_UNITS"]
 
 #: telemetry-parser's normalised axes (up, left, back) to the camera axes (x right, y down, z forward).
 CAMERA_FROM_NORMALISED = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 #: The CSV columns a log must have, and those it may have.
 CSV_GYRO, CSV_ACCEL = ("t", "gx", "gy", "gz"), ("ax", "ay", "az")
+#: The units a frame-times file may be in (its numbers times the factor are seconds), tried in this order.
+TIME_UNITS = (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9))
+#: Header names of a frame-times file's time column.
+_TIME_NAMES = ("t", "time", "time_s", "timestamp", "timestamp_s", "t_s", "ts")
 
 
 class GyroAxes(str, Enum):
@@ -176,3 +181,57 @@ def read_gyro(path: str | os.PathLike) -> GyroLog:
         raise InputError(f"{p}: telemetry-parser finds no gyroscope in it: give a Gyroflow .gcsv log, a camera file "
                          "with an embedded gyro, or a CSV with a header (t, gx, gy, gz)", param="gyro")
     return log
+
+
+def _time_column(rows: list[list[str]], p: Path) -> np.ndarray:
+    """The time column of a frame-times file's rows: the only one, the one its header names, or the second of
+    (index, time)."""
+    header = None
+    if rows and not _is_number(rows[0][0]):
+        header, rows = [h.strip().lower() for h in rows[0]], rows[1:]
+    try:
+        data = np.array([[float(v) for v in r] for r in rows], np.float64)
+    except ValueError:
+        raise InputError(f"{p}: a line of the frame times is not numbers", param="frame_times") from None
+    if data.ndim != 2 or len(data) < 2:
+        raise InputError(f"{p}: the frame times need one line per frame, two frames at the least", param="frame_times")
+    if data.shape[1] == 1:
+        return data[:, 0]
+    named = [i for i, h in enumerate(header or ()) if h in _TIME_NAMES]
+    if named:
+        return data[:, named[0]]
+    if data.shape[1] == 2 and np.array_equal(data[:, 0], data[0, 0] + np.arange(len(data))):
+        return data[:, 1]  # an index column, then the time
+    raise InputError(f"{p}: the frame times have {data.shape[1]} columns: give one time a line, or an index and the "
+                     f"time, or a header naming the time column ({', '.join(_TIME_NAMES)})", param="frame_times")
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def read_frame_times(path: str | os.PathLike, log: GyroLog) -> np.ndarray:
+    """When each frame's first row was read, in seconds of ``log``'s clock, from a file of one time a line (an
+    index column before it, or a header naming it, is taken too; commas, spaces or tabs between columns).  The
+    unit (s, ms, us or ns) is the first that puts half the frames or more within the log's span (1 s either side).
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{p}: no such frame-times file", param="frame_times")
+    with open(p, encoding="utf-8", errors="replace") as f:
+        lines = [ln.strip() for ln in f if ln.strip() and not ln.lstrip().startswith("#")]
+    rows = [[v for v in ln.replace(",", " ").replace(";", " ").split()] for ln in lines]
+    t = _time_column(rows, p)
+    if not np.isfinite(t).all() or (np.diff(t) <= 0).any():
+        raise InputError(f"{p}: the frame times must be numbers that increase, one frame a line", param="frame_times")
+    lo, hi = log.t_s[0] - 1.0, log.t_s[-1] + 1.0
+    for _, scale in TIME_UNITS:
+        if np.mean((t * scale >= lo) & (t * scale <= hi)) >= 0.5:
+            return t * scale
+    raise InputError(f"{p}: the frame times ({t[0]:.6g}-{t[-1]:.6g}) fall within the gyro log's clock "
+                     f"({log.t_s[0]:.6g}-{log.t_s[-1]:.6g} s) in none of s, ms, us or ns: they must be times on the "
+                     "log's own clock", param="frame_times")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from itertools import islice
 
 from .._blas import one_blas_thread
+from ..errors import InputError
 from ..lens import focal_from_fov
 from ..media.source import open_source
 from ..rs.scan import to_scan
@@ -33,14 +34,34 @@ def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = 
         return readout_from_bands(data, n, shape, rate, focal_px=focal), rate
 
 
+def _check_frame_times(times, info, source) -> None:
+    """Refuse frame times that are not one per frame of ``source``."""
+    known = info.frames if info.frames and not info.frames_estimated else None
+    if known is not None and len(times) != known:
+        raise InputError(f"{{frame_times}}: {len(times)} times for the {known} frames of {source}: give one time per "
+                         "frame, in order (the times of a longer recording: keep the lines of these frames only, e.g. "
+                         "sed -n 'FIRST,LASTp' FILE)", param="frame_times")
+
+
 def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | None = None,
-                     max_frames: int = SYNC_FRAMES, fov_deg: float | None = None):
+                     max_frames: int = SYNC_FRAMES, fov_deg: float | None = None, frame_times_s=None,
+                     readout_fraction: float | None = None):
     """:func:`rsfix.gyro.sync.synchronise` of gyro ``log`` with the first ``max_frames`` frames of ``source``
-    (their own times: a video's timestamps, an image sequence's ``index / fps``)."""
+    (their own times: a video's timestamps, an image sequence's ``index / fps``; or ``frame_times_s``, one per
+    frame of ``source`` on the log's clock, e.g. from :func:`rsfix.gyro.read.read_frame_times`);
+    ``readout_fraction``: the readout where it is known."""
     from ..gyro.sync import synchronise
 
     turn = to_scan(scan)
     with open_source(source, fps=fps) as src, one_blas_thread():
+        if frame_times_s is not None:
+            _check_frame_times(frame_times_s, src.info, source)
         frames = [(f.time_s, turn(f.luma)) for f in islice(src.frames(), max_frames)]
         focal = None if fov_deg is None else focal_from_fov(src.info.width, fov_deg)
-    return synchronise([f for _, f in frames], [t for t, _ in frames], log, focal_px=focal)
+    times = [t for t, _ in frames]
+    if frame_times_s is not None:
+        if len(frame_times_s) < len(frames):
+            raise InputError(f"{{frame_times}}: {len(frame_times_s)} times for {len(frames)} frames or more of "
+                             f"{source}: give one time per frame, in order", param="frame_times")
+        times = list(frame_times_s[:len(frames)])
+    return synchronise([f for _, f in frames], times, log, focal_px=focal, readout_fraction=readout_fraction)
