@@ -6,12 +6,21 @@ import csv
 import json
 from pathlib import Path
 
+import numpy as np
+
 from ..image.outputs import atomic_path
 from ..path.bands import BANDS
 
+__all__ = ["UNITS", "write_motion_log", "gyro_turns"]
+
 
 def _flat(row: dict) -> dict:
-    """A CSV row: the path's per-band shifts as columns ``band0_dx_px``, ``band0_dy_px``, ... (empty: no path)."""
+    """A CSV row: the path's per-band shifts as columns ``band0_dx_px``, ``band0_dy_px``, ... (empty: no path);
+    the gyro's turn as ``gyro_turn_x_rad``, ... (where there is a synchronised gyro)."""
+    if "gyro_turn_rad" in row:
+        turn = row.pop("gyro_turn_rad")
+        for c, name in enumerate("xyz"):
+            row[f"gyro_turn_{name}_rad"] = "" if turn is None else turn[c]
     shifts = row.pop("band_shift_px")
     for k in range(BANDS):
         for c, name in enumerate(("dx", "dy")):
@@ -32,13 +41,37 @@ UNITS = {"time_s": "the frame's presentation time, s",
          "camera_roll_deg, smoothed_roll_deg": "stabilisation of a rolling camera: the measured and smoothed roll",
          "zoom": "zoom dynamic: the frame's zoom about the centre (empty: the clip's fixed zoom)",
          "model": "what corrected the frame: constant, accelerating, rotation, path, dense (constant), "
-                  "dense-accelerating, dense-rigid, none"}
+                  "dense-accelerating, dense-rigid, none",
+         "gyro_turn_x_rad, ... / gyro_turn_rad": "a synchronised gyro's turn from this frame's first row to the "
+                                                 "next's, rad about the camera's x right, y down, z forward (of the "
+                                                 "scan-oriented frame), less its bias (empty: no gyro there)"}
 
 
-def write_motion_log(path: Path, motions, *, replace: bool = False, about: dict | None = None) -> None:
+def gyro_turns(args, log, sync, motions) -> np.ndarray | None:
+    """The turn each frame's motion-log row carries (:func:`rsfix.gyro.sync.frame_turns`; None without a
+    synchronised gyro), the frames placed as they were synchronised: by ``--frame-times``, or their own times."""
+    if log is None or sync is None or not sync.synced:
+        return None
+    from ..gyro.read import read_frame_times
+    from ..gyro.sync import frame_turns
+
+    times = [m.time_s for m in motions]
+    if getattr(args, "frame_times", None):
+        times = read_frame_times(args.frame_times, log)[:len(motions)]
+    return frame_turns(log, sync, times)
+
+
+def write_motion_log(path: Path, motions, *, replace: bool = False, about: dict | None = None,
+                     gyro_turns=None) -> None:
     """Write :meth:`rsfix.video.temporal.FrameMotion.to_json` of each frame to ``path``; the JSON form also
-    holds ``about`` (the clip's frame rate, readout, ...) and :data:`UNITS`."""
+    holds ``about`` (the clip's frame rate, readout, ...) and :data:`UNITS`.  ``gyro_turns``: (N, 3) rad, a
+    synchronised gyro's turn from each frame to the next (:func:`gyro_turns`), beside the vision estimate."""
     rows = [m.to_json() for m in motions]
+    if gyro_turns is not None:
+        for k, row in enumerate(rows):
+            turn = gyro_turns[k] if k < len(gyro_turns) else None
+            row["gyro_turn_rad"] = None if turn is None or not np.isfinite(turn).all() else \
+                [round(float(v), 7) for v in turn]
     with atomic_path(path, replace=replace) as tmp:
         if path.suffix.lower() == ".json":
             tmp.write_text(json.dumps({**(about or {}), "units": UNITS, "frames": rows}, indent=1))

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..evaluate.pairs import MODEL_FIELDS
 from ..image.dtype import to_rgb8
-from .charts import motion_chart, path_chart, require_matplotlib
+from .charts import gyro_chart, motion_chart, path_chart, require_matplotlib
 from .draw import draw_motion, side_by_side
 from .page import Page
 
@@ -61,9 +61,29 @@ def _zoom_text(rep, settings) -> str:
     return f"dynamic: {min(zooms):.3f} to {max(zooms):.3f}, mean {sum(zooms) / len(zooms):.3f}"
 
 
-def video_report(path, run: ReportRun, *, rep, settings, replace: bool = False) -> None:
-    """A video's report: summary, the motion chart (and the stabilised path), the per-frame table, and the
-    frames with the largest correction before and after."""
+def _gyro_section(page: Page, sync) -> None:
+    """The gyro's sync: what it found and the chart of gyro-predicted beside measured band motion, or why it
+    could not be synchronised."""
+    page.heading("Gyro synchronisation")
+    if not sync.synced:
+        page.text(f"cannot synchronise: {sync.reason}", note=True)
+        return
+    doc = sync.to_json()
+    page.summary({"offset (video minus gyro time)": f"{doc['offset_ms']:.2f} ms (+- {doc['offset_uncertainty_ms']:.2f})",
+                  "IMU axes": doc["axes"], "focal length": f"{sync.focal_px:.0f} px",
+                  "readout": "not observable" if sync.readout_fraction is None else
+                  f"{sync.readout_fraction:.3f} of the frame period (+- {sync.readout_sigma:.3f})",
+                  "match": f"R^2 {sync.match:.3f}, {sync.residual_px:.2f} px rms left over {sync.pairs} frame pairs"})
+    if sync.readout_note:
+        page.text(sync.readout_note, note=True)
+    if sync.check is not None:
+        page.image(gyro_chart(sync.check), "gyro-predicted and measured band motion")
+
+
+def video_report(path, run: ReportRun, *, rep, settings, replace: bool = False, gyro_sync=None) -> None:
+    """A video's report: summary, the motion chart (and the stabilised path), the gyro's sync (``gyro_sync``: a
+    :class:`rsfix.gyro.sync.GyroSync`, where the clip has a gyro), the per-frame table, and the frames with the
+    largest correction before and after."""
     page = Page(f"rsfix: {run.source}")
     models = ", ".join(f"{k} {v}" for k, v in sorted(rep.frames_corrected_by.items()))
     page.summary({**run.summary(), "frames": rep.frames, "time taken": f"{rep.seconds:.1f} s",
@@ -79,6 +99,8 @@ def video_report(path, run: ReportRun, *, rep, settings, replace: bool = False) 
     page.image(motion_chart(rep.motions), "velocity and acceleration per frame")
     if settings.stabilize and rep.motions and rep.motions[0].camera_px is not None:
         page.image(path_chart(rep.motions), "measured and smoothed camera path")
+    if gyro_sync is not None:
+        _gyro_section(page, gyro_sync)
     page.heading("Before and after (the frames with the largest correction)")
     shown = _largest(rep.motions, SHOWN)
     before, after = _frames_at(run.source, set(shown), None), _frames_at(run.output, set(shown), None)

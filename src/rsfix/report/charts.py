@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["require_matplotlib", "motion_chart", "path_chart"]
+__all__ = ["require_matplotlib", "motion_chart", "path_chart", "gyro_chart"]
 
 
 def require_matplotlib():
@@ -81,4 +81,22 @@ def path_chart(motions) -> bytes:
     ax.set_xlabel("time (s); dashed: cuts")
     ax.set_ylabel("camera path (px)")
     ax.legend(loc="best", fontsize=8, ncol=2)
+    return _png(fig)
+
+
+def gyro_chart(check) -> bytes:
+    """The picture a gyro's sync is checked by (:class:`rsfix.gyro.sync.BandCheck`): each band's measured
+    displacement from one frame to the next (dots) beside the one the synchronised gyro predicts (line), x and y
+    (px, the scan-oriented frame), over the time its rows were read."""
+    plt = require_matplotlib()
+    order = np.argsort(check.t_s, kind="stable")
+    t = check.t_s[order]
+    fig, axes = plt.subplots(2, 1, figsize=(10, 5), sharex=True, constrained_layout=True)
+    for c, (ax, name) in enumerate(zip(axes, ("x", "y"))):
+        ax.plot(t, check.measured_px[order, c], ".", ms=3, color="tab:blue", label=f"measured d{name} (bands)")
+        ax.plot(t, check.predicted_px[order, c], "-", lw=1, color="tab:red", label=f"gyro-predicted d{name}")
+        ax.set_ylabel(f"d{name} (px)")
+        ax.legend(loc="best", fontsize=8)
+    axes[0].set_title(f"band motion after sync: {check.residual_px:.2f} px rms left", fontsize=10)
+    axes[1].set_xlabel("time the band was read (s, video clock)")
     return _png(fig)
