@@ -90,7 +90,7 @@ def gyro_chart(check) -> bytes:
     (px, the scan-oriented frame), over the time its rows were read."""
     plt = require_matplotlib()
     order = np.argsort(check.t_s, kind="stable")
-    t = check.t_s[order]
+    t = check.t_s[order] - check.t_s[order[0]]  # from the first band (a log's clock may count from boot)
     fig, axes = plt.subplots(2, 1, figsize=(10, 5), sharex=True, constrained_layout=True)
     for c, (ax, name) in enumerate(zip(axes, ("x", "y"))):
         ax.plot(t, check.measured_px[order, c], ".", ms=3, color="tab:blue", label=f"measured d{name} (bands)")
@@ -98,5 +98,5 @@ def gyro_chart(check) -> bytes:
         ax.set_ylabel(f"d{name} (px)")
         ax.legend(loc="best", fontsize=8)
     axes[0].set_title(f"band motion after sync: {check.residual_px:.2f} px rms left", fontsize=10)
-    axes[1].set_xlabel("time the band was read (s, video clock)")
+    axes[1].set_xlabel("when the band was read (s from the first)")
     return _png(fig)
