@@ -121,3 +121,19 @@ def test_gyro_log_settings_that_cannot_be_are_refused(scene, tmp_path, capsys):
     assert main(rot + ["--gyro-log", str(tmp_path / "g.csv"), "--gyro-offset-ms", "500"]) != 0
     assert "after the clip" in capsys.readouterr().err
     assert not (tmp_path / "c.mp4").exists() and not (tmp_path / "g.csv").exists()
+
+
+def test_a_fisheye_cameras_log_is_synchronised_within_a_millisecond(scene, tmp_path, capsys):
+    """Through a GoPro-like fisheye profile (the sync's model is a pinhole: its focal length is not the lens's,
+    and is not checked here), the offset (-120 ms) within 1 ms and the axes (x=y, y=-x, z=z)."""
+    profile = tmp_path / "gopro.json"
+    profile.write_text(json.dumps({"calib_dimension": {"w": 1920, "h": 1080}, "fisheye_params": {
+        "camera_matrix": [[879.574, 0, 953.486], [0, 879.948, 538.389], [0, 0, 1]],
+        "distortion_coeffs": [0.0460807, 0.0463912, -0.0572097, 0.0280224]}}))
+    clip, log = tmp_path / "fish.mp4", tmp_path / "fish.csv"
+    assert main(["simulate", str(scene), "-o", str(clip), "--size", "320x180", "--fps", "30", "--readout-ms", "20",
+                 "--frames", "45", "--rotation", "4,-6,3", "--lens", str(profile), *SHAKE[:4], "--crf", "12",
+                 "--gyro-log", str(log), "--imu-axes", "x=y, y=-x, z=z", "--gyro-offset-ms", "-120"]) == 0
+    capsys.readouterr()
+    g = _gyro_json(capsys, clip, log, tmp_path / "o.mp4")
+    assert g["synced"] and abs(g["offset_ms"] - (-120.0)) < 1.0 and g["axes"] == "x=y, y=-x, z=z", g
