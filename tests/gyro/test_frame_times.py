@@ -84,4 +84,5 @@ def test_a_folder_of_frames_is_placed_on_the_logs_clock(tmp_path, capsys):
     short = tmp_path / "short.txt"
     short.write_text("".join(times.read_text().splitlines(keepends=True)[:30]))
     assert main(base + ["--frame-times", str(short), "--force"]) != 0
-    assert "30 times for the 36 frames" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"--frame-times {short}: 30 frame times for the 36 frames" in err, err

@@ -62,9 +62,14 @@ def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
     if video is None:
         raise InputError("--gyro is synchronised with a clip's frames: not with a live source", param="gyro")
     times = None if not frame_times else read_frame_times(frame_times, log)
-    sync = synchronise_gyro(video, log, scan=args.scan or "top-to-bottom", fps=args.fps,
-                            fov_deg=getattr(args, "fov", None), frame_times_s=times,
-                            readout_fraction=getattr(args, "readout_fraction", None))
+    try:
+        sync = synchronise_gyro(video, log, scan=args.scan or "top-to-bottom", fps=args.fps,
+                                fov_deg=getattr(args, "fov", None), frame_times_s=times,
+                                readout_fraction=getattr(args, "readout_fraction", None))
+    except InputError as e:
+        if e.param != "frame_times":
+            raise
+        raise InputError(f"--frame-times {frame_times}: {e}", param="frame_times") from None
     print(_said(sync, stabilised), file=sys.stderr)
     return log, sync
 

@@ -38,9 +38,9 @@ def _check_frame_times(times, info, source) -> None:
     """Refuse frame times that are not one per frame of ``source``."""
     known = info.frames if info.frames and not info.frames_estimated else None
     if known is not None and len(times) != known:
-        raise InputError(f"{{frame_times}}: {len(times)} times for the {known} frames of {source}: give one time per "
-                         "frame, in order (the times of a longer recording: keep the lines of these frames only, e.g. "
-                         "sed -n 'FIRST,LASTp' FILE)", param="frame_times")
+        raise InputError(f"{len(times)} frame times for the {known} frames of {source}: give one time per frame, in "
+                         "order (the times of a longer recording: keep the lines of these frames only, e.g. sed -n "
+                         "'FIRST,LASTp' FILE)", param="frame_times")
 
 
 def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | None = None,
@@ -61,7 +61,7 @@ def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | N
     times = [t for t, _ in frames]
     if frame_times_s is not None:
         if len(frame_times_s) < len(frames):
-            raise InputError(f"{{frame_times}}: {len(frame_times_s)} times for {len(frames)} frames or more of "
-                             f"{source}: give one time per frame, in order", param="frame_times")
+            raise InputError(f"{len(frame_times_s)} frame times for {len(frames)} frames or more of {source}: give "
+                             "one time per frame, in order", param="frame_times")
         times = list(frame_times_s[:len(frames)])
     return synchronise([f for _, f in frames], times, log, focal_px=focal, readout_fraction=readout_fraction)
