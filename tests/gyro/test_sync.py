@@ -102,3 +102,27 @@ def test_the_command_line_reads_synchronises_and_reports_the_gyro(scene, tmp_pat
     assert main(["correct", str(cam_file), "-o", str(tmp_path / "q.mp4"), "--json", "--readout-ms", "20"]) == 0
     g = json.loads(capsys.readouterr().out)["gyro"]
     assert g["source"].startswith("embedded gyro") and not g["synced"] and not g["used"] and g["sync_reason"]
+
+
+def test_where_the_readout_is_not_observable_the_offsets_uncertainty_says_so(scene):
+    """A slow, small shake (1.3 and 2.1 Hz, 0.3 degrees) seen through noisy frames: the readout (0.7) is not
+    observable, and offset and readout trade off along a valley.  The offset's stated uncertainty is its profile
+    over the readouts and covers the truth (+61 ms) within two of it, and the note says the readout was not
+    observable; with the readout given it is fixed, the uncertainty smaller and the truth still covered.  (A
+    profile on the fine grid about one readout said 59.5 ms +- 0.01.)"""
+    f = focal_from_fov(W, 70.0)
+    rng = np.random.default_rng(0)
+    cam = RotatingCamera((2.0, -3.0, 1.0), f, shake=((1.3, (0.3, -0.3, 0.06), 0.3), (2.1, (0.3, 0.3, 0.0), 1.0)))
+    t = SensorTiming.from_readout_fraction(H, W, 0.7, F)
+    clip = [np.clip(luma_u8(rs) + rng.normal(0, 8.0, rs.shape[:2]), 0, 255).astype(np.uint8)
+            for rs, _ in render_clip(scene, cam, t, 45)]
+    imu = ImuSetup(axes=tuple(map(tuple, AXIS_MAPPINGS[5])), offset_s=0.061, rate_hz=400.0, noise_rad_s=0.01,
+                   bias_rad_s=(0.01, -0.01, 0.004), jitter_s=1e-4)
+    log = simulated_log(cam, -0.5, 45 / F + 0.5, imu, seed=2)
+    s = synchronise(clip, np.arange(45) / F, log)
+    assert s.synced and s.readout_fraction is None and "not observable" in s.readout_note, s
+    np.testing.assert_array_equal(s.axes, AXIS_MAPPINGS[5])
+    assert abs(s.offset_s - 0.061) < 2 * s.offset_sigma_s, (s.offset_s, s.offset_sigma_s)
+    given = synchronise(clip, np.arange(45) / F, log, readout_fraction=0.7)
+    assert given.synced and "given" in given.readout_note and given.readout_fraction is None
+    assert given.offset_sigma_s < s.offset_sigma_s and abs(given.offset_s - 0.061) < 2 * given.offset_sigma_s
