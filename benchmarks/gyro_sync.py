@@ -1,23 +1,30 @@
 """Gyro synchronisation on fresh simulated clips (issue #34): offset, axes, readout and focal length against the
 exact truth.
 
-Run:  python benchmarks/gyro_sync.py [--clips 6] [--seed N]
+Run:  python benchmarks/gyro_sync.py [--clips 6] [--seed N] [--phone ../shared/data/real-clips/phone_gyro]
 
 Each clip is drawn at random (the seed is printed): a camera turning slowly with three shake tones of 2-11 Hz
 (0.2-1 degree each), a pinhole of 50-90 degrees, readout 0.5-1.0, 45 frames of 320x240 at 30 fps of the shipped
 photo, rendered with an exact rolling shutter; its IMU (rsfix.sim.gyro) at 200-1000 Hz with its axes turned at
 random, an offset of up to +-0.2 s, a bias of up to 0.02 rad/s, noise 0.01 rad/s and 0.1 ms jitter.
+
+``--phone DIR`` also synchronises the shared phone clip (``frames/``, ``framestamp.txt``, ``gyro.txt`` as
+``wx,wy,wz,t`` without a header) on its first 90 frames, as ``rsfix correct --frame-times`` does, with the readout
+free and given (0.86), and prints what it finds (no truth: its match and uncertainty are the claim).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import cv2
 import numpy as np
 
+from rsfix.gyro.read import GyroAxes, GyroLog
 from rsfix.gyro.sync import AXIS_MAPPINGS, synchronise
+from rsfix.image.io import read_image
 from rsfix.image.luma import luma_u8
 from rsfix.lens import focal_from_fov
 from rsfix.sim.demo import sample_image
@@ -53,11 +60,32 @@ def one(seed: int, scene) -> dict:
             "focal_err": None if s.focal_px is None else s.focal_px / f - 1, "match": s.match}
 
 
+def phone(folder: Path) -> None:
+    """The shared phone clip's sync (module docstring)."""
+    stamps = np.loadtxt(folder / "framestamp.txt")
+    files = sorted((folder / "frames").glob("frame_*.jpg"))[:90]
+    times = stamps[[int(f.stem.split("_")[1]) for f in files]]  # file frame_0099 is framestamp's line 100
+    g = np.loadtxt(folder / "gyro.txt", delimiter=",")
+    log = GyroLog(g[:, 3], g[:, :3], None, GyroAxes.IMU, "gyro.txt")
+    frames = [luma_u8(read_image(f)) for f in files]
+    for given in (None, 0.86):
+        t0 = time.perf_counter()
+        s = synchronise(frames, times, log, readout_fraction=given).to_json()
+        print(f"phone clip, readout {'free' if given is None else f'given {given}'}: synced {s['synced']} "
+              f"{s['reason']}; offset {s['offset_ms']} ms (+- {s['offset_uncertainty_ms']}), axes {s['axes']}, focal "
+              f"{s['focal_px'] and round(s['focal_px'])} px, match {s['match'] and round(s['match'], 3)}, residual "
+              f"{s['residual_px'] and round(s['residual_px'], 2)} px, {s['pairs']} pairs; {s['readout_note']} "
+              f"({time.perf_counter() - t0:.1f} s)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--clips", type=int, default=6)
     ap.add_argument("--seed", type=int, default=None)
+    ap.add_argument("--phone", type=Path, metavar="DIR", help="also the shared phone clip's folder")
     a = ap.parse_args()
+    if a.phone is not None:
+        phone(a.phone)
     seed = a.seed if a.seed is not None else int(time.time()) % 100000
     print(f"seed {seed}, {a.clips} clips")
     scene = cv2.resize(sample_image(), (1400, 1400), interpolation=cv2.INTER_CUBIC)
