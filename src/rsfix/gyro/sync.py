@@ -18,7 +18,11 @@ of the residual (offset, readout) and the fit's covariance (focal length).
 
 ``GyroSync.offset_s`` is video time minus gyro time for the same instant; ``synced`` is False, with the reason,
 where the footage shows too little motion, the gyro does not explain it, or the offset or the axes are
-ambiguous.  The readout may stay unobservable (steady turns look alike at every readout) while the sync holds.
+ambiguous.  The readout may stay unobservable (steady turns look alike at every readout) while the sync holds:
+the offset's uncertainty is then its profile with the readout anywhere in :data:`VALLEY_FRACTIONS` (the two trade
+off along a valley), or with the readout fixed where it is given, and ``GyroSync.readout_note`` says which.
+``GyroSync.check`` holds each band's measured and predicted motion (:func:`band_check`), the picture a sync is
+checked by; :func:`frame_turns` gives the gyro's turn per frame after the sync.
 """
 
 from __future__ import annotations
@@ -93,7 +97,8 @@ def parse_axes(text: str) -> np.ndarray:
         m = np.zeros((3, 3))
     if not any(np.array_equal(m, a) for a in AXIS_MAPPINGS):
         raise InputError(f"IMU axes {text!r}: give each camera axis as one of the IMU's, a rotation (for example "
-                         "\"x=-y, y=x, z=z\"; an odd number of minus signs with a swap, or none, keeps it right-handed)",
+                         "\"x=-y, y=x, z=z\"): an odd number of minus signs where two axes swap places, an even number "
+                         "otherwise (the others are mirrors)",
                          param="imu_axes")
     return m
 
