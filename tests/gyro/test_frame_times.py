@@ -79,8 +79,11 @@ def test_a_folder_of_frames_is_placed_on_the_logs_clock(tmp_path, capsys):
     g = json.loads(capsys.readouterr().out)["gyro"]
     assert not g["synced"] and "does not cover" in g["sync_reason"], g
     assert main(base + ["--frame-times", str(times), "--force"]) == 0
-    g = json.loads(capsys.readouterr().out)["gyro"]
+    doc = json.loads(capsys.readouterr().out)
+    g = doc["gyro"]
     assert g["synced"] and abs(g["offset_ms"] - (-30.0)) < 1.0 and g["axes"] == "x=x, y=y, z=z", g
+    # the orientation moved onto the clock the frames are corrected at: every frame along the gyro
+    assert g["used"] and doc["frames_by_model"] == {"gyro": 36}, doc["frames_by_model"]
     short = tmp_path / "short.txt"
     short.write_text("".join(times.read_text().splitlines(keepends=True)[:30]))
     assert main(base + ["--frame-times", str(short), "--force"]) != 0

@@ -16,7 +16,7 @@ from ..options import ZOOMS, CorrectionSettings, EncodeOptions, VideoInput
 from .args import check_report, correction_settings
 from .camera import ResolvedTiming, resolve_timing, with_camera
 from .gyro import clip_gyro, gyro_doc, gyro_use
-from .motion_log import write_motion_log
+from .motion_log import gyro_turns, write_motion_log
 from .progress import ProgressBar
 
 if TYPE_CHECKING:
@@ -194,7 +194,8 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
     settings = with_camera(settings, args, timing)
     eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
     eis = eis if eis is not None else timing.stabilised
-    orientation, settings, gyro_reason = gyro_use(log, sync, settings, eis, info.width, args.velocity)
+    orientation, settings, gyro_reason = gyro_use(log, sync, settings, eis, info.width, args.velocity,
+                                                   getattr(args, "frame_times", None), info.fps or args.fps)
     if orientation is not None:
         print("rsfix: gyro: each row is corrected along the gyro's orientation"
               + (" (stabilised along its smoothed path)" if settings.stabilize is not None else ""), file=sys.stderr)
@@ -211,13 +212,14 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
         write_motion_log(Path(args.motion_log), rep.motions, replace=args.force,
                          about={"input": str(args.input), "readout_ms": rep.readout_ms,
                                 "readout_source": str(timing.source), "model": settings.model,
-                                "trajectory": settings.trajectory, "anchor": settings.anchor})
+                                "trajectory": settings.trajectory, "anchor": settings.anchor},
+                         gyro_turns=gyro_turns(args, log, sync, rep.motions))
     if args.report:
         from ..report.build import ReportRun, video_report
 
         video_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""),
                                             timing.describe()),
-                     rep=rep, settings=settings, replace=args.force)
+                     rep=rep, settings=settings, replace=args.force, gyro_sync=sync)
     return VideoCorrected(rep, settings, timing, str(args.input), eis, bool(live),
                           tuple(str(p) for p in (args.output, args.motion_log, args.report) if p),
                           gyro_doc(log, sync, gyro_reason, orientation is not None))

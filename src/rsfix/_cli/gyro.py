@@ -7,6 +7,8 @@ import argparse
 import sys
 from dataclasses import replace
 
+import numpy as np
+
 from ..errors import InputError
 
 __all__ = ["clip_gyro", "gyro_use", "gyro_doc"]
@@ -75,10 +77,12 @@ def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
     return log, sync
 
 
-def gyro_use(log, sync, settings, stabilised: bool | None, width: int, velocity=None):
+def gyro_use(log, sync, settings, stabilised: bool | None, width: int, velocity=None, frame_times=None,
+             fps: float | None = None):
     """``(orientation, settings, reason)``: the camera's orientation the correction follows (None: vision alone, and
     ``reason`` says why), and the settings with the sync's focal length (over the stored ``width``) where nothing
-    else gave the lens."""
+    else gave the lens.  ``frame_times`` (``--frame-times``, on the log's clock): the orientation is moved onto the
+    clock the frames are corrected at (frame k at ``k / fps``)."""
     from ..lens import fov_from_focal
     from ..path.orientation import CameraOrientation
 
@@ -89,7 +93,13 @@ def gyro_use(log, sync, settings, stabilised: bool | None, width: int, velocity=
         return None, settings, why
     if settings.hfov_deg is None and settings.lens is None:  # the focal length the sync measured
         settings = replace(settings, hfov_deg=fov_from_focal(width, sync.focal_px))
-    return CameraOrientation.from_gyro(log, sync), settings, "synchronised: each row corrected along the gyro"
+    orientation = CameraOrientation.from_gyro(log, sync)
+    if frame_times:
+        from ..gyro.read import read_frame_times
+
+        stated = read_frame_times(frame_times, log)
+        orientation = orientation.retimed(stated, np.arange(len(stated)) / float(fps or 1.0 / np.median(np.diff(stated))))
+    return orientation, settings, "synchronised: each row corrected along the gyro"
 
 
 def _not_used(sync, settings, stabilised: bool | None, velocity) -> str:

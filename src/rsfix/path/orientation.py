@@ -87,6 +87,19 @@ class CameraOrientation:
         accel = np.asarray(log.accel_m_s2, np.float64)[keep] @ np.asarray(sync.axes, np.float64).T
         return replace(out, up=gravity_up(out, accel))
 
+    def retimed(self, from_s, to_s) -> "CameraOrientation":
+        """The same orientation on another clock: instants ``from_s`` (increasing) of this one are ``to_s`` of the
+        other (piecewise linear between them, continued with the end intervals' rates beyond), e.g. a folder's
+        frames stated by ``--frame-times`` on the log's clock and corrected at ``index / fps``."""
+        a, b = np.asarray(from_s, np.float64), np.asarray(to_s, np.float64)
+        if len(a) < 2 or len(a) != len(b) or not (np.all(np.diff(a) > 0) and np.all(np.diff(b) > 0)):
+            raise InputError("retiming an orientation needs two or more matching instants, increasing on both clocks")
+        t = np.interp(self.t_s, a, b)
+        lo, hi = self.t_s < a[0], self.t_s > a[-1]
+        t[lo] = b[0] + (self.t_s[lo] - a[0]) * (b[1] - b[0]) / (a[1] - a[0])
+        t[hi] = b[-1] + (self.t_s[hi] - a[-1]) * (b[-1] - b[-2]) / (a[-1] - a[-2])
+        return CameraOrientation(t, self.quat, self.source, self.up)
+
     @property
     def span_s(self) -> tuple[float, float]:
         """The first and last instant the orientation is known (video clock)."""
