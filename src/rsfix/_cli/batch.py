@@ -240,6 +240,10 @@ def cmd_batch(args: argparse.Namespace) -> int:
         if value:
             raise InputError(f"{flag} names one file: it is for rsfix correct; a batch's results are in "
                              f"OUTDIR/{SUMMARY}")
+    for flag, value in (("--gyro", getattr(args, "gyro", None)), ("--frame-times", getattr(args, "frame_times", None))):
+        if value:
+            raise InputError(f"{flag} belongs to one clip: it is for rsfix correct (a batch reads each camera file's "
+                             "own gyro)")
     if getattr(args, "input_format", None) or getattr(args, "latency", None):
         raise InputError(f"--{'input-format' if getattr(args, 'input_format', None) else 'latency'} is for a live "
                          "source: a batch corrects files; give the source to rsfix correct")
