@@ -28,6 +28,27 @@ def test_cuts_are_found_and_nothing_else(photo):
     assert not any(det.push(luma_u8(f)) for f in fast)
 
 
+def test_jump_cuts_flashes_and_shake():
+    """Fresh-case clips of the harness (rsfix.evaluate.harness.cut_video's): a jump to another place of the same
+    scene is a cut (it keeps the histogram; seeds 2 and 8: one still overlaps the shot before, one does not); a
+    flash is a shot of its own (a cut on both sides); a hand-held shake of 2-11 Hz cuts nowhere."""
+    from rsfix.evaluate import harness
+
+    for seed, kind in ((2, "jump"), (8, "jump"), (4, "flash")):
+        rng = np.random.default_rng(seed)
+        timing, _ = harness._timing(rng)
+        got, _, rs, _, start, watch, _ = harness._cut_clip(rng, (), timing)
+        det = ShotDetector()
+        starts = [i for i, f in enumerate(rs) if det.push(luma_u8(f))]
+        assert got == kind
+        assert starts == ([start] if kind == "jump" else [watch[0] + 1, watch[0] + 2]), (seed, starts)
+    scene = harness.draw_content(np.random.default_rng(5))[0]
+    path = MotionPath.shake((2.3, 7.1, 10.7), (4.0, 3.0, 4.0), 40, 24.0, pan_px_s=(900.0, 300.0), seed=1)
+    det = ShotDetector()
+    t = SensorTiming.from_readout_fraction(240, 320, 0.9, 24.0)
+    assert not any(det.push(luma_u8(rs)) for rs, _ in render_clip(scene, path, t, 40))
+
+
 def _write(folder, frames):
     folder.mkdir()
     for i, f in enumerate(frames):

@@ -74,10 +74,22 @@ JUMP_SHARE = 1 / 6
 JUMP_FACTOR = 4.0
 
 
+#: A change of the mean luma by more than this share of the brighter frame, and by more than
+#: :data:`LIGHT_JUMP_LEVELS`, from one frame to the next is a change of light (a flash, a lamp switched on): no
+#: motion is measured across it (brightness constancy fails there); auto exposure changes far more slowly.
+LIGHT_JUMP = 0.2
+LIGHT_JUMP_LEVELS = 20.0
+
+
+def _light_jump(prev_small: np.ndarray, curr_small: np.ndarray) -> bool:
+    a, b = float(prev_small.mean()), float(curr_small.mean())
+    return abs(a - b) > max(LIGHT_JUMP * max(a, b), LIGHT_JUMP_LEVELS)
+
+
 class ShotDetector:
     """Feed frames' lumas in order; :meth:`push` says whether a new shot starts at each: where the match collapses
-    and the content changes (module docstring), or collapses suddenly (:data:`SUDDEN_FROM`), or where the view
-    jumps (a jump cut in one place: the two frames match, moved by far more than the camera's motion just before
+    and the content changes (module docstring), or collapses suddenly (:data:`SUDDEN_FROM`), where the light
+    jumps (:data:`LIGHT_JUMP`: a flash is a shot of its own), or where the view jumps (a jump cut in one place: the two frames match, moved by far more than the camera's motion just before
     could change in one frame, :data:`JUMP_SHARE`, :data:`JUMP_FACTOR`)."""
 
     def __init__(self) -> None:
@@ -96,7 +108,9 @@ class ShotDetector:
         score, moved = _match(prev, small)
         sudden = self._score is not None and self._score >= SUDDEN_FROM  # the pair before matched well
         cut = score < CUT_SCORE and (sudden or histogram_distance(prev, small) > CUT_HISTOGRAM)
+        light = not cut and _light_jump(prev, small)  # the view held, the light changed: its match still counts
         self._score = None if cut else score
+        cut = cut or light
         if not cut and moved is not None and self._moved is not None:
             change = float(np.hypot(*(moved - self._moved)))
             limit = max(JUMP_SHARE * min(small.shape), JUMP_FACTOR * float(np.median(self._changes or [0.0])))
