@@ -174,3 +174,8 @@ def test_corrected_by():
     with pytest.raises(KeyError):
         CorrectedBy.dense("rigid+accelerating")  # resolved per frame first (Trajectory.for_dense_frame)
     assert not CorrectedBy.UNKNOWN and CorrectedBy.UNCORRECTED == "none"
+
+
+def test_the_default_kernel_is_clamped_cubic_and_says_so():
+    assert WarpOptions().interp is Interpolation.CUBIC_CLAMPED
+    assert [i.value for i in Interpolation if i.is_clamped] == ["cubic-clamped", "lanczos"]

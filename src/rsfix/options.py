@@ -55,9 +55,16 @@ def check_choice(value, choices, name: str):
 
 
 class Interpolation(Vocabulary):
-    """Sampling of the warp (the paper used nearest)."""
+    """Sampling of the warp (the paper used nearest; measurements: ``docs/sharpness.md``)."""
 
     NEAREST, LINEAR, CUBIC = "nearest", "linear", "cubic"
+    CUBIC_CLAMPED, LANCZOS = "cubic-clamped", "lanczos"
+
+    @property
+    def is_clamped(self) -> bool:
+        """The kernel's result is clamped to the range of the 2 x 2 pixels around each point (no overshoot, so no
+        halo): ``cubic-clamped`` (bicubic) and ``lanczos`` (Lanczos, 8 x 8 taps)."""
+        return self in (Interpolation.CUBIC_CLAMPED, Interpolation.LANCZOS)
 
 
 class Border(Vocabulary):
@@ -278,7 +285,7 @@ class WarpOptions:
     """How the corrected image is sampled: ``interp`` an :class:`Interpolation`, ``border`` a :class:`Border`
     (or their words)."""
 
-    interp: Interpolation = Interpolation.LINEAR
+    interp: Interpolation = Interpolation.CUBIC_CLAMPED
     border: Border = Border.REPLICATE
 
     def __post_init__(self) -> None:

@@ -1,14 +1,17 @@
 """The dense model's correction (rsfix.dense.correct) against exact simulation."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from helpers import dense as settings
 from helpers import interior, two_regions
 
-from rsfix import SensorTiming, correct_still, render_global_shutter, simulate_rolling_shutter
+from rsfix import CorrectionSettings, SensorTiming, correct_still, render_global_shutter, simulate_rolling_shutter
 from rsfix.dense import QUALITY, correct_dense
 from rsfix.evaluate.metrics import psnr
+from rsfix.options import WarpOptions
 
 F = 30.0
 T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
@@ -17,14 +20,23 @@ A = 119.5
 
 @pytest.mark.parametrize("quality", list(QUALITY))
 def test_dense_agrees_with_affine_on_constant_motion(texture, quality):
+    """The two models agree within 0.5 dB through the same bilinear sampling (measured 0.00-0.24 dB).  The default
+    kernel (cubic-clamped) raises both by more than 3 dB (measured 3.7-4.4 dB against the exact simulation),
+    and the flow's own error then shows: the ``fast`` preset's dense model is 0.87 dB below the exact velocity's
+    global model, ``balanced`` and ``best`` 0.13 dB (docs/sharpness.md)."""
     v = (240.0, 90.0)
     rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
     truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
-    glob = correct_still(rs1, T, velocity=v).image
-    dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings(quality))
     m = interior()
-    p_glob, p_dense = psnr(glob, truth, mask=m), psnr(dense, truth, mask=m)
-    assert abs(p_glob - p_dense) <= 0.5, (p_glob, p_dense)
+    scores = {}
+    for interp in ("linear", "cubic-clamped"):
+        glob = correct_still(rs1, T, CorrectionSettings(warp=WarpOptions(interp)), velocity=v).image
+        dense = correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A,
+                              replace(settings(quality), warp=WarpOptions(interp)))
+        scores[interp] = psnr(glob, truth, mask=m), psnr(dense, truth, mask=m)
+    (lin_glob, lin_dense), (glob, dense) = scores["linear"], scores["cubic-clamped"]
+    assert abs(lin_glob - lin_dense) <= 0.5, scores
+    assert glob > lin_glob + 3.0 and dense > lin_dense + 3.0, scores
 
 
 def test_two_regions_moving_differently(texture):

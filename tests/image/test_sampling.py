@@ -11,9 +11,11 @@ import pytest
 from helpers import textured
 
 from rsfix.errors import InputError
-from rsfix.image.sampling import outside, pixel_grid, remap_image, warp_affine
+from rsfix.evaluate.quality import sharpness_kept
+from rsfix.sim.demo import sample_image
+from rsfix.image.sampling import outside, pixel_grid, remap_image, sample_points, warp_affine, warp_strips
 
-INTERPS = ("nearest", "linear", "cubic")
+INTERPS = ("nearest", "linear", "cubic", "cubic-clamped", "lanczos")
 IDENTITY = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 IMG = textured((60, 80), seed=4)  # uint8 RGB
 DX, DY = 7, -4                    # output (x, y) reads input (x + 7, y - 4)
@@ -89,8 +91,8 @@ def test_pixel_grid_is_the_identity_map():
 def test_remap_identity_is_exact(interp):
     """Exact for uint8, uint16, float32 and small integers; float64 is sampled in float32 (relative 6e-8)."""
     for img in _variants():
-        if img.ndim == 3 and img.shape[2] > 4 and interp == "cubic":
-            continue  # OpenCV's cubic remap takes at most 4 channels (reported, not tested here)
+        if img.ndim == 3 and img.shape[2] > 4 and interp in ("cubic", "cubic-clamped", "lanczos"):
+            continue  # OpenCV's cubic and Lanczos remaps take at most 4 channels (reported, not tested here)
         out = remap_image(img, *pixel_grid(*img.shape[:2]), interp=interp)
         assert out.dtype == img.dtype and out.shape == img.shape, (img.dtype, img.shape, out.shape)
         if img.dtype == np.float64:
@@ -143,3 +145,61 @@ def test_mix_images_keeps_dtype_and_ends():
     assert np.array_equal(sparse, expect)
     rgb = np.zeros((2, 2, 3), np.float32)
     assert mix_images(rgb, rgb + 1, np.full((2, 2), 0.25, np.float32)).dtype == np.float32
+
+
+def _window_range(img: np.ndarray, mx: np.ndarray, my: np.ndarray, border_value=None):
+    """The least and greatest of the 2 x 2 pixels around each point (replicated beyond the edges, or
+    ``border_value`` there)."""
+    h, w = img.shape[:2]
+    x0, y0 = np.floor(mx).astype(int), np.floor(my).astype(int)
+    vals = []
+    for dy in (0, 1):
+        for dx in (0, 1):
+            x, y = x0 + dx, y0 + dy
+            v = img[np.clip(y, 0, h - 1), np.clip(x, 0, w - 1)].astype(np.float64)
+            if border_value is not None:
+                v[(x < 0) | (x >= w) | (y < 0) | (y >= h)] = border_value
+            vals.append(v)
+    return np.min(vals, axis=0), np.max(vals, axis=0)
+
+
+@pytest.mark.parametrize("border", ["replicate", "constant"])
+def test_clamped_kernels_stay_within_the_pixels_around_each_point(border):
+    """Random points on OpenCV's 1/32-pixel grid (so each point's floor is unambiguous), some beyond the edges:
+    cubic overshoots the 2 x 2 range around the point; cubic-clamped and lanczos never do, by remap, affine, bands
+    and points."""
+    rng = np.random.default_rng(1)
+    h, w = IMG.shape[:2]
+    mx = (rng.integers(-3 * 32, (w + 2) * 32, (h, w)) / 32).astype(np.float32)
+    my = (rng.integers(-3 * 32, (h + 2) * 32, (h, w)) / 32).astype(np.float32)
+    value = 7.0 if border == "constant" else None
+    kw = dict(border=border, border_value=7.0)
+    lo, hi = _window_range(IMG, mx, my, value)
+    cubic = remap_image(IMG, mx, my, interp="cubic", **kw)
+    assert ((cubic < lo) | (cubic > hi)).mean() > 0.02  # measured 4 %
+    for interp in ("cubic-clamped", "lanczos"):
+        out = remap_image(IMG, mx, my, interp=interp, **kw)
+        assert out.dtype == IMG.dtype and ((out >= lo) & (out <= hi)).all(), interp
+        pts = sample_points(IMG, mx.ravel(), my.ravel(), interp=interp, **kw).reshape(IMG.shape)
+        assert np.array_equal(pts, out)
+    affine = np.array([[1.0, 0.0, 0.25], [0.0, 1.0, -0.5]])  # exact on the grid: every point's floor is clear
+    gx, gy = pixel_grid(h, w)
+    lo, hi = _window_range(IMG, gx + 0.25, gy - 0.5, value)
+    for interp in ("cubic-clamped", "lanczos"):
+        out = warp_affine(IMG, affine, interp=interp, **kw)
+        assert ((out >= lo) & (out <= hi)).all() and out[h // 2, w // 2].tolist() != [7, 7, 7]
+        bands = [(y0, y0 + 20, affine + np.array([[0.0, 0.0, 0.0], [0.0, 0.0, y0]])) for y0 in range(0, h, 20)]
+        assert np.array_equal(warp_strips(IMG, bands, interp=interp, **kw), out)
+        # OpenCV's own warpAffine and remap differ beside a constant border (raw cubic too); compared inside
+        inner = (slice(4, -4), slice(4, -4))  # Lanczos reads 4 pixels away
+        assert np.array_equal(remap_image(IMG, gx + 0.25, gy - 0.5, interp=interp, **kw)[inner], out[inner])
+
+
+def test_a_half_pixel_shift_keeps_more_detail_through_the_sharper_kernels():
+    """A photograph moved by half a pixel each way: the share of its Laplacian energy kept rises from linear
+    to cubic-clamped to lanczos (measured 0.27, 0.56, 0.70; raw cubic 0.58; docs/sharpness.md)."""
+    photo = sample_image()
+    gx, gy = pixel_grid(*photo.shape[:2])
+    kept = {i: sharpness_kept(remap_image(photo, gx + 0.5, gy + 0.5, interp=i), photo)
+            for i in ("linear", "cubic-clamped", "lanczos")}
+    assert kept["linear"] < 0.3 and kept["linear"] + 0.25 < kept["cubic-clamped"] < kept["lanczos"] - 0.1, kept

@@ -13,6 +13,7 @@ from rsfix.evaluate.metrics import psnr
 from rsfix.sim.rotating import RotatingCamera
 from rsfix.sim.simulate import exact_correction, render_clip
 from rsfix.lens import Lens
+from rsfix.options import WarpOptions
 from rsfix.still import Preview, correct_still
 
 F, N, W, H = 30.0, 8, 320, 240
@@ -81,16 +82,21 @@ def test_a_still_with_roll_is_corrected_from_its_preview(scene):
 def test_a_fisheye_lens_is_corrected_in_its_own_geometry(tmp_path, scene):
     """A GoPro-like wide lens (117 degrees) turning: with the lens the default reaches 95 % of the exact gain,
     and more than the pinhole's rotation field does without it (at 320x240 the gap is small: 0.15 dB;
-    ``benchmarks/bench_rotation.py`` measures 99-100 % against 87-91 % at 640x360)."""
+    ``benchmarks/bench_rotation.py`` measures 99-100 % against 87-91 % at 640x360).
+
+    Sampled bilinearly, as the exact correction (``exact_correction``) is: through the default cubic-clamped
+    kernel both corrections gain 3.6-3.8 dB (48.36 / 48.40 dB, 136 % of the bilinear exact gain) and at this
+    size the lens's 0.15 dB is no longer seen (-0.04 dB; docs/sharpness.md)."""
     k = (0.0460807, 0.0463912, -0.0572097, 0.0280224)
     fx = 879.574 * W / 1920
     lens = Lens(fx, fx, (W - 1) / 2, (H - 1) / 2, k, W, H)
     cam = RotatingCamera((8.0, 15.0, 20.0), fx, fisheye=k)
-    raw, exact, with_lens, models = _run(tmp_path, scene, cam, CorrectionSettings(lens=lens))
+    linear = WarpOptions("linear")
+    raw, exact, with_lens, models = _run(tmp_path, scene, cam, CorrectionSettings(lens=lens, warp=linear))
     assert set(models) == {"rotation"}
     assert (with_lens - raw) / (exact - raw) >= 0.95
     (tmp_path / "pinhole").mkdir()
-    _, _, without, _ = _run(tmp_path / "pinhole", scene, cam)
+    _, _, without, _ = _run(tmp_path / "pinhole", scene, cam, CorrectionSettings(warp=linear))
     assert with_lens > without + 0.1
 
 

@@ -7,6 +7,7 @@ from helpers import motion_above, shots, tracked_path
 
 from rsfix import CorrectionSettings, InputError, MotionPath, SensorTiming, TimingSpec, correct_video
 from rsfix.image.io import read_image, write_image
+from rsfix.options import WarpOptions
 from rsfix.stabilize.smooth import camera_positions, smooth_positions
 from rsfix.evaluate.metrics import psnr
 from rsfix.sim.simulate import render_clip, render_frame
@@ -66,12 +67,15 @@ def test_one_warp_matches_its_truth_and_beats_two(clip, tmp_path):
     The issue's target is within 0.3 dB; measured 0.49 dB (linear sampling; 0.61 dB cubic): the
     stabilising shift is sub-pixel everywhere, so every pixel pays an interpolation that the
     rolling-shutter correction alone mostly avoids near the anchor row (alignment with the truth is
-    within 0.07 px).  The bound below guards that number, not the target."""
+    within 0.07 px).  The bound below guards that number, not the target, so it is measured with linear
+    sampling; through the default cubic-clamped kernel both gain 3.6 dB (47.50 against 48.17 dB: 0.67 dB
+    apart, docs/sharpness.md)."""
     m = np.zeros((240, 320), bool)
     m[28:-28, 28:-28] = True  # borders: the shifts (< 12 px here) and the correction leave them undefined
-    rep, stab = run(clip, tmp_path / "stab", stabilize=STRENGTH)
+    linear = WarpOptions("linear")
+    rep, stab = run(clip, tmp_path / "stab", stabilize=STRENGTH, warp=linear)
     assert max(np.abs(np.subtract(f.camera_px, f.smoothed_px)).max() for f in rep.motions) < 12
-    _, plain = run(clip, tmp_path / "plain")
+    _, plain = run(clip, tmp_path / "plain", warp=linear)
     one = np.mean([psnr(a, b, mask=m) for a, b in zip(stab, clip["stab_truth"])])
     alone = np.mean([psnr(a, b, mask=m) for a, b in zip(plain, clip["gs"])])
     shifted = [cv2.warpAffine(f, np.float32([[1, 0, c[0] - s[0]], [0, 1, c[1] - s[1]]]), (320, 240),

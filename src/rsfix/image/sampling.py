@@ -5,6 +5,12 @@ at ``A @ (x, y, 1)`` (``A`` from :mod:`rsfix.rs.model`); :func:`remap_image` doe
 per-pixel map.  ``interp`` is one of :data:`rsfix.options.INTERPOLATIONS` (nearest is the
 paper's), ``border`` one of :data:`rsfix.options.BORDERS`.  Output keeps the input's dtype,
 channels and alpha.
+
+A clamped kernel (``cubic-clamped``, ``lanczos``: :attr:`rsfix.options.Interpolation.is_clamped`) limits each
+sample to the least and greatest of the 2 x 2 input pixels around its point (those bilinear interpolation mixes,
+the border's value among them outside the frame): the kernel's detail without its overshoot (the halo beside an
+edge).  The 2 x 2 ranges are an erosion and a dilation of the input, read at each point's floor; measurements:
+``docs/sharpness.md``.
 """
 
 from __future__ import annotations
@@ -13,12 +19,15 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
-from ..options import BORDERS, INTERPOLATIONS, check_choice
+from ..options import BORDERS, Interpolation, check_choice
 
 __all__ = ["pixel_grid", "outside", "warp_affine", "warp_strips", "remap_image", "mix_images", "fill_points",
            "fill_mapped", "sample_points"]
 
-_CV_INTERP = dict(zip(INTERPOLATIONS, (cv2.INTER_NEAREST, cv2.INTER_LINEAR, cv2.INTER_CUBIC)))
+#: Interpolation -> OpenCV's kernel (clamped where :attr:`rsfix.options.Interpolation.is_clamped`).
+_CV_INTERP = {Interpolation.NEAREST: cv2.INTER_NEAREST, Interpolation.LINEAR: cv2.INTER_LINEAR,
+              Interpolation.CUBIC: cv2.INTER_CUBIC, Interpolation.CUBIC_CLAMPED: cv2.INTER_CUBIC,
+              Interpolation.LANCZOS: cv2.INTER_LANCZOS4}
 _CV_BORDER = dict(zip(BORDERS, (cv2.BORDER_CONSTANT, cv2.BORDER_REPLICATE, cv2.BORDER_REFLECT_101)))
 _CV_DTYPES = (np.uint8, np.uint16, np.int16, np.float32, np.float64)
 _REMAP_DTYPES = (np.uint8, np.uint16, np.float32)
@@ -37,8 +46,43 @@ def outside(map_x: np.ndarray, map_y: np.ndarray, shape: tuple[int, int] | None 
 
 
 def _cv_flags(interp: str, border: str) -> tuple[int, int]:
-    return (_CV_INTERP[check_choice(interp, INTERPOLATIONS, "interpolation")],
-            _CV_BORDER[check_choice(border, BORDERS, "border")])
+    return _kernel(interp)[0], _CV_BORDER[check_choice(border, BORDERS, "border")]
+
+
+def _kernel(interp: str) -> tuple[int, bool]:
+    """OpenCV's kernel for ``interp`` and whether its result is clamped."""
+    word = check_choice(interp, Interpolation, "interpolation")
+    return _CV_INTERP[word], word.is_clamped
+
+
+_BOX = np.ones((2, 2), np.uint8)
+
+
+def _ranges(work: np.ndarray, mode: int, border_value: float) -> tuple[np.ndarray, np.ndarray]:
+    """The min and max of every 2 x 2 neighbourhood of ``work`` padded by one pixel (its border): entry
+    ``[j, i]`` covers the input's rows ``j - 1, j`` and columns ``i - 1, i``."""
+    chans = 1 if work.ndim == 2 else work.shape[2]
+    pad = cv2.copyMakeBorder(work, 1, 1, 1, 1, mode, value=(border_value,) * min(chans, 4))
+    if work.ndim == 3 and pad.ndim == 2:
+        pad = pad[:, :, None]
+    lo = cv2.erode(pad, _BOX, anchor=(0, 0), borderType=cv2.BORDER_REPLICATE)
+    hi = cv2.dilate(pad, _BOX, anchor=(0, 0), borderType=cv2.BORDER_REPLICATE)
+    return lo, hi
+
+
+def _beyond(mode: int, border_value: float) -> dict:
+    """How the ranges are read beyond the padded input: the border's value (constant), else its edge."""
+    if mode == cv2.BORDER_CONSTANT:
+        return dict(borderMode=cv2.BORDER_CONSTANT, borderValue=(border_value,) * 4)
+    return dict(borderMode=cv2.BORDER_REPLICATE)
+
+
+def _clamp(out: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``out`` clamped to [lo, hi] in place (the shapes of ``out``)."""
+    lo, hi = lo.reshape(out.shape), hi.reshape(out.shape)
+    np.maximum(out, lo, out=out)
+    np.minimum(out, hi, out=out)
+    return out
 
 
 def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear", border: str = "replicate",
@@ -50,7 +94,7 @@ def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear"
     image : ndarray of shape (H, W) or (H, W, C)
     affine : ndarray of shape (2, 3)
         Output pixel -> input pixel.
-    interp : {"nearest", "linear", "cubic"}
+    interp : {"nearest", "linear", "cubic", "cubic-clamped", "lanczos"}
     border : {"constant", "replicate", "reflect"}
         What to sample outside the input.  With ``"constant"`` the value is
         ``border_value`` (and alpha, if any, becomes transparent).
@@ -75,15 +119,26 @@ def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear"
     work = image if image.dtype in _CV_DTYPES else image.astype(np.float64)
     chans = 1 if work.ndim == 2 else work.shape[2]
     value = (border_value,) * min(chans, 4)
-    if chans <= 4:
-        out = cv2.warpAffine(work, affine, size, flags=flags, borderMode=mode, borderValue=value)
-        if work.ndim == 3 and out.ndim == 2:
-            out = out[:, :, None]
-    else:
-        out = np.stack([cv2.warpAffine(np.ascontiguousarray(work[:, :, c]), affine, size, flags=flags,
-                                       borderMode=mode, borderValue=(border_value,))
-                        for c in range(chans)], axis=2)
+    planes = [work] if chans <= 4 else [np.ascontiguousarray(work[:, :, c]) for c in range(chans)]
+    clamped = _kernel(interp)[1]
+    outs = [_warp_plane(p, affine, size, flags, mode, value[:1] if chans > 4 else value,
+                        _ranges(p, mode, border_value) if clamped else None) for p in planes]
+    out = outs[0] if chans <= 4 else np.stack(outs, axis=2)
+    if work.ndim == 3 and out.ndim == 2:
+        out = out[:, :, None]
     return out.astype(image.dtype, copy=False)
+
+
+def _warp_plane(plane, affine, size, flags, mode, value, ranges=None, dst=None):
+    """``cv2.warpAffine`` of one plane (up to 4 channels), clamped to each point's 2 x 2 neighbourhood's range
+    when ``ranges`` (:func:`_ranges` of the plane: the neighbourhood's min and max, read at the point's floor)."""
+    out = cv2.warpAffine(plane, affine, size, dst=dst, flags=flags, borderMode=mode, borderValue=value)
+    if ranges is None:
+        return out
+    shifted = affine + np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 0.5]])
+    nearest = cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP
+    lo, hi = (cv2.warpAffine(r, shifted, size, flags=nearest, **_beyond(mode, value[0])) for r in ranges)
+    return _clamp(out, lo, hi)
 
 
 def warp_strips(image: np.ndarray, strips, *, interp: str = "linear", border: str = "replicate",
@@ -99,11 +154,16 @@ def warp_strips(image: np.ndarray, strips, *, interp: str = "linear", border: st
         [np.ascontiguousarray(work[:, :, c]) for c in range(work.shape[2])]
     w = image.shape[1]
     outs = []
+    clamped = _kernel(interp)[1]
     for plane in planes:
         out = np.empty_like(plane)
         value = (border_value,) * (1 if plane.ndim == 2 else min(plane.shape[2], 4))
+        ranges = _ranges(plane, mode, border_value) if clamped else None
         for y0, y1, m in strips:
-            cv2.warpAffine(plane, m, (w, y1 - y0), dst=out[y0:y1], flags=flags, borderMode=mode, borderValue=value)
+            band = _warp_plane(plane, np.asarray(m, np.float64), (w, y1 - y0), flags, mode, value, ranges,
+                               dst=out[y0:y1])
+            if band is not out[y0:y1] and not np.shares_memory(band, out):
+                out[y0:y1] = band.reshape(out[y0:y1].shape)
         outs.append(out)
     out = outs[0] if len(outs) == 1 else np.stack(outs, axis=2)
     return out.astype(image.dtype, copy=False)
@@ -118,10 +178,24 @@ def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, inte
     img = np.asarray(image)
     flags, mode = _cv_flags(interp, border)
     work = img if img.dtype in _REMAP_DTYPES else img.astype(np.float32)
-    out = cv2.remap(work, map_x, map_y, flags, borderMode=mode, borderValue=border_value)
+    out = _remap(work, map_x, map_y, flags, mode, border_value, _kernel(interp)[1])
     if img.ndim == 3 and out.ndim == 2:
         out = out[:, :, None]
     return out.astype(img.dtype, copy=False)
+
+
+def _remap(work, map_x, map_y, flags, mode, border_value, clamped: bool):
+    """``cv2.remap``, clamped as :func:`_warp_plane` is."""
+    if not clamped:
+        return cv2.remap(work, map_x, map_y, flags, borderMode=mode, borderValue=border_value)
+    # OpenCV's fixed-point map: the integer part (each point's floor at 1/32 px, as the kernel reads it) and the
+    # fraction's table index; converted once, it serves the kernel and the two reads of the ranges
+    whole, frac = cv2.convertMaps(map_x, map_y, cv2.CV_16SC2)
+    out = cv2.remap(work, whole, frac, flags, borderMode=mode, borderValue=border_value)
+    whole += np.int16(1)  # the ranges are of the input padded by one pixel
+    lo, hi = (cv2.remap(r, whole, None, cv2.INTER_NEAREST, **_beyond(mode, border_value))
+              for r in _ranges(work, mode, border_value))
+    return _clamp(out, lo, hi)
 
 
 #: Points per row of the maps :func:`sample_points` hands to ``cv2.remap`` (which takes maps below 32767 wide).
@@ -144,7 +218,7 @@ def sample_points(image: np.ndarray, x: np.ndarray, y: np.ndarray, *, interp: st
     values :func:`remap_image` gives at a pixel whose map holds that point."""
     flags, mode = _cv_flags(interp, border)
     work = image if image.dtype in _REMAP_DTYPES else image.astype(np.float32)
-    vals = cv2.remap(work, *_packed(x, y), flags, borderMode=mode, borderValue=border_value)
+    vals = _remap(work, *_packed(x, y), flags, mode, border_value, _kernel(interp)[1])
     return vals.reshape(-1, *image.shape[2:])[:len(x)].astype(image.dtype, copy=False)
 
 
