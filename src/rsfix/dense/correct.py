@@ -69,10 +69,13 @@ class DenseCorrection:
     maps : DenseMaps
     agreement_levels : float or None
         How the neighbours' views are blended in (:func:`rsfix.dense.views.combine_views`).
+    phase_strength : float
+        How much each blended view's weight falls with its sampling phase (:func:`rsfix.dense.views.phase_weight`).
     """
 
     maps: DenseMaps
     agreement_levels: float | None
+    phase_strength: float = 0.0
 
     @property
     def source_points(self):
@@ -90,7 +93,8 @@ class DenseCorrection:
         def fill(f, other, map_at, index, fraction):
             return f.fill(other, map_at, index, fraction, interp=warp.interp, border=warp.border)
 
-        return combine_views(frame, self.maps.lazy(framing), list(neighbours), self.agreement_levels, sample, fill)
+        return combine_views(frame, self.maps.lazy(framing), list(neighbours), self.agreement_levels, sample, fill,
+                             phase_strength=self.phase_strength)
 
 
 def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSettings, trajectory: str, *,
@@ -117,7 +121,7 @@ def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSe
     dm = dense_maps(flows, row_time_s, anchor_row, quality=settings, trajectory=trajectory,
                     luma=luma if Trajectory(trajectory).is_rigid else None, focal_px=focal_px,
                     global_velocity=global_velocity)
-    return DenseCorrection(dm, settings.agreement_levels)
+    return DenseCorrection(dm, settings.agreement_levels, settings.phase_strength)
 
 
 def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: float,

@@ -81,6 +81,9 @@ class DenseSettings:
         Combine each corrected pixel with the neighbours' views of the same scene point, each weighted
         ``exp(-(d / agreement_levels)**2)`` against the frame's own view (weight 1), d the luma difference
         in 8-bit levels; None uses a neighbour only where the frame itself did not see the point.
+    phase_strength : float
+        With ``agreement_levels``: each view's weight is multiplied by its :func:`rsfix.dense.views.phase_weight`
+        of this strength (0: not), so the less interpolated of two views that agree counts more.
     working_width : int or None
         Measure flow, velocity and trajectories on the frame halved until it is at most this wide
         (:mod:`rsfix.dense.working`); None: at full resolution.
@@ -103,6 +106,7 @@ class DenseSettings:
     fill_sigma_px: float = 8.0
     fixed_point_iterations: int = 5
     agreement_levels: float | None = None
+    phase_strength: float = 0.0
     working_width: int | None = None
     min_working_width: int | None = None
     working_filter: WorkingFilter = WorkingFilter.GAUSSIAN
@@ -118,16 +122,21 @@ class DenseSettings:
                              f"{MIN_WORKING_WIDTH}, or None for full resolution")
 
 
+#: How much a blended view's weight falls with its sampling phase in ``balanced`` and ``best``
+#: (:func:`rsfix.dense.views.phase_weight`; measurements: ``docs/sharpness.md``).
+PHASE_STRENGTH = 0.7
+
 #: The presets behind each :class:`rsfix.options.Quality` (measurements: ``docs/log/design-notes.md``,
 #: ``docs/dense-speed.md``).  ``best``'s forward-backward tolerance is lenient on purpose: it only catches
 #: flow that failed outright; ``best`` measures at full resolution.
 QUALITY = dict(zip(Quality, (
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640, min_working_width=320),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True, fuse=False), agreement_levels=20.0,
-                  working_width=640, working_filter="area"),
+                  phase_strength=PHASE_STRENGTH, working_width=640, working_filter="area"),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True, fuse=False,
                                 warm_start=False),
-                  check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0, agreement_levels=20.0),
+                  check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0, agreement_levels=20.0,
+                  phase_strength=PHASE_STRENGTH),
 )))
 
 

@@ -5,7 +5,10 @@ there was out of view when those rows were read), the neighbour that saw it supp
 pixel; and, with ``agreement_levels`` (``balanced`` and ``best``), elsewhere each neighbour's
 view is averaged in, weighted by how well it agrees with the frame's own view (two
 observations of one point halve the noise where the flow is right; the weight drops where
-they disagree).  Measurements: ``docs/log/design-notes.md``.
+they disagree).  With ``phase_strength`` (the presets: 0.7) every view's weight is also multiplied by
+its :func:`phase_weight`: a view read on its pixels is not blurred by the interpolation, one read half-way
+between them is the most, so of two views that agree the sharper counts more and the average no longer
+washes the detail out.  Measurements: ``docs/log/design-notes.md``, ``docs/sharpness.md``.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import numpy as np
 from ..image.frame import Frame
 from ..image.sampling import outside, sample_points
 
-__all__ = ["view_fractions", "combine_views"]
+__all__ = ["phase_weight", "view_fractions", "combine_views"]
 
 
 def _agreement(luma: np.ndarray, own_luma: np.ndarray, levels: float) -> np.ndarray:
@@ -28,8 +31,20 @@ def _agreement(luma: np.ndarray, own_luma: np.ndarray, levels: float) -> np.ndar
     return np.exp(-d * d)
 
 
+def phase_weight(map_x: np.ndarray, map_y: np.ndarray, strength: float) -> np.ndarray:
+    """How little interpolation blurs each sample of a map: per axis ``1 - strength * 4 f (1 - f)`` with f the
+    position's fraction of a pixel (1 on a pixel, ``1 - strength`` half-way between two), multiplied; float32."""
+    out = np.ones(map_x.shape, np.float32)
+    for m in (map_x, map_y):
+        f = m - np.floor(m)
+        f *= f - np.float32(1.0)  # -f (1 - f)
+        f *= np.float32(4.0 * strength)
+        out *= f + np.float32(1.0)
+    return out
+
+
 def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float | None, *,
-                   inside=None) -> list[np.ndarray]:
+                   inside=None, phases=None) -> list[np.ndarray]:
     """How much of each neighbour's view goes into each corrected pixel.
 
     The frame's own view has weight 1 where its source is inside the frame (0 outside: that
@@ -50,6 +65,9 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
     agreement_levels : float or None
     inside : (ndarray, list of ndarray), optional
         The own map's and each view's map's pixels inside the frame, if the caller has them.
+    phases : (ndarray, list of ndarray), optional
+        The own view's and each view's :func:`phase_weight`: every weight is multiplied by its view's, so of two
+        views that agree the one sampled nearer its pixels (the less blurred) counts more.
 
     Returns
     -------
@@ -59,14 +77,19 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
     """
     own_in, views_in = inside if inside is not None else (~outside(*own_map), [~outside(*m) for _, m in views])
     total = own_in.astype(np.float32)
+    own_phase, view_phases = phases if phases is not None else (None, [None] * len(views))
+    if own_phase is not None:
+        total *= own_phase
     fractions = []
-    for (luma, _), view_in in zip(views, views_in):
+    for (luma, _), view_in, phase in zip(views, views_in, view_phases):
         if agreement_levels is None:
             wk = (view_in & ~own_in).astype(np.float32)
         else:  # in place: a full-size float array less each (33 MB at 4K)
             wk = _agreement(luma, own_luma, agreement_levels)
             np.copyto(wk, np.float32(1.0), where=~own_in)
             wk *= view_in
+        if phase is not None:
+            wk *= phase
         total += wk
         # every weight is >= 0, so total >= wk: where total is 0, so is wk (and the fraction)
         frac = np.maximum(total, np.float32(1e-30))
@@ -79,7 +102,8 @@ def _made(m):
     return m() if callable(m) else m
 
 
-def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float | None, sample, fill=None) -> Frame:
+def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float | None, sample, fill=None, *,
+                  phase_strength: float = 0.0) -> Frame:
     """The corrected frame from its own view and its neighbours' (:func:`view_fractions`).
 
     ``maps``: the frame's own source map, then each neighbour's (each a pair of arrays, or a function that
@@ -92,12 +116,14 @@ def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float 
     given, is used when ``agreement_levels`` is None: only the pixels the own view misses are sampled from the
     neighbours, and the neighbours' maps are read there alone (maps with an ``at(x, y)``,
     :class:`rsfix.dense.maps.LazyMap`); the result is the same but for the maps' interpolation (at 1080p the
-    pixels are about 0.5 % of the frame).
+    pixels are about 0.5 % of the frame).  ``phase_strength`` > 0 weights the blended views by their
+    :func:`phase_weight`.
     """
     if agreement_levels is None and fill is not None:
         return _fill_views(frame, maps, neighbours, sample, fill)
     own_map = _made(maps.pop(0))
     own, own_in = sample(frame, *own_map), ~outside(*own_map)
+    phases = (phase_weight(*own_map, phase_strength), []) if phase_strength > 0 else None
     del own_map
     views, views_in = [], []
     for neighbour in neighbours:
@@ -107,9 +133,11 @@ def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float 
             continue
         views.append(sample(neighbour, *nmap))
         views_in.append(view_in)
+        if phases is not None:
+            phases[1].append(phase_weight(*nmap, phase_strength))
         del nmap
     fractions = view_fractions(own.luma, None, [(v.luma, None) for v in views], agreement_levels,
-                               inside=(own_in, views_in))
+                               inside=(own_in, views_in), phases=phases)
     out = own
     for view, frac in zip(views, fractions):
         if frac.any():
