@@ -22,7 +22,7 @@ from bench_dense import READOUT, Scene, make_clip  # noqa: E402
 from bench_video import transcode  # noqa: E402
 
 from rsfix import CorrectionSettings, EncodeOptions, TimingSpec  # noqa: E402
-from rsfix.dense.settings import QUALITY  # noqa: E402
+from rsfix.dense.settings import PHASE_STRENGTH, QUALITY  # noqa: E402
 from rsfix.options import Quality, WarpOptions  # noqa: E402
 from rsfix.video.pipeline import correct_video  # noqa: E402
 
@@ -33,7 +33,7 @@ def settings_list() -> list[tuple[str, CorrectionSettings]]:
     out = []
     for interp in ("linear", "cubic", "cubic-clamped"):
         out.append((f"global {interp}", CorrectionSettings(warp=WarpOptions(interp))))
-    for interp, phase in (("linear", 0.0), ("cubic-clamped", 0.0), ("cubic-clamped", 0.9)):
+    for interp, phase in (("linear", 0.0), ("cubic-clamped", 0.0), ("cubic-clamped", PHASE_STRENGTH)):
         q = replace(balanced, phase_strength=phase)
         out.append((f"dense balanced {interp} phase {phase:g}",
                     CorrectionSettings(model="dense", quality=q, warp=WarpOptions(interp))))

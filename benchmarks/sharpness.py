@@ -12,6 +12,8 @@ Run:  python benchmarks/sharpness.py --data ../shared/data [--interp linear,cubi
 * ``--clip``: the shared phone clip (``real-clips/phone_gyro``, readout fraction 0.9, 30 fps) corrected as a
   video with each model and ``--interp``; the sharpness kept of every frame against its input frame: min, mean,
   max and max / min (:func:`rsfix.evaluate.quality.flicker`).
+* ``--gopro``: the same of the shared GoPro file (``real-clips/gopro_max``, readout 20.6 ms as its ``SROT``
+  states; HyperSmooth was on, so its rows are not the sensor's), its first ``--frames`` frames.
 """
 
 from __future__ import annotations
@@ -92,6 +94,26 @@ def clip_scores(data: Path, settings: CorrectionSettings, frames: int) -> tuple[
     return vals, dt
 
 
+def gopro_scores(data: Path, settings: CorrectionSettings, frames: int) -> tuple[np.ndarray, float]:
+    """:func:`clip_scores` of the shared GoPro file (readout 20.6 ms, its ``SROT``), the first ``frames`` frames."""
+    import av
+
+    from rsfix.options import VideoInput
+    from rsfix.video.pipeline import correct_video
+
+    src = data / "real-clips" / "gopro_max" / "max-heromode.mp4"
+    with tempfile.TemporaryDirectory(prefix="rsfix-sharp-") as tmp:
+        t0 = time.perf_counter()
+        correct_video(VideoInput(str(src), max_frames=frames), Path(tmp) / "%04d.png", TimingSpec(readout_ms=20.6),
+                      settings)
+        dt = time.perf_counter() - t0
+        outs = sorted(Path(tmp).glob("*.png"))
+        with av.open(str(src)) as f:
+            ins = [fr.to_ndarray(format="rgb24") for fr, _ in zip(f.decode(video=0), outs)]
+        vals = np.array([sharpness_kept(read_image(o), i) for o, i in zip(outs, ins)])
+    return vals, dt
+
+
 def quality(name: str, agreement: str, phase: float | None = None):
     """The quality ``name``, or its preset with the views' ``agreement_levels`` and ``phase_strength`` replaced."""
     if agreement == "preset" and phase is None:
@@ -109,6 +131,7 @@ def main() -> None:
     ap.add_argument("--models", default="global,dense")
     ap.add_argument("--quality", default="best", help="the dense model's quality on the pairs (rsfix eval's)")
     ap.add_argument("--clip", action="store_true", help="also the phone clip (slow)")
+    ap.add_argument("--gopro", action="store_true", help="also the GoPro file's first --frames frames (slow)")
     ap.add_argument("--no-pairs", action="store_true")
     ap.add_argument("--sequences", action="store_true", help="also rs-sequences (as video: both neighbours)")
     ap.add_argument("--frames", type=int, default=103)
@@ -129,6 +152,14 @@ def main() -> None:
                 a = np.array(v)
                 print(f"{interp:14s} {name:12s} {m:6s} {a[:, 0].mean():6.2f} {a[:, 1].mean():6.3f} "
                       f"{a[:, 1].min():5.3f} {100 * a[:, 2].mean():6.2f} {100 * a[:, 2].max():6.2f}", flush=True)
+        if args.gopro:
+            for m in models:
+                s = CorrectionSettings(model=m, quality=quality("balanced", args.agreement, args.phase),
+                                       warp=WarpOptions(interp))
+                vals, dt = gopro_scores(args.data, s, args.frames)
+                print(f"{interp:14s} {'gopro':12s} {m:6s} sharpness min {vals.min():.3f} mean {vals.mean():.3f} "
+                      f"max {vals.max():.3f} max/min {flicker(vals):.2f} ({len(vals)} frames, {dt:.0f} s)",
+                      flush=True)
         if args.clip:
             for m in models:
                 s = CorrectionSettings(model=m, quality=quality("balanced", args.agreement, args.phase), warp=WarpOptions(interp))
