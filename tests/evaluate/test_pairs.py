@@ -47,13 +47,19 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     assert "seq_c" in err and "seq_d" in err and "Traceback" not in err
     doc = json.loads(out)
     assert doc["settings"] == {"readout_fraction": 1.0, "model": "both", "quality": "best", "trajectory": "constant",
-                               "fov_deg": None}
+                               "fov_deg": None, "interp": "cubic-clamped"}
     assert [(s["name"], s["truth"]) for s in doc["sequences"]] == [("seq_a", "gs_1"), ("seq_b", "gs_1_m"),
                                                                     ("seq_b", "gs_1_f")]
     assert set(doc["mean"]) == {"psnr_raw", "psnr_global", "ssim_raw", "ssim_global", "psnr_dense",
-                                "ssim_dense"}
+                                "ssim_dense", "sharpness_raw", "sharpness_global", "sharpness_dense", "torn_global",
+                                "torn_dense"}
     for seq in doc["sequences"]:
         assert seq["psnr_dense"] > seq["psnr_raw"] + 8
+        # the corrections are about as sharp as the truth and tear nothing; the RS frame's detail is misplaced,
+        # not lost (its sharpness near the truth's too)
+        for m in ("global", "dense"):
+            assert 0.8 < seq[f"sharpness_{m}"] < 1.2 and seq[f"torn_{m}"] == 0.0, seq
+        assert 0.8 < seq["sharpness_raw"] < 1.2
     img = read_image(sheet)
     assert img.shape[0] >= 3 * 200 and img.std() > 10
     # a trajectory that needs three frames, on a folder of pairs: refused once, before any work
@@ -64,6 +70,30 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     assert main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--sheet", str(tmp_path / "s.jpgx")]) == 1
     out, err = capsys.readouterr()
     assert "cannot write images with extension '.jpgx'" in err and out == ""
+
+
+def test_eval_scores_sharpness_and_torn_blocks(tmp_path, texture):
+    """A correction blurred by linear interpolation keeps less of the truth's detail than one through the default
+    kernel; a pair whose correction is made worse than the RS frame in a region counts those blocks as torn, and a
+    truth's mask leaves out the blocks it does not mark whole."""
+    from rsfix import CorrectionSettings
+    from rsfix.evaluate.quality import torn_share
+    from rsfix.options import WarpOptions
+
+    _make_sequences(tmp_path, texture)
+    sharp = {i: evaluate_sequence(tmp_path / "seq_a", 1.0, CorrectionSettings(quality="best", warp=WarpOptions(i)))[0]
+             for i in ("linear", "cubic-clamped")}
+    for m in ("global", "dense"):
+        assert sharp["linear"].quality[f"sharpness_{m}"] + 0.1 < sharp["cubic-clamped"].quality[f"sharpness_{m}"], sharp
+    gs = read_image(tmp_path / "seq_a" / "gs_1.png")
+    rs = read_image(tmp_path / "seq_a" / "rs_1.png")[..., :3]
+    bad = gs.copy()
+    # the interior starts at (x, y) = (20, 15) and holds 13 x 17 blocks: 4 x 4 of them made worse
+    bad[47:111, 52:116] = 255 - bad[47:111, 52:116]
+    assert torn_share(bad, gs, rs) == pytest.approx(16 / 221)
+    mask = np.ones(gs.shape[:2], bool)
+    mask[:, :120] = False  # the torn blocks lie left of x = 120
+    assert torn_share(bad, gs, rs, mask=mask) == 0.0 and torn_share(gs, gs, rs, mask=mask) == 0.0
 
 
 def _frame_sequence(root, size, scene_size, seed, velocity, frames, middle_truth):

@@ -19,7 +19,7 @@ from ..evaluate.pairs import (
 from ..image.dtype import to_rgb8
 from ..image.io import check_image_extension, write_image
 from ..image.outputs import check_output
-from ..options import MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings, Trajectory
+from ..options import INTERPOLATIONS, MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings, Trajectory, WarpOptions
 from ..report.draw import side_by_side
 from .args import check_report, table_vector
 from .flags import worded
@@ -64,7 +64,11 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     e.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens, for --trajectory rigid and rigid+accelerating "
                         "(see rsfix correct --help)")
-    e.add_argument("--json", action="store_true", help="print the results as JSON")
+    e.add_argument("--interp", choices=INTERPOLATIONS, default=str(WarpOptions().interp),
+                   help=f"the warp's interpolation (default {WarpOptions().interp}: bicubic clamped to the pixels "
+                        "around each point, without halos; see rsfix correct --help)")
+    e.add_argument("--json", action="store_true", help="print the results as JSON, with each correction's sharpness "
+                                                       "kept against the truth and its share of torn blocks")
     e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | each model's correction (global, "
                                                     "dense) | truth | difference")
     e.add_argument("--report", metavar="FILE.html", help="write a self-contained HTML report: the table and each "
@@ -83,7 +87,7 @@ def _eval_settings(args: argparse.Namespace) -> CorrectionSettings:
         raise InputError(f"--readout-fraction {args.readout_fraction:g}: give the readout time over the frame period, "
                          "in (0, 1]")
     settings = CorrectionSettings(model="global" if args.model == "global" else "dense", quality=args.quality,
-                                  trajectory=args.trajectory, hfov_deg=args.fov)
+                                  trajectory=args.trajectory, hfov_deg=args.fov, warp=WarpOptions(args.interp))
     return settings
 
 
@@ -158,7 +162,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.json:
         doc = {"readout_fraction": args.readout_fraction, "model": args.model,
                "quality": args.quality if "dense" in models else None,  # the dense model's flow
-               "trajectory": args.trajectory, "fov_deg": args.fov}
+               "trajectory": args.trajectory, "fov_deg": args.fov, "interp": args.interp}
         print(json.dumps({"settings": doc, "sequences": [r.to_json() for r in results], "mean": mean,
                           "failed": failures}))
     else:
@@ -172,7 +176,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
         about = {"command": getattr(args, "command_line", ""), "folder": args.dir,
                  "readout fraction": args.readout_fraction, "model": args.model, "quality": args.quality,
-                 "trajectory": args.trajectory}
+                 "trajectory": args.trajectory, "interpolation": args.interp}
         eval_report(args.report, results, mean, about, replace=args.force)
         if not args.json:
             print(f"wrote {args.report}")

@@ -10,7 +10,8 @@ anchor.  ``rs_1`` is corrected with the motion measured between ``rs_0`` and
 PSNR and SSIM (:mod:`rsfix.evaluate.metrics`) of the uncorrected and corrected frames
 against the truth are computed over the whole RGB image (alpha dropped), or over the white pixels of a
 ``<truth>_mask.png`` beside the truth where there is one (Carla-RS's first-scanline truths mark the
-pixels the RS frame never saw).
+pixels the RS frame never saw).  Beside them, what a viewer sees (:data:`QUALITY_FIELDS`,
+:mod:`rsfix.evaluate.quality`): the sharpness kept against the truth and the share of torn blocks.
 
 Only the readout fraction matters: with tau = R / (F H) the frame rate F
 cancels between the scaler and the model, so none is needed.
@@ -30,12 +31,16 @@ from ..options import CorrectedBy, CorrectionSettings, Model, Trajectory
 from ..still import Preview, correct_still
 from ..timing import TimingSpec
 from .metrics import psnr, ssim
+from .quality import sharpness_kept, torn_share
 
-__all__ = ["TRUTHS", "MODEL_FIELDS", "PairResult", "is_frame_sequence", "find_sequences", "evaluate_sequence",
+__all__ = ["TRUTHS", "MODEL_FIELDS", "QUALITY_FIELDS", "PairResult", "is_frame_sequence", "find_sequences", "evaluate_sequence",
            "summarise"]
 
 #: Truth file stem -> anchor.
 TRUTHS = {"gs_1": "middle", "gs_1_m": "middle", "gs_1_f": "top"}
+#: What a viewer sees beside PSNR (:mod:`rsfix.evaluate.quality`), in :attr:`PairResult.quality`: the sharpness
+#: kept against the truth of the RS frame and of each model's correction, and each correction's torn share.
+QUALITY_FIELDS = ("sharpness_raw", "sharpness_global", "sharpness_dense", "torn_global", "torn_dense")
 #: Model -> its key in :attr:`PairResult.images`, its PSNR and its SSIM field, in the order shown.
 MODEL_FIELDS = {"global": ("corrected", "psnr_global", "ssim_global"),
                 "dense": ("dense", "psnr_dense", "ssim_dense")}
@@ -58,6 +63,7 @@ class PairResult:
     ssim_dense: float | None = None
     note: str = ""
     images: dict = field(default_factory=dict, repr=False, compare=False)
+    quality: dict = field(default_factory=dict)
 
     @property
     def models(self) -> tuple[str, ...]:
@@ -69,7 +75,8 @@ class PairResult:
                 "displacement": None if self.displacement_px is None else list(self.displacement_px),
                 "psnr_raw": self.psnr_raw, "psnr_global": self.psnr_global,
                 "ssim_raw": self.ssim_raw, "ssim_global": self.ssim_global,
-                "psnr_dense": self.psnr_dense, "ssim_dense": self.ssim_dense, "note": self.note}
+                "psnr_dense": self.psnr_dense, "ssim_dense": self.ssim_dense,
+                **{k: self.quality.get(k) for k in QUALITY_FIELDS}, "note": self.note}
 
 
 def is_frame_sequence(seq: str | Path) -> bool:
@@ -193,6 +200,18 @@ def _scores(images: dict, mask) -> tuple:
     return pr, pc, sr, sc, pd, sd
 
 
+def _quality(images: dict, mask) -> dict:
+    """:data:`QUALITY_FIELDS` of ``images`` (the RS frame, the truth and each correction): sharpness against the
+    truth over the interior; torn blocks over those ``mask`` (if any) marks whole.  A model not run: None."""
+    gs, rs = images["truth"], images["rs"]
+    out = {"sharpness_raw": sharpness_kept(rs, gs)}
+    for model, key in (("global", "corrected"), ("dense", "dense")):
+        img = images.get(key)
+        out[f"sharpness_{model}"] = None if img is None else sharpness_kept(img, gs)
+        out[f"torn_{model}"] = None if img is None else torn_share(img, gs, rs, mask=mask)
+    return out
+
+
 def _evaluate_truth(name: str, stem: str, frames, spec: TimingSpec, anchor: str, models: list, mask=None) -> PairResult:
     """``rs_1`` of ``frames = (rs_0, rs_1, truth)`` corrected with each of ``models`` (:func:`_models`) and
     scored against the truth (over ``mask``)."""
@@ -211,7 +230,8 @@ def _evaluate_truth(name: str, stem: str, frames, spec: TimingSpec, anchor: str,
         if model == "global" and r is not None:
             motion = r.motion
     d = None if motion is None else tuple(float(x) for x in motion.global_px)
-    return PairResult(name, stem, anchor, d, *_scores(images, mask), _masked(note, mask), images)
+    return PairResult(name, stem, anchor, d, *_scores(images, mask), _masked(note, mask), images,
+                      _quality(images, mask))
 
 
 def _masked(note: str, mask) -> str:
@@ -223,8 +243,9 @@ def summarise(results: list[PairResult]) -> dict:
     """Mean of each metric over the results."""
     keys = ("psnr_raw", "psnr_global", "ssim_raw", "ssim_global", "psnr_dense", "ssim_dense")
     out = {}
-    for k in keys:
-        vals = [getattr(r, k) for r in results if getattr(r, k) is not None]
+    for k in keys + QUALITY_FIELDS:
+        vals = [getattr(r, k) if k in keys else r.quality.get(k) for r in results]
+        vals = [v for v in vals if v is not None]
         out[k] = float(np.mean(vals)) if vals else None
     return out
 
@@ -279,7 +300,8 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
         shown = {"rs": rs, "truth": gs, **{MODEL_FIELDS[name][0]: _rgb(images[anchor, name][k]) for name, _ in models}}
         d, note = _global_motion(motions[anchor][k], glob_traj) if global_model else (None, "")
         mask = _truth_mask(seq, stem, gs.shape)
-        r = PairResult(f"{seq.name}/{k}", stem, anchor, d, *_scores(shown, mask), _masked(note, mask), shown)
+        r = PairResult(f"{seq.name}/{k}", stem, anchor, d, *_scores(shown, mask), _masked(note, mask), shown,
+                       _quality(shown, mask))
         results.append(r if keep_images else replace(r, images={}))
     return results
 

@@ -61,21 +61,33 @@ def sharpness_kept(img: np.ndarray, reference: np.ndarray) -> float:
     return laplacian_energy(img) / ref
 
 
-def _block_mse(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    d = (_luma8(a) - _luma8(b)) ** 2
+def _block_means(d: np.ndarray) -> np.ndarray:
+    """The means of the interior's whole 16 x 16 blocks of a 2-D array."""
     d = _interior(d)
     h, w = (d.shape[0] // TORN_BLOCK) * TORN_BLOCK, (d.shape[1] // TORN_BLOCK) * TORN_BLOCK
     d = d[:h, :w].reshape(h // TORN_BLOCK, TORN_BLOCK, w // TORN_BLOCK, TORN_BLOCK)
     return d.mean(axis=(1, 3))
 
 
-def torn_share(corrected: np.ndarray, truth: np.ndarray, uncorrected: np.ndarray) -> float:
+def _block_mse(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return _block_means((_luma8(a) - _luma8(b)) ** 2)
+
+
+def torn_share(corrected: np.ndarray, truth: np.ndarray, uncorrected: np.ndarray, *,
+               mask: np.ndarray | None = None) -> float:
     """The share of interior 16x16 blocks the correction made worse than leaving them: error against ``truth``
-    above :data:`TORN_RATIO` times the ``uncorrected`` frame's and above :data:`TORN_MIN_MSE`."""
+    above :data:`TORN_RATIO` times the ``uncorrected`` frame's and above :data:`TORN_MIN_MSE`.  With ``mask``
+    (H, W) bool, only the blocks whose pixels it all marks count (a truth's pixels the frame saw)."""
     if not (np.shape(corrected) == np.shape(truth) == np.shape(uncorrected)):
         raise InputError("torn_share compares three images of one shape: corrected, truth, uncorrected")
     out, raw = _block_mse(corrected, truth), _block_mse(uncorrected, truth)
-    return float(np.mean((out > TORN_RATIO * raw) & (out > TORN_MIN_MSE)))
+    torn = (out > TORN_RATIO * raw) & (out > TORN_MIN_MSE)
+    if mask is None:
+        return float(np.mean(torn))
+    if np.shape(mask) != np.shape(truth)[:2]:
+        raise InputError("torn_share's mask must have the images' (H, W)")
+    kept = _block_means(np.asarray(mask, np.float64)) == 1.0  # every pixel marked
+    return float(np.mean(torn[kept])) if kept.any() else 0.0
 
 
 def flicker(values) -> float:
