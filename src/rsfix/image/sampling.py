@@ -162,7 +162,7 @@ def warp_strips(image: np.ndarray, strips, *, interp: str = "linear", border: st
         for y0, y1, m in strips:
             band = _warp_plane(plane, np.asarray(m, np.float64), (w, y1 - y0), flags, mode, value, ranges,
                                dst=out[y0:y1])
-            if band is not out[y0:y1] and not np.shares_memory(band, out):
+            if not np.shares_memory(band, out):  # OpenCV wrote a new array instead of into the band
                 out[y0:y1] = band.reshape(out[y0:y1].shape)
         outs.append(out)
     out = outs[0] if len(outs) == 1 else np.stack(outs, axis=2)
