@@ -22,6 +22,7 @@ from ..options import (
     SCANS,
     STABILIZE_PATHS,
     TRAJECTORIES,
+    WarpOptions,
 )
 from .args import (
     add_motion_options,
@@ -83,8 +84,10 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     c.add_argument("--anchor", choices=ANCHORS, default="middle",
                    help="which row's instant the result shows: middle (default, halves the largest shift) "
                         "or top (the paper)")
-    c.add_argument("--interp", choices=INTERPOLATIONS, default="linear",
-                   help="sampling (default linear; the paper used nearest)")
+    c.add_argument("--interp", choices=INTERPOLATIONS, default=str(WarpOptions().interp),
+                   help=f"sampling (default {WarpOptions().interp}: bicubic clamped to the 2x2 pixels around each "
+                        "point, sharp without halos; linear is faster and softer; lanczos, clamped, the sharpest and "
+                        "slowest; the paper used nearest)")
     c.add_argument("--border", choices=BORDERS, default="replicate",
                    help="what fills pixels whose source lies outside INPUT (default replicate)")
     c.add_argument("--model", choices=MODELS, default="global",
