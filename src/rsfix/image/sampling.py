@@ -77,6 +77,13 @@ def _beyond(mode: int, border_value: float) -> dict:
     return dict(borderMode=cv2.BORDER_REPLICATE)
 
 
+def _kernel_border(mode: int) -> int:
+    """The border a clamped kernel's taps read: the edge extended where the border is a constant (a point inside
+    the input never takes the border's value through the taps past the edge: its 2 x 2 range, read with the
+    constant beyond the padded input, still makes a point outside the border's value)."""
+    return cv2.BORDER_REPLICATE if mode == cv2.BORDER_CONSTANT else mode
+
+
 def _clamp(out: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """``out`` clamped to [lo, hi] in place (the shapes of ``out``)."""
     lo, hi = lo.reshape(out.shape), hi.reshape(out.shape)
@@ -132,9 +139,9 @@ def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear"
 def _warp_plane(plane, affine, size, flags, mode, value, ranges=None, dst=None):
     """``cv2.warpAffine`` of one plane (up to 4 channels), clamped to each point's 2 x 2 neighbourhood's range
     when ``ranges`` (:func:`_ranges` of the plane: the neighbourhood's min and max, read at the point's floor)."""
-    out = cv2.warpAffine(plane, affine, size, dst=dst, flags=flags, borderMode=mode, borderValue=value)
     if ranges is None:
-        return out
+        return cv2.warpAffine(plane, affine, size, dst=dst, flags=flags, borderMode=mode, borderValue=value)
+    out = cv2.warpAffine(plane, affine, size, dst=dst, flags=flags, borderMode=_kernel_border(mode), borderValue=value)
     shifted = affine + np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 0.5]])
     nearest = cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP
     lo, hi = (cv2.warpAffine(r, shifted, size, flags=nearest, **_beyond(mode, value[0])) for r in ranges)
@@ -191,7 +198,7 @@ def _remap(work, map_x, map_y, flags, mode, border_value, clamped: bool):
     # OpenCV's fixed-point map: the integer part (each point's floor at 1/32 px, as the kernel reads it) and the
     # fraction's table index; converted once, it serves the kernel and the two reads of the ranges
     whole, frac = cv2.convertMaps(map_x, map_y, cv2.CV_16SC2)
-    out = cv2.remap(work, whole, frac, flags, borderMode=mode, borderValue=border_value)
+    out = cv2.remap(work, whole, frac, flags, borderMode=_kernel_border(mode), borderValue=border_value)
     whole += np.int16(1)  # the ranges are of the input padded by one pixel
     lo, hi = (cv2.remap(r, whole, None, cv2.INTER_NEAREST, **_beyond(mode, border_value))
               for r in _ranges(work, mode, border_value))
