@@ -24,6 +24,7 @@ from ..image.sampling import (
     warp_affine,
     warp_strips,
 )
+from ..options import Interpolation
 
 __all__ = ["Frame", "YuvFrame", "RgbFrame", "plane_array", "rgb_to_yuv420"]
 
@@ -130,14 +131,23 @@ class YuvFrame:
         sx, sy = self.subsampling
         return np.array([[sx, 0.0, (sx - 1) / 2], [0.0, sy, (sy - 1) / 2], [0.0, 0.0, 1.0]])
 
+    def _chroma_interp(self, interp: str) -> str:
+        """The kernel of subsampled chroma: bilinear where luma's is a clamped one (cubic-clamped, lanczos): half-size
+        chroma holds no detail the eye resolves that the kernel would keep, and the clamped kernels cost 4-5 times
+        bilinear's (``docs/sharpness.md``); full-size chroma (4:4:4) takes luma's."""
+        if self.subsampling == (1, 1) or not Interpolation(str(interp)).is_clamped:
+            return interp
+        return Interpolation.LINEAR.value
+
     def warp(self, affine: np.ndarray, *, interp: str, border: str) -> "YuvFrame":
         """Warp luma (and alpha) with ``affine`` and chroma with the same map in chroma coordinates."""
         black_y, black_c = self._black
         y = warp_affine(self.y, affine, interp=interp, border=border, border_value=black_y)
         s = self._chroma_matrix()
         ac = (np.linalg.inv(s) @ np.vstack([affine, [0.0, 0.0, 1.0]]) @ s)[:2]  # A_c = S^-1 A S
-        u = warp_affine(self.u, ac, interp=interp, border=border, border_value=black_c)
-        v = warp_affine(self.v, ac, interp=interp, border=border, border_value=black_c)
+        ci = self._chroma_interp(interp)
+        u = warp_affine(self.u, ac, interp=ci, border=border, border_value=black_c)
+        v = warp_affine(self.v, ac, interp=ci, border=border, border_value=black_c)
         a = None if self.a is None else warp_affine(self.a, affine, interp=interp, border=border, border_value=0.0)
         return self._new(y, u, v, a)
 
@@ -152,8 +162,9 @@ class YuvFrame:
         else:  # resize samples the map at the chroma pixels' luma positions
             cx = (cv2.resize(map_x, (wc, hc), interpolation=cv2.INTER_LINEAR) - (sx - 1) / 2) / sx
             cy = (cv2.resize(map_y, (wc, hc), interpolation=cv2.INTER_LINEAR) - (sy - 1) / 2) / sy
-        u = remap_image(self.u, cx, cy, interp=interp, border=border, border_value=black_c)
-        v = remap_image(self.v, cx, cy, interp=interp, border=border, border_value=black_c)
+        ci = self._chroma_interp(interp)
+        u = remap_image(self.u, cx, cy, interp=ci, border=border, border_value=black_c)
+        v = remap_image(self.v, cx, cy, interp=ci, border=border, border_value=black_c)
         return self._new(y, u, v, a)
 
     def warp_rows(self, rows, framing, *, interp: str, border: str) -> "YuvFrame":
@@ -163,7 +174,8 @@ class YuvFrame:
         kw = dict(interp=interp, border=border)
         luma = [(self.y, black_y)] + ([] if self.a is None else [(self.a, 0.0)])
         y, *a = _rows_warp(luma, rows, (1, 1), framing, **kw)  # one map for the planes of a grid
-        u, v = _rows_warp([(self.u, black_c), (self.v, black_c)], rows, self.subsampling, framing, **kw)
+        u, v = _rows_warp([(self.u, black_c), (self.v, black_c)], rows, self.subsampling, framing,
+                          interp=self._chroma_interp(interp), border=border)
         return self._new(y, u, v, a[0] if a else None)
 
     def mix(self, fraction: np.ndarray, other: "YuvFrame") -> "YuvFrame":
@@ -195,6 +207,7 @@ class YuvFrame:
             # a chroma pixel's position in luma pixels, as resize samples it (warp_map)
             mx, my = map_at((cc + 0.5) * (w / wc) - 0.5, (rc + 0.5) * (h / hc) - 0.5)
             cx, cy = (mx - (sx - 1) / 2) / sx, (my - (sy - 1) / 2) / sy
+        kw["interp"] = self._chroma_interp(interp)
         u = fill_points(self.u, other.u, (cx, cy), cidx, fc, border_value=black_c, **kw)
         v = fill_points(self.v, other.v, (cx, cy), cidx, fc, border_value=black_c, **kw)
         return self._new(y, u, v, a)
