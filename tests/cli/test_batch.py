@@ -1,6 +1,7 @@
 """``rsfix batch`` (issue #15) on a local Dask cluster of 2 workers: small clips, one of them broken."""
 
 import json
+from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -131,3 +132,71 @@ def test_a_name_that_is_not_utf8_and_warnings_named_by_file(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "warning: " in err and "caf" in err and "readout time is assumed" in err
     assert os.path.exists(os.fsencode(str(out)) + b"/caf\xe9.mp4")
+
+
+def _workers(pid: int) -> list[int]:
+    """The Dask worker processes below process ``pid`` (multiprocessing's spawned children), from /proc."""
+    from pathlib import Path
+
+    kids: dict[int, list[int]] = {}
+    for st in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = st.read_text().rsplit(")", 1)[1].split()
+            kids.setdefault(int(fields[1]), []).append(int(st.parent.name))
+        except (OSError, IndexError, ValueError):
+            continue
+    out, todo = [], [pid]
+    while todo:
+        for c in kids.get(todo.pop(), []):
+            todo.append(c)
+            try:
+                cmd = (Path("/proc") / str(c) / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if b"spawn_main" in cmd:
+                out.append(c)
+    return out
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="finds the workers through /proc")
+@pytest.mark.parametrize("allowed", [3, 0])
+def test_a_worker_killed_in_the_middle_of_a_file(tmp_path, allowed):
+    """SIGKILL of the worker correcting a file (as the kernel's OOM killer sends): Dask retries the file on a
+    restarted worker and it finishes (nothing partial left); where retries are not allowed
+    (``distributed.scheduler.allowed-failures`` 0: a worker that dies each time), that file fails with the reason
+    in rsfix-batch.json, the other one is corrected, exit 1."""
+    import os
+
+    import cv2
+
+    d = tmp_path / "in"
+    d.mkdir()
+    scene = cv2.resize(textured(), (1000, 800))
+    frames = [cv2.resize(f, (640, 480)) for f in clip_frames(scene, MotionPath.constant((200.0, 30.0)), 40)[0]]
+    make_clip(d / "a.mp4", frames)
+    (d / "b.mp4").write_bytes((d / "a.mp4").read_bytes())
+    out = tmp_path / "fixed"
+    env = {**os.environ, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": str(allowed)}
+    p = subprocess.Popen([sys.executable, "-m", "rsfix", "batch", str(d), "-o", str(out), "--readout-ms", "20",
+                          "--workers", "2", "--model", "dense", "--json"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, env=env)
+    deadline = time.time() + 90
+    while time.time() < deadline and len(list(out.rglob(".*part*")) if out.exists() else []) < 2:
+        time.sleep(0.05)  # both workers are writing: each has its file
+    victims = _workers(p.pid)
+    assert len(victims) == 2, victims
+    os.kill(victims[0], signal.SIGKILL)  # one of them
+    stdout, err = p.communicate(timeout=240)
+    doc = summary(out)
+    assert not list(out.rglob(".*part*")), list(out.rglob("*"))
+    if allowed:
+        assert p.returncode == 0, err.decode()[-2000:]
+        assert doc["ok"] == 2
+        for name in ("a.mp4", "b.mp4"):
+            with VideoSource(out / name) as v:
+                assert sum(1 for _ in v.frames()) == 40
+    else:
+        assert p.returncode == 1, err.decode()[-2000:]
+        bad = [r for r in doc["results"] if r["status"] == "failed"]
+        assert len(bad) == 1 and "worker process correcting it died" in bad[0]["reason"], doc
+        assert doc["ok"] == 1 and not (out / Path(bad[0]["output"]).name).exists()

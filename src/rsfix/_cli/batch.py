@@ -212,6 +212,20 @@ def _shown(name: str) -> str:
     return name.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
 
 
+def _result(fut, source: str, output: str) -> dict:
+    """A finished task's result; a task whose worker died each time it ran it (killed, or out of memory: Dask
+    retries a task whose worker dies, ``distributed.scheduler.allowed-failures`` times) fails with that reason."""
+    try:
+        return fut.result()
+    except Exception as e:  # the task did not return: its worker process died under it
+        from dask.distributed import KilledWorker
+
+        died = isinstance(e, KilledWorker)
+        why = ("the worker process correcting it died each time it was tried (killed, or out of memory: try "
+               "fewer --workers, or a smaller --frames)") if died else f"its task failed: {type(e).__name__}: {e}"
+        return {"input": source, "output": output, "status": "failed", "reason": why}
+
+
 def _run(args, todo, options) -> list[dict]:
     """Submit the tasks and gather their results as they finish."""
     from dask.distributed import as_completed
@@ -223,8 +237,9 @@ def _run(args, todo, options) -> list[dict]:
         # surrogates) is shown with replacement characters there, and kept exact in the task's arguments
         futures = [client.submit(run_one, options, str(s), str(o), key=f"rsfix-{i}-{_shown(s.name)}", pure=False)
                    for i, (s, o) in enumerate(todo)]
+        inputs = {f.key: (str(src), str(out)) for f, (src, out) in zip(futures, todo)}
         for fut in as_completed(futures):
-            results.append(fut.result())
+            results.append(_result(fut, *inputs[fut.key]))
             _progress(len(results), len(todo), sum(r["status"] == "failed" for r in results),
                       sum(r.get("frames") or 0 for r in results), args.quiet)
     finally:
@@ -263,9 +278,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         results = _run(args, todo, options) if todo else []
-    except BaseException:  # Ctrl-C, SIGTERM: the workers are stopped; what they were writing goes
+    finally:  # Ctrl-C, SIGTERM, a worker killed under a file: what was being written when it stopped goes
         _remove_partial(outdir)
-        raise
     order = {str(s): i for i, (s, _) in enumerate(pairs)}
     results = sorted(results + skipped, key=lambda r: order[r["input"]])
     failed = [r for r in results if r["status"] == "failed"]
