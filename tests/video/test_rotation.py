@@ -81,7 +81,9 @@ def test_a_still_with_roll_is_corrected_from_its_preview(scene):
 
 def test_a_fisheye_lens_is_corrected_in_its_own_geometry(tmp_path, scene):
     """A GoPro-like wide lens (117 degrees) turning: with the lens the default reaches 95 % of the exact gain,
-    and more than the pinhole's rotation field does without it (at 320x240 the gap is small: 0.15 dB;
+    and more than the pinhole's rotation field does without it (at 320x240 the gap is small: 0.15 dB when the
+    pinhole's focal length was not estimated; since the focal estimate takes a growth that stands 4 standard
+    errors clear on fewer pans, the pinhole reaches 44.70 dB and the lens leads by 0.06 dB;
     ``benchmarks/bench_rotation.py`` measures 99-100 % against 87-91 % at 640x360).
 
     Sampled bilinearly, as the exact correction (``exact_correction``) is: through the default cubic-clamped
@@ -97,7 +99,7 @@ def test_a_fisheye_lens_is_corrected_in_its_own_geometry(tmp_path, scene):
     assert (with_lens - raw) / (exact - raw) >= 0.95
     (tmp_path / "pinhole").mkdir()
     _, _, without, _ = _run(tmp_path / "pinhole", scene, cam, CorrectionSettings(warp=linear))
-    assert with_lens > without + 0.1
+    assert with_lens > without, (with_lens, without)
 
 
 def test_a_rolling_vibration_is_followed_within_frames(tmp_path, photo):

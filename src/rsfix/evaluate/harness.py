@@ -251,6 +251,39 @@ def gyro_video(rng: np.random.Generator, photos=()) -> CaseResult:
     return CaseResult("gyro_video", 0, case, measures, "below 95 % of the exact gain" if share < 0.95 else "")
 
 
+def turning_short(rng: np.random.Generator, photos=()) -> CaseResult:
+    """A turning camera's short clip (12-20 frames) corrected by vision alone, the default settings (no field of
+    view, its readout given): the share of the exact per-pixel correction's PSNR gain.  Rates up to 30 deg/s on
+    each axis, a pinhole of 40-120 degrees, readout 0.2-1.0, 24-60 fps."""
+    scene, kind = draw_content(rng, photos)
+    if min(scene.shape[:2]) < 1200:
+        scene = cv2.resize(scene, None, fx=1200 / min(scene.shape[:2]), fy=1200 / min(scene.shape[:2]),
+                           interpolation=cv2.INTER_CUBIC)
+    timing, drawn = _timing(rng)
+    fov, frames = float(rng.uniform(40, 120)), int(rng.integers(12, 21))
+    rate = tuple(float(r) for r in rng.uniform(-30, 30, 3))
+    cam = RotatingCamera(rate, focal_from_fov(W, fov))
+    pairs = list(render_clip(scene, cam, timing, frames))
+    clip, truth = [p[0] for p in pairs], [p[1] for p in pairs]
+    case = {"content": kind, **drawn, "fov": round(fov, 1), "frames": frames, "rate_deg_s": [round(r, 1) for r in rate]}
+    a = (H - 1) / 2
+    exact = [remap_image(f, *cam.correction_maps(k / timing.fps, timing, a), interp=WarpOptions().interp)
+             for k, f in enumerate(clip)]
+    base = _mean_psnr(clip, truth)
+    full = _mean_psnr(exact, truth) - base
+    out = _corrected(clip, TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings())
+    gain = _mean_psnr(out, truth) - base
+    if full < MIN_EXACT_GAIN_DB:  # little to correct: a share of it says nothing
+        return CaseResult("turning_short", 0, case, {"gain_db": gain}, "")
+    share = gain / full
+    return CaseResult("turning_short", 0, case, {"gain_share": share, "gain_db": gain},
+                      "below 85 % of the exact gain" if share < 0.85 else "")
+
+
+#: Below this exact gain (dB) a case's share of it is not stated (a short readout at a high frame rate).
+MIN_EXACT_GAIN_DB = 1.0
+
+
 #: The kinds of cut :func:`cut_video` draws.
 CUT_KINDS = ("new scene", "jump", "fade", "flash")
 
@@ -330,7 +363,7 @@ def _corrected_runs(clip, frames, spec: TimingSpec, settings: CorrectionSettings
 #: The features, by name.
 FEATURES: dict[str, Callable[..., CaseResult]] = {
     "motion_pair": motion_pair, "still_global": still_global, "readout_shaky": readout_shaky,
-    "gyro_video": gyro_video, "cut_video": cut_video}
+    "gyro_video": gyro_video, "cut_video": cut_video, "turning_short": turning_short}
 
 
 def run_case(feature: str, seed: int, photos=()) -> CaseResult:

@@ -338,30 +338,50 @@ class FocalEstimate:
 
     Each pair's :class:`RotationFit` (with ``growth``) gives ``(a, b) = (r_x, r_y) g``, ``g = 1 / f^2``; ``g`` is
     their least-squares fit over the pairs so far.  It is known (:attr:`focal_px`) once the pans add up to
-    :data:`MIN_PAN_PX` and ``g`` gives a field of view from 20 to 150 degrees over ``width``; otherwise None
-    (a camera that translates, or too little pan to tell).
+    :data:`MIN_PAN_PX`, or, on fewer or smaller pans (a short clip, a wide lens: small pans in pixels), once ``g``
+    stands :data:`MIN_FOCAL_SIGMA` standard errors above zero by the pairs' own scatter (at least
+    :data:`MIN_FOCAL_PAIRS` of them); and ``g`` gives a field of view from 20 to 150 degrees over ``width``;
+    otherwise None (a camera that translates, or too little pan to tell).
     """
 
     def __init__(self, width: int) -> None:
         self.width = float(width)
         self.num = 0.0
         self.den = 0.0
+        self._pairs: list[tuple[float, float]] = []  # each pair's own g and its weight
 
     def add(self, fit: RotationFit | None, dt_s: float) -> None:
         if fit is None or fit.sheared:
             return
         (rx, ry, _), (a, b) = fit.rotation, fit.growth
+        w = (rx * rx + ry * ry) * dt_s * dt_s
         self.num += (a * rx + b * ry) * dt_s * dt_s
-        self.den += (rx * rx + ry * ry) * dt_s * dt_s
+        self.den += w
+        if w > 0:
+            self._pairs.append(((a * rx + b * ry) / (rx * rx + ry * ry), w))
+
+    def _significant(self) -> bool:
+        """``g`` stands clear of zero by the pairs' scatter about it (weighted, over the effective pair count)."""
+        if len(self._pairs) < MIN_FOCAL_PAIRS or self.den <= 0:
+            return False
+        g_i, w = (np.array(v) for v in zip(*self._pairs))
+        g = self.num / self.den
+        n_eff = w.sum() ** 2 / (w * w).sum()
+        var = float(np.sum(w * (g_i - g) ** 2) / w.sum()) / max(n_eff - 1.0, 1.0)
+        return bool(g > MIN_FOCAL_SIGMA * np.sqrt(var))
 
     @property
     def focal_px(self) -> float | None:
-        if self.den < MIN_PAN_PX ** 2 or self.num <= 0:
+        if self.num <= 0 or not (self.den >= MIN_PAN_PX ** 2 or self._significant()):
             return None
         f = 1.0 / np.sqrt(self.num / self.den)
         fov = 2 * np.degrees(np.arctan(self.width / 2 / f))
         return float(f) if 20.0 <= fov <= 150.0 else None
 
 
+#: A focal length from fewer pans than :data:`MIN_PAN_PX` needs its growth this many standard errors above zero ...
+MIN_FOCAL_SIGMA = 4.0
+#: ... over at least this many pairs.
+MIN_FOCAL_PAIRS = 6
 #: The pans (px per pair, added in quadrature) a focal length is estimated from.
 MIN_PAN_PX = 8.0
