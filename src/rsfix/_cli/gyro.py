@@ -68,7 +68,8 @@ def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
     try:
         sync = synchronise_gyro(video, log, scan=args.scan or "top-to-bottom", fps=args.fps,
                                 fov_deg=getattr(args, "fov", None), frame_times_s=times,
-                                readout_fraction=getattr(args, "readout_fraction", None))
+                                readout_fraction=getattr(args, "readout_fraction", None),
+                                readout_ms=getattr(args, "readout_ms", None))
     except InputError as e:
         if e.param != "frame_times":
             raise

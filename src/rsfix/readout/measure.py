@@ -31,6 +31,9 @@ def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = 
         if not rate:
             return ReadoutEstimate(False, None, None, n, "the frame rate is unknown: give fps"), 0.0
         focal = None if fov_deg is None else focal_from_fov(src.info.width, fov_deg)
+        rate = src.info.fps or fps
+    if readout_fraction is None and readout_ms is not None and rate:
+        readout_fraction = float(readout_ms) * 1e-3 * float(rate)
         return readout_from_bands(data, n, shape, rate, focal_px=focal), rate
 
 
@@ -45,11 +48,11 @@ def _check_frame_times(times, info, source) -> None:
 
 def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | None = None,
                      max_frames: int = SYNC_FRAMES, fov_deg: float | None = None, frame_times_s=None,
-                     readout_fraction: float | None = None):
+                     readout_fraction: float | None = None, readout_ms: float | None = None):
     """:func:`rsfix.gyro.sync.synchronise` of gyro ``log`` with the first ``max_frames`` frames of ``source``
     (their own times: a video's timestamps, an image sequence's ``index / fps``; or ``frame_times_s``, one per
     frame of ``source`` on the log's clock, e.g. from :func:`rsfix.gyro.read.read_frame_times`);
-    ``readout_fraction``: the readout where it is known."""
+    ``readout_fraction`` (or ``readout_ms``, over the clip's frame rate): the readout where it is known."""
     from ..gyro.sync import synchronise
 
     turn = to_scan(scan)
@@ -58,6 +61,9 @@ def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | N
             _check_frame_times(frame_times_s, src.info, source)
         frames = [(f.time_s, turn(f.luma)) for f in islice(src.frames(), max_frames)]
         focal = None if fov_deg is None else focal_from_fov(src.info.width, fov_deg)
+        rate = src.info.fps or fps
+    if readout_fraction is None and readout_ms is not None and rate:
+        readout_fraction = float(readout_ms) * 1e-3 * float(rate)
     times = [t for t, _ in frames]
     if frame_times_s is not None:
         if len(frame_times_s) < len(frames):
