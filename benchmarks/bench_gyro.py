@@ -21,7 +21,6 @@ from pathlib import Path
 
 import av
 import cv2
-import numpy as np
 
 from bench_video import CRF, PRESET, transcode
 from rsfix import CorrectionSettings, EncodeOptions, TimingSpec

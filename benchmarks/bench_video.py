@@ -5,11 +5,14 @@ Run:  python benchmarks/bench_video.py [--frames 150] [--keep DIR] [--quick]
 Clips (simulated rolling shutter, readout 0.9, moving along a changing path), H.264:
   * 1080p of the shipped photo, and of the same photo made flat (cartoon-like: fast to encode,
     so any overhead shows), and 10-bit (High 10, yuv420p10le in and out);
+  * 1080p of the photo swaying on sines of 60 and 18 px (0.35 and 0.6 Hz) and drifting at 120 px/s (issue
+    #37's moving footage);
   * 4K (a third of the frames) of the photo and of the cartoon;
   * 640x480 for real time.
 Each is corrected with the default (global model, trajectory auto), and the same clip is decoded
 and re-encoded by plain PyAV with the same encoder settings (libx264, crf 18, preset medium; the
-same pixel format): the wall-time ratio (#17 target <= 1.15; `--trajectory accelerating` <= 1.35).
+same pixel format): the wall-time ratio (#17 target <= 1.15; `--trajectory accelerating` <= 1.35), beside the
+serial floor (decode, RGB, one warpAffine, encode: #37's) and `--interp linear`.
 Also: `--trajectory constant` (#19: the default within 1.5x of it), `--stabilize` (#21: within
 1.2x of the default), 640x480 frames per second (target >= 30), peak memory at 1080p for two
 lengths and at 4K (targets < 1 GB at 1080p and < 1.5 GB at 4K, flat in the length).  Best of 2 runs
@@ -49,9 +52,14 @@ def make_clip(path: Path, w: int, h: int, n: int, fps: int = 30, *, content: str
     if content == "cartoon":
         src = cartoon(src)
     k = np.arange(n + 1)
-    v = np.stack([w * (0.4 + 0.3 * np.sin(k / 20)), h * 0.2 * np.cos(k / 15)], axis=1)
-    # bounce back and forth so the content stays in view
-    v *= np.where((k // 60) % 2 == 0, 1.0, -1.0)[:, None]
+    if content == "drift":  # sways on sines of 60 and 18 px (0.35 and 0.6 Hz) and drifts at 120 px/s (issue #37)
+        t = k / fps
+        v = np.stack([60 * 2 * np.pi * 0.35 * np.cos(2 * np.pi * 0.35 * t) + 120.0,
+                      18 * 2 * np.pi * 0.6 * np.cos(2 * np.pi * 0.6 * t)], axis=1) / fps
+    else:
+        v = np.stack([w * (0.4 + 0.3 * np.sin(k / 20)), h * 0.2 * np.cos(k / 15)], axis=1)
+        # bounce back and forth so the content stays in view
+        v *= np.where((k // 60) % 2 == 0, 1.0, -1.0)[:, None]
     path_ = MotionPath.per_frame(v, fps)
     t = SensorTiming.from_readout_fraction(h, w, 0.9, fps)
     out = av.open(str(path), "w")
@@ -93,12 +101,41 @@ def transcode(src: Path, dst: Path) -> float:
     return time.perf_counter() - t0
 
 
-def rsfix_correct(src: Path, dst: Path, trajectory: str = "auto", stabilize: float | None = None) -> float:
-    from rsfix import CorrectionSettings, EncodeOptions, TimingSpec
+def serial_floor(src: Path, dst: Path, interp: int = cv2.INTER_LINEAR) -> float:
+    """The naive serial loop (issue #37's floor): decode, to RGB, one ``cv2.warpAffine`` (a small shear), back,
+    encode with the same settings."""
+    t0 = time.perf_counter()
+    inp = av.open(str(src))
+    vin = inp.streams.video[0]
+    vin.thread_type = "AUTO"
+    out = av.open(str(dst), "w")
+    s = out.add_stream("libx264", rate=vin.average_rate)
+    s.width, s.height, s.pix_fmt = vin.width, vin.height, "yuv420p"
+    s.codec_context.time_base = vin.time_base
+    s.options = {"crf": str(CRF), "preset": PRESET}
+    m = np.float32([[1.0, 0.01, -2.0], [0.0, 1.0, 0.0]])
+    for f in inp.decode(vin):
+        img = cv2.warpAffine(f.to_ndarray(format="rgb24"), m, (vin.width, vin.height), flags=interp,
+                             borderMode=cv2.BORDER_REPLICATE)
+        g = av.VideoFrame.from_ndarray(img, format="rgb24")
+        g.pts, g.time_base = f.pts, f.time_base
+        for p in s.encode(g):
+            out.mux(p)
+    for p in s.encode():
+        out.mux(p)
+    out.close()
+    inp.close()
+    return time.perf_counter() - t0
+
+
+def rsfix_correct(src: Path, dst: Path, trajectory: str = "auto", stabilize: float | None = None,
+                  interp: str | None = None) -> float:
+    from rsfix import CorrectionSettings, EncodeOptions, TimingSpec, WarpOptions
     from rsfix.video.pipeline import correct_video
 
     t0 = time.perf_counter()
-    settings = CorrectionSettings(trajectory=trajectory, stabilize=stabilize, zoom="auto" if stabilize else 1.0)
+    settings = CorrectionSettings(trajectory=trajectory, stabilize=stabilize, zoom="auto" if stabilize else 1.0,
+                                  warp=WarpOptions() if interp is None else WarpOptions(interp))
     correct_video(src, dst, TimingSpec(readout_fraction=0.9), settings,
                   encode=EncodeOptions(crf=CRF, preset=PRESET), force=True)
     return time.perf_counter() - t0
@@ -122,6 +159,7 @@ def peak_rss_mb(src: Path, dst: Path) -> float:
 
 def _clips(d: Path, n: int, quick: bool) -> dict:
     clips = {"1080p photo": (d / f"clip1080_{n}.mp4", 1920, 1080, n, "photo", 8),
+             "1080p drift": (d / f"drift1080_{n}.mp4", 1920, 1080, n, "drift", 8),
              "1080p_2x": (d / f"clip1080_{2 * n}.mp4", 1920, 1080, 2 * n, "photo", 8),
              "480p": (d / "clip480_300.mp4", 640, 480, 300, "photo", 8)}
     if not quick:
@@ -139,11 +177,15 @@ def _clips(d: Path, n: int, quick: bool) -> dict:
 def _ratios(name: str, clip: Path, d: Path, res: dict) -> None:
     """The default and accelerating against a transcode of ``clip`` (best of 2 each)."""
     base = min(transcode(clip, d / "base.mp4") for _ in range(2))
+    floor = min(serial_floor(clip, d / "floor.mp4") for _ in range(2))
     default = min(rsfix_correct(clip, d / "fixed.mp4") for _ in range(2))
+    linear = min(rsfix_correct(clip, d / "fixed_l.mp4", interp="linear") for _ in range(2))
     acc = min(rsfix_correct(clip, d / "fixed_a.mp4", "accelerating") for _ in range(2))
-    print(f"  {name:14s} transcode {base:6.2f} s, default {default:6.2f} s ({default / base:.3f}x; target <= 1.15), "
-          f"accelerating {acc:6.2f} s ({acc / base:.3f}x; target <= 1.35)", flush=True)
-    res[name] = {"transcode_s": base, "default_s": default, "accelerating_s": acc}
+    print(f"  {name:14s} transcode {base:6.2f} s; serial floor {floor / base:.3f}x; default {default:6.2f} s "
+          f"({default / base:.3f}x; target <= 1.15 and <= the floor), --interp linear {linear / base:.3f}x, "
+          f"accelerating {acc / base:.3f}x (target <= 1.35)", flush=True)
+    res[name] = {"transcode_s": base, "floor_s": floor, "default_s": default, "linear_s": linear,
+                 "accelerating_s": acc}
 
 
 def main() -> None:

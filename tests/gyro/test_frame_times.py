@@ -84,6 +84,13 @@ def test_a_folder_of_frames_is_placed_on_the_logs_clock(tmp_path, capsys):
     assert g["synced"] and abs(g["offset_ms"] - (-30.0)) < 1.0 and g["axes"] == "x=x, y=y, z=z", g
     # the orientation moved onto the clock the frames are corrected at: every frame along the gyro
     assert g["used"] and doc["frames_by_model"] == {"gyro": 36}, doc["frames_by_model"]
+    # rsfix readout places the frames alike; a given --readout-ms is held in the sync as a fraction is
+    main(["readout", str(frames), "--fps", "30", "--gyro", str(log), "--frame-times", str(times), "--json"])
+    g = json.loads(capsys.readouterr().out)["gyro"]
+    assert g["synced"] and abs(g["offset_ms"] - (-30.0)) < 1.0, g
+    assert main(base[:-2] + ["--readout-ms", "25", "--frame-times", str(times), "--force"]) == 0
+    g = json.loads(capsys.readouterr().out)["gyro"]
+    assert g["synced"] and g["readout_note"] and "given" in g["readout_note"], g
     short = tmp_path / "short.txt"
     short.write_text("".join(times.read_text().splitlines(keepends=True)[:30]))
     assert main(base + ["--frame-times", str(short), "--force"]) != 0

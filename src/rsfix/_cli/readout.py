@@ -39,6 +39,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "the readout that makes gyro and footage agree is reported beside the footage's own; a "
                         "camera's embedded gyro is used without asking (pip install 'rsfix[gyro]')")
     r.add_argument("--no-gyro", action="store_true", help="leave any gyro alone")
+    r.add_argument("--frame-times", metavar="FILE",
+                   help="when each frame of INPUT was read, one a line on the gyro log's clock (as rsfix correct "
+                        "takes it): it places a folder of frames for the sync")
     r.add_argument("--json", action="store_true",
                    help='print {"observable", "readout_fraction", "readout_ms", "uncertainty_fraction", "scan", '
                         '"frames_used", "reason", "model"} (model: the camera motion the bands were fitted with)')

@@ -31,9 +31,6 @@ def measure_readout(source, *, scan: str = "top-to-bottom", fps: float | None = 
         if not rate:
             return ReadoutEstimate(False, None, None, n, "the frame rate is unknown: give fps"), 0.0
         focal = None if fov_deg is None else focal_from_fov(src.info.width, fov_deg)
-        rate = src.info.fps or fps
-    if readout_fraction is None and readout_ms is not None and rate:
-        readout_fraction = float(readout_ms) * 1e-3 * float(rate)
         return readout_from_bands(data, n, shape, rate, focal_px=focal), rate
 
 
