@@ -84,6 +84,11 @@ def test_a_folder_of_frames_is_placed_on_the_logs_clock(tmp_path, capsys):
     assert g["synced"] and abs(g["offset_ms"] - (-30.0)) < 1.0 and g["axes"] == "x=x, y=y, z=z", g
     # the orientation moved onto the clock the frames are corrected at: every frame along the gyro
     assert g["used"] and doc["frames_by_model"] == {"gyro": 36}, doc["frames_by_model"]
+    # without --fps, a folder's frame rate comes from the frame times (and is said)
+    no_fps = [a for a in base if a not in ("--fps", "30")]
+    assert main(no_fps + ["--frame-times", str(times), "--force"]) == 0
+    said = capsys.readouterr()
+    assert json.loads(said.out)["frames_by_model"] == {"gyro": 36} and "frame rate 30 fps, from --frame-times" in said.err
     # rsfix readout places the frames alike; a given --readout-ms is held in the sync as a fraction is
     main(["readout", str(frames), "--fps", "30", "--gyro", str(log), "--frame-times", str(times), "--json"])
     g = json.loads(capsys.readouterr().out)["gyro"]

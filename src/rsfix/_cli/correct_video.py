@@ -172,6 +172,22 @@ def _source(args: argparse.Namespace, live: str | None, fps: float | None):
     return VideoInput(str(args.input), live, limit) if (live or limit) else args.input
 
 
+def _fps_from_frame_times(args: argparse.Namespace) -> None:
+    """A folder of frames with ``--frame-times`` and no ``--fps``: the frame rate the times state (said)."""
+    if getattr(args, "fps", None) is not None or not getattr(args, "frame_times", None):
+        return
+    from ..gyro.read import frame_rate_of_times
+    from ..media.probe import is_video_file
+
+    if is_video_file(args.input):  # a video states its own rate
+        return
+
+    rate = frame_rate_of_times(args.frame_times)
+    if rate is not None:
+        args.fps = rate
+        print(f"rsfix: frame rate {rate:.4g} fps, from --frame-times (--fps overrides it)", file=sys.stderr)
+
+
 def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
     """Correct the video (or image sequence, or live source) INPUT as the options say; write OUTPUT, and
     ``--motion-log`` and ``--report`` where given."""
@@ -186,6 +202,7 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
     settings = correction_settings(args)
     _refuse(args, settings)
     live = getattr(args, "input_format", None)
+    _fps_from_frame_times(args)
     with open_source(args.input, fps=args.fps, input_format=live) as probe:
         info = probe.info
     log, sync = clip_gyro(args, None if live else args.input, info.file_camera.stabilised)

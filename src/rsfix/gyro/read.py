@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["GyroAxes", "GyroLog", "read_gyro", "embedded_gyro", "read_csv_log", "read_frame_times",
+__all__ = ["GyroAxes", "GyroLog", "read_gyro", "embedded_gyro", "read_csv_log", "read_frame_times", "frame_rate_of_times",
            "CAMERA_FROM_NORMALISED", "TIME_UNITS"]
 
 #: telemetry-parser's normalised axes (up, left, back) to the camera axes (x right, y down, z forward).
@@ -214,11 +214,8 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def read_frame_times(path: str | os.PathLike, log: GyroLog) -> np.ndarray:
-    """When each frame's first row was read, in seconds of ``log``'s clock, from a file of one time a line (an
-    index column before it, or a header naming it, is taken too; commas, spaces or tabs between columns).  The
-    unit (s, ms, us or ns) is the first that puts half the frames or more within the log's span (1 s either side).
-    """
+def _raw_frame_times(path: str | os.PathLike) -> np.ndarray:
+    """The time column of a frame-times file, in its own unit (:func:`read_frame_times`)."""
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{p}: no such frame-times file", param="frame_times")
@@ -228,6 +225,29 @@ def read_frame_times(path: str | os.PathLike, log: GyroLog) -> np.ndarray:
     t = _time_column(rows, p)
     if not np.isfinite(t).all() or (np.diff(t) <= 0).any():
         raise InputError(f"{p}: the frame times must be numbers that increase, one frame a line", param="frame_times")
+    return t
+
+
+def frame_rate_of_times(path: str | os.PathLike) -> float | None:
+    """The frame rate a frame-times file states (one over the median interval), in the unit (s, ms, us or ns) that
+    makes it 1 to 1000 frames a second; None where none does or there are fewer than two times."""
+    t = _raw_frame_times(path)
+    if len(t) < 2:
+        return None
+    step = float(np.median(np.diff(t)))
+    for _, scale in TIME_UNITS:
+        if 1.0 <= 1.0 / (step * scale) <= 1000.0:
+            return 1.0 / (step * scale)
+    return None
+
+
+def read_frame_times(path: str | os.PathLike, log: GyroLog) -> np.ndarray:
+    """When each frame's first row was read, in seconds of ``log``'s clock, from a file of one time a line (an
+    index column before it, or a header naming it, is taken too; commas, spaces or tabs between columns).  The
+    unit (s, ms, us or ns) is the first that puts half the frames or more within the log's span (1 s either side).
+    """
+    p = Path(path)
+    t = _raw_frame_times(p)
     lo, hi = log.t_s[0] - 1.0, log.t_s[-1] + 1.0
     for _, scale in TIME_UNITS:
         if np.mean((t * scale >= lo) & (t * scale <= hi)) >= 0.5:
