@@ -42,6 +42,16 @@ def _log(args: argparse.Namespace, video):
     return None
 
 
+def _given_readout(args: argparse.Namespace):
+    """The readout the flags give (``--readout-ms`` or ``--readout-fraction``) as a TimingSpec, or None."""
+    ms, fraction = getattr(args, "readout_ms", None), getattr(args, "readout_fraction", None)
+    if ms is None and fraction is None:
+        return None
+    from ..timing import TimingSpec
+
+    return TimingSpec(readout_ms=ms) if ms is not None else TimingSpec(readout_fraction=fraction)
+
+
 def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
     """``(log, sync)`` of the clip's gyro (both None without one, or with ``--no-gyro``); ``video``: the clip's path
     (None for a live source).  ``--frame-times`` places the frames on the log's clock."""
@@ -68,8 +78,7 @@ def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
     try:
         sync = synchronise_gyro(video, log, scan=args.scan or "top-to-bottom", fps=args.fps,
                                 fov_deg=getattr(args, "fov", None), frame_times_s=times,
-                                readout_fraction=getattr(args, "readout_fraction", None),
-                                readout_ms=getattr(args, "readout_ms", None))
+                                readout=_given_readout(args))
     except InputError as e:
         if e.param != "frame_times":
             raise

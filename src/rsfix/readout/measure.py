@@ -45,11 +45,12 @@ def _check_frame_times(times, info, source) -> None:
 
 def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | None = None,
                      max_frames: int = SYNC_FRAMES, fov_deg: float | None = None, frame_times_s=None,
-                     readout_fraction: float | None = None, readout_ms: float | None = None):
+                     readout=None):
     """:func:`rsfix.gyro.sync.synchronise` of gyro ``log`` with the first ``max_frames`` frames of ``source``
     (their own times: a video's timestamps, an image sequence's ``index / fps``; or ``frame_times_s``, one per
-    frame of ``source`` on the log's clock, e.g. from :func:`rsfix.gyro.read.read_frame_times`);
-    ``readout_fraction`` (or ``readout_ms``, over the clip's frame rate): the readout where it is known."""
+    frame of ``source`` on the log's clock, e.g. from :func:`rsfix.gyro.read.read_frame_times`); ``readout``: the
+    readout where it is known, a fraction of the frame period or a :class:`~rsfix.timing.TimingSpec` (resolved
+    against the clip's size and frame rate)."""
     from ..gyro.sync import synchronise
 
     turn = to_scan(scan)
@@ -58,9 +59,10 @@ def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | N
             _check_frame_times(frame_times_s, src.info, source)
         frames = [(f.time_s, turn(f.luma)) for f in islice(src.frames(), max_frames)]
         focal = None if fov_deg is None else focal_from_fov(src.info.width, fov_deg)
-        rate = src.info.fps or fps
-    if readout_fraction is None and readout_ms is not None and rate:
-        readout_fraction = float(readout_ms) * 1e-3 * float(rate)
+        rate, size = src.info.fps or fps, (src.info.height, src.info.width)
+    readout_fraction = readout
+    if readout is not None and not isinstance(readout, (int, float)):  # a TimingSpec
+        readout_fraction = readout.resolve(*size, rate).readout_s * rate if rate else None
     times = [t for t, _ in frames]
     if frame_times_s is not None:
         if len(frame_times_s) < len(frames):
