@@ -185,21 +185,26 @@ class Scene:
         return (wall + alpha * (disc - wall) + 0.5).astype(np.uint8)
 
 
-def make_clip(path: Path, scene: Scene, n: int) -> None:
+def encode_rgb(path: Path, frames, fps: float, size: tuple[int, int]) -> None:
+    """RGB frames (an iterable) to an H.264 file (crf 16, veryfast), frame i at ``i / fps``."""
     import av
 
     out = av.open(str(path), "w")
-    s = out.add_stream("libx264", rate=FPS)
-    s.width, s.height, s.pix_fmt = scene.size[0], scene.size[1], "yuv420p"
+    s = out.add_stream("libx264", rate=fps)
+    s.width, s.height, s.pix_fmt = size[0], size[1], "yuv420p"
     s.options = {"crf": "16", "preset": "veryfast"}
-    for i in range(n):
-        f = av.VideoFrame.from_ndarray(scene.frame(i), format="rgb24")
-        f.pts, f.time_base = i, Fraction(1, FPS)
+    for i, img in enumerate(frames):
+        f = av.VideoFrame.from_ndarray(img, format="rgb24")
+        f.pts, f.time_base = i, Fraction(1, int(round(fps)))
         for p in s.encode(f):
             out.mux(p)
     for p in s.encode():
         out.mux(p)
     out.close()
+
+
+def make_clip(path: Path, scene: Scene, n: int) -> None:
+    encode_rgb(path, (scene.frame(i) for i in range(n)), FPS, scene.size)
 
 
 def video_psnr(scene: Scene, settings: CorrectionSettings, frames: range) -> float:

@@ -16,12 +16,11 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
-from fractions import Fraction
 from pathlib import Path
 
-import av
 import cv2
 
+from bench_dense import encode_rgb
 from bench_video import CRF, PRESET, transcode
 from rsfix import CorrectionSettings, EncodeOptions, TimingSpec
 from rsfix.lens import focal_from_fov, fov_from_focal
@@ -43,18 +42,7 @@ def make_clip(path: Path, n: int):
                          shake=((2.3, (0.5, -0.4, 0.3), 0.2), (5.1, (0.3, 0.3, -0.2), 1.0), (8.7, (-0.2, 0.2, 0.2), 2.1)))
     scene = cv2.resize(sample_image(), (3600, 3600), interpolation=cv2.INTER_CUBIC)
     t = SensorTiming.from_readout_fraction(H, W, 0.9, F)
-    out = av.open(str(path), "w")
-    s = out.add_stream("libx264", rate=F)
-    s.width, s.height, s.pix_fmt = W, H, "yuv420p"
-    s.options = {"crf": "16", "preset": "veryfast"}
-    for i, (rs, _) in enumerate(render_clip(scene, cam, t, n, interp="linear")):
-        f = av.VideoFrame.from_ndarray(rs, format="rgb24")
-        f.pts, f.time_base = i, Fraction(1, F)
-        for p in s.encode(f):
-            out.mux(p)
-    for p in s.encode():
-        out.mux(p)
-    out.close()
+    encode_rgb(path, (rs for rs, _ in render_clip(scene, cam, t, n, interp="linear")), F, (W, H))
     return cam
 
 

@@ -11,23 +11,19 @@ milliseconds and the ratio to ``linear``.
 from __future__ import annotations
 
 import argparse
-import time
 
 import cv2
 import numpy as np
 
+from bench_dense import timed as _timed_s
 from rsfix.image.sampling import pixel_grid, remap_image, warp_affine, warp_strips
 from rsfix.options import INTERPOLATIONS
 from rsfix.sim.demo import sample_image
 
 
 def timed(fn, repeat: int) -> float:
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return 1000 * float(np.median(ts))
+    """The median of ``repeat`` runs, ms (bench_dense's, in seconds)."""
+    return 1000 * _timed_s(fn, repeat)
 
 
 def cases(w: int, h: int):

@@ -78,8 +78,9 @@ def make_clip(path: Path, w: int, h: int, n: int, fps: int = 30, *, content: str
     out.close()
 
 
-def transcode(src: Path, dst: Path) -> float:
-    """Plain PyAV decode + encode with the same settings (the baseline)."""
+def _reencode(src: Path, dst: Path, frame=None) -> float:
+    """Decode ``src`` and encode it to ``dst`` with the benchmark's settings, each frame through ``frame`` (a
+    decoded PyAV frame -> the frame to encode; None: as it is); the seconds it took."""
     t0 = time.perf_counter()
     inp = av.open(str(src))
     vin = inp.streams.video[0]
@@ -92,40 +93,33 @@ def transcode(src: Path, dst: Path) -> float:
     s.options = {"crf": str(CRF), "preset": PRESET}
     for f in inp.decode(vin):
         f.pict_type = av.video.frame.PictureType.NONE
-        for p in s.encode(f):
+        for p in s.encode(f if frame is None else frame(f)):
             out.mux(p)
     for p in s.encode():
         out.mux(p)
     out.close()
     inp.close()
     return time.perf_counter() - t0
+
+
+def transcode(src: Path, dst: Path) -> float:
+    """Plain PyAV decode + encode with the same settings (the baseline)."""
+    return _reencode(src, dst)
 
 
 def serial_floor(src: Path, dst: Path, interp: int = cv2.INTER_LINEAR) -> float:
     """The naive serial loop (issue #37's floor): decode, to RGB, one ``cv2.warpAffine`` (a small shear), back,
     encode with the same settings."""
-    t0 = time.perf_counter()
-    inp = av.open(str(src))
-    vin = inp.streams.video[0]
-    vin.thread_type = "AUTO"
-    out = av.open(str(dst), "w")
-    s = out.add_stream("libx264", rate=vin.average_rate)
-    s.width, s.height, s.pix_fmt = vin.width, vin.height, "yuv420p"
-    s.codec_context.time_base = vin.time_base
-    s.options = {"crf": str(CRF), "preset": PRESET}
     m = np.float32([[1.0, 0.01, -2.0], [0.0, 1.0, 0.0]])
-    for f in inp.decode(vin):
-        img = cv2.warpAffine(f.to_ndarray(format="rgb24"), m, (vin.width, vin.height), flags=interp,
-                             borderMode=cv2.BORDER_REPLICATE)
-        g = av.VideoFrame.from_ndarray(img, format="rgb24")
+
+    def warped(f):
+        img = f.to_ndarray(format="rgb24")
+        g = av.VideoFrame.from_ndarray(cv2.warpAffine(img, m, (img.shape[1], img.shape[0]), flags=interp,
+                                                      borderMode=cv2.BORDER_REPLICATE), format="rgb24")
         g.pts, g.time_base = f.pts, f.time_base
-        for p in s.encode(g):
-            out.mux(p)
-    for p in s.encode():
-        out.mux(p)
-    out.close()
-    inp.close()
-    return time.perf_counter() - t0
+        return g
+
+    return _reencode(src, dst, warped)
 
 
 def rsfix_correct(src: Path, dst: Path, trajectory: str = "auto", stabilize: float | None = None,

@@ -15,6 +15,17 @@ T = SensorTiming.from_readout_fraction(240, 320, 1.0, F)
 A = 119.5
 
 
+
+def _noisy_pair(texture, noise: float):
+    """An exact pair moving (240, 90) px/s with sensor noise of ``noise`` levels (independent per frame), and the
+    truth of its second frame."""
+    v = (240.0, 90.0)
+    rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
+    truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
+    rng = np.random.default_rng(1)
+    rs0, rs1 = (np.clip(f + rng.normal(0, noise, f.shape), 0, 255).astype(np.uint8) for f in (rs0, rs1))
+    return rs0, rs1, truth
+
 def test_view_fractions_weigh_views_by_agreement():
     from rsfix.dense import view_fractions
 
@@ -41,11 +52,7 @@ def test_blending_neighbour_views(texture, noise):
     independent per frame): averaging two views of each point gains (measured 1.9 dB; asserted >= 1)."""
     import dataclasses
 
-    v = (240.0, 90.0)
-    rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
-    truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
-    rng = np.random.default_rng(1)
-    rs0, rs1 = (np.clip(f + rng.normal(0, noise, f.shape), 0, 255).astype(np.uint8) for f in (rs0, rs1))
+    rs0, rs1, truth = _noisy_pair(texture, noise)
     s = QUALITY["balanced"]
     assert s.agreement_levels is not None
     m = interior()
@@ -89,11 +96,7 @@ def test_phase_weighted_blending_against_the_plain_blend(texture, noise):
     2.5 of 2.6 dB)."""
     import dataclasses
 
-    v = (240.0, 90.0)
-    rs0, rs1 = simulate_rolling_shutter(texture, v, T, frames=2)
-    truth = render_global_shutter(texture, v, 1 / F + A * T.row_time_s, (320, 240))
-    rng = np.random.default_rng(1)
-    rs0, rs1 = (np.clip(f + rng.normal(0, noise, f.shape), 0, 255).astype(np.uint8) for f in (rs0, rs1))
+    rs0, rs1, truth = _noisy_pair(texture, noise)
     s = QUALITY["balanced"]
     assert s.phase_strength == 0.7
     m = interior()
