@@ -120,3 +120,15 @@ def test_bad_arguments_are_input_errors():
         estimate_readout([frames[0], np.zeros((60, 82), np.uint8)], 30)
     with pytest.raises(InputError, match="0..1 scale"):
         estimate_readout([np.full((60, 80), 200.0)] * 5, 30)
+
+
+def test_a_readout_near_the_frame_period_is_observable():
+    """Fresh shaky clips of the harness at readouts 0.95-0.96 (seeds 783, 793: texture, 25 and 50 fps): their
+    residual's valley runs into the fraction 1.0, the bound of any readout; they were "not observable" and are
+    found within 0.03 (measured 0.002)."""
+    from rsfix.evaluate.harness import run_case
+
+    for seed in (783, 793):
+        r = run_case("readout_shaky", seed)
+        assert r.case["readout"] > 0.94 and r.failure == "", (seed, r.failure)
+        assert r.measures["readout_error"] < 0.03

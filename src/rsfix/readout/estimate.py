@@ -165,8 +165,12 @@ def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: fl
     model = f"rotation ({', '.join(parts_of)})" if parts_of else "translation"
     k = int(np.argmin(res))
     best = res[k]
-    # the ends of the range, except the one the best is at (a readout of the whole frame period is common)
-    ends = [res[i] for i in (0, len(res) - 1) if abs(i - k) > 2]
+    # the ends of the range must rise above the best, except the one the best is at, and the upper one where the
+    # valley runs into it unbroken: a readout is at most the frame period, so a valley cut there is bounded by it
+    # (a readout of the whole frame period is common; a valley of 0.95-1.0 was "not observable")
+    rise = best / (1 - min_contrast)
+    into_top = bool((res[k:] < rise).all())
+    ends = [res[i] for i in (0, len(res) - 1) if abs(i - k) > 2 and not (i == len(res) - 1 and into_top)]
     contrast = 1.0 - best / max(np.median(res), 1e-12)
     if not (contrast >= min_contrast and all(best < (1 - min_contrast) * e for e in ends)) or k == 0:
         return ReadoutEstimate(False, None, None, n, "the motion does not change within frames enough to show the "
