@@ -113,3 +113,15 @@ def test_correct_takes_the_files_readout_and_warns_of_stabilisation(clip, tmp_pa
     # a plain file says nothing: an announced assumption (#32)
     assert main(["correct", str(clip), "-o", str(tmp_path / "c.mp4"), "--quiet", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["readout_source"] == "assumed"
+
+
+def test_rsfix_readout_says_the_readout_the_file_states(clip, tmp_path, capsys):
+    """rsfix readout on a camera file that states its readout (SROT) says it beside its own measurement (it
+    ignored it), and --json carries it as file_readout_ms."""
+    path = tmp_path / "gopro.mp4"
+    path.write_bytes(clip.read_bytes())
+    add_gpmf(path, gopro_settings("N", "", srot=25.0, model="HERO Test 1"))
+    main(["readout", str(path), "--no-gyro"])
+    assert "the file states its readout: 25 ms (GoPro SROT)" in capsys.readouterr().out
+    main(["readout", str(path), "--no-gyro", "--json"])
+    assert json.loads(capsys.readouterr().out)["file_readout_ms"] == pytest.approx(25.0, abs=1e-4)

@@ -63,9 +63,13 @@ def cmd_readout(args: argparse.Namespace) -> int:
     from .gyro import clip_gyro, gyro_doc
 
     log, sync = clip_gyro(args, args.input, None)
+    stated = _file_readout_ms(args.input)
     if args.json:
-        print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, _readout_reason(sync), False)}))
+        print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, _readout_reason(sync), False),
+                          "file_readout_ms": stated}))
         return 0 if est.observable or (sync is not None and sync.readout_fraction is not None) else 1
+    if stated is not None:
+        print(f"the file states its readout: {stated:g} ms (GoPro SROT); rsfix correct uses it unless told otherwise")
     if sync is not None and sync.synced and sync.readout_fraction is not None:
         print(f"readout from the gyro and the footage: {sync.readout_fraction:.3f} of the frame period "
               f"(+- {sync.readout_sigma:.3f}), {sync.readout_fraction / rate * 1e3:.2f} ms at {rate:g} fps; offset "
@@ -85,3 +89,14 @@ def _readout_reason(sync) -> str:
     if sync is None:
         return ""
     return "synchronised: the readout measured along it" if sync.synced else f"not synchronised: {sync.reason}"
+
+
+def _file_readout_ms(path) -> float | None:
+    """The readout a camera file states of itself (GoPro ``SROT``), ms; None where it states none."""
+    from ..media.probe import is_video_file
+    from ..media.source import open_source
+
+    if is_sequence(path) or not is_video_file(path):
+        return None
+    with open_source(path) as src:
+        return src.info.file_camera.readout_ms
