@@ -186,3 +186,22 @@ def test_global_video_follows_a_vibration(tmp_path, photo):
     gain = scores["accelerating"][1:-1] - scores["constant"][1:-1]
     assert gain.mean() > 1.0, gain
     assert abs(scores["accelerating"][0] - scores["constant"][0]) < 0.01  # the ends: no acceleration
+
+
+def test_the_sharpness_kept_is_measured_as_the_clip_is_corrected(tmp_path, texture):
+    """VideoReport.sharpness_kept (every 5th frame, output detail over the input's): a known motion of zero keeps
+    every pixel (1.0); a slow pan's correction (rows shifted by fractions of a pixel) softens through bilinear
+    sampling (measured 0.957) and keeps the detail through the default cubic-clamped kernel (1.006)."""
+    frames, _, _ = clip_frames(texture, MotionPath.constant((0.0, 0.0)), 12)
+    src = tmp_path / "in"
+    src.mkdir()
+    for k, f in enumerate(frames):
+        write_image(src / f"{k:03d}.png", f)
+    spec = TimingSpec(readout_ms=READOUT_MS, fps=FPS)
+    rep = correct_video(src, tmp_path / "a", spec, velocity=(0.0, 0.0), force=True)
+    assert rep.sharpness_kept["frames"] == 3 and rep.sharpness_kept["min"] == pytest.approx(1.0, abs=1e-6)
+    pan = (15.0, 0.0)
+    soft = correct_video(src, tmp_path / "b", spec, CorrectionSettings(warp=WarpOptions("linear")), velocity=pan,
+                         force=True).sharpness_kept
+    sharp = correct_video(src, tmp_path / "c", spec, velocity=pan, force=True).sharpness_kept
+    assert soft["mean"] < 0.99 and sharp["mean"] > soft["mean"] + 0.02, (soft, sharp)

@@ -66,6 +66,7 @@ class VideoCorrected:
                 "stabilize_s": rep.stabilize_s if settings.stabilize_path != "l1" else None,
                 "stabilize_asked_s": settings.stabilize if settings.stabilize_path != "l1" else None,
                 "shake_removed": None if rep.shake_removed is None else round(rep.shake_removed, 4),
+                "sharpness_kept": rep.sharpness_kept,
                 "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
                 "zoom_mean": _mean_zoom(rep),
                 "latency": settings.latency, "latency_frames": rep.latency_frames, "stopped": rep.stopped}

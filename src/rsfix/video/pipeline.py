@@ -54,6 +54,7 @@ from .plan import (
     split_motion,
     tracker_for,
 )
+from .sharpness import SharpnessSample
 from .stages import BackgroundWriter, depth_for, prefetch
 from .temporal import FrameMotion
 
@@ -93,6 +94,7 @@ class VideoReport:
     stopped: bool = False
     stabilize_s: float | None = None  # the Gaussian smoothing used (lowered from the asked where the crop needed it)
     shake_removed: float | None = None  # the share of the camera's motion above 2 Hz the stabilisation took out
+    sharpness_kept: dict | None = None  # {mean, min, max, frames}: output detail / input's (rsfix.video.sharpness)
 
     @property
     def truncated(self) -> bool:
@@ -257,18 +259,21 @@ def _stop_on_signals(src):
 
 
 def _correct_frames(src, writer, plan: Plan, settings: CorrectionSettings, velocity, source,
-                    progress: Progress, max_frames: int | None = None) -> tuple[list[FrameMotion], int]:
+                    progress: Progress, max_frames: int | None = None
+                    ) -> tuple[list[FrameMotion], int, SharpnessSample]:
     """Decode, correct (:class:`~rsfix.video.corrector.Corrector`) and write every frame (at most
-    ``max_frames``); their motions and the latency in frames.  The decoder's thread is stopped before this
+    ``max_frames``); their motions, the latency in frames and the sharpness kept (sampled).  The decoder's thread is stopped before this
     returns or raises (the source is closed right after: a thread still decoding from it crashed the process
     when SIGTERM stopped the dense model)."""
     motions: list[FrameMotion] = []
     st = plan.stabilised
+    sharp = SharpnessSample()
 
     def write(done) -> None:
         for c in done:
             m = c.motion
             writer.write(c.frame)
+            sharp.written(m.index, c.frame)
             if st is not None and m.index < len(st.camera_px):
                 m = replace(m, camera_px=tuple(map(float, st.camera_px[m.index])),
                             smoothed_px=tuple(map(float, st.smoothed_px[m.index])),
@@ -280,7 +285,7 @@ def _correct_frames(src, writer, plan: Plan, settings: CorrectionSettings, veloc
             progress("correcting", len(motions), plan.total)
 
     depth = depth_for(plan.timing.cols, plan.timing.rows)
-    frames = prefetch(islice(src.frames(on_packet=writer.copy_packet), max_frames), depth)  # decoded in a thread
+    frames = prefetch(sharp.tap(islice(src.frames(on_packet=writer.copy_packet), max_frames)), depth)  # a thread
     corrector = Corrector._planned(plan, settings, velocity, str(source))
     last = None
     try:
@@ -293,7 +298,7 @@ def _correct_frames(src, writer, plan: Plan, settings: CorrectionSettings, veloc
         frames.close()
     if max_frames is not None and last is not None and isinstance(src, VideoSource):  # the rest of what they span
         src.copy_rest(writer.copy_packet, last + 1.0 / (src.info.fps or 30.0))
-    return motions, corrector.latency_frames
+    return motions, corrector.latency_frames, sharp
 
 
 def _live_input(source, settings: CorrectionSettings) -> VideoInput:
@@ -369,7 +374,8 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
         plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames, orientation)
         writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force),
                                   depth_for(plan.timing.cols, plan.timing.rows))  # encodes in a thread
-        motions, latency = _correct_frames(src, writer, plan, settings, velocity, source, progress, live.max_frames)
+        motions, latency, sharp = _correct_frames(src, writer, plan, settings, velocity, source, progress,
+                                                  live.max_frames)
         writer.close(ok=True)
     except BaseException:
         if writer is not None:
@@ -385,7 +391,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
                        getattr(writer, "pix_fmt", ""),
                        getattr(writer, "codec", ""), getattr(writer, "note", ""), getattr(src, "input_pix_fmt", ""),
                        latency, live.input_format is not None and src.stop.is_set(), _strength(plan),
-                       _shake_removed(plan, len(motions)))
+                       _shake_removed(plan, len(motions)), sharp.summary())
 
 
 #: Below this much motion above 2 Hz (px rms) there is no shake to speak of, and no share of it is stated.
