@@ -125,3 +125,16 @@ def test_rsfix_readout_says_the_readout_the_file_states(clip, tmp_path, capsys):
     assert "the file states its readout: 25 ms (GoPro SROT)" in capsys.readouterr().out
     main(["readout", str(path), "--no-gyro", "--json"])
     assert json.loads(capsys.readouterr().out)["file_readout_ms"] == pytest.approx(25.0, abs=1e-4)
+
+
+def test_the_report_says_what_the_run_said(clip, tmp_path):
+    """--report of a camera file with in-camera stabilisation on: the page's notes say so (they were on stderr
+    only), beside the summary's sharpness kept."""
+    pytest.importorskip("matplotlib")
+    path = tmp_path / "gopro.mp4"
+    path.write_bytes(clip.read_bytes())
+    add_gpmf(path, gopro_settings("Y", "HS High", srot=30.0, model="HERO Test 1"))
+    page = tmp_path / "r.html"
+    assert main(["correct", str(path), "-o", str(tmp_path / "o.mp4"), "--quiet", "--report", str(page)]) == 0
+    html = page.read_text()
+    assert "Notes" in html and "in-camera stabilisation was on" in html and "sharpness kept" in html

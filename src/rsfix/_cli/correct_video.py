@@ -173,6 +173,20 @@ def _source(args: argparse.Namespace, live: str | None, fps: float | None):
     return VideoInput(str(args.input), live, limit) if (live or limit) else args.input
 
 
+def _report_notes(rep, settings: CorrectionSettings, eis: bool | None, gyro: dict | None) -> tuple[str, ...]:
+    """What the report says beside the result: in-camera stabilisation, the gyro, the stabilisation's crop and
+    shake, the streams not copied."""
+    notes = []
+    if eis:
+        notes.append("in-camera stabilisation was on: each frame was warped after it was read, so its rows are no "
+                     "longer the sensor's; film with it off for a correction that holds")
+    if gyro is not None:
+        notes.append(f"gyro ({gyro['source']}): " + ("drove the correction" if gyro["used"] else "not used")
+                     + f": {gyro['reason']}")
+    notes += [n.removeprefix("note: ") for n in (_lowered(rep, settings), _little_removed(rep, settings)) if n]
+    return tuple(notes) + tuple(rep.skipped_streams)
+
+
 def _fps_from_frame_times(args: argparse.Namespace) -> None:
     """A folder of frames with ``--frame-times`` and no ``--fps``: the frame rate the times state (said)."""
     if getattr(args, "fps", None) is not None or not getattr(args, "frame_times", None):
@@ -235,8 +249,9 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
     if args.report:
         from ..report.build import ReportRun, video_report
 
+        notes = _report_notes(rep, settings, eis, gyro_doc(log, sync, gyro_reason, orientation is not None))
         video_report(args.report, ReportRun(args.input, args.output, getattr(args, "command_line", ""),
-                                            timing.describe()),
+                                            timing.describe(), notes),
                      rep=rep, settings=settings, replace=args.force, gyro_sync=sync)
     return VideoCorrected(rep, settings, timing, str(args.input), eis, bool(live),
                           tuple(str(p) for p in (args.output, args.motion_log, args.report) if p),

@@ -23,12 +23,14 @@ SHOWN = 3
 @dataclass(frozen=True)
 class ReportRun:
     """What a correction's report is of: its input and output (as given), the command line that ran (the summary's
-    first line, when given) and where the readout came from (beside the readout, when given)."""
+    first line, when given), where the readout came from (beside the readout, when given) and the notes the run
+    said (a section of their own)."""
 
     source: str | os.PathLike
     output: str | os.PathLike
     command: str = ""
     readout_source: str = ""
+    notes: tuple[str, ...] = ()  # what the run said beside its result: warnings, streams dropped, the gyro
 
     def summary(self) -> dict:
         """The summary's first rows: the command, the input and the output."""
@@ -92,9 +94,18 @@ def video_report(path, run: ReportRun, *, rep, settings, replace: bool = False, 
                   "zoom": _zoom_text(rep, settings),
                   "stabilised": ("no" if not settings.stabilize else
                                  f"L1 path (crop at most {100 * (1 - 1 / settings.crop_zoom):.3g} %)"
-                                 if settings.stabilize_path == "l1" else f"{settings.stabilize:g} s"),
+                                 if settings.stabilize_path == "l1" else f"{rep.stabilize_s or settings.stabilize:.3g} s")
+                  + ("" if rep.shake_removed is None else f", {100 * rep.shake_removed:.0f} % of the shake above 2 Hz "
+                     "removed"),
+                  "sharpness kept": "-" if not rep.sharpness_kept else (
+                      f"{rep.sharpness_kept['mean']:.2f} on average, {rep.sharpness_kept['min']:.2f} at least "
+                      f"({rep.sharpness_kept['frames']} frames)"),
                   "uncorrected frames": rep.uncorrected, "cuts (new shots at)": ", ".join(map(str, rep.cuts)) or "none",
                   "encoded": f"{rep.codec or 'image sequence'} {rep.pix_fmt}".strip()})
+    if run.notes:
+        page.heading("Notes")
+        for n in run.notes:
+            page.text(n, note=True)
     page.heading("Motion")
     page.image(motion_chart(rep.motions), "velocity and acceleration per frame")
     if settings.stabilize and rep.motions and rep.motions[0].camera_px is not None:
