@@ -123,8 +123,6 @@ def _not_used(sync, settings, stabilised: bool | None, velocity) -> str:
         return "the dense model does not take the gyro yet: vision alone (the global model follows the gyro)"
     if velocity is not None:
         return "--velocity gives the motion"
-    if settings.scan != "top-to-bottom":
-        return f"the correction along the gyro reads rows top to bottom; --scan {settings.scan} is vision's alone"
     if settings.stabilize_path == "l1":
         return "--stabilize-path l1 smooths vision's path; along the gyro the orientation is smoothed by a Gaussian"
     return ""
