@@ -14,6 +14,7 @@ from ..image.outputs import check_output
 from ..options import (
     DEFAULT_MAX_CROP,
     DEFAULT_STRENGTH_S,
+    INTERPOLATIONS,
     METHODS,
     CorrectionSettings,
     MotionOptions,
@@ -23,6 +24,14 @@ from ..timing import EffectiveArea, TimingSpec
 
 #: Options whose value may start with "-" (negative numbers): "--velocity -12.5,3" must work.
 VECTOR_OPTIONS = ("--velocity", "--gyro-bias")
+
+
+def add_interp_option(p: argparse.ArgumentParser, what: str) -> None:
+    """``--interp``, the warp's kernel (``rsfix correct``'s and ``rsfix eval``'s), ``what`` naming what it samples."""
+    p.add_argument("--interp", choices=INTERPOLATIONS, default=str(WarpOptions().interp),
+                   help=f"{what} (default {WarpOptions().interp}: bicubic clamped to the 2x2 pixels around each point, "
+                        "sharp without halos; linear is faster and softer; lanczos, clamped, the sharpest and "
+                        "slowest; the paper used nearest)")
 
 
 def fix_negative_values(argv: list[str]) -> list[str]:

@@ -14,7 +14,6 @@ from ..options import (
     BORDERS,
     DEFAULT_MAX_CROP,
     DEFAULT_STRENGTH_S,
-    INTERPOLATIONS,
     LATENCIES,
     MODELS,
     QUALITIES,
@@ -22,9 +21,9 @@ from ..options import (
     SCANS,
     STABILIZE_PATHS,
     TRAJECTORIES,
-    WarpOptions,
 )
 from .args import (
+    add_interp_option,
     add_motion_options,
     add_timing_options,
     percent,
@@ -84,10 +83,7 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     c.add_argument("--anchor", choices=ANCHORS, default="middle",
                    help="which row's instant the result shows: middle (default, halves the largest shift) "
                         "or top (the paper)")
-    c.add_argument("--interp", choices=INTERPOLATIONS, default=str(WarpOptions().interp),
-                   help=f"sampling (default {WarpOptions().interp}: bicubic clamped to the 2x2 pixels around each "
-                        "point, sharp without halos; linear is faster and softer; lanczos, clamped, the sharpest and "
-                        "slowest; the paper used nearest)")
+    add_interp_option(c, "sampling")
     c.add_argument("--border", choices=BORDERS, default="replicate",
                    help="what fills pixels whose source lies outside INPUT (default replicate)")
     c.add_argument("--model", choices=MODELS, default="global",

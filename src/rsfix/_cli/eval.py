@@ -19,9 +19,9 @@ from ..evaluate.pairs import (
 from ..image.dtype import to_rgb8
 from ..image.io import check_image_extension, write_image
 from ..image.outputs import check_output
-from ..options import INTERPOLATIONS, MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings, Trajectory, WarpOptions
+from ..options import MODELS, QUALITIES, TRAJECTORIES, CorrectionSettings, Trajectory, WarpOptions
 from ..report.draw import side_by_side
-from .args import check_report, table_vector
+from .args import add_interp_option, check_report, table_vector
 from .flags import worded
 
 __all__ = ["add_parser", "cmd_eval"]
@@ -64,9 +64,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     e.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens, for --trajectory rigid and rigid+accelerating "
                         "(see rsfix correct --help)")
-    e.add_argument("--interp", choices=INTERPOLATIONS, default=str(WarpOptions().interp),
-                   help=f"the warp's interpolation (default {WarpOptions().interp}: bicubic clamped to the pixels "
-                        "around each point, without halos; see rsfix correct --help)")
+    add_interp_option(e, "the warp's interpolation")
     e.add_argument("--json", action="store_true", help="print the results as JSON, with each correction's sharpness "
                                                        "kept against the truth and its share of torn blocks")
     e.add_argument("--sheet", metavar="FILE", help="write a contact sheet: RS | each model's correction (global, "

@@ -211,40 +211,45 @@ def _mean_psnr(frames, truths) -> float:
     return float(np.mean([psnr(a, b, mask=m) for a, b in zip(frames, truths)]))
 
 
-def _corrected(clip, spec: TimingSpec, settings: CorrectionSettings, orientation=None) -> list[np.ndarray]:
-    c = Corrector(spec, settings, velocity=orientation)
-    out = [o.image for k, f in enumerate(clip) for o in c.push(f, k / spec.fps)]
-    return out + [o.image for o in c.finish()]
+def _wide_scene(rng: np.random.Generator, photos) -> tuple[np.ndarray, str]:
+    """:func:`draw_content` at least 1200 px on its short side: room for a turn of 30 degrees and shake."""
+    scene, kind = draw_content(rng, photos)
+    if min(scene.shape[:2]) < 1200:
+        k = 1200 / min(scene.shape[:2])
+        scene = cv2.resize(scene, None, fx=k, fy=k, interpolation=cv2.INTER_CUBIC)
+    return scene, kind
+
+
+def _turning_clip(scene, cam: RotatingCamera, timing: SensorTiming, frames: int):
+    """A turning camera's RS frames, their truths, their mean PSNR and the exact per-pixel correction's gain (dB;
+    the same kernel as the default's)."""
+    pairs = list(render_clip(scene, cam, timing, frames))
+    clip, truth = [p[0] for p in pairs], [p[1] for p in pairs]
+    a = (H - 1) / 2
+    exact = [remap_image(f, *cam.correction_maps(k / timing.fps, timing, a), interp=WarpOptions().interp)
+             for k, f in enumerate(clip)]
+    base = _mean_psnr(clip, truth)
+    return clip, truth, base, _mean_psnr(exact, truth) - base
 
 
 def gyro_video(rng: np.random.Generator, photos=()) -> CaseResult:
     """A shaking, turning camera's 45 frames corrected along its gyro (axes, offset, bias, focal length and
     readout found by synchronisation): the share of the exact per-pixel correction's PSNR gain, beside vision
     alone's (its readout given, no field of view)."""
-    scene, kind = draw_content(rng, photos)
-    if min(scene.shape[:2]) < 1200:  # room for a turn of 30 degrees and the shake around the frame
-        scene = cv2.resize(scene, None, fx=1200 / min(scene.shape[:2]), fy=1200 / min(scene.shape[:2]),
-                           interpolation=cv2.INTER_CUBIC)
+    scene, kind = _wide_scene(rng, photos)
     cam, timing, imu, drawn = _shaky_camera(rng)
     frames = 45
-    pairs = list(render_clip(scene, cam, timing, frames))
-    clip, truth = [p[0] for p in pairs], [p[1] for p in pairs]
+    clip, truth, base, full = _turning_clip(scene, cam, timing, frames)
     case = {"content": kind, **drawn, "frames": frames}
-    a = (H - 1) / 2
-    interp = WarpOptions().interp
-    exact = [remap_image(rs, *cam.correction_maps(k / timing.fps, timing, a), interp=interp)
-             for k, rs in enumerate(clip)]
-    base = _mean_psnr(clip, truth)
-    full = _mean_psnr(exact, truth) - base
     log = simulated_log(cam, -0.5, frames / timing.fps + 0.5, imu, seed=int(rng.integers(1 << 30)))
     sync = synchronise([luma_u8(f) for f in clip], np.arange(frames) / timing.fps, log)
-    vision = _corrected(clip, TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings())
+    vision = _images(clip, TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings())
     measures = {"vision_share": (_mean_psnr(vision, truth) - base) / full}
     if not sync.synced:
         return CaseResult("gyro_video", 0, case, measures, "not synchronised: " + sync.reason.split(":")[0])
     spec = TimingSpec(readout_fraction=sync.readout_fraction or drawn["readout"], fps=timing.fps)
     settings = CorrectionSettings(hfov_deg=fov_from_focal(W, sync.focal_px))
-    out = _corrected(clip, spec, settings, CameraOrientation.from_gyro(log, sync))
+    out = _images(clip, spec, settings, CameraOrientation.from_gyro(log, sync))
     share = (_mean_psnr(out, truth) - base) / full
     measures.update(gain_share=share, gain_db=_mean_psnr(out, truth) - base,
                     sharpness_kept=float(np.median([sharpness_kept(o, g) for o, g in zip(out, truth)])))
@@ -255,23 +260,13 @@ def turning_short(rng: np.random.Generator, photos=()) -> CaseResult:
     """A turning camera's short clip (12-20 frames) corrected by vision alone, the default settings (no field of
     view, its readout given): the share of the exact per-pixel correction's PSNR gain.  Rates up to 30 deg/s on
     each axis, a pinhole of 40-120 degrees, readout 0.2-1.0, 24-60 fps."""
-    scene, kind = draw_content(rng, photos)
-    if min(scene.shape[:2]) < 1200:
-        scene = cv2.resize(scene, None, fx=1200 / min(scene.shape[:2]), fy=1200 / min(scene.shape[:2]),
-                           interpolation=cv2.INTER_CUBIC)
+    scene, kind = _wide_scene(rng, photos)
     timing, drawn = _timing(rng)
     fov, frames = float(rng.uniform(40, 120)), int(rng.integers(12, 21))
     rate = tuple(float(r) for r in rng.uniform(-30, 30, 3))
-    cam = RotatingCamera(rate, focal_from_fov(W, fov))
-    pairs = list(render_clip(scene, cam, timing, frames))
-    clip, truth = [p[0] for p in pairs], [p[1] for p in pairs]
+    clip, truth, base, full = _turning_clip(scene, RotatingCamera(rate, focal_from_fov(W, fov)), timing, frames)
     case = {"content": kind, **drawn, "fov": round(fov, 1), "frames": frames, "rate_deg_s": [round(r, 1) for r in rate]}
-    a = (H - 1) / 2
-    exact = [remap_image(f, *cam.correction_maps(k / timing.fps, timing, a), interp=WarpOptions().interp)
-             for k, f in enumerate(clip)]
-    base = _mean_psnr(clip, truth)
-    full = _mean_psnr(exact, truth) - base
-    out = _corrected(clip, TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings())
+    out = _images(clip, TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings())
     gain = _mean_psnr(out, truth) - base
     if full < MIN_EXACT_GAIN_DB:  # little to correct: a share of it says nothing
         return CaseResult("turning_short", 0, case, {"gain_db": gain}, "")
@@ -354,10 +349,16 @@ def cut_video(rng: np.random.Generator, photos=()) -> CaseResult:
     return CaseResult("cut_video", 0, case, measures, failure)
 
 
-def _corrected_runs(clip, frames, spec: TimingSpec, settings: CorrectionSettings) -> list:
-    """The corrected frames of ``clip``, frame j at the time of frame ``frames[j]``."""
-    c = Corrector(spec, settings)
+def _corrected_runs(clip, frames, spec: TimingSpec, settings: CorrectionSettings, velocity=None) -> list:
+    """The corrected frames of ``clip`` (:class:`~rsfix.video.corrector.Corrected`), frame j at the time of frame
+    ``frames[j]``; ``velocity``: the known motion (a gyro's orientation)."""
+    c = Corrector(spec, settings, velocity=velocity)
     return [o for k, f in zip(frames, clip) for o in c.push(f, k / spec.fps)] + c.finish()
+
+
+def _images(clip, spec: TimingSpec, settings: CorrectionSettings, velocity=None) -> list[np.ndarray]:
+    """The corrected pictures of ``clip``, frame k at ``k / fps``."""
+    return [o.image for o in _corrected_runs(clip, range(len(clip)), spec, settings, velocity)]
 
 
 #: The features, by name.

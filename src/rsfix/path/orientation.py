@@ -124,11 +124,16 @@ class CameraOrientation:
         """``R(t)`` (N, 3, 3) at times ``t_s`` (module docstring)."""
         return quat_to_matrix(self.quaternions(t_s))
 
+    def turns(self, t_s) -> np.ndarray:
+        """The turn (rad, camera axes, small-angle: the axial vector of ``R_i^T R_{i+1}``) from each of the instants
+        ``t_s`` to the next: shape (N - 1, 3)."""
+        r = self.rotations(t_s)
+        m = np.einsum("nji,njk->nik", r[:-1], r[1:])
+        return np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]], -1) / 2
+
     def rate_at(self, t_s: float, half_s: float = 0.005) -> np.ndarray:
         """The body rate (rad/s, camera axes) about ``t_s``: the turn over +- ``half_s``."""
-        r = self.rotations([t_s - half_s, t_s + half_s])
-        m = r[0].T @ r[1]
-        return np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]]) / (4 * half_s)
+        return self.turns([t_s - half_s, t_s + half_s])[0] / (2 * half_s)
 
     def smoothed(self, sigma_s: float) -> "CameraOrientation":
         """The orientation smoothed by a Gaussian of ``sigma_s`` seconds (standard deviation) on a uniform grid of

@@ -115,7 +115,8 @@ class ShotDetector:
             change = float(np.hypot(*(moved - self._moved)))
             limit = max(JUMP_SHARE * min(small.shape), JUMP_FACTOR * float(np.median(self._changes or [0.0])))
             cut = change > limit
-            self._changes = [] if cut else (self._changes + [change])[-30:]
+            if not cut:
+                self._changes = (self._changes + [change])[-30:]
         self._moved = None if cut or score < CUT_SCORE else moved
         if cut:
             self._changes = []

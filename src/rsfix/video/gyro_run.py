@@ -37,10 +37,6 @@ class GyroPlan:
     rectilinear: bool = False
     strength_s: float | None = None  # the smoothing of ``output`` (None: not smoothed)
 
-    @property
-    def stabilises(self) -> bool:
-        return self.output is not self.orientation
-
     def covers(self, time_s: float, t: SensorTiming) -> bool:
         """The gyro knows every row of the frame first read at ``time_s``."""
         return self.orientation.covers(time_s - 0.5 * t.readout_s, time_s + 1.5 * t.readout_s)

@@ -417,10 +417,7 @@ def _shake_removed(plan: Plan, frames: int) -> float | None:
 def _turn_steps(orientation, plan: Plan, frames: int) -> np.ndarray:
     """The centre's image motion (px) from each frame's anchor instant to the next's along ``orientation``
     (``(-f theta_y, f theta_x)``, docs/conventions.md)."""
-    t = (np.arange(frames) + plan.anchor_row * plan.timing.row_time_s * plan.fps) / plan.fps
-    r = orientation.rotations(t)
-    m = np.einsum("nji,njk->nik", r[:-1], r[1:])
-    theta = np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0]], -1) / 2
+    theta = orientation.turns((np.arange(frames) + plan.anchor_row * plan.timing.row_time_s * plan.fps) / plan.fps)
     return np.column_stack([-plan.gyro.focal_px * theta[:, 1], plan.gyro.focal_px * theta[:, 0]])
 
 
