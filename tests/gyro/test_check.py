@@ -3,7 +3,6 @@ simulated camera's exact turn, and the gyro-predicted beside the measured band m
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 
@@ -82,8 +81,7 @@ def test_the_motion_log_carries_the_gyros_turn_and_the_report_its_chart(synced, 
 
     cam, log, s = synced
     motions = [Motion(k) for k in range(N)]
-    args = argparse.Namespace(frame_times=None)
-    turns = gyro_turns(args, log, s, motions)
+    turns = gyro_turns(log, s, motions)
     np.testing.assert_allclose(turns, frame_turns(log, s, np.arange(N) / F))
     write_motion_log(tmp_path / "m.csv", motions, gyro_turns=turns)
     with open(tmp_path / "m.csv", newline="") as f:
@@ -94,7 +92,7 @@ def test_the_motion_log_carries_the_gyros_turn_and_the_report_its_chart(synced, 
     doc = json.loads((tmp_path / "m.json").read_text())
     assert doc["frames"][0]["gyro_turn_rad"] == pytest.approx(list(turns[0]), abs=1e-6)
     assert "gyro_turn_x_rad, ... / gyro_turn_rad" in doc["units"]
-    assert gyro_turns(args, log, GyroSync(False, "no"), motions) is None
+    assert gyro_turns(log, GyroSync(False, "no"), motions) is None
     page = Page("t")
     _gyro_section(page, s)
     html = page.to_html()

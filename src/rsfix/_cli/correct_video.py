@@ -220,14 +220,14 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
     _fps_from_frame_times(args)
     with open_source(args.input, fps=args.fps, input_format=live) as probe:
         info = probe.info
-    log, sync = clip_gyro(args, None if live else args.input, info.file_camera.stabilised)
+    log, sync, frame_times = clip_gyro(args, None if live else args.input, info.file_camera.stabilised)
     timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera,
                             video=None if live else args.input, file_camera=info.file_camera, gyro_sync=sync)
     settings = with_camera(settings, args, timing)
     eis = info.file_camera.stabilised  # the file's word first, then the camera table's mode
     eis = eis if eis is not None else timing.stabilised
     orientation, settings, gyro_reason = gyro_use(log, sync, settings, eis, info.width, args.velocity,
-                                                   getattr(args, "frame_times", None), info.fps or args.fps)
+                                                   frame_times, info.fps or args.fps)
     if orientation is not None:
         print("rsfix: gyro: each row is corrected along the gyro's orientation"
               + (" (stabilised along its smoothed path)" if settings.stabilize is not None else ""), file=sys.stderr)
@@ -245,7 +245,7 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
                          about={"input": str(args.input), "readout_ms": rep.readout_ms,
                                 "readout_source": str(timing.source), "model": settings.model,
                                 "trajectory": settings.trajectory, "anchor": settings.anchor},
-                         gyro_turns=gyro_turns(args, log, sync, rep.motions))
+                         gyro_turns=gyro_turns(log, sync, rep.motions, frame_times))
     if args.report:
         from ..report.build import ReportRun, video_report
 

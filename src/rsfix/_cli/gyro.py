@@ -53,8 +53,9 @@ def _given_readout(args: argparse.Namespace):
 
 
 def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
-    """``(log, sync)`` of the clip's gyro (both None without one, or with ``--no-gyro``); ``video``: the clip's path
-    (None for a live source).  ``--frame-times`` places the frames on the log's clock."""
+    """``(log, sync, frame_times)`` of the clip's gyro (all None without one, or with ``--no-gyro``); ``video``: the
+    clip's path (None for a live source).  ``--frame-times`` places the frames on the log's clock: ``frame_times``,
+    read once, in seconds of it (None without the flag)."""
     from ..gyro.read import read_frame_times
     from ..readout.measure import synchronise_gyro
 
@@ -63,13 +64,13 @@ def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
         if frame_times:
             raise InputError("--frame-times places the frames on a gyro log's clock, and --no-gyro leaves the gyro "
                              "alone: give one of them")
-        return None, None
+        return None, None, None
     log = _log(args, video)
     if log is None:
         if frame_times:
             raise InputError("--frame-times places the frames on a gyro log's clock: give the log with --gyro FILE",
                              param="gyro")
-        return None, None
+        return None, None, None
     print(f"rsfix: gyro: {log.source}, {log.samples} samples at {log.rate_hz:.0f} Hz; synchronising it with the "
           "footage ...", file=sys.stderr)
     if video is None:
@@ -84,15 +85,15 @@ def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
             raise
         raise InputError(f"--frame-times {frame_times}: {e}", param="frame_times") from None
     print(_said(sync, stabilised), file=sys.stderr)
-    return log, sync
+    return log, sync, times
 
 
 def gyro_use(log, sync, settings, stabilised: bool | None, width: int, velocity=None, frame_times=None,
              fps: float | None = None):
     """``(orientation, settings, reason)``: the camera's orientation the correction follows (None: vision alone, and
     ``reason`` says why), and the settings with the sync's focal length (over the stored ``width``) where nothing
-    else gave the lens.  ``frame_times`` (``--frame-times``, on the log's clock): the orientation is moved onto the
-    clock the frames are corrected at (frame k at ``k / fps``)."""
+    else gave the lens.  ``frame_times`` (s, on the log's clock: :func:`clip_gyro`'s, from ``--frame-times``): the
+    orientation is moved onto the clock the frames are corrected at (frame k at ``k / fps``)."""
     from ..lens import fov_from_focal
     from ..path.orientation import CameraOrientation
 
@@ -104,11 +105,9 @@ def gyro_use(log, sync, settings, stabilised: bool | None, width: int, velocity=
     if settings.hfov_deg is None and settings.lens is None:  # the focal length the sync measured
         settings = replace(settings, hfov_deg=fov_from_focal(width, sync.focal_px))
     orientation = CameraOrientation.from_gyro(log, sync)
-    if frame_times:
-        from ..gyro.read import read_frame_times
-
-        stated = read_frame_times(frame_times, log)
-        orientation = orientation.retimed(stated, np.arange(len(stated)) / float(fps or 1.0 / np.median(np.diff(stated))))
+    if frame_times is not None:
+        step = 1.0 / fps if fps else float(np.median(np.diff(frame_times)))
+        orientation = orientation.retimed(frame_times, np.arange(len(frame_times)) * step)
     return orientation, settings, "synchronised: each row corrected along the gyro"
 
 

@@ -47,17 +47,15 @@ UNITS = {"time_s": "the frame's presentation time, s",
                                                  "scan-oriented frame), less its bias (empty: no gyro there)"}
 
 
-def gyro_turns(args, log, sync, motions) -> np.ndarray | None:
+def gyro_turns(log, sync, motions, frame_times=None) -> np.ndarray | None:
     """The turn each frame's motion-log row carries (:func:`rsfix.gyro.sync.frame_turns`; None without a
-    synchronised gyro), the frames placed as they were synchronised: by ``--frame-times``, or their own times."""
+    synchronised gyro), the frames placed as they were synchronised: at ``frame_times`` (``--frame-times``, on the
+    log's clock), or their own times."""
     if log is None or sync is None or not sync.synced:
         return None
-    from ..gyro.read import read_frame_times
     from ..gyro.sync import frame_turns
 
-    times = [m.time_s for m in motions]
-    if getattr(args, "frame_times", None):
-        times = read_frame_times(args.frame_times, log)[:len(motions)]
+    times = [m.time_s for m in motions] if frame_times is None else frame_times[:len(motions)]
     return frame_turns(log, sync, times)
 
 

@@ -62,7 +62,7 @@ def cmd_readout(args: argparse.Namespace) -> int:
     est, rate = measure_readout(args.input, scan=args.scan, fps=args.fps, max_frames=args.frames, fov_deg=args.fov)
     from .gyro import clip_gyro, gyro_doc
 
-    log, sync = clip_gyro(args, args.input, None)
+    log, sync, _ = clip_gyro(args, args.input, None)
     stated = _file_readout_ms(args.input)
     if args.json:
         print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, _readout_reason(sync), False),
