@@ -91,8 +91,7 @@ def test_rigid_and_field_of_view():
         assert CorrectionSettings(model="dense", trajectory="rigid", hfov_deg=hfov).hfov_deg == hfov
     assert CorrectionSettings(hfov_deg=70.0).hfov_deg == 70.0  # the global model's rotation field
     for kw in ({"model": "dense"}, {"model": "dense", "trajectory": "accelerating"}):
-        with pytest.raises(InputError, match="rigid"):
-            CorrectionSettings(hfov_deg=70.0, **kw)  # the dense model uses it in the rigid trajectory only
+        assert CorrectionSettings(hfov_deg=70.0, **kw).hfov_deg == 70.0  # along a gyro (rsfix.video.fused)
     for hfov in (0.0, 0.99, 179.5, 180.0, 200.0, -70.0, math.nan):
         with pytest.raises(InputError, match="1 and 179"):
             CorrectionSettings(model="dense", trajectory="rigid", hfov_deg=hfov)

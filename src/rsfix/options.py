@@ -230,7 +230,8 @@ class CorrectedBy(Vocabulary):
     """What corrected a video frame (:attr:`rsfix.video.temporal.FrameMotion.corrected_by`; the motion log's
     ``model`` column): the global model's constant, accelerating, sub-frame path or rotation field; the dense
     model with its constant, accelerating or rigid trajectory; the gyroscope's orientation per row
-    (:mod:`rsfix.video.gyro_run`); or nothing (left as it is); empty where not
+    (:mod:`rsfix.video.gyro_run`), with the dense model on top
+    (:mod:`rsfix.video.fused`); or nothing (left as it is); empty where not
     known."""
 
     UNKNOWN = ""
@@ -243,6 +244,7 @@ class CorrectedBy(Vocabulary):
     DENSE_ACCELERATING = "dense-accelerating"
     DENSE_RIGID = "dense-rigid"
     GYRO = "gyro"
+    GYRO_DENSE = "gyro+dense"
 
     @classmethod
     def dense(cls, trajectory: Trajectory | str) -> CorrectedBy:
@@ -491,11 +493,7 @@ class CorrectionSettings:
                                       or self.affine is not Affine.EXACT):
             raise InputError("a lens works with the global model's exact model on rows read top to bottom "
                              "(the dense model and other scan directions do not model the lens yet)")
-        if self.hfov_deg is not None:
-            if self.model is Model.DENSE and not self.trajectory.is_rigid:
-                raise InputError("{hfov_deg} is used by the global model's rotation and by the dense model's "
-                                 "trajectories 'rigid' and 'rigid+accelerating': {set} "
-                                 "{trajectory=rigid+accelerating} (or rigid), or {model=global}", param="hfov_deg")
+        if self.hfov_deg is not None:  # the global model's rotation, the dense model's rigid trajectories and gyro
             check_fov(self.hfov_deg)
 
     def _word(self, name: str, vocabulary: type[Vocabulary], said: str) -> None:

@@ -27,9 +27,9 @@ def test_an_error_names_its_parameters_as_the_library_and_the_cli_spell_them():
 
 def test_library_messages_in_the_cli_words():
     with pytest.raises(InputError) as e:
-        CorrectionSettings(model="dense", hfov_deg=70.0)
-    assert worded(e.value).startswith("--fov is used by") and "or --model global" in worded(e.value)
-    assert str(e.value).startswith("hfov_deg is used by")  # the library names its own keyword
+        CorrectionSettings(model="dense", trajectory="path")
+    assert worded(e.value).startswith("--trajectory 'path' works") and worded(e.value).endswith("add --model global")
+    assert str(e.value).endswith("set model='global'")  # the library names its own keyword
     with pytest.raises(TimingError) as e:
         TimingSpec(readout_fraction=0.5).resolve(240, 320)
     assert worded(e.value).startswith("--readout-fraction needs the frame rate (--fps)")

@@ -87,9 +87,9 @@ def test_smoothing_keeps_a_steady_turn_and_removes_the_shake():
     assert off(shaky.smoothed(0.5), steady) < 0.1 * off(shaky, steady)
 
 
-def _shaky_clip(scene, frames=45):
+def _shaky_clip(scene, frames=45, drift=(0.0, 0.0)):
     f = 250.0
-    cam = RotatingCamera((6.0, -9.0, 4.0), f, shake=SHAKE)
+    cam = RotatingCamera((6.0, -9.0, 4.0), f, shake=SHAKE, drift_px_s=drift)
     t = SensorTiming.from_readout_fraction(H, W, 0.8, F)
     pairs = list(render_clip(scene, cam, t, frames))
     imu = ImuSetup(axes=tuple(map(tuple, AXIS_MAPPINGS[9])), offset_s=-0.061, rate_hz=400.0, noise_rad_s=0.01,
@@ -126,6 +126,31 @@ def test_a_shaking_camera_is_corrected_along_its_gyro_to_the_exact_gain(scene):
     base = _mean_psnr(clip, truth)
     share = (_mean_psnr([o.image for o in out], truth) - base) / (_mean_psnr(exact, truth) - base)
     assert share > 0.95, share
+
+
+def _share(cam, t, clip, truth, out) -> float:
+    a = (H - 1) / 2.0
+    exact = [cv2.remap(rs, *cam.correction_maps(k / F, t, a), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+             for k, rs in enumerate(clip)]
+    base = _mean_psnr(clip, truth)
+    return (_mean_psnr(out, truth) - base) / (_mean_psnr(exact, truth) - base)
+
+
+def test_the_dense_model_on_the_gyro_corrects_what_the_gyro_cannot_see(scene):
+    """The shaking camera also moving past the scene (400 px/s, which no gyro sees): synchronisation says the
+    image motion is no bias a gyro could have, and the rates are taken as they are; along the gyro alone the
+    frames keep the motion's skew, while the dense model on top of the gyro's rotation (``model="dense"``,
+    ``corrected_by`` gyro+dense) corrects it too (issue #35's fusion)."""
+    cam, t, clip, truth, log = _shaky_clip(scene, 24, drift=(-320.0, 240.0))
+    s = synchronise([luma_u8(f) for f in clip], np.arange(len(clip)) / F, log)
+    assert s.synced and not s.bias_plausible, (s.reason, s.bias_rad_s)
+    spec, o = TimingSpec(readout_fraction=s.readout_fraction, fps=F), CameraOrientation.from_gyro(log, s)
+    fov = fov_from_focal(W, s.focal_px)
+    alone = _share(cam, t, clip, truth, [c.image for c in _run(clip, spec, CorrectionSettings(hfov_deg=fov), o)])
+    fused = _run(clip, spec, CorrectionSettings(model="dense", hfov_deg=fov), o)
+    assert {c.motion.corrected_by for c in fused} == {"gyro+dense"} and len(fused) == len(clip)
+    share = _share(cam, t, clip, truth, [c.image for c in fused])
+    assert share > 0.75 and share > alone + 0.3, (share, alone)
 
 
 def test_stabilising_along_the_gyro_removes_the_shake(scene):

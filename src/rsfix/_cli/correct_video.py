@@ -230,7 +230,10 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
                                                    frame_times, info.fps or args.fps)
     if orientation is not None:
         print("rsfix: gyro: each row is corrected along the gyro's orientation"
+              + (", the dense model on top" if settings.model == "dense" else "")
               + (" (stabilised along its smoothed path)" if settings.stabilize is not None else ""), file=sys.stderr)
+        if not sync.bias_plausible:
+            print(f"rsfix: gyro: {gyro_reason.split('; ', 1)[-1]}", file=sys.stderr)
     elif log is not None:
         print(f"rsfix: gyro: not used: {gyro_reason}", file=sys.stderr)
     bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())

@@ -108,7 +108,14 @@ def gyro_use(log, sync, settings, stabilised: bool | None, width: int, velocity=
     if frame_times is not None:
         step = 1.0 / fps if fps else float(np.median(np.diff(frame_times)))
         orientation = orientation.retimed(frame_times, np.arange(len(frame_times)) * step)
-    return orientation, settings, "synchronised: each row corrected along the gyro"
+    how = "synchronised: each row corrected along the gyro" + (
+        ", the dense model on top (what the gyro does not see: the camera moving past the scene, things moving)"
+        if settings.model == "dense" else "")
+    if not sync.bias_plausible:
+        how += (f"; the image moves in a way no gyro bias explains (the fit's {np.abs(sync.bias_rad_s).max():.2f} "
+                "rad/s: the camera moves past a near scene, or the scene moves), so the rates are taken as they are"
+                + ("" if settings.model == "dense" else ": --model dense adds what vision sees on top"))
+    return orientation, settings, how
 
 
 def _not_used(sync, settings, stabilised: bool | None, velocity) -> str:
@@ -118,8 +125,6 @@ def _not_used(sync, settings, stabilised: bool | None, velocity) -> str:
                 "cannot drive a per-row correction")
     if not sync.synced:
         return f"not synchronised: {sync.reason}"
-    if settings.model == "dense":
-        return "the dense model does not take the gyro yet: vision alone (the global model follows the gyro)"
     if velocity is not None:
         return "--velocity gives the motion"
     if settings.stabilize_path == "l1":

@@ -14,7 +14,7 @@ direction, with or without hand-held shake; readout 0.2-1.0 of the frame period;
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import cv2
@@ -58,7 +58,8 @@ class CaseResult:
 
 
 #: Each measure and whether higher (True) or lower (False) is better.
-MEASURES = {"error_px": False, "gain_db": True, "gain_share": True, "vision_share": True, "sharpness_kept": True,
+MEASURES = {"error_px": False, "gain_db": True, "gain_share": True, "vision_share": True, "gyro_share": True,
+            "sharpness_kept": True,
             "torn": False, "readout_error": False, "cut_loss_db": False, "cut_loss_global_db": False,
             "cut_loss_dense_db": False}
 
@@ -256,6 +257,35 @@ def gyro_video(rng: np.random.Generator, photos=()) -> CaseResult:
     return CaseResult("gyro_video", 0, case, measures, "below 95 % of the exact gain" if share < 0.95 else "")
 
 
+def gyro_dense_video(rng: np.random.Generator, photos=()) -> CaseResult:
+    """The gyro's shaking, turning camera (:func:`gyro_video`'s) also moving past the scene at 0-800 px/s in any
+    direction (what a gyro cannot see), 30 frames: the dense model on top of the gyro's rotation (``--model dense``
+    with a gyro) as a share of the exact gain, beside the gyro alone's and the dense model's alone."""
+    scene, kind = _wide_scene(rng, photos)
+    cam, timing, imu, drawn = _shaky_camera(rng)
+    speed, angle = float(rng.uniform(0, 800)), float(rng.uniform(0, 2 * np.pi))
+    cam = replace(cam, drift_px_s=(speed * np.cos(angle), speed * np.sin(angle)))
+    frames = 30
+    clip, truth, base, full = _turning_clip(scene, cam, timing, frames)
+    case = {"content": kind, **drawn, "drift_px_s": round(speed), "frames": frames}
+    log = simulated_log(cam, -0.5, frames / timing.fps + 0.5, imu, seed=int(rng.integers(1 << 30)))
+    sync = synchronise([luma_u8(f) for f in clip], np.arange(frames) / timing.fps, log)
+    given = TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps)
+    dense = _images(clip, given, CorrectionSettings(model="dense"))
+    measures = {"vision_share": (_mean_psnr(dense, truth) - base) / full}
+    if not sync.synced:
+        return CaseResult("gyro_dense_video", 0, case, measures, "not synchronised: " + sync.reason.split(":")[0])
+    spec = TimingSpec(readout_fraction=sync.readout_fraction or drawn["readout"], fps=timing.fps)
+    fov, orientation = fov_from_focal(W, sync.focal_px), CameraOrientation.from_gyro(log, sync)
+    gyro = _images(clip, spec, CorrectionSettings(hfov_deg=fov), orientation)
+    out = _images(clip, spec, CorrectionSettings(model="dense", hfov_deg=fov), orientation)
+    share = (_mean_psnr(out, truth) - base) / full
+    alone = (_mean_psnr(gyro, truth) - base) / full
+    measures.update(gain_share=share, gyro_share=alone,
+                    sharpness_kept=float(np.median([sharpness_kept(o, g) for o, g in zip(out, truth)])))
+    return CaseResult("gyro_dense_video", 0, case, measures, "below the gyro alone" if share < alone else "")
+
+
 def turning_short(rng: np.random.Generator, photos=()) -> CaseResult:
     """A turning camera's short clip (12-20 frames) corrected by vision alone, the default settings (no field of
     view, its readout given): the share of the exact per-pixel correction's PSNR gain.  Rates up to 30 deg/s on
@@ -364,7 +394,8 @@ def _images(clip, spec: TimingSpec, settings: CorrectionSettings, velocity=None)
 #: The features, by name.
 FEATURES: dict[str, Callable[..., CaseResult]] = {
     "motion_pair": motion_pair, "still_global": still_global, "readout_shaky": readout_shaky,
-    "gyro_video": gyro_video, "cut_video": cut_video, "turning_short": turning_short}
+    "gyro_video": gyro_video, "gyro_dense_video": gyro_dense_video, "cut_video": cut_video,
+    "turning_short": turning_short}
 
 
 def run_case(feature: str, seed: int, photos=()) -> CaseResult:

@@ -103,6 +103,10 @@ def parse_axes(text: str) -> np.ndarray:
     return m
 
 
+#: The largest bias (rad/s, each axis) taken for a gyro's: a MEMS gyro's zero-rate offset is a few degrees per
+#: second at most (0.1 rad/s is 5.7 deg/s).
+BIAS_LIMIT_RAD_S = 0.1
+
 @dataclass(frozen=True)
 class GyroSync:
     """What synchronising a gyro with the footage found (module docstring).
@@ -127,6 +131,18 @@ class GyroSync:
     readout_note: str = ""
     check: BandCheck | None = field(default=None, compare=False, repr=False)
 
+    @property
+    def bias_plausible(self) -> bool:
+        """The bias found is one a gyro could have (at most :data:`BIAS_LIMIT_RAD_S` on each axis).  A larger one is
+        image motion the turn does not explain (the camera moving past a near scene, the scene itself moving) that
+        the fit took for a bias: the rows are then turned along the raw rates (:attr:`bias_used`)."""
+        return self.bias_rad_s is not None and bool(np.all(np.abs(self.bias_rad_s) <= BIAS_LIMIT_RAD_S))
+
+    @property
+    def bias_used(self) -> np.ndarray:
+        """The bias taken off the rates: the one found where it is plausible, else none."""
+        return np.asarray(self.bias_rad_s, np.float64) if self.bias_plausible else np.zeros(3)
+
     def to_json(self) -> dict:
         """The ``gyro`` block's synchronisation fields of ``--json`` (``offset_ms``: video minus gyro time)."""
         ms = (lambda v: None if v is None else round(v * 1e3, 3))
@@ -134,6 +150,7 @@ class GyroSync:
                 "offset_uncertainty_ms": ms(self.offset_sigma_s),
                 "axes": None if self.axes is None else _axes_name(self.axes),
                 "bias_rad_s": None if self.bias_rad_s is None else [round(float(b), 5) for b in self.bias_rad_s],
+                "bias_plausible": self.bias_plausible if self.synced else None,
                 "focal_px": self.focal_px, "focal_uncertainty_px": self.focal_sigma_px,
                 "readout_fraction": self.readout_fraction, "readout_uncertainty": self.readout_sigma,
                 "match": self.match, "residual_px": self.residual_px, "pairs": self.pairs,

@@ -77,7 +77,7 @@ class CameraOrientation:
         """From a :class:`~rsfix.gyro.read.GyroLog` and its :class:`~rsfix.gyro.sync.GyroSync` (synced)."""
         if not sync.synced:
             raise InputError(f"{log.source}: the gyro is not synchronised ({sync.reason}): it cannot place the rows")
-        rates = (np.asarray(log.rate_rad_s, np.float64) - np.asarray(sync.bias_rad_s, np.float64)) @ \
+        rates = (np.asarray(log.rate_rad_s, np.float64) - sync.bias_used) @ \
             np.asarray(sync.axes, np.float64).T
         t = np.asarray(log.t_s, np.float64) + float(sync.offset_s)
         keep = np.concatenate([[True], np.diff(t) > 0])  # repeated sample times (jitter) once

@@ -97,9 +97,15 @@ def oriented_rows(orientation, frame_time_s: float, row_time_s: float, rows: int
                   optics: Optics) -> OrientedRows:
     """The map of the frame first read at ``frame_time_s`` (video clock) with ``rows`` rows read ``row_time_s``
     apart, along ``orientation`` (:class:`rsfix.path.orientation.CameraOrientation`); ``output``: the output's
-    orientation (3 x 3, e.g. ``orientation.rotations([anchor instant])[0]``)."""
+    orientation (3 x 3, e.g. ``orientation.rotations([anchor instant])[0]``), or a path of them (a
+    ``CameraOrientation``) whose own orientation at each row's instant is taken: each row is then turned to that
+    path, not to one view (:mod:`rsfix.video.fused` derotates to the gyro's smooth path)."""
     margin = int(np.ceil(ROW_MARGIN * rows))
     r = np.arange(-margin, rows + margin, dtype=np.float64)
-    turns = orientation.rotations(frame_time_s + r * row_time_s)
-    table = np.einsum("nji,jk->nik", turns, np.asarray(output, np.float64))  # R(t)^T R_out
+    t = frame_time_s + r * row_time_s
+    turns = orientation.rotations(t)
+    if hasattr(output, "rotations"):
+        table = np.einsum("nji,njk->nik", turns, output.rotations(t))  # R(t)^T S(t), row by row
+    else:
+        table = np.einsum("nji,jk->nik", turns, np.asarray(output, np.float64))  # R(t)^T R_out
     return OrientedRows(table, float(-margin), optics)

@@ -28,13 +28,16 @@ class RotatingCamera:
     ``fisheye``: the OpenCV fisheye coefficients ``(k1, k2, k3, k4)`` of the lens (equidistant model,
     ``r = f theta_d``, ``theta_d = theta (1 + k1 theta^2 + ...)``); None is a pinhole.  ``shake``: tones
     ``(freq_hz, (ax, ay, az) deg, phase_rad)`` added to the rotation vector ``w t`` (hand-held shake,
-    vibration), so the orientation is ``exp([w t + sum a sin(2 pi f t + phase)]_x)``.
+    vibration), so the orientation is ``exp([w t + sum a sin(2 pi f t + phase)]_x)``.  ``drift_px_s``: the
+    scene sliding across the t = 0 view at ``(vx, vy)`` px/s (a camera moving past a plane parallel to the
+    sensor: what a gyro does not see), so row r read at t shows source pixel ``K R(t) K^-1 p + drift t``.
     """
 
     rate_deg_s: tuple[float, float, float]
     focal_px: float
     fisheye: tuple[float, float, float, float] | None = None
     shake: tuple = ()
+    drift_px_s: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         r = tuple(float(v) for v in self.rate_deg_s)
@@ -98,6 +101,8 @@ class RotatingCamera:
         c = ((width - 1) / 2.0, (h - 1) / 2.0)
         x, y = np.meshgrid(np.arange(width) - c[0], np.arange(h) - c[1])
         sx, sy = self._turn(x, y, self._rotations(t_rows))
+        t = np.asarray(t_rows, np.float64)[:, None]
+        sx, sy = sx + self.drift_px_s[0] * t, sy + self.drift_px_s[1] * t
         return ((sx + c[0] + offset[0]).astype(np.float32), (sy + c[1] + offset[1]).astype(np.float32))
 
     def correction_maps(self, frame_time_s: float, timing: SensorTiming, anchor_row: float, iterations: int = 12):
@@ -106,13 +111,19 @@ class RotatingCamera:
         h, w = timing.rows, timing.cols
         c = ((w - 1) / 2.0, (h - 1) / 2.0)
         x, y = np.meshgrid(np.arange(w) - c[0], np.arange(h) - c[1])
-        ra = self._rotations([frame_time_s + anchor_row * timing.row_time_s])[0]
+        t_a = frame_time_s + anchor_row * timing.row_time_s
+        ra = self._rotations([t_a])[0]
         a, b = self._rays(x, y)
         world = np.stack([a, b, np.ones_like(a)], axis=-1) @ ra.T
+        sa = self._project(world)  # the anchor view's source pixel (from the centre), less its drift
         row = y + c[1]
         for _ in range(iterations):
             r = np.clip(np.nan_to_num(row, nan=c[1]), -h, 2 * h)
-            rots = self._rotations(frame_time_s + r.ravel() * timing.row_time_s).reshape(h, w, 3, 3)
+            t = frame_time_s + r * timing.row_time_s
+            if any(self.drift_px_s):  # the ray to the scene point where it was when that row was read
+                ra_, rb_ = self._rays(sa[0] + self.drift_px_s[0] * (t_a - t), sa[1] + self.drift_px_s[1] * (t_a - t))
+                world = np.stack([ra_, rb_, np.ones_like(ra_)], axis=-1)
+            rots = self._rotations(t.ravel()).reshape(h, w, 3, 3)
             qx, qy = self._project(np.einsum("hwji,hwj->hwi", rots, world))  # R(t)^T applied
             row = qy + c[1]
         return (qx + c[0]).astype(np.float32), (qy + c[1]).astype(np.float32)

@@ -50,6 +50,7 @@ from ..rs.scan import from_scan, to_scan
 from ..stabilize.framing import Framing
 from ..timing import SensorTiming, TimingSpec
 from .cuts import ShotDetector
+from .fused import DEROTATE_SMOOTH_S, FusedRun, TurnedFraming
 from .gyro_run import GyroRun, gyro_plan
 from .jello import Fallback, PathRun
 from .plan import (
@@ -320,9 +321,12 @@ class Corrector:
             if min(t.rows, t.cols) < MIN_SIZE_PX:
                 raise InputError(f"{self.source}: {t.cols}x{t.rows} frames: the dense model needs at least "
                                  f"{MIN_SIZE_PX}x{MIN_SIZE_PX} (use the global model)")
+            lag = 0 if settings.latency == "low" else 1
+            if plan.gyro is not None:  # the dense model on top of the gyro's rotation
+                return self._fused(plan, lag)
             job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, plan.framing,
                             settings.warp, focal_px(settings, t))
-            return _DenseRun(self._write, job, self.source, lag=0 if settings.latency == "low" else 1)
+            return _DenseRun(self._write, job, self.source, lag=lag)
         if plan.gyro is not None:
             return GyroRun(self._write, plan.gyro, t, plan.anchor_row, plan.framing, settings.warp)
         tracker = Replay(plan.precomputed, self.source) if plan.precomputed is not None else tracker_for(settings, t)
@@ -333,6 +337,16 @@ class Corrector:
                            warp=settings.warp, fallback=Fallback(tracker, warp, settings.trajectory == "path"),
                            known=plan.bands, focal_px=focal_px(settings, t))
         return _GlobalRun(warp, tracker, velocity)
+
+    def _fused(self, plan: Plan, lag: int) -> FusedRun:
+        settings, t, gyro = self.settings, plan.timing, plan.gyro
+        path = gyro.derotation(DEROTATE_SMOOTH_S)
+        framing = TurnedFraming(plan.framing, gyro, path, t, plan.anchor_row)
+        run = FusedRun(self._write, gyro, path, t, framing, settings.warp)
+        job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, framing,
+                        settings.warp, gyro.focal_px)
+        run.dense = _DenseRun(run.written, job, self.source, lag=lag)
+        return run
 
     def _write(self, frame, m: FrameMotion) -> None:
         self._out.append(Corrected(frame.map_planes(self._back), m))

@@ -45,10 +45,19 @@ class GyroPlan:
         """The correction of the frame first read at ``time_s`` (None: outside the gyro's span)."""
         if not self.covers(time_s, t):
             return None
-        centre = ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0) if self.lens is None else (self.lens.cx, self.lens.cy)
         out = self.output.rotations([time_s + anchor_row * t.row_time_s])[0]
-        optics = Optics(self.focal_px, centre, self.lens, self.rectilinear)
-        return FrameCorrection(None, oriented_rows(self.orientation, time_s, t.row_time_s, t.rows, out, optics))
+        return FrameCorrection(None, oriented_rows(self.orientation, time_s, t.row_time_s, t.rows, out,
+                                                   self.optics(t)))
+
+    def optics(self, t: SensorTiming) -> Optics:
+        """The lens the frames are seen through."""
+        centre = ((t.cols - 1) / 2.0, (t.rows - 1) / 2.0) if self.lens is None else (self.lens.cx, self.lens.cy)
+        return Optics(self.focal_px, centre, self.lens, self.rectilinear)
+
+    def derotation(self, smooth_s: float):
+        """The path :mod:`rsfix.video.fused` turns the rows to: the output's when it is smoothed (stabilising),
+        else the output smoothed by ``smooth_s``."""
+        return self.output if self.strength_s is not None else self.output.smoothed(smooth_s)
 
     def motion(self, index: int, time_s: float, t: SensorTiming, anchor_row: float, used: bool) -> FrameMotion:
         """The frame's :class:`FrameMotion`: the image velocity at the centre and the roll rate the gyro states at

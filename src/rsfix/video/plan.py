@@ -64,8 +64,6 @@ def split_motion(velocity, settings: CorrectionSettings):
     if velocity is None or not hasattr(velocity, "rotations"):
         check_video_settings(settings, velocity)
         return velocity, None
-    if settings.model == "dense":
-        raise InputError("the gyro drives the global model's correction: not the dense model's", param="model")
     check_video_settings(settings, None, gyro=True)
     return None, velocity
 
