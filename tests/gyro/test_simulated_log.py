@@ -137,3 +137,19 @@ def test_a_fisheye_cameras_log_is_synchronised_within_a_millisecond(scene, tmp_p
     capsys.readouterr()
     g = _gyro_json(capsys, clip, log, tmp_path / "o.mp4")
     assert g["synced"] and abs(g["offset_ms"] - (-120.0)) < 1.0 and g["axes"] == "x=y, y=-x, z=z", g
+
+
+def test_the_dense_model_takes_the_gyro_and_says_so(scene, tmp_path, capsys):
+    """``--model dense`` with a gyro: the gyro drives the rows, the dense model works on top of its rotation; said
+    on stderr and in ``gyro.reason``, every frame's motion-log model ``gyro+dense``."""
+    clip, log, out, mlog = tmp_path / "clip.mp4", tmp_path / "imu.csv", tmp_path / "o.mp4", tmp_path / "m.csv"
+    _simulate(capsys, scene, clip, log, "--frames", "24")
+    assert main(["correct", str(clip), "-o", str(out), "--gyro", str(log), "--model", "dense", "--json",
+                 "--motion-log", str(mlog)]) == 0
+    said = capsys.readouterr()
+    g = json.loads(said.out)["gyro"]
+    assert g["synced"] and g["used"] and "dense model on top" in g["reason"], g
+    assert "the dense model on top" in said.err
+    rows = mlog.read_text().splitlines()
+    col = rows[0].split(",").index("model")
+    assert {r.split(",")[col] for r in rows[1:]} == {"gyro+dense"}

@@ -545,6 +545,9 @@ def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None,
         return GyroSync(False, reason, pairs=b.pairs)
     if reason:  # what was fitted is no sync: only how well it matched is said
         return GyroSync(False, reason, match=match, residual_px=residual, pairs=b.pairs, readout_note=note)
+    if observable and frac > 1.0:  # no sensor reads a frame for longer than its period
+        note = (note + "; " if note else "") + f"the fit's readout {frac:.3f} of the frame period is taken as 1"
+        frac = 1.0
     return GyroSync(True, "", shift, shift_sigma, m, m.T @ bias_cam, f if focal_px is None else focal_px,
                     fit.focal_sigma(), frac if observable else None, frac_sigma if observable else None, match,
                     residual, b.pairs, note, _check(b, fit, shift, tau))
