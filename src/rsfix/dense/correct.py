@@ -88,9 +88,13 @@ class DenseCorrection:
         (:func:`rsfix.stabilize.framing.zoom_grid`, :meth:`~rsfix.stabilize.framing.Framing.grid`; None: the same
         pixel).  Each map is made at full size when it is used."""
         def sample(f, x, y):
+            if hasattr(f, "through"):  # a frame seen through a map of its own (rsfix.video.fused)
+                f, (x, y) = f.frame, f.through(x, y)
             return f.warp_map(x, y, interp=warp.interp, border=warp.border)
 
         def fill(f, other, map_at, index, fraction):
+            if hasattr(other, "through"):
+                other, map_at = other.frame, other.through_at(map_at)
             return f.fill(other, map_at, index, fraction, interp=warp.interp, border=warp.border)
 
         return combine_views(frame, self.maps.lazy(framing), list(neighbours), self.agreement_levels, sample, fill,
