@@ -496,6 +496,14 @@ class CorrectionSettings:
         if self.hfov_deg is not None:  # the global model's rotation, the dense model's rigid trajectories and gyro
             check_fov(self.hfov_deg)
 
+    def check_fov_used(self) -> None:
+        """Refuse a field of view that nothing would use: the dense model without a gyro (a still, a pair) uses it
+        in its rigid trajectories only."""
+        if self.hfov_deg is not None and self.model is Model.DENSE and not self.trajectory.is_rigid:
+            raise InputError("{hfov_deg} is used by the global model's rotation, by the dense model's trajectories "
+                             "'rigid' and 'rigid+accelerating', and along a video's gyro: {set} "
+                             "{trajectory=rigid+accelerating} (or rigid), or {model=global}", param="hfov_deg")
+
     def _word(self, name: str, vocabulary: type[Vocabulary], said: str) -> None:
         """Field ``name`` as its :class:`Vocabulary` member, or InputError naming it ``said``."""
         object.__setattr__(self, name, check_choice(getattr(self, name), vocabulary, said))

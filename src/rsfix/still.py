@@ -167,6 +167,7 @@ def _check_request(settings: CorrectionSettings, velocity, preview: Preview | No
     if settings.model == "dense" and preview is None:
         raise InputError("the dense model measures a velocity per pixel: give preview frames, not a velocity")
     check_both_sides(settings.trajectory, False)
+    settings.check_fov_used()
     if settings.zoom == "dynamic":
         raise InputError("zoom 'dynamic' changes the zoom from frame to frame of a video: give a still 'auto' or a "
                          "factor")

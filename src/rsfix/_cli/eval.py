@@ -86,6 +86,7 @@ def _eval_settings(args: argparse.Namespace) -> CorrectionSettings:
                          "in (0, 1]")
     settings = CorrectionSettings(model="global" if args.model == "global" else "dense", quality=args.quality,
                                   trajectory=args.trajectory, hfov_deg=args.fov, warp=WarpOptions(args.interp))
+    settings.check_fov_used()
     return settings
 
 

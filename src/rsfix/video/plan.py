@@ -63,6 +63,7 @@ def split_motion(velocity, settings: CorrectionSettings):
     velocity, or a :class:`~rsfix.path.orientation.CameraOrientation` from a gyro)."""
     if velocity is None or not hasattr(velocity, "rotations"):
         check_video_settings(settings, velocity)
+        settings.check_fov_used()
         return velocity, None
     check_video_settings(settings, None, gyro=True)
     return None, velocity
