@@ -31,7 +31,8 @@ def test_cuts_are_found_and_nothing_else(photo):
 def test_jump_cuts_flashes_and_shake():
     """Fresh-case clips of the harness (rsfix.evaluate.harness.cut_video's): a jump to another place of the same
     scene is a cut (it keeps the histogram; seeds 2 and 8: one still overlaps the shot before, one does not); a
-    flash is a shot of its own (a cut on both sides); a hand-held shake of 2-11 Hz cuts nowhere."""
+    flash is a light jump at the lit frame, bridged at the frame after it (no cut); a hand-held shake of 2-11 Hz
+    cuts nowhere."""
     from rsfix.evaluate import harness
 
     for seed, kind in ((2, "jump"), (8, "jump"), (4, "flash")):
@@ -39,9 +40,11 @@ def test_jump_cuts_flashes_and_shake():
         timing, _ = harness._timing(rng)
         got, _, rs, _, start, watch, _ = harness._cut_clip(rng, (), timing)
         det = ShotDetector()
-        starts = [i for i, f in enumerate(rs) if det.push(luma_u8(f))]
+        edges = [(i, e.cut, e.bridge) for i, e in enumerate(det.step(luma_u8(f)) for f in rs) if e.cut or e.bridge]
         assert got == kind
-        assert starts == ([start] if kind == "jump" else [watch[0] + 1, watch[0] + 2]), (seed, starts)
+        lit = watch[0] + 1
+        want = [(start, True, 0)] if kind == "jump" else [(lit, True, 0), (lit + 1, False, 2)]
+        assert edges == want, (seed, edges)
     scene = harness.draw_content(np.random.default_rng(5))[0]
     path = MotionPath.shake((2.3, 7.1, 10.7), (4.0, 3.0, 4.0), 40, 24.0, pan_px_s=(900.0, 300.0), seed=1)
     det = ShotDetector()
@@ -77,3 +80,44 @@ def test_joined_shots_are_corrected_as_each_alone(tmp_path, photo, model):
             assert joined >= alone - 0.5, (model, i, joined, alone)
             assert joined > raw + 3, (model, i, joined, raw)
             i += 1
+
+
+def _flashed(fps=30.0):
+    """A pan of the built-in photo (readout 0.8, 16 frames) and the same clip with frame 8 lit up by a flash
+    (x1.8 + 60, clipped, as the harness's), and the truths."""
+    from rsfix.sim.demo import sample_image
+
+    t = SensorTiming.from_readout_fraction(240, 320, 0.8, fps)
+    pairs = list(render_clip(sample_image(), MotionPath.constant((-600.0, 240.0)), t, 16))
+    clean, truth = [p[0] for p in pairs], [p[1] for p in pairs]
+    lit = list(clean)
+    lit[8] = np.clip(clean[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8)
+    return clean, lit, truth, TimingSpec(readout_fraction=0.8, fps=fps)
+
+
+@pytest.mark.parametrize("model", ["global", "dense"])
+def test_a_flash_is_bridged(model):
+    """A flash is no cut of the camera's path: the motion is measured from the frame before it to the frame after,
+    so both neighbours are corrected from both sides and the lit frame along that motion (before: the lit frame
+    was a shot of its own, left as it is, and its neighbours took one side each)."""
+    from rsfix.video.corrector import Corrector
+
+    clean, lit, truth, spec = _flashed()
+    settings = CorrectionSettings(model=model, quality="fast", trajectory="constant")
+
+    def run(clip):
+        c = Corrector(spec, settings)
+        return [o for f in clip for o in c.push(f)] + c.finish()
+
+    got, ref = run(lit), run(clean)
+    assert not any(o.motion.shot_start for o in got)
+    m = np.zeros((240, 320), bool)
+    m[30:-30, 40:-40] = True
+    for k in (7, 9):
+        assert psnr(got[k].image, truth[k], mask=m) >= psnr(ref[k].image, truth[k], mask=m) - 0.5, (model, k)
+    if model == "global":
+        assert [got[k].motion.pairs_used for k in (7, 8, 9)] == [2, 2, 2]
+        assert np.allclose(got[8].motion.velocity_px_s, (-600.0, 240.0), atol=6.0), got[8].motion
+    raw = psnr(lit[8], np.clip(truth[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8), mask=m)
+    shown = psnr(got[8].image, np.clip(truth[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8), mask=m)
+    assert got[8].motion.corrected_by != "none" and shown > raw + 3, (model, shown, raw)

@@ -50,6 +50,7 @@ from ..rs.scan import from_scan, to_scan
 from ..stabilize.framing import Framing
 from ..timing import SensorTiming, TimingSpec
 from .cuts import ShotDetector
+from .flash import lit_flows
 from .gyro_run import GyroRun, gyro_plan
 from .jello import Fallback, PathRun
 from .plan import (
@@ -167,16 +168,23 @@ class _DenseRun:
         self.pool = ThreadPoolExecutor(1, thread_name_prefix="rsfix-flow") if self.lag else None
         self.frames: dict[int, tuple] = {}   # index -> (frame, starts a shot)
         self.measured: dict[int, Future] = {}  # index -> its (working luma, flows from the frame before or None)
+        self.source: dict[int, int] = {}  # index -> the frame its flows are from, where not the one before (a flash)
+        self.ahead: dict[int, int] = {}   # index -> the frame whose flows are from it, where not the next
+        self.lit: dict[int, tuple[int, int]] = {}  # a flash's lit frame -> the frames before and after the flash
         self.count = 0
         self.index = 0  # the next frame to correct
 
-    def _measure(self, luma, start: bool, time_s: float, before: Future | None, t_before: float):
+    def _measure(self, luma, start: bool, time_s: float, before: Future | None, t_before: float, span: float = 1.0):
+        """The frame's working luma and its flows from ``before``'s frame, warm-started from that frame's own flows
+        times ``span`` (a flash's bridge spans more frames than one; 0: cold)."""
         lw = working_luma(luma, self.level, self.job.settings.working_filter)
         if before is None or start:
             return lw, None
         prev_lw, prev_pair = before.result()  # done: the one thread measures in order
-        if prev_pair is not None and self.fs.warm_start:
-            flows = dense_flow_both(prev_lw, lw, self.warm_fs, init=(prev_pair.flow, prev_pair.back))
+        if prev_pair is not None and self.fs.warm_start and span:
+            init = (prev_pair.flow, prev_pair.back) if span == 1.0 else (prev_pair.flow * np.float32(span),
+                                                                         prev_pair.back * np.float32(span))
+            flows = dense_flow_both(prev_lw, lw, self.warm_fs, init=init)
         else:
             flows = dense_flow_both(prev_lw, lw, self.fs)
         errors = (None, None) if self.job.settings.mismatch_ratio is None else (
@@ -187,10 +195,18 @@ class _DenseRun:
 
     def push(self, f) -> None:
         i, luma = self.count, f.luma
-        start = self.shots.push(luma) and i > 0
-        before = self.measured.get(i - 1)
-        t_before = self.frames[i - 1][0].time_s if before is not None else 0.0
-        args = (luma, start, f.time_s, before, t_before)
+        edge = self.shots.step(luma)
+        start = edge.cut and i > 0
+        src = i - (edge.bridge or 1)  # a flash's end: its flows from the frame before the flash (the bridge)
+        if edge.bridge and src in self.frames and src + 1 >= self.index:
+            self._bridge(src, i)
+        elif edge.bridge:  # the frames before the end are gone (latency low): a cut, as a new light is
+            start, src = True, i - 1
+        before = self.measured.get(src)
+        t_before = self.frames[src][0].time_s if before is not None else 0.0
+        # the bridge warm-starts from the pair before it, times its frames; the pair after a bridge starts cold
+        span = 0.0 if src in self.source else float(i - src)
+        args = (luma, start, f.time_s, before, t_before, span)
         if self.pool is None:
             done: Future = Future()
             done.set_result(self._measure(*args))
@@ -199,8 +215,22 @@ class _DenseRun:
             self.measured[i] = self.pool.submit(self._measure, *args)
         self.frames[i] = (f, start)
         self.count += 1
-        while self.index + 2 + self.lag <= self.count:
+        while self.index + 2 + self.lag <= self.count and not self._held():
             self._emit()
+
+    def _bridge(self, src: int, end: int) -> None:
+        """Frame ``end`` ends a flash lit after frame ``src``: one shot; the two are each other's neighbours, and
+        the lit frames between take their flows from the flow between them (:mod:`rsfix.video.flash`)."""
+        self.source[end], self.ahead[src] = src, end
+        for j in range(src + 1, end):
+            self.lit[j] = (src, end)
+            self.frames[j] = (self.frames[j][0], False)
+
+    def _held(self) -> bool:
+        """The next frame to correct waits: a flash may have begun after it (the light jumped, and may come back
+        within :data:`~rsfix.video.cuts.FLASH_FRAMES`; not with ``lag`` 0, whose latency is 1)."""
+        since = self.shots.lit_since
+        return bool(self.lag and since and self.index >= self.count - 1 - since)
 
     def finish(self) -> None:
         if self.count == 1:
@@ -212,18 +242,28 @@ class _DenseRun:
         k = self.index
         (cur, start), neighbours, flows = self.frames[k], [], []
         luma, back = self.measured[k].result()
-        if back is not None:
-            neighbours.append(self.frames[k - 1][0])
-            flows.append(back.reversed(self.frames[k - 1][0].time_s - cur.time_s))
-        if k + 1 < self.count:
-            ahead = self.measured[k + 1].result()[1]
+        if k in self.lit:  # a lit frame: flows from its bridge, no view of the unlit frames
+            src, end = self.lit[k]
+            bridge, t0, t1 = self.measured[end].result()[1], self.frames[src][0].time_s, self.frames[end][0].time_s
+            if bridge is not None:
+                flows = lit_flows(bridge, (cur.time_s - t0) / (t1 - t0), t0 - cur.time_s, t1 - cur.time_s)
+        else:  # a flash's bridge gives the velocity, not a view (two frames away, sampled through twice the flow)
+            src, nxt, across = self.source.get(k, k - 1), self.ahead.get(k, k + 1), []
+            if back is not None:
+                (across if k in self.source else flows).append(back.reversed(self.frames[src][0].time_s - cur.time_s))
+                neighbours += [] if k in self.source else [self.frames[src][0]]
+            ahead = self.measured[nxt].result()[1] if nxt < self.count and self.source.get(nxt, nxt - 1) == k else None
             if ahead is not None:
-                neighbours.append(self.frames[k + 1][0])
-                flows.append(ahead)
+                (across if k in self.ahead else flows).append(ahead)
+                neighbours += [] if k in self.ahead else [self.frames[nxt][0]]
+            flows += across  # after the flows whose views are blended (one map each, in order)
         _dense_frame(self.job, cur, neighbours, flows, k, self.write, bool(start), luma)
         self.index += 1
-        for j in [j for j in self.frames if j < k]:  # frame k - 1 and its flows are needed no more
+        needed = {self.source.get(j, j - 1) for j in self.frames if j > k} | set(self.lit.get(k + 1, ()))
+        for j in [j for j in self.frames if j <= k and j not in needed]:  # needed by no later frame
             del self.frames[j], self.measured[j]
+            for d in (self.source, self.ahead, self.lit):
+                d.pop(j, None)
 
     def close(self) -> None:
         if self.pool is not None:

@@ -13,16 +13,25 @@ different sequences (182 pairs) the score was at most 0.28 and the distance at l
 the thresholds.  (The approach of PySceneDetect's content detector, with the motion taken out first.)  A jump cut
 to another place of the same scene keeps the histogram and often overlaps the shot before: it is found as a jump
 of the view that no camera makes in one frame (:class:`ShotDetector`).
+
+A flash is not a cut of the camera's path: the light jumps (:data:`LIGHT_JUMP`) and, within
+:data:`FLASH_FRAMES` frames, jumps back to the light of the frame before it, which the frame after the flash
+matches (:class:`Boundary`'s ``bridge``).  Brightness constancy fails only across the lit frames, so the motion is
+measured across them, from the frame before the flash to the frame after, and the flash frames are corrected
+with it: the camera's path and the neighbours' motion see both sides.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from ..motion.coarse import _hanning, small_luma
 
-__all__ = ["CUT_SCORE", "CUT_HISTOGRAM", "match_score", "histogram_distance", "ShotDetector"]
+__all__ = ["CUT_SCORE", "CUT_HISTOGRAM", "FLASH_FRAMES", "match_score", "histogram_distance", "Boundary",
+           "ShotDetector"]
 
 #: A pair whose :func:`match_score` is below this, and
 CUT_SCORE = 0.4
@@ -86,29 +95,79 @@ def _light_jump(prev_small: np.ndarray, curr_small: np.ndarray) -> bool:
     return abs(a - b) > max(LIGHT_JUMP * max(a, b), LIGHT_JUMP_LEVELS)
 
 
+#: A flash lights at most this many frames: a light jump that jumps back within them, to a frame that matches the
+#: frame before the first jump, is a flash (no cut); one that lasts longer is a new light, and a cut.
+FLASH_FRAMES = 2
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """What lies between the previous frame and this one (:meth:`ShotDetector.step`).
+
+    Attributes
+    ----------
+    cut : bool
+        A new shot starts here, as far as is known now: a change of light (``light``) may still turn out a flash.
+    light : bool
+        The light jumped (:data:`LIGHT_JUMP`; ``cut`` is then True): no motion is measured across it.
+    bridge : int
+        0, or this frame ends a flash: it continues the frame ``bridge`` frames before it (the light is back,
+        the two match); the frames between were lit.  The motion is measured from that frame to this one and
+        stands for every pair between; no cut lies between them, even where an earlier :class:`Boundary` said so.
+    """
+
+    cut: bool = False
+    light: bool = False
+    bridge: int = 0
+
+
 class ShotDetector:
-    """Feed frames' lumas in order; :meth:`push` says whether a new shot starts at each: where the match collapses
-    and the content changes (module docstring), or collapses suddenly (:data:`SUDDEN_FROM`), where the light
-    jumps (:data:`LIGHT_JUMP`: a flash is a shot of its own), or where the view jumps (a jump cut in one place: the two frames match, moved by far more than the camera's motion just before
-    could change in one frame, :data:`JUMP_SHARE`, :data:`JUMP_FACTOR`)."""
+    """Feed frames' lumas in order; :meth:`step` says what lies between each frame and the one before (:meth:`push`:
+    whether a new shot starts): a cut where the match collapses and the content changes (module docstring), or
+    collapses suddenly (:data:`SUDDEN_FROM`), where the light jumps (:data:`LIGHT_JUMP`), or where the view jumps
+    (a jump cut in one place: the two frames match, moved by far more than the camera's motion just before could
+    change in one frame, :data:`JUMP_SHARE`, :data:`JUMP_FACTOR`); a flash (the light back within
+    :data:`FLASH_FRAMES` frames) bridged."""
 
     def __init__(self) -> None:
         self._prev: np.ndarray | None = None
         self._moved: np.ndarray | None = None  # the last pair's translation (small-luma px), within the shot
         self._changes: list[float] = []  # the shot's changes of translation from one pair to the next
         self._score: float | None = None  # the last pair's match_score, within the shot
+        # before a light jump: the frame before it (small luma), frames since, the shot's changes then
+        self._lit: tuple[np.ndarray, int, list[float]] | None = None
+
+    @property
+    def lit_since(self) -> int:
+        """Frames pushed since the frame before a light jump that may still turn out a flash (0: none)."""
+        return 0 if self._lit is None or self._lit[1] >= FLASH_FRAMES + 1 else self._lit[1]
 
     def push(self, luma: np.ndarray) -> bool:
         """True when a cut lies between the previous frame and this one (never for the first frame)."""
+        return self.step(luma).cut
+
+    def step(self, luma: np.ndarray) -> Boundary:
+        """The :class:`Boundary` between the previous frame and this one (no cut before the first frame)."""
         small, _ = small_luma(luma)
         prev, self._prev = self._prev, small
         if prev is None or prev.shape != small.shape:
-            self._moved, self._changes, self._score = None, [], None
-            return False
+            self._moved, self._changes, self._score, self._lit = None, [], None, None
+            return Boundary()
+        lit, self._lit = self._lit, None
+        if lit is not None and lit[1] >= FLASH_FRAMES + 1:
+            lit = None  # the light stayed: a new light, the cut stands
         score, moved = _match(prev, small)
         sudden = self._score is not None and self._score >= SUDDEN_FROM  # the pair before matched well
         cut = score < CUT_SCORE and (sudden or histogram_distance(prev, small) > CUT_HISTOGRAM)
         light = not cut and _light_jump(prev, small)  # the view held, the light changed: its match still counts
+        if lit is not None and (light or cut):  # the lit frame's match may collapse too (clipped detail)
+            bridge = self._bridge(lit, small)
+            if bridge:
+                return Boundary(bridge=bridge)
+        if lit is not None and not cut:
+            self._lit = (lit[0], lit[1] + 1, lit[2])  # the flash may still end
+        elif light:
+            self._lit = (prev, 1, list(self._changes))
         self._score = None if cut else score
         cut = cut or light
         if not cut and moved is not None and self._moved is not None:
@@ -120,4 +179,18 @@ class ShotDetector:
         self._moved = None if cut or score < CUT_SCORE else moved
         if cut:
             self._changes = []
-        return bool(cut)
+        return Boundary(cut=bool(cut), light=bool(light))
+
+    def _bridge(self, lit: tuple[np.ndarray, int, list[float]], small: np.ndarray) -> int:
+        """Frames back to the frame before the flash where this frame ends one (its light back, the two matching),
+        else 0; the shot's state then continues from before the flash."""
+        before, since, changes = lit
+        if _light_jump(before, small):
+            return 0
+        score, moved = _match(before, small)
+        if score < CUT_SCORE or histogram_distance(before, small) > CUT_HISTOGRAM:
+            return 0
+        bridge = since + 1
+        self._score, self._changes = score, changes
+        self._moved = None if moved is None else moved / bridge
+        return bridge

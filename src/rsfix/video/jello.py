@@ -29,7 +29,7 @@ from ..path.bands import BANDS, measure_bands, reduce_for_bands
 from ..path.fit import PathFit, fit_turning
 from ..rs.model import row_map
 from ..rs.rotation import MIN_ROLL_EFFECT_PX, TurningRows
-from .cuts import ShotDetector
+from .cuts import FLASH_FRAMES, ShotDetector
 from .temporal import FrameMotion
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
@@ -108,6 +108,10 @@ def _per_pair(w: np.ndarray) -> np.ndarray:
     if w.shape[1] >= 7 and np.isfinite(w[:, 5]).sum() >= 3:
         d[:, 0] -= np.nanmedian(w[:, 5]) * w[:, 6]
     return ((d - np.median(d, axis=0)) ** 2).sum(axis=1)
+
+
+#: A pair a flash's bridge covers (:meth:`PathTracker._bridge`): in its shot, with no bands of its own.
+_COVERED = np.empty((0, 7))
 
 
 @dataclass(frozen=True)
@@ -220,16 +224,18 @@ class PathTracker:
         self.detector = ShotDetector()
         self.count = 0
         self._prev = None
+        self._recent: dict[int, tuple] = {}  # the last frames' (luma, bands' reduced copy): a flash is bridged
 
     def push(self, time_s: float, luma) -> None:
         luma = luma if isinstance(luma, Pyramid) else Pyramid(luma)  # one set of reduced copies per frame
         i = self.count
         small = reduce_for_bands(luma) if self.known is None else None
-        cut = self.detector.push(luma)
-        self.shots[i] = self.shots.get(i - 1, 0) + cut
+        edge = self.detector.step(luma)
+        cut = edge.cut or edge.bridge > 0  # a flash's last pair: bridged below, not measured
+        self.shots[i] = self.shots.get(i - 1, 0) + edge.cut
         guess = None
         if self.tracker is not None:
-            self.tracked.update((m.index, m) for m in self.tracker.push(time_s, luma, cut=cut))
+            self.tracked.update((m.index, m) for m in self.tracker.push(time_s, luma, cut=edge))
             guess = self.tracker.pair_d[-1] if self.tracker.pair_d else None
         if self._prev is not None and self.known is not None:
             if i - 1 >= len(self.known):
@@ -239,9 +245,32 @@ class PathTracker:
             self.pairs[i - 1] = None if cut else _bands(self._prev[0], self.times[i - 1], time_s,
                                                         (self._prev[1], small), guess)
             self.measured.append(self.pairs[i - 1])
+        if edge.bridge:
+            self._bridge(i, edge.bridge, time_s, luma, small)
         self.times[i] = float(time_s)
+        self._recent = {j: p for j, p in self._recent.items() if j >= i - FLASH_FRAMES}
+        self._recent[i] = (luma, small)
         self._prev = (luma, small)
         self.count += 1
+
+    def _bridge(self, i: int, frames: int, time_s: float, luma, small) -> None:
+        """Frame ``i`` ends a flash: the bands from the frame ``frames`` before it to it stand for the pair that
+        frame starts, the pairs after it up to frame ``i`` are covered by them (no bands of their own); one
+        shot.  Their guess: the tracker's displacement over the pair, times the pairs."""
+        start = i - frames
+        for j in range(start + 1, i + 1):
+            self.shots[j] = self.shots[start]
+        if self.known is not None:
+            got = [self.known[j] for j in range(start, i)]
+        else:
+            d = self.tracker.pair_d[start] if self.tracker is not None else None
+            guess = None if d is None else (d[0] * frames, d[1] * frames)
+            before = self._recent.get(start)
+            bands = None if before is None else _bands(before[0], self.times[start], time_s, (before[1], small), guess)
+            got = [bands] + [None if bands is None else _COVERED] * (frames - 1)
+            self.measured[start:i] = got
+        for j, bands in zip(range(start, i), got):
+            self.pairs[j] = bands
 
     def finish(self) -> None:
         if self.tracker is not None:
@@ -274,12 +303,13 @@ class PathTracker:
                 if self.pairs.get(j) is not None and self.shots.get(j) == self.shots[index]]
         if len(used) < MIN_PAIRS or not any(j in used for j in (index - 1, index)):
             return None
-        for j in used:
+        banded = [j for j in used if len(self.pairs[j])]  # a flash's bridge covers the pairs after its own
+        for j in banded:
             if j not in self.spreads:
                 self.spreads[j] = _per_pair(self.pairs[j])
         # one motion per pair explains the bands this well (the per-frame models' best)
-        spread = float(np.sqrt(np.mean(np.concatenate([self.spreads[j] for j in used]))))
-        return _Window(np.vstack([self.pairs[j] for j in used]), len(used), spread, self.shot_start(index))
+        spread = float(np.sqrt(np.mean(np.concatenate([self.spreads[j] for j in banded]))))
+        return _Window(np.vstack([self.pairs[j] for j in banded]), len(banded), spread, self.shot_start(index))
 
     def _estimated_focal(self) -> float | None:
         """The tracker's focal length from the pans so far (:class:`rsfix.rs.rotation.FocalEstimate`), if any."""

@@ -41,7 +41,7 @@ from ..motion.detector import estimate_motion
 from ..options import CorrectedBy, MotionOptions
 from ..rs.rotation import FocalEstimate, RotationMotion, window_rotation
 from ..rs.scaler import exact_velocity
-from .cuts import ShotDetector
+from .cuts import FLASH_FRAMES, Boundary, ShotDetector
 
 __all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "SPREAD_FACTOR"]
 
@@ -64,6 +64,13 @@ def theil_sen_at(x: np.ndarray, y: np.ndarray, x0: float) -> np.ndarray:
     slopes = np.median((y[j] - y[i]) / (x[j] - x[i])[:, None], axis=0)
     intercept = np.median(y - slopes * x[:, None], axis=0)
     return intercept + slopes * x0
+
+
+def _displacement(v: np.ndarray, dt_s: float, row_time_s: float) -> tuple[float, float]:
+    """The displacement between two frames ``dt_s`` apart of content moving at ``v`` (px/s): the exact scaler's
+    inverse, ``d = v (dt + d_y tau)``."""
+    dy = float(v[1]) * dt_s / (1.0 - float(v[1]) * row_time_s)
+    return float(v[0]) * (dt_s + dy * row_time_s), dy
 
 
 @dataclass(frozen=True)
@@ -201,47 +208,75 @@ class MotionTracker:
         self.shot: list[int] = []               # per frame: its shot's number
         self.shots = ShotDetector()
         self._prev = None
+        self._recent: dict[int, Pyramid] = {}  # the last frames' lumas, by index: a flash is bridged from them
         self._next_out = 0
         self._centre_row = 0.0  # the motion windows' centre row (the frame's middle)
 
-    def _pair(self, a: np.ndarray, b: np.ndarray, dt: float, cut: bool) -> None:
-        self.pair_dt.append(dt)
-        prefer = self.pair_d[-1] if self.pair_d and not cut else None
-        est = None if cut else estimate_motion(a, b, self.motion, prefer=prefer)
-        if est is None or est.global_px is None or dt <= 0:
-            self.pair_v.append(np.array([np.nan, np.nan]))
-            self.pair_d.append(None)
-            self.pair_roll.append(np.nan)
-            return
+    def _measure(self, a, b, dt: float, prefer, focal: bool = True) -> tuple[np.ndarray, tuple | None, float]:
+        """A pair's velocity (NaN: none), displacement and roll (NaN: none) from ``a`` to ``b``, ``dt`` apart;
+        ``focal``: its pans count for the focal length's estimate."""
+        nothing = np.array([np.nan, np.nan]), None, np.nan
+        est = estimate_motion(a, b, self.motion, prefer=prefer)
+        if est.global_px is None or dt <= 0:
+            return nothing
         dx, dy = (float(v) for v in est.global_px)
         v = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
         got = window_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px, self.lens)
         fit = None if got is None else got[0]
-        if self.focal_px is None:
+        if self.focal_px is None and focal:
             self.focal.add(fit, dt)
         roll = np.nan
         if fit is not None and np.isfinite(v).all():
             # the windows' vote holds where the field's median over them does: the field moves it to the centre
-            centred, focal = v + got[1], self.focal_px or self.focal.focal_px
-            m = RotationMotion(tuple(centred), fit.rotation[2], focal, self.tau, self._centre_row,
+            centred, focal_len = v + got[1], self.focal_px or self.focal.focal_px
+            m = RotationMotion(tuple(centred), fit.rotation[2], focal_len, self.tau, self._centre_row,
                                ((a.shape[1] - 1) / 2.0, self._centre_row))
             if m.matters(a.shape[1], a.shape[0]):
                 v, roll = centred, fit.rotation[2]
+        return v, (dx, dy), roll
+
+    def _pair(self, a: np.ndarray, b: np.ndarray, dt: float, cut: bool) -> None:
+        self.pair_dt.append(dt)
+        prefer = self.pair_d[-1] if self.pair_d and not cut else None
+        v, d, roll = (np.array([np.nan, np.nan]), None, np.nan) if cut else self._measure(a, b, dt, prefer)
         self.pair_v.append(v)
-        self.pair_d.append((dx, dy))
+        self.pair_d.append(d)
         self.pair_roll.append(roll)
 
-    def push(self, time_s: float, luma: np.ndarray, *, cut: bool | None = None) -> list[FrameMotion]:
-        """Add the next frame; return the frames whose motion became final.  ``cut``: whether a cut precedes
-        the frame, if the caller's :class:`~rsfix.video.cuts.ShotDetector` knows (else the tracker's own)."""
+    def _bridge(self, frames: int, luma, time_s: float) -> None:
+        """The frame pushed ends a flash (:class:`~rsfix.video.cuts.Boundary`): the motion from the frame
+        ``frames`` before it to it stands for every pair between (each its own displacement at that velocity);
+        they are one shot."""
+        i = len(self.times)  # the frame pushed; the frame before the flash is i - frames
+        start = i - frames
+        before = self._recent.get(start)
+        if before is None:
+            return
+        d0 = self.pair_d[start - 1] if start >= 1 else None
+        prefer = None if d0 is None else (d0[0] * frames, d0[1] * frames)
+        v, _, roll = self._measure(before, luma, time_s - self.times[start], prefer, focal=False)
+        for j in range(start, i):
+            self.shot[j + 1] = self.shot[start]
+            self.pair_v[j], self.pair_roll[j] = v, roll
+            self.pair_d[j] = _displacement(v, self.pair_dt[j], self.tau) if np.isfinite(v).all() else None
+
+    def push(self, time_s: float, luma: np.ndarray, *, cut: bool | Boundary | None = None) -> list[FrameMotion]:
+        """Add the next frame; return the frames whose motion became final.  ``cut``: what lies between it and the
+        frame before (a cut, or a :class:`~rsfix.video.cuts.Boundary`), if the caller's
+        :class:`~rsfix.video.cuts.ShotDetector` knows (else the tracker's own)."""
         luma = luma if isinstance(luma, Pyramid) else Pyramid(luma)  # reduced copies made once per frame
         self._centre_row = (luma.shape[0] - 1) / 2.0
         if self.focal is None:
             self.focal = FocalEstimate(luma.shape[1])
-        cut = self.shots.push(luma) if cut is None else bool(cut)
-        self.shot.append(self.shot[-1] + cut if self.shot else 0)
+        edge = self.shots.step(luma) if cut is None else cut if isinstance(cut, Boundary) else Boundary(bool(cut))
+        self.shot.append(self.shot[-1] + edge.cut if self.shot else 0)
         if self._prev is not None:
-            self._pair(self._prev, luma, time_s - self.times[-1], cut)
+            self._pair(self._prev, luma, time_s - self.times[-1], edge.cut or edge.bridge > 0)
+        if edge.bridge:
+            self._bridge(edge.bridge, luma, time_s)
+        i = len(self.times)
+        self._recent = {j: p for j, p in self._recent.items() if j >= i - FLASH_FRAMES}
+        self._recent[i] = luma
         self.times.append(float(time_s))
         self._prev = luma
         return self._ready(final=False)
@@ -349,7 +384,7 @@ class Replay:
         self.pair_d: list[tuple | None] = []
         self._n = 0
 
-    def push(self, time_s: float, luma: np.ndarray, *, cut: bool | None = None) -> list[FrameMotion]:
+    def push(self, time_s: float, luma: np.ndarray, *, cut=None) -> list[FrameMotion]:
         if self._n >= len(self.motions):
             raise InputError(f"{self.source}: changed while being read (more frames on the second pass)")
         if self._n > 0:

@@ -1,0 +1,45 @@
+"""A flash's frames in the dense model: their flows from the flow measured across them.
+
+A flash (:class:`rsfix.video.cuts.Boundary`'s ``bridge``) lights one frame or two: no flow is measured to or from
+them (brightness constancy fails), so the frame before the flash and the frame after it take each other as
+neighbours (the bridge), and each lit frame takes its flows from the bridge's: with the content moving at a
+locally constant velocity, a point at q in the frame before is at ``q + a B(q)`` in a lit frame a share ``a`` of
+the bridge's interval later (B the bridge's flow), and at ``q + B(q)`` in the frame after.  So at the lit frame's
+pixel p, ``q ~ p - a B(p)`` and its flows are ``(1 - a) B(q)`` to the frame after and ``-a B(q)`` to the frame
+before.  No view of an unlit frame is blended into a lit one.  Conventions: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import cv2
+import numpy as np
+
+from ..dense.velocity import NeighbourFlow
+
+__all__ = ["lit_flows"]
+
+
+def lit_flows(bridge: NeighbourFlow, share: float, dt_before_s: float, dt_after_s: float) -> list[NeighbourFlow]:
+    """The flows of a lit frame a ``share`` (0..1) of the ``bridge``'s interval after its first frame: to the frame
+    before the flash (``dt_before_s`` < 0 away) and to the frame after (``dt_after_s`` > 0), unchecked (module
+    docstring).
+
+    Parameters
+    ----------
+    bridge : NeighbourFlow
+        From the frame before the flash to the frame after (its ``flow``, measured at the first's pixels).
+    share : float
+        The lit frame's time from the first frame over the bridge's interval.
+    dt_before_s, dt_after_s : float
+        The lit frame's time to the frame before the flash and to the frame after.
+    """
+    b = bridge.flow
+    h, w = b.shape[:2]
+    gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    a = np.float32(share)
+    at = cv2.remap(b, gx - a * b[..., 0], gy - a * b[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    plain = replace(bridge, back=None, error=None, back_error=None)
+    return [replace(plain, flow=(-a * at).astype(np.float32), dt_s=float(dt_before_s)),
+            replace(plain, flow=((1 - a) * at).astype(np.float32), dt_s=float(dt_after_s))]
