@@ -98,8 +98,8 @@ def _flashed(fps=30.0):
 @pytest.mark.parametrize("model", ["global", "dense"])
 def test_a_flash_is_bridged(model):
     """A flash is no cut of the camera's path: the motion is measured from the frame before it to the frame after,
-    so both neighbours are corrected from both sides and the lit frame along that motion (before: the lit frame
-    was a shot of its own, left as it is, and its neighbours took one side each)."""
+    the lit frame is corrected along it and no cut is reported; the global model corrects both neighbours from
+    both sides (before: the lit frame was a shot of its own, left as it is, its neighbours took one side each)."""
     from rsfix.video.corrector import Corrector
 
     clean, lit, truth, spec = _flashed()

@@ -18,6 +18,7 @@ global, ``full``          4: the robust check looks at the 3 pairs after the fra
                           (``trajectory`` ``auto`` or ``path``) 5 (:data:`rsfix.video.jello.REACH`)
 global, ``low``           1: its next neighbour (the check looks back only; ``auto`` is ``constant``)
 dense, ``full``           2: the next pair's flow is measured in a thread while a frame is corrected
+                          (3 beside a change of light that may be a flash: :mod:`rsfix.video.flash`)
 dense, ``low``            1
 ========================  =====================================================================
 
@@ -247,16 +248,18 @@ class _DenseRun:
             bridge, t0, t1 = self.measured[end].result()[1], self.frames[src][0].time_s, self.frames[end][0].time_s
             if bridge is not None:
                 flows = lit_flows(bridge, (cur.time_s - t0) / (t1 - t0), t0 - cur.time_s, t1 - cur.time_s)
-        else:  # a flash's bridge gives the velocity, not a view (two frames away, sampled through twice the flow)
-            src, nxt, across = self.source.get(k, k - 1), self.ahead.get(k, k + 1), []
-            if back is not None:
-                (across if k in self.source else flows).append(back.reversed(self.frames[src][0].time_s - cur.time_s))
-                neighbours += [] if k in self.source else [self.frames[src][0]]
-            ahead = self.measured[nxt].result()[1] if nxt < self.count and self.source.get(nxt, nxt - 1) == k else None
-            if ahead is not None:
-                (across if k in self.ahead else flows).append(ahead)
-                neighbours += [] if k in self.ahead else [self.frames[nxt][0]]
-            flows += across  # after the flows whose views are blended (one map each, in order)
+        else:
+            # beside a flash, its own side alone: the bridge's flow (two frames or more) as a neighbour's velocity
+            # was measured to lose up to 11 dB where its large displacement went wrong (docs/evaluation.md)
+            src, nxt = self.source.get(k, k - 1), self.ahead.get(k, k + 1)
+            if back is not None and k not in self.source:
+                neighbours.append(self.frames[src][0])
+                flows.append(back.reversed(self.frames[src][0].time_s - cur.time_s))
+            if nxt < self.count and nxt == k + 1 and self.source.get(nxt, k) == k:
+                ahead = self.measured[nxt].result()[1]
+                if ahead is not None:
+                    neighbours.append(self.frames[nxt][0])
+                    flows.append(ahead)
         _dense_frame(self.job, cur, neighbours, flows, k, self.write, bool(start), luma)
         self.index += 1
         needed = {self.source.get(j, j - 1) for j in self.frames if j > k} | set(self.lit.get(k + 1, ()))

@@ -159,14 +159,15 @@ class ShotDetector:
         score, moved = _match(prev, small)
         sudden = self._score is not None and self._score >= SUDDEN_FROM  # the pair before matched well
         cut = score < CUT_SCORE and (sudden or histogram_distance(prev, small) > CUT_HISTOGRAM)
-        light = not cut and _light_jump(prev, small)  # the view held, the light changed: its match still counts
+        jumped = _light_jump(prev, small)
+        light = not cut and jumped  # the view held, the light changed: its match still counts
         if lit is not None and (light or cut):  # the lit frame's match may collapse too (clipped detail)
             bridge = self._bridge(lit, small)
             if bridge:
                 return Boundary(bridge=bridge)
         if lit is not None and not cut:
             self._lit = (lit[0], lit[1] + 1, lit[2])  # the flash may still end
-        elif light:
+        elif jumped:  # (a flash may collapse the match too: clipped detail)
             self._lit = (prev, 1, list(self._changes))
         self._score = None if cut else score
         cut = cut or light
@@ -188,7 +189,7 @@ class ShotDetector:
         if _light_jump(before, small):
             return 0
         score, moved = _match(before, small)
-        if score < CUT_SCORE or histogram_distance(before, small) > CUT_HISTOGRAM:
+        if score < CUT_SCORE:  # (not the histogram: a pan over bright and dark changes it in two frames)
             return 0
         bridge = since + 1
         self._score, self._changes = score, changes

@@ -5,7 +5,8 @@ that measures the readout): for frame k, the bands of the pairs within :data:`RE
 give the path around it, with the known row time; output row y then comes from the source row y'
 whose read instant saw the content ``p(t_k + y' tau) - p(t_a)`` away (:func:`rsfix.rs.model.row_source_map`).
 Frames whose surroundings give too few bands (no texture, a cut on both sides) are left as they
-are.
+are.  Across a flash the bands are measured from the frame before it to the frame after (the path fits them
+as any pair's: each band has its two read instants).
 
 ``trajectory="auto"`` (the default) runs the per-frame tracker alongside and corrects a frame along
 the path only where :func:`path_explains` says the path is worth it (the motion changes within

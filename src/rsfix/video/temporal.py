@@ -20,7 +20,9 @@ Frame i is between pairs i-1 and i (its previous and next neighbour):
 The first and last frames of the clip, and of each shot, have one adjacent pair; their velocity
 is extrapolated along the line through that pair and the next one inward, when that is known.  A pair
 across a cut (:mod:`rsfix.video.cuts`) is never measured or used: each shot is corrected from
-its own frames, and the robust check looks only at pairs of the same shot.  Each pair's motion
+its own frames, and the robust check looks only at pairs of the same shot.  A flash is no cut: the motion
+from the frame before it to the frame after (:class:`~rsfix.video.cuts.Boundary`'s ``bridge``) is every pair's
+between them, each with its own displacement at that velocity.  Each pair's motion
 prefers the group of windows that agrees with the previous pair of the shot (a moving object
 does not take over; :func:`rsfix.motion.consensus.choose_group`).
 
