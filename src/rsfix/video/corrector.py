@@ -220,8 +220,8 @@ class _DenseRun:
             self._emit()
 
     def _bridge(self, src: int, end: int) -> None:
-        """Frame ``end`` ends a flash lit after frame ``src``: one shot; the two are each other's neighbours, and
-        the lit frames between take their flows from the flow between them (:mod:`rsfix.video.flash`)."""
+        """Frame ``end`` ends a flash lit after frame ``src``: one shot; the flow between the two (measured with
+        ``end``'s) gives the lit frames between theirs (:mod:`rsfix.video.flash`)."""
         self.source[end], self.ahead[src] = src, end
         for j in range(src + 1, end):
             self.lit[j] = (src, end)

@@ -1,8 +1,9 @@
 """A flash's frames in the dense model: their flows from the flow measured across them.
 
 A flash (:class:`rsfix.video.cuts.Boundary`'s ``bridge``) lights one frame or two: no flow is measured to or from
-them (brightness constancy fails), so the frame before the flash and the frame after it take each other as
-neighbours (the bridge), and each lit frame takes its flows from the bridge's: with the content moving at a
+them (brightness constancy fails), so the flow is measured from the frame before the flash to the frame after it
+(the bridge; those two frames keep their own side's neighbour: the bridge's flow as their velocity lost up to 11 dB
+where its displacement, two frames' worth, went wrong), and each lit frame takes its flows from the bridge's: with the content moving at a
 locally constant velocity, a point at q in the frame before is at ``q + a B(q)`` in a lit frame a share ``a`` of
 the bridge's interval later (B the bridge's flow), and at ``q + B(q)`` in the frame after.  So at the lit frame's
 pixel p, ``q ~ p - a B(p)`` and its flows are ``(1 - a) B(q)`` to the frame after and ``-a B(q)`` to the frame
