@@ -6,11 +6,16 @@ turn between the instants its rows were read: row ``r`` of frame ``k`` at video 
 (``docs/conventions.md``), so the band's increment runs from ``t_k + r tau`` to ``t_{k+1} + (r + dy) tau``,
 in gyro time that minus the offset.  The gyro's rates, turned into the camera's axes by one of the 24
 rotations among the signed axis permutations and less a constant bias, integrate over that interval to a
-turn ``theta``; through the pinhole's small-rotation flow (averaged over the band's columns, ``y`` the band's
-row from the centre, ``sx^2`` the columns' spread) the band moves
+turn ``theta``; through the pinhole's small-rotation flow (``y`` the band's row from the centre; ``dx`` the mean
+of the band's points, ``mx`` and ``mx2`` their mean column and squared column from the centre:
+:class:`rsfix.path.bands.BandColumns`) the band moves
 
-    dx = -f theta_y (1 + sx^2 / f^2) + y theta_z,   dy = f theta_x (1 + y^2 / f^2),
+    dx = -f theta_y (1 + mx2 / f^2) + y theta_z + mx y theta_x / f,   dy = f theta_x (1 + y^2 / f^2),
     roll = theta_z + y theta_y / f     (the band's halves, BandMotion.roll)
+
+(``dy`` is the points' median with the roll's tilt taken out: the flow at the centre column.)  The points' mean
+is exact where a median across the band held a share of the growth off-centre that depended on which points
+matched: with a fixed spread in its place the focal length came out low at wide lenses (-4.4 % at 88 degrees).
 
 For each axis mapping, offset and readout on a grid, focal length and bias are a linear least-squares fit
 (``f`` and ``f * bias``); the best is refined on finer grids and the uncertainties come from the curvature
@@ -33,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..path.bands import WORK_WIDTH_PX, measure_bands
+from ..path.bands import measure_bands
 from .read import GyroLog
 
 __all__ = ["GyroSync", "BandCheck", "AXIS_MAPPINGS", "synchronise", "band_observations", "band_check", "frame_turns",
@@ -161,7 +166,8 @@ class BandCheck:
 
 @dataclass(frozen=True)
 class _Bands:
-    """The bands of every usable pair: row from the centre ``y``, displacement, roll, and the pair's times."""
+    """The bands of every usable pair: row from the centre ``y``, displacement, roll, the mean column ``mx`` and
+    squared column ``mx2`` of the points ``dx`` averages (from the centre), and the pair's times."""
 
     row: np.ndarray
     y: np.ndarray
@@ -170,6 +176,8 @@ class _Bands:
     roll: np.ndarray
     t0: np.ndarray
     t1: np.ndarray
+    mx: np.ndarray
+    mx2: np.ndarray
     width: int
     height: int
     pairs: int
@@ -178,19 +186,21 @@ class _Bands:
 def band_observations(frames, times_s) -> _Bands:
     """Each pair's band displacements (``frames``: scan-oriented luma, ``times_s``: when each frame's first row
     is read, video clock)."""
-    rows, dx, dy, roll, t0, t1 = [], [], [], [], [], []
+    rows, dx, dy, roll, t0, t1, mx, mx2 = [], [], [], [], [], [], [], []
     prev, pairs = None, 0
     shape = None
     for f, t in zip(frames, times_s):
         shape = f.shape[:2]
         if prev is not None:
-            bm = measure_bands(prev[0], f)
+            bm = measure_bands(prev[0], f, columns=True)
             if bm is not None and bm.valid.sum() >= 3:
-                ok = bm.valid & np.isfinite(bm.roll if bm.roll is not None else bm.rows)
+                ok = bm.valid & np.isfinite(bm.roll) & np.isfinite(bm.columns.dx_px)
                 rows.append(bm.rows[ok])
-                dx.append(bm.displacements[ok, 0])
+                dx.append(bm.columns.dx_px[ok])
+                mx.append(bm.columns.x_px[ok])
+                mx2.append(bm.columns.x2_px2[ok])
                 dy.append(bm.displacements[ok, 1])
-                roll.append(bm.roll[ok] if bm.roll is not None else np.full(ok.sum(), np.nan))
+                roll.append(bm.roll[ok])
                 t0.append(np.full(ok.sum(), prev[1]))
                 t1.append(np.full(ok.sum(), float(t)))
                 pairs += 1
@@ -198,7 +208,8 @@ def band_observations(frames, times_s) -> _Bands:
     h, w = shape if shape is not None else (0, 0)
     cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0))
     row = cat(rows)
-    return _Bands(row, row - (h - 1) / 2, cat(dx), cat(dy), cat(roll), cat(t0), cat(t1), w, h, pairs)
+    return _Bands(row, row - (h - 1) / 2, cat(dx), cat(dy), cat(roll), cat(t0), cat(t1), cat(mx), cat(mx2), w, h,
+                  pairs)
 
 
 def _cumulative(log: GyroLog) -> np.ndarray:
@@ -234,25 +245,11 @@ def _turns(b: _Bands, log: GyroLog, cum: np.ndarray, shift_s: float, row_time_s:
     return d, e - a
 
 
-def _column_spread(width: int, height: int, points: int = 12) -> float:
-    """The median squared distance (px^2) from the centre of the columns :func:`rsfix.path.bands.measure_bands`
-    samples across a band (``points`` evenly spaced between its margins: its window and 2 px, on its reduced
-    copy for wide frames): a band's displacement is their median, and the flow's growth off-centre is x^2."""
-    scale = 1.0
-    while width / scale > WORK_WIDTH_PX:
-        scale *= 2.0
-    w, h = width / scale, height / scale
-    margin = max(15, int(min(h, w) // 24) | 1) + 2
-    half = (w - 1 - 2 * margin) / 2 * scale
-    return float(np.median(np.linspace(-half, half, points) ** 2))
-
-
 def _system(b: _Bands, theta: np.ndarray, dt: np.ndarray, f_prev: float | None):
     """The least-squares system ``A p = L`` for turns ``theta`` (K, n, 3) in camera axes (K mappings at once):
     ``A`` (K, m, 4), ``L`` (K, m); unknowns f, f*bias_x, f*bias_y, bias_z (camera axes); ``f_prev`` in the
-    wide-angle terms (None: the narrow-angle model)."""
-    sx2 = _column_spread(b.width, b.height)
-    gx = 1.0 + (sx2 / f_prev ** 2 if f_prev else 0.0)
+    wide-angle terms of ``dy`` and the roll (None: the narrow-angle model)."""
+    gx = 1.0 + (b.mx2 / f_prev ** 2 if f_prev else 0.0)
     gy = 1.0 + (b.y ** 2 / f_prev ** 2 if f_prev else 0.0)
     ry = b.y / f_prev if f_prev else 0.0 * b.y
     s = b.width / 4.0  # the roll's weight: radians as pixels at a quarter width
@@ -262,7 +259,7 @@ def _system(b: _Bands, theta: np.ndarray, dt: np.ndarray, f_prev: float | None):
     ax = np.stack(np.broadcast_arrays(-theta[..., 1] * gx, zero, dt * gx, -b.y * dt), -1)
     ay = np.stack(np.broadcast_arrays(theta[..., 0] * gy, -dt * gy, zero, zero), -1)
     ar = np.broadcast_to(np.stack([zero, zero, zero, -dt], -1)[has] * s, (k, int(has.sum()), 4))
-    lx = b.dx - b.y * theta[..., 2]
+    lx = b.dx - b.y * theta[..., 2] - (b.mx * b.y / f_prev * theta[..., 0] if f_prev else 0.0)
     ly = b.dy * one
     lr = (b.roll - theta[..., 2] - ry * theta[..., 1])[:, has] * s
     return np.concatenate([ax, ay, ar], 1), np.concatenate([lx, ly, lr], 1)
@@ -414,8 +411,8 @@ def _valley(b: _Bands, log: GyroLog, cum, m, shift: float, period_s: float, foca
 
 def _select(b: _Bands, keep: np.ndarray) -> _Bands:
     """The bands ``keep`` says."""
-    return _Bands(b.row[keep], b.y[keep], b.dx[keep], b.dy[keep], b.roll[keep], b.t0[keep], b.t1[keep], b.width,
-                  b.height, len(np.unique(b.t0[keep])))
+    return _Bands(b.row[keep], b.y[keep], b.dx[keep], b.dy[keep], b.roll[keep], b.t0[keep], b.t1[keep], b.mx[keep],
+                  b.mx2[keep], b.width, b.height, len(np.unique(b.t0[keep])))
 
 
 def _covered(b: _Bands, log: GyroLog, period_s: float) -> _Bands:

@@ -11,7 +11,7 @@ import numpy as np
 from ..image.pyramid import Pyramid
 from ..motion.coarse import coarse_displacement
 
-__all__ = ["BandMotion", "measure_bands", "reduce_for_bands", "BANDS"]
+__all__ = ["BandMotion", "BandColumns", "measure_bands", "reduce_for_bands", "BANDS"]
 
 #: Bands of rows per frame.
 BANDS = 8
@@ -20,16 +20,37 @@ WORK_WIDTH_PX = 640
 
 
 @dataclass(frozen=True)
+class BandColumns:
+    """Per band, the points kept across it (those near a parabola in x fitted to their dx) and where they lie:
+    their mean ``dx_px``, and their mean column ``x_px`` and squared column ``x2_px2`` from the frame's centre
+    column (NaN where too few are kept; :func:`measure_bands` with ``columns=True``).
+
+    A turn ``theta`` moves content at ``(x, y)`` from the centre of a pinhole of focal length ``f`` by
+    ``dx = -f theta_y (1 + x^2 / f^2) + y theta_z + x y theta_x / f`` (to first order in the angle), a
+    parabola across a band whose ends lie several px from its middle at a wide lens.  The mean of the points
+    is that flow at their mean ``x`` and ``x^2`` exactly, where a median across the band (its
+    ``displacements``) stands for a share of the growth off-centre that depends on which points matched.
+    """
+
+    dx_px: np.ndarray
+    x_px: np.ndarray
+    x2_px2: np.ndarray
+
+
+@dataclass(frozen=True)
 class BandMotion:
     """Per band of one pair: centre row (in the first frame), displacement (dx, dy) in px, and validity; and
     ``roll``, the roll angle (rad) the band's left and right halves show between the frames,
     ``-(dy_right - dy_left) / (x_right - x_left)`` (NaN where a half has too few points;
-    ``docs/conventions.md``)."""
+    ``docs/conventions.md``); ``columns``: the points' mean dx and where they lie (:class:`BandColumns`; None
+    unless asked).
+    """
 
     rows: np.ndarray
     displacements: np.ndarray
     valid: np.ndarray
     roll: np.ndarray | None = None
+    columns: BandColumns | None = None
 
 
 def reduce_for_bands(image) -> tuple[np.ndarray, float]:
@@ -41,14 +62,16 @@ def reduce_for_bands(image) -> tuple[np.ndarray, float]:
 
 
 def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points: int = 12, *,
-                  reduced=None, guess_px: tuple[float, float] | None = None) -> BandMotion | None:
+                  reduced=None, guess_px: tuple[float, float] | None = None,
+                  columns: bool = False) -> BandMotion | None:
     """Each band's median LK displacement over ``points`` points across its centre row (None: no match).
 
     Rows and displacements are in the frames' pixels; frames wider than :data:`WORK_WIDTH_PX` are
     measured on a half-size copy (or smaller) for speed.  ``reduced``: both frames'
     :func:`reduce_for_bands`, if the caller has them (video reduces each frame once for two pairs).
     ``guess_px``: the pair's displacement if already measured (the video tracker's), which replaces
-    the coarse stage as the points' start.
+    the coarse stage as the points' start.  ``columns``: also each band's :class:`BandColumns` (the gyro
+    sync's; about 0.1 ms a pair).
     """
     (a, scale), (b, _) = reduced if reduced is not None else (reduce_for_bands(prev), reduce_for_bands(curr))
     h, w = a.shape
@@ -90,8 +113,51 @@ def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points
     valid = (ok.sum(axis=1) >= need) & (close.sum(axis=1) >= need)
     disp[~valid] = np.nan
     roll = _halves_roll(d, close & valid[:, None], xs, half)
+    cols = None
+    if columns:
+        cols = _columns(d[..., 0], ok & valid[:, None], close, xs - xc, need, scale, _x_precision(a, xs, rows, win))
     # a pyramid level's pixel (x, y) covers the frame's (2x + 0.5, 2y + 0.5)
-    return BandMotion((rows + 0.5) * scale - 0.5, disp * scale, valid, roll)
+    return BandMotion((rows + 0.5) * scale - 0.5, disp * scale, valid, roll, cols)
+
+
+def _x_precision(image: np.ndarray, xs: np.ndarray, rows: np.ndarray, win: int) -> np.ndarray:
+    """How precisely LK places each point (``xs`` across each of ``rows``) in x: ``1 / [G^-1]_xx``, ``G`` the
+    structure tensor of ``image`` over the point's window, (B, P) (its noise's variance is about the image's over
+    this).  A band's points differ by 4x in their error where its texture does."""
+    g = image.astype(np.float32)
+    gx, gy = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3) / 8, cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3) / 8
+    yi = np.clip(np.round(rows).astype(int), 0, g.shape[0] - 1)[:, None]
+    xi = np.clip(np.round(xs).astype(int), 0, g.shape[1] - 1)[None, :]
+    sxx, syy, sxy = (cv2.boxFilter(m, -1, (win, win))[yi, xi].astype(np.float64) for m in (gx * gx, gy * gy, gx * gy))
+    return np.maximum(sxx * syy - sxy ** 2, 0.0) / np.maximum(syy, 1e-9)
+
+
+def _columns(dx: np.ndarray, use: np.ndarray, close: np.ndarray, u: np.ndarray, need: int, scale: float,
+             precision: np.ndarray) -> BandColumns:
+    """The :class:`BandColumns` of bands whose points' dx (B, P) lie at columns ``u`` (P,) from the centre
+    (reduced pixels, ``scale`` the reduction), each weighed by its ``precision`` (B, P: :func:`_x_precision`).
+
+    A parabola ``c + a u + b u^2`` is fitted to the points ``close`` selects (those near the band's median: a
+    point's LK error is heavy-tailed), then twice more to the points of ``use`` within three times the pair's
+    robust spread of it (at least 0.1 px, at most ``1 + 0.05 |c|``); the last kept are averaged, weighed.  A
+    weighted mean of the flow is the flow at the weighted mean ``u`` and ``u^2``, whichever points are kept.
+    Vectorised over the bands."""
+    s = max(float(np.abs(u).max()), 1.0)
+    x = np.stack([np.ones_like(u), u / s, (u / s) ** 2], -1)  # (P, 3), scaled for conditioning
+    v = np.where(use, dx, 0.0)
+    w = (close & use) * precision
+    for _ in range(3):
+        wx = w[..., None] * x  # (B, P, 3)
+        rhs = (wx * v[..., None]).sum(axis=1)[..., None]
+        coef = np.linalg.solve(wx.transpose(0, 2, 1) @ x + 1e-9 * np.eye(3), rhs)[..., 0]
+        r = np.abs(v - coef @ x.T)
+        spread = 1.4826 * np.median(r[w > 0]) if (w > 0).any() else 0.0  # robustly, over the pair's points
+        w = (use & (r < np.minimum(1.0 + 0.05 * np.abs(coef[:, :1]), max(3.0 * spread, 0.1)))) * precision
+    n, total = (w > 0).sum(axis=1), w.sum(axis=1)
+    with np.errstate(all="ignore"):  # a band with too few kept: NaN
+        mean = np.stack([(v * w).sum(axis=1), w @ u, w @ (u * u)], -1) / total[:, None]
+    mean[(n < need) | ~(total > 0)] = np.nan
+    return BandColumns(mean[:, 0] * scale, mean[:, 1] * scale, mean[:, 2] * scale ** 2)
 
 
 def _medians(values: np.ndarray, use: np.ndarray) -> np.ndarray:
