@@ -57,6 +57,26 @@ def test_a_shaking_turning_camera_is_synchronised(scene):
     assert s.match > 0.95 and s.to_json()["offset_ms"] == pytest.approx(s.offset_s * 1e3, abs=1e-3)
 
 
+def test_a_wide_lens_focal_length_is_found(scene):
+    """An 88-degree lens, where a band's flow grows off-centre by a quarter across it and a turn's image motion is
+    ``theta (f + m / f)``: the focal length within 3 % (issue #34), with the offset within 1 ms, the axes and the
+    readout within 0.02 of the frame period.  (The clip ``benchmarks/gyro_sync.py --seed 4`` draws, rounded, its
+    first 30 frames: a median displacement modelled at a fixed column spread, with the wide-angle terms iterated
+    about a fixed point, said -4.1 % here; now +0.4 %.)"""
+    f = focal_from_fov(W, 87.72)
+    tones = ((10.79, (0.26, 0.69, 0.5), 5.23), (6.9, (-0.92, -0.58, 0.54), 5.9), (5.33, (-0.98, 0.94, -0.34), 5.66))
+    cam = RotatingCamera((5.0, -11.0, -0.1), f, shake=tones)
+    axes = AXIS_MAPPINGS[16]
+    imu = ImuSetup(axes=tuple(map(tuple, axes)), offset_s=-0.0026, rate_hz=600.0, noise_rad_s=0.01,
+                   bias_rad_s=(0.0183, -0.006, -0.011), jitter_s=1e-4)
+    clip = _clip(scene, cam, 0.756, 30)
+    s = synchronise(clip, np.arange(30) / F, simulated_log(cam, -0.5, 30 / F + 0.5, imu, seed=4))
+    assert s.synced, s.reason
+    assert abs(s.focal_px / f - 1) < 0.03, (s.focal_px, f)
+    assert abs(s.offset_s + 0.0026) < 0.001 and abs(s.readout_fraction - 0.756) < 0.02, (s.offset_s, s.readout_fraction)
+    np.testing.assert_array_equal(s.axes, axes)
+
+
 def test_what_cannot_be_synchronised_says_so(scene):
     """A still camera shows too little motion; a log of another camera's motion does not explain the footage."""
     f = focal_from_fov(W, 70.0)

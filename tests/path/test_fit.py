@@ -88,3 +88,33 @@ def test_a_pinholes_growth_is_part_of_the_path():
     grown = fit_path(t1 + rows * tau, t2 + rows * tau, bands[:, 3:5], F, roll=roll, growth=(lever, 1 / f ** 2))
     flat = fit_path(t1 + rows * tau, t2 + rows * tau, bands[:, 3:5], F, roll=roll)
     assert grown.residual_px < 1.1 * base < 0.04 and flat.residual_px > 5 * base
+
+
+def _bent(img: np.ndarray, c: float, a: float, b: float) -> np.ndarray:
+    """``img`` with the content at column ``x`` moved right by ``c + a u + b u^2`` (``u`` from the centre
+    column), exactly: each output column's source found from the quadratic."""
+    h, w = img.shape
+    xc = (w - 1) / 2
+    up = np.arange(w) - xc  # output columns
+    u = (-(1 + a) + np.sqrt((1 + a) ** 2 - 4 * b * (c - up))) / (2 * b)
+    map_x = np.broadcast_to((u + xc).astype(np.float32), (h, w))
+    map_y = np.broadcast_to(np.arange(h, dtype=np.float32)[:, None], (h, w))
+    return cv2.remap(img, np.ascontiguousarray(map_x), np.ascontiguousarray(map_y), cv2.INTER_CUBIC,
+                     borderMode=cv2.BORDER_REFLECT)
+
+
+def test_band_columns_say_where_the_points_they_average_lie():
+    """A turn through a wide lens moves a band's content by a parabola in x (``-f theta_y (1 + x^2 / f^2)``, a tilt
+    ``x y theta_x / f``): a band's :class:`BandColumns` is that motion at the mean column and squared column of
+    the points it kept, whichever those are (the gyro sync's model of a band, exact for any of them): within
+    0.025 px here, where the parabola's ends lie 2.5-4 px from its middle.  (The median across the band,
+    ``displacements``, held about half the growth the points' mean says, with no place to model it at.)"""
+    img = textured((240, 320), seed=7, channels=1)
+    for c, a, b in ((3.0, 0.0, 2.5 / 140 ** 2), (-2.0, 0.01, -4.0 / 140 ** 2), (4.0, -0.015, 3.0 / 140 ** 2)):
+        bm = measure_bands(img, _bent(img, c, a, b), columns=True)
+        cols = bm.columns
+        assert np.isfinite(cols.dx_px).sum() >= 7
+        want = c + a * cols.x_px + b * cols.x2_px2
+        assert np.nanmax(np.abs(cols.dx_px - want)) < 0.05, (cols.dx_px - want)
+        assert np.nanmin(cols.x2_px2) > 2000  # points across the band, not only its middle
+    assert measure_bands(img, img).columns is None  # only where asked

@@ -247,21 +247,25 @@ def _turns(b: _Bands, log: GyroLog, cum: np.ndarray, shift_s: float, row_time_s:
 
 def _system(b: _Bands, theta: np.ndarray, dt: np.ndarray, f_prev: float | None):
     """The least-squares system ``A p = L`` for turns ``theta`` (K, n, 3) in camera axes (K mappings at once):
-    ``A`` (K, m, 4), ``L`` (K, m); unknowns f, f*bias_x, f*bias_y, bias_z (camera axes); ``f_prev`` in the
-    wide-angle terms of ``dy`` and the roll (None: the narrow-angle model)."""
-    gx = 1.0 + (b.mx2 / f_prev ** 2 if f_prev else 0.0)
-    gy = 1.0 + (b.y ** 2 / f_prev ** 2 if f_prev else 0.0)
-    ry = b.y / f_prev if f_prev else 0.0 * b.y
+    ``A`` (K, m, 4), ``L`` (K, m); unknowns f, f*bias_x, f*bias_y, bias_z (camera axes).
+
+    ``f_prev``: the wide-angle terms linearised about that focal length (None: left out, the narrow-angle
+    model).  They make a band's motion ``theta (f + m / f)`` (``m`` its ``mx2`` or ``y^2``), and the roll's
+    ``y theta_y / f``: Newton's step, ``f + m / f ~ f (1 - m / f_prev^2) + 2 m / f_prev``, converges in two or
+    three (a step that held ``m / f_prev^2`` fixed took ``1 + m / f^2`` of ``f`` as known and converged by a
+    factor of about 0.5 a step at 88 degrees: three left the focal length 1-2 % high)."""
+    inv = 1.0 / f_prev if f_prev else 0.0
+    rx, ry = b.mx2 * inv ** 2, b.y ** 2 * inv ** 2
     s = b.width / 4.0  # the roll's weight: radians as pixels at a quarter width
     has = np.isfinite(b.roll)
-    k = theta.shape[0]
-    zero, one = np.zeros_like(dt), np.ones((k, 1))
-    ax = np.stack(np.broadcast_arrays(-theta[..., 1] * gx, zero, dt * gx, -b.y * dt), -1)
-    ay = np.stack(np.broadcast_arrays(theta[..., 0] * gy, -dt * gy, zero, zero), -1)
-    ar = np.broadcast_to(np.stack([zero, zero, zero, -dt], -1)[has] * s, (k, int(has.sum()), 4))
-    lx = b.dx - b.y * theta[..., 2] - (b.mx * b.y / f_prev * theta[..., 0] if f_prev else 0.0)
-    ly = b.dy * one
-    lr = (b.roll - theta[..., 2] - ry * theta[..., 1])[:, has] * s
+    zero = np.zeros_like(dt)
+    tx, ty, tz = theta[..., 0], theta[..., 1], theta[..., 2]
+    ax = np.stack(np.broadcast_arrays(-ty * (1 - rx), zero, dt * (1 + rx), -b.y * dt), -1)
+    ay = np.stack(np.broadcast_arrays(tx * (1 - ry), -dt * (1 + ry), zero, zero), -1)
+    ar = np.stack(np.broadcast_arrays(-b.y * ty * inv ** 2, zero, -b.y * dt * inv ** 2, -dt), -1)[:, has] * s
+    lx = b.dx - b.y * tz - b.mx * b.y * inv * tx + 2 * ty * b.mx2 * inv
+    ly = b.dy - 2 * tx * b.y ** 2 * inv
+    lr = (b.roll - tz - 2 * b.y * ty * inv)[:, has] * s
     return np.concatenate([ax, ay, ar], 1), np.concatenate([lx, ly, lr], 1)
 
 
