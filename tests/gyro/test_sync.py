@@ -62,7 +62,7 @@ def test_a_wide_lens_focal_length_is_found(scene):
     ``theta (f + m / f)``: the focal length within 3 % (issue #34), with the offset within 1 ms, the axes and the
     readout within 0.02 of the frame period.  (The clip ``benchmarks/gyro_sync.py --seed 4`` draws, rounded, its
     first 30 frames: a median displacement modelled at a fixed column spread, with the wide-angle terms iterated
-    about a fixed point, said -4.1 % here; now +0.4 %.)"""
+    about a fixed point, said -4.1 % here; now +0.6 %.)"""
     f = focal_from_fov(W, 87.72)
     tones = ((10.79, (0.26, 0.69, 0.5), 5.23), (6.9, (-0.92, -0.58, 0.54), 5.9), (5.33, (-0.98, 0.94, -0.34), 5.66))
     cam = RotatingCamera((5.0, -11.0, -0.1), f, shake=tones)

@@ -6,9 +6,9 @@ turn between the instants its rows were read: row ``r`` of frame ``k`` at video 
 (``docs/conventions.md``), so the band's increment runs from ``t_k + r tau`` to ``t_{k+1} + (r + dy) tau``,
 in gyro time that minus the offset.  The gyro's rates, turned into the camera's axes by one of the 24
 rotations among the signed axis permutations and less a constant bias, integrate over that interval to a
-turn ``theta``; through the pinhole's small-rotation flow (``y`` the band's row from the centre; ``dx`` the mean
-of the band's points, ``mx`` and ``mx2`` their mean column and squared column from the centre:
-:class:`rsfix.path.bands.BandColumns`) the band moves
+turn ``theta``; through the pinhole's small-rotation flow (``y`` the band's row from the centre; ``dx`` a weighted
+mean of the band's points, ``mx`` and ``mx2`` their weighted mean column, about 0, and squared column from the
+centre: :class:`rsfix.path.bands.BandColumns`) the band moves
 
     dx = -f theta_y (1 + mx2 / f^2) + y theta_z + mx y theta_x / f,   dy = f theta_x (1 + y^2 / f^2),
     roll = theta_z + y theta_y / f     (the band's halves, BandMotion.roll)

@@ -21,14 +21,14 @@ WORK_WIDTH_PX = 640
 
 @dataclass(frozen=True)
 class BandColumns:
-    """Per band, the points kept across it (those near a parabola in x fitted to their dx) and where they lie:
-    their mean ``dx_px``, and their mean column ``x_px`` and squared column ``x2_px2`` from the frame's centre
-    column (NaN where too few are kept; :func:`measure_bands` with ``columns=True``).
+    """Per band, a weighted mean of the points it kept (those near its median) and where they lie: their mean
+    ``dx_px``, and their mean column ``x_px`` (about 0: :func:`_columns`) and squared column ``x2_px2`` from the
+    frame's centre column (NaN where too few are kept; :func:`measure_bands` with ``columns=True``).
 
     A turn ``theta`` moves content at ``(x, y)`` from the centre of a pinhole of focal length ``f`` by
     ``dx = -f theta_y (1 + x^2 / f^2) + y theta_z + x y theta_x / f`` (to first order in the angle), a
-    parabola across a band whose ends lie several px from its middle at a wide lens.  The mean of the points
-    is that flow at their mean ``x`` and ``x^2`` exactly, where a median across the band (its
+    parabola across a band whose ends lie several px from its middle at a wide lens.  A weighted mean of the
+    points is that flow at their weighted mean ``x`` and ``x^2`` exactly, where a median across the band (its
     ``displacements``) stands for a share of the growth off-centre that depends on which points matched.
     """
 
@@ -115,7 +115,7 @@ def measure_bands(prev: np.ndarray, curr: np.ndarray, bands: int = BANDS, points
     roll = _halves_roll(d, close & valid[:, None], xs, half)
     cols = None
     if columns:
-        cols = _columns(d[..., 0], ok & valid[:, None], close, xs - xc, need, scale, _x_precision(a, xs, rows, win))
+        cols = _columns(d[..., 0], close & valid[:, None], xs - xc, need, scale, _x_precision(a, xs, rows, win))
     # a pyramid level's pixel (x, y) covers the frame's (2x + 0.5, 2y + 0.5)
     return BandMotion((rows + 0.5) * scale - 0.5, disp * scale, valid, roll, cols)
 
@@ -132,30 +132,24 @@ def _x_precision(image: np.ndarray, xs: np.ndarray, rows: np.ndarray, win: int) 
     return np.maximum(sxx * syy - sxy ** 2, 0.0) / np.maximum(syy, 1e-9)
 
 
-def _columns(dx: np.ndarray, use: np.ndarray, close: np.ndarray, u: np.ndarray, need: int, scale: float,
+def _columns(dx: np.ndarray, keep: np.ndarray, u: np.ndarray, need: int, scale: float,
              precision: np.ndarray) -> BandColumns:
     """The :class:`BandColumns` of bands whose points' dx (B, P) lie at columns ``u`` (P,) from the centre
-    (reduced pixels, ``scale`` the reduction), each weighed by its ``precision`` (B, P: :func:`_x_precision`).
+    (reduced pixels, ``scale`` the reduction): the weighted mean of the points ``keep`` (B, P) selects.
 
-    A parabola ``c + a u + b u^2`` is fitted to the points ``close`` selects (those near the band's median: a
-    point's LK error is heavy-tailed), then twice more to the points of ``use`` within three times the pair's
-    robust spread of it (at least 0.1 px, at most ``1 + 0.05 |c|``); the last kept are averaged, weighed.  A
-    weighted mean of the flow is the flow at the weighted mean ``u`` and ``u^2``, whichever points are kept.
-    Vectorised over the bands."""
-    s = max(float(np.abs(u).max()), 1.0)
-    x = np.stack([np.ones_like(u), u / s, (u / s) ** 2], -1)  # (P, 3), scaled for conditioning
-    v = np.where(use, dx, 0.0)
-    w = (close & use) * precision
-    for _ in range(3):
-        wx = w[..., None] * x  # (B, P, 3)
-        rhs = (wx * v[..., None]).sum(axis=1)[..., None]
-        coef = np.linalg.solve(wx.transpose(0, 2, 1) @ x + 1e-9 * np.eye(3), rhs)[..., 0]
-        r = np.abs(v - coef @ x.T)
-        spread = 1.4826 * np.median(r[w > 0]) if (w > 0).any() else 0.0  # robustly, over the pair's points
-        w = (use & (r < np.minimum(1.0 + 0.05 * np.abs(coef[:, :1]), max(3.0 * spread, 0.1)))) * precision
+    Each point is weighed by its ``precision`` (:func:`_x_precision`), levelled off at four times the pair's
+    median (where the image's noise no longer limits it), and by ``1 - lambda u`` (``lambda`` per band), which
+    brings the weighted mean column to the centre: the dx's tilt across the band, ``x y theta_x / f`` or
+    whatever else tilts it in real footage (a lens's distortion, parallax), then drops out.  Any weights keep the
+    mean exact: the flow at the weighted mean ``u`` and ``u^2``.  Vectorised over the bands."""
+    p0 = 4.0 * float(np.median(precision[keep])) if keep.any() else 1.0
+    w = keep * (precision / (1.0 + precision / max(p0, 1e-12)))
+    with np.errstate(all="ignore"):
+        lam = np.nan_to_num((w @ u) / (w @ (u * u)))
+    w = w * np.clip(1.0 - lam[:, None] * u, 0.0, None)
     n, total = (w > 0).sum(axis=1), w.sum(axis=1)
     with np.errstate(all="ignore"):  # a band with too few kept: NaN
-        mean = np.stack([(v * w).sum(axis=1), w @ u, w @ (u * u)], -1) / total[:, None]
+        mean = np.stack([(np.where(keep, dx, 0.0) * w).sum(axis=1), w @ u, w @ (u * u)], -1) / total[:, None]
     mean[(n < need) | ~(total > 0)] = np.nan
     return BandColumns(mean[:, 0] * scale, mean[:, 1] * scale, mean[:, 2] * scale ** 2)
 
@@ -189,3 +183,4 @@ def _halves_roll(d: np.ndarray, use: np.ndarray, xs: np.ndarray, need: int) -> n
         out = -(yb - ya) / (xb - xa)
     out[(na < need) | (nb < need)] = np.nan
     return out
+
