@@ -21,6 +21,15 @@ max-heromode.mp4``):
 
 Readout about 0 after the undo (and the control found) means HyperSmooth corrected the rolling shutter as well:
 the frames are global-shutter views, and there is nothing left for rsfix to undo and redo.
+
+Measured on ``max-heromode.mp4`` (GoPro MAX, 315 frames, SROT 20.6 ms = 0.62 of the frame period; about 4.5 min
+on 2 shared cores): the best convention is ``conj C (x) conj I`` with the axes as stored (shift R^2 0.976 / 0.981;
+CORI alone at best 0.46 / 0.31).  The undone frames follow CORI (R^2 0.993 / 0.988, scale 588 / 604 px for the
+590 px pinhole).  The raw gyro synchronises with them at -17.61 ms (+- 0.04), match R^2 0.934, and the readout it
+prefers is 0.008 of the frame period (rows bottom to top: 0.003): about 0.39 would be left if the stored rows were
+the sensor's (0.62 over the 1.6 zoom).  With the "NO-EIS" lens: -17.55 ms, match 0.937, -0.019 / -0.001.  The
+control finds a rolling shutter of 0.5 put back at 0.473 (+- 0.015) and one of 0.2 at 0.178 (+- 0.014).  With
+``--zoom 1.0`` the undone view shows the borders IORI turns in, and the match falls to 0.76.
 """
 
 from __future__ import annotations
