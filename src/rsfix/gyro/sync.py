@@ -270,16 +270,20 @@ def _system(b: _Bands, theta: np.ndarray, dt: np.ndarray, f_prev: float | None):
     model).  They make a band's motion ``theta (f + m / f)`` (``m`` its ``mx2`` or ``y^2``), and the roll's
     ``y theta_y / f``: Newton's step, ``f + m / f ~ f (1 - m / f_prev^2) + 2 m / f_prev``, converges in two or
     three (a step that held ``m / f_prev^2`` fixed took ``1 + m / f^2`` of ``f`` as known and converged by a
-    factor of about 0.5 a step at 88 degrees: three left the focal length 1-2 % high)."""
+    factor of about 0.5 a step at 88 degrees: three left the focal length 1-2 % high).  The bias's own wide-angle
+    terms are left out: a gyro's bias (at most a few degrees a second) grows off-centre by a small fraction of a
+    pixel a frame, while a translation the gyro does not see (the camera moving past a near scene) moves every band
+    alike, and the constant terms then take it without a growth it does not have (with it, 400 px/s of such motion
+    put the focal length 4.6 % off and the readout 0.06)."""
     inv = 1.0 / f_prev if f_prev else 0.0
     rx, ry = b.mx2 * inv ** 2, b.y ** 2 * inv ** 2
     s = b.width / 4.0  # the roll's weight: radians as pixels at a quarter width
     has = np.isfinite(b.roll)
     zero = np.zeros_like(dt)
     tx, ty, tz = theta[..., 0], theta[..., 1], theta[..., 2]
-    ax = np.stack(np.broadcast_arrays(-ty * (1 - rx), zero, dt * (1 + rx), -b.y * dt), -1)
-    ay = np.stack(np.broadcast_arrays(tx * (1 - ry), -dt * (1 + ry), zero, zero), -1)
-    ar = np.stack(np.broadcast_arrays(-b.y * ty * inv ** 2, zero, -b.y * dt * inv ** 2, -dt), -1)[:, has] * s
+    ax = np.stack(np.broadcast_arrays(-ty * (1 - rx), zero, dt, -b.y * dt), -1)
+    ay = np.stack(np.broadcast_arrays(tx * (1 - ry), -dt, zero, zero), -1)
+    ar = np.stack(np.broadcast_arrays(-b.y * ty * inv ** 2, zero, zero, -dt), -1)[:, has] * s
     lx = b.dx - b.y * tz - b.mx * b.y * inv * tx + 2 * ty * b.mx2 * inv
     ly = b.dy - 2 * tx * b.y ** 2 * inv
     lr = (b.roll - tz - 2 * b.y * ty * inv)[:, has] * s
