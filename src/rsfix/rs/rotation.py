@@ -183,8 +183,8 @@ def _upsample(grid: np.ndarray, w: int, h: int, step: int = MAP_STEP_PX) -> np.n
 @dataclass(frozen=True)
 class RotationFit:
     """:func:`fit_rotation`'s result: ``rotation`` ``(r_x, r_y, r_r)``, the lens's growth terms ``(a, b)`` (the
-    flow's ``a x^2 + b x y``, ``a x y + b y^2``; ``(r_x, r_y) / f^2`` for a pinhole; zero unless fitted) and
-    the RMS residual (px/s)."""
+    flow's ``a x^2 + b x y``, ``a x y + b y^2``; ``(r_x, r_y) / f^2`` for a pinhole; zero unless fitted:
+    ``growth_fitted``) and the RMS residual (px/s)."""
 
     rotation: tuple[float, float, float]
     growth: tuple[float, float]
@@ -192,6 +192,7 @@ class RotationFit:
     expansion: float = 0.0
     focal_px: float | None = None
     sheared: bool = False
+    growth_fitted: bool = False
 
     def at(self, x, y) -> tuple[np.ndarray, np.ndarray]:
         """The fitted field (px/s) at pixels ``(x, y)`` measured from the centre, expansion included."""
@@ -236,7 +237,7 @@ def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: 
     free = free and not sheared
     return RotationFit((float(sol[0]), float(sol[1]), float(sol[2])),
                        (float(sol[4]), float(sol[5])) if free else (0.0, 0.0), rms, float(sol[3]), focal_px,
-                       sheared)
+                       sheared, free)
 
 
 def _design(x: np.ndarray, y: np.ndarray, focal_px: float | None, growth: bool) -> np.ndarray:
@@ -337,11 +338,12 @@ class FocalEstimate:
     """The lens's focal length from the growth of pan and tilt flows off-centre, over many pairs.
 
     Each pair's :class:`RotationFit` (with ``growth``) gives ``(a, b) = (r_x, r_y) g``, ``g = 1 / f^2``; ``g`` is
-    their least-squares fit over the pairs so far.  It is known (:attr:`focal_px`) once the pans add up to
-    :data:`MIN_PAN_PX`, or, on fewer or smaller pans (a short clip, a wide lens: small pans in pixels), once ``g``
-    stands :data:`MIN_FOCAL_SIGMA` standard errors above zero by the pairs' own scatter (at least
-    :data:`MIN_FOCAL_PAIRS` of them); and ``g`` gives a field of view from 20 to 150 degrees over ``width``;
-    otherwise None (a camera that translates, or too little pan to tell).
+    their least-squares fit over the pairs so far (pairs whose fit had no growth terms free say nothing of it).  It
+    is known (:attr:`focal_px`) once the pans add up to :data:`MIN_PAN_PX`, or, on fewer or smaller pans (a short
+    clip, a wide lens: small pans in pixels), once ``g`` stands clear of zero by the pairs' own scatter: a one-sided
+    test at 0.5 % (Student's t over the effective pair count less one, at least :data:`MIN_FOCAL_SIGMA` standard
+    errors; :data:`MIN_FOCAL_PAIRS` pairs or more); and ``g`` gives a field of view from 20 to 150 degrees over
+    ``width``; otherwise None (a camera that translates, or too little pan to tell).
     """
 
     def __init__(self, width: int) -> None:
@@ -351,7 +353,7 @@ class FocalEstimate:
         self._pairs: list[tuple[float, float]] = []  # each pair's own g and its weight
 
     def add(self, fit: RotationFit | None, dt_s: float) -> None:
-        if fit is None or fit.sheared:
+        if fit is None or fit.sheared or not fit.growth_fitted:
             return
         (rx, ry, _), (a, b) = fit.rotation, fit.growth
         w = (rx * rx + ry * ry) * dt_s * dt_s
@@ -368,7 +370,11 @@ class FocalEstimate:
         g = self.num / self.den
         n_eff = w.sum() ** 2 / (w * w).sum()
         var = float(np.sum(w * (g_i - g) ** 2) / w.sum()) / max(n_eff - 1.0, 1.0)
-        return bool(g > MIN_FOCAL_SIGMA * np.sqrt(var))
+        dof = n_eff - 1.0
+        if dof < 1.0:
+            return False
+        critical = max(MIN_FOCAL_SIGMA, float(np.interp(dof, np.arange(1, len(T_995) + 1), T_995, right=0.0)))
+        return bool(g > critical * np.sqrt(var))
 
     @property
     def focal_px(self) -> float | None:
@@ -379,9 +385,13 @@ class FocalEstimate:
         return float(f) if 20.0 <= fov <= 150.0 else None
 
 
-#: A focal length from fewer pans than :data:`MIN_PAN_PX` needs its growth this many standard errors above zero ...
+#: A focal length from fewer pans than :data:`MIN_PAN_PX` needs its growth this many standard errors above zero at
+#: least (Student's one-sided 0.5 % point over 5 degrees of freedom, 6 pairs, is 4.03) ...
 MIN_FOCAL_SIGMA = 4.0
+#: ... and over fewer pairs, Student's one-sided 0.5 % point for 1-5 degrees of freedom (the same test's level: a
+#: wide lens's growth stands 8-10 standard errors clear in each pair, known from the third pair on) ...
+T_995 = (63.657, 9.925, 5.841, 4.604, 4.032)
 #: ... over at least this many pairs.
-MIN_FOCAL_PAIRS = 6
+MIN_FOCAL_PAIRS = 3
 #: The pans (px per pair, added in quadrature) a focal length is estimated from.
 MIN_PAN_PX = 8.0

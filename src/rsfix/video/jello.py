@@ -263,6 +263,13 @@ class PathTracker:
             self.spreads.pop(j, None)
         return got
 
+    def take_tracked(self, index: int) -> FrameMotion:
+        """The tracker's motion of frame ``index``, refined with what the pairs since told of the lens
+        (:meth:`rsfix.video.temporal.MotionTracker.refined`), and forgotten here."""
+        m = self.tracked.pop(index)
+        refined = getattr(self.tracker, "refined", None)
+        return m if refined is None else refined(m)
+
     def shot_start(self, index: int) -> bool:
         return index > 0 and self.shots.get(index - 1) != self.shots[index]
 
@@ -331,7 +338,7 @@ class PathRun:
         pt, fallback, timing, warp = self.pt, self.fallback, self.timing, self.warp
         always = fallback is not None and fallback.always_path
         got = pt.frame(index)
-        tracked = None if fallback is None else pt.tracked.pop(index)
+        tracked = None if fallback is None else pt.take_tracked(index)
         if tracked is not None and (got is None or not (always or path_explains(got.motion, tracked,
                                                                                  (got.low, got.high)))):
             fallback.warp(frame, tracked if got is None else replace(
@@ -358,7 +365,7 @@ def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameM
     motions: list[FrameMotion] = []
 
     def take(index: int) -> None:
-        got, m = pt.frame(index), pt.tracked.pop(index)
+        got, m = pt.frame(index), pt.take_tracked(index)
         motions.append(m)
         use_path = got is not None and (not m.valid or path_agrees(m, (got.low, got.high)))
         step = got.step_px if use_path else m.displacement_px

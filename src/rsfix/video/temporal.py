@@ -45,6 +45,9 @@ from .cuts import ShotDetector
 
 __all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "SPREAD_FACTOR"]
 
+#: A pair's velocity not chosen yet (:meth:`MotionTracker._decide`).
+_UNDECIDED = object()
+
 #: A pair is an outlier only if it strays from the line by more than this many times the median
 #: change from one pair to the next among the other pairs in its window (and by more than
 #: 1 px/frame + 15 %).
@@ -195,6 +198,9 @@ class MotionTracker:
         self.pair_d: list[tuple | None] = []
         self.pair_dt: list[float] = []
         self.pair_roll: list[float] = []        # per pair: the roll fitted to its windows (NaN: none)
+        self.pair_vote: list[np.ndarray] = []   # per pair: the windows' vote as a velocity (px/s)
+        self.pair_turn: list[tuple | None] = []  # per pair: (velocity at the centre, roll) of its windows' fit
+        self._decided: list = []                # per pair: the focal length its velocity was chosen with
         self.lens = lens
         self.focal_px = focal_px if lens is None else lens.fx
         self.focal: FocalEstimate | None = None  # from the pairs, without focal_px (made at the first frame)
@@ -208,28 +214,47 @@ class MotionTracker:
         self.pair_dt.append(dt)
         prefer = self.pair_d[-1] if self.pair_d and not cut else None
         est = None if cut else estimate_motion(a, b, self.motion, prefer=prefer)
+        self._size = (a.shape[1], a.shape[0])
         if est is None or est.global_px is None or dt <= 0:
-            self.pair_v.append(np.array([np.nan, np.nan]))
+            self.pair_vote.append(np.array([np.nan, np.nan]))
             self.pair_d.append(None)
-            self.pair_roll.append(np.nan)
-            return
-        dx, dy = (float(v) for v in est.global_px)
-        v = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
-        got = window_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px, self.lens)
-        fit = None if got is None else got[0]
-        if self.focal_px is None:
-            self.focal.add(fit, dt)
-        roll = np.nan
-        if fit is not None and np.isfinite(v).all():
+            self.pair_turn.append(None)
+        else:
+            dx, dy = (float(v) for v in est.global_px)
+            v = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
+            got = window_rotation(est, dt, self.tau, self._size, self.focal_px, self.lens)
+            fit = None if got is None else got[0]
+            if self.focal_px is None:
+                self.focal.add(fit, dt)
             # the windows' vote holds where the field's median over them does: the field moves it to the centre
-            centred, focal = v + got[1], self.focal_px or self.focal.focal_px
-            m = RotationMotion(tuple(centred), fit.rotation[2], focal, self.tau, self._centre_row,
-                               ((a.shape[1] - 1) / 2.0, self._centre_row))
-            if m.matters(a.shape[1], a.shape[0]):
-                v, roll = centred, fit.rotation[2]
-        self.pair_v.append(v)
-        self.pair_d.append((dx, dy))
-        self.pair_roll.append(roll)
+            turn = (v + got[1], fit.rotation[2]) if fit is not None and np.isfinite(v).all() else None
+            self.pair_vote.append(v)
+            self.pair_d.append((dx, dy))
+            self.pair_turn.append(turn)
+        self.pair_v.append(self.pair_vote[-1])
+        self.pair_roll.append(np.nan)
+        self._decided.append(_UNDECIDED)
+        self._decide(len(self.pair_v) - 1, self._focal())
+
+    def _focal(self) -> float | None:
+        """The focal length the rotation field uses now: given, or estimated from the pairs so far."""
+        return self.focal_px or (None if self.focal is None else self.focal.focal_px)
+
+    def _decide(self, j: int, focal: float | None) -> None:
+        """Pair j's velocity and roll with ``focal``: its windows' rotation field (the velocity at the centre) where
+        that field matters with this focal length (:meth:`RotationMotion.matters`), else the windows' vote (the
+        translation model's).  Chosen again whenever the focal length changes (a short clip's is known a few
+        pairs in: the pairs before it are then chosen as the field that corrects their frames will see them)."""
+        if self._decided[j] == focal:
+            return
+        self._decided[j] = focal
+        self.pair_v[j], self.pair_roll[j] = self.pair_vote[j], np.nan
+        if self.pair_turn[j] is not None:
+            centred, roll = self.pair_turn[j]
+            m = RotationMotion(tuple(centred), roll, focal, self.tau, self._centre_row,
+                               ((self._size[0] - 1) / 2.0, self._centre_row))
+            if m.matters(*self._size):
+                self.pair_v[j], self.pair_roll[j] = centred, roll
 
     def push(self, time_s: float, luma: np.ndarray, *, cut: bool | None = None) -> list[FrameMotion]:
         """Add the next frame; return the frames whose motion became final.  ``cut``: whether a cut precedes
@@ -318,24 +343,44 @@ class MotionTracker:
         out = []
         n_frames = len(self.times)
         n_pairs = len(self.pair_v)
+        self._decide_from(self._next_out)
         while self._next_out < n_frames:
             i = self._next_out
             # frame i needs pairs up to i + lookahead (to check pair i against its neighbours)
             if not final and i + self.lookahead + 1 > n_pairs:
                 break
-            vel, valid, used, pairs = self._velocity(i, n_pairs)
-            acc, offset = self._acceleration(i, pairs)
-            # a pair dropped as an outlier is not reported as the frame's displacement
-            d = self.pair_d[i] if i < n_pairs and not self._outlier(i, n_pairs, self.shot[i]) else None
-            rolls = [self.roll(j) for j in (pairs or [j for j in (i - 1, i) if self._finite(j, n_pairs)])] \
-                if valid else []
-            rolls = [r for r in rolls if np.isfinite(r)]
-            out.append(FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset,
-                                   i > 0 and self.shot[i] != self.shot[i - 1],
-                                   roll_rad_s=float(np.mean(rolls)) if rolls else 0.0,
-                                   focal_px=self.focal_px or self.focal.focal_px))
+            out.append(self._frame_motion(i, n_pairs))
             self._next_out += 1
         return out
+
+    def _decide_from(self, i: int) -> None:
+        """Every pair frame ``i`` and those after it may use (with their outlier checks) chosen with the focal length
+        known now (:meth:`_decide`)."""
+        focal = self._focal()
+        for j in range(max(0, i - 2 - self.reach), len(self.pair_v)):
+            self._decide(j, focal)
+
+    def _frame_motion(self, i: int, n_pairs: int) -> FrameMotion:
+        """Frame i's motion from the pairs so far (``n_pairs`` of them)."""
+        vel, valid, used, pairs = self._velocity(i, n_pairs)
+        acc, offset = self._acceleration(i, pairs)
+        # a pair dropped as an outlier is not reported as the frame's displacement
+        d = self.pair_d[i] if i < n_pairs and not self._outlier(i, n_pairs, self.shot[i]) else None
+        rolls = [self.roll(j) for j in (pairs or [j for j in (i - 1, i) if self._finite(j, n_pairs)])] \
+            if valid else []
+        rolls = [r for r in rolls if np.isfinite(r)]
+        return FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset,
+                           i > 0 and self.shot[i] != self.shot[i - 1],
+                           roll_rad_s=float(np.mean(rolls)) if rolls else 0.0, focal_px=self._focal())
+
+    def refined(self, m: FrameMotion) -> FrameMotion:
+        """Frame ``m.index``'s motion again, with the focal length known now (a caller that holds frames longer
+        than the tracker, as the sub-frame path does, corrects its first frames with what the pairs after them
+        told of the lens); the same where nothing changed it."""
+        if self.focal_px is not None or m.focal_px == self._focal() or m.index >= len(self.times):
+            return m
+        self._decide_from(m.index)
+        return self._frame_motion(m.index, len(self.pair_v))
 
 
 class Replay:
