@@ -100,13 +100,19 @@ def _bands(prev_luma, t_prev: float, t_curr: float, reduced, guess=None) -> np.n
                             bm.roll[k], lever])
 
 
-def _per_pair(w: np.ndarray) -> np.ndarray:
+def _per_pair(w: np.ndarray, focal_px: float | None = None) -> np.ndarray:
     """Squared distances of a pair's bands from one motion for the pair: its median displacement and, where its
     halves saw one, its median roll (a steady roll turns the bands' dx with their row; the per-frame rotation
-    field corrects that)."""
+    field corrects that), and with a pinhole's ``focal_px`` its growth (a band's dy is the centre's times
+    ``1 + lever^2 / f^2``: at 110 degrees the top and bottom bands move 1.4 times the centre's, which no motion
+    that changes in time should be taken for)."""
     d = w[:, 3:5].copy()
     if w.shape[1] >= 7 and np.isfinite(w[:, 5]).sum() >= 3:
         d[:, 0] -= np.nanmedian(w[:, 5]) * w[:, 6]
+    if focal_px is not None and w.shape[1] >= 7:
+        grow = 1.0 + (w[:, 6] / focal_px) ** 2
+        d[:, 1] -= np.median(d[:, 1] / grow) * grow
+        return (d[:, 0] - np.median(d[:, 0])) ** 2 + d[:, 1] ** 2
     return ((d - np.median(d, axis=0)) ** 2).sum(axis=1)
 
 
@@ -213,7 +219,7 @@ class PathTracker:
         self.focal_px = focal_px  # the lens's, if known: the path grows off-centre as a pinhole's
         self.measured: list = []  # every pair's bands, in order
         self.pairs: dict[int, np.ndarray | None] = {}  # pair j: frames j and j + 1 (None across a cut)
-        self.spreads: dict[int, np.ndarray] = {}       # pair j's bands' distances from one motion (_per_pair)
+        self.spreads: dict[int, tuple] = {}            # pair j's (focal length, bands' distances from one motion)
         self.shots: dict[int, int] = {}                # frame (and the pair it starts) -> its shot's number
         self.times: dict[int, float] = {}
         self.tracked: dict[int, FrameMotion] = {}
@@ -281,11 +287,12 @@ class PathTracker:
                 if self.pairs.get(j) is not None and self.shots.get(j) == self.shots[index]]
         if len(used) < MIN_PAIRS or not any(j in used for j in (index - 1, index)):
             return None
+        focal_px = self.focal_px or self._estimated_focal()
         for j in used:
-            if j not in self.spreads:
-                self.spreads[j] = _per_pair(self.pairs[j])
+            if j not in self.spreads or self.spreads[j][0] != focal_px:
+                self.spreads[j] = (focal_px, _per_pair(self.pairs[j], focal_px))
         # one motion per pair explains the bands this well (the per-frame models' best)
-        spread = float(np.sqrt(np.mean(np.concatenate([self.spreads[j] for j in used]))))
+        spread = float(np.sqrt(np.mean(np.concatenate([self.spreads[j][1] for j in used]))))
         return _Window(np.vstack([self.pairs[j] for j in used]), len(used), spread, self.shot_start(index))
 
     def _estimated_focal(self) -> float | None:
