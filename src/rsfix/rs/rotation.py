@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 
 from ..lens import Lens
+from .scaler import exact_velocity
 
 __all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "window_rotation",
            "TurningRows", "grid_maps", "MIN_ROLL_EFFECT_PX"]
@@ -330,8 +331,15 @@ def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int], 
         a = np.column_stack(lens.distort(pts[voters, 0], pts[voters, 1]))
         b = np.column_stack(lens.distort(pts[voters, 0] + u * eps, pts[voters, 1] + w * eps))
         u, w = (b[:, 0] - a[:, 0]) / eps, (b[:, 1] - a[:, 1]) / eps
+    # the field at the centre, moved by the voters' median residual from it: the vote holds where the field's value
+    # over the voters does (not the field's median over them: a wide lens's voters near the centre and near the
+    # edges move at twice apart, and the two medians fell on different windows, 6 px/s from each other)
     o = fit.at(np.array(0.0), np.array(0.0))
-    return fit, np.array([float(o[0] - np.median(u)), float(o[1] - np.median(w))])
+    measured = d[voters] / (dt_s + d[voters, 1:2] * row_time_s)
+    ok = np.isfinite(measured).all(axis=1) & (interval[voters] > 0)
+    resid = np.median(measured[ok] - np.column_stack([u, w])[ok], axis=0) if ok.any() else np.zeros(2)
+    vote = exact_velocity(est.global_px, dt_s, row_time_s)
+    return fit, np.array([float(o[0] + resid[0] - vote[0]), float(o[1] + resid[1] - vote[1])])
 
 
 class FocalEstimate:
