@@ -28,6 +28,7 @@ from ..lens import Lens
 from .scaler import exact_velocity
 
 __all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "window_rotation",
+           "vote_at_centre",
            "TurningRows", "grid_maps", "MIN_ROLL_EFFECT_PX"]
 
 #: A roll (and lens growth) that moves no pixel by more than this over half the readout is left to
@@ -258,19 +259,31 @@ def _trimmed(p: np.ndarray, v: np.ndarray, focal_px: float | None, rounds: int =
         n = len(p)
         if n <= 6:
             break
-        a = _design(p[:, 0], p[:, 1], focal_px, False)
-
-        def rms(keep):
-            aa, bb = a[keep].reshape(-1, 4), v[keep].reshape(-1)
-            return float(np.sqrt(np.mean((aa @ np.linalg.lstsq(aa, bb, rcond=None)[0] - bb) ** 2)))
-
-        full = rms(np.ones(n, bool))
-        without = [rms(np.arange(n) != i) for i in range(n)]
+        without, full = _left_out_rms(_design(p[:, 0], p[:, 1], focal_px, False), v)
         worst = int(np.argmin(without))
         if without[worst] > TRIM_FACTOR * full:
             break
         p, v = np.delete(p, worst, axis=0), np.delete(v, worst, axis=0)
     return p, v
+
+
+def _left_out_rms(a: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float]:
+    """The RMS residual of the least-squares fit of columns ``a`` (N, 2, k) to ``v`` (N, 2) without each window in
+    turn (N,), and with all: from one fit, each window's two rows left out in closed form (the residual sum less
+    ``e_i^T (I - H_ii)^-1 e_i``, ``H_ii`` its 2 x 2 block of the hat matrix)."""
+    n, k = len(v), a.shape[2]
+    aa, bb = a.reshape(-1, k), v.reshape(-1)
+    inv = np.linalg.pinv(aa.T @ aa)
+    e = (bb - aa @ (inv @ (aa.T @ bb))).reshape(n, 2)
+    h = np.einsum("nik,kl,njl->nij", a, inv, a)  # the hat matrix's 2 x 2 blocks
+    m = np.eye(2) - h
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    safe = np.abs(det) > 1e-9
+    det = np.where(safe, det, 1.0)
+    quad = (m[:, 1, 1] * e[:, 0] ** 2 - (m[:, 0, 1] + m[:, 1, 0]) * e[:, 0] * e[:, 1] + m[:, 0, 0] * e[:, 1] ** 2) / det
+    rss = float(np.sum(e * e))
+    left = np.where(safe, np.maximum(rss - quad, 0.0), rss)  # a window the fit cannot do without: kept
+    return np.sqrt(left / (2 * (n - 1))), float(np.sqrt(rss / (2 * n)))
 
 
 #: A window is left out of the rotation's fit when the fit without it leaves at most this share of the residual.
@@ -340,6 +353,19 @@ def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int], 
     resid = np.median(measured[ok] - np.column_stack([u, w])[ok], axis=0) if ok.any() else np.zeros(2)
     vote = exact_velocity(est.global_px, dt_s, row_time_s)
     return fit, np.array([float(o[0] + resid[0] - vote[0]), float(o[1] + resid[1] - vote[1])])
+
+
+def vote_at_centre(est, vote_px_s, size: tuple[int, int], focal_px: float) -> np.ndarray:
+    """The velocity at the centre (px/s) of the pinhole's pan and tilt field (no roll) whose mean over the windows
+    that voted (a :class:`~rsfix.motion.detector.MotionEstimate`'s) is their vote ``vote_px_s``, about the centre of
+    a frame of ``size`` (cols, rows): where the windows are too few to fit a rotation, the vote moved to the centre
+    by the lens's growth alone."""
+    voters = est.voted if est.voted is not None and est.voted.any() else est.valid
+    c = est.windows[voters, :2] + (est.windows[voters, 2:4] - 1) / 2.0
+    x, y = c[:, 0] - (size[0] - 1) / 2.0, c[:, 1] - (size[1] - 1) / 2.0
+    g = 1.0 / focal_px ** 2
+    m = np.array([[np.mean(1 + g * x * x), np.mean(g * x * y)], [np.mean(g * x * y), np.mean(1 + g * y * y)]])
+    return np.linalg.solve(m, np.asarray(vote_px_s, np.float64))
 
 
 class FocalEstimate:

@@ -39,7 +39,7 @@ from ..errors import InputError
 from ..image.pyramid import Pyramid
 from ..motion.detector import estimate_motion
 from ..options import CorrectedBy, MotionOptions
-from ..rs.rotation import FocalEstimate, RotationMotion, window_rotation
+from ..rs.rotation import FocalEstimate, RotationMotion, vote_at_centre, window_rotation
 from ..rs.scaler import exact_velocity
 from .cuts import ShotDetector
 
@@ -47,6 +47,17 @@ __all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "SPREAD_FAC
 
 #: A pair's velocity not chosen yet (:meth:`MotionTracker._decide`).
 _UNDECIDED = object()
+#: A pair is fitted and chosen again when the focal length it was fitted with changes by this share or more ...
+FOCAL_CHANGE = 0.01
+#: ... while it is one of the last this many pairs (the frames the sub-frame path still holds use them).
+KEPT_PAIRS = 16
+
+
+def _close(a, b) -> bool:
+    """Two focal lengths (or None) within :data:`FOCAL_CHANGE` of each other."""
+    if a is None or b is None or a is _UNDECIDED or b is _UNDECIDED:
+        return a is b
+    return abs(a - b) < FOCAL_CHANGE * b
 
 #: A pair is an outlier only if it strays from the line by more than this many times the median
 #: change from one pair to the next among the other pairs in its window (and by more than
@@ -201,6 +212,8 @@ class MotionTracker:
         self.pair_vote: list[np.ndarray] = []   # per pair: the windows' vote as a velocity (px/s)
         self.pair_turn: list[tuple | None] = []  # per pair: (velocity at the centre, roll) of its windows' fit
         self._decided: list = []                # per pair: the focal length its velocity was chosen with
+        self._fitted: list = []                 # per pair: the focal length its windows were fitted with
+        self._ests: dict[int, tuple] = {}       # the last KEPT_PAIRS pairs' (MotionEstimate, interval), to fit again
         self.lens = lens
         self.focal_px = focal_px if lens is None else lens.fx
         self.focal: FocalEstimate | None = None  # from the pairs, without focal_px (made at the first frame)
@@ -215,43 +228,59 @@ class MotionTracker:
         prefer = self.pair_d[-1] if self.pair_d and not cut else None
         est = None if cut else estimate_motion(a, b, self.motion, prefer=prefer)
         self._size = (a.shape[1], a.shape[0])
+        j = len(self.pair_v)
         if est is None or est.global_px is None or dt <= 0:
             self.pair_vote.append(np.array([np.nan, np.nan]))
             self.pair_d.append(None)
-            self.pair_turn.append(None)
         else:
             dx, dy = (float(v) for v in est.global_px)
-            v = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
-            got = window_rotation(est, dt, self.tau, self._size, self.focal_px, self.lens)
-            fit = None if got is None else got[0]
-            if self.focal_px is None:
-                self.focal.add(fit, dt)
-            # the windows' vote holds where the field's median over them does: the field moves it to the centre
-            turn = (v + got[1], fit.rotation[2]) if fit is not None and np.isfinite(v).all() else None
-            self.pair_vote.append(v)
+            self.pair_vote.append(exact_velocity((dx, dy), dt, self.tau))  # NaN when impossible: the pair is dropped
             self.pair_d.append((dx, dy))
-            self.pair_turn.append(turn)
+            self._ests[j] = (est, dt)
+            self._ests.pop(j - KEPT_PAIRS, None)
+        self.pair_turn.append(None)
+        self._fitted.append(_UNDECIDED)
         self.pair_v.append(self.pair_vote[-1])
         self.pair_roll.append(np.nan)
         self._decided.append(_UNDECIDED)
-        self._decide(len(self.pair_v) - 1, self._focal())
+        if self.focal_px is None and j in self._ests:  # the growth terms free: what the pair tells of the lens
+            got = window_rotation(est, dt, self.tau, self._size, None, self.lens)
+            self.focal.add(None if got is None else got[0], dt)
+            self._fitted[j], self.pair_turn[j] = None, self._turn(j, got)
+        self._decide(j, self._focal())
+
+    def _turn(self, j: int, got) -> tuple | None:
+        """Pair j's (velocity at the centre, roll) from its windows' fit ``got`` (:func:`window_rotation`), or None."""
+        v = self.pair_vote[j]
+        if got is None or not np.isfinite(v).all():
+            return None
+        return v + got[1], got[0].rotation[2]  # the vote holds where the field does over the voters
 
     def _focal(self) -> float | None:
         """The focal length the rotation field uses now: given, or estimated from the pairs so far."""
         return self.focal_px or (None if self.focal is None else self.focal.focal_px)
 
     def _decide(self, j: int, focal: float | None) -> None:
-        """Pair j's velocity and roll with ``focal``: its windows' rotation field (the velocity at the centre) where
-        that field matters with this focal length (:meth:`RotationMotion.matters`), else the windows' vote (the
-        translation model's).  Chosen again whenever the focal length changes (a short clip's is known a few
-        pairs in: the pairs before it are then chosen as the field that corrects their frames will see them)."""
-        if self._decided[j] == focal:
+        """Pair j's velocity and roll with ``focal``: its windows' rotation field with that focal length (the velocity
+        at the centre; windows too few for a fit: the vote moved to the centre by the pinhole's growth) where the field
+        matters (:meth:`RotationMotion.matters`), else the windows' vote (the translation model's).  Chosen again
+        when the focal length changes by :data:`FOCAL_CHANGE` or more (a short clip's is known a few pairs in: the
+        pairs before it are then fitted with it, as the field that corrects their frames sees them; the free fit of a
+        wide lens's few agreeing windows took its growth for a shear, and its vote, at the voters, for the centre's)."""
+        if _close(self._decided[j], focal):
             return
         self._decided[j] = focal
+        if not _close(self._fitted[j], focal) and j in self._ests:
+            est, dt = self._ests[j]
+            got = window_rotation(est, dt, self.tau, self._size, focal, self.lens)
+            self._fitted[j], self.pair_turn[j] = focal, self._turn(j, got)
+            if self.pair_turn[j] is None and focal is not None and self.lens is None \
+                    and np.isfinite(self.pair_vote[j]).all():
+                self.pair_turn[j] = (vote_at_centre(est, self.pair_vote[j], self._size, focal), np.nan)
         self.pair_v[j], self.pair_roll[j] = self.pair_vote[j], np.nan
         if self.pair_turn[j] is not None:
             centred, roll = self.pair_turn[j]
-            m = RotationMotion(tuple(centred), roll, focal, self.tau, self._centre_row,
+            m = RotationMotion(tuple(centred), float(np.nan_to_num(roll)), focal, self.tau, self._centre_row,
                                ((self._size[0] - 1) / 2.0, self._centre_row))
             if m.matters(*self._size):
                 self.pair_v[j], self.pair_roll[j] = centred, roll
