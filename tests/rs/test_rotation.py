@@ -110,3 +110,72 @@ def test_a_window_whose_match_failed_is_left_out_of_the_fit():
     a = np.stack([np.concatenate(c) for c in cols], axis=1)
     plain = np.linalg.lstsq(a, np.concatenate([vel[:, 0], vel[:, 1]]), rcond=None)[0]
     assert abs(np.degrees(plain[2]) - 30.0) > 3.0  # least squares alone is bent
+
+
+def _wide_pairs(n: int, windows: int, seed: int):
+    """``n`` pairs' free fits (growth terms free) of a 116-degree pinhole's windows turning at 20-30 px/s at the
+    centre, 1 px/s of noise: what a short clip of a wide lens gives."""
+    rng = np.random.default_rng(seed)
+    focal = focal_from_fov(W, 116.0)
+    fits = []
+    for _ in range(n):
+        p = rng.uniform([-150, -110], [150, 110], (windows, 2))
+        u, v = rotation_flow(p[:, 0], p[:, 1], (26.0, -14.0, 0.35), focal)
+        vel = np.column_stack([u, v]) + rng.normal(0.0, 1.0, (windows, 2))
+        fits.append(fit_rotation(p, vel, (0.0, 0.0), growth=True))
+    return focal, fits
+
+
+def test_a_wide_lens_is_known_from_three_pairs_and_a_fit_without_growth_says_nothing_of_it():
+    """Issue #33: a 116-degree lens turning slowly (1 px per pair at the centre) on a short clip.  Each pair's growth
+    stands 8-10 standard errors clear, so three pairs tell the focal length (Student's t at the 0.5 % of the
+    six-pair test; before, six were needed: the first frames of a 12-frame clip went without it); and a pair whose
+    few agreeing windows (seven) could not fit the growth is not counted as no growth (before, three such among
+    nine pairs pulled the focal length from 99 to 121 px)."""
+    focal, fits = _wide_pairs(3, 16, seed=5)
+    est = FocalEstimate(W)
+    for fit in fits[:2]:
+        est.add(fit, 1 / 24)
+    assert est.focal_px is None  # two pairs: too few to judge their scatter
+    est.add(fits[2], 1 / 24)
+    assert est.focal_px == pytest.approx(focal, rel=0.03)
+    _, sparse = _wide_pairs(3, 7, seed=6)
+    assert not any(f.growth_fitted for f in sparse)
+    for fit in sparse:
+        est.add(fit, 1 / 24)
+    assert est.focal_px == pytest.approx(focal, rel=0.03)
+
+
+def test_three_pairs_of_a_translating_camera_give_no_focal_length():
+    """The fewer pairs the growth is judged over, the further clear of its scatter it must stand: three pairs of a
+    translation whose windows' noise happens to give a small growth of one sign do not make a lens."""
+    rng = np.random.default_rng(7)
+    for trial in range(20):
+        est = FocalEstimate(W)
+        for _ in range(3):
+            p = rng.uniform([-150, -110], [150, 110], (16, 2))
+            vel = np.array([300.0, -100.0]) + rng.normal(0.0, 1.0, (16, 2))
+            est.add(fit_rotation(p, vel, (0.0, 0.0), growth=True), 1 / 30)
+        assert est.focal_px is None, trial
+
+
+def test_a_wide_lens_pairs_velocity_at_the_centre(photo):
+    """A 112-degree pinhole panning (32 px/s at the centre, the windows near the edges twice as fast): the pair's
+    velocity at the centre is the fitted field's there, moved by the voters' residual (measured: within 2 %).
+    Before, the vote's median and the field's median over the voters fell on different windows: 19 % off."""
+    import cv2
+
+    from rsfix.image.luma import luma_u8
+    from rsfix.motion.detector import estimate_motion
+    from rsfix.rs.rotation import window_rotation
+    from rsfix.rs.scaler import exact_velocity
+    from rsfix.sim.simulate import render_clip
+
+    t = SensorTiming.from_readout_fraction(H, W, 0.9, F)
+    cam = RotatingCamera((-3.0, -17.0, 3.0), focal_from_fov(W, 112.0))
+    (a, _), (b, _) = render_clip(cv2.resize(photo, (760, 640), interpolation=cv2.INTER_CUBIC), cam, t, 2)
+    est = estimate_motion(luma_u8(a), luma_u8(b))
+    fit, offset = window_rotation(est, 1 / F, t.row_time_s, (W, H), cam.focal_px)
+    centred = exact_velocity(est.global_px, 1 / F, t.row_time_s) + offset
+    rx, ry, _ = cam.flow_rotation
+    assert np.hypot(*(centred - (rx, ry))) < 0.03 * np.hypot(rx, ry), (centred, (rx, ry))

@@ -102,3 +102,20 @@ def test_a_moving_object_does_not_turn_into_jello(tmp_path, big_photo):
     for k in range(N):
         assert np.array_equal(read_image(tmp_path / "auto" / f"{k:06d}.png"),
                               read_image(tmp_path / "const" / f"{k:06d}.png"))
+
+
+def test_a_wide_lenss_rows_are_not_taken_for_jello():
+    """A 116-degree pinhole tilting steadily: its top and bottom bands move twice the centre's (``1 + lever^2 /
+    f^2``), which one motion per pair does not explain and the sub-frame path took for a motion changing within the
+    frame (issue #33: auto then corrected the clip along the path, which lacks the lens's horizontal growth, at 70 %
+    of the exact gain).  With the focal length known, one motion per pair with the pinhole's growth explains them."""
+    from rsfix.lens import focal_from_fov
+    from rsfix.video.jello import JELLO_SPREAD_PX, _per_pair
+
+    f = focal_from_fov(320, 116.0)
+    rows = (np.arange(8) + 0.5) * 240 / 8 - 0.5
+    lever = rows - 119.5
+    dy = -0.6 * (1 + (lever / f) ** 2)  # px per pair at 24 fps
+    bands = np.column_stack([rows, np.zeros(8), np.full(8, 1 / 24), np.full(8, 1.1), dy, np.full(8, np.nan), lever])
+    assert np.sqrt(np.mean(_per_pair(bands))) > JELLO_SPREAD_PX
+    assert np.sqrt(np.mean(_per_pair(bands, f))) < 1e-9

@@ -157,3 +157,25 @@ def test_hand_held_jello_takes_the_focal_length_estimated_from_the_pans(tmp_path
     _, _, none, _ = _run(tmp_path / "n", scene, cam, frames=16)
     assert "path" in models
     assert (est - raw) / (exact - raw) >= (none - raw) / (exact - raw) + 0.02, (raw, none, est, exact)
+
+
+def test_a_wide_lens_on_a_short_clip_is_corrected_from_its_first_frame(scene):
+    """Issue #33: a 116-degree pinhole turning on three axes, 12 frames, no field of view given.  Every frame reaches
+    90 % of the exact correction's gain (measured: 97-100 %), the first ones too: the focal length is known from
+    the third pair, the frames the path still holds take it, and each pair's velocity is chosen and fitted with the
+    focal length known when its frame is corrected (before, frames 0-1 went without it, at 70-74 %)."""
+    from rsfix.video.corrector import Corrector
+
+    cam = RotatingCamera((-8.0, -15.0, 20.0), focal_from_fov(W, 116.0))
+    t = SensorTiming.from_readout_fraction(H, W, 0.9, F)
+    pairs = list(render_clip(scene, cam, t, 12))
+    c = Corrector(TimingSpec(readout_fraction=0.9, fps=F), CorrectionSettings(warp=WarpOptions("linear")))
+    out = [o for rs, _ in pairs for o in c.push(rs)] + c.finish()
+    m = np.zeros((H, W), bool)
+    m[20:-20, 20:-20] = True
+    shares = []
+    for k, ((rs, gs), o) in enumerate(zip(pairs, out)):
+        raw = psnr(rs, gs, mask=m)
+        shares.append((psnr(o.image, gs, mask=m) - raw) / (psnr(exact_correction(rs, cam, k / F, t), gs, mask=m) - raw))
+    assert min(shares) >= 0.9, np.round(shares, 3)
+    assert all(o.motion.focal_px == pytest.approx(cam.focal_px, rel=0.1) for o in out)
