@@ -30,7 +30,7 @@ from ..path.fit import PathFit, fit_turning
 from ..rs.model import row_map
 from ..rs.rotation import MIN_ROLL_EFFECT_PX, TurningRows
 from .cuts import ShotDetector
-from .temporal import FrameMotion
+from .temporal import FrameMotion, focal_close as _close
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
            "PathTracker", "Fallback", "PathRun", "measure_path"]
@@ -289,7 +289,7 @@ class PathTracker:
             return None
         focal_px = self.focal_px or self._estimated_focal()
         for j in used:
-            if j not in self.spreads or self.spreads[j][0] != focal_px:
+            if j not in self.spreads or not _close(self.spreads[j][0], focal_px):
                 self.spreads[j] = (focal_px, _per_pair(self.pairs[j], focal_px))
         # one motion per pair explains the bands this well (the per-frame models' best)
         spread = float(np.sqrt(np.mean(np.concatenate([self.spreads[j][1] for j in used]))))

@@ -43,7 +43,7 @@ from ..rs.rotation import FocalEstimate, RotationMotion, vote_at_centre, window_
 from ..rs.scaler import exact_velocity
 from .cuts import ShotDetector
 
-__all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "SPREAD_FACTOR"]
+__all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "focal_close", "SPREAD_FACTOR", "FOCAL_CHANGE"]
 
 #: A pair's velocity not chosen yet (:meth:`MotionTracker._decide`).
 _UNDECIDED = object()
@@ -53,11 +53,12 @@ FOCAL_CHANGE = 0.01
 KEPT_PAIRS = 16
 
 
-def _close(a, b) -> bool:
+def focal_close(a, b) -> bool:
     """Two focal lengths (or None) within :data:`FOCAL_CHANGE` of each other."""
     if a is None or b is None or a is _UNDECIDED or b is _UNDECIDED:
         return a is b
     return abs(a - b) < FOCAL_CHANGE * b
+
 
 #: A pair is an outlier only if it strays from the line by more than this many times the median
 #: change from one pair to the next among the other pairs in its window (and by more than
@@ -213,7 +214,7 @@ class MotionTracker:
         self.pair_turn: list[tuple | None] = []  # per pair: (velocity at the centre, roll) of its windows' fit
         self._decided: list = []                # per pair: the focal length its velocity was chosen with
         self._fitted: list = []                 # per pair: the focal length its windows were fitted with
-        self._ests: dict[int, tuple] = {}       # the last KEPT_PAIRS pairs' (MotionEstimate, interval), to fit again
+        self._ests: dict[int, tuple] = {}       # the last KEPT_PAIRS pairs' (MotionEstimate, interval) to fit again
         self.lens = lens
         self.focal_px = focal_px if lens is None else lens.fx
         self.focal: FocalEstimate | None = None  # from the pairs, without focal_px (made at the first frame)
@@ -247,6 +248,8 @@ class MotionTracker:
             got = window_rotation(est, dt, self.tau, self._size, None, self.lens)
             self.focal.add(None if got is None else got[0], dt)
             self._fitted[j], self.pair_turn[j] = None, self._turn(j, got)
+            if got is not None and got[0].growth_fitted:
+                self._ests.pop(j)  # its own growth fitted: as good as a fit with the focal length (one fit a pair)
         self._decide(j, self._focal())
 
     def _turn(self, j: int, got) -> tuple | None:
@@ -267,10 +270,10 @@ class MotionTracker:
         when the focal length changes by :data:`FOCAL_CHANGE` or more (a short clip's is known a few pairs in: the
         pairs before it are then fitted with it, as the field that corrects their frames sees them; the free fit of a
         wide lens's few agreeing windows took its growth for a shear, and its vote, at the voters, for the centre's)."""
-        if _close(self._decided[j], focal):
+        if focal_close(self._decided[j], focal):
             return
         self._decided[j] = focal
-        if not _close(self._fitted[j], focal) and j in self._ests:
+        if j in self._ests and not focal_close(self._fitted[j], focal):
             est, dt = self._ests[j]
             got = window_rotation(est, dt, self.tau, self._size, focal, self.lens)
             self._fitted[j], self.pair_turn[j] = focal, self._turn(j, got)
