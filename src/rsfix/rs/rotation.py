@@ -25,8 +25,10 @@ import cv2
 import numpy as np
 
 from ..lens import Lens
+from .scaler import exact_velocity
 
 __all__ = ["rotation_flow", "RotationMotion", "RotationFit", "fit_rotation", "FocalEstimate", "window_rotation",
+           "vote_at_centre",
            "TurningRows", "grid_maps", "MIN_ROLL_EFFECT_PX"]
 
 #: A roll (and lens growth) that moves no pixel by more than this over half the readout is left to
@@ -183,8 +185,8 @@ def _upsample(grid: np.ndarray, w: int, h: int, step: int = MAP_STEP_PX) -> np.n
 @dataclass(frozen=True)
 class RotationFit:
     """:func:`fit_rotation`'s result: ``rotation`` ``(r_x, r_y, r_r)``, the lens's growth terms ``(a, b)`` (the
-    flow's ``a x^2 + b x y``, ``a x y + b y^2``; ``(r_x, r_y) / f^2`` for a pinhole; zero unless fitted) and
-    the RMS residual (px/s)."""
+    flow's ``a x^2 + b x y``, ``a x y + b y^2``; ``(r_x, r_y) / f^2`` for a pinhole; zero unless fitted:
+    ``growth_fitted``) and the RMS residual (px/s)."""
 
     rotation: tuple[float, float, float]
     growth: tuple[float, float]
@@ -192,6 +194,7 @@ class RotationFit:
     expansion: float = 0.0
     focal_px: float | None = None
     sheared: bool = False
+    growth_fitted: bool = False
 
     def at(self, x, y) -> tuple[np.ndarray, np.ndarray]:
         """The fitted field (px/s) at pixels ``(x, y)`` measured from the centre, expansion included."""
@@ -236,7 +239,7 @@ def fit_rotation(centres: np.ndarray, velocities: np.ndarray, centre, focal_px: 
     free = free and not sheared
     return RotationFit((float(sol[0]), float(sol[1]), float(sol[2])),
                        (float(sol[4]), float(sol[5])) if free else (0.0, 0.0), rms, float(sol[3]), focal_px,
-                       sheared)
+                       sheared, free)
 
 
 def _design(x: np.ndarray, y: np.ndarray, focal_px: float | None, growth: bool) -> np.ndarray:
@@ -256,19 +259,31 @@ def _trimmed(p: np.ndarray, v: np.ndarray, focal_px: float | None, rounds: int =
         n = len(p)
         if n <= 6:
             break
-        a = _design(p[:, 0], p[:, 1], focal_px, False)
-
-        def rms(keep):
-            aa, bb = a[keep].reshape(-1, 4), v[keep].reshape(-1)
-            return float(np.sqrt(np.mean((aa @ np.linalg.lstsq(aa, bb, rcond=None)[0] - bb) ** 2)))
-
-        full = rms(np.ones(n, bool))
-        without = [rms(np.arange(n) != i) for i in range(n)]
+        without, full = _left_out_rms(_design(p[:, 0], p[:, 1], focal_px, False), v)
         worst = int(np.argmin(without))
         if without[worst] > TRIM_FACTOR * full:
             break
         p, v = np.delete(p, worst, axis=0), np.delete(v, worst, axis=0)
     return p, v
+
+
+def _left_out_rms(a: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float]:
+    """The RMS residual of the least-squares fit of columns ``a`` (N, 2, k) to ``v`` (N, 2) without each window in
+    turn (N,), and with all: from one fit, each window's two rows left out in closed form (the residual sum less
+    ``e_i^T (I - H_ii)^-1 e_i``, ``H_ii`` its 2 x 2 block of the hat matrix)."""
+    n, k = len(v), a.shape[2]
+    aa, bb = a.reshape(-1, k), v.reshape(-1)
+    inv = np.linalg.pinv(aa.T @ aa)
+    e = (bb - aa @ (inv @ (aa.T @ bb))).reshape(n, 2)
+    h = np.einsum("nik,kl,njl->nij", a, inv, a)  # the hat matrix's 2 x 2 blocks
+    m = np.eye(2) - h
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    safe = np.abs(det) > 1e-9
+    det = np.where(safe, det, 1.0)
+    quad = (m[:, 1, 1] * e[:, 0] ** 2 - (m[:, 0, 1] + m[:, 1, 0]) * e[:, 0] * e[:, 1] + m[:, 0, 0] * e[:, 1] ** 2) / det
+    rss = float(np.sum(e * e))
+    left = np.where(safe, np.maximum(rss - quad, 0.0), rss)  # a window the fit cannot do without: kept
+    return np.sqrt(left / (2 * (n - 1))), float(np.sqrt(rss / (2 * n)))
 
 
 #: A window is left out of the rotation's fit when the fit without it leaves at most this share of the residual.
@@ -329,19 +344,40 @@ def window_rotation(est, dt_s: float, row_time_s: float, size: tuple[int, int], 
         a = np.column_stack(lens.distort(pts[voters, 0], pts[voters, 1]))
         b = np.column_stack(lens.distort(pts[voters, 0] + u * eps, pts[voters, 1] + w * eps))
         u, w = (b[:, 0] - a[:, 0]) / eps, (b[:, 1] - a[:, 1]) / eps
+    # the field at the centre, moved by the voters' median residual from it: the vote holds where the field's value
+    # over the voters does (not the field's median over them: a wide lens's voters near the centre and near the
+    # edges move at twice apart, and the two medians fell on different windows, 6 px/s from each other)
     o = fit.at(np.array(0.0), np.array(0.0))
-    return fit, np.array([float(o[0] - np.median(u)), float(o[1] - np.median(w))])
+    measured = d[voters] / (dt_s + d[voters, 1:2] * row_time_s)
+    ok = np.isfinite(measured).all(axis=1) & (interval[voters] > 0)
+    resid = np.median(measured[ok] - np.column_stack([u, w])[ok], axis=0) if ok.any() else np.zeros(2)
+    vote = exact_velocity(est.global_px, dt_s, row_time_s)
+    return fit, np.array([float(o[0] + resid[0] - vote[0]), float(o[1] + resid[1] - vote[1])])
+
+
+def vote_at_centre(est, vote_px_s, size: tuple[int, int], focal_px: float) -> np.ndarray:
+    """The velocity at the centre (px/s) of the pinhole's pan and tilt field (no roll) whose mean over the windows
+    that voted (a :class:`~rsfix.motion.detector.MotionEstimate`'s) is their vote ``vote_px_s``, about the centre of
+    a frame of ``size`` (cols, rows): where the windows are too few to fit a rotation, the vote moved to the centre
+    by the lens's growth alone."""
+    voters = est.voted if est.voted is not None and est.voted.any() else est.valid
+    c = est.windows[voters, :2] + (est.windows[voters, 2:4] - 1) / 2.0
+    x, y = c[:, 0] - (size[0] - 1) / 2.0, c[:, 1] - (size[1] - 1) / 2.0
+    g = 1.0 / focal_px ** 2
+    m = np.array([[np.mean(1 + g * x * x), np.mean(g * x * y)], [np.mean(g * x * y), np.mean(1 + g * y * y)]])
+    return np.linalg.solve(m, np.asarray(vote_px_s, np.float64))
 
 
 class FocalEstimate:
     """The lens's focal length from the growth of pan and tilt flows off-centre, over many pairs.
 
     Each pair's :class:`RotationFit` (with ``growth``) gives ``(a, b) = (r_x, r_y) g``, ``g = 1 / f^2``; ``g`` is
-    their least-squares fit over the pairs so far.  It is known (:attr:`focal_px`) once the pans add up to
-    :data:`MIN_PAN_PX`, or, on fewer or smaller pans (a short clip, a wide lens: small pans in pixels), once ``g``
-    stands :data:`MIN_FOCAL_SIGMA` standard errors above zero by the pairs' own scatter (at least
-    :data:`MIN_FOCAL_PAIRS` of them); and ``g`` gives a field of view from 20 to 150 degrees over ``width``;
-    otherwise None (a camera that translates, or too little pan to tell).
+    their least-squares fit over the pairs so far (pairs whose fit had no growth terms free say nothing of it).  It
+    is known (:attr:`focal_px`) once the pans add up to :data:`MIN_PAN_PX`, or, on fewer or smaller pans (a short
+    clip, a wide lens: small pans in pixels), once ``g`` stands clear of zero by the pairs' own scatter: a one-sided
+    test at 0.5 % (Student's t over the effective pair count less one, at least :data:`MIN_FOCAL_SIGMA` standard
+    errors; :data:`MIN_FOCAL_PAIRS` pairs or more); and ``g`` gives a field of view from 20 to 150 degrees over
+    ``width``; otherwise None (a camera that translates, or too little pan to tell).
     """
 
     def __init__(self, width: int) -> None:
@@ -351,7 +387,7 @@ class FocalEstimate:
         self._pairs: list[tuple[float, float]] = []  # each pair's own g and its weight
 
     def add(self, fit: RotationFit | None, dt_s: float) -> None:
-        if fit is None or fit.sheared:
+        if fit is None or fit.sheared or not fit.growth_fitted:
             return
         (rx, ry, _), (a, b) = fit.rotation, fit.growth
         w = (rx * rx + ry * ry) * dt_s * dt_s
@@ -368,7 +404,11 @@ class FocalEstimate:
         g = self.num / self.den
         n_eff = w.sum() ** 2 / (w * w).sum()
         var = float(np.sum(w * (g_i - g) ** 2) / w.sum()) / max(n_eff - 1.0, 1.0)
-        return bool(g > MIN_FOCAL_SIGMA * np.sqrt(var))
+        dof = n_eff - 1.0
+        if dof < 1.0:
+            return False
+        critical = max(MIN_FOCAL_SIGMA, float(np.interp(dof, np.arange(1, len(T_995) + 1), T_995, right=0.0)))
+        return bool(g > critical * np.sqrt(var))
 
     @property
     def focal_px(self) -> float | None:
@@ -379,9 +419,13 @@ class FocalEstimate:
         return float(f) if 20.0 <= fov <= 150.0 else None
 
 
-#: A focal length from fewer pans than :data:`MIN_PAN_PX` needs its growth this many standard errors above zero ...
+#: A focal length from fewer pans than :data:`MIN_PAN_PX` needs its growth this many standard errors above zero at
+#: least (Student's one-sided 0.5 % point over 5 degrees of freedom, 6 pairs, is 4.03) ...
 MIN_FOCAL_SIGMA = 4.0
+#: ... and over fewer pairs, Student's one-sided 0.5 % point for 1-5 degrees of freedom (the same test's level: a
+#: wide lens's growth stands 8-10 standard errors clear in each pair, known from the third pair on) ...
+T_995 = (63.657, 9.925, 5.841, 4.604, 4.032)
 #: ... over at least this many pairs.
-MIN_FOCAL_PAIRS = 6
+MIN_FOCAL_PAIRS = 3
 #: The pans (px per pair, added in quadrature) a focal length is estimated from.
 MIN_PAN_PX = 8.0

@@ -31,7 +31,7 @@ from ..path.fit import PathFit, fit_turning
 from ..rs.model import row_map
 from ..rs.rotation import MIN_ROLL_EFFECT_PX, TurningRows
 from .cuts import FLASH_FRAMES, ShotDetector
-from .temporal import FrameMotion
+from .temporal import FrameMotion, focal_close as _close
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
            "PathTracker", "Fallback", "PathRun", "measure_path"]
@@ -101,13 +101,19 @@ def _bands(prev_luma, t_prev: float, t_curr: float, reduced, guess=None) -> np.n
                             bm.roll[k], lever])
 
 
-def _per_pair(w: np.ndarray) -> np.ndarray:
+def _per_pair(w: np.ndarray, focal_px: float | None = None) -> np.ndarray:
     """Squared distances of a pair's bands from one motion for the pair: its median displacement and, where its
     halves saw one, its median roll (a steady roll turns the bands' dx with their row; the per-frame rotation
-    field corrects that)."""
+    field corrects that), and with a pinhole's ``focal_px`` its growth (a band's dy is the centre's times
+    ``1 + lever^2 / f^2``: at 110 degrees the top and bottom bands move 1.4 times the centre's, which no motion
+    that changes in time should be taken for)."""
     d = w[:, 3:5].copy()
     if w.shape[1] >= 7 and np.isfinite(w[:, 5]).sum() >= 3:
         d[:, 0] -= np.nanmedian(w[:, 5]) * w[:, 6]
+    if focal_px is not None and w.shape[1] >= 7:
+        grow = 1.0 + (w[:, 6] / focal_px) ** 2
+        d[:, 1] -= np.median(d[:, 1] / grow) * grow
+        return (d[:, 0] - np.median(d[:, 0])) ** 2 + d[:, 1] ** 2
     return ((d - np.median(d, axis=0)) ** 2).sum(axis=1)
 
 
@@ -218,7 +224,7 @@ class PathTracker:
         self.focal_px = focal_px  # the lens's, if known: the path grows off-centre as a pinhole's
         self.measured: list = []  # every pair's bands, in order
         self.pairs: dict[int, np.ndarray | None] = {}  # pair j: frames j and j + 1 (None across a cut)
-        self.spreads: dict[int, np.ndarray] = {}       # pair j's bands' distances from one motion (_per_pair)
+        self.spreads: dict[int, tuple] = {}            # pair j's (focal length, bands' distances from one motion)
         self.shots: dict[int, int] = {}                # frame (and the pair it starts) -> its shot's number
         self.times: dict[int, float] = {}
         self.tracked: dict[int, FrameMotion] = {}
@@ -293,6 +299,13 @@ class PathTracker:
             self.spreads.pop(j, None)
         return got
 
+    def take_tracked(self, index: int) -> FrameMotion:
+        """The tracker's motion of frame ``index``, refined with what the pairs since told of the lens
+        (:meth:`rsfix.video.temporal.MotionTracker.refined`), and forgotten here."""
+        m = self.tracked.pop(index)
+        refined = getattr(self.tracker, "refined", None)
+        return m if refined is None else refined(m)
+
     def shot_start(self, index: int) -> bool:
         return index > 0 and self.shots.get(index - 1) != self.shots[index]
 
@@ -305,11 +318,12 @@ class PathTracker:
         if len(used) < MIN_PAIRS or not any(j in used for j in (index - 1, index)):
             return None
         banded = [j for j in used if len(self.pairs[j])]  # a flash's bridge covers the pairs after its own
+        focal_px = self.focal_px or self._estimated_focal()
         for j in banded:
-            if j not in self.spreads:
-                self.spreads[j] = _per_pair(self.pairs[j])
+            if j not in self.spreads or not _close(self.spreads[j][0], focal_px):
+                self.spreads[j] = (focal_px, _per_pair(self.pairs[j], focal_px))
         # one motion per pair explains the bands this well (the per-frame models' best)
-        spread = float(np.sqrt(np.mean(np.concatenate([self.spreads[j] for j in banded]))))
+        spread = float(np.sqrt(np.mean(np.concatenate([self.spreads[j][1] for j in banded]))))
         return _Window(np.vstack([self.pairs[j] for j in banded]), len(banded), spread, self.shot_start(index))
 
     def _estimated_focal(self) -> float | None:
@@ -362,7 +376,7 @@ class PathRun:
         pt, fallback, timing, warp = self.pt, self.fallback, self.timing, self.warp
         always = fallback is not None and fallback.always_path
         got = pt.frame(index)
-        tracked = None if fallback is None else pt.tracked.pop(index)
+        tracked = None if fallback is None else pt.take_tracked(index)
         if tracked is not None and (got is None or not (always or path_explains(got.motion, tracked,
                                                                                  (got.low, got.high)))):
             fallback.warp(frame, tracked if got is None else replace(
@@ -389,7 +403,7 @@ def measure_path(lumas, timing, anchor_row: float, tracker) -> tuple[list[FrameM
     motions: list[FrameMotion] = []
 
     def take(index: int) -> None:
-        got, m = pt.frame(index), pt.tracked.pop(index)
+        got, m = pt.frame(index), pt.take_tracked(index)
         motions.append(m)
         use_path = got is not None and (not m.valid or path_agrees(m, (got.low, got.high)))
         step = got.step_px if use_path else m.displacement_px

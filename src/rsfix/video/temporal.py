@@ -41,11 +41,26 @@ from ..errors import InputError
 from ..image.pyramid import Pyramid
 from ..motion.detector import estimate_motion
 from ..options import CorrectedBy, MotionOptions
-from ..rs.rotation import FocalEstimate, RotationMotion, window_rotation
+from ..rs.rotation import FocalEstimate, RotationMotion, vote_at_centre, window_rotation
 from ..rs.scaler import exact_velocity
 from .cuts import FLASH_FRAMES, Boundary, ShotDetector
 
-__all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "SPREAD_FACTOR"]
+__all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "focal_close", "SPREAD_FACTOR", "FOCAL_CHANGE"]
+
+#: A pair's velocity not chosen yet (:meth:`MotionTracker._decide`).
+_UNDECIDED = object()
+#: A pair is fitted and chosen again when the focal length it was fitted with changes by this share or more ...
+FOCAL_CHANGE = 0.01
+#: ... while it is one of the last this many pairs (the frames the sub-frame path still holds use them).
+KEPT_PAIRS = 16
+
+
+def focal_close(a, b) -> bool:
+    """Two focal lengths (or None) within :data:`FOCAL_CHANGE` of each other."""
+    if a is None or b is None or a is _UNDECIDED or b is _UNDECIDED:
+        return a is b
+    return abs(a - b) < FOCAL_CHANGE * b
+
 
 #: A pair is an outlier only if it strays from the line by more than this many times the median
 #: change from one pair to the next among the other pairs in its window (and by more than
@@ -204,6 +219,11 @@ class MotionTracker:
         self.pair_d: list[tuple | None] = []
         self.pair_dt: list[float] = []
         self.pair_roll: list[float] = []        # per pair: the roll fitted to its windows (NaN: none)
+        self.pair_vote: list[np.ndarray] = []   # per pair: the windows' vote as a velocity (px/s)
+        self.pair_turn: list[tuple | None] = []  # per pair: (velocity at the centre, roll) of its windows' fit
+        self._decided: list = []                # per pair: the focal length its velocity was chosen with
+        self._fitted: list = []                 # per pair: the focal length its windows were fitted with
+        self._ests: dict[int, tuple] = {}       # the last KEPT_PAIRS pairs' (MotionEstimate, interval) to fit again
         self.lens = lens
         self.focal_px = focal_px if lens is None else lens.fx
         self.focal: FocalEstimate | None = None  # from the pairs, without focal_px (made at the first frame)
@@ -214,36 +234,69 @@ class MotionTracker:
         self._next_out = 0
         self._centre_row = 0.0  # the motion windows' centre row (the frame's middle)
 
-    def _measure(self, a, b, dt: float, prefer, focal: bool = True) -> tuple[np.ndarray, tuple | None, float]:
-        """A pair's velocity (NaN: none), displacement and roll (NaN: none) from ``a`` to ``b``, ``dt`` apart;
-        ``focal``: its pans count for the focal length's estimate."""
-        nothing = np.array([np.nan, np.nan]), None, np.nan
-        est = estimate_motion(a, b, self.motion, prefer=prefer)
-        if est.global_px is None or dt <= 0:
-            return nothing
-        dx, dy = (float(v) for v in est.global_px)
-        v = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
-        got = window_rotation(est, dt, self.tau, (a.shape[1], a.shape[0]), self.focal_px, self.lens)
-        fit = None if got is None else got[0]
-        if self.focal_px is None and focal:
-            self.focal.add(fit, dt)
-        roll = np.nan
-        if fit is not None and np.isfinite(v).all():
-            # the windows' vote holds where the field's median over them does: the field moves it to the centre
-            centred, focal_len = v + got[1], self.focal_px or self.focal.focal_px
-            m = RotationMotion(tuple(centred), fit.rotation[2], focal_len, self.tau, self._centre_row,
-                               ((a.shape[1] - 1) / 2.0, self._centre_row))
-            if m.matters(a.shape[1], a.shape[0]):
-                v, roll = centred, fit.rotation[2]
-        return v, (dx, dy), roll
-
     def _pair(self, a: np.ndarray, b: np.ndarray, dt: float, cut: bool) -> None:
         self.pair_dt.append(dt)
         prefer = self.pair_d[-1] if self.pair_d and not cut else None
-        v, d, roll = (np.array([np.nan, np.nan]), None, np.nan) if cut else self._measure(a, b, dt, prefer)
-        self.pair_v.append(v)
-        self.pair_d.append(d)
-        self.pair_roll.append(roll)
+        est = None if cut else estimate_motion(a, b, self.motion, prefer=prefer)
+        self._size = (a.shape[1], a.shape[0])
+        j = len(self.pair_v)
+        if est is None or est.global_px is None or dt <= 0:
+            self.pair_vote.append(np.array([np.nan, np.nan]))
+            self.pair_d.append(None)
+        else:
+            dx, dy = (float(v) for v in est.global_px)
+            self.pair_vote.append(exact_velocity((dx, dy), dt, self.tau))  # NaN when impossible: the pair is dropped
+            self.pair_d.append((dx, dy))
+            self._ests[j] = (est, dt)
+            self._ests.pop(j - KEPT_PAIRS, None)
+        self.pair_turn.append(None)
+        self._fitted.append(_UNDECIDED)
+        self.pair_v.append(self.pair_vote[-1])
+        self.pair_roll.append(np.nan)
+        self._decided.append(_UNDECIDED)
+        if self.focal_px is None and j in self._ests:  # the growth terms free: what the pair tells of the lens
+            got = window_rotation(est, dt, self.tau, self._size, None, self.lens)
+            self.focal.add(None if got is None else got[0], dt)
+            self._fitted[j], self.pair_turn[j] = None, self._turn(j, got)
+            if got is not None and got[0].growth_fitted:
+                self._ests.pop(j)  # its own growth fitted: as good as a fit with the focal length (one fit a pair)
+        self._decide(j, self._focal())
+
+    def _turn(self, j: int, got) -> tuple | None:
+        """Pair j's (velocity at the centre, roll) from its windows' fit ``got`` (:func:`window_rotation`), or None."""
+        v = self.pair_vote[j]
+        if got is None or not np.isfinite(v).all():
+            return None
+        return v + got[1], got[0].rotation[2]  # the vote holds where the field does over the voters
+
+    def _focal(self) -> float | None:
+        """The focal length the rotation field uses now: given, or estimated from the pairs so far."""
+        return self.focal_px or (None if self.focal is None else self.focal.focal_px)
+
+    def _decide(self, j: int, focal: float | None) -> None:
+        """Pair j's velocity and roll with ``focal``: its windows' rotation field with that focal length (the velocity
+        at the centre; windows too few for a fit: the vote moved to the centre by the pinhole's growth) where the field
+        matters (:meth:`RotationMotion.matters`), else the windows' vote (the translation model's).  Chosen again
+        when the focal length changes by :data:`FOCAL_CHANGE` or more (a short clip's is known a few pairs in: the
+        pairs before it are then fitted with it, as the field that corrects their frames sees them; the free fit of a
+        wide lens's few agreeing windows took its growth for a shear, and its vote, at the voters, for the centre's)."""
+        if focal_close(self._decided[j], focal):
+            return
+        self._decided[j] = focal
+        if j in self._ests and not focal_close(self._fitted[j], focal):
+            est, dt = self._ests[j]
+            got = window_rotation(est, dt, self.tau, self._size, focal, self.lens)
+            self._fitted[j], self.pair_turn[j] = focal, self._turn(j, got)
+            if self.pair_turn[j] is None and focal is not None and self.lens is None \
+                    and np.isfinite(self.pair_vote[j]).all():
+                self.pair_turn[j] = (vote_at_centre(est, self.pair_vote[j], self._size, focal), np.nan)
+        self.pair_v[j], self.pair_roll[j] = self.pair_vote[j], np.nan
+        if self.pair_turn[j] is not None:
+            centred, roll = self.pair_turn[j]
+            m = RotationMotion(tuple(centred), float(np.nan_to_num(roll)), focal, self.tau, self._centre_row,
+                               ((self._size[0] - 1) / 2.0, self._centre_row))
+            if m.matters(*self._size):
+                self.pair_v[j], self.pair_roll[j] = centred, roll
 
     def _bridge(self, frames: int, luma, time_s: float) -> None:
         """The frame pushed ends a flash (:class:`~rsfix.video.cuts.Boundary`): the motion from the frame
@@ -256,10 +309,19 @@ class MotionTracker:
             return
         d0 = self.pair_d[start - 1] if start >= 1 else None
         prefer = None if d0 is None else (d0[0] * frames, d0[1] * frames)
-        v, _, roll = self._measure(before, luma, time_s - self.times[start], prefer, focal=False)
-        for j in range(start, i):
+        dt = time_s - self.times[start]
+        est = estimate_motion(before, luma, self.motion, prefer=prefer)
+        vote = np.array([np.nan, np.nan]) if est.global_px is None or dt <= 0 else \
+            exact_velocity(tuple(float(v) for v in est.global_px), dt, self.tau)
+        focal = self._focal()
+        got = None if not np.isfinite(vote).all() else window_rotation(est, dt, self.tau, self._size, focal, self.lens)
+        for j in range(start, i):  # each pair as its own measure would be, fitted with the focal length known now
             self.shot[j + 1] = self.shot[start]
-            self.pair_v[j], self.pair_roll[j] = v, roll
+            self.pair_vote[j] = vote
+            self._ests.pop(j, None)
+            self.pair_turn[j], self._fitted[j], self._decided[j] = self._turn(j, got), focal, _UNDECIDED
+            self._decide(j, focal)
+            v = self.pair_v[j]
             self.pair_d[j] = _displacement(v, self.pair_dt[j], self.tau) if np.isfinite(v).all() else None
 
     def push(self, time_s: float, luma: np.ndarray, *, cut: bool | Boundary | None = None) -> list[FrameMotion]:
@@ -355,24 +417,44 @@ class MotionTracker:
         out = []
         n_frames = len(self.times)
         n_pairs = len(self.pair_v)
+        self._decide_from(self._next_out)
         while self._next_out < n_frames:
             i = self._next_out
             # frame i needs pairs up to i + lookahead (to check pair i against its neighbours)
             if not final and i + self.lookahead + 1 > n_pairs:
                 break
-            vel, valid, used, pairs = self._velocity(i, n_pairs)
-            acc, offset = self._acceleration(i, pairs)
-            # a pair dropped as an outlier is not reported as the frame's displacement
-            d = self.pair_d[i] if i < n_pairs and not self._outlier(i, n_pairs, self.shot[i]) else None
-            rolls = [self.roll(j) for j in (pairs or [j for j in (i - 1, i) if self._finite(j, n_pairs)])] \
-                if valid else []
-            rolls = [r for r in rolls if np.isfinite(r)]
-            out.append(FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset,
-                                   i > 0 and self.shot[i] != self.shot[i - 1],
-                                   roll_rad_s=float(np.mean(rolls)) if rolls else 0.0,
-                                   focal_px=self.focal_px or self.focal.focal_px))
+            out.append(self._frame_motion(i, n_pairs))
             self._next_out += 1
         return out
+
+    def _decide_from(self, i: int) -> None:
+        """Every pair frame ``i`` and those after it may use (with their outlier checks) chosen with the focal length
+        known now (:meth:`_decide`)."""
+        focal = self._focal()
+        for j in range(max(0, i - 2 - self.reach), len(self.pair_v)):
+            self._decide(j, focal)
+
+    def _frame_motion(self, i: int, n_pairs: int) -> FrameMotion:
+        """Frame i's motion from the pairs so far (``n_pairs`` of them)."""
+        vel, valid, used, pairs = self._velocity(i, n_pairs)
+        acc, offset = self._acceleration(i, pairs)
+        # a pair dropped as an outlier is not reported as the frame's displacement
+        d = self.pair_d[i] if i < n_pairs and not self._outlier(i, n_pairs, self.shot[i]) else None
+        rolls = [self.roll(j) for j in (pairs or [j for j in (i - 1, i) if self._finite(j, n_pairs)])] \
+            if valid else []
+        rolls = [r for r in rolls if np.isfinite(r)]
+        return FrameMotion(i, self.times[i], d, vel, valid, used, acc, offset,
+                           i > 0 and self.shot[i] != self.shot[i - 1],
+                           roll_rad_s=float(np.mean(rolls)) if rolls else 0.0, focal_px=self._focal())
+
+    def refined(self, m: FrameMotion) -> FrameMotion:
+        """Frame ``m.index``'s motion again, with the focal length known now (a caller that holds frames longer
+        than the tracker, as the sub-frame path does, corrects its first frames with what the pairs after them
+        told of the lens); the same where nothing changed it."""
+        if self.focal_px is not None or m.focal_px == self._focal() or m.index >= len(self.times):
+            return m
+        self._decide_from(m.index)
+        return self._frame_motion(m.index, len(self.pair_v))
 
 
 class Replay:
