@@ -455,7 +455,8 @@ def _readout(frac: float, frac_sigma: float, given: float | None) -> tuple[bool,
     if frac_sigma <= MAX_READOUT_SIGMA:
         return True, ""
     lo, hi = VALLEY_FRACTIONS
-    return False, (f"the readout is not observable in this footage ({frac:.2f} +- {frac_sigma:.2f} of the frame "
+    spread = f"+- {frac_sigma:.2f}" if np.isfinite(frac_sigma) else "and every other readout"
+    return False, (f"the readout is not observable in this footage ({frac:.2f} {spread} of the frame "
                    f"period fit alike): the offset's uncertainty is its profile over readouts {lo:.2f}-{hi:.2f} of the "
                    "frame period (give the readout to fix it)")
 
