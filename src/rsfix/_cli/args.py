@@ -184,8 +184,10 @@ def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> N
                             "az optional), a Gyroflow .gcsv log or a camera file. A camera's own gyro (GoPro, Sony, "
                             "DJI, ...) is read without asking. It is synchronised with the footage (offset, axes, "
                             "bias, focal length, readout; --json's gyro) and, where that holds, the global model "
-                            "corrects every row along it (and --stabilize smooths its orientation); not where "
-                            "in-camera stabilisation was on. Needs pip install 'rsfix[gyro]'")
+                            "corrects every row along it (and --stabilize smooths its orientation); with --model "
+                            "dense the dense model works on top of its rotation (what a gyro cannot see: the "
+                            "camera moving past a near scene, things moving); not where in-camera stabilisation "
+                            "was on. Needs pip install 'rsfix[gyro]'")
         g.add_argument("--no-gyro", action="store_true", help="leave any gyro alone (embedded or given)")
         g.add_argument("--frame-times", metavar="FILE",
                        help="when each frame of INPUT was read (its first row), one a line on the gyro log's clock "
