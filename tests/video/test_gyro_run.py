@@ -116,15 +116,11 @@ def test_a_shaking_camera_is_corrected_along_its_gyro_to_the_exact_gain(scene):
     cam, t, clip, truth, log = _shaky_clip(scene)
     s = synchronise([luma_u8(f) for f in clip], np.arange(len(clip)) / F, log)
     assert s.synced, s.reason
-    a = (H - 1) / 2.0
-    exact = [cv2.remap(rs, *cam.correction_maps(k / F, t, a), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-             for k, rs in enumerate(clip)]
     settings = CorrectionSettings(hfov_deg=fov_from_focal(W, s.focal_px))
     out = _run(clip, TimingSpec(readout_fraction=s.readout_fraction, fps=F), settings,
                CameraOrientation.from_gyro(log, s))
     assert {o.motion.corrected_by for o in out} == {"gyro"} and len(out) == len(clip)
-    base = _mean_psnr(clip, truth)
-    share = (_mean_psnr([o.image for o in out], truth) - base) / (_mean_psnr(exact, truth) - base)
+    share = _share(cam, t, clip, truth, [o.image for o in out])
     assert share > 0.95, share
 
 

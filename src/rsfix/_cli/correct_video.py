@@ -15,7 +15,7 @@ from ..media.source import open_source
 from ..options import ZOOMS, CorrectionSettings, EncodeOptions, VideoInput
 from .args import check_report, correction_settings
 from .camera import ResolvedTiming, resolve_timing, with_camera
-from .gyro import clip_gyro, gyro_doc, gyro_use
+from .gyro import bias_note, clip_gyro, gyro_doc, gyro_use
 from .motion_log import gyro_turns, write_motion_log
 from .progress import ProgressBar
 
@@ -232,8 +232,8 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
         print("rsfix: gyro: each row is corrected along the gyro's orientation"
               + (", the dense model on top" if settings.model == "dense" else "")
               + (" (stabilised along its smoothed path)" if settings.stabilize is not None else ""), file=sys.stderr)
-        if not sync.bias_plausible:
-            print(f"rsfix: gyro: {gyro_reason.split('; ', 1)[-1]}", file=sys.stderr)
+        if bias_note(sync, settings):
+            print(f"rsfix: gyro: {bias_note(sync, settings)}", file=sys.stderr)
     elif log is not None:
         print(f"rsfix: gyro: not used: {gyro_reason}", file=sys.stderr)
     bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["clip_gyro", "gyro_use", "gyro_doc"]
+__all__ = ["clip_gyro", "gyro_use", "bias_note", "gyro_doc"]
 
 
 def _said(sync, stabilised: bool | None) -> str:
@@ -111,11 +111,17 @@ def gyro_use(log, sync, settings, stabilised: bool | None, width: int, velocity=
     how = "synchronised: each row corrected along the gyro" + (
         ", the dense model on top (what the gyro does not see: the camera moving past the scene, things moving)"
         if settings.model == "dense" else "")
-    if not sync.bias_plausible:
-        how += (f"; the image moves in a way no gyro bias explains (the fit's {np.abs(sync.bias_rad_s).max():.2f} "
-                "rad/s: the camera moves past a near scene, or the scene moves), so the rates are taken as they are"
-                + ("" if settings.model == "dense" else ": --model dense adds what vision sees on top"))
-    return orientation, settings, how
+    note = bias_note(sync, settings)
+    return orientation, settings, how + (f"; {note}" if note else "")
+
+
+def bias_note(sync, settings) -> str:
+    """What to say where the bias the sync found is none a gyro could have ('' where it is)."""
+    if sync.bias_plausible:
+        return ""
+    return (f"the image moves in a way no gyro bias explains (the fit's {np.abs(sync.bias_rad_s).max():.2f} rad/s: "
+            "the camera moves past a near scene, or the scene moves), so the rates are taken as they are"
+            + ("" if settings.model == "dense" else ": --model dense adds what vision sees on top"))
 
 
 def _not_used(sync, settings, stabilised: bool | None, velocity) -> str:

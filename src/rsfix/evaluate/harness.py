@@ -233,6 +233,24 @@ def _turning_clip(scene, cam: RotatingCamera, timing: SensorTiming, frames: int)
     return clip, truth, base, _mean_psnr(exact, truth) - base
 
 
+def _synced_gyro(rng: np.random.Generator, cam: RotatingCamera, imu: ImuSetup, clip, timing: SensorTiming,
+                 readout: float):
+    """The clip's IMU log (:func:`rsfix.sim.gyro.simulated_log`) synchronised with it: ``(sync, spec, hfov_deg,
+    orientation)``, the timing at the readout the sync found (``readout`` where it found none), the field of view
+    of its focal length and the camera's orientation; the last three None where it did not synchronise."""
+    frames = len(clip)
+    log = simulated_log(cam, -0.5, frames / timing.fps + 0.5, imu, seed=int(rng.integers(1 << 30)))
+    sync = synchronise([luma_u8(f) for f in clip], np.arange(frames) / timing.fps, log)
+    if not sync.synced:
+        return sync, None, None, None
+    spec = TimingSpec(readout_fraction=sync.readout_fraction or readout, fps=timing.fps)
+    return sync, spec, fov_from_focal(W, sync.focal_px), CameraOrientation.from_gyro(log, sync)
+
+
+def _unsynced(sync) -> str:
+    return "not synchronised: " + sync.reason.split(":")[0]
+
+
 def gyro_video(rng: np.random.Generator, photos=()) -> CaseResult:
     """A shaking, turning camera's 45 frames corrected along its gyro (axes, offset, bias, focal length and
     readout found by synchronisation): the share of the exact per-pixel correction's PSNR gain, beside vision
@@ -242,15 +260,12 @@ def gyro_video(rng: np.random.Generator, photos=()) -> CaseResult:
     frames = 45
     clip, truth, base, full = _turning_clip(scene, cam, timing, frames)
     case = {"content": kind, **drawn, "frames": frames}
-    log = simulated_log(cam, -0.5, frames / timing.fps + 0.5, imu, seed=int(rng.integers(1 << 30)))
-    sync = synchronise([luma_u8(f) for f in clip], np.arange(frames) / timing.fps, log)
+    sync, spec, fov, orientation = _synced_gyro(rng, cam, imu, clip, timing, drawn["readout"])
     vision = _images(clip, TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings())
     measures = {"vision_share": (_mean_psnr(vision, truth) - base) / full}
-    if not sync.synced:
-        return CaseResult("gyro_video", 0, case, measures, "not synchronised: " + sync.reason.split(":")[0])
-    spec = TimingSpec(readout_fraction=sync.readout_fraction or drawn["readout"], fps=timing.fps)
-    settings = CorrectionSettings(hfov_deg=fov_from_focal(W, sync.focal_px))
-    out = _images(clip, spec, settings, CameraOrientation.from_gyro(log, sync))
+    if orientation is None:
+        return CaseResult("gyro_video", 0, case, measures, _unsynced(sync))
+    out = _images(clip, spec, CorrectionSettings(hfov_deg=fov), orientation)
     share = (_mean_psnr(out, truth) - base) / full
     measures.update(gain_share=share, gain_db=_mean_psnr(out, truth) - base,
                     sharpness_kept=float(np.median([sharpness_kept(o, g) for o, g in zip(out, truth)])))
@@ -268,15 +283,12 @@ def gyro_dense_video(rng: np.random.Generator, photos=()) -> CaseResult:
     frames = 30
     clip, truth, base, full = _turning_clip(scene, cam, timing, frames)
     case = {"content": kind, **drawn, "drift_px_s": round(speed), "frames": frames}
-    log = simulated_log(cam, -0.5, frames / timing.fps + 0.5, imu, seed=int(rng.integers(1 << 30)))
-    sync = synchronise([luma_u8(f) for f in clip], np.arange(frames) / timing.fps, log)
+    sync, spec, fov, orientation = _synced_gyro(rng, cam, imu, clip, timing, drawn["readout"])
     given = TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps)
     dense = _images(clip, given, CorrectionSettings(model="dense"))
     measures = {"vision_share": (_mean_psnr(dense, truth) - base) / full}
-    if not sync.synced:
-        return CaseResult("gyro_dense_video", 0, case, measures, "not synchronised: " + sync.reason.split(":")[0])
-    spec = TimingSpec(readout_fraction=sync.readout_fraction or drawn["readout"], fps=timing.fps)
-    fov, orientation = fov_from_focal(W, sync.focal_px), CameraOrientation.from_gyro(log, sync)
+    if orientation is None:
+        return CaseResult("gyro_dense_video", 0, case, measures, _unsynced(sync))
     gyro = _images(clip, spec, CorrectionSettings(hfov_deg=fov), orientation)
     out = _images(clip, spec, CorrectionSettings(model="dense", hfov_deg=fov), orientation)
     share = (_mean_psnr(out, truth) - base) / full

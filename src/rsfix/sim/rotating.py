@@ -115,12 +115,12 @@ class RotatingCamera:
         ra = self._rotations([t_a])[0]
         a, b = self._rays(x, y)
         world = np.stack([a, b, np.ones_like(a)], axis=-1) @ ra.T
-        sa = self._project(world)  # the anchor view's source pixel (from the centre), less its drift
+        sa = self._project(world) if any(self.drift_px_s) else None  # the anchor view's source pixel, less its drift
         row = y + c[1]
         for _ in range(iterations):
             r = np.clip(np.nan_to_num(row, nan=c[1]), -h, 2 * h)
             t = frame_time_s + r * timing.row_time_s
-            if any(self.drift_px_s):  # the ray to the scene point where it was when that row was read
+            if sa is not None:  # the ray to the scene point where it was when that row was read
                 ra_, rb_ = self._rays(sa[0] + self.drift_px_s[0] * (t_a - t), sa[1] + self.drift_px_s[1] * (t_a - t))
                 world = np.stack([ra_, rb_, np.ones_like(ra_)], axis=-1)
             rots = self._rotations(t.ravel()).reshape(h, w, 3, 3)

@@ -367,9 +367,7 @@ class Corrector:
             lag = 0 if settings.latency == "low" else 1
             if plan.gyro is not None:  # the dense model on top of the gyro's rotation
                 return self._fused(plan, lag)
-            job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, plan.framing,
-                            settings.warp, focal_px(settings, t))
-            return _DenseRun(self._write, job, self.source, lag=lag)
+            return self._dense_run(plan, self._write, plan.framing, focal_px(settings, t), lag)
         if plan.gyro is not None:
             return GyroRun(self._write, plan.gyro, t, plan.anchor_row, plan.framing, settings.warp)
         tracker = Replay(plan.precomputed, self.source) if plan.precomputed is not None else tracker_for(settings, t)
@@ -381,14 +379,16 @@ class Corrector:
                            known=plan.bands, focal_px=focal_px(settings, t))
         return _GlobalRun(warp, tracker, velocity)
 
+    def _dense_run(self, plan: Plan, write, framing, focal: float | None, lag: int) -> _DenseRun:
+        s = self.settings
+        job = _DenseJob(plan.timing, plan.anchor_row, dense_settings(s.quality), s.trajectory, framing, s.warp, focal)
+        return _DenseRun(write, job, self.source, lag=lag)
+
     def _fused(self, plan: Plan, lag: int) -> FusedRun:
-        settings, t, gyro = self.settings, plan.timing, plan.gyro
-        path = gyro.derotation(DEROTATE_SMOOTH_S)
-        framing = TurnedFraming(plan.framing, gyro, path, t, plan.anchor_row)
-        run = FusedRun(self._write, gyro, path, t, framing, settings.warp)
-        job = _DenseJob(t, plan.anchor_row, dense_settings(settings.quality), settings.trajectory, framing,
-                        settings.warp, gyro.focal_px)
-        run.dense = _DenseRun(run.written, job, self.source, lag=lag)
+        gyro = plan.gyro
+        framing = TurnedFraming(plan.framing, gyro, gyro.derotation(DEROTATE_SMOOTH_S), plan.timing, plan.anchor_row)
+        run = FusedRun(self._write, framing, self.settings.warp)
+        run.dense = self._dense_run(plan, run.written, framing, gyro.focal_px, lag)
         return run
 
     def _write(self, frame, m: FrameMotion) -> None:

@@ -83,11 +83,12 @@ class TurnedFraming:
 
 
 class FusedRun:
-    """Frames in, each derotated along the gyro and handed to the dense model's run (``dense``: a run built with
-    ``write`` = this run's :meth:`written` and the :class:`TurnedFraming` ``framing``), corrected frames out."""
+    """Frames in, each derotated along the gyro (the ``framing``'s plan and path) and handed to the dense model's run
+    (``dense``: a run built with ``write`` = this run's :meth:`written` and ``framing``), corrected frames out."""
 
-    def __init__(self, write, gyro, path, timing: SensorTiming, framing: TurnedFraming, warp) -> None:
-        self.write, self.gyro, self.path, self.timing, self.framing, self.warp = write, gyro, path, timing, framing, warp
+    def __init__(self, write, framing: TurnedFraming, warp) -> None:
+        self.write, self.framing, self.warp = write, framing, warp
+        self.gyro, self.path, self.timing = framing.gyro, framing.path, framing.timing
         self.dense = None
         self.index = 0
 
