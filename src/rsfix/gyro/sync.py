@@ -39,10 +39,11 @@ import numpy as np
 
 from ..errors import InputError
 from ..path.bands import measure_bands
+from .in_camera import InCameraOrientation, compose_turns
 from .read import GyroLog
 
-__all__ = ["GyroSync", "BandCheck", "AXIS_MAPPINGS", "synchronise", "band_observations", "band_check", "frame_turns",
-           "parse_axes", "SEARCH_S", "VALLEY_FRACTIONS"]
+__all__ = ["GyroSync", "BandCheck", "AXIS_MAPPINGS", "synchronise", "sync_window", "band_observations", "band_check",
+           "frame_turns", "parse_axes", "SEARCH_S", "VALLEY_FRACTIONS", "NO_ROLLING_SHUTTER"]
 
 #: The offset is searched this far (s) on either side of the stated alignment (frame 0 at the log's time 0).
 SEARCH_S = 0.2
@@ -58,6 +59,13 @@ FRACTIONS = np.round(np.arange(0.05, 1.0001, 0.05), 3)
 VALLEY_FRACTIONS = (0.05, 1.0)
 #: The readout is reported (and counts as observable) within this uncertainty (a share of the frame period).
 MAX_READOUT_SIGMA = 0.05
+#: The fine grid's readout fractions lie within these: down to 0, the least a readout can be (rows read the other
+#: way are a scan direction, given apart), so that a readout of about 0 (the rolling shutter already removed, as
+#: GoPro's HyperSmooth does) is found with its one-sided uncertainty (:func:`_parabola_sigma`).
+FINE_FRACTIONS = (0.0, 1.2)
+#: A readout found below this share of the frame period at two standard deviations is no rolling shutter left in the
+#: frames: it would skew a frame by under a tenth of its motion from one frame to the next.
+NO_ROLLING_SHUTTER = 0.1
 
 
 def _proper_signed_permutations() -> np.ndarray:
@@ -135,6 +143,15 @@ class GyroSync:
     pairs: int = 0
     readout_note: str = ""
     check: BandCheck | None = field(default=None, compare=False, repr=False)
+    in_camera: str = ""  #: the recorded in-camera stabilisation the gyro was composed with ("" where none)
+
+    @property
+    def rolling_shutter_removed(self) -> bool:
+        """The frames hold no rolling shutter: synced, and the readout found is below :data:`NO_ROLLING_SHUTTER`
+        of the frame period at two standard deviations (the camera's own stabilisation removed it, as GoPro's
+        HyperSmooth does)."""
+        return bool(self.synced and self.readout_fraction is not None and self.readout_sigma is not None
+                    and self.readout_fraction + 2 * self.readout_sigma < NO_ROLLING_SHUTTER)
 
     @property
     def bias_plausible(self) -> bool:
@@ -159,7 +176,8 @@ class GyroSync:
                 "focal_px": self.focal_px, "focal_uncertainty_px": self.focal_sigma_px,
                 "readout_fraction": self.readout_fraction, "readout_uncertainty": self.readout_sigma,
                 "match": self.match, "residual_px": self.residual_px, "pairs": self.pairs,
-                "readout_note": self.readout_note}
+                "readout_note": self.readout_note, "in_camera_orientation": self.in_camera or None,
+                "rolling_shutter_removed": self.rolling_shutter_removed if self.synced else None}
 
 
 @dataclass(frozen=True)
@@ -229,6 +247,28 @@ def band_observations(frames, times_s) -> _Bands:
                   pairs)
 
 
+@dataclass(frozen=True)
+class _Rates:
+    """The gyro as the fit sees it: the log, its rates' running integral (:func:`_cumulative`), and where the camera
+    recorded its in-camera stabilisation (``in_camera``, with the frames' times ``times_s``), the image's orientation
+    relative to the camera's, which the picture's turn is the gyro's composed with (None: the frames are the
+    camera's own views)."""
+
+    log: GyroLog
+    cum: np.ndarray
+    in_camera: InCameraOrientation | None = None
+    times_s: np.ndarray | None = None
+    _image: dict = field(default_factory=dict, compare=False, repr=False)  # image_change, computed once
+
+    def image_change(self, b: _Bands):
+        """:meth:`~rsfix.gyro.in_camera.InCameraOrientation.image_change` of each band's pair of frames (on the
+        video clock, the frames' own: not moved by the offset or the row time)."""
+        key = len(b.dx)
+        if key not in self._image:
+            self._image[key] = self.in_camera.image_change(self.times_s, b.t0, b.t1)
+        return self._image[key]
+
+
 def _cumulative(log: GyroLog) -> np.ndarray:
     """The rates' trapezoid integral from the log's first sample, (N, 3) rad."""
     steps = (log.rate_rad_s[1:] + log.rate_rad_s[:-1]) / 2 * np.diff(log.t_s)[:, None]
@@ -254,12 +294,18 @@ class _Fit:
         return float(np.sqrt(max(cov[0, 0], 0.0)))
 
 
-def _turns(b: _Bands, log: GyroLog, cum: np.ndarray, shift_s: float, row_time_s: float):
-    """The IMU's turn over each band's interval (rad, IMU axes) and the interval's length (s)."""
-    a = b.t0 + b.row * row_time_s - shift_s
-    e = b.t1 + (b.row + b.dy) * row_time_s - shift_s
-    d = np.stack([np.interp(e, log.t_s, cum[:, i]) - np.interp(a, log.t_s, cum[:, i]) for i in range(3)], -1)
-    return d, e - a
+def _turns(b: _Bands, g: _Rates, shift_s: float, row_time_s: float, maps: np.ndarray):
+    """The picture's turn over each band's interval for each axis mapping of ``maps`` (K, 3, 3): (K, n, 3) rad,
+    camera axes (the IMU's turn turned by the mapping; with a recorded in-camera stabilisation, the virtual camera's
+    turn: :meth:`~rsfix.gyro.in_camera.InCameraOrientation.image_turns`), and the interval's length (s)."""
+    a = b.t0 + b.row * row_time_s
+    e = b.t1 + (b.row + b.dy) * row_time_s
+    d = np.stack([np.interp(e - shift_s, g.log.t_s, g.cum[:, i]) - np.interp(a - shift_s, g.log.t_s, g.cum[:, i])
+                  for i in range(3)], -1)
+    theta = np.einsum("nj,kij->kni", d, maps)
+    if g.in_camera is not None:  # each frame's recorded warp, on the video clock
+        theta = compose_turns(theta, *g.image_change(b))
+    return theta, e - a
 
 
 def _system(b: _Bands, theta: np.ndarray, dt: np.ndarray, f_prev: float | None):
@@ -313,27 +359,26 @@ def _solve(b: _Bands, theta: np.ndarray, dt: np.ndarray, f_prev: float | None, f
     return fits
 
 
-def _fit(b: _Bands, log: GyroLog, cum, m: np.ndarray, shift_s: float, row_time_s: float, focal_px,
+def _fit(b: _Bands, g: _Rates, m: np.ndarray, shift_s: float, row_time_s: float, focal_px,
          refine: bool = False) -> _Fit:
-    d, dt = _turns(b, log, cum, shift_s, row_time_s)
-    fit = _solve(b, (d @ m.T)[None], dt, None, focal_px)[0]
+    theta, dt = _turns(b, g, shift_s, row_time_s, m[None])
+    fit = _solve(b, theta, dt, None, focal_px)[0]
     for _ in range(3 if refine else 0):  # the wide-angle terms with the focal length found
         if not np.isfinite(fit.rss):
             break
-        fit = _solve(b, (d @ m.T)[None], dt, float(fit.params[0]), focal_px)[0]
+        fit = _solve(b, theta, dt, float(fit.params[0]), focal_px)[0]
     return fit
 
 
-def _coarse(b: _Bands, log: GyroLog, cum, period_s: float, fracs: np.ndarray, focal_px):
+def _coarse(b: _Bands, g: _Rates, period_s: float, fracs: np.ndarray, focal_px):
     """The best (rss, mapping index, shift, fraction) on the coarse grid (shifts within :data:`SEARCH_S` of the
     stated alignment, readout fractions ``fracs``), and each mapping's best rss."""
     best, per_map = (np.inf, 0, 0.0, 0.5), np.full(len(AXIS_MAPPINGS), np.inf)
     for shift in np.arange(-SEARCH_S, SEARCH_S + 1e-9, 0.005):
         for frac in fracs:
             tau = frac * period_s / b.height
-            d, dt = _turns(b, log, cum, shift, tau)
-            rss = np.array([f.rss for f in _solve(b, np.einsum("nj,kij->kni", d, AXIS_MAPPINGS), dt, None,
-                                                  focal_px)])
+            theta, dt = _turns(b, g, shift, tau, AXIS_MAPPINGS)
+            rss = np.array([f.rss for f in _solve(b, theta, dt, None, focal_px)])
             per_map = np.minimum(per_map, rss)
             i = int(np.argmin(rss))
             if rss[i] < best[0]:
@@ -341,10 +386,11 @@ def _coarse(b: _Bands, log: GyroLog, cum, period_s: float, fracs: np.ndarray, fo
     return best, per_map
 
 
-def _parabola_sigma(xs: np.ndarray, rss: np.ndarray, noise_var: float) -> tuple[float, float]:
+def _parabola_sigma(xs: np.ndarray, rss: np.ndarray, noise_var: float, bound: float | None = None) -> tuple[float, float]:
     """The best ``x`` and its one-sigma half-width: the interval where ``rss(xs)`` stays within ``noise_var`` of
     its least (the profile's Delta chi^2 = 1, which holds for a flat-bottomed valley too: an offset and a readout
-    that trade off), its middle as the estimate; inf where the interval reaches the grid's end."""
+    that trade off), its middle as the estimate; inf where the interval reaches the grid's end, unless that end is
+    ``bound``, the least ``x`` can physically be (a readout of 0): the interval then starts there."""
     k = int(np.argmin(rss))
     level = rss[k] + noise_var
     if not np.isfinite(rss[k]):
@@ -361,6 +407,8 @@ def _parabola_sigma(xs: np.ndarray, rss: np.ndarray, noise_var: float) -> tuple[
         return float(xs[j] + frac * (xs[j + step] - xs[j]))
 
     lo, hi = crossing(-1), crossing(1)
+    if lo is None and bound is not None and xs[0] == bound:
+        lo = float(bound)
     if lo is None or hi is None:
         return float(xs[k]), float("inf")
     return (lo + hi) / 2, (hi - lo) / 2
@@ -382,13 +430,14 @@ def _floor(xs: np.ndarray, rss: np.ndarray) -> float:
 
 
 def _fine_fracs(frac0: float, given: float | None) -> np.ndarray:
-    """The readout fractions of the fine grid: 0.01 steps within 0.1 of ``frac0``, or the one given."""
+    """The readout fractions of the fine grid: 0.01 steps within 0.1 of ``frac0`` (within :data:`FINE_FRACTIONS`),
+    or the one given."""
     if given is not None:
         return np.array([given])
-    return np.unique(np.clip(np.round(frac0 + np.arange(-0.1, 0.1 + 1e-9, 0.01), 4), 0.01, 1.2))
+    return np.unique(np.clip(np.round(frac0 + np.arange(-0.1, 0.1 + 1e-9, 0.01), 4), *FINE_FRACTIONS))
 
 
-def _refine(b: _Bands, log: GyroLog, cum, m, start: tuple[float, float], period_s: float, focal_px, given=None):
+def _refine(b: _Bands, g: _Rates, m, start: tuple[float, float], period_s: float, focal_px, given=None):
     """Offset and readout refined together (they trade off: a later offset looks like a longer readout for the
     middle band) on a fine grid about the coarse best ``start`` (shift, fraction), moved while the best lies on
     or next to its edge, with the wide-angle model; each one's sigma from its profile (the other re-fitted).  ``given``: the
@@ -397,37 +446,37 @@ def _refine(b: _Bands, log: GyroLog, cum, m, start: tuple[float, float], period_
     for _ in range(4):
         shifts = shift0 + np.arange(-0.008, 0.008 + 1e-9, 0.0005)
         fracs = _fine_fracs(frac0, given)
-        rss = np.array([[_fit(b, log, cum, m, s, f * period_s / b.height, focal_px, refine=True).rss for f in fracs]
+        rss = np.array([[_fit(b, g, m, s, f * period_s / b.height, focal_px, refine=True).rss for f in fracs]
                         for s in shifts])
         i, j = np.unravel_index(int(np.argmin(rss)), rss.shape)
         # near the edge (within a step: the profile's floor lies between grid points) the grid moves
         edge_s = i <= 1 or i >= len(shifts) - 2
-        edge_f = (j <= 1 and fracs[0] > 0.01) or (j >= len(fracs) - 2 and fracs[-1] < 1.2)
+        edge_f = (j <= 1 and fracs[0] > FINE_FRACTIONS[0]) or (j >= len(fracs) - 2 and fracs[-1] < FINE_FRACTIONS[1])
         if not (edge_s or (edge_f and given is None)):
             break
         shift0, frac0 = float(shifts[i]), float(fracs[j])
-    best = _fit(b, log, cum, m, shifts[i], fracs[j] * period_s / b.height, focal_px, refine=True)
+    best = _fit(b, g, m, shifts[i], fracs[j] * period_s / b.height, focal_px, refine=True)
     noise = best.rss / max(1, best.rows - 4)
     shift, shift_sigma = _parabola_sigma(shifts, np.array([_floor(fracs, r) for r in rss]), noise)
     if given is not None:
         return shift, shift_sigma, float(given), 0.0
-    frac, frac_sigma = _parabola_sigma(fracs, np.array([_floor(shifts, r) for r in rss.T]), noise)
+    frac, frac_sigma = _parabola_sigma(fracs, np.array([_floor(shifts, r) for r in rss.T]), noise, FINE_FRACTIONS[0])
     return shift, shift_sigma, float(np.clip(frac, fracs[0], fracs[-1])), frac_sigma
 
 
-def _valley(b: _Bands, log: GyroLog, cum, m, shift: float, period_s: float, focal_px) -> tuple[float, float]:
+def _valley(b: _Bands, g: _Rates, m, shift: float, period_s: float, focal_px) -> tuple[float, float]:
     """The offset and its one-sigma half-width where the readout is not observable: the offset's profile with the
     readout re-fitted anywhere in :data:`VALLEY_FRACTIONS` (the valley they trade along: a readout longer by a
     share ``r`` of the frame period moves the best offset by about ``r / 2`` of it), in 0.5 ms steps."""
-    fit0 = _fit(b, log, cum, m, shift, 0.5 * period_s / b.height, focal_px, refine=True)
+    fit0 = _fit(b, g, m, shift, 0.5 * period_s / b.height, focal_px, refine=True)
     f_prev = float(fit0.params[0]) if np.isfinite(fit0.rss) else None
     lo, hi = VALLEY_FRACTIONS
     fracs = np.round(np.arange(lo, hi + 1e-9, 0.05), 3)
     shifts = shift + np.arange(-0.75 * period_s, 0.75 * period_s + 1e-9, 0.0005)
 
     def rss(s: float, f: float) -> float:
-        d, dt = _turns(b, log, cum, s, f * period_s / b.height)
-        return _solve(b, (d @ m.T)[None], dt, f_prev, focal_px)[0].rss
+        theta, dt = _turns(b, g, s, f * period_s / b.height, m[None])
+        return _solve(b, theta, dt, f_prev, focal_px)[0].rss
 
     grid = np.array([[rss(s, f) for f in fracs] for s in shifts])
     noise = float(grid.min()) / max(1, 2 * len(b.dx) + int(np.isfinite(b.roll).sum()) - 4)  # the fit's rows
@@ -499,6 +548,25 @@ def frame_turns(log: GyroLog, sync: GyroSync, times_s) -> np.ndarray:
     return np.vstack([turn, np.full((1, 3), np.nan)])
 
 
+def sync_window(log: GyroLog, times_s, count: int, in_camera: InCameraOrientation | None = None) -> int:
+    """The first of the ``count`` consecutive frames (``times_s``: each frame's start, video clock, at the stated
+    alignment) over which the picture turns the most by the gyro (composed with ``in_camera`` where given): the
+    window a sync sees the most motion in (a clip that holds still for its first seconds and turns later, as the
+    shared GoPro MAX clip does, is synchronised where it turns).  0 where there are ``count`` frames or fewer.
+    The offset (within :data:`SEARCH_S`) moves the window's turn little: it is read at the stated alignment."""
+    t = np.asarray(times_s, np.float64)
+    if len(t) <= count:
+        return 0
+    cum = _cumulative(log)
+    at = np.stack([np.interp(t, log.t_s, cum[:, i]) for i in range(3)], -1)
+    theta = np.diff(at, axis=0)[None]
+    if in_camera is not None:  # the image's turn (the log's axes taken for the camera's: only its size counts)
+        theta = in_camera.image_turns(theta, t, t[:-1], t[1:])
+    energy = np.concatenate([[0.0], np.cumsum(np.sum(theta[0] ** 2, -1))])
+    pairs = count - 1
+    return int(np.argmax(energy[pairs:] - energy[:-pairs]))
+
+
 def _motion_refusal(b: _Bands, log: GyroLog, times: np.ndarray) -> str:
     """Why the footage cannot be synchronised on before any fit ("" where it can)."""
     if b.pairs < 8:
@@ -513,10 +581,14 @@ def _motion_refusal(b: _Bands, log: GyroLog, times: np.ndarray) -> str:
 
 
 def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None,
-                readout_fraction: float | None = None) -> GyroSync:
+                readout_fraction: float | None = None, in_camera: InCameraOrientation | None = None) -> GyroSync:
     """Synchronise ``log`` with ``frames`` (scan-oriented luma, in order; ``times_s``: each frame's start, video
     clock, with the stated alignment: video time 0 at the log's time 0, or the frames' times on the log's clock).
-    ``readout_fraction``: the readout, where it is known (then fixed).  See the module docstring."""
+    ``readout_fraction``: the readout, where it is known (then fixed).  ``in_camera``: the orientations the camera's
+    own stabilisation recorded, one per frame from the first of ``frames`` (GoPro CORI/IORI,
+    :mod:`rsfix.gyro.in_camera`): the footage's motion is then compared with the gyro's turn composed with them, the
+    virtual camera's, and the readout found is the rolling shutter left in the stabilised frames.  See the module
+    docstring."""
     times = np.asarray(list(times_s), np.float64)
     b = band_observations(frames, times)
     period = float(np.median(np.diff(times))) if len(times) > 1 else 0.0
@@ -524,36 +596,47 @@ def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None,
     if not why:
         b = _covered(b, log, period)
         why = "" if b.pairs >= 8 else f"the gyro log covers too few of the frame pairs ({b.pairs}; 8 needed)"
+    through = "" if in_camera is None else in_camera.source
     if why:
-        return GyroSync(False, why, pairs=b.pairs)
-    cum = _cumulative(log)
+        return GyroSync(False, why, pairs=b.pairs, in_camera=through)
+    g = _Rates(log, _cumulative(log), in_camera, times)
     fracs = FRACTIONS if readout_fraction is None else np.array([float(readout_fraction)])
-    (rss, i, shift0, frac0), per_map = _coarse(b, log, cum, period, fracs, focal_px)
+    (rss, i, shift0, frac0), per_map = _coarse(b, g, period, fracs, focal_px)
     if not np.isfinite(rss):
         return GyroSync(False, "the gyro's turns explain none of the footage's motion: no axis mapping and offset "
-                               "fits with a positive focal length", pairs=b.pairs)
+                               "fits with a positive focal length", pairs=b.pairs, in_camera=through)
     m = AXIS_MAPPINGS[i]
-    shift, shift_sigma, frac, frac_sigma = _refine(b, log, cum, m, (shift0, frac0), period, focal_px,
-                                                   readout_fraction)
+    shift, shift_sigma, frac, frac_sigma = _refine(b, g, m, (shift0, frac0), period, focal_px, readout_fraction)
     observable, note = _readout(frac, frac_sigma, readout_fraction)
     if readout_fraction is None and not observable:
-        shift, shift_sigma = _valley(b, log, cum, m, shift, period, focal_px)
-    tau = frac * period / b.height
-    fit = _fit(b, log, cum, m, shift, tau, focal_px, refine=True)
+        shift, shift_sigma = _valley(b, g, m, shift, period, focal_px)
+    others = np.sort(per_map)[1] if len(per_map) > 1 else np.inf
+    return _result(b, g, m, (shift, shift_sigma), (frac, frac_sigma, observable, note), period, focal_px,
+                   others < 1.2 * rss)
+
+
+def _result(b: _Bands, g: _Rates, m: np.ndarray, offset: tuple, readout: tuple, period_s: float, focal_px,
+            ambiguous_axes: bool) -> GyroSync:
+    """The :class:`GyroSync` of the fit at the offset ``(shift, sigma)`` and readout ``(fraction, sigma,
+    observable, note)`` found: synced, or why not with how well it matched."""
+    (shift, shift_sigma), (frac, frac_sigma, observable, note) = offset, readout
+    through = "" if g.in_camera is None else g.in_camera.source
+    tau = frac * period_s / b.height
+    fit = _fit(b, g, m, shift, tau, focal_px, refine=True)
     obs = np.concatenate([b.dx, b.dy])
     match = float(1.0 - (fit.residual @ fit.residual) / max(float(((obs - obs.mean()) ** 2).sum()), 1e-12))
     f = float(fit.params[0])
     bias_cam = np.array([fit.params[1] / f, fit.params[2] / f, fit.params[3]]) if f > 0 else np.full(3, np.nan)
-    others = np.sort(per_map)[1] if len(per_map) > 1 else np.inf
-    reason = _reason(f, match, shift_sigma, others < 1.2 * rss, note)
+    reason = _reason(f, match, shift_sigma, ambiguous_axes, note)
     residual = float(np.sqrt(np.mean(fit.residual ** 2)))
     if f <= 0:  # no lens moves the picture that way: no match to speak of
-        return GyroSync(False, reason, pairs=b.pairs)
+        return GyroSync(False, reason, pairs=b.pairs, in_camera=through)
     if reason:  # what was fitted is no sync: only how well it matched is said
-        return GyroSync(False, reason, match=match, residual_px=residual, pairs=b.pairs, readout_note=note)
+        return GyroSync(False, reason, match=match, residual_px=residual, pairs=b.pairs, readout_note=note,
+                        in_camera=through)
     if observable and frac > 1.0:  # no sensor reads a frame for longer than its period
         note = (note + "; " if note else "") + f"the fit's readout {frac:.3f} of the frame period is taken as 1"
         frac = 1.0
     return GyroSync(True, "", shift, shift_sigma, m, m.T @ bias_cam, f if focal_px is None else focal_px,
                     fit.focal_sigma(), frac if observable else None, frac_sigma if observable else None, match,
-                    residual, b.pairs, note, _check(b, fit, shift, tau))
+                    residual, b.pairs, note, _check(b, fit, shift, tau), in_camera=through)
