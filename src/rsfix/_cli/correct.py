@@ -34,12 +34,13 @@ from .args import (
 )
 from .correct_still import StillCorrected, correct_still_input
 from .correct_video import VideoCorrected, correct_video_input
+from .passthrough import VideoPassedThrough
 
 __all__ = ["add_correct_options", "add_parser", "correct_input", "cmd_correct", "CorrectResult"]
 
 #: One input through ``rsfix correct``: ``frames``, ``readout_ms``, ``readout_source``, ``to_json()`` (the
 #: ``--json`` document), ``lines()`` (what is printed without it) and ``warnings()`` (said on stderr after).
-CorrectResult = StillCorrected | VideoCorrected
+CorrectResult = StillCorrected | VideoCorrected | VideoPassedThrough
 
 CORRECT_DESCRIPTION = """\
 Correct INPUT for rolling shutter. For a still image, motion is measured on two preview frames

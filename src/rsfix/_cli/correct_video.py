@@ -17,6 +17,7 @@ from .args import check_report, correction_settings
 from .camera import ResolvedTiming, resolve_timing, with_camera
 from .gyro import bias_note, clip_gyro, gyro_doc, gyro_use
 from .motion_log import gyro_turns, write_motion_log
+from .passthrough import VideoPassedThrough, pass_through, passes_through
 from .progress import ProgressBar
 
 if TYPE_CHECKING:
@@ -55,7 +56,7 @@ class VideoCorrected:
     def to_json(self) -> dict:
         """The ``--json`` document."""
         rep, settings = self.report, self.settings
-        return {"frames": rep.frames, "seconds": rep.seconds, "zoom": rep.zoom,
+        return {"frames": rep.frames, "seconds": rep.seconds, "passed_through": False, "zoom": rep.zoom,
                 "uncorrected_frames": rep.uncorrected, "cuts": list(rep.cuts), "padded_to_even": rep.padded,
                 "skipped_streams": list(rep.skipped_streams), "readout_ms": rep.readout_ms,
                 "readout_source": str(self.timing.source), "readout_detail": self.timing.detail,
@@ -203,7 +204,7 @@ def _fps_from_frame_times(args: argparse.Namespace) -> None:
         print(f"rsfix: frame rate {rate:.4g} fps, from --frame-times (--fps overrides it)", file=sys.stderr)
 
 
-def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
+def correct_video_input(args: argparse.Namespace) -> VideoCorrected | VideoPassedThrough:
     """Correct the video (or image sequence, or live source) INPUT as the options say; write OUTPUT, and
     ``--motion-log`` and ``--report`` where given."""
     from ..video.pipeline import correct_video
@@ -221,6 +222,9 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
     with open_source(args.input, fps=args.fps, input_format=live) as probe:
         info = probe.info
     log, sync, frame_times = clip_gyro(args, None if live else args.input, info.file_camera.stabilised)
+    if passes_through(args, sync, bool(live)):  # the camera removed the rolling shutter itself
+        why = gyro_use(log, sync, settings, info.file_camera.stabilised, info.width)[2]
+        return pass_through(args, settings, info, sync, gyro_doc(log, sync, why, False))
     timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera,
                             video=None if live else args.input, file_camera=info.file_camera, gyro_sync=sync)
     settings = with_camera(settings, args, timing)

@@ -19,12 +19,36 @@ def _said(sync, stabilised: bool | None) -> str:
     if not sync.synced:
         return (f"rsfix: gyro: cannot synchronise: {sync.reason}"
                 + ("; the file says in-camera stabilisation was on, which takes the camera's turn out of the picture"
-                   if stabilised else ""))
-    return (f"rsfix: gyro synchronised: offset {sync.offset_s * 1e3:.1f} ms (+- {sync.offset_sigma_s * 1e3:.1f}), "
-            f"axes {sync.to_json()['axes']}, focal {sync.focal_px:.0f} px, match R^2 {sync.match:.3f}"
+                   if stabilised and not sync.in_camera else ""))
+    through = f" through the camera's recorded stabilisation ({sync.in_camera})" if sync.in_camera else ""
+    left = ""
+    if sync.in_camera and sync.readout_fraction is not None:
+        left = (f"; the rolling shutter left in the frames: {sync.readout_fraction:.3f} of the frame period "
+                f"(+- {sync.readout_sigma:.3f})")
+    return (f"rsfix: gyro synchronised{through}: offset {sync.offset_s * 1e3:.1f} ms "
+            f"(+- {sync.offset_sigma_s * 1e3:.1f}), axes {sync.to_json()['axes']}, focal {sync.focal_px:.0f} px, "
+            f"match R^2 {sync.match:.3f}" + left
             + (f"; {sync.readout_note}" if sync.readout_note else "")
             + (" (the file says in-camera stabilisation was on: the frames were re-warped, so the match is of "
-               "the stabilised picture)" if stabilised else ""))
+               "the stabilised picture)" if stabilised and not sync.in_camera else ""))
+
+
+def _in_camera(args: argparse.Namespace, video):
+    """The orientations the camera's own stabilisation recorded in ``video`` (GoPro CORI/IORI), where it recorded
+    some that turn the image and the rows are read top to bottom; else None."""
+    from ..gyro.in_camera import recorded_orientation
+    from ..media.probe import is_video_file
+
+    if video is None or not is_video_file(video):
+        return None
+    found = recorded_orientation(video)
+    if found is None or not found.turns_image:
+        return None
+    if (args.scan or "top-to-bottom") != "top-to-bottom":
+        print(f"rsfix: gyro: the camera's recorded stabilisation ({found.source}) is in the stored frame's axes: "
+              f"with --scan {args.scan} the gyro is synchronised without it", file=sys.stderr)
+        return None
+    return found
 
 
 def _log(args: argparse.Namespace, video):
@@ -71,15 +95,17 @@ def clip_gyro(args: argparse.Namespace, video, stabilised: bool | None):
             raise InputError("--frame-times places the frames on a gyro log's clock: give the log with --gyro FILE",
                              param="gyro")
         return None, None, None
-    print(f"rsfix: gyro: {log.source}, {log.samples} samples at {log.rate_hz:.0f} Hz; synchronising it with the "
-          "footage ...", file=sys.stderr)
     if video is None:
         raise InputError("--gyro is synchronised with a clip's frames: not with a live source", param="gyro")
+    in_camera = _in_camera(args, video)
+    print(f"rsfix: gyro: {log.source}, {log.samples} samples at {log.rate_hz:.0f} Hz; synchronising it with the "
+          "footage" + (f" through the camera's recorded stabilisation ({in_camera.source}, {in_camera.frames} "
+                       "frames)" if in_camera is not None else "") + " ...", file=sys.stderr)
     times = None if not frame_times else read_frame_times(frame_times, log)
     try:
         sync = synchronise_gyro(video, log, scan=args.scan or "top-to-bottom", fps=args.fps,
                                 fov_deg=getattr(args, "fov", None), frame_times_s=times,
-                                readout=_given_readout(args))
+                                readout=_given_readout(args), in_camera=in_camera)
     except InputError as e:
         if e.param != "frame_times":
             raise
@@ -126,6 +152,15 @@ def bias_note(sync, settings) -> str:
 
 def _not_used(sync, settings, stabilised: bool | None, velocity) -> str:
     """Why the gyro does not drive the correction ('' where it does)."""
+    if sync.rolling_shutter_removed and sync.in_camera:
+        return (f"the camera stabilised each frame and removed the rolling shutter itself (synchronised through its "
+                f"recorded stabilisation, {sync.in_camera}, the gyro finds {sync.readout_fraction:.3f} of the frame "
+                f"period, +- {sync.readout_sigma:.3f}, left in the frames): the raw gyro does not drive a per-row "
+                "correction")
+    if sync.in_camera and sync.synced:
+        return ("the camera stabilised each frame (synchronised through its recorded stabilisation, "
+                f"{sync.in_camera}): the frames are views of its virtual orientation, so the raw gyro cannot drive a "
+                "per-row correction")
     if stabilised:
         return ("in-camera stabilisation was on: each frame was re-warped after it was read, so the raw gyro "
                 "cannot drive a per-row correction")

@@ -31,6 +31,8 @@ from ..path.orientation import quat_to_matrix
 
 __all__ = ["InCameraOrientation", "recorded_orientation", "compose_turns"]
 
+#: A recorded image orientation within this of the camera's (rad, 0.06 degrees) in every frame turns nothing.
+TURNS_IMAGE_RAD = 1e-3
 #: The conjugate of a quaternion (w, x, y, z) is this times it.
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])
 
@@ -67,6 +69,12 @@ class InCameraOrientation:
     @property
     def frames(self) -> int:
         return len(self.image_quat)
+
+    @property
+    def turns_image(self) -> bool:
+        """The recorded stabilisation turns the image at all (by over :data:`TURNS_IMAGE_RAD` in some frame): one that
+        is off records the identity."""
+        return bool(np.max(2 * np.arccos(np.clip(np.abs(self.image_quat[:, 0]), 0.0, 1.0))) > TURNS_IMAGE_RAD)
 
     def from_frame(self, start: int) -> "InCameraOrientation":
         """The same orientations from frame ``start`` on (for a window of the clip that starts there)."""

@@ -164,6 +164,9 @@ def _gyro(r: ReadoutRequest) -> tuple[ReadoutChoice | None, str]:
         return None, f"the gyro could not be synchronised with the footage: {s.reason}"
     if s.readout_fraction is None:
         return None, "the gyro is synchronised, but the readout is not observable from it (the turns are too steady)"
+    if s.readout_fraction <= 0:  # the least the sync's grid reaches: a readout no timing takes
+        return None, (f"the gyro and footage find no rolling shutter left in the frames ({s.readout_fraction:.3f} of the "
+                      f"frame period, +- {s.readout_sigma:.3f}): no readout to correct with")
     detail = (f"gyro and footage: {s.readout_fraction:.3f} of the frame period (+- {s.readout_sigma:.3f}), offset "
               f"{s.offset_s * 1e3:.1f} ms, match R^2 {s.match:.3f}")
     spec = TimingSpec(readout_fraction=s.readout_fraction, fps=r.user_fps, area=r.area)
