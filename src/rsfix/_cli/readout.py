@@ -69,9 +69,15 @@ def cmd_readout(args: argparse.Namespace) -> int:
                           "file_readout_ms": stated}))
         return 0 if est.observable or (sync is not None and sync.readout_fraction is not None) else 1
     if stated is not None:
-        print(f"the file states its readout: {stated:g} ms (GoPro SROT); rsfix correct uses it unless told otherwise")
+        removed = sync is not None and bool(sync.in_camera) and sync.rolling_shutter_removed
+        print(f"the file states its readout: {stated:g} ms (GoPro SROT); rsfix correct "
+              + ("passes the frames through unchanged (the camera removed the rolling shutter: below); give "
+                 "--readout-ms to correct them with a readout anyway" if removed else "uses it unless told otherwise"))
     if sync is not None and sync.synced and sync.readout_fraction is not None:
-        print(f"readout from the gyro and the footage: {sync.readout_fraction:.3f} of the frame period "
+        left = (f" (the rolling shutter left in the frames the camera stabilised, synchronised through its recorded "
+                f"stabilisation, {sync.in_camera}{': it removed it' if sync.rolling_shutter_removed else ''})"
+                if sync.in_camera else "")
+        print(f"readout from the gyro and the footage{left}: {sync.readout_fraction:.3f} of the frame period "
               f"(+- {sync.readout_sigma:.3f}), {sync.readout_fraction / rate * 1e3:.2f} ms at {rate:g} fps; offset "
               f"{sync.offset_s * 1e3:.1f} ms, match R^2 {sync.match:.3f}")
     if est.observable:

@@ -28,6 +28,12 @@ the offset's uncertainty is then its profile with the readout anywhere in :data:
 off along a valley), or with the readout fixed where it is given, and ``GyroSync.readout_note`` says which.
 ``GyroSync.check`` holds each band's measured and predicted motion (:func:`band_check`), the picture a sync is
 checked by; :func:`frame_turns` gives the gyro's turn per frame after the sync.
+
+Where the camera stabilised its own frames and recorded how (GoPro's CORI/IORI: :mod:`rsfix.gyro.in_camera`), the
+frames are views of its virtual camera: the band's turn is then the gyro's composed with each frame's recorded warp
+(``S_j^T theta + s_jk``), the same fit otherwise, and the readout found is the rolling shutter left in the
+stabilised frames (about 0 where the camera removed it: :attr:`GyroSync.rolling_shutter_removed`).  The readout is
+searched down to 0 (:data:`FINE_FRACTIONS`), its uncertainty there one-sided.
 """
 
 from __future__ import annotations
