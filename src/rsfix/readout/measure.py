@@ -63,9 +63,8 @@ def _window(src, log, frame_times_s, max_frames: int, in_camera) -> int:
 
 
 def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | None = None,
-                     max_frames: int = SYNC_FRAMES, fov_deg: float | None = None, frame_times_s=None,
-                     readout=None, in_camera=None):
-    """:func:`rsfix.gyro.sync.synchronise` of gyro ``log`` with ``max_frames`` consecutive frames of ``source``,
+                     fov_deg: float | None = None, frame_times_s=None, readout=None, in_camera=None):
+    """:func:`rsfix.gyro.sync.synchronise` of gyro ``log`` with :data:`SYNC_FRAMES` consecutive frames of ``source``,
     those among its first :data:`SYNC_SEARCH_FRAMES` over which the gyro turns the most
     (:func:`rsfix.gyro.sync.sync_window`), at their own times (a video's timestamps, an image sequence's
     ``index / fps``; or ``frame_times_s``, one per frame of ``source`` on the log's clock, e.g. from
@@ -83,8 +82,8 @@ def synchronise_gyro(source, log, *, scan: str = "top-to-bottom", fps: float | N
     with open_source(source, fps=fps) as src, one_blas_thread():
         if frame_times_s is not None:
             _check_frame_times(frame_times_s, src.info, source)
-        start = _window(src, log, frame_times_s, max_frames, in_camera)
-        frames = [(f.time_s, turn(f.luma)) for f in islice(src.frames(), start, start + max_frames)]
+        start = _window(src, log, frame_times_s, SYNC_FRAMES, in_camera)
+        frames = [(f.time_s, turn(f.luma)) for f in islice(src.frames(), start, start + SYNC_FRAMES)]
         focal = None if fov_deg is None else focal_from_fov(src.info.width, fov_deg)
         rate, size = src.info.fps or fps, (src.info.height, src.info.width)
     readout_fraction = readout
