@@ -256,23 +256,14 @@ def band_observations(frames, times_s) -> _Bands:
 @dataclass(frozen=True)
 class _Rates:
     """The gyro as the fit sees it: the log, its rates' running integral (:func:`_cumulative`), and where the camera
-    recorded its in-camera stabilisation (``in_camera``, with the frames' times ``times_s``), the image's orientation
-    relative to the camera's, which the picture's turn is the gyro's composed with (None: the frames are the
-    camera's own views)."""
+    recorded its in-camera stabilisation, the recorded warp of each band's pair of frames
+    (:meth:`~rsfix.gyro.in_camera.InCameraOrientation.image_change`: on the video clock, the frames' own, so
+    computed once, not moved by the offset or the row time), which the picture's turn is the gyro's composed with
+    (None: the frames are the camera's own views)."""
 
     log: GyroLog
     cum: np.ndarray
-    in_camera: InCameraOrientation | None = None
-    times_s: np.ndarray | None = None
-    _image: dict = field(default_factory=dict, compare=False, repr=False)  # image_change, computed once
-
-    def image_change(self, b: _Bands):
-        """:meth:`~rsfix.gyro.in_camera.InCameraOrientation.image_change` of each band's pair of frames (on the
-        video clock, the frames' own: not moved by the offset or the row time)."""
-        key = len(b.dx)
-        if key not in self._image:
-            self._image[key] = self.in_camera.image_change(self.times_s, b.t0, b.t1)
-        return self._image[key]
+    image: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def _cumulative(log: GyroLog) -> np.ndarray:
@@ -309,8 +300,8 @@ def _turns(b: _Bands, g: _Rates, shift_s: float, row_time_s: float, maps: np.nda
     d = np.stack([np.interp(e - shift_s, g.log.t_s, g.cum[:, i]) - np.interp(a - shift_s, g.log.t_s, g.cum[:, i])
                   for i in range(3)], -1)
     theta = np.einsum("nj,kij->kni", d, maps)
-    if g.in_camera is not None:  # each frame's recorded warp, on the video clock
-        theta = compose_turns(theta, *g.image_change(b))
+    if g.image is not None:  # each frame's recorded warp
+        theta = compose_turns(theta, *g.image)
     return theta, e - a
 
 
@@ -605,7 +596,7 @@ def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None,
     through = "" if in_camera is None else in_camera.source
     if why:
         return GyroSync(False, why, pairs=b.pairs, in_camera=through)
-    g = _Rates(log, _cumulative(log), in_camera, times)
+    g = _Rates(log, _cumulative(log), None if in_camera is None else in_camera.image_change(times, b.t0, b.t1))
     fracs = FRACTIONS if readout_fraction is None else np.array([float(readout_fraction)])
     (rss, i, shift0, frac0), per_map = _coarse(b, g, period, fracs, focal_px)
     if not np.isfinite(rss):
@@ -617,16 +608,16 @@ def synchronise(frames, times_s, log: GyroLog, *, focal_px: float | None = None,
     if readout_fraction is None and not observable:
         shift, shift_sigma = _valley(b, g, m, shift, period, focal_px)
     others = np.sort(per_map)[1] if len(per_map) > 1 else np.inf
-    return _result(b, g, m, (shift, shift_sigma), (frac, frac_sigma, observable, note), period, focal_px,
+    return _result(b, g, m, (shift, shift_sigma), (frac, frac_sigma, observable, note), (period, focal_px, through),
                    others < 1.2 * rss)
 
 
-def _result(b: _Bands, g: _Rates, m: np.ndarray, offset: tuple, readout: tuple, period_s: float, focal_px,
+def _result(b: _Bands, g: _Rates, m: np.ndarray, offset: tuple, readout: tuple, given: tuple,
             ambiguous_axes: bool) -> GyroSync:
     """The :class:`GyroSync` of the fit at the offset ``(shift, sigma)`` and readout ``(fraction, sigma,
-    observable, note)`` found: synced, or why not with how well it matched."""
-    (shift, shift_sigma), (frac, frac_sigma, observable, note) = offset, readout
-    through = "" if g.in_camera is None else g.in_camera.source
+    observable, note)`` found (``given``: the frame period, the focal length where given, and the recorded
+    stabilisation's name, "" where none): synced, or why not with how well it matched."""
+    (shift, shift_sigma), (frac, frac_sigma, observable, note), (period_s, focal_px, through) = offset, readout, given
     tau = frac * period_s / b.height
     fit = _fit(b, g, m, shift, tau, focal_px, refine=True)
     obs = np.concatenate([b.dx, b.dy])
