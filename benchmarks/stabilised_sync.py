@@ -54,7 +54,7 @@ def one(seed: int, scene) -> list[str]:
         cpu = time.process_time() - t0
         raw = synchronise(clip, times, log)
         said = (f"offset {(s.offset_s - offset) * 1e3:+.3f} ms (+- {s.offset_sigma_s * 1e3:.3f}), match {s.match:.4f}, "
-                f"focal {100 * (s.focal_px / f - 1):+.2f} %, readout {s.readout_fraction:.4f} (+- {s.readout_sigma:.4f}),"
+                f"axes right {bool(np.array_equal(s.axes, np.eye(3)))}, focal {100 * (s.focal_px / f - 1):+.2f} %, readout {s.readout_fraction:.4f} (+- {s.readout_sigma:.4f}),"
                 f" removed {s.rolling_shutter_removed}" if s.synced else f"not synced: {s.reason}")
         out.append(f"  seed {seed} {mode.value}: {said}; {cpu:.1f} s CPU | raw gyro: "
                    + (f"synced (match {raw.match:.3f})" if raw.synced else f"not synced: {raw.reason}"))
