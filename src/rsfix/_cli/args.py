@@ -187,7 +187,11 @@ def add_timing_options(p: argparse.ArgumentParser, *, camera: bool = False) -> N
                             "corrects every row along it (and --stabilize smooths its orientation); with --model "
                             "dense the dense model works on top of its rotation (what a gyro cannot see: the "
                             "camera moving past a near scene, things moving); not where in-camera stabilisation "
-                            "was on. Needs pip install 'rsfix[gyro]'")
+                            "was on. A GoPro's gyro is synchronised through the orientations its stabilisation "
+                            "recorded (HyperSmooth's CORI/IORI: offset -17.2 ms, match R^2 0.86 on a GoPro MAX "
+                            "clip); where that shows the camera removed the rolling shutter, the frames are passed "
+                            "through unchanged (a readout given corrects them anyway). Needs pip install "
+                            "'rsfix[gyro]'")
         g.add_argument("--no-gyro", action="store_true", help="leave any gyro alone (embedded or given)")
         g.add_argument("--frame-times", metavar="FILE",
                        help="when each frame of INPUT was read (its first row), one a line on the gyro log's clock "
