@@ -39,7 +39,7 @@ from rsfix.timing import TimingSpec
 READOUTS = {"fastec": 1.0, "carla": 1.0, "bsrsc": 0.42}
 #: Datasets whose truth is blurrier than the RS frames: sharpness is judged against the input there.
 AGAINST_INPUT = ("bsrsc",)
-KEYS = {"global": "corrected", "dense": "dense"}
+KEYS = {"global": "corrected", "dense": "dense", "auto": "auto"}
 
 
 def pair_scores(data: Path, settings: CorrectionSettings, models: list[str]) -> dict:
@@ -51,7 +51,8 @@ def pair_scores(data: Path, settings: CorrectionSettings, models: list[str]) -> 
             continue
         for seq in find_sequences(folder):
             _score(out, name, evaluate_sequence(seq, rf, settings, dense="dense" in models,
-                                                global_model="global" in models, keep_images=True), models)
+                                                global_model="global" in models, keep_images=True,
+                                                auto="auto" in models), models)
     return out
 
 
@@ -60,7 +61,8 @@ def sequence_scores(data: Path, settings: CorrectionSettings, models: list[str])
     out: dict = {}
     for seq in find_sequences(data / "rs-sequences"):
         _score(out, seq.name, evaluate_sequence(seq, 1.0, settings, dense="dense" in models,
-                                                global_model="global" in models, keep_images=True), models)
+                                                global_model="global" in models, keep_images=True,
+                                                auto="auto" in models), models)
     return out
 
 
@@ -71,7 +73,7 @@ def _score(out: dict, name: str, results, models) -> None:
         ref = im["rs"] if name in AGAINST_INPUT else im["truth"]
         for m in models:
             img = im[KEYS[m]]
-            p = r.psnr_global if m == "global" else r.psnr_dense
+            p = getattr(r, f"psnr_{m}")
             out.setdefault((name, m), []).append((p, sharpness_kept(img, ref), torn_share(img, im["truth"], im["rs"])))
 
 
@@ -114,13 +116,15 @@ def gopro_scores(data: Path, settings: CorrectionSettings, frames: int) -> tuple
     return vals, dt
 
 
-def quality(name: str, agreement: str, phase: float | None = None):
-    """The quality ``name``, or its preset with the views' ``agreement_levels`` and ``phase_strength`` replaced."""
-    if agreement == "preset" and phase is None:
+def quality(name: str, agreement: str, phase: float | None = None, floor: float | None = None):
+    """The quality ``name``, or its preset with the views' ``agreement_levels``, ``phase_strength`` and
+    ``floor_levels`` replaced."""
+    if agreement == "preset" and phase is None and floor is None:
         return name
     q = QUALITY[Quality(name)]
     if agreement != "preset":
         q = replace(q, agreement_levels=None if agreement == "none" else float(agreement))
+    q = q if floor is None else replace(q, floor_levels=floor)
     return q if phase is None else replace(q, phase_strength=phase)
 
 
@@ -138,12 +142,14 @@ def main() -> None:
     ap.add_argument("--agreement", default="preset", help="the dense views' agreement_levels: preset (the quality's "
                                                            "own), none (no blending) or a number")
     ap.add_argument("--phase", type=float, help="the dense views' phase_strength (default: the quality's own)")
+    ap.add_argument("--floor", type=float, help="the dense views' floor_levels (default: the quality's own)")
     args = ap.parse_args()
     models = args.models.split(",")
     print(f"{'interp':14s} {'dataset':12s} {'model':6s} {'PSNR':>6s} {'sharp':>6s} {'min':>5s} {'torn%':>6s} "
           f"{'max%':>6s}")
     for interp in args.interp.split(","):
-        base = CorrectionSettings(quality=quality(args.quality, args.agreement, args.phase), warp=WarpOptions(interp))
+        base = CorrectionSettings(quality=quality(args.quality, args.agreement, args.phase, args.floor),
+                                  warp=WarpOptions(interp))
         scores = {} if args.no_pairs else pair_scores(args.data, base, models)
         if args.sequences:
             scores.update(sequence_scores(args.data, base, models))
@@ -154,7 +160,7 @@ def main() -> None:
                       f"{a[:, 1].min():5.3f} {100 * a[:, 2].mean():6.2f} {100 * a[:, 2].max():6.2f}", flush=True)
         if args.gopro:
             for m in models:
-                s = CorrectionSettings(model=m, quality=quality("balanced", args.agreement, args.phase),
+                s = CorrectionSettings(model=m, quality=quality("balanced", args.agreement, args.phase, args.floor),
                                        warp=WarpOptions(interp))
                 vals, dt = gopro_scores(args.data, s, args.frames)
                 print(f"{interp:14s} {'gopro':12s} {m:6s} sharpness min {vals.min():.3f} mean {vals.mean():.3f} "
@@ -162,7 +168,8 @@ def main() -> None:
                       flush=True)
         if args.clip:
             for m in models:
-                s = CorrectionSettings(model=m, quality=quality("balanced", args.agreement, args.phase), warp=WarpOptions(interp))
+                s = CorrectionSettings(model=m, quality=quality("balanced", args.agreement, args.phase, args.floor),
+                                       warp=WarpOptions(interp))
                 vals, dt = clip_scores(args.data, s, args.frames)
                 print(f"{interp:14s} {'phone':12s} {m:6s} sharpness min {vals.min():.3f} mean {vals.mean():.3f} "
                       f"max {vals.max():.3f} max/min {flicker(vals):.2f} ({len(vals)} frames, {dt:.0f} s)",

@@ -107,9 +107,16 @@ class Anchor(Vocabulary):
 
 
 class Model(Vocabulary):
-    """One velocity per frame (the paper's) or one per pixel from optical flow."""
+    """One velocity per frame (the paper's) or one per pixel from optical flow; ``auto`` measures the flow and
+    corrects each frame with one velocity where one fits it, per pixel where depth or moving objects break it
+    (:mod:`rsfix.dense.choice`)."""
 
-    GLOBAL, DENSE = "global", "dense"
+    GLOBAL, DENSE, AUTO = "global", "dense", "auto"
+
+    @property
+    def uses_flow(self) -> bool:
+        """The model measures a per-pixel flow (``dense`` and ``auto``: the dense model's machinery)."""
+        return self is not Model.GLOBAL
 
 
 class Affine(Vocabulary):
@@ -165,7 +172,7 @@ class Trajectory(Vocabulary):
     def works_with(self, model: Model | str) -> bool:
         """Whether ``model`` has this trajectory: the rigid ones are the dense model's, ``path`` the global's."""
         model = Model(model)
-        return not ((self.is_rigid and model is Model.GLOBAL) or (self is Trajectory.PATH and model is Model.DENSE))
+        return not ((self.is_rigid and model is Model.GLOBAL) or (self is Trajectory.PATH and model.uses_flow))
 
     def for_dense_frame(self, both_sides: bool) -> Trajectory:
         """The trajectory the dense model takes for a frame with (``both_sides``) or without a neighbour on each
@@ -484,7 +491,7 @@ class CorrectionSettings:
         if self.trajectory.is_rigid and self.model is Model.GLOBAL:
             raise InputError(f"{{trajectory}} {self.trajectory!r} is part of the dense model: {{set}} {{model=dense}}",
                              param="model")
-        if self.trajectory is Trajectory.PATH and self.model is Model.DENSE:
+        if self.trajectory is Trajectory.PATH and self.model.uses_flow:
             raise InputError("{trajectory} 'path' works with the global model (the dense model's is not built yet): "
                              "{set} {model=global}", param="model")
         if self.undistort and self.lens is None:
@@ -499,7 +506,7 @@ class CorrectionSettings:
     def check_fov_used(self) -> None:
         """Refuse a field of view that nothing would use: the dense model without a gyro (a still, a pair) uses it
         in its rigid trajectories only."""
-        if self.hfov_deg is not None and self.model is Model.DENSE and not self.trajectory.is_rigid:
+        if self.hfov_deg is not None and self.model.uses_flow and not self.trajectory.is_rigid:
             raise InputError("{hfov_deg} is used by the global model's rotation, by the dense model's trajectories "
                              "'rigid' and 'rigid+accelerating', and along a video's gyro: {set} "
                              "{trajectory=rigid+accelerating} (or rigid), or {model=global}", param="hfov_deg")

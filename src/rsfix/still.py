@@ -12,9 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dense.correct import correct_dense, correct_dense_from_preview, fixed_zoom
+from .dense.correct import FlowJudgement, correct_dense_from_preview, dense_correction, fixed_zoom
 from .dense.trajectories import check_both_sides
 from .errors import InputError, NoReliableMotion
+from .evaluate.quality import sharpness_kept
 from .image.check import check_image
 from .image.frame import RgbFrame
 from .lens import focal_from_fov
@@ -83,6 +84,11 @@ class StillResult:
     rotation : RotationMotion or None
         The global model's rotation field, where the preview frames showed a roll or a lens's growth of
         pan and tilt (:mod:`rsfix.rs.rotation`); the still was corrected with it.
+    flow : FlowJudgement or None
+        With the dense model or ``auto``: what was judged of the flow, and the model that corrected the still.
+    sharpness_kept : float or None
+        The corrected still's detail as a share of the input's (:func:`rsfix.evaluate.quality.sharpness_kept`;
+        None where the input has none to measure).
     """
 
     image: np.ndarray
@@ -93,6 +99,8 @@ class StillResult:
     motion: MotionEstimate | None = None
     correction: Correction | None = None
     rotation: RotationMotion | None = None
+    flow: FlowJudgement | None = None
+    sharpness_kept: float | None = None
 
     def to_json(self) -> dict:
         """The ``rsfix correct --json`` document of a still."""
@@ -105,10 +113,14 @@ class StillResult:
                                    "focal_px": self.rotation.focal_px}
         else:
             v = self.velocity
-            doc = {"model": "dense", "quality": s.quality, "trajectory": s.trajectory, "fov_deg": s.hfov_deg,
+            doc = {"model": "dense" if self.flow is None else self.flow.model, "quality": s.quality, "trajectory": s.trajectory, "fov_deg": s.hfov_deg,
                    "tau_s": self.timing.row_time_s, "anchor_row": anchor_row(self.timing, s.anchor),
                    "global_velocity": None if v is None else [v.vx_px_s, v.vy_px_s]}
         doc["zoom"] = self.zoom
+        doc["model_asked"] = s.model
+        doc["sharpness_kept"] = None if self.sharpness_kept is None else round(self.sharpness_kept, 4)
+        if self.flow is not None:
+            doc.update(self.flow.to_json())
         if self.motion is not None:
             doc["motion"] = self.motion.to_json()
         return doc
@@ -142,36 +154,36 @@ def _preview_velocity(preview: Preview, timing: SensorTiming, settings: Correcti
         v, motion = velocity_from_preview(prev, curr, pt, (timing.cols, timing.rows),
                                           exact=settings.exact_scaler, motion=settings.motion)
     except NoReliableMotion:
-        if settings.model != "dense":
+        if not settings.model.uses_flow:
             raise
         v, motion = None, None  # the dense model does not need the global vote
     return v, motion, pt, prev, curr
 
 
 def _dense(image, timing: SensorTiming, settings: CorrectionSettings, preview: Preview, velocity, parts,
-           stored_width: int) -> np.ndarray:
+           stored_width: int) -> tuple[np.ndarray, FlowJudgement | None]:
     pt, prev, curr = parts
     g = None if velocity is None else (velocity.vx_px_s, velocity.vy_px_s)
     if preview.is_input:
         # the focal length in pixels is the same for the stored and the turned image (square pixels)
         focal = None if settings.hfov_deg is None else focal_from_fov(stored_width, settings.hfov_deg)
-        return correct_dense(image, [(prev, -1.0 / pt.fps)], timing.row_time_s, anchor_row(timing, settings.anchor),
-                             settings, global_velocity=g, focal_px=focal)
-    return correct_dense_from_preview(image, prev, curr, pt, timing, settings, global_velocity=g)
+        return dense_correction(image, [(prev, -1.0 / pt.fps)], timing.row_time_s,
+                                anchor_row(timing, settings.anchor), settings, global_velocity=g, focal_px=focal)
+    return correct_dense_from_preview(image, prev, curr, pt, timing, settings, global_velocity=g), None
 
 
 def _check_request(settings: CorrectionSettings, velocity, preview: Preview | None) -> None:
     """Refuse settings that do not go with the motion given, or with a still, before any work."""
     if (velocity is None) == (preview is None):
         raise InputError("a still needs its motion: give preview frames or a velocity (not both)")
-    if settings.model == "dense" and preview is None:
+    if settings.model.uses_flow and preview is None:
         raise InputError("the dense model measures a velocity per pixel: give preview frames, not a velocity")
     check_both_sides(settings.trajectory, False)
     settings.check_fov_used()
     if settings.zoom == "dynamic":
         raise InputError("zoom 'dynamic' changes the zoom from frame to frame of a video: give a still 'auto' or a "
                          "factor")
-    if settings.model == "dense":
+    if settings.model.uses_flow:
         fixed_zoom(settings)  # refuses "auto" before any work
 
 
@@ -239,9 +251,11 @@ def correct_still(image: np.ndarray, timing: TimingSpec | SensorTiming,
     motion = None
     if preview is not None:
         velocity, motion, *parts = _preview_velocity(preview, t, settings, turn)
-    if settings.model == "dense":
-        fixed = _dense(img, t, settings, preview, velocity, parts, original.shape[1])
-        return StillResult(turn_back(fixed), t, settings, float(settings.zoom), velocity, motion)
+    if settings.model.uses_flow:
+        fixed, judged = _dense(img, t, settings, preview, velocity, parts, original.shape[1])
+        fixed = turn_back(fixed)
+        return StillResult(fixed, t, settings, float(settings.zoom), velocity, motion, flow=judged,
+                           sharpness_kept=_kept(fixed, original))
     rotation = None if motion is None else _preview_rotation(motion, velocity, parts[0], t, settings,
                                                              original.shape[1])
     if rotation is not None:
@@ -249,8 +263,18 @@ def correct_still(image: np.ndarray, timing: TimingSpec | SensorTiming,
     fix = frame_correction(velocity, t, anchor=settings.anchor, affine=settings.affine, rows=rotation)
     h, w = img.shape[:2]
     zoom = auto_zoom([fix.source_points], w, h) if settings.zoom == "auto" else float(settings.zoom)
-    fixed = fix.apply(RgbFrame(img, 0.0), None if zoom == 1.0 else zoom_matrix(zoom, w, h), settings.warp).image
-    return StillResult(turn_back(fixed), t, settings, zoom, fix.plan.velocity, motion, fix.plan, rotation)
+    fixed = turn_back(fix.apply(RgbFrame(img, 0.0), None if zoom == 1.0 else zoom_matrix(zoom, w, h),
+                                settings.warp).image)
+    return StillResult(fixed, t, settings, zoom, fix.plan.velocity, motion, fix.plan, rotation,
+                       sharpness_kept=_kept(fixed, original))
+
+
+def _kept(fixed: np.ndarray, original: np.ndarray) -> float | None:
+    """The corrected still's sharpness kept against its input (None: a flat input, nothing to measure)."""
+    try:
+        return sharpness_kept(fixed, original)
+    except InputError:
+        return None
 
 
 def _preview_rotation(motion: MotionEstimate, velocity: Velocity, pt: SensorTiming, t: SensorTiming,

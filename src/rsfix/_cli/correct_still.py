@@ -110,14 +110,14 @@ def _refuse_video_options(args: argparse.Namespace) -> None:
 
 def _refuse_without_motion(args: argparse.Namespace) -> None:
     """Refuse a still whose motion is neither measured (``--preview``) nor given as the model needs it."""
-    if not args.preview and args.velocity is not None and args.model == "dense":
+    if not args.preview and args.velocity is not None and args.model in ("dense", "auto"):
         raise InputError("the dense model measures a velocity per pixel from preview frames: give --preview PREV "
                          "CURR --fps F instead of --velocity, or keep --velocity with the global model (leave out "
                          "--model dense)")
-    if not args.preview and (args.velocity is None or args.model == "dense"):
+    if not args.preview and (args.velocity is None or args.model in ("dense", "auto")):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
-                         + ("" if args.model == "dense" else ", or --velocity VX,VY")
-                         + (" (--model dense measures a velocity per pixel)" if args.model == "dense" else ""))
+                         + ("" if args.model in ("dense", "auto") else ", or --velocity VX,VY")
+                         + (" (--model dense measures a velocity per pixel)" if args.model in ("dense", "auto") else ""))
 
 
 def _check_outputs(args: argparse.Namespace) -> Path:

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from ..errors import InputError
 from ..image.outputs import check_output
 from ..media.encode import format_change
@@ -66,7 +68,7 @@ class VideoCorrected:
                 "stabilize_s": rep.stabilize_s if settings.stabilize_path != "l1" else None,
                 "stabilize_asked_s": settings.stabilize if settings.stabilize_path != "l1" else None,
                 "shake_removed": None if rep.shake_removed is None else round(rep.shake_removed, 4),
-                "sharpness_kept": rep.sharpness_kept,
+                "sharpness_kept": rep.sharpness_kept, "flow_unreliable": _flow_doc(rep),
                 "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
                 "zoom_mean": _mean_zoom(rep),
                 "latency": settings.latency, "latency_frames": rep.latency_frames, "stopped": rep.stopped}
@@ -95,6 +97,16 @@ class VideoCorrected:
             return []
         return [f"rsfix correct: warning: {self.source} says it holds {rep.expected_frames} frames but only "
                 f"{rep.frames} could be decoded (the file is truncated or corrupt); the output holds those"]
+
+
+def _flow_doc(rep) -> dict | None:
+    """The dense model's flow over the clip (``--json``'s ``flow_unreliable``; None where no flow was measured):
+    the mean and largest share of a frame's pixels whose flow failed the checks, and how they were filled."""
+    shares = [m.flow_unreliable for m in rep.motions if m.flow_unreliable is not None]
+    if not shares:
+        return None
+    return {"mean": round(float(np.mean(shares)), 4), "max": round(float(np.max(shares)), 4), "frames": len(shares),
+            "filled_with": "the smooth velocity of the reliable surroundings (the global velocity where none is near)"}
 
 
 def _mean_zoom(rep) -> float:
@@ -230,7 +242,7 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected:
                                                    frame_times, info.fps or args.fps)
     if orientation is not None:
         print("rsfix: gyro: each row is corrected along the gyro's orientation"
-              + (", the dense model on top" if settings.model == "dense" else "")
+              + (", the dense model on top" if settings.model.uses_flow else "")
               + (" (stabilised along its smoothed path)" if settings.stabilize is not None else ""), file=sys.stderr)
         if bias_note(sync, settings):
             print(f"rsfix: gyro: {bias_note(sync, settings)}", file=sys.stderr)

@@ -51,7 +51,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     e.add_argument("--model", choices=("both",) + MODELS, default="both",
                    help="the models run and scored: global: only the paper's one-velocity model (and its "
                         "motion); dense: only the per-pixel velocity from optical flow (no global model, no motion "
-                        "column); both (default): both, side by side")
+                        "column); auto: one velocity where one fits the frame's flow, per pixel where it does not "
+                        "(the note says which); both (default): global and dense, side by side")
     e.add_argument("--quality", choices=QUALITIES, default="best",
                    help="dense flow quality (default best; see rsfix correct --help)")
     e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
@@ -84,7 +85,7 @@ def _eval_settings(args: argparse.Namespace) -> CorrectionSettings:
     if not 0 < args.readout_fraction <= 1:
         raise InputError(f"--readout-fraction {args.readout_fraction:g}: give the readout time over the frame period, "
                          "in (0, 1]")
-    settings = CorrectionSettings(model="global" if args.model == "global" else "dense", quality=args.quality,
+    settings = CorrectionSettings(model="dense" if args.model == "both" else args.model, quality=args.quality,
                                   trajectory=args.trajectory, hfov_deg=args.fov, warp=WarpOptions(args.interp))
     settings.check_fov_used()
     return settings
@@ -92,7 +93,7 @@ def _eval_settings(args: argparse.Namespace) -> CorrectionSettings:
 
 def _asked_models(model: str) -> tuple[str, ...]:
     """The models ``--model`` runs, in the order shown."""
-    return tuple(MODEL_FIELDS) if model == "both" else (model,)
+    return ("global", "dense") if model == "both" else (model,)
 
 
 def _print_table(results, mean, models: tuple[str, ...]) -> None:
@@ -153,14 +154,15 @@ def cmd_eval(args: argparse.Namespace) -> int:
     for s in seqs:
         try:
             results += evaluate_sequence(s, args.readout_fraction, settings, dense="dense" in models,
-                                         global_model="global" in models, keep_images=bool(args.sheet or args.report))
+                                         global_model="global" in models, keep_images=bool(args.sheet or args.report),
+                                         auto="auto" in models)
         except RsfixError as e:
             failures.append(str(e))
             print(f"rsfix eval: error: {worded(e)}", file=sys.stderr)
     mean = summarise(results)
     if args.json:
         doc = {"readout_fraction": args.readout_fraction, "model": args.model,
-               "quality": args.quality if "dense" in models else None,  # the dense model's flow
+               "quality": args.quality if args.model != "global" else None,  # the dense model's flow
                "trajectory": args.trajectory, "fov_deg": args.fov, "interp": args.interp}
         print(json.dumps({"settings": doc, "sequences": [r.to_json() for r in results], "mean": mean,
                           "failed": failures}))

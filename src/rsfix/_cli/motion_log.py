@@ -41,7 +41,10 @@ UNITS = {"time_s": "the frame's presentation time, s",
          "camera_roll_deg, smoothed_roll_deg": "stabilisation of a rolling camera: the measured and smoothed roll",
          "zoom": "zoom dynamic: the frame's zoom about the centre (empty: the clip's fixed zoom)",
          "model": "what corrected the frame: constant, accelerating, rotation, path, dense (constant), "
-                  "dense-accelerating, dense-rigid, none",
+                  "dense-accelerating, dense-rigid, none (--model auto: constant or accelerating where one velocity "
+                  "fit the frame's flow, dense-* where it did not)",
+         "flow_unreliable": "the dense model: the share of pixels whose flow failed the checks, filled from "
+                            "reliable surroundings (empty: no flow)",
          "gyro_turn_x_rad, ... / gyro_turn_rad": "a synchronised gyro's turn from this frame's first row to the "
                                                  "next's, rad about the camera's x right, y down, z forward (of the "
                                                  "scan-oriented frame), less its bias (empty: no gyro there)"}

@@ -17,7 +17,7 @@ from ..errors import InputError
 from ..image.check import check_image, check_same
 from ..image.frame import Frame, RgbFrame
 from ..image.sampling import remap_image
-from ..options import CorrectionSettings, Trajectory, WarpOptions
+from ..options import CorrectionSettings, Model, Trajectory, WarpOptions
 from ..rs.model import anchor_row as _anchor_row
 from ..stabilize.framing import zoom_grid, zoom_maps
 from ..timing import SensorTiming
@@ -27,7 +27,8 @@ from .trajectories import both_sides, check_both_sides
 from .velocity import measure_flows, resample_velocity, velocity_field
 from .views import combine_views
 
-__all__ = ["DENSE", "DenseCorrection", "correct_frame", "correct_dense", "correct_dense_from_preview"]
+__all__ = ["DENSE", "FlowJudgement", "DenseCorrection", "correct_frame", "correct_dense", "dense_correction",
+           "correct_dense_from_preview"]
 
 #: The default settings of the dense model.
 DENSE = CorrectionSettings(model="dense")
@@ -60,6 +61,38 @@ def fixed_zoom(settings: CorrectionSettings) -> float:
 
 
 @dataclass(frozen=True)
+class FlowJudgement:
+    """What the dense model judged of a frame's flow (``--json``'s no-reference quality).
+
+    Attributes
+    ----------
+    model : str
+        ``global`` (one velocity corrected the frame: ``--model auto``) or ``dense``.
+    unreliable_share : float
+        The share of pixels whose flow failed the checks (forward-backward, a neighbour matching far worse).
+    global_filled : float
+        The share of pixels filled with the global velocity (no reliable pixel near); the other unreliable ones
+        got the smooth velocity of their reliable surroundings.
+    departing_share : float or None
+        ``--model auto``: the share of pixels one velocity would have corrected differently
+        (:func:`rsfix.dense.choice.fit_one_motion`).
+    """
+
+    model: str
+    unreliable_share: float
+    global_filled: float
+    departing_share: float | None = None
+
+    def to_json(self) -> dict:
+        """``model_used``, ``flow_unreliable`` and how those pixels were ``filled``, ``one_motion_departing``."""
+        r = round
+        return {"model_used": self.model, "flow_unreliable": r(self.unreliable_share, 4),
+                "filled": {"surroundings": r(self.unreliable_share - self.global_filled, 4),
+                           "global_velocity": r(self.global_filled, 4)},
+                "one_motion_departing": None if self.departing_share is None else r(self.departing_share, 4)}
+
+
+@dataclass(frozen=True)
 class DenseCorrection:
     """One frame's correction by the dense model (:func:`correct_frame`): where each corrected pixel is sampled in
     the frame and in its neighbours (``maps``), and the views sampled and blended (:meth:`apply`).
@@ -71,11 +104,28 @@ class DenseCorrection:
         How the neighbours' views are blended in (:func:`rsfix.dense.views.combine_views`).
     phase_strength : float
         How much each blended view's weight falls with its sampling phase (:func:`rsfix.dense.views.phase_weight`).
+    floor_levels : float
+        Views that agree with the own one to within about this are hardly blended in
+        (:func:`rsfix.dense.views.view_fractions`).
     """
 
     maps: DenseMaps
     agreement_levels: float | None
     phase_strength: float = 0.0
+    floor_levels: float = 0.0
+
+    @property
+    def model(self) -> str:
+        """``global`` where one velocity corrected the frame (``--model auto``: :attr:`DenseMaps.one_motion`), else
+        ``dense``."""
+        return "global" if self.maps.one_motion else "dense"
+
+    @property
+    def judgement(self) -> FlowJudgement:
+        """What was judged of the frame's flow and how it was corrected."""
+        m = self.maps
+        return FlowJudgement(self.model, m.unreliable_share, m.global_filled,
+                             None if m.fit is None else m.fit.departing_share)
 
     @property
     def source_points(self):
@@ -98,12 +148,12 @@ class DenseCorrection:
             return f.fill(other, map_at, index, fraction, interp=warp.interp, border=warp.border)
 
         return combine_views(frame, self.maps.lazy(framing), list(neighbours), self.agreement_levels, sample, fill,
-                             phase_strength=self.phase_strength)
+                             phase_strength=self.phase_strength, floor_levels=self.floor_levels)
 
 
 def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSettings, trajectory: str, *,
                   luma: np.ndarray | None = None, focal_px: float | None = None,
-                  global_velocity=None) -> DenseCorrection:
+                  global_velocity=None, one_motion: bool = False) -> DenseCorrection:
     """The dense model's correction of one frame from its measured :class:`~rsfix.dense.velocity.NeighbourFlow` s.
 
     Parameters
@@ -121,11 +171,17 @@ def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSe
         With a ``rigid`` trajectory: the lens's focal length in pixels, if known.
     global_velocity : (vx, vy), optional
         Used where no pixel nearby has a reliable flow.
+    one_motion : bool
+        ``--model auto``: a frame that one velocity fits (:func:`rsfix.dense.choice.fit_one_motion`) is corrected
+        with it as the global model corrects it: one affine map, the neighbours' views only filling what the frame
+        did not see (:attr:`DenseCorrection.model` says ``global``).
     """
     dm = dense_maps(flows, row_time_s, anchor_row, quality=settings, trajectory=trajectory,
                     luma=luma if Trajectory(trajectory).is_rigid else None, focal_px=focal_px,
-                    global_velocity=global_velocity)
-    return DenseCorrection(dm, settings.agreement_levels, settings.phase_strength)
+                    global_velocity=global_velocity, one_motion=one_motion)
+    if dm.one_motion:
+        return DenseCorrection(dm, None)
+    return DenseCorrection(dm, settings.agreement_levels, settings.phase_strength, settings.floor_levels)
 
 
 def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: float,
@@ -143,7 +199,8 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     settings : CorrectionSettings
         ``quality``, ``trajectory`` (``accelerating`` needs a neighbour before and one after; ``auto`` is
         ``accelerating`` where there are both, else ``constant``),
-        ``warp`` and a fixed ``zoom`` are used.
+        ``warp`` and a fixed ``zoom`` are used; ``model`` ``auto`` corrects the frame with one velocity where one
+        fits it (:func:`correct_frame`'s ``one_motion``).
     global_velocity : (vx, vy), optional
         Used where no pixel nearby has a reliable flow.
     focal_px : float, optional
@@ -155,6 +212,14 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     ndarray
         Same shape and dtype as ``image``.
     """
+    return dense_correction(image, neighbours, row_time_s, anchor_row, settings, global_velocity=global_velocity,
+                            focal_px=focal_px)[0]
+
+
+def dense_correction(image: np.ndarray, neighbours, row_time_s: float, anchor_row: float,
+                     settings: CorrectionSettings = DENSE, *, global_velocity=None,
+                     focal_px: float | None = None) -> tuple[np.ndarray, FlowJudgement]:
+    """:func:`correct_dense`'s image and what it judged of the flow (:attr:`DenseCorrection.judgement`)."""
     image = check_image(image, min_size=MIN_SIZE_PX)
     dts = check_neighbours(image, neighbours)
     s = dense_settings(settings.quality)
@@ -163,10 +228,11 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
     flows = measure_flows(image, neighbours, s)
     frame = RgbFrame(image, 0.0)
     fix = correct_frame(flows, row_time_s, anchor_row, s, settings.trajectory, luma=frame.luma, focal_px=focal_px,
-                        global_velocity=global_velocity)
+                        global_velocity=global_velocity, one_motion=settings.model is Model.AUTO)
     h, w = image.shape[:2]
-    return fix.apply(frame, [RgbFrame(n, dt) for n, dt in neighbours], zoom_grid(zoom, w, h) if zoom != 1.0 else None,
-                     settings.warp).image
+    out = fix.apply(frame, [RgbFrame(n, dt) for n, dt in neighbours], zoom_grid(zoom, w, h) if zoom != 1.0 else None,
+                    settings.warp).image
+    return out, fix.judgement
 
 
 def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.ndarray, preview_timing: SensorTiming,
@@ -185,7 +251,8 @@ def correct_dense_from_preview(image: np.ndarray, prev: np.ndarray, curr: np.nda
     prev, curr : ndarray
         Two consecutive preview frames with ``preview_timing`` (``fps`` required).
     settings : CorrectionSettings
-        ``trajectory`` must be ``auto`` or ``constant`` (the others need the frame the flow is measured on).
+        ``trajectory`` must be ``auto`` or ``constant`` (the others need the frame the flow is measured on); model
+        ``auto`` corrects per pixel here (the one-motion choice needs the frame the flow is measured on).
     global_velocity : (vx, vy), optional
         In the capture grid; used where no flow is reliable.
     """

@@ -23,6 +23,7 @@ import numpy as np
 from ..image.sampling import pixel_grid, sample_points
 from ..options import Trajectory, check_choice
 from ..stabilize.framing import zoom_maps
+from .choice import MotionFit, fit_one_motion, uniform_field
 from .settings import dense_settings
 from .trajectories import accelerating_velocity, both_sides, rigid_change
 from .velocity import VelocityField, velocity_from_flows
@@ -97,12 +98,26 @@ class DenseMaps:
     trajectory : Trajectory
         The trajectory the own map took: ``constant``, ``accelerating`` or ``rigid`` (``auto`` and
         ``rigid+accelerating`` resolved for this frame's neighbours).
+    fit : MotionFit or None
+        Where asked (``--model auto``), how well one velocity fits the measured field
+        (:func:`rsfix.dense.choice.fit_one_motion`); where it does, ``field`` is that one motion's.
+    unreliable_share, global_filled : float
+        Of the measured field: the share of pixels whose flow failed the checks, and of those filled with the
+        global velocity (:class:`~rsfix.dense.velocity.VelocityField`).
     """
 
     field: VelocityField
     work: tuple[tuple[np.ndarray, np.ndarray], ...]
     grid: WorkingGrid
     trajectory: Trajectory = Trajectory.CONSTANT
+    fit: MotionFit | None = None
+    unreliable_share: float = 0.0
+    global_filled: float = 0.0
+
+    @property
+    def one_motion(self) -> bool:
+        """The frame is corrected with one velocity (:attr:`fit` says one motion fits it)."""
+        return self.fit is not None and self.fit.one
 
     def lazy(self, at=None) -> list:
         """The own map and each neighbour's as :class:`LazyMap` s, sampled at the :func:`rsfix.stabilize.framing.zoom_grid`
@@ -145,7 +160,8 @@ def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float
 
 def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced",
                trajectory: Trajectory | str = Trajectory.CONSTANT,
-               luma: np.ndarray | None = None, focal_px: float | None = None, global_velocity=None) -> DenseMaps:
+               luma: np.ndarray | None = None, focal_px: float | None = None, global_velocity=None,
+               one_motion: bool = False) -> DenseMaps:
     """From a frame's measured :class:`~rsfix.dense.velocity.NeighbourFlow` s to the maps that correct it.
 
     The velocity field, the own view's source map (its effective velocity from
@@ -153,7 +169,9 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     each neighbour's map, placed with that neighbour's own velocity.  All of it is solved on the flows'
     working grid, in its units, and the maps are upsampled to the full one (:mod:`rsfix.dense.working`).
     ``row_time_s``, ``anchor_row``, ``focal_px`` and ``global_velocity`` are the full grid's.  Stills and
-    video both go through here.
+    video both go through here.  With ``one_motion`` (``--model auto``), a frame that one velocity fits
+    (:func:`rsfix.dense.choice.fit_one_motion`) is corrected with that velocity (the ``rigid`` trajectories then
+    as ``constant``).
     """
     trajectory = check_choice(trajectory, Trajectory, "trajectory")
     grid = flows[0].grid
@@ -164,7 +182,12 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
         luma = working_luma(luma, grid.level, grid.working_filter)
     focal = None if focal_px is None else focal_px / grid.scale
     used = trajectory.for_dense_frame(both_sides([n.dt_s for n in flows]))
+    fit = fit_one_motion(vf, tau, a, grid.scale) if one_motion else None
+    measured = (vf.unreliable_share, vf.global_filled)
+    if fit is not None and fit.one:
+        vf = uniform_field(vf)
+        used = Trajectory.CONSTANT if used is Trajectory.RIGID else used
     v_own = _own_velocity(flows, vf, tau, a, used, luma, focal)
     mx, my = dense_source_map(v_own, tau, a, iterations=s.fixed_point_iterations)
     maps = neighbour_maps(neighbour_velocities(vf.constants, vf.velocity), mx, my, [n.dt_s for n in flows], tau)
-    return DenseMaps(vf, ((mx, my), *maps), grid, used)
+    return DenseMaps(vf, ((mx, my), *maps), grid, used, fit, *measured)

@@ -84,6 +84,10 @@ class DenseSettings:
     phase_strength : float
         With ``agreement_levels``: each view's weight is multiplied by its :func:`rsfix.dense.views.phase_weight`
         of this strength (0: not), so the less interpolated of two views that agree counts more.
+    floor_levels : float
+        With ``agreement_levels``: a neighbour's weight is also multiplied by ``1 - exp(-(d / floor_levels)**2)``:
+        a view within about this many levels of the frame's own is hardly blended in (0: not;
+        :func:`rsfix.dense.views.view_fractions`).
     working_width : int or None
         Measure flow, velocity and trajectories on the frame halved until it is at most this wide
         (:mod:`rsfix.dense.working`); None: at full resolution.
@@ -107,6 +111,7 @@ class DenseSettings:
     fixed_point_iterations: int = 5
     agreement_levels: float | None = None
     phase_strength: float = 0.0
+    floor_levels: float = 0.0
     working_width: int | None = None
     min_working_width: int | None = None
     working_filter: WorkingFilter = WorkingFilter.GAUSSIAN
@@ -124,7 +129,12 @@ class DenseSettings:
 
 #: How much a blended view's weight falls with its sampling phase in ``balanced`` and ``best``
 #: (:func:`rsfix.dense.views.phase_weight`; measurements: ``docs/sharpness.md``).
-PHASE_STRENGTH = 0.7
+PHASE_STRENGTH = 0.85
+#: Within about this many 8-bit levels of the frame's own view a neighbour's is hardly blended in, in ``balanced``
+#: and ``best`` (:func:`rsfix.dense.views.view_fractions`): 0, not used.  5 kept 0.006-0.017 more of the pairs'
+#: detail and 0.02-0.07 dB, but cost 0.18 dB on exact frames (it keeps the own view where the phase weight would
+#: take the sharper one) and 1.1 dB with sensor noise (``docs/sharpness.md``).
+FLOOR_LEVELS = 0.0
 
 #: The presets behind each :class:`rsfix.options.Quality` (measurements: ``docs/log/design-notes.md``,
 #: ``docs/dense-speed.md``).  ``best``'s forward-backward tolerance is lenient on purpose: it only catches
@@ -132,11 +142,11 @@ PHASE_STRENGTH = 0.7
 QUALITY = dict(zip(Quality, (
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640, min_working_width=320),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True, fuse=False), agreement_levels=20.0,
-                  phase_strength=PHASE_STRENGTH, working_width=640, working_filter="area"),
+                  phase_strength=PHASE_STRENGTH, floor_levels=FLOOR_LEVELS, working_width=640, working_filter="area"),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True, fuse=False,
                                 warm_start=False),
                   check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0, agreement_levels=20.0,
-                  phase_strength=PHASE_STRENGTH),
+                  phase_strength=PHASE_STRENGTH, floor_levels=FLOOR_LEVELS),
 )))
 
 

@@ -78,12 +78,21 @@ class VelocityField:
         Per flow: the pixels that passed its check and have a finite velocity.
     constants : tuple of ndarray (H, W, 2)
         Per flow: its own constant velocity (:func:`velocity_from_flow`).
+    global_filled : float
+        The share of pixels filled with the global velocity (no reliable pixel near them); the rest of the
+        unreliable ones got the smooth velocity of their reliable surroundings.
     """
 
     velocity: np.ndarray
     reliable: np.ndarray
     usable: tuple[np.ndarray, ...]
     constants: tuple[np.ndarray, ...]
+    global_filled: float = 0.0
+
+    @property
+    def unreliable_share(self) -> float:
+        """The share of pixels whose flow failed the checks (filled, not measured)."""
+        return float(1.0 - np.mean(self.reliable))
 
 
 def velocity_from_flow(flow: np.ndarray, dt_s: float, row_time_s: float, *, later: bool) -> np.ndarray:
@@ -141,18 +150,21 @@ def _matched(flows, s: DenseSettings) -> list[np.ndarray] | None:
     return None if all(k.all() for k in keep) else keep
 
 
-def _fill(v: np.ndarray, reliable: np.ndarray, sigma: float, global_velocity) -> np.ndarray:
-    """``v`` with its unreliable pixels replaced by the smooth velocity of their reliable surroundings."""
+def _fill(v: np.ndarray, reliable: np.ndarray, sigma: float, global_velocity) -> tuple[np.ndarray, float]:
+    """``v`` with its unreliable pixels replaced by the smooth velocity of their reliable surroundings, and the
+    share of pixels that had none near them (given the global velocity)."""
     if reliable.any():
         g = np.median(v[reliable], axis=0) if global_velocity is None else np.asarray(global_velocity, np.float32)
         wr = reliable.astype(np.float32)
         num = cv2.GaussianBlur(v * wr[..., None], (0, 0), sigma)
         den = cv2.GaussianBlur(wr, (0, 0), sigma)[..., None]
         fill = np.where(den > 1e-3, num / np.maximum(den, 1e-3), g)
+        far = float(np.mean(den[..., 0] <= 1e-3))
     else:
         fill = np.broadcast_to(np.asarray(global_velocity if global_velocity is not None else (0.0, 0.0),
                                           np.float32), v.shape)
-    return np.where(reliable[..., None], v, fill).astype(np.float32)
+        far = 1.0
+    return np.where(reliable[..., None], v, fill).astype(np.float32), far
 
 
 def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_velocity=None) -> VelocityField:
@@ -189,9 +201,10 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
         usable.append(ok > 0)
     reliable = weight > 0
     v = acc / np.maximum(weight, 1)[..., None]
+    far = 0.0
     if not reliable.all():
-        v = _fill(v, reliable, s.fill_sigma_px, global_velocity)
-    return VelocityField(v, reliable, tuple(usable), tuple(constants))
+        v, far = _fill(v, reliable, s.fill_sigma_px, global_velocity)
+    return VelocityField(v, reliable, tuple(usable), tuple(constants), far)
 
 
 def velocity_field(frame: np.ndarray, neighbours, row_time_s: float, *, quality="balanced",

@@ -22,13 +22,20 @@ from ..image.sampling import outside, sample_points
 __all__ = ["phase_weight", "view_fractions", "combine_views"]
 
 
-def _agreement(luma: np.ndarray, own_luma: np.ndarray, levels: float) -> np.ndarray:
-    """``exp(-(d / levels)**2)``, d the luma difference of two views; 8-bit lumas through a table of the 256 d."""
+def _weight(d, levels: float, floor_levels: float):
+    """``exp(-(d / levels)**2)``, times ``1 - exp(-(d / floor_levels)**2)`` with a floor."""
+    w = np.exp(-(d / np.float32(levels)) ** 2)
+    if floor_levels:
+        w *= 1 - np.exp(-(d / np.float32(floor_levels)) ** 2)
+    return w.astype(np.float32)
+
+
+def _agreement(luma: np.ndarray, own_luma: np.ndarray, levels: float, floor_levels: float = 0.0) -> np.ndarray:
+    """A neighbour's weight from d, the luma difference of its view and the own one (:func:`view_fractions`);
+    8-bit lumas through a table of the 256 d."""
     if luma.dtype == np.uint8 and own_luma.dtype == np.uint8:
-        table = np.exp(-(np.arange(256, dtype=np.float32) / np.float32(levels)) ** 2).astype(np.float32)
-        return cv2.LUT(cv2.absdiff(luma, own_luma), table)
-    d = (luma.astype(np.float32) - own_luma.astype(np.float32)) / np.float32(levels)
-    return np.exp(-d * d)
+        return cv2.LUT(cv2.absdiff(luma, own_luma), _weight(np.arange(256, dtype=np.float32), levels, floor_levels))
+    return _weight(np.abs(luma.astype(np.float32) - own_luma.astype(np.float32)), levels, floor_levels)
 
 
 def phase_weight(map_x: np.ndarray, map_y: np.ndarray, strength: float) -> np.ndarray:
@@ -47,7 +54,7 @@ def phase_weight(map_x: np.ndarray, map_y: np.ndarray, strength: float) -> np.nd
 
 
 def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float | None, *,
-                   inside=None, phases=None) -> list[np.ndarray]:
+                   inside=None, phases=None, floor_levels: float = 0.0) -> list[np.ndarray]:
     """How much of each neighbour's view goes into each corrected pixel.
 
     The frame's own view has weight 1 where its source is inside the frame (0 outside: that
@@ -71,6 +78,10 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
     phases : (ndarray, list of ndarray), optional
         The own view's and each view's :func:`phase_weight`: every weight is multiplied by its view's, so of two
         views that agree the one sampled nearer its pixels (the less blurred) counts more.
+    floor_levels : float
+        With ``agreement_levels``: each neighbour's weight is also multiplied by ``1 - exp(-(d / floor_levels)**2)``,
+        so a view that agrees with the own one to within about that is hardly averaged in (it would lower the noise a
+        little and blur the detail by its sampling phase): the views are blended where they disagree; 0: not.
 
     Returns
     -------
@@ -88,7 +99,7 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
         if agreement_levels is None:
             wk = (view_in & ~own_in).astype(np.float32)
         else:  # in place: a full-size float array less each (33 MB at 4K)
-            wk = _agreement(luma, own_luma, agreement_levels)
+            wk = _agreement(luma, own_luma, agreement_levels, floor_levels)
             np.copyto(wk, np.float32(1.0), where=~own_in)
             wk *= view_in
         if phase is not None:
@@ -106,7 +117,7 @@ def _made(m):
 
 
 def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float | None, sample, fill=None, *,
-                  phase_strength: float = 0.0) -> Frame:
+                  phase_strength: float = 0.0, floor_levels: float = 0.0) -> Frame:
     """The corrected frame from its own view and its neighbours' (:func:`view_fractions`).
 
     ``maps``: the frame's own source map, then each neighbour's (each a pair of arrays, or a function that
@@ -120,7 +131,7 @@ def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float 
     neighbours, and the neighbours' maps are read there alone (maps with an ``at(x, y)``,
     :class:`rsfix.dense.maps.LazyMap`); the result is the same but for the maps' interpolation (at 1080p the
     pixels are about 0.5 % of the frame).  ``phase_strength`` > 0 weights the blended views by their
-    :func:`phase_weight`.
+    :func:`phase_weight`, ``floor_levels`` > 0 leaves out the views that agree to within it (:func:`view_fractions`).
     """
     if agreement_levels is None and fill is not None:
         return _fill_views(frame, maps, neighbours, sample, fill)
@@ -140,7 +151,7 @@ def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float 
             phases[1].append(phase_weight(*nmap, phase_strength))
         del nmap
     fractions = view_fractions(own.luma, None, [(v.luma, None) for v in views], agreement_levels,
-                               inside=(own_in, views_in), phases=phases)
+                               inside=(own_in, views_in), phases=phases, floor_levels=floor_levels)
     out = own
     for view, frac in zip(views, fractions):
         if frac.any():

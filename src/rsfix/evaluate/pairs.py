@@ -40,10 +40,11 @@ __all__ = ["TRUTHS", "MODEL_FIELDS", "QUALITY_FIELDS", "PairResult", "is_frame_s
 TRUTHS = {"gs_1": "middle", "gs_1_m": "middle", "gs_1_f": "top"}
 #: What a viewer sees beside PSNR (:mod:`rsfix.evaluate.quality`), in :attr:`PairResult.quality`: the sharpness
 #: kept against the truth of the RS frame and of each model's correction, and each correction's torn share.
-QUALITY_FIELDS = ("sharpness_raw", "sharpness_global", "sharpness_dense", "torn_global", "torn_dense")
+QUALITY_FIELDS = ("sharpness_raw", "sharpness_global", "sharpness_dense", "sharpness_auto", "torn_global",
+                  "torn_dense", "torn_auto")
 #: Model -> its key in :attr:`PairResult.images`, its PSNR and its SSIM field, in the order shown.
 MODEL_FIELDS = {"global": ("corrected", "psnr_global", "ssim_global"),
-                "dense": ("dense", "psnr_dense", "ssim_dense")}
+                "dense": ("dense", "psnr_dense", "ssim_dense"), "auto": ("auto", "psnr_auto", "ssim_auto")}
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,8 @@ class PairResult:
     ssim_global: float | None
     psnr_dense: float | None = None
     ssim_dense: float | None = None
+    psnr_auto: float | None = None
+    ssim_auto: float | None = None
     note: str = ""
     images: dict = field(default_factory=dict, repr=False, compare=False)
     quality: dict = field(default_factory=dict)
@@ -76,6 +79,7 @@ class PairResult:
                 "psnr_raw": self.psnr_raw, "psnr_global": self.psnr_global,
                 "ssim_raw": self.ssim_raw, "ssim_global": self.ssim_global,
                 "psnr_dense": self.psnr_dense, "ssim_dense": self.ssim_dense,
+                "psnr_auto": self.psnr_auto, "ssim_auto": self.ssim_auto,
                 **{k: self.quality.get(k) for k in QUALITY_FIELDS}, "note": self.note}
 
 
@@ -123,12 +127,14 @@ def _read_sequence(seq: Path) -> tuple[np.ndarray, np.ndarray, list[tuple[str, s
 
 
 def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: CorrectionSettings | None = None, *,
-                      dense: bool = True, global_model: bool = True, keep_images: bool = False) -> list[PairResult]:
+                      dense: bool = True, global_model: bool = True, keep_images: bool = False,
+                      auto: bool = False) -> list[PairResult]:
     """Evaluate one sequence folder against each truth it holds.
 
     With ``global_model``, ``psnr_global`` / ``ssim_global`` and the motion are the global model's
     (the paper's); with ``dense``, ``psnr_dense`` / ``ssim_dense`` the dense model's; a model not run is
-    not computed (its fields None).  ``settings`` gives the dense model's quality (default ``best``), trajectory
+    not computed (its fields None); with ``auto``, ``psnr_auto`` / ``ssim_auto`` are ``--model auto``'s (the note
+    says what it chose).  ``settings`` gives the dense model's quality (default ``best``), trajectory
     and field of view and the interpolation (linear by default); the anchor comes from each truth.
 
     Raises
@@ -142,8 +148,8 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: Correc
     settings = CorrectionSettings(quality="best") if settings is None else settings
     if is_frame_sequence(seq):
         return evaluate_frames(seq, readout_fraction, settings, dense=dense, global_model=global_model,
-                               keep_images=keep_images)
-    models = _models(settings, dense, global_model, "constant")
+                               keep_images=keep_images, auto=auto)
+    models = _models(settings, dense, global_model, "constant", auto)
     if settings.trajectory.needs_both_neighbours:
         raise InputError(f"sequence {seq.name}: trajectory {settings.trajectory!r} needs the frames around each one: "
                          "a sequence of three or more (rs_0, rs_1, rs_2, ...)")
@@ -165,12 +171,12 @@ def evaluate_sequence(seq: str | Path, readout_fraction: float, settings: Correc
 
 
 def _models(settings: CorrectionSettings, dense: bool, global_model: bool,
-            trajectory: str) -> list[tuple[str, CorrectionSettings]]:
+            trajectory: str, auto: bool = False) -> list[tuple[str, CorrectionSettings]]:
     """The models to run, each with its settings (the global model's with ``trajectory`` and no field of view)."""
-    if not (dense or global_model):
-        raise ValueError("nothing to evaluate: give dense=True and/or global_model=True")
+    if not (dense or global_model or auto):
+        raise ValueError("nothing to evaluate: give dense=True, global_model=True and/or auto=True")
     out = [("global", replace(settings, model="global", trajectory=trajectory, hfov_deg=None))] if global_model else []
-    return out + ([("dense", replace(settings, model="dense"))] if dense else [])
+    return out + [(m, replace(settings, model=m)) for m, asked in (("dense", dense), ("auto", auto)) if asked]
 
 
 def _truth_mask(folder: Path, stem: str, shape) -> np.ndarray | None:
@@ -196,8 +202,8 @@ def _scores(images: dict, mask) -> tuple:
     def both(key):
         return (psnr(images[key], gs, mask=mask), ssim(images[key], gs, mask=mask)) if key in images else (None, None)
 
-    (pr, sr), (pc, sc), (pd, sd) = both("rs"), both("corrected"), both("dense")
-    return pr, pc, sr, sc, pd, sd
+    (pr, sr), (pc, sc), (pd, sd), (pa, sa) = both("rs"), both("corrected"), both("dense"), both("auto")
+    return pr, pc, sr, sc, pd, sd, pa, sa
 
 
 def _quality(images: dict, mask) -> dict:
@@ -205,7 +211,7 @@ def _quality(images: dict, mask) -> dict:
     truth over the interior; torn blocks over those ``mask`` (if any) marks whole.  A model not run: None."""
     gs, rs = images["truth"], images["rs"]
     out = {"sharpness_raw": sharpness_kept(rs, gs)}
-    for model, key in (("global", "corrected"), ("dense", "dense")):
+    for model, key in (("global", "corrected"), ("dense", "dense"), ("auto", "auto")):
         img = images.get(key)
         out[f"sharpness_{model}"] = None if img is None else sharpness_kept(img, gs)
         out[f"torn_{model}"] = None if img is None else torn_share(img, gs, rs, mask=mask)
@@ -229,6 +235,8 @@ def _evaluate_truth(name: str, stem: str, frames, spec: TimingSpec, anchor: str,
         images[MODEL_FIELDS[model][0]] = rs1 if r is None else r.image
         if model == "global" and r is not None:
             motion = r.motion
+        if model == "auto" and r.flow is not None:
+            note = "; ".join(x for x in (note, f"auto: {r.flow.model}") if x)
     d = None if motion is None else tuple(float(x) for x in motion.global_px)
     return PairResult(name, stem, anchor, d, *_scores(images, mask), _masked(note, mask), images,
                       _quality(images, mask))
@@ -241,7 +249,7 @@ def _masked(note: str, mask) -> str:
 
 def summarise(results: list[PairResult]) -> dict:
     """Mean of each metric over the results."""
-    keys = ("psnr_raw", "psnr_global", "ssim_raw", "ssim_global", "psnr_dense", "ssim_dense")
+    keys = ("psnr_raw", "psnr_global", "ssim_raw", "ssim_global", "psnr_dense", "ssim_dense", "psnr_auto", "ssim_auto")
     out = {}
     for k in keys + QUALITY_FIELDS:
         vals = [getattr(r, k) if k in keys else r.quality.get(k) for r in results]
@@ -264,7 +272,7 @@ def _frame_truths(seq: Path) -> list[tuple[int, str, str]]:
 
 
 def evaluate_frames(seq: str | Path, readout_fraction: float, settings: CorrectionSettings, *, dense: bool = True,
-                    global_model: bool = True, keep_images: bool = False) -> list[PairResult]:
+                    global_model: bool = True, keep_images: bool = False, auto: bool = False) -> list[PairResult]:
     """A sequence of frames (``rs_0.png, rs_1.png, ...``): every frame with a truth is corrected as in video,
     with both neighbours (:func:`rsfix.video.pipeline.correct_video` on the whole sequence, once per
     anchor and model asked for), and scored.  The global model runs with ``settings``' trajectory where it is
@@ -279,9 +287,9 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
         raise InputError(f"sequence {seq.name}: no truth (gs_K.png, gs_K_m.png or gs_K_f.png)")
     spec = TimingSpec(readout_fraction=readout_fraction, fps=30.0)  # the time scale cancels: tau is R / (F H)
     glob_traj = settings.trajectory if settings.trajectory.works_with(Model.GLOBAL) else Trajectory.AUTO
-    models = _models(settings, dense, global_model, glob_traj)
+    models = _models(settings, dense, global_model, glob_traj, auto)
     images: dict = {}   # (anchor, model) -> {frame: corrected image}
-    motions: dict = {}  # anchor -> the global model's FrameMotion per frame
+    motions: dict = {}  # (anchor, model) -> its FrameMotion per frame
     with tempfile.TemporaryDirectory(prefix="rsfix-eval-") as tmp:
         for anchor in sorted({a for _, _, a in truths}):
             for name, s in models:
@@ -291,14 +299,15 @@ def evaluate_frames(seq: str | Path, readout_fraction: float, settings: Correcti
                 except RsfixError as e:
                     raise InputError(f"sequence {seq.name}: {e}") from None
                 images[anchor, name] = {int(p.stem): read_image(p) for p in out.iterdir()}
-                if name == "global":
-                    motions[anchor] = rep.motions
+                motions[anchor, name] = rep.motions
     results = []
     for k, stem, anchor in truths:
         rs = _rgb(read_image(seq / f"rs_{k}.png"))
         gs = _rgb(read_image(seq / f"{stem}.png"))
         shown = {"rs": rs, "truth": gs, **{MODEL_FIELDS[name][0]: _rgb(images[anchor, name][k]) for name, _ in models}}
-        d, note = _global_motion(motions[anchor][k], glob_traj) if global_model else (None, "")
+        d, note = _global_motion(motions[anchor, "global"][k], glob_traj) if global_model else (None, "")
+        if auto:
+            note = "; ".join(x for x in (note, f"auto: {motions[anchor, 'auto'][k].corrected_by}") if x)
         mask = _truth_mask(seq, stem, gs.shape)
         r = PairResult(f"{seq.name}/{k}", stem, anchor, d, *_scores(shown, mask), _masked(note, mask), shown,
                        _quality(shown, mask))

@@ -137,9 +137,13 @@ def still_report(path, run: ReportRun, *, original, result, preview=None, replac
     doc, s, t = result.to_json(), result.settings, result.timing
     v = doc.get("velocity") or doc.get("global_velocity")  # the global model's; the dense model's global vote
     page.summary({**run.summary(),
-                  "model": s.model if s.model == "global" else f"dense ({s.quality}, trajectory {s.trajectory})",
+                  "model": s.model if s.model == "global" else f"{doc.get('model', s.model)} ({s.quality} flow, "
+                  f"trajectory {s.trajectory}" + (", chosen by --model auto)" if s.model == "auto" else ")"),
+                  "sharpness kept": "-" if doc.get("sharpness_kept") is None else f"{doc['sharpness_kept']:.2f} of the input's",
+                  "flow judged unreliable": "-" if doc.get("flow_unreliable") is None else
+                  f"{100 * doc['flow_unreliable']:.1f} % of pixels (filled from reliable surroundings)",
                   "velocity (px/s)": "-" if v is None else f"({v[0]:+.1f}, {v[1]:+.1f})"
-                  + (" (the global vote; each pixel has its own)" if s.model == "dense" else ""),
+                  + (" (the global vote; each pixel has its own)" if doc.get("model") == "dense" else ""),
                   "readout": f"{t.readout_s * 1e3:.2f} ms" + (f" ({run.readout_source})" if run.readout_source else "")
                   + (f" at {t.fps:g} fps" if t.fps else ""),
                   "anchor": s.anchor, "scan": s.scan, "zoom": f"{result.zoom:.3f}"})

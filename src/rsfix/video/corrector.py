@@ -44,7 +44,7 @@ from ..dense.working import working_level, working_luma, working_settings
 from ..errors import InputError
 from ..image.check import check_image
 from ..image.frame import Frame, RgbFrame
-from ..options import ZOOMS, CorrectedBy, CorrectionSettings, Trajectory, WarpOptions
+from ..options import ZOOMS, CorrectedBy, CorrectionSettings, Model, Trajectory, WarpOptions
 from ..rs.correct import frame_correction
 from ..rs.model import accelerating_row_map
 from ..rs.scan import from_scan, to_scan
@@ -134,6 +134,7 @@ class _DenseJob:
     framing: Framing
     warp: WarpOptions
     focal_px: float | None
+    one_motion: bool = False  # model auto: one velocity where one fits the frame (rsfix.dense.choice)
 
 
 def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot_start: bool, luma) -> None:
@@ -144,13 +145,12 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
                                corrected_by=CorrectedBy.UNCORRECTED))
         return
     fix = correct_frame(flows, job.timing.row_time_s, job.anchor_row, job.settings, job.trajectory, luma=luma,
-                        focal_px=job.focal_px)
+                        focal_px=job.focal_px, one_motion=job.one_motion)
     dm = fix.maps
-    v, reliable = dm.field.velocity, dm.field.reliable
-    med = dm.grid.full_velocity(np.median(v.reshape(-1, 2), axis=0))
-    m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(reliable.mean() > 0.5),
-                    len(neighbours), shot_start=shot_start,
-                    corrected_by=CorrectedBy.dense(dm.trajectory))
+    med = dm.grid.full_velocity(np.median(dm.field.velocity.reshape(-1, 2), axis=0))
+    by = CorrectedBy(dm.trajectory.value) if dm.one_motion else CorrectedBy.dense(dm.trajectory)
+    m = FrameMotion(index, cur.time_s, None, (float(med[0]), float(med[1])), bool(dm.unreliable_share < 0.5),
+                    len(neighbours), shot_start=shot_start, corrected_by=by, flow_unreliable=dm.unreliable_share)
     # every map sampled at the output's grid (zoom, stabilising shift)
     write(fix.apply(cur, neighbours, job.framing.grid(index), job.warp), m)
 
@@ -360,7 +360,7 @@ class Corrector:
 
     def _runner(self, plan: Plan):
         settings, velocity, t = self.settings, self.velocity, plan.timing
-        if settings.model == "dense":
+        if settings.model.uses_flow:
             if min(t.rows, t.cols) < MIN_SIZE_PX:
                 raise InputError(f"{self.source}: {t.cols}x{t.rows} frames: the dense model needs at least "
                                  f"{MIN_SIZE_PX}x{MIN_SIZE_PX} (use the global model)")
@@ -381,7 +381,8 @@ class Corrector:
 
     def _dense_run(self, plan: Plan, write, framing, focal: float | None, lag: int) -> _DenseRun:
         s = self.settings
-        job = _DenseJob(plan.timing, plan.anchor_row, dense_settings(s.quality), s.trajectory, framing, s.warp, focal)
+        job = _DenseJob(plan.timing, plan.anchor_row, dense_settings(s.quality), s.trajectory, framing, s.warp, focal,
+                        s.model is Model.AUTO)
         return _DenseRun(write, job, self.source, lag=lag)
 
     def _fused(self, plan: Plan, lag: int) -> FusedRun:

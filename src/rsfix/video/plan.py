@@ -54,7 +54,7 @@ def check_video_settings(settings: CorrectionSettings, velocity, gyro: bool = Fa
     if settings.trajectory == "path" and velocity is not None:
         raise InputError("trajectory 'path' measures the motion within frames: a given velocity works with the other "
                          "trajectories")
-    if settings.model == "dense" and velocity is not None:
+    if settings.model.uses_flow and velocity is not None:
         raise InputError("the dense model measures motion per pixel: a given velocity works with the global model")
 
 

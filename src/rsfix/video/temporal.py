@@ -139,6 +139,9 @@ class FrameMotion:
         anchor instant; the frame was turned by their difference.
     zoom : float or None
         With a dynamic zoom (:func:`rsfix.stabilize.framing.dynamic_zoom`): the frame's own.
+    flow_unreliable : float or None
+        The dense model (and ``auto``): the share of the frame's pixels whose flow failed the checks and was filled
+        from reliable surroundings (None: no flow measured).
     """
 
     index: int
@@ -161,6 +164,7 @@ class FrameMotion:
     camera_roll_rad: float | None = None
     smoothed_roll_rad: float | None = None
     zoom: float | None = None
+    flow_unreliable: float | None = None
 
     @property
     def model(self) -> CorrectedBy:
@@ -184,7 +188,8 @@ class FrameMotion:
                 "roll_deg_s": float(np.degrees(self.roll_rad_s)), "focal_px": self.focal_px,
                 "camera_roll_deg": None if self.camera_roll_rad is None else float(np.degrees(self.camera_roll_rad)),
                 "smoothed_roll_deg": None if self.smoothed_roll_rad is None else
-                float(np.degrees(self.smoothed_roll_rad)), "zoom": self.zoom}
+                float(np.degrees(self.smoothed_roll_rad)), "zoom": self.zoom,
+                "flow_unreliable": None if self.flow_unreliable is None else round(self.flow_unreliable, 4)}
 
 
 class MotionTracker:
