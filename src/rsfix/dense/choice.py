@@ -1,8 +1,9 @@
 """One motion or many (``--model auto``): whether one velocity describes a frame's measured velocity field.
 
 The dense model measures a velocity per pixel; where one velocity (the field's median) corrects every pixel
-to within ``tolerance_px`` of the field's own correction, apart from at most ``share`` of the frame, the frame
-is corrected with that one velocity, as the global model corrects it (an affine map, no blending of views:
+to within ``tolerance_px`` of the field's own correction, apart from at most ``share`` of the frame (the pixels whose
+flow lands inside every neighbour: elsewhere the content left the view), the frame is corrected with that one
+velocity, as the global model corrects it (an affine map, no blending of views:
 sharper, and no flow noise to tear a region), else per pixel.  The correction's difference is judged to first
 order: ``|v(p) - v_g| |y - a| tau`` px, ``a`` the anchor row.  A scene with depth (parallax) or an object moving
 its own way shifts a region far from the one velocity's place, a camera's pure pan or shake does not.
@@ -17,7 +18,8 @@ import numpy as np
 
 from .velocity import VelocityField
 
-__all__ = ["ONE_MOTION_TOLERANCE_PX", "ONE_MOTION_SHARE", "MotionFit", "fit_one_motion", "uniform_field"]
+__all__ = ["ONE_MOTION_TOLERANCE_PX", "ONE_MOTION_SHARE", "MotionFit", "seen_by_all", "fit_one_motion",
+           "uniform_field"]
 
 #: A pixel departs from the one motion where its correction differs from the one velocity's by more than this
 #: (full-grid pixels) ...
@@ -45,8 +47,21 @@ class MotionFit:
     one: bool
 
 
+def seen_by_all(flows) -> np.ndarray:
+    """The pixels whose flow to every neighbour lands inside it (bool (H, W), the flows' grid): elsewhere the
+    content left the view and the flow is no measurement."""
+    h, w = flows[0].flow.shape[:2]
+    gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    seen = np.ones((h, w), bool)
+    for n in flows:
+        x, y = gx + n.flow[..., 0], gy + n.flow[..., 1]
+        seen &= (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
+    return seen
+
+
 def fit_one_motion(field: VelocityField, row_time_s: float, anchor_row: float, scale: float = 1.0, *,
-                   tolerance_px: float = ONE_MOTION_TOLERANCE_PX, share: float = ONE_MOTION_SHARE) -> MotionFit:
+                   seen: np.ndarray | None = None, tolerance_px: float = ONE_MOTION_TOLERANCE_PX,
+                   share: float = ONE_MOTION_SHARE) -> MotionFit:
     """Whether one velocity corrects the frame as its field does (module doc).
 
     Parameters
@@ -57,11 +72,15 @@ def fit_one_motion(field: VelocityField, row_time_s: float, anchor_row: float, s
         The working grid's tau and anchor row.
     scale : float
         Full-grid pixels per working pixel (the tolerance is in full-grid pixels).
+    seen : ndarray (H, W) bool, optional
+        The pixels judged (:func:`seen_by_all`: where the flow measured something); default all.
     """
-    v = field.velocity
-    g = np.median(v.reshape(-1, 2), axis=0).astype(np.float32)
-    lever = np.abs(np.arange(v.shape[0], dtype=np.float32) - np.float32(anchor_row)) * np.float32(row_time_s * scale)
-    off = np.hypot(v[..., 0] - g[0], v[..., 1] - g[1]) * lever[:, None]
+    v = field.velocity if seen is None or not seen.any() else field.velocity[seen]
+    v = v.reshape(-1, 2)
+    rows = np.nonzero(np.ones(field.velocity.shape[:2], bool) if seen is None or not seen.any() else seen)[0]
+    g = np.median(v, axis=0).astype(np.float32)
+    lever = np.abs(rows.astype(np.float32) - np.float32(anchor_row)) * np.float32(row_time_s * scale)
+    off = np.hypot(v[:, 0] - g[0], v[:, 1] - g[1]) * lever
     departing = float(np.mean(off > tolerance_px))
     return MotionFit((float(g[0]), float(g[1])), departing, departing <= share)
 

@@ -23,7 +23,7 @@ import numpy as np
 from ..image.sampling import pixel_grid, sample_points
 from ..options import Trajectory, check_choice
 from ..stabilize.framing import zoom_maps
-from .choice import MotionFit, fit_one_motion, uniform_field
+from .choice import MotionFit, fit_one_motion, seen_by_all, uniform_field
 from .settings import dense_settings
 from .trajectories import accelerating_velocity, both_sides, rigid_change
 from .velocity import VelocityField, velocity_from_flows
@@ -182,7 +182,7 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
         luma = working_luma(luma, grid.level, grid.working_filter)
     focal = None if focal_px is None else focal_px / grid.scale
     used = trajectory.for_dense_frame(both_sides([n.dt_s for n in flows]))
-    fit = fit_one_motion(vf, tau, a, grid.scale) if one_motion else None
+    fit = fit_one_motion(vf, tau, a, grid.scale, seen=seen_by_all(flows)) if one_motion else None
     measured = (vf.unreliable_share, vf.global_filled)
     if fit is not None and fit.one:
         vf = uniform_field(vf)

@@ -61,7 +61,10 @@ class CaseResult:
 MEASURES = {"error_px": False, "gain_db": True, "gain_share": True, "vision_share": True, "gyro_share": True,
             "sharpness_kept": True,
             "torn": False, "readout_error": False, "cut_loss_db": False, "cut_loss_global_db": False,
-            "cut_loss_dense_db": False}
+            "cut_loss_dense_db": False,
+            **{f"gain_{m}_db": True for m in ("global", "dense", "auto")},
+            **{f"sharpness_{m}": True for m in ("global", "dense", "auto")},
+            **{f"torn_{m}": False for m in ("global", "dense", "auto")}, "auto_global": True}
 
 
 def _texture(rng: np.random.Generator, size: int) -> np.ndarray:
@@ -391,6 +394,79 @@ def cut_video(rng: np.random.Generator, photos=()) -> CaseResult:
     return CaseResult("cut_video", 0, case, measures, failure)
 
 
+def _object(rng: np.random.Generator, scene: np.ndarray, photos) -> tuple[np.ndarray, np.ndarray, dict]:
+    """An object on an empty canvas of ``scene``'s size and its mask (float32 0..1), centred where the frame's
+    window is: a rectangle of a quarter to a half of the frame's sides, cut from other content."""
+    content, kind = draw_content(rng, photos)
+    ow, oh = int(W * rng.uniform(0.25, 0.5)), int(H * rng.uniform(0.25, 0.5))
+    cx, cy = scene.shape[1] // 2 + int(rng.uniform(-0.2, 0.2) * W), scene.shape[0] // 2 + int(rng.uniform(-0.2, 0.2) * H)
+    canvas, mask = np.zeros_like(scene), np.zeros(scene.shape[:2], np.float32)
+    y0, x0 = cy - oh // 2, cx - ow // 2
+    canvas[y0:y0 + oh, x0:x0 + ow] = content[:oh, :ow, :3]
+    mask[y0:y0 + oh, x0:x0 + ow] = 1.0
+    return canvas, mask, {"object": kind, "object_px": [ow, oh]}
+
+
+def _object_pair(rng: np.random.Generator, photos, moving: bool):
+    """A pair of frames of a camera's pan (with shake in half the cases) and, if ``moving``, an object in front
+    moving its own way (0.03-0.15 of the frame's width per frame faster or slower than the scene, any direction):
+    ``(rs0, rs1, gs1, timing, case)``."""
+    scene, kind = draw_content(rng, photos)
+    timing, drawn = _timing(rng)
+    path, moved = _motion(rng, timing.fps, 2)
+    (rs0, _), (rs1, gs1) = render_clip(scene, path, timing, 2)
+    case = {"content": kind, **drawn, **moved}
+    if not moving:
+        return rs0, rs1, gs1, timing, case
+    canvas, mask, about = _object(rng, scene, photos)
+    speed, angle = rng.uniform(0.03, 0.15) * W * timing.fps, rng.uniform(0, 2 * np.pi)
+    own = np.array([np.cos(angle), np.sin(angle)]) * speed
+    opath = MotionPath(path.times_s, path.positions_px + np.outer(path.times_s, own))
+    layers = [[np.asarray(x, np.float32) for x in pair] for pair in render_clip(canvas, opath, timing, 2)]
+    masks = [[x[..., None] for x in pair] for pair in render_clip(mask, opath, timing, 2, interp="linear")]
+    frames = [rs0, rs1, gs1]
+    parts = [(layers[0][0], masks[0][0]), (layers[1][0], masks[1][0]), (layers[1][1], masks[1][1])]
+    rs0, rs1, gs1 = (np.clip(f * (1 - m) + o * m + 0.5, 0, 255).astype(np.uint8) for f, (o, m) in zip(frames, parts))
+    return rs0, rs1, gs1, timing, {**case, **about, "object_px_s": [round(float(v)) for v in own]}
+
+
+def _models_on_pair(rs0, rs1, gs1, timing: SensorTiming) -> dict:
+    """The global model (the default), the dense model and ``auto`` (``balanced``) on a pair: each one's PSNR gain
+    over the uncorrected frame, sharpness kept against the truth and torn share; whether auto chose one velocity."""
+    spec, m, out = TimingSpec(readout_fraction=timing.readout_fraction, fps=timing.fps), _mask(), {}
+    for model in ("global", "dense", "auto"):
+        try:
+            r = correct_still(rs1, spec, CorrectionSettings(model=model), preview=Preview(rs0, rs1, is_input=True))
+            img = r.image
+        except NoReliableMotion:
+            r, img = None, rs1  # left as it is, as rsfix eval does
+        out[f"gain_{model}_db"] = psnr(img, gs1, mask=m) - psnr(rs1, gs1, mask=m)
+        out[f"sharpness_{model}"] = sharpness_kept(img, gs1)
+        out[f"torn_{model}"] = torn_share(img, gs1, rs1)
+        if model == "auto":
+            out["auto_global"] = float(r.flow.model == "global")
+    return out
+
+
+def _pair_feature(name: str, moving: bool):
+    def feature(rng: np.random.Generator, photos=()) -> CaseResult:
+        rs0, rs1, gs1, timing, case = _object_pair(rng, photos, moving)
+        measures = _models_on_pair(rs0, rs1, gs1, timing)
+        best = max(measures["gain_global_db"], measures["gain_dense_db"])
+        failure = "worse than uncorrected" if measures["gain_auto_db"] < -0.1 else (
+            "auto 1 dB below the better model" if measures["gain_auto_db"] < best - 1.0 else "")
+        return CaseResult(name, 0, case, measures, failure)
+
+    feature.__name__ = name
+    feature.__doc__ = (("A pair with an object moving its own way in front of a panning camera" if moving else
+                        "A pair of a panning (and shaking) camera, nothing moving its own way") +
+                       ": the global model, the dense model and auto, each one's gain, sharpness kept and torn share.")
+    return feature
+
+
+object_pair, pan_pair = _pair_feature("object_pair", True), _pair_feature("pan_pair", False)
+
+
 def _corrected_runs(clip, frames, spec: TimingSpec, settings: CorrectionSettings, velocity=None) -> list:
     """The corrected frames of ``clip`` (:class:`~rsfix.video.corrector.Corrected`), frame j at the time of frame
     ``frames[j]``; ``velocity``: the known motion (a gyro's orientation)."""
@@ -407,7 +483,7 @@ def _images(clip, spec: TimingSpec, settings: CorrectionSettings, velocity=None)
 FEATURES: dict[str, Callable[..., CaseResult]] = {
     "motion_pair": motion_pair, "still_global": still_global, "readout_shaky": readout_shaky,
     "gyro_video": gyro_video, "gyro_dense_video": gyro_dense_video, "cut_video": cut_video,
-    "turning_short": turning_short}
+    "turning_short": turning_short, "object_pair": object_pair, "pan_pair": pan_pair}
 
 
 def run_case(feature: str, seed: int, photos=()) -> CaseResult:
