@@ -91,14 +91,14 @@ def test_of_two_views_that_agree_the_one_read_on_its_pixels_counts_more():
 
 @pytest.mark.parametrize("noise", [0.0, 4.0])
 def test_phase_weighted_blending_against_the_plain_blend(texture, noise):
-    """The presets weigh each view by its phase (``phase_strength`` 0.85).  Exact frames: at least the plain blend
-    (measured +0.18 dB at 0.85 and at 0.7); sensor noise (sigma 4): most of the blend's gain over the frame alone is
-    kept (measured 2.4 of 2.6 dB at 0.85, 2.5 at 0.7)."""
+    """The presets weigh each view by its phase (``phase_strength`` 0.8).  Exact frames: at least the plain blend
+    (measured +0.17 dB at 0.8, +0.18 at 0.7); sensor noise (sigma 4): most of the blend's gain over the frame alone
+    is kept (measured 2.45 of 2.59 dB at 0.8, 2.51 at 0.7)."""
     import dataclasses
 
     rs0, rs1, truth = _noisy_pair(texture, noise)
     s = QUALITY["balanced"]
-    assert s.phase_strength == 0.85
+    assert s.phase_strength == 0.8
     m = interior()
     score = {k: psnr(correct_dense(rs1, [(rs0, -1 / F)], T.row_time_s, A, settings(q)), truth, mask=m)
              for k, q in (("phase", s), ("plain", dataclasses.replace(s, phase_strength=0.0)),

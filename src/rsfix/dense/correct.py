@@ -153,7 +153,7 @@ class DenseCorrection:
 
 def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSettings, trajectory: str, *,
                   luma: np.ndarray | None = None, focal_px: float | None = None,
-                  global_velocity=None, one_motion: bool = False) -> DenseCorrection:
+                  global_velocity=None) -> DenseCorrection:
     """The dense model's correction of one frame from its measured :class:`~rsfix.dense.velocity.NeighbourFlow` s.
 
     Parameters
@@ -163,6 +163,10 @@ def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSe
     row_time_s, anchor_row : float
         tau and the anchor row a of the full grid.
     settings : DenseSettings
+        With ``one_motion`` (``--model auto``), a frame that one velocity fits
+        (:func:`rsfix.dense.choice.fit_one_motion`) is corrected with it as the global model corrects it: one
+        affine map, the neighbours' views only filling what the frame did not see (:attr:`DenseCorrection.model`
+        says ``global``).
     trajectory : str
         One of :data:`rsfix.options.TRAJECTORIES` (``auto`` and ``rigid+accelerating`` resolved for these flows).
     luma : ndarray, optional
@@ -171,14 +175,10 @@ def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSe
         With a ``rigid`` trajectory: the lens's focal length in pixels, if known.
     global_velocity : (vx, vy), optional
         Used where no pixel nearby has a reliable flow.
-    one_motion : bool
-        ``--model auto``: a frame that one velocity fits (:func:`rsfix.dense.choice.fit_one_motion`) is corrected
-        with it as the global model corrects it: one affine map, the neighbours' views only filling what the frame
-        did not see (:attr:`DenseCorrection.model` says ``global``).
     """
     dm = dense_maps(flows, row_time_s, anchor_row, quality=settings, trajectory=trajectory,
                     luma=luma if Trajectory(trajectory).is_rigid else None, focal_px=focal_px,
-                    global_velocity=global_velocity, one_motion=one_motion)
+                    global_velocity=global_velocity)
     if dm.one_motion:
         return DenseCorrection(dm, None)
     return DenseCorrection(dm, settings.agreement_levels, settings.phase_strength, settings.floor_levels)
@@ -200,7 +200,7 @@ def correct_dense(image: np.ndarray, neighbours, row_time_s: float, anchor_row: 
         ``quality``, ``trajectory`` (``accelerating`` needs a neighbour before and one after; ``auto`` is
         ``accelerating`` where there are both, else ``constant``),
         ``warp`` and a fixed ``zoom`` are used; ``model`` ``auto`` corrects the frame with one velocity where one
-        fits it (:func:`correct_frame`'s ``one_motion``).
+        fits it (:attr:`rsfix.dense.settings.DenseSettings.one_motion`).
     global_velocity : (vx, vy), optional
         Used where no pixel nearby has a reliable flow.
     focal_px : float, optional
@@ -222,13 +222,13 @@ def dense_correction(image: np.ndarray, neighbours, row_time_s: float, anchor_ro
     """:func:`correct_dense`'s image and what it judged of the flow (:attr:`DenseCorrection.judgement`)."""
     image = check_image(image, min_size=MIN_SIZE_PX)
     dts = check_neighbours(image, neighbours)
-    s = dense_settings(settings.quality)
+    s = dense_settings(settings.quality, one_motion=settings.model is Model.AUTO)
     check_both_sides(settings.trajectory, both_sides(dts))
     zoom = fixed_zoom(settings)
     flows = measure_flows(image, neighbours, s)
     frame = RgbFrame(image, 0.0)
     fix = correct_frame(flows, row_time_s, anchor_row, s, settings.trajectory, luma=frame.luma, focal_px=focal_px,
-                        global_velocity=global_velocity, one_motion=settings.model is Model.AUTO)
+                        global_velocity=global_velocity)
     h, w = image.shape[:2]
     out = fix.apply(frame, [RgbFrame(n, dt) for n, dt in neighbours], zoom_grid(zoom, w, h) if zoom != 1.0 else None,
                     settings.warp).image

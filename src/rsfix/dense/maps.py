@@ -160,8 +160,7 @@ def _own_velocity(flows, vf: VelocityField, row_time_s: float, anchor_row: float
 
 def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced",
                trajectory: Trajectory | str = Trajectory.CONSTANT,
-               luma: np.ndarray | None = None, focal_px: float | None = None, global_velocity=None,
-               one_motion: bool = False) -> DenseMaps:
+               luma: np.ndarray | None = None, focal_px: float | None = None, global_velocity=None) -> DenseMaps:
     """From a frame's measured :class:`~rsfix.dense.velocity.NeighbourFlow` s to the maps that correct it.
 
     The velocity field, the own view's source map (its effective velocity from
@@ -169,7 +168,7 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     each neighbour's map, placed with that neighbour's own velocity.  All of it is solved on the flows'
     working grid, in its units, and the maps are upsampled to the full one (:mod:`rsfix.dense.working`).
     ``row_time_s``, ``anchor_row``, ``focal_px`` and ``global_velocity`` are the full grid's.  Stills and
-    video both go through here.  With ``one_motion`` (``--model auto``), a frame that one velocity fits
+    video both go through here.  With the settings' ``one_motion`` (``--model auto``), a frame that one velocity fits
     (:func:`rsfix.dense.choice.fit_one_motion`) is corrected with that velocity (the ``rigid`` trajectories then
     as ``constant``).
     """
@@ -182,7 +181,7 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
         luma = working_luma(luma, grid.level, grid.working_filter)
     focal = None if focal_px is None else focal_px / grid.scale
     used = trajectory.for_dense_frame(both_sides([n.dt_s for n in flows]))
-    fit = fit_one_motion(vf, tau, a, grid.scale, seen=seen_by_all(flows)) if one_motion else None
+    fit = fit_one_motion(vf, tau, a, grid.scale, seen=seen_by_all(flows)) if s.one_motion else None
     measured = (vf.unreliable_share, vf.global_filled)
     if fit is not None and fit.one:
         vf = uniform_field(vf)

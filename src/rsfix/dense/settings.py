@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 
@@ -96,6 +96,10 @@ class DenseSettings:
     working_filter : WorkingFilter
         How the frame is reduced to the working grid: ``"gaussian"`` (``cv2.pyrDown``) or ``"area"`` (block
         means: sharper, which DIS's medium preset measures better; :mod:`rsfix.dense.working`).
+    one_motion : bool
+        ``--model auto``: a frame that one velocity fits (:func:`rsfix.dense.choice.fit_one_motion`) is corrected
+        with it, as the global model corrects (one affine map; the neighbours' views only fill what the frame did
+        not see).
     mismatch_ratio, mismatch_levels : float or None, float
         With two or more neighbours (in video, one on each side): a pixel's flow to one of them is not used
         where its matching error (:func:`rsfix.dense.flow.matching_error`, a 5-pixel box on the working grid)
@@ -117,6 +121,7 @@ class DenseSettings:
     working_filter: WorkingFilter = WorkingFilter.GAUSSIAN
     mismatch_ratio: float | None = 2.0
     mismatch_levels: float = 12.0
+    one_motion: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "working_filter", check_choice(self.working_filter, WorkingFilter, "working filter"))
@@ -129,7 +134,7 @@ class DenseSettings:
 
 #: How much a blended view's weight falls with its sampling phase in ``balanced`` and ``best``
 #: (:func:`rsfix.dense.views.phase_weight`; measurements: ``docs/sharpness.md``).
-PHASE_STRENGTH = 0.85
+PHASE_STRENGTH = 0.8
 #: Within about this many 8-bit levels of the frame's own view a neighbour's is hardly blended in, in ``balanced``
 #: and ``best`` (:func:`rsfix.dense.views.view_fractions`): 0, not used.  5 kept 0.006-0.017 more of the pairs'
 #: detail and 0.02-0.07 dB, but cost 0.18 dB on exact frames (it keeps the own view where the phase weight would
@@ -150,8 +155,8 @@ QUALITY = dict(zip(Quality, (
 )))
 
 
-def dense_settings(quality) -> DenseSettings:
-    """The :class:`DenseSettings` for a quality name (a DenseSettings passes through)."""
-    if isinstance(quality, DenseSettings):
-        return quality
-    return QUALITY[check_choice(quality, Quality, "quality")]
+def dense_settings(quality, *, one_motion: bool | None = None) -> DenseSettings:
+    """The :class:`DenseSettings` for a quality name (a DenseSettings passes through), with ``one_motion`` if
+    given (``--model auto``)."""
+    s = quality if isinstance(quality, DenseSettings) else QUALITY[check_choice(quality, Quality, "quality")]
+    return s if one_motion is None or one_motion == s.one_motion else replace(s, one_motion=one_motion)

@@ -134,7 +134,6 @@ class _DenseJob:
     framing: Framing
     warp: WarpOptions
     focal_px: float | None
-    one_motion: bool = False  # model auto: one velocity where one fits the frame (rsfix.dense.choice)
 
 
 def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot_start: bool, luma) -> None:
@@ -145,7 +144,7 @@ def _dense_frame(job: _DenseJob, cur, neighbours, flows, index: int, write, shot
                                corrected_by=CorrectedBy.UNCORRECTED))
         return
     fix = correct_frame(flows, job.timing.row_time_s, job.anchor_row, job.settings, job.trajectory, luma=luma,
-                        focal_px=job.focal_px, one_motion=job.one_motion)
+                        focal_px=job.focal_px)
     dm = fix.maps
     med = dm.grid.full_velocity(np.median(dm.field.velocity.reshape(-1, 2), axis=0))
     by = CorrectedBy(dm.trajectory.value) if dm.one_motion else CorrectedBy.dense(dm.trajectory)
@@ -381,8 +380,8 @@ class Corrector:
 
     def _dense_run(self, plan: Plan, write, framing, focal: float | None, lag: int) -> _DenseRun:
         s = self.settings
-        job = _DenseJob(plan.timing, plan.anchor_row, dense_settings(s.quality), s.trajectory, framing, s.warp, focal,
-                        s.model is Model.AUTO)
+        job = _DenseJob(plan.timing, plan.anchor_row, dense_settings(s.quality, one_motion=s.model is Model.AUTO),
+                        s.trajectory, framing, s.warp, focal)
         return _DenseRun(write, job, self.source, lag=lag)
 
     def _fused(self, plan: Plan, lag: int) -> FusedRun:
