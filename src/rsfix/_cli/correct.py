@@ -89,7 +89,10 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
     c.add_argument("--model", choices=MODELS, default="global",
                    help="global: one velocity for the frame, the paper's model (default); dense: a velocity per "
                         "pixel from optical flow, the choice for real footage with rotation, parallax or moving "
-                        "objects (needs measured motion: --preview, or a video)")
+                        "objects (needs measured motion: --preview, or a video); auto: the dense model's flow, and "
+                        "each frame corrected with one velocity where one fits it (as the global model corrects: "
+                        "sharper, nothing to tear), per pixel where depth or moving objects break it (said per "
+                        "frame in --motion-log's model column, and in --json)")
     c.add_argument("--quality", choices=QUALITIES, default="balanced",
                    help="dense flow quality: fast (DIS fast preset, started from the coarse translation where the "
                         "motion is large; neighbours only fill what the frame missed: about 50 pairs per second at "

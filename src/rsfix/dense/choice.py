@@ -85,12 +85,14 @@ def fit_one_motion(field: VelocityField, row_time_s: float, anchor_row: float, s
     return MotionFit((float(g[0]), float(g[1])), departing, departing <= share)
 
 
-def uniform_field(field: VelocityField) -> VelocityField:
+def uniform_field(field: VelocityField, velocity=None) -> VelocityField:
     """``field`` with every per-pixel velocity replaced by its median (the fused field's and each flow's own),
     every pixel reliable: one motion for the frame, its change between the neighbours kept (the ``accelerating``
-    trajectory)."""
+    trajectory).  ``velocity`` (vx, vy), if given, is the one motion instead (the global model's vote on a still:
+    measured on template windows, it is nearer the truth than the flow's median)."""
     def flat(a):
-        return np.broadcast_to(np.median(a.reshape(-1, 2), axis=0).astype(np.float32), a.shape).copy()
+        v = np.median(a.reshape(-1, 2), axis=0) if velocity is None else np.asarray(velocity)
+        return np.broadcast_to(v.astype(np.float32), a.shape).copy()
 
     every = np.ones(field.velocity.shape[:2], bool)
     constants = tuple(flat(np.where(np.isfinite(c), c, field.velocity)) for c in field.constants)

@@ -176,7 +176,8 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     grid = flows[0].grid
     s = working_settings(dense_settings(quality), grid.level)
     tau, a = grid.row_time(row_time_s), grid.row(anchor_row)
-    vf = velocity_from_flows(flows, tau, quality=s, global_velocity=grid.velocity(global_velocity))
+    g = grid.velocity(global_velocity)
+    vf = velocity_from_flows(flows, tau, quality=s, global_velocity=g)
     if luma is not None and luma.shape[:2] != grid.work:
         luma = working_luma(luma, grid.level, grid.working_filter)
     focal = None if focal_px is None else focal_px / grid.scale
@@ -184,7 +185,7 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     fit = fit_one_motion(vf, tau, a, grid.scale, seen=seen_by_all(flows)) if s.one_motion else None
     measured = (vf.unreliable_share, vf.global_filled)
     if fit is not None and fit.one:
-        vf = uniform_field(vf)
+        vf = uniform_field(vf, g if len(flows) == 1 else None)
         used = Trajectory.CONSTANT if used is Trajectory.RIGID else used
     v_own = _own_velocity(flows, vf, tau, a, used, luma, focal)
     mx, my = dense_source_map(v_own, tau, a, iterations=s.fixed_point_iterations)
