@@ -1,8 +1,8 @@
 """One motion or many (``--model auto``): whether one velocity describes a frame's measured velocity field.
 
 The dense model measures a velocity per pixel; where one velocity (the field's median) corrects every pixel
-to within ``tolerance_px`` of the field's own correction, apart from at most ``share`` of the frame (the pixels whose
-flow lands inside every neighbour: elsewhere the content left the view), the frame is corrected with that one
+to within ``tolerance_px`` of the field's own correction, apart from at most ``share`` of the frame (the pixels that
+the flows' median displacement keeps inside every neighbour: elsewhere the content left the view), the frame is corrected with that one
 velocity, as the global model corrects it (an affine map, no blending of views:
 sharper, and no flow noise to tear a region), else per pixel.  The correction's difference is judged to first
 order: ``|v(p) - v_g| |y - a| tau`` px, ``a`` the anchor row.  A scene with depth (parallax) or an object moving
@@ -18,7 +18,7 @@ import numpy as np
 
 from .velocity import VelocityField
 
-__all__ = ["ONE_MOTION_TOLERANCE_PX", "ONE_MOTION_SHARE", "MotionFit", "seen_by_all", "fit_one_motion",
+__all__ = ["ONE_MOTION_TOLERANCE_PX", "ONE_MOTION_SHARE", "SEEN_MARGIN_PX", "MotionFit", "seen_by_all", "fit_one_motion",
            "uniform_field"]
 
 #: A pixel departs from the one motion where its correction differs from the one velocity's by more than this
@@ -47,15 +47,22 @@ class MotionFit:
     one: bool
 
 
-def seen_by_all(flows) -> np.ndarray:
-    """The pixels whose flow to every neighbour lands inside it (bool (H, W), the flows' grid): elsewhere the
-    content left the view and the flow is no measurement."""
+#: Working pixels inside the frame's edges a point must land, by a flow's median, to be judged: DIS's patches
+#: (8 px) straddle the edge of what left the view.
+SEEN_MARGIN_PX = 8
+
+
+def seen_by_all(flows, margin_px: float = SEEN_MARGIN_PX) -> np.ndarray:
+    """The pixels that each flow's median displacement keeps inside its neighbour, ``margin_px`` in from the edges
+    (bool (H, W), the flows' grid): elsewhere, under one motion, the content left the view and the flow there is
+    no measurement (a flow's own value near that edge is often wrong, and may well point inside)."""
     h, w = flows[0].flow.shape[:2]
-    gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    xs, ys = np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)
     seen = np.ones((h, w), bool)
     for n in flows:
-        x, y = gx + n.flow[..., 0], gy + n.flow[..., 1]
-        seen &= (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
+        d = np.nanmedian(n.flow.reshape(-1, 2), axis=0)
+        x, y = xs + d[0], ys + d[1]
+        seen &= ((y >= margin_px) & (y <= h - 1 - margin_px))[:, None] & ((x >= margin_px) & (x <= w - 1 - margin_px))[None, :]
     return seen
 
 
