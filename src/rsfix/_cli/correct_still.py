@@ -56,7 +56,10 @@ class StillCorrected:
 def _still_lines(r: StillResult) -> list[str]:
     """What ``rsfix correct`` prints about a still."""
     if r.correction is None:
-        lines = [f"dense correction ({r.settings.quality} flow on the preview frames)"]
+        chosen = "" if r.flow is None or r.settings.model != "auto" else (
+            f"; auto: {'one velocity fits' if r.flow.model == 'global' else 'one velocity does not fit'} "
+            f"({100 * r.flow.departing_share:.1f} % of pixels depart)")
+        lines = [f"dense correction ({r.settings.quality} flow on the preview frames{chosen})"]
     else:
         v, c = r.correction.velocity, r.correction
         lines = [f"velocity: {fmt_vector((v.vx_px_s, v.vy_px_s))} px/s"
