@@ -58,3 +58,16 @@ def test_sharpness_kept_falls_with_interpolation_and_torn_finds_a_block():
     assert 0 < share < 0.05
     assert torn_share(img, truth, img) == 0.0
     assert flicker([0.5, 0.9, 0.7]) == pytest.approx(1.8)
+
+
+def test_the_pair_features_score_each_model_and_say_what_auto_chose():
+    """object_pair draws an object moving its own way (said in the case) and pan_pair none; both score the
+    global model, the dense model and auto on the same pair."""
+    obj, pan = harness.run_case("object_pair", 5), harness.run_case("pan_pair", 5)
+    assert "object_px_s" in obj.case and "object_px_s" not in pan.case
+    for r in (obj, pan):
+        for m in ("global", "dense", "auto"):
+            assert {f"gain_{m}_db", f"sharpness_{m}", f"torn_{m}"} <= set(r.measures)
+        assert r.measures["auto_global"] in (0.0, 1.0)
+        # per pixel, auto is the dense model exactly
+        assert r.measures["auto_global"] == 1.0 or r.measures["gain_auto_db"] == r.measures["gain_dense_db"]

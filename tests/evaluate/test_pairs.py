@@ -51,8 +51,9 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     assert [(s["name"], s["truth"]) for s in doc["sequences"]] == [("seq_a", "gs_1"), ("seq_b", "gs_1_m"),
                                                                     ("seq_b", "gs_1_f")]
     assert set(doc["mean"]) == {"psnr_raw", "psnr_global", "ssim_raw", "ssim_global", "psnr_dense",
-                                "ssim_dense", "sharpness_raw", "sharpness_global", "sharpness_dense", "torn_global",
-                                "torn_dense"}
+                                "ssim_dense", "psnr_auto", "ssim_auto", "sharpness_raw", "sharpness_global",
+                                "sharpness_dense", "sharpness_auto", "torn_global", "torn_dense", "torn_auto"}
+    assert doc["mean"]["psnr_auto"] is None  # not asked for (--model auto)
     for seq in doc["sequences"]:
         assert seq["psnr_dense"] > seq["psnr_raw"] + 8
         # the corrections are about as sharp as the truth and tear nothing; the RS frame's detail is misplaced,
@@ -237,3 +238,22 @@ def test_a_sequence_with_the_dense_model_only(tmp_path, monkeypatch):
     both = evaluate_sequence(seq, 1.0, CorrectionSettings(quality="fast"))
     assert sorted(calls) == ["dense", "dense", "global", "global"]
     assert all(r.models == ("global", "dense") for r in both) and both[0].displacement_px is not None
+
+
+def test_model_auto_is_scored_in_its_own_column_and_says_what_it_chose(tmp_path, texture, capsys):
+    """``--model auto`` on a pan: one velocity fits, the note says so, and auto's scores are its own."""
+    import shutil
+
+    _make_sequences(tmp_path, texture)
+    for broken in ("seq_c", "seq_d"):
+        shutil.rmtree(tmp_path / broken)
+    code = main(["eval", str(tmp_path), "--readout-fraction", "1.0", "--quality", "fast", "--model", "auto", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["settings"]["model"] == "auto" and doc["settings"]["quality"] == "fast"
+    for seq in doc["sequences"]:
+        assert seq["psnr_dense"] is None and seq["psnr_global"] is None
+        assert seq["psnr_auto"] > seq["psnr_raw"] + 8 and seq["torn_auto"] == 0.0
+        assert "auto: global" in seq["note"]
+    assert doc["mean"]["psnr_auto"] > doc["mean"]["psnr_raw"] + 8
