@@ -56,7 +56,10 @@ class StillCorrected:
 def _still_lines(r: StillResult) -> list[str]:
     """What ``rsfix correct`` prints about a still."""
     if r.correction is None:
-        lines = [f"dense correction ({r.settings.quality} flow on the preview frames)"]
+        chosen = "" if r.flow is None or r.settings.model != "auto" else (
+            f"; auto: {'one velocity fits' if r.flow.model == 'global' else 'one velocity does not fit'} "
+            f"({100 * r.flow.departing_share:.1f} % of pixels depart)")
+        lines = [f"dense correction ({r.settings.quality} flow on the preview frames{chosen})"]
     else:
         v, c = r.correction.velocity, r.correction
         lines = [f"velocity: {fmt_vector((v.vx_px_s, v.vy_px_s))} px/s"
@@ -110,14 +113,14 @@ def _refuse_video_options(args: argparse.Namespace) -> None:
 
 def _refuse_without_motion(args: argparse.Namespace) -> None:
     """Refuse a still whose motion is neither measured (``--preview``) nor given as the model needs it."""
-    if not args.preview and args.velocity is not None and args.model == "dense":
+    if not args.preview and args.velocity is not None and args.model in ("dense", "auto"):
         raise InputError("the dense model measures a velocity per pixel from preview frames: give --preview PREV "
                          "CURR --fps F instead of --velocity, or keep --velocity with the global model (leave out "
                          "--model dense)")
-    if not args.preview and (args.velocity is None or args.model == "dense"):
+    if not args.preview and (args.velocity is None or args.model in ("dense", "auto")):
         raise InputError("a still image needs its motion: give --preview PREV CURR --fps F"
-                         + ("" if args.model == "dense" else ", or --velocity VX,VY")
-                         + (" (--model dense measures a velocity per pixel)" if args.model == "dense" else ""))
+                         + ("" if args.model in ("dense", "auto") else ", or --velocity VX,VY")
+                         + (" (--model dense measures a velocity per pixel)" if args.model in ("dense", "auto") else ""))
 
 
 def _check_outputs(args: argparse.Namespace) -> Path:

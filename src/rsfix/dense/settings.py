@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 
@@ -84,6 +84,10 @@ class DenseSettings:
     phase_strength : float
         With ``agreement_levels``: each view's weight is multiplied by its :func:`rsfix.dense.views.phase_weight`
         of this strength (0: not), so the less interpolated of two views that agree counts more.
+    floor_levels : float
+        With ``agreement_levels``: a neighbour's weight is also multiplied by ``1 - exp(-(d / floor_levels)**2)``:
+        a view within about this many levels of the frame's own is hardly blended in (0: not;
+        :func:`rsfix.dense.views.view_fractions`).
     working_width : int or None
         Measure flow, velocity and trajectories on the frame halved until it is at most this wide
         (:mod:`rsfix.dense.working`); None: at full resolution.
@@ -92,6 +96,10 @@ class DenseSettings:
     working_filter : WorkingFilter
         How the frame is reduced to the working grid: ``"gaussian"`` (``cv2.pyrDown``) or ``"area"`` (block
         means: sharper, which DIS's medium preset measures better; :mod:`rsfix.dense.working`).
+    one_motion : bool
+        ``--model auto``: a frame that one velocity fits (:func:`rsfix.dense.choice.fit_one_motion`) is corrected
+        with it, as the global model corrects (one affine map; the neighbours' views only fill what the frame did
+        not see).
     mismatch_ratio, mismatch_levels : float or None, float
         With two or more neighbours (in video, one on each side): a pixel's flow to one of them is not used
         where its matching error (:func:`rsfix.dense.flow.matching_error`, a 5-pixel box on the working grid)
@@ -107,11 +115,13 @@ class DenseSettings:
     fixed_point_iterations: int = 5
     agreement_levels: float | None = None
     phase_strength: float = 0.0
+    floor_levels: float = 0.0
     working_width: int | None = None
     min_working_width: int | None = None
     working_filter: WorkingFilter = WorkingFilter.GAUSSIAN
     mismatch_ratio: float | None = 2.0
     mismatch_levels: float = 12.0
+    one_motion: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "working_filter", check_choice(self.working_filter, WorkingFilter, "working filter"))
@@ -124,7 +134,12 @@ class DenseSettings:
 
 #: How much a blended view's weight falls with its sampling phase in ``balanced`` and ``best``
 #: (:func:`rsfix.dense.views.phase_weight`; measurements: ``docs/sharpness.md``).
-PHASE_STRENGTH = 0.7
+PHASE_STRENGTH = 0.8
+#: Within about this many 8-bit levels of the frame's own view a neighbour's is hardly blended in, in ``balanced``
+#: and ``best`` (:func:`rsfix.dense.views.view_fractions`): 0, not used.  5 kept 0.006-0.017 more of the pairs'
+#: detail and 0.02-0.07 dB, but cost 0.18 dB on exact frames (it keeps the own view where the phase weight would
+#: take the sharper one) and 1.1 dB with sensor noise (``docs/sharpness.md``).
+FLOOR_LEVELS = 0.0
 
 #: The presets behind each :class:`rsfix.options.Quality` (measurements: ``docs/log/design-notes.md``,
 #: ``docs/dense-speed.md``).  ``best``'s forward-backward tolerance is lenient on purpose: it only catches
@@ -132,16 +147,16 @@ PHASE_STRENGTH = 0.7
 QUALITY = dict(zip(Quality, (
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_FAST), working_width=640, min_working_width=320),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True, fuse=False), agreement_levels=20.0,
-                  phase_strength=PHASE_STRENGTH, working_width=640, working_filter="area"),
+                  phase_strength=PHASE_STRENGTH, floor_levels=FLOOR_LEVELS, working_width=640, working_filter="area"),
     DenseSettings(FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0, prealign=True, fuse=False,
                                 warm_start=False),
                   check_consistency=True, fb_tolerance_px=16.0, fb_tolerance_rel=1.0, agreement_levels=20.0,
-                  phase_strength=PHASE_STRENGTH),
+                  phase_strength=PHASE_STRENGTH, floor_levels=FLOOR_LEVELS),
 )))
 
 
-def dense_settings(quality) -> DenseSettings:
-    """The :class:`DenseSettings` for a quality name (a DenseSettings passes through)."""
-    if isinstance(quality, DenseSettings):
-        return quality
-    return QUALITY[check_choice(quality, Quality, "quality")]
+def dense_settings(quality, *, one_motion: bool | None = None) -> DenseSettings:
+    """The :class:`DenseSettings` for a quality name (a DenseSettings passes through), with ``one_motion`` if
+    given (``--model auto``)."""
+    s = quality if isinstance(quality, DenseSettings) else QUALITY[check_choice(quality, Quality, "quality")]
+    return s if one_motion is None or one_motion == s.one_motion else replace(s, one_motion=one_motion)
