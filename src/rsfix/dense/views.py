@@ -5,7 +5,7 @@ there was out of view when those rows were read), the neighbour that saw it supp
 pixel; and, with ``agreement_levels`` (``balanced`` and ``best``), elsewhere each neighbour's
 view is averaged in, weighted by how well it agrees with the frame's own view (two
 observations of one point halve the noise where the flow is right; the weight drops where
-they disagree).  With ``phase_strength`` (the presets: 0.7) every view's weight is also multiplied by
+they disagree).  With ``phase_strength`` (the presets: 0.8) every view's weight is also multiplied by
 its :func:`phase_weight`: a view read on its pixels is not blurred by the interpolation, one read half-way
 between them is the most, so of two views that agree the sharper counts more and the average no longer
 washes the detail out.  Measurements: ``docs/log/design-notes.md``, ``docs/sharpness.md``.
