@@ -48,11 +48,6 @@ def _design(p: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([one, zero, x, -y], -1), np.stack([zero, one, y, x], -1)], 1)
 
 
-def _predict(params: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """The fields ``params`` (..., 4) at points ``p`` (N, 2): shape (..., N, 2)."""
-    return np.einsum("nck,...k->...nc", _design(p), params)
-
-
 def _agree(pred: np.ndarray, v: np.ndarray, width_px: int) -> tuple[np.ndarray, np.ndarray]:
     err = np.hypot(*(v - pred).transpose(-1, *range(pred.ndim - 1)))
     return err <= agreement_tolerance(width_px, np.hypot(pred[..., 0], pred[..., 1])), err
@@ -63,41 +58,123 @@ def _subsets(n: int, m: int) -> np.ndarray:
     return np.array(list(combinations(range(n), m)))
 
 
-def _best_field(p: np.ndarray, v: np.ndarray, width_px: int) -> np.ndarray:
-    """The agreeing windows (mask) of the field most of ``v`` agree with."""
-    centre = np.median(v, axis=0)
-    if (np.hypot(*(v - centre).T) <= agreement_tolerance(width_px, np.hypot(*centre))).all():
+def _best_field(p: np.ndarray, v: np.ndarray, width_px: int, centre=None) -> np.ndarray:
+    """The agreeing windows (mask) of the field most of ``v`` agree with: the similarity field's, or, where more
+    windows agree with it, a turning pinhole's (:func:`_turning_field`; ``centre``: the principal point)."""
+    centre_v = np.median(v, axis=0)
+    if (np.hypot(*(v - centre_v).T) <= agreement_tolerance(width_px, np.hypot(*centre_v))).all():
         return np.ones(len(v), bool)  # one translation explains every window
     q = p - p.mean(axis=0)  # about the windows' centre, for conditioning
-    d = _design(q)
+    inliers = _ransac(_design(q), v, width_px)
+    if centre is not None and not inliers.all():
+        turning = _turning_field(p - np.asarray(centre, np.float64), v, width_px)
+        if turning.sum() > inliers.sum():
+            inliers = turning
+    return inliers
+
+
+def _ransac(d: np.ndarray, v: np.ndarray, width_px: int) -> np.ndarray:
+    """Exhaustive RANSAC of the similarity field (design ``d``, (N, 2, 4)) over every two windows, refined by least
+    squares on the agreeing ones: the mask of the windows that agree with the best (none: no field)."""
     k = d.shape[2]
-    pairs = _subsets(len(q), k // 2)
+    pairs = _subsets(len(v), k // 2)
     a = d[pairs].reshape(len(pairs), k, k)                       # k/2 windows, k equations
     ok = np.abs(np.linalg.det(a)) > 1e-9 * np.abs(a).max() ** k
     if not ok.any():
         return np.zeros(len(v), bool)
     params = np.linalg.solve(a[ok], v[pairs[ok]].reshape(-1, k, 1))[..., 0]  # (P, k)
-    agree, err = _agree(_predict(params, q), v, width_px)
+    agree, err = _agree(np.einsum("nck,pk->pnc", d, params), v, width_px)
     best = int(np.argmax(agree.sum(axis=1) - 1e-6 * np.where(agree, err, 0).sum(axis=1)))
     inliers = agree[best]
     for _ in range(3):  # refine on the agreeing windows (least squares)
-        fit = np.linalg.lstsq(_design(q[inliers]).reshape(-1, k), v[inliers].reshape(-1), rcond=None)[0]
-        refined = _agree(_predict(fit, q), v, width_px)[0]
+        fit = np.linalg.lstsq(d[inliers].reshape(-1, k), v[inliers].reshape(-1), rcond=None)[0]
+        refined = _agree(np.einsum("nck,k->nc", d, fit), v, width_px)[0]
         if refined.sum() < inliers.sum() or np.array_equal(refined, inliers):
             break
         inliers = refined
     return inliers
 
 
-def group_windows(vectors: np.ndarray, centres: np.ndarray, candidates: np.ndarray, width_px: int) -> np.ndarray:
-    """Group label per window (0 for the largest group, 1 for the next, ...; -1 for none)."""
+def _turning_design(q: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """Rows of ``(vx, vy) = A (tx, ty, s, r)`` at points ``q`` (N, 2) from the principal point, for pinholes of
+    ``1 / f^2 = g`` (M,) turning (the translation's flow growing off-centre as a pan's and tilt's does:
+    :func:`rsfix.rs.rotation.rotation_flow`), moving along their axis and rolling: shape (M, N, 2, 4)."""
+    x, y = q[:, 0], q[:, 1]
+    g = np.asarray(g, np.float64)[:, None]
+    d = np.empty((len(g), len(q), 2, 4))
+    d[..., 0, 0], d[..., 0, 1], d[..., 0, 2], d[..., 0, 3] = 1 + g * x * x, g * x * y, x, -y
+    d[..., 1, 0], d[..., 1, 1], d[..., 1, 2], d[..., 1, 3] = d[..., 0, 1], 1 + g * y * y, y, x
+    return d
+
+
+def _turning_growth(q: np.ndarray, v: np.ndarray, g_max: float) -> np.ndarray:
+    """Each set of windows' ``1 / f^2``: the rotation flow's growth ``(a x^2 + b x y, a x y + b y^2)`` fitted freely
+    beside the similarity field to windows ``q`` (M, n, 2) moving at ``v`` (M, n, 2), and ``(a, b)`` read as the
+    translation's growth, ``g (t_x, t_y)``, clipped to ``[0, g_max]`` (M,; NaN where the windows cannot show it)."""
+    x, y = q[..., 0], q[..., 1]
+    one, zero = np.ones_like(x), np.zeros_like(x)
+    d = np.stack([np.stack([one, zero, x, -y, x * x, x * y], -1),
+                  np.stack([zero, one, y, x, x * y, y * y], -1)], -2).reshape(len(q), -1, 6)
+    sol = np.linalg.lstsq(d[0], v[0].reshape(-1), rcond=None)[0][None] if len(q) == 1 else \
+        np.linalg.solve(d, v.reshape(len(q), -1, 1))[..., 0]
+    t2 = sol[:, 0] ** 2 + sol[:, 1] ** 2
+    g = (sol[:, 4] * sol[:, 0] + sol[:, 5] * sol[:, 1]) / np.where(t2 > 0, t2, 1.0)
+    return np.clip(np.where(t2 > 0, g, 0.0), 0.0, g_max)
+
+
+def _turning_fit(q: np.ndarray, v: np.ndarray, g: np.ndarray, subsets: np.ndarray) -> np.ndarray:
+    """The turning fields (:func:`_turning_design`) of ``1 / f^2 = g`` (M,), each fitted by least squares to its
+    windows ``subsets`` (M, n) of ``q`` (N, 2), at every window: shape (M, N, 2)."""
+    d = _turning_design(q, g)                                      # (M, N, 2, 4)
+    rows = np.take_along_axis(d, subsets[:, :, None, None], axis=1).reshape(len(g), -1, 4)
+    rhs = v[subsets].reshape(len(g), -1)
+    params = np.linalg.solve(np.einsum("mik,mil->mkl", rows, rows), np.einsum("mik,mi->mk", rows, rhs)[..., None])
+    return np.einsum("mnck,mk->mnc", d, params[..., 0])
+
+
+def _turning_field(q: np.ndarray, v: np.ndarray, width_px: int) -> np.ndarray:
+    """The agreeing windows (mask) of the best field of a turning pinhole (:func:`_turning_design`), fields of view
+    to :data:`MAX_FOV_DEG` across ``width_px``, found as :func:`_ransac` over every three windows (the growth of
+    their free fit read as a focal length, :func:`_turning_growth`): a wide lens's turn moves the windows at the
+    edges up to twice as fast as those at the centre, which no similarity field relates (it splits them)."""
+    scale = width_px / 2.0  # pixels in half widths, for conditioning
+    q, g_max = q / scale, (2 * np.tan(np.radians(MAX_FOV_DEG) / 2) / width_px) ** 2 * scale ** 2
+    triples = _subsets(len(v), 3)
+    x, y = q[triples, 0], q[triples, 1]
+    # three windows on one line cannot show a growth
+    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    triples = triples[np.abs(area) > 1e-3]
+    if len(triples) == 0:
+        return np.zeros(len(v), bool)
+    g = _turning_growth(q[triples], v[triples], g_max)
+    agree, err = _agree(_turning_fit(q, v, g, triples), v, width_px)
+    best = int(np.argmax(agree.sum(axis=1) - 1e-6 * np.where(agree, err, 0).sum(axis=1)))
+    inliers = agree[best]
+    for _ in range(3):  # refine on the agreeing windows: their growth, then their field with it
+        members = np.flatnonzero(inliers)[None]
+        g = _turning_growth(q[members], v[members], g_max)
+        refined = _agree(_turning_fit(q, v, g, members), v, width_px)[0][0]
+        if refined.sum() < inliers.sum() or np.array_equal(refined, inliers):
+            break
+        inliers = refined
+    return inliers
+
+
+#: The widest field of view (degrees across the frame's width) a turning pinhole's grouping considers.
+MAX_FOV_DEG = 150.0
+
+
+def group_windows(vectors: np.ndarray, centres: np.ndarray, candidates: np.ndarray, width_px: int,
+                  centre=None) -> np.ndarray:
+    """Group label per window (0 for the largest group, 1 for the next, ...; -1 for none); ``centre``, the
+    frame's principal point, lets a turning pinhole's field group them too (module docstring)."""
     v = np.asarray(vectors, np.float64)
     p = np.asarray(centres, np.float64)
     labels = np.full(len(v), -1)
     rest = np.flatnonzero(np.asarray(candidates, bool) & np.isfinite(v).all(axis=1))
     g = 0
     while len(rest) >= MIN_GROUP:
-        members = _best_field(p[rest], v[rest], width_px)
+        members = _best_field(p[rest], v[rest], width_px, centre)
         if members.sum() < MIN_GROUP:
             break
         labels[rest[members]] = g

@@ -244,6 +244,22 @@ def _no_motion_reason(tracks, options: MotionOptions) -> str:
     return "no template window was tracked consistently"
 
 
+def _smooth_joining(tracks, centres, candidates, valid, inside, width: int, centre) -> np.ndarray:
+    """The smooth windows that matched precisely (:func:`rsfix.motion.lk.precise`) and agree with the chosen group
+    ``valid`` of the textured ``candidates``: grouped with them, in the group that holds every one of the chosen.
+    They join the group, not its vote (a blurred frame's few textured windows agree; the field of its turn is fitted
+    to every window that shows it, :func:`rsfix.rs.rotation.window_rotation`)."""
+    extra = tracks.smooth & inside & ~candidates
+    joined = np.zeros(len(valid), bool)
+    if not extra.any():
+        return joined
+    labels = group_windows(tracks.displacements, centres, candidates | extra, width, centre)
+    mine = labels[valid]
+    if (mine >= 0).all() and (mine == mine[0]).all():
+        joined = extra & (labels == mine[0])
+    return joined
+
+
 def _by_agreement(tracks, layout: WindowLayout, size, initial, prefer, options: MotionOptions,
                   coarse) -> MotionEstimate:
     """The chosen group's PMVselect vote, or no motion with the reason."""
@@ -254,12 +270,13 @@ def _by_agreement(tracks, layout: WindowLayout, size, initial, prefer, options: 
     inside = ((t[:, 0] + d[:, 0] >= 0) & (t[:, 1] + d[:, 1] >= 0) & (t[:, 0] + t[:, 2] + d[:, 0] <= width)
               & (t[:, 1] + t[:, 3] + d[:, 1] <= height))
     candidates = tracks.usable & inside
-    labels = group_windows(tracks.displacements, layout.centres, candidates, width)
+    centre = ((width - 1) / 2.0, (height - 1) / 2.0)  # the principal point: a turning pinhole's field is about it
+    labels = group_windows(tracks.displacements, layout.centres, candidates, width, centre)
     chosen, reason = choose_group(labels, tracks.displacements, int(candidates.sum()), prefer, width)
     if chosen is None and tracks.smooth is not None and (tracks.smooth & inside).any():
         # no consensus among the textured windows: the smooth ones that matched precisely join (a blurred frame)
         wider = (tracks.usable | tracks.smooth) & inside
-        labels2 = group_windows(tracks.displacements, layout.centres, wider, width)
+        labels2 = group_windows(tracks.displacements, layout.centres, wider, width, centre)
         chosen2, reason2 = choose_group(labels2, tracks.displacements, int(wider.sum()), prefer, width)
         if chosen2 is not None:
             candidates, labels, chosen, reason = wider, labels2, chosen2, reason2
@@ -268,6 +285,9 @@ def _by_agreement(tracks, layout: WindowLayout, size, initial, prefer, options: 
     valid = labels == chosen if chosen is not None else np.zeros(len(labels), bool)
     # the vote: the group's windows that also match well (the paper's residual test), if there are enough
     good = valid & (tracks.residual <= options.lk.max_residual)
+    if chosen is not None and tracks.smooth is not None:
+        joined = _smooth_joining(tracks, layout.centres, candidates, valid, inside, width, centre)
+        candidates, valid, labels = candidates | joined, valid | joined, np.where(joined, chosen, labels)
     if chosen is not None and good.sum() < 3 and coarse is not None and not coarse.matched:
         # neither the whole frames nor the windows' own content match: agreement alone is not evidence
         chosen, reason = None, (f"the frames do not match (coarse response {coarse.response:.2f}) and the windows' "
