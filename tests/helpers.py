@@ -212,3 +212,14 @@ def motion_above(p: np.ndarray, hz: float, fps: float = FPS) -> float:
     rest = p - np.array([np.polyval(np.polyfit(k, p[:, c], 1), k) for c in (0, 1)]).T
     spec = np.fft.rfft(rest * np.hanning(len(p))[:, None], axis=0)
     return float(np.sqrt((np.abs(spec[np.fft.rfftfreq(len(p), 1 / fps) > hz]) ** 2).sum()))
+
+
+def octave_texture(size: int, seed: int = 0) -> np.ndarray:
+    """Colour noise with structure at every scale from a quarter of the image to two pixels, each octave as strong
+    (the harness's generated content: :mod:`rsfix.evaluate.harness`)."""
+    rng = np.random.default_rng(seed)
+    img = np.zeros((size, size, 3))
+    for octave in range(2, int(np.log2(size))):
+        n = 2 ** octave
+        img += cv2.resize(rng.random((n, n, 3)), (size, size), interpolation=cv2.INTER_CUBIC)
+    return ((img - img.min()) / (np.ptp(img) + 1e-9) * 255).astype(np.uint8)

@@ -126,3 +126,24 @@ def test_grouping_rules():
     few = every.copy()
     few[MIN_GROUP - 1:] = False
     assert (group_windows(parallax, centres, few, 320) == -1).all()  # fewer than MIN_GROUP windows: no group
+
+
+def test_a_wide_lenss_turn_is_one_group():
+    """Issue #33: a 106-degree pinhole turning moves the windows at the edges up to twice as fast as those at the
+    centre (the rotation flow's growth); no similarity field relates them, and the old grouping split them (11
+    central windows against 5 edge ones, which the video's preference then chose).  With the frame's centre given,
+    they are one group; a moving object beside the same turn stays apart."""
+    from rsfix.lens import focal_from_fov
+    from rsfix.rs.rotation import rotation_flow
+
+    centres = np.stack(np.meshgrid(np.arange(4) * 80 + 40.0, np.arange(4) * 60 + 30.0), -1).reshape(-1, 2)
+    c = centres - (159.5, 119.5)
+    u, v = rotation_flow(c[:, 0], c[:, 1], (2.4, -0.7, 0.016), focal_from_fov(320, 106.0))  # px/frame, rad/frame
+    turn = np.column_stack([u, v])
+    every = np.ones(16, bool)
+    assert (group_windows(turn, centres, every, 320) == 0).sum() <= 11  # the similarity field alone splits it
+    assert (group_windows(turn, centres, every, 320, (159.5, 119.5)) == 0).all()
+    moving = turn.copy()
+    moving[[0, 1, 4, 5, 8]] += (12.0, 3.0)  # an object over five windows of the left
+    labels = group_windows(moving, centres, every, 320, (159.5, 119.5))
+    assert (labels[[0, 1, 4, 5, 8]] != 0).all() and (np.delete(labels, [0, 1, 4, 5, 8]) == 0).all()

@@ -146,3 +146,29 @@ def test_a_clean_pair_of_smooth_content_is_not_refused(scale, sigma):
     assert np.hypot(*(est.global_px - truth)) < 0.5 and est.valid.sum() >= 5
     old = replace(MotionOptions(), lk=LKOptions(precision_px=0.0))
     assert estimate_motion(a, b, old).global_px is None  # the rule this replaces refused it
+
+
+def test_smooth_windows_that_agree_join_the_group_not_its_vote():
+    """Issue #33: content textured on its left only, smooth (precisely matched) elsewhere.  The textured windows
+    make a consensus; the smooth ones that agree with it join the group (a turn's field is then fitted to every
+    window that shows it: a blurred photo's 5 textured windows had left the rotation fit without enough), while
+    the vote and its motion stay the textured windows' alone, to the bit."""
+    from dataclasses import replace
+
+    from helpers import textured
+    from rsfix import MotionPath
+    from rsfix.options import LKOptions
+    from rsfix.sim.simulate import render_frame
+
+    t = SensorTiming.from_readout_fraction(240, 320, 1.0, 30.0)
+    scene = textured((700, 900), seed=4, sigma=6.0)
+    scene[:, :330] = textured((700, 900), seed=5, sigma=1.5)[:, :330]
+    v = displacement_to_velocity((3.0, 1.5), t).as_array()
+    a, b = (render_frame(scene, MotionPath.constant(v), frame_time_s=i / t.fps, row_time_s=t.row_time_s,
+                         size=(320, 240), offset=(250, 200)) for i in (0, 1))
+    est = estimate_motion(a, b)
+    textured_only = estimate_motion(a, b, replace(MotionOptions(), lk=LKOptions(precision_px=0.0)))
+    assert 5 <= textured_only.valid.sum() < 12 and est.valid.sum() == 16
+    assert (est.valid >= textured_only.valid).all() and est.tracked[est.valid].all()
+    assert np.array_equal(est.global_px, textured_only.global_px) and np.array_equal(est.voted, textured_only.voted)
+    assert np.hypot(*(est.global_px - velocity_to_displacement(v, t))) < 0.1

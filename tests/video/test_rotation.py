@@ -179,3 +179,29 @@ def test_a_wide_lens_on_a_short_clip_is_corrected_from_its_first_frame(scene):
         shares.append((psnr(o.image, gs, mask=m) - raw) / (psnr(exact_correction(rs, cam, k / F, t), gs, mask=m) - raw))
     assert min(shares) >= 0.9, np.round(shares, 3)
     assert all(o.motion.focal_px == pytest.approx(cam.focal_px, rel=0.1) for o in out)
+
+
+def test_a_wide_lenss_fast_turn_on_a_short_clip_keeps_every_window():
+    """Issue #33: a 106-degree pinhole turning on three axes (yaw 29 deg/s), 12 frames at 25 fps, readout 0.5, no
+    field of view given.  The windows at the edges move up to twice as fast as those at the centre; the consensus
+    by a similarity field split them and, in video, preferred the 5 edge windows over the 11 central ones (fresh case
+    5177 of the harness: 72 % of the exact gain).  Grouped by a turning pinhole's field, each pair keeps (nearly)
+    every window and the clip reaches 85 % of the exact correction's gain (measured: 99 %; main before: 69 %)."""
+    from helpers import octave_texture
+    from rsfix.image.sampling import remap_image
+    from rsfix.video.corrector import Corrector
+
+    fps, readout = 25.0, 0.5
+    big = octave_texture(1200, seed=3)
+    cam = RotatingCamera((-8.7, -29.1, 23.0), focal_from_fov(W, 106.0))
+    t = SensorTiming.from_readout_fraction(H, W, readout, fps)
+    pairs = list(render_clip(big, cam, t, 12))
+    c = Corrector(TimingSpec(readout_fraction=readout, fps=fps), CorrectionSettings())
+    out = [o for k, (rs, _) in enumerate(pairs) for o in c.push(rs, k / fps)] + c.finish()
+    m = np.zeros((H, W), bool)
+    m[30:-30, 40:-40] = True
+    raw = np.mean([psnr(rs, gs, mask=m) for rs, gs in pairs])
+    exact = np.mean([psnr(remap_image(rs, *cam.correction_maps(k / fps, t, (H - 1) / 2), interp=WarpOptions().interp),
+                          gs, mask=m) for k, (rs, gs) in enumerate(pairs)])  # the same kernel as the default's
+    ours = np.mean([psnr(o.image, gs, mask=m) for o, (_, gs) in zip(out, pairs)])
+    assert (ours - raw) / (exact - raw) >= 0.85, (raw, ours, exact)
