@@ -10,7 +10,12 @@ flexible affine field absorbed half-frame objects on the 4 x 4 grid).  A window 
 vector is within :func:`agreement_tolerance` of the field.  Groups are found by exhaustive RANSAC
 over window pairs, refined by least squares: the field with the most agreeing windows makes
 group 0; the next, among the rest, group 1; and so on.  A group needs :data:`MIN_GROUP` windows
-(a similarity field fits any two exactly).
+(a similarity field fits any two exactly).  Given the frame's principal point, a group may also be a turning
+pinhole's field: the translation growing off-centre as a pan's does, ``t (1 + g x^2) + ...`` with ``g = 1 / f^2``
+(:func:`rsfix.rs.rotation.rotation_flow`, fields of view to :data:`MAX_FOV_DEG`), found over every three windows,
+and taken where more windows agree with it than with the similarity field (a wide lens's turn moves the edges up to
+twice as fast as the centre: the similarity field split them, issue #33); where one translation explains every
+window, nothing else is tried.
 
 The chosen group is the camera's (background's) motion: the largest, or, in video, the one
 nearest the previous pair's motion when that one is substantial (:func:`choose_group`).  The

@@ -45,7 +45,8 @@ class MotionEstimate:
     local_px : ndarray of shape (K, 2)
         One vector per window.
     valid : ndarray of shape (K,), bool
-        The windows that voted for ``global_px``.
+        The windows that voted for ``global_px``; ``method="lk"``: the chosen group (its vote is ``voted``), with
+        the smooth windows that agree with it (they join the group, not its vote).
     windows : ndarray of shape (K, 4), int
         ``(x, y, w, h)`` of each template window in ``prev``.
     method : str
