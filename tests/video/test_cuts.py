@@ -121,3 +121,47 @@ def test_a_flash_is_bridged(model):
     raw = psnr(lit[8], np.clip(truth[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8), mask=m)
     shown = psnr(got[8].image, np.clip(truth[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8), mask=m)
     assert got[8].motion.corrected_by != "none" and shown > raw + 3, (model, shown, raw)
+
+
+def test_a_vibrating_cameras_flash_keeps_its_shake():
+    """Issue #33: a pan with a 4 Hz shake of 4 px (30 fps, readout 0.2) and frame 8 lit up by a flash (x1.8 + 60,
+    clipped in each colour).  The pairs through the flash are measured on their own, the unlit frame's levels
+    matched to the lit one's, and combined with the bridge (the motion from the frame before the flash to the frame
+    after): the frames beside the flash are within 0.5 dB of the same clip without it, on the global model (measured
+    0.05 dB; the bridge's one velocity for both pairs, before: 1.42 dB)."""
+    from helpers import octave_texture
+    from rsfix.video.corrector import Corrector
+
+    t = SensorTiming.from_readout_fraction(240, 320, 0.2, 30.0)
+    path = MotionPath.shake((4.1, 4.3), (0.6, 3.9), 18, 30.0, pan_px_s=(-180.0, 1000.0), seed=5)
+    pairs = list(render_clip(octave_texture(1024, seed=2), path, t, 16))
+    clean, truth = [p[0] for p in pairs], [p[1] for p in pairs]
+    lit = list(clean)
+    lit[8] = np.clip(clean[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8)
+    spec = TimingSpec(readout_fraction=0.2, fps=30.0)
+
+    def run(clip):
+        c = Corrector(spec, CorrectionSettings())
+        return [o for k, f in enumerate(clip) for o in c.push(f, k / 30.0)] + c.finish()
+
+    got, ref = run(lit), run(clean)
+    m = np.zeros((240, 320), bool)
+    m[30:-30, 40:-40] = True
+    loss = [psnr(ref[k].image, truth[k], mask=m) - psnr(got[k].image, truth[k], mask=m) for k in (7, 9)]
+    assert max(loss) <= 0.5, loss
+
+
+def test_the_pairs_through_a_flash_add_up_to_the_bridge():
+    """:func:`rsfix.video.temporal.through_flash`: the pairs always add up to the bridge; a steady pan (no change
+    from pair to pair before the flash) keeps the bridge's share whatever the lit frame's own pairs say; a shake
+    (changes of 3 px) keeps the own pairs' departures, nearly whole where they miss the bridge by little."""
+    from rsfix.video.temporal import through_flash
+
+    bridge = np.array([10.0, 4.0])
+    own = np.array([[3.0, 1.0], [7.4, 3.2]])  # miss the bridge by (-0.4, -0.2)
+    for steps in (None, np.zeros((4, 2)), np.array([[3.0, 0.0], [-3.0, 1.0], [2.5, -1.0]])):
+        got = through_flash(own, bridge, steps)
+        assert np.allclose(got.sum(axis=0), bridge)
+    assert np.allclose(through_flash(own, bridge, np.zeros((4, 2))), [[5.0, 2.0], [5.0, 2.0]])
+    shaken = through_flash(own, bridge, np.array([[3.0, 0.0], [-3.0, 1.0], [2.5, -1.0]]))
+    assert np.allclose(shaken, own - [0.2, 0.1], atol=0.1), shaken  # own, moved by half the miss each
