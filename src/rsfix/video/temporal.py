@@ -195,23 +195,42 @@ FLASH_STEPS = 6
 FLASH_NOISE_PX = 0.05
 
 
-def through_flash(own: np.ndarray, bridge: np.ndarray, steps: np.ndarray | None) -> np.ndarray:
+def through_flash(own: np.ndarray, bridge: np.ndarray, steps: np.ndarray | None,
+                  slopes: np.ndarray | None = None) -> np.ndarray:
     """The displacements (n, 2) of the n pairs through a flash: their own (``own``, measured through the light) and
     the ``bridge``'s (measured from the frame before the flash to the frame after, unlit both: n pairs' worth, more
-    precise), combined.  They add up to the bridge's; each pair departs from the bridge's share ``bridge / n`` by its
-    own departure (after the sum is made the bridge's) shrunk by ``s^2 / (s^2 + sigma^2)``: ``s^2`` how much a pair
+    precise), combined.  Chained, they give the bridge's: pair j's displacement is taken where the content the bridge
+    follows is in its first frame, ``slopes`` (n, 2) rows below (its windows' change of displacement per row; a
+    shake changes the motion within the readout; None: none).  Each pair departs from the bridge's share by its own
+    departure (after the chain is made the bridge's) shrunk by ``s^2 / (s^2 + sigma^2)``: ``s^2`` how much a pair
     departs from its neighbours' motion (half the mean square of the changes from one pair to the next before the
-    flash, ``steps``; none known: 0, the bridge's share), ``sigma^2`` the own pairs' error (how far their sum misses
+    flash, ``steps``; none known: 0, the bridge's share), ``sigma^2`` the own pairs' error (how far their chain misses
     the bridge's, shared among them; at least :data:`FLASH_NOISE_PX`).  A shake faster than the flash keeps its
     path where the lit frame shows it; a steady pan keeps the bridge's share, where a light that clips each colour
     on its own would bias the own pairs (0.3-0.7 px on the harness's flashes)."""
     n = len(own)
-    share = bridge / n
-    miss = bridge - own.sum(axis=0)
+    slopes = np.zeros_like(own) if slopes is None else np.asarray(slopes, np.float64)
+    below, at = 0.0, np.zeros_like(own)
+    for j in range(n):  # each pair where the bridge's content is, ``below`` rows down in its first frame
+        at[j] = slopes[j] * below
+        below += own[j, 1] + at[j, 1]
+    miss = bridge - (own + at).sum(axis=0)
+    share = (bridge - at.sum(axis=0)) / n  # the bridge's share of each pair (at the pairs' own rows)
     departure = own + miss / n - share
     sigma2 = max(float(miss @ miss) / (2 * n), FLASH_NOISE_PX ** 2)
     s2 = 0.0 if steps is None or not len(steps) else float(np.mean(np.sum(steps ** 2, axis=1))) / 4
     return share + departure * (s2 / (s2 + sigma2))
+
+
+def row_slope(est) -> np.ndarray:
+    """How a pair's displacement changes per row down the frame, from its agreeing windows (a
+    :class:`~rsfix.motion.detector.MotionEstimate`; ``(d dx/dy, d dy/dy)``, zero where they span too few rows)."""
+    rows = est.windows[est.valid, 1] + (est.windows[est.valid, 3] - 1) / 2.0
+    d = est.local_px[est.valid]
+    if len(rows) < 3 or np.ptp(rows) < 8:
+        return np.zeros(2)
+    y = rows - rows.mean()
+    return (y @ (d - d.mean(axis=0))) / (y @ y)
 
 
 class MotionTracker:
@@ -377,7 +396,7 @@ class MotionTracker:
             return None
         i = len(self.times)
         frames = [self._recent[j] for j in range(start, i)] + [luma]
-        got, prefer = [], d0
+        got, prefer = [], tuple(float(v) for v in np.asarray(bridge) / (i - start))  # the bridge's share
         for j in range(i - start):
             a, b = frames[j], frames[j + 1]
             if j == 0:
@@ -388,13 +407,13 @@ class MotionTracker:
             if est.global_px is None:
                 return None
             got.append(est)
-            prefer = tuple(float(v) for v in est.global_px)
         own = np.array([e.global_px for e in got])
         if np.hypot(*(own.sum(axis=0) - bridge)) > agreement_tolerance(luma.shape[1], float(np.hypot(*bridge))):
             return None
         before = [np.asarray(self.pair_d[j]) for j in range(max(0, start - FLASH_STEPS), start)
                   if self.pair_d[j] is not None and self.shot[j] == self.shot[start]]
-        moved = through_flash(own, np.asarray(bridge, np.float64), np.diff(before, axis=0) if len(before) > 1 else None)
+        moved = through_flash(own, np.asarray(bridge, np.float64), np.diff(before, axis=0) if len(before) > 1 else None,
+                              np.array([row_slope(e) for e in got]))
         return [replace(e, global_px=m, local_px=e.local_px + (m - e.global_px)) for e, m in zip(got, moved)]
 
     def push(self, time_s: float, luma: np.ndarray, *, cut: bool | Boundary | None = None) -> list[FrameMotion]:
