@@ -1,10 +1,4 @@
-"""A flash's frames: their motion measured through the light, and in the dense model their flows from the flow
-measured across them.
-
-The light a flash adds (a gain, an offset, clipping) is a monotone change of the levels: the unlit frame beside
-it, its levels mapped to the lit frame's by their histograms (:func:`tone_matched`), looks as the lit frame would
-have without the motion, and the motion between the two is measured as between any two frames (the pairs through a
-flash in the global model: :class:`rsfix.video.temporal.MotionTracker`, :class:`rsfix.video.jello.PathTracker`).
+"""A flash's frames in the dense model: their flows from the flow measured across them.
 
 A flash (:class:`rsfix.video.cuts.Boundary`'s ``bridge``) lights one frame or two: no flow is measured to or from
 them (brightness constancy fails), so the flow is measured from the frame before the flash to the frame after it
@@ -25,7 +19,7 @@ import numpy as np
 
 from ..dense.velocity import NeighbourFlow
 
-__all__ = ["lit_flows", "tone_matched"]
+__all__ = ["lit_flows"]
 
 
 def lit_flows(bridge: NeighbourFlow, share: float, dt_before_s: float, dt_after_s: float) -> list[NeighbourFlow]:
@@ -50,23 +44,3 @@ def lit_flows(bridge: NeighbourFlow, share: float, dt_before_s: float, dt_after_
     plain = replace(bridge, back=None, error=None, back_error=None)
     return [replace(plain, flow=(-a * at).astype(np.float32), dt_s=float(dt_before_s)),
             replace(plain, flow=((1 - a) * at).astype(np.float32), dt_s=float(dt_after_s))]
-
-
-def tone_matched(luma: np.ndarray, like: np.ndarray) -> np.ndarray:
-    """``luma`` (uint8) with its levels mapped to those of ``like`` (uint8, the same scene in another light: a flash)
-    by matching their histograms: the monotone map that gives each level the level of ``like`` at the same rank
-    (a gain, an offset, a gamma and the clipping of the brighter frame are such maps; the content's small motion
-    between the two frames barely changes their histograms).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> a = np.tile(np.arange(0, 200, dtype=np.uint8), (4, 1))
-    >>> lit = np.clip(a * 1.8 + 60, 0, 255).astype(np.uint8)
-    >>> int(np.abs(tone_matched(a, lit).astype(int) - lit).max()) <= 1
-    True
-    """
-    src = np.cumsum(np.bincount(luma.ravel(), minlength=256)) / luma.size
-    ref = np.cumsum(np.bincount(like.ravel(), minlength=256)) / like.size
-    lut = np.searchsorted(ref, src - 1e-9).clip(0, 255).astype(np.uint8)  # the level of like at each level's rank
-    return cv2.LUT(luma, lut)

@@ -33,19 +33,17 @@ A frame with no valid pair in its window gets zero velocity and
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
 from ..image.pyramid import Pyramid
-from ..motion.consensus import agreement_tolerance
 from ..motion.detector import estimate_motion
 from ..options import CorrectedBy, MotionOptions
 from ..rs.rotation import FocalEstimate, RotationMotion, vote_at_centre, window_rotation
 from ..rs.scaler import exact_velocity
 from .cuts import FLASH_FRAMES, Boundary, ShotDetector
-from .flash import tone_matched
 
 __all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "focal_close", "SPREAD_FACTOR", "FOCAL_CHANGE"]
 
@@ -189,50 +187,6 @@ class FrameMotion:
                 float(np.degrees(self.smoothed_roll_rad)), "zoom": self.zoom}
 
 
-#: The pairs before a flash whose changes tell how fast the camera's motion changes (:func:`through_flash`).
-FLASH_STEPS = 6
-#: The least error (px per pair) a pair through a flash is taken to have (:func:`through_flash`).
-FLASH_NOISE_PX = 0.05
-
-
-def through_flash(own: np.ndarray, bridge: np.ndarray, steps: np.ndarray | None,
-                  slopes: np.ndarray | None = None) -> np.ndarray:
-    """The displacements (n, 2) of the n pairs through a flash: their own (``own``, measured through the light) and
-    the ``bridge``'s (measured from the frame before the flash to the frame after, unlit both: n pairs' worth, more
-    precise), combined.  Chained, they give the bridge's: pair j's displacement is taken where the content the bridge
-    follows is in its first frame, ``slopes`` (n, 2) rows below (its windows' change of displacement per row; a
-    shake changes the motion within the readout; None: none).  Each pair departs from the bridge's share by its own
-    departure (after the chain is made the bridge's) shrunk by ``s^2 / (s^2 + sigma^2)``: ``s^2`` how much a pair
-    departs from its neighbours' motion (half the mean square of the changes from one pair to the next before the
-    flash, ``steps``; none known: 0, the bridge's share), ``sigma^2`` the own pairs' error (how far their chain misses
-    the bridge's, shared among them; at least :data:`FLASH_NOISE_PX`).  A shake faster than the flash keeps its
-    path where the lit frame shows it; a steady pan keeps the bridge's share, where a light that clips each colour
-    on its own would bias the own pairs (0.3-0.7 px on the harness's flashes)."""
-    n = len(own)
-    slopes = np.zeros_like(own) if slopes is None else np.asarray(slopes, np.float64)
-    below, at = 0.0, np.zeros_like(own)
-    for j in range(n):  # each pair where the bridge's content is, ``below`` rows down in its first frame
-        at[j] = slopes[j] * below
-        below += own[j, 1] + at[j, 1]
-    miss = bridge - (own + at).sum(axis=0)
-    share = (bridge - at.sum(axis=0)) / n  # the bridge's share of each pair (at the pairs' own rows)
-    departure = own + miss / n - share
-    sigma2 = max(float(miss @ miss) / (2 * n), FLASH_NOISE_PX ** 2)
-    s2 = 0.0 if steps is None or not len(steps) else float(np.mean(np.sum(steps ** 2, axis=1))) / 4
-    return share + departure * (s2 / (s2 + sigma2))
-
-
-def row_slope(est) -> np.ndarray:
-    """How a pair's displacement changes per row down the frame, from its agreeing windows (a
-    :class:`~rsfix.motion.detector.MotionEstimate`; ``(d dx/dy, d dy/dy)``, zero where they span too few rows)."""
-    rows = est.windows[est.valid, 1] + (est.windows[est.valid, 3] - 1) / 2.0
-    d = est.local_px[est.valid]
-    if len(rows) < 3 or np.ptp(rows) < 8:
-        return np.zeros(2)
-    y = rows - rows.mean()
-    return (y @ (d - d.mean(axis=0))) / (y @ y)
-
-
 class MotionTracker:
     """Feed frames in order; get each frame's :class:`FrameMotion` once its neighbours are known.
 
@@ -285,28 +239,21 @@ class MotionTracker:
         prefer = self.pair_d[-1] if self.pair_d and not cut else None
         est = None if cut else estimate_motion(a, b, self.motion, prefer=prefer)
         self._size = (a.shape[1], a.shape[0])
-        for pairs in (self.pair_vote, self.pair_v):
-            pairs.append(np.array([np.nan, np.nan]))
-        self.pair_d.append(None)
-        self.pair_turn.append(None)
-        self.pair_roll.append(np.nan)
-        self._fitted.append(_UNDECIDED)
-        self._decided.append(_UNDECIDED)
-        self._take(len(self.pair_v) - 1, est, dt)
-
-    def _take(self, j: int, est, dt: float) -> None:
-        """Pair j's motion from its windows ``est`` (a :class:`~rsfix.motion.detector.MotionEstimate` over ``dt``;
-        None: not measured): its vote, displacement, what it tells of the lens, and its velocity and roll."""
-        self.pair_vote[j], self.pair_d[j] = np.array([np.nan, np.nan]), None
-        self.pair_turn[j], self._fitted[j], self._decided[j] = None, _UNDECIDED, _UNDECIDED
-        self._ests.pop(j, None)
-        if est is not None and est.global_px is not None and dt > 0:
+        j = len(self.pair_v)
+        if est is None or est.global_px is None or dt <= 0:
+            self.pair_vote.append(np.array([np.nan, np.nan]))
+            self.pair_d.append(None)
+        else:
             dx, dy = (float(v) for v in est.global_px)
-            self.pair_vote[j] = exact_velocity((dx, dy), dt, self.tau)  # NaN when impossible: the pair is dropped
-            self.pair_d[j] = (dx, dy)
+            self.pair_vote.append(exact_velocity((dx, dy), dt, self.tau))  # NaN when impossible: the pair is dropped
+            self.pair_d.append((dx, dy))
             self._ests[j] = (est, dt)
             self._ests.pop(j - KEPT_PAIRS, None)
-        self.pair_v[j], self.pair_roll[j] = self.pair_vote[j], np.nan
+        self.pair_turn.append(None)
+        self._fitted.append(_UNDECIDED)
+        self.pair_v.append(self.pair_vote[-1])
+        self.pair_roll.append(np.nan)
+        self._decided.append(_UNDECIDED)
         if self.focal_px is None and j in self._ests:  # the growth terms free: what the pair tells of the lens
             got = window_rotation(est, dt, self.tau, self._size, None, self.lens)
             self.focal.add(None if got is None else got[0], dt)
@@ -352,69 +299,30 @@ class MotionTracker:
                 self.pair_v[j], self.pair_roll[j] = centred, roll
 
     def _bridge(self, frames: int, luma, time_s: float) -> None:
-        """The frame pushed ends a flash (:class:`~rsfix.video.cuts.Boundary`): one shot from the frame ``frames``
-        before it.  Each pair through the flash is measured on its own, the unlit frame's levels mapped to the lit
-        one's (:func:`rsfix.video.flash.tone_matched`; a shake faster than the flash keeps its path), where every
-        pair is measured and together they move as the bridge does (the motion from the frame before the flash to
-        the frame pushed); otherwise the bridge's velocity stands for every pair between (each its own displacement
-        at that velocity)."""
+        """The frame pushed ends a flash (:class:`~rsfix.video.cuts.Boundary`): the motion from the frame
+        ``frames`` before it to it stands for every pair between (each its own displacement at that velocity);
+        they are one shot."""
         i = len(self.times)  # the frame pushed; the frame before the flash is i - frames
         start = i - frames
         before = self._recent.get(start)
-        if before is None or any(j not in self._recent for j in range(start, i)):
+        if before is None:
             return
-        for j in range(start, i):
-            self.shot[j + 1] = self.shot[start]
         d0 = self.pair_d[start - 1] if start >= 1 else None
         prefer = None if d0 is None else (d0[0] * frames, d0[1] * frames)
         dt = time_s - self.times[start]
         est = estimate_motion(before, luma, self.motion, prefer=prefer)
-        own = self._through_flash(start, luma, None if est.global_px is None else est.global_px, d0)
-        if own is not None:
-            for j, pair in zip(range(start, i), own):
-                self._take(j, pair, self.pair_dt[j])
-            return
         vote = np.array([np.nan, np.nan]) if est.global_px is None or dt <= 0 else \
             exact_velocity(tuple(float(v) for v in est.global_px), dt, self.tau)
         focal = self._focal()
         got = None if not np.isfinite(vote).all() else window_rotation(est, dt, self.tau, self._size, focal, self.lens)
         for j in range(start, i):  # each pair as its own measure would be, fitted with the focal length known now
+            self.shot[j + 1] = self.shot[start]
             self.pair_vote[j] = vote
             self._ests.pop(j, None)
             self.pair_turn[j], self._fitted[j], self._decided[j] = self._turn(j, got), focal, _UNDECIDED
             self._decide(j, focal)
             v = self.pair_v[j]
             self.pair_d[j] = _displacement(v, self.pair_dt[j], self.tau) if np.isfinite(v).all() else None
-
-    def _through_flash(self, start: int, luma, bridge, d0) -> list | None:
-        """Each pair's :class:`~rsfix.motion.detector.MotionEstimate` from frame ``start`` (before a flash) to the
-        frame pushed (``luma``, after it), the unlit frame of each pair mapped to the lit one's levels
-        (:func:`rsfix.video.flash.tone_matched`), moved to add up to the ``bridge``'s displacement
-        (:func:`through_flash`); None unless every pair is measured and they add up to within the windows'
-        agreement tolerance."""
-        if bridge is None:
-            return None
-        i = len(self.times)
-        frames = [self._recent[j] for j in range(start, i)] + [luma]
-        got, prefer = [], tuple(float(v) for v in np.asarray(bridge) / (i - start))  # the bridge's share
-        for j in range(i - start):
-            a, b = frames[j], frames[j + 1]
-            if j == 0:
-                a = Pyramid(tone_matched(a.base, b.base))
-            elif j == i - start - 1:
-                b = Pyramid(tone_matched(b.base, a.base))
-            est = estimate_motion(a, b, self.motion, prefer=prefer)
-            if est.global_px is None:
-                return None
-            got.append(est)
-        own = np.array([e.global_px for e in got])
-        if np.hypot(*(own.sum(axis=0) - bridge)) > agreement_tolerance(luma.shape[1], float(np.hypot(*bridge))):
-            return None
-        before = [np.asarray(self.pair_d[j]) for j in range(max(0, start - FLASH_STEPS), start)
-                  if self.pair_d[j] is not None and self.shot[j] == self.shot[start]]
-        moved = through_flash(own, np.asarray(bridge, np.float64), np.diff(before, axis=0) if len(before) > 1 else None,
-                              np.array([row_slope(e) for e in got]))
-        return [replace(e, global_px=m, local_px=e.local_px + (m - e.global_px)) for e, m in zip(got, moved)]
 
     def push(self, time_s: float, luma: np.ndarray, *, cut: bool | Boundary | None = None) -> list[FrameMotion]:
         """Add the next frame; return the frames whose motion became final.  ``cut``: what lies between it and the
