@@ -114,14 +114,19 @@ def _turning_design(q: np.ndarray, g: np.ndarray) -> np.ndarray:
 
 def _turning_growth(q: np.ndarray, v: np.ndarray, g_max: float) -> np.ndarray:
     """Each set of windows' ``1 / f^2``: the rotation flow's growth ``(a x^2 + b x y, a x y + b y^2)`` fitted freely
-    beside the similarity field to windows ``q`` (M, n, 2) moving at ``v`` (M, n, 2), and ``(a, b)`` read as the
-    translation's growth, ``g (t_x, t_y)``, clipped to ``[0, g_max]`` (M,; NaN where the windows cannot show it)."""
+    beside the similarity field to windows ``q`` (M, n, 2) moving at ``v`` (M, n, 2) (three windows: exactly), and
+    ``(a, b)`` read as the translation's growth, ``g (t_x, t_y)``, clipped to ``[0, g_max]`` (M,; 0 where three
+    windows cannot show it)."""
     x, y = q[..., 0], q[..., 1]
     one, zero = np.ones_like(x), np.zeros_like(x)
     d = np.stack([np.stack([one, zero, x, -y, x * x, x * y], -1),
                   np.stack([zero, one, y, x, x * y, y * y], -1)], -2).reshape(len(q), -1, 6)
-    sol = np.linalg.lstsq(d[0], v[0].reshape(-1), rcond=None)[0][None] if len(q) == 1 else \
-        np.linalg.solve(d, v.reshape(len(q), -1, 1))[..., 0]
+    if len(q) == 1:
+        sol = np.linalg.lstsq(d[0], v[0].reshape(-1), rcond=None)[0][None]
+    else:
+        sol = np.zeros((len(q), 6))
+        ok = np.abs(np.linalg.det(d)) > 1e-9 * np.abs(d).max() ** 6
+        sol[ok] = np.linalg.solve(d[ok], v[ok].reshape(int(ok.sum()), -1, 1))[..., 0]
     t2 = sol[:, 0] ** 2 + sol[:, 1] ** 2
     g = (sol[:, 4] * sol[:, 0] + sol[:, 5] * sol[:, 1]) / np.where(t2 > 0, t2, 1.0)
     return np.clip(np.where(t2 > 0, g, 0.0), 0.0, g_max)
