@@ -203,3 +203,59 @@ def test_a_half_pixel_shift_keeps_more_detail_through_the_sharper_kernels():
     kept = {i: sharpness_kept(remap_image(photo, gx + 0.5, gy + 0.5, interp=i), photo)
             for i in ("linear", "cubic-clamped", "lanczos")}
     assert kept["linear"] < 0.3 and kept["linear"] + 0.25 < kept["cubic-clamped"] < kept["lanczos"] - 0.1, kept
+
+
+def _unpacked(monkeypatch):
+    """The clamped kernels' reference: every plane warped as it is (no column blocks in the channels)."""
+    from rsfix.image import sampling
+
+    monkeypatch.setattr(sampling._Packed, "fits", staticmethod(lambda *a: False))
+
+
+@pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.float32])
+@pytest.mark.parametrize("border", ["replicate", "constant", "reflect"])
+def test_the_packed_sharp_warp_gives_the_plain_warps_output(monkeypatch, dtype, border):
+    """A photo plane wide enough to be warped as 4 blocks of columns side by side (:class:`_Packed`), by the
+    translation model's affines (shear, row scale, whole and fractional shifts, content leaving at either side)
+    and by bands of them: within 1 level of 8 bits of the plain warp, and that at under 1 % of the pixels (the same
+    fixed-point points; moving the affine's offset by whole pixels moves an odd rounding), for cubic-clamped and
+    lanczos."""
+    from rsfix.image import sampling
+
+    gray = (sample_image()[:150, :331].astype(np.float32) @ np.float32([0.299, 0.587, 0.114]))
+    plane = gray.astype(dtype) if dtype == np.uint8 else (gray * 257).astype(dtype) if dtype == np.uint16 \
+        else gray / np.float32(255)
+    level = {np.uint8: 1.0, np.uint16: 257.0, np.float32: 1.0 / 255}[dtype]
+    affines = [np.array([[1.0, 0.031, -6.27], [0.0, 0.987, 3.41]]), np.array([[1.0, -0.02, 30.5], [0.0, 1.01, -9.0]]),
+               np.array([[1.0, 0.0, -40.0], [0.0, 1.0, 0.0]])]
+    kw = dict(border=border, border_value=16.0 * level)
+    for interp in ("cubic-clamped", "lanczos"):
+        packed = [warp_affine(plane, m, interp=interp, **kw) for m in affines]
+        bands = [(y0, min(150, y0 + 32), m + np.array([[0.0, 0.002 * y0, 0.1 * y0], [0.0, 0.0, 0.99 * y0]]))
+                 for y0, m in zip(range(0, 150, 32), affines * 2)]
+        packed_bands = warp_strips(plane, bands, interp=interp, **kw)
+        assert all(sampling._Packed.fits(plane, [(m, 150)], 331) for m in affines)
+        with monkeypatch.context() as mp:
+            _unpacked(mp)
+            plain = [warp_affine(plane, m, interp=interp, **kw) for m in affines]
+            plain_bands = warp_strips(plane, bands, interp=interp, **kw)
+        for a, b in zip(packed + [packed_bands], plain + [plain_bands]):
+            assert a.dtype == plane.dtype and a.shape == plane.shape
+            diff = np.abs(a.astype(np.float64) - b) / level
+            if dtype == np.float32:  # no rounding to levels: the sums' order alone (measured 0.002 of a level)
+                assert diff.max() < 0.01, (interp, diff.max())
+            else:
+                assert diff.max() <= 1.0 and (diff > 0).mean() < 0.01, (interp, diff.max())
+
+
+def test_an_affine_that_turns_or_scales_the_rows_is_warped_as_it_is():
+    """Column blocks share a point only where an output row keeps its scale and reads one source row."""
+    from rsfix.image import sampling
+
+    plane = np.zeros((40, 300), np.uint8)
+    fits = sampling._Packed.fits
+    assert fits(plane, [(np.array([[1.0, 0.01, 2.0], [0.0, 1.02, 1.0]]), 40)], 300)
+    assert not fits(plane, [(np.array([[1.0, 0.01, 2.0], [0.001, 1.0, 1.0]]), 40)], 300)  # a roll
+    assert not fits(plane, [(np.array([[0.95, 0.0, 2.0], [0.0, 0.95, 1.0]]), 40)], 300)  # a zoom
+    assert not fits(plane, [(np.eye(2, 3), 40)], 200)  # narrow
+    assert not fits(np.zeros((40, 300, 3), np.uint8), [(np.eye(2, 3), 40)], 300)  # channels of its own

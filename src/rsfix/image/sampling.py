@@ -11,6 +11,13 @@ sample to the least and greatest of the 2 x 2 input pixels around its point (tho
 the border's value among them outside the frame): the kernel's detail without its overshoot (the halo beside an
 edge).  The 2 x 2 ranges are an erosion and a dilation of the input, read at each point's floor; measurements:
 ``docs/sharpness.md``.
+
+Speed, the same output (``tests/image/test_sampling.py``): OpenCV's cubic kernel is scalar code that costs about
+3 ns of set-up per output pixel and 4 ns per channel, so an affine that keeps the rows' scale and takes each output
+row from one source row (``M[0, 0] == 1``, ``M[1, 0] == 0``: the translation model, the path's bands) warps a plane as
+:data:`PACK` blocks of columns side by side in the channels of one image (:class:`_Packed`: the same fixed-point
+points, moved by whole blocks), 11 ms against 16 per 1080p plane; a remap reads an 8-bit plane's two ranges as one
+16-bit image (:func:`_read_ranges`).
 """
 
 from __future__ import annotations
@@ -84,6 +91,11 @@ def _kernel_border(mode: int) -> int:
     return cv2.BORDER_REPLICATE if mode == cv2.BORDER_CONSTANT else mode
 
 
+def _packed_for(plane: np.ndarray, affines: list, width: int, mode: int) -> "_Packed | None":
+    """The plane packed for its clamped kernel (:class:`_Packed`) where the affines allow it, else None."""
+    return _Packed(plane, affines, width, _kernel_border(mode)) if _Packed.fits(plane, affines, width) else None
+
+
 def _clamp(out: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """``out`` clamped to [lo, hi] in place (the shapes of ``out``)."""
     lo, hi = lo.reshape(out.shape), hi.reshape(out.shape)
@@ -129,23 +141,94 @@ def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear"
     planes = [work] if chans <= 4 else [np.ascontiguousarray(work[:, :, c]) for c in range(chans)]
     clamped = _kernel(interp)[1]
     outs = [_warp_plane(p, affine, size, flags, mode, value[:1] if chans > 4 else value,
-                        _ranges(p, mode, border_value) if clamped else None) for p in planes]
+                        _ranges(p, mode, border_value) if clamped else None,
+                        packed=_packed_for(p, [(affine, size[1])], size[0], mode) if clamped else None)
+            for p in planes]
     out = outs[0] if chans <= 4 else np.stack(outs, axis=2)
     if work.ndim == 3 and out.ndim == 2:
         out = out[:, :, None]
     return out.astype(image.dtype, copy=False)
 
 
-def _warp_plane(plane, affine, size, flags, mode, value, ranges=None, dst=None):
+def _warp_plane(plane, affine, size, flags, mode, value, ranges=None, dst=None, packed=None):
     """``cv2.warpAffine`` of one plane (up to 4 channels), clamped to each point's 2 x 2 neighbourhood's range
-    when ``ranges`` (:func:`_ranges` of the plane: the neighbourhood's min and max, read at the point's floor)."""
+    when ``ranges`` (:func:`_ranges` of the plane: the neighbourhood's min and max, read at the point's floor);
+    the kernel through ``packed`` (a :class:`_Packed` of the plane) where given."""
     if ranges is None:
         return cv2.warpAffine(plane, affine, size, dst=dst, flags=flags, borderMode=mode, borderValue=value)
-    out = cv2.warpAffine(plane, affine, size, dst=dst, flags=flags, borderMode=_kernel_border(mode), borderValue=value)
+    if packed is not None:
+        out = packed.warp(affine, size, flags, dst)
+    else:
+        out = cv2.warpAffine(plane, affine, size, dst=dst, flags=flags, borderMode=_kernel_border(mode),
+                             borderValue=value)
     shifted = affine + np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 0.5]])
     nearest = cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP
     lo, hi = (cv2.warpAffine(r, shifted, size, flags=nearest, **_beyond(mode, value[0])) for r in ranges)
     return _clamp(out, lo, hi)
+
+
+#: Column blocks a plane's clamped kernel warps side by side (:class:`_Packed`): OpenCV's cubic costs about 3 ns
+#: a pixel and 4 ns a channel, so 4 channels take 0.7 of the time 4 pixels do.
+PACK = 4
+#: Narrower outputs are warped as they are.
+_PACK_MIN_WIDTH = 64
+
+
+class _Packed:
+    """A plane (2-D) whose output columns ``k q .. (k + 1) q - 1`` are channel ``k`` of one ``PACK``-channel image,
+    for affines ``M`` with ``M[0, 0] == 1`` and ``M[1, 0] == 0`` (:meth:`fits`): output pixel ``(x + k q, y)`` is
+    sampled at ``M (x, y) + (k q, 0)``, in channel ``k`` at ``M (x, y)``, the same fixed-point point (OpenCV adds
+    ``round(1024 x)`` per column), so every tap and weight is the unpacked kernel's; the columns beyond the plane
+    hold its border, as the kernel reads it.
+
+    Parameters
+    ----------
+    plane : ndarray of shape (H, W)
+    affines : list of ndarray of shape (2, 3)
+        Every affine it will warp with (the bands' of :func:`warp_strips`), with their output heights.
+    width : int
+        The output's width.
+    mode : int
+        The kernel's border (:func:`_kernel_border`).
+    """
+
+    def __init__(self, plane: np.ndarray, affines: list, width: int, mode: int) -> None:
+        self.q = -(-width // PACK)
+        self.width = width
+        shifts = [m[0, 2] + m[0, 1] * np.array([0.0, h - 1.0]) for m, h in affines]
+        self.lo = int(np.floor(min(s.min() for s in shifts))) - 2  # the cubic's taps reach 1 left, 2 right
+        hi = int(np.ceil(max(s.max() for s in shifts))) + self.q + 2
+        w = plane.shape[1]
+        left, right = max(0, -self.lo), max(0, (PACK - 1) * self.q + hi - w)
+        padded = cv2.copyMakeBorder(plane, 0, 0, left, right, mode) if left or right else plane
+        x0 = left + self.lo
+        self.image = cv2.merge([padded[:, x0 + k * self.q: x0 + k * self.q + hi - self.lo] for k in range(PACK)])
+        self.mode = mode
+
+    @staticmethod
+    def fits(plane: np.ndarray, affines: list, width: int) -> bool:
+        """Whether the plane warps packed: 2-D, wide enough, every affine keeping the rows' scale and one source row
+        per output row, and the columns it reads not much wider than a block (no point far outside)."""
+        if plane.ndim != 2 or width < _PACK_MIN_WIDTH * PACK:
+            return False
+        if any(m[0, 0] != 1.0 or m[1, 0] != 0.0 for m, _ in affines):
+            return False
+        spread = [abs(m[0, 1]) * (h - 1) for m, h in affines]
+        shifts = [m[0, 2] for m, _ in affines]
+        return max(shifts) - min(shifts) + max(spread) < width / PACK and max(map(abs, shifts)) < width
+
+    def warp(self, affine: np.ndarray, size: tuple[int, int], flags: int, dst=None) -> np.ndarray:
+        """The plane's kernel (``flags``) at ``affine`` for an output of ``size`` (width, height), into ``dst``."""
+        m = np.array(affine, np.float64)
+        m[0, 2] -= self.lo
+        out = cv2.warpAffine(self.image, m, (self.q, size[1]), flags=flags, borderMode=self.mode)
+        if dst is None:
+            dst = np.empty((size[1], self.width), self.image.dtype)
+        for k, block in enumerate(cv2.split(out)):  # contiguous blocks: a third of the time of strided copies
+            cols = min(self.q, self.width - k * self.q)
+            if cols > 0:
+                dst[:, k * self.q: k * self.q + cols] = block[:, :cols]
+        return dst
 
 
 def warp_strips(image: np.ndarray, strips, *, interp: str = "linear", border: str = "replicate",
@@ -166,9 +249,11 @@ def warp_strips(image: np.ndarray, strips, *, interp: str = "linear", border: st
         out = np.empty_like(plane)
         value = (border_value,) * (1 if plane.ndim == 2 else min(plane.shape[2], 4))
         ranges = _ranges(plane, mode, border_value) if clamped else None
+        packed = None if not clamped else _packed_for(plane, [(np.asarray(m, np.float64), y1 - y0)
+                                                             for y0, y1, m in strips], w, mode)
         for y0, y1, m in strips:
             band = _warp_plane(plane, np.asarray(m, np.float64), (w, y1 - y0), flags, mode, value, ranges,
-                               dst=out[y0:y1])
+                               dst=out[y0:y1], packed=packed)
             if not np.shares_memory(band, out):  # OpenCV wrote a new array instead of into the band
                 out[y0:y1] = band.reshape(out[y0:y1].shape)
         outs.append(out)
@@ -200,9 +285,20 @@ def _remap(work, map_x, map_y, flags, mode, border_value, clamped: bool):
     whole, frac = cv2.convertMaps(map_x, map_y, cv2.CV_16SC2)
     out = cv2.remap(work, whole, frac, flags, borderMode=_kernel_border(mode), borderValue=border_value)
     whole += np.int16(1)  # the ranges are of the input padded by one pixel
-    lo, hi = (cv2.remap(r, whole, None, cv2.INTER_NEAREST, **_beyond(mode, border_value))
-              for r in _ranges(work, mode, border_value))
+    lo, hi = _read_ranges(_ranges(work, mode, border_value),
+                          lambda r, v: cv2.remap(r, whole, None, cv2.INTER_NEAREST, **_beyond(mode, v)), border_value)
     return _clamp(out, lo, hi)
+
+
+def _read_ranges(ranges, read, border_value: float) -> tuple[np.ndarray, np.ndarray]:
+    """``ranges`` (lo, hi) each read by ``read(image, border_value)``; 8-bit planes' packed in one 16-bit image and
+    read once (a nearest read copies the values: the same result; a remap's read costs the same at 16 bits)."""
+    lo, hi = ranges
+    if lo.dtype != np.uint8 or lo.ndim != 2:
+        return read(lo, border_value), read(hi, border_value)
+    both = read(cv2.merge([lo, hi]).view(np.uint16)[:, :, 0], float(int(border_value) * 257))
+    lo, hi = cv2.split(both.view(np.uint8).reshape(*both.shape, 2))
+    return lo, hi
 
 
 #: Points per row of the maps :func:`sample_points` hands to ``cv2.remap`` (which takes maps below 32767 wide).
