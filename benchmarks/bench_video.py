@@ -16,13 +16,16 @@ serial floor (decode, RGB, one warpAffine, encode: #37's) and `--interp linear`.
 Also: `--trajectory constant` (#19: the default within 1.5x of it), `--stabilize` (#21: within
 1.2x of the default), 640x480 frames per second (target >= 30), peak memory at 1080p for two
 lengths and at 4K (targets < 1 GB at 1080p and < 1.5 GB at 4K, flat in the length).  Best of 2 runs
-each; ratios are what to compare (the machine is noisy).  ``--quick``: 1080p photo only.
+each; ratios are what to compare (the machine is noisy), and beside the wall times, the CPU seconds of the same
+runs (every thread of the process: x264's, OpenCV's, the decoder's), steadier on a shared machine.  ``--quick``:
+the 1080p photo and drift clips only.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import resource
 import subprocess
 import sys
 import tempfile
@@ -168,18 +171,40 @@ def _clips(d: Path, n: int, quick: bool) -> dict:
     return clips
 
 
+def _cpu_s() -> float:
+    """CPU seconds of this process so far, every thread (x264's, OpenCV's, the decoder's) counted."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def best_of(fn, runs: int = 2) -> tuple[float, float]:
+    """``fn()`` (which returns its wall seconds) ``runs`` times: the fastest wall time and that run's CPU seconds
+    (on a shared machine the CPU is the steadier number)."""
+    best = None
+    for _ in range(runs):
+        c0 = _cpu_s()
+        wall = fn()
+        run = (wall, _cpu_s() - c0)
+        best = run if best is None or run[0] < best[0] else best
+    return best
+
+
 def _ratios(name: str, clip: Path, d: Path, res: dict) -> None:
-    """The default and accelerating against a transcode of ``clip`` (best of 2 each)."""
-    base = min(transcode(clip, d / "base.mp4") for _ in range(2))
-    floor = min(serial_floor(clip, d / "floor.mp4") for _ in range(2))
-    default = min(rsfix_correct(clip, d / "fixed.mp4") for _ in range(2))
-    linear = min(rsfix_correct(clip, d / "fixed_l.mp4", interp="linear") for _ in range(2))
-    acc = min(rsfix_correct(clip, d / "fixed_a.mp4", "accelerating") for _ in range(2))
-    print(f"  {name:14s} transcode {base:6.2f} s; serial floor {floor / base:.3f}x; default {default:6.2f} s "
-          f"({default / base:.3f}x; target <= 1.15 and <= the floor), --interp linear {linear / base:.3f}x, "
-          f"accelerating {acc / base:.3f}x (target <= 1.35)", flush=True)
-    res[name] = {"transcode_s": base, "floor_s": floor, "default_s": default, "linear_s": linear,
-                 "accelerating_s": acc}
+    """The default, the serial floor, linear and accelerating against a transcode of ``clip`` (best of 2 each):
+    wall-time ratios, and CPU ratios of the same runs."""
+    runs = {"transcode": lambda: transcode(clip, d / "base.mp4"), "floor": lambda: serial_floor(clip, d / "floor.mp4"),
+            "default": lambda: rsfix_correct(clip, d / "fixed.mp4"),
+            "linear": lambda: rsfix_correct(clip, d / "fixed_l.mp4", interp="linear"),
+            "accelerating": lambda: rsfix_correct(clip, d / "fixed_a.mp4", "accelerating")}
+    t = {k: best_of(fn) for k, fn in runs.items()}
+    (base, base_cpu), (default, default_cpu) = t["transcode"], t["default"]
+    print(f"  {name:14s} transcode {base:6.2f} s; serial floor {t['floor'][0] / base:.3f}x; default {default:6.2f} s "
+          f"({default / base:.3f}x; target <= 1.15 and <= the floor), --interp linear {t['linear'][0] / base:.3f}x, "
+          f"accelerating {t['accelerating'][0] / base:.3f}x (target <= 1.35)", flush=True)
+    print(f"  {'':14s} CPU: transcode {base_cpu:6.2f} s; floor {t['floor'][1] / base_cpu:.3f}x; default "
+          f"{default_cpu / base_cpu:.3f}x; linear {t['linear'][1] / base_cpu:.3f}x; accelerating "
+          f"{t['accelerating'][1] / base_cpu:.3f}x", flush=True)
+    res[name] = {f"{k}_s": v[0] for k, v in t.items()} | {f"{k}_cpu_s": v[1] for k, v in t.items()}
 
 
 def main() -> None:
