@@ -91,9 +91,12 @@ def _kernel_border(mode: int) -> int:
     return cv2.BORDER_REPLICATE if mode == cv2.BORDER_CONSTANT else mode
 
 
-def _packed_for(plane: np.ndarray, affines: list, width: int, mode: int) -> "_Packed | None":
-    """The plane packed for its clamped kernel (:class:`_Packed`) where the affines allow it, else None."""
-    return _Packed(plane, affines, width, _kernel_border(mode)) if _Packed.fits(plane, affines, width) else None
+def _packed_for(plane: np.ndarray, ranges, affines: list, width: int, mode: int):
+    """What :func:`_warp_plane` clamps with: the plane packed for its kernel with its ``ranges`` (:class:`_Packed`)
+    where the affines allow it, else the ``ranges`` (None: no clamp)."""
+    if ranges is None or not _Packed.fits(plane, affines, width):
+        return ranges
+    return _Packed(plane, ranges, affines, width, _kernel_border(mode))
 
 
 def _clamp(out: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -141,23 +144,22 @@ def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear"
     planes = [work] if chans <= 4 else [np.ascontiguousarray(work[:, :, c]) for c in range(chans)]
     clamped = _kernel(interp)[1]
     outs = [_warp_plane(p, affine, size, flags, mode, value[:1] if chans > 4 else value,
-                        _ranges(p, mode, border_value) if clamped else None,
-                        packed=_packed_for(p, [(affine, size[1])], size[0], mode) if clamped else None)
-            for p in planes]
+                        _packed_for(p, _ranges(p, mode, border_value) if clamped else None, [(affine, size[1])],
+                                    size[0], mode)) for p in planes]
     out = outs[0] if chans <= 4 else np.stack(outs, axis=2)
     if work.ndim == 3 and out.ndim == 2:
         out = out[:, :, None]
     return out.astype(image.dtype, copy=False)
 
 
-def _warp_plane(plane, affine, size, flags, mode, value, ranges=None, dst=None, packed=None):
+def _warp_plane(plane, affine, size, flags, mode, value, ranges=None, dst=None):
     """``cv2.warpAffine`` of one plane (up to 4 channels), clamped to each point's 2 x 2 neighbourhood's range
-    when ``ranges`` (:func:`_ranges` of the plane: the neighbourhood's min and max, read at the point's floor);
-    the kernel through ``packed`` (a :class:`_Packed` of the plane) where given."""
+    when ``ranges`` (:func:`_ranges` of the plane: the neighbourhood's min and max, read at the point's floor; or a
+    :class:`_Packed` of the plane, which holds them and warps the kernel packed)."""
     if ranges is None:
         return cv2.warpAffine(plane, affine, size, dst=dst, flags=flags, borderMode=mode, borderValue=value)
-    if packed is not None:
-        out = packed.warp(affine, size, flags, dst)
+    if isinstance(ranges, _Packed):
+        out, ranges = ranges.warp(affine, size, flags, dst), ranges.ranges
     else:
         out = cv2.warpAffine(plane, affine, size, dst=dst, flags=flags, borderMode=_kernel_border(mode),
                              borderValue=value)
@@ -184,6 +186,8 @@ class _Packed:
     Parameters
     ----------
     plane : ndarray of shape (H, W)
+    ranges : (lo, hi)
+        :func:`_ranges` of the plane, kept for the clamp.
     affines : list of ndarray of shape (2, 3)
         Every affine it will warp with (the bands' of :func:`warp_strips`), with their output heights.
     width : int
@@ -192,7 +196,8 @@ class _Packed:
         The kernel's border (:func:`_kernel_border`).
     """
 
-    def __init__(self, plane: np.ndarray, affines: list, width: int, mode: int) -> None:
+    def __init__(self, plane: np.ndarray, ranges, affines: list, width: int, mode: int) -> None:
+        self.ranges = ranges  # read unpacked: a nearest read moved by whole pixels moved whole rows' reads
         self.q = -(-width // PACK)
         self.width = width
         shifts = [m[0, 2] + m[0, 1] * np.array([0.0, h - 1.0]) for m, h in affines]
@@ -248,12 +253,11 @@ def warp_strips(image: np.ndarray, strips, *, interp: str = "linear", border: st
     for plane in planes:
         out = np.empty_like(plane)
         value = (border_value,) * (1 if plane.ndim == 2 else min(plane.shape[2], 4))
-        ranges = _ranges(plane, mode, border_value) if clamped else None
-        packed = None if not clamped else _packed_for(plane, [(np.asarray(m, np.float64), y1 - y0)
-                                                             for y0, y1, m in strips], w, mode)
+        ranges = _packed_for(plane, _ranges(plane, mode, border_value) if clamped else None,
+                             [(np.asarray(m, np.float64), y1 - y0) for y0, y1, m in strips], w, mode)
         for y0, y1, m in strips:
             band = _warp_plane(plane, np.asarray(m, np.float64), (w, y1 - y0), flags, mode, value, ranges,
-                               dst=out[y0:y1], packed=packed)
+                               dst=out[y0:y1])
             if not np.shares_memory(band, out):  # OpenCV wrote a new array instead of into the band
                 out[y0:y1] = band.reshape(out[y0:y1].shape)
         outs.append(out)
