@@ -231,10 +231,12 @@ def test_the_packed_sharp_warp_gives_the_plain_warps_output(monkeypatch, dtype, 
     kw = dict(border=border, border_value=16.0 * level)
     for interp in ("cubic-clamped", "lanczos"):
         packed = [warp_affine(plane, m, interp=interp, **kw) for m in affines]
-        bands = [(y0, min(150, y0 + 32), m + np.array([[0.0, 0.002 * y0, 0.1 * y0], [0.0, 0.0, 0.99 * y0]]))
-                 for y0, m in zip(range(0, 150, 32), affines * 2)]
+        bands = [(y0, min(150, y0 + 32), np.array([[1.0, 0.01 * k, 0.37 * k - 6.1 + 0.05 * y0],
+                                                    [0.0, 0.99, 0.99 * y0 + 2.3 - k]]))
+                 for k, y0 in enumerate(range(0, 150, 32))]
         packed_bands = warp_strips(plane, bands, interp=interp, **kw)
         assert all(sampling._Packed.fits(plane, [(m, 150)], 331) for m in affines)
+        assert sampling._Packed.fits(plane, [(m, y1 - y0) for y0, y1, m in bands], 331)
         with monkeypatch.context() as mp:
             _unpacked(mp)
             plain = [warp_affine(plane, m, interp=interp, **kw) for m in affines]
