@@ -15,9 +15,9 @@ edge).  The 2 x 2 ranges are an erosion and a dilation of the input, read at eac
 Speed, the same output (``tests/image/test_sampling.py``): OpenCV's cubic kernel is scalar code that costs about
 3 ns of set-up per output pixel and 4 ns per channel, so an affine that keeps the rows' scale and takes each output
 row from one source row (``M[0, 0] == 1``, ``M[1, 0] == 0``: the translation model, the path's bands) warps a plane as
-:data:`PACK` blocks of columns side by side in the channels of one image (:class:`_Packed`: the same fixed-point
-points, moved by whole blocks), 11 ms against 16 per 1080p plane; a remap reads an 8-bit plane's two ranges as one
-16-bit image (:func:`_read_ranges`).
+:data:`PACK` blocks of columns side by side in the channels of one image (:class:`_Packed`: the same points, moved
+by whole blocks; OpenCV's rounding of the moved offset changes a level at a few pixels), 11 ms against 16 per 1080p
+plane.
 """
 
 from __future__ import annotations
@@ -289,20 +289,9 @@ def _remap(work, map_x, map_y, flags, mode, border_value, clamped: bool):
     whole, frac = cv2.convertMaps(map_x, map_y, cv2.CV_16SC2)
     out = cv2.remap(work, whole, frac, flags, borderMode=_kernel_border(mode), borderValue=border_value)
     whole += np.int16(1)  # the ranges are of the input padded by one pixel
-    lo, hi = _read_ranges(_ranges(work, mode, border_value),
-                          lambda r, v: cv2.remap(r, whole, None, cv2.INTER_NEAREST, **_beyond(mode, v)), border_value)
+    lo, hi = (cv2.remap(r, whole, None, cv2.INTER_NEAREST, **_beyond(mode, border_value))
+              for r in _ranges(work, mode, border_value))
     return _clamp(out, lo, hi)
-
-
-def _read_ranges(ranges, read, border_value: float) -> tuple[np.ndarray, np.ndarray]:
-    """``ranges`` (lo, hi) each read by ``read(image, border_value)``; 8-bit planes' packed in one 16-bit image and
-    read once (a nearest read copies the values: the same result; a remap's read costs the same at 16 bits)."""
-    lo, hi = ranges
-    if lo.dtype != np.uint8 or lo.ndim != 2:
-        return read(lo, border_value), read(hi, border_value)
-    both = read(cv2.merge([lo, hi]).view(np.uint16)[:, :, 0], float(int(border_value) * 257))
-    lo, hi = cv2.split(both.view(np.uint8).reshape(*both.shape, 2))
-    return lo, hi
 
 
 #: Points per row of the maps :func:`sample_points` hands to ``cv2.remap`` (which takes maps below 32767 wide).
