@@ -19,7 +19,16 @@ import numpy as np
 from ..image.frame import Frame
 from ..image.sampling import outside, sample_points
 
-__all__ = ["phase_weight", "view_fractions", "combine_views"]
+__all__ = ["STRIP_ROWS", "phase_weight", "view_weight", "view_fractions", "blend_fractions", "combine_views"]
+
+
+#: Rows of the per-pixel weights computed at a time: a strip's temporaries stay in the CPU's cache, which makes
+#: the weights about twice as fast as whole-frame arrays at 1080p (the same numbers, pixel for pixel).
+STRIP_ROWS = 64
+
+
+def _strips(height: int) -> list[slice]:
+    return [slice(r, min(r + STRIP_ROWS, height)) for r in range(0, height, STRIP_ROWS)]
 
 
 def _weight(d, levels: float, floor_levels: float):
@@ -30,11 +39,14 @@ def _weight(d, levels: float, floor_levels: float):
     return w.astype(np.float32)
 
 
-def _agreement(luma: np.ndarray, own_luma: np.ndarray, levels: float, floor_levels: float = 0.0) -> np.ndarray:
+def _agreement(luma: np.ndarray, own_luma: np.ndarray, levels: float, floor_levels: float = 0.0,
+               table: np.ndarray | None = None) -> np.ndarray:
     """A neighbour's weight from d, the luma difference of its view and the own one (:func:`view_fractions`);
-    8-bit lumas through a table of the 256 d."""
+    8-bit lumas through ``table``, the weights of the 256 d (made here if not given)."""
     if luma.dtype == np.uint8 and own_luma.dtype == np.uint8:
-        return cv2.LUT(cv2.absdiff(luma, own_luma), _weight(np.arange(256, dtype=np.float32), levels, floor_levels))
+        if table is None:
+            table = _weight(np.arange(256, dtype=np.float32), levels, floor_levels)
+        return cv2.LUT(cv2.absdiff(luma, own_luma), table)
     return _weight(np.abs(luma.astype(np.float32) - own_luma.astype(np.float32)), levels, floor_levels)
 
 
@@ -51,6 +63,23 @@ def phase_weight(map_x: np.ndarray, map_y: np.ndarray, strength: float) -> np.nd
         f += np.float32(1.0 - strength)
         out = f if out is None else cv2.multiply(out, f, dst=out)
     return out.astype(np.float32, copy=False)
+
+
+def view_weight(map_x: np.ndarray, map_y: np.ndarray, strength: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """A view's pixels whose source is inside the frame (bool, ``~outside``) and its base weight: that as 0 or 1,
+    times the :func:`phase_weight` of ``strength`` (> 0; float32); strip by strip (:data:`STRIP_ROWS`)."""
+    h, w = map_x.shape
+    inside, base = np.empty((h, w), bool), np.empty((h, w), np.float32)
+    for r in _strips(h):
+        mx, my = map_x[r], map_y[r]
+        np.logical_not(outside(mx, my, (h, w)), out=inside[r])
+        if strength > 0:
+            p = phase_weight(mx, my, strength)
+            p *= inside[r]
+            base[r] = p
+        else:
+            base[r] = inside[r]
+    return inside, base
 
 
 def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float | None, *,
@@ -90,25 +119,34 @@ def view_fractions(own_luma: np.ndarray, own_map, views, agreement_levels: float
         (:func:`rsfix.image.sampling.mix_images`), in order.
     """
     own_in, views_in = inside if inside is not None else (~outside(*own_map), [~outside(*m) for _, m in views])
-    total = own_in.astype(np.float32)
     own_phase, view_phases = phases if phases is not None else (None, [None] * len(views))
-    if own_phase is not None:
-        total *= own_phase
-    fractions = []
-    for (luma, _), view_in, phase in zip(views, views_in, view_phases):
-        if agreement_levels is None:
-            wk = (view_in & ~own_in).astype(np.float32)
-        else:  # in place: a full-size float array less each (33 MB at 4K)
-            wk = _agreement(luma, own_luma, agreement_levels, floor_levels)
-            np.copyto(wk, np.float32(1.0), where=~own_in)
-            wk *= view_in
-        if phase is not None:
-            wk *= phase
-        total += wk
-        # every weight is >= 0, so total >= wk: where total is 0, so is wk (and the fraction)
-        frac = np.maximum(total, np.float32(1e-30))
-        np.divide(wk, frac, out=frac)
-        fractions.append(frac)
+    bases = [np.asarray(m, bool).astype(np.float32) if p is None else p * np.asarray(m, bool)
+             for m, p in zip([own_in, *views_in], [own_phase, *view_phases])]
+    return blend_fractions(own_luma, [luma for luma, _ in views], np.asarray(own_in, bool), bases, agreement_levels,
+                           floor_levels)
+
+
+def blend_fractions(own_luma: np.ndarray, lumas, own_in: np.ndarray, bases, agreement_levels: float | None,
+                    floor_levels: float = 0.0) -> list[np.ndarray]:
+    """:func:`view_fractions` from each view's base weight (:func:`view_weight`: the own view's first), strip by
+    strip (:data:`STRIP_ROWS`); ``own_in`` the own view's pixels inside the frame (bool)."""
+    h, w = own_in.shape
+    table = None if agreement_levels is None else \
+        _weight(np.arange(256, dtype=np.float32), agreement_levels, floor_levels)
+    fractions = [np.empty((h, w), np.float32) for _ in lumas]
+    for r in _strips(h):
+        missed = ~own_in[r]
+        total = bases[0][r].copy()
+        for luma, base, frac in zip(lumas, bases[1:], fractions):
+            if agreement_levels is None:
+                wk = missed.astype(np.float32)
+            else:  # in place: a float array less each
+                wk = _agreement(luma[r], own_luma[r], agreement_levels, floor_levels, table)
+                np.copyto(wk, np.float32(1.0), where=missed)
+            wk *= base[r]
+            total += wk
+            # every weight is >= 0, so total >= wk: where total is 0, so is wk (and the fraction)
+            np.divide(wk, np.maximum(total, np.float32(1e-30)), out=frac[r])
     return fractions
 
 
@@ -136,22 +174,19 @@ def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float 
     if agreement_levels is None and fill is not None:
         return _fill_views(frame, maps, neighbours, sample, fill)
     own_map = _made(maps.pop(0))
-    own, own_in = sample(frame, *own_map), ~outside(*own_map)
-    phases = (phase_weight(*own_map, phase_strength), []) if phase_strength > 0 else None
+    own = sample(frame, *own_map)
+    own_in, own_base = view_weight(*own_map, phase_strength)
     del own_map
-    views, views_in = [], []
+    views, bases = [], [own_base]
     for neighbour in neighbours:
         nmap = _made(maps.pop(0))
-        view_in = ~outside(*nmap)
+        view_in, base = view_weight(*nmap, phase_strength)
         if agreement_levels is None and (own_in | ~view_in).all():
             continue
         views.append(sample(neighbour, *nmap))
-        views_in.append(view_in)
-        if phases is not None:
-            phases[1].append(phase_weight(*nmap, phase_strength))
+        bases.append(base)
         del nmap
-    fractions = view_fractions(own.luma, None, [(v.luma, None) for v in views], agreement_levels,
-                               inside=(own_in, views_in), phases=phases, floor_levels=floor_levels)
+    fractions = blend_fractions(own.luma, [v.luma for v in views], own_in, bases, agreement_levels, floor_levels)
     out = own
     for view, frac in zip(views, fractions):
         if frac.any():
