@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import InputError
 from ..image.sampling import outside, pixel_grid
 from .rigid import fit_rigid_motion, rigid_velocity
-from .velocity import flow_velocities
+from .velocity import finite_vectors, flow_velocities
 
 __all__ = ["both_sides", "check_both_sides", "rigid_change", "accelerating_velocity"]
 
@@ -58,7 +58,7 @@ def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: 
     change = np.zeros(velocity.shape, np.float32)
     count = np.zeros((h, w), np.float32)
     for n, v in zip(flows, constants):
-        ok = reliable & np.isfinite(v).all(axis=2)
+        ok = reliable & finite_vectors(v)
         d = rigid_velocity(n.flow, n.dt_s, row_time_s, anchor_row, motion, constant=v) - v
         change += np.where(ok[..., None], d, 0)
         count += ok

@@ -26,7 +26,7 @@ from .settings import DenseSettings, dense_settings
 from .working import WorkingGrid, working_level, working_luma, working_settings
 
 __all__ = ["NeighbourFlow", "VelocityField", "velocity_from_flow", "flow_velocities", "measure_flows",
-           "velocity_from_flows", "velocity_field", "resample_velocity"]
+           "velocity_from_flows", "velocity_field", "resample_velocity", "finite_vectors"]
 
 
 #: Side of the box (working pixels) over which a flow's matching error is taken (``DenseSettings.mismatch_ratio``).
@@ -167,6 +167,12 @@ def _fill(v: np.ndarray, reliable: np.ndarray, sigma: float, global_velocity) ->
     return np.where(reliable[..., None], v, fill).astype(np.float32), far
 
 
+def finite_vectors(v: np.ndarray) -> np.ndarray:
+    """Where both components of a (..., 2) field are finite: ``np.isfinite(v).all(axis=-1)``, 30 times faster (numpy
+    reduces a last axis of 2 slowly: 2.5 ms against 0.08 ms at 480 x 270)."""
+    return np.isfinite(v[..., 0]) & np.isfinite(v[..., 1])
+
+
 def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_velocity=None) -> VelocityField:
     """The frame's :class:`VelocityField` from its measured :class:`NeighbourFlow` s.
 
@@ -191,7 +197,7 @@ def velocity_from_flows(flows, row_time_s: float, *, quality="balanced", global_
         masked = checked or matched is not None  # ok may be 0 somewhere
         if matched is not None:
             ok *= matched[k]
-        finite = np.isfinite(v).all(axis=2)  # a flow no velocity explains is not evidence
+        finite = finite_vectors(v)  # a flow no velocity explains is not evidence
         if finite.all() and not masked:
             acc += v
         else:
