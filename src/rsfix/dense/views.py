@@ -187,11 +187,10 @@ def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float 
         bases.append(base)
         del nmap
     fractions = blend_fractions(own.luma, [v.luma for v in views], own_in, bases, agreement_levels, floor_levels)
-    out = own
-    for view, frac in zip(views, fractions):
-        if frac.any():
-            out = out.mix(frac, view)
-    return out
+    used = [(view, frac) for view, frac in zip(views, fractions) if frac.any()]
+    if not used:
+        return own
+    return own.blend([f for _, f in used], [v for v, _ in used])  # one pass per plane, rounded once
 
 
 def _map_at(m):

@@ -26,7 +26,7 @@ from ..image.sampling import (
 )
 from ..options import Interpolation
 
-__all__ = ["Frame", "YuvFrame", "RgbFrame", "plane_array", "rgb_to_yuv420"]
+__all__ = ["Frame", "YuvFrame", "RgbFrame", "plane_array", "rgb_to_yuv420", "blend_planes"]
 
 
 class Frame(Protocol):
@@ -52,6 +52,8 @@ class Frame(Protocol):
 
     def mix(self, fraction: np.ndarray, other) -> "Frame": ...
 
+    def blend(self, fractions, others) -> "Frame": ...
+
     def fill(self, other, map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
              border: str) -> "Frame": ...
 
@@ -60,6 +62,31 @@ def plane_array(plane, dtype=np.uint8) -> np.ndarray:
     """A (height, width) view of a PyAV plane (line padding stripped); uint16 for high bit depths."""
     itemsize = np.dtype(dtype).itemsize
     return np.frombuffer(plane, dtype).reshape(plane.height, plane.line_size // itemsize)[:, :plane.width]
+
+
+#: Rows :func:`blend_planes` mixes at a time: its float temporaries stay in the CPU's cache.
+BLEND_ROWS = 64
+
+
+def blend_planes(plane: np.ndarray, others, fractions) -> np.ndarray:
+    """``plane`` mixed toward each of ``others`` in turn, ``x + f (other - x)`` with its fraction ``f`` (of the
+    planes' leading shape), as chained :func:`rsfix.image.sampling.mix_images` are, but in float32 throughout and
+    rounded once (integers; within 1 level of the chain, which rounds after each mix), strip by strip."""
+    out = np.empty_like(plane)
+    info = np.iinfo(plane.dtype) if np.issubdtype(plane.dtype, np.integer) else None
+    for r0 in range(0, plane.shape[0], BLEND_ROWS):
+        r = slice(r0, r0 + BLEND_ROWS)
+        x = plane[r].astype(np.float32)
+        for other, f in zip(others, fractions):
+            d = other[r].astype(np.float32)
+            d -= x
+            d *= f[r] if f.ndim == plane.ndim else f[r][..., None]
+            x += d
+        if info is not None:
+            np.rint(x, out=x)
+            np.clip(x, info.min, info.max, out=x)
+        out[r] = x
+    return out
 
 
 @dataclass(frozen=True)
@@ -187,6 +214,18 @@ class YuvFrame:
         return self._new(mix_images(self.y, other.y, fraction), mix_images(self.u, other.u, fc),
                          mix_images(self.v, other.v, fc), a)
 
+    def blend(self, fractions, others) -> "YuvFrame":
+        """:meth:`mix` with each of ``others`` in turn (its fraction on the luma grid), each plane in one pass
+        (:func:`blend_planes`)."""
+        hc, wc = self.u.shape
+        fcs = [f if (hc, wc) == f.shape else cv2.resize(f.astype(np.float32), (wc, hc), interpolation=cv2.INTER_AREA)
+               for f in fractions]
+        alpha = self.a is not None and all(o.a is not None for o in others)
+        a = blend_planes(self.a, [o.a for o in others], fractions) if alpha else None
+        return self._new(blend_planes(self.y, [o.y for o in others], fractions),
+                         blend_planes(self.u, [o.u for o in others], fcs),
+                         blend_planes(self.v, [o.v for o in others], fcs), a)
+
     def fill(self, other: "YuvFrame", map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
              border: str) -> "YuvFrame":
         """``self.mix(f, other.warp_map(map_x, map_y))`` for a fraction ``f`` that is ``fraction`` at the flat luma
@@ -305,6 +344,11 @@ class RgbFrame:
     def mix(self, fraction: np.ndarray, other: "RgbFrame") -> "RgbFrame":
         """``self + fraction (other - self)`` per pixel."""
         return RgbFrame(mix_images(self.image, other.image, fraction), self.time_s, self.pts, self.name)
+
+    def blend(self, fractions, others) -> "RgbFrame":
+        """:meth:`mix` with each of ``others`` in turn, in one pass (:func:`blend_planes`)."""
+        return RgbFrame(blend_planes(self.image, [o.image for o in others], fractions), self.time_s, self.pts,
+                        self.name)
 
     def fill(self, other: "RgbFrame", map_at, index: np.ndarray, fraction: np.ndarray, *, interp: str,
              border: str) -> "RgbFrame":
