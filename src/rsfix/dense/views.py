@@ -170,6 +170,9 @@ def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float 
     :class:`rsfix.dense.maps.LazyMap`); the result is the same but for the maps' interpolation (at 1080p the
     pixels are about 0.5 % of the frame).  ``phase_strength`` > 0 weights the blended views by their
     :func:`phase_weight`, ``floor_levels`` > 0 leaves out the views that agree to within it (:func:`view_fractions`).
+    With ``agreement_levels`` the views are mixed in by ``Frame.blend`` (one pass, rounded once: within 1 level of
+    mixing them in one after the other); the weights are computed in strips (:func:`view_weight`,
+    :func:`blend_fractions`).
     """
     if agreement_levels is None and fill is not None:
         return _fill_views(frame, maps, neighbours, sample, fill)
@@ -188,9 +191,12 @@ def combine_views(frame: Frame, maps: list, neighbours, agreement_levels: float 
         del nmap
     fractions = blend_fractions(own.luma, [v.luma for v in views], own_in, bases, agreement_levels, floor_levels)
     used = [(view, frac) for view, frac in zip(views, fractions) if frac.any()]
-    if not used:
-        return own
-    return own.blend([f for _, f in used], [v for v, _ in used])  # one pass per plane, rounded once
+    if agreement_levels is not None and used:  # blended everywhere: one pass per plane, rounded once
+        return own.blend([f for _, f in used], [v for v, _ in used])
+    out = own  # only the pixels the own view missed: mixed there alone, as the fill path does (the same output)
+    for view, frac in used:
+        out = out.mix(frac, view)
+    return out
 
 
 def _map_at(m):
