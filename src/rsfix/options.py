@@ -59,12 +59,19 @@ class Interpolation(Vocabulary):
 
     NEAREST, LINEAR, CUBIC = "nearest", "linear", "cubic"
     CUBIC_CLAMPED, LANCZOS = "cubic-clamped", "lanczos"
+    CUBIC_PHASE = "cubic-phase"
 
     @property
     def is_clamped(self) -> bool:
         """The kernel's result is clamped to the range of the 2 x 2 pixels around each point (no overshoot, so no
-        halo): ``cubic-clamped`` (bicubic) and ``lanczos`` (Lanczos, 8 x 8 taps)."""
-        return self in (Interpolation.CUBIC_CLAMPED, Interpolation.LANCZOS)
+        halo): ``cubic-clamped`` (bicubic), ``cubic-phase`` (the same, then sharpened by each pixel's sampling phase,
+        :mod:`rsfix.image.phase`) and ``lanczos`` (Lanczos, 8 x 8 taps)."""
+        return self in (Interpolation.CUBIC_CLAMPED, Interpolation.CUBIC_PHASE, Interpolation.LANCZOS)
+
+    @property
+    def is_phase_sharpened(self) -> bool:
+        """The warped planes are sharpened by each pixel's sampling phase (:mod:`rsfix.image.phase`)."""
+        return self is Interpolation.CUBIC_PHASE
 
 
 class Border(Vocabulary):

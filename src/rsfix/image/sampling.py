@@ -27,6 +27,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..options import BORDERS, Interpolation, check_choice
+from .phase import affine_gains, map_gains, sharpen_phase
 
 __all__ = ["pixel_grid", "outside", "warp_affine", "warp_strips", "remap_image", "mix_images", "fill_points",
            "fill_mapped", "sample_points"]
@@ -34,6 +35,7 @@ __all__ = ["pixel_grid", "outside", "warp_affine", "warp_strips", "remap_image",
 #: Interpolation -> OpenCV's kernel (clamped where :attr:`rsfix.options.Interpolation.is_clamped`).
 _CV_INTERP = {Interpolation.NEAREST: cv2.INTER_NEAREST, Interpolation.LINEAR: cv2.INTER_LINEAR,
               Interpolation.CUBIC: cv2.INTER_CUBIC, Interpolation.CUBIC_CLAMPED: cv2.INTER_CUBIC,
+              Interpolation.CUBIC_PHASE: cv2.INTER_CUBIC,
               Interpolation.LANCZOS: cv2.INTER_LANCZOS4}
 _CV_BORDER = dict(zip(BORDERS, (cv2.BORDER_CONSTANT, cv2.BORDER_REPLICATE, cv2.BORDER_REFLECT_101)))
 _CV_DTYPES = (np.uint8, np.uint16, np.int16, np.float32, np.float64)
@@ -63,6 +65,27 @@ def _kernel(interp: str) -> tuple[int, bool]:
 
 
 _BOX = np.ones((2, 2), np.uint8)
+
+
+def _sharpened(interp: str) -> bool:
+    """Whether ``interp``'s warps are sharpened by each pixel's phase (:mod:`rsfix.image.phase`)."""
+    return check_choice(interp, Interpolation, "interpolation").is_phase_sharpened
+
+
+def _sharpen(out: np.ndarray, gains: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """:func:`rsfix.image.phase.sharpen_phase` of every channel of ``out`` (2-D or 3-D)."""
+    if out.ndim == 2:
+        return sharpen_phase(out, *gains)
+    return np.stack([sharpen_phase(np.ascontiguousarray(out[:, :, c]), *gains) for c in range(out.shape[2])],
+                    axis=2)
+
+
+def _strip_gains(strips, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """The phase gains of a band-by-band warp's output (:func:`rsfix.image.phase.affine_gains` per band)."""
+    parts = [affine_gains(m, (w, y1 - y0)) for y0, y1, m in sorted(strips, key=lambda s: s[0])]
+    full = any(g.shape[1] > 1 for gx, gy in parts for g in (gx, gy))
+    fit = (lambda g: np.broadcast_to(g, (g.shape[0], w))) if full else (lambda g: g)
+    return tuple(np.concatenate([fit(p[k]) for p in parts]) for k in (0, 1))
 
 
 def _ranges(work: np.ndarray, mode: int, border_value: float) -> tuple[np.ndarray, np.ndarray]:
@@ -149,6 +172,8 @@ def warp_affine(image: np.ndarray, affine: np.ndarray, *, interp: str = "linear"
     out = outs[0] if chans <= 4 else np.stack(outs, axis=2)
     if work.ndim == 3 and out.ndim == 2:
         out = out[:, :, None]
+    if _sharpened(interp):
+        out = _sharpen(out, affine_gains(affine, size))
     return out.astype(image.dtype, copy=False)
 
 
@@ -262,6 +287,8 @@ def warp_strips(image: np.ndarray, strips, *, interp: str = "linear", border: st
                 out[y0:y1] = band.reshape(out[y0:y1].shape)
         outs.append(out)
     out = outs[0] if len(outs) == 1 else np.stack(outs, axis=2)
+    if _sharpened(interp):
+        out = _sharpen(out, _strip_gains(strips, w))
     return out.astype(image.dtype, copy=False)
 
 
@@ -277,6 +304,8 @@ def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, inte
     out = _remap(work, map_x, map_y, flags, mode, border_value, _kernel(interp)[1])
     if img.ndim == 3 and out.ndim == 2:
         out = out[:, :, None]
+    if _sharpened(interp):
+        out = _sharpen(out, map_gains(map_x, map_y))
     return out.astype(img.dtype, copy=False)
 
 

@@ -1,0 +1,90 @@
+"""Phase-compensated sharpening: the detail a cubic kernel takes, given back by each output pixel's sampling phase.
+
+A sample at a whole pixel keeps the input's detail; one half-way between pixels through bicubic keeps about 0.7
+of its Laplacian energy per axis, so a warp whose sub-pixel phase changes with each frame's motion makes a clip
+breathe (``docs/sharpness.md``).  After the warp, each pixel gets ``g(fx) d_x + g(fy) d_y``, with ``d_x = 2 w -
+w[x - 1] - w[x + 1]`` (and ``d_y`` down the columns) of the warped plane ``w``, ``f`` the fraction of a pixel its
+source point lies at and ``g(f) = GAIN (4 f (1 - f))^2``: 0 on a pixel, :data:`GAIN` half-way.  The result is
+clamped to the 3 x 3 range of ``w`` around the pixel, so it adds no halo.
+
+Convention: phases are those of the inverse map (output pixel -> input point, :mod:`rsfix.image.sampling`).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+__all__ = ["GAIN", "phase_gain", "affine_gains", "map_gains", "sharpen_phase"]
+
+#: The gain half-way between pixels (tuned on a Carla truth frame, ``carla_town05`` ``gs_5_f``, area-rendered
+#: at quarter and half-pixel shifts: the PSNR peak of a half-pixel shift; ``docs/sharpness.md``).
+GAIN = 0.1
+
+_BOX3 = np.ones((3, 3), np.uint8)
+_DX = np.array([[-1.0, 2.0, -1.0]], np.float32)
+
+
+def phase_gain(coord: np.ndarray) -> np.ndarray:
+    """``GAIN (4 f (1 - f))^2`` of the fraction ``f`` of ``coord`` (float32, the shape of ``coord``)."""
+    f = np.asarray(coord, np.float64)
+    f = f - np.floor(f)
+    q = 4.0 * f * (1.0 - f)
+    return (GAIN * q * q).astype(np.float32)
+
+
+def affine_gains(affine: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The x and y gains of an affine's output pixels (``size`` (width, height)): of shape (H, 1) where the
+    phase is the same along each row (``M[0, 0]`` a whole number, ``M[1, 0] == 0``: the translation model's
+    affines), else (H, W)."""
+    m = np.asarray(affine, np.float64)
+    w, h = size
+    y = np.arange(h, dtype=np.float64)[:, None]
+    x = np.arange(w, dtype=np.float64)[None, :]
+    row_x = m[0, 0] == np.round(m[0, 0])
+    gx = phase_gain(m[0, 1] * y + m[0, 2] if row_x else m[0, 0] * x + m[0, 1] * y + m[0, 2])
+    gy = phase_gain(m[1, 1] * y + m[1, 2] if m[1, 0] == 0 else m[1, 0] * x + m[1, 1] * y + m[1, 2])
+    return gx, gy
+
+
+def map_gains(map_x: np.ndarray, map_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The x and y gains of a per-pixel inverse map."""
+    return phase_gain(map_x), phase_gain(map_y)
+
+
+def sharpen_phase(plane: np.ndarray, gain_x: np.ndarray, gain_y: np.ndarray) -> np.ndarray:
+    """``plane`` (a warped 2-D plane) plus ``gain_x d_x + gain_y d_y``, clamped to its 3 x 3 range and rounded to
+    its dtype.
+
+    Parameters
+    ----------
+    plane : ndarray of shape (H, W)
+    gain_x, gain_y : ndarray of shape (H, 1) or (H, W)
+        :func:`affine_gains` or :func:`map_gains`.
+
+    Returns
+    -------
+    ndarray
+        Same shape and dtype as ``plane``; where both gains are 0, ``plane`` itself.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.arange(16, dtype=np.uint8).reshape(4, 4) * 10
+    >>> bool((sharpen_phase(p, np.zeros((4, 1), np.float32), np.zeros((4, 1), np.float32)) == p).all())
+    True
+    """
+    wf = plane.astype(np.float32)
+    dx = cv2.filter2D(wf, -1, _DX, borderType=cv2.BORDER_REPLICATE)
+    dy = cv2.filter2D(wf, -1, _DX.T, borderType=cv2.BORDER_REPLICATE)
+    dx *= gain_x
+    dy *= gain_y
+    dx += dy
+    dx += wf
+    lo = cv2.erode(plane, _BOX3, borderType=cv2.BORDER_REPLICATE)
+    hi = cv2.dilate(plane, _BOX3, borderType=cv2.BORDER_REPLICATE)
+    if np.issubdtype(plane.dtype, np.integer):
+        np.rint(dx, out=dx)
+    np.maximum(dx, lo.astype(np.float32), out=dx)
+    np.minimum(dx, hi.astype(np.float32), out=dx)
+    return dx.astype(plane.dtype)
