@@ -19,7 +19,7 @@ __all__ = ["GAIN", "phase_gain", "affine_gains", "map_gains", "sharpen_phase"]
 
 #: The gain half-way between pixels (tuned on a Carla truth frame, ``carla_town05`` ``gs_5_f``, area-rendered
 #: at quarter and half-pixel shifts: the PSNR peak of a half-pixel shift; ``docs/sharpness.md``).
-GAIN = 0.1
+GAIN = 0.05
 
 _BOX3 = np.ones((3, 3), np.uint8)
 _DX = np.array([[-1.0, 2.0, -1.0]], np.float32)
