@@ -85,8 +85,8 @@ def test_bands_take_each_bands_phase():
     out = warp_strips(plane, bands, interp="cubic-phase")
     for y0, y1, m in bands:
         band = warp_affine(plane, m, interp="cubic-phase", size=(80, y1 - y0))
-        # the band's own warp sharpens its edge rows against its own border, the strips against the next band
-        assert np.array_equal(out[y0 + 1:y1 - 1], band[1:-1])
+        # the band's own warp sharpens its 2 edge rows against its own border, the strips against the next band
+        assert np.array_equal(out[y0 + 2:y1 - 2], band[2:-2])
 
 
 def test_gains_per_row_for_the_translation_model():

@@ -2,10 +2,14 @@
 
 A sample at a whole pixel keeps the input's detail; one half-way between pixels through bicubic keeps about 0.7
 of its Laplacian energy per axis, so a warp whose sub-pixel phase changes with each frame's motion makes a clip
-breathe (``docs/sharpness.md``).  After the warp, each pixel gets ``g(fx) d_x + g(fy) d_y``, with ``d_x = 2 w -
-w[x - 1] - w[x + 1]`` (and ``d_y`` down the columns) of the warped plane ``w``, ``f`` the fraction of a pixel its
-source point lies at and ``g(f) = GAIN (4 f (1 - f))^2``: 0 on a pixel, :data:`GAIN` half-way.  The result is
-clamped to the 3 x 3 range of ``w`` around the pixel, so it adds no halo.
+breathe (``docs/sharpness.md``).  After the warp, each pixel gets ``g(fx) d_x + g(fy) d_y``, with ``d_x`` the
+fourth difference ``(w[x - 2] - 4 w[x - 1] + 6 w - 4 w[x + 1] + w[x + 2]) / 4`` (and ``d_y`` down the columns) of
+the warped plane ``w``, ``f`` the fraction of a pixel its source point lies at and ``g(f) = GAIN (4 f (1 -
+f))^2``: 0 on a pixel, :data:`GAIN` half-way.  The fourth difference's response, ``4 sin^4(omega / 2)``, is
+small where the kernel loses little (smooth content: ``omega^4``) and largest near the Nyquist frequency, where the
+cubic loses most; a second difference (an unsharp mask) over-sharpens the middle frequencies (lower PSNR against
+truths rendered without interpolation, ``docs/sharpness.md``).  The result is clamped to the 3 x 3 range of ``w``
+around the pixel, so it adds no halo.
 
 Convention: phases are those of the inverse map (output pixel -> input point, :mod:`rsfix.image.sampling`).
 """
@@ -17,20 +21,24 @@ import numpy as np
 
 __all__ = ["GAIN", "phase_gain", "affine_gains", "map_gains", "sharpen_phase"]
 
-#: The gain half-way between pixels (tuned on a Carla truth frame, ``carla_town05`` ``gs_5_f``, area-rendered
-#: at quarter and half-pixel shifts: the PSNR peak of a half-pixel shift; ``docs/sharpness.md``).
-GAIN = 0.05
+#: The gain half-way between pixels (tuned on a Carla truth frame, ``carla_town05`` ``gs_5_f``, area-averaged 4x
+#: at quarter and half-pixel shifts: about the PSNR peak of the half-pixel shifts; ``docs/sharpness.md``).
+GAIN = 0.15
 
 _BOX3 = np.ones((3, 3), np.uint8)
-_DX = np.array([[-1.0, 2.0, -1.0]], np.float32)
+_DX = np.array([[1.0, -4.0, 6.0, -4.0, 1.0]], np.float32) / 4
 
 
 def phase_gain(coord: np.ndarray) -> np.ndarray:
     """``GAIN (4 f (1 - f))^2`` of the fraction ``f`` of ``coord`` (float32, the shape of ``coord``)."""
-    f = np.asarray(coord, np.float64)
-    f = f - np.floor(f)
-    q = 4.0 * f * (1.0 - f)
-    return (GAIN * q * q).astype(np.float32)
+    c = np.asarray(coord)
+    f = c - np.floor(c)  # in the coordinates' own precision, then float32
+    f = f.astype(np.float32, copy=False)
+    q = 1.0 - f
+    q *= f
+    q *= q
+    q *= np.float32(16.0 * GAIN)
+    return q
 
 
 def affine_gains(affine: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
@@ -40,11 +48,13 @@ def affine_gains(affine: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray,
     m = np.asarray(affine, np.float64)
     w, h = size
     y = np.arange(h, dtype=np.float64)[:, None]
-    x = np.arange(w, dtype=np.float64)[None, :]
-    row_x = m[0, 0] == np.round(m[0, 0])
-    gx = phase_gain(m[0, 1] * y + m[0, 2] if row_x else m[0, 0] * x + m[0, 1] * y + m[0, 2])
-    gy = phase_gain(m[1, 1] * y + m[1, 2] if m[1, 0] == 0 else m[1, 0] * x + m[1, 1] * y + m[1, 2])
-    return gx, gy
+    x = np.arange(w, dtype=np.float32)[None, :]
+
+    def coords(k: int, along_rows: bool) -> np.ndarray:
+        rows = m[k, 1] * y + m[k, 2]  # float64, then float32 across the row (1e-4 px at 2000)
+        return rows if along_rows else np.float32(m[k, 0]) * x + rows.astype(np.float32)
+
+    return phase_gain(coords(0, m[0, 0] == np.round(m[0, 0]))), phase_gain(coords(1, m[1, 0] == 0))
 
 
 def map_gains(map_x: np.ndarray, map_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
