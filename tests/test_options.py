@@ -175,6 +175,7 @@ def test_corrected_by():
     assert not CorrectedBy.UNKNOWN and CorrectedBy.UNCORRECTED == "none"
 
 
-def test_the_default_kernel_is_clamped_cubic_and_says_so():
-    assert WarpOptions().interp is Interpolation.CUBIC_CLAMPED
-    assert [i.value for i in Interpolation if i.is_clamped] == ["cubic-clamped", "lanczos"]
+def test_the_default_kernel_is_phase_sharpened_clamped_cubic_and_says_so():
+    assert WarpOptions().interp is Interpolation.CUBIC_PHASE
+    assert [i.value for i in Interpolation if i.is_clamped] == ["cubic-clamped", "lanczos", "cubic-phase"]
+    assert [i.value for i in Interpolation if i.is_phase_sharpened] == ["cubic-phase"]

@@ -303,7 +303,7 @@ class WarpOptions:
     """How the corrected image is sampled: ``interp`` an :class:`Interpolation`, ``border`` a :class:`Border`
     (or their words)."""
 
-    interp: Interpolation = Interpolation.CUBIC_CLAMPED
+    interp: Interpolation = Interpolation.CUBIC_PHASE
     border: Border = Border.REPLICATE
 
     def __post_init__(self) -> None:

@@ -47,7 +47,7 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     assert "seq_c" in err and "seq_d" in err and "Traceback" not in err
     doc = json.loads(out)
     assert doc["settings"] == {"readout_fraction": 1.0, "model": "both", "quality": "best", "trajectory": "constant",
-                               "fov_deg": None, "interp": "cubic-clamped"}
+                               "fov_deg": None, "interp": "cubic-phase"}
     assert [(s["name"], s["truth"]) for s in doc["sequences"]] == [("seq_a", "gs_1"), ("seq_b", "gs_1_m"),
                                                                     ("seq_b", "gs_1_f")]
     assert set(doc["mean"]) == {"psnr_raw", "psnr_global", "ssim_raw", "ssim_global", "psnr_dense",

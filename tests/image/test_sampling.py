@@ -15,7 +15,7 @@ from rsfix.evaluate.quality import sharpness_kept
 from rsfix.sim.demo import sample_image
 from rsfix.image.sampling import outside, pixel_grid, remap_image, sample_points, warp_affine, warp_strips
 
-INTERPS = ("nearest", "linear", "cubic", "cubic-clamped", "lanczos")
+INTERPS = ("nearest", "linear", "cubic", "cubic-clamped", "cubic-phase", "lanczos")
 IDENTITY = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 IMG = textured((60, 80), seed=4)  # uint8 RGB
 DX, DY = 7, -4                    # output (x, y) reads input (x + 7, y - 4)
@@ -91,7 +91,7 @@ def test_pixel_grid_is_the_identity_map():
 def test_remap_identity_is_exact(interp):
     """Exact for uint8, uint16, float32 and small integers; float64 is sampled in float32 (relative 6e-8)."""
     for img in _variants():
-        if img.ndim == 3 and img.shape[2] > 4 and interp in ("cubic", "cubic-clamped", "lanczos"):
+        if img.ndim == 3 and img.shape[2] > 4 and interp in ("cubic", "cubic-clamped", "cubic-phase", "lanczos"):
             continue  # OpenCV's cubic and Lanczos remaps take at most 4 channels (reported, not tested here)
         out = remap_image(img, *pixel_grid(*img.shape[:2]), interp=interp)
         assert out.dtype == img.dtype and out.shape == img.shape, (img.dtype, img.shape, out.shape)

@@ -21,9 +21,10 @@ import numpy as np
 
 __all__ = ["GAIN", "phase_gain", "affine_gains", "map_gains", "sharpen_phase"]
 
-#: The gain half-way between pixels (tuned on a Carla truth frame, ``carla_town05`` ``gs_5_f``, area-averaged 4x
-#: at quarter and half-pixel shifts: about the PSNR peak of the half-pixel shifts; ``docs/sharpness.md``).
-GAIN = 0.15
+#: The gain half-way between pixels.  On a Carla truth frame (``carla_town05`` ``gs_5_f``) area-averaged 4x, shifted
+#: by a quarter and half a pixel, PSNR peaks at 0.15-0.2; 0.1 keeps the shared pairs' PSNR within 0.1 dB
+#: (``docs/sharpness.md``).
+GAIN = 0.1
 
 _BOX3 = np.ones((3, 3), np.uint8)
 _DX = np.array([[1.0, -4.0, 6.0, -4.0, 1.0]], np.float32) / 4
@@ -84,7 +85,10 @@ def sharpen_phase(plane: np.ndarray, gain_x: np.ndarray, gain_y: np.ndarray) -> 
     >>> bool((sharpen_phase(p, np.zeros((4, 1), np.float32), np.zeros((4, 1), np.float32)) == p).all())
     True
     """
-    wf = plane.astype(np.float32)
+    if not (gain_x.any() or gain_y.any()):
+        return plane
+    work = np.float64 if plane.dtype == np.float64 else np.float32
+    wf = plane.astype(work)
     dx = cv2.filter2D(wf, -1, _DX, borderType=cv2.BORDER_REPLICATE)
     dy = cv2.filter2D(wf, -1, _DX.T, borderType=cv2.BORDER_REPLICATE)
     dx *= gain_x
@@ -95,6 +99,6 @@ def sharpen_phase(plane: np.ndarray, gain_x: np.ndarray, gain_y: np.ndarray) -> 
     hi = cv2.dilate(plane, _BOX3, borderType=cv2.BORDER_REPLICATE)
     if np.issubdtype(plane.dtype, np.integer):
         np.rint(dx, out=dx)
-    np.maximum(dx, lo.astype(np.float32), out=dx)
-    np.minimum(dx, hi.astype(np.float32), out=dx)
+    np.maximum(dx, lo.astype(work), out=dx)
+    np.minimum(dx, hi.astype(work), out=dx)
     return dx.astype(plane.dtype)
