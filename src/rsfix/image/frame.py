@@ -132,9 +132,9 @@ class YuvFrame:
         return np.array([[sx, 0.0, (sx - 1) / 2], [0.0, sy, (sy - 1) / 2], [0.0, 0.0, 1.0]])
 
     def _chroma_interp(self, interp: str) -> str:
-        """The kernel of subsampled chroma: bilinear where luma's is a clamped one (cubic-clamped, lanczos): half-size
-        chroma holds no detail the eye resolves that the kernel would keep, and the clamped kernels cost 4-5 times
-        bilinear's (``docs/sharpness.md``); full-size chroma (4:4:4) takes luma's."""
+        """The kernel of subsampled chroma: bilinear where luma's is a clamped one (cubic-clamped, cubic-phase,
+        lanczos): half-size chroma holds no detail the eye resolves that the kernel would keep, and the clamped kernels
+        cost 4-5 times bilinear's (``docs/sharpness.md``); full-size chroma (4:4:4) takes luma's."""
         if self.subsampling == (1, 1) or not Interpolation(str(interp)).is_clamped:
             return interp
         return Interpolation.LINEAR.value
