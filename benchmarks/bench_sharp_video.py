@@ -31,7 +31,7 @@ def settings_list() -> list[tuple[str, CorrectionSettings]]:
     """(label, settings): each model bilinear first (the baseline), then the sharper settings."""
     balanced = QUALITY[Quality.BALANCED]
     out = []
-    for interp in ("linear", "cubic", "cubic-clamped"):
+    for interp in ("linear", "cubic", "cubic-clamped", "cubic-phase"):
         out.append((f"global {interp}", CorrectionSettings(warp=WarpOptions(interp))))
     for interp, phase in (("linear", 0.0), ("cubic-clamped", 0.0), ("cubic-clamped", PHASE_STRENGTH)):
         q = replace(balanced, phase_strength=phase)

@@ -27,6 +27,7 @@ __all__ = ["GAIN", "phase_gain", "affine_gains", "map_gains", "sharpen_phase"]
 GAIN = 0.1
 
 _BOX3 = np.ones((3, 3), np.uint8)
+_CV_UINT = {np.dtype(np.uint8): cv2.CV_8U, np.dtype(np.uint16): cv2.CV_16U}
 _DX = np.array([[1.0, -4.0, 6.0, -4.0, 1.0]], np.float32) / 4
 
 
@@ -97,6 +98,10 @@ def sharpen_phase(plane: np.ndarray, gain_x: np.ndarray, gain_y: np.ndarray) -> 
     dx += wf
     lo = cv2.erode(plane, _BOX3, borderType=cv2.BORDER_REPLICATE)
     hi = cv2.dilate(plane, _BOX3, borderType=cv2.BORDER_REPLICATE)
+    if plane.dtype in _CV_UINT:  # rounded and saturated by OpenCV, then clamped in the plane's dtype (1 ms less)
+        out = cv2.add(dx, 0.0, dtype=_CV_UINT[plane.dtype])
+        cv2.max(out, lo, dst=out)
+        return cv2.min(out, hi, dst=out)
     if np.issubdtype(plane.dtype, np.integer):
         np.rint(dx, out=dx)
     np.maximum(dx, lo.astype(work), out=dx)
