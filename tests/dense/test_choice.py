@@ -11,7 +11,7 @@ from rsfix.dense.choice import fit_one_motion, uniform_field
 from rsfix.dense.velocity import VelocityField
 from rsfix.evaluate.metrics import psnr
 from rsfix.evaluate.quality import sharpness_kept, torn_share
-from rsfix.options import CorrectionSettings
+from rsfix.options import CorrectionSettings, WarpOptions
 from rsfix.still import Preview, correct_still
 from rsfix.timing import TimingSpec
 
@@ -48,8 +48,13 @@ def _object(scene):
 
 
 def _corrected(model, frames):
+    """The kernel is pinned to ``cubic-clamped``: these tests judge the model's choice, and the default
+    ``cubic-phase`` gives back detail the simulator's own cubic rendering of the truth does not have (on this
+    noise texture the pan's truth: global 49.16 -> 48.20 dB, dense 49.36 -> 48.68; the kernel's own test against
+    an area-averaged truth: ``tests/image/test_phase.py``)."""
     rs0, rs1, gs1 = frames
-    r = correct_still(rs1, TimingSpec(readout_fraction=1.0, fps=F), CorrectionSettings(model=model),
+    settings = CorrectionSettings(model=model, warp=WarpOptions(interp="cubic-clamped"))
+    r = correct_still(rs1, TimingSpec(readout_fraction=1.0, fps=F), settings,
                       preview=Preview(rs0, rs1, is_input=True))
     return r, psnr(r.image, gs1, mask=interior()), torn_share(r.image, gs1, rs1)
 
