@@ -121,3 +121,23 @@ def test_a_flash_is_bridged(model):
     raw = psnr(lit[8], np.clip(truth[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8), mask=m)
     shown = psnr(got[8].image, np.clip(truth[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8), mask=m)
     assert got[8].motion.corrected_by != "none" and shown > raw + 3, (model, shown, raw)
+
+
+def test_dense_frames_beside_a_flash_keep_both_sides():
+    """The dense model's frames beside a flash take the flow across it as their other side (where it stays in the
+    frame and passes the forward-backward check): a fresh-case flash (harness ``cut_video`` case 7018: a 30 fps
+    pan of 0.7 readout) loses at most 0.5 dB beside it against the clip without the flash (1.80 dB with their own
+    side alone)."""
+    from rsfix.evaluate.harness import _corrected_runs, _cut_clip, _mask, _timing
+
+    rng = np.random.default_rng(7018)
+    timing, drawn = _timing(rng)
+    kind, _, rs, gs, _, watch, unlit = _cut_clip(rng, (), timing)
+    assert kind == "flash"
+    spec, settings, m = TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings(model="dense"), _mask()
+    clean = list(rs)
+    clean[watch[0] + 1] = unlit
+    got = _corrected_runs(rs, range(len(rs)), spec, settings)
+    ref = _corrected_runs(clean, range(len(rs)), spec, settings)
+    for k in watch:
+        assert psnr(got[k].image, gs[k], mask=m) >= psnr(ref[k].image, gs[k], mask=m) - 0.5, k

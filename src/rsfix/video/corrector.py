@@ -51,7 +51,7 @@ from ..rs.scan import from_scan, to_scan
 from ..stabilize.framing import Framing
 from ..timing import SensorTiming, TimingSpec
 from .cuts import ShotDetector
-from .flash import lit_flows
+from .flash import lit_flows, within
 from .fused import DEROTATE_SMOOTH_S, FusedRun, TurnedFraming
 from .gyro_run import GyroRun, gyro_plan
 from .jello import Fallback, PathRun
@@ -249,17 +249,24 @@ class _DenseRun:
             if bridge is not None:
                 flows = lit_flows(bridge, (cur.time_s - t0) / (t1 - t0), t0 - cur.time_s, t1 - cur.time_s)
         else:
-            # beside a flash, its own side alone: the bridge's flow (two frames or more) as a neighbour's velocity
-            # was measured to lose up to 11 dB where its large displacement went wrong (docs/evaluation.md)
-            src, nxt = self.bridged.get(k, k - 1), self.ahead.get(k, k + 1)
-            if back is not None and k not in self.bridged:
-                neighbours.append(self.frames[src][0])
-                flows.append(back.reversed(self.frames[src][0].time_s - cur.time_s))
-            if nxt < self.count and nxt == k + 1 and self.bridged.get(nxt, k) == k:
+            # beside a flash, the bridge's flow is the other side's (its view is not blended: two frames or more
+            # away), where it stays in the frame and passes the forward-backward check (rsfix.video.flash.within)
+            src, nxt, across = self.bridged.get(k, k - 1), self.ahead.get(k, k + 1), []
+            if back is not None:
+                flow = back.reversed(self.frames[src][0].time_s - cur.time_s)
+                if k in self.bridged:
+                    across.append(within(flow, self.job.settings))
+                else:
+                    neighbours.append(self.frames[src][0])
+                    flows.append(flow)
+            if nxt < self.count and self.bridged.get(nxt, k) == k:
                 ahead = self.measured[nxt].result()[1]
-                if ahead is not None:
+                if ahead is not None and nxt != k + 1:
+                    across.append(within(ahead, self.job.settings))
+                elif ahead is not None:
                     neighbours.append(self.frames[nxt][0])
                     flows.append(ahead)
+            flows += across  # no view: the views' maps follow the flows' order
         _dense_frame(self.job, cur, neighbours, flows, k, self.write, bool(start), luma)
         self.index += 1
         needed = {self.bridged.get(j, j - 1) for j in self.frames if j > k} | set(self.lit.get(k + 1, ()))

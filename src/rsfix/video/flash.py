@@ -2,8 +2,11 @@
 
 A flash (:class:`rsfix.video.cuts.Boundary`'s ``bridge``) lights one frame or two: no flow is measured to or from
 them (brightness constancy fails), so the flow is measured from the frame before the flash to the frame after it
-(the bridge; those two frames keep their own side's neighbour: the bridge's flow as their velocity lost up to 11 dB
-where its displacement, two frames' worth, went wrong), and each lit frame takes its flows from the bridge's: with the content moving at a
+(the bridge).  Those two frames take it as their other side's flow (:func:`within`), not its view: where the
+content stays in the frame and the flow passes the forward-backward check; elsewhere their own side alone (the
+bridge's flow taken everywhere, out of view too, lost up to 11 dB; with their own side alone they lost up to 9 dB
+on a 10 Hz shake, and the views missing at the frame's edge on a fast pan: ``docs/evaluation.md``).  Each lit
+frame takes its flows from the bridge's: with the content moving at a
 locally constant velocity, a point at q in the frame before is at ``q + a B(q)`` in a lit frame a share ``a`` of
 the bridge's interval later (B the bridge's flow), and at ``q + B(q)`` in the frame after.  So at the lit frame's
 pixel p, ``q ~ p - a B(p)`` and its flows are ``(1 - a) B(q)`` to the frame after and ``-a B(q)`` to the frame
@@ -17,9 +20,11 @@ from dataclasses import replace
 import cv2
 import numpy as np
 
+from ..dense.flow import forward_backward_error
+from ..dense.settings import DenseSettings
 from ..dense.velocity import NeighbourFlow
 
-__all__ = ["lit_flows"]
+__all__ = ["lit_flows", "within"]
 
 
 def lit_flows(bridge: NeighbourFlow, share: float, dt_before_s: float, dt_after_s: float) -> list[NeighbourFlow]:
@@ -44,3 +49,19 @@ def lit_flows(bridge: NeighbourFlow, share: float, dt_before_s: float, dt_after_
     plain = replace(bridge, back=None, error=None, back_error=None)
     return [replace(plain, flow=(-a * at).astype(np.float32), dt_s=float(dt_before_s)),
             replace(plain, flow=((1 - a) * at).astype(np.float32), dt_s=float(dt_after_s))]
+
+
+def within(bridge: NeighbourFlow, settings: DenseSettings) -> NeighbourFlow:
+    """``bridge`` with no flow (NaN) where it leaves the frame or fails the forward-backward check (``settings``'
+    tolerances): across a flash the content moves two frames' worth or more, and where it left the view the flow
+    measured there is no evidence of its velocity, nor the place of its view (the velocity field and the view's
+    map then take the frame's own side there)."""
+    f = bridge.flow
+    h, w = f.shape[:2]
+    gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    x, y = gx + f[..., 0], gy + f[..., 1]
+    bad = (x < 0) | (x > w - 1) | (y < 0) | (y > h - 1)
+    if bridge.back is not None:
+        tol = settings.fb_tolerance_px + settings.fb_tolerance_rel * np.hypot(f[..., 0], f[..., 1])
+        bad |= ~(forward_backward_error(f, bridge.back) <= tol)
+    return replace(bridge, flow=np.where(bad[..., None], np.float32(np.nan), f).astype(np.float32))
