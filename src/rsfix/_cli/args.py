@@ -30,8 +30,9 @@ def add_interp_option(p: argparse.ArgumentParser, what: str) -> None:
     """``--interp``, the warp's kernel (``rsfix correct``'s and ``rsfix eval``'s), ``what`` naming what it samples."""
     p.add_argument("--interp", choices=INTERPOLATIONS, default=str(WarpOptions().interp),
                    help=f"{what} (default {WarpOptions().interp}: bicubic clamped to the 2x2 pixels around each point, "
-                        "sharp without halos; linear is faster and softer; lanczos, clamped, the sharpest and "
-                        "slowest; the paper used nearest)")
+                        "without halos, then given back the detail interpolation takes at each pixel's sub-pixel "
+                        "position, so video does not breathe from frame to frame; cubic-clamped skips that step; "
+                        "linear is faster and softer; lanczos, clamped, sharp and slowest; the paper used nearest)")
 
 
 def fix_negative_values(argv: list[str]) -> list[str]:

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from ..errors import InputError, RsfixError
-from ..image.outputs import atomic_path
+from ..image.outputs import atomic_path, mark_finished
 from ..media.probe import IMAGE_EXTS, is_video_file, is_video_name
 from .correct import add_correct_options, correct_input
 from .flags import worded
@@ -240,6 +240,8 @@ def _run(args, todo, options) -> list[dict]:
         inputs = {f.key: (str(src), str(out)) for f, (src, out) in zip(futures, todo)}
         for fut in as_completed(futures):
             results.append(_result(fut, *inputs[fut.key]))
+            if results[-1].get("status") == "ok":  # written by a worker: named if the batch is stopped
+                mark_finished(results[-1].get("output") or inputs[fut.key][1])
             _progress(len(results), len(todo), sum(r["status"] == "failed" for r in results),
                       sum(r.get("frames") or 0 for r in results), args.quiet)
     finally:

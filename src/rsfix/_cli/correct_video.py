@@ -166,6 +166,9 @@ def _summary(rep, settings: CorrectionSettings) -> str:
 
 def _refuse(args: argparse.Namespace, settings: CorrectionSettings) -> None:
     """Refuse, before any work, outputs that clash and options that do not go together."""
+    from ..video.pipeline import check_video_output
+
+    check_video_output(args.output, str(args.input), args.force)  # before the gyro's sync and the readout's search
     if args.motion_log is not None:
         check_output(args.motion_log, [args.input], force=args.force, outputs=[args.output])
     check_report(args, [args.input], [args.output, args.motion_log])

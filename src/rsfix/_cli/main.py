@@ -89,7 +89,7 @@ def _signal_behind(e: BaseException) -> BaseException | None:
 
 def _unfinished(done_before: int) -> str:
     """What a signal left: nothing, or the outputs this command had finished before it."""
-    done = finished_outputs()[done_before:]
+    done = [p for p in finished_outputs()[done_before:] if p.exists()]  # a sequence's frames in its removed folder
     if not done:
         return "no output was written"
     return f"finished before it: {', '.join(map(str, done))}; the outputs not finished were not written"
@@ -117,8 +117,15 @@ def _printable_paths() -> None:
 def main(argv: list[str] | None = None) -> int:
     import signal
 
-    if threading_main():
-        signal.signal(signal.SIGTERM, _terminate)
+    before = signal.signal(signal.SIGTERM, _terminate) if threading_main() else None
+    try:
+        return _main(argv)
+    finally:  # a caller's own handler back (main() called inside another program, or a test runner)
+        if before is not None:
+            signal.signal(signal.SIGTERM, before)
+
+
+def _main(argv: list[str] | None) -> int:
     _printable_paths()
     argv = fix_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()

@@ -81,7 +81,8 @@ class VideoPassedThrough:
                 "in_camera_stabilisation": self.in_camera_stabilisation, "gyro": self.gyro}
 
     def lines(self) -> list[str]:
-        return [f"passed {self.frames} frames through unchanged in {self.seconds:.1f} s: {self.reason}",
+        return [f"passed {self.frames} frames through unchanged (the file copied in {self.seconds:.1f} s, after the gyro's "
+                f"sync): {self.reason}",
                 f"wrote {self.output}"]
 
     def warnings(self) -> list[str]:

@@ -67,7 +67,7 @@ def cmd_readout(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, _readout_reason(sync), False),
                           "file_readout_ms": stated}))
-        return 0 if est.observable or (sync is not None and sync.readout_fraction is not None) else 1
+        return 0 if est.observable or (sync is not None and sync.synced and sync.readout_fraction is not None) else 1
     if stated is not None:
         removed = sync is not None and bool(sync.in_camera) and sync.rolling_shutter_removed
         print(f"the file states its readout: {stated:g} ms (GoPro SROT); rsfix correct "
@@ -85,6 +85,10 @@ def cmd_readout(args: argparse.Namespace) -> int:
               f"{est.readout_fraction / rate * 1e3:.2f} ms at {rate:g} fps, from {est.frames_used} frames")
         fps = f" --fps {args.fps:g}" if args.fps else ""
         print(f"use it with: rsfix correct {args.input} -o OUTPUT --readout-fraction {est.readout_fraction:.2f}{fps}")
+        return 0
+    by_gyro = sync is not None and sync.synced and sync.readout_fraction is not None
+    if by_gyro:  # exit 0, as with --json: the answer is the gyro's line above
+        print(f"(from the footage alone, {est.frames_used} frames, it is not observable: {est.reason})")
         return 0
     print(f"readout not observable from {est.frames_used} frames: {est.reason}")
     return 1

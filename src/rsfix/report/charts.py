@@ -7,6 +7,7 @@ import io
 import numpy as np
 
 from ..errors import InputError
+from ..options import CorrectedBy
 
 __all__ = ["require_matplotlib", "motion_chart", "path_chart", "gyro_chart"]
 
@@ -49,7 +50,10 @@ def motion_chart(motions) -> bytes:
     top.plot(t, v[:, 0], label="vx", color="tab:blue")
     top.plot(t, v[:, 1], label="vy", color="tab:orange")
     bad = np.array([not m.valid for m in motions])
-    dropped = np.array([m.valid and m.displacement_px is None and k < len(motions) - 1 for k, m in enumerate(motions)])
+    gyro = np.array([m.corrected_by in (CorrectedBy.GYRO, CorrectedBy.GYRO_DENSE) for m in motions])
+    # a frame along the gyro has no vision displacement of its own: not "dropped"
+    dropped = np.array([m.valid and m.displacement_px is None and k < len(motions) - 1 and not gyro[k]
+                        for k, m in enumerate(motions)])
     if bad.any():
         top.plot(t[bad], np.zeros(bad.sum()), "x", color="tab:red", ms=8, label="left uncorrected")
     if dropped.any():
@@ -62,6 +66,10 @@ def motion_chart(motions) -> bytes:
     bottom.plot(t, a[:, 0], label="ax", color="tab:blue")
     bottom.plot(t, a[:, 1], label="ay", color="tab:orange")
     bottom.set_ylabel("acceleration (px/s²)")
+    if gyro.any():
+        bottom.text(0.01, 0.95, f"{int(gyro.sum())} of {len(motions)} frames corrected along the gyro, row by row: "
+                    "their velocity is the gyro's at the frame's centre, and they have no acceleration of their own "
+                    "(0 here)", transform=bottom.transAxes, va="top", fontsize=8, color="0.3")
     bottom.set_xlabel("time (s); dashed: cuts")
     bottom.legend(loc="best", fontsize=8)
     return _png(fig)

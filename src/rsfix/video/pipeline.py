@@ -314,7 +314,7 @@ def _live_input(source, settings: CorrectionSettings) -> VideoInput:
     return live
 
 
-def _check_output(output, source: str, force: bool) -> bool:
+def check_video_output(output, source: str, force: bool) -> bool:
     """Refuse an output that cannot hold a video, or that would overwrite ``source`` (or anything, without
     ``force``); whether it is an image sequence (a pattern or a folder of images)."""
     if not is_sequence(output) and Path(str(output)).suffix.lower() in IMAGE_EXTS:
@@ -365,7 +365,7 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     live = _live_input(source, settings)
     source = live.spec
     progress = progress or _no_progress
-    out_is_seq = _check_output(output, source, force)
+    out_is_seq = check_video_output(output, source, force)
     t_start = time.perf_counter()
     src = open_source(source, fps=timing.fps, input_format=live.input_format)
     writer = None

@@ -46,9 +46,10 @@ class SharpnessSample:
             self.kept.append(_energy(frame.luma) / e)
 
     def summary(self) -> dict | None:
-        """``{"mean", "min", "max", "frames"}`` of the shares (None before any)."""
+        """``{"mean", "min", "max", "frames", "every"}`` of the shares (None before any): a sample, every
+        ``every``-th frame, so the softest frame of a clip may fall between."""
         if not self.kept:
             return None
         k = np.asarray(self.kept)
         return {"mean": round(float(k.mean()), 4), "min": round(float(k.min()), 4), "max": round(float(k.max()), 4),
-                "frames": len(k)}
+                "frames": len(k), "every": self.every}
