@@ -538,3 +538,47 @@ def test_signal_inside_a_wrapped_error_is_a_signal(monkeypatch, capsys):
     assert cli_main.main(["cameras", "gopro"]) == 143
     err = capsys.readouterr().err
     assert "terminated" in err and "internal error" not in err
+
+
+def test_an_existing_output_is_refused_before_any_slow_work(corpus, tmp_path, monkeypatch, capsys):
+    """The output's clash is said before the gyro's sync and the readout's search (a new user waited 13-16 s on the
+    GoPro file for it)."""
+    import rsfix._cli.correct_video as cv
+
+    def no_work(*a, **k):
+        raise AssertionError("the gyro was read before the output was checked")
+
+    monkeypatch.setattr(cv, "clip_gyro", no_work)
+    out = tmp_path / "out.mp4"
+    out.write_bytes(b"keep me")
+    assert main(["correct", str(corpus / "good.mp4"), "-o", str(out), "--readout-fraction", "0.5"]) == 1
+    assert "already exists" in capsys.readouterr().err and out.read_bytes() == b"keep me"
+    assert main(["correct", str(corpus / "good.mp4"), "-o", str(corpus / "good.mp4"), "--force"]) == 1
+    assert "is the input file" in capsys.readouterr().err
+
+
+def test_main_gives_back_the_callers_sigterm_handler():
+    import signal
+
+    def mine(signum, frame):
+        pass
+
+    before = signal.signal(signal.SIGTERM, mine)
+    try:
+        assert main(["cameras", "gopro hero5", "--readout-only"]) in (0, 1)
+        assert signal.getsignal(signal.SIGTERM) is mine
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def test_a_stop_names_only_the_outputs_still_there(tmp_path):
+    from rsfix._cli.main import _unfinished
+    from rsfix.image.outputs import finished_outputs, mark_finished
+
+    before = len(finished_outputs())
+    kept, gone = tmp_path / "kept.mp4", tmp_path / ".seq.part" / "000001.png"
+    kept.write_bytes(b"x")
+    mark_finished(kept)
+    mark_finished(gone)  # a frame of a sequence whose temporary folder was removed
+    said = _unfinished(before)
+    assert str(kept) in said and str(gone) not in said
