@@ -63,10 +63,11 @@ def test_readout_command_and_auto(tmp_path, big_photo, capsys):
     make_clip(steady, clip(big_photo, MotionPath.constant((200.0, 50.0)), 0.6, 12), fps=30, crf=18)
     assert main(["readout", str(shaky), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["observable"] and abs(doc["readout_fraction"] - 0.6) <= 0.03 and doc["frames_used"] == 24
+    # the fractions are on a 0.01 grid: 0.63 is within 0.03 (the float difference 0.030000000000000027)
+    assert doc["observable"] and abs(doc["readout_fraction"] - 0.6) <= 0.03 + 1e-9 and doc["frames_used"] == 24
     assert doc["readout_ms"] == pytest.approx(doc["readout_fraction"] / 30 * 1e3)
     assert main(["readout", str(shaky), "--fov", "70", "--json"]) == 0  # a lens given (unused by a pan's model)
-    assert abs(json.loads(capsys.readouterr().out)["readout_fraction"] - 0.6) <= 0.03
+    assert abs(json.loads(capsys.readouterr().out)["readout_fraction"] - 0.6) <= 0.03 + 1e-9
     assert main(["readout", str(steady), "--json"]) == 1
     assert json.loads(capsys.readouterr().out)["observable"] is False
     assert main(["correct", str(shaky), "-o", str(tmp_path / "o.mp4"), "--readout", "auto", "--json"]) == 0

@@ -15,11 +15,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-__all__ = ["KNOTS_PER_FRAME", "SMOOTHNESS", "ROLL_ARM", "ROLL_GAIN", "PathFit", "fit_path", "fit_bands",
+__all__ = ["KNOTS_PER_FRAME", "READOUT_KNOTS_PER_FRAME", "SMOOTHNESS", "READOUT_SMOOTHNESS", "ROLL_ARM", "ROLL_GAIN", "PathFit", "fit_path", "fit_bands",
            "fit_turning"]
 
 #: Knots of the path per frame period.
 KNOTS_PER_FRAME = 4
+#: ... and for the readout's search (:mod:`rsfix.readout.estimate`), with :data:`READOUT_SMOOTHNESS`: 4 knots a
+#: frame and the jello path's penalty biased the readout upward where the shake is fast for the frame rate
+#: (24-25 fps, 6-10 Hz: +0.04 to +0.08 of the frame period; ``docs/path-and-readout.md``).
+READOUT_KNOTS_PER_FRAME = 8
 
 
 @dataclass(frozen=True)
@@ -53,10 +57,12 @@ ROLL_GAIN = 0.6
 #: Weight of the second-difference penalty (chosen on simulated shake and vibration, 2-10 Hz:
 #: ``benchmarks/bench_readout.py``).
 SMOOTHNESS = 0.3
+#: The readout search's: half the jello path's penalty on the path's acceleration (its weight's square).
+READOUT_SMOOTHNESS = SMOOTHNESS / np.sqrt(2.0)
 
 
 def fit_path(starts_s: np.ndarray, ends_s: np.ndarray, increments_px: np.ndarray, fps: float, *,
-             smoothness: float = SMOOTHNESS, roll=None, growth=None) -> PathFit:
+             smoothness: float = SMOOTHNESS, roll=None, growth=None, knots_per_frame: int = KNOTS_PER_FRAME) -> PathFit:
     """The smooth path whose increments from ``starts_s`` to ``ends_s`` best match ``increments_px`` (N, 2).
 
     ``roll = (lever_y, roll_rad, arm_px)``: the path also turns about the frame's centre by an angle
@@ -67,15 +73,20 @@ def fit_path(starts_s: np.ndarray, ends_s: np.ndarray, increments_px: np.ndarray
     of focal length ``f = g ** -0.5`` (px): at ``lever_y`` below the centre the content moves vertically by
     ``1 + g lever_y^2`` times the centre's, and the halves' roll holds ``-g lever_y`` times the centre's
     horizontal increment (the tilt's and the pan's growth, :func:`rsfix.rs.rotation.rotation_flow`).
+    ``knots_per_frame``: the path's knots per frame period (:data:`KNOTS_PER_FRAME`; the readout's search uses
+    :data:`READOUT_KNOTS_PER_FRAME`).
     """
-    step = 1.0 / (KNOTS_PER_FRAME * fps)
+    step = 1.0 / (knots_per_frame * fps)
     t0 = float(min(starts_s.min(), ends_s.min())) - step
     n = int(np.ceil((max(starts_s.max(), ends_s.max()) - t0) / step)) + 2
     # each increment is p(end) - p(start): four knots' weights per row (the rows' matrix is sparse)
     (i, a0, a1), (j, b0, b1) = _interp_rows(ends_s, t0, step, n), _interp_rows(starts_s, t0, step, n)
     rows = (np.column_stack([i, i + 1, j, j + 1]), np.column_stack([a0, a1, -b0, -b1]))
-    d2 = np.diff(np.eye(n), 2, axis=0) * smoothness * KNOTS_PER_FRAME
-    pen = d2.T @ d2
+    knots = np.arange(n - 2)[:, None] + np.arange(3)  # the second differences' rows, [1, -2, 1] each
+    # the same penalty on the path's acceleration whatever the knots: a second difference scales with the knots'
+    # spacing squared, their number with 1 / spacing (at KNOTS_PER_FRAME: smoothness * KNOTS_PER_FRAME, as chosen)
+    c = smoothness * knots_per_frame * np.sqrt(knots_per_frame / KNOTS_PER_FRAME)
+    pen = _gram((knots, np.tile(np.array([c, -2 * c, c]), (n - 2, 1))), np.ones(n - 2), n)
     pen[0, 0] += 1.0  # p is defined up to a constant: p(t0) = 0
     times = t0 + step * np.arange(n)
     lever = None if roll is None and growth is None else np.asarray((growth if roll is None else roll)[0], float)
@@ -107,16 +118,13 @@ def fit_path(starts_s: np.ndarray, ends_s: np.ndarray, increments_px: np.ndarray
 def _gram(rows, weight: np.ndarray, n: int) -> np.ndarray:
     """``A^T diag(weight) A`` of the sparse rows ``(knots, weights)`` (each row four knots)."""
     k, v = rows
-    out = np.zeros((n, n))
-    np.add.at(out, (k[:, :, None], k[:, None, :]), weight[:, None, None] * v[:, :, None] * v[:, None, :])
-    return out
+    cells = (k[:, :, None] * n + k[:, None, :]).ravel()  # bincount: the same sums as np.add.at, many times faster
+    return np.bincount(cells, (weight[:, None, None] * v[:, :, None] * v[:, None, :]).ravel(), n * n).reshape(n, n)
 
 
 def _atb(rows, b: np.ndarray, n: int) -> np.ndarray:
     """``A^T b`` of the sparse rows."""
-    out = np.zeros(n)
-    np.add.at(out, rows[0], rows[1] * b[:, None])
-    return out
+    return np.bincount(rows[0].ravel(), (rows[1] * b[:, None]).ravel(), n)
 
 
 def _apply(rows, p: np.ndarray) -> np.ndarray:
@@ -125,7 +133,8 @@ def _apply(rows, p: np.ndarray) -> np.ndarray:
 
 
 def fit_bands(bands: np.ndarray, row_time_s: float, fps: float, *, arm_px: float | None = None,
-              focal_px: float | None = None) -> PathFit:
+              focal_px: float | None = None, knots_per_frame: int = KNOTS_PER_FRAME,
+              smoothness: float = SMOOTHNESS) -> PathFit:
     """:func:`fit_path` through band rows ``(row, start_s, end_s, dx, dy)`` (:func:`rsfix.readout.estimate.band_data`):
     the band at row r moved by d from its frame's start to the next's, so its increment spans
     ``start + r tau`` to ``end + (r + d_y) tau``.  With ``arm_px`` and two more columns ``(roll_rad, lever_y)``
@@ -137,7 +146,8 @@ def fit_bands(bands: np.ndarray, row_time_s: float, fps: float, *, arm_px: float
     turns = bands.shape[1] >= 7
     roll = None if arm_px is None or not turns else (bands[:, 6], bands[:, 5], arm_px)
     growth = None if focal_px is None or not turns else (bands[:, 6], 1.0 / float(focal_px) ** 2)
-    return fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps, roll=roll, growth=growth)
+    return fit_path(t1 + rows * tau, t2 + (rows + inc[:, 1]) * tau, inc, fps, roll=roll, growth=growth,
+                    knots_per_frame=knots_per_frame, smoothness=smoothness)
 
 
 def fit_turning(bands: np.ndarray, row_time_s: float, fps: float, width: int,

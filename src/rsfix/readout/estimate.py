@@ -20,7 +20,7 @@ from ..errors import InputError
 from ..image.check import check_image, check_same
 from ..image.luma import luma_u8
 from ..path.bands import measure_bands
-from ..path.fit import ROLL_ARM, ROLL_GAIN, fit_bands
+from ..path.fit import READOUT_KNOTS_PER_FRAME, READOUT_SMOOTHNESS, ROLL_ARM, ROLL_GAIN, fit_bands
 
 __all__ = ["ReadoutEstimate", "estimate_readout", "band_data", "readout_from_bands", "FRACTIONS"]
 
@@ -150,15 +150,17 @@ def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: fl
     parts = [np.flatnonzero(chunk == c) for c in np.unique(chunk)]
     parts = [i for i in parts if len(i) >= 8]
 
-    def residual(r: float, model=None, stretches: int | None = None) -> float:
+    def residual(r: float, model=None, stretches: int | None = None, fine: bool = False) -> float:
         tau = r / (fps * h)
         arm, focal = (None, None) if model is None else model
         use = parts[:stretches]
-        sq = [fit_bands(data[i], tau, fps, arm_px=arm, focal_px=focal).residual_px ** 2 * len(i) for i in use]
+        path = {"knots_per_frame": READOUT_KNOTS_PER_FRAME, "smoothness": READOUT_SMOOTHNESS} if fine else {}
+        sq = [fit_bands(data[i], tau, fps, arm_px=arm, focal_px=focal, **path).residual_px ** 2 * len(i) for i in use]
         return float(np.sqrt(np.sum(sq) / sum(len(i) for i in use)))
 
+    # the model is chosen with the jello path's fit, the readout read off the finer one (READOUT_KNOTS_PER_FRAME)
     turning = (None, None) if data.shape[1] < 7 else _turning_model(residual, data, w, focal_px)
-    res = _curve(lambda r: residual(r, turning))
+    res = _curve(lambda r: residual(r, turning, fine=True))
     parts_of = ([] if turning[0] is None else ["roll"]) + ([] if turning[1] is None else [
         f"pinhole {np.degrees(2 * np.arctan(w / 2 / turning[1])):.0f} degrees"
         + (", given" if focal_px is not None and turning[1] == focal_px else "")])
