@@ -19,7 +19,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["GAIN", "phase_gain", "affine_gains", "map_gains", "sharpen_phase"]
+__all__ = ["GAIN", "SHARPEN_ROWS", "phase_gain", "affine_gains", "map_gains", "sharpen_phase", "sharpen_mapped"]
 
 #: The gain half-way between pixels.  On a Carla truth frame (``carla_town05`` ``gs_5_f``) area-averaged 4x, shifted
 #: by a quarter and half a pixel, PSNR peaks at 0.15-0.2; 0.1 keeps the shared pairs' PSNR within 0.1 dB
@@ -64,20 +64,26 @@ def map_gains(map_x: np.ndarray, map_y: np.ndarray) -> tuple[np.ndarray, np.ndar
     return phase_gain(map_x), phase_gain(map_y)
 
 
-def sharpen_phase(plane: np.ndarray, gain_x: np.ndarray, gain_y: np.ndarray) -> np.ndarray:
+#: Rows :func:`sharpen_phase` sharpens at a time: its float temporaries stay in the CPU's cache (the same output).
+SHARPEN_ROWS = 32
+
+
+def sharpen_phase(plane: np.ndarray, gain_x, gain_y) -> np.ndarray:
     """``plane`` (a warped 2-D plane) plus ``gain_x d_x + gain_y d_y``, clamped to its 3 x 3 range and rounded to
-    its dtype.
+    its dtype; strip by strip (:data:`SHARPEN_ROWS`, each with the rows its filters reach: the same output as
+    the whole plane at once).
 
     Parameters
     ----------
     plane : ndarray of shape (H, W)
-    gain_x, gain_y : ndarray of shape (H, 1) or (H, W)
-        :func:`affine_gains` or :func:`map_gains`.
+    gain_x, gain_y : ndarray of shape (H, 1) or (H, W), or a function of a row slice
+        :func:`affine_gains` or :func:`map_gains`; a function (``rows -> gains of those rows``) makes them a strip
+        at a time (:func:`sharpen_mapped`).
 
     Returns
     -------
     ndarray
-        Same shape and dtype as ``plane``; where both gains are 0, ``plane`` itself.
+        Same shape and dtype as ``plane``; where both gains are 0, ``plane`` itself (given as arrays).
 
     Examples
     --------
@@ -86,18 +92,45 @@ def sharpen_phase(plane: np.ndarray, gain_x: np.ndarray, gain_y: np.ndarray) -> 
     >>> bool((sharpen_phase(p, np.zeros((4, 1), np.float32), np.zeros((4, 1), np.float32)) == p).all())
     True
     """
-    if not (gain_x.any() or gain_y.any()):
+    lazy = callable(gain_x)
+    if not lazy and not (gain_x.any() or gain_y.any()):
         return plane
+    h = plane.shape[0]
+    out = np.empty_like(plane)
+    for r0 in range(0, h, SHARPEN_ROWS):
+        r1 = min(r0 + SHARPEN_ROWS, h)
+        r = slice(r0, r1)
+        gx, gy = (gain_x(r), gain_y(r)) if lazy else (gain_x[r], gain_y[r])
+        out[r] = _sharpen_rows(plane, r0, r1, gx, gy)
+    return out
+
+
+def sharpen_mapped(plane: np.ndarray, map_x: np.ndarray, map_y: np.ndarray) -> np.ndarray:
+    """:func:`sharpen_phase` of a plane sampled at a per-pixel map, its :func:`map_gains` made a strip at a time."""
+    return sharpen_phase(plane, lambda r: phase_gain(map_x[r]), lambda r: phase_gain(map_y[r]))
+
+
+#: Rows beyond a strip its filters read: the fourth difference's 2 (the 3 x 3 range reads 1).
+_REACH = 2
+
+
+def _sharpen_rows(plane: np.ndarray, r0: int, r1: int, gain_x: np.ndarray, gain_y: np.ndarray) -> np.ndarray:
+    """Rows ``r0:r1`` of the sharpened ``plane``: filtered over the strip and :data:`_REACH` rows either side
+    (where the plane has them: at its edges the filters' replicated border is the plane's own)."""
+    if not (gain_x.any() or gain_y.any()):
+        return plane[r0:r1]
+    a, b = max(0, r0 - _REACH), min(plane.shape[0], r1 + _REACH)
+    part, inner = plane[a:b], slice(r0 - a, r1 - a)
     work = np.float64 if plane.dtype == np.float64 else np.float32
-    wf = plane.astype(work)
-    dx = cv2.filter2D(wf, -1, _DX, borderType=cv2.BORDER_REPLICATE)
-    dy = cv2.filter2D(wf, -1, _DX.T, borderType=cv2.BORDER_REPLICATE)
+    wf = part.astype(work)
+    dx = cv2.filter2D(wf[inner], -1, _DX, borderType=cv2.BORDER_REPLICATE)
+    dy = cv2.filter2D(wf, -1, _DX.T, borderType=cv2.BORDER_REPLICATE)[inner]
     dx *= gain_x
     dy *= gain_y
     dx += dy
-    dx += wf
-    lo = cv2.erode(plane, _BOX3, borderType=cv2.BORDER_REPLICATE)
-    hi = cv2.dilate(plane, _BOX3, borderType=cv2.BORDER_REPLICATE)
+    dx += wf[inner]
+    lo = cv2.erode(part, _BOX3, borderType=cv2.BORDER_REPLICATE)[inner]
+    hi = cv2.dilate(part, _BOX3, borderType=cv2.BORDER_REPLICATE)[inner]
     if plane.dtype in _CV_UINT:  # rounded and saturated by OpenCV, then clamped in the plane's dtype (1 ms less)
         out = cv2.add(dx, 0.0, dtype=_CV_UINT[plane.dtype])
         cv2.max(out, lo, dst=out)

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..options import BORDERS, Interpolation, check_choice
-from .phase import affine_gains, map_gains, sharpen_phase
+from .phase import affine_gains, map_gains, sharpen_mapped, sharpen_phase
 
 __all__ = ["pixel_grid", "outside", "warp_affine", "warp_strips", "remap_image", "mix_images", "fill_points",
            "fill_mapped", "sample_points"]
@@ -304,8 +304,8 @@ def remap_image(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray, *, inte
     out = _remap(work, map_x, map_y, flags, mode, border_value, _kernel(interp)[1])
     if img.ndim == 3 and out.ndim == 2:
         out = out[:, :, None]
-    if _sharpened(interp):
-        out = _sharpen(out, map_gains(map_x, map_y))
+    if _sharpened(interp):  # a plane's gains made a strip at a time
+        out = sharpen_mapped(out, map_x, map_y) if out.ndim == 2 else _sharpen(out, map_gains(map_x, map_y))
     return out.astype(img.dtype, copy=False)
 
 
@@ -318,9 +318,31 @@ def _remap(work, map_x, map_y, flags, mode, border_value, clamped: bool):
     whole, frac = cv2.convertMaps(map_x, map_y, cv2.CV_16SC2)
     out = cv2.remap(work, whole, frac, flags, borderMode=_kernel_border(mode), borderValue=border_value)
     whole += np.int16(1)  # the ranges are of the input padded by one pixel
-    lo, hi = (cv2.remap(r, whole, None, cv2.INTER_NEAREST, **_beyond(mode, border_value))
-              for r in _ranges(work, mode, border_value))
+    ranges = _ranges(work, mode, border_value)
+    if _pairs(work, mode, border_value):  # both ranges read in one pass: 8-bit pairs as 16-bit values
+        lo, hi = cv2.split(_read_pairs(ranges, whole, mode, border_value))
+    else:
+        lo, hi = (cv2.remap(r, whole, None, cv2.INTER_NEAREST, **_beyond(mode, border_value)) for r in ranges)
     return _clamp(out, lo, hi)
+
+
+def _pairs(work: np.ndarray, mode: int, border_value: float) -> bool:
+    """Whether :func:`_remap` reads a plane's two ranges as one 16-bit plane: an 8-bit 2-D plane (and a border
+    value that is a whole 8-bit level)."""
+    return work.ndim == 2 and work.dtype == np.uint8 and (
+        mode != cv2.BORDER_CONSTANT or (float(border_value).is_integer() and 0 <= border_value <= 255))
+
+
+def _read_pairs(ranges, whole: np.ndarray, mode: int, border_value: float) -> np.ndarray:
+    """The 8-bit ranges (lo, hi) read at the fixed-point points ``whole`` with one nearest remap of their pairs
+    packed as 16-bit values (4 ms less a 1080p plane than two reads): (H, W, 2) uint8, lo then hi."""
+    pairs = cv2.merge(list(ranges))
+    packed = pairs.view(np.uint16).reshape(pairs.shape[:2])  # lo + 256 hi on a little-endian machine, hi + 256 lo
+    v = int(border_value)  # on a big-endian one: either way the bytes come back in their order
+    beyond = dict(borderMode=cv2.BORDER_CONSTANT, borderValue=(v * 257,) * 4) if mode == cv2.BORDER_CONSTANT else \
+        dict(borderMode=cv2.BORDER_REPLICATE)
+    read = cv2.remap(packed, whole, None, cv2.INTER_NEAREST, **beyond)
+    return read.view(np.uint8).reshape(read.shape + (2,))
 
 
 #: Points per row of the maps :func:`sample_points` hands to ``cv2.remap`` (which takes maps below 32767 wide).
