@@ -113,3 +113,31 @@ def test_both_directions_in_parallel_are_the_sequential_flows(photo):
         one_by_one = dense_flow_both(a, b, s, parallel=False)
         for x, y in zip(together, one_by_one):
             np.testing.assert_array_equal(x, y)
+
+
+def test_a_kept_dis_object_measures_what_a_new_one_does(photo):
+    """The thread's DIS object kept between calls (rsfix.dense.flow._dis_for) gives every flow of a sequence of
+    pairs, cold and warm-started, bit for bit as a new object does, and no flow it returned changes later."""
+    from rsfix.dense import flow as fl
+
+    s = FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0)
+    lumas = [luma_u8(photo[k * 7:k * 7 + 270, k * 11:k * 11 + 480]) for k in range(4)]
+
+    def new(a, b, init):
+        dis = cv2.DISOpticalFlow_create(s.preset)
+        dis.setFinestScale(s.finest_scale)
+        return dis.calc(a, b, None if init is None else init.copy())
+
+    kept, fresh, before = [], [], None
+    for a, b in zip(lumas, lumas[1:]):
+        for x, y in ((a, b), (b, a)):
+            kept.append(fl._dis(x, y, s, before))
+            fresh.append(new(x, y, before))
+        before = fresh[-2]
+    copies = [f.copy() for f in kept]
+    assert fl._dis_for(s, (270, 480)) is fl._dis_for(s, (270, 480))
+    for k, f, c in zip(kept, fresh, copies):
+        np.testing.assert_array_equal(k, f)
+        np.testing.assert_array_equal(k, c)
+    big = (fl.DIS_REUSE_MAX_PX + 1, 1)
+    assert fl._dis_for(s, big) is not fl._dis_for(s, big)

@@ -17,6 +17,7 @@ between two proposals).  Without it, DIS starts from the coarse stage's translat
 
 from __future__ import annotations
 
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import cv2
@@ -31,10 +32,36 @@ __all__ = ["dense_flow", "dense_flow_both", "fit_homography", "plausible_homogra
            "forward_backward_error", "matching_error"]
 
 
+#: Frames up to this many pixels keep their thread's DIS object between calls (:func:`_dis_for`).
+DIS_REUSE_MAX_PX = 1 << 20
+
+_DIS_OBJECTS = threading.local()
+
+
+def _dis_for(s: FlowSettings, shape: tuple[int, ...]):
+    """A ``cv2.DISOpticalFlow`` with ``s``'s preset and finest scale: one kept per thread and setting for frames
+    of at most :data:`DIS_REUSE_MAX_PX` pixels (the working grids of ``fast`` and ``balanced``), whose buffers
+    then stay allocated between calls: a 480 x 270 DIS medium flow 51 -> 38 ms, the same flow (the object
+    keeps no other state from one call to the next); a new one for larger frames (their buffers are freed)."""
+    def made():
+        dis = cv2.DISOpticalFlow_create(s.preset)
+        if s.finest_scale is not None:
+            dis.setFinestScale(s.finest_scale)
+        return dis
+
+    if shape[0] * shape[1] > DIS_REUSE_MAX_PX:
+        return made()
+    kept = getattr(_DIS_OBJECTS, "by_setting", None)
+    if kept is None:
+        kept = _DIS_OBJECTS.by_setting = {}
+    key = (s.preset, s.finest_scale)
+    if key not in kept:
+        kept[key] = made()
+    return kept[key]
+
+
 def _dis(a: np.ndarray, b: np.ndarray, s: FlowSettings, init: np.ndarray | None = None) -> np.ndarray:
-    dis = cv2.DISOpticalFlow_create(s.preset)
-    if s.finest_scale is not None:
-        dis.setFinestScale(s.finest_scale)
+    dis = _dis_for(s, a.shape)
     if init is not None:  # a warm start: DIS takes a flow of the image's size as its first guess
         init = np.array(init, np.float32, order="C")  # and writes its result into it
     # DIS needs continuous buffers; decoded video planes carry line padding
