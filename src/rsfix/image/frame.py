@@ -209,7 +209,7 @@ class YuvFrame:
         """``self + fraction (other - self)`` per plane; ``fraction`` on the luma grid (averaged for chroma)."""
         hc, wc = self.u.shape
         fc = fraction if (hc, wc) == fraction.shape else \
-            cv2.resize(fraction.astype(np.float32), (wc, hc), interpolation=cv2.INTER_AREA)
+            cv2.resize(fraction.astype(np.float32, copy=False), (wc, hc), interpolation=cv2.INTER_AREA)
         a = None if self.a is None or other.a is None else mix_images(self.a, other.a, fraction)
         return self._new(mix_images(self.y, other.y, fraction), mix_images(self.u, other.u, fc),
                          mix_images(self.v, other.v, fc), a)
@@ -218,8 +218,8 @@ class YuvFrame:
         """:meth:`mix` with each of ``others`` in turn (its fraction on the luma grid), each plane in one pass
         (:func:`blend_planes`)."""
         hc, wc = self.u.shape
-        fcs = [f if (hc, wc) == f.shape else cv2.resize(f.astype(np.float32), (wc, hc), interpolation=cv2.INTER_AREA)
-               for f in fractions]
+        fcs = [f if (hc, wc) == f.shape else
+               cv2.resize(f.astype(np.float32, copy=False), (wc, hc), interpolation=cv2.INTER_AREA) for f in fractions]
         alpha = self.a is not None and all(o.a is not None for o in others)
         a = blend_planes(self.a, [o.a for o in others], fractions) if alpha else None
         return self._new(blend_planes(self.y, [o.y for o in others], fractions),
