@@ -141,3 +141,6 @@ def test_a_kept_dis_object_measures_what_a_new_one_does(photo):
         np.testing.assert_array_equal(k, c)
     big = (fl.DIS_REUSE_MAX_PX + 1, 1)
     assert fl._dis_for(s, big) is not fl._dis_for(s, big)
+    assert fl._dis_for(s, (270, 480)) is not fl._dis_for(s, (272, 480))  # one object a size: another may crash it
+    small = [fl._dis(luma[:h, :h], luma[:h, :h], s) for h in (40, 48, 56, 64, 72, 40) for luma in lumas[:1]]
+    assert len(fl._DIS_OBJECTS.by_setting) <= fl.DIS_KEPT and all(f.shape[2] == 2 for f in small)

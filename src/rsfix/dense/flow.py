@@ -34,15 +34,18 @@ __all__ = ["dense_flow", "dense_flow_both", "fit_homography", "plausible_homogra
 
 #: Frames up to this many pixels keep their thread's DIS object between calls (:func:`_dis_for`).
 DIS_REUSE_MAX_PX = 1 << 20
+#: DIS objects a thread keeps (one per setting and frame size).
+DIS_KEPT = 4
 
 _DIS_OBJECTS = threading.local()
 
 
 def _dis_for(s: FlowSettings, shape: tuple[int, ...]):
-    """A ``cv2.DISOpticalFlow`` with ``s``'s preset and finest scale: one kept per thread and setting for frames
-    of at most :data:`DIS_REUSE_MAX_PX` pixels (the working grids of ``fast`` and ``balanced``), whose buffers
-    then stay allocated between calls: a 480 x 270 DIS medium flow 51 -> 38 ms, the same flow (the object
-    keeps no other state from one call to the next); a new one for larger frames (their buffers are freed)."""
+    """A ``cv2.DISOpticalFlow`` with ``s``'s preset and finest scale for frames of ``shape``: one kept per thread,
+    setting and frame size (:data:`DIS_KEPT` at most, the oldest dropped; an object given another size can crash
+    OpenCV) for frames of at most :data:`DIS_REUSE_MAX_PX` pixels (the working grids of ``fast`` and
+    ``balanced``), whose buffers then stay allocated between calls: a 480 x 270 DIS medium flow 51 -> 38 ms, the
+    same flow (the object keeps no other state from one call to the next); a new one for larger frames."""
     def made():
         dis = cv2.DISOpticalFlow_create(s.preset)
         if s.finest_scale is not None:
@@ -54,8 +57,10 @@ def _dis_for(s: FlowSettings, shape: tuple[int, ...]):
     kept = getattr(_DIS_OBJECTS, "by_setting", None)
     if kept is None:
         kept = _DIS_OBJECTS.by_setting = {}
-    key = (s.preset, s.finest_scale)
+    key = (s.preset, s.finest_scale, int(shape[0]), int(shape[1]))
     if key not in kept:
+        while len(kept) >= DIS_KEPT:
+            kept.pop(next(iter(kept)))
         kept[key] = made()
     return kept[key]
 
