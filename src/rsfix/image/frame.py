@@ -186,9 +186,12 @@ class YuvFrame:
         (sx, sy), (hc, wc) = self.subsampling, self.u.shape
         if (sx, sy) == (1, 1):
             cx, cy = map_x, map_y
-        else:  # resize samples the map at the chroma pixels' luma positions
-            cx = (cv2.resize(map_x, (wc, hc), interpolation=cv2.INTER_LINEAR) - (sx - 1) / 2) / sx
-            cy = (cv2.resize(map_y, (wc, hc), interpolation=cv2.INTER_LINEAR) - (sy - 1) / 2) / sy
+        else:  # resize samples the map at the chroma pixels' luma positions (then in place)
+            cx, cy = (cv2.resize(m, (wc, hc), interpolation=cv2.INTER_LINEAR) for m in (map_x, map_y))
+            cx -= (sx - 1) / 2
+            cx /= sx
+            cy -= (sy - 1) / 2
+            cy /= sy
         ci = self._chroma_interp(interp)
         u = remap_image(self.u, cx, cy, interp=ci, border=border, border_value=black_c)
         v = remap_image(self.v, cx, cy, interp=ci, border=border, border_value=black_c)

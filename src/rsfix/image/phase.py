@@ -65,7 +65,7 @@ def map_gains(map_x: np.ndarray, map_y: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 #: Rows :func:`sharpen_phase` sharpens at a time: its float temporaries stay in the CPU's cache (the same output).
-SHARPEN_ROWS = 32
+SHARPEN_ROWS = 64
 
 
 def sharpen_phase(plane: np.ndarray, gain_x, gain_y) -> np.ndarray:
