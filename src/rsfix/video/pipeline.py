@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import time
 import warnings
-from contextlib import nullcontext
 from dataclasses import dataclass, replace
 from itertools import islice
 from pathlib import Path
@@ -24,7 +23,6 @@ from typing import Callable
 import numpy as np
 
 from .._blas import one_blas_thread
-from .._cv import one_cv_thread
 from ..errors import InputError
 from ..image.outputs import check_output
 from ..media.probe import IMAGE_EXTS, VIDEO_EXTS, is_sequence, is_video_name
@@ -372,16 +370,13 @@ def correct_video(source: str | Path, output: str | Path, timing: TimingSpec,
     src = open_source(source, fps=timing.fps, input_format=live.input_format)
     writer = None
     restore = _stop_on_signals(src) if live.input_format is not None else None
-    # the dense model's threads take the cores: OpenCV's own would only wait for one (rsfix._cv)
-    cv_threads = one_cv_thread() if settings.model.uses_flow else nullcontext()
     try:
-        with cv_threads:
-            plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames, orientation)
-            writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force),
-                                      depth_for(plan.timing.cols, plan.timing.rows))  # encodes in a thread
-            motions, latency, sharp = _correct_frames(src, writer, plan, settings, velocity, source, progress,
-                                                      live.max_frames)
-            writer.close(ok=True)
+        plan = _plan(src, source, timing, settings, velocity, progress, live.max_frames, orientation)
+        writer = BackgroundWriter(_open_writer(src, output, out_is_seq, encode, plan.fps, force),
+                                  depth_for(plan.timing.cols, plan.timing.rows))  # encodes in a thread
+        motions, latency, sharp = _correct_frames(src, writer, plan, settings, velocity, source, progress,
+                                                  live.max_frames)
+        writer.close(ok=True)
     except BaseException:
         if writer is not None:
             writer.close(ok=False)
