@@ -116,9 +116,8 @@ _REACH = 2
 
 def _sharpen_rows(plane: np.ndarray, r0: int, r1: int, gain_x: np.ndarray, gain_y: np.ndarray) -> np.ndarray:
     """Rows ``r0:r1`` of the sharpened ``plane``: filtered over the strip and :data:`_REACH` rows either side
-    (where the plane has them: at its edges the filters' replicated border is the plane's own)."""
-    if not (gain_x.any() or gain_y.any()):
-        return plane[r0:r1]
+    (where the plane has them: at its edges the filters' replicated border is the plane's own; gains of 0 give the
+    plane's rows back, which lie in their own 3 x 3 range)."""
     a, b = max(0, r0 - _REACH), min(plane.shape[0], r1 + _REACH)
     part, inner = plane[a:b], slice(r0 - a, r1 - a)
     work = np.float64 if plane.dtype == np.float64 else np.float32
