@@ -32,10 +32,11 @@ __all__ = ["dense_flow", "dense_flow_both", "fit_homography", "plausible_homogra
            "forward_backward_error", "matching_error"]
 
 
-#: Frames up to this many pixels keep their thread's DIS object between calls (:func:`_dis_for`).
-DIS_REUSE_MAX_PX = 1 << 20
+#: Frames up to this many pixels (640 x 480: every working grid of ``fast`` and ``balanced``) keep their thread's DIS
+#: object between calls (:func:`_dis_for`); a kept medium object holds 27 MB at 480 x 270, 36 MB at 640 x 480.
+DIS_REUSE_MAX_PX = 640 * 480
 #: DIS objects a thread keeps (one per setting and frame size).
-DIS_KEPT = 4
+DIS_KEPT = 2
 
 _DIS_OBJECTS = threading.local()
 
@@ -43,9 +44,11 @@ _DIS_OBJECTS = threading.local()
 def _dis_for(s: FlowSettings, shape: tuple[int, ...]):
     """A ``cv2.DISOpticalFlow`` with ``s``'s preset and finest scale for frames of ``shape``: one kept per thread,
     setting and frame size (:data:`DIS_KEPT` at most, the oldest dropped; an object given another size can crash
-    OpenCV) for frames of at most :data:`DIS_REUSE_MAX_PX` pixels (the working grids of ``fast`` and
-    ``balanced``), whose buffers then stay allocated between calls: a 480 x 270 DIS medium flow 51 -> 38 ms, the
-    same flow (the object keeps no other state from one call to the next); a new one for larger frames."""
+    OpenCV) for frames of at most :data:`DIS_REUSE_MAX_PX` pixels, whose buffers then stay allocated between
+    calls: a 480 x 270 DIS medium flow 51 -> 38 ms, the same flow (the object keeps no other state from one call
+    to the next); a new one for larger frames.  In video the peak is as before (the two directions' objects were
+    alive together during each pair's flows); the backward flow's thread (:func:`_backward_pool`) lives on, and
+    with it its object."""
     def made():
         dis = cv2.DISOpticalFlow_create(s.preset)
         if s.finest_scale is not None:
