@@ -17,6 +17,7 @@ between two proposals).  Without it, DIS starts from the coarse stage's translat
 
 from __future__ import annotations
 
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import cv2
@@ -31,10 +32,44 @@ __all__ = ["dense_flow", "dense_flow_both", "fit_homography", "plausible_homogra
            "forward_backward_error", "matching_error"]
 
 
+#: Frames up to this many pixels (640 x 480: every working grid of ``fast`` and ``balanced``) keep their thread's DIS
+#: object between calls (:func:`_dis_for`); a kept medium object holds 27 MB at 480 x 270, 36 MB at 640 x 480.
+DIS_REUSE_MAX_PX = 640 * 480
+#: DIS objects a thread keeps (one per setting and frame size).
+DIS_KEPT = 2
+
+_DIS_OBJECTS = threading.local()
+
+
+def _dis_for(s: FlowSettings, shape: tuple[int, ...]):
+    """A ``cv2.DISOpticalFlow`` with ``s``'s preset and finest scale for frames of ``shape``: one kept per thread,
+    setting and frame size (:data:`DIS_KEPT` at most, the oldest dropped; an object given another size can crash
+    OpenCV) for frames of at most :data:`DIS_REUSE_MAX_PX` pixels, whose buffers then stay allocated between
+    calls: a 480 x 270 DIS medium flow 51 -> 38 ms, the same flow (the object keeps no other state from one call
+    to the next); a new one for larger frames.  In video the peak is as before (the two directions' objects were
+    alive together during each pair's flows); the backward flow's thread (:func:`_backward_pool`) lives on, and
+    with it its object."""
+    def made():
+        dis = cv2.DISOpticalFlow_create(s.preset)
+        if s.finest_scale is not None:
+            dis.setFinestScale(s.finest_scale)
+        return dis
+
+    if shape[0] * shape[1] > DIS_REUSE_MAX_PX:
+        return made()
+    kept = getattr(_DIS_OBJECTS, "by_setting", None)
+    if kept is None:
+        kept = _DIS_OBJECTS.by_setting = {}
+    key = (s.preset, s.finest_scale, int(shape[0]), int(shape[1]))
+    if key not in kept:
+        while len(kept) >= DIS_KEPT:
+            kept.pop(next(iter(kept)))
+        kept[key] = made()
+    return kept[key]
+
+
 def _dis(a: np.ndarray, b: np.ndarray, s: FlowSettings, init: np.ndarray | None = None) -> np.ndarray:
-    dis = cv2.DISOpticalFlow_create(s.preset)
-    if s.finest_scale is not None:
-        dis.setFinestScale(s.finest_scale)
+    dis = _dis_for(s, a.shape)
     if init is not None:  # a warm start: DIS takes a flow of the image's size as its first guess
         init = np.array(init, np.float32, order="C")  # and writes its result into it
     # DIS needs continuous buffers; decoded video planes carry line padding
