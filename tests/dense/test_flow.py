@@ -117,7 +117,8 @@ def test_both_directions_in_parallel_are_the_sequential_flows(photo):
 
 def test_a_kept_dis_object_measures_what_a_new_one_does(photo):
     """The thread's DIS object kept between calls (rsfix.dense.flow._dis_for) gives every flow of a sequence of
-    pairs, cold and warm-started, bit for bit as a new object does, and no flow it returned changes later."""
+    pairs, cold and warm-started, and cold after warm, bit for bit as a new object does, and no flow it returned
+    changes later."""
     from rsfix.dense import flow as fl
 
     s = FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, finest_scale=0)
@@ -134,6 +135,9 @@ def test_a_kept_dis_object_measures_what_a_new_one_does(photo):
             kept.append(fl._dis(x, y, s, before))
             fresh.append(new(x, y, before))
         before = fresh[-2]
+    for x, y in ((lumas[0], lumas[1]), (lumas[2], lumas[1])):  # cold again after warm starts (OpenCV's DIS keeps
+        kept.append(fl._dis(x, y, s))  # taking its output buffer for a first guess once it was given one)
+        fresh.append(new(x, y, None))
     copies = [f.copy() for f in kept]
     assert fl._dis_for(s, (270, 480)) is fl._dis_for(s, (270, 480))
     for k, f, c in zip(kept, fresh, copies):

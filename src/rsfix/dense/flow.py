@@ -35,13 +35,13 @@ __all__ = ["dense_flow", "dense_flow_both", "fit_homography", "plausible_homogra
 #: Frames up to this many pixels (640 x 480: every working grid of ``fast`` and ``balanced``) keep their thread's DIS
 #: object between calls (:func:`_dis_for`); a kept medium object holds 27 MB at 480 x 270, 36 MB at 640 x 480.
 DIS_REUSE_MAX_PX = 640 * 480
-#: DIS objects a thread keeps (one per setting and frame size).
+#: DIS objects a thread keeps (one per setting, frame size and warm start or not).
 DIS_KEPT = 2
 
 _DIS_OBJECTS = threading.local()
 
 
-def _dis_for(s: FlowSettings, shape: tuple[int, ...]):
+def _dis_for(s: FlowSettings, shape: tuple[int, ...], warm: bool = False):
     """A ``cv2.DISOpticalFlow`` with ``s``'s preset and finest scale for frames of ``shape``: one kept per thread,
     setting and frame size (:data:`DIS_KEPT` at most, the oldest dropped; an object given another size can crash
     OpenCV) for frames of at most :data:`DIS_REUSE_MAX_PX` pixels, whose buffers then stay allocated between
@@ -60,7 +60,9 @@ def _dis_for(s: FlowSettings, shape: tuple[int, ...]):
     kept = getattr(_DIS_OBJECTS, "by_setting", None)
     if kept is None:
         kept = _DIS_OBJECTS.by_setting = {}
-    key = (s.preset, s.finest_scale, int(shape[0]), int(shape[1]))
+    # warm-started calls get objects of their own: once given a first guess, OpenCV's DIS object takes every later
+    # call's output buffer as one (its use_input_flow is never reset), and a new buffer holds garbage
+    key = (s.preset, s.finest_scale, int(shape[0]), int(shape[1]), bool(warm))
     if key not in kept:
         while len(kept) >= DIS_KEPT:
             kept.pop(next(iter(kept)))
@@ -69,7 +71,7 @@ def _dis_for(s: FlowSettings, shape: tuple[int, ...]):
 
 
 def _dis(a: np.ndarray, b: np.ndarray, s: FlowSettings, init: np.ndarray | None = None) -> np.ndarray:
-    dis = _dis_for(s, a.shape)
+    dis = _dis_for(s, a.shape, init is not None)
     if init is not None:  # a warm start: DIS takes a flow of the image's size as its first guess
         init = np.array(init, np.float32, order="C")  # and writes its result into it
     # DIS needs continuous buffers; decoded video planes carry line padding
