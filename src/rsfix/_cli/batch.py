@@ -18,11 +18,12 @@ import json
 import os
 import shutil
 import sys
+import threading
 import time
 from pathlib import Path
 
 from ..errors import InputError, RsfixError
-from ..image.outputs import atomic_path, mark_finished
+from ..image.outputs import atomic_path, finished_outputs, mark_finished
 from ..media.probe import IMAGE_EXTS, is_video_file, is_video_name
 from .correct import add_correct_options, correct_input
 from .flags import worded
@@ -164,10 +165,19 @@ def _client(args: argparse.Namespace):
             return Client(args.scheduler, timeout="10s"), None
         except (OSError, TimeoutError) as e:
             raise InputError(f"--scheduler {args.scheduler}: no Dask scheduler answers there ({e})") from None
+    import signal
+
     n = args.workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.CRITICAL)  # each file's failure is in its result; Ctrl-C reaches
-    # the workers too, and their connection errors while stopping are no news
+    # the worker processes are started ignoring Ctrl-C (an ignored signal stays ignored in a child): a Ctrl-C or
+    # `timeout -s INT` reaches the whole process group, and this process stops them (their tracebacks are no news)
+    main_thread = threading.current_thread() is threading.main_thread()  # where handlers can be set
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.CRITICAL)  # each file's failure is in its result
+    finally:
+        if before is not None:
+            signal.signal(signal.SIGINT, before)
     return Client(cluster), cluster
 
 
@@ -277,9 +287,15 @@ def cmd_batch(args: argparse.Namespace) -> int:
     skipped = [{**before.get(str(s.resolve()), {}), "input": str(s), "output": str(o), "status": "skipped",
                 "reason": "already done"} for s, o in pairs if (s, o) not in todo]
     changed = bool(skipped) and old_options is not None and old_options != _comparable(options)
-    t0 = time.perf_counter()
+    t0, started = time.perf_counter(), time.time()
     try:
         results = _run(args, todo, options) if todo else []
+    except BaseException:  # stopped: the outputs the workers moved into place, gathered or not, are named
+        named = set(finished_outputs())
+        for _, o in todo:
+            if o not in named and o.exists() and o.stat().st_mtime >= started - 1:
+                mark_finished(o)
+        raise
     finally:  # Ctrl-C, SIGTERM, a worker killed under a file: what was being written when it stopped goes
         _remove_partial(outdir)
     order = {str(s): i for i, (s, _) in enumerate(pairs)}
