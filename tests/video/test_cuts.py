@@ -141,3 +141,27 @@ def test_dense_frames_beside_a_flash_keep_both_sides():
     ref = _corrected_runs(clean, range(len(rs)), spec, settings)
     for k in watch:
         assert psnr(got[k].image, gs[k], mask=m) >= psnr(ref[k].image, gs[k], mask=m) - 0.5, k
+
+
+def test_a_pan_onto_brighter_content_is_no_change_of_light(photo):
+    """The light is compared on the content both frames show: a pan onto a bright part of the scene raises the
+    frame's mean past the light-jump threshold (the harness's case 9102: 83 -> 104 levels at 50 fps, taken for a
+    flash, which then hid the real flash two frames later), but the same content keeps its light: no cut, and a
+    flash after it is bridged."""
+    from rsfix.video.cuts import LIGHT_JUMP
+
+    scene = photo.astype(np.float32) * 0.3
+    scene[:, 340:] = photo[:, 340:] * 0.15 + 215  # a bright, textured part to the right
+    scene = scene.astype(np.uint8)
+    frames = [np.ascontiguousarray(scene[100:340, 64 * k:320 + 64 * k]) for k in range(6)]
+    means = [float(luma_u8(f).mean()) for f in frames]
+    rises = [abs(b - a) > max(LIGHT_JUMP * max(a, b), 20.0) for a, b in zip(means, means[1:])]
+    assert any(rises)  # the whole frames' means jump somewhere on the pan
+    det = ShotDetector()
+    assert not any(det.push(luma_u8(f)) for f in frames)
+    det = ShotDetector()  # the pan's first four frames, then a flash, then the frame after it (2 px on)
+    assert not any(det.push(luma_u8(f)) for f in frames[:4])
+    lit = np.clip(frames[3].astype(np.float32) * 0.6 + 110, 0, 255).astype(np.uint8)
+    after = np.ascontiguousarray(scene[102:342, 194:514])
+    steps = [det.step(luma_u8(f)) for f in (lit, after)]
+    assert steps[0].cut and steps[1].bridge == 2

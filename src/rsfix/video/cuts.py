@@ -90,9 +90,25 @@ LIGHT_JUMP = 0.2
 LIGHT_JUMP_LEVELS = 20.0
 
 
-def _light_jump(prev_small: np.ndarray, curr_small: np.ndarray) -> bool:
-    a, b = float(prev_small.mean()), float(curr_small.mean())
+def _light_jump(prev_small: np.ndarray, curr_small: np.ndarray, moved: np.ndarray | None = None) -> bool:
+    """Whether the light changed: the mean luma of the content both frames show (``moved``: the translation
+    :func:`_match` found; without it, the whole frames), so that a pan onto brighter content is no change of light
+    (a pan at 50 fps whose mean rose 83 -> 104 levels was taken for a flash)."""
+    a, b = _shared_means(prev_small, curr_small, moved)
     return abs(a - b) > max(LIGHT_JUMP * max(a, b), LIGHT_JUMP_LEVELS)
+
+
+def _shared_means(prev_small: np.ndarray, curr_small: np.ndarray, moved: np.ndarray | None) -> tuple[float, float]:
+    """The two frames' mean luma over what both show, ``prev_small`` moved by ``moved`` (whole pixels); the whole
+    frames' where there is no translation or the overlap is under a quarter of the frame."""
+    h, w = prev_small.shape
+    if moved is not None:
+        dx, dy = (int(round(float(v))) for v in moved)
+        if abs(dx) * 2 < w and abs(dy) * 2 < h and (w - abs(dx)) * (h - abs(dy)) * 4 >= w * h:
+            a = prev_small[max(0, -dy):h - max(0, dy), max(0, -dx):w - max(0, dx)]
+            b = curr_small[max(0, dy):h - max(0, -dy), max(0, dx):w - max(0, -dx)]
+            return float(a.mean()), float(b.mean())
+    return float(prev_small.mean()), float(curr_small.mean())
 
 
 #: A flash lights at most this many frames: a light jump that jumps back within them, to a frame that matches the
@@ -159,7 +175,7 @@ class ShotDetector:
         score, moved = _match(prev, small)
         sudden = self._score is not None and self._score >= SUDDEN_FROM  # the pair before matched well
         cut = score < CUT_SCORE and (sudden or histogram_distance(prev, small) > CUT_HISTOGRAM)
-        jumped = _light_jump(prev, small)
+        jumped = _light_jump(prev, small, moved if score >= CUT_SCORE else None)
         light = not cut and jumped  # the view held, the light changed: its match still counts
         if lit is not None and (light or cut):  # the lit frame's match may collapse too (clipped detail)
             bridge = self._bridge(lit, small)
@@ -186,10 +202,10 @@ class ShotDetector:
         """Frames back to the frame before the flash where this frame ends one (its light back, the two matching),
         else 0; the shot's state then continues from before the flash."""
         before, since, changes = lit
-        if _light_jump(before, small):
-            return 0
         score, moved = _match(before, small)
         if score < CUT_SCORE:  # (not the histogram: a pan over bright and dark changes it in two frames)
+            return 0
+        if _light_jump(before, small, moved):
             return 0
         bridge = since + 1
         self._score, self._changes = score, changes
