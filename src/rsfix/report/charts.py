@@ -68,7 +68,7 @@ def motion_chart(motions) -> bytes:
     bottom.set_ylabel("acceleration (px/s²)")
     if gyro.any():
         bottom.text(0.01, 0.95, f"{int(gyro.sum())} of {len(motions)} frames corrected along the gyro, row by row: "
-                    "their velocity is the gyro's at the frame's centre, and they have no acceleration of their own "
+                    "their velocity is the gyro's\nat the frame's centre, and they have no acceleration of their own "
                     "(0 here)", transform=bottom.transAxes, va="top", fontsize=8, color="0.3")
     bottom.set_xlabel("time (s); dashed: cuts")
     bottom.legend(loc="best", fontsize=8)
