@@ -261,6 +261,15 @@ def _run(args, todo, options) -> list[dict]:
     return results
 
 
+def _name_finished(todo, started: float) -> None:
+    """Mark the outputs of ``todo`` that a worker moved into place since ``started`` (wall clock) as finished, for a
+    stopped batch's message, whether or not their results were gathered."""
+    named = set(finished_outputs())
+    for _, o in todo:
+        if o not in named and o.exists() and o.stat().st_mtime >= started - 1:
+            mark_finished(o)
+
+
 def cmd_batch(args: argparse.Namespace) -> int:
     """Correct many files, one task each, on Dask's distributed scheduler; exit 1 if any failed."""
     for flag, value in (("--compare", args.compare), ("--report", args.report), ("--motion-log", args.motion_log)):
@@ -291,10 +300,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     try:
         results = _run(args, todo, options) if todo else []
     except BaseException:  # stopped: the outputs the workers moved into place, gathered or not, are named
-        named = set(finished_outputs())
-        for _, o in todo:
-            if o not in named and o.exists() and o.stat().st_mtime >= started - 1:
-                mark_finished(o)
+        _name_finished(todo, started)
         raise
     finally:  # Ctrl-C, SIGTERM, a worker killed under a file: what was being written when it stopped goes
         _remove_partial(outdir)
