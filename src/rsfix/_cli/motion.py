@@ -73,5 +73,7 @@ def cmd_motion(args: argparse.Namespace) -> int:
         if args.plot:
             print(f"wrote {args.plot}")
     if est.global_px is None:
-        raise NoReliableMotion(f"no reliable motion: {est.reason}")
+        raise NoReliableMotion(f"no reliable motion: {est.reason} (--plot FILE draws each window's vector; where "
+                               "depth or moving objects break one motion, rsfix correct --model dense corrects per "
+                               "pixel; frames that barely overlap or have no texture show no motion to measure)")
     return 0
