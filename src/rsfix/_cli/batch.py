@@ -18,7 +18,6 @@ import json
 import os
 import shutil
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -167,11 +166,12 @@ def _client(args: argparse.Namespace):
             raise InputError(f"--scheduler {args.scheduler}: no Dask scheduler answers there ({e})") from None
     import signal
 
+    from .main import threading_main
+
     n = args.workers or os.cpu_count() or 1
     # the worker processes are started ignoring Ctrl-C (an ignored signal stays ignored in a child): a Ctrl-C or
     # `timeout -s INT` reaches the whole process group, and this process stops them (their tracebacks are no news)
-    main_thread = threading.current_thread() is threading.main_thread()  # where handlers can be set
-    before = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN) if threading_main() else None
     try:
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.CRITICAL)  # each file's failure is in its result
@@ -250,8 +250,6 @@ def _run(args, todo, options) -> list[dict]:
         inputs = {f.key: (str(src), str(out)) for f, (src, out) in zip(futures, todo)}
         for fut in as_completed(futures):
             results.append(_result(fut, *inputs[fut.key]))
-            if results[-1].get("status") == "ok":  # written by a worker: named if the batch is stopped
-                mark_finished(results[-1].get("output") or inputs[fut.key][1])
             _progress(len(results), len(todo), sum(r["status"] == "failed" for r in results),
                       sum(r.get("frames") or 0 for r in results), args.quiet)
     finally:

@@ -64,16 +64,17 @@ def cmd_readout(args: argparse.Namespace) -> int:
 
     log, sync, _ = clip_gyro(args, args.input, None)
     stated = _file_readout_ms(args.input)
+    by_gyro = sync is not None and sync.synced and sync.readout_fraction is not None
     if args.json:
         print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, _readout_reason(sync), False),
                           "file_readout_ms": stated}))
-        return 0 if est.observable or (sync is not None and sync.synced and sync.readout_fraction is not None) else 1
+        return 0 if est.observable or by_gyro else 1
     if stated is not None:
         removed = sync is not None and bool(sync.in_camera) and sync.rolling_shutter_removed
         print(f"the file states its readout: {stated:g} ms (GoPro SROT); rsfix correct "
               + ("passes the frames through unchanged (the camera removed the rolling shutter: below); give "
                  "--readout-ms to correct them with a readout anyway" if removed else "uses it unless told otherwise"))
-    if sync is not None and sync.synced and sync.readout_fraction is not None:
+    if by_gyro:
         left = (f" (the rolling shutter left in the frames the camera stabilised, synchronised through its recorded "
                 f"stabilisation, {sync.in_camera}{': it removed it' if sync.rolling_shutter_removed else ''})"
                 if sync.in_camera else "")
@@ -86,7 +87,6 @@ def cmd_readout(args: argparse.Namespace) -> int:
         fps = f" --fps {args.fps:g}" if args.fps else ""
         print(f"use it with: rsfix correct {args.input} -o OUTPUT --readout-fraction {est.readout_fraction:.2f}{fps}")
         return 0
-    by_gyro = sync is not None and sync.synced and sync.readout_fraction is not None
     if by_gyro:  # exit 0, as with --json: the answer is the gyro's line above
         print(f"(from the footage alone, {est.frames_used} frames, it is not observable: {est.reason})")
         return 0

@@ -72,11 +72,7 @@ def view_weight(map_x: np.ndarray, map_y: np.ndarray, strength: float = 0.0) -> 
     inside, base = np.empty((h, w), bool), np.empty((h, w), np.float32)
     for r in _strips(h):
         mx, my = map_x[r], map_y[r]
-        out = mx < -0.5  # rsfix.image.sampling.outside, its tests or-ed in place
-        out |= mx > w - 0.5
-        out |= my < -0.5
-        out |= my > h - 0.5
-        np.logical_not(out, out=inside[r])
+        np.logical_not(outside(mx, my, (h, w)), out=inside[r])
         if strength > 0:
             np.multiply(phase_weight(mx, my, strength), inside[r], out=base[r])
         else:

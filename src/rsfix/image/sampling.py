@@ -51,7 +51,11 @@ def outside(map_x: np.ndarray, map_y: np.ndarray, shape: tuple[int, int] | None 
     """Pixels of a map whose source lies outside the frame it samples: of the map's own size, or ``shape``
     ``(H, W)`` (a map of some points, :func:`sample_points`)."""
     h, w = map_x.shape if shape is None else shape
-    return (map_x < -0.5) | (map_x > w - 0.5) | (map_y < -0.5) | (map_y > h - 0.5)
+    out = map_x < -0.5  # or-ed in place: one temporary, not four (the dense views test every map in strips)
+    out |= map_x > w - 0.5
+    out |= map_y < -0.5
+    out |= map_y > h - 0.5
+    return out
 
 
 def _cv_flags(interp: str, border: str) -> tuple[int, int]:

@@ -15,8 +15,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-__all__ = ["KNOTS_PER_FRAME", "READOUT_KNOTS_PER_FRAME", "SMOOTHNESS", "READOUT_SMOOTHNESS", "ROLL_ARM", "ROLL_GAIN", "PathFit", "fit_path", "fit_bands",
-           "fit_turning"]
+__all__ = ["KNOTS_PER_FRAME", "READOUT_KNOTS_PER_FRAME", "SMOOTHNESS", "READOUT_SMOOTHNESS", "ROLL_ARM", "ROLL_GAIN",
+           "PathFit", "fit_path", "fit_bands", "fit_turning"]
 
 #: Knots of the path per frame period.
 KNOTS_PER_FRAME = 4
