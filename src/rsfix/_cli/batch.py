@@ -165,13 +165,13 @@ def _client(args: argparse.Namespace):
         except (OSError, TimeoutError) as e:
             raise InputError(f"--scheduler {args.scheduler}: no Dask scheduler answers there ({e})") from None
     import signal
-
-    from .main import threading_main
+    import threading
 
     n = args.workers or os.cpu_count() or 1
     # the worker processes are started ignoring Ctrl-C (an ignored signal stays ignored in a child): a Ctrl-C or
     # `timeout -s INT` reaches the whole process group, and this process stops them (their tracebacks are no news)
-    before = signal.signal(signal.SIGINT, signal.SIG_IGN) if threading_main() else None
+    main_thread = threading.current_thread() is threading.main_thread()  # (not _cli.main's: it imports this module)
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
     try:
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.CRITICAL)  # each file's failure is in its result
