@@ -133,3 +133,22 @@ def test_a_readout_near_the_frame_period_is_observable():
         r = run_case("readout_shaky", seed)
         assert r.case["readout"] > 0.94 and r.failure == "", (seed, r.failure)
         assert r.measures["readout_error"] < 0.03
+
+
+def test_a_translating_camera_is_not_given_a_pinhole():
+    """Fresh case 113 of the harness (24 fps, 20 frames, shake 6-8 Hz, readout 0.568): a fixed pinhole's growth
+    fitted its bands a little better than none and took the readout to 0.60; the growth must explain clearly more
+    (FOCAL_GAIN) to be used."""
+    from rsfix.evaluate import harness
+
+    found = {}
+
+    def spy(frames, fps, **kw):
+        found["estimate"] = estimate_readout(frames, fps, **kw)
+        return found["estimate"]
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(harness, "estimate_readout", spy)
+        r = harness.run_case("readout_shaky", 113)
+    assert found["estimate"].model == "translation"
+    assert r.measures["readout_error"] <= 0.03

@@ -30,6 +30,10 @@ FRACTIONS = np.round(np.arange(0.05, 1.0001, 0.01), 4)
 CHUNK_FRAMES = 40
 #: A turning camera's candidate horizontal fields of view (degrees; besides none, the narrow-angle limit).
 FOCAL_FOVS_DEG = (30.0, 45.0, 60.0, 70.0, 80.0, 90.0, 105.0, 120.0)
+#: A pinhole's growth is fitted only where it leaves at most this share of the residual without it: a fixed growth
+#: is no nested freedom, yet fitted a little better on a quarter of fresh translating clips (by up to 8 %) and took
+#: their readout up by 0.03-0.12 (``docs/path-and-readout.md``); a turning camera's leaves 0.70-0.76.
+FOCAL_GAIN = 0.9
 #: Stretches of :data:`CHUNK_FRAMES` frames the focal length is chosen on.
 FOCAL_PARTS = 2
 
@@ -118,17 +122,20 @@ def _curve(residual) -> np.ndarray:
 def _turning_model(residual, data: np.ndarray, width: int, focal_px: float | None = None):
     """The turning camera's model for :func:`readout_from_bands`, ``(arm_px, focal_px)``: the pinhole's growth with
     the focal length (of :data:`FOCAL_FOVS_DEG`, or none) whose best residual over the fractions 0.2-0.95 is
-    smallest on the clip's first stretches (a lens's; :data:`FOCAL_PARTS`), and the bands' halves' roll where
-    it leaves at most :data:`rsfix.path.fit.ROLL_GAIN` of that."""
+    smallest on the clip's first stretches (a lens's; :data:`FOCAL_PARTS`), the bands' halves' roll where
+    it leaves at most :data:`rsfix.path.fit.ROLL_GAIN` of that, and the growth dropped where it leaves more than
+    :data:`FOCAL_GAIN` of the same model's residual without it."""
     grid = (0.2, 0.45, 0.7, 0.95)
     focals = [None] + ([focal_px] if focal_px is not None else  # a lens given: it, or no growth at all
                        [width / 2.0 / np.tan(np.radians(v) / 2) for v in FOCAL_FOVS_DEG])
     best = [min(residual(r, (None, f), FOCAL_PARTS) for r in grid) for f in focals]
     focal = focals[int(np.argmin(best))]
-    if not np.isfinite(data[:, 5]).any():
-        return None, focal
     arm = ROLL_ARM * width
-    turns = min(residual(r, (arm, focal), FOCAL_PARTS) for r in grid) < ROLL_GAIN * min(best)
+    rolled = min(residual(r, (arm, focal), FOCAL_PARTS) for r in grid) if np.isfinite(data[:, 5]).any() else np.inf
+    turns = rolled < ROLL_GAIN * min(best)
+    if focal is not None:  # the pinhole's growth only where it explains clearly more than none (FOCAL_GAIN)
+        without = min(residual(r, (arm, None), FOCAL_PARTS) for r in grid) if turns else best[0]
+        focal = focal if (rolled if turns else min(best)) < FOCAL_GAIN * without else None
     return (arm if turns else None), focal
 
 
