@@ -147,3 +147,12 @@ def test_a_wide_lenss_turn_is_one_group():
     moving[[0, 1, 4, 5, 8]] += (12.0, 3.0)  # an object over five windows of the left
     labels = group_windows(moving, centres, every, 320, (159.5, 119.5))
     assert (labels[[0, 1, 4, 5, 8]] != 0).all() and (np.delete(labels, [0, 1, 4, 5, 8]) == 0).all()
+
+
+def test_windows_in_a_column_do_not_break_the_turning_field():
+    """Five windows left of a lit frame's pair (four in one column), all disagreeing: the turning field's refit on
+    the column was a singular system (LinAlgError in a fresh flash case); now no group, no crash."""
+    centres = np.array([[280.0, 40], [280, 93], [280, 147], [200, 200], [280, 200]])
+    v = np.array([[-8.96, 11.07], [14.6, -11.28], [-13.08, -21.67], [-28.52, -11.48], [-2.47, 31.51]])
+    labels = group_windows(v, centres, np.ones(5, bool), 320, centre=(160.0, 120.0))
+    assert choose_group(labels, v, 5)[0] is None

@@ -138,7 +138,12 @@ def _turning_fit(q: np.ndarray, v: np.ndarray, g: np.ndarray, subsets: np.ndarra
     d = _turning_design(q, g)                                      # (M, N, 2, 4)
     rows = np.take_along_axis(d, subsets[:, :, None, None], axis=1).reshape(len(g), -1, 4)
     rhs = v[subsets].reshape(len(g), -1)
-    params = np.linalg.solve(np.einsum("mik,mil->mkl", rows, rows), np.einsum("mik,mi->mk", rows, rhs)[..., None])
+    normal, b = np.einsum("mik,mil->mkl", rows, rows), np.einsum("mik,mi->mk", rows, rhs)[..., None]
+    # windows on one line (a column of them) leave the roll and a translation one: the least-norm fit there
+    ok = np.abs(np.linalg.det(normal)) > 1e-9 * np.abs(normal).max(axis=(1, 2)) ** 4
+    params = np.empty_like(b)
+    params[ok] = np.linalg.solve(normal[ok], b[ok])
+    params[~ok] = np.linalg.pinv(normal[~ok]) @ b[~ok]
     return np.einsum("mnck,mk->mnc", d, params[..., 0])
 
 
