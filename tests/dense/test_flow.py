@@ -148,3 +148,22 @@ def test_a_kept_dis_object_measures_what_a_new_one_does(photo):
     assert fl._dis_for(s, (270, 480)) is not fl._dis_for(s, (272, 480))  # one object a size: another may crash it
     small = [fl._dis(luma[:h, :h], luma[:h, :h], s) for h in (40, 48, 56, 64, 72, 40) for luma in lumas[:1]]
     assert len(fl._DIS_OBJECTS.by_setting) <= fl.DIS_KEPT and all(f.shape[2] == 2 for f in small)
+
+
+def test_a_homography_far_from_the_coarse_translation_is_checked(photo, monkeypatch):
+    """Corners can fit a plausible but wrong homography (a fresh case: 10 px up for 20 px down a frame), and the
+    warm starts then keep its flow for the whole shot: one whose move of the centre is far from the coarse stage's
+    translation is fused with DIS started from that translation."""
+    import rsfix.dense.flow as flow
+
+    a = np.ascontiguousarray(luma_u8(photo)[100:340, 100:420])  # 320 x 240, the harness's and a working grid's size
+    b = np.ascontiguousarray(luma_u8(photo)[119:359, 119:439])  # the content moved by (-19, -19)
+    truth = np.full(a.shape + (2,), -19.0, np.float32)
+    wrong = np.array([[1.068, 0.021, -17.3], [0.015, 1.087, -1.6], [0, 0, 1.0]])
+    assert plausible_homography(wrong, a.shape)
+    monkeypatch.setattr(flow, "fit_homography", lambda *args, **kw: wrong)
+    fs = FlowSettings(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM, prealign=True, fuse=False)
+    checked = _interior_error(dense_flow(a, b, fs), truth, 24)
+    monkeypatch.setattr(flow, "HOMOGRAPHY_COARSE_PX", np.inf)  # the check off: DIS after the wrong homography
+    unchecked = _interior_error(dense_flow(a, b, fs), truth, 24)
+    assert checked < 0.1 and unchecked > 2 * checked, (checked, unchecked)  # measured 0.02 / 0.21 px

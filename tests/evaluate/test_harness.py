@@ -31,6 +31,16 @@ def test_a_case_is_its_seed():
     assert harness.run_case("motion_pair", 12).case != a.case
 
 
+def test_a_case_that_raises_is_a_failure_with_its_seed(monkeypatch):
+    def broken(rng, photos=()):
+        raise ValueError("boom")
+
+    monkeypatch.setitem(harness.FEATURES, "broken", broken)
+    (r,) = harness.run(["broken"], 1, 70)
+    assert r.seed == 70 and r.failure == "crashed: ValueError: boom"
+    assert harness.summarise([r])["broken"]["failures"] == {"crashed: ValueError: boom": [70]}
+
+
 def test_short_mode_runs_every_feature_and_reports_tails(capsys):
     spec = importlib.util.spec_from_file_location("validate", Path(__file__).parents[2] / "benchmarks" / "validate.py")
     validate = importlib.util.module_from_spec(spec)

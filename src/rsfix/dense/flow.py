@@ -150,10 +150,38 @@ def _coarse_start(la: np.ndarray, lb: np.ndarray, s: FlowSettings) -> np.ndarray
     return init
 
 
+#: A homography whose move of the frame's centre is further than this from the coarse stage's translation (px, or
+#: :data:`HOMOGRAPHY_COARSE_SHARE` of it) is suspect: DIS is also run from the coarse translation, and the flow
+#: whose warped second frame matches the first better on the whole is kept.  (A fresh case's corners took 20 px a
+#: frame down for 10 px up, and the warm starts kept its flow a whole shot: 30 dB where 54 were due; 34 px off.
+#: A shared Carla pair's rolling-shutter skew puts its homography 5.2 px, 34 %, from the translation: no gross error.)
+HOMOGRAPHY_COARSE_PX = 5.0
+HOMOGRAPHY_COARSE_SHARE = 0.5
+
+
+def _suspect(la: np.ndarray, lb: np.ndarray, hom: np.ndarray):
+    """The coarse stage's match where ``hom`` moves the centre far from its translation (else None)."""
+    c = coarse_displacement(la, lb)
+    if not c.matched:
+        return None
+    h, w = la.shape
+    centre = np.array([[[(w - 1) / 2.0, (h - 1) / 2.0]]], np.float64)
+    moved = cv2.perspectiveTransform(centre, np.asarray(hom, np.float64))[0, 0] - centre[0, 0]
+    d = np.asarray(c.displacement_px, np.float64)
+    return c if np.hypot(*(moved - d)) > max(HOMOGRAPHY_COARSE_PX, HOMOGRAPHY_COARSE_SHARE * np.hypot(*d)) else None
+
+
 def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | None, init=None) -> np.ndarray:
     g = _prealigned(la, lb, s, hom) if s.prealign else None
     if g is not None and not s.fuse:
-        return g
+        coarse = _suspect(la, lb, hom) if init is None else None
+        if coarse is None:
+            return g
+        start = np.empty(la.shape + (2,), np.float32)
+        start[...] = np.asarray(coarse.displacement_px, np.float32)
+        f = _dis(la, lb, s, start)
+        k = s.fusion_window_px
+        return f if matching_error(la, lb, f, k).mean() < matching_error(la, lb, g, k).mean() else g
     if init is None and not s.prealign:
         init = _coarse_start(la, lb, s)
     f = _dis(la, lb, s, init)

@@ -61,7 +61,7 @@ class CaseResult:
 MEASURES = {"error_px": False, "gain_db": True, "gain_share": True, "vision_share": True, "gyro_share": True,
             "sharpness_kept": True,
             "torn": False, "readout_error": False, "cut_loss_db": False, "cut_loss_global_db": False,
-            "cut_loss_dense_db": False,
+            "cut_loss_dense_db": False, "flash_vs_unlit_global_db": False, "flash_vs_unlit_dense_db": False,
             **{f"gain_{m}_db": True for m in ("global", "dense", "auto")},
             **{f"sharpness_{m}": True for m in ("global", "dense", "auto")},
             **{f"torn_{m}": False for m in ("global", "dense", "auto")}, "auto_global": True}
@@ -367,28 +367,38 @@ def _cut_clip(rng, photos, timing: SensorTiming):
 
 def cut_video(rng: np.random.Generator, photos=()) -> CaseResult:
     """A clip of two shots (:func:`_cut_clip`) corrected whole, by the global and the dense model, against each shot
-    corrected alone: the largest PSNR the frames beside the cut lose (dB; a flash: the frames beside it, against
-    the clip without it), and whether the cut was found."""
+    corrected alone: the largest PSNR the frames beside the cut lose (dB), and whether the cut was found.  A flash's
+    shots are the frames before it and after it (the lit frame in neither); beside a flash the loss against the
+    same clip without its flash is measured too (``flash_vs_unlit``: stricter, that clip's frames have two clean
+    sides)."""
     timing, drawn = _timing(rng)
     kind, content, rs, gs, start, watch, unlit = _cut_clip(rng, photos, timing)
     case = {"content": content, "kind": kind, **drawn, "frames": len(rs), "cut_at": start}
     spec = TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps)
-    m, loss, found = _mask(), {}, True
+    m, loss, strict, found = _mask(), {}, {}, True
+
+    def gain(ref, got, ks) -> float:  # the most PSNR frames ks of ``got`` lose against ``ref``'s
+        return max(psnr(ref[k].image, gs[k], mask=m) - psnr(got[k].image, gs[k], mask=m) for k in ks)
+
     for model in ("global", "dense"):
         settings = CorrectionSettings(model=model)
         frames = list(range(len(rs)))
         whole = _corrected_runs(rs, frames, spec, settings)
         if start is not None:
             found = found and whole[start].motion.shot_start
-            alone = (_corrected_runs(rs[:start], frames[:start], spec, settings)
-                     + _corrected_runs(rs[start:], frames[start:], spec, settings))
-        else:  # the same clip without its flash
+            a, b = start, start
+        else:
+            a, b = watch[0] + 1, watch[1]  # the lit frame in neither shot
             clean = list(rs)
-            clean[watch[0] + 1] = unlit
-            alone = _corrected_runs(clean, frames, spec, settings)
-        loss[model] = max(psnr(alone[k].image, gs[k], mask=m) - psnr(whole[k].image, gs[k], mask=m) for k in watch)
+            clean[a] = unlit
+            strict[model] = gain(_corrected_runs(clean, frames, spec, settings), whole, watch)
+        alone = dict(enumerate(_corrected_runs(rs[:a], frames[:a], spec, settings)))
+        alone.update({b + j: o for j, o in enumerate(_corrected_runs(rs[b:], frames[b:], spec, settings))})
+        loss[model] = gain(alone, whole, watch)
     measures = {"cut_loss_db": max(loss.values()), "cut_loss_global_db": loss["global"],
                 "cut_loss_dense_db": loss["dense"]}
+    if strict:
+        measures.update({"flash_vs_unlit_global_db": strict["global"], "flash_vs_unlit_dense_db": strict["dense"]})
     failure = "" if found else "cut not found"
     failure = failure or ("frames beside the cut lose more than 0.5 dB" if measures["cut_loss_db"] > 0.5 else "")
     return CaseResult("cut_video", 0, case, measures, failure)
@@ -494,11 +504,15 @@ def run_case(feature: str, seed: int, photos=()) -> CaseResult:
 
 def run(features, cases: int, seed: int, photos=(), progress: Callable[[CaseResult], None] | None = None
         ) -> list[CaseResult]:
-    """``cases`` cases of each of ``features``, case k of feature j seeded ``seed + 1000 j + k``."""
+    """``cases`` cases of each of ``features``, case k of feature j seeded ``seed + 1000 j + k`` (a case that raises
+    is a failure, ``crashed: ...``)."""
     out = []
     for j, name in enumerate(features):
         for k in range(cases):
-            r = run_case(name, seed + 1000 * j + k, photos)
+            try:
+                r = run_case(name, seed + 1000 * j + k, photos)
+            except Exception as e:  # a crash is a failure class of its own, with the seed that reproduces it
+                r = CaseResult(name, seed + 1000 * j + k, {}, {}, f"crashed: {type(e).__name__}: {e}")
             out.append(r)
             if progress is not None:
                 progress(r)
