@@ -119,3 +119,28 @@ def test_a_wide_lenss_rows_are_not_taken_for_jello():
     bands = np.column_stack([rows, np.zeros(8), np.full(8, 1 / 24), np.full(8, 1.1), dy, np.full(8, np.nan), lever])
     assert np.sqrt(np.mean(_per_pair(bands))) > JELLO_SPREAD_PX
     assert np.sqrt(np.mean(_per_pair(bands, f))) < 1e-9
+
+
+def test_beside_a_flash_the_path_is_not_held_to_the_bridges_mean(photo):
+    """The tracker's motion across a flash is the bridge's mean over its frames; a shaking camera's path need not
+    hold it, so path_agrees is not asked there (a fresh case's frame before the flash fell back to one motion and
+    lost 18 dB); elsewhere it still keeps a path that disagrees with the windows out."""
+    import cv2
+
+    from rsfix.video.jello import PathTracker, path_explains
+    from rsfix.video.temporal import FrameMotion
+
+    path = FrameMotion(9, 0.36, (1.0, 50.0), (25.0, 1250.0), True, 2, band_spread_px=2.0, path_residual_px=0.1)
+    tracked = FrameMotion(9, 0.36, (-12.0, 48.0), (-300.0, 1200.0), True, 2)
+    pair_range = ((0.0, 49.0), (2.0, 52.0))  # the tracked dx -12 is past the range by more than 1 px + 10 %
+    assert not path_explains(path, tracked, pair_range)
+    assert path_explains(path, tracked, None)
+    t = SensorTiming.from_readout_fraction(240, 320, 0.5, 30.0)
+    scene = cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
+    frames = [rs for rs, _ in render_clip(scene, MotionPath.shake((6.0,), (3.0,), 12, 30.0, pan_px_s=(200.0, 50.0)),
+                                          t, 12)]
+    frames[6] = np.clip(frames[6].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8)
+    pt = PathTracker(t, 119.5)
+    for k, f in enumerate(frames):
+        pt.push(k / 30.0, cv2.cvtColor(f, cv2.COLOR_RGB2GRAY))
+    assert [k for k in range(12) if pt.beside_flash(k)] == [5, 6, 7]

@@ -61,14 +61,16 @@ def path_agrees(tracked: FrameMotion, pair_range) -> bool:
 def path_explains(path: FrameMotion, tracked: FrameMotion | None, pair_range) -> bool:
     """Whether ``auto`` corrects a frame along its path (``path``, from the bands) rather than with the
     tracker's constant motion (``tracked``): the bands disagree with one motion per pair, the path
-    explains them, and :func:`path_agrees` (which keeps a moving object that took over the bands out)."""
+    explains them, and :func:`path_agrees` (which keeps a moving object that took over the bands out; not beside a
+    flash, ``pair_range`` None: the tracker's motion across it is the bridge's mean, which a shaking camera's path
+    need not hold: a fresh case lost 18 dB there)."""
     if path.band_spread_px is None or path.path_residual_px is None:
         return False
     if tracked is None or not tracked.valid:
         return True  # the path is the only motion there is
     if path.band_spread_px < max(JELLO_SPREAD_PX, JELLO_RATIO * path.path_residual_px):
         return False
-    return path_agrees(tracked, pair_range)
+    return pair_range is None or path_agrees(tracked, pair_range)
 
 
 @dataclass(frozen=True)
@@ -225,6 +227,7 @@ class PathTracker:
         self.measured: list = []  # every pair's bands, in order
         self.pairs: dict[int, np.ndarray | None] = {}  # pair j: frames j and j + 1 (None across a cut)
         self.spreads: dict[int, tuple] = {}            # pair j's (focal length, bands' distances from one motion)
+        self.bridged: set[int] = set()                 # the pairs a flash's bridge stands for
         self.shots: dict[int, int] = {}                # frame (and the pair it starts) -> its shot's number
         self.times: dict[int, float] = {}
         self.tracked: dict[int, FrameMotion] = {}
@@ -278,6 +281,11 @@ class PathTracker:
             self.measured[start:i] = got
         for j, bands in zip(range(start, i), got):
             self.pairs[j] = bands
+        self.bridged.update(range(start, i))
+
+    def beside_flash(self, index: int) -> bool:
+        """Whether a pair of frame ``index`` is a flash's bridge (the tracker's motion there is the bridge's mean)."""
+        return index - 1 in self.bridged or index in self.bridged
 
     def finish(self) -> None:
         if self.tracker is not None:
@@ -377,8 +385,8 @@ class PathRun:
         always = fallback is not None and fallback.always_path
         got = pt.frame(index)
         tracked = None if fallback is None else pt.take_tracked(index)
-        if tracked is not None and (got is None or not (always or path_explains(got.motion, tracked,
-                                                                                 (got.low, got.high)))):
+        pair_range = None if got is None or pt.beside_flash(index) else (got.low, got.high)
+        if tracked is not None and (got is None or not (always or path_explains(got.motion, tracked, pair_range))):
             fallback.warp(frame, tracked if got is None else replace(
                 tracked, band_spread_px=got.motion.band_spread_px, path_residual_px=got.motion.path_residual_px,
                 band_shift_px=got.motion.band_shift_px))
