@@ -145,8 +145,13 @@ def _coarse_start(la: np.ndarray, lb: np.ndarray, s: FlowSettings) -> np.ndarray
     c = coarse_displacement(la, lb)
     if not c.matched or np.hypot(*c.displacement_px) <= s.coarse_start_px:
         return None
-    init = np.empty(la.shape + (2,), np.float32)
-    init[..., 0], init[..., 1] = c.displacement_px
+    return _uniform(la.shape, c.displacement_px)
+
+
+def _uniform(shape: tuple[int, ...], d) -> np.ndarray:
+    """A flow of ``d`` (px) at every pixel of a frame of ``shape``: DIS's first guess."""
+    init = np.empty(tuple(shape[:2]) + (2,), np.float32)
+    init[..., 0], init[..., 1] = d
     return init
 
 
@@ -177,9 +182,7 @@ def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | Non
         coarse = _suspect(la, lb, hom) if init is None else None
         if coarse is None:
             return g
-        start = np.empty(la.shape + (2,), np.float32)
-        start[...] = np.asarray(coarse.displacement_px, np.float32)
-        f = _dis(la, lb, s, start)
+        f = _dis(la, lb, s, _uniform(la.shape, coarse.displacement_px))
         k = s.fusion_window_px
         return f if matching_error(la, lb, f, k).mean() < matching_error(la, lb, g, k).mean() else g
     if init is None and not s.prealign:
