@@ -33,7 +33,7 @@ def test_motion_json(capsys, pair):
     code, out, err = run(capsys, "motion", *pair, "--json")
     assert code == 0, err
     doc = json.loads(out)
-    assert set(doc) == {"global", "local", "valid", "windows", "group", "method"}
+    assert set(doc) == {"global", "local", "valid", "windows", "group", "method", "whole_frame"}
     truth = velocity_to_displacement((150.0, -60.0), SensorTiming.from_readout_fraction(240, 320, 1.0, 30.0))
     assert np.hypot(*(np.array(doc["global"]) - truth)) < 0.1
     assert len(doc["local"]) == 16

@@ -145,7 +145,7 @@ def test_a_clean_pair_of_smooth_content_is_not_refused(scale, sigma):
     truth = np.array([1.7, 6.7]) / (1 - 6.7 * 24 * tau)  # the exact displacement between rolling-shutter frames
     assert np.hypot(*(est.global_px - truth)) < 0.5 and est.valid.sum() >= 5
     old = replace(MotionOptions(), lk=LKOptions(precision_px=0.0))
-    assert estimate_motion(a, b, old).global_px is None  # the rule this replaces refused it
+    assert not estimate_motion(a, b, old).valid.any()  # the rule this replaces dropped every window
 
 
 def test_smooth_windows_that_agree_join_the_group_not_its_vote():
@@ -172,3 +172,33 @@ def test_smooth_windows_that_agree_join_the_group_not_its_vote():
     assert (est.valid >= textured_only.valid).all() and est.tracked[est.valid].all()
     assert np.array_equal(est.global_px, textured_only.global_px) and np.array_equal(est.voted, textured_only.voted)
     assert np.hypot(*(est.global_px - velocity_to_displacement(v, t))) < 0.1
+
+
+def test_a_frame_too_smooth_for_the_windows_is_measured_whole():
+    """Smooth, bright content moving fast (44 px a frame down at 50 fps, readout 0.8): no window is textured enough
+    to track, yet the frames match by a translation.  The whole frame's translation (ECC from the coarse stage's
+    guess) stands in, to the exact displacement of the middle row; unrelated frames are not aligned, even from a
+    guess said to match."""
+    import cv2
+
+    from rsfix import MotionPath, SensorTiming
+    from rsfix.image.luma import luma_u8
+    from rsfix.motion.coarse import CoarseMotion
+    from rsfix.motion.whole import whole_frame_translation
+    from rsfix.sim.simulate import render_clip
+
+    def smooth(seed):
+        noise = cv2.GaussianBlur(np.random.default_rng(seed).normal(0, 1, (900, 900)).astype(np.float32), (0, 0), 6)
+        return np.dstack([np.clip(180 + 3 * noise / noise.std(), 0, 255).astype(np.uint8)] * 3)
+
+    t = SensorTiming.from_readout_fraction(240, 320, 0.8, 50.0)
+    (a, _), (b, _) = render_clip(smooth(3), MotionPath.constant((300.0, 1900.0)), t, 2)
+    est = estimate_motion(a, b)
+    assert est.whole_frame and not est.tracked.any() and not est.valid.any() and est.to_json()["whole_frame"]
+    tau = t.row_time_s
+    dy = 1900.0 / 50.0 / (1 - 1900.0 * tau)  # the exact scaler (docs/conventions.md)
+    dx = 300.0 * (1 / 50.0 + dy * tau)
+    assert np.allclose(est.global_px, (dx, dy), atol=0.1), (est.global_px, dx, dy)
+    ((c, _),) = render_clip(smooth(4), MotionPath.constant((0.0, 0.0)), t, 1)
+    assert estimate_motion(a, c).global_px is None
+    assert whole_frame_translation(luma_u8(a), luma_u8(c), CoarseMotion(est.coarse_px, 1.0)) is None

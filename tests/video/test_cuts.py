@@ -98,8 +98,9 @@ def _flashed(fps=30.0):
 @pytest.mark.parametrize("model", ["global", "dense"])
 def test_a_flash_is_bridged(model):
     """A flash is no cut of the camera's path: the motion is measured from the frame before it to the frame after,
-    the lit frame is corrected along it and no cut is reported; the global model corrects both neighbours from
-    both sides (before: the lit frame was a shot of its own, left as it is, its neighbours took one side each)."""
+    the lit frame is corrected along it and no cut is reported.  The global model's tracker corrects the lit frame
+    from the bridge and each neighbour from its own side (the motion through a lit frame is not seen: a fresh case
+    lost 1.8 dB against its shots alone with the bridge's mean)."""
     from rsfix.video.corrector import Corrector
 
     clean, lit, truth, spec = _flashed()
@@ -116,7 +117,7 @@ def test_a_flash_is_bridged(model):
     for k in (7, 9):
         assert psnr(got[k].image, truth[k], mask=m) >= psnr(ref[k].image, truth[k], mask=m) - 0.5, (model, k)
     if model == "global":
-        assert [got[k].motion.pairs_used for k in (7, 8, 9)] == [2, 2, 2]
+        assert [got[k].motion.pairs_used for k in (7, 8, 9)] == [1, 2, 1]
         assert np.allclose(got[8].motion.velocity_px_s, (-600.0, 240.0), atol=6.0), got[8].motion
     raw = psnr(lit[8], np.clip(truth[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8), mask=m)
     shown = psnr(got[8].image, np.clip(truth[8].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8), mask=m)
@@ -165,3 +166,25 @@ def test_a_pan_onto_brighter_content_is_no_change_of_light(photo):
     after = np.ascontiguousarray(scene[102:342, 194:514])
     steps = [det.step(luma_u8(f)) for f in (lit, after)]
     assert steps[0].cut and steps[1].bridge == 2
+
+
+def test_a_flash_on_a_bright_scene_is_found(photo):
+    """A flash clips a bright scene: its mean cannot rise by a fifth (a fresh case: 201 -> 247 levels on a blurred
+    bright photo, the flash missed and the dense model lost 16 dB beside it).  A rise past half the darker frame's
+    headroom is a change of light; a pan's small change of exposure is not."""
+    import cv2
+
+    from rsfix.video.cuts import LIGHT_JUMP
+
+    bright = np.clip(cv2.GaussianBlur(photo, (0, 0), 1.5).astype(np.float32) * 0.4 + 150, 0, 255).astype(np.uint8)
+    pairs = list(render_clip(bright, MotionPath.constant((300.0, 900.0)), T, 8))
+    frames = [luma_u8(p[0]) for p in pairs]
+    lit = np.clip(frames[4].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8)
+    a, b = float(frames[3].mean()), float(lit.mean())
+    assert b - a < LIGHT_JUMP * b  # the old test missed it
+    det = ShotDetector()
+    edges = [det.step(f) for f in frames[:4] + [lit] + frames[5:]]
+    assert [(i, e.cut, e.bridge) for i, e in enumerate(edges) if e.cut or e.bridge] == [(4, True, 0), (5, False, 2)]
+    det = ShotDetector()  # exposure 8 % up from one frame to the next: no change of light
+    assert not any(det.push(np.clip(f.astype(np.float32) * (1.08 if k >= 4 else 1.0), 0, 255).astype(np.uint8))
+                   for k, f in enumerate(frames))

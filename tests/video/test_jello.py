@@ -144,3 +144,34 @@ def test_beside_a_flash_the_path_is_not_held_to_the_bridges_mean(photo):
     for k, f in enumerate(frames):
         pt.push(k / 30.0, cv2.cvtColor(f, cv2.COLOR_RGB2GRAY))
     assert [k for k in range(12) if pt.beside_flash(k)] == [5, 6, 7]
+
+
+def test_each_side_of_a_flash_has_its_own_path(photo):
+    """The path through a lit frame is not seen: a frame beside a flash is fitted from its own side's pairs, as if
+    its shot ended (or began) there (a fresh case's frame before the flash lost 5 dB against its shot alone
+    when the bridge's bands, two frame periods of a 10 Hz shake apart, bent its path)."""
+    import cv2
+
+    from rsfix.video.jello import PathTracker
+
+    t = SensorTiming.from_readout_fraction(240, 320, 0.5, 25.0)
+    scene = cv2.resize(photo, (900, 900), interpolation=cv2.INTER_CUBIC)
+    path = MotionPath.shake((8.0, 4.0), (10.0, 6.0), 14, 25.0, pan_px_s=(150.0, 60.0))
+    frames = [cv2.cvtColor(rs, cv2.COLOR_RGB2GRAY) for rs, _ in render_clip(scene, path, t, 14)]
+    frames[7] = np.clip(frames[7].astype(np.float32) * 1.8 + 60, 0, 255).astype(np.uint8)
+
+    def paths(clip, first):
+        pt = PathTracker(t, 119.5)
+        for k, f in enumerate(clip):
+            pt.push((first + k) / 25.0, f)
+        pt.finish()
+        return pt, {first + k: pt.frame(k) for k in range(len(clip))}
+
+    pt, whole = paths(frames, 0)
+    assert pt.beside_flash(6) and pt.beside_flash(8)
+    _, before = paths(frames[:7], 0)
+    _, after = paths(frames[8:], 8)
+    rows = np.linspace(0.0, 239.0, 9)
+    for k, alone in ((6, before[6]), (8, after[8])):
+        assert whole[k] is not None and alone is not None
+        np.testing.assert_allclose(whole[k].moved(rows), alone.moved(rows), atol=1e-6)

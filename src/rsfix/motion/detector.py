@@ -3,7 +3,8 @@
 ``method="lk"`` (default): the coarse stage (:mod:`rsfix.motion.coarse`) finds the dominant
 translation on a small copy, the 16 windows refine it from there to sub-pixel, their vectors are
 grouped by agreement (:mod:`rsfix.motion.consensus`) and PMVselect votes within the chosen group
-(among its windows that also pass the paper's residual test, when at least three do).
+(among its windows that also pass the paper's residual test, when at least three do).  Where too few windows
+are textured to vote, the whole frame's translation (:mod:`rsfix.motion.whole`) stands in.
 ``method="paper"``: the paper's detector as published (windows searched around zero or a given
 ``initial``, each valid by its own texture and residual, PMVselect over the valid ones).
 ``method="exhaustive"``: the paper's SSD baseline.
@@ -22,12 +23,13 @@ from ..errors import InputError
 from ..image.check import check_image
 from ..image.luma import luma_255, luma_u8
 from ..image.pyramid import Pyramid
-from ..options import MotionOptions
+from ..options import MIN_GROUP, MotionOptions
 from .coarse import coarse_displacement
 from .consensus import choose_group, group_windows
 from .exhaustive import exhaustive_search
 from .lk import track_windows
 from .pmvselect import pmv_select
+from .whole import whole_frame_translation
 from .windows import WindowLayout, layout_windows
 
 __all__ = ["MotionEstimate", "estimate_motion"]
@@ -63,6 +65,9 @@ class MotionEstimate:
     tracked : ndarray of shape (K,), bool, or None
         ``method="lk"``: the windows tracked at all (textured, followed, still inside the frame); the others
         of them agree with no group of windows, or with another group than the chosen one.
+    whole_frame : bool
+        ``global_px`` is the whole frame's translation (:mod:`rsfix.motion.whole`): fewer than
+        :data:`~rsfix.options.MIN_GROUP` windows were textured enough to vote (none is ``valid``).
     """
 
     global_px: np.ndarray | None
@@ -75,6 +80,7 @@ class MotionEstimate:
     coarse_px: tuple[float, float] | None = None
     voted: np.ndarray | None = None
     tracked: np.ndarray | None = None
+    whole_frame: bool = False
 
     def scaled(self, factor: float) -> "MotionEstimate":
         """The same estimate in the pixels of a frame ``factor`` times as large (from a reduced copy)."""
@@ -92,6 +98,7 @@ class MotionEstimate:
             "windows": [[int(v) for v in w] for w in self.windows],
             "group": [int(g) for g in (np.where(self.valid, 0, -1) if self.group is None else self.group)],
             "method": self.method,
+            "whole_frame": self.whole_frame,
         }
 
 
@@ -150,7 +157,18 @@ def estimate_motion(prev: np.ndarray, curr: np.ndarray, options: MotionOptions =
     tracks = _track(prev, curr, layout, initial, options, second)
     if options.method == "paper":
         return _paper_vote(tracks, layout, options)
-    return _by_agreement(tracks, layout, (width, height), initial, prefer, options, coarse)
+    return _or_whole_frame(_by_agreement(tracks, layout, (width, height), initial, prefer, options, coarse),
+                           prev, curr, coarse)
+
+
+def _or_whole_frame(est: MotionEstimate, prev, curr, coarse) -> MotionEstimate:
+    """``est``, or where it found no motion because too few windows were textured to vote (not because they
+    disagree), the whole frame's translation (:mod:`rsfix.motion.whole`) if the frames match by one."""
+    if est.global_px is None and coarse is not None and int(est.tracked.sum()) < MIN_GROUP:
+        moved = whole_frame_translation(prev, curr, coarse)
+        if moved is not None:
+            return replace(est, global_px=moved, reason="", whole_frame=True)
+    return est
 
 
 def _check_guesses(**guesses) -> None:

@@ -83,11 +83,14 @@ JUMP_SHARE = 1 / 6
 JUMP_FACTOR = 4.0
 
 
-#: A change of the mean luma by more than this share of the brighter frame, and by more than
-#: :data:`LIGHT_JUMP_LEVELS`, from one frame to the next is a change of light (a flash, a lamp switched on): no
+#: A change of the mean luma by more than this share of the brighter frame (or :data:`LIGHT_HEADROOM`), and by more
+#: than :data:`LIGHT_JUMP_LEVELS`, from one frame to the next is a change of light (a flash, a lamp switched on): no
 #: motion is measured across it (brightness constancy fails there); auto exposure changes far more slowly.
 LIGHT_JUMP = 0.2
 LIGHT_JUMP_LEVELS = 20.0
+#: ... or by more than this share of the darker frame's headroom (255 less its mean): a flash on a bright scene
+#: clips, and cannot raise its mean by a fifth (a fresh case: 201 -> 247 levels, the histogram all changed).
+LIGHT_HEADROOM = 0.5
 
 
 def _light_jump(prev_small: np.ndarray, curr_small: np.ndarray, moved: np.ndarray | None = None) -> bool:
@@ -95,7 +98,8 @@ def _light_jump(prev_small: np.ndarray, curr_small: np.ndarray, moved: np.ndarra
     :func:`_match` found; without it, the whole frames), so that a pan onto brighter content is no change of light
     (a pan at 50 fps whose mean rose 83 -> 104 levels was taken for a flash)."""
     a, b = _shared_means(prev_small, curr_small, moved)
-    return abs(a - b) > max(LIGHT_JUMP * max(a, b), LIGHT_JUMP_LEVELS)
+    change = abs(a - b)
+    return change > LIGHT_JUMP_LEVELS and change > min(LIGHT_JUMP * max(a, b), LIGHT_HEADROOM * (255.0 - min(a, b)))
 
 
 def _shared_means(prev_small: np.ndarray, curr_small: np.ndarray, moved: np.ndarray | None) -> tuple[float, float]:

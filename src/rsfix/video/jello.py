@@ -322,7 +322,8 @@ class PathTracker:
         the frame's own (a path only where the frame's own rows were seen moving).  Each pair's distances from one
         motion (:func:`_per_pair`) are kept for the frames after."""
         used = [j for j in range(index - REACH, index + REACH)
-                if self.pairs.get(j) is not None and self.shots.get(j) == self.shots[index]]
+                if self.pairs.get(j) is not None and self.shots.get(j) == self.shots[index]
+                and not self._across_flash(index, j)]
         if len(used) < MIN_PAIRS or not any(j in used for j in (index - 1, index)):
             return None
         banded = [j for j in used if len(self.pairs[j])]  # a flash's bridge covers the pairs after its own
@@ -333,6 +334,11 @@ class PathTracker:
         # one motion per pair explains the bands this well (the per-frame models' best)
         spread = float(np.sqrt(np.mean(np.concatenate([self.spreads[j][1] for j in banded]))))
         return _Window(np.vstack([self.pairs[j] for j in banded]), len(banded), spread, self.shot_start(index))
+
+    def _across_flash(self, index: int, j: int) -> bool:
+        """Pair ``j`` is a flash's bridge or lies beyond one from frame ``index``: the path through a lit frame is not
+        seen (a shaking camera's bridged bands span two frame periods and a gap), so each side is fitted alone."""
+        return any(k in self.bridged for k in (range(j, index) if j < index else range(index, j + 1)))
 
     def _estimated_focal(self) -> float | None:
         """The tracker's focal length from the pans so far (:class:`rsfix.rs.rotation.FocalEstimate`), if any."""

@@ -236,6 +236,7 @@ class MotionTracker:
         self.shots = ShotDetector()
         self._prev = None
         self._recent: dict[int, Pyramid] = {}  # the last frames' lumas, by index: a flash is bridged from them
+        self.bridged: set[int] = set()  # the pairs a flash's bridge stands for
         self._next_out = 0
         self._centre_row = 0.0  # the motion windows' centre row (the frame's middle)
 
@@ -320,6 +321,7 @@ class MotionTracker:
             exact_velocity(tuple(float(v) for v in est.global_px), dt, self.tau)
         focal = self._focal()
         got = None if not np.isfinite(vote).all() else window_rotation(est, dt, self.tau, self._size, focal, self.lens)
+        self.bridged.update(range(start, i))
         for j in range(start, i):  # each pair as its own measure would be, fitted with the focal length known now
             self.shot[j + 1] = self.shot[start]
             self.pair_vote[j] = vote
@@ -355,10 +357,20 @@ class MotionTracker:
         self._prev = None
         return self._ready(final=True)
 
-    def _finite(self, j: int, n_pairs: int, shot: int | None = None) -> bool:
-        """Pair j exists, was measured, and (with ``shot``) lies in that shot."""
+    def _finite(self, j: int, n_pairs: int, shot: int | None = None, side: int | None = None) -> bool:
+        """Pair j exists, was measured, (with ``shot``) lies in that shot and (with ``side``, a pair or
+        :meth:`_side` of a frame) on the same side of every flash."""
         return (0 <= j < n_pairs and bool(np.isfinite(self.pair_v[j]).all())
-                and (shot is None or self.shot[j] == shot))
+                and (shot is None or self.shot[j] == shot)
+                and (side is None or not any(k in self.bridged for k in range(min(j, side), max(j, side) + 1))))
+
+    def _side(self, i: int) -> int | None:
+        """Frame i's own pair for :meth:`_finite`'s ``side`` (the motion through a lit frame is not seen: a frame
+        beside a flash is measured from its own side's pairs, as a shot's end); None for a lit frame (both its
+        pairs bridged: the bridge is all there is)."""
+        if i - 1 in self.bridged and i in self.bridged:
+            return None
+        return i - 1 if i in self.bridged else i
 
     def roll(self, j: int) -> float:
         """Pair j's roll rate where a neighbouring pair of its shot shows one too (a camera's roll lasts; one
@@ -386,8 +398,11 @@ class MotionTracker:
         return (float(acc[0]), float(acc[1])), 0.5 * (cb + cf) - self.times[i]
 
     def _outlier(self, j: int, n_pairs: int, shot: int) -> bool:
-        """Pair j strays from the line through the other pairs of its shot within ``reach`` (robust mode)."""
-        others = [k for k in range(j - self.reach, j + self.reach + 1) if k != j and self._finite(k, n_pairs, shot)]
+        """Pair j strays from the line through the other pairs of its shot (and side of a flash) within ``reach``
+        (robust mode)."""
+        side = None if j in self.bridged else j
+        others = [k for k in range(j - self.reach, j + self.reach + 1)
+                  if k != j and self._finite(k, n_pairs, shot, side)]
         if not self.smooth or len(others) < 2:
             return False
         ref = self._line(others, j + 0.5)
@@ -398,21 +413,22 @@ class MotionTracker:
         return bool(np.hypot(*(self.pair_v[j] - ref)) * dt > tolerance)
 
     def _velocity(self, i: int, n_pairs: int) -> tuple[tuple[float, float], bool, int, list[int]]:
-        shot = self.shot[i]
-        keep = [j for j in (i - 1, i) if self._finite(j, n_pairs, shot) and not self._outlier(j, n_pairs, shot)]
-        first = i == 0 or self.shot[i - 1] != shot
-        last = i == n_pairs or (i + 1 < len(self.shot) and self.shot[i + 1] != shot)
+        shot, side = self.shot[i], self._side(i)
+        keep = [j for j in (i - 1, i) if self._finite(j, n_pairs, shot, side) and not self._outlier(j, n_pairs, shot)]
+        flash = side is not None and (i - 1 in self.bridged, i in self.bridged)  # beside a flash: a shot's end
+        first = i == 0 or self.shot[i - 1] != shot or (flash and flash[0])
+        last = i == n_pairs or (i + 1 < len(self.shot) and self.shot[i + 1] != shot) or (flash and flash[1])
         if len(keep) == 1 and (first or last):
             # first or last frame of the clip or shot: extrapolate the line through its pair and the next inward
             j = keep[0]
             k = j + 1 if j == i else j - 1
-            if self._finite(k, n_pairs, shot):
+            if self._finite(k, n_pairs, shot, side):
                 v = self._line([j, k], float(i))
                 return (float(v[0]), float(v[1])), True, 1, []
         if keep:
             v = np.mean([self.pair_v[j] for j in keep], axis=0)
             return (float(v[0]), float(v[1])), True, len(keep), keep
-        near = [k for k in range(i - 1 - self.reach, i + self.reach + 1) if self._finite(k, n_pairs, shot)]
+        near = [k for k in range(i - 1 - self.reach, i + self.reach + 1) if self._finite(k, n_pairs, shot, side)]
         if self.smooth and near:
             v = self._line(near, float(i))
             return (float(v[0]), float(v[1])), True, 0, []
