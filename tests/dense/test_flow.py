@@ -4,6 +4,7 @@ from dataclasses import replace
 
 import cv2
 import numpy as np
+import pytest
 
 from rsfix.dense.flow import FlowSettings, dense_flow, fit_homography, forward_backward_error, plausible_homography
 from rsfix.image.luma import luma_u8
@@ -65,11 +66,38 @@ def test_coarse_start_rescues_a_large_translation(photo):
     assert started < 0.1 and plain > 10 * started, (plain, started)
 
 
-def test_prealignment_falls_back_to_plain_dis_without_corners():
+@pytest.mark.parametrize("shift", [3, 40])
+def test_prealignment_falls_back_to_plain_dis_without_corners(shift):
+    """Without corners to fit a homography to, the pre-aligned flow is plain DIS's, its coarse start included (a
+    fresh clip's first pair, 30 px a frame, was measured from zero there: 5 px for 30, and the warm starts kept it)."""
     a = np.full((H, W), 90, np.uint8)
     a[:, W // 2:] = 160  # one straight edge: no corners to fit a homography to
-    b = np.roll(a, 3, axis=1)
+    b = np.roll(a, shift, axis=1)
+    assert fit_homography(a, b) is None
     assert np.array_equal(dense_flow(a, b, FlowSettings(prealign=True)), dense_flow(a, b, FlowSettings()))
+
+
+def test_a_wrong_warm_start_is_checked_against_the_coarse_translation(photo, monkeypatch):
+    """A warm start from a wrong flow (the pair before's, itself wrong) can keep it pair after pair (a fresh clip's
+    content held DIS at its start: its dense shot stayed at 18-21 dB where 52 were due).  Here DIS is made to keep
+    any start 20 px or more off; a flow whose median is grossly far from the coarse translation is measured again
+    from that translation, and the one that matches better is kept."""
+    from rsfix.dense import flow as flow_module
+    from rsfix.dense.flow import dense_flow_both
+
+    real = flow_module._dis
+
+    def stuck(a, b, s, init=None):
+        got = real(a, b, s, init)
+        return init if init is not None and np.hypot(*np.median((got - init).reshape(-1, 2), axis=0)) > 20 else got
+
+    monkeypatch.setattr(flow_module, "_dis", stuck)
+    a, b, truth = _pair(photo, np.array([[1.0, 0, -19.4], [0, 1.0, -23.3], [0, 0, 1.0]]))
+    wrong = np.zeros((H, W, 2), np.float32)
+    wrong[...] = (5.0, 5.0)
+    f, g = dense_flow_both(a, b, FlowSettings(), init=(wrong, -wrong))
+    assert _interior_error(f, truth) < 0.1
+    assert np.allclose(np.median(g[60:-60, 60:-60].reshape(-1, 2), axis=0), (19.4, 23.3), atol=0.1)
 
 
 def test_forward_backward_error_is_zero_for_a_consistent_pair():

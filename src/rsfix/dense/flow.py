@@ -176,18 +176,36 @@ def _suspect(la: np.ndarray, lb: np.ndarray, hom: np.ndarray):
     return c if np.hypot(*(moved - d)) > max(HOMOGRAPHY_COARSE_PX, HOMOGRAPHY_COARSE_SHARE * np.hypot(*d)) else None
 
 
+def _far_from_coarse(la: np.ndarray, lb: np.ndarray, f: np.ndarray):
+    """The coarse stage's match where a warm-started flow ``f``'s median is grossly far from its translation (the
+    thresholds of :func:`_suspect`), else None."""
+    c = coarse_displacement(la, lb)
+    if not c.matched:
+        return None
+    d = np.asarray(c.displacement_px, np.float64)
+    moved = np.median(f[::8, ::8].reshape(-1, 2), axis=0)
+    return c if np.hypot(*(moved - d)) > max(HOMOGRAPHY_COARSE_PX, HOMOGRAPHY_COARSE_SHARE * np.hypot(*d)) else None
+
+
+def _better(la: np.ndarray, lb: np.ndarray, s: FlowSettings, f: np.ndarray, coarse) -> np.ndarray:
+    """``f``, or DIS started from ``coarse``'s translation where that flow matches better on the whole."""
+    if coarse is None:
+        return f
+    g = _dis(la, lb, s, _uniform(la.shape, coarse.displacement_px))
+    k = s.fusion_window_px
+    return g if matching_error(la, lb, g, k).mean() < matching_error(la, lb, f, k).mean() else f
+
+
 def _flow(la: np.ndarray, lb: np.ndarray, s: FlowSettings, hom: np.ndarray | None, init=None) -> np.ndarray:
     g = _prealigned(la, lb, s, hom) if s.prealign else None
     if g is not None and not s.fuse:
-        coarse = _suspect(la, lb, hom) if init is None else None
-        if coarse is None:
-            return g
-        f = _dis(la, lb, s, _uniform(la.shape, coarse.displacement_px))
-        k = s.fusion_window_px
-        return f if matching_error(la, lb, f, k).mean() < matching_error(la, lb, g, k).mean() else g
-    if init is None and not s.prealign:
+        return _better(la, lb, s, g, _suspect(la, lb, hom) if init is None else None)
+    warm = init is not None
+    if init is None and g is None:  # no homography to align by (none asked, or too few corners): a coarse start
         init = _coarse_start(la, lb, s)
     f = _dis(la, lb, s, init)
+    if warm:  # a warm start keeps a wrong flow pair after pair: checked against the coarse translation
+        f = _better(la, lb, s, f, _far_from_coarse(la, lb, f))
     if g is not None:
         k = s.fusion_window_px
         use = matching_error(la, lb, g, k) < matching_error(la, lb, f, k)
