@@ -39,6 +39,25 @@ def test_motion_json(capsys, pair):
     assert len(doc["local"]) == 16
 
 
+def test_motion_says_when_the_whole_frame_was_measured(capsys, tmp_path):
+    """Smooth content no window can track: the motion printed is the whole frame's, and the line says so."""
+    import cv2
+
+    from rsfix import MotionPath
+    from rsfix.sim.simulate import render_clip
+
+    noise = cv2.GaussianBlur(np.random.default_rng(3).normal(0, 1, (900, 900)).astype(np.float32), (0, 0), 6)
+    scene = np.dstack([np.clip(180 + 3 * noise / noise.std(), 0, 255).astype(np.uint8)] * 3)
+    t = SensorTiming.from_readout_fraction(240, 320, 0.8, 50.0)
+    paths = []
+    for k, (rs, _) in enumerate(render_clip(scene, MotionPath.constant((300.0, 1900.0)), t, 2)):
+        paths.append(tmp_path / f"{k}.png")
+        write_image(paths[-1], rs)
+    code, out, err = run(capsys, "motion", *paths)
+    assert code == 0, err
+    assert "(the whole frame's: too few windows textured enough to vote)" in out.splitlines()[-1]
+
+
 def test_correct_velocity_negative_and_json(capsys, pair, tmp_path):
     out = tmp_path / "fixed.png"
     code, stdout, err = run(capsys, "correct", pair[1], "-o", out, "--velocity", "-12.5,3", "--readout-ms", "30",

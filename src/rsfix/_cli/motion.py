@@ -69,7 +69,8 @@ def cmd_motion(args: argparse.Namespace) -> int:
         for line in _window_lines(est):
             print(line)
         if est.global_px is not None:
-            print(f"global motion (dx, dy): {fmt_vector(est.global_px)} px/frame")
+            source = " (the whole frame's: too few windows textured enough to vote)" if est.whole_frame else ""
+            print(f"global motion (dx, dy): {fmt_vector(est.global_px)} px/frame{source}")
         if args.plot:
             print(f"wrote {args.plot}")
     if est.global_px is None:
