@@ -77,7 +77,7 @@ def test_a_folder_of_frames_is_placed_on_the_logs_clock(tmp_path, capsys):
             "--readout-fraction", "0.75"]
     assert main(base) == 0
     g = json.loads(capsys.readouterr().out)["gyro"]
-    assert not g["synced"] and "does not cover" in g["sync_reason"], g
+    assert not g["synced"] and "does not cover" in g["sync_reason"] and "--frame-times FILE" in g["sync_reason"], g
     assert main(base + ["--frame-times", str(times), "--force"]) == 0
     doc = json.loads(capsys.readouterr().out)
     g = doc["gyro"]
@@ -91,8 +91,10 @@ def test_a_folder_of_frames_is_placed_on_the_logs_clock(tmp_path, capsys):
     assert json.loads(said.out)["frames_by_model"] == {"gyro": 36} and "frame rate 30 fps, from --frame-times" in said.err
     # rsfix readout places the frames alike; a given --readout-ms is held in the sync as a fraction is
     main(["readout", str(frames), "--fps", "30", "--gyro", str(log), "--frame-times", str(times), "--json"])
-    g = json.loads(capsys.readouterr().out)["gyro"]
-    assert g["synced"] and abs(g["offset_ms"] - (-30.0)) < 1.0, g
+    doc = json.loads(capsys.readouterr().out)
+    g = doc["gyro"]
+    assert g["synced"] and abs(g["offset_ms"] - (-30.0)) < 1.0 and g["used"], g
+    assert doc["answer"]["source"] == "gyro and footage" and doc["answer"]["readout_fraction"] == g["readout_fraction"]
     assert main(base[:-2] + ["--readout-ms", "25", "--frame-times", str(times), "--force"]) == 0
     g = json.loads(capsys.readouterr().out)["gyro"]
     assert g["synced"] and g["readout_note"] and "given" in g["readout_note"], g

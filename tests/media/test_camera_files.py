@@ -59,6 +59,7 @@ def test_matroska_keeps_audio_and_says_what_it_dropped(tmp_path, frames, capsys)
     assert len(notes) == 2, notes  # the telemetry dropped, the timecode kept as a tag: one line each
     assert any("GoPro MET" in n and "dropped" in n and ".mp4 or .mov" in n for n in notes)
     assert any("timecode" in n and "TIMECODE tag" in n for n in notes)
+    assert all(n in doc["notes"] for n in notes)  # --json keeps the notes a run without it prints
     with av.open(str(out)) as c:
         assert [s.type for s in c.streams] == ["video", "audio"]
         assert {k.lower(): v for k, v in c.streams.video[0].metadata.items()}.get("timecode") == "01:02:03:04"

@@ -66,10 +66,14 @@ def test_readout_command_and_auto(tmp_path, big_photo, capsys):
     # the fractions are on a 0.01 grid: 0.63 is within 0.03 (the float difference 0.030000000000000027)
     assert doc["observable"] and abs(doc["readout_fraction"] - 0.6) <= 0.03 + 1e-9 and doc["frames_used"] == 24
     assert doc["readout_ms"] == pytest.approx(doc["readout_fraction"] / 30 * 1e3)
+    assert doc["answer"] == {"source": "footage", "readout_fraction": doc["readout_fraction"],
+                             "readout_ms": pytest.approx(doc["readout_ms"]),
+                             "uncertainty_fraction": doc["uncertainty_fraction"]}
     assert main(["readout", str(shaky), "--fov", "70", "--json"]) == 0  # a lens given (unused by a pan's model)
     assert abs(json.loads(capsys.readouterr().out)["readout_fraction"] - 0.6) <= 0.03 + 1e-9
     assert main(["readout", str(steady), "--json"]) == 1
-    assert json.loads(capsys.readouterr().out)["observable"] is False
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["observable"] is False and doc["answer"] is None
     assert main(["correct", str(shaky), "-o", str(tmp_path / "o.mp4"), "--readout", "auto", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["readout_source"] == "footage"
     # steady footage: not measurable, said so; the chain goes on to an announced assumption (#32)

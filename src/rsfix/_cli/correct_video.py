@@ -72,7 +72,18 @@ class VideoCorrected:
                 "sharpness_kept": rep.sharpness_kept, "flow_unreliable": _flow_doc(rep),
                 "stabilize_path": None if settings.stabilize is None else settings.stabilize_path,
                 "zoom_mean": _mean_zoom(rep),
-                "latency": settings.latency, "latency_frames": rep.latency_frames, "stopped": rep.stopped}
+                "latency": settings.latency, "latency_frames": rep.latency_frames, "stopped": rep.stopped,
+                "notes": self.notes()}
+
+    def notes(self) -> list[str]:
+        """The notes said beside the result (the stabilisation's crop and shake, what became of each stream, the
+        codec or pixel format changed, padding): printed without ``--json``, its ``notes`` with it."""
+        rep, settings = self.report, self.settings
+        said = [n.removeprefix("note: ") for n in (_lowered(rep, settings), _little_removed(rep, settings)) if n]
+        change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)
+        return said + [n for n in [rep.codec_note, change] + (
+            ["the frame size is odd; the output is padded by one replicated row/column for the encoder"]
+            if rep.padded else []) + list(rep.skipped_streams) if n]  # each says what became of its stream
 
     def lines(self) -> list[str]:
         """What is printed without ``--json``: a summary line, then notes and the files written."""
@@ -84,12 +95,7 @@ class VideoCorrected:
         if self.live or (settings.latency == "low" and not two_pass):
             lines.append(f"latency: each frame written {rep.latency_frames} frame{'s' * (rep.latency_frames != 1)} "
                          f"after it was read (latency {settings.latency})")
-        lines += [n for n in (_lowered(rep, settings), _little_removed(rep, settings)) if n]
-        change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)
-        notes = [rep.codec_note, change] + (
-            ["the frame size is odd; the output is padded by one replicated row/column for the encoder"]
-            if rep.padded else []) + list(rep.skipped_streams)  # each says what became of its stream
-        return lines + [f"note: {n}" for n in notes if n] + [f"wrote {p}" for p in self.written]
+        return lines + [f"note: {n}" for n in self.notes()] + [f"wrote {p}" for p in self.written]
 
     def warnings(self) -> list[str]:
         """What is said on stderr once the result is printed: a truncated input."""

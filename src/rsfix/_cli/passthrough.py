@@ -81,8 +81,8 @@ class VideoPassedThrough:
                 "in_camera_stabilisation": self.in_camera_stabilisation, "gyro": self.gyro}
 
     def lines(self) -> list[str]:
-        return [f"passed {self.frames} frames through unchanged (the file copied in {self.seconds:.1f} s, after the gyro's "
-                f"sync): {self.reason}",
+        return [f"passed {self.frames} frames through unchanged (the file copied: every stream, nothing re-encoded, "
+                f"in {self.seconds:.1f} s after the gyro's sync): {self.reason}; {OVERRIDE}",
                 f"wrote {self.output}"]
 
     def warnings(self) -> list[str]:
@@ -94,8 +94,9 @@ def pass_through(args: argparse.Namespace, settings: CorrectionSettings, info, s
     _refuse(args, settings, sync)
     check_output(args.output, [args.input], force=args.force)
     reason = f"{removed_said(sync)}: nothing for a per-row correction to undo"
-    print(f"rsfix: {reason}; the frames are passed through unchanged (the file copied: every stream, nothing "
-          f"re-encoded); {OVERRIDE}", file=sys.stderr)
+    if args.json:  # without --json the result's own lines say it (once)
+        print(f"rsfix: {reason}; the frames are passed through unchanged (the file copied: every stream, nothing "
+              f"re-encoded); {OVERRIDE}", file=sys.stderr)
     start = time.perf_counter()
     with atomic_path(args.output, replace=args.force) as tmp:
         shutil.copyfile(args.input, tmp)

@@ -44,7 +44,11 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "takes it): it places a folder of frames for the sync")
     r.add_argument("--json", action="store_true",
                    help='print {"observable", "readout_fraction", "readout_ms", "uncertainty_fraction", "scan", '
-                        '"frames_used", "reason", "model"} (model: the camera motion the bands were fitted with)')
+                        '"frames_used", "reason", "model"} from the footage alone (model: the camera motion the bands '
+                        'were fitted with), "gyro" (what the gyro found, its own "readout_fraction"; "used": the '
+                        'readout was measured along it), "file_readout_ms" (what the file states, GoPro SROT) and '
+                        '"answer" (the readout the text gives first: {"source", "readout_fraction", "readout_ms", '
+                        '"uncertainty_fraction"}, null where none)')
     return r
 
 
@@ -66,8 +70,8 @@ def cmd_readout(args: argparse.Namespace) -> int:
     stated = _file_readout_ms(args.input)
     by_gyro = sync is not None and sync.synced and sync.readout_fraction is not None
     if args.json:
-        print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, _readout_reason(sync), False),
-                          "file_readout_ms": stated}))
+        print(json.dumps({**est.to_json(rate, args.scan), "gyro": gyro_doc(log, sync, _readout_reason(sync), by_gyro),
+                          "file_readout_ms": stated, "answer": _answer(est, sync if by_gyro else None, rate)}))
         return 0 if est.observable or by_gyro else 1
     if stated is not None:
         removed = sync is not None and bool(sync.in_camera) and sync.rolling_shutter_removed
@@ -92,6 +96,19 @@ def cmd_readout(args: argparse.Namespace) -> int:
         return 0
     print(f"readout not observable from {est.frames_used} frames: {est.reason}")
     return 1
+
+
+def _answer(est, sync, rate: float) -> dict | None:
+    """The readout the text gives first (``--json``'s ``answer``): the gyro's, where it synchronised and measured one
+    (``sync``), else the footage's where it is observable, else None."""
+    if sync is not None:
+        f, sigma, source = sync.readout_fraction, sync.readout_sigma, "gyro and footage"
+    elif est.observable:
+        f, sigma, source = est.readout_fraction, est.uncertainty_fraction, "footage"
+    else:
+        return None
+    return {"source": source, "readout_fraction": float(f), "readout_ms": float(f) / rate * 1e3,
+            "uncertainty_fraction": float(sigma)}
 
 
 def _readout_reason(sync) -> str:

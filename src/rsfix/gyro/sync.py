@@ -573,7 +573,8 @@ def _motion_refusal(b: _Bands, log: GyroLog, times: np.ndarray) -> str:
         return f"the footage shows too little motion to synchronise on ({motion:.2f} px a band)"
     if log.t_s[0] > times[0] + SEARCH_S or log.t_s[-1] < times[-1] - SEARCH_S:
         return (f"the gyro log ({log.t_s[0]:.2f}-{log.t_s[-1]:.2f} s) does not cover the clip "
-                f"({times[0]:.2f}-{times[-1]:.2f} s)")
+                f"({times[0]:.2f}-{times[-1]:.2f} s): if the two clocks differ, give each frame's time on the log's "
+                "clock with --frame-times FILE")
     return ""
 
 
