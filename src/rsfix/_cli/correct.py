@@ -214,7 +214,9 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                         "after (a slider); stills: the windows' motion vectors. Needs matplotlib: "
                         "pip install matplotlib")
     c.add_argument("--force", action="store_true", help="overwrite OUTPUT (and the --compare file) if they exist")
-    c.add_argument("--json", action="store_true", help="print velocity, timing and the affine map as JSON")
+    c.add_argument("--json", action="store_true",
+                   help="print the result as JSON: a still's velocity, timing and affine map; a video's frames, "
+                        "readout, models, gyro, stabilisation, sharpness kept and its notes (\"notes\")")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
