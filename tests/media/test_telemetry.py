@@ -106,6 +106,16 @@ def test_correct_takes_the_files_readout_and_warns_of_stabilisation(clip, tmp_pa
         and "GoPro SROT" in doc["readout_detail"]
     assert doc["in_camera_stabilisation"] is True
     assert "in-camera stabilisation was on (GoPro EISE 'Y', EISA 'HS High')" in captured.err
+    # the camera's udta boxes go into the output (FFmpeg writes none): its model kept, its readout now 0
+    import struct as _struct
+
+    kept = read_file_camera(out)
+    assert kept.model == "HERO Test 1" and kept.readout_ms is None and kept.stabilised is True, kept
+    assert b"SROTf\x04\x00\x01" + _struct.pack(">f", 0.0) in out.read_bytes()
+    import av
+
+    with av.open(str(out)) as c:
+        assert sum(1 for _ in c.decode(video=0)) == 8  # the file still decodes, every frame
     # a given readout comes first; the warning stays
     assert main(["correct", str(path), "-o", str(tmp_path / "b.mp4"), "--json", "--quiet", "--readout-ms", "20"]) == 0
     captured = capsys.readouterr()

@@ -26,6 +26,7 @@ from ..image.frame import (
     rgb_to_yuv420,
 )
 from ..image.outputs import atomic_path
+from .udta import copy_camera_udta
 from .colour import NATIVE_FORMATS, Colour, format_bits, format_chroma
 from .encode import (
     ODD_SIZE_ENCODERS,
@@ -338,5 +339,17 @@ class VideoWriter:
                         if ok:
                             raise
             done = ok and self.container is not None
+            if done:
+                self._camera_udta()
         finally:
             self.atomic.__exit__(None if done else RuntimeError, None, None)
+
+    def _camera_udta(self) -> None:
+        """A camera's own ``udta`` boxes (a GoPro's GPMF settings: model, readout) copied into an MP4/MOV output,
+        its readout set to 0 (the frames are corrected; :mod:`rsfix.media.udta`); a note where they cannot be."""
+        src = getattr(self.source, "path", None)
+        if src is None or getattr(self.source, "live", False) or self.path.suffix.lower() not in (".mp4", ".mov"):
+            return
+        note = copy_camera_udta(src, self.tmp, readout_ms=0.0)
+        if note:
+            self.skipped.append(note)
