@@ -79,9 +79,8 @@ class VideoCorrected:
         """The notes said beside the result (the stabilisation's crop and shake, what became of each stream, the
         codec or pixel format changed, padding): printed without ``--json``, its ``notes`` with it."""
         rep, settings = self.report, self.settings
-        said = [n.removeprefix("note: ") for n in (_lowered(rep, settings), _little_removed(rep, settings)) if n]
         change = format_change(rep.input_pix_fmt, rep.pix_fmt, rep.codec)
-        return said + [n for n in [rep.codec_note, change] + (
+        return _crop_notes(rep, settings) + [n for n in [rep.codec_note, change] + (
             ["the frame size is odd; the output is padded by one replicated row/column for the encoder"]
             if rep.padded else []) + list(rep.skipped_streams) if n]  # each says what became of its stream
 
@@ -205,8 +204,12 @@ def _report_notes(rep, settings: CorrectionSettings, eis: bool | None, gyro: dic
     if gyro is not None:
         notes.append(f"gyro ({gyro['source']}): " + ("drove the correction" if gyro["used"] else "not used")
                      + f": {gyro['reason']}")
-    notes += [n.removeprefix("note: ") for n in (_lowered(rep, settings), _little_removed(rep, settings)) if n]
-    return tuple(notes) + tuple(rep.skipped_streams)
+    return tuple(notes + _crop_notes(rep, settings)) + tuple(rep.skipped_streams)
+
+
+def _crop_notes(rep, settings: CorrectionSettings) -> list[str]:
+    """The stabilisation's notes (its smoothing lowered for the crop, little shake removed), without "note: "."""
+    return [n.removeprefix("note: ") for n in (_lowered(rep, settings), _little_removed(rep, settings)) if n]
 
 
 def _fps_from_frame_times(args: argparse.Namespace) -> None:

@@ -164,27 +164,26 @@ HOMOGRAPHY_COARSE_PX = 5.0
 HOMOGRAPHY_COARSE_SHARE = 0.5
 
 
-def _suspect(la: np.ndarray, lb: np.ndarray, hom: np.ndarray):
-    """The coarse stage's match where ``hom`` moves the centre far from its translation (else None)."""
+def _coarse_if_far(la: np.ndarray, lb: np.ndarray, moved: np.ndarray):
+    """The coarse stage's match where ``moved`` (a flow's move of the frame, px) is grossly far from its translation
+    (:data:`HOMOGRAPHY_COARSE_PX`, :data:`HOMOGRAPHY_COARSE_SHARE`), else None."""
     c = coarse_displacement(la, lb)
     if not c.matched:
         return None
-    h, w = la.shape
-    centre = np.array([[[(w - 1) / 2.0, (h - 1) / 2.0]]], np.float64)
-    moved = cv2.perspectiveTransform(centre, np.asarray(hom, np.float64))[0, 0] - centre[0, 0]
     d = np.asarray(c.displacement_px, np.float64)
     return c if np.hypot(*(moved - d)) > max(HOMOGRAPHY_COARSE_PX, HOMOGRAPHY_COARSE_SHARE * np.hypot(*d)) else None
+
+
+def _suspect(la: np.ndarray, lb: np.ndarray, hom: np.ndarray):
+    """The coarse stage's match where ``hom`` moves the centre far from its translation (else None)."""
+    h, w = la.shape
+    centre = np.array([[[(w - 1) / 2.0, (h - 1) / 2.0]]], np.float64)
+    return _coarse_if_far(la, lb, cv2.perspectiveTransform(centre, np.asarray(hom, np.float64))[0, 0] - centre[0, 0])
 
 
 def _far_from_coarse(la: np.ndarray, lb: np.ndarray, f: np.ndarray):
-    """The coarse stage's match where a warm-started flow ``f``'s median is grossly far from its translation (the
-    thresholds of :func:`_suspect`), else None."""
-    c = coarse_displacement(la, lb)
-    if not c.matched:
-        return None
-    d = np.asarray(c.displacement_px, np.float64)
-    moved = np.median(f[::8, ::8].reshape(-1, 2), axis=0)
-    return c if np.hypot(*(moved - d)) > max(HOMOGRAPHY_COARSE_PX, HOMOGRAPHY_COARSE_SHARE * np.hypot(*d)) else None
+    """The coarse stage's match where a warm-started flow ``f``'s median is grossly far from its translation."""
+    return _coarse_if_far(la, lb, np.median(f[::8, ::8].reshape(-1, 2), axis=0))
 
 
 def _better(la: np.ndarray, lb: np.ndarray, s: FlowSettings, f: np.ndarray, coarse) -> np.ndarray:

@@ -66,32 +66,38 @@ def _boxes(data: bytes, start: int = 0, end: int | None = None):
         pos += size
 
 
+def top_level_boxes(f, total: int):
+    """``(offset, size, header_length, type)`` of the top-level boxes of the open MP4/QuickTime file ``f`` of
+    ``total`` bytes, in order, up to the first that is not a well-formed box."""
+    pos = 0
+    while pos + 8 <= total:
+        f.seek(pos)
+        head = f.read(16)
+        if len(head) < 8:
+            return
+        size, kind = struct.unpack(">I4s", head[:8])
+        hlen = 8
+        if size == 1 and len(head) == 16:
+            size, hlen = struct.unpack(">Q", head[8:16])[0], 16
+        elif size == 0:
+            size = total - pos
+        if size < hlen or not kind.isascii():
+            return
+        yield pos, size, hlen, kind
+        pos += size
+
+
 def _read_moov(path: str | os.PathLike) -> bytes | None:
     """The ``moov`` box's payload of an MP4/QuickTime file, or None (not such a file, or no moov)."""
     try:
         with open(path, "rb") as f:
-            f.seek(0, os.SEEK_END)
-            total = f.tell()
-            pos = 0
-            while pos + 8 <= total:
-                f.seek(pos)
-                head = f.read(16)
-                if len(head) < 8:
-                    return None
-                size, kind = struct.unpack(">I4s", head[:8])
-                hlen = 8
-                if size == 1 and len(head) == 16:
-                    size, hlen = struct.unpack(">Q", head[8:16])[0], 16
-                elif size == 0:
-                    size = total - pos
-                if size < hlen or not kind.isascii():
-                    return None
+            total = f.seek(0, os.SEEK_END)
+            for pos, size, hlen, kind in top_level_boxes(f, total):
                 if kind == b"moov":
                     if size - hlen > MAX_MOOV_BYTES:
                         return None
                     f.seek(pos + hlen)
                     return f.read(size - hlen)
-                pos += size
     except OSError:
         return None
     return None

@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 import struct
 
-from .telemetry import _boxes, _read_moov
+from .telemetry import _boxes, _read_moov, top_level_boxes
 
 __all__ = ["CAMERA_UDTA_SKIPPED", "TAIL_PADDING", "copy_camera_udta"]
 
@@ -37,27 +37,24 @@ def _camera_boxes(src) -> bytes:
 def _tail_layout(path) -> tuple[int, int, int | None] | None:
     """(moov's offset, its size, its udta's offset or None) where moov is the file's last box and udta (if any) the
     moov's last child, with 32-bit sizes; else None."""
-    size = os.path.getsize(path)
     with open(path, "rb") as f:
-        pos, last = 0, None
-        while pos + 8 <= size:
-            f.seek(pos)
-            n, kind = struct.unpack(">I4s", f.read(8))
-            if n < 8:  # a 64-bit or to-the-end size: not handled
-                return None
-            last, pos = (pos, n, kind), pos + n
-        if last is None or last[2] != b"moov" or pos != size:
+        total = f.seek(0, os.SEEK_END)
+        boxes = list(top_level_boxes(f, total))
+        if not boxes or any(hlen != 8 for _, _, hlen, _ in boxes):  # a 64-bit size: not handled
             return None
-        f.seek(last[0] + 8)
-        moov = f.read(last[1] - 8)
+        pos, size, _, kind = boxes[-1]
+        f.seek(pos)
+        if kind != b"moov" or pos + size != total or struct.unpack(">I", f.read(4))[0] != size:  # (0: to the end)
+            return None
+        moov = f.read(size - 4)[4:]
     children = list(_boxes(moov))
     if not children or children[-1][2] != len(moov):
         return None
     if children[-1][0] == b"udta" and struct.unpack(">I", moov[children[-1][1] - 8:children[-1][1] - 4])[0] > 8:
-        return last[0], last[1], last[0] + 8 + children[-1][1] - 8
+        return pos, size, pos + 8 + children[-1][1] - 8
     if any(kind == b"udta" for kind, _, _ in children):
         return None  # a udta not at the end: its growth would move what follows
-    return last[0], last[1], None
+    return pos, size, None
 
 
 def _with_readout(boxes: bytes, readout_ms: float) -> bytes:

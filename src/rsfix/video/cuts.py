@@ -30,7 +30,7 @@ import numpy as np
 
 from ..motion.coarse import _hanning, small_luma
 
-__all__ = ["CUT_SCORE", "CUT_HISTOGRAM", "FLASH_FRAMES", "match_score", "histogram_distance", "Boundary",
+__all__ = ["CUT_SCORE", "CUT_HISTOGRAM", "FLASH_FRAMES", "bridged_between", "match_score", "histogram_distance", "Boundary",
            "ShotDetector"]
 
 #: A pair whose :func:`match_score` is below this, and
@@ -118,6 +118,12 @@ def _shared_means(prev_small: np.ndarray, curr_small: np.ndarray, moved: np.ndar
 #: A flash lights at most this many frames: a light jump that jumps back within them, to a frame that matches the
 #: frame before the first jump, is a flash (no cut); one that lasts longer is a new light, and a cut.
 FLASH_FRAMES = 2
+
+
+def bridged_between(bridged, first: int, last: int) -> bool:
+    """Whether a pair from ``first`` to ``last`` (pair indices, inclusive, either order) is in ``bridged``, a flash's
+    bridged pairs: the camera's path through a lit frame is not seen, so the two sides are measured apart."""
+    return any(k in bridged for k in range(min(first, last), max(first, last) + 1))
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ from ..path.bands import BANDS, measure_bands, reduce_for_bands
 from ..path.fit import PathFit, fit_turning
 from ..rs.model import row_map
 from ..rs.rotation import MIN_ROLL_EFFECT_PX, TurningRows
-from .cuts import FLASH_FRAMES, ShotDetector
+from .cuts import FLASH_FRAMES, ShotDetector, bridged_between
 from .temporal import FrameMotion, focal_close as _close
 
 __all__ = ["REACH", "MIN_PAIRS", "JELLO_SPREAD_PX", "JELLO_RATIO", "path_agrees", "path_explains", "PathFrame",
@@ -338,7 +338,7 @@ class PathTracker:
     def _across_flash(self, index: int, j: int) -> bool:
         """Pair ``j`` is a flash's bridge or lies beyond one from frame ``index``: the path through a lit frame is not
         seen (a shaking camera's bridged bands span two frame periods and a gap), so each side is fitted alone."""
-        return any(k in self.bridged for k in (range(j, index) if j < index else range(index, j + 1)))
+        return bridged_between(self.bridged, j, index - 1 if j < index else index)
 
     def _estimated_focal(self) -> float | None:
         """The tracker's focal length from the pans so far (:class:`rsfix.rs.rotation.FocalEstimate`), if any."""

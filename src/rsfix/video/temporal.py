@@ -43,7 +43,7 @@ from ..motion.detector import estimate_motion
 from ..options import CorrectedBy, MotionOptions
 from ..rs.rotation import FocalEstimate, RotationMotion, vote_at_centre, window_rotation
 from ..rs.scaler import exact_velocity
-from .cuts import FLASH_FRAMES, Boundary, ShotDetector
+from .cuts import FLASH_FRAMES, Boundary, ShotDetector, bridged_between
 
 __all__ = ["FrameMotion", "MotionTracker", "Replay", "theil_sen_at", "focal_close", "SPREAD_FACTOR", "FOCAL_CHANGE"]
 
@@ -362,7 +362,7 @@ class MotionTracker:
         :meth:`_side` of a frame) on the same side of every flash."""
         return (0 <= j < n_pairs and bool(np.isfinite(self.pair_v[j]).all())
                 and (shot is None or self.shot[j] == shot)
-                and (side is None or not any(k in self.bridged for k in range(min(j, side), max(j, side) + 1))))
+                and (side is None or not bridged_between(self.bridged, j, side)))
 
     def _side(self, i: int) -> int | None:
         """Frame i's own pair for :meth:`_finite`'s ``side`` (the motion through a lit frame is not seen: a frame
@@ -415,9 +415,9 @@ class MotionTracker:
     def _velocity(self, i: int, n_pairs: int) -> tuple[tuple[float, float], bool, int, list[int]]:
         shot, side = self.shot[i], self._side(i)
         keep = [j for j in (i - 1, i) if self._finite(j, n_pairs, shot, side) and not self._outlier(j, n_pairs, shot)]
-        flash = side is not None and (i - 1 in self.bridged, i in self.bridged)  # beside a flash: a shot's end
-        first = i == 0 or self.shot[i - 1] != shot or (flash and flash[0])
-        last = i == n_pairs or (i + 1 < len(self.shot) and self.shot[i + 1] != shot) or (flash and flash[1])
+        beside = side is not None  # beside a flash (not lit): the frame is its side's shot's end
+        first = i == 0 or self.shot[i - 1] != shot or (beside and i - 1 in self.bridged)
+        last = i == n_pairs or (i + 1 < len(self.shot) and self.shot[i + 1] != shot) or (beside and i in self.bridged)
         if len(keep) == 1 and (first or last):
             # first or last frame of the clip or shot: extrapolate the line through its pair and the next inward
             j = keep[0]
