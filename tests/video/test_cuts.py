@@ -124,11 +124,11 @@ def test_a_flash_is_bridged(model):
     assert got[8].motion.corrected_by != "none" and shown > raw + 3, (model, shown, raw)
 
 
-def test_dense_frames_beside_a_flash_keep_both_sides():
-    """The dense model's frames beside a flash take the flow across it as their other side (where it stays in the
-    frame and passes the forward-backward check): a fresh-case flash (harness ``cut_video`` case 7018: a 30 fps
-    pan of 0.7 readout) loses at most 0.5 dB beside it against the clip without the flash (1.80 dB with their own
-    side alone)."""
+def test_dense_frames_beside_a_flash_fill_from_the_other_side():
+    """The dense model's frames beside a flash take the flow across it where their own side saw nothing (the
+    content entering the frame; where the bridge stays in the frame and passes the forward-backward check): a
+    fresh-case flash (harness ``cut_video`` case 7018: a 30 fps pan of 0.7 readout) loses at most 0.5 dB beside it
+    against the clip without the flash (1.80 dB with their own side alone)."""
     from rsfix.evaluate.harness import _corrected_runs, _cut_clip, _mask, _timing
 
     rng = np.random.default_rng(7018)
@@ -142,6 +142,27 @@ def test_dense_frames_beside_a_flash_keep_both_sides():
     ref = _corrected_runs(clean, range(len(rs)), spec, settings)
     for k in watch:
         assert psnr(got[k].image, gs[k], mask=m) >= psnr(ref[k].image, gs[k], mask=m) - 0.5, k
+
+
+def test_dense_frames_beside_a_flash_are_corrected_as_each_side_alone(monkeypatch):
+    """Issue #33's measure: the frames beside a flash lose at most 0.5 dB against correcting each side of it alone.
+    A harness flash (``cut_video`` drawing flashes only, seed 7111: a 25 fps shaking pan, readout 0.84) lost 5.3 dB
+    with the bridge as the dense model's other side wherever it passed its checks; with it only where the own side
+    saw nothing, 0.00 dB."""
+    from rsfix.evaluate import harness
+    from rsfix.evaluate.harness import _corrected_runs, _cut_clip, _mask, _timing
+
+    monkeypatch.setattr(harness, "CUT_KINDS", ("flash",))
+    rng = np.random.default_rng(7111)
+    timing, drawn = _timing(rng)
+    _, _, rs, gs, _, watch, _ = _cut_clip(rng, (), timing)
+    spec, settings, m = TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings(model="dense"), _mask()
+    got = _corrected_runs(rs, range(len(rs)), spec, settings)
+    a = watch[0] + 1  # the lit frame
+    alone = {**dict(enumerate(_corrected_runs(rs[:a], range(a), spec, settings))),
+             **{a + 1 + j: o for j, o in enumerate(_corrected_runs(rs[a + 1:], range(a + 1, len(rs)), spec, settings))}}
+    for k in watch:
+        assert psnr(got[k].image, gs[k], mask=m) >= psnr(alone[k].image, gs[k], mask=m) - 0.5, k
 
 
 def test_a_pan_onto_brighter_content_is_no_change_of_light(photo):

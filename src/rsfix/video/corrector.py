@@ -51,7 +51,7 @@ from ..rs.scan import from_scan, to_scan
 from ..stabilize.framing import Framing
 from ..timing import SensorTiming, TimingSpec
 from .cuts import ShotDetector
-from .flash import lit_flows, within
+from .flash import lit_flows, only_where_unseen, within
 from .fused import DEROTATE_SMOOTH_S, FusedRun, TurnedFraming
 from .gyro_run import GyroRun, gyro_plan
 from .jello import Fallback, PathRun
@@ -250,7 +250,8 @@ class _DenseRun:
                 flows = lit_flows(bridge, (cur.time_s - t0) / (t1 - t0), t0 - cur.time_s, t1 - cur.time_s)
         else:
             # beside a flash, the bridge's flow is the other side's (its view is not blended: two frames or more
-            # away), where it stays in the frame and passes the forward-backward check (rsfix.video.flash.within)
+            # away) where the own side has no usable flow and the bridge stays in the frame and passes the
+            # forward-backward check (rsfix.video.flash.within)
             src, nxt, across = self.bridged.get(k, k - 1), self.ahead.get(k, k + 1), []
             if back is not None:
                 flow = back.reversed(self.frames[src][0].time_s - cur.time_s)
@@ -266,6 +267,8 @@ class _DenseRun:
                 elif ahead is not None:
                     neighbours.append(self.frames[nxt][0])
                     flows.append(ahead)
+            if flows:  # the bridge only where the own side saw nothing (rsfix.video.flash.only_where_unseen)
+                across = [only_where_unseen(a, flows[0], self.job.settings) for a in across]
             flows += across  # no view: the views' maps follow the flows' order
         _dense_frame(self.job, cur, neighbours, flows, k, self.write, bool(start), luma)
         self.index += 1

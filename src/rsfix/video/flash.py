@@ -2,15 +2,18 @@
 
 A flash (:class:`rsfix.video.cuts.Boundary`'s ``bridge``) lights one frame or two: no flow is measured to or from
 them (brightness constancy fails), so the flow is measured from the frame before the flash to the frame after it
-(the bridge).  Those two frames take it as their other side's flow (:func:`within`), not its view: where the
-content stays in the frame and the flow passes the forward-backward check; elsewhere their own side alone (the
-bridge's flow taken everywhere, out of view too, lost up to 11 dB; with their own side alone they lost up to 9 dB
-on a 10 Hz shake, and the views missing at the frame's edge on a fast pan: ``docs/evaluation.md``).  Each lit
-frame takes its flows from the bridge's: with the content moving at a
-locally constant velocity, a point at q in the frame before is at ``q + a B(q)`` in a lit frame a share ``a`` of
-the bridge's interval later (B the bridge's flow), and at ``q + B(q)`` in the frame after.  So at the lit frame's
-pixel p, ``q ~ p - a B(p)`` and its flows are ``(1 - a) B(q)`` to the frame after and ``-a B(q)`` to the frame
-before.  No view of an unlit frame is blended into a lit one.  Conventions: ``docs/conventions.md``.
+(the bridge).  Those two frames are corrected from their own side, as a shot's last or first frame is, and take
+the bridge's flow (not its view) only where their own side has no usable flow (:func:`only_where_unseen`: the
+content entering the frame on a fast pan) and the bridge stays in the frame and passes the forward-backward check
+(:func:`within`).  With the bridge as their other side everywhere it passed, 5 of 16 fresh flash cases lost
+0.6-3.7 dB against correcting each side alone (issue #33's measure, seed 802514); filling only, none lost more than
+0.24 dB, but against the clip without its flash the median loss rose 1.9 -> 3.2 dB (``docs/evaluation.md``).
+
+Each lit frame takes its flows from the bridge's: with the content moving at a locally constant velocity, a point at
+q in the frame before is at ``q + a B(q)`` in a lit frame a share ``a`` of the bridge's interval later (B the
+bridge's flow), and at ``q + B(q)`` in the frame after.  So at the lit frame's pixel p, ``q ~ p - a B(p)`` and its
+flows are ``(1 - a) B(q)`` to the frame after and ``-a B(q)`` to the frame before.  No view of an unlit frame is
+blended into a lit one.  Conventions: ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from ..dense.flow import forward_backward_error
 from ..dense.settings import DenseSettings
 from ..dense.velocity import NeighbourFlow
 
-__all__ = ["lit_flows", "within"]
+__all__ = ["lit_flows", "within", "only_where_unseen"]
 
 
 def lit_flows(bridge: NeighbourFlow, share: float, dt_before_s: float, dt_after_s: float) -> list[NeighbourFlow]:
@@ -65,3 +68,10 @@ def within(bridge: NeighbourFlow, settings: DenseSettings) -> NeighbourFlow:
         tol = settings.fb_tolerance_px + settings.fb_tolerance_rel * np.hypot(f[..., 0], f[..., 1])
         bad |= ~(forward_backward_error(f, bridge.back) <= tol)
     return replace(bridge, flow=np.where(bad[..., None], np.float32(np.nan), f).astype(np.float32))
+
+
+def only_where_unseen(bridge: NeighbourFlow, own: NeighbourFlow, settings: DenseSettings) -> NeighbourFlow:
+    """``bridge`` (already :func:`within`) with no flow (NaN) where ``own``, the flow to the frame's neighbour on its
+    own side of the flash, is usable (:func:`within` of it: in the frame, through the forward-backward check)."""
+    seen = np.isfinite(within(own, settings).flow[..., 0])
+    return replace(bridge, flow=np.where(seen[..., None], np.float32(np.nan), bridge.flow).astype(np.float32))
