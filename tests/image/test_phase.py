@@ -34,8 +34,9 @@ def _psnr(a, b):
 
 
 def test_half_pixel_shift_keeps_more_of_the_truth():
-    """Half a pixel in x or y: the step keeps >= 0.78 of the truth's Laplacian energy (the clamped cubic alone
-    < 0.75), and its PSNR against the truth is no lower (x, y and both)."""
+    """Half a pixel in x or y: the step keeps >= 0.85 of the truth's Laplacian energy (issue #36's target; the clamped
+    cubic alone < 0.75, the gain 0.1 kept 0.81, 0.2 keeps 0.90), and its PSNR against the truth is no lower (x, y
+    and both: 0.25 falls under it on the diagonal)."""
     base, truths = _shifted_truths()
     for (fx, fy), truth in truths.items():
         m = np.array([[1.0, 0.0, fx], [0.0, 1.0, fy]])
@@ -43,7 +44,7 @@ def test_half_pixel_shift_keeps_more_of_the_truth():
         kept_plain, kept_sharp = sharpness_kept(plain, truth), sharpness_kept(sharp, truth)
         assert kept_sharp > kept_plain + 0.05, (fx, fy, kept_plain, kept_sharp)
         if fx == 0 or fy == 0:
-            assert kept_plain < 0.75 and kept_sharp >= 0.78, (fx, fy, kept_plain, kept_sharp)
+            assert kept_plain < 0.75 and kept_sharp >= 0.85, (fx, fy, kept_plain, kept_sharp)
         assert _psnr(sharp, truth) >= _psnr(plain, truth), (fx, fy)
 
 

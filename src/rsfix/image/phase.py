@@ -21,10 +21,11 @@ import numpy as np
 
 __all__ = ["GAIN", "SHARPEN_ROWS", "phase_gain", "affine_gains", "map_gains", "sharpen_phase", "sharpen_mapped"]
 
-#: The gain half-way between pixels.  On a Carla truth frame (``carla_town05`` ``gs_5_f``) area-averaged 4x, shifted
-#: by a quarter and half a pixel, PSNR peaks at 0.15-0.2; 0.1 keeps the shared pairs' PSNR within 0.1 dB
-#: (``docs/sharpness.md``).
-GAIN = 0.1
+#: The gain half-way between pixels: the largest whose PSNR against a half-pixel truth stays above the clamped
+#: cubic's at every shift (``tests/image/test_phase.py``'s truths; 0.25 falls under it on the diagonal).  Against 0.1:
+#: the shared pairs' softest kept 0.79 -> 0.89 of the truth's detail (global), the phone clip's softest frame 0.85 ->
+#: 0.94, for 0.02-0.13 dB (``docs/sharpness.md``).
+GAIN = 0.2
 
 _BOX3 = np.ones((3, 3), np.uint8)
 _CV_UINT = {np.dtype(np.uint8): cv2.CV_8U, np.dtype(np.uint16): cv2.CV_16U}
