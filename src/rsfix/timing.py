@@ -17,13 +17,14 @@ from .errors import TimingError
 __all__ = ["EffectiveArea", "SensorTiming", "TimingSpec"]
 
 
-def _positive(name: str, value: float) -> float:
+def _positive(name: str, value: float, hint: str = "") -> float:
+    """``value`` as a float, refused unless finite and above 0 (``hint``: the range to use, said with it)."""
     try:
         value = float(value)
     except (TypeError, ValueError):
-        raise TimingError(f"{name} must be a number, got {value!r}") from None
+        raise TimingError(f"{name} must be a number, got {value!r}{hint}") from None
     if not math.isfinite(value) or value <= 0:
-        raise TimingError(f"{name} must be a positive finite number, got {value!r}")
+        raise TimingError(f"{name} must be a positive finite number, got {value!r}{hint}")
     return value
 
 
@@ -126,7 +127,8 @@ class SensorTiming:
                               area: EffectiveArea | None = None) -> "SensorTiming":
         """Timing from readout time / frame period (After Effects' "rolling shutter rate",
         Deshaker's "amount"), in (0, 1]."""
-        fraction = _positive("readout fraction", fraction)
+        fraction = _positive("readout fraction", fraction, " (use a value in (0, 1]: the share of the frame period "
+                                                           "the rows take to read)")
         fps = _positive("frame rate (fps)", fps)
         if fraction > 1.0:
             raise TimingError(

@@ -508,6 +508,20 @@ def test_stopping_early_is_not_truncation(corpus, capsys, tmp_path):
     assert "whole number >= 1" in capsys.readouterr().err
 
 
+def test_a_zoom_not_of_its_form_is_a_usage_error(tmp_path, capsys):
+    """``--zoom banana`` is not of the option's form: exit 2 (argparse's usage error), as ``--frames 0``; a zoom of
+    that form outside 1-4 is a value the settings refuse: exit 1, as a readout fraction of 1.5."""
+    img = tmp_path / "s.png"
+    write_image(img, textured((120, 160), seed=1))
+    with pytest.raises(SystemExit) as e:
+        main(["correct", str(img), "-o", str(tmp_path / "o.png"), "--velocity", "10,0", "--readout-ms", "20",
+              "--zoom", "banana"])
+    assert e.value.code == 2 and "'banana' is not a zoom" in capsys.readouterr().err
+    code, _, err = run(capsys, "correct", img, "-o", tmp_path / "o.png", "--velocity", "10,0", "--readout-ms", "20",
+                       "--zoom", "0.5")
+    assert code == 1 and "a number from 1 to 4" in err and not (tmp_path / "o.png").exists()
+
+
 def test_video_only_options_on_a_still_are_refused(tmp_path, capsys):
     img = tmp_path / "s.png"
     write_image(img, textured((120, 160), seed=1))

@@ -18,6 +18,7 @@ from ..options import (
     METHODS,
     CorrectionSettings,
     MotionOptions,
+    ZOOMS,
     WarpOptions,
 )
 from ..timing import EffectiveArea, TimingSpec
@@ -101,6 +102,13 @@ def frame_rate(text: str) -> float:
     if not (f > 0 and f < float("inf")):
         raise argparse.ArgumentTypeError(f"{text!r}: the frame rate must be a positive number of frames per second")
     return f
+
+
+def zoom_value(text: str) -> str | float:
+    """``--zoom``: 'auto', 'dynamic' or a number (its range, 1 to 4, is checked with the other settings)."""
+    if text in ZOOMS:
+        return text
+    return _float(text, "is not a zoom: give auto, dynamic or a factor from 1 to 4 (1.2: 20 % larger)")
 
 
 def positive_int(text: str) -> int:

@@ -31,6 +31,7 @@ from .args import (
     positive_seconds,
     seconds,
     vector,
+    zoom_value,
 )
 from .correct_still import StillCorrected, correct_still_input
 from .correct_video import VideoCorrected, correct_video_input
@@ -145,7 +146,7 @@ def add_correct_options(c: argparse.ArgumentParser) -> None:
                    help="readout direction of the sensor as the picture is stored (default top-to-bottom, or the "
                         "camera table's with --camera; portrait or rotated mounts differ). --velocity and the "
                         "reported motion are then in the readout's grid: flipped or transposed (docs/conventions.md)")
-    f.add_argument("--zoom", metavar="auto|dynamic|Z",
+    f.add_argument("--zoom", metavar="auto|dynamic|Z", type=zoom_value,
                    help="zoom about the centre to hide the borders the correction leaves undefined: 'auto' (video: the "
                         "smallest fixed zoom for the whole clip, sized from the global model's motion), 'dynamic' "
                         "(video: each frame's own, changing slowly: never below what hides that frame's borders, "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -228,6 +229,19 @@ def _fps_from_frame_times(args: argparse.Namespace) -> None:
         print(f"rsfix: frame rate {rate:.4g} fps, from --frame-times (--fps overrides it)", file=sys.stderr)
 
 
+def _say_gyro_use(log, sync, settings: CorrectionSettings, used: bool, reason: str) -> None:
+    """On stderr: how the gyro drives the correction, or why it does not (a sync that failed said why already)."""
+    if used:
+        print("rsfix: gyro: each row is corrected along the gyro's orientation"
+              + (", the dense model on top" if settings.model.uses_flow else "")
+              + (" (stabilised along its smoothed path)" if settings.stabilize is not None else ""), file=sys.stderr)
+        if bias_note(sync, settings):
+            print(f"rsfix: gyro: {bias_note(sync, settings)}", file=sys.stderr)
+    elif log is not None:
+        print("rsfix: gyro: not used: not synchronised (above)" if not sync.synced else
+              f"rsfix: gyro: not used: {reason}", file=sys.stderr)
+
+
 def correct_video_input(args: argparse.Namespace) -> VideoCorrected | VideoPassedThrough:
     """Correct the video (or image sequence, or live source) INPUT as the options say; write OUTPUT, and
     ``--motion-log`` and ``--report`` where given."""
@@ -238,6 +252,7 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected | VideoPasse
     if args.compare:
         raise InputError("--compare writes one picture of a still: for a video, --report FILE.html shows the frames "
                          "with the largest correction before and after")
+    started = time.perf_counter()
     encode = EncodeOptions(args.codec, args.crf, args.preset)  # checked before any work
     settings = correction_settings(args)
     _refuse(args, settings)
@@ -248,7 +263,7 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected | VideoPasse
     log, sync, frame_times = clip_gyro(args, None if live else args.input, info.file_camera.stabilised)
     if passes_through(args, sync, bool(live)):  # the camera removed the rolling shutter itself
         why = gyro_use(log, sync, settings, info.file_camera.stabilised, info.width)[2]
-        return pass_through(args, settings, info, sync, gyro_doc(log, sync, why, False))
+        return pass_through(args, settings, info, sync, gyro_doc(log, sync, why, False), started)
     timing = resolve_timing(args, info.width, info.height, info.fps or args.fps, info.camera,
                             video=None if live else args.input, file_camera=info.file_camera, gyro_sync=sync)
     settings = with_camera(settings, args, timing)
@@ -256,14 +271,7 @@ def correct_video_input(args: argparse.Namespace) -> VideoCorrected | VideoPasse
     eis = eis if eis is not None else timing.stabilised
     orientation, settings, gyro_reason = gyro_use(log, sync, settings, eis, info.width, args.velocity,
                                                    frame_times, info.fps or args.fps)
-    if orientation is not None:
-        print("rsfix: gyro: each row is corrected along the gyro's orientation"
-              + (", the dense model on top" if settings.model.uses_flow else "")
-              + (" (stabilised along its smoothed path)" if settings.stabilize is not None else ""), file=sys.stderr)
-        if bias_note(sync, settings):
-            print(f"rsfix: gyro: {bias_note(sync, settings)}", file=sys.stderr)
-    elif log is not None:
-        print(f"rsfix: gyro: not used: {gyro_reason}", file=sys.stderr)
+    _say_gyro_use(log, sync, settings, orientation is not None, gyro_reason)
     bar = ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
     try:
         rep = correct_video(_source(args, live, info.fps), args.output, timing.spec, settings, encode=encode,

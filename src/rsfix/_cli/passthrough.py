@@ -60,7 +60,9 @@ def _refuse(args: argparse.Namespace, settings: CorrectionSettings, sync) -> Non
 
 @dataclass(frozen=True)
 class VideoPassedThrough:
-    """A clip passed through unchanged (module docstring): ``rsfix correct``'s result for it."""
+    """A clip passed through unchanged (module docstring): ``rsfix correct``'s result for it.  ``seconds``: the whole
+    command's (the gyro's sync included), ``copy_seconds`` the copy's; ``readout_ms``: the rolling shutter the gyro
+    finds left in the frames (nothing was corrected with it)."""
 
     source: str
     output: str
@@ -69,28 +71,31 @@ class VideoPassedThrough:
     gyro: dict
     reason: str
     in_camera_stabilisation: bool | None = True
+    copy_seconds: float = 0.0
+    readout_ms: float | None = None
 
-    readout_ms = None  # no readout drove anything
     readout_source = "gyro"
 
     def to_json(self) -> dict:
         """The ``--json`` document: the frames, unchanged, and the gyro block that says why."""
-        return {"frames": self.frames, "seconds": self.seconds, "passed_through": True, "uncorrected_frames":
-                self.frames, "frames_by_model": {"unchanged": self.frames}, "readout_ms": None,
-                "readout_source": self.readout_source, "readout_detail": self.reason,
+        return {"frames": self.frames, "seconds": self.seconds, "copy_seconds": self.copy_seconds,
+                "passed_through": True, "uncorrected_frames": self.frames, "frames_by_model": {"unchanged": self.frames},
+                "readout_ms": self.readout_ms, "readout_source": self.readout_source, "readout_detail": self.reason,
                 "in_camera_stabilisation": self.in_camera_stabilisation, "gyro": self.gyro}
 
     def lines(self) -> list[str]:
         return [f"passed {self.frames} frames through unchanged (the file copied: every stream, nothing re-encoded, "
-                f"in {self.seconds:.1f} s after the gyro's sync): {self.reason}; {OVERRIDE}",
+                f"in {self.copy_seconds:.1f} s; {self.seconds:.1f} s with the gyro's sync): {self.reason}; {OVERRIDE}",
                 f"wrote {self.output}"]
 
     def warnings(self) -> list[str]:
         return []
 
 
-def pass_through(args: argparse.Namespace, settings: CorrectionSettings, info, sync, gyro: dict) -> VideoPassedThrough:
-    """Copy INPUT to OUTPUT unchanged (after refusing what a copy cannot do), saying why on stderr."""
+def pass_through(args: argparse.Namespace, settings: CorrectionSettings, info, sync, gyro: dict,
+                 started: float) -> VideoPassedThrough:
+    """Copy INPUT to OUTPUT unchanged (after refusing what a copy cannot do), saying why on stderr; ``started``: the
+    command's ``time.perf_counter()`` at its start."""
     _refuse(args, settings, sync)
     check_output(args.output, [args.input], force=args.force)
     reason = f"{removed_said(sync)}: nothing for a per-row correction to undo"
@@ -100,5 +105,7 @@ def pass_through(args: argparse.Namespace, settings: CorrectionSettings, info, s
     start = time.perf_counter()
     with atomic_path(args.output, replace=args.force) as tmp:
         shutil.copyfile(args.input, tmp)
-    return VideoPassedThrough(str(args.input), str(args.output), int(info.frames or 0),
-                              time.perf_counter() - start, gyro, reason)
+    end = time.perf_counter()
+    left_ms = None if sync.readout_fraction is None or not info.fps else sync.readout_fraction / info.fps * 1e3
+    return VideoPassedThrough(str(args.input), str(args.output), int(info.frames or 0), end - started, gyro, reason,
+                              copy_seconds=end - start, readout_ms=left_ms)

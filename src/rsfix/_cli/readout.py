@@ -47,8 +47,10 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         '"frames_used", "reason", "model"} from the footage alone (model: the camera motion the bands '
                         'were fitted with), "gyro" (what the gyro found, its own "readout_fraction"; "used": the '
                         'readout was measured along it), "file_readout_ms" (what the file states, GoPro SROT) and '
-                        '"answer" (the readout the text gives first: {"source", "readout_fraction", "readout_ms", '
-                        '"uncertainty_fraction"}, null where none)')
+                        '"answer" (the readout measured in the frames as they are: the gyro\'s where it synchronised '
+                        'and measured one, else the footage\'s; {"source", "readout_fraction", "readout_ms", '
+                        '"uncertainty_fraction"}, null where neither measured one; a GoPro whose in-camera '
+                        'stabilisation removed the rolling shutter answers about 0, beside its SROT in file_readout_ms)')
     return r
 
 
@@ -99,8 +101,8 @@ def cmd_readout(args: argparse.Namespace) -> int:
 
 
 def _answer(est, sync, rate: float) -> dict | None:
-    """The readout the text gives first (``--json``'s ``answer``): the gyro's, where it synchronised and measured one
-    (``sync``), else the footage's where it is observable, else None."""
+    """The readout measured in the frames (``--json``'s ``answer``): the gyro's, where it synchronised and measured one
+    (``sync``), else the footage's where it is observable, else None (what the file states is not measured)."""
     if sync is not None:
         f, sigma, source = sync.readout_fraction, sync.readout_sigma, "gyro and footage"
     elif est.observable:

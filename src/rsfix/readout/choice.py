@@ -161,7 +161,7 @@ def _gyro(r: ReadoutRequest) -> tuple[ReadoutChoice | None, str]:
     if s is None:
         return None, ""
     if not s.synced:
-        return None, f"the gyro could not be synchronised with the footage: {s.reason}"
+        return None, "the gyro gave no readout: it was not synchronised with the footage"
     if s.readout_fraction is None:
         return None, "the gyro is synchronised, but the readout is not observable from it (the turns are too steady)"
     if s.readout_fraction <= 0:  # the least the sync's grid reaches: a readout no timing takes
