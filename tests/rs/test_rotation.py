@@ -179,3 +179,18 @@ def test_a_wide_lens_pairs_velocity_at_the_centre(photo):
     centred = exact_velocity(est.global_px, 1 / F, t.row_time_s) + offset
     rx, ry, _ = cam.flow_rotation
     assert np.hypot(*(centred - (rx, ry))) < 0.03 * np.hypot(rx, ry), (centred, (rx, ry))
+
+
+def test_the_vote_of_a_frame_measured_whole_is_its_centres():
+    """An estimate with no window (the whole frame's middle measured, ``motion.whole``) has no voters to move the
+    vote to the centre with: the vote is the centre's (it used to be a mean of nothing: NaN and a warning)."""
+    import warnings
+    from types import SimpleNamespace
+
+    from rsfix.rs.rotation import vote_at_centre
+
+    est = SimpleNamespace(voted=None, valid=np.zeros(16, bool), windows=np.zeros((16, 4)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = vote_at_centre(est, (120.0, -30.0), (320, 240), 300.0)
+    assert np.array_equal(got, [120.0, -30.0])

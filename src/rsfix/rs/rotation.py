@@ -359,8 +359,10 @@ def vote_at_centre(est, vote_px_s, size: tuple[int, int], focal_px: float) -> np
     """The velocity at the centre (px/s) of the pinhole's pan and tilt field (no roll) whose mean over the windows
     that voted (a :class:`~rsfix.motion.detector.MotionEstimate`'s) is their vote ``vote_px_s``, about the centre of
     a frame of ``size`` (cols, rows): where the windows are too few to fit a rotation, the vote moved to the centre
-    by the lens's growth alone."""
+    by the lens's growth alone; with no window (the whole frame measured), the vote itself."""
     voters = est.voted if est.voted is not None and est.voted.any() else est.valid
+    if not voters.any():  # measured over the whole frame's middle (motion.whole), about its centre: the vote
+        return np.asarray(vote_px_s, np.float64)
     c = est.windows[voters, :2] + (est.windows[voters, 2:4] - 1) / 2.0
     x, y = c[:, 0] - (size[0] - 1) / 2.0, c[:, 1] - (size[1] - 1) / 2.0
     g = 1.0 / focal_px ** 2
