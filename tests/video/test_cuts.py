@@ -156,7 +156,8 @@ def test_dense_frames_beside_a_flash_are_corrected_as_each_side_alone(monkeypatc
     rng = np.random.default_rng(7111)
     timing, drawn = _timing(rng)
     _, _, rs, gs, _, watch, _ = _cut_clip(rng, (), timing)
-    spec, settings, m = TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), CorrectionSettings(model="dense"), _mask()
+    spec, m = TimingSpec(readout_fraction=drawn["readout"], fps=timing.fps), _mask()
+    settings = CorrectionSettings(model="dense")
     got = _corrected_runs(rs, range(len(rs)), spec, settings)
     a = watch[0] + 1  # the lit frame
     alone = {**dict(enumerate(_corrected_runs(rs[:a], range(a), spec, settings))),

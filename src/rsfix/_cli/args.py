@@ -16,9 +16,9 @@ from ..options import (
     DEFAULT_STRENGTH_S,
     INTERPOLATIONS,
     METHODS,
+    ZOOMS,
     CorrectionSettings,
     MotionOptions,
-    ZOOMS,
     WarpOptions,
 )
 from ..timing import EffectiveArea, TimingSpec

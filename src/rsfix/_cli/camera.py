@@ -86,8 +86,8 @@ def _warn_stabilised(why: str) -> None:
     print(f"rsfix: warning: {why}: each frame was warped after it was read, so its rows are no longer the "
           "sensor's, and the camera may have removed the rolling shutter itself (GoPro's HyperSmooth does: undone "
           "from the file's orientations, the shared GoPro MAX clip shows under 0.01 of the frame period where its "
-          "sensor reads in 0.62: benchmarks/gopro_in_camera.py); a correction with the sensor's readout can then add skew: film "
-          "with it off for a correction that holds", file=sys.stderr)
+          "sensor reads in 0.62: benchmarks/gopro_in_camera.py); a correction with the sensor's readout can then "
+          "add skew: film with it off for a correction that holds", file=sys.stderr)
 
 
 def readout_doc(timing, resolved: ReadoutChoice) -> dict:

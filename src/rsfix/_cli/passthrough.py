@@ -79,8 +79,9 @@ class VideoPassedThrough:
     def to_json(self) -> dict:
         """The ``--json`` document: the frames, unchanged, and the gyro block that says why."""
         return {"frames": self.frames, "seconds": self.seconds, "copy_seconds": self.copy_seconds,
-                "passed_through": True, "uncorrected_frames": self.frames, "frames_by_model": {"unchanged": self.frames},
-                "readout_ms": self.readout_ms, "readout_source": self.readout_source, "readout_detail": self.reason,
+                "passed_through": True, "uncorrected_frames": self.frames,
+                "frames_by_model": {"unchanged": self.frames}, "readout_ms": self.readout_ms,
+                "readout_source": self.readout_source, "readout_detail": self.reason,
                 "in_camera_stabilisation": self.in_camera_stabilisation, "gyro": self.gyro}
 
     def lines(self) -> list[str]:

@@ -50,7 +50,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         '"answer" (the readout measured in the frames as they are: the gyro\'s where it synchronised '
                         'and measured one, else the footage\'s; {"source", "readout_fraction", "readout_ms", '
                         '"uncertainty_fraction"}, null where neither measured one; a GoPro whose in-camera '
-                        'stabilisation removed the rolling shutter answers about 0, beside its SROT in file_readout_ms)')
+                        'stabilisation removed the rolling shutter answers about 0, beside its SROT in '
+                        'file_readout_ms)')
     return r
 
 
