@@ -235,8 +235,9 @@ def _say_gyro_use(log, sync, settings: CorrectionSettings, used: bool, reason: s
         print("rsfix: gyro: each row is corrected along the gyro's orientation"
               + (", the dense model on top" if settings.model.uses_flow else "")
               + (" (stabilised along its smoothed path)" if settings.stabilize is not None else ""), file=sys.stderr)
-        if bias_note(sync, settings):
-            print(f"rsfix: gyro: {bias_note(sync, settings)}", file=sys.stderr)
+        bias = bias_note(sync, settings)
+        if bias:
+            print(f"rsfix: gyro: {bias}", file=sys.stderr)
     elif log is not None:
         print("rsfix: gyro: not used: not synchronised (above)" if not sync.synced else
               f"rsfix: gyro: not used: {reason}", file=sys.stderr)

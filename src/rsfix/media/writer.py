@@ -26,7 +26,6 @@ from ..image.frame import (
     rgb_to_yuv420,
 )
 from ..image.outputs import atomic_path
-from .udta import copy_camera_udta
 from .colour import NATIVE_FORMATS, Colour, format_bits, format_chroma
 from .encode import (
     ODD_SIZE_ENCODERS,
@@ -47,6 +46,7 @@ from .streams import (
     source_timecode,
     stream_label,
 )
+from .udta import copy_camera_udta
 
 __all__ = ["VideoWriter"]
 

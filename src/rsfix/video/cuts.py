@@ -30,8 +30,8 @@ import numpy as np
 
 from ..motion.coarse import _hanning, small_luma
 
-__all__ = ["CUT_SCORE", "CUT_HISTOGRAM", "FLASH_FRAMES", "bridged_between", "match_score", "histogram_distance", "Boundary",
-           "ShotDetector"]
+__all__ = ["CUT_SCORE", "CUT_HISTOGRAM", "FLASH_FRAMES", "bridged_between", "match_score", "histogram_distance",
+           "Boundary", "ShotDetector"]
 
 #: A pair whose :func:`match_score` is below this, and
 CUT_SCORE = 0.4
