@@ -159,7 +159,7 @@ def test_trajectory_questions():
 
 
 @pytest.mark.parametrize("trajectory, one_side, both_sides", [
-    ("auto", "constant", "accelerating"), ("rigid+accelerating", "rigid", "accelerating"),
+    ("auto", "rigid", "accelerating"), ("rigid+accelerating", "rigid", "accelerating"),
     ("constant", "constant", "constant"), ("rigid", "rigid", "rigid"), ("accelerating", "accelerating", "accelerating"),
 ])
 def test_trajectory_for_dense_frame(trajectory, one_side, both_sides):

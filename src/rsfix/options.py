@@ -149,8 +149,9 @@ class Trajectory(Vocabulary):
 
     ``path``: along the camera's path fitted finer than the frame (:mod:`rsfix.video.jello`); ``auto``: in
     video with the global model, ``path`` for the frames whose motion it explains better, else ``constant``;
-    with the dense model, ``accelerating`` for a frame with a neighbour on each side, else ``constant``;
-    elsewhere ``constant``.
+    with the dense model, ``accelerating`` for a frame with a neighbour on each side, else ``rigid`` (a still
+    corrected with the frame before it, a shot's ends; its capture mode, the preview's flow on another image,
+    ``constant``); elsewhere ``constant``.
     """
 
     AUTO = "auto"
@@ -183,11 +184,9 @@ class Trajectory(Vocabulary):
 
     def for_dense_frame(self, both_sides: bool) -> Trajectory:
         """The trajectory the dense model takes for a frame with (``both_sides``) or without a neighbour on each
-        side: ``auto`` and ``rigid+accelerating`` take the acceleration where both sides show it, else
-        ``constant`` / ``rigid``; the others are themselves."""
-        if self is Trajectory.AUTO:
-            return Trajectory.ACCELERATING if both_sides else Trajectory.CONSTANT
-        if self is Trajectory.RIGID_ACCELERATING:
+        side: ``auto`` and ``rigid+accelerating`` take the acceleration where both sides show it, else ``rigid``
+        (the dense model's ``auto`` is ``rigid+accelerating``); the others are themselves."""
+        if self in (Trajectory.AUTO, Trajectory.RIGID_ACCELERATING):
             return Trajectory.ACCELERATING if both_sides else Trajectory.RIGID
         return self
 

@@ -112,8 +112,9 @@ def test_rigid_corrects_an_approach_better(texture):
     m = np.zeros((240, 320), bool)
     m[16:-16, 16:-16] = True
     out = {tr: psnr(correct_dense(rs1, [(rs0, -1 / F)], TAU, A, dense("balanced", tr)),
-                    truth, mask=m) for tr in ("constant", "rigid")}
+                    truth, mask=m) for tr in ("constant", "rigid", "auto")}
     assert out["rigid"] > out["constant"] + 1.0, out
+    assert out["auto"] == out["rigid"], out  # the default: rigid for a frame with one neighbour
 
 
 def test_rigid_keeps_constant_motion(texture):

@@ -120,7 +120,8 @@ def test_trajectory_is_checked(texture):
 
 
 def test_each_frame_says_which_trajectory_corrected_it(photo):
-    """The motion log's model: ``dense`` (constant) at the ends, ``dense-accelerating`` between, by default."""
+    """The motion log's model: ``dense-rigid`` at the ends, ``dense-accelerating`` between, by default (as with
+    ``rigid+accelerating``)."""
     from rsfix import Corrector, TimingSpec
 
     frames = [f for f, _ in render_clip(photo, vibration(5.0, 300.0), T, 4)]
@@ -130,6 +131,6 @@ def test_each_frame_says_which_trajectory_corrected_it(photo):
                                                                               trajectory=tr))
         out = [o for f in frames for o in c.push(f)] + list(c.finish())
         models[tr] = [o.motion.corrected_by for o in out]
-    assert models["auto"] == ["dense", "dense-accelerating", "dense-accelerating", "dense"]
+    assert models["auto"] == ["dense-rigid", "dense-accelerating", "dense-accelerating", "dense-rigid"]
     assert models["constant"] == ["dense"] * 4
     assert models["rigid+accelerating"] == ["dense-rigid", "dense-accelerating", "dense-accelerating", "dense-rigid"]

@@ -71,11 +71,12 @@ def test_sharpness_kept_falls_with_interpolation_and_torn_finds_a_block():
 
 
 def test_the_pair_features_score_each_model_and_say_what_auto_chose():
-    """object_pair draws an object moving its own way (said in the case) and pan_pair none; both score the
-    global model, the dense model and auto on the same pair."""
-    obj, pan = harness.run_case("object_pair", 5), harness.run_case("pan_pair", 5)
+    """object_pair draws an object moving its own way (said in the case), pan_pair none and approach_pair a camera
+    moving forward past a near rectangle; each scores the global model, the dense model and auto on the same pair."""
+    obj, pan, ahead = (harness.run_case(f, 5) for f in ("object_pair", "pan_pair", "approach_pair"))
     assert "object_px_s" in obj.case and "object_px_s" not in pan.case
-    for r in (obj, pan):
+    assert 0.3 <= ahead.case["near_depth"] <= 0.7 and 0.005 <= ahead.case["grow_frame"] <= 0.03
+    for r in (obj, pan, ahead):
         for m in ("global", "dense", "auto"):
             assert {f"gain_{m}_db", f"sharpness_{m}", f"torn_{m}"} <= set(r.measures)
         assert r.measures["auto_global"] in (0.0, 1.0)

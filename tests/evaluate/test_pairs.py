@@ -46,7 +46,7 @@ def test_eval_library_and_cli(tmp_path, texture, capsys):
     assert code == 1  # two sequences failed
     assert "seq_c" in err and "seq_d" in err and "Traceback" not in err
     doc = json.loads(out)
-    assert doc["settings"] == {"readout_fraction": 1.0, "model": "both", "quality": "best", "trajectory": "constant",
+    assert doc["settings"] == {"readout_fraction": 1.0, "model": "both", "quality": "best", "trajectory": "auto",
                                "fov_deg": None, "interp": "cubic-phase"}
     assert [(s["name"], s["truth"]) for s in doc["sequences"]] == [("seq_a", "gs_1"), ("seq_b", "gs_1_m"),
                                                                     ("seq_b", "gs_1_f")]

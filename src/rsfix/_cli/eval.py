@@ -55,13 +55,13 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "(the note says which); both (default): global and dense, side by side")
     e.add_argument("--quality", choices=QUALITIES, default="best",
                    help="dense flow quality (default best; see rsfix correct --help)")
-    e.add_argument("--trajectory", choices=TRAJECTORIES, default="constant",
-                   help="constant (default); auto (as rsfix correct's: constant on pairs; on sequence folders "
-                        "of three or more frames the global model's per-frame choice and the dense model's "
-                        "accelerating); rigid (dense model); accelerating (sequence folders of three or more "
-                        "frames); rigid+accelerating (dense model: accelerating where a "
-                        "frame has both neighbours, else rigid); path (global model: add --model global); see "
-                        "rsfix correct --help")
+    e.add_argument("--trajectory", choices=TRAJECTORIES, default="auto",
+                   help="auto (default, as rsfix correct's: on pairs the global model constant and the dense model "
+                        "rigid; on sequence folders of three or more frames the global model's per-frame choice and "
+                        "the dense model's accelerating, rigid at their ends); constant; rigid (dense model); "
+                        "accelerating (sequence folders of three or more frames); rigid+accelerating (dense model: "
+                        "accelerating where a frame has both neighbours, else rigid: auto's dense model); path "
+                        "(global model: add --model global); see rsfix correct --help")
     e.add_argument("--fov", type=float, metavar="DEG",
                    help="horizontal field of view of the lens, for --trajectory rigid and rigid+accelerating "
                         "(see rsfix correct --help)")

@@ -170,15 +170,16 @@ def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSe
     trajectory : str
         One of :data:`rsfix.options.TRAJECTORIES` (``auto`` and ``rigid+accelerating`` resolved for these flows).
     luma : ndarray, optional
-        The frame's 8-bit luma (full size or working grid): the ``rigid`` trajectories need it.
+        The frame's 8-bit luma (full size or working grid): the ``rigid`` trajectories need it (``auto`` too, for a
+        frame with one neighbour).
     focal_px : float, optional
         With a ``rigid`` trajectory: the lens's focal length in pixels, if known.
     global_velocity : (vx, vy), optional
         Used where no pixel nearby has a reliable flow.
     """
+    used = Trajectory(trajectory).for_dense_frame(both_sides([n.dt_s for n in flows]))
     dm = dense_maps(flows, row_time_s, anchor_row, quality=settings, trajectory=trajectory,
-                    luma=luma if Trajectory(trajectory).is_rigid else None, focal_px=focal_px,
-                    global_velocity=global_velocity)
+                    luma=luma if used.is_rigid else None, focal_px=focal_px, global_velocity=global_velocity)
     if dm.one_motion:
         return DenseCorrection(dm, None)
     return DenseCorrection(dm, settings.agreement_levels, settings.phase_strength, settings.floor_levels)

@@ -178,10 +178,10 @@ def dense_maps(flows, row_time_s: float, anchor_row: float, *, quality="balanced
     tau, a = grid.row_time(row_time_s), grid.row(anchor_row)
     g = grid.velocity(global_velocity)
     vf = velocity_from_flows(flows, tau, quality=s, global_velocity=g)
-    if luma is not None and luma.shape[:2] != grid.work:
+    used = trajectory.for_dense_frame(both_sides([n.dt_s for n in flows]))
+    if luma is not None and used.is_rigid and luma.shape[:2] != grid.work:
         luma = working_luma(luma, grid.level, grid.working_filter)
     focal = None if focal_px is None else focal_px / grid.scale
-    used = trajectory.for_dense_frame(both_sides([n.dt_s for n in flows]))
     fit = fit_one_motion(vf, tau, a, grid.scale, seen=seen_by_all(flows)) if s.one_motion else None
     measured = (vf.unreliable_share, vf.global_filled)
     if fit is not None and fit.one:

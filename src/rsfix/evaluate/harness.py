@@ -31,6 +31,7 @@ from ..options import CorrectionSettings, WarpOptions
 from ..path.orientation import CameraOrientation
 from ..readout.estimate import estimate_readout
 from ..sim.demo import sample_image
+from ..sim.approaching import ApproachingPlane
 from ..sim.gyro import ImuSetup, simulated_log
 from ..sim.rotating import RotatingCamera
 from ..sim.simulate import MotionPath, render_clip
@@ -458,9 +459,34 @@ def _models_on_pair(rs0, rs1, gs1, timing: SensorTiming) -> dict:
     return out
 
 
-def _pair_feature(name: str, moving: bool):
+def _approach_pair(rng: np.random.Generator, photos):
+    """A pair of a camera moving forward (and sideways) through a scene with depth, as from a vehicle or a drone
+    (:class:`rsfix.sim.approaching.ApproachingPlane`): a far plane (depth 1) growing by 0.5-3 % of its size a frame,
+    sideways motion of up to a twelfth of the frame's width a frame at that depth, and a near rectangle (a quarter
+    to a half of the frame's sides, depth 0.3-0.7, so it moves and grows 1.4-3.3 times as fast) in front:
+    ``(rs0, rs1, gs1, timing, case)``."""
+    scene, kind = draw_content(rng, photos)
+    timing, drawn = _timing(rng)
+    fps = timing.fps
+    grow, side, angle = rng.uniform(0.005, 0.03), rng.uniform(0.0, W / 12), rng.uniform(0, 2 * np.pi)
+    lateral = (side * fps * np.cos(angle), side * fps * np.sin(angle))
+    depth = rng.uniform(0.3, 0.7)
+    far, near = (ApproachingPlane(d, lateral, grow * fps) for d in (1.0, depth))
+    canvas, mask, about = _object(rng, scene, photos)
+    frames = [np.asarray(x, np.float32) for pair in render_clip(scene, far, timing, 2) for x in pair]
+    layer = [np.asarray(x, np.float32) for pair in render_clip(canvas, near, timing, 2) for x in pair]
+    masks = [x[..., None] for pair in render_clip(mask, near, timing, 2, interp="linear") for x in pair]
+    rs0, _, rs1, gs1 = (np.clip(f * (1 - m) + o * m + 0.5, 0, 255).astype(np.uint8)
+                        for f, o, m in zip(frames, layer, masks))
+    case = {"content": kind, **drawn, "grow_frame": round(grow, 4), "side_px_frame": round(side, 2),
+            "angle_deg": round(float(np.degrees(angle)), 1), "near_depth": round(depth, 3), **about}
+    return rs0, rs1, gs1, timing, case
+
+
+def _pair_feature(name: str, moving: bool | None):
     def feature(rng: np.random.Generator, photos=()) -> CaseResult:
-        rs0, rs1, gs1, timing, case = _object_pair(rng, photos, moving)
+        rs0, rs1, gs1, timing, case = (_approach_pair(rng, photos) if moving is None else
+                                       _object_pair(rng, photos, moving))
         measures = _models_on_pair(rs0, rs1, gs1, timing)
         best = max(measures["gain_global_db"], measures["gain_dense_db"])
         failure = "worse than uncorrected" if measures["gain_auto_db"] < -0.1 else (
@@ -468,13 +494,16 @@ def _pair_feature(name: str, moving: bool):
         return CaseResult(name, 0, case, measures, failure)
 
     feature.__name__ = name
-    feature.__doc__ = (("A pair with an object moving its own way in front of a panning camera" if moving else
-                        "A pair of a panning (and shaking) camera, nothing moving its own way") +
+    what = {True: "A pair with an object moving its own way in front of a panning camera",
+            False: "A pair of a panning (and shaking) camera, nothing moving its own way",
+            None: "A pair of a camera moving forward and sideways past a near object (depth)"}[moving]
+    feature.__doc__ = (what +
                        ": the global model, the dense model and auto, each one's gain, sharpness kept and torn share.")
     return feature
 
 
 object_pair, pan_pair = _pair_feature("object_pair", True), _pair_feature("pan_pair", False)
+approach_pair = _pair_feature("approach_pair", None)
 
 
 def _corrected_runs(clip, frames, spec: TimingSpec, settings: CorrectionSettings, velocity=None) -> list:
@@ -493,7 +522,8 @@ def _images(clip, spec: TimingSpec, settings: CorrectionSettings, velocity=None)
 FEATURES: dict[str, Callable[..., CaseResult]] = {
     "motion_pair": motion_pair, "still_global": still_global, "readout_shaky": readout_shaky,
     "gyro_video": gyro_video, "gyro_dense_video": gyro_dense_video, "cut_video": cut_video,
-    "turning_short": turning_short, "object_pair": object_pair, "pan_pair": pan_pair}
+    "turning_short": turning_short, "object_pair": object_pair, "pan_pair": pan_pair,
+    "approach_pair": approach_pair}
 
 
 def run_case(feature: str, seed: int, photos=()) -> CaseResult:
