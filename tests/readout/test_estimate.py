@@ -74,6 +74,9 @@ def test_readout_command_and_auto(tmp_path, big_photo, capsys):
     assert main(["readout", str(steady), "--json"]) == 1
     doc = json.loads(capsys.readouterr().out)
     assert doc["observable"] is False and doc["answer"] is None
+    assert "--" not in doc["reason"]  # the library's reason names no option; the command says what to give
+    assert main(["readout", str(steady)]) == 1
+    assert "--readout-ms" in capsys.readouterr().out
     assert main(["correct", str(shaky), "-o", str(tmp_path / "o.mp4"), "--readout", "auto", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["readout_source"] == "footage"
     # steady footage: not measurable, said so; the chain goes on to an announced assumption (#32)

@@ -97,7 +97,9 @@ def cmd_readout(args: argparse.Namespace) -> int:
     if by_gyro:  # exit 0, as with --json: the answer is the gyro's line above
         print(f"(from the footage alone, {est.frames_used} frames, it is not observable: {est.reason})")
         return 0
-    print(f"readout not observable from {est.frames_used} frames: {est.reason}")
+    print(f"readout not observable from {est.frames_used} frames: {est.reason}; give rsfix correct the readout "
+          "time if you know it (--readout-ms or --readout-fraction), or look the camera up (rsfix cameras NAME, then "
+          "--camera NAME)")
     return 1
 
 

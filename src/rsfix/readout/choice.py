@@ -180,7 +180,8 @@ def _assumed(r: ReadoutRequest, tried: list[str]) -> ReadoutChoice:
                          + ("; ".join(tried) if tried else "nothing else states it"), param="readout_ms")
     detail = f"{ASSUMED_FRACTION:g} of the frame period (nothing stated or measured it)"
     warning = (f"the readout time is assumed: {detail}; a clip corrected with it keeps some of its skew (an "
-               f"assumption must under-correct to be safe): give --readout-ms or --readout-fraction if you know it")
+               f"assumption must under-correct to be safe): give --readout-ms or --readout-fraction if you know it, "
+               f"or --camera NAME if the camera table has it (rsfix cameras NAME)")
     spec = TimingSpec(readout_fraction=ASSUMED_FRACTION, fps=r.user_fps, area=r.area)
     return ReadoutChoice(spec, ReadoutSource.ASSUMED, detail, notes=tuple(tried), warnings=(warning,))
 

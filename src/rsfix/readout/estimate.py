@@ -183,8 +183,7 @@ def readout_from_bands(data: np.ndarray, n: int, shape: tuple[int, int], fps: fl
     contrast = 1.0 - best / max(np.median(res), 1e-12)
     if not (contrast >= min_contrast and all(best < (1 - min_contrast) * e for e in ends)) or k == 0:
         return ReadoutEstimate(False, None, None, n, "the motion does not change within frames enough to show the "
-                               "readout (steady motion looks the same for every readout time); give the readout "
-                               "time or use --camera", tuple(res), model)
+                               "readout (steady motion looks the same for every readout time)", tuple(res), model)
     # uncertainty: the fractions whose residual is within 10 % of the best
     near = FRACTIONS[res <= best * 1.1]
     unc = float(max(near.max() - FRACTIONS[k], FRACTIONS[k] - near.min(), 0.01))
