@@ -113,7 +113,9 @@ class StillResult:
                                    "focal_px": self.rotation.focal_px}
         else:
             v = self.velocity
-            doc = {"model": "dense" if self.flow is None else self.flow.model, "quality": s.quality, "trajectory": s.trajectory, "fov_deg": s.hfov_deg,
+            doc = {"model": "dense" if self.flow is None else self.flow.model, "quality": s.quality,
+                   "trajectory": s.trajectory, "trajectory_used": "constant" if self.flow is None else
+                   self.flow.trajectory, "fov_deg": s.hfov_deg,
                    "tau_s": self.timing.row_time_s, "anchor_row": anchor_row(self.timing, s.anchor),
                    "global_velocity": None if v is None else [v.vx_px_s, v.vy_px_s]}
         doc["zoom"] = self.zoom

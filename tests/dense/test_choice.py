@@ -72,6 +72,8 @@ def test_auto_corrects_a_pure_pan_with_one_velocity(scene):
     assert abs(p_auto - p_glob) < 0.5 and p_auto > p_dense - 0.5, (p_auto, p_glob, p_dense)
     assert sharpness_kept(auto.image, frames[2]) > sharpness_kept(dense.image, frames[2]) + 0.005
     assert auto.to_json()["model"] == "global" and auto.to_json()["model_asked"] == "auto"
+    # one velocity: constant, as the global model corrects; per pixel on a pair, rigid (the default auto)
+    assert auto.to_json()["trajectory_used"] == "constant" and dense.to_json()["trajectory_used"] == "rigid"
 
 
 def test_auto_takes_the_dense_model_where_an_object_moves_its_own_way(scene):

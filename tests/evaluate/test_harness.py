@@ -74,6 +74,12 @@ def test_the_pair_features_score_each_model_and_say_what_auto_chose():
     """object_pair draws an object moving its own way (said in the case), pan_pair none and approach_pair a camera
     moving forward past a near rectangle; each scores the global model, the dense model and auto on the same pair."""
     obj, pan, ahead = (harness.run_case(f, 5) for f in ("object_pair", "pan_pair", "approach_pair"))
+    # the same case with the dense model along another trajectory (validate.py --dense-trajectory): the same
+    # draw, the global model's score the same, the dense model's not (rigid by default on a pair)
+    assert harness.features("auto") is harness.FEATURES
+    same = harness.run_case("approach_pair", 5, table=harness.features("constant"))
+    assert same.case == ahead.case and same.measures["gain_global_db"] == ahead.measures["gain_global_db"]
+    assert same.measures["gain_dense_db"] != ahead.measures["gain_dense_db"]
     assert "object_px_s" in obj.case and "object_px_s" not in pan.case
     assert 0.3 <= ahead.case["near_depth"] <= 0.7 and 0.005 <= ahead.case["grow_frame"] <= 0.03
     for r in (obj, pan, ahead):

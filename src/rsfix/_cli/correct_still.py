@@ -59,7 +59,8 @@ def _still_lines(r: StillResult) -> list[str]:
         chosen = "" if r.flow is None or r.settings.model != "auto" else (
             f"; auto: {'one velocity fits' if r.flow.model == 'global' else 'one velocity does not fit'} "
             f"({100 * r.flow.departing_share:.1f} % of pixels depart)")
-        lines = [f"dense correction ({r.settings.quality} flow on the preview frames{chosen})"]
+        used = "constant: the preview's flow on another image" if r.flow is None else r.flow.trajectory
+        lines = [f"dense correction ({r.settings.quality} flow on the preview frames{chosen}; trajectory {used})"]
     else:
         v, c = r.correction.velocity, r.correction
         lines = [f"velocity: {fmt_vector((v.vx_px_s, v.vy_px_s))} px/s"

@@ -76,17 +76,22 @@ class FlowJudgement:
     departing_share : float or None
         ``--model auto``: the share of pixels one velocity would have corrected differently
         (:func:`rsfix.dense.choice.fit_one_motion`).
+    trajectory : str
+        The trajectory that corrected the frame (``auto`` resolved: ``constant``, ``rigid``, ``accelerating``).
     """
 
     model: str
     unreliable_share: float
     global_filled: float
     departing_share: float | None = None
+    trajectory: str = "constant"
 
     def to_json(self) -> dict:
-        """``model_used``, ``flow_unreliable`` and how those pixels were ``filled``, ``one_motion_departing``."""
+        """``model_used``, ``trajectory_used``, ``flow_unreliable`` and how those pixels were ``filled``,
+        ``one_motion_departing``."""
         r = round
-        return {"model_used": self.model, "flow_unreliable": r(self.unreliable_share, 4),
+        return {"model_used": self.model, "trajectory_used": self.trajectory,
+                "flow_unreliable": r(self.unreliable_share, 4),
                 "filled": {"surroundings": r(self.unreliable_share - self.global_filled, 4),
                            "global_velocity": r(self.global_filled, 4)},
                 "one_motion_departing": None if self.departing_share is None else r(self.departing_share, 4)}
@@ -125,7 +130,7 @@ class DenseCorrection:
         """What was judged of the frame's flow and how it was corrected."""
         m = self.maps
         return FlowJudgement(self.model, m.unreliable_share, m.global_filled,
-                             None if m.fit is None else m.fit.departing_share)
+                             None if m.fit is None else m.fit.departing_share, Trajectory(m.trajectory).value)
 
     @property
     def source_points(self):

@@ -31,7 +31,8 @@ def check_both_sides(trajectory: str, two_sided: bool) -> None:
         raise InputError("trajectory 'path' fits the camera's path over many frames: it works on video")
     if trajectory == "accelerating" and not two_sided:
         raise InputError("trajectory 'accelerating' measures how the motion changes from the frame before to "
-                         "the frame after: it works on video; for a still or a pair use constant or rigid")
+                         "the frame after: it works on video; for a still or a pair use auto (the default), constant "
+                         "or rigid (rigid only where the still is its own second preview frame)")
 
 
 def rigid_change(flows, velocity: np.ndarray, reliable: np.ndarray, row_time_s: float, anchor_row: float,

@@ -41,7 +41,7 @@ from ..video.corrector import Corrector
 from .metrics import psnr
 from .quality import sharpness_kept, torn_share
 
-__all__ = ["CaseResult", "FEATURES", "MEASURES", "draw_content", "run", "summarise"]
+__all__ = ["CaseResult", "FEATURES", "MEASURES", "draw_content", "features", "run", "summarise"]
 
 #: The frame size of the harness's cases (the paper's preview size halved; small enough for CI's short mode).
 W, H = 320, 240
@@ -441,13 +441,15 @@ def _object_pair(rng: np.random.Generator, photos, moving: bool):
     return rs0, rs1, gs1, timing, {**case, **about, "object_px_s": [round(float(v)) for v in own]}
 
 
-def _models_on_pair(rs0, rs1, gs1, timing: SensorTiming) -> dict:
-    """The global model (the default), the dense model and ``auto`` (``balanced``) on a pair: each one's PSNR gain
-    over the uncorrected frame, sharpness kept against the truth and torn share; whether auto chose one velocity."""
+def _models_on_pair(rs0, rs1, gs1, timing: SensorTiming, trajectory: str = "auto") -> dict:
+    """The global model (the default), the dense model and ``auto`` (``balanced``, with ``trajectory``) on a pair:
+    each one's PSNR gain over the uncorrected frame, sharpness kept against the truth and torn share; whether auto
+    chose one velocity."""
     spec, m, out = TimingSpec(readout_fraction=timing.readout_fraction, fps=timing.fps), _mask(), {}
     for model in ("global", "dense", "auto"):
+        settings = CorrectionSettings(model=model, trajectory="auto" if model == "global" else trajectory)
         try:
-            r = correct_still(rs1, spec, CorrectionSettings(model=model), preview=Preview(rs0, rs1, is_input=True))
+            r = correct_still(rs1, spec, settings, preview=Preview(rs0, rs1, is_input=True))
             img = r.image
         except NoReliableMotion:
             r, img = None, rs1  # left as it is, as rsfix eval does
@@ -483,11 +485,11 @@ def _approach_pair(rng: np.random.Generator, photos):
     return rs0, rs1, gs1, timing, case
 
 
-def _pair_feature(name: str, moving: bool | None):
+def _pair_feature(name: str, moving: bool | None, trajectory: str = "auto"):
     def feature(rng: np.random.Generator, photos=()) -> CaseResult:
         rs0, rs1, gs1, timing, case = (_approach_pair(rng, photos) if moving is None else
                                        _object_pair(rng, photos, moving))
-        measures = _models_on_pair(rs0, rs1, gs1, timing)
+        measures = _models_on_pair(rs0, rs1, gs1, timing, trajectory)
         best = max(measures["gain_global_db"], measures["gain_dense_db"])
         failure = "worse than uncorrected" if measures["gain_auto_db"] < -0.1 else (
             "auto 1 dB below the better model" if measures["gain_auto_db"] < best - 1.0 else "")
@@ -526,21 +528,31 @@ FEATURES: dict[str, Callable[..., CaseResult]] = {
     "approach_pair": approach_pair}
 
 
-def run_case(feature: str, seed: int, photos=()) -> CaseResult:
-    """One case of ``feature`` drawn with ``seed``: the same seed gives the same case and result."""
-    r = FEATURES[feature](np.random.default_rng(seed), photos)
+def features(dense_trajectory: str = "auto") -> dict[str, Callable[..., CaseResult]]:
+    """:data:`FEATURES`, the pair features' dense model and ``auto`` with ``dense_trajectory`` (``constant``:
+    the default before issue #36's fourth session; the same cases, to compare)."""
+    if dense_trajectory == "auto":
+        return FEATURES
+    pairs = {"object_pair": True, "pan_pair": False, "approach_pair": None}
+    return {**FEATURES, **{n: _pair_feature(n, moving, dense_trajectory) for n, moving in pairs.items()}}
+
+
+def run_case(feature: str, seed: int, photos=(), table: dict | None = None) -> CaseResult:
+    """One case of ``feature`` (of ``table``, default :data:`FEATURES`) drawn with ``seed``: the same seed gives
+    the same case and result."""
+    r = (FEATURES if table is None else table)[feature](np.random.default_rng(seed), photos)
     return CaseResult(feature, seed, r.case, r.measures, r.failure)
 
 
-def run(features, cases: int, seed: int, photos=(), progress: Callable[[CaseResult], None] | None = None
-        ) -> list[CaseResult]:
-    """``cases`` cases of each of ``features``, case k of feature j seeded ``seed + 1000 j + k`` (a case that raises
-    is a failure, ``crashed: ...``)."""
+def run(features, cases: int, seed: int, photos=(), progress: Callable[[CaseResult], None] | None = None,
+        table: dict | None = None) -> list[CaseResult]:
+    """``cases`` cases of each of ``features`` (of ``table``, default :data:`FEATURES`), case k of feature j seeded
+    ``seed + 1000 j + k`` (a case that raises is a failure, ``crashed: ...``)."""
     out = []
     for j, name in enumerate(features):
         for k in range(cases):
             try:
-                r = run_case(name, seed + 1000 * j + k, photos)
+                r = run_case(name, seed + 1000 * j + k, photos, table)
             except Exception as e:  # a crash is a failure class of its own, with the seed that reproduces it
                 r = CaseResult(name, seed + 1000 * j + k, {}, {}, f"crashed: {type(e).__name__}: {e}")
             out.append(r)
