@@ -65,25 +65,28 @@ def _audio(out, a, seconds: float, layout: str) -> None:
     out.mux(a.encode(None))
 
 
-def _telemetry(out, d, seconds: float) -> None:
+def _telemetry(out, d, seconds: float, packet_s: float = 1.0) -> None:
     rate_hz = 200
-    for sec in range(int(np.ceil(seconds))):
-        t = sec + np.arange(rate_hz) / rate_hz
+    for sec in range(int(np.ceil(seconds / packet_s - 1e-9))):
+        t = sec * packet_s + np.arange(rate_hz) / rate_hz
         gyro = np.stack([0.5 * np.sin(2 * np.pi * t), 0.2 * np.cos(2 * np.pi * t), 0.1 + 0 * t], -1)
         pk = av.Packet(gpmf_payload(gyro, np.tile([0.0, 9.81, 0.0], (rate_hz, 1))))
         pk.stream = d
         pk.time_base = Fraction(1, 1000)  # else the ticks are read in the stream's time base
-        pk.pts = pk.dts = sec * 1000
-        pk.duration = int(min(1000, seconds * 1000 - sec * 1000))
+        start = int(round(sec * packet_s * 1000))
+        pk.pts = pk.dts = start
+        pk.duration = int(min(round(packet_s * 1000), round(seconds * 1000) - start))
         out.mux(pk)
 
 
 def camera_file(path, frames, *, fps: int = 30, timecode: str | None = "01:02:03:04", audio_layout: str | None = "stereo",
-                gpmf: bool = True, fmt: str | None = None):
-    """Write ``frames`` (uint8 RGB arrays of one even size) as a camera-like file at ``path`` (.mp4 or .mov)."""
+                gpmf: bool = True, fmt: str | None = None, packet_s: float = 1.0):
+    """Write ``frames`` (uint8 RGB arrays of one even size) as a camera-like file at ``path`` (.mp4 or .mov);
+    ``packet_s``: the telemetry's packet length (a GoPro at 29.97 fps writes one every 30 frames, 1.001 s)."""
     if str(path).lower().endswith(".mov"):
         buf = io.BytesIO()
-        camera_file(buf, frames, fps=fps, timecode=timecode, audio_layout=audio_layout, gpmf=gpmf, fmt="mp4")
+        camera_file(buf, frames, fps=fps, timecode=timecode, audio_layout=audio_layout, gpmf=gpmf, fmt="mp4",
+                    packet_s=packet_s)
         buf.seek(0)
         _copy_to_mov(buf, path)
         return path
@@ -109,7 +112,7 @@ def camera_file(path, frames, *, fps: int = 30, timecode: str | None = "01:02:03
     if a is not None:
         _audio(out, a, seconds, audio_layout)
     if d is not None:
-        _telemetry(out, d, seconds)
+        _telemetry(out, d, seconds, packet_s)
     out.mux(v.encode(None))
     out.close()
     return path

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 
+from fractions import Fraction
+
 import av
 import numpy as np
 import pytest
@@ -106,3 +108,16 @@ def test_a_shorter_run_keeps_the_telemetry_of_the_frames_it_kept(tmp_path, capsy
     assert code == 0, err
     assert packets(out, "data") == packets(src, "data") and len(packets(src, "data")) == 1
     assert 0 < len(packets(out, "audio")) < len(packets(src, "audio"))  # the audio of those frames, not all
+
+
+def test_a_run_of_whole_seconds_keeps_those_seconds_of_telemetry(tmp_path, capsys):
+    """--frames 30 of a 2 s file at 29.97 fps: the frames end where the second GPMF packet starts (1.001 s), so the
+    output keeps the first packet only (the sum of the last frame's time and the period had rounded above its start,
+    and the telemetry spanned 2.0 s for 1.0 s of video)."""
+    img = textured((96, 128), seed=8)
+    src = camera_file(tmp_path / "cam.mp4", [np.roll(img, i, axis=1) for i in range(60)], fps=Fraction(30000, 1001),
+                      packet_s=1.001)
+    out = tmp_path / "second.mp4"
+    code, doc, err = _correct(src, out, capsys, "--frames", "30")
+    assert code == 0, err
+    assert len(packets(src, "data")) == 2 and packets(out, "data") == packets(src, "data")[:1]

@@ -34,7 +34,8 @@ of its length, so a wrong fit costs little.  Two frames show the flow's radial s
 the acceleration itself, and a scene at one depth cannot tell a moved FOE from a pan (both are
 ``lambda (p - e) + w`` with one ``lambda``): a small ridge prior on the rotation picks the
 explanation with the least rotation.  Measured on the shared pairs: ``docs/log/design-notes.md``
-(it helps vehicle footage and can cost a little elsewhere, hence an option, not the default).
+(it helps vehicle footage and can cost a little elsewhere; the default `auto` takes it for a frame with one
+neighbour since issue #36: fresh cases of a camera moving forward gain, pans and objects lose nothing).
 """
 
 from __future__ import annotations

@@ -258,6 +258,29 @@ def _stop_on_signals(src):
     return lambda: [signal.signal(s, h) for s, h in previous.items()]
 
 
+def _period(src) -> float:
+    return 1.0 / (src.info.fps or 30.0)
+
+
+def _copy_until(copy, src, max_frames: int | None):
+    """``copy`` (the writer's, for the other streams' packets), or with a frame limit, ``copy`` of the packets that
+    start before the kept frames end (the first frame's time plus ``max_frames`` periods, a hair early: a packet
+    starting where the last frame ends, a camera's next second of telemetry, is not of these frames; the decoder
+    runs ahead of the frames it gives, and the demuxer with it)."""
+    if max_frames is None or not isinstance(src, VideoSource):
+        return copy
+    s = src.stream
+    start = float(s.start_time * s.time_base) if s.start_time is not None and s.time_base else 0.0
+    end = start + max_frames * _period(src) * (1 - 1e-6)
+
+    def copy_before_end(packet) -> None:
+        t = float(packet.pts * packet.time_base) if packet.pts is not None and packet.time_base else None
+        if t is None or t < end:
+            copy(packet)
+
+    return copy_before_end
+
+
 def _correct_frames(src, writer, plan: Plan, settings: CorrectionSettings, velocity, source,
                     progress: Progress, max_frames: int | None = None
                     ) -> tuple[list[FrameMotion], int, SharpnessSample]:
@@ -285,7 +308,8 @@ def _correct_frames(src, writer, plan: Plan, settings: CorrectionSettings, veloc
             progress("correcting", len(motions), plan.total)
 
     depth = depth_for(plan.timing.cols, plan.timing.rows)
-    frames = prefetch(sharp.tap(islice(src.frames(on_packet=writer.copy_packet), max_frames)), depth)  # a thread
+    copy = _copy_until(writer.copy_packet, src, max_frames)
+    frames = prefetch(sharp.tap(islice(src.frames(on_packet=copy), max_frames)), depth)  # a thread
     corrector = Corrector._planned(plan, settings, velocity, str(source))
     last = None
     try:
@@ -297,7 +321,7 @@ def _correct_frames(src, writer, plan: Plan, settings: CorrectionSettings, veloc
         corrector.close()
         frames.close()
     if max_frames is not None and last is not None and isinstance(src, VideoSource):  # the rest of what they span
-        src.copy_rest(writer.copy_packet, last + 1.0 / (src.info.fps or 30.0))
+        src.copy_rest(writer.copy_packet, last + _period(src) * (1 - 1e-6))
     return motions, corrector.latency_frames, sharp
 
 
