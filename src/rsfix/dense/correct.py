@@ -182,9 +182,8 @@ def correct_frame(flows, row_time_s: float, anchor_row: float, settings: DenseSe
     global_velocity : (vx, vy), optional
         Used where no pixel nearby has a reliable flow.
     """
-    used = Trajectory(trajectory).for_dense_frame(both_sides([n.dt_s for n in flows]))
-    dm = dense_maps(flows, row_time_s, anchor_row, quality=settings, trajectory=trajectory,
-                    luma=luma if used.is_rigid else None, focal_px=focal_px, global_velocity=global_velocity)
+    dm = dense_maps(flows, row_time_s, anchor_row, quality=settings, trajectory=trajectory, luma=luma,
+                    focal_px=focal_px, global_velocity=global_velocity)
     if dm.one_motion:
         return DenseCorrection(dm, None)
     return DenseCorrection(dm, settings.agreement_levels, settings.phase_strength, settings.floor_levels)

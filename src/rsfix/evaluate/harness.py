@@ -504,8 +504,10 @@ def _pair_feature(name: str, moving: bool | None, trajectory: str = "auto"):
     return feature
 
 
-object_pair, pan_pair = _pair_feature("object_pair", True), _pair_feature("pan_pair", False)
-approach_pair = _pair_feature("approach_pair", None)
+#: The pair features and what each draws (:func:`_pair_feature`'s ``moving``: an object moving its own way, a pan
+#: alone, a camera moving forward past depth).
+_PAIR_KINDS = {"object_pair": True, "pan_pair": False, "approach_pair": None}
+object_pair, pan_pair, approach_pair = (_pair_feature(n, moving) for n, moving in _PAIR_KINDS.items())
 
 
 def _corrected_runs(clip, frames, spec: TimingSpec, settings: CorrectionSettings, velocity=None) -> list:
@@ -533,8 +535,7 @@ def features(dense_trajectory: str = "auto") -> dict[str, Callable[..., CaseResu
     the default before issue #36's fourth session; the same cases, to compare)."""
     if dense_trajectory == "auto":
         return FEATURES
-    pairs = {"object_pair": True, "pan_pair": False, "approach_pair": None}
-    return {**FEATURES, **{n: _pair_feature(n, moving, dense_trajectory) for n, moving in pairs.items()}}
+    return {**FEATURES, **{n: _pair_feature(n, moving, dense_trajectory) for n, moving in _PAIR_KINDS.items()}}
 
 
 def run_case(feature: str, seed: int, photos=(), table: dict | None = None) -> CaseResult:

@@ -115,7 +115,7 @@ class VideoSource:
         (the end of the last frame) but come later in the file (a camera writes each second of telemetry after
         its frames), read until the video is ``ahead_s`` past ``until_s``."""
         for packet in self.container.demux():
-            t = float(packet.pts * packet.time_base) if packet.pts is not None and packet.time_base else None
+            t = packet_start_s(packet)
             if packet.stream.index == self.stream.index:
                 if t is not None and t > until_s + ahead_s:
                     return
@@ -141,6 +141,11 @@ class VideoSource:
         # frame object is referenced (FFmpeg's buffers are reference counted)
         return YuvFrame(*planes[:3], t, pts, keepalive=f, bit_depth=bits, a=planes[3] if len(planes) > 3 else None,
                         full_range=name.startswith("yuvj") or self.colour.range == 2, pix_fmt=name)
+
+
+def packet_start_s(packet) -> float | None:
+    """When a demuxed packet starts, in seconds (None where it has no timestamp)."""
+    return float(packet.pts * packet.time_base) if packet.pts is not None and packet.time_base else None
 
 
 def open_source(spec: str | os.PathLike, *, fps: float | None = None, input_format: str | None = None):

@@ -27,7 +27,7 @@ from ..errors import InputError
 from ..image.outputs import check_output
 from ..media.probe import IMAGE_EXTS, VIDEO_EXTS, is_sequence, is_video_name
 from ..media.sequence import SequenceWriter, check_sequence_output
-from ..media.source import VideoSource, open_source
+from ..media.source import VideoSource, open_source, packet_start_s
 from ..media.streams import stream_label
 from ..media.writer import VideoWriter
 from ..options import ZOOMS, CorrectionSettings, EncodeOptions, VideoInput
@@ -274,7 +274,7 @@ def _copy_until(copy, src, max_frames: int | None):
     end = start + max_frames * _period(src) * (1 - 1e-6)
 
     def copy_before_end(packet) -> None:
-        t = float(packet.pts * packet.time_base) if packet.pts is not None and packet.time_base else None
+        t = packet_start_s(packet)
         if t is None or t < end:
             copy(packet)
 
