@@ -24,6 +24,7 @@ from pathlib import Path
 
 from rsfix.evaluate.harness import FEATURES, features as feature_table, run, run_case, summarise
 from rsfix.image.io import read_image
+from rsfix.options import TRAJECTORIES
 
 
 def _photos(folder: str | None, most: int = 12) -> list:
@@ -54,7 +55,7 @@ def main(argv=None) -> int:
     ap.add_argument("--feature", default=None, help="with --case-seed: run one case and print it")
     ap.add_argument("--case-seed", type=int, default=None)
     ap.add_argument("--json", default=None, help="write every case and the summary here")
-    ap.add_argument("--dense-trajectory", default="auto",
+    ap.add_argument("--dense-trajectory", default="auto", choices=TRAJECTORIES,
                     help="the pair features' dense model and auto with this --trajectory (default auto, as rsfix "
                          "correct; constant: the default before, to compare on the same cases)")
     a = ap.parse_args(argv)
